@@ -1,0 +1,87 @@
+cmake_minimum_required(VERSION 3.21)
+project(gyrocal VERSION 0.1.0 DESCRIPTION "MEMS gyroscope calibration and compensation" LANGUAGES CXX)
+
+option(GYROCAL_WERROR "Treat compiler warnings as errors" OFF)
+option(GYROCAL_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
+option(GYROCAL_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(GYROCAL_BUILD_APPS "Build the gyrocal program" ON)
+
+if(PROJECT_IS_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings for gyrocal's own targets only; nothing global.
+add_library(gyrocal_warnings INTERFACE)
+target_compile_options(gyrocal_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${GYROCAL_WERROR}>:-Werror>)
+
+# Built-in device profiles are compiled into the library so the program works from any folder.
+set(GYROCAL_PROFILES paper mpu6050)
+set(profile_entries "")
+foreach(name IN LISTS GYROCAL_PROFILES)
+  file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/devices/${name}.json text)
+  string(APPEND profile_entries "    {\"${name}\", R\"gyrocal_json(${text})gyrocal_json\"},\n")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/devices/${name}.json)
+endforeach()
+configure_file(cmake/builtin_profiles.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_profiles.cpp @ONLY)
+
+add_library(gyrocal
+  src/error.cpp
+  src/io.cpp
+  src/json_io.cpp
+  src/series.cpp
+  src/plan.cpp
+  src/log.cpp
+  src/random.cpp
+  src/device.cpp
+  src/sim.cpp
+  src/plateau.cpp
+  src/segment.cpp
+  src/model.cpp
+  src/linear_model.cpp
+  src/validate.cpp
+  src/compensate.cpp
+  src/progress.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_profiles.cpp)
+add_library(gyrocal::gyrocal ALIAS gyrocal)
+target_compile_features(gyrocal PUBLIC cxx_std_20)
+target_include_directories(gyrocal PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(gyrocal PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE fmt::fmt Threads::Threads gyrocal_warnings)
+set_target_properties(gyrocal PROPERTIES EXPORT_NAME gyrocal)
+
+if(GYROCAL_BUILD_APPS)
+  find_package(CLI11 REQUIRED)
+  add_executable(gyrocal_cli
+    apps/main.cpp apps/common.cpp apps/plan.cpp apps/simulate.cpp apps/segment.cpp apps/fit.cpp
+    apps/validate.cpp apps/compensate.cpp apps/demo.cpp)
+  set_target_properties(gyrocal_cli PROPERTIES OUTPUT_NAME gyrocal)
+  target_link_libraries(gyrocal_cli PRIVATE gyrocal fmt::fmt CLI11::CLI11 gyrocal_warnings)
+  install(TARGETS gyrocal_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+
+install(TARGETS gyrocal gyrocal_warnings EXPORT gyrocalTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/gyrocal DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT gyrocalTargets NAMESPACE gyrocal:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gyrocal)
+configure_package_config_file(cmake/gyrocalConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/gyrocalConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gyrocal)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/gyrocalConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/gyrocalConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/gyrocalConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gyrocal)
+
+if(GYROCAL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(GYROCAL_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,36 @@
+# gyrocal: make demo | make test | make bench | make asan
+# Each target installs missing Debian packages first (scripts/install-deps), then configures and builds.
+JOBS ?= $(shell nproc)
+BUILD := build/release
+
+.PHONY: all deps build demo test bench asan clean
+
+all: build
+
+deps:
+	@scripts/install-deps
+
+build: deps
+	@cmake --preset release >/dev/null
+	@cmake --build --preset release -j $(JOBS)
+
+demo: build
+	$(BUILD)/gyrocal demo --out demo-out --seed 1
+
+test: build
+	ctest --preset release -j $(JOBS)
+
+bench-deps:
+	@scripts/install-deps --bench
+
+bench: bench-deps build
+	$(BUILD)/bench/gyrocal_bench --benchmark_min_time=0.5
+	bench/compare_read.sh $(BUILD)
+
+asan: deps
+	@cmake --preset asan >/dev/null
+	@cmake --build --preset asan -j $(JOBS)
+	ctest --preset asan -j $(JOBS)
+
+clean:
+	rm -rf build demo-out

@@ -1,0 +1,71 @@
+#include "common.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "gyrocal/error.hpp"
+
+namespace gyrocal::cli {
+
+void warn(const std::string& message) { std::fprintf(stderr, "gyrocal: warning: %s\n", message.c_str()); }
+void info(const std::string& message) { std::fprintf(stderr, "%s\n", message.c_str()); }
+
+std::vector<double> parse_number_list(const std::string& text, const std::string& flag) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const auto b = item.find_first_not_of(" \t"), e = item.find_last_not_of(" \t");
+    if (b == std::string::npos) throw_usage(flag + ": empty entry in '" + text + "'");
+    item = item.substr(b, e - b + 1);
+    const char* first = item.data() + (item[0] == '+' ? 1 : 0);
+    double v = 0;
+    const auto r = std::from_chars(first, item.data() + item.size(), v);
+    if (r.ec != std::errc() || r.ptr != item.data() + item.size() || !std::isfinite(v))
+      throw_usage(flag + ": expected comma-separated numbers, found '" + item + "'");
+    out.push_back(v);
+  }
+  if (out.empty()) throw_usage(flag + ": expected comma-separated numbers");
+  return out;
+}
+
+}  // namespace gyrocal::cli
+
+#include "gyrocal/progress.hpp"
+
+namespace gyrocal::cli {
+
+void add_segment_flags(CLI::App* cmd, SegmentFlags& f) {
+  cmd->add_option("--plan", f.plan_path, "Plan the log was recorded with (plan.json); needed when the log has no wx,wy,wz");
+  cmd->add_option("--settle-s", f.options.settle_s, "Time dropped at each end of every hold, s")
+      ->default_val(f.options.settle_s);
+  cmd->add_option("--min-hold-s", f.options.min_hold_s, "Shortest constant-rate run taken as a plateau, s")
+      ->default_val(f.options.min_hold_s);
+  cmd->add_option("--min-samples", f.options.min_samples, "Fewest usable samples a plateau may have")
+      ->default_val(f.options.min_samples);
+  cmd->add_option("--full-scale-dps", f.options.full_scale_dps,
+                  "Gyro range, deg/s: samples at or beyond it are saturated and left out")
+      ->default_val(f.options.full_scale_dps);
+  cmd->add_option("--lsb-per-dps", f.lsb_per_dps,
+                  "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s) (131 for an MPU6050 at +-250 deg/s)");
+}
+
+void print_warnings(const std::vector<std::string>& warnings) {
+  for (const std::string& w : warnings) warn(w);
+}
+
+SegmentResult segment_log_file(const std::string& log_path, const SegmentFlags& f) {
+  RatePlan plan;
+  const bool with_plan = !f.plan_path.empty();
+  if (with_plan) plan = read_plan(f.plan_path);
+  LogReadOptions read;
+  read.gyro_lsb_per_dps = f.lsb_per_dps;
+  const RateLog log = read_log(log_path, read);
+  SegmentResult result = segment(log, with_plan ? &plan : nullptr, f.options);
+  print_warnings(result.warnings);
+  return result;
+}
+
+}  // namespace gyrocal::cli

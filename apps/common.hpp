@@ -1,0 +1,44 @@
+// Shared pieces of the gyrocal program's verbs. Each verb lives in its own file and registers a
+// CLI11 subcommand; the work itself is done by the library.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace gyrocal::cli {
+
+// Each verb adds its subcommand; the callback runs when the verb is chosen.
+void add_plan(CLI::App& app);
+void add_simulate(CLI::App& app);
+void add_segment(CLI::App& app);
+void add_fit(CLI::App& app);
+void add_validate(CLI::App& app);
+void add_compensate(CLI::App& app);
+void add_demo(CLI::App& app);
+
+void warn(const std::string& message);
+void info(const std::string& message);  // to stderr: keeps stdout for the results
+std::vector<double> parse_number_list(const std::string& text, const std::string& flag);
+
+}  // namespace gyrocal::cli
+
+#include "gyrocal/log.hpp"
+#include "gyrocal/plan.hpp"
+#include "gyrocal/segment.hpp"
+
+namespace gyrocal::cli {
+
+// Flags of segmentation, shared by segment, fit and validate.
+struct SegmentFlags {
+  SegmentOptions options;
+  double lsb_per_dps = 0;
+  std::string plan_path;
+};
+void add_segment_flags(CLI::App* cmd, SegmentFlags& flags);
+// Reads the log (and plan, when given) and segments it, printing warnings.
+SegmentResult segment_log_file(const std::string& log_path, const SegmentFlags& flags);
+void print_warnings(const std::vector<std::string>& warnings);
+
+}  // namespace gyrocal::cli

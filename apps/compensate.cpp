@@ -1,0 +1,33 @@
+#include <fmt/format.h>
+
+#include "common.hpp"
+#include "gyrocal/compensate.hpp"
+#include "gyrocal/progress.hpp"
+
+namespace gyrocal::cli {
+
+void add_compensate(CLI::App& app) {
+  struct Flags {
+    std::string model, in, out;
+    double lsb_per_dps = 0;
+  };
+  auto f = std::make_shared<Flags>();
+  CLI::App* cmd = app.add_subcommand(
+      "compensate", "Stream a log through a model: same columns, gx,gy,gz replaced by compensated rates (deg/s)");
+  cmd->add_option("--model", f->model, "Model file (JSON)")->required();
+  cmd->add_option("--in", f->in, "Log to compensate (CSV)")->required();
+  cmd->add_option("--out", f->out, "Compensated log to write (CSV)")->required();
+  cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)");
+  cmd->callback([f] {
+    const auto model = load_model(f->model);
+    Progress progress("compensate");
+    CompensateOptions options;
+    options.read.gyro_lsb_per_dps = f->lsb_per_dps;
+    options.progress = progress.callback();
+    const CompensateSummary s = compensate_file(*model, f->in, f->out, options);
+    progress.finish();
+    fmt::print("{}: {} rows compensated with the {} model {}\n", f->out, s.rows, model->type(), f->model);
+  });
+}
+
+}  // namespace gyrocal::cli

@@ -1,0 +1,99 @@
+#include <chrono>
+#include <filesystem>
+#include <fmt/format.h>
+
+#include "common.hpp"
+#include "gyrocal/error.hpp"
+#include "gyrocal/linear_model.hpp"
+#include "gyrocal/progress.hpp"
+#include "gyrocal/sim.hpp"
+#include "gyrocal/validate.hpp"
+
+namespace gyrocal::cli {
+
+void add_demo(CLI::App& app) {
+  struct Flags {
+    std::string out = "demo-out", device = "paper";
+    std::uint64_t seed = 1;
+  };
+  auto f = std::make_shared<Flags>();
+  CLI::App* cmd = app.add_subcommand(
+      "demo", "The source paper's experiment end to end on the simulator: R5 plan to 75 deg/s on three frames, "
+              "plateau means, least-squares b and K, six validation runs (Tables 1 to 4)");
+  cmd->add_option("--out", f->out, "Folder for every file the run makes (plan, logs, means, model, results)")
+      ->default_val("demo-out");
+  cmd->add_option("--seed", f->seed, "Random seed (the validation runs use seed + 1)")->default_val(1);
+  cmd->add_option("--device", f->device, "Device profile: paper, mpu6050 or a profile JSON file")->default_val("paper");
+  cmd->callback([f] {
+    namespace fs = std::filesystem;
+    const auto start = std::chrono::steady_clock::now();
+    std::error_code ec;
+    fs::create_directories(f->out, ec);
+    if (ec) throw Error(f->out + ": cannot create the folder: " + ec.message());
+    const DeviceProfile device = load_device(f->device);
+    auto path = [&](const std::string& name) { return (fs::path(f->out) / name).string(); };
+
+    // 1. Plan: the paper's 23 rate points per frame, 2 min each, forward then reverse.
+    SeriesPlanOptions po;  // R5, 1 to 75 deg/s, 120 s holds, outer/middle/inner
+    const RatePlan plan = make_series_plan(po);
+    write_plan(path("plan.json"), plan);
+    RateListPlanOptions vo;
+    vo.rates_dps = {-1, 2, -3, 30, -50, 70};
+    vo.hold_s = 30;
+    const RatePlan vplan = make_rate_list_plan(vo);
+    write_plan(path("validation-plan.json"), vplan);
+
+    // 2. Simulate both runs.
+    SimOptions so;
+    so.seed = f->seed;
+    Progress progress("simulate");
+    so.progress = progress.callback();
+    const RateLog cal = simulate(plan, device, so);
+    progress.finish();
+    so.seed = f->seed + 1;
+    so.progress = nullptr;
+    const RateLog val = simulate(vplan, device, so);
+    write_log(path("calibration.csv"), cal, fmt::format("gyrocal demo: calibration run, device {}, seed {}", device.name, f->seed));
+    write_log(path("validation.csv"), val, fmt::format("gyrocal demo: validation run, device {}, seed {}", device.name, f->seed + 1));
+
+    // 3. Plateau means (Table 1 for each frame), 4. least-squares b and K.
+    SegmentOptions seg;
+    SegmentResult cal_seg = segment(cal, &plan, seg);
+    print_warnings(cal_seg.warnings);
+    write_means(path("means.csv"), cal_seg.table, "gyrocal demo: calibration plateau means");
+    const LinearModel linear = fit_linear(cal_seg.table);
+    save_model(path("linear.json"), linear);
+
+    // 5. Validation (Tables 2 to 4).
+    SegmentResult val_seg = segment(val, &vplan, seg);
+    print_warnings(val_seg.warnings);
+    write_means(path("validation-means.csv"), val_seg.table, "gyrocal demo: validation plateau means");
+    const std::vector<NamedModel> models = {{"linear", std::make_shared<LinearModel>(linear)}};
+    const std::vector<ValidationRow> rows = validate(val_seg.table, models);
+    write_json_file(path("results.json"), validation_to_json(rows));
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+    fmt::print("gyrocal demo: the source paper's rate-table experiment on the '{}' device, seed {}\n", device.name,
+               f->seed);
+    fmt::print("calibration: {} steps, {} samples at {:g} Hz; validation: {} runs, {} samples\n\n", plan.steps.size(),
+               cal.rows(), device.gyro.sample_rate_hz, vplan.steps.size(), val.rows());
+    const char* frames[] = {"outer frame (x)", "middle frame (y)", "inner frame (z)"};
+    for (int axis = 0; axis < 3; ++axis)
+      fmt::print("Table 1, {}: plateau means (deg/s)\n{}\n", frames[axis], means_table(cal_seg.table, axis));
+    fmt::print("Least-squares model over all three frames\n{}\n", linear.summary());
+    fmt::print("{}\n", validation_tables(val_seg.table, models, rows));
+    fmt::print("Files in {}/ (each step can be rerun by hand):\n", f->out);
+    const std::string d = f->out;
+    fmt::print("  gyrocal plan --series R5 --max-dps 75 --out {0}/plan.json\n"
+               "  gyrocal simulate --plan {0}/plan.json --device {1} --seed {2} --out {0}/calibration.csv\n"
+               "  gyrocal segment --log {0}/calibration.csv --plan {0}/plan.json --out {0}/means.csv\n"
+               "  gyrocal fit --means {0}/means.csv --model linear --out {0}/linear.json\n"
+               "  gyrocal plan --rates -1,2,-3,30,-50,70 --hold-s 30 --frames outer --out {0}/validation-plan.json\n"
+               "  gyrocal simulate --plan {0}/validation-plan.json --device {1} --seed {3} --out {0}/validation.csv\n"
+               "  gyrocal validate --model {0}/linear.json --log {0}/validation.csv --json {0}/results.json\n",
+               d, f->device, f->seed, f->seed + 1);
+    info(fmt::format("demo: {:.2f} s", seconds));
+  });
+}
+
+}  // namespace gyrocal::cli

@@ -1,0 +1,66 @@
+#include <fmt/format.h>
+
+#include "common.hpp"
+#include "gyrocal/error.hpp"
+#include "gyrocal/plan.hpp"
+
+namespace gyrocal::cli {
+
+void add_plan(CLI::App& app) {
+  struct Flags {
+    std::string series = "R5";
+    double max_dps = 0, min_dps = 1.0, hold_s = 120.0, warmup_s = 300.0, accel_dps2 = 100.0, rest_s = 5.0;
+    std::string frames, rates, out;
+  };
+  auto f = std::make_shared<Flags>();
+  CLI::App* cmd = app.add_subcommand(
+      "plan", "Write a rate schedule: 0 and both signs of every preferred number of a series (forward, then reverse, "
+              "frame by frame), or a list of validation rates");
+  cmd->add_option("--series", f->series, "Preferred-number series: R5, R10, R20 or R40")->default_val("R5");
+  cmd->add_option("--max-dps", f->max_dps, "Largest rate magnitude, deg/s (the series is capped by it)");
+  cmd->add_option("--min-dps", f->min_dps, "Smallest nonzero rate magnitude, deg/s")->default_val(1.0);
+  auto* rates = cmd->add_option("--rates", f->rates, "Comma-separated rates, deg/s, in order (a validation plan), e.g. -1,2,-3,30,-50,70");
+  cmd->add_option("--hold-s", f->hold_s, "Time held at each rate, s")->default_val(120.0);
+  cmd->add_option("--frames", f->frames,
+                  "Comma-separated frames to rotate: outer (x), middle (y), inner (z); default outer,middle,inner for a "
+                  "series and outer for --rates");
+  cmd->add_option("--warmup-s", f->warmup_s, "Warm-up before the first step, not logged, s")->default_val(300.0);
+  cmd->add_option("--accel-dps2", f->accel_dps2, "Table acceleration for every rate change, deg/s^2")->default_val(100.0);
+  cmd->add_option("--rest-s", f->rest_s, "Stop at zero rate between steps, s")->default_val(5.0);
+  cmd->add_option("--out", f->out, "Plan file to write (JSON)")->required();
+  cmd->callback([f, rates] {
+    RatePlan plan;
+    if (rates->count() > 0) {
+      RateListPlanOptions o;
+      o.rates_dps = parse_number_list(f->rates, "--rates");
+      o.hold_s = f->hold_s;
+      o.frames = parse_frames(f->frames.empty() ? "outer" : f->frames);
+      o.warmup_s = f->warmup_s;
+      o.accel_dps2 = f->accel_dps2;
+      o.rest_s = f->rest_s;
+      plan = make_rate_list_plan(o);
+    } else {
+      if (!(f->max_dps > 0)) throw_usage("plan: give --max-dps (the largest rate, deg/s) or --rates");
+      SeriesPlanOptions o;
+      o.series = parse_series(f->series);
+      o.min_dps = f->min_dps;
+      o.max_dps = f->max_dps;
+      o.hold_s = f->hold_s;
+      o.frames = parse_frames(f->frames.empty() ? "outer,middle,inner" : f->frames);
+      o.warmup_s = f->warmup_s;
+      o.accel_dps2 = f->accel_dps2;
+      o.rest_s = f->rest_s;
+      plan = make_series_plan(o);
+    }
+    write_plan(f->out, plan);
+    std::string list;
+    const Frame first = plan.steps.front().frame;
+    for (const PlanStep& s : plan.steps)
+      if (s.frame == first) list += fmt::format("{}{:g}", list.empty() ? "" : " ", s.rate_dps);
+    fmt::print("{}: {} plan, {} steps, {:.0f} s of logging after a {:g} s warm-up\n", f->out, plan.kind,
+               plan.steps.size(), plan.duration_s(), plan.warmup_s);
+    fmt::print("rates (deg/s) per frame: {}\n", list);
+  });
+}
+
+}  // namespace gyrocal::cli

@@ -1,0 +1,50 @@
+// Model: anything that maps a raw gyro output vector to a rate vector.
+//
+// Every model can be written to and read from JSON ("format": "gyrocal.model/1", "type": NAME)
+// and is fitted from plateau means. New model types plug in through the registry: a name, a
+// fitting function and a reader. The command line picks one by name (`gyrocal fit --model NAME`),
+// and validate / compensate take any model file.
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "gyrocal/json_io.hpp"
+#include "gyrocal/plateau.hpp"
+
+namespace gyrocal {
+
+class Model {
+ public:
+  virtual ~Model() = default;
+  virtual std::string type() const = 0;
+  // Compensated rate (deg/s, table axes) of one raw output vector (deg/s, sensor axes).
+  virtual Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const = 0;
+  // The same for n samples in columns; out may not alias in.
+  virtual void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const;
+  virtual std::size_t parameter_count() const = 0;
+  // The whole model, with "format" and "type".
+  virtual Json to_json() const = 0;
+  // A few lines for a person: the parameters and how well they fit.
+  virtual std::string summary() const = 0;
+};
+
+struct ModelType {
+  std::string name;
+  std::string description;
+  // Fits from plateau means; settings are the model's own options (validated by it).
+  std::function<std::unique_ptr<Model>(const PlateauTable& means, const Json& settings)> fit;
+  std::function<std::unique_ptr<Model>(const Json& doc, const std::string& source)> read;
+};
+
+const std::vector<ModelType>& model_types();
+const ModelType& find_model_type(const std::string& name);  // throws a usage Error naming the known ones
+
+std::unique_ptr<Model> model_from_json(const Json& doc, const std::string& source);
+std::unique_ptr<Model> load_model(const std::string& path);
+void save_model(const std::string& path, const Model& model);
+
+}  // namespace gyrocal

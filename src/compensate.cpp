@@ -1,0 +1,77 @@
+#include "gyrocal/compensate.hpp"
+
+#include <charconv>
+#include <filesystem>
+
+#include "gyrocal/error.hpp"
+#include "gyrocal/io.hpp"
+
+namespace gyrocal {
+
+namespace {
+
+void compensate_columns(const Model& model, RateLog& block, std::array<std::vector<double>, 3>& scratch) {
+  const std::size_t n = block.rows();
+  const int gi[3] = {block.index("gx"), block.index("gy"), block.index("gz")};
+  for (auto& s : scratch) s.resize(n);
+  const double* in[3] = {block.columns[static_cast<std::size_t>(gi[0])].data(),
+                         block.columns[static_cast<std::size_t>(gi[1])].data(),
+                         block.columns[static_cast<std::size_t>(gi[2])].data()};
+  double* out[3] = {scratch[0].data(), scratch[1].data(), scratch[2].data()};
+  model.rate_dps_batch(in, out, n);
+  for (int i = 0; i < 3; ++i) block.columns[static_cast<std::size_t>(gi[i])].swap(scratch[static_cast<std::size_t>(i)]);
+}
+
+}  // namespace
+
+CompensateSummary compensate_file(const Model& model, const std::string& in_path, const std::string& out_path,
+                                  const CompensateOptions& options) {
+  std::error_code ec;
+  if (std::filesystem::exists(out_path, ec) && std::filesystem::equivalent(in_path, out_path, ec))
+    throw_usage("the output file '" + out_path + "' is the input file: inputs are never overwritten");
+  LogReader reader(in_path, options.read);
+  AtomicFile file(out_path);
+  std::string text;
+  append_csv_header(text, reader.names());
+  RateLog block;
+  std::array<std::vector<double>, 3> scratch;
+  CompensateSummary summary;
+  std::vector<bool> is_gyro;
+  for (const std::string& name : reader.names()) is_gyro.push_back(name == "gx" || name == "gy" || name == "gz");
+  const double scale = 1.0 / options.resolution_dps;
+  char buffer[32];
+  while (reader.next(block)) {
+    compensate_columns(model, block, scratch);
+    const std::size_t n = block.rows(), ncols = block.columns.size();
+    for (std::size_t r = 0; r < n; ++r)
+      for (std::size_t c = 0; c < ncols; ++c) {
+        double v = block.columns[c][r];
+        if (is_gyro[c]) {
+          v = std::round(v * scale) / scale;
+          if (v == 0.0) v = 0.0;
+        }
+        const auto res = std::to_chars(buffer, buffer + sizeof buffer, v);
+        text.append(buffer, res.ptr);
+        text.push_back(c + 1 < ncols ? ',' : '\n');
+      }
+    file.write(text);
+    text.clear();
+    summary.rows += n;
+    if (options.progress && reader.file_size() > 0)
+      options.progress(static_cast<double>(reader.bytes_read()) / static_cast<double>(reader.file_size()));
+  }
+  file.write(text);
+  if (summary.rows == 0) throw_at(in_path, 0, "no data rows after the header");
+  file.commit();
+  summary.bytes_in = reader.bytes_read();
+  return summary;
+}
+
+RateLog compensate_log(const Model& model, const RateLog& log) {
+  RateLog out = log;
+  std::array<std::vector<double>, 3> scratch;
+  compensate_columns(model, out, scratch);
+  return out;
+}
+
+}  // namespace gyrocal

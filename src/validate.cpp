@@ -1,0 +1,78 @@
+#include "gyrocal/validate.hpp"
+
+#include <fmt/format.h>
+
+namespace gyrocal {
+
+std::vector<ValidationRow> validate(const PlateauTable& plateaus, const std::vector<NamedModel>& models) {
+  std::vector<ValidationRow> rows;
+  for (const NamedModel& m : models)
+    for (std::size_t k = 0; k < plateaus.rows.size(); ++k) {
+      const Plateau& p = plateaus.rows[k];
+      ValidationRow r;
+      r.model = m.name;
+      r.plateau = k;
+      r.axis = p.axis;
+      r.rate_dps = p.rate_dps;
+      r.raw_dps = p.raw_dps;
+      r.true_dps = p.true_dps;
+      r.compensated_dps = m.model->rate_dps(p.raw_dps);
+      r.abs_error_dps = std::abs(r.compensated_dps[p.axis] - p.true_dps[p.axis]);
+      rows.push_back(r);
+    }
+  return rows;
+}
+
+Json validation_to_json(const std::vector<ValidationRow>& rows) {
+  Json out = Json::array();
+  for (const ValidationRow& r : rows)
+    out.push_back({{"model", r.model},
+                   {"axis", std::string(1, "xyz"[r.axis])},
+                   {"rate_dps", r.rate_dps},
+                   {"raw_dps", to_json(r.raw_dps)},
+                   {"compensated_dps", to_json(r.compensated_dps)},
+                   {"abs_error_dps", r.abs_error_dps}});
+  return out;
+}
+
+std::string validation_tables(const PlateauTable& plateaus, const std::vector<NamedModel>& models,
+                              const std::vector<ValidationRow>& rows) {
+  const std::size_t n = plateaus.rows.size();
+  std::string s;
+  s += "Table 2: mean raw output of each validation plateau (deg/s)\n";
+  s += fmt::format("  {:>5} {:>4} {:>10} {:>10} {:>10} {:>10}\n", "group", "axis", "rate_dps", "raw_x", "raw_y", "raw_z");
+  for (std::size_t k = 0; k < n; ++k) {
+    const Plateau& p = plateaus.rows[k];
+    s += fmt::format("  {:>5} {:>4} {:>10.3f} {:>10.4f} {:>10.4f} {:>10.4f}\n", k + 1, "xyz"[p.axis], p.rate_dps,
+                     p.raw_dps[0], p.raw_dps[1], p.raw_dps[2]);
+  }
+  auto by_model = [&](const std::string& title, auto value) {
+    s += title;
+    s += fmt::format("  {:>5} {:>10}", "group", "rate_dps");
+    for (const NamedModel& m : models) s += fmt::format(" {:>12}", m.name.substr(0, 12));
+    s += "\n";
+    for (std::size_t k = 0; k < n; ++k) {
+      s += fmt::format("  {:>5} {:>10.3f}", k + 1, plateaus.rows[k].rate_dps);
+      for (std::size_t j = 0; j < models.size(); ++j) s += fmt::format(" {:>12.4f}", value(rows[j * n + k]));
+      s += "\n";
+    }
+  };
+  by_model("Table 3: compensated output on the rotated axis (deg/s)\n",
+           [](const ValidationRow& r) { return r.compensated_dps[r.axis]; });
+  by_model("Table 4: absolute error on the rotated axis (deg/s)\n",
+           [](const ValidationRow& r) { return r.abs_error_dps; });
+  return s;
+}
+
+std::string means_table(const PlateauTable& plateaus, int axis) {
+  std::string s = fmt::format("  {:>9} {:>6} {:>10} {:>10} {:>10} {:>8}\n", "rate_dps", "n", "x_dps", "y_dps", "z_dps",
+                              "sd_dps");
+  for (const Plateau& p : plateaus.rows) {
+    if (p.axis != axis) continue;
+    s += fmt::format("  {:>9g} {:>6} {:>10.4f} {:>10.4f} {:>10.4f} {:>8.4f}\n", p.rate_dps, p.n, p.raw_dps[0],
+                     p.raw_dps[1], p.raw_dps[2], p.raw_sd_dps[axis]);
+  }
+  return s;
+}
+
+}  // namespace gyrocal

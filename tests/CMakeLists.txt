@@ -1,0 +1,11 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+add_executable(gyrocal_tests
+  test_series_plan.cpp test_log.cpp test_sim.cpp test_segment.cpp test_linear.cpp test_model_io.cpp)
+target_link_libraries(gyrocal_tests PRIVATE gyrocal GTest::gtest_main fmt::fmt gyrocal_warnings)
+gtest_discover_tests(gyrocal_tests DISCOVERY_TIMEOUT 60)
+
+if(GYROCAL_BUILD_APPS)
+  add_test(NAME cli_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:gyrocal_cli>)
+  set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 600)
+endif()
