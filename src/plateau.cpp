@@ -24,7 +24,8 @@ void write_means(const std::string& path, const PlateauTable& table, const std::
     out.push_back("xyz"[p.axis]);
     out.push_back(',');
     append_number(out, p.rate_dps);
-    out += "," + std::to_string(p.n);
+    out.push_back(',');
+    out += std::to_string(p.n);
     for (const Eigen::Vector3d* v : {&p.raw_dps, &p.raw_sd_dps, &p.true_dps})
       for (int i = 0; i < 3; ++i) {
         out.push_back(',');

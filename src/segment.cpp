@@ -175,9 +175,16 @@ std::vector<Hold> holds_from_true_rate(const RateLog& log, const RatePlan* plan,
   return holds;
 }
 
-// Times of rate changes in the gyro signal: peaks of the difference between the mean output in
-// the half second after and the half second before each instant.
-std::vector<double> detect_changes(const RateLog& log) {
+// A rate change: when, on which axis it is largest, and its direction there.
+struct Change {
+  double t_s;
+  int axis;
+  int sign;
+};
+
+// Rate changes in the gyro signal: peaks of the difference between the mean output in the half
+// second after and the half second before each instant.
+std::vector<Change> detect_changes(const RateLog& log) {
   const auto& t = log.t_s();
   const double fs = sample_rate_hz(log);
   const std::size_t block = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(0.1 * fs)));
@@ -207,40 +214,48 @@ std::vector<double> detect_changes(const RateLog& log) {
   for (std::size_t b = 0; b < nb; ++b)
     for (std::size_t i = 0; i < 3; ++i) prefix[b + 1][i] = prefix[b][i] + mean[b][i];
   std::vector<double> score(nb, 0.0);
+  std::vector<std::array<double, 3>> step(nb, {0, 0, 0});
   for (std::size_t b = half; b + half <= nb; ++b) {
     double s2 = 0;
     for (std::size_t i = 0; i < 3; ++i) {
       const double after = (prefix[b + half][i] - prefix[b][i]) / half;
       const double before = (prefix[b][i] - prefix[b - half][i]) / half;
-      s2 += (after - before) * (after - before);
+      step[b][i] = after - before;
+      s2 += step[b][i] * step[b][i];
     }
     score[b] = std::sqrt(s2);
   }
-  std::vector<double> changes;
+  std::vector<Change> changes;
   for (std::size_t b = half; b + half <= nb; ++b) {
     if (score[b] < threshold) continue;
     bool peak = true;
     for (std::size_t c = b - half; c <= std::min(nb - 1, b + half) && peak; ++c)
       peak = c == b || score[c] < score[b] || (score[c] == score[b] && c > b);
-    if (peak) changes.push_back(t[b * block]);
+    if (!peak) continue;
+    int axis = 0;
+    for (int i = 1; i < 3; ++i)
+      if (std::abs(step[b][static_cast<std::size_t>(i)]) > std::abs(step[b][static_cast<std::size_t>(axis)])) axis = i;
+    changes.push_back({t[b * block], axis, step[b][static_cast<std::size_t>(axis)] > 0 ? 1 : -1});
   }
   return changes;
 }
 
 std::vector<Hold> holds_from_plan(const RateLog& log, const RatePlan& plan, SegmentResult& result) {
   std::vector<Hold> holds;
-  std::vector<double> planned;  // nominal change times (ramp centres)
+  std::vector<Change> planned;  // nominal changes at the ramp centres
   double t = 0;
   for (const PlanStep& s : plan.steps) {
     const double ramp = std::abs(s.rate_dps) / plan.accel_dps2;
-    holds.push_back({axis_index(s.frame), s.rate_dps, t + ramp, t + ramp + s.hold_s});
+    const int axis = axis_index(s.frame);
+    holds.push_back({axis, s.rate_dps, t + ramp, t + ramp + s.hold_s});
     if (s.rate_dps != 0) {
-      planned.push_back(t + 0.5 * ramp);
-      planned.push_back(t + ramp + s.hold_s + 0.5 * ramp);
+      const int sign = s.rate_dps > 0 ? 1 : -1;
+      planned.push_back({t + 0.5 * ramp, axis, sign});
+      planned.push_back({t + ramp + s.hold_s + 0.5 * ramp, axis, -sign});
     }
     t += s.hold_s + 2 * ramp + plan.rest_s;
   }
-  const std::vector<double> detected = detect_changes(log);
+  const std::vector<Change> detected = detect_changes(log);
   result.changes_detected = detected.size();
   result.changes_planned = planned.size();
   if (planned.empty() || detected.empty())
@@ -248,11 +263,18 @@ std::vector<Hold> holds_from_plan(const RateLog& log, const RatePlan& plan, Segm
              fmt::format("cannot place the plan in the log: the plan has {} rate changes and the gyro signal shows {}; "
                          "a log without wx,wy,wz needs visible rate changes",
                          planned.size(), detected.size()));
-  // Vote: the offset that lines up the most planned changes with detected ones, within 1 s.
+  // Vote: the offset that lines up the most planned changes with detected ones of the same axis
+  // and direction, within 1 s. Axis and direction keep a shift by one step or one frame (whose
+  // timing repeats) from scoring.
+  auto same_kind = [](const Change& a, const Change& b) { return a.axis == b.axis && a.sign == b.sign; };
   std::vector<double> offsets;
-  offsets.reserve(planned.size() * detected.size());
-  for (double d : detected)
-    for (double p : planned) offsets.push_back(d - p);
+  offsets.reserve(planned.size() * detected.size() / 3);
+  for (const Change& d : detected)
+    for (const Change& p : planned)
+      if (same_kind(d, p)) offsets.push_back(d.t_s - p.t_s);
+  if (offsets.empty())
+    throw_at(log.source, 0, "cannot place the plan in the log: no rate change in the gyro signal has the axis and "
+                            "direction of a planned one");
   std::sort(offsets.begin(), offsets.end());
   std::size_t best = 0, best_lo = 0, lo = 0;
   for (std::size_t hi = 0; hi < offsets.size(); ++hi) {
@@ -261,15 +283,17 @@ std::vector<Hold> holds_from_plan(const RateLog& log, const RatePlan& plan, Segm
   }
   std::vector<double> window(offsets.begin() + static_cast<long>(best_lo), offsets.begin() + static_cast<long>(best_lo + best));
   const double offset0 = median(window);
-  // Match each planned change to the nearest detected one and fit log = offset + scale * plan.
+  // Match each planned change to the nearest detected one of its kind and fit log = offset + scale * plan.
   std::vector<std::pair<double, double>> pairs;
-  for (double p : planned) {
-    const double expect = offset0 + p;
-    auto it = std::lower_bound(detected.begin(), detected.end(), expect);
+  for (const Change& p : planned) {
+    const double expect = offset0 + p.t_s;
     double nearest = NAN;
-    if (it != detected.end()) nearest = *it;
-    if (it != detected.begin() && (std::isnan(nearest) || expect - *(it - 1) < nearest - expect)) nearest = *(it - 1);
-    if (!std::isnan(nearest) && std::abs(nearest - expect) <= 1.0) pairs.emplace_back(p, nearest);
+    for (auto it = std::lower_bound(detected.begin(), detected.end(), expect - 1.0,
+                                    [](const Change& c, double v) { return c.t_s < v; });
+         it != detected.end() && it->t_s <= expect + 1.0; ++it)
+      if (same_kind(*it, p) && (std::isnan(nearest) || std::abs(it->t_s - expect) < std::abs(nearest - expect)))
+        nearest = it->t_s;
+    if (!std::isnan(nearest)) pairs.emplace_back(p.t_s, nearest);
   }
   double offset = offset0, scale = 1.0;
   if (pairs.size() >= 3 && pairs.back().first - pairs.front().first > 10.0) {

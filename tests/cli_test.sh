@@ -1,2 +1,106 @@
 #!/usr/bin/env bash
-exit 0
+# End-to-end test of the gyrocal program on real files: every verb, the exit statuses, the error
+# messages, and that a failed run leaves no output and never changes its inputs.
+set -u
+gyrocal="$1"
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+cd "$dir"
+passed=0
+failed=0
+
+keep() {  # the program's last output stays in last-out.txt / last-err.txt for the checks after it
+  if [[ $1 == "$gyrocal" ]]; then cp out.txt last-out.txt; cp err.txt last-err.txt; fi
+}
+check() {  # check NAME COMMAND...: the command must succeed
+  local name=$1; shift
+  if "$@" >out.txt 2>err.txt; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: $name"; cat out.txt err.txt; fi
+  keep "$1"
+}
+expect_fail() {  # expect_fail NAME STATUS TEXT COMMAND...: exit STATUS and TEXT on stderr
+  local name=$1 status=$2 text=$3; shift 3
+  "$@" >out.txt 2>err.txt
+  local got=$?
+  keep "$1"
+  if [[ $got -eq $status ]] && grep -qF -- "$text" err.txt; then passed=$((passed + 1)); else
+    failed=$((failed + 1)); echo "FAIL: $name (exit $got, expected $status and '$text')"; cat err.txt; fi
+}
+
+# The paper's plan and a validation plan.
+check "plan R5" "$gyrocal" plan --series R5 --max-dps 75 --hold-s 20 --out plan.json
+check "plan has 23 points per frame" test "$(grep -c '"frame": "outer"' plan.json)" -eq 23
+check "plan has 69 steps" test "$(grep -c '"frame"' plan.json)" -eq 69
+check "plan prints the rates" grep -q "rates (deg/s) per frame: 0 1 -1 1.6 -1.6 2.5 -2.5 4 -4 6.3 -6.3 10 -10 16 -16 25 -25 40 -40 63 -63 75 -75" last-out.txt
+check "validation plan" "$gyrocal" plan --rates -1,2,-3,30,-50,70 --hold-s 30 --frames outer --out vplan.json
+check "validation plan steps" test "$(grep -c '"frame": "outer"' vplan.json)" -eq 6
+
+# Simulate, twice with one seed: the same bytes.
+check "simulate" "$gyrocal" simulate --plan plan.json --device mpu6050 --seed 5 --out cal.csv
+check "simulate again" "$gyrocal" simulate --plan plan.json --device mpu6050 --seed 5 --out cal2.csv
+check "same seed, same bytes" cmp cal.csv cal2.csv
+check "simulate validation" "$gyrocal" simulate --plan vplan.json --device mpu6050 --seed 6 --out val.csv
+
+# Segment with and without the true-rate columns.
+check "segment" "$gyrocal" segment --log cal.csv --out means.csv
+check "69 plateaus" test "$(grep -c '^[xyz],' means.csv)" -eq 69
+cut -d, -f1-4 cal.csv > blind.csv
+check "segment by plan timing" "$gyrocal" segment --log blind.csv --plan plan.json --out means-blind.csv
+check "69 plateaus by plan timing" test "$(grep -c '^[xyz],' means-blind.csv)" -eq 69
+check "alignment reported" grep -q "plan aligned" last-out.txt
+
+# Fit, validate, compensate.
+check "fit" "$gyrocal" fit --means means.csv --model linear --out linear.json
+check "fit prints K and the condition number" grep -q "condition number" last-out.txt
+check "fit from a log" "$gyrocal" fit --log blind.csv --plan plan.json --model linear --out linear2.json
+check "validate" "$gyrocal" validate --model linear.json --model linear2.json --log val.csv --json results.json
+check "validate prints Table 4" grep -q "Table 4: absolute error" last-out.txt
+check "results have 12 records" test "$(grep -c '"abs_error_dps"' results.json)" -eq 12
+for key in model axis rate_dps raw_dps compensated_dps; do check "results key $key" grep -q "\"$key\"" results.json; done
+check "compensate" "$gyrocal" compensate --model linear.json --in val.csv --out comp.csv
+check "compensated log keeps the rows" test "$(wc -l < comp.csv)" -eq "$(($(wc -l < val.csv) - 1))"
+check "compensated log keeps the columns" test "$(head -1 comp.csv)" = "t,gx,gy,gz,wx,wy,wz,temp"
+# At +70 deg/s the compensated x is within 0.1 deg/s of the table.
+check "compensation is right" awk -F, 'NR > 1 && $5 == 70 { n++; s += $2 } END { m = s / n; exit !(m > 69.9 && m < 70.1) }' comp.csv
+
+# Bad usage: exit 2.
+expect_fail "unknown series" 2 "R7" "$gyrocal" plan --series R7 --max-dps 75 --out p.json
+expect_fail "unknown flag" 2 "--bogus" "$gyrocal" plan --bogus --out p.json
+expect_fail "missing required flag" 2 "--out" "$gyrocal" plan --series R5 --max-dps 75
+expect_fail "unknown model" 2 "unknown model 'cubic'" "$gyrocal" fit --means means.csv --model cubic --out m.json
+check "no file for bad usage" test ! -e p.json -a ! -e m.json
+
+# Bad data: exit 1 with file and line; no output; inputs unchanged.
+expect_fail "missing file" 1 "nothere.csv: cannot open" "$gyrocal" segment --log nothere.csv --out m.csv
+printf 't,gx,gy,gz\n0,1,2,3\n0.01,1,oops,3\n' > bad.csv
+expect_fail "text in a number" 1 "bad.csv:3: column 'gy': expected a number, found 'oops'" "$gyrocal" compensate --model linear.json --in bad.csv --out c.csv
+printf 't,gx,gy,gz\n0,1,2,3\n0.01,1,2\n' > trunc.csv
+expect_fail "truncated line" 1 "trunc.csv:3: expected 4 fields" "$gyrocal" segment --log trunc.csv --plan plan.json --out m.csv
+printf 't,gx,gz\n0,1,3\n' > nocol.csv
+expect_fail "missing column" 1 "nocol.csv:1: header: missing column(s) gy" "$gyrocal" segment --log nocol.csv --plan plan.json --out m.csv
+printf 't,gx,gy,gz\n0,1,2,3\n0.02,1,2,3\n0.01,1,2,3\n' > back.csv
+expect_fail "time goes back" 1 "back.csv:4: time goes back" "$gyrocal" compensate --model linear.json --in back.csv --out c.csv
+printf 't,gx,gy,gz\n0,1,2,3\n0.01,NaN,2,3\n' > nan.csv
+expect_fail "NaN" 1 "nan.csv:3: column 'gx': expected a finite number" "$gyrocal" compensate --model linear.json --in nan.csv --out c.csv
+check "no half-written output" test ! -e c.csv -a ! -e m.csv
+echo "precious" > keep.csv
+cp val.csv val-copy.csv
+printf '{"format": "gyrocal.model/1", "type": "linear", "bias_dps": [0,0,0], "K": [[1,0,0],[0,1,0]]}' > wrong.json
+expect_fail "model with wrong dimensions" 1 "wrong.json: K: expected 3 rows of 3 numbers" "$gyrocal" compensate --model wrong.json --in val.csv --out keep.csv
+check "existing output left alone" test "$(cat keep.csv)" = "precious"
+# A log that fails half-way leaves no output either: a good head, then a bad row.
+{ cat val.csv; echo "99999,1,x,3,0,0,0,25"; } > late.csv
+expect_fail "late error" 1 "late.csv:$(($(wc -l < val.csv) + 1)):" "$gyrocal" compensate --model linear.json --in late.csv --out late-out.csv
+check "no output after a late error" test ! -e late-out.csv
+check "input unchanged" cmp val.csv val-copy.csv
+expect_fail "one frame only" 1 "cannot determine K" "$gyrocal" fit --log val.csv --model linear --out one.json
+expect_fail "output over input" 2 "is the input file" "$gyrocal" compensate --model linear.json --in val.csv --out val.csv
+check "help on a verb" "$gyrocal" simulate --help
+check "help names units" grep -q "deg/s" last-out.txt
+# Saturation is a warning, not an error.
+check "saturating plan" "$gyrocal" plan --rates 100,300 --hold-s 20 --out sat.json
+check "simulate saturating plan" "$gyrocal" simulate --plan sat.json --device mpu6050 --out sat.csv
+check "segment saturating log" "$gyrocal" segment --log sat.csv --out sat-means.csv
+check "saturation warning" grep -q "warning: plateau 2 (x axis, +300 deg/s.*saturated" last-err.txt
+
+echo "$passed passed, $failed failed"
+[[ $failed -eq 0 ]]

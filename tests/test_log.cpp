@@ -1,1 +1,148 @@
-#include <gtest/gtest.h>
+#include <cmath>
+#include <filesystem>
+
+#include "gyrocal/io.hpp"
+#include "gyrocal/log.hpp"
+#include "helpers.hpp"
+
+namespace gyrocal {
+namespace {
+
+TEST(Log, ColumnsInAnyOrderCommentsAndCrlf) {
+  const std::string text =
+      "# a comment\r\n"
+      "gz, t ,gx,gy,temp,extra\r\n"
+      "\r\n"
+      "3,0.00,1,2,25.5,7\r\n"
+      "# another comment\n"
+      "-3,0.01,+1.5,-2e-3,25.5,8\n"
+      "6,0.02,1,2,25.5,9";  // no final newline
+  const RateLog log = parse_log(text, "mem.csv");
+  ASSERT_EQ(log.rows(), 3u);
+  EXPECT_EQ(log.names, (std::vector<std::string>{"gz", "t", "gx", "gy", "temp", "extra"}));
+  EXPECT_EQ(log.t_s(), (std::vector<double>{0.0, 0.01, 0.02}));
+  EXPECT_EQ(log.raw_dps(0), (std::vector<double>{1, 1.5, 1}));
+  EXPECT_EQ(log.raw_dps(1), (std::vector<double>{2, -2e-3, 2}));
+  EXPECT_EQ(log.raw_dps(2), (std::vector<double>{3, -3, 6}));
+  EXPECT_FALSE(log.has_true_rate());
+  EXPECT_EQ(log.line_of(0), 4u);
+  EXPECT_EQ(log.line_of(1), 6u);
+  EXPECT_EQ(log.line_of(2), 7u);
+}
+
+TEST(Log, RawCountsAreScaledBySensitivity) {
+  LogReadOptions o;
+  o.gyro_lsb_per_dps = 131;
+  const RateLog log = parse_log("t,gx,gy,gz,wx\n0,131,-262,0,5\n", "mem.csv", o);
+  EXPECT_DOUBLE_EQ(log.raw_dps(0)[0], 1.0);
+  EXPECT_DOUBLE_EQ(log.raw_dps(1)[0], -2.0);
+  EXPECT_EQ(log.column("wx")[0], 5.0);  // only the gyro columns are counts
+}
+
+TEST(Log, EveryMalformedInputNamesFileLineAndExpectation) {
+  test::expect_error([] { parse_log("t,gx,gy\n0,1,2\n", "a.csv"); }, {"a.csv:1:", "missing column(s) gz"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,2,3\n0.01,1,abc,3\n", "b.csv"); },
+                     {"b.csv:3:", "column 'gy'", "expected a number, found 'abc'"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,2,3\n0.01,1,nan,3\n", "c.csv"); },
+                     {"c.csv:3:", "column 'gy'", "finite number", "nan"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,2,3\n0.01,1,inf,3\n", "c.csv"); }, {"c.csv:3:", "finite"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,2,3\n0.01,1,2\n", "d.csv"); },
+                     {"d.csv:3:", "expected 4 fields", "found 3", "truncated"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,2,3\n0.01,1,2,3,4\n", "d.csv"); }, {"d.csv:3:", "found 5"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,2,3\n0.02,1,2,3\n# c\n0.01,1,2,3\n", "e.csv"); },
+                     {"e.csv:5:", "time goes back"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,2,3\n0,1,2,3\n", "e.csv"); }, {"e.csv:3:", "repeats"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,,3\n", "f.csv"); }, {"f.csv:2:", "an empty field"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n", "g.csv"); }, {"g.csv", "no data rows"});
+  test::expect_error([] { parse_log("# only a comment\n", "h.csv"); }, {"h.csv", "no header row"});
+  test::expect_error([] { parse_log("t,gx,gx,gz\n", "i.csv"); }, {"i.csv:1:", "'gx' appears twice"});
+  test::expect_error([] { read_log("/nonexistent/log.csv"); }, {"/nonexistent/log.csv", "cannot open"});
+}
+
+std::string big_log_text(std::size_t rows) {
+  std::string text = "t,gx,gy,gz,wx,wy,wz\n";
+  for (std::size_t r = 0; r < rows; ++r) {
+    if (r % 1000 == 7) text += "# comment\n";
+    const double t = static_cast<double>(r) * 0.01;
+    append_number(text, t);
+    text += ",";
+    append_number(text, std::sin(t) * 3.0);
+    text += ",-0.25,";
+    append_number(text, 1e-3 * static_cast<double>(r % 97));
+    text += ",0,0,0\n";
+  }
+  return text;
+}
+
+TEST(Log, ParallelParseGivesTheSameLogAndLineNumbers) {
+  const std::string text = big_log_text(200000);  // over the 4 MiB parallel threshold
+  ASSERT_GT(text.size(), std::size_t(4) << 20);
+  LogReadOptions one, four;
+  one.threads = 1;
+  four.threads = 4;
+  const RateLog a = parse_log(text, "big.csv", one);
+  const RateLog b = parse_log(text, "big.csv", four);
+  ASSERT_EQ(a.rows(), 200000u);
+  EXPECT_EQ(a.columns, b.columns);
+  for (std::size_t r : {0ul, 7ul, 8ul, 123456ul, 199999ul}) EXPECT_EQ(a.line_of(r), b.line_of(r)) << r;
+  EXPECT_EQ(a.line_of(199999), 2 + 199999 + 200u);  // header, rows, one comment per 1000 rows
+  // An error late in the file is reported on its own line by every parser.
+  std::string bad = text;
+  const std::size_t at = bad.rfind("\n", bad.size() - 2) + 1;  // start of the last row
+  bad[at] = 'x';
+  const std::string expected_line = "big.csv:" + std::to_string(a.line_of(199999)) + ":";
+  test::expect_error([&] { parse_log(bad, "big.csv", one); }, {expected_line, "column 't'"});
+  test::expect_error([&] { parse_log(bad, "big.csv", four); }, {expected_line, "column 't'"});
+}
+
+TEST(Log, StreamingReaderMatchesTheWholeFileRead) {
+  const auto dir = test::temp_dir("stream");
+  const auto path = (dir / "log.csv").string();
+  test::write_file(path, big_log_text(120000));
+  const RateLog whole = read_log(path);
+  LogReader reader(path);
+  RateLog block;
+  std::vector<std::vector<double>> columns(whole.names.size());
+  std::size_t blocks = 0;
+  while (reader.next(block)) {
+    ++blocks;
+    for (std::size_t c = 0; c < columns.size(); ++c)
+      columns[c].insert(columns[c].end(), block.columns[c].begin(), block.columns[c].end());
+  }
+  EXPECT_GT(blocks, 2u);
+  EXPECT_EQ(columns, whole.columns);
+}
+
+TEST(Log, WriteThenReadIsExact) {
+  const auto dir = test::temp_dir("roundtrip");
+  RateLog log;
+  log.add_column("t", {0.0, 0.1, 0.30000000000000004});
+  log.add_column("gx", {1.0 / 3.0, -2.5e-300, 123456789.123456789});
+  log.add_column("gy", {0, -0.0, 1e-7});
+  log.add_column("gz", {std::nextafter(1.0, 2.0), -1, 2});
+  const auto path = (dir / "log.csv").string();
+  write_log(path, log, "a comment\nover two lines");
+  const RateLog back = read_log(path);
+  EXPECT_EQ(back.names, log.names);
+  EXPECT_EQ(back.columns, log.columns);
+}
+
+TEST(AtomicFile, NothingIsLeftWhenNotCommitted) {
+  const auto dir = test::temp_dir("atomic");
+  const auto path = (dir / "out.csv").string();
+  test::write_file(path, "old contents\n");
+  {
+    AtomicFile f(path);
+    f.write("half a fi");
+  }  // destroyed without commit, as when an error is thrown
+  EXPECT_EQ(read_text_file(path), "old contents\n");
+  std::size_t files = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir)) ++files;
+  EXPECT_EQ(files, 1u);  // no temporary file left behind
+  write_text_file(path, "new\n");
+  EXPECT_EQ(read_text_file(path), "new\n");
+  test::expect_error([] { AtomicFile f("/nonexistent-dir/out.csv"); }, {"/nonexistent-dir/out.csv", "cannot open"});
+}
+
+}  // namespace
+}  // namespace gyrocal
