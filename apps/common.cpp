@@ -62,7 +62,10 @@ SegmentResult segment_log_file(const std::string& log_path, const SegmentFlags& 
   if (with_plan) plan = read_plan(f.plan_path);
   LogReadOptions read;
   read.gyro_lsb_per_dps = f.lsb_per_dps;
+  Progress progress("read " + log_path);
+  read.progress = progress.callback();
   const RateLog log = read_log(log_path, read);
+  progress.finish();
   SegmentResult result = segment(log, with_plan ? &plan : nullptr, f.options);
   print_warnings(result.warnings);
   return result;

@@ -39,7 +39,7 @@ void add_demo(CLI::App& app) {
     write_plan(path("plan.json"), plan);
     RateListPlanOptions vo;
     vo.rates_dps = {-1, 2, -3, 30, -50, 70};
-    vo.hold_s = 30;
+    vo.timing.hold_s = 30;
     const RatePlan vplan = make_rate_list_plan(vo);
     write_plan(path("validation-plan.json"), vplan);
 

@@ -29,15 +29,13 @@ void add_plan(CLI::App& app) {
   cmd->add_option("--rest-s", f->rest_s, "Stop at zero rate between steps, s")->default_val(5.0);
   cmd->add_option("--out", f->out, "Plan file to write (JSON)")->required();
   cmd->callback([f, rates] {
+    const PlanTiming timing{f->hold_s, f->warmup_s, f->accel_dps2, f->rest_s};
     RatePlan plan;
     if (rates->count() > 0) {
       RateListPlanOptions o;
       o.rates_dps = parse_number_list(f->rates, "--rates");
-      o.hold_s = f->hold_s;
       o.frames = parse_frames(f->frames.empty() ? "outer" : f->frames);
-      o.warmup_s = f->warmup_s;
-      o.accel_dps2 = f->accel_dps2;
-      o.rest_s = f->rest_s;
+      o.timing = timing;
       plan = make_rate_list_plan(o);
     } else {
       if (!(f->max_dps > 0)) throw_usage("plan: give --max-dps (the largest rate, deg/s) or --rates");
@@ -45,11 +43,8 @@ void add_plan(CLI::App& app) {
       o.series = parse_series(f->series);
       o.min_dps = f->min_dps;
       o.max_dps = f->max_dps;
-      o.hold_s = f->hold_s;
       o.frames = parse_frames(f->frames.empty() ? "outer,middle,inner" : f->frames);
-      o.warmup_s = f->warmup_s;
-      o.accel_dps2 = f->accel_dps2;
-      o.rest_s = f->rest_s;
+      o.timing = timing;
       plan = make_series_plan(o);
     }
     write_plan(f->out, plan);

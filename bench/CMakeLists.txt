@@ -1,1 +1,5 @@
-
+find_package(benchmark REQUIRED)
+add_executable(gyrocal_bench bench_gyrocal.cpp)
+target_link_libraries(gyrocal_bench PRIVATE gyrocal benchmark::benchmark fmt::fmt gyrocal_warnings)
+add_executable(gyrocal_read_bench read_log_bench.cpp)
+target_link_libraries(gyrocal_read_bench PRIVATE gyrocal fmt::fmt gyrocal_warnings)

@@ -94,7 +94,8 @@ std::string field_text(const char* f, const char* line_end) {
 // Parses the complete lines of [p, end). Line numbers in the result are relative to `first_line`.
 // `last_t` carries the previous time value across calls (NaN when none).
 void parse_lines(const char* p, const char* end, const Layout& layout, std::size_t first_line, Part& part,
-                 double& last_t) {
+                 double& last_t, const std::function<void(double)>* progress = nullptr) {
+  const char* const begin = p;
   const std::size_t ncols = layout.ncols;
   part.columns.resize(ncols);
   std::size_t line = first_line;
@@ -158,6 +159,8 @@ void parse_lines(const char* p, const char* end, const Layout& layout, std::size
     last_t = t;
     last_row_line = line;
     ++row;
+    if (progress && (row & 0xffff) == 0)
+      (*progress)(static_cast<double>(next - begin) / static_cast<double>(end - begin));
     ++line;
     p = next;
   }
@@ -256,7 +259,8 @@ RateLog parse_log(std::string_view text, const std::string& source, const LogRea
     part.columns.resize(layout.ncols);
     for (auto& c : part.columns) c.reserve(estimate);
     double last_t = NAN;
-    parse_lines(cuts[k], cuts[k + 1], layout, 0, part, last_t);
+    // The first part reports progress for all: the parts are of equal size and run together.
+    parse_lines(cuts[k], cuts[k + 1], layout, 0, part, last_t, k == 0 && options.progress ? &options.progress : nullptr);
     if (!part.columns[0].empty()) first_t[k] = part.columns[static_cast<std::size_t>(layout.t)].front();
   };
   if (nparts == 1) {

@@ -48,48 +48,46 @@ double RatePlan::duration_s() const {
   return total;
 }
 
-static void check_timing(double hold_s, double warmup_s, double accel_dps2, double rest_s) {
-  if (!(hold_s > 0)) throw_usage("the hold time must be > 0 s");
-  if (!(warmup_s >= 0)) throw_usage("the warm-up time must be >= 0 s");
-  if (!(accel_dps2 > 0)) throw_usage("the table acceleration must be > 0 deg/s^2");
-  if (!(rest_s >= 0)) throw_usage("the rest time must be >= 0 s");
+// A plan with no steps yet, after checking the timing.
+static RatePlan empty_plan(const std::string& kind, const PlanTiming& t) {
+  if (!(t.hold_s > 0)) throw_usage("the hold time must be > 0 s");
+  if (!(t.warmup_s >= 0)) throw_usage("the warm-up time must be >= 0 s");
+  if (!(t.accel_dps2 > 0)) throw_usage("the table acceleration must be > 0 deg/s^2");
+  if (!(t.rest_s >= 0)) throw_usage("the rest time must be >= 0 s");
+  RatePlan plan;
+  plan.kind = kind;
+  plan.warmup_s = t.warmup_s;
+  plan.accel_dps2 = t.accel_dps2;
+  plan.rest_s = t.rest_s;
+  return plan;
 }
 
 RatePlan make_series_plan(const SeriesPlanOptions& o) {
-  check_timing(o.hold_s, o.warmup_s, o.accel_dps2, o.rest_s);
+  RatePlan plan = empty_plan("calibration", o.timing);
   if (!(o.min_dps > 0)) throw_usage("the minimum rate must be > 0 deg/s");
   if (!(o.max_dps >= o.min_dps)) throw_usage("the maximum rate must be >= the minimum rate (deg/s)");
   if (o.frames.empty()) throw_usage("the plan needs at least one frame");
-  RatePlan plan;
-  plan.kind = "calibration";
   plan.series = to_string(o.series);
-  plan.warmup_s = o.warmup_s;
-  plan.accel_dps2 = o.accel_dps2;
-  plan.rest_s = o.rest_s;
   const std::vector<double> magnitudes = series_values(o.series, o.min_dps, o.max_dps);
+  const double hold = o.timing.hold_s;
   for (Frame f : o.frames) {
-    plan.steps.push_back({f, 0.0, o.hold_s});
+    plan.steps.push_back({f, 0.0, hold});
     for (double m : magnitudes) {
-      plan.steps.push_back({f, m, o.hold_s});
-      plan.steps.push_back({f, -m, o.hold_s});
+      plan.steps.push_back({f, m, hold});
+      plan.steps.push_back({f, -m, hold});
     }
   }
   return plan;
 }
 
 RatePlan make_rate_list_plan(const RateListPlanOptions& o) {
-  check_timing(o.hold_s, o.warmup_s, o.accel_dps2, o.rest_s);
+  RatePlan plan = empty_plan("validation", o.timing);
   if (o.rates_dps.empty()) throw_usage("the rate list is empty");
   if (o.frames.empty()) throw_usage("the plan needs at least one frame");
-  RatePlan plan;
-  plan.kind = "validation";
-  plan.warmup_s = o.warmup_s;
-  plan.accel_dps2 = o.accel_dps2;
-  plan.rest_s = o.rest_s;
   for (Frame f : o.frames)
     for (double r : o.rates_dps) {
       if (!std::isfinite(r)) throw_usage("a rate in the list is not a finite number");
-      plan.steps.push_back({f, r, o.hold_s});
+      plan.steps.push_back({f, r, o.timing.hold_s});
     }
   return plan;
 }

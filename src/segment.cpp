@@ -68,7 +68,7 @@ void collect(const RateLog& log, const std::vector<Hold>& holds, const SegmentOp
   for (std::size_t k = 0; k < holds.size(); ++k) {
     const Hold& h = holds[k];
     const double t0 = h.begin_s + o.settle_s, t1 = h.end_s - o.settle_s;
-    if (from_plan && t1 > t.back() + 0.5 / 1.0)
+    if (from_plan && t1 > t.back())
       throw_at(log.source, 0,
                fmt::format("the log ends at t = {:.2f} s but {} needs data until {:.2f} s: the log is shorter than the plan",
                            t.back(), describe(k, h.axis, h.rate_dps, t0, t1), t1));

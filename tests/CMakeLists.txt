@@ -10,3 +10,11 @@ if(GYROCAL_BUILD_APPS)
   add_test(NAME cli_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:gyrocal_cli>)
   set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 600)
 endif()
+
+# The installed package, used by a project of its own (not in sanitizer builds, whose library
+# needs the sanitizer runtime in every program that links it).
+if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
+  add_test(NAME install_and_find_package
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 300)
+endif()

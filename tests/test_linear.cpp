@@ -15,7 +15,7 @@ TEST(Linear, SimulateThenRecoverBiasAndK) {
   DeviceProfile d = test::clean_device();
   d.table.mount_misalignment_deg = {0.3, -0.2, 0.5};
   SeriesPlanOptions po;
-  po.hold_s = 30;
+  po.timing.hold_s = 30;
   const RatePlan plan = make_series_plan(po);
   const RateLog log = simulate(plan, d, SimOptions{7, {}});
   const SegmentResult seg = segment(log, &plan);

@@ -9,7 +9,7 @@ namespace {
 
 RatePlan short_series_plan() {
   SeriesPlanOptions o;
-  o.hold_s = 20;
+  o.timing.hold_s = 20;
   return make_series_plan(o);
 }
 
@@ -76,7 +76,7 @@ TEST(Segment, PlanTimingFindsAShiftedAndStretchedLog) {
 TEST(Segment, SaturatedSamplesAreLeftOutWithAWarning) {
   RateListPlanOptions o;
   o.rates_dps = {100, 300};
-  o.hold_s = 20;
+  o.timing.hold_s = 20;
   const RatePlan plan = make_rate_list_plan(o);
   const RateLog log = simulate(plan, test::clean_device());
   const SegmentResult r = segment(log, &plan);
@@ -111,7 +111,7 @@ TEST(Segment, BadInputIsRefusedClearly) {
   // A plan that is not the one the log was recorded with.
   RateListPlanOptions other;
   other.rates_dps = {33, -77};
-  other.hold_s = 500;
+  other.timing.hold_s = 500;
   const RatePlan wrong = make_rate_list_plan(other);
   test::expect_error([&] { segment(without_true_rate(log), &wrong); }, {"cal.csv", "cannot place the plan"});
 }

@@ -77,7 +77,7 @@ TEST(Plan, R5To75GivesExactlyThePapersTwentyThreePoints) {
 TEST(Plan, RateListKeepsTheOrder) {
   RateListPlanOptions o;
   o.rates_dps = {-1, 2, -3, 30, -50, 70};
-  o.hold_s = 30;
+  o.timing.hold_s = 30;
   const RatePlan plan = make_rate_list_plan(o);
   ASSERT_EQ(plan.steps.size(), 6u);
   EXPECT_EQ(plan.kind, "validation");
@@ -94,7 +94,7 @@ TEST(Plan, JsonRoundTripIsExact) {
   SeriesPlanOptions o;
   o.series = Series::R40;
   o.max_dps = 333.3;
-  o.hold_s = 12.345678901234567;
+  o.timing.hold_s = 12.345678901234567;
   const RatePlan plan = make_series_plan(o);
   const RatePlan back = plan_from_json(parse_json(to_json(plan).dump(2), "mem"), "mem");
   ASSERT_EQ(back.steps.size(), plan.steps.size());

@@ -14,7 +14,7 @@ RatePlan one_step(Frame frame, double rate_dps, double hold_s) {
   RateListPlanOptions o;
   o.rates_dps = {rate_dps};
   o.frames = {frame};
-  o.hold_s = hold_s;
+  o.timing.hold_s = hold_s;
   return make_rate_list_plan(o);
 }
 
@@ -61,8 +61,8 @@ TEST(Sim, TableRampsAtThePlannedAcceleration) {
   DeviceProfile d = test::clean_device();
   RateListPlanOptions o;
   o.rates_dps = {50};
-  o.hold_s = 2;
-  o.accel_dps2 = 100;
+  o.timing.hold_s = 2;
+  o.timing.accel_dps2 = 100;
   const RateLog log = simulate(make_rate_list_plan(o), d);
   const auto& w = log.true_dps(0);
   EXPECT_EQ(w[0], 0.0);
@@ -75,7 +75,7 @@ TEST(Sim, TableRampsAtThePlannedAcceleration) {
   test::expect_error(
       [&] {
         RateListPlanOptions fast = o;
-        fast.accel_dps2 = 1e5;
+        fast.timing.accel_dps2 = 1e5;
         simulate(make_rate_list_plan(fast), d);
       },
       {"deg/s^2"});
@@ -118,7 +118,7 @@ TEST(Sim, PaperProfileReproducesTable1AboveTheBlindZone) {
   // Outer frame only, as the paper published it.
   SeriesPlanOptions o;
   o.frames = {Frame::outer};
-  o.hold_s = 120;
+  o.timing.hold_s = 120;
   const RatePlan plan = make_series_plan(o);
   const RateLog log = simulate(plan, load_device("paper"));
   const SegmentResult r = segment(log, &plan);

@@ -12,6 +12,7 @@
 
 #include <array>
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -46,6 +47,7 @@ struct RateLog {
 struct LogReadOptions {
   double gyro_lsb_per_dps = 0;  // > 0: gx, gy, gz are raw counts, divided by this on reading
   unsigned threads = 0;         // 0: all hardware threads (the result does not depend on it)
+  std::function<void(double fraction_done)> progress;  // read_log: called as the file is parsed
 };
 
 RateLog read_log(const std::string& path, const LogReadOptions& options = {});

@@ -42,15 +42,20 @@ struct RatePlan {
   double duration_s() const;  // logged time: steps, ramps and rests, warm-up excluded
 };
 
+// How long each step holds and how the table moves between steps.
+struct PlanTiming {
+  double hold_s = 120.0;     // time at each rate, s
+  double warmup_s = 300.0;   // before the first step, not logged, s
+  double accel_dps2 = 100.0; // table acceleration for every rate change, deg/s^2
+  double rest_s = 5.0;       // stop at zero rate between steps, s
+};
+
 struct SeriesPlanOptions {
   Series series = Series::R5;
   double min_dps = 1.0;
   double max_dps = 75.0;
-  double hold_s = 120.0;
   std::vector<Frame> frames = {Frame::outer, Frame::middle, Frame::inner};
-  double warmup_s = 300.0;
-  double accel_dps2 = 100.0;
-  double rest_s = 5.0;
+  PlanTiming timing{};
 };
 
 // Zero, then +m and -m for every series magnitude m from min_dps up to max_dps, for each frame.
@@ -58,11 +63,8 @@ RatePlan make_series_plan(const SeriesPlanOptions& options);
 
 struct RateListPlanOptions {
   std::vector<double> rates_dps;
-  double hold_s = 30.0;
   std::vector<Frame> frames = {Frame::outer};
-  double warmup_s = 300.0;
-  double accel_dps2 = 100.0;
-  double rest_s = 5.0;
+  PlanTiming timing{30.0};
 };
 
 // The listed rates in their order, for each frame (validation runs).

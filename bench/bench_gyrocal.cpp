@@ -1,0 +1,166 @@
+// Throughput of gyrocal's stages: simulation, log parsing and writing, segmentation, fitting,
+// compensation. Run with `make bench`; the README lists the numbers measured on the project's
+// 2-core machine.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+
+#include "gyrocal/compensate.hpp"
+#include "gyrocal/io.hpp"
+#include "gyrocal/linear_model.hpp"
+#include "gyrocal/segment.hpp"
+#include "gyrocal/sim.hpp"
+#include "gyrocal/validate.hpp"
+
+namespace gyrocal {
+namespace {
+
+RatePlan plan_with_hold(double hold_s) {
+  SeriesPlanOptions o;
+  o.timing.hold_s = hold_s;
+  return make_series_plan(o);
+}
+
+const RateLog& sample_log() {
+  static const RateLog log = simulate(plan_with_hold(20), load_device("paper"));
+  return log;
+}
+
+std::string temp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("gyrocal-bench-" + name)).string();
+}
+
+void BM_Simulate(benchmark::State& state) {
+  const RatePlan plan = plan_with_hold(20);
+  const DeviceProfile device = load_device("paper");
+  std::size_t rows = 0;
+  for (auto _ : state) {
+    const RateLog log = simulate(plan, device);
+    rows = log.rows();
+    benchmark::DoNotOptimize(log.columns.data());
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * rows));
+  state.counters["samples"] = static_cast<double>(rows);
+}
+BENCHMARK(BM_Simulate)->Unit(benchmark::kMillisecond);
+
+void BM_ParseLog(benchmark::State& state) {
+  std::string text;
+  append_csv_header(text, sample_log().names);
+  append_csv_rows(text, sample_log(), 0, sample_log().rows());
+  LogReadOptions o;
+  o.threads = static_cast<unsigned>(state.range(0));
+  for (auto _ : state) {
+    const RateLog log = parse_log(text, "bench", o);
+    benchmark::DoNotOptimize(log.columns.data());
+  }
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations() * text.size()));
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * sample_log().rows()));
+}
+BENCHMARK(BM_ParseLog)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+void BM_WriteLog(benchmark::State& state) {
+  const std::string path = temp_path("write.csv");
+  for (auto _ : state) write_log(path, sample_log());
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations() * std::filesystem::file_size(path)));
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * sample_log().rows()));
+  std::filesystem::remove(path);
+}
+BENCHMARK(BM_WriteLog)->Unit(benchmark::kMillisecond);
+
+void BM_Segment(benchmark::State& state) {
+  const RatePlan plan = plan_with_hold(20);
+  RateLog log = sample_log();
+  if (state.range(0) == 0) {  // without true-rate columns: plan timing matched to the signal
+    for (const char* name : {"wx", "wy", "wz"}) {
+      const int i = log.index(name);
+      log.names.erase(log.names.begin() + i);
+      log.columns.erase(log.columns.begin() + i);
+    }
+  }
+  for (auto _ : state) benchmark::DoNotOptimize(segment(log, &plan).table.rows.size());
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * log.rows()));
+}
+BENCHMARK(BM_Segment)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+
+void BM_FitLinear(benchmark::State& state) {
+  const RatePlan plan = plan_with_hold(20);
+  const PlateauTable means = segment(sample_log(), &plan).table;
+  for (auto _ : state) benchmark::DoNotOptimize(fit_linear(means).K()(0, 0));
+}
+BENCHMARK(BM_FitLinear)->Unit(benchmark::kMicrosecond);
+
+void BM_CompensateBatch(benchmark::State& state) {
+  const RatePlan plan = plan_with_hold(20);
+  const LinearModel m = fit_linear(segment(sample_log(), &plan).table);
+  const RateLog& log = sample_log();
+  const std::size_t n = log.rows();
+  std::vector<double> x(n), y(n), z(n);
+  const double* in[3] = {log.raw_dps(0).data(), log.raw_dps(1).data(), log.raw_dps(2).data()};
+  double* out[3] = {x.data(), y.data(), z.data()};
+  for (auto _ : state) {
+    m.rate_dps_batch(in, out, n);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
+}
+BENCHMARK(BM_CompensateBatch)->Unit(benchmark::kMicrosecond);
+
+// The file path: stream a CSV log through the model into another CSV, against the same pass
+// with no model (read, then write the same columns).
+void BM_CompensateFile(benchmark::State& state) {
+  const std::string in = temp_path("in.csv"), out = temp_path("out.csv");
+  write_log(in, sample_log());
+  const RatePlan plan = plan_with_hold(20);
+  const LinearModel m = fit_linear(segment(sample_log(), &plan).table);
+  for (auto _ : state) compensate_file(m, in, out);
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations() * std::filesystem::file_size(in)));
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * sample_log().rows()));
+  std::filesystem::remove(in);
+  std::filesystem::remove(out);
+}
+BENCHMARK(BM_CompensateFile)->Unit(benchmark::kMillisecond);
+
+void BM_StreamReadWrite(benchmark::State& state) {
+  const std::string in = temp_path("in2.csv"), out = temp_path("out2.csv");
+  write_log(in, sample_log());
+  for (auto _ : state) {
+    LogReader reader(in);
+    AtomicFile file(out);
+    std::string text;
+    append_csv_header(text, reader.names());
+    RateLog block;
+    while (reader.next(block)) {
+      append_csv_rows(text, block, 0, block.rows());
+      file.write(text);
+      text.clear();
+    }
+    file.commit();
+  }
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations() * std::filesystem::file_size(in)));
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * sample_log().rows()));
+  std::filesystem::remove(in);
+  std::filesystem::remove(out);
+}
+BENCHMARK(BM_StreamReadWrite)->Unit(benchmark::kMillisecond);
+
+// The paper's whole experiment in memory, as `gyrocal demo` runs it but without writing files.
+void BM_DemoPipeline(benchmark::State& state) {
+  const RatePlan plan = make_series_plan({});
+  RateListPlanOptions vo;
+  vo.rates_dps = {-1, 2, -3, 30, -50, 70};
+  const RatePlan vplan = make_rate_list_plan(vo);
+  const DeviceProfile device = load_device("paper");
+  for (auto _ : state) {
+    const RateLog cal = simulate(plan, device, {1, {}});
+    const RateLog val = simulate(vplan, device, {2, {}});
+    const auto model = std::make_shared<LinearModel>(fit_linear(segment(cal, &plan).table));
+    benchmark::DoNotOptimize(validate(segment(val, &vplan).table, {{"linear", model}}).size());
+  }
+}
+BENCHMARK(BM_DemoPipeline)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+}  // namespace
+}  // namespace gyrocal
+
+BENCHMARK_MAIN();
