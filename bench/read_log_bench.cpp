@@ -1,6 +1,6 @@
 // Wall time of reading one log file with gyrocal: the whole-file parallel reader and the
 // streaming reader, best of N runs. bench/compare_read.sh runs it beside pandas.read_csv.
-//   gyrocal_read_bench FILE [RUNS]
+//   gyrocal_read_bench FILE [RUNS] [THREADS]
 #include <chrono>
 #include <cstdio>
 #include <fmt/format.h>
@@ -14,13 +14,15 @@ int main(int argc, char** argv) {
     return 2;
   }
   const int runs = argc > 2 ? std::atoi(argv[2]) : 3;
+  gyrocal::LogReadOptions options;
+  options.threads = argc > 3 ? static_cast<unsigned>(std::atoi(argv[3])) : 0;
   using clock = std::chrono::steady_clock;
   try {
     double best_whole = 1e30, best_stream = 1e30;
     std::size_t rows = 0;
     for (int k = 0; k < runs; ++k) {
       auto t0 = clock::now();
-      const gyrocal::RateLog log = gyrocal::read_log(argv[1]);
+      const gyrocal::RateLog log = gyrocal::read_log(argv[1], options);
       best_whole = std::min(best_whole, std::chrono::duration<double>(clock::now() - t0).count());
       rows = log.rows();
     }

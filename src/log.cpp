@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <thread>
 
@@ -73,12 +74,44 @@ struct ParseError {
   std::string message;
 };
 
+// Where one run of parse_lines writes: column c of row r goes to dest[c][r], r < capacity.
 struct Part {
-  std::vector<std::vector<double>> columns;
+  std::vector<double*> dest;
+  std::size_t capacity = 0;
+  std::size_t rows = 0;
   std::vector<std::pair<std::size_t, std::size_t>> marks;  // (row, line), relative
   std::size_t lines = 0;                                    // newline-terminated lines consumed
   ParseError error;
 };
+
+// A column of n values in memory that asks for transparent huge pages before it is first
+// touched: a large log's columns then fault in 2 MiB at a time instead of 4 KiB, which is most of
+// the cost of reading it on machines where page faults are dear.
+void sized_column(std::vector<double>& c, std::size_t n) {
+  c.reserve(n);
+#ifdef MADV_HUGEPAGE
+  const std::size_t bytes = n * sizeof(double);
+  constexpr std::size_t huge = std::size_t(2) << 20;
+  if (bytes >= 4 * huge) {
+    const auto first = (reinterpret_cast<std::uintptr_t>(c.data()) + huge - 1) & ~(huge - 1);
+    const auto last = (reinterpret_cast<std::uintptr_t>(c.data()) + bytes) & ~(huge - 1);
+    if (last > first) ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+  }
+#endif
+  c.resize(n);
+}
+
+// Lines in [p, end), counting a last line without a newline: an upper bound on the data rows.
+std::size_t count_lines(const char* p, const char* end) {
+  std::size_t n = 0;
+  while (p < end) {
+    const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
+    ++n;
+    if (!nl) break;
+    p = nl + 1;
+  }
+  return n;
+}
 
 inline bool is_space(char c) { return c == ' ' || c == '\t'; }
 
@@ -97,37 +130,52 @@ void parse_lines(const char* p, const char* end, const Layout& layout, std::size
                  double& last_t, const std::function<void(double)>* progress = nullptr) {
   const char* const begin = p;
   const std::size_t ncols = layout.ncols;
-  part.columns.resize(ncols);
+  double* const* dest = part.dest.data();
   std::size_t line = first_line;
   std::size_t last_row_line = static_cast<std::size_t>(-2);
-  std::size_t row = part.columns[0].size();
+  std::size_t row = 0;
   auto fail = [&](std::string message) {
     part.error = {true, line, std::move(message)};
   };
+  // End of the line starting at `from` (before "\r\n" or "\n"): for the rare paths only.
+  auto line_end_of = [end](const char* from) {
+    const char* e = static_cast<const char*>(std::memchr(from, '\n', static_cast<std::size_t>(end - from)));
+    if (!e) e = end;
+    if (e > from && e[-1] == '\r') --e;
+    return e;
+  };
   while (p < end) {
-    const char* eol = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
-    const char* next = eol ? eol + 1 : end;
-    const char* line_end = eol ? eol : end;
-    if (line_end > p && line_end[-1] == '\r') --line_end;
     const char* q = p;
-    while (q < line_end && is_space(*q)) ++q;
-    if (q == line_end || *q == '#') {
+    while (q < end && is_space(*q)) ++q;
+    if (q == end || *q == '\n' || *q == '\r' || *q == '#') {  // blank or comment line
+      const char* nl = static_cast<const char*>(std::memchr(q, '\n', static_cast<std::size_t>(end - q)));
       ++line;
-      p = next;
+      p = nl ? nl + 1 : end;
       continue;
     }
     if (line != last_row_line + 1) part.marks.emplace_back(row, line);
+    // The fields are parsed in place: from_chars stops at the separator, so a data line is read
+    // once, without first searching for its end.
     const char* f = p;
+    const char* next = end;
     for (std::size_t c = 0; c < ncols; ++c) {
-      while (f < line_end && is_space(*f)) ++f;
+      while (f < end && is_space(*f)) ++f;
       const char* number_start = f;
-      if (f < line_end && *f == '+') ++f;
+      if (f < end && *f == '+') ++f;
       double v = 0;
-      const auto result = std::from_chars(f, line_end, v);
+      const auto result = std::from_chars(f, end, v);
       const char* after = result.ptr;
-      while (after < line_end && is_space(*after)) ++after;
-      const bool at_separator = (c + 1 < ncols) ? (after < line_end && *after == ',') : (after == line_end);
+      while (after < end && is_space(*after)) ++after;
+      bool at_separator;
+      if (c + 1 < ncols) {
+        at_separator = after < end && *after == ',';
+      } else {
+        at_separator = after == end || *after == '\n' || (*after == '\r' && (after + 1 == end || after[1] == '\n'));
+        next = after == end ? end : after + (*after == '\r' ? 2 : 1);
+        if (next > end) next = end;
+      }
       if (result.ec != std::errc() || !at_separator) {
+        const char* line_end = line_end_of(p);
         const std::size_t found_fields = 1 + static_cast<std::size_t>(std::count(p, line_end, ','));
         if (found_fields != ncols) {
           fail("expected " + std::to_string(ncols) + " fields (" + layout.header_text + "), found " +
@@ -137,23 +185,25 @@ void parse_lines(const char* p, const char* end, const Layout& layout, std::size
           fail("column '" + layout.names[c] + "': expected a number, found " +
                (text.empty() ? std::string("an empty field") : "'" + text + "'"));
         }
+        part.rows = row;
         return;
       }
       if (!std::isfinite(v)) {
         fail("column '" + layout.names[c] + "': expected a finite number, found '" +
-             field_text(number_start, line_end) + "'");
+             field_text(number_start, line_end_of(p)) + "'");
+        part.rows = row;
         return;
       }
-      part.columns[c].push_back(v);
+      dest[c][row] = v;
       f = after + 1;
     }
-    const double t = part.columns[static_cast<std::size_t>(layout.t)].back();
+    const double t = dest[layout.t][row];
     if (!std::isnan(last_t) && !(t > last_t)) {
-      for (auto& col : part.columns) col.resize(row);
       char buf[128];
       std::snprintf(buf, sizeof buf, "time goes back or repeats (t = %.9g s after %.9g s): expected t to increase", t,
                     last_t);
       fail(buf);
+      part.rows = row;
       return;
     }
     last_t = t;
@@ -165,6 +215,7 @@ void parse_lines(const char* p, const char* end, const Layout& layout, std::size
     p = next;
   }
   part.lines = line - first_line;
+  part.rows = row;
 }
 
 Layout parse_header(std::string_view text, const std::string& source, std::vector<std::string>& names,
@@ -251,25 +302,31 @@ RateLog parse_log(std::string_view text, const std::string& source, const LogRea
   }
   cuts.push_back(end);
   const std::size_t nparts = cuts.size() - 1;
+  auto run_parts = [&](auto&& job) {
+    if (nparts == 1) return job(std::size_t{0});
+    std::vector<std::thread> pool;
+    for (std::size_t k = 1; k < nparts; ++k) pool.emplace_back(job, k);
+    job(std::size_t{0});
+    for (auto& th : pool) th.join();
+  };
+  // First the lines of each part, so that every part parses straight into its place in the
+  // columns: one allocation, no copies.
+  std::vector<std::size_t> bound(nparts), offset(nparts + 1, 0);
+  run_parts([&](std::size_t k) { bound[k] = count_lines(cuts[k], cuts[k + 1]); });
+  for (std::size_t k = 0; k < nparts; ++k) offset[k + 1] = offset[k] + bound[k];
+  log.columns.assign(layout.ncols, {});
+  for (auto& c : log.columns) sized_column(c, offset[nparts]);
   std::vector<Part> parts(nparts);
-  const std::size_t estimate = bytes / std::max<std::size_t>(8, layout.ncols * 6) / nparts + 16;
   std::vector<double> first_t(nparts, NAN);
-  auto work = [&](std::size_t k) {
+  run_parts([&](std::size_t k) {
     Part& part = parts[k];
-    part.columns.resize(layout.ncols);
-    for (auto& c : part.columns) c.reserve(estimate);
+    for (auto& c : log.columns) part.dest.push_back(c.data() + offset[k]);
+    part.capacity = bound[k];
     double last_t = NAN;
     // The first part reports progress for all: the parts are of equal size and run together.
     parse_lines(cuts[k], cuts[k + 1], layout, 0, part, last_t, k == 0 && options.progress ? &options.progress : nullptr);
-    if (!part.columns[0].empty()) first_t[k] = part.columns[static_cast<std::size_t>(layout.t)].front();
-  };
-  if (nparts == 1) {
-    work(0);
-  } else {
-    std::vector<std::thread> pool;
-    for (std::size_t k = 0; k < nparts; ++k) pool.emplace_back(work, k);
-    for (auto& th : pool) th.join();
-  }
+    if (part.rows > 0) first_t[k] = part.dest[static_cast<std::size_t>(layout.t)][0];
+  });
   // Part k starts on the line after the header plus the lines of the parts before it.
   std::size_t line = header_line + 1;
   std::size_t rows = 0;
@@ -284,25 +341,15 @@ RateLog parse_log(std::string_view text, const std::string& source, const LogRea
       throw_at(source, line + part.marks.front().second, buf);
     }
     for (auto& [r, l] : part.marks) log.line_marks.emplace_back(rows + r, line + l);
-    const std::size_t n = part.columns[0].size();
-    if (n) last_t = part.columns[static_cast<std::size_t>(layout.t)].back();
-    rows += n;
+    // Comment and blank lines leave a gap after a part's rows: close it.
+    if (rows != offset[k])
+      for (auto& c : log.columns)
+        std::memmove(c.data() + rows, c.data() + offset[k], part.rows * sizeof(double));
+    if (part.rows) last_t = log.columns[static_cast<std::size_t>(layout.t)][rows + part.rows - 1];
+    rows += part.rows;
     line += part.lines;
   }
-  if (nparts == 1) {
-    log.columns = std::move(parts[0].columns);
-  } else {
-    log.columns.resize(layout.ncols);
-    for (std::size_t c = 0; c < layout.ncols; ++c) {
-      log.columns[c].resize(rows);
-      std::size_t at = 0;
-      for (auto& part : parts) {
-        std::copy(part.columns[c].begin(), part.columns[c].end(), log.columns[c].begin() + static_cast<long>(at));
-        at += part.columns[c].size();
-        std::vector<double>().swap(part.columns[c]);
-      }
-    }
-  }
+  for (auto& c : log.columns) c.resize(rows);
   if (rows == 0) throw_at(source, 0, "no data rows after the header");
   scale_gyro(log.columns, layout, options.gyro_lsb_per_dps);
   return log;
@@ -319,10 +366,9 @@ RateLog read_log(const std::string& path, const LogReadOptions& options) {
     return parse_log(text, path, options);
   }
   const std::size_t size = static_cast<std::size_t>(st.st_size);
-  void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+  void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
   ::close(fd);
   if (map == MAP_FAILED) return parse_log(read_text_file(path), path, options);
-  ::madvise(map, size, MADV_SEQUENTIAL | MADV_WILLNEED);
   struct Unmap {
     void* p;
     std::size_t n;
@@ -433,12 +479,17 @@ bool LogReader::next(RateLog& block) {
         stop = nl + 1;
       }
     }
+    const std::size_t bound = count_lines(begin, stop);
     Part part;
-    part.columns = std::move(block.columns);
+    for (auto& c : block.columns) {
+      c.resize(bound);
+      part.dest.push_back(c.data());
+    }
+    part.capacity = bound;
     parse_lines(begin, stop, s.layout, 0, part, s.last_t);
     if (part.error.set) throw_at(s.path, s.line + part.error.line, part.error.message);
     for (auto& [r, l] : part.marks) block.line_marks.emplace_back(r, s.line + l);
-    block.columns = std::move(part.columns);
+    for (auto& c : block.columns) c.resize(part.rows);
     s.line += part.lines;
     s.pos = static_cast<std::size_t>(stop - s.buffer.data());
     const std::size_t n = block.columns[0].size();
