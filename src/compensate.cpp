@@ -39,7 +39,6 @@ CompensateSummary compensate_file(const Model& model, const std::string& in_path
   std::vector<bool> is_gyro;
   for (const std::string& name : reader.names()) is_gyro.push_back(name == "gx" || name == "gy" || name == "gz");
   const double scale = 1.0 / options.resolution_dps;
-  char buffer[32];
   while (reader.next(block)) {
     compensate_columns(model, block, scratch);
     const std::size_t n = block.rows(), ncols = block.columns.size();
@@ -50,8 +49,7 @@ CompensateSummary compensate_file(const Model& model, const std::string& in_path
           v = std::round(v * scale) / scale;
           if (v == 0.0) v = 0.0;
         }
-        const auto res = std::to_chars(buffer, buffer + sizeof buffer, v);
-        text.append(buffer, res.ptr);
+        append_csv_number(text, v);
         text.push_back(c + 1 < ncols ? ',' : '\n');
       }
     file.write(text);

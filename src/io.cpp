@@ -69,6 +69,34 @@ void append_number(std::string& out, double value) {
   out.append(buffer, result.ptr);
 }
 
+void append_csv_number(std::string& out, double value) {
+  // n / 1e6 is the double nearest n millionths, so when it equals value the decimal digits of n
+  // (with the point six places in) read back to value exactly.
+  if (std::abs(value) < 9e9) {
+    const double scaled = value * 1e6;
+    const long long n = std::llround(scaled);
+    if (static_cast<double>(n) / 1e6 == value && !(n == 0 && std::signbit(value))) {
+      char text[32];
+      int pos = sizeof text;
+      unsigned long long a = n < 0 ? static_cast<unsigned long long>(-n) : static_cast<unsigned long long>(n);
+      unsigned long long whole = a / 1000000;
+      unsigned fraction = static_cast<unsigned>(a % 1000000);
+      if (fraction != 0) {
+        int places = 6;
+        while (fraction % 10 == 0) fraction /= 10, --places;
+        for (int i = 0; i < places; ++i, fraction /= 10) text[--pos] = static_cast<char>('0' + fraction % 10);
+        text[--pos] = '.';
+      }
+      do text[--pos] = static_cast<char>('0' + whole % 10);
+      while ((whole /= 10) > 0);
+      if (n < 0) text[--pos] = '-';
+      out.append(text + pos, sizeof text - static_cast<std::size_t>(pos));
+      return;
+    }
+  }
+  append_number(out, value);
+}
+
 void append_rounded(std::string& out, double value, double resolution) {
   // Dividing by the reciprocal of a decimal resolution (1e6 for 1e-6) gives the double nearest
   // the rounded decimal, which to_chars prints in its short form.

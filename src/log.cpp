@@ -115,6 +115,40 @@ std::size_t count_lines(const char* p, const char* end) {
 
 inline bool is_space(char c) { return c == ' ' || c == '\t'; }
 
+// Decimal numbers of up to 15 digits without an exponent ("-12.345678"), the form logs are
+// written in, by Clinger's fast path (W. D. Clinger, "How to read floating point numbers
+// accurately", PLDI 1990): the digits m < 10^15 and 10^k (k <= 22) are exact doubles, and one
+// IEEE division rounds correctly, so the result is the one std::from_chars gives. Anything else
+// (exponents, more digits, nan, inf, junk) goes to std::from_chars.
+inline std::from_chars_result parse_number(const char* f, const char* end, double& out) {
+  static constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                      1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  const char* p = f;
+  const bool negative = p < end && *p == '-';
+  if (negative) ++p;
+  std::uint64_t m = 0;
+  int digits = 0, fraction = 0;
+  while (p < end && static_cast<unsigned>(*p - '0') < 10) {
+    m = m * 10 + static_cast<unsigned>(*p - '0');
+    ++p;
+    ++digits;
+  }
+  if (p < end && *p == '.') {
+    ++p;
+    while (p < end && static_cast<unsigned>(*p - '0') < 10) {
+      m = m * 10 + static_cast<unsigned>(*p - '0');
+      ++p;
+      ++digits;
+      ++fraction;
+    }
+  }
+  const bool exponent_or_letter = p < end && ((*p | 0x20) >= 'a' && (*p | 0x20) <= 'z');
+  if (digits == 0 || digits > 15 || exponent_or_letter) return std::from_chars(f, end, out);
+  const double v = static_cast<double>(m) / kPow10[fraction];
+  out = negative ? -v : v;
+  return {p, std::errc()};
+}
+
 std::string field_text(const char* f, const char* line_end) {
   const char* e = f;
   while (e < line_end && *e != ',') ++e;
@@ -163,7 +197,7 @@ void parse_lines(const char* p, const char* end, const Layout& layout, std::size
       const char* number_start = f;
       if (f < end && *f == '+') ++f;
       double v = 0;
-      const auto result = std::from_chars(f, end, v);
+      const auto result = parse_number(f, end, v);
       const char* after = result.ptr;
       while (after < end && is_space(*after)) ++after;
       bool at_separator;
@@ -511,11 +545,9 @@ void append_csv_header(std::string& out, const std::vector<std::string>& names) 
 
 void append_csv_rows(std::string& out, const RateLog& log, std::size_t first, std::size_t last) {
   const std::size_t ncols = log.columns.size();
-  char buffer[32];
   for (std::size_t r = first; r < last; ++r) {
     for (std::size_t c = 0; c < ncols; ++c) {
-      const auto result = std::to_chars(buffer, buffer + sizeof buffer, log.columns[c][r]);
-      out.append(buffer, result.ptr);
+      append_csv_number(out, log.columns[c][r]);
       out.push_back(c + 1 < ncols ? ',' : '\n');
     }
   }

@@ -1,8 +1,12 @@
+#include <bit>
+#include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 
 #include "gyrocal/io.hpp"
 #include "gyrocal/log.hpp"
+#include "gyrocal/random.hpp"
 #include "helpers.hpp"
 
 namespace gyrocal {
@@ -111,6 +115,58 @@ TEST(Log, StreamingReaderMatchesTheWholeFileRead) {
   }
   EXPECT_GT(blocks, 2u);
   EXPECT_EQ(columns, whole.columns);
+}
+
+TEST(Log, NumbersReadExactlyAsFromChars) {
+  // Decimal forms a log may hold, each checked bit for bit against std::from_chars.
+  std::vector<std::string> fields;
+  Rng rng(3, 0);
+  char buffer[64];
+  for (int k = 0; k < 20000; ++k) {
+    const double x = (rng.uniform() - 0.5) * std::pow(10.0, static_cast<int>(rng.uniform() * 12) - 6);
+    auto r = std::to_chars(buffer, buffer + sizeof buffer, x);  // shortest
+    fields.emplace_back(buffer, r.ptr);
+    r = std::to_chars(buffer, buffer + sizeof buffer, x, std::chars_format::fixed, k % 9);
+    fields.emplace_back(buffer, r.ptr);
+    r = std::to_chars(buffer, buffer + sizeof buffer, x, std::chars_format::general, 15 + k % 3);
+    fields.emplace_back(buffer, r.ptr);
+  }
+  for (const char* special : {"0", "-0", "1.", ".5", "-.25", "123456789012345", "1234567890123456", "0.000000000000001",
+                              "9007199254740993", "1e-300", "2.2250738585072014e-308", "-7.5E+3"})
+    fields.emplace_back(special);
+  std::string text = "t,gx,gy,gz\n";
+  for (std::size_t k = 0; k < fields.size(); ++k) text += std::to_string(k) + "," + fields[k] + ",0,0\n";
+  const RateLog log = parse_log(text, "numbers.csv");
+  ASSERT_EQ(log.rows(), fields.size());
+  for (std::size_t k = 0; k < fields.size(); ++k) {
+    double expected = 0;
+    std::from_chars(fields[k].data(), fields[k].data() + fields[k].size(), expected);
+    if (fields[k] == ".5" || fields[k] == "-.25" || fields[k] == "1.") expected = std::stod(fields[k]);
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(log.raw_dps(0)[k]), std::bit_cast<std::uint64_t>(expected)) << fields[k];
+  }
+}
+
+TEST(Log, WrittenNumbersReadBackExactly) {
+  Rng rng(4, 0);
+  std::vector<double> values = {0.0, -0.0, 1e-6, -1e-6, 5e-7, 0.1, 0.30000000000000004, 8999999999.999999,
+                                9e9, 123.456789, -250.0, 1e-300, 2.5e15};
+  for (int k = 0; k < 50000; ++k) {
+    const double x = (rng.uniform() - 0.5) * std::pow(10.0, static_cast<int>(rng.uniform() * 14) - 6);
+    values.push_back(x);
+    values.push_back(std::round(x * 1e6) / 1e6);  // the written form of simulated and compensated rates
+    values.push_back(std::round(x * 1e2) / 1e2);
+  }
+  for (double v : values) {
+    std::string text;
+    append_csv_number(text, v);
+    double back = 0;
+    const auto r = std::from_chars(text.data(), text.data() + text.size(), back);
+    ASSERT_EQ(r.ptr, text.data() + text.size()) << text;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(back), std::bit_cast<std::uint64_t>(v)) << text;
+  }
+  std::string short_form;
+  append_csv_number(short_form, -12.5);
+  EXPECT_EQ(short_form, "-12.5");
 }
 
 TEST(Log, WriteThenReadIsExact) {

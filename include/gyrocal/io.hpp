@@ -39,6 +39,10 @@ void write_text_file(const std::string& path, std::string_view text);
 
 // Appends the shortest decimal form of value that reads back exactly ("0.01", "-1.5e-09").
 void append_number(std::string& out, double value);
+// The same value, faster for the common case of a decimal with at most 6 fraction digits
+// (printed from its integer count of millionths); any other value goes to append_number. Both
+// read back to exactly the same double.
+void append_csv_number(std::string& out, double value);
 // Appends value rounded to a multiple of resolution (for example 1e-6), in shortest form.
 void append_rounded(std::string& out, double value, double resolution);
 
