@@ -46,6 +46,9 @@ add_library(gyrocal
   src/segment.cpp
   src/model.cpp
   src/linear_model.cpp
+  src/nn.cpp
+  src/nn_model.cpp
+  src/nn_plots.cpp
   src/validate.cpp
   src/compensate.cpp
   src/progress.cpp

@@ -56,7 +56,7 @@ void print_warnings(const std::vector<std::string>& warnings) {
   for (const std::string& w : warnings) warn(w);
 }
 
-SegmentResult segment_log_file(const std::string& log_path, const SegmentFlags& f) {
+SegmentResult segment_log_file(const std::string& log_path, const SegmentFlags& f, RateLog* keep) {
   RatePlan plan;
   const bool with_plan = !f.plan_path.empty();
   if (with_plan) plan = read_plan(f.plan_path);
@@ -64,10 +64,11 @@ SegmentResult segment_log_file(const std::string& log_path, const SegmentFlags& 
   read.gyro_lsb_per_dps = f.lsb_per_dps;
   Progress progress("read " + log_path);
   read.progress = progress.callback();
-  const RateLog log = read_log(log_path, read);
+  RateLog log = read_log(log_path, read);
   progress.finish();
   SegmentResult result = segment(log, with_plan ? &plan : nullptr, f.options);
   print_warnings(result.warnings);
+  if (keep) *keep = std::move(log);
   return result;
 }
 

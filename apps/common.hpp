@@ -38,7 +38,8 @@ struct SegmentFlags {
 };
 void add_segment_flags(CLI::App* cmd, SegmentFlags& flags);
 // Reads the log (and plan, when given) and segments it, printing warnings.
-SegmentResult segment_log_file(const std::string& log_path, const SegmentFlags& flags);
+// keep, when given, receives the log itself.
+SegmentResult segment_log_file(const std::string& log_path, const SegmentFlags& flags, RateLog* keep = nullptr);
 void print_warnings(const std::vector<std::string>& warnings);
 
 }  // namespace gyrocal::cli

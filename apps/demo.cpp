@@ -5,6 +5,7 @@
 #include "common.hpp"
 #include "gyrocal/error.hpp"
 #include "gyrocal/linear_model.hpp"
+#include "gyrocal/nn_plots.hpp"
 #include "gyrocal/progress.hpp"
 #include "gyrocal/sim.hpp"
 #include "gyrocal/validate.hpp"
@@ -63,12 +64,20 @@ void add_demo(CLI::App& app) {
     write_means(path("means.csv"), cal_seg.table, "gyrocal demo: calibration plateau means");
     const LinearModel linear = fit_linear(cal_seg.table);
     save_model(path("linear.json"), linear);
+    // The paper's network on the same plateau means, with the paper tool's defaults.
+    NnSettings nn_settings;
+    nn_settings.seed = f->seed;
+    NnFit nn = fit_nn(FitData{cal_seg.table, nullptr}, nn_settings);
+    save_model(path("nn.json"), *nn.model);
+    const PlotResult plots = write_nn_plots(nn, path("nn"));
+    if (!plots.note.empty()) warn(plots.note);
 
     // 5. Validation (Tables 2 to 4).
     SegmentResult val_seg = segment(val, &vplan, seg);
     print_warnings(val_seg.warnings);
     write_means(path("validation-means.csv"), val_seg.table, "gyrocal demo: validation plateau means");
-    const std::vector<NamedModel> models = {{"linear", std::make_shared<LinearModel>(linear)}};
+    const std::vector<NamedModel> models = {{"linear", std::make_shared<LinearModel>(linear)},
+                                            {"nn", std::shared_ptr<const Model>(std::move(nn.model))}};
     const std::vector<ValidationRow> rows = validate(val_seg.table, models);
     write_json_file(path("results.json"), validation_to_json(rows));
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -81,16 +90,18 @@ void add_demo(CLI::App& app) {
     for (int axis = 0; axis < 3; ++axis)
       fmt::print("Table 1, {}: plateau means (deg/s)\n{}\n", frames[axis], means_table(cal_seg.table, axis));
     fmt::print("Least-squares model over all three frames\n{}\n", linear.summary());
-    fmt::print("{}\n", validation_tables(val_seg.table, models, rows));
+    fmt::print("Neural network on the same plateau means\n{}\n", models[1].model->summary());
+    fmt::print("{}\n{}\n", validation_tables(val_seg.table, models, rows), band_table(band_errors(rows)));
     fmt::print("Files in {}/ (each step can be rerun by hand):\n", f->out);
     const std::string d = f->out;
     fmt::print("  gyrocal plan --series R5 --max-dps 75 --out {0}/plan.json\n"
                "  gyrocal simulate --plan {0}/plan.json --device {1} --seed {2} --out {0}/calibration.csv\n"
                "  gyrocal segment --log {0}/calibration.csv --plan {0}/plan.json --out {0}/means.csv\n"
                "  gyrocal fit --means {0}/means.csv --model linear --out {0}/linear.json\n"
+               "  gyrocal fit --means {0}/means.csv --model nn --seed {2} --out {0}/nn.json\n"
                "  gyrocal plan --rates -1,2,-3,30,-50,70 --hold-s 30 --frames outer --out {0}/validation-plan.json\n"
                "  gyrocal simulate --plan {0}/validation-plan.json --device {1} --seed {3} --out {0}/validation.csv\n"
-               "  gyrocal validate --model {0}/linear.json --log {0}/validation.csv --json {0}/results.json\n",
+               "  gyrocal validate --model {0}/linear.json --model {0}/nn.json --log {0}/validation.csv --json {0}/results.json\n",
                d, f->device, f->seed, f->seed + 1);
     info(fmt::format("demo: {:.2f} s", seconds));
   });

@@ -1,5 +1,6 @@
 #include "gyrocal/validate.hpp"
 
+#include <algorithm>
 #include <fmt/format.h>
 
 namespace gyrocal {
@@ -61,6 +62,44 @@ std::string validation_tables(const PlateauTable& plateaus, const std::vector<Na
            [](const ValidationRow& r) { return r.compensated_dps[r.axis]; });
   by_model("Table 4: absolute error on the rotated axis (deg/s)\n",
            [](const ValidationRow& r) { return r.abs_error_dps; });
+  return s;
+}
+
+std::vector<BandError> band_errors(const std::vector<ValidationRow>& rows, double low_band_dps) {
+  std::vector<BandError> bands;
+  for (const ValidationRow& r : rows) {
+    auto it = std::find_if(bands.begin(), bands.end(), [&](const BandError& b) { return b.model == r.model; });
+    if (it == bands.end()) {
+      bands.push_back({r.model});
+      it = bands.end() - 1;
+    }
+    if (std::abs(r.rate_dps) <= low_band_dps) {
+      it->low_dps += r.abs_error_dps;
+      ++it->low_count;
+    } else {
+      it->high_dps += r.abs_error_dps;
+      ++it->high_count;
+    }
+  }
+  for (BandError& b : bands) {
+    if (b.low_count) b.low_dps /= static_cast<double>(b.low_count);
+    if (b.high_count) b.high_dps /= static_cast<double>(b.high_count);
+  }
+  return bands;
+}
+
+std::string band_table(const std::vector<BandError>& bands, double low_band_dps) {
+  std::string s = fmt::format("Mean absolute error on the rotated axis (deg/s): low band |rate| <= {:g} deg/s, high band above\n",
+                              low_band_dps);
+  s += fmt::format("  {:<12} {:>10} {:>10}\n", "model", "low_band", "high_band");
+  for (const BandError& b : bands)
+    s += fmt::format("  {:<12} {:>10.4f} {:>10.4f}\n", b.model.substr(0, 12), b.low_dps, b.high_dps);
+  for (std::size_t k = 1; k < bands.size(); ++k) {
+    auto ratio = [](double a, double b) { return b > 0 ? fmt::format("{:.2f}", a / b) : std::string("-"); };
+    s += fmt::format("  {} / {}: low band {}, high band {} (above 1: {} is the more accurate)\n", bands[0].model,
+                     bands[k].model, ratio(bands[0].low_dps, bands[k].low_dps), ratio(bands[0].high_dps, bands[k].high_dps),
+                     bands[k].model);
+  }
   return s;
 }
 

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "gyrocal/json_io.hpp"
+#include "gyrocal/log.hpp"
 #include "gyrocal/plateau.hpp"
 
 namespace gyrocal {
@@ -32,11 +33,18 @@ class Model {
   virtual std::string summary() const = 0;
 };
 
+// What a model is fitted to: the plateau means, and the log they came from when there is one
+// (for models that train on every raw sample inside the plateaus).
+struct FitData {
+  PlateauTable means;
+  const RateLog* log = nullptr;
+};
+
 struct ModelType {
   std::string name;
   std::string description;
-  // Fits from plateau means; settings are the model's own options (validated by it).
-  std::function<std::unique_ptr<Model>(const PlateauTable& means, const Json& settings)> fit;
+  // Fits a model; settings are the model's own options (checked by it, unknown keys refused).
+  std::function<std::unique_ptr<Model>(const FitData& data, const Json& settings)> fit;
   std::function<std::unique_ptr<Model>(const Json& doc, const std::string& source)> read;
 };
 

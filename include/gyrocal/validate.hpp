@@ -39,6 +39,16 @@ Json validation_to_json(const std::vector<ValidationRow>& rows);
 std::string validation_tables(const PlateauTable& plateaus, const std::vector<NamedModel>& models,
                               const std::vector<ValidationRow>& rows);
 
+// Mean absolute error of each model in the low band (|rate| <= low_band_dps) and above it, and
+// the ratio of the first model's errors to each other model's (the paper's headline comparison).
+struct BandError {
+  std::string model;
+  double low_dps = 0, high_dps = 0;
+  std::size_t low_count = 0, high_count = 0;
+};
+std::vector<BandError> band_errors(const std::vector<ValidationRow>& rows, double low_band_dps = 5.0);
+std::string band_table(const std::vector<BandError>& bands, double low_band_dps = 5.0);
+
 // The paper's Table 1: the plateau means of one frame's series.
 std::string means_table(const PlateauTable& plateaus, int axis);
 
