@@ -300,11 +300,12 @@ NnFit fit_nn(const FitData& data, const NnSettings& s) {
       best->training = std::move(summary);
     }
   }
+  fit.scaled = std::move(d);
   best->settings = s;
   best->restart_best_val_mse = restart_scores;
-  best->train_count = d.count(0);
-  best->val_count = d.count(1);
-  best->test_count = d.count(2);
+  best->train_count = fit.scaled.count(0);
+  best->val_count = fit.scaled.count(1);
+  best->test_count = fit.scaled.count(2);
   fit.model = std::move(best);
   return fit;
 }

@@ -62,6 +62,24 @@ check "compensated log keeps the columns" test "$(head -1 comp.csv)" = "t,gx,gy,
 # At +70 deg/s the compensated x is within 0.1 deg/s of the table.
 check "compensation is right" awk -F, 'NR > 1 && $5 == 70 { n++; s += $2 } END { m = s / n; exit !(m > 69.9 && m < 70.1) }' comp.csv
 
+# The neural network: fit on means and on raw samples, plots, validate and compensate.
+check "fit nn" "$gyrocal" fit --means means.csv --model nn --restarts 2 --out nn.json
+check "nn summary" grep -q "neural network 3-5-3" last-out.txt
+check "regression plot" test -s nn-regression.png -a -s nn-regression.dat
+check "performance plot" test -s nn-performance.png -a -s nn-performance.dat
+check "fit nn on raw samples" "$gyrocal" fit --log cal.csv --model nn --samples raw --decimate 10 --divide plateau --hidden 4 --trainer lm --epochs 30 --out nn-raw.json --no-plots
+check "no plots when asked" test ! -e nn-raw-regression.png
+check "validate both" "$gyrocal" validate --model linear.json --model nn.json --log val.csv --json both.json
+check "band summary" grep -q "linear / nn: low band" last-out.txt
+check "results for both models" test "$(grep -c '"model": "nn"' both.json)" -eq 6
+check "compensate with nn" "$gyrocal" compensate --model nn.json --in val.csv --out comp-nn.csv
+check "nn compensation is right" awk -F, 'NR > 1 && $5 == 70 { n++; s += $2 } END { m = s / n; exit !(m > 69.8 && m < 70.2) }' comp-nn.csv
+expect_fail "zero hidden units" 2 "at least 1 unit" "$gyrocal" fit --means means.csv --model nn --hidden 0 --out z.json
+expect_fail "raw samples need a log" 2 "needs the log" "$gyrocal" fit --means means.csv --model nn --samples raw --out z.json
+expect_fail "network flags on linear" 2 "apply to --model nn only" "$gyrocal" fit --means means.csv --model linear --hidden 5 --out z.json
+expect_fail "unknown trainer" 2 "lm, gd or gdx" "$gyrocal" fit --means means.csv --model nn --trainer adam --out z.json
+check "no model after bad settings" test ! -e z.json
+
 # Bad usage: exit 2.
 expect_fail "unknown series" 2 "R7" "$gyrocal" plan --series R7 --max-dps 75 --out p.json
 expect_fail "unknown flag" 2 "--bogus" "$gyrocal" plan --bogus --out p.json

@@ -58,6 +58,7 @@ struct NnFit {
   Eigen::MatrixXd raw_dps;   // 3 x N
   Eigen::MatrixXd true_dps;  // 3 x N
   std::vector<int> subset;   // 0 train, 1 validation, 2 test
+  TrainingData scaled;       // the same samples in unit scaling, as the network was trained on them
 };
 
 NnFit fit_nn(const FitData& data, const NnSettings& settings);
