@@ -45,6 +45,42 @@ TEST(Network, JacobianMatchesFiniteDifferences) {
   }
 }
 
+TEST(Network, NormalEquationsAgreeWithTheExplicitJacobian) {
+  for (const std::vector<int>& sizes : {std::vector<int>{3, 5, 3}, std::vector<int>{3, 4, 2, 3}}) {
+    Network net(sizes);
+    net.initialise(3);
+    TrainingData d;
+    const int n = 5000;  // more than one accumulation chunk
+    Rng rng(8, 0);
+    d.inputs.resize(3, n);
+    d.targets.resize(3, n);
+    for (int i = 0; i < n; ++i) {
+      for (int r = 0; r < 3; ++r) d.inputs(r, i) = 2 * rng.uniform() - 1, d.targets(r, i) = 2 * rng.uniform() - 1;
+      d.subset.push_back(i % 3);
+    }
+    const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
+    Eigen::MatrixXd JtJ = Eigen::MatrixXd::Zero(P, P);
+    Eigen::VectorXd Jte = Eigen::VectorXd::Zero(P);
+    double sse = 0;
+    for (int i = 0; i < n; ++i) {
+      if (d.subset[static_cast<std::size_t>(i)] != 0) continue;
+      Eigen::VectorXd y;
+      Eigen::MatrixXd J;
+      net.jacobian(d.inputs.col(i), y, J);
+      const Eigen::VectorXd e = y - d.targets.col(i);
+      JtJ += J.transpose() * J;
+      Jte += J.transpose() * e;
+      sse += e.squaredNorm();
+    }
+    for (bool structured : {true, false}) {
+      const NormalEquations ne = normal_equations(net, d, 0, structured);
+      EXPECT_LT((ne.JtJ - JtJ).cwiseAbs().maxCoeff(), 1e-9 * JtJ.cwiseAbs().maxCoeff()) << structured;
+      EXPECT_LT((ne.Jte - Jte).cwiseAbs().maxCoeff(), 1e-9 * Jte.cwiseAbs().maxCoeff()) << structured;
+      EXPECT_NEAR(ne.sse, sse, 1e-9 * sse);
+    }
+  }
+}
+
 // Samples of an odd cubic on the x axis: raw = 1.2 w + 0.0004 w^3, w from -40 to 40 deg/s.
 PlateauTable cubic_means(int points) {
   PlateauTable t;

@@ -114,6 +114,16 @@ struct TrainingData {
 // validation epoch in net.
 TrainSummary train(Network& net, const TrainingData& data, const TrainOptions& options);
 
+// J^T J (full, symmetric), J^T e and the SSE over one subset (-1: all), unit scaling,
+// e = output - target. structured: the one-hidden-layer shortcut where it applies (the result is
+// the same up to rounding); otherwise row-by-row rank updates.
+struct NormalEquations {
+  Eigen::MatrixXd JtJ;
+  Eigen::VectorXd Jte;
+  double sse = 0;
+};
+NormalEquations normal_equations(const Network& net, const TrainingData& data, int subset, bool structured = true);
+
 // Mean squared error of the network on one subset (-1: all samples), unit scaling.
 double subset_mse(const Network& net, const TrainingData& data, int subset);
 
