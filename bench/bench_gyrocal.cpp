@@ -8,6 +8,7 @@
 #include "gyrocal/compensate.hpp"
 #include "gyrocal/io.hpp"
 #include "gyrocal/linear_model.hpp"
+#include "gyrocal/nn_model.hpp"
 #include "gyrocal/segment.hpp"
 #include "gyrocal/sim.hpp"
 #include "gyrocal/validate.hpp"
@@ -143,6 +144,37 @@ void BM_StreamReadWrite(benchmark::State& state) {
   std::filesystem::remove(out);
 }
 BENCHMARK(BM_StreamReadWrite)->Unit(benchmark::kMillisecond);
+
+// The paper's network trained to convergence on the 69 plateau means (LM, early stopping).
+void BM_FitNnMeans(benchmark::State& state) {
+  const RatePlan plan = plan_with_hold(20);
+  const PlateauTable means = segment(sample_log(), &plan).table;
+  int epochs = 0;
+  for (auto _ : state) {
+    const NnFit fit = fit_nn(FitData{means, nullptr}, NnSettings{});
+    epochs = fit.model->training.epochs.back().epoch;
+    benchmark::DoNotOptimize(fit.model->network().parameters().data());
+  }
+  state.counters["epochs"] = epochs;
+}
+BENCHMARK(BM_FitNnMeans)->Unit(benchmark::kMillisecond);
+
+// Compensation through the 3-5-3 network, batch path.
+void BM_NnPredict(benchmark::State& state) {
+  const RatePlan plan = plan_with_hold(20);
+  const NnFit fit = fit_nn(FitData{segment(sample_log(), &plan).table, nullptr}, NnSettings{});
+  const RateLog& log = sample_log();
+  const std::size_t n = log.rows();
+  std::vector<double> x(n), y(n), z(n);
+  const double* in[3] = {log.raw_dps(0).data(), log.raw_dps(1).data(), log.raw_dps(2).data()};
+  double* out[3] = {x.data(), y.data(), z.data()};
+  for (auto _ : state) {
+    fit.model->rate_dps_batch(in, out, n);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
+}
+BENCHMARK(BM_NnPredict)->Unit(benchmark::kMillisecond);
 
 // The paper's whole experiment in memory, as `gyrocal demo` runs it but without writing files.
 void BM_DemoPipeline(benchmark::State& state) {

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <numeric>
 #include <set>
+#include <thread>
 
 #include "gyrocal/error.hpp"
 #include "gyrocal/random.hpp"
@@ -115,22 +116,31 @@ Eigen::Vector3d NnModel::rate_dps(const Eigen::Vector3d& raw_dps) const {
 }
 
 void NnModel::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const {
-  constexpr std::size_t chunk = 4096;
-  Eigen::MatrixXd X(3, static_cast<Eigen::Index>(std::min(n, chunk)));
-  for (std::size_t first = 0; first < n; first += chunk) {
-    const std::size_t m = std::min(chunk, n - first);
-    X.resize(3, static_cast<Eigen::Index>(m));
-    for (int i = 0; i < 3; ++i) {
-      const double lo = input_.min[i], range = input_.max[i] - input_.min[i];
-      for (std::size_t r = 0; r < m; ++r)
-        X(i, static_cast<Eigen::Index>(r)) = range > 0 ? 2.0 * (in[i][first + r] - lo) / range - 1.0 : 0.0;
+  // Each sample is independent: large batches are split over the cores (same numbers either way).
+  auto run = [&](std::size_t begin, std::size_t end) {
+    constexpr std::size_t chunk = 4096;
+    Eigen::MatrixXd X;
+    for (std::size_t first = begin; first < end; first += chunk) {
+      const std::size_t m = std::min(chunk, end - first);
+      X.resize(3, static_cast<Eigen::Index>(m));
+      for (int i = 0; i < 3; ++i) {
+        const double lo = input_.min[i], range = input_.max[i] - input_.min[i];
+        for (std::size_t r = 0; r < m; ++r)
+          X(i, static_cast<Eigen::Index>(r)) = range > 0 ? 2.0 * (in[i][first + r] - lo) / range - 1.0 : 0.0;
+      }
+      const Eigen::MatrixXd Y = net_.forward_batch(X);
+      for (int i = 0; i < 3; ++i) {
+        const double lo = target_.min[i], half = 0.5 * (target_.max[i] - target_.min[i]);
+        for (std::size_t r = 0; r < m; ++r) out[i][first + r] = lo + (Y(i, static_cast<Eigen::Index>(r)) + 1.0) * half;
+      }
     }
-    const Eigen::MatrixXd Y = net_.forward_batch(X);
-    for (int i = 0; i < 3; ++i) {
-      const double lo = target_.min[i], half = 0.5 * (target_.max[i] - target_.min[i]);
-      for (std::size_t r = 0; r < m; ++r) out[i][first + r] = lo + (Y(i, static_cast<Eigen::Index>(r)) + 1.0) * half;
-    }
-  }
+  };
+  const std::size_t threads = n >= (std::size_t(1) << 16) ? std::max(1u, std::thread::hardware_concurrency()) : 1;
+  if (threads == 1) return run(0, n);
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(run, n * t / threads, n * (t + 1) / threads);
+  run(0, n / threads);
+  for (auto& th : pool) th.join();
 }
 
 Json NnModel::to_json() const {
