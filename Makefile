@@ -26,6 +26,7 @@ bench-deps:
 bench: bench-deps build
 	$(BUILD)/bench/gyrocal_bench --benchmark_min_time=0.5
 	bench/compare_read.sh $(BUILD)
+	bench/compare_nn.sh $(BUILD)
 
 asan: deps
 	@cmake --preset asan >/dev/null

@@ -176,7 +176,7 @@ void BM_NnPredict(benchmark::State& state) {
 }
 BENCHMARK(BM_NnPredict)->Unit(benchmark::kMillisecond);
 
-// The paper's whole experiment in memory, as `gyrocal demo` runs it but without writing files.
+// The paper's whole experiment in memory, both models, as `gyrocal demo` runs it but without files.
 void BM_DemoPipeline(benchmark::State& state) {
   const RatePlan plan = make_series_plan({});
   RateListPlanOptions vo;
@@ -186,8 +186,10 @@ void BM_DemoPipeline(benchmark::State& state) {
   for (auto _ : state) {
     const RateLog cal = simulate(plan, device, {1, {}});
     const RateLog val = simulate(vplan, device, {2, {}});
-    const auto model = std::make_shared<LinearModel>(fit_linear(segment(cal, &plan).table));
-    benchmark::DoNotOptimize(validate(segment(val, &vplan).table, {{"linear", model}}).size());
+    const PlateauTable means = segment(cal, &plan).table;
+    const auto linear = std::make_shared<LinearModel>(fit_linear(means));
+    std::shared_ptr<const Model> nn = std::move(fit_nn(FitData{means, nullptr}, NnSettings{}).model);
+    benchmark::DoNotOptimize(validate(segment(val, &vplan).table, {{"linear", linear}, {"nn", nn}}).size());
   }
 }
 BENCHMARK(BM_DemoPipeline)->Unit(benchmark::kMillisecond)->Iterations(3);

@@ -67,6 +67,8 @@ check "fit nn" "$gyrocal" fit --means means.csv --model nn --restarts 2 --out nn
 check "nn summary" grep -q "neural network 3-5-3" last-out.txt
 check "regression plot" test -s nn-regression.png -a -s nn-regression.dat
 check "performance plot" test -s nn-performance.png -a -s nn-performance.dat
+expect_fail "no gnuplot: a clear note, the data kept" 0 "gnuplot is not installed" env PATH=/nonexistent "$gyrocal" fit --means means.csv --model nn --out nogp.json
+check "no gnuplot: plot data written" test -s nogp-regression.dat -a -s nogp-plots.gp -a ! -e nogp-regression.png
 check "fit nn on raw samples" "$gyrocal" fit --log cal.csv --model nn --samples raw --decimate 10 --divide plateau --hidden 4 --trainer lm --epochs 30 --out nn-raw.json --no-plots
 check "no plots when asked" test ! -e nn-raw-regression.png
 check "validate both" "$gyrocal" validate --model linear.json --model nn.json --log val.csv --json both.json
