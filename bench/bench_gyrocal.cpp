@@ -107,6 +107,14 @@ void BM_CompensateBatch(benchmark::State& state) {
 }
 BENCHMARK(BM_CompensateBatch)->Unit(benchmark::kMicrosecond);
 
+// Bytes and rows per second of a pass over the log file `in`; removes the files afterwards.
+void file_counters(benchmark::State& state, const std::string& in, const std::string& out) {
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations() * std::filesystem::file_size(in)));
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * sample_log().rows()));
+  std::filesystem::remove(in);
+  std::filesystem::remove(out);
+}
+
 // The file path: stream a CSV log through the model into another CSV, against the same pass
 // with no model (read, then write the same columns).
 void BM_CompensateFile(benchmark::State& state) {
@@ -115,10 +123,7 @@ void BM_CompensateFile(benchmark::State& state) {
   const RatePlan plan = plan_with_hold(20);
   const LinearModel m = fit_linear(segment(sample_log(), &plan).table);
   for (auto _ : state) compensate_file(m, in, out);
-  state.SetBytesProcessed(static_cast<int64_t>(state.iterations() * std::filesystem::file_size(in)));
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * sample_log().rows()));
-  std::filesystem::remove(in);
-  std::filesystem::remove(out);
+  file_counters(state, in, out);
 }
 BENCHMARK(BM_CompensateFile)->Unit(benchmark::kMillisecond);
 
@@ -138,10 +143,7 @@ void BM_StreamReadWrite(benchmark::State& state) {
     }
     file.commit();
   }
-  state.SetBytesProcessed(static_cast<int64_t>(state.iterations() * std::filesystem::file_size(in)));
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * sample_log().rows()));
-  std::filesystem::remove(in);
-  std::filesystem::remove(out);
+  file_counters(state, in, out);
 }
 BENCHMARK(BM_StreamReadWrite)->Unit(benchmark::kMillisecond);
 

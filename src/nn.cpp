@@ -127,18 +127,7 @@ struct Workspace {
 
 }  // namespace
 
-Eigen::VectorXd Network::forward(const Eigen::VectorXd& x) const {
-  Eigen::VectorXd a = x;
-  for (std::size_t l = 0; l + 1 < sizes_.size(); ++l) {
-    const int n_in = sizes_[l], n_out = sizes_[l + 1];
-    const Eigen::Map<const RowMajor> W(theta_.data() + offsets_[l], n_out, n_in);
-    const Eigen::Map<const Eigen::VectorXd> b(theta_.data() + offsets_[l] + n_out * n_in, n_out);
-    Eigen::VectorXd z = W * a + b;
-    if (l + 2 < sizes_.size()) z = z.unaryExpr(&activation);
-    a = std::move(z);
-  }
-  return a;
-}
+Eigen::VectorXd Network::forward(const Eigen::VectorXd& x) const { return forward_batch(x); }
 
 Eigen::MatrixXd Network::forward_batch(const Eigen::MatrixXd& X) const {
   Eigen::MatrixXd A = X;
@@ -443,15 +432,8 @@ Normal accumulate(const Network& net, const TrainingData& d, const std::vector<s
   const int n_out = net.sizes().back();
   const std::size_t chunks = (index.size() + kChunk - 1) / kChunk;
   std::vector<Normal> part(chunks);
-  std::vector<double> theta(net.parameters().data(), net.parameters().data() + P);
-  std::vector<std::size_t> offsets;
-  {
-    std::size_t total = 0;
-    for (std::size_t l = 0; l + 1 < net.sizes().size(); ++l) {
-      offsets.push_back(total);
-      total += static_cast<std::size_t>(net.sizes()[l + 1]) * static_cast<std::size_t>(net.sizes()[l] + 1);
-    }
-  }
+  const double* theta = net.parameters().data();
+  const std::vector<std::size_t>& offsets = net.offsets();
   for_chunks(chunks, thread_count(threads), [&](std::size_t c) {
     const std::size_t first = c * kChunk, last = std::min(index.size(), first + kChunk);
     const Eigen::Index rows = static_cast<Eigen::Index>((last - first) * static_cast<std::size_t>(n_out));
@@ -462,7 +444,7 @@ Normal accumulate(const Network& net, const TrainingData& d, const std::vector<s
     for (std::size_t s = first; s < last; ++s) {
       const std::size_t i = index[s];
       const Eigen::Index r = static_cast<Eigen::Index>((s - first) * static_cast<std::size_t>(n_out));
-      jacobian_at(net.sizes(), offsets, theta.data(), d.inputs.col(static_cast<Eigen::Index>(i)).data(), w, y.data(),
+      jacobian_at(net.sizes(), offsets, theta, d.inputs.col(static_cast<Eigen::Index>(i)).data(), w, y.data(),
                   J.block(r, 0, n_out, P));
       for (int k = 0; k < n_out; ++k) e[r + k] = y[static_cast<std::size_t>(k)] - d.targets(k, static_cast<Eigen::Index>(i));
     }

@@ -44,6 +44,8 @@ class Network {
   const std::vector<int>& sizes() const { return sizes_; }
   std::size_t parameter_count() const { return static_cast<std::size_t>(theta_.size()); }
   const Eigen::VectorXd& parameters() const { return theta_; }
+  // Where layer l's weights start in parameters(): W (sizes[l+1] x sizes[l], row-major), then biases.
+  const std::vector<std::size_t>& offsets() const { return offsets_; }
   void set_parameters(const Eigen::VectorXd& theta);
 
   // Nguyen-Widrow initialisation of the hidden layers, small uniform output weights.
@@ -60,8 +62,6 @@ class Network {
   static Network from_json(const Json& layers, const std::string& source);
 
  private:
-  // Layer l has weights W (sizes[l+1] x sizes[l], row-major in theta) then biases.
-  std::size_t weight_offset(std::size_t layer) const { return offsets_[layer]; }
   std::vector<int> sizes_;
   std::vector<std::size_t> offsets_;
   Eigen::VectorXd theta_;
