@@ -22,15 +22,17 @@ find_package(Threads REQUIRED)
 add_library(gyrocal_warnings INTERFACE)
 target_compile_options(gyrocal_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${GYROCAL_WERROR}>:-Werror>)
 
-# Built-in device profiles are compiled into the library so the program works from any folder.
-set(GYROCAL_PROFILES paper mpu6050)
-set(profile_entries "")
-foreach(name IN LISTS GYROCAL_PROFILES)
-  file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/devices/${name}.json text)
-  string(APPEND profile_entries "    {\"${name}\", R\"gyrocal_json(${text})gyrocal_json\"},\n")
-  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/devices/${name}.json)
+# Built-in data (device profiles, the source paper's tables) is compiled into the library so the
+# program works from any folder.
+set(GYROCAL_BUILTIN_DATA devices/paper.json devices/mpu6050.json paper/table1_outer_frame_means.csv
+    paper/scale_matrix_published.csv paper/validation.csv)
+set(builtin_entries "")
+foreach(name IN LISTS GYROCAL_BUILTIN_DATA)
+  file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/${name} text)
+  string(APPEND builtin_entries "    {\"${name}\", R\"gyrocal_data(${text})gyrocal_data\"},\n")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/${name})
 endforeach()
-configure_file(cmake/builtin_profiles.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_profiles.cpp @ONLY)
+configure_file(cmake/builtin_data.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp @ONLY)
 
 add_library(gyrocal
   src/error.cpp
@@ -49,10 +51,11 @@ add_library(gyrocal
   src/nn.cpp
   src/nn_model.cpp
   src/nn_plots.cpp
+  src/reproduce.cpp
   src/validate.cpp
   src/compensate.cpp
   src/progress.cpp
-  ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_profiles.cpp)
+  ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp)
 add_library(gyrocal::gyrocal ALIAS gyrocal)
 target_compile_features(gyrocal PUBLIC cxx_std_20)
 target_include_directories(gyrocal PUBLIC
@@ -65,7 +68,7 @@ if(GYROCAL_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   add_executable(gyrocal_cli
     apps/main.cpp apps/common.cpp apps/plan.cpp apps/simulate.cpp apps/segment.cpp apps/fit.cpp
-    apps/validate.cpp apps/compensate.cpp apps/demo.cpp)
+    apps/validate.cpp apps/compensate.cpp apps/demo.cpp apps/reproduce.cpp)
   set_target_properties(gyrocal_cli PROPERTIES OUTPUT_NAME gyrocal)
   target_link_libraries(gyrocal_cli PRIVATE gyrocal fmt::fmt CLI11::CLI11 gyrocal_warnings)
   install(TARGETS gyrocal_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

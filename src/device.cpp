@@ -167,17 +167,25 @@ Json to_json(const DeviceProfile& p) {
           {"gyro", g}, {"table", table}};
 }
 
+std::string_view builtin_data(std::string_view path) {
+  for (const auto& [name, text] : builtin_data_texts())
+    if (name == path) return text;
+  throw Error("no built-in data file '" + std::string(path) + "'");
+}
+
 std::vector<std::string> builtin_device_names() {
   std::vector<std::string> names;
-  for (const auto& [name, text] : builtin_profile_texts()) names.emplace_back(name);
+  for (const auto& [name, text] : builtin_data_texts())
+    if (name.starts_with("devices/") && name.ends_with(".json"))
+      names.emplace_back(name.substr(8, name.size() - 8 - 5));
   return names;
 }
 
 DeviceProfile load_device(const std::string& name_or_path) {
-  for (const auto& [name, text] : builtin_profile_texts())
+  for (const std::string& name : builtin_device_names())
     if (name == name_or_path) {
-      const std::string source = "built-in device '" + std::string(name) + "'";
-      return profile_from_json(parse_json(std::string(text), source), source);
+      const std::string source = "built-in device '" + name + "'";
+      return profile_from_json(parse_json(std::string(builtin_data("devices/" + name + ".json")), source), source);
     }
   if (!std::filesystem::exists(name_or_path)) {
     std::string known;

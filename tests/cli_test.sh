@@ -82,6 +82,13 @@ expect_fail "network flags on linear" 2 "apply to --model nn only" "$gyrocal" fi
 expect_fail "unknown trainer" 2 "lm, gd or gdx" "$gyrocal" fit --means means.csv --model nn --trainer adam --out z.json
 check "no model after bad settings" test ! -e z.json
 
+# The paper recomputed from its own tables.
+check "reproduce" "$gyrocal" reproduce --out repro --seeds 20
+check "reproduce finds the misprint" grep -q "raw sign is a misprint" last-out.txt
+check "reproduce report" grep -q "What the numbers do and do not support" repro/REPORT.md
+check "reproduce plots" test -s repro/reproduce-table1.png -a -s repro/reproduce-errors.png
+expect_fail "reproduce bad seeds" 2 "--seeds must be >= 1" "$gyrocal" reproduce --seeds 0
+
 # Bad usage: exit 2.
 expect_fail "unknown series" 2 "R7" "$gyrocal" plan --series R7 --max-dps 75 --out p.json
 expect_fail "unknown flag" 2 "--bogus" "$gyrocal" plan --bogus --out p.json

@@ -85,7 +85,10 @@ Json to_json(const DeviceProfile& profile);
 DeviceProfile load_device(const std::string& name_or_path);
 std::vector<std::string> builtin_device_names();
 
-// Texts of the built-in profiles, generated at build time from data/devices/.
-const std::vector<std::pair<std::string_view, std::string_view>>& builtin_profile_texts();
+// Files built into the library at build time, by their path under data/ ("devices/paper.json",
+// "paper/validation.csv", ...).
+const std::vector<std::pair<std::string_view, std::string_view>>& builtin_data_texts();
+// The text of one of them; throws Error when there is none by that name.
+std::string_view builtin_data(std::string_view path);
 
 }  // namespace gyrocal
