@@ -321,16 +321,17 @@ Table lines(const Reproduction& r) {
 }
 
 Table validation_table(const Reproduction& r) {
-  Table t{{"group", "rate_dps", "raw_x", "trad_x paper", "trad_x K", "trad_x line", "trad_err paper", "trad_err line",
-           "nn_x paper", "nn_x median", "nn_x range", "nn_err paper", "nn_err median"},
+  Table t{{"group", "rate_dps", "raw_x", "trad_x paper", "trad_x K", "trad_x line", "trad_err paper", "trad_err K",
+           "trad_err line", "nn_x paper", "nn_x median", "nn_x range", "nn_err paper", "nn_err median", "nn_err quartiles"},
           {}};
   const auto& v = r.tables.validation;
   for (std::size_t g = 0; g < v.size(); ++g)
     t.rows.push_back({std::to_string(v[g].group), fmt::format("{:g}", v[g].rate_dps), fmt::format("{:g}", r.raw_used_dps[g][0]),
                       f(v[g].trad_x, 2), f(r.trad_published_K_x[g], 2), f(r.trad_line_x[g], 2), f(v[g].trad_err, 2),
+                      f(std::abs(r.trad_published_K_x[g] - v[g].rate_dps), 2),
                       f(std::abs(r.trad_line_x[g] - v[g].rate_dps), 2), f(v[g].nn_x, 2), f(r.nn_median_x[g], 2),
                       fmt::format("{:.2f} to {:.2f}", r.nn_min_x[g], r.nn_max_x[g]), f(v[g].nn_err, 2),
-                      f(r.nn_median_err[g], 2)});
+                      f(r.nn_median_err[g], 2), fmt::format("{:.2f} to {:.2f}", r.nn_q1_err[g], r.nn_q3_err[g])});
   return t;
 }
 
