@@ -318,9 +318,12 @@ std::vector<Hold> holds_from_plan(const RateLog& log, const RatePlan& plan, Segm
              fmt::format("cannot place the plan in the log: {} of {} planned rate changes match the {} found in the gyro "
                          "signal (clock scale {:.5f}); is this the plan the log was recorded with?",
                          pairs.size(), planned.size(), detected.size(), scale));
-  if (pairs.size() * 2 < detected.size())
-    result.warnings.push_back(fmt::format("only {} of the {} rate changes found in the gyro signal match the plan",
-                                          pairs.size(), detected.size()));
+  // Blind or erratic low rates leave planned changes unseen, and a wandering low-rate gain adds
+  // changes the plan does not have; only a plan most of whose changes are missing is suspect.
+  if (pairs.size() * 2 < planned.size())
+    result.warnings.push_back(fmt::format("only {} of the {} planned rate changes were found in the gyro signal ({} "
+                                          "changes found); check that this is the plan the log was recorded with",
+                                          pairs.size(), planned.size(), detected.size()));
   for (Hold& h : holds) {
     h.begin_s = offset + scale * h.begin_s;
     h.end_s = offset + scale * h.end_s;

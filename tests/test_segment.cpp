@@ -62,6 +62,22 @@ TEST(Segment, PlanTimingAloneFindsTheSamePlateaus) {
   }
 }
 
+TEST(Segment, PlanTimingWorksThroughTheBlindZone) {
+  // The paper's device: blind at +-1 deg/s, erratic at +-1.6 (its wandering gain adds changes the
+  // plan does not have). The plan still places every plateau, with no warning.
+  const RatePlan plan = short_series_plan();
+  const RateLog log = simulate(plan, load_device("paper"));
+  const SegmentResult truth = segment(log, &plan);
+  const SegmentResult blind = segment(without_true_rate(log), &plan);
+  EXPECT_TRUE(blind.warnings.empty()) << blind.warnings.front();
+  ASSERT_EQ(blind.table.rows.size(), plan.steps.size());
+  EXPECT_NEAR(blind.offset_s, 0.0, 0.05);
+  for (std::size_t k = 0; k < plan.steps.size(); ++k)
+    EXPECT_NEAR(blind.table.rows[k].raw_dps[blind.table.rows[k].axis], truth.table.rows[k].raw_dps[truth.table.rows[k].axis],
+                0.05)
+        << k;
+}
+
 TEST(Segment, PlanTimingFindsAShiftedAndStretchedLog) {
   const RatePlan plan = short_series_plan();
   RateLog log = without_true_rate(simulate(plan, test::clean_device()));
