@@ -48,6 +48,7 @@ add_library(gyrocal
   src/segment.cpp
   src/model.cpp
   src/linear_model.cpp
+  src/linear_variants.cpp
   src/nn.cpp
   src/nn_model.cpp
   src/nn_plots.cpp

@@ -85,6 +85,7 @@ void add_fit(CLI::App& app) {
     std::string means, log, model = "linear", out;
     SegmentFlags seg;
     NnFlags nn;
+    int degree = 3;
   };
   auto f = std::make_shared<Flags>();
   std::string models;
@@ -97,7 +98,9 @@ void add_fit(CLI::App& app) {
   cmd->add_option("--out", f->out, "Model file to write (JSON)")->required();
   add_segment_flags(cmd, f->seg);
   add_nn_flags(cmd, f->nn);
-  cmd->callback([f] {
+  auto* degree = cmd->add_option("--degree", f->degree, "Odd degree of the polynomial terms (--model poly; default 3)")
+                     ->group("Polynomial (--model poly)");
+  cmd->callback([f, degree] {
     const ModelType& type = find_model_type(f->model);
     FitData data;
     RateLog log;
@@ -106,9 +109,13 @@ void add_fit(CLI::App& app) {
       data.means = segment_log_file(f->log, f->seg, &log).table;
       data.log = &log;
     } else throw_usage("fit: give --means (plateau means) or --log");
-    const Json settings = nn_settings(f->nn);
+    Json settings = nn_settings(f->nn);
     if (type.name != "nn" && !settings.empty())
       throw_usage("fit: the network's flags (" + settings.begin().key() + " ...) apply to --model nn only");
+    if (degree->count() > 0) {
+      if (type.name != "poly") throw_usage("fit: --degree applies to --model poly only");
+      settings["degree"] = f->degree;
+    }
     std::unique_ptr<Model> model;
     std::vector<std::string> notes;
     if (type.name == "nn") {

@@ -82,6 +82,14 @@ expect_fail "network flags on linear" 2 "apply to --model nn only" "$gyrocal" fi
 expect_fail "unknown trainer" 2 "lm, gd or gdx" "$gyrocal" fit --means means.csv --model nn --trainer adam --out z.json
 check "no model after bad settings" test ! -e z.json
 
+# The linear model's variants.
+check "fit linear-asym" "$gyrocal" fit --means means.csv --model linear-asym --out asym.json
+check "fit poly" "$gyrocal" fit --means means.csv --model poly --degree 5 --out poly.json
+check "poly degree 5" grep -q "degree 5" last-out.txt
+check "validate variants" "$gyrocal" validate --model linear.json --model asym.json --model poly.json --log val.csv
+expect_fail "degree on linear" 2 "--degree applies to --model poly only" "$gyrocal" fit --means means.csv --model linear --degree 3 --out z.json
+expect_fail "even degree" 2 "odd degree" "$gyrocal" fit --means means.csv --model poly --degree 4 --out z.json
+
 # The paper recomputed from its own tables.
 check "reproduce" "$gyrocal" reproduce --out repro --seeds 20
 check "reproduce finds the misprint" grep -q "raw sign is a misprint" last-out.txt
