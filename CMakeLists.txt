@@ -49,6 +49,7 @@ add_library(gyrocal
   src/model.cpp
   src/linear_model.cpp
   src/linear_variants.cpp
+  src/table_model.cpp
   src/nn.cpp
   src/nn_model.cpp
   src/nn_plots.cpp

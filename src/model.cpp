@@ -4,6 +4,7 @@
 #include "gyrocal/linear_model.hpp"
 #include "gyrocal/linear_variants.hpp"
 #include "gyrocal/nn_model.hpp"
+#include "gyrocal/table_model.hpp"
 
 namespace gyrocal {
 
@@ -18,7 +19,7 @@ void Model::rate_dps_batch(const double* const in[3], double* const out[3], std:
 
 const std::vector<ModelType>& model_types() {
   static const std::vector<ModelType> types = {linear_model_type(), linear_asym_model_type(), poly_model_type(),
-                                               nn_model_type()};
+                                               table_model_type(), nn_model_type()};
   return types;
 }
 

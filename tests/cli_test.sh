@@ -86,7 +86,9 @@ check "no model after bad settings" test ! -e z.json
 check "fit linear-asym" "$gyrocal" fit --means means.csv --model linear-asym --out asym.json
 check "fit poly" "$gyrocal" fit --means means.csv --model poly --degree 5 --out poly.json
 check "poly degree 5" grep -q "degree 5" last-out.txt
-check "validate variants" "$gyrocal" validate --model linear.json --model asym.json --model poly.json --log val.csv
+check "fit table" "$gyrocal" fit --means means.csv --model table --out table.json
+check "validate variants" "$gyrocal" validate --model linear.json --model asym.json --model poly.json --model table.json --log val.csv
+check "compensate with table" "$gyrocal" compensate --model table.json --in val.csv --out comp-table.csv
 expect_fail "degree on linear" 2 "--degree applies to --model poly only" "$gyrocal" fit --means means.csv --model linear --degree 3 --out z.json
 expect_fail "even degree" 2 "odd degree" "$gyrocal" fit --means means.csv --model poly --degree 4 --out z.json
 

@@ -1,6 +1,7 @@
 #include <cmath>
 
 #include "gyrocal/linear_variants.hpp"
+#include "gyrocal/table_model.hpp"
 #include "gyrocal/random.hpp"
 #include "gyrocal/segment.hpp"
 #include "gyrocal/sim.hpp"
@@ -78,6 +79,45 @@ TEST(LinearVariants, FilesReadBackExactlyAndBadInputIsRefused) {
   Json bad = fit_poly(means, 3).to_json();
   bad["degree"] = 5;
   test::expect_error([&] { model_from_json(bad, "p.json"); }, {"p.json", "odd_coefficients_dps", "3 rows of 2 numbers"});
+}
+
+}  // namespace
+}  // namespace gyrocal
+
+namespace gyrocal {
+namespace {
+
+TEST(Table, InvertsTheCalibrationCurveAndMapsTheBlindZoneToZero) {
+  DeviceProfile d = test::clean_device();
+  for (auto& a : d.gyro.axis) {
+    a.threshold_dps = 1.2;
+    a.nonlinearity_cubic = 0.005;
+  }
+  const PlateauTable means = simulated_means(d, 75);
+  const TableModel m = fit_table(means);
+  for (int i = 0; i < 3; ++i) {
+    const AxisTable& t = m.axis(i);
+    EXPECT_EQ(t.blind_high_dps, 1.0) << i;  // R5: 1.0 is blind, 1.6 is sensed
+    EXPECT_EQ(t.blind_low_dps, -1.0) << i;
+    EXPECT_GT(t.blind_band_dps, 0.0);
+    for (std::size_t k = 1; k < t.output_dps.size(); ++k) EXPECT_GT(t.output_dps[k], t.output_dps[k - 1]);
+  }
+  // Every sensed calibration plateau maps back to its own rate (knots are exact; the cross-axis
+  // iteration converges far below the noise); blind ones map to zero.
+  for (const Plateau& p : means.rows) {
+    const Eigen::Vector3d w = m.rate_dps(p.raw_dps);
+    const double expected = std::abs(p.rate_dps) <= 1.0 ? 0.0 : p.rate_dps;
+    EXPECT_NEAR(w[p.axis], expected, 1e-6) << p.rate_dps << " axis " << p.axis;
+  }
+  const auto back = model_from_json(m.to_json(), "t.json");
+  EXPECT_EQ(back->to_json(), m.to_json());
+  Json bad = m.to_json();
+  bad["axes"][0]["output_dps"][1] = -1e6;
+  test::expect_error([&] { model_from_json(bad, "t.json"); }, {"t.json", "axes", "increase in output"});
+  PlateauTable no_zero = means;
+  no_zero.source = "nz.csv";
+  std::erase_if(no_zero.rows, [](const Plateau& p) { return p.rate_dps == 0; });
+  test::expect_error([&] { fit_table(no_zero); }, {"nz.csv", "zero-rate plateau"});
 }
 
 }  // namespace
