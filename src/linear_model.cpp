@@ -128,8 +128,7 @@ LinearModel fit_linear(const PlateauTable& means) {
 ModelType linear_model_type() {
   return {"linear", "bias + full 3x3 scale/misalignment matrix by least squares (12 parameters)",
           [](const FitData& data, const Json& settings) -> std::unique_ptr<Model> {
-            if (!settings.is_null() && !(settings.is_object() && settings.empty()))
-              throw_usage("the linear model takes no settings");
+            require_no_settings(settings, "linear");
             return std::make_unique<LinearModel>(fit_linear(data.means));
           },
           &LinearModel::read};

@@ -258,8 +258,7 @@ PolynomialModel fit_poly(const PlateauTable& means, int degree) {
 ModelType linear_asym_model_type() {
   return {"linear-asym", "bias, cross-axis terms and separate scale factors for positive and negative rates (15 parameters)",
           [](const FitData& data, const Json& settings) -> std::unique_ptr<Model> {
-            if (!settings.is_null() && !(settings.is_object() && settings.empty()))
-              throw_usage("the linear-asym model takes no settings");
+            require_no_settings(settings, "linear-asym");
             return std::make_unique<AsymmetricLinearModel>(fit_linear_asym(data.means));
           },
           &AsymmetricLinearModel::read};

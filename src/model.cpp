@@ -23,6 +23,11 @@ const std::vector<ModelType>& model_types() {
   return types;
 }
 
+void require_no_settings(const Json& settings, const std::string& model) {
+  if (!settings.is_null() && !(settings.is_object() && settings.empty()))
+    throw_usage("the " + model + " model takes no settings");
+}
+
 const ModelType& find_model_type(const std::string& name) {
   std::string known;
   for (const ModelType& t : model_types()) {

@@ -198,8 +198,7 @@ TableModel fit_table(const PlateauTable& means) {
 ModelType table_model_type() {
   return {"table", "per-axis monotone piecewise-linear inverse of the calibration curve, blind zone mapped to 0",
           [](const FitData& data, const Json& settings) -> std::unique_ptr<Model> {
-            if (!settings.is_null() && !(settings.is_object() && settings.empty()))
-              throw_usage("the table model takes no settings");
+            require_no_settings(settings, "table");
             return std::make_unique<TableModel>(fit_table(data.means));
           },
           &TableModel::read};

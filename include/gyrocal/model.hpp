@@ -49,6 +49,8 @@ struct ModelType {
 };
 
 const std::vector<ModelType>& model_types();
+// For models without options: throws a usage Error when settings is anything but empty.
+void require_no_settings(const Json& settings, const std::string& model);
 const ModelType& find_model_type(const std::string& name);  // throws a usage Error naming the known ones
 
 std::unique_ptr<Model> model_from_json(const Json& doc, const std::string& source);
