@@ -91,19 +91,23 @@ void BM_FitLinear(benchmark::State& state) {
 }
 BENCHMARK(BM_FitLinear)->Unit(benchmark::kMicrosecond);
 
-void BM_CompensateBatch(benchmark::State& state) {
-  const RatePlan plan = plan_with_hold(20);
-  const LinearModel m = fit_linear(segment(sample_log(), &plan).table);
+// Samples per second of a model's batch path over the sample log's raw columns.
+void batch_throughput(benchmark::State& state, const Model& model) {
   const RateLog& log = sample_log();
   const std::size_t n = log.rows();
   std::vector<double> x(n), y(n), z(n);
   const double* in[3] = {log.raw_dps(0).data(), log.raw_dps(1).data(), log.raw_dps(2).data()};
   double* out[3] = {x.data(), y.data(), z.data()};
   for (auto _ : state) {
-    m.rate_dps_batch(in, out, n);
+    model.rate_dps_batch(in, out, n);
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
+}
+
+void BM_CompensateBatch(benchmark::State& state) {
+  const RatePlan plan = plan_with_hold(20);
+  batch_throughput(state, fit_linear(segment(sample_log(), &plan).table));
 }
 BENCHMARK(BM_CompensateBatch)->Unit(benchmark::kMicrosecond);
 
@@ -164,17 +168,7 @@ BENCHMARK(BM_FitNnMeans)->Unit(benchmark::kMillisecond);
 // Compensation through the 3-5-3 network, batch path.
 void BM_NnPredict(benchmark::State& state) {
   const RatePlan plan = plan_with_hold(20);
-  const NnFit fit = fit_nn(FitData{segment(sample_log(), &plan).table, nullptr}, NnSettings{});
-  const RateLog& log = sample_log();
-  const std::size_t n = log.rows();
-  std::vector<double> x(n), y(n), z(n);
-  const double* in[3] = {log.raw_dps(0).data(), log.raw_dps(1).data(), log.raw_dps(2).data()};
-  double* out[3] = {x.data(), y.data(), z.data()};
-  for (auto _ : state) {
-    fit.model->rate_dps_batch(in, out, n);
-    benchmark::ClobberMemory();
-  }
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
+  batch_throughput(state, *fit_nn(FitData{segment(sample_log(), &plan).table, nullptr}, NnSettings{}).model);
 }
 BENCHMARK(BM_NnPredict)->Unit(benchmark::kMillisecond);
 

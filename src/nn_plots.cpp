@@ -38,8 +38,18 @@ PlotResult write_nn_plots(const NnFit& fit, const std::string& base) {
   std::vector<double> t[4], y[4];
   const std::size_t n = static_cast<std::size_t>(fit.raw_dps.cols());
   std::string reg = "# subset target_dps output_dps (0 training, 1 validation, 2 test)\n";
+  // All outputs through the batch path at once (raw-sample fits have hundreds of thousands).
+  Eigen::MatrixXd outputs(3, static_cast<Eigen::Index>(n));
+  {
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> raw = fit.raw_dps;
+    const double* in[3] = {raw.row(0).data(), raw.row(1).data(), raw.row(2).data()};
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> out(3, static_cast<Eigen::Index>(n));
+    double* o[3] = {out.row(0).data(), out.row(1).data(), out.row(2).data()};
+    model.rate_dps_batch(in, o, n);
+    outputs = out;
+  }
   for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d out = model.rate_dps(fit.raw_dps.col(static_cast<Eigen::Index>(i)));
+    const Eigen::Vector3d out = outputs.col(static_cast<Eigen::Index>(i));
     for (int k = 0; k < 3; ++k) {
       const double target = fit.true_dps(k, static_cast<Eigen::Index>(i));
       const int s = fit.subset[i];
