@@ -1,5 +1,6 @@
 #include "gyrocal/compensate.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <filesystem>
 
@@ -18,8 +19,28 @@ void compensate_columns(const Model& model, RateLog& block, std::array<std::vect
                          block.columns[static_cast<std::size_t>(gi[1])].data(),
                          block.columns[static_cast<std::size_t>(gi[2])].data()};
   double* out[3] = {scratch[0].data(), scratch[1].data(), scratch[2].data()};
+  if (model.reports_blind()) {
+    // Flags from the raw outputs, before they are replaced.
+    for (int i = 0; i < 3; ++i) {
+      const std::string name = std::string("blind_") + "xyz"[i];
+      if (!block.has(name)) block.add_column(name, std::vector<double>(n));
+    }
+    double* flag[3] = {block.column("blind_x").data(), block.column("blind_y").data(), block.column("blind_z").data()};
+    for (std::size_t r = 0; r < n; ++r) {
+      const unsigned b = model.blind_axes({in[0][r], in[1][r], in[2][r]});
+      for (int i = 0; i < 3; ++i) flag[i][r] = (b >> i) & 1u;
+    }
+  }
   model.rate_dps_batch(in, out, n);
   for (int i = 0; i < 3; ++i) block.columns[static_cast<std::size_t>(gi[i])].swap(scratch[static_cast<std::size_t>(i)]);
+}
+
+// The output columns: the input's, and the blind flags at the end when the model reports them.
+std::vector<std::string> output_names(const Model& model, std::vector<std::string> names) {
+  if (model.reports_blind())
+    for (const char* flag : {"blind_x", "blind_y", "blind_z"})
+      if (std::find(names.begin(), names.end(), flag) == names.end()) names.push_back(flag);
+  return names;
 }
 
 }  // namespace
@@ -32,12 +53,13 @@ CompensateSummary compensate_file(const Model& model, const std::string& in_path
   LogReader reader(in_path, options.read);
   AtomicFile file(out_path);
   std::string text;
-  append_csv_header(text, reader.names());
+  const std::vector<std::string> names = output_names(model, reader.names());
+  append_csv_header(text, names);
   RateLog block;
   std::array<std::vector<double>, 3> scratch;
   CompensateSummary summary;
   std::vector<bool> is_gyro;
-  for (const std::string& name : reader.names()) is_gyro.push_back(name == "gx" || name == "gy" || name == "gz");
+  for (const std::string& name : names) is_gyro.push_back(name == "gx" || name == "gy" || name == "gz");
   const double scale = 1.0 / options.resolution_dps;
   while (reader.next(block)) {
     compensate_columns(model, block, scratch);

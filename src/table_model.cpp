@@ -38,14 +38,29 @@ double TableModel::invert(int i, double y) const {
 }
 
 bool TableModel::blind(int i, double y) const {
+  // The blind band is the segment between the two zero-rate knots the fit split the zero knot into.
   const AxisTable& a = axes_[static_cast<std::size_t>(i)];
   if (a.blind_band_dps <= 0) return false;
-  const double zero_output = a.output_dps[static_cast<std::size_t>(
-      std::find(a.rate_dps.begin(), a.rate_dps.end(), 0.0) - a.rate_dps.begin())];
-  return std::abs(y - zero_output) <= a.blind_band_dps;
+  const auto first = std::find(a.rate_dps.begin(), a.rate_dps.end(), 0.0);
+  if (first == a.rate_dps.end()) return false;
+  const auto last = std::find_if(first, a.rate_dps.end(), [](double r) { return r != 0.0; }) - 1;
+  return y >= a.output_dps[static_cast<std::size_t>(first - a.rate_dps.begin())] &&
+         y <= a.output_dps[static_cast<std::size_t>(last - a.rate_dps.begin())];
 }
 
-Eigen::Vector3d TableModel::rate_dps(const Eigen::Vector3d& raw) const {
+bool TableModel::reports_blind() const {
+  return std::any_of(axes_.begin(), axes_.end(), [](const AxisTable& a) { return a.blind_band_dps > 0; });
+}
+
+Eigen::Vector3d TableModel::rate_dps(const Eigen::Vector3d& raw) const { return solve(raw, nullptr); }
+
+unsigned TableModel::blind_axes(const Eigen::Vector3d& raw) const {
+  unsigned flags = 0;
+  solve(raw, &flags);
+  return flags;
+}
+
+Eigen::Vector3d TableModel::solve(const Eigen::Vector3d& raw, unsigned* blind_flags) const {
   // The cross-axis terms need the other axes' rates: start from the linear inverse, then take
   // each axis through its table with the others' contributions removed (a few passes converge,
   // the cross terms being percent-level).
@@ -57,6 +72,7 @@ Eigen::Vector3d TableModel::rate_dps(const Eigen::Vector3d& raw) const {
       for (int j = 0; j < 3; ++j)
         if (j != i) y -= K_(i, j) * w[j];
       next[i] = invert(i, y);
+      if (blind_flags && pass == 3 && blind(i, y)) *blind_flags |= 1u << i;
     }
     w = next;
   }

@@ -89,6 +89,24 @@ check "poly degree 5" grep -q "degree 5" last-out.txt
 check "fit table" "$gyrocal" fit --means means.csv --model table --out table.json
 check "validate variants" "$gyrocal" validate --model linear.json --model asym.json --model poly.json --model table.json --log val.csv
 check "compensate with table" "$gyrocal" compensate --model table.json --in val.csv --out comp-table.csv
+# The paper's device is blind below its threshold: the table model flags those samples.
+check "simulate blind device" "$gyrocal" simulate --plan plan.json --device paper --seed 3 --out pcal.csv
+check "segment blind device" "$gyrocal" segment --log pcal.csv --out pmeans.csv
+check "fit table with a blind zone" "$gyrocal" fit --means pmeans.csv --model table --out ptable.json
+check "table reports the blind zone" grep -q "blind from" last-out.txt
+check "compensate flags blind samples" "$gyrocal" compensate --model ptable.json --in pcal.csv --out pcomp.csv
+check "blind columns" grep -q "^t,gx,gy,gz,wx,wy,wz,temp,blind_x,blind_y,blind_z$" pcomp.csv
+check "blind samples flagged at 1 deg/s, rate 0" test "$(awk -F, 'NR>1 && $5==1 && $9==1 && $2==0' pcomp.csv | wc -l)" -gt 100
+check "no flags at 40 deg/s" test "$(awk -F, 'NR>1 && $5==40 && $9==1' pcomp.csv | wc -l)" -eq 0
+
+# Cross-validation ranks the models.
+check "compare" "$gyrocal" compare --means means.csv --models linear,poly,table,nn --restarts 2 --json cmp.json --validation-log val.csv
+check "compare ranks" grep -q "rank model" last-out.txt
+check "compare per rate" grep -q "at each held-out rate magnitude" last-out.txt
+check "compare json summaries" test "$(grep -c '"summary": true' cmp.json)" -eq 4
+check "compare json validation" grep -q '"validation_high_band_dps"' cmp.json
+expect_fail "compare unknown model" 2 "unknown model 'lin'" "$gyrocal" compare --means means.csv --models lin
+expect_fail "compare no means" 1 "nope.csv" "$gyrocal" compare --means nope.csv
 expect_fail "degree on linear" 2 "--degree applies to --model poly only" "$gyrocal" fit --means means.csv --model linear --degree 3 --out z.json
 expect_fail "even degree" 2 "odd degree" "$gyrocal" fit --means means.csv --model poly --degree 4 --out z.json
 

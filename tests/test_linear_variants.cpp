@@ -1,5 +1,6 @@
 #include <cmath>
 
+#include "gyrocal/compensate.hpp"
 #include "gyrocal/linear_variants.hpp"
 #include "gyrocal/table_model.hpp"
 #include "gyrocal/random.hpp"
@@ -108,7 +109,33 @@ TEST(Table, InvertsTheCalibrationCurveAndMapsTheBlindZoneToZero) {
     const Eigen::Vector3d w = m.rate_dps(p.raw_dps);
     const double expected = std::abs(p.rate_dps) <= 1.0 ? 0.0 : p.rate_dps;
     EXPECT_NEAR(w[p.axis], expected, 1e-6) << p.rate_dps << " axis " << p.axis;
+    // The blind flag is set exactly on the axis whose plateau lies in the blind zone.
+    const unsigned flags = m.blind_axes(p.raw_dps);
+    const bool in_zone = std::abs(p.rate_dps) <= 1.0 && p.rate_dps != 0;
+    if (in_zone) {
+      EXPECT_TRUE(flags & (1u << p.axis)) << p.rate_dps << " axis " << p.axis;
+    }
+    if (std::abs(p.rate_dps) > 1.0) {
+      EXPECT_FALSE(flags & (1u << p.axis)) << p.rate_dps << " axis " << p.axis;
+    }
   }
+  EXPECT_TRUE(m.reports_blind());
+  // compensate adds the flags as columns: a row inside the zone and one outside.
+  RateLog log;
+  log.add_column("t", {0.0, 1.0});
+  log.add_column("gx", {m.axis(0).output_dps[0], 0.0});
+  log.add_column("gy", {0.0, 0.0});
+  log.add_column("gz", {0.0, 0.0});
+  for (const Plateau& p : means.rows)
+    if (p.axis == 0 && p.rate_dps == 0) {
+      for (int i = 0; i < 3; ++i) log.columns[static_cast<std::size_t>(i + 1)][1] = p.raw_dps[i];
+      break;
+    }
+  const RateLog out = compensate_log(m, log);
+  ASSERT_TRUE(out.has("blind_x") && out.has("blind_y") && out.has("blind_z"));
+  EXPECT_EQ(out.column("blind_x")[0], 0.0);  // the table's first knot: far outside the zone
+  EXPECT_EQ(out.column("blind_x")[1], 1.0);  // the zero-rate output
+  EXPECT_EQ(out.column("gx")[1], 0.0);
   const auto back = model_from_json(m.to_json(), "t.json");
   EXPECT_EQ(back->to_json(), m.to_json());
   Json bad = m.to_json();

@@ -2,6 +2,8 @@
 //
 // The output has the input's columns in the input's order, with gx, gy, gz replaced by the
 // compensated rates (deg/s, written to 1e-6 deg/s); other columns are copied value for value.
+// A model that reports its blind zone (table) adds the columns blind_x, blind_y, blind_z: 1 where
+// that axis' output lay in the blind zone and its rate was reported as 0, else 0.
 #pragma once
 
 #include <functional>

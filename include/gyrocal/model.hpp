@@ -27,6 +27,11 @@ class Model {
   // The same for n samples in columns; out may not alias in.
   virtual void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const;
   virtual std::size_t parameter_count() const = 0;
+  // Models that know where the gyro does not sense say so: reports_blind() is true, and
+  // blind_axes(raw) has bit i set when axis i's rate was reported as 0 because its output lies in
+  // the blind zone. compensate writes these as columns blind_x, blind_y, blind_z.
+  virtual bool reports_blind() const { return false; }
+  virtual unsigned blind_axes(const Eigen::Vector3d& raw_dps) const;
   // The whole model, with "format" and "type".
   virtual Json to_json() const = 0;
   // A few lines for a person: the parameters and how well they fit.

@@ -25,6 +25,8 @@ class TableModel final : public Model {
   std::string type() const override { return "table"; }
   Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override;
   std::size_t parameter_count() const override;
+  bool reports_blind() const override;
+  unsigned blind_axes(const Eigen::Vector3d& raw_dps) const override;
   Json to_json() const override;
   std::string summary() const override;
   // True when the output of axis i lies in that axis' blind band (its rate is reported as 0).
@@ -34,6 +36,8 @@ class TableModel final : public Model {
 
  private:
   double invert(int axis, double output_dps) const;
+  // The rates, and in *blind the axes whose corrected output lies in the blind band.
+  Eigen::Vector3d solve(const Eigen::Vector3d& raw_dps, unsigned* blind) const;
   Eigen::Vector3d bias_dps_;
   Eigen::Matrix3d K_, K_inv_;
   std::array<AxisTable, 3> axes_;

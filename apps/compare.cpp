@@ -1,0 +1,74 @@
+#include <fmt/format.h>
+#include <sstream>
+
+#include "common.hpp"
+#include "gyrocal/compare.hpp"
+#include "gyrocal/error.hpp"
+#include "gyrocal/model.hpp"
+#include "gyrocal/progress.hpp"
+
+namespace gyrocal::cli {
+
+void add_compare(CLI::App& app) {
+  struct Flags {
+    std::string means, models, json, validation_log, validation_means;
+    SegmentFlags seg;
+    CompareOptions options;
+    int degree = 3, restarts = 5;
+  };
+  auto f = std::make_shared<Flags>();
+  CLI::App* cmd = app.add_subcommand(
+      "compare", "Rank models by leave-one-rate-out cross-validation on plateau means, low and high band");
+  cmd->add_option("--means", f->means, "Plateau-means file (CSV) from gyrocal segment")->required();
+  cmd->add_option("--models", f->models, "Models to compare, comma-separated (default: all of linear,linear-asym,poly,table,nn)");
+  cmd->add_option("--json", f->json,
+                  "Write JSON records: model, axis, rate_dps, abs_error_dps per held-out plateau; one summary per model");
+  auto* vlog = cmd->add_option("--validation-log", f->validation_log,
+                               "Also score the models fitted on all means on this validation log's plateaus");
+  auto* vmeans = cmd->add_option("--validation-means", f->validation_means, "Or on these validation plateau means (CSV)");
+  vlog->excludes(vmeans);
+  cmd->add_option("--low-band-dps", f->options.low_band_dps, "Upper limit of the low band, deg/s")
+      ->default_val(f->options.low_band_dps);
+  cmd->add_option("--bootstrap", f->options.bootstrap_resamples, "Bootstrap resamples for the intervals")
+      ->default_val(f->options.bootstrap_resamples);
+  cmd->add_option("--confidence", f->options.confidence, "Confidence of the intervals")
+      ->default_val(f->options.confidence)->check(CLI::Range(0.5, 0.999));
+  cmd->add_option("--seed", f->options.seed, "Seed of the bootstrap")->default_val(f->options.seed);
+  cmd->add_option("--degree", f->degree, "Odd degree of the poly model")->default_val(f->degree);
+  cmd->add_option("--restarts", f->restarts, "Network restarts inside each fold (the lowest validation error wins)")
+      ->default_val(f->restarts)->check(CLI::PositiveNumber);
+  add_segment_flags(cmd, f->seg);
+  cmd->callback([f] {
+    const PlateauTable means = read_means(f->means);
+    std::vector<std::string> names;
+    if (f->models.empty()) {
+      for (const ModelType& t : model_types()) names.push_back(t.name);
+    } else {
+      std::stringstream ss(f->models);
+      for (std::string item; std::getline(ss, item, ',');) {
+        if (item.empty()) throw_usage("--models: empty entry in '" + f->models + "'");
+        find_model_type(item);
+        names.push_back(item);
+      }
+    }
+    CompareOptions options = f->options;
+    for (const std::string& name : names) {
+      Json settings = Json::object();
+      if (name == "poly") settings["degree"] = f->degree;
+      if (name == "nn") settings["restarts"] = f->restarts;
+      options.models.push_back({name, settings});
+    }
+    PlateauTable validation;
+    if (!f->validation_log.empty()) validation = segment_log_file(f->validation_log, f->seg).table;
+    else if (!f->validation_means.empty()) validation = read_means(f->validation_means);
+    if (!validation.rows.empty()) options.validation = &validation;
+    Progress progress("compare");
+    options.progress = progress.callback();
+    const Comparison c = compare_models(means, options);
+    progress.finish();
+    if (!f->json.empty()) write_json_file(f->json, comparison_to_json(c));
+    fmt::print("{}: {} plateaus\n\n{}", f->means, means.rows.size(), comparison_table(c));
+  });
+}
+
+}  // namespace gyrocal::cli
