@@ -57,6 +57,7 @@ add_library(gyrocal
   src/validate.cpp
   src/compensate.cpp
   src/compare.cpp
+  src/metrics.cpp
   src/progress.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp)
 add_library(gyrocal::gyrocal ALIAS gyrocal)
@@ -71,7 +72,7 @@ if(GYROCAL_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   add_executable(gyrocal_cli
     apps/main.cpp apps/common.cpp apps/plan.cpp apps/simulate.cpp apps/segment.cpp apps/fit.cpp
-    apps/validate.cpp apps/compensate.cpp apps/demo.cpp apps/reproduce.cpp apps/compare.cpp)
+    apps/validate.cpp apps/compensate.cpp apps/demo.cpp apps/reproduce.cpp apps/compare.cpp apps/metrics.cpp)
   set_target_properties(gyrocal_cli PROPERTIES OUTPUT_NAME gyrocal)
   target_link_libraries(gyrocal_cli PRIVATE gyrocal fmt::fmt CLI11::CLI11 gyrocal_warnings)
   install(TARGETS gyrocal_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

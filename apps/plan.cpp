@@ -11,6 +11,9 @@ void add_plan(CLI::App& app) {
     std::string series = "R5";
     double max_dps = 0, min_dps = 1.0, hold_s = 120.0, warmup_s = 300.0, accel_dps2 = 100.0, rest_s = 5.0;
     std::string frames, rates, out;
+    double zero_hold_s = 0, threshold_min_dps = 0.01, resolution_base_dps = 0, resolution_min_step_dps = 0.001,
+           resolution_max_step_dps = 1.0;
+    bool threshold_test = false;
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
@@ -28,7 +31,24 @@ void add_plan(CLI::App& app) {
   cmd->add_option("--accel-dps2", f->accel_dps2, "Table acceleration for every rate change, deg/s^2")->default_val(100.0);
   cmd->add_option("--rest-s", f->rest_s, "Stop at zero rate between steps, s")->default_val(5.0);
   cmd->add_option("--out", f->out, "Plan file to write (JSON)")->required();
-  cmd->callback([f, rates] {
+  const std::string tests = "Tests for gyrocal metrics (series plans)";
+  cmd->add_option("--zero-hold-s", f->zero_hold_s,
+                  "Hold of each frame's first zero-rate step, s (bias stability needs >= 200 s for 100 s averages)")
+      ->group(tests);
+  cmd->add_flag("--threshold-test", f->threshold_test,
+                "Add the series values below --min-dps as +v, -v, 0 after the first zero step (threshold)")
+      ->group(tests);
+  cmd->add_option("--threshold-min-dps", f->threshold_min_dps, "Smallest rate of the threshold test, deg/s")
+      ->default_val(0.01)->group(tests);
+  auto* resolution = cmd->add_option("--resolution-test", f->resolution_base_dps,
+                                     "Add base, base+d, base, ... at this base rate, deg/s, for the series values d "
+                                     "from --resolution-min-step-dps to --resolution-max-step-dps (resolution)")
+                         ->group(tests);
+  cmd->add_option("--resolution-min-step-dps", f->resolution_min_step_dps, "Smallest increment, deg/s")
+      ->default_val(0.001)->group(tests);
+  cmd->add_option("--resolution-max-step-dps", f->resolution_max_step_dps, "Largest increment, deg/s")
+      ->default_val(1.0)->group(tests);
+  cmd->callback([f, rates, resolution] {
     const PlanTiming timing{f->hold_s, f->warmup_s, f->accel_dps2, f->rest_s};
     RatePlan plan;
     if (rates->count() > 0) {
@@ -36,6 +56,8 @@ void add_plan(CLI::App& app) {
       o.rates_dps = parse_number_list(f->rates, "--rates");
       o.frames = parse_frames(f->frames.empty() ? "outer" : f->frames);
       o.timing = timing;
+      if (f->threshold_test || resolution->count() > 0 || f->zero_hold_s > 0)
+        throw_usage("plan: --threshold-test, --resolution-test and --zero-hold-s extend series plans, not --rates");
       plan = make_rate_list_plan(o);
     } else {
       if (!(f->max_dps > 0)) throw_usage("plan: give --max-dps (the largest rate, deg/s) or --rates");
@@ -45,6 +67,14 @@ void add_plan(CLI::App& app) {
       o.max_dps = f->max_dps;
       o.frames = parse_frames(f->frames.empty() ? "outer,middle,inner" : f->frames);
       o.timing = timing;
+      o.zero_hold_s = f->zero_hold_s;
+      o.threshold_test = f->threshold_test;
+      o.threshold_min_dps = f->threshold_min_dps;
+      if (resolution->count() > 0 && f->resolution_base_dps == 0)
+        throw_usage("plan: --resolution-test needs a nonzero base rate, deg/s");
+      o.resolution_base_dps = f->resolution_base_dps;
+      o.resolution_min_step_dps = f->resolution_min_step_dps;
+      o.resolution_max_step_dps = f->resolution_max_step_dps;
       plan = make_series_plan(o);
     }
     write_plan(f->out, plan);

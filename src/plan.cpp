@@ -68,13 +68,42 @@ RatePlan make_series_plan(const SeriesPlanOptions& o) {
   if (!(o.max_dps >= o.min_dps)) throw_usage("the maximum rate must be >= the minimum rate (deg/s)");
   if (o.frames.empty()) throw_usage("the plan needs at least one frame");
   plan.series = to_string(o.series);
+  if (!(o.zero_hold_s >= 0)) throw_usage("the zero-rate hold must be >= 0 s");
   const std::vector<double> magnitudes = series_values(o.series, o.min_dps, o.max_dps);
+  std::vector<double> small, steps;
+  if (o.threshold_test) {
+    if (!(o.threshold_min_dps > 0 && o.threshold_min_dps < o.min_dps))
+      throw_usage("the threshold test's smallest rate must be > 0 and below the series' smallest rate (deg/s)");
+    for (double v : series_values(o.series, o.threshold_min_dps, o.min_dps))
+      if (v < o.min_dps) small.push_back(v);
+  }
+  if (o.resolution_base_dps != 0) {
+    if (!std::isfinite(o.resolution_base_dps)) throw_usage("the resolution test's base rate must be a finite number (deg/s)");
+    if (!(o.resolution_min_step_dps > 0 && o.resolution_max_step_dps >= o.resolution_min_step_dps))
+      throw_usage("the resolution test's steps need 0 < smallest <= largest (deg/s)");
+    steps = series_values(o.series, o.resolution_min_step_dps, o.resolution_max_step_dps);
+  }
   const double hold = o.timing.hold_s;
+  const double base = o.resolution_base_dps;
   for (Frame f : o.frames) {
-    plan.steps.push_back({f, 0.0, hold});
+    plan.steps.push_back({f, 0.0, o.zero_hold_s > 0 ? o.zero_hold_s : hold});
+    for (double v : small) {
+      plan.steps.push_back({f, v, hold});
+      plan.steps.push_back({f, -v, hold});
+      plan.steps.push_back({f, 0.0, hold});
+    }
     for (double m : magnitudes) {
       plan.steps.push_back({f, m, hold});
       plan.steps.push_back({f, -m, hold});
+    }
+    if (!steps.empty()) {
+      plan.steps.push_back({f, base, hold});
+      for (double d : steps) {
+        // Rounded to 1e-9 deg/s so that the plan file shows the decimal the user expects.
+        const double sign = base < 0 ? -1.0 : 1.0;
+        plan.steps.push_back({f, std::round((base + sign * d) * 1e9) / 1e9, hold});
+        plan.steps.push_back({f, base, hold});
+      }
     }
   }
   return plan;

@@ -138,7 +138,9 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
 
   const Eigen::Matrix3d R_mount = device.mount_rotation();
   const Eigen::Matrix3d& S = g.scale_misalignment;
-  const double white_sd = g.noise_density_dps_rthz * std::sqrt(g.internal_rate_hz / 2.0);
+  // IEEE Std 952's angle random walk N: a tau-average of the rate has 1 sigma N / sqrt(tau) (and
+  // so does the Allan deviation), i.e. the two-sided rate spectrum is N^2.
+  const double white_sd = g.noise_density_dps_rthz * std::sqrt(g.internal_rate_hz);
   const double dt_out = 1.0 / fs;
 
   // Low-rate gain wander, one Gauss-Markov process of unit variance per axis.

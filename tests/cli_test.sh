@@ -107,6 +107,19 @@ check "compare json summaries" test "$(grep -c '"summary": true' cmp.json)" -eq 
 check "compare json validation" grep -q '"validation_high_band_dps"' cmp.json
 expect_fail "compare unknown model" 2 "unknown model 'lin'" "$gyrocal" compare --means means.csv --models lin
 expect_fail "compare no means" 1 "nope.csv" "$gyrocal" compare --means nope.csv
+# Figures of merit, with the threshold and resolution tests in the plan.
+check "plan with tests" "$gyrocal" plan --series R10 --max-dps 100 --min-dps 1 --threshold-test --threshold-min-dps 0.1 --resolution-test 10 --resolution-max-step-dps 0.1 --zero-hold-s 250 --hold-s 10 --rest-s 1 --frames outer --out tplan.json
+check "plan lists the threshold test" grep -q "rates (deg/s) per frame: 0 0.1 -0.1 0 0.125 -0.125 0" last-out.txt
+check "plan lists the resolution test" grep -q " 10 10.001 10 10.0013 10 " last-out.txt
+check "simulate the tests" "$gyrocal" simulate --plan tplan.json --device paper --seed 2 --out tlog.csv
+check "segment the tests" "$gyrocal" segment --log tlog.csv --plan tplan.json --out tmeans.csv
+check "metrics" "$gyrocal" metrics --means tmeans.csv --log tlog.csv --json metrics.json
+check "metrics threshold of the paper device" grep -q '"threshold_dps": 2.5,' metrics.json
+check "metrics blind zone reported" grep -q "x axis does not sense" last-out.txt
+check "metrics resolution" grep -q '"resolution_steps": 21' metrics.json
+check "metrics 100 s stability" grep -q "bias stability, 100 s (deg/h) *[0-9]" last-out.txt
+expect_fail "metrics bad criterion" 2 "--criterion" "$gyrocal" metrics --means tmeans.csv --criterion 2
+expect_fail "threshold test with a list" 2 "extend series plans" "$gyrocal" plan --rates 1,2 --threshold-test --out z.json
 expect_fail "degree on linear" 2 "--degree applies to --model poly only" "$gyrocal" fit --means means.csv --model linear --degree 3 --out z.json
 expect_fail "even degree" 2 "odd degree" "$gyrocal" fit --means means.csv --model poly --degree 4 --out z.json
 

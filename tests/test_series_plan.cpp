@@ -132,5 +132,33 @@ TEST(Plan, BadFilesAndSettingsAreRefusedClearly) {
   test::expect_error([] { parse_frames("outer,outer"); }, {"twice"}, ErrorKind::usage);
 }
 
+TEST(Plan, ThresholdAndResolutionTestsBracketEveryStepWithReferences) {
+  SeriesPlanOptions o;
+  o.max_dps = 10;
+  o.frames = {Frame::inner};
+  o.zero_hold_s = 600;
+  o.threshold_test = true;
+  o.threshold_min_dps = 0.1;
+  o.resolution_base_dps = -4;
+  o.resolution_min_step_dps = 0.01;
+  o.resolution_max_step_dps = 0.1;
+  const RatePlan p = make_series_plan(o);
+  std::vector<double> rates;
+  for (const PlanStep& s : p.steps) rates.push_back(s.rate_dps);
+  // R5 below 1: 0.1 .. 0.63 as +v, -v, 0; then the series; then -4, -4 - d, -4, ... for d in R5.
+  const std::vector<double> expected = {0,    0.1,   -0.1,  0,     0.16,   -0.16, 0,      0.25, -0.25,  0,  0.4,
+                                        -0.4, 0,     0.63,  -0.63, 0,      1,     -1,     1.6,  -1.6,   2.5, -2.5,
+                                        4,    -4,    6.3,   -6.3,  10,     -10,   -4,     -4.01, -4,    -4.016, -4,
+                                        -4.025, -4,  -4.04, -4,    -4.063, -4,    -4.1,   -4};
+  EXPECT_EQ(rates, expected);
+  EXPECT_EQ(p.steps.front().hold_s, 600);
+  EXPECT_EQ(p.steps[1].hold_s, o.timing.hold_s);
+  o.threshold_min_dps = 1;
+  test::expect_error([&] { make_series_plan(o); }, {"threshold"}, ErrorKind::usage);
+  o.threshold_min_dps = 0.1;
+  o.resolution_min_step_dps = 0;
+  test::expect_error([&] { make_series_plan(o); }, {"resolution"}, ErrorKind::usage);
+}
+
 }  // namespace
 }  // namespace gyrocal

@@ -41,18 +41,19 @@ TEST(Sim, OutputIsQuantisedToTheChipsStep) {
 TEST(Sim, WhiteNoiseHasTheDensityThroughTheFilter) {
   DeviceProfile d = test::clean_device();
   const RateLog log = simulate(one_step(Frame::outer, 0, 600), d);
-  // One-sided density N through a 2nd-order Butterworth of cut-off fc: variance N^2 fc pi/(4 sin(pi/4)),
-  // plus the quantisation step's q^2/12.
+  // Two-sided density N^2 (one-sided 2 N^2) through a 2nd-order Butterworth of cut-off fc, whose
+  // noise bandwidth is fc pi/(4 sin(pi/4)): variance 2 N^2 fc pi/(4 sin(pi/4)), plus the
+  // quantisation step's q^2/12.
   const double fc = d.gyro.lowpass_hz, q = 1.0 / d.gyro.lsb_per_dps, N = d.gyro.noise_density_dps_rthz;
-  const double expected_sd = std::sqrt(N * N * fc * M_PI / (4 * std::sin(M_PI / 4)) + q * q / 12);
+  const double expected_sd = std::sqrt(2 * N * N * fc * M_PI / (4 * std::sin(M_PI / 4)) + q * q / 12);
   for (int i = 0; i < 3; ++i) {
     RunningStats s;
     for (double v : log.raw_dps(i)) s.add(v);
     // Relative error of a standard deviation from n nearly independent samples: 1/sqrt(2n); allow 5 of them.
     const double tolerance = 5.0 / std::sqrt(2.0 * static_cast<double>(s.n)) * expected_sd;
     EXPECT_NEAR(s.sd(), expected_sd, tolerance) << "axis " << i;
-    // The mean of white noise of density N over n samples at fs: N sqrt(fs / 2) / sqrt(n) (1 sigma).
-    const double mean_sd = N * std::sqrt(d.gyro.sample_rate_hz / 2) / std::sqrt(static_cast<double>(s.n));
+    // The mean of white noise of density N over n samples at fs, T = n / fs: N / sqrt(T) (1 sigma).
+    const double mean_sd = N * std::sqrt(d.gyro.sample_rate_hz) / std::sqrt(static_cast<double>(s.n));
     EXPECT_NEAR(s.mean, d.gyro.bias_dps[i], 5 * mean_sd) << "axis " << i;
   }
 }

@@ -42,7 +42,7 @@ struct GyroSpec {
   Eigen::Vector3d bias_dps = Eigen::Vector3d::Zero();
   Eigen::Matrix3d scale_misalignment = Eigen::Matrix3d::Identity();  // S, dimensionless
   std::array<AxisResponse, 3> axis{};
-  double noise_density_dps_rthz = 0;      // white rate noise, deg/s/sqrt(Hz)
+  double noise_density_dps_rthz = 0;      // white rate noise N, deg/s/sqrt(Hz): tau-averages have sigma N/sqrt(tau)
   double bias_instability_dps = 0;        // flicker bias floor B (Allan minimum ~ 0.664 B), deg/s
   double bias_instability_min_corr_s = 1;     // flicker band, shortest correlation time, s
   double bias_instability_max_corr_s = 3000;  // and longest, s

@@ -56,9 +56,20 @@ struct SeriesPlanOptions {
   double max_dps = 75.0;
   std::vector<Frame> frames = {Frame::outer, Frame::middle, Frame::inner};
   PlanTiming timing{};
+  double zero_hold_s = 0;  // hold of each frame's first zero-rate step (bias stability); 0: timing.hold_s
+  // Threshold test (IEEE Std 528's 50 % criterion): the series values v from threshold_min_dps up
+  // to below min_dps, ascending, as +v, -v, 0 after the first zero step, so that every pair lies
+  // between two zero-rate references.
+  bool threshold_test = false;
+  double threshold_min_dps = 0.01;
+  // Resolution test: after the series, base, base + d, base, ... for the series values d from
+  // resolution_min_step_dps to resolution_max_step_dps, each increment between two base plateaus.
+  double resolution_base_dps = 0;  // 0: no resolution test
+  double resolution_min_step_dps = 0.001, resolution_max_step_dps = 1.0;
 };
 
-// Zero, then +m and -m for every series magnitude m from min_dps up to max_dps, for each frame.
+// Per frame: zero, the threshold test when asked, then +m and -m for every series magnitude m
+// from min_dps up to max_dps, then the resolution test when asked.
 RatePlan make_series_plan(const SeriesPlanOptions& options);
 
 struct RateListPlanOptions {
