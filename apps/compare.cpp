@@ -33,7 +33,7 @@ void add_compare(CLI::App& app) {
       ->default_val(f->options.bootstrap_resamples);
   cmd->add_option("--confidence", f->options.confidence, "Confidence of the intervals")
       ->default_val(f->options.confidence)->check(CLI::Range(0.5, 0.999));
-  cmd->add_option("--seed", f->options.seed, "Seed of the bootstrap")->default_val(f->options.seed);
+  cmd->add_option("--seed", f->options.seed, "Seed of the bootstrap and of the network's first restart")->default_val(f->options.seed);
   cmd->add_option("--degree", f->degree, "Odd degree of the poly model")->default_val(f->degree);
   cmd->add_option("--restarts", f->restarts, "Network restarts inside each fold (the lowest validation error wins)")
       ->default_val(f->restarts)->check(CLI::PositiveNumber);
@@ -55,8 +55,8 @@ void add_compare(CLI::App& app) {
     for (const std::string& name : names) {
       Json settings = Json::object();
       if (name == "poly") settings["degree"] = f->degree;
-      if (name == "nn") settings["restarts"] = f->restarts;
-      options.models.push_back({name, settings});
+      if (name == "nn") settings["restarts"] = f->restarts, settings["seed"] = f->options.seed;
+      options.models.push_back({name, settings, name});
     }
     PlateauTable validation;
     if (!f->validation_log.empty()) validation = segment_log_file(f->validation_log, f->seg).table;
@@ -67,7 +67,8 @@ void add_compare(CLI::App& app) {
     const Comparison c = compare_models(means, options);
     progress.finish();
     if (!f->json.empty()) write_json_file(f->json, comparison_to_json(c));
-    fmt::print("{}: {} plateaus\n\n{}", f->means, means.rows.size(), comparison_table(c));
+    fmt::print("{}: {} plateaus; poly of degree {}, the network with {} restarts inside each fold\n\n{}", f->means,
+               means.rows.size(), f->degree, f->restarts, comparison_table(c));
   });
 }
 

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "common.hpp"
+#include "gyrocal/compare.hpp"
 #include "gyrocal/error.hpp"
 #include "gyrocal/linear_model.hpp"
 #include "gyrocal/nn_plots.hpp"
@@ -80,6 +81,18 @@ void add_demo(CLI::App& app) {
                                             {"nn", std::shared_ptr<const Model>(std::move(nn.model))}};
     const std::vector<ValidationRow> rows = validate(val_seg.table, models);
     write_json_file(path("results.json"), validation_to_json(rows));
+    // 6. Every model, cross-validated leave-one-rate-out, and scored on the validation runs.
+    CompareOptions co;
+    for (const ModelType& t : model_types()) co.models.push_back({t.name, Json::object(), t.name});
+    for (CompareModel& m : co.models)
+      if (m.type == "nn") m.settings = {{"restarts", 5}, {"seed", f->seed}};  // as gyrocal compare does
+    co.validation = &val_seg.table;
+    co.seed = f->seed;
+    Progress compare_progress("compare");
+    co.progress = compare_progress.callback();
+    const Comparison comparison = compare_models(cal_seg.table, co);
+    compare_progress.finish();
+    write_json_file(path("compare.json"), comparison_to_json(comparison));
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     fmt::print("gyrocal demo: the source paper's rate-table experiment on the '{}' device, seed {}\n", device.name,
@@ -101,8 +114,11 @@ void add_demo(CLI::App& app) {
                "  gyrocal fit --means {0}/means.csv --model nn --seed {2} --out {0}/nn.json\n"
                "  gyrocal plan --rates -1,2,-3,30,-50,70 --hold-s 30 --frames outer --out {0}/validation-plan.json\n"
                "  gyrocal simulate --plan {0}/validation-plan.json --device {1} --seed {3} --out {0}/validation.csv\n"
-               "  gyrocal validate --model {0}/linear.json --model {0}/nn.json --log {0}/validation.csv --json {0}/results.json\n",
+               "  gyrocal validate --model {0}/linear.json --model {0}/nn.json --log {0}/validation.csv --json {0}/results.json\n"
+               "  gyrocal compare --means {0}/means.csv --validation-log {0}/validation.csv --plan {0}/validation-plan.json --seed {2} --json {0}/compare.json\n\n",
                d, f->device, f->seed, f->seed + 1);
+    fmt::print("Which model to use: every model type, fitted again without each rate (poly of degree 3, the network\n"
+               "with 5 restarts inside each fold)\n{}", comparison_table(comparison));
     info(fmt::format("demo: {:.2f} s", seconds));
   });
 }

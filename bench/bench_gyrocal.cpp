@@ -5,9 +5,11 @@
 
 #include <filesystem>
 
+#include "gyrocal/compare.hpp"
 #include "gyrocal/compensate.hpp"
 #include "gyrocal/io.hpp"
 #include "gyrocal/linear_model.hpp"
+#include "gyrocal/metrics.hpp"
 #include "gyrocal/nn_model.hpp"
 #include "gyrocal/segment.hpp"
 #include "gyrocal/sim.hpp"
@@ -171,6 +173,30 @@ void BM_NnPredict(benchmark::State& state) {
   batch_throughput(state, *fit_nn(FitData{segment(sample_log(), &plan).table, nullptr}, NnSettings{}).model);
 }
 BENCHMARK(BM_NnPredict)->Unit(benchmark::kMillisecond);
+
+// Leave-one-rate-out cross-validation of all five model types on the 69 plateau means, as the
+// demo runs it (11 folds, the network with 5 restarts per fold, 2000 bootstrap resamples), on
+// all cores or on one.
+void BM_CompareModels(benchmark::State& state) {
+  const RatePlan plan = plan_with_hold(20);
+  const PlateauTable means = segment(sample_log(), &plan).table;
+  CompareOptions o;
+  for (const ModelType& t : model_types()) o.models.push_back({t.name, Json::object(), t.name});
+  for (CompareModel& m : o.models)
+    if (m.type == "nn") m.settings = {{"restarts", 5}};
+  o.threads = static_cast<unsigned>(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(compare_models(means, o).models.size());
+  state.counters["fits"] = static_cast<double>(o.models.size() * 12);
+}
+BENCHMARK(BM_CompareModels)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// The figures of merit of 69 plateaus, with the bias stability from the 20 s zero-rate holds.
+void BM_Metrics(benchmark::State& state) {
+  const RatePlan plan = plan_with_hold(20);
+  const PlateauTable means = segment(sample_log(), &plan).table;
+  for (auto _ : state) benchmark::DoNotOptimize(compute_metrics(means, &sample_log()).axes[0].scale_factor);
+}
+BENCHMARK(BM_Metrics)->Unit(benchmark::kMicrosecond);
 
 // The paper's whole experiment in memory, both models, as `gyrocal demo` runs it but without files.
 void BM_DemoPipeline(benchmark::State& state) {

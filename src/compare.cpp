@@ -18,6 +18,7 @@ namespace gyrocal {
 namespace {
 
 std::string display_name(const CompareModel& m) {
+  if (!m.label.empty()) return m.label;
   if (m.settings.is_null() || m.settings.empty()) return m.type;
   std::string s = m.type + "(";
   bool first = true;
@@ -89,7 +90,7 @@ Comparison compare_models(const PlateauTable& means, const CompareOptions& optio
     throw_usage(fmt::format("confidence {} is not between 0 and 1", options.confidence));
   std::vector<CompareModel> models = options.models;
   if (models.empty())
-    for (const ModelType& t : model_types()) models.push_back({t.name, Json::object()});
+    for (const ModelType& t : model_types()) models.push_back({t.name, Json::object(), ""});
   std::vector<const ModelType*> types;
   for (const CompareModel& m : models) types.push_back(&find_model_type(m.type));
 

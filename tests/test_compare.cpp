@@ -56,7 +56,7 @@ TEST(Compare, CrossValidationPrefersTheModelOfTheDevice) {
   for (auto& a : d.gyro.axis) a.nonlinearity_cubic = 0.01;
   const PlateauTable means = simulated_means(d, 200);
   CompareOptions o;
-  o.models = {{"linear", Json::object()}, {"poly", {{"degree", 3}}}, {"nn", {{"restarts", 2}}}};
+  o.models = {{"linear", Json::object(), ""}, {"poly", {{"degree", 3}}, ""}, {"nn", {{"restarts", 2}}, ""}};
   o.bootstrap_resamples = 500;
   const Comparison c = compare_models(means, o);
   ASSERT_EQ(c.models.size(), 3u);
@@ -99,16 +99,16 @@ TEST(Compare, CrossValidationPrefersTheModelOfTheDevice) {
 TEST(Compare, AModelThatCannotBeFittedInAFoldIsRankedLastWithTheReason) {
   PlateauTable means = simulated_means(test::clean_device(), 2.5);  // R5 to 2.5: 1, 1.6, 2.5
   CompareOptions o;
-  o.models = {{"poly", {{"degree", 7}}}, {"linear", Json::object()}};
+  o.models = {{"poly", {{"degree", 7}}, ""}, {"linear", Json::object(), ""}};
   o.bootstrap_resamples = 100;
   const Comparison c = compare_models(means, o);
   EXPECT_EQ(c.models.front().model, "linear");
   EXPECT_FALSE(c.models.back().failures.empty());
   EXPECT_NE(comparison_table(c).find("could not be fitted"), std::string::npos);
   // Bad settings are the user's mistake, reported once, not a failed fold.
-  o.models = {{"linear", {{"degree", 3}}}};
+  o.models = {{"linear", {{"degree", 3}}, ""}};
   test::expect_error([&] { compare_models(means, o); }, {"takes no settings"}, ErrorKind::usage);
-  o.models = {{"nope", Json::object()}};
+  o.models = {{"nope", Json::object(), ""}};
   test::expect_error([&] { compare_models(means, o); }, {"unknown model 'nope'"}, ErrorKind::usage);
   means.rows.resize(3);
   means.source = "few.csv";

@@ -26,6 +26,7 @@ namespace gyrocal {
 struct CompareModel {
   std::string type;                      // a registered model type: linear, nn, table, ...
   Json settings = Json::object();        // its options, as fit takes them
+  std::string label;                     // name in the results; empty: type(key=value,...)
 };
 
 struct CompareOptions {
