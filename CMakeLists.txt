@@ -17,6 +17,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
+find_package(Boost 1.74 REQUIRED)  # header-only: Boost.Math's chi-squared quantiles
 
 # Warnings for gyrocal's own targets only; nothing global.
 add_library(gyrocal_warnings INTERFACE)
@@ -59,20 +60,22 @@ add_library(gyrocal
   src/compare.cpp
   src/metrics.cpp
   src/progress.cpp
+  src/plot.cpp
+  src/allan.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp)
 add_library(gyrocal::gyrocal ALIAS gyrocal)
 target_compile_features(gyrocal PUBLIC cxx_std_20)
 target_include_directories(gyrocal PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(gyrocal PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE fmt::fmt Threads::Threads gyrocal_warnings)
+target_link_libraries(gyrocal PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE fmt::fmt Threads::Threads $<BUILD_INTERFACE:Boost::headers> gyrocal_warnings)
 set_target_properties(gyrocal PROPERTIES EXPORT_NAME gyrocal)
 
 if(GYROCAL_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   add_executable(gyrocal_cli
     apps/main.cpp apps/common.cpp apps/plan.cpp apps/simulate.cpp apps/segment.cpp apps/fit.cpp
-    apps/validate.cpp apps/compensate.cpp apps/demo.cpp apps/reproduce.cpp apps/compare.cpp apps/metrics.cpp)
+    apps/validate.cpp apps/compensate.cpp apps/demo.cpp apps/reproduce.cpp apps/compare.cpp apps/metrics.cpp apps/allan.cpp)
   set_target_properties(gyrocal_cli PROPERTIES OUTPUT_NAME gyrocal)
   target_link_libraries(gyrocal_cli PRIVATE gyrocal fmt::fmt CLI11::CLI11 gyrocal_warnings)
   install(TARGETS gyrocal_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

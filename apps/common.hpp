@@ -20,6 +20,7 @@ void add_demo(CLI::App& app);
 void add_reproduce(CLI::App& app);
 void add_compare(CLI::App& app);
 void add_metrics(CLI::App& app);
+void add_allan(CLI::App& app);
 
 void warn(const std::string& message);
 void info(const std::string& message);  // to stderr: keeps stdout for the results

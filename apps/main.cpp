@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   gyrocal::cli::add_compensate(app);
   gyrocal::cli::add_compare(app);
   gyrocal::cli::add_metrics(app);
+  gyrocal::cli::add_allan(app);
   gyrocal::cli::add_demo(app);
   gyrocal::cli::add_reproduce(app);
   try {

@@ -1,6 +1,7 @@
 #include <fmt/format.h>
 
 #include "common.hpp"
+#include "gyrocal/error.hpp"
 #include "gyrocal/progress.hpp"
 #include "gyrocal/sim.hpp"
 
@@ -10,28 +11,56 @@ void add_simulate(CLI::App& app) {
   struct Flags {
     std::string plan, device = "paper", out;
     std::uint64_t seed = 1;
+    bool is_static = false;
+    double hours = 0, sample_rate_hz = 0;
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand("simulate", "Run a plan on the built-in rate table and MEMS gyro and write the log");
-  cmd->add_option("--plan", f->plan, "Plan file (JSON) from gyrocal plan")->required();
+  auto* plan = cmd->add_option("--plan", f->plan, "Plan file (JSON) from gyrocal plan");
+  auto* still = cmd->add_flag("--static", f->is_static, "No plan: the table at rest for --hours (a log for gyrocal allan)");
+  plan->excludes(still);
+  cmd->add_option("--hours", f->hours, "With --static: length of the log, h")->check(CLI::PositiveNumber);
   cmd->add_option("--device", f->device, "Device profile: paper, mpu6050 or a profile JSON file")->default_val("paper");
+  cmd->add_option("--sample-rate-hz", f->sample_rate_hz,
+                  "Output rate, Hz, instead of the profile's (a whole fraction of its internal rate, 1000 Hz for the "
+                  "built-in profiles)");
   cmd->add_option("--seed", f->seed, "Random seed; the same seed gives the same log, byte for byte")->default_val(1);
   cmd->add_option("--out", f->out, "Log file to write (CSV: t,gx,gy,gz,wx,wy,wz,temp; s, deg/s, deg C)")->required();
   cmd->callback([f] {
-    const RatePlan plan = read_plan(f->plan);
-    const DeviceProfile device = load_device(f->device);
+    RatePlan plan;
+    if (f->is_static) {
+      if (!(f->hours > 0)) throw_usage("simulate --static: give --hours, the length of the log in h");
+      plan.kind = "static";
+      plan.rest_s = 0;
+      plan.steps.push_back({Frame::outer, 0.0, f->hours * 3600.0});
+    } else if (!f->plan.empty()) {
+      if (f->hours > 0) throw_usage("simulate: --hours goes with --static; a plan has its own length");
+      plan = read_plan(f->plan);
+    } else {
+      throw_usage("simulate: give --plan plan.json, or --static --hours H");
+    }
+    DeviceProfile device = load_device(f->device);
+    if (f->sample_rate_hz > 0) {
+      const double ratio = device.gyro.internal_rate_hz / f->sample_rate_hz;
+      if (ratio < 1 || std::abs(ratio - std::round(ratio)) > 1e-9)
+        throw_usage(fmt::format("--sample-rate-hz: {:g} Hz is not a whole fraction of the device's internal {:g} Hz",
+                                f->sample_rate_hz, device.gyro.internal_rate_hz));
+      device.gyro.sample_rate_hz = f->sample_rate_hz;
+    }
+    const double fs = device.gyro.sample_rate_hz;
     Progress progress("simulate");
     SimOptions options;
     options.seed = f->seed;
     options.progress = progress.callback();
-    const RateLog log = simulate(plan, device, options);
+    const std::string source = f->is_static ? fmt::format("static, {:g} h", f->hours) : "plan " + f->plan;
+    LogWriter writer(f->out, {"t", "gx", "gy", "gz", "wx", "wy", "wz", "temp"},
+                     fmt::format("gyrocal simulate: {}, device {}, seed {}, {:g} Hz", source, device.name, f->seed, fs));
+    options.sink = [&](const RateLog& block) { writer.write(block); };
+    simulate(plan, device, options);
+    writer.commit();
     progress.finish();
-    write_log(f->out, log,
-              fmt::format("gyrocal simulate: plan {}, device {}, seed {}, {:g} Hz", f->plan, device.name, f->seed,
-                          device.gyro.sample_rate_hz));
-    fmt::print("{}: {} samples, {:.1f} s at {:g} Hz, device {}, seed {}\n", f->out, log.rows(),
-               static_cast<double>(log.rows()) / device.gyro.sample_rate_hz, device.gyro.sample_rate_hz, device.name,
-               f->seed);
+    fmt::print("{}: {} samples, {:.1f} s at {:g} Hz, device {}, seed {}\n", f->out, writer.rows(),
+               static_cast<double>(writer.rows()) / fs, fs, device.name, f->seed);
   });
 }
 

@@ -206,8 +206,8 @@ void BM_DemoPipeline(benchmark::State& state) {
   const RatePlan vplan = make_rate_list_plan(vo);
   const DeviceProfile device = load_device("paper");
   for (auto _ : state) {
-    const RateLog cal = simulate(plan, device, {1, {}});
-    const RateLog val = simulate(vplan, device, {2, {}});
+    const RateLog cal = simulate(plan, device, SimOptions(1));
+    const RateLog val = simulate(vplan, device, SimOptions(2));
     const PlateauTable means = segment(cal, &plan).table;
     const auto linear = std::make_shared<LinearModel>(fit_linear(means));
     std::shared_ptr<const Model> nn = std::move(fit_nn(FitData{means, nullptr}, NnSettings{}).model);

@@ -553,8 +553,8 @@ void append_csv_rows(std::string& out, const RateLog& log, std::size_t first, st
   }
 }
 
-void write_log(const std::string& path, const RateLog& log, const std::string& comment) {
-  AtomicFile file(path);
+LogWriter::LogWriter(const std::string& path, std::vector<std::string> names, const std::string& comment)
+    : file_(path), names_(std::move(names)) {
   std::string head;
   if (!comment.empty()) {
     std::size_t start = 0;
@@ -565,26 +565,38 @@ void write_log(const std::string& path, const RateLog& log, const std::string& c
       start = nl + 1;
     }
   }
-  append_csv_header(head, log.names);
-  file.write(head);
+  append_csv_header(head, names_);
+  file_.write(head);
+}
+
+void LogWriter::write(const RateLog& log) {
+  if (log.names != names_) throw Error("LogWriter: a block's columns differ from the file's");
   // Format blocks of rows on all cores, write them in order: same bytes whatever the thread count.
   const std::size_t rows = log.rows();
   const std::size_t block = 1 << 15;
   const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
-  std::vector<std::string> texts(threads);
+  texts_.resize(threads);
   for (std::size_t base = 0; base < rows; base += block * threads) {
     auto format = [&](unsigned k) {
       const std::size_t a = std::min(rows, base + k * block), b = std::min(rows, a + block);
-      texts[k].clear();
-      append_csv_rows(texts[k], log, a, b);
+      texts_[k].clear();
+      append_csv_rows(texts_[k], log, a, b);
     };
     std::vector<std::thread> pool;
     for (unsigned k = 1; k < threads && base + k * block < rows; ++k) pool.emplace_back(format, k);
     format(0);
     for (auto& th : pool) th.join();
-    for (unsigned k = 0; k <= pool.size(); ++k) file.write(texts[k]);
+    for (unsigned k = 0; k <= pool.size(); ++k) file_.write(texts_[k]);
   }
-  file.commit();
+  rows_ += rows;
+}
+
+void LogWriter::commit() { file_.commit(); }
+
+void write_log(const std::string& path, const RateLog& log, const std::string& comment) {
+  LogWriter writer(path, log.names, comment);
+  writer.write(log);
+  writer.commit();
 }
 
 }  // namespace gyrocal

@@ -1,10 +1,10 @@
 #include "gyrocal/nn_plots.hpp"
 
 #include <cmath>
-#include <cstdlib>
 #include <fmt/format.h>
 
 #include "gyrocal/io.hpp"
+#include "gyrocal/plot.hpp"
 
 namespace gyrocal {
 
@@ -27,8 +27,6 @@ Regression regress(const std::vector<double>& t, const std::vector<double>& y) {
   g.r = stt > 0 && syy > 0 ? sty / std::sqrt(stt * syy) : 0;
   return g;
 }
-
-static bool have_gnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
 PlotResult write_nn_plots(const NnFit& fit, const std::string& base) {
   PlotResult result;
@@ -95,16 +93,8 @@ PlotResult write_nn_plots(const NnFit& fit, const std::string& base) {
                     base, best_val > 0 ? best_val : 1e-30, best);
   write_text_file(base + "-plots.gp", gp);
   result.files.push_back(base + "-plots.gp");
-  if (!have_gnuplot()) {
-    result.note = "gnuplot is not installed: wrote the plot data and " + base +
-                  "-plots.gp (run it with gnuplot to make the PNGs; scripts/install-deps installs gnuplot)";
-    return result;
-  }
-  const std::string command = "gnuplot '" + base + "-plots.gp' 2>&1";
-  if (std::system(command.c_str()) != 0) {
-    result.note = "gnuplot failed on " + base + "-plots.gp; the plot data files are written";
-    return result;
-  }
+  result.note = run_gnuplot(base + "-plots.gp");
+  if (!result.note.empty()) return result;
   result.files.push_back(base + "-regression.png");
   result.files.push_back(base + "-performance.png");
   return result;

@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <cstdlib>
 #include <fmt/format.h>
 #include <sstream>
 
@@ -12,6 +11,7 @@
 #include "gyrocal/error.hpp"
 #include "gyrocal/io.hpp"
 #include "gyrocal/nn_model.hpp"
+#include "gyrocal/plot.hpp"
 #include "gyrocal/segment.hpp"
 #include "gyrocal/sim.hpp"
 
@@ -245,7 +245,7 @@ Reproduction reproduce(const PaperTables& t, const ReproduceOptions& o) {
     SeriesPlanOptions po;
     po.frames = {Frame::outer};
     const RatePlan plan = make_series_plan(po);
-    const RateLog log = simulate(plan, load_device("paper"), SimOptions{o.seed, {}});
+    const RateLog log = simulate(plan, load_device("paper"), SimOptions(o.seed));
     const SegmentResult seg = segment(log, &plan);
     for (std::size_t k = 0; k < n; ++k) {
       double value = NAN;
@@ -398,10 +398,7 @@ std::string write_reproduction_plots(const Reproduction& r, const std::string& b
       "'' using 1:5:6:7 with yerrorbars pt 6 ps 1.5 title 'network, retrained (median, quartiles)'\n",
       base, -blind, blind, r.line_all.scale, r.line_all.bias_dps);
   write_text_file(base + "-plots.gp", gp);
-  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0)
-    return "gnuplot is not installed: wrote the plot data and " + base + "-plots.gp";
-  if (std::system(("gnuplot '" + base + "-plots.gp' 2>&1").c_str()) != 0) return "gnuplot failed on " + base + "-plots.gp";
-  return "";
+  return run_gnuplot(base + "-plots.gp");
 }
 
 }  // namespace gyrocal

@@ -124,10 +124,12 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
 
   RateLog log;
   log.source = "simulation";
+  const std::size_t capacity = options.sink ? std::min(std::max<std::size_t>(options.block_rows, 1), rows) : rows;
   for (const char* name : {"t", "gx", "gy", "gz", "wx", "wy", "wz", "temp"}) {
     log.add_column(name);
-    log.columns.back().resize(rows);
+    log.columns.back().resize(capacity);
   }
+  std::size_t base = 0;  // output row of the block's first row
   auto& col_t = log.columns[0];
   std::array<double*, 3> col_g = {log.columns[1].data(), log.columns[2].data(), log.columns[3].data()};
   std::array<double*, 3> col_w = {log.columns[4].data(), log.columns[5].data(), log.columns[6].data()};
@@ -152,14 +154,15 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
     band[i].x = band_rng.normal();
   }
   // Bias instability: a flicker (1/f) floor approximated by Gauss-Markov processes, two per
-  // decade of correlation time. A process of variance q and correlation time tau has the one-sided
-  // spectrum 4 q tau / (1 + (2 pi f tau)^2); d of them per decade sum to about d q / (f ln 10)
-  // inside the band. The flicker spectrum of IEEE Std 952 is B^2 / (2 pi f), so
-  // q = B^2 ln 10 / (2 pi d).
+  // decade of correlation time. A process of variance q and correlation time tau has the
+  // two-sided spectrum 2 q tau / (1 + (2 pi f tau)^2); d of them per decade sum to about
+  // d q / (2 f ln 10) inside the band. IEEE Std 952's flicker spectrum is B^2 / (2 pi f), two-sided
+  // like its white-noise N^2 (so that the Allan deviation's floor is sqrt(2 ln 2 / pi) B), so
+  // q = B^2 ln 10 / (pi d).
   std::vector<std::array<Markov, 3>> flicker;
   if (g.bias_instability_dps > 0) {
     const double per_decade = 2.0;
-    const double q = g.bias_instability_dps * g.bias_instability_dps * std::log(10.0) / (2 * M_PI * per_decade);
+    const double q = g.bias_instability_dps * g.bias_instability_dps * std::log(10.0) / (M_PI * per_decade);
     const double decades = std::log10(g.bias_instability_max_corr_s / g.bias_instability_min_corr_s);
     const int n = std::max(1, static_cast<int>(std::lround(decades * per_decade)) + 1);
     for (int j = 0; j < n; ++j) {
@@ -280,21 +283,30 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
     for (int i = 0; i < 3; ++i) y[i] = g.lowpass_hz > 0 ? lpf[static_cast<std::size_t>(i)](y[i]) : y[i];
 
     if (sample_now) {
-      col_t[out] = static_cast<double>(out) / fs;
+      const std::size_t r = out - base;
+      col_t[r] = static_cast<double>(out) / fs;
       for (int i = 0; i < 3; ++i) {
         double value = std::clamp(y[i], -g.full_scale_dps, g.full_scale_dps);
         if (q_step > 0) value = std::round(value / q_step) * q_step;
         value = std::round(value * 1e6) / 1e6;
-        col_g[static_cast<std::size_t>(i)][out] = value == 0.0 ? 0.0 : value;
-        col_w[static_cast<std::size_t>(i)][out] = 0.0;
+        col_g[static_cast<std::size_t>(i)][r] = value == 0.0 ? 0.0 : value;
+        col_w[static_cast<std::size_t>(i)][r] = 0.0;
       }
       const double w = std::round(commanded * 1e6) / 1e6;
-      col_w[static_cast<std::size_t>(frame)][out] = w == 0.0 ? 0.0 : w;
-      col_temp[out] = std::round(temp_c * 1e4) / 1e4;
+      col_w[static_cast<std::size_t>(frame)][r] = w == 0.0 ? 0.0 : w;
+      col_temp[r] = std::round(temp_c * 1e4) / 1e4;
       if (options.progress && out % report_every == 0) options.progress(static_cast<double>(out) / static_cast<double>(rows));
+      if (options.sink && (r + 1 == capacity || out + 1 == rows)) {
+        for (auto& c : log.columns) c.resize(r + 1);
+        options.sink(log);
+        for (auto& c : log.columns) c.resize(capacity);
+        base = out + 1;
+      }
     }
   }
   if (options.progress) options.progress(1.0);
+  if (options.sink)
+    for (auto& c : log.columns) c.clear();
   return log;
 }
 

@@ -1,7 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 add_executable(gyrocal_tests
-  test_series_plan.cpp test_log.cpp test_sim.cpp test_segment.cpp test_linear.cpp test_model_io.cpp test_nn.cpp test_reproduce.cpp test_linear_variants.cpp test_compare.cpp test_metrics.cpp)
+  test_series_plan.cpp test_log.cpp test_sim.cpp test_segment.cpp test_linear.cpp test_model_io.cpp test_nn.cpp test_reproduce.cpp test_linear_variants.cpp test_compare.cpp test_metrics.cpp test_allan.cpp)
 target_link_libraries(gyrocal_tests PRIVATE gyrocal GTest::gtest_main fmt::fmt gyrocal_warnings)
 target_compile_definitions(gyrocal_tests PRIVATE GYROCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(gyrocal_tests DISCOVERY_TIMEOUT 60)

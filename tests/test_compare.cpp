@@ -13,7 +13,7 @@ PlateauTable simulated_means(const DeviceProfile& d, double max_dps) {
   po.max_dps = max_dps;
   po.timing.hold_s = 30;
   const RatePlan plan = make_series_plan(po);
-  return segment(simulate(plan, d, SimOptions{5, {}}), &plan).table;
+  return segment(simulate(plan, d, SimOptions(5)), &plan).table;
 }
 
 const ModelComparison& find(const Comparison& c, const std::string& name) {

@@ -17,7 +17,7 @@ TEST(Linear, SimulateThenRecoverBiasAndK) {
   SeriesPlanOptions po;
   po.timing.hold_s = 30;
   const RatePlan plan = make_series_plan(po);
-  const RateLog log = simulate(plan, d, SimOptions{7, {}});
+  const RateLog log = simulate(plan, d, SimOptions(7));
   const SegmentResult seg = segment(log, &plan);
   const LinearModel m = fit_linear(seg.table);
 

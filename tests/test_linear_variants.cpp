@@ -16,7 +16,7 @@ PlateauTable simulated_means(const DeviceProfile& d, double max_dps) {
   po.max_dps = max_dps;
   po.timing.hold_s = 30;
   const RatePlan plan = make_series_plan(po);
-  return segment(simulate(plan, d, SimOptions{3, {}}), &plan).table;
+  return segment(simulate(plan, d, SimOptions(3)), &plan).table;
 }
 
 TEST(LinearAsym, RecoversScaleFactorAsymmetry) {

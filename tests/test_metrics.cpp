@@ -62,7 +62,7 @@ const FigureRun& figures_run() {
     po.threshold_test = true;
     po.threshold_min_dps = 0.1;
     r.plan = make_series_plan(po);
-    r.log = simulate(r.plan, r.device, SimOptions{11, {}});
+    r.log = simulate(r.plan, r.device, SimOptions(11));
     r.means = segment(r.log, &r.plan).table;
     return r;
   }();
@@ -178,7 +178,7 @@ TEST(Metrics, ResolutionOfAQuantisedGyroIsTheStepThatCrossesTheNextLevel) {
   po.resolution_min_step_dps = 0.001;
   po.resolution_max_step_dps = 0.1;
   const RatePlan plan = make_series_plan(po);
-  const PlateauTable means = segment(simulate(plan, d, SimOptions{1, {}}), &plan).table;
+  const PlateauTable means = segment(simulate(plan, d, SimOptions(1)), &plan).table;
   const Metrics m = compute_metrics(means);
   const AxisMetrics& x = m.axes[0];
   EXPECT_EQ(x.resolution_base_dps, 10.01);

@@ -18,6 +18,8 @@
 #include <string_view>
 #include <vector>
 
+#include "gyrocal/io.hpp"
+
 namespace gyrocal {
 
 struct RateLog {
@@ -76,5 +78,21 @@ class LogReader {
 void append_csv_header(std::string& out, const std::vector<std::string>& names);
 void append_csv_rows(std::string& out, const RateLog& log, std::size_t first, std::size_t last);
 void write_log(const std::string& path, const RateLog& log, const std::string& comment = "");
+
+// Writes a log block by block (same bytes as write_log of the whole): '#' comment lines, the
+// header, then each block's rows. Nothing appears at path until commit().
+class LogWriter {
+ public:
+  LogWriter(const std::string& path, std::vector<std::string> names, const std::string& comment = "");
+  void write(const RateLog& block);  // block.names must be the file's
+  void commit();
+  std::size_t rows() const { return rows_; }
+
+ private:
+  AtomicFile file_;
+  std::vector<std::string> names_;
+  std::vector<std::string> texts_;
+  std::size_t rows_ = 0;
+};
 
 }  // namespace gyrocal

@@ -20,11 +20,16 @@
 namespace gyrocal {
 
 struct SimOptions {
+  explicit SimOptions(std::uint64_t seed_ = 1) : seed(seed_) {}
   std::uint64_t seed = 1;
   std::function<void(double fraction_done)> progress;  // called about every 1 %
+  // When set, the log is handed over in blocks of block_rows rows (the last one shorter) and
+  // simulate() returns an empty log: memory stays constant however long the plan.
+  std::function<void(const RateLog& block)> sink;
+  std::size_t block_rows = 1 << 16;
 };
 
-RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOptions& options = {});
+RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOptions& options = SimOptions());
 
 // Samples the plan's duration gives at the device's output rate.
 std::size_t simulated_rows(const RatePlan& plan, const DeviceProfile& device);

@@ -1,0 +1,598 @@
+#include "gyrocal/allan.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <boost/math/distributions/chi_squared.hpp>
+#include <charconv>
+#include <cmath>
+#include <fmt/format.h>
+#include <thread>
+
+#include "gyrocal/error.hpp"
+#include "gyrocal/io.hpp"
+#include "gyrocal/plot.hpp"
+
+namespace gyrocal {
+
+namespace {
+
+constexpr double kFlickerFloor = 0.66435;  // sqrt(2 ln 2 / pi): ADEV floor per unit B (IEEE Std 952)
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+constexpr double kStandardGravity = 9.80665;  // m/s^2 per g (ISO 80000-3)
+
+unsigned thread_count(unsigned asked) { return asked ? asked : std::max(1u, std::thread::hardware_concurrency()); }
+
+// Runs body(first, last) over [0, n) split into one chunk per thread (one chunk when small).
+template <class Body>
+void parallel_chunks(std::size_t n, unsigned threads, Body body) {
+  const std::size_t chunks = n < (std::size_t(1) << 18) ? 1 : std::min<std::size_t>(threads, n);
+  if (chunks <= 1) {
+    body(0, n, 0);
+    return;
+  }
+  std::vector<std::thread> pool;
+  for (std::size_t c = 0; c < chunks; ++c)
+    pool.emplace_back([&, c] { body(n * c / chunks, n * (c + 1) / chunks, c); });
+  for (std::thread& t : pool) t.join();
+}
+
+// Sum of squared second differences x[k+2m] - 2 x[k+m] + x[k] for k = first, first + step, ... < last.
+double second_difference_sum(const double* x, std::size_t m, std::size_t first, std::size_t last, std::size_t step) {
+  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  std::size_t k = first;
+  if (step == 1) {
+    for (; k + 4 <= last; k += 4) {
+      const double d0 = x[k + 2 * m] - 2 * x[k + m] + x[k];
+      const double d1 = x[k + 1 + 2 * m] - 2 * x[k + 1 + m] + x[k + 1];
+      const double d2 = x[k + 2 + 2 * m] - 2 * x[k + 2 + m] + x[k + 2];
+      const double d3 = x[k + 3 + 2 * m] - 2 * x[k + 3 + m] + x[k + 3];
+      s0 += d0 * d0;
+      s1 += d1 * d1;
+      s2 += d2 * d2;
+      s3 += d3 * d3;
+    }
+  }
+  for (; k < last; k += step) {
+    const double d = x[k + 2 * m] - 2 * x[k + m] + x[k];
+    s0 += d * d;
+  }
+  return (s0 + s1) + (s2 + s3);
+}
+
+// Sum over j in [first, last) of (sum_{i=j}^{j+m-1} d_i)^2, d_i the second difference at lag m.
+double modified_sum(const double* x, std::size_t m, std::size_t first, std::size_t last) {
+  auto d = [&](std::size_t i) { return x[i + 2 * m] - 2 * x[i + m] + x[i]; };
+  double inner = 0;
+  for (std::size_t i = first; i < first + m; ++i) inner += d(i);
+  double s = 0;
+  for (std::size_t j = first; j < last; ++j) {
+    s += inner * inner;
+    if (j + 1 < last) inner += d(j + m) - d(j);
+  }
+  return s;
+}
+
+// Lag-1 autocorrelation noise identification (Riley and Greenhall 2004) on phase data.
+std::optional<int> noise_alpha(const std::vector<double>& x, std::size_t m) {
+  std::vector<double> z;
+  for (std::size_t j = 0; j < x.size(); j += m) z.push_back(x[j]);
+  if (z.size() < 32) return std::nullopt;
+  for (int d = 0;; ++d) {
+    double mean = 0;
+    for (double v : z) mean += v;
+    mean /= static_cast<double>(z.size());
+    double num = 0, den = 0;
+    for (std::size_t i = 0; i < z.size(); ++i) {
+      den += (z[i] - mean) * (z[i] - mean);
+      if (i + 1 < z.size()) num += (z[i] - mean) * (z[i + 1] - mean);
+    }
+    const double r1 = den > 0 ? num / den : 0;
+    const double delta = r1 / (1 + r1);
+    if (delta < 0.25 || d >= 2) {
+      const double p = -2 * (delta + d);
+      return std::clamp(static_cast<int>(std::lround(p)) + 2, -2, 2);
+    }
+    for (std::size_t i = 0; i + 1 < z.size(); ++i) z[i] = z[i + 1] - z[i];
+    z.pop_back();
+  }
+}
+
+}  // namespace
+
+std::string to_string(AllanKind kind) {
+  switch (kind) {
+    case AllanKind::overlapping: return "overlapping";
+    case AllanKind::plain: return "plain";
+    case AllanKind::modified: return "modified";
+  }
+  return "overlapping";
+}
+
+std::vector<std::size_t> allan_clusters(std::size_t n, const std::string& spacing) {
+  std::vector<std::size_t> m;
+  if (n < 3) throw Error(fmt::format("an Allan deviation needs 3 or more samples, the log has {}", n));
+  const std::size_t largest = (n - 1) / 2;
+  if (spacing == "octave") {
+    for (std::size_t v = 1; v <= largest; v *= 2) m.push_back(v);
+  } else if (spacing == "decade") {
+    for (std::size_t p = 1; p <= largest; p *= 10)
+      for (std::size_t f : {1, 2, 5})
+        if (f * p <= largest) m.push_back(f * p);
+  } else if (spacing == "all") {
+    for (std::size_t v = 1; v <= largest; ++v) m.push_back(v);
+  } else {
+    std::size_t per_decade = 0;
+    const auto r = std::from_chars(spacing.data(), spacing.data() + spacing.size(), per_decade);
+    if (r.ec != std::errc() || r.ptr != spacing.data() + spacing.size() || per_decade < 1 || per_decade > 1000)
+      throw_usage("--taus: expected octave, decade, all or a number of taus per decade (1 to 1000), found '" +
+                  spacing + "'");
+    for (double e = 0;; e += 1.0 / static_cast<double>(per_decade)) {
+      const auto v = static_cast<std::size_t>(std::llround(std::pow(10.0, e)));
+      if (v > largest) break;
+      if (m.empty() || v != m.back()) m.push_back(v);
+    }
+  }
+  return m;
+}
+
+PhaseSeries::PhaseSeries(double tau0_s) : tau0_s_(tau0_s), x_{0.0} {
+  if (!(tau0_s > 0) || !std::isfinite(tau0_s)) throw Error("the sample interval must be > 0 s");
+}
+
+void PhaseSeries::append(const double* y, std::size_t n) {
+  if (n == 0) return;
+  if (!has_offset_) {
+    double s = 0;
+    for (std::size_t i = 0; i < n; ++i) s += y[i];
+    offset_ = s / static_cast<double>(n);
+    has_offset_ = true;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const double v = y[i] - offset_;
+    const double t = sum_ + v;
+    carry_ += std::abs(sum_) >= std::abs(v) ? (sum_ - t) + v : (v - t) + sum_;
+    sum_ = t;
+    x_.push_back((sum_ + carry_) * tau0_s_);
+  }
+}
+
+double allan_edf(int alpha, double m, double N) {
+  double edf = 0;
+  switch (alpha) {
+    case 2: edf = (N + 1) * (N - 2 * m) / (2 * (N - m)); break;
+    case 1: {
+      const double a = std::log((N - 1) / (2 * m)), b = std::log((2 * m + 1) * (N - 1) / 4);
+      edf = a > 0 && b > 0 ? std::exp(std::sqrt(a * b)) : 1.0;
+      break;
+    }
+    case 0: edf = (3 * (N - 1) / (2 * m) - 2 * (N - 2) / N) * 4 * m * m / (4 * m * m + 5); break;
+    case -1:
+      edf = m == 1 ? 2 * (N - 2) * (N - 2) / (2.3 * N - 4.9) : 5 * N * N / (4 * m * (N + 3 * m));
+      break;
+    default: edf = (N - 2) / (m * (N - 3) * (N - 3)) * ((N - 1) * (N - 1) - 3 * m * (N - 1) + 4 * m * m); break;
+  }
+  return std::isfinite(edf) ? std::max(edf, 1.0) : 1.0;
+}
+
+std::vector<AllanPoint> allan_deviation(const PhaseSeries& series, const std::vector<std::size_t>& clusters,
+                                        const AllanOptions& o) {
+  if (!(o.confidence > 0 && o.confidence < 1)) throw_usage("the confidence must be between 0 and 1");
+  const std::vector<double>& xv = series.phase();
+  const double* x = xv.data();
+  const std::size_t N = xv.size();  // phase points
+  const unsigned threads = thread_count(o.threads);
+  std::vector<AllanPoint> out;
+  std::optional<int> last_alpha;
+  for (std::size_t m : clusters) {
+    if (m == 0) throw Error("a cluster size must be >= 1");
+    const std::size_t span = o.kind == AllanKind::modified ? 3 * m : 2 * m;
+    if (span + 1 > N) continue;  // fewer than two clusters: no estimate
+    AllanPoint p;
+    p.m = m;
+    p.tau_s = static_cast<double>(m) * series.tau0_s();
+    const double tau2 = p.tau_s * p.tau_s;
+    std::vector<double> partial(threads + 1, 0.0);
+    double var = 0;
+    if (o.kind == AllanKind::overlapping) {
+      const std::size_t terms = N - 2 * m;
+      parallel_chunks(terms, threads, [&](std::size_t a, std::size_t b, std::size_t c) {
+        partial[c] = second_difference_sum(x, m, a, b, 1);
+      });
+      for (double v : partial) var += v;
+      p.terms = terms;
+      var /= 2 * tau2 * static_cast<double>(terms);
+    } else if (o.kind == AllanKind::plain) {
+      const std::size_t terms = (N - 1) / m - 1;
+      var = second_difference_sum(x, m, 0, terms * m, m);
+      p.terms = terms;
+      var /= 2 * tau2 * static_cast<double>(terms);
+    } else {
+      const std::size_t terms = N - 3 * m + 1;
+      parallel_chunks(terms, threads, [&](std::size_t a, std::size_t b, std::size_t c) {
+        partial[c] = modified_sum(x, m, a, b);
+      });
+      for (double v : partial) var += v;
+      p.terms = terms;
+      var /= 2 * static_cast<double>(m) * static_cast<double>(m) * tau2 * static_cast<double>(terms);
+    }
+    p.dev = std::sqrt(var);
+    // Noise type (the previous tau's when too few points remain), degrees of freedom, interval.
+    if (const auto a = noise_alpha(xv, m)) last_alpha = a;
+    p.alpha = last_alpha.value_or(0);
+    p.edf = o.kind == AllanKind::plain
+                ? allan_edf(p.alpha, 1.0, static_cast<double>((N - 1) / m + 1))
+                : allan_edf(p.alpha, static_cast<double>(m), static_cast<double>(N));
+    const boost::math::chi_squared chi(p.edf);
+    const double lo = boost::math::quantile(chi, 0.5 * (1 - o.confidence));
+    const double hi = boost::math::quantile(chi, 0.5 * (1 + o.confidence));
+    p.dev_low = std::sqrt(var * p.edf / hi);
+    p.dev_high = std::sqrt(var * p.edf / lo);
+    out.push_back(p);
+  }
+  return out;
+}
+
+double NoiseTerms::model_dev(double tau) const {
+  const double v = 3 * fit_quantization * fit_quantization / (tau * tau) + fit_white * fit_white / tau +
+                   kFlickerFloor * kFlickerFloor * fit_bias_instability * fit_bias_instability +
+                   fit_random_walk * fit_random_walk * tau / 3 + fit_ramp * fit_ramp * tau * tau / 2;
+  return std::sqrt(v);
+}
+
+namespace {
+
+// The stretch of the curve (consecutive segments whose log-log slope is within 1/4 of slope)
+// with the most degrees of freedom, and the line of that slope through it, read at tau_ref.
+NoiseReading line_reading(const std::vector<AllanPoint>& c, double slope, double tau_ref, double factor,
+                          const std::string& what) {
+  NoiseReading r;
+  r.tau_s = tau_ref;
+  std::size_t best_first = 0, best_last = 0;
+  double best_weight = 0;
+  for (std::size_t i = 0; i + 1 < c.size();) {
+    auto ok = [&](std::size_t k) {
+      const double s = std::log(c[k + 1].dev / c[k].dev) / std::log(c[k + 1].tau_s / c[k].tau_s);
+      return std::abs(s - slope) <= 0.25 && std::min(c[k].edf, c[k + 1].edf) >= 3;
+    };
+    if (!ok(i)) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    while (j + 1 < c.size() && ok(j)) ++j;  // segments i .. j-1, points i .. j
+    double w = 0;
+    for (std::size_t k = i; k <= j; ++k) w += c[k].edf;
+    if (w > best_weight) best_weight = w, best_first = i, best_last = j;
+    i = j;
+  }
+  if (best_weight == 0) {
+    r.note = fmt::format("no stretch of the curve has the {} slope {:+g}", what, slope);
+    return r;
+  }
+  // The line through the (up to) three points of the stretch nearest tau_ref, weighted by edf:
+  // a reading at tau_ref where the stretch covers it, the stretch's end extended where not.
+  std::vector<std::size_t> pts;
+  for (std::size_t k = best_first; k <= best_last; ++k) pts.push_back(k);
+  std::sort(pts.begin(), pts.end(), [&](std::size_t a, std::size_t b) {
+    return std::abs(std::log(c[a].tau_s / tau_ref)) < std::abs(std::log(c[b].tau_s / tau_ref));
+  });
+  pts.resize(std::min<std::size_t>(pts.size(), 3));
+  double sw = 0, s = 0;
+  for (std::size_t k : pts) {
+    s += c[k].edf * (std::log(c[k].dev) - slope * std::log(c[k].tau_s));
+    sw += c[k].edf;
+  }
+  r.points = pts.size();
+  r.value = std::exp(s / sw) * std::pow(tau_ref, slope) * factor;
+  return r;
+}
+
+}  // namespace
+
+NoiseTerms noise_terms(const std::vector<AllanPoint>& c) {
+  NoiseTerms t;
+  if (c.size() < 2) {
+    const std::string note = "the log is too short: fewer than two taus";
+    for (NoiseReading* r : {&t.quantization, &t.white, &t.bias_instability, &t.random_walk, &t.ramp}) r->note = note;
+    return t;
+  }
+  t.quantization = line_reading(c, -1.0, std::sqrt(3.0), 1.0, "quantisation");
+  t.white = line_reading(c, -0.5, 1.0, 1.0, "white-noise (random walk of the integral)");
+  t.random_walk = line_reading(c, 0.5, 3.0, 1.0, "random-walk");
+  t.ramp = line_reading(c, 1.0, std::sqrt(2.0), 1.0, "ramp");
+  // Bias instability: the minimum, among the points with 3 or more degrees of freedom (the last
+  // one or two taus of a log rest on a handful of clusters).
+  std::size_t eligible = c.size();
+  while (eligible > 1 && c[eligible - 1].edf < 3) --eligible;
+  std::size_t k = 0;
+  for (std::size_t i = 1; i < eligible; ++i)
+    if (c[i].dev < c[k].dev) k = i;
+  NoiseReading& b = t.bias_instability;
+  b.value = c[k].dev / kFlickerFloor;
+  b.tau_s = c[k].tau_s;
+  b.points = 1;
+  if (k + 1 == eligible) {
+    b.upper_bound = true;
+    b.note = fmt::format("the curve still falls at the longest tau ({:g} s): the bias instability is below this value; "
+                         "a longer log shows the minimum",
+                         c[k].tau_s);
+  } else if (k == 0) {
+    b.note = "the curve is lowest at the shortest tau: it rises from there, so the flicker floor is not resolved";
+  }
+  // The weighted non-negative fit of the whole model: every subset of the five terms, the
+  // feasible one with the least weighted residual.
+  const long P = static_cast<long>(c.size());
+  Eigen::MatrixXd A(P, 5);
+  Eigen::VectorXd y(P);
+  for (long i = 0; i < P; ++i) {
+    const double tau = c[static_cast<std::size_t>(i)].tau_s, v = c[static_cast<std::size_t>(i)].dev;
+    // Relative sd of the AVAR estimate, sqrt(2 / edf), and 10 % for what the model leaves out
+    // (a sensor's low-pass filter at the shortest taus, for one).
+    const double w = 1.0 / (v * v * std::sqrt(2.0 / c[static_cast<std::size_t>(i)].edf + 0.01));
+    A.row(i) << 3 / (tau * tau), 1 / tau, kFlickerFloor * kFlickerFloor, tau / 3, tau * tau / 2;
+    A.row(i) *= w;
+    y[i] = v * v * w;
+  }
+  double best = INFINITY;
+  Eigen::VectorXd coef = Eigen::VectorXd::Zero(5);
+  for (unsigned mask = 1; mask < 32; ++mask) {
+    std::vector<long> cols;
+    for (long j = 0; j < 5; ++j)
+      if (mask & (1u << j)) cols.push_back(j);
+    if (static_cast<long>(cols.size()) > P) continue;
+    Eigen::MatrixXd As(P, static_cast<long>(cols.size()));
+    Eigen::VectorXd scale(static_cast<long>(cols.size()));
+    for (std::size_t j = 0; j < cols.size(); ++j) {
+      scale[static_cast<long>(j)] = A.col(cols[j]).norm();
+      As.col(static_cast<long>(j)) = A.col(cols[j]) / scale[static_cast<long>(j)];
+    }
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(As);
+    if (qr.rank() < As.cols()) continue;
+    const Eigen::VectorXd s = qr.solve(y);
+    if ((s.array() < 0).any()) continue;
+    const double res = (As * s - y).squaredNorm();
+    if (res < best) {
+      best = res;
+      coef.setZero();
+      for (std::size_t j = 0; j < cols.size(); ++j) coef[cols[j]] = s[static_cast<long>(j)] / scale[static_cast<long>(j)];
+    }
+  }
+  t.fit_quantization = std::sqrt(coef[0]);
+  t.fit_white = std::sqrt(coef[1]);
+  t.fit_bias_instability = std::sqrt(coef[2]);
+  t.fit_random_walk = std::sqrt(coef[3]);
+  t.fit_ramp = std::sqrt(coef[4]);
+  return t;
+}
+
+namespace {
+
+// Units of one sensor: names for keys and for people, and the conversions the field uses.
+struct Units {
+  std::string rate, key;  // "deg/s", "dps"
+  bool gyro;
+};
+Units units_of(const AllanColumn& c) {
+  return c.accelerometer ? Units{"m/s^2", "mps2", false} : Units{"deg/s", "dps", true};
+}
+
+Json opt(const std::optional<double>& v, double scale = 1.0) { return v ? Json(*v * scale) : Json(nullptr); }
+
+}  // namespace
+
+Json allan_to_json(const std::vector<AllanColumn>& columns) {
+  Json out = Json::object();
+  for (const AllanColumn& c : columns) {
+    const Units u = units_of(c);
+    Json j = {{"unit", u.rate}, {"rate_hz", c.rate_hz}, {"samples", c.samples}, {"kind", "overlapping"}};
+    auto curve = [&](const std::vector<AllanPoint>& pts, const std::string& prefix, const std::string& dev_name) {
+      Json tau = Json::array(), dev = Json::array(), lo = Json::array(), hi = Json::array(), edf = Json::array(),
+           alpha = Json::array();
+      for (const AllanPoint& p : pts) {
+        tau.push_back(p.tau_s);
+        dev.push_back(p.dev);
+        lo.push_back(p.dev_low);
+        hi.push_back(p.dev_high);
+        edf.push_back(p.edf);
+        alpha.push_back(p.alpha);
+      }
+      j[prefix + "tau_s"] = tau;
+      j[dev_name] = dev;
+      j[dev_name + "_low"] = lo;
+      j[dev_name + "_high"] = hi;
+      j[prefix + "edf"] = edf;
+      j[prefix + "noise_alpha"] = alpha;
+    };
+    curve(c.adev, "", "adev");
+    if (c.extra_kind == AllanKind::plain) curve(c.extra, "plain_", "plain_adev");
+    if (c.extra_kind == AllanKind::modified) curve(c.extra, "modified_", "mdev");
+    const NoiseTerms& t = c.terms;
+    Json notes = Json::array();
+    auto note = [&](const char* term, const NoiseReading& r) {
+      if (!r.note.empty()) notes.push_back(std::string(term) + ": " + r.note);
+    };
+    note("quantisation", t.quantization);
+    note("white noise", t.white);
+    note("bias instability", t.bias_instability);
+    note("random walk", t.random_walk);
+    note("ramp", t.ramp);
+    if (u.gyro) {
+      j["quantization_deg"] = opt(t.quantization.value);
+      j["noise_density_dps_rthz"] = opt(t.white.value);
+      j["noise_density_rad_s_rthz"] = opt(t.white.value, kDegToRad);
+      j["angle_random_walk_deg_rth"] = opt(t.white.value, 60.0);
+      j["bias_instability_dps"] = opt(t.bias_instability.value);
+      j["bias_instability_dph"] = opt(t.bias_instability.value, 3600.0);
+      j["rate_random_walk_dps_rts"] = opt(t.random_walk.value);
+      j["rate_random_walk_dph_rth"] = opt(t.random_walk.value, 3600.0 * 60.0);
+      j["rate_random_walk_rad_s2_rthz"] = opt(t.random_walk.value, kDegToRad);
+      j["rate_ramp_dps2"] = opt(t.ramp.value);
+      j["rate_ramp_dph2"] = opt(t.ramp.value, 3600.0 * 3600.0);
+      j["fit"] = {{"quantization_deg", t.fit_quantization},
+                  {"noise_density_dps_rthz", t.fit_white},
+                  {"bias_instability_dph", t.fit_bias_instability * 3600.0},
+                  {"rate_random_walk_dps_rts", t.fit_random_walk},
+                  {"rate_ramp_dps2", t.fit_ramp}};
+    } else {
+      j["quantization_mps"] = opt(t.quantization.value);
+      j["noise_density_mps2_rthz"] = opt(t.white.value);
+      j["velocity_random_walk_mps_rth"] = opt(t.white.value, 60.0);
+      j["bias_instability_mps2"] = opt(t.bias_instability.value);
+      j["bias_instability_ug"] = opt(t.bias_instability.value, 1e6 / kStandardGravity);
+      j["random_walk_mps3_rthz"] = opt(t.random_walk.value);
+      j["ramp_mps3"] = opt(t.ramp.value);
+      j["fit"] = {{"quantization_mps", t.fit_quantization},
+                  {"noise_density_mps2_rthz", t.fit_white},
+                  {"bias_instability_mps2", t.fit_bias_instability},
+                  {"random_walk_mps3_rthz", t.fit_random_walk},
+                  {"ramp_mps3", t.fit_ramp}};
+    }
+    j["bias_instability_tau_s"] = t.bias_instability.value ? Json(t.bias_instability.tau_s) : Json(nullptr);
+    j["bias_instability_upper_bound"] = t.bias_instability.upper_bound;
+    j["notes"] = notes;
+    out[c.name] = j;
+  }
+  return out;
+}
+
+std::string allan_table(const std::vector<AllanColumn>& columns) {
+  if (columns.empty()) return "";
+  std::string s = "Overlapping Allan deviation (1 sigma interval from the equivalent degrees of freedom)\n";
+  s += fmt::format("  {:>12}", "tau_s");
+  for (const AllanColumn& c : columns)
+    s += fmt::format(" {:>34}", fmt::format("{} ({})", c.name, units_of(c).rate));
+  s += "\n";
+  std::vector<double> taus;
+  for (const AllanColumn& c : columns)
+    for (const AllanPoint& p : c.adev) taus.push_back(p.tau_s);
+  std::sort(taus.begin(), taus.end());
+  taus.erase(std::unique(taus.begin(), taus.end()), taus.end());
+  for (double tau : taus) {
+    s += fmt::format("  {:>12.6g}", tau);
+    for (const AllanColumn& c : columns) {
+      const auto it = std::find_if(c.adev.begin(), c.adev.end(), [&](const AllanPoint& p) { return p.tau_s == tau; });
+      s += it == c.adev.end() ? fmt::format(" {:>34}", "-")
+                              : fmt::format(" {:>34}", fmt::format("{:.4e} [{:.3e}, {:.3e}]", it->dev, it->dev_low,
+                                                                   it->dev_high));
+    }
+    s += "\n";
+  }
+  auto value = [](const NoiseReading& r, double scale, const char* spec) {
+    return r.value ? fmt::format(fmt::runtime(spec), *r.value * scale) : std::string("-");
+  };
+  s += "\nNoise terms (IEEE Std 952), read off the curve; the weighted fit of the whole model in brackets\n";
+  for (const AllanColumn& c : columns) {
+    const NoiseTerms& t = c.terms;
+    s += fmt::format("  {} ({} samples at {:g} Hz, {:.3g} h):\n", c.name, c.samples, c.rate_hz,
+                     static_cast<double>(c.samples) / c.rate_hz / 3600.0);
+    if (!c.accelerometer) {
+      s += fmt::format("    noise density        {} deg/s/sqrt(Hz) = {} rad/s/sqrt(Hz); angle random walk {} deg/sqrt(h)  [{:.4g} deg/s/sqrt(Hz)]\n",
+                       value(t.white, 1, "{:.4g}"), value(t.white, kDegToRad, "{:.4g}"), value(t.white, 60, "{:.4g}"),
+                       t.fit_white);
+      s += fmt::format("    bias instability     {}{} deg/h at tau {:g} s  [{:.4g} deg/h]\n",
+                       t.bias_instability.upper_bound ? "< " : "", value(t.bias_instability, 3600, "{:.4g}"),
+                       t.bias_instability.tau_s, t.fit_bias_instability * 3600);
+      s += fmt::format("    rate random walk     {} deg/s/sqrt(s) = {} deg/h/sqrt(h)  [{:.4g} deg/s/sqrt(s)]\n",
+                       value(t.random_walk, 1, "{:.4g}"), value(t.random_walk, 216000, "{:.4g}"), t.fit_random_walk);
+      s += fmt::format("    quantisation         {} deg  [{:.4g} deg]; rate ramp {} deg/s^2  [{:.4g} deg/s^2]\n",
+                       value(t.quantization, 1, "{:.4g}"), t.fit_quantization, value(t.ramp, 1, "{:.4g}"), t.fit_ramp);
+    } else {
+      s += fmt::format("    noise density        {} m/s^2/sqrt(Hz); velocity random walk {} m/s/sqrt(h)  [{:.4g} m/s^2/sqrt(Hz)]\n",
+                       value(t.white, 1, "{:.4g}"), value(t.white, 60, "{:.4g}"), t.fit_white);
+      s += fmt::format("    bias instability     {}{} m/s^2 = {} ug at tau {:g} s  [{:.4g} m/s^2]\n",
+                       t.bias_instability.upper_bound ? "< " : "", value(t.bias_instability, 1, "{:.4g}"),
+                       value(t.bias_instability, 1e6 / kStandardGravity, "{:.4g}"), t.bias_instability.tau_s,
+                       t.fit_bias_instability);
+      s += fmt::format("    random walk          {} m/s^3/sqrt(Hz)  [{:.4g}]\n", value(t.random_walk, 1, "{:.4g}"),
+                       t.fit_random_walk);
+      s += fmt::format("    quantisation         {} m/s  [{:.4g} m/s]; ramp {} m/s^3  [{:.4g} m/s^3]\n",
+                       value(t.quantization, 1, "{:.4g}"), t.fit_quantization, value(t.ramp, 1, "{:.4g}"), t.fit_ramp);
+    }
+    for (const auto& [term, r] : {std::pair<const char*, const NoiseReading*>{"white noise", &t.white},
+                                  {"bias instability", &t.bias_instability},
+                                  {"random walk", &t.random_walk},
+                                  {"quantisation", &t.quantization},
+                                  {"ramp", &t.ramp}})
+      if (!r->note.empty()) s += fmt::format("    note, {}: {}\n", term, r->note);
+  }
+  return s;
+}
+
+std::string kalibr_imu_yaml(const std::vector<AllanColumn>& columns, const std::string& topic) {
+  struct Sensor {
+    bool accel;
+    const char* density_key;
+    const char* walk_key;
+    const char* density_unit;
+    const char* walk_unit;
+    double scale;
+  };
+  std::string s = "# IMU noise parameters for camera-IMU calibration, written by gyrocal allan from the Allan\n"
+                  "# deviation of a static log: the largest value over the axes; continuous-time densities.\n";
+  double rate_hz = 0;
+  for (const Sensor& sensor : {Sensor{true, "accelerometer_noise_density", "accelerometer_random_walk", "m/s^2/sqrt(Hz)",
+                                      "m/s^3/sqrt(Hz)", 1.0},
+                               Sensor{false, "gyroscope_noise_density", "gyroscope_random_walk", "rad/s/sqrt(Hz)",
+                                      "rad/s^2/sqrt(Hz)", kDegToRad}}) {
+    double density = 0, walk = 0;
+    std::string axes;
+    bool any = false;
+    for (const AllanColumn& c : columns) {
+      if (c.accelerometer != sensor.accel) continue;
+      any = true;
+      rate_hz = c.rate_hz;
+      const double n = c.terms.white.value ? *c.terms.white.value : c.terms.fit_white;
+      const double k = c.terms.random_walk.value ? *c.terms.random_walk.value : c.terms.fit_random_walk;
+      if (!(n > 0))
+        throw Error(c.name + ": the log shows no white-noise stretch and the fit gives it no weight; cannot write the "
+                             "noise density");
+      if (!(k > 0))
+        throw Error(c.name + ": the log is too short to show the random walk (no +1/2 slope, none in the fit); record "
+                             "a longer static log for the noise file");
+      density = std::max(density, n * sensor.scale);
+      walk = std::max(walk, k * sensor.scale);
+      axes += fmt::format("#   {}: density {:.4e}, random walk {:.4e}{}\n", c.name, n * sensor.scale, k * sensor.scale,
+                          c.terms.random_walk.value ? "" : " (random walk from the model fit)");
+    }
+    if (!any) continue;
+    s += fmt::format("{}{}: {:.6e}   # {}\n{}: {:.6e}   # {}\n", axes, sensor.density_key, density, sensor.density_unit,
+                     sensor.walk_key, walk, sensor.walk_unit);
+  }
+  s += fmt::format("rostopic: {}\nupdate_rate: {:g}   # Hz\n", topic, rate_hz);
+  return s;
+}
+
+std::string write_allan_plot(const std::vector<AllanColumn>& columns, const std::string& png) {
+  std::string base = png;
+  if (base.size() > 4 && base.substr(base.size() - 4) == ".png") base.resize(base.size() - 4);
+  std::string dat;
+  for (const AllanColumn& c : columns) {
+    dat += "# " + c.name + ": tau_s adev adev_low adev_high model\n";
+    for (const AllanPoint& p : c.adev)
+      dat += fmt::format("{:.9g} {:.9g} {:.9g} {:.9g} {:.9g}\n", p.tau_s, p.dev, p.dev_low, p.dev_high,
+                         c.terms.model_dev(p.tau_s));
+    dat += "\n\n";
+  }
+  write_text_file(base + ".dat", dat);
+  const bool mixed = std::any_of(columns.begin(), columns.end(), [](const AllanColumn& c) { return c.accelerometer; }) &&
+                     std::any_of(columns.begin(), columns.end(), [](const AllanColumn& c) { return !c.accelerometer; });
+  std::string gp = fmt::format(
+      "# gnuplot script written by gyrocal allan\nset terminal pngcairo size 1000,750\nset output '{}'\n"
+      "set logscale xy\nset format y '10^{{%L}}'\nset format x '10^{{%L}}'\nset grid xtics ytics mxtics mytics\n"
+      "set xlabel 'cluster time tau (s)'\nset ylabel 'overlapping Allan deviation ({})'\nset key bottom left\n"
+      "set title 'Allan deviation: points with 1 sigma intervals, lines the fitted noise model'\n",
+      png, mixed ? "deg/s for g*, m/s^2 for a*" : (columns.front().accelerometer ? "m/s^2" : "deg/s"));
+  const char* colours[] = {"#0072bd", "#d95319", "#77ac30", "#7e2f8e", "#edb120", "#4dbeee"};
+  gp += "plot ";
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    const char* colour = colours[i % 6];
+    gp += fmt::format("{}'{}.dat' index {} using 1:2:3:4 with yerrorbars pt 7 ps 0.8 lc rgb '{}' title '{}', "
+                      "'' index {} using 1:5 with lines dt 2 lw 2 lc rgb '{}' notitle",
+                      i ? ", " : "", base, i, colour, columns[i].name, i, colour);
+  }
+  gp += "\n";
+  write_text_file(base + ".gp", gp);
+  return run_gnuplot(base + ".gp");
+}
+
+}  // namespace gyrocal
