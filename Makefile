@@ -27,6 +27,10 @@ bench: bench-deps build
 	$(BUILD)/bench/gyrocal_bench --benchmark_min_time=0.5
 	bench/compare_read.sh $(BUILD)
 	bench/compare_nn.sh $(BUILD)
+	bench/compare_allan.sh $(BUILD)
+
+bench-day: bench-deps build
+	bench/allan_day.sh $(BUILD)
 
 asan: deps
 	@cmake --preset asan >/dev/null

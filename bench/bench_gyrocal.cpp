@@ -5,6 +5,7 @@
 
 #include <filesystem>
 
+#include "gyrocal/allan.hpp"
 #include "gyrocal/compare.hpp"
 #include "gyrocal/compensate.hpp"
 #include "gyrocal/io.hpp"
@@ -13,6 +14,7 @@
 #include "gyrocal/nn_model.hpp"
 #include "gyrocal/segment.hpp"
 #include "gyrocal/sim.hpp"
+#include "gyrocal/random.hpp"
 #include "gyrocal/validate.hpp"
 
 namespace gyrocal {
@@ -197,6 +199,28 @@ void BM_Metrics(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(compute_metrics(means, &sample_log()).axes[0].scale_factor);
 }
 BENCHMARK(BM_Metrics)->Unit(benchmark::kMicrosecond);
+
+// Overlapping Allan deviation at octave taus (23 of them) of 10 million samples in memory, as
+// bench/allan_numpy.py times numpy; Arg: threads (0: all). The phase integration is included.
+void BM_AllanOctave(benchmark::State& state) {
+  static const std::vector<double> y = [] {
+    Rng rng(1, 0);
+    std::vector<double> v(10'000'000);
+    for (double& x : v) x = rng.normal();
+    return v;
+  }();
+  const std::vector<std::size_t> m = allan_clusters(y.size(), "octave");
+  AllanOptions o;
+  o.threads = static_cast<unsigned>(state.range(0));
+  for (auto _ : state) {
+    PhaseSeries x(0.01);
+    x.append(y.data(), y.size());
+    benchmark::DoNotOptimize(allan_deviation(x, m, o).back().dev);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * y.size()));
+  state.counters["taus"] = static_cast<double>(m.size());
+}
+BENCHMARK(BM_AllanOctave)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // The paper's whole experiment in memory, both models, as `gyrocal demo` runs it but without files.
 void BM_DemoPipeline(benchmark::State& state) {

@@ -37,26 +37,63 @@ void parallel_chunks(std::size_t n, unsigned threads, Body body) {
 }
 
 // Sum of squared second differences x[k+2m] - 2 x[k+m] + x[k] for k = first, first + step, ... < last.
+// Eight independent lanes (vectorised, and the same sum whatever the vector width); built for
+// AVX-512, AVX2 and plain x86-64, the best the processor has chosen at load time.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
 double second_difference_sum(const double* x, std::size_t m, std::size_t first, std::size_t last, std::size_t step) {
-  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  double acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
   std::size_t k = first;
   if (step == 1) {
-    for (; k + 4 <= last; k += 4) {
-      const double d0 = x[k + 2 * m] - 2 * x[k + m] + x[k];
-      const double d1 = x[k + 1 + 2 * m] - 2 * x[k + 1 + m] + x[k + 1];
-      const double d2 = x[k + 2 + 2 * m] - 2 * x[k + 2 + m] + x[k + 2];
-      const double d3 = x[k + 3 + 2 * m] - 2 * x[k + 3 + m] + x[k + 3];
-      s0 += d0 * d0;
-      s1 += d1 * d1;
-      s2 += d2 * d2;
-      s3 += d3 * d3;
-    }
+    const double* a = x;
+    const double* b = x + m;
+    const double* c = x + 2 * m;
+    for (; k + 8 <= last; k += 8)
+      for (int l = 0; l < 8; ++l) {
+        const double d = c[k + l] - 2 * b[k + l] + a[k + l];
+        acc[l] += d * d;
+      }
   }
+  double tail = 0;
   for (; k < last; k += step) {
     const double d = x[k + 2 * m] - 2 * x[k + m] + x[k];
-    s0 += d * d;
+    tail += d * d;
   }
-  return (s0 + s1) + (s2 + s3);
+  return ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail;
+}
+
+// The overlapping sums of every cluster size in one sweep over x: blocks of k in the outer loop,
+// cluster sizes inside, so that x[k .. k + block) stays in cache for all of them and each
+// cluster size adds only its two shifted blocks. sums[i] is the sum over k < N - 2 m[i].
+std::vector<double> overlapping_sums(const double* x, std::size_t N, const std::vector<std::size_t>& m,
+                                     unsigned threads) {
+  constexpr std::size_t block = 4096;
+  const std::size_t K = N - 2 * m.front();  // the longest k range (smallest m)
+  const std::size_t chunks = K < (std::size_t(1) << 18) ? 1 : threads;
+  std::vector<std::vector<double>> partial(chunks, std::vector<double>(m.size(), 0.0));
+  auto sweep = [&](std::size_t c) {
+    const std::size_t a0 = K * c / chunks, a1 = K * (c + 1) / chunks;
+    for (std::size_t a = a0; a < a1; a += block) {
+      const std::size_t b = std::min(a + block, a1);
+      for (std::size_t i = 0; i < m.size(); ++i) {
+        const std::size_t limit = N - 2 * m[i];
+        if (a >= limit) break;  // m ascending: larger ones end earlier
+        partial[c][i] += second_difference_sum(x, m[i], a, std::min(b, limit), 1);
+      }
+    }
+  };
+  if (chunks == 1) {
+    sweep(0);
+  } else {
+    std::vector<std::thread> pool;
+    for (std::size_t c = 0; c < chunks; ++c) pool.emplace_back(sweep, c);
+    for (std::thread& t : pool) t.join();
+  }
+  std::vector<double> sums(m.size(), 0.0);
+  for (const auto& p : partial)
+    for (std::size_t i = 0; i < m.size(); ++i) sums[i] += p[i];
+  return sums;
 }
 
 // Sum over j in [first, last) of (sum_{i=j}^{j+m-1} d_i)^2, d_i the second difference at lag m.
@@ -72,10 +109,12 @@ double modified_sum(const double* x, std::size_t m, std::size_t first, std::size
   return s;
 }
 
-// Lag-1 autocorrelation noise identification (Riley and Greenhall 2004) on phase data.
-std::optional<int> noise_alpha(const std::vector<double>& x, std::size_t m) {
-  std::vector<double> z;
-  for (std::size_t j = 0; j < x.size(); j += m) z.push_back(x[j]);
+// Lag-1 autocorrelation noise identification (Riley and Greenhall 2004) on phase data decimated
+// to cluster size m: at most the first 65536 decimated points (the autocorrelation is then known
+// to about 0.004, plenty to tell the power laws apart). z is scratch space.
+std::optional<int> noise_alpha(const double* x, std::size_t N, std::size_t m, std::vector<double>& z) {
+  z.clear();
+  for (std::size_t j = 0; j < N && z.size() < 65536; j += m) z.push_back(x[j]);
   if (z.size() < 32) return std::nullopt;
   for (int d = 0;; ++d) {
     double mean = 0;
@@ -135,8 +174,18 @@ std::vector<std::size_t> allan_clusters(std::size_t n, const std::string& spacin
   return m;
 }
 
-PhaseSeries::PhaseSeries(double tau0_s) : tau0_s_(tau0_s), x_{0.0} {
+PhaseSeries::PhaseSeries(double tau0_s) : tau0_s_(tau0_s) {
   if (!(tau0_s > 0) || !std::isfinite(tau0_s)) throw Error("the sample interval must be > 0 s");
+  reserve(0);
+  size_ = 1;  // x[0] = 0
+}
+
+void PhaseSeries::reserve(std::size_t samples) {
+  const std::size_t want = samples + 1;
+  if (data_.data() && data_.size() >= want) return;
+  DoubleBuffer grown(want);
+  if (size_) std::copy(data_.data(), data_.data() + size_, grown.data());
+  data_ = std::move(grown);
 }
 
 void PhaseSeries::append(const double* y, std::size_t n) {
@@ -147,13 +196,22 @@ void PhaseSeries::append(const double* y, std::size_t n) {
     offset_ = s / static_cast<double>(n);
     has_offset_ = true;
   }
+  if (data_.size() < size_ + n) reserve(std::max(size_ + n, 2 * data_.size()) - 1);
+  double* out = data_.data() + size_;
+  double sum = sum_, carry = carry_;
   for (std::size_t i = 0; i < n; ++i) {
+    // Neumaier-compensated running sum: the phase stays exact to a few ulps over 10^8 samples,
+    // and the carry is off the sum's dependency chain (one addition per sample on it).
     const double v = y[i] - offset_;
-    const double t = sum_ + v;
-    carry_ += std::abs(sum_) >= std::abs(v) ? (sum_ - t) + v : (v - t) + sum_;
-    sum_ = t;
-    x_.push_back((sum_ + carry_) * tau0_s_);
+    const double t = sum + v;
+    const double lost = std::abs(sum) >= std::abs(v) ? (sum - t) + v : (v - t) + sum;
+    carry += lost;
+    sum = t;
+    out[i] = (sum + carry) * tau0_s_;
   }
+  size_ += n;
+  sum_ = sum;
+  carry_ = carry;
 }
 
 double allan_edf(int alpha, double m, double N) {
@@ -177,12 +235,20 @@ double allan_edf(int alpha, double m, double N) {
 std::vector<AllanPoint> allan_deviation(const PhaseSeries& series, const std::vector<std::size_t>& clusters,
                                         const AllanOptions& o) {
   if (!(o.confidence > 0 && o.confidence < 1)) throw_usage("the confidence must be between 0 and 1");
-  const std::vector<double>& xv = series.phase();
-  const double* x = xv.data();
-  const std::size_t N = xv.size();  // phase points
+  const double* x = series.phase();
+  const std::size_t N = series.size();  // phase points
   const unsigned threads = thread_count(o.threads);
   std::vector<AllanPoint> out;
   std::optional<int> last_alpha;
+  std::vector<double> scratch;
+  // The overlapping sums of all cluster sizes at once (ascending, each with two or more clusters).
+  std::vector<std::size_t> sorted;
+  for (std::size_t m : clusters)
+    if (m > 0 && 2 * m + 1 <= N) sorted.push_back(m);
+  std::sort(sorted.begin(), sorted.end());
+  sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+  std::vector<double> sums;
+  if (o.kind == AllanKind::overlapping && !sorted.empty()) sums = overlapping_sums(x, N, sorted, threads);
   for (std::size_t m : clusters) {
     if (m == 0) throw Error("a cluster size must be >= 1");
     const std::size_t span = o.kind == AllanKind::modified ? 3 * m : 2 * m;
@@ -195,10 +261,7 @@ std::vector<AllanPoint> allan_deviation(const PhaseSeries& series, const std::ve
     double var = 0;
     if (o.kind == AllanKind::overlapping) {
       const std::size_t terms = N - 2 * m;
-      parallel_chunks(terms, threads, [&](std::size_t a, std::size_t b, std::size_t c) {
-        partial[c] = second_difference_sum(x, m, a, b, 1);
-      });
-      for (double v : partial) var += v;
+      var = sums[static_cast<std::size_t>(std::lower_bound(sorted.begin(), sorted.end(), m) - sorted.begin())];
       p.terms = terms;
       var /= 2 * tau2 * static_cast<double>(terms);
     } else if (o.kind == AllanKind::plain) {
@@ -217,7 +280,7 @@ std::vector<AllanPoint> allan_deviation(const PhaseSeries& series, const std::ve
     }
     p.dev = std::sqrt(var);
     // Noise type (the previous tau's when too few points remain), degrees of freedom, interval.
-    if (const auto a = noise_alpha(xv, m)) last_alpha = a;
+    if (const auto a = noise_alpha(x, N, m, scratch)) last_alpha = a;
     p.alpha = last_alpha.value_or(0);
     p.edf = o.kind == AllanKind::plain
                 ? allan_edf(p.alpha, 1.0, static_cast<double>((N - 1) / m + 1))

@@ -84,20 +84,9 @@ struct Part {
   ParseError error;
 };
 
-// A column of n values in memory that asks for transparent huge pages before it is first
-// touched: a large log's columns then fault in 2 MiB at a time instead of 4 KiB, which is most of
-// the cost of reading it on machines where page faults are dear.
+// A column of n values, its memory asking for transparent huge pages (io.hpp).
 void sized_column(std::vector<double>& c, std::size_t n) {
-  c.reserve(n);
-#ifdef MADV_HUGEPAGE
-  const std::size_t bytes = n * sizeof(double);
-  constexpr std::size_t huge = std::size_t(2) << 20;
-  if (bytes >= 4 * huge) {
-    const auto first = (reinterpret_cast<std::uintptr_t>(c.data()) + huge - 1) & ~(huge - 1);
-    const auto last = (reinterpret_cast<std::uintptr_t>(c.data()) + bytes) & ~(huge - 1);
-    if (last > first) ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
-  }
-#endif
+  reserve_huge_pages(c, n);
   c.resize(n);
 }
 

@@ -120,6 +120,27 @@ check "metrics resolution" grep -q '"resolution_steps": 21' metrics.json
 check "metrics 100 s stability" grep -q "bias stability, 100 s (deg/h) *[0-9]" last-out.txt
 expect_fail "metrics bad criterion" 2 "--criterion" "$gyrocal" metrics --means tmeans.csv --criterion 2
 expect_fail "threshold test with a list" 2 "extend series plans" "$gyrocal" plan --rates 1,2 --threshold-test --out z.json
+# Noise analysis of a static log.
+check "simulate static" "$gyrocal" simulate --static --hours 0.5 --device mpu6050 --seed 4 --out static.csv
+check "static log length" test "$(grep -vc '^#' static.csv)" -eq 180001
+check "allan" "$gyrocal" allan --log static.csv --json allan.json --plot allan.png --modified
+check "allan json per axis" test "$(grep -c '^  "g[xyz]": {' allan.json)" -eq 3
+check "allan json curves" grep -q '"mdev": \[' allan.json
+check "allan json noise density" grep -Eq '"noise_density_dps_rthz": 0\.00[45]' allan.json
+check "allan plot" test -s allan.png
+check "allan names the units" grep -q "deg/s/sqrt(Hz)" last-out.txt
+expect_fail "allan noise file needs the random walk" 1 "too short" "$gyrocal" allan --log static.csv --kalibr imu.yaml --json allan2.json
+check "no files after a refused noise file" test ! -e imu.yaml -a ! -e allan2.json
+awk -F, '/^#/ {next} $1 == "t" {print $0 ",ax,ay,az"; next} {print $0 "," 0.01 * sin($1) ",-0.02,9.81"}' static.csv > imu-static.csv
+check "allan with accelerometer" "$gyrocal" allan --log imu-static.csv --taus decade --json allan-imu.json
+check "accelerometer in m/s^2" grep -q '"unit": "m/s^2"' allan-imu.json
+check "accelerometer keys" grep -q '"noise_density_mps2_rthz"' allan-imu.json
+check "accelerometer in the table" grep -q "velocity random walk" last-out.txt
+expect_fail "allan bad taus" 2 "--taus" "$gyrocal" allan --log static.csv --taus weekly
+printf 't,gx,gy,gz\n0,0,0,0\n0.01,0,0,0\n0.02,0,0,0\n0.05,0,0,0\n0.06,0,0,0\n' > gap.csv
+expect_fail "allan refuses a gap" 1 "gap.csv:5: samples are not evenly spaced" "$gyrocal" allan --log gap.csv
+expect_fail "static needs hours" 2 "--hours" "$gyrocal" simulate --static --out z.csv
+expect_fail "static with a plan" 2 "excludes" "$gyrocal" simulate --static --hours 1 --plan plan.json --out z.csv
 expect_fail "degree on linear" 2 "--degree applies to --model poly only" "$gyrocal" fit --means means.csv --model linear --degree 3 --out z.json
 expect_fail "even degree" 2 "odd degree" "$gyrocal" fit --means means.csv --model poly --degree 4 --out z.json
 

@@ -44,12 +44,12 @@ TEST(Allan, ModifiedDeviationMatchesItsDefinitionTermByTerm) {
   std::vector<double> y(300);
   for (double& v : y) v = rng.normal();
   const PhaseSeries x = phase_of(y, 0.5);
-  const std::vector<double>& p = x.phase();
+  const double* p = x.phase();
   AllanOptions o;
   o.kind = AllanKind::modified;
   for (std::size_t m : {2u, 5u, 17u}) {
     double s = 0;
-    const std::size_t N = p.size();
+    const std::size_t N = x.size();
     for (std::size_t j = 0; j + 3 * m <= N; ++j) {  // j = 0 .. N - 3m, N phase points
       double inner = 0;
       for (std::size_t i = j; i < j + m; ++i) inner += p[i + 2 * m] - 2 * p[i + m] + p[i];

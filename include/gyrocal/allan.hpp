@@ -22,10 +22,12 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "gyrocal/io.hpp"
 #include "gyrocal/json_io.hpp"
 
 namespace gyrocal {
@@ -38,19 +40,22 @@ std::string to_string(AllanKind kind);
 // leaves at least two clusters (m <= (n - 1) / 2). Throws a usage Error on anything else.
 std::vector<std::size_t> allan_clusters(std::size_t n, const std::string& spacing);
 
-// The integrated rate, built block by block.
+// The integrated rate, built block by block, in memory of its own (io.hpp's DoubleBuffer): one
+// double per sample.
 class PhaseSeries {
  public:
   explicit PhaseSeries(double tau0_s = 1.0);
   void append(const double* y, std::size_t n);
   double tau0_s() const { return tau0_s_; }
-  std::size_t samples() const { return x_.size() - 1; }
-  const std::vector<double>& phase() const { return x_; }
-  void reserve(std::size_t samples) { x_.reserve(samples + 1); }
+  std::size_t samples() const { return size_ - 1; }
+  const double* phase() const { return data_.data(); }  // size() points, phase()[0] = 0
+  std::size_t size() const { return size_; }
+  void reserve(std::size_t samples);
 
  private:
   double tau0_s_;
-  std::vector<double> x_;
+  DoubleBuffer data_;
+  std::size_t size_ = 0;
   double offset_ = 0, sum_ = 0, carry_ = 0;  // Neumaier-compensated running sum
   bool has_offset_ = false;
 };
