@@ -54,7 +54,7 @@ void add_allan(CLI::App& app) {
         for (std::size_t i = 0; i < names.size(); ++i) series.emplace_back(dt);
         const double expected_rows = static_cast<double>(reader.file_size()) /
                                      (static_cast<double>(reader.bytes_read()) / static_cast<double>(t.size()));
-        for (PhaseSeries& s : series) s.reserve(static_cast<std::size_t>(expected_rows * 1.01));
+        for (PhaseSeries& s : series) s.reserve(static_cast<std::size_t>(expected_rows));  // grows by remapping
       }
       for (std::size_t r = 0; r < t.size(); ++r) {
         const double step = r > 0 ? t[r] - t[r - 1] : (std::isnan(last_t) ? dt : t[r] - last_t);

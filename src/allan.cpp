@@ -183,9 +183,8 @@ PhaseSeries::PhaseSeries(double tau0_s) : tau0_s_(tau0_s) {
 void PhaseSeries::reserve(std::size_t samples) {
   const std::size_t want = samples + 1;
   if (data_.data() && data_.size() >= want) return;
-  DoubleBuffer grown(want);
-  if (size_) std::copy(data_.data(), data_.data() + size_, grown.data());
-  data_ = std::move(grown);
+  if (!data_.data()) data_ = DoubleBuffer(want);
+  else data_.grow(want);
 }
 
 void PhaseSeries::append(const double* y, std::size_t n) {
@@ -196,7 +195,7 @@ void PhaseSeries::append(const double* y, std::size_t n) {
     offset_ = s / static_cast<double>(n);
     has_offset_ = true;
   }
-  if (data_.size() < size_ + n) reserve(std::max(size_ + n, 2 * data_.size()) - 1);
+  if (data_.size() < size_ + n) reserve(std::max(size_ + n, data_.size() + data_.size() / 4) - 1);
   double* out = data_.data() + size_;
   double sum = sum_, carry = carry_;
   for (std::size_t i = 0; i < n; ++i) {
@@ -306,13 +305,13 @@ namespace {
 
 // The stretch of the curve (consecutive segments whose log-log slope is within 1/4 of slope)
 // with the most degrees of freedom, and the line of that slope through it, read at tau_ref.
-NoiseReading line_reading(const std::vector<AllanPoint>& c, double slope, double tau_ref, double factor,
-                          const std::string& what) {
+NoiseReading line_reading(const std::vector<AllanPoint>& c, std::size_t lo, std::size_t hi, double slope,
+                          double tau_ref, double factor, const std::string& what) {
   NoiseReading r;
   r.tau_s = tau_ref;
   std::size_t best_first = 0, best_last = 0;
   double best_weight = 0;
-  for (std::size_t i = 0; i + 1 < c.size();) {
+  for (std::size_t i = lo; i + 1 <= hi && i + 1 < c.size();) {
     auto ok = [&](std::size_t k) {
       const double s = std::log(c[k + 1].dev / c[k].dev) / std::log(c[k + 1].tau_s / c[k].tau_s);
       return std::abs(s - slope) <= 0.25 && std::min(c[k].edf, c[k + 1].edf) >= 3;
@@ -322,7 +321,7 @@ NoiseReading line_reading(const std::vector<AllanPoint>& c, double slope, double
       continue;
     }
     std::size_t j = i;
-    while (j + 1 < c.size() && ok(j)) ++j;  // segments i .. j-1, points i .. j
+    while (j + 1 <= hi && j + 1 < c.size() && ok(j)) ++j;  // segments i .. j-1, points i .. j
     double w = 0;
     for (std::size_t k = i; k <= j; ++k) w += c[k].edf;
     if (w > best_weight) best_weight = w, best_first = i, best_last = j;
@@ -346,6 +345,8 @@ NoiseReading line_reading(const std::vector<AllanPoint>& c, double slope, double
     sw += c[k].edf;
   }
   r.points = pts.size();
+  r.from_tau_s = c[best_first].tau_s;
+  r.to_tau_s = c[best_last].tau_s;
   r.value = std::exp(s / sw) * std::pow(tau_ref, slope) * factor;
   return r;
 }
@@ -359,16 +360,20 @@ NoiseTerms noise_terms(const std::vector<AllanPoint>& c) {
     for (NoiseReading* r : {&t.quantization, &t.white, &t.bias_instability, &t.random_walk, &t.ramp}) r->note = note;
     return t;
   }
-  t.quantization = line_reading(c, -1.0, std::sqrt(3.0), 1.0, "quantisation");
-  t.white = line_reading(c, -0.5, 1.0, 1.0, "white-noise (random walk of the integral)");
-  t.random_walk = line_reading(c, 0.5, 3.0, 1.0, "random-walk");
-  t.ramp = line_reading(c, 1.0, std::sqrt(2.0), 1.0, "ramp");
+  // A sensor's low-pass filter makes the curve rise over the shortest taus before the white noise
+  // takes over: points before a first peak at tau <= 1 s are left out of readings and fit.
+  std::size_t s0 = 0;
+  if (c.size() > 2 && c[1].dev > c[0].dev) {
+    std::size_t p = 1;
+    while (p + 1 < c.size() && c[p + 1].dev > c[p].dev) ++p;
+    if (p + 1 < c.size() && c[p].tau_s <= 1.0) s0 = p;
+  }
   // Bias instability: the minimum, among the points with 3 or more degrees of freedom (the last
   // one or two taus of a log rest on a handful of clusters).
   std::size_t eligible = c.size();
-  while (eligible > 1 && c[eligible - 1].edf < 3) --eligible;
-  std::size_t k = 0;
-  for (std::size_t i = 1; i < eligible; ++i)
+  while (eligible > s0 + 1 && c[eligible - 1].edf < 3) --eligible;
+  std::size_t k = s0;
+  for (std::size_t i = s0 + 1; i < eligible; ++i)
     if (c[i].dev < c[k].dev) k = i;
   NoiseReading& b = t.bias_instability;
   b.value = c[k].dev / kFlickerFloor;
@@ -379,19 +384,28 @@ NoiseTerms noise_terms(const std::vector<AllanPoint>& c) {
     b.note = fmt::format("the curve still falls at the longest tau ({:g} s): the bias instability is below this value; "
                          "a longer log shows the minimum",
                          c[k].tau_s);
-  } else if (k == 0) {
+  } else if (k == s0) {
     b.note = "the curve is lowest at the shortest tau: it rises from there, so the flicker floor is not resolved";
   }
-  // The weighted non-negative fit of the whole model: every subset of the five terms, the
-  // feasible one with the least weighted residual.
-  const long P = static_cast<long>(c.size());
+  // The terms in the order IEEE Std 952 draws them: quantisation and white noise before the
+  // minimum, random walk and ramp after it.
+  t.quantization = line_reading(c, s0, k, -1.0, std::sqrt(3.0), 1.0, "quantisation");
+  t.white = line_reading(c, s0, k, -0.5, 1.0, 1.0, "white-noise (random walk of the integral)");
+  t.random_walk = line_reading(c, k, c.size() - 1, 0.5, 3.0, 1.0, "random-walk");
+  t.ramp = line_reading(c, k, c.size() - 1, 1.0, std::sqrt(2.0), 1.0, "ramp");
+  // The weighted non-negative fit of the whole model (from f0 on): every subset of the five
+  // terms, the feasible one with the least weighted residual.
+  std::size_t f0 = s0;
+  if (const NoiseReading* first = t.quantization.value ? &t.quantization : t.white.value ? &t.white : nullptr)
+    while (f0 < c.size() && c[f0].tau_s < first->from_tau_s) ++f0;
+  const long P = static_cast<long>(c.size() - f0);
   Eigen::MatrixXd A(P, 5);
   Eigen::VectorXd y(P);
   for (long i = 0; i < P; ++i) {
-    const double tau = c[static_cast<std::size_t>(i)].tau_s, v = c[static_cast<std::size_t>(i)].dev;
-    // Relative sd of the AVAR estimate, sqrt(2 / edf), and 10 % for what the model leaves out
-    // (a sensor's low-pass filter at the shortest taus, for one).
-    const double w = 1.0 / (v * v * std::sqrt(2.0 / c[static_cast<std::size_t>(i)].edf + 0.01));
+    const AllanPoint& q = c[f0 + static_cast<std::size_t>(i)];
+    const double tau = q.tau_s, v = q.dev;
+    // Relative sd of the AVAR estimate, sqrt(2 / edf), and 10 % for what the model leaves out.
+    const double w = 1.0 / (v * v * std::sqrt(2.0 / q.edf + 0.01));
     A.row(i) << 3 / (tau * tau), 1 / tau, kFlickerFloor * kFlickerFloor, tau / 3, tau * tau / 2;
     A.row(i) *= w;
     y[i] = v * v * w;

@@ -146,6 +146,27 @@ DoubleBuffer::DoubleBuffer(std::size_t n) : size_(n) {
   }
 }
 
+void DoubleBuffer::grow(std::size_t n) {
+  if (n <= size_) return;
+  if (!data_) {
+    *this = DoubleBuffer(n);
+    return;
+  }
+  constexpr std::size_t huge = std::size_t(2) << 20;
+  std::size_t bytes = n * sizeof(double);
+  if (bytes >= 4 * huge) bytes = (bytes + huge - 1) / huge * huge;
+  if (bytes > bytes_) {
+    void* p = ::mremap(data_, bytes_, bytes, MREMAP_MAYMOVE);
+    if (p == MAP_FAILED) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+    if (bytes >= 4 * huge) ::madvise(p, bytes, MADV_HUGEPAGE);
+#endif
+    data_ = static_cast<double*>(p);
+    bytes_ = bytes;
+  }
+  size_ = n;
+}
+
 DoubleBuffer::DoubleBuffer(DoubleBuffer&& o) noexcept : data_(o.data_), size_(o.size_), bytes_(o.bytes_) {
   o.data_ = nullptr;
   o.size_ = o.bytes_ = 0;

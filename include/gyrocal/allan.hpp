@@ -88,12 +88,17 @@ double allan_edf(int alpha, double m, double N);
 // Read off the curve: Q at tau = sqrt(3) on a -1 line, N at tau = 1 s on a -1/2 line, K at
 // tau = 3 s on a +1/2 line, R at tau = sqrt(2) on a +1 line (each line of fixed slope through the
 // three points nearest that tau of the stretch of the curve whose local slope is within 1/4 of
-// it, weighted by edf), B as the curve's minimum / 0.664 with its tau. Also all five from a
-// non-negative least-squares fit of the model to the whole curve, each point weighted by the
-// inverse of its relative variance 2 / edf plus (10 %)^2 for what the model leaves out.
+// it, weighted by edf), B as the curve's minimum / 0.664 with its tau; Q and N are looked for
+// before the minimum, K and R after it, as IEEE Std 952 draws them. Also all five from a
+// non-negative least-squares fit of the model to the curve, each point weighted by the inverse
+// of its relative variance 2 / edf plus (10 %)^2 for what the model leaves out. A sensor's
+// low-pass filter bends the shortest taus below the model: readings and fit start after a
+// first peak of the curve at tau <= 1 s, and the fit at the first stretch the model explains
+// (quantisation or white noise) when there is one.
 struct NoiseReading {
   std::optional<double> value;    // absent: the log cannot support it, and note says why
   double tau_s = 0;               // where it was read (B: the minimum's tau)
+  double from_tau_s = 0, to_tau_s = 0;  // the stretch of the curve with the term's slope
   std::size_t points = 0;         // curve points the reading rests on
   bool upper_bound = false;       // B when the curve is still falling at the longest tau
   std::string note;

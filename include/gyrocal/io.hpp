@@ -69,6 +69,9 @@ class DoubleBuffer {
   double* data() { return data_; }
   const double* data() const { return data_; }
   std::size_t size() const { return size_; }
+  // Grows to n doubles keeping the contents, by remapping rather than copying; the new part
+  // faults in as it is first used.
+  void grow(std::size_t n);
 
  private:
   double* data_ = nullptr;
