@@ -3,7 +3,7 @@
 JOBS ?= $(shell nproc)
 BUILD := build/release
 
-.PHONY: all deps build demo test bench asan clean
+.PHONY: all deps build demo test bench bench-day asan clean
 
 all: build
 
