@@ -138,15 +138,6 @@ std::optional<int> noise_alpha(const double* x, std::size_t N, std::size_t m, st
 
 }  // namespace
 
-std::string to_string(AllanKind kind) {
-  switch (kind) {
-    case AllanKind::overlapping: return "overlapping";
-    case AllanKind::plain: return "plain";
-    case AllanKind::modified: return "modified";
-  }
-  return "overlapping";
-}
-
 std::vector<std::size_t> allan_clusters(std::size_t n, const std::string& spacing) {
   std::vector<std::size_t> m;
   if (n < 3) throw Error(fmt::format("an Allan deviation needs 3 or more samples, the log has {}", n));

@@ -11,6 +11,8 @@
 
 #include "gyrocal/device.hpp"
 #include "gyrocal/error.hpp"
+#include "gyrocal/segment.hpp"
+#include "gyrocal/sim.hpp"
 
 namespace gyrocal::test {
 
@@ -56,6 +58,16 @@ inline DeviceProfile clean_device() {
   d.table.rate_noise_dps = 0;
   d.table.earth_rate_dph = 0;
   return d;
+}
+
+// Plateau means of an R5 calibration (0 and +-m for m from 1 to max_dps, 30 s holds, three
+// frames) simulated on device d with seed and segmented with the plan.
+inline PlateauTable simulated_means(const DeviceProfile& d, double max_dps, std::uint64_t seed) {
+  SeriesPlanOptions po;
+  po.max_dps = max_dps;
+  po.timing.hold_s = 30;
+  const RatePlan plan = make_series_plan(po);
+  return segment(simulate(plan, d, SimOptions(seed)), &plan).table;
 }
 
 }  // namespace gyrocal::test

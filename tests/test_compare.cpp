@@ -8,13 +8,7 @@
 namespace gyrocal {
 namespace {
 
-PlateauTable simulated_means(const DeviceProfile& d, double max_dps) {
-  SeriesPlanOptions po;
-  po.max_dps = max_dps;
-  po.timing.hold_s = 30;
-  const RatePlan plan = make_series_plan(po);
-  return segment(simulate(plan, d, SimOptions(5)), &plan).table;
-}
+PlateauTable simulated_means(const DeviceProfile& d, double max_dps) { return test::simulated_means(d, max_dps, 5); }
 
 const ModelComparison& find(const Comparison& c, const std::string& name) {
   for (const ModelComparison& m : c.models)

@@ -33,7 +33,6 @@
 namespace gyrocal {
 
 enum class AllanKind { overlapping, plain, modified };
-std::string to_string(AllanKind kind);
 
 // Cluster sizes for n rate samples: "octave" (1, 2, 4, ...), "decade" (1, 2, 5, 10, 20, 50, ...),
 // "all" (every m; O(n^2) work), or a whole number of log-spaced sizes per decade. Every m
