@@ -5,6 +5,7 @@
 #include <boost/math/distributions/chi_squared.hpp>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <fmt/format.h>
 #include <thread>
 
@@ -37,24 +38,35 @@ void parallel_chunks(std::size_t n, unsigned threads, Body body) {
 }
 
 // Sum of squared second differences x[k+2m] - 2 x[k+m] + x[k] for k = first, first + step, ... < last.
-// Eight independent lanes (vectorised, and the same sum whatever the vector width); built for
-// AVX-512, AVX2 and plain x86-64, the best the processor has chosen at load time.
+// Eight independent lanes in two four-double vectors (the same sum whatever the vector width);
+// built for AVX-512, AVX2 and plain x86-64, the best the processor has chosen at load time.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("avx512f", "avx2", "default")))
 #endif
 double second_difference_sum(const double* x, std::size_t m, std::size_t first, std::size_t last, std::size_t step) {
-  double acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  // GCC/Clang vector extension: four doubles, as many registers as the target has.
+  typedef double v4d __attribute__((vector_size(32)));
+  v4d acc0 = {0, 0, 0, 0}, acc1 = {0, 0, 0, 0};
   std::size_t k = first;
   if (step == 1) {
     const double* a = x;
     const double* b = x + m;
     const double* c = x + 2 * m;
-    for (; k + 8 <= last; k += 8)
-      for (int l = 0; l < 8; ++l) {
-        const double d = c[k + l] - 2 * b[k + l] + a[k + l];
-        acc[l] += d * d;
-      }
+    for (; k + 8 <= last; k += 8) {
+      v4d a0, a1, b0, b1, c0, c1;  // unaligned loads
+      std::memcpy(&a0, a + k, sizeof a0);
+      std::memcpy(&a1, a + k + 4, sizeof a1);
+      std::memcpy(&b0, b + k, sizeof b0);
+      std::memcpy(&b1, b + k + 4, sizeof b1);
+      std::memcpy(&c0, c + k, sizeof c0);
+      std::memcpy(&c1, c + k + 4, sizeof c1);
+      const v4d d0 = c0 - 2 * b0 + a0;
+      const v4d d1 = c1 - 2 * b1 + a1;
+      acc0 += d0 * d0;
+      acc1 += d1 * d1;
+    }
   }
+  const double acc[8] = {acc0[0], acc0[1], acc0[2], acc0[3], acc1[0], acc1[1], acc1[2], acc1[3]};
   double tail = 0;
   for (; k < last; k += step) {
     const double d = x[k + 2 * m] - 2 * x[k + m] + x[k];
@@ -178,6 +190,30 @@ void PhaseSeries::reserve(std::size_t samples) {
   else data_.grow(want);
 }
 
+namespace {
+
+struct Running {
+  double sum = 0, carry = 0;
+};
+
+// out[i] = tau0 * (the running sum through y[i] - offset), starting from r; returns the end state.
+// Neumaier-compensated: the phase stays exact to a few ulps over 10^8 samples, and the carry is
+// off the sum's dependency chain (one addition per sample on it).
+Running prefix_sum(const double* y, std::size_t n, double offset, double tau0, Running r, double* out) {
+  double sum = r.sum, carry = r.carry;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double v = y[i] - offset;
+    const double t = sum + v;
+    const double lost = std::abs(sum) >= std::abs(v) ? (sum - t) + v : (v - t) + sum;
+    carry += lost;
+    sum = t;
+    out[i] = (sum + carry) * tau0;
+  }
+  return {sum, carry};
+}
+
+}  // namespace
+
 void PhaseSeries::append(const double* y, std::size_t n) {
   if (n == 0) return;
   if (!has_offset_) {
@@ -188,20 +224,36 @@ void PhaseSeries::append(const double* y, std::size_t n) {
   }
   if (data_.size() < size_ + n) reserve(std::max(size_ + n, data_.size() + data_.size() / 4) - 1);
   double* out = data_.data() + size_;
-  double sum = sum_, carry = carry_;
-  for (std::size_t i = 0; i < n; ++i) {
-    // Neumaier-compensated running sum: the phase stays exact to a few ulps over 10^8 samples,
-    // and the carry is off the sum's dependency chain (one addition per sample on it).
-    const double v = y[i] - offset_;
-    const double t = sum + v;
-    const double lost = std::abs(sum) >= std::abs(v) ? (sum - t) + v : (v - t) + sum;
-    carry += lost;
-    sum = t;
-    out[i] = (sum + carry) * tau0_s_;
+  const std::size_t T = n >= (std::size_t(1) << 20) ? std::min(8u, thread_count(0)) : 1;
+  Running end;
+  if (T == 1) {
+    end = prefix_sum(y, n, offset_, tau0_s_, {sum_, carry_}, out);
+  } else {
+    // A large block on all cores: each chunk's running sum from zero, then the chunks before it
+    // added (one rounding more per sample, far below the compensated sum's own error).
+    std::vector<Running> local(T);
+    std::vector<std::thread> pool;
+    for (std::size_t c = 0; c < T; ++c)
+      pool.emplace_back([&, c] {
+        const std::size_t a = n * c / T, b = n * (c + 1) / T;
+        local[c] = prefix_sum(y + a, b - a, offset_, tau0_s_, c == 0 ? Running{sum_, carry_} : Running{}, out + a);
+      });
+    for (std::thread& t : pool) t.join();
+    pool.clear();
+    std::vector<double> base(T, 0.0);
+    for (std::size_t c = 1; c < T; ++c) base[c] = base[c - 1] + (local[c - 1].sum + local[c - 1].carry);
+    for (std::size_t c = 1; c < T; ++c)
+      pool.emplace_back([&, c] {
+        const std::size_t a = n * c / T, b = n * (c + 1) / T;
+        const double shift = base[c] * tau0_s_;
+        for (std::size_t i = a; i < b; ++i) out[i] += shift;
+      });
+    for (std::thread& t : pool) t.join();
+    end = {base[T - 1] + local[T - 1].sum, local[T - 1].carry};
   }
   size_ += n;
-  sum_ = sum;
-  carry_ = carry;
+  sum_ = end.sum;
+  carry_ = end.carry;
 }
 
 double allan_edf(int alpha, double m, double N) {
