@@ -19,14 +19,16 @@ void add_simulate(CLI::App& app) {
   auto* plan = cmd->add_option("--plan", f->plan, "Plan file (JSON) from gyrocal plan");
   auto* still = cmd->add_flag("--static", f->is_static, "No plan: the table at rest for --hours (a log for gyrocal allan)");
   plan->excludes(still);
-  cmd->add_option("--hours", f->hours, "With --static: length of the log, h")->check(CLI::PositiveNumber);
+  auto* hours = cmd->add_option("--hours", f->hours, "With --static: length of the log, h");
   cmd->add_option("--device", f->device, "Device profile: paper, mpu6050 or a profile JSON file")->default_val("paper");
-  cmd->add_option("--sample-rate-hz", f->sample_rate_hz,
+  auto* rate = cmd->add_option("--sample-rate-hz", f->sample_rate_hz,
                   "Output rate, Hz, instead of the profile's (a whole fraction of its internal rate, 1000 Hz for the "
                   "built-in profiles)");
   cmd->add_option("--seed", f->seed, "Random seed; the same seed gives the same log, byte for byte")->default_val(1);
   cmd->add_option("--out", f->out, "Log file to write (CSV: t,gx,gy,gz,wx,wy,wz,temp; s, deg/s, deg C)")->required();
-  cmd->callback([f] {
+  cmd->callback([f, hours, rate] {
+    if (hours->count() > 0 && !(f->hours > 0)) throw_usage("--hours: the length of the log must be > 0 h");
+    if (rate->count() > 0 && !(f->sample_rate_hz > 0)) throw_usage("--sample-rate-hz: the output rate must be > 0 Hz");
     RatePlan plan;
     if (f->is_static) {
       if (!(f->hours > 0)) throw_usage("simulate --static: give --hours, the length of the log in h");

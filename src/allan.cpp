@@ -12,6 +12,7 @@
 #include "gyrocal/error.hpp"
 #include "gyrocal/io.hpp"
 #include "gyrocal/plot.hpp"
+#include "gyrocal/threads.hpp"
 
 namespace gyrocal {
 
@@ -20,8 +21,6 @@ namespace {
 constexpr double kFlickerFloor = 0.66435;  // sqrt(2 ln 2 / pi): ADEV floor per unit B (IEEE Std 952)
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 constexpr double kStandardGravity = 9.80665;  // m/s^2 per g (ISO 80000-3)
-
-unsigned thread_count(unsigned asked) { return asked ? asked : std::max(1u, std::thread::hardware_concurrency()); }
 
 // Runs body(first, last) over [0, n) split into one chunk per thread (one chunk when small).
 template <class Body>
@@ -299,7 +298,6 @@ std::vector<AllanPoint> allan_deviation(const PhaseSeries& series, const std::ve
     p.m = m;
     p.tau_s = static_cast<double>(m) * series.tau0_s();
     const double tau2 = p.tau_s * p.tau_s;
-    std::vector<double> partial(threads + 1, 0.0);
     double var = 0;
     if (o.kind == AllanKind::overlapping) {
       const std::size_t terms = N - 2 * m;
@@ -313,6 +311,7 @@ std::vector<AllanPoint> allan_deviation(const PhaseSeries& series, const std::ve
       var /= 2 * tau2 * static_cast<double>(terms);
     } else {
       const std::size_t terms = N - 3 * m + 1;
+      std::vector<double> partial(threads, 0.0);
       parallel_chunks(terms, threads, [&](std::size_t a, std::size_t b, std::size_t c) {
         partial[c] = modified_sum(x, m, a, b);
       });

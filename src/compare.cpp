@@ -11,6 +11,7 @@
 #include "gyrocal/error.hpp"
 #include "gyrocal/model.hpp"
 #include "gyrocal/random.hpp"
+#include "gyrocal/threads.hpp"
 #include "gyrocal/validate.hpp"
 
 namespace gyrocal {
@@ -92,7 +93,13 @@ Comparison compare_models(const PlateauTable& means, const CompareOptions& optio
   if (models.empty())
     for (const ModelType& t : model_types()) models.push_back({t.name, Json::object(), ""});
   std::vector<const ModelType*> types;
-  for (const CompareModel& m : models) types.push_back(&find_model_type(m.type));
+  std::vector<std::string> names;
+  for (const CompareModel& m : models) {
+    types.push_back(&find_model_type(m.type));
+    names.push_back(display_name(m));
+    if (std::count(names.begin(), names.end(), names.back()) > 1)
+      throw_usage("compare: the model " + names.back() + " is listed twice");
+  }
 
   Comparison out;
   out.low_band_dps = options.low_band_dps;
@@ -146,7 +153,7 @@ Comparison compare_models(const PlateauTable& means, const CompareOptions& optio
     }
   };
   const unsigned threads = std::min<std::size_t>(
-      jobs.size(), options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency()));
+      jobs.size(), thread_count(options.threads));
   std::vector<std::thread> pool;
   std::exception_ptr first_error;
   std::mutex error_mutex;
@@ -165,10 +172,7 @@ Comparison compare_models(const PlateauTable& means, const CompareOptions& optio
 
   for (std::size_t m = 0; m < M; ++m) {
     ModelComparison c;
-    c.model = display_name(models[m]);
-    for (const CompareModel& other : models)
-      if (&other != &models[m] && display_name(other) == c.model)
-        throw_usage("compare: the model " + c.model + " is listed twice");
+    c.model = names[m];
     std::vector<double> low, high;
     std::vector<std::size_t> low_group, high_group;
     for (std::size_t fold = 0; fold <= F; ++fold) {

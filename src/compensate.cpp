@@ -11,27 +11,28 @@ namespace gyrocal {
 
 namespace {
 
-void compensate_columns(const Model& model, RateLog& block, std::array<std::vector<double>, 3>& scratch) {
+void compensate_columns(const Model& model, RateLog& block, std::array<std::vector<double>, 3>& scratch,
+                        std::vector<unsigned>& flags) {
   const std::size_t n = block.rows();
+  const bool blind = model.reports_blind();
+  if (blind)
+    for (const char* name : {"blind_x", "blind_y", "blind_z"})
+      if (!block.has(name)) block.add_column(name, std::vector<double>(n));
   const int gi[3] = {block.index("gx"), block.index("gy"), block.index("gz")};
   for (auto& s : scratch) s.resize(n);
   const double* in[3] = {block.columns[static_cast<std::size_t>(gi[0])].data(),
                          block.columns[static_cast<std::size_t>(gi[1])].data(),
                          block.columns[static_cast<std::size_t>(gi[2])].data()};
   double* out[3] = {scratch[0].data(), scratch[1].data(), scratch[2].data()};
-  if (model.reports_blind()) {
-    // Flags from the raw outputs, before they are replaced.
-    for (int i = 0; i < 3; ++i) {
-      const std::string name = std::string("blind_") + "xyz"[i];
-      if (!block.has(name)) block.add_column(name, std::vector<double>(n));
-    }
+  if (blind) {
+    flags.resize(n);
+    model.rate_dps_batch_flagged(in, out, flags.data(), n);
     double* flag[3] = {block.column("blind_x").data(), block.column("blind_y").data(), block.column("blind_z").data()};
-    for (std::size_t r = 0; r < n; ++r) {
-      const unsigned b = model.blind_axes({in[0][r], in[1][r], in[2][r]});
-      for (int i = 0; i < 3; ++i) flag[i][r] = (b >> i) & 1u;
-    }
+    for (std::size_t r = 0; r < n; ++r)
+      for (int i = 0; i < 3; ++i) flag[i][r] = (flags[r] >> i) & 1u;
+  } else {
+    model.rate_dps_batch(in, out, n);
   }
-  model.rate_dps_batch(in, out, n);
   for (int i = 0; i < 3; ++i) block.columns[static_cast<std::size_t>(gi[i])].swap(scratch[static_cast<std::size_t>(i)]);
 }
 
@@ -57,12 +58,13 @@ CompensateSummary compensate_file(const Model& model, const std::string& in_path
   append_csv_header(text, names);
   RateLog block;
   std::array<std::vector<double>, 3> scratch;
+  std::vector<unsigned> flags;
   CompensateSummary summary;
   std::vector<bool> is_gyro;
   for (const std::string& name : names) is_gyro.push_back(name == "gx" || name == "gy" || name == "gz");
   const double scale = 1.0 / options.resolution_dps;
   while (reader.next(block)) {
-    compensate_columns(model, block, scratch);
+    compensate_columns(model, block, scratch, flags);
     const std::size_t n = block.rows(), ncols = block.columns.size();
     for (std::size_t r = 0; r < n; ++r)
       for (std::size_t c = 0; c < ncols; ++c) {
@@ -90,7 +92,8 @@ CompensateSummary compensate_file(const Model& model, const std::string& in_path
 RateLog compensate_log(const Model& model, const RateLog& log) {
   RateLog out = log;
   std::array<std::vector<double>, 3> scratch;
-  compensate_columns(model, out, scratch);
+  std::vector<unsigned> flags;
+  compensate_columns(model, out, scratch, flags);
   return out;
 }
 

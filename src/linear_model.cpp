@@ -126,12 +126,8 @@ LinearModel fit_linear(const PlateauTable& means) {
 }
 
 ModelType linear_model_type() {
-  return {"linear", "bias + full 3x3 scale/misalignment matrix by least squares (12 parameters)",
-          [](const FitData& data, const Json& settings) -> std::unique_ptr<Model> {
-            require_no_settings(settings, "linear");
-            return std::make_unique<LinearModel>(fit_linear(data.means));
-          },
-          &LinearModel::read};
+  return plain_model_type<LinearModel>("linear", "bias + full 3x3 scale/misalignment matrix by least squares (12 parameters)",
+                                       fit_linear);
 }
 
 }  // namespace gyrocal

@@ -256,12 +256,9 @@ PolynomialModel fit_poly(const PlateauTable& means, int degree) {
 }
 
 ModelType linear_asym_model_type() {
-  return {"linear-asym", "bias, cross-axis terms and separate scale factors for positive and negative rates (15 parameters)",
-          [](const FitData& data, const Json& settings) -> std::unique_ptr<Model> {
-            require_no_settings(settings, "linear-asym");
-            return std::make_unique<AsymmetricLinearModel>(fit_linear_asym(data.means));
-          },
-          &AsymmetricLinearModel::read};
+  return plain_model_type<AsymmetricLinearModel>(
+      "linear-asym", "bias, cross-axis terms and separate scale factors for positive and negative rates (15 parameters)",
+      fit_linear_asym);
 }
 
 ModelType poly_model_type() {

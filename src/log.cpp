@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "gyrocal/error.hpp"
+#include "gyrocal/threads.hpp"
 #include "gyrocal/io.hpp"
 
 namespace gyrocal {
@@ -312,7 +313,7 @@ RateLog parse_log(std::string_view text, const std::string& source, const LogRea
   const char* begin = text.data() + body;
   const char* end = text.data() + text.size();
 
-  unsigned threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+  unsigned threads = thread_count(options.threads);
   const std::size_t bytes = static_cast<std::size_t>(end - begin);
   if (bytes < (std::size_t(4) << 20)) threads = 1;
   std::vector<const char*> cuts{begin};
@@ -563,7 +564,7 @@ void LogWriter::write(const RateLog& log) {
   // Format blocks of rows on all cores, write them in order: same bytes whatever the thread count.
   const std::size_t rows = log.rows();
   const std::size_t block = 1 << 15;
-  const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+  const unsigned threads = thread_count();
   texts_.resize(threads);
   for (std::size_t base = 0; base < rows; base += block * threads) {
     auto format = [&](unsigned k) {

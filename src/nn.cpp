@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "gyrocal/error.hpp"
+#include "gyrocal/threads.hpp"
 #include "gyrocal/random.hpp"
 
 namespace gyrocal {
@@ -311,8 +312,6 @@ struct Normal {
   double sse = 0;
   std::size_t values = 0;
 };
-
-unsigned thread_count(unsigned asked) { return asked ? asked : std::max(1u, std::thread::hardware_concurrency()); }
 
 template <typename Job>
 void for_chunks(std::size_t chunks, unsigned threads, Job job) {

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "gyrocal/error.hpp"
+#include "gyrocal/threads.hpp"
 #include "gyrocal/random.hpp"
 
 namespace gyrocal {
@@ -135,7 +136,7 @@ void NnModel::rate_dps_batch(const double* const in[3], double* const out[3], st
       }
     }
   };
-  const std::size_t threads = n >= (std::size_t(1) << 16) ? std::max(1u, std::thread::hardware_concurrency()) : 1;
+  const std::size_t threads = n >= (std::size_t(1) << 16) ? thread_count() : 1;
   if (threads == 1) return run(0, n);
   std::vector<std::thread> pool;
   for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(run, n * t / threads, n * (t + 1) / threads);

@@ -60,6 +60,15 @@ unsigned TableModel::blind_axes(const Eigen::Vector3d& raw) const {
   return flags;
 }
 
+void TableModel::rate_dps_batch_flagged(const double* const in[3], double* const out[3], unsigned* blind,
+                                        std::size_t n) const {
+  for (std::size_t r = 0; r < n; ++r) {
+    blind[r] = 0;
+    const Eigen::Vector3d w = solve({in[0][r], in[1][r], in[2][r]}, &blind[r]);
+    for (int i = 0; i < 3; ++i) out[i][r] = w[i];
+  }
+}
+
 Eigen::Vector3d TableModel::solve(const Eigen::Vector3d& raw, unsigned* blind_flags) const {
   // The cross-axis terms need the other axes' rates: start from the linear inverse, then take
   // each axis through its table with the others' contributions removed (a few passes converge,
@@ -212,12 +221,8 @@ TableModel fit_table(const PlateauTable& means) {
 }
 
 ModelType table_model_type() {
-  return {"table", "per-axis monotone piecewise-linear inverse of the calibration curve, blind zone mapped to 0",
-          [](const FitData& data, const Json& settings) -> std::unique_ptr<Model> {
-            require_no_settings(settings, "table");
-            return std::make_unique<TableModel>(fit_table(data.means));
-          },
-          &TableModel::read};
+  return plain_model_type<TableModel>(
+      "table", "per-axis monotone piecewise-linear inverse of the calibration curve, blind zone mapped to 0", fit_table);
 }
 
 }  // namespace gyrocal

@@ -32,6 +32,9 @@ class Model {
   // the blind zone. compensate writes these as columns blind_x, blind_y, blind_z.
   virtual bool reports_blind() const { return false; }
   virtual unsigned blind_axes(const Eigen::Vector3d& raw_dps) const;
+  // rate_dps_batch and blind_axes of every sample at once (blind[r]: the flags of sample r).
+  virtual void rate_dps_batch_flagged(const double* const in[3], double* const out[3], unsigned* blind,
+                                      std::size_t n) const;
   // The whole model, with "format" and "type".
   virtual Json to_json() const = 0;
   // A few lines for a person: the parameters and how well they fit.
@@ -56,6 +59,16 @@ struct ModelType {
 const std::vector<ModelType>& model_types();
 // For models without options: throws a usage Error when settings is anything but empty.
 void require_no_settings(const Json& settings, const std::string& model);
+// The registry entry of a model M without options, fitted by fit(means) -> M.
+template <class M, class Fit>
+ModelType plain_model_type(const std::string& name, const std::string& description, Fit fit) {
+  return {name, description,
+          [name, fit](const FitData& data, const Json& settings) -> std::unique_ptr<Model> {
+            require_no_settings(settings, name);
+            return std::make_unique<M>(fit(data.means));
+          },
+          &M::read};
+}
 const ModelType& find_model_type(const std::string& name);  // throws a usage Error naming the known ones
 
 std::unique_ptr<Model> model_from_json(const Json& doc, const std::string& source);

@@ -27,6 +27,8 @@ class TableModel final : public Model {
   std::size_t parameter_count() const override;
   bool reports_blind() const override;
   unsigned blind_axes(const Eigen::Vector3d& raw_dps) const override;
+  void rate_dps_batch_flagged(const double* const in[3], double* const out[3], unsigned* blind,
+                              std::size_t n) const override;  // one solve per sample for both
   Json to_json() const override;
   std::string summary() const override;
   // True when the output of axis i lies in that axis' blind band (its rate is reported as 0).
