@@ -21,7 +21,8 @@ find_package(Boost 1.74 REQUIRED)  # header-only: Boost.Math's chi-squared quant
 
 # Warnings for gyrocal's own targets only; nothing global.
 add_library(gyrocal_warnings INTERFACE)
-target_compile_options(gyrocal_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${GYROCAL_WERROR}>:-Werror>)
+target_compile_options(gyrocal_warnings INTERFACE -Wall -Wextra -Wpedantic -Wmissing-declarations
+  $<$<BOOL:${GYROCAL_WERROR}>:-Werror>)
 
 # Built-in data (device profiles, the source paper's tables) is compiled into the library so the
 # program works from any folder.
@@ -35,53 +36,44 @@ foreach(name IN LISTS GYROCAL_BUILTIN_DATA)
 endforeach()
 configure_file(cmake/builtin_data.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp @ONLY)
 
+# The library by stage, in pipeline order (docs/architecture.md); each folder of src/ mirrors the
+# one of include/gyrocal/ and may include only the stages before it (tests/check_layering.sh).
 add_library(gyrocal
-  src/error.cpp
-  src/io.cpp
-  src/json_io.cpp
-  src/series.cpp
-  src/plan.cpp
-  src/log.cpp
-  src/random.cpp
-  src/device.cpp
-  src/sim.cpp
-  src/plateau.cpp
-  src/segment.cpp
-  src/model.cpp
-  src/linear_model.cpp
-  src/linear_variants.cpp
-  src/table_model.cpp
-  src/nn.cpp
-  src/nn_model.cpp
-  src/nn_plots.cpp
-  src/reproduce.cpp
-  src/validate.cpp
-  src/compensate.cpp
-  src/compare.cpp
-  src/metrics.cpp
-  src/progress.cpp
-  src/plot.cpp
-  src/allan.cpp
+  src/core/error.cpp src/core/files.cpp src/core/buffer.cpp src/core/json.cpp src/core/random.cpp
+  src/core/stats.cpp src/core/lsq.cpp src/core/parallel.cpp src/core/builtin_data.cpp
+  src/plan/series.cpp src/plan/plan.cpp
+  src/log/log.cpp
+  src/sim/device.cpp src/sim/simulate.cpp
+  src/segment/plateau.cpp src/segment/segment.cpp
+  src/models/model.cpp src/models/linear.cpp src/models/asymmetric.cpp src/models/polynomial.cpp
+  src/models/table.cpp src/models/network.cpp src/models/nn.cpp src/models/registry.cpp
+  src/evaluate/validate.cpp src/evaluate/compare.cpp src/evaluate/metrics.cpp
+  src/deploy/compensate.cpp
+  src/noise/allan.cpp src/noise/noise_terms.cpp src/noise/allan_report.cpp
+  src/report/gnuplot.cpp src/report/tables.cpp src/report/nn_plots.cpp src/report/allan_plot.cpp
+  src/paper/reproduce.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp)
 add_library(gyrocal::gyrocal ALIAS gyrocal)
 target_compile_features(gyrocal PUBLIC cxx_std_20)
 target_include_directories(gyrocal PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(gyrocal PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE fmt::fmt Threads::Threads $<BUILD_INTERFACE:Boost::headers> gyrocal_warnings)
+target_link_libraries(gyrocal PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE fmt::fmt $<BUILD_INTERFACE:Boost::headers> $<BUILD_INTERFACE:gyrocal_warnings>)
+target_include_directories(gyrocal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 set_target_properties(gyrocal PROPERTIES EXPORT_NAME gyrocal)
 
 if(GYROCAL_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   add_executable(gyrocal_cli
-    apps/main.cpp apps/common.cpp apps/plan.cpp apps/simulate.cpp apps/segment.cpp apps/fit.cpp
+    apps/main.cpp apps/common.cpp apps/progress.cpp apps/plan.cpp apps/simulate.cpp apps/segment.cpp apps/fit.cpp
     apps/validate.cpp apps/compensate.cpp apps/demo.cpp apps/reproduce.cpp apps/compare.cpp apps/metrics.cpp apps/allan.cpp)
   set_target_properties(gyrocal_cli PROPERTIES OUTPUT_NAME gyrocal)
   target_link_libraries(gyrocal_cli PRIVATE gyrocal fmt::fmt CLI11::CLI11 gyrocal_warnings)
   install(TARGETS gyrocal_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 
-install(TARGETS gyrocal gyrocal_warnings EXPORT gyrocalTargets
+install(TARGETS gyrocal EXPORT gyrocalTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/gyrocal DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT gyrocalTargets NAMESPACE gyrocal:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gyrocal)

@@ -2,10 +2,11 @@
 #include <fmt/format.h>
 
 #include "common.hpp"
-#include "gyrocal/allan.hpp"
-#include "gyrocal/error.hpp"
-#include "gyrocal/io.hpp"
-#include "gyrocal/progress.hpp"
+#include "gyrocal/noise/allan.hpp"
+#include "gyrocal/report/allan_plot.hpp"
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/files.hpp"
+#include "progress.hpp"
 
 namespace gyrocal::cli {
 

@@ -5,7 +5,8 @@
 #include <cstdio>
 #include <sstream>
 
-#include "gyrocal/error.hpp"
+#include "gyrocal/core/error.hpp"
+#include "progress.hpp"
 
 namespace gyrocal::cli {
 
@@ -31,11 +32,6 @@ std::vector<double> parse_number_list(const std::string& text, const std::string
   return out;
 }
 
-}  // namespace gyrocal::cli
-
-#include "gyrocal/progress.hpp"
-
-namespace gyrocal::cli {
 
 void add_segment_flags(CLI::App* cmd, SegmentFlags& f) {
   cmd->add_option("--plan", f.plan_path, "Plan the log was recorded with (plan.json); needed when the log has no wx,wy,wz");

@@ -7,6 +7,10 @@
 #include <string>
 #include <vector>
 
+#include "gyrocal/log/log.hpp"
+#include "gyrocal/plan/plan.hpp"
+#include "gyrocal/segment/segment.hpp"
+
 namespace gyrocal::cli {
 
 // Each verb adds its subcommand; the callback runs when the verb is chosen.
@@ -26,13 +30,6 @@ void warn(const std::string& message);
 void info(const std::string& message);  // to stderr: keeps stdout for the results
 std::vector<double> parse_number_list(const std::string& text, const std::string& flag);
 
-}  // namespace gyrocal::cli
-
-#include "gyrocal/log.hpp"
-#include "gyrocal/plan.hpp"
-#include "gyrocal/segment.hpp"
-
-namespace gyrocal::cli {
 
 // Flags of segmentation, shared by segment, fit and validate.
 struct SegmentFlags {

@@ -2,10 +2,10 @@
 #include <sstream>
 
 #include "common.hpp"
-#include "gyrocal/compare.hpp"
-#include "gyrocal/error.hpp"
-#include "gyrocal/model.hpp"
-#include "gyrocal/progress.hpp"
+#include "gyrocal/evaluate/compare.hpp"
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/models/model.hpp"
+#include "progress.hpp"
 
 namespace gyrocal::cli {
 

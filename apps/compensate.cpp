@@ -1,8 +1,8 @@
 #include <fmt/format.h>
 
 #include "common.hpp"
-#include "gyrocal/compensate.hpp"
-#include "gyrocal/progress.hpp"
+#include "gyrocal/deploy/compensate.hpp"
+#include "progress.hpp"
 
 namespace gyrocal::cli {
 

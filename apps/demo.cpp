@@ -3,13 +3,14 @@
 #include <fmt/format.h>
 
 #include "common.hpp"
-#include "gyrocal/compare.hpp"
-#include "gyrocal/error.hpp"
-#include "gyrocal/linear_model.hpp"
-#include "gyrocal/nn_plots.hpp"
-#include "gyrocal/progress.hpp"
-#include "gyrocal/sim.hpp"
-#include "gyrocal/validate.hpp"
+#include "gyrocal/evaluate/compare.hpp"
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/models/linear.hpp"
+#include "gyrocal/report/nn_plots.hpp"
+#include "progress.hpp"
+#include "gyrocal/sim/sim.hpp"
+#include "gyrocal/evaluate/validate.hpp"
+#include "gyrocal/report/tables.hpp"
 
 namespace gyrocal::cli {
 
@@ -77,8 +78,7 @@ void add_demo(CLI::App& app) {
     SegmentResult val_seg = segment(val, &vplan, seg);
     print_warnings(val_seg.warnings);
     write_means(path("validation-means.csv"), val_seg.table, "gyrocal demo: validation plateau means");
-    const std::vector<NamedModel> models = {{"linear", std::make_shared<LinearModel>(linear)},
-                                            {"nn", std::shared_ptr<const Model>(std::move(nn.model))}};
+    const std::vector<NamedModel> models = {{"linear", &linear}, {"nn", nn.model.get()}};
     const std::vector<ValidationRow> rows = validate(val_seg.table, models);
     write_json_file(path("results.json"), validation_to_json(rows));
     // 6. Every model, cross-validated leave-one-rate-out, and scored on the validation runs.

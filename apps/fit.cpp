@@ -2,9 +2,9 @@
 #include <fmt/format.h>
 
 #include "common.hpp"
-#include "gyrocal/error.hpp"
-#include "gyrocal/model.hpp"
-#include "gyrocal/nn_plots.hpp"
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/models/model.hpp"
+#include "gyrocal/report/nn_plots.hpp"
 
 namespace gyrocal::cli {
 

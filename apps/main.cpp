@@ -4,7 +4,7 @@
 #include <exception>
 
 #include "common.hpp"
-#include "gyrocal/error.hpp"
+#include "gyrocal/core/error.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"gyrocal: calibrate and compensate MEMS gyroscopes from rate-table experiments.\n"

@@ -1,8 +1,8 @@
 #include <fmt/format.h>
 
 #include "common.hpp"
-#include "gyrocal/metrics.hpp"
-#include "gyrocal/progress.hpp"
+#include "gyrocal/evaluate/metrics.hpp"
+#include "progress.hpp"
 
 namespace gyrocal::cli {
 

@@ -1,8 +1,8 @@
 #include <fmt/format.h>
 
 #include "common.hpp"
-#include "gyrocal/error.hpp"
-#include "gyrocal/plan.hpp"
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/plan/plan.hpp"
 
 namespace gyrocal::cli {
 

@@ -3,9 +3,9 @@
 #include <fmt/format.h>
 
 #include "common.hpp"
-#include "gyrocal/error.hpp"
-#include "gyrocal/io.hpp"
-#include "gyrocal/reproduce.hpp"
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/files.hpp"
+#include "gyrocal/paper/reproduce.hpp"
 
 namespace gyrocal::cli {
 

@@ -1,7 +1,8 @@
 #include <fmt/format.h>
 
 #include "common.hpp"
-#include "gyrocal/validate.hpp"
+#include "gyrocal/core/axis.hpp"
+#include "gyrocal/report/tables.hpp"
 
 namespace gyrocal::cli {
 
@@ -28,7 +29,7 @@ void add_segment(CLI::App& app) {
       bool any = false;
       for (const Plateau& p : r.table.rows) any = any || p.axis == axis;
       if (!any) continue;
-      fmt::print("\nplateau means, {} axis (deg/s)\n{}", "xyz"[axis], means_table(r.table, axis));
+      fmt::print("\nplateau means, {} axis (deg/s)\n{}", axis_letter(axis), means_table(r.table, axis));
     }
   });
 }

@@ -1,9 +1,9 @@
 #include <fmt/format.h>
 
 #include "common.hpp"
-#include "gyrocal/error.hpp"
-#include "gyrocal/progress.hpp"
-#include "gyrocal/sim.hpp"
+#include "gyrocal/core/error.hpp"
+#include "progress.hpp"
+#include "gyrocal/sim/sim.hpp"
 
 namespace gyrocal::cli {
 

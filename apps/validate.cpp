@@ -2,20 +2,31 @@
 #include <fmt/format.h>
 
 #include "common.hpp"
-#include "gyrocal/validate.hpp"
+#include "gyrocal/report/tables.hpp"
 
 namespace gyrocal::cli {
 
-std::vector<NamedModel> load_models(const std::vector<std::string>& paths) {
-  std::vector<NamedModel> models;
+namespace {
+
+// Each model file under the name of its stem; a repeated stem gets "#k", k its place in the list.
+struct LoadedModels {
+  std::vector<std::unique_ptr<Model>> owned;
+  std::vector<NamedModel> named;
+};
+
+LoadedModels load_models(const std::vector<std::string>& paths) {
+  LoadedModels models;
   for (const std::string& path : paths) {
     std::string name = std::filesystem::path(path).stem().string();
-    for (const NamedModel& m : models)
-      if (m.name == name) name += "#" + std::to_string(models.size() + 1);
-    models.push_back({name, load_model(path)});
+    for (const NamedModel& m : models.named)
+      if (m.name == name) name += "#" + std::to_string(models.named.size() + 1);
+    models.owned.push_back(load_model(path));
+    models.named.push_back({name, models.owned.back().get()});
   }
   return models;
 }
+
+}  // namespace
 
 void add_validate(CLI::App& app) {
   struct Flags {
@@ -32,7 +43,8 @@ void add_validate(CLI::App& app) {
                   "Write the results as JSON records: model, axis, rate_dps, raw_dps, compensated_dps, abs_error_dps");
   add_segment_flags(cmd, f->seg);
   cmd->callback([f] {
-    const std::vector<NamedModel> models = load_models(f->models);
+    const LoadedModels loaded = load_models(f->models);
+    const std::vector<NamedModel>& models = loaded.named;
     const SegmentResult seg = segment_log_file(f->log, f->seg);
     const std::vector<ValidationRow> rows = validate(seg.table, models);
     if (!f->json.empty()) write_json_file(f->json, validation_to_json(rows));

@@ -5,17 +5,17 @@
 
 #include <filesystem>
 
-#include "gyrocal/allan.hpp"
-#include "gyrocal/compare.hpp"
-#include "gyrocal/compensate.hpp"
-#include "gyrocal/io.hpp"
-#include "gyrocal/linear_model.hpp"
-#include "gyrocal/metrics.hpp"
-#include "gyrocal/nn_model.hpp"
-#include "gyrocal/segment.hpp"
-#include "gyrocal/sim.hpp"
-#include "gyrocal/random.hpp"
-#include "gyrocal/validate.hpp"
+#include "gyrocal/noise/allan.hpp"
+#include "gyrocal/evaluate/compare.hpp"
+#include "gyrocal/deploy/compensate.hpp"
+#include "gyrocal/core/files.hpp"
+#include "gyrocal/models/linear.hpp"
+#include "gyrocal/evaluate/metrics.hpp"
+#include "gyrocal/models/nn.hpp"
+#include "gyrocal/segment/segment.hpp"
+#include "gyrocal/sim/sim.hpp"
+#include "gyrocal/core/random.hpp"
+#include "gyrocal/evaluate/validate.hpp"
 
 namespace gyrocal {
 namespace {
@@ -233,9 +233,9 @@ void BM_DemoPipeline(benchmark::State& state) {
     const RateLog cal = simulate(plan, device, SimOptions(1));
     const RateLog val = simulate(vplan, device, SimOptions(2));
     const PlateauTable means = segment(cal, &plan).table;
-    const auto linear = std::make_shared<LinearModel>(fit_linear(means));
-    std::shared_ptr<const Model> nn = std::move(fit_nn(FitData{means, nullptr}, NnSettings{}).model);
-    benchmark::DoNotOptimize(validate(segment(val, &vplan).table, {{"linear", linear}, {"nn", nn}}).size());
+    const LinearModel linear = fit_linear(means);
+    const NnFit nn = fit_nn(FitData{means, nullptr}, NnSettings{});
+    benchmark::DoNotOptimize(validate(segment(val, &vplan).table, {{"linear", &linear}, {"nn", nn.model.get()}}).size());
   }
 }
 BENCHMARK(BM_DemoPipeline)->Unit(benchmark::kMillisecond)->Iterations(3);

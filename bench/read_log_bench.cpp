@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <fmt/format.h>
 
-#include "gyrocal/error.hpp"
-#include "gyrocal/log.hpp"
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/log/log.hpp"
 
 int main(int argc, char** argv) {
   if (argc < 2) {

@@ -1,13 +1,18 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+# Unit tests mirror the library's stages (tests/unit/STAGE/test_*.cpp).
 add_executable(gyrocal_tests
-  test_series_plan.cpp test_log.cpp test_sim.cpp test_segment.cpp test_linear.cpp test_model_io.cpp test_nn.cpp test_reproduce.cpp test_linear_variants.cpp test_compare.cpp test_metrics.cpp test_allan.cpp)
+  unit/plan/test_series_plan.cpp unit/log/test_log.cpp unit/sim/test_sim.cpp unit/segment/test_segment.cpp
+  unit/models/test_linear.cpp unit/models/test_model_io.cpp unit/models/test_nn.cpp
+  unit/models/test_asymmetric_polynomial.cpp unit/evaluate/test_compare.cpp unit/evaluate/test_metrics.cpp
+  unit/noise/test_allan.cpp unit/paper/test_reproduce.cpp)
 target_link_libraries(gyrocal_tests PRIVATE gyrocal GTest::gtest_main fmt::fmt gyrocal_warnings)
 target_compile_definitions(gyrocal_tests PRIVATE GYROCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(gyrocal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(gyrocal_tests DISCOVERY_TIMEOUT 60)
 
 if(GYROCAL_BUILD_APPS)
-  add_test(NAME cli_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:gyrocal_cli>)
+  add_test(NAME cli_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_test.sh $<TARGET_FILE:gyrocal_cli>)
   set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 600)
 endif()
 
@@ -15,6 +20,10 @@ endif()
 # needs the sanitizer runtime in every program that links it).
 if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
   add_test(NAME install_and_find_package
-           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
   set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 300)
 endif()
+
+# The stages' dependency rule (docs/architecture.md), and the check's own refusals.
+add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME layering_check_refuses COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_layering_test.sh)

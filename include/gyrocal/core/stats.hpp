@@ -1,0 +1,45 @@
+// Descriptive statistics shared by the stages: running mean and variance, quantiles, and the
+// regression line of one sample against another.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <vector>
+
+namespace gyrocal {
+
+// Welford's running mean and variance: one pass, no catastrophic cancellation.
+struct RunningStats {
+  std::size_t n = 0;
+  double mean = 0;
+  double m2 = 0;
+  void add(double x) {
+    ++n;
+    const double d = x - mean;
+    mean += d / static_cast<double>(n);
+    m2 += d * (x - mean);
+  }
+  double variance() const { return n > 1 ? m2 / static_cast<double>(n - 1) : 0.0; }
+  double sd() const { return std::sqrt(variance()); }
+};
+
+// The q-quantile (0 <= q <= 1) of values sorted ascending, by linear interpolation between order
+// statistics (type 7 of Hyndman and Fan, 1996: h = q (n - 1), x[floor h] + frac(h) (x[floor h + 1]
+// - x[floor h])). The values must not be empty.
+double quantile_sorted(const std::vector<double>& sorted, double q);
+// The same for values in any order (a sorted copy is made).
+double quantile(std::vector<double> values, double q);
+// The order statistic at index n / 2 of n values: the median for odd n, the upper of the two
+// middle values for even n (a value of the sample, as a robust location or scale estimate
+// needs); 0 for no values. O(n) by selection.
+double upper_median(std::vector<double> values);
+
+// Regression statistics of y against t: correlation R and the least-squares line
+// y = slope t + offset.
+struct Regression {
+  double r = 0, slope = 0, offset = 0;
+  std::size_t n = 0;
+};
+Regression regress(const std::vector<double>& t, const std::vector<double>& y);
+
+}  // namespace gyrocal

@@ -1,0 +1,34 @@
+// Compensation of a whole log through a model, streaming: memory does not grow with the file.
+//
+// The output has the input's columns in the input's order, with gx, gy, gz replaced by the
+// compensated rates (deg/s, written to 1e-6 deg/s); other columns are copied value for value.
+// A model that reports its blind zone (table) adds the columns blind_x, blind_y, blind_z: 1 where
+// that axis' output lay in the blind zone and its rate was reported as 0, else 0.
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include "gyrocal/log/log.hpp"
+#include "gyrocal/models/model.hpp"
+
+namespace gyrocal {
+
+struct CompensateOptions {
+  LogReadOptions read;
+  double resolution_dps = 1e-6;
+  std::function<void(double fraction_done)> progress;
+};
+
+struct CompensateSummary {
+  std::size_t rows = 0;
+  std::size_t bytes_in = 0;
+};
+
+CompensateSummary compensate_file(const Model& model, const std::string& in_path, const std::string& out_path,
+                                  const CompensateOptions& options = {});
+
+// In memory: a copy of log with gx, gy, gz compensated.
+RateLog compensate_log(const Model& model, const RateLog& log);
+
+}  // namespace gyrocal

@@ -1,0 +1,84 @@
+// Model comparison by leave-one-rate-out cross-validation.
+//
+// For each rate magnitude m > 0 in the plateau means, every model is refitted without the
+// plateaus at +m and -m on all frames and predicts them; the error is taken on the rotated axis
+// against the plateau's true rate, as validation does. The zero-rate plateaus are never held out
+// (every model needs them for its bias). A model that learns from seeds (the network) runs its
+// restarts inside each fold, choosing among them by its own validation subset of the fold's
+// training data, so its luck enters the score.
+//
+// The errors are summarised per band (low: |rate| <= low_band_dps, high: above) as mean absolute
+// errors with percentile-bootstrap confidence intervals: the held-out rate magnitudes (the folds)
+// are resampled with replacement, since the plateaus of one fold share one fitted model.
+// Models are ranked by the sum of the two band means, so each band weighs the same whatever its
+// number of rates. With a validation table the models fitted on all means are also scored on it.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "gyrocal/core/json.hpp"
+#include "gyrocal/segment/plateau.hpp"
+
+namespace gyrocal {
+
+struct CompareModel {
+  std::string type;                      // a registered model type: linear, nn, table, ...
+  Json settings = Json::object();        // its options, as fit takes them
+  std::string label;                     // name in the results; empty: type(key=value,...)
+};
+
+struct CompareOptions {
+  std::vector<CompareModel> models;      // empty: every registered type with default settings
+  double low_band_dps = 5.0;
+  std::size_t bootstrap_resamples = 2000;
+  double confidence = 0.95;
+  std::uint64_t seed = 1;                // of the bootstrap
+  const PlateauTable* validation = nullptr;
+  unsigned threads = 0;                  // folds fitted in parallel; 0: all hardware threads
+  std::function<void(double fraction_done)> progress;
+};
+
+struct HeldOutError {
+  int axis = 0;
+  double rate_dps = 0;                   // commanded rate of the held-out plateau
+  double abs_error_dps = 0;              // |prediction - true rate| on its axis
+};
+
+struct BandSummary {
+  std::size_t count = 0;                 // errors in the band
+  double mean_dps = NAN;                 // mean absolute error
+  double ci_low_dps = NAN, ci_high_dps = NAN;
+};
+
+struct ModelComparison {
+  std::string model;
+  std::size_t parameters = 0;            // of the model fitted on all means
+  BandSummary low, high;                 // cross-validation
+  BandSummary validation_low, validation_high;  // on the validation table (count 0 without one)
+  std::vector<HeldOutError> held_out;
+  std::vector<std::string> failures;     // folds the model could not be fitted in, with the reason
+  double score_dps() const;              // low.mean + high.mean: the ranking key (inf when failed)
+};
+
+struct Comparison {
+  double low_band_dps = 5.0, confidence = 0.95;
+  std::vector<double> held_out_dps;      // the rate magnitudes held out, ascending
+  bool has_validation = false;
+  std::vector<ModelComparison> models;   // best first
+};
+
+Comparison compare_models(const PlateauTable& means, const CompareOptions& options = {});
+
+// Flat array: per model and held-out plateau {model, axis, rate_dps, abs_error_dps}; per model
+// {model, summary: true, low_band_dps, high_band_dps, their CIs, parameters, ...}.
+Json comparison_to_json(const Comparison& comparison);
+std::string comparison_table(const Comparison& comparison);
+
+// Mean of values and its percentile-bootstrap interval, resampling whole groups (values with
+// the same group index move together). Exposed for tests.
+BandSummary bootstrap_mean(const std::vector<double>& values, const std::vector<std::size_t>& group,
+                           std::size_t resamples, double confidence, std::uint64_t seed);
+
+}  // namespace gyrocal

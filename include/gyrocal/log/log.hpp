@@ -1,0 +1,98 @@
+// RateLog: a gyro log in columns, and its CSV form (DESIGN.md section 4).
+//
+// A log file is CSV with a header row naming its columns, in any order: t (s) and gx, gy, gz
+// (raw gyro output, deg/s) are required; wx, wy, wz (true rate from the table, deg/s, about the
+// table's x/y/z = outer/middle/inner axes) and temp (deg C) are optional; other numeric columns
+// are carried along. Lines starting with '#' and blank lines are ignored. Time must increase
+// strictly. Every value must be a finite number. Logs in raw LSB are read with a sensitivity.
+//
+// read_log() maps the file and parses it on all cores; LogReader streams it in blocks of rows
+// for constant-memory passes (compensate). Both report errors as "file:line: what was expected".
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "gyrocal/core/files.hpp"
+
+namespace gyrocal {
+
+struct RateLog {
+  std::string source;                       // file name, for messages
+  std::vector<std::string> names;           // in file order
+  std::vector<std::vector<double>> columns;  // one per name, all the same length
+
+  std::size_t rows() const { return columns.empty() ? 0 : columns.front().size(); }
+  int index(std::string_view name) const;  // -1 when absent
+  bool has(std::string_view name) const { return index(name) >= 0; }
+  bool has_true_rate() const { return has("wx") && has("wy") && has("wz"); }
+  const std::vector<double>& column(std::string_view name) const;  // throws when absent
+  std::vector<double>& column(std::string_view name);
+  const std::vector<double>& t_s() const { return column("t"); }
+  const std::vector<double>& raw_dps(int axis) const;   // gx, gy, gz
+  const std::vector<double>& true_dps(int axis) const;  // wx, wy, wz
+
+  // Line in the source file of data row `row` (1-based), for messages.
+  std::size_t line_of(std::size_t row) const;
+  // (row, line) marks: row r is on line marks[k].second + (r - marks[k].first) for the last mark
+  // with marks[k].first <= r. Kept by the reader; empty for logs built in memory.
+  std::vector<std::pair<std::size_t, std::size_t>> line_marks;
+
+  void add_column(std::string name, std::vector<double> values = {});
+};
+
+struct LogReadOptions {
+  double gyro_lsb_per_dps = 0;  // > 0: gx, gy, gz are raw counts, divided by this on reading
+  unsigned threads = 0;         // 0: all hardware threads (the result does not depend on it)
+  std::function<void(double fraction_done)> progress;  // read_log: called as the file is parsed
+};
+
+RateLog read_log(const std::string& path, const LogReadOptions& options = {});
+RateLog parse_log(std::string_view text, const std::string& source, const LogReadOptions& options = {});
+
+// Streams a log file in blocks of rows; memory use does not grow with the file.
+class LogReader {
+ public:
+  LogReader(const std::string& path, const LogReadOptions& options = {});
+  ~LogReader();
+  LogReader(const LogReader&) = delete;
+  LogReader& operator=(const LogReader&) = delete;
+
+  const std::vector<std::string>& names() const;
+  // Replaces block's contents with the rows of about the next MiB of the file; false at the end.
+  bool next(RateLog& block);
+  std::size_t bytes_read() const;
+  std::size_t file_size() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+// CSV text: the header line, rows [first, last) in shortest round-trip form, a whole file.
+void append_csv_header(std::string& out, const std::vector<std::string>& names);
+void append_csv_rows(std::string& out, const RateLog& log, std::size_t first, std::size_t last);
+void write_log(const std::string& path, const RateLog& log, const std::string& comment = "");
+
+// Writes a log block by block (same bytes as write_log of the whole): '#' comment lines, the
+// header, then each block's rows. Nothing appears at path until commit().
+class LogWriter {
+ public:
+  LogWriter(const std::string& path, std::vector<std::string> names, const std::string& comment = "");
+  void write(const RateLog& block);  // block.names must be the file's
+  void commit();
+  std::size_t rows() const { return rows_; }
+
+ private:
+  AtomicFile file_;
+  std::vector<std::string> names_;
+  std::vector<std::string> texts_;
+  std::size_t rows_ = 0;
+};
+
+}  // namespace gyrocal

@@ -1,0 +1,52 @@
+// The traditional model of the source paper: output = b + K w.
+//
+// b is the bias vector (deg/s) and K the full 3x3 scale-factor and misalignment matrix (rows:
+// gyro x, y, z output; columns: table x, y, z = outer, middle, inner rate; diagonal: scale
+// factors; off-diagonal: cross-axis terms from mounting and internal misalignment). Both are
+// fitted by least squares over the plateau means of all frames, through the SVD of the design
+// matrix [1 w^T] (no normal equations). Compensation inverts it: w = K^-1 (output - b).
+//
+// The fit reports the residual RMS per axis, the condition number of the design, and standard
+// errors of b and K from the residual variance; it refuses a design that cannot determine K,
+// such as plateaus about one frame only.
+#pragma once
+
+#include "gyrocal/models/model.hpp"
+
+namespace gyrocal {
+
+class LinearModel final : public Model {
+ public:
+  LinearModel(const Eigen::Vector3d& bias_dps, const Eigen::Matrix3d& K);
+
+  std::string type() const override { return "linear"; }
+  Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override { return K_inv_ * (raw_dps - bias_dps_); }
+  void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const override;
+  std::size_t parameter_count() const override { return 12; }
+  Json to_json() const override;
+  std::string summary() const override;
+
+  const Eigen::Vector3d& bias_dps() const { return bias_dps_; }
+  const Eigen::Matrix3d& K() const { return K_; }
+
+  // Fit statistics (zero when the model was not fitted here).
+  std::size_t plateaus = 0;
+  double condition_number = 0;
+  Eigen::Vector3d residual_rms_dps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d bias_sd_dps = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d K_sd = Eigen::Matrix3d::Zero();
+
+  static std::unique_ptr<Model> read(const Json& doc, const std::string& source);
+
+ private:
+  Eigen::Vector3d bias_dps_;
+  Eigen::Matrix3d K_;
+  Eigen::Matrix3d K_inv_;
+};
+
+// Least-squares b and K; throws Error when the plateaus cannot determine them.
+LinearModel fit_linear(const PlateauTable& means);
+
+ModelType linear_model_type();
+
+}  // namespace gyrocal

@@ -1,0 +1,78 @@
+// Model: anything that maps a raw gyro output vector to a rate vector.
+//
+// Every model can be written to and read from JSON ("format": "gyrocal.model/1", "type": NAME)
+// and is fitted from plateau means. New model types plug in through the registry: a name, a
+// fitting function and a reader. The command line picks one by name (`gyrocal fit --model NAME`),
+// and validate / compensate take any model file.
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "gyrocal/core/json.hpp"
+#include "gyrocal/log/log.hpp"
+#include "gyrocal/segment/plateau.hpp"
+
+namespace gyrocal {
+
+class Model {
+ public:
+  virtual ~Model() = default;
+  virtual std::string type() const = 0;
+  // Compensated rate (deg/s, table axes) of one raw output vector (deg/s, sensor axes).
+  virtual Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const = 0;
+  // The same for n samples in columns; out may not alias in.
+  virtual void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const;
+  virtual std::size_t parameter_count() const = 0;
+  // Models that know where the gyro does not sense say so: reports_blind() is true, and
+  // blind_axes(raw) has bit i set when axis i's rate was reported as 0 because its output lies in
+  // the blind zone. compensate writes these as columns blind_x, blind_y, blind_z.
+  virtual bool reports_blind() const { return false; }
+  virtual unsigned blind_axes(const Eigen::Vector3d& raw_dps) const;
+  // rate_dps_batch and blind_axes of every sample at once (blind[r]: the flags of sample r).
+  virtual void rate_dps_batch_flagged(const double* const in[3], double* const out[3], unsigned* blind,
+                                      std::size_t n) const;
+  // The whole model, with "format" and "type".
+  virtual Json to_json() const = 0;
+  // A few lines for a person: the parameters and how well they fit.
+  virtual std::string summary() const = 0;
+};
+
+// What a model is fitted to: the plateau means, and the log they came from when there is one
+// (for models that train on every raw sample inside the plateaus).
+struct FitData {
+  PlateauTable means;
+  const RateLog* log = nullptr;
+};
+
+struct ModelType {
+  std::string name;
+  std::string description;
+  // Fits a model; settings are the model's own options (checked by it, unknown keys refused).
+  std::function<std::unique_ptr<Model>(const FitData& data, const Json& settings)> fit;
+  std::function<std::unique_ptr<Model>(const Json& doc, const std::string& source)> read;
+};
+
+const std::vector<ModelType>& model_types();
+// For models without options: throws a usage Error when settings is anything but empty.
+void require_no_settings(const Json& settings, const std::string& model);
+// The registry entry of a model M without options, fitted by fit(means) -> M.
+template <class M, class Fit>
+ModelType plain_model_type(const std::string& name, const std::string& description, Fit fit) {
+  return {name, description,
+          [name, fit](const FitData& data, const Json& settings) -> std::unique_ptr<Model> {
+            require_no_settings(settings, name);
+            return std::make_unique<M>(fit(data.means));
+          },
+          &M::read};
+}
+const ModelType& find_model_type(const std::string& name);  // throws a usage Error naming the known ones
+
+std::unique_ptr<Model> model_from_json(const Json& doc, const std::string& source);
+std::unique_ptr<Model> load_model(const std::string& path);
+void save_model(const std::string& path, const Model& model);
+
+}  // namespace gyrocal

@@ -1,0 +1,130 @@
+// A small feed-forward network and its trainers, as the source paper used them.
+//
+// The network maps inputs scaled to [-1, 1] to targets scaled to [-1, 1]: tanh hidden layers and
+// a linear output layer (the paper's 3-5-3 by default). Training follows the paper's tool (a
+// MATLAB-style fitting network): min-max scaling from the training data, Nguyen-Widrow
+// initialisation (D. Nguyen, B. Widrow, "Improving the learning speed of 2-layer neural networks
+// by choosing initial values of the adaptive weights", IJCNN 1990), a random 70/15/15 division,
+// and Levenberg-Marquardt with early stopping: mu starts at 0.001, is multiplied by 0.1 after a
+// step that lowers the training error and by 10 after one that does not, up to 1e10; training
+// stops at the goal, at a gradient below 1e-7, after 6 epochs without a better validation error
+// (returning the weights of the best validation epoch) or after 1000 epochs. Plain gradient
+// descent and gradient descent with momentum and an adaptive learning rate are the classic
+// alternatives.
+//
+// The Jacobian of the outputs with respect to the weights is analytic. J^T J and J^T e are
+// accumulated over fixed chunks of samples on all cores and summed in chunk order, so the result
+// does not depend on the thread count, and J is never stored whole.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "gyrocal/core/json.hpp"
+
+namespace gyrocal {
+
+// x_unit = 2 (x - min) / (max - min) - 1 per component; a component with no range maps to 0.
+struct MinMaxScaling {
+  Eigen::VectorXd min, max;
+  static MinMaxScaling fit(const Eigen::MatrixXd& columns_are_samples);
+  Eigen::VectorXd to_unit(const Eigen::VectorXd& x) const;
+  Eigen::VectorXd from_unit(const Eigen::VectorXd& u) const;
+  Json to_json() const;
+  static MinMaxScaling from_json(const JsonObject& o, std::size_t size);
+};
+
+class Network {
+ public:
+  Network() = default;
+  explicit Network(std::vector<int> sizes);  // {inputs, hidden..., outputs}
+
+  const std::vector<int>& sizes() const { return sizes_; }
+  std::size_t parameter_count() const { return static_cast<std::size_t>(theta_.size()); }
+  const Eigen::VectorXd& parameters() const { return theta_; }
+  // Where layer l's weights start in parameters(): W (sizes[l+1] x sizes[l], row-major), then biases.
+  const std::vector<std::size_t>& offsets() const { return offsets_; }
+  void set_parameters(const Eigen::VectorXd& theta);
+
+  // Nguyen-Widrow initialisation of the hidden layers, small uniform output weights.
+  void initialise(std::uint64_t seed);
+
+  // Output for one input (both in unit scaling).
+  Eigen::VectorXd forward(const Eigen::VectorXd& x) const;
+  // Outputs for the columns of X.
+  Eigen::MatrixXd forward_batch(const Eigen::MatrixXd& X) const;
+  // Output y and its Jacobian J (outputs x parameters) at x.
+  void jacobian(const Eigen::VectorXd& x, Eigen::VectorXd& y, Eigen::MatrixXd& J) const;
+
+  Json to_json() const;
+  static Network from_json(const Json& layers, const std::string& source);
+
+ private:
+  std::vector<int> sizes_;
+  std::vector<std::size_t> offsets_;
+  Eigen::VectorXd theta_;
+};
+
+enum class Trainer { lm, gd, gdx };
+Trainer parse_trainer(const std::string& name);
+std::string to_string(Trainer t);
+
+struct TrainOptions {
+  Trainer trainer = Trainer::lm;
+  int max_epochs = 1000;
+  double goal_mse = 0.0;      // stop when the training MSE (unit scaling) reaches it
+  double min_gradient = 1e-7; // stop when the gradient norm falls below it
+  int max_fail = 6;           // validation checks: epochs without improvement before stopping
+  // Levenberg-Marquardt
+  double mu = 0.001, mu_dec = 0.1, mu_inc = 10.0, mu_max = 1e10;
+  // gradient descent (gd, gdx)
+  double learning_rate = 0.01;
+  double lr_inc = 1.05, lr_dec = 0.7, momentum = 0.9, max_perf_inc = 1.04;  // gdx
+  unsigned threads = 0;       // 0: all hardware threads (the result does not depend on it)
+  void check() const;         // throws a usage Error for a setting out of range
+};
+
+struct EpochRecord {
+  int epoch = 0;
+  double train_mse = 0, val_mse = 0, test_mse = 0;  // in unit (scaled) target space
+  double mu = 0;             // LM damping, or the learning rate for gd/gdx
+  double gradient = 0;       // norm of the gradient of the training SSE
+};
+
+struct TrainSummary {
+  std::vector<EpochRecord> epochs;
+  int best_epoch = 0;
+  std::string stop_reason;
+  double best_val_mse = 0;  // the training MSE where there is no validation subset
+  Json to_json() const;
+  static TrainSummary from_json(const JsonObject& o);
+};
+
+// Samples in unit scaling, one per column, and their subset: 0 train, 1 validation, 2 test.
+struct TrainingData {
+  Eigen::MatrixXd inputs;   // n_in x N
+  Eigen::MatrixXd targets;  // n_out x N
+  std::vector<int> subset;
+  std::size_t count(int s) const;
+};
+
+// Trains net in place, starting from its current weights; returns the weights of the best
+// validation epoch in net.
+TrainSummary train(Network& net, const TrainingData& data, const TrainOptions& options);
+
+// J^T J (full, symmetric), J^T e and the SSE over one subset (-1: all), unit scaling,
+// e = output - target. structured: the one-hidden-layer shortcut where it applies (the result is
+// the same up to rounding); otherwise row-by-row rank updates.
+struct NormalEquations {
+  Eigen::MatrixXd JtJ;
+  Eigen::VectorXd Jte;
+  double sse = 0;
+};
+NormalEquations normal_equations(const Network& net, const TrainingData& data, int subset, bool structured = true);
+
+// Mean squared error of the network on one subset (-1: all samples), unit scaling.
+double subset_mse(const Network& net, const TrainingData& data, int subset);
+
+}  // namespace gyrocal

@@ -1,0 +1,92 @@
+// RatePlan: the schedule a rate table runs, step by step.
+//
+// The source paper's procedure (DESIGN.md section 1): for each frame in turn, outer then middle
+// then inner, hold zero rate, then for each magnitude of the preferred-number series rotate
+// forward for the hold time, stop, rotate in reverse, stop. The outer, middle and inner frames
+// turn about the table's x, y and z axes, which the gyro's x, y, z axes are mounted along.
+//
+// Between steps the table ramps at accel_dps2 and rests at zero rate for rest_s; a warm-up of
+// warmup_s precedes the first step and is not logged.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "gyrocal/core/json.hpp"
+#include "gyrocal/plan/series.hpp"
+
+namespace gyrocal {
+
+enum class Frame { outer = 0, middle = 1, inner = 2 };
+
+Frame parse_frame(const std::string& name);  // throws a usage Error
+std::string to_string(Frame f);
+char axis_letter(Frame f);  // 'x', 'y', 'z'
+inline int axis_index(Frame f) { return static_cast<int>(f); }
+std::vector<Frame> parse_frames(const std::string& comma_list);
+
+struct PlanStep {
+  Frame frame = Frame::outer;
+  double rate_dps = 0;  // commanded rate about the frame's axis, deg/s
+  double hold_s = 0;    // time at the commanded rate, s (ramps not included)
+};
+
+struct RatePlan {
+  std::string kind = "calibration";  // "calibration" or "validation"
+  std::string series;                // "R5" ... or "" for an explicit rate list
+  double warmup_s = 300;
+  double accel_dps2 = 100;  // table angular acceleration for every rate change, deg/s^2
+  double rest_s = 5;        // stop at zero rate between steps, s
+  std::vector<PlanStep> steps;
+
+  double duration_s() const;  // logged time: steps, ramps and rests, warm-up excluded
+};
+
+// How long each step holds and how the table moves between steps.
+struct PlanTiming {
+  double hold_s = 120.0;     // time at each rate, s
+  double warmup_s = 300.0;   // before the first step, not logged, s
+  double accel_dps2 = 100.0; // table acceleration for every rate change, deg/s^2
+  double rest_s = 5.0;       // stop at zero rate between steps, s
+};
+
+struct SeriesPlanOptions {
+  Series series = Series::R5;
+  double min_dps = 1.0;
+  double max_dps = 75.0;
+  std::vector<Frame> frames = {Frame::outer, Frame::middle, Frame::inner};
+  PlanTiming timing{};
+  double zero_hold_s = 0;  // hold of each frame's first zero-rate step (bias stability); 0: timing.hold_s
+  // Threshold test (IEEE Std 528's 50 % criterion): the series values v from threshold_min_dps up
+  // to below min_dps, ascending, as +v, -v, 0 after the first zero step, so that every pair lies
+  // between two zero-rate references.
+  bool threshold_test = false;
+  double threshold_min_dps = 0.01;
+  // Resolution test: after the series, base, base + d, base, ... for the series values d from
+  // resolution_min_step_dps to resolution_max_step_dps, each increment between two base plateaus.
+  double resolution_base_dps = 0;  // 0: no resolution test
+  double resolution_min_step_dps = 0.001, resolution_max_step_dps = 1.0;
+};
+
+// Per frame: zero, the threshold test when asked, then +m and -m for every series magnitude m
+// from min_dps up to max_dps, then the resolution test when asked.
+RatePlan make_series_plan(const SeriesPlanOptions& options);
+
+struct RateListPlanOptions {
+  std::vector<double> rates_dps;
+  std::vector<Frame> frames = {Frame::outer};
+  PlanTiming timing{30.0};
+};
+
+// The listed rates in their order, for each frame (validation runs).
+RatePlan make_rate_list_plan(const RateListPlanOptions& options);
+
+Json to_json(const RatePlan& plan);
+RatePlan plan_from_json(const Json& doc, const std::string& source);
+RatePlan read_plan(const std::string& path);
+void write_plan(const std::string& path, const RatePlan& plan);
+
+// Ramp time from rest to rate_dps and back is 2 |rate| / accel.
+double ramp_s(double rate_dps, double accel_dps2);
+
+}  // namespace gyrocal

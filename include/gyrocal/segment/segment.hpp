@@ -1,0 +1,42 @@
+// Segmentation: from a log to plateau means (the paper's Table 1).
+//
+// With true-rate columns (wx, wy, wz) a plateau is a run of constant table rate lasting at least
+// min_hold_s. Without them, the plan gives the order and the nominal timing of the holds; the
+// rate changes detected in the gyro signal itself fix the log's time offset and clock scale
+// (a robust vote over all pairs of detected and planned changes, then a least-squares line
+// through the matched pairs), since many tables do not log their rate. Blind or zero-rate
+// steps need no visible change: they are placed by the plan's timing. Either way settle_s is
+// dropped at each end of a hold (ramp, filter and table settling), and saturated samples are
+// left out with a warning.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "gyrocal/log/log.hpp"
+#include "gyrocal/plan/plan.hpp"
+#include "gyrocal/segment/plateau.hpp"
+
+namespace gyrocal {
+
+struct SegmentOptions {
+  double settle_s = 2.0;              // dropped at each end of every hold, s
+  double min_hold_s = 10.0;           // shorter constant-rate runs (rests) are not plateaus, s
+  std::size_t min_samples = 20;       // a plateau with fewer usable samples is an error
+  double full_scale_dps = 250.0;      // |output| at or beyond this is saturated, deg/s
+  double rate_tolerance_dps = 1e-3;   // true-rate samples within this belong to one run, deg/s
+};
+
+struct SegmentResult {
+  PlateauTable table;
+  std::vector<std::string> warnings;
+  std::string method;  // "true-rate columns" or "plan timing matched to the gyro signal"
+  // Plan alignment (without true-rate columns): log time = offset + scale * plan time.
+  double offset_s = 0, clock_scale = 1, alignment_rms_s = 0;
+  std::size_t changes_detected = 0, changes_matched = 0, changes_planned = 0;
+};
+
+// plan may be null when the log has true-rate columns.
+SegmentResult segment(const RateLog& log, const RatePlan* plan, const SegmentOptions& options = {});
+
+}  // namespace gyrocal

@@ -1,0 +1,163 @@
+#include "gyrocal/core/json.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/files.hpp"
+
+namespace gyrocal {
+
+Json parse_json(const std::string& text, const std::string& source) {
+  try {
+    return Json::parse(text);
+  } catch (const Json::parse_error& e) {
+    const std::size_t byte = std::min<std::size_t>(e.byte, text.size());
+    const std::size_t line = 1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + byte, '\n'));
+    std::string what = e.what();
+    // nlohmann's message starts with "[json.exception.parse_error.101] parse error at line ..., column ...: "
+    if (auto pos = what.find(": "); pos != std::string::npos && what.rfind("[json", 0) == 0) {
+      auto second = what.find(": ", pos + 2);
+      if (second != std::string::npos) what = what.substr(second + 2);
+    }
+    throw_at(source, line, "invalid JSON: " + what);
+  }
+}
+
+Json read_json_file(const std::string& path) { return parse_json(read_text_file(path), path); }
+
+void write_json_file(const std::string& path, const Json& value) {
+  write_text_file(path, value.dump(2) + "\n");
+}
+
+std::string format_tag(const std::string& kind, int version) {
+  return "gyrocal." + kind + "/" + std::to_string(version);
+}
+
+void check_format(const Json& doc, const std::string& kind, int version, const std::string& source) {
+  const std::string expected = format_tag(kind, version);
+  if (!doc.is_object()) throw_at(source, 0, "expected a JSON object with \"format\": \"" + expected + "\"");
+  auto it = doc.find("format");
+  if (it == doc.end() || !it->is_string())
+    throw_at(source, 0, "missing \"format\": expected \"" + expected + "\"");
+  if (it->get<std::string>() != expected)
+    throw_at(source, 0, "\"format\" is \"" + it->get<std::string>() + "\", expected \"" + expected + "\"");
+}
+
+JsonObject::JsonObject(const Json& value, std::string source, std::string path)
+    : value_(value), source_(std::move(source)), path_(std::move(path)) {
+  if (!value_.is_object()) throw_at(source_, 0, (path_.empty() ? std::string("document") : path_) + ": expected an object");
+}
+
+std::string JsonObject::where(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+
+void JsonObject::fail(const std::string& key, const std::string& expected) const {
+  throw_at(source_, 0, where(key) + ": expected " + expected);
+}
+
+bool JsonObject::has(const std::string& key) const { return value_.contains(key) && !value_.at(key).is_null(); }
+
+const Json& JsonObject::at(const std::string& key) const {
+  auto it = value_.find(key);
+  if (it == value_.end()) throw_at(source_, 0, where(key) + ": missing");
+  return *it;
+}
+
+JsonObject JsonObject::object(const std::string& key) const {
+  const Json& v = at(key);
+  if (!v.is_object()) fail(key, "an object");
+  return JsonObject(v, source_, where(key));
+}
+
+double JsonObject::number(const std::string& key) const {
+  const Json& v = at(key);
+  if (!v.is_number()) fail(key, "a number");
+  const double x = v.get<double>();
+  if (!std::isfinite(x)) fail(key, "a finite number");
+  return x;
+}
+
+double JsonObject::number_or(const std::string& key, double fallback) const {
+  return has(key) ? number(key) : fallback;
+}
+
+double JsonObject::positive(const std::string& key) const {
+  const double x = number(key);
+  if (!(x > 0)) fail(key, "a number > 0");
+  return x;
+}
+
+double JsonObject::non_negative_or(const std::string& key, double fallback) const {
+  if (!has(key)) return fallback;
+  const double x = number(key);
+  if (x < 0) fail(key, "a number >= 0");
+  return x;
+}
+
+int JsonObject::integer(const std::string& key) const {
+  const Json& v = at(key);
+  if (!v.is_number_integer()) fail(key, "an integer");
+  return v.get<int>();
+}
+
+std::string JsonObject::string(const std::string& key) const {
+  const Json& v = at(key);
+  if (!v.is_string()) fail(key, "a string");
+  return v.get<std::string>();
+}
+
+std::string JsonObject::string_or(const std::string& key, const std::string& fallback) const {
+  return has(key) ? string(key) : fallback;
+}
+
+static bool is_finite_number(const Json& v) { return v.is_number() && std::isfinite(v.get<double>()); }
+
+Eigen::Vector3d JsonObject::vector3(const std::string& key) const {
+  const Json& v = at(key);
+  if (!v.is_array() || v.size() != 3 || !std::all_of(v.begin(), v.end(), is_finite_number))
+    fail(key, "an array of 3 numbers");
+  return {v[0].get<double>(), v[1].get<double>(), v[2].get<double>()};
+}
+
+Eigen::Vector3d JsonObject::vector3_or(const std::string& key, const Eigen::Vector3d& fallback) const {
+  return has(key) ? vector3(key) : fallback;
+}
+
+Eigen::Matrix3d JsonObject::matrix3(const std::string& key) const {
+  const Json& v = at(key);
+  Eigen::Matrix3d m;
+  if (!v.is_array() || v.size() != 3) fail(key, "3 rows of 3 numbers");
+  for (int r = 0; r < 3; ++r) {
+    const Json& row = v[static_cast<std::size_t>(r)];
+    if (!row.is_array() || row.size() != 3 || !std::all_of(row.begin(), row.end(), is_finite_number))
+      fail(key, "3 rows of 3 numbers");
+    for (int c = 0; c < 3; ++c) m(r, c) = row[static_cast<std::size_t>(c)].get<double>();
+  }
+  return m;
+}
+
+const Json& JsonObject::array(const std::string& key) const {
+  const Json& v = at(key);
+  if (!v.is_array()) fail(key, "an array");
+  return v;
+}
+
+Json to_json(const Eigen::Vector3d& v) { return Json::array({v[0], v[1], v[2]}); }
+
+Json to_json(const Eigen::Matrix3d& m) {
+  Json rows = Json::array();
+  for (int r = 0; r < 3; ++r) rows.push_back(Json::array({m(r, 0), m(r, 1), m(r, 2)}));
+  return rows;
+}
+
+Json to_json(const Eigen::MatrixXd& m) {
+  Json rows = Json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    Json row = Json::array();
+    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace gyrocal

@@ -1,0 +1,100 @@
+#include "gyrocal/deploy/compensate.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <filesystem>
+
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/files.hpp"
+
+namespace gyrocal {
+
+namespace {
+
+void compensate_columns(const Model& model, RateLog& block, std::array<std::vector<double>, 3>& scratch,
+                        std::vector<unsigned>& flags) {
+  const std::size_t n = block.rows();
+  const bool blind = model.reports_blind();
+  if (blind)
+    for (const char* name : {"blind_x", "blind_y", "blind_z"})
+      if (!block.has(name)) block.add_column(name, std::vector<double>(n));
+  const int gi[3] = {block.index("gx"), block.index("gy"), block.index("gz")};
+  for (auto& s : scratch) s.resize(n);
+  const double* in[3] = {block.columns[static_cast<std::size_t>(gi[0])].data(),
+                         block.columns[static_cast<std::size_t>(gi[1])].data(),
+                         block.columns[static_cast<std::size_t>(gi[2])].data()};
+  double* out[3] = {scratch[0].data(), scratch[1].data(), scratch[2].data()};
+  if (blind) {
+    flags.resize(n);
+    model.rate_dps_batch_flagged(in, out, flags.data(), n);
+    double* flag[3] = {block.column("blind_x").data(), block.column("blind_y").data(), block.column("blind_z").data()};
+    for (std::size_t r = 0; r < n; ++r)
+      for (int i = 0; i < 3; ++i) flag[i][r] = (flags[r] >> i) & 1u;
+  } else {
+    model.rate_dps_batch(in, out, n);
+  }
+  for (int i = 0; i < 3; ++i) block.columns[static_cast<std::size_t>(gi[i])].swap(scratch[static_cast<std::size_t>(i)]);
+}
+
+// The output columns: the input's, and the blind flags at the end when the model reports them.
+std::vector<std::string> output_names(const Model& model, std::vector<std::string> names) {
+  if (model.reports_blind())
+    for (const char* flag : {"blind_x", "blind_y", "blind_z"})
+      if (std::find(names.begin(), names.end(), flag) == names.end()) names.push_back(flag);
+  return names;
+}
+
+}  // namespace
+
+CompensateSummary compensate_file(const Model& model, const std::string& in_path, const std::string& out_path,
+                                  const CompensateOptions& options) {
+  std::error_code ec;
+  if (std::filesystem::exists(out_path, ec) && std::filesystem::equivalent(in_path, out_path, ec))
+    throw_usage("the output file '" + out_path + "' is the input file: inputs are never overwritten");
+  LogReader reader(in_path, options.read);
+  AtomicFile file(out_path);
+  std::string text;
+  const std::vector<std::string> names = output_names(model, reader.names());
+  append_csv_header(text, names);
+  RateLog block;
+  std::array<std::vector<double>, 3> scratch;
+  std::vector<unsigned> flags;
+  CompensateSummary summary;
+  std::vector<bool> is_gyro;
+  for (const std::string& name : names) is_gyro.push_back(name == "gx" || name == "gy" || name == "gz");
+  const double scale = 1.0 / options.resolution_dps;
+  while (reader.next(block)) {
+    compensate_columns(model, block, scratch, flags);
+    const std::size_t n = block.rows(), ncols = block.columns.size();
+    for (std::size_t r = 0; r < n; ++r)
+      for (std::size_t c = 0; c < ncols; ++c) {
+        double v = block.columns[c][r];
+        if (is_gyro[c]) {
+          v = std::round(v * scale) / scale;
+          if (v == 0.0) v = 0.0;
+        }
+        append_csv_number(text, v);
+        text.push_back(c + 1 < ncols ? ',' : '\n');
+      }
+    file.write(text);
+    text.clear();
+    summary.rows += n;
+    if (options.progress && reader.file_size() > 0)
+      options.progress(static_cast<double>(reader.bytes_read()) / static_cast<double>(reader.file_size()));
+  }
+  file.write(text);
+  if (summary.rows == 0) throw_at(in_path, 0, "no data rows after the header");
+  file.commit();
+  summary.bytes_in = reader.bytes_read();
+  return summary;
+}
+
+RateLog compensate_log(const Model& model, const RateLog& log) {
+  RateLog out = log;
+  std::array<std::vector<double>, 3> scratch;
+  std::vector<unsigned> flags;
+  compensate_columns(model, out, scratch, flags);
+  return out;
+}
+
+}  // namespace gyrocal

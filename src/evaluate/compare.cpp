@@ -1,0 +1,266 @@
+#include "gyrocal/evaluate/compare.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+#include <mutex>
+
+#include "gyrocal/core/axis.hpp"
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/stats.hpp"
+#include "gyrocal/models/model.hpp"
+#include "gyrocal/core/random.hpp"
+#include "gyrocal/core/parallel.hpp"
+#include "gyrocal/evaluate/validate.hpp"
+
+namespace gyrocal {
+
+namespace {
+
+std::string display_name(const CompareModel& m) {
+  if (!m.label.empty()) return m.label;
+  if (m.settings.is_null() || m.settings.empty()) return m.type;
+  std::string s = m.type + "(";
+  bool first = true;
+  for (const auto& [key, value] : m.settings.items()) {
+    s += (first ? "" : ",") + key + "=" + (value.is_string() ? value.get<std::string>() : value.dump());
+    first = false;
+  }
+  return s + ")";
+}
+
+}  // namespace
+
+BandSummary bootstrap_mean(const std::vector<double>& values, const std::vector<std::size_t>& group,
+                           std::size_t resamples, double confidence, std::uint64_t seed) {
+  BandSummary b;
+  b.count = values.size();
+  if (values.empty()) return b;
+  if (group.size() != values.size()) throw Error("bootstrap_mean: one group index per value");
+  double sum = 0;
+  for (double v : values) sum += v;
+  b.mean_dps = sum / static_cast<double>(values.size());
+  // Per group: sum and count; a resample draws groups with replacement.
+  std::vector<std::size_t> ids = group;
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  std::vector<double> gsum(ids.size(), 0.0), gcount(ids.size(), 0.0);
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    const std::size_t g = static_cast<std::size_t>(std::lower_bound(ids.begin(), ids.end(), group[k]) - ids.begin());
+    gsum[g] += values[k];
+    gcount[g] += 1;
+  }
+  if (resamples == 0 || ids.size() < 2) {
+    b.ci_low_dps = b.ci_high_dps = b.mean_dps;
+    return b;
+  }
+  Rng rng(seed, 0xb0075);
+  std::vector<double> means(resamples);
+  for (double& m : means) {
+    double s = 0, c = 0;
+    for (std::size_t draw = 0; draw < ids.size(); ++draw) {
+      const std::size_t g = static_cast<std::size_t>(rng.uniform() * static_cast<double>(ids.size()));
+      s += gsum[g];
+      c += gcount[g];
+    }
+    m = s / c;
+  }
+  std::sort(means.begin(), means.end());
+  const double tail = 0.5 * (1.0 - confidence);
+  b.ci_low_dps = quantile_sorted(means, tail);
+  b.ci_high_dps = quantile_sorted(means, 1.0 - tail);
+  return b;
+}
+
+double ModelComparison::score_dps() const {
+  if (!failures.empty()) return std::numeric_limits<double>::infinity();
+  return (low.count ? low.mean_dps : 0.0) + (high.count ? high.mean_dps : 0.0);
+}
+
+Comparison compare_models(const PlateauTable& means, const CompareOptions& options) {
+  if (!(options.confidence > 0 && options.confidence < 1))
+    throw_usage(fmt::format("confidence {} is not between 0 and 1", options.confidence));
+  std::vector<CompareModel> models = options.models;
+  if (models.empty())
+    for (const ModelType& t : model_types()) models.push_back({t.name, Json::object(), ""});
+  std::vector<const ModelType*> types;
+  std::vector<std::string> names;
+  for (const CompareModel& m : models) {
+    types.push_back(&find_model_type(m.type));
+    names.push_back(display_name(m));
+    if (std::count(names.begin(), names.end(), names.back()) > 1)
+      throw_usage("compare: the model " + names.back() + " is listed twice");
+  }
+
+  Comparison out;
+  out.low_band_dps = options.low_band_dps;
+  out.confidence = options.confidence;
+  out.has_validation = options.validation != nullptr;
+  for (const Plateau& p : means.rows)
+    if (p.rate_dps != 0) out.held_out_dps.push_back(std::abs(p.rate_dps));
+  std::sort(out.held_out_dps.begin(), out.held_out_dps.end());
+  out.held_out_dps.erase(std::unique(out.held_out_dps.begin(), out.held_out_dps.end()), out.held_out_dps.end());
+  if (out.held_out_dps.size() < 2)
+    throw_at(means.source, 0, "cross-validation needs plateaus at two or more nonzero rate magnitudes");
+
+  // One job per model and fold, and one per model fitted on all means (fold index F).
+  const std::size_t F = out.held_out_dps.size(), M = models.size();
+  struct Job {
+    std::vector<HeldOutError> errors;
+    std::string failure;
+    std::unique_ptr<Model> full;
+  };
+  std::vector<Job> jobs(M * (F + 1));
+  std::atomic<std::size_t> done{0};
+  std::mutex progress_mutex;
+  parallel_for(jobs.size(), options.threads, [&](std::size_t j) {
+      const std::size_t m = j / (F + 1), fold = j % (F + 1);
+      Job& job = jobs[j];
+      FitData data;
+      data.means.source = means.source;
+      std::vector<const Plateau*> held;
+      for (const Plateau& p : means.rows) {
+        if (fold < F && std::abs(p.rate_dps) == out.held_out_dps[fold]) held.push_back(&p);
+        else data.means.rows.push_back(p);
+      }
+      try {
+        std::unique_ptr<Model> model = types[m]->fit(data, models[m].settings);
+        for (const Plateau* p : held) {
+          const Eigen::Vector3d w = model->rate_dps(p->raw_dps);
+          job.errors.push_back({p->axis, p->rate_dps, std::abs(w[p->axis] - p->true_dps[p->axis])});
+        }
+        if (fold == F) job.full = std::move(model);
+      } catch (const Error& e) {
+        if (e.kind() == ErrorKind::usage) throw;
+        job.failure = fold < F ? fmt::format("without {:g} deg/s: {}", out.held_out_dps[fold], e.what())
+                               : fmt::format("on all means: {}", e.what());
+      }
+      const std::size_t finished = ++done;
+      if (options.progress) {
+        std::lock_guard lock(progress_mutex);
+        options.progress(static_cast<double>(finished) / static_cast<double>(jobs.size()));
+      }
+  });
+
+  for (std::size_t m = 0; m < M; ++m) {
+    ModelComparison c;
+    c.model = names[m];
+    std::vector<double> low, high;
+    std::vector<std::size_t> low_group, high_group;
+    for (std::size_t fold = 0; fold <= F; ++fold) {
+      Job& job = jobs[m * (F + 1) + fold];
+      if (!job.failure.empty()) c.failures.push_back(job.failure);
+      if (fold == F) {
+        if (job.full) c.parameters = job.full->parameter_count();
+        continue;
+      }
+      for (const HeldOutError& e : job.errors) {
+        c.held_out.push_back(e);
+        const bool is_low = std::abs(e.rate_dps) <= options.low_band_dps;
+        (is_low ? low : high).push_back(e.abs_error_dps);
+        (is_low ? low_group : high_group).push_back(fold);
+      }
+    }
+    c.low = bootstrap_mean(low, low_group, options.bootstrap_resamples, options.confidence, options.seed);
+    c.high = bootstrap_mean(high, high_group, options.bootstrap_resamples, options.confidence, options.seed + 1);
+    const std::unique_ptr<Model>& full = jobs[m * (F + 1) + F].full;
+    if (options.validation && full) {
+      const std::vector<ValidationRow> rows =
+          validate(*options.validation, {NamedModel{c.model, full.get()}});
+      std::vector<double> vl, vh;
+      std::vector<std::size_t> gl, gh;
+      for (const ValidationRow& r : rows) {
+        const bool is_low = std::abs(r.rate_dps) <= options.low_band_dps;
+        (is_low ? vl : vh).push_back(r.abs_error_dps);
+        (is_low ? gl : gh).push_back(r.plateau);
+      }
+      c.validation_low = bootstrap_mean(vl, gl, options.bootstrap_resamples, options.confidence, options.seed + 2);
+      c.validation_high = bootstrap_mean(vh, gh, options.bootstrap_resamples, options.confidence, options.seed + 3);
+    }
+    out.models.push_back(std::move(c));
+  }
+  std::stable_sort(out.models.begin(), out.models.end(),
+                   [](const ModelComparison& a, const ModelComparison& b) { return a.score_dps() < b.score_dps(); });
+  return out;
+}
+
+Json comparison_to_json(const Comparison& c) {
+  Json out = Json::array();
+  auto number = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
+  for (const ModelComparison& m : c.models)
+    for (const HeldOutError& e : m.held_out)
+      out.push_back({{"model", m.model}, {"axis", axis_name(e.axis)}, {"rate_dps", e.rate_dps},
+                     {"abs_error_dps", e.abs_error_dps}});
+  for (std::size_t rank = 0; rank < c.models.size(); ++rank) {
+    const ModelComparison& m = c.models[rank];
+    Json s = {{"model", m.model},
+              {"summary", true},
+              {"rank", rank + 1},
+              {"parameters", m.parameters},
+              {"low_band_limit_dps", c.low_band_dps},
+              {"confidence", c.confidence},
+              {"low_band_dps", number(m.low.mean_dps)},
+              {"low_band_ci_dps", {number(m.low.ci_low_dps), number(m.low.ci_high_dps)}},
+              {"low_band_count", m.low.count},
+              {"high_band_dps", number(m.high.mean_dps)},
+              {"high_band_ci_dps", {number(m.high.ci_low_dps), number(m.high.ci_high_dps)}},
+              {"high_band_count", m.high.count},
+              {"failures", m.failures}};
+    if (c.has_validation) {
+      s["validation_low_band_dps"] = number(m.validation_low.mean_dps);
+      s["validation_high_band_dps"] = number(m.validation_high.mean_dps);
+    }
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::string comparison_table(const Comparison& c) {
+  auto band = [](const BandSummary& b) {
+    if (b.count == 0) return fmt::format("{:>26}", "-");
+    return fmt::format("{:>9.4f} [{:.4f}, {:.4f}]", b.mean_dps, b.ci_low_dps, b.ci_high_dps);
+  };
+  std::string s = fmt::format(
+      "Leave-one-rate-out cross-validation: {} rate magnitudes held out in turn ({:g} to {:g} deg/s), each model\n"
+      "refitted without them. Mean absolute error on the rotated axis (deg/s) with {:g} % bootstrap intervals;\n"
+      "low band |rate| <= {:g} deg/s, high band above. Ranked by the sum of the two band means.\n",
+      c.held_out_dps.size(), c.held_out_dps.front(), c.held_out_dps.back(), 100 * c.confidence, c.low_band_dps);
+  s += fmt::format("  {:>4} {:<16} {:>10} {:>26} {:>26}", "rank", "model", "parameters", "cv low band (deg/s)",
+                   "cv high band (deg/s)");
+  if (c.has_validation) s += fmt::format(" {:>14} {:>14}", "val low (deg/s)", "val high (deg/s)");
+  s += "\n";
+  for (std::size_t rank = 0; rank < c.models.size(); ++rank) {
+    const ModelComparison& m = c.models[rank];
+    s += fmt::format("  {:>4} {:<16} {:>10} {} {}", rank + 1, m.model, m.parameters, band(m.low), band(m.high));
+    if (c.has_validation) {
+      auto v = [](const BandSummary& b) { return b.count ? fmt::format("{:>15.4f}", b.mean_dps) : fmt::format("{:>15}", "-"); };
+      s += fmt::format(" {}  {}", v(m.validation_low), v(m.validation_high));
+    }
+    s += "\n";
+    for (const std::string& f : m.failures) s += "       " + m.model + " could not be fitted " + f + "\n";
+  }
+  // Where each model wins: the mean error at each held-out magnitude (both signs, all frames).
+  s += "\nMean absolute error at each held-out rate magnitude (deg/s), fitted without it\n";
+  s += fmt::format("  {:>9}", "|rate|");
+  for (const ModelComparison& m : c.models) s += fmt::format(" {:>14}", m.model.substr(0, 14));
+  s += "\n";
+  for (double rate : c.held_out_dps) {
+    s += fmt::format("  {:>9g}", rate);
+    for (const ModelComparison& m : c.models) {
+      double sum = 0;
+      std::size_t n = 0;
+      for (const HeldOutError& e : m.held_out)
+        if (std::abs(e.rate_dps) == rate) {
+          sum += e.abs_error_dps;
+          ++n;
+        }
+      s += n ? fmt::format(" {:>14.4f}", sum / static_cast<double>(n)) : fmt::format(" {:>14}", "-");
+    }
+    s += "\n";
+  }
+  return s;
+}
+
+}  // namespace gyrocal

@@ -1,0 +1,132 @@
+#include "gyrocal/models/linear.hpp"
+
+#include <Eigen/LU>
+#include <Eigen/SVD>
+#include <fmt/format.h>
+
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/lsq.hpp"
+
+namespace gyrocal {
+
+LinearModel::LinearModel(const Eigen::Vector3d& bias_dps, const Eigen::Matrix3d& K) : bias_dps_(bias_dps), K_(K) {
+  Eigen::FullPivLU<Eigen::Matrix3d> lu(K_);
+  if (!lu.isInvertible()) throw Error("the scale-factor matrix K is singular and cannot be inverted for compensation");
+  K_inv_ = lu.inverse();
+}
+
+void LinearModel::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const {
+  const double b0 = bias_dps_[0], b1 = bias_dps_[1], b2 = bias_dps_[2];
+  const Eigen::Matrix3d& M = K_inv_;
+  for (std::size_t r = 0; r < n; ++r) {
+    const double x = in[0][r] - b0, y = in[1][r] - b1, z = in[2][r] - b2;
+    out[0][r] = M(0, 0) * x + M(0, 1) * y + M(0, 2) * z;
+    out[1][r] = M(1, 0) * x + M(1, 1) * y + M(1, 2) * z;
+    out[2][r] = M(2, 0) * x + M(2, 1) * y + M(2, 2) * z;
+  }
+}
+
+Json LinearModel::to_json() const {
+  Json doc = {{"format", format_tag("model", 1)}, {"type", "linear"}, {"bias_dps", gyrocal::to_json(bias_dps_)},
+              {"K", gyrocal::to_json(K_)}};
+  if (plateaus > 0)
+    doc["fit"] = {{"plateaus", plateaus},
+                  {"condition_number", condition_number},
+                  {"residual_rms_dps", gyrocal::to_json(residual_rms_dps)},
+                  {"bias_sd_dps", gyrocal::to_json(bias_sd_dps)},
+                  {"K_sd", gyrocal::to_json(K_sd)}};
+  return doc;
+}
+
+std::string LinearModel::summary() const {
+  std::string s = "linear model: output = b + K w   (w: table rate; compensation w = K^-1 (output - b))\n";
+  const bool stats = plateaus > 0;
+  s += "  b (deg/s):";
+  for (int i = 0; i < 3; ++i)
+    s += stats ? fmt::format("  {:+.5f} +- {:.5f}", bias_dps_[i], bias_sd_dps[i]) : fmt::format("  {:+.5f}", bias_dps_[i]);
+  s += "\n  K:\n";
+  for (int r = 0; r < 3; ++r) {
+    s += "   ";
+    for (int c = 0; c < 3; ++c)
+      s += stats ? fmt::format("  {:+.6f} +- {:.6f}", K_(r, c), K_sd(r, c)) : fmt::format("  {:+.6f}", K_(r, c));
+    s += "\n";
+  }
+  if (stats)
+    s += fmt::format("  {} plateaus, residual RMS (deg/s) x {:.5f} y {:.5f} z {:.5f}, condition number {:.1f}\n",
+                     plateaus, residual_rms_dps[0], residual_rms_dps[1], residual_rms_dps[2], condition_number);
+  return s;
+}
+
+std::unique_ptr<Model> LinearModel::read(const Json& doc, const std::string& source) {
+  const JsonObject o(doc, source);
+  const Eigen::Vector3d b = o.vector3("bias_dps");
+  const Eigen::Matrix3d K = o.matrix3("K");
+  if (std::abs(K.determinant()) < 1e-12) o.fail("K", "an invertible 3x3 matrix");
+  auto model = std::make_unique<LinearModel>(b, K);
+  if (o.has("fit")) {
+    const JsonObject f = o.object("fit");
+    model->plateaus = static_cast<std::size_t>(f.integer("plateaus"));
+    model->condition_number = f.number("condition_number");
+    model->residual_rms_dps = f.vector3("residual_rms_dps");
+    model->bias_sd_dps = f.vector3("bias_sd_dps");
+    model->K_sd = f.matrix3("K_sd");
+  }
+  return model;
+}
+
+LinearModel fit_linear(const PlateauTable& means) {
+  const std::size_t n = means.rows.size();
+  const std::string src = means.label();
+  // Which table axes were rotated at all: K's column j needs rotation about axis j.
+  std::string missing;
+  const char* frames[] = {"outer (x)", "middle (y)", "inner (z)"};
+  for (int j = 0; j < 3; ++j) {
+    bool rotated = false;
+    for (const Plateau& p : means.rows) rotated = rotated || std::abs(p.true_dps[j]) > 1e-9;
+    if (!rotated) missing += std::string(missing.empty() ? "" : ", ") + frames[j];
+  }
+  if (!missing.empty())
+    throw_at(src, 0,
+             "cannot determine K: no plateau rotates the " + missing +
+                 " frame; the linear model needs plateaus about all three frames");
+  if (n < 5) throw_at(src, 0, fmt::format("cannot fit b and K (12 parameters) from {} plateaus: expected at least 5", n));
+
+  Eigen::MatrixXd A(static_cast<long>(n), 4);
+  Eigen::MatrixXd Y(static_cast<long>(n), 3);
+  for (std::size_t r = 0; r < n; ++r) {
+    const Plateau& p = means.rows[r];
+    A.row(static_cast<long>(r)) << 1.0, p.true_dps[0], p.true_dps[1], p.true_dps[2];
+    Y.row(static_cast<long>(r)) = p.raw_dps.transpose();
+  }
+  const LsqSolution lsq = least_squares(A, Y);
+  const double condition = lsq.condition_number;
+  if (!(condition < 1e10))
+    throw_at(src, 0,
+             fmt::format("cannot determine K: the design matrix is rank deficient (condition number {:.3g}); the "
+                         "frames' rates are not independent",
+                         condition));
+  const Eigen::MatrixXd& X = lsq.x;  // 4 x 3: row 0 is b^T, rows 1-3 are K^T
+  const Eigen::MatrixXd residual = Y - A * X;
+  const double dof = static_cast<double>(n) - 4.0;
+  // Covariance of each output's 4 parameters: sigma^2 (A^T A)^-1.
+  const Eigen::MatrixXd& AtA_inv = lsq.unscaled_covariance;
+
+  LinearModel model(X.row(0).transpose(), X.bottomRows(3).transpose());
+  model.plateaus = n;
+  model.condition_number = condition;
+  for (int i = 0; i < 3; ++i) {
+    const double rss = residual.col(i).squaredNorm();
+    model.residual_rms_dps[i] = std::sqrt(rss / static_cast<double>(n));
+    const double sigma2 = rss / dof;
+    model.bias_sd_dps[i] = std::sqrt(sigma2 * AtA_inv(0, 0));
+    for (int j = 0; j < 3; ++j) model.K_sd(i, j) = std::sqrt(sigma2 * AtA_inv(j + 1, j + 1));
+  }
+  return model;
+}
+
+ModelType linear_model_type() {
+  return plain_model_type<LinearModel>("linear", "bias + full 3x3 scale/misalignment matrix by least squares (12 parameters)",
+                                       fit_linear);
+}
+
+}  // namespace gyrocal

@@ -1,0 +1,29 @@
+#include "gyrocal/models/model.hpp"
+
+#include "gyrocal/core/error.hpp"
+
+namespace gyrocal {
+
+unsigned Model::blind_axes(const Eigen::Vector3d&) const { return 0; }
+
+void Model::rate_dps_batch_flagged(const double* const in[3], double* const out[3], unsigned* blind,
+                                   std::size_t n) const {
+  for (std::size_t r = 0; r < n; ++r) blind[r] = blind_axes({in[0][r], in[1][r], in[2][r]});
+  rate_dps_batch(in, out, n);
+}
+
+void Model::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const {
+  for (std::size_t r = 0; r < n; ++r) {
+    const Eigen::Vector3d w = rate_dps(Eigen::Vector3d(in[0][r], in[1][r], in[2][r]));
+    out[0][r] = w[0];
+    out[1][r] = w[1];
+    out[2][r] = w[2];
+  }
+}
+
+void require_no_settings(const Json& settings, const std::string& model) {
+  if (!settings.is_null() && !(settings.is_object() && settings.empty()))
+    throw_usage("the " + model + " model takes no settings");
+}
+
+}  // namespace gyrocal

@@ -1,0 +1,146 @@
+#include "gyrocal/models/polynomial.hpp"
+
+#include <Eigen/LU>
+#include <cmath>
+#include <fmt/format.h>
+
+#include "gyrocal/core/axis.hpp"
+#include "gyrocal/core/error.hpp"
+#include "fit_internal.hpp"
+
+namespace gyrocal {
+
+// ---------------------------------------------------------------- poly
+
+PolynomialModel::PolynomialModel(const Eigen::Vector3d& b, const Eigen::Matrix3d& K, double rate_scale_dps,
+                                 const Eigen::MatrixXd& c)
+    : bias_dps_(b), K_(K), rate_scale_dps_(rate_scale_dps), coefficients_(c) {
+  Eigen::FullPivLU<Eigen::Matrix3d> lu(K_);
+  if (!lu.isInvertible()) throw Error("the scale-factor matrix K is singular");
+  K_inv_ = lu.inverse();
+  if (!(rate_scale_dps_ > 0)) throw Error("the polynomial's rate scale must be > 0 deg/s");
+}
+
+Eigen::Vector3d PolynomialModel::output_dps(const Eigen::Vector3d& w) const {
+  Eigen::Vector3d y = bias_dps_ + K_ * w;
+  for (int i = 0; i < 3; ++i) {
+    const double u = w[i] / rate_scale_dps_;
+    double power = u * u * u;
+    for (Eigen::Index m = 0; m < coefficients_.cols(); ++m, power *= u * u) y[i] += coefficients_(i, m) * power;
+  }
+  return y;
+}
+
+Eigen::Vector3d PolynomialModel::rate_dps(const Eigen::Vector3d& raw) const {
+  // Newton's method from the linear inverse; the odd terms are small against K near the
+  // calibrated range, so it converges in a few steps.
+  Eigen::Vector3d w = K_inv_ * (raw - bias_dps_);
+  for (int iteration = 0; iteration < 12; ++iteration) {
+    Eigen::Matrix3d J = K_;
+    for (int i = 0; i < 3; ++i) {
+      const double u = w[i] / rate_scale_dps_;
+      double d = 0, power = u * u;  // d/dw of c u^k is c k u^(k-1) / W
+      for (Eigen::Index m = 0; m < coefficients_.cols(); ++m, power *= u * u)
+        d += coefficients_(i, m) * static_cast<double>(2 * m + 3) * power / rate_scale_dps_;
+      J(i, i) += d;
+    }
+    const Eigen::Vector3d step = J.fullPivLu().solve(output_dps(w) - raw);
+    w -= step;
+    if (step.cwiseAbs().maxCoeff() < 1e-12 * (1 + w.cwiseAbs().maxCoeff())) break;
+  }
+  return w;
+}
+
+Json PolynomialModel::to_json() const {
+  return {{"format", format_tag("model", 1)}, {"type", "poly"}, {"degree", degree()},
+          {"bias_dps", gyrocal::to_json(bias_dps_)}, {"K", gyrocal::to_json(K_)}, {"rate_scale_dps", rate_scale_dps_},
+          {"odd_coefficients_dps", gyrocal::to_json(coefficients_)}, {"residual_rms_dps", gyrocal::to_json(residual_rms_dps)}};
+}
+
+std::string PolynomialModel::summary() const {
+  std::string s = fmt::format("linear model plus odd terms up to degree {} of each axis' rate ({} parameters), "
+                              "u = rate / {:g} deg/s\n",
+                              degree(), parameter_count(), rate_scale_dps_);
+  for (int i = 0; i < 3; ++i) {
+    s += fmt::format("  {}: bias {:+.5f} deg/s, scale {:.6f}", axis_letter(i), bias_dps_[i], K_(i, i));
+    for (Eigen::Index m = 0; m < coefficients_.cols(); ++m)
+      s += fmt::format(", u^{} {:+.5f} deg/s", 2 * m + 3, coefficients_(i, m));
+    s += fmt::format(", residual RMS {:.5f} deg/s\n", residual_rms_dps[i]);
+  }
+  return s;
+}
+
+std::unique_ptr<Model> PolynomialModel::read(const Json& doc, const std::string& source) {
+  const JsonObject o(doc, source);
+  const int degree = o.integer("degree");
+  if (degree < 3 || degree % 2 == 0) o.fail("degree", "an odd degree >= 3");
+  const Json& c = o.array("odd_coefficients_dps");
+  const int terms = (degree - 1) / 2;
+  Eigen::MatrixXd coefficients(3, terms);
+  if (c.size() != 3) o.fail("odd_coefficients_dps", fmt::format("3 rows of {} numbers", terms));
+  for (int i = 0; i < 3; ++i) {
+    const Json& row = c[static_cast<std::size_t>(i)];
+    if (!row.is_array() || row.size() != static_cast<std::size_t>(terms))
+      o.fail("odd_coefficients_dps", fmt::format("3 rows of {} numbers", terms));
+    for (int m = 0; m < terms; ++m) {
+      const Json& v = row[static_cast<std::size_t>(m)];
+      if (!v.is_number() || !std::isfinite(v.get<double>())) o.fail("odd_coefficients_dps", "finite numbers");
+      coefficients(i, m) = v.get<double>();
+    }
+  }
+  const double scale = o.positive("rate_scale_dps");
+  const Eigen::Matrix3d K = o.matrix3("K");
+  if (std::abs(K.determinant()) < 1e-12) o.fail("K", "an invertible 3x3 matrix");
+  auto m = std::make_unique<PolynomialModel>(o.vector3("bias_dps"), K, scale, coefficients);
+  m->residual_rms_dps = o.vector3_or("residual_rms_dps", Eigen::Vector3d::Zero());
+  return m;
+}
+
+PolynomialModel fit_poly(const PlateauTable& means, int degree) {
+  if (degree < 3 || degree % 2 == 0 || degree > 15) throw_usage("--degree: expected an odd degree from 3 to 15");
+  internal::require_both_signs(means, "poly");
+  const Eigen::Index n = static_cast<Eigen::Index>(means.rows.size());
+  const int terms = (degree - 1) / 2;
+  double scale = 0;
+  for (const Plateau& p : means.rows) scale = std::max(scale, p.true_dps.cwiseAbs().maxCoeff());
+  Eigen::Vector3d b, rms;
+  Eigen::Matrix3d K;
+  Eigen::MatrixXd c(3, terms);
+  for (int i = 0; i < 3; ++i) {
+    Eigen::MatrixXd A(n, 4 + terms);
+    Eigen::VectorXd y(n);
+    for (Eigen::Index r = 0; r < n; ++r) {
+      const Plateau& p = means.rows[static_cast<std::size_t>(r)];
+      A(r, 0) = 1;
+      A.block(r, 1, 1, 3) = p.true_dps.transpose();
+      const double u = p.true_dps[i] / scale;
+      double power = u * u * u;
+      for (int m = 0; m < terms; ++m, power *= u * u) A(r, 4 + m) = power;
+      y[r] = p.raw_dps[i];
+    }
+    const Eigen::VectorXd x = internal::solve_constrained(A, y, means.label(), fmt::format("degree-{} polynomial", degree));
+    b[i] = x[0];
+    K.row(i) = x.segment(1, 3).transpose();
+    c.row(i) = x.tail(terms).transpose();
+    rms[i] = std::sqrt((A * x - y).squaredNorm() / static_cast<double>(n));
+  }
+  PolynomialModel m(b, K, scale, c);
+  m.residual_rms_dps = rms;
+  return m;
+}
+
+ModelType poly_model_type() {
+  return {"poly", "bias, K and odd polynomial terms of each axis' rate (--degree 3: 15 parameters)",
+          [](const FitData& data, const Json& settings) -> std::unique_ptr<Model> {
+            int degree = 3;
+            if (settings.is_object())
+              for (const auto& [key, value] : settings.items()) {
+                if (key != "degree" || !value.is_number_integer()) throw_usage("the poly model takes --degree only");
+                degree = value.get<int>();
+              }
+            return std::make_unique<PolynomialModel>(fit_poly(data.means, degree));
+          },
+          &PolynomialModel::read};
+}
+
+}  // namespace gyrocal

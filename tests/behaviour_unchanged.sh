@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# Checks that a change of structure changed no behaviour: builds gyrocal at a base revision in a
+# temporary folder, then runs the same commands with both programs and compares every file they
+# write, byte for byte, and what they print, apart from lines that report a time.
+#
+#   tests/behaviour_unchanged.sh [BASE_REV] [PROGRAM]
+#
+# BASE_REV defaults to HEAD^ (the previous commit); PROGRAM to build/release/gyrocal of this work
+# tree. BASE_PROGRAM=path skips the build and uses a program already built from BASE_REV. Compared: `gyrocal demo --out D --seed N` for seeds 1, 2 and 3 (every file and the printed
+# report), `gyrocal reproduce --out D`, and `gyrocal allan --json` of a simulated static log.
+# Exit 0 when everything is identical, 1 when anything differs (each difference is shown).
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+base=${1:-HEAD^}
+new=${2:-$here/build/release/gyrocal}
+[[ -x $new ]] || { echo "behaviour_unchanged: no program at $new (build first)" >&2; exit 2; }
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+if [[ -n ${BASE_PROGRAM:-} ]]; then
+  old=$BASE_PROGRAM  # a program already built from BASE_REV
+else
+  echo "behaviour_unchanged: building $(git -C "$here" rev-parse --short "$base") in $work/src" >&2
+  mkdir -p "$work/src"
+  git -C "$here" archive "$base" | tar -x -C "$work/src"
+  cmake -S "$work/src" -B "$work/build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DGYROCAL_BUILD_TESTS=OFF \
+    -DGYROCAL_BUILD_BENCH=OFF >/dev/null
+  cmake --build "$work/build" --target gyrocal_cli -j "$(nproc)" >/dev/null
+  old=$work/build/gyrocal
+fi
+
+# Lines that report a wall time differ from run to run; everything else must not.
+timeless() { grep -vE '([0-9.]+ s$|[0-9.]+ s\)|: [0-9.]+ s\b|elapsed|seconds)' "$1" || true; }
+
+run_all() {  # run_all PROGRAM OUT: every command in OUT, with paths relative to it
+  local g=$1 out=$2
+  mkdir -p "$out"
+  (
+    cd "$out"
+    for seed in 1 2 3; do
+      "$g" demo --out "demo$seed" --seed "$seed" >"demo$seed.stdout" 2>"demo$seed.stderr"
+    done
+    "$g" reproduce --out reproduce >reproduce.stdout 2>reproduce.stderr
+    "$g" simulate --static --hours 0.5 --device mpu6050 --seed 7 --out static.csv >/dev/null 2>&1
+    "$g" allan --log static.csv --json allan.json >allan.stdout 2>allan.stderr
+    rm static.csv  # compared through the allan results; the samples need not stay
+  )
+}
+
+run_all "$old" "$work/old"
+run_all "$new" "$work/new"
+
+status=0
+while IFS= read -r -d '' file; do
+  rel=${file#"$work/old/"}
+  other=$work/new/$rel
+  if [[ ! -f $other ]]; then echo "missing in the new run: $rel"; status=1; continue; fi
+  if cmp -s "$file" "$other"; then continue; fi
+  case $rel in
+    *.stdout | *.stderr)
+      if ! diff <(timeless "$file") <(timeless "$other") >/dev/null; then
+        echo "differs: $rel"; diff <(timeless "$file") <(timeless "$other") | head -20; status=1
+      fi ;;
+    *) echo "differs: $rel"; cmp "$file" "$other" | head -2; status=1 ;;
+  esac
+done < <(find "$work/old" -type f -print0 | sort -z)
+while IFS= read -r -d '' file; do
+  rel=${file#"$work/new/"}
+  [[ -f $work/old/$rel ]] || { echo "only in the new run: $rel"; status=1; }
+done < <(find "$work/new" -type f -print0)
+
+count=$(find "$work/old" -type f | wc -l)
+if [[ $status -eq 0 ]]; then echo "behaviour_unchanged: $count files identical to $base"; fi
+exit $status

@@ -1,0 +1,204 @@
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+
+#include "gyrocal/core/files.hpp"
+#include "gyrocal/log/log.hpp"
+#include "gyrocal/core/random.hpp"
+#include "support/helpers.hpp"
+
+namespace gyrocal {
+namespace {
+
+TEST(Log, ColumnsInAnyOrderCommentsAndCrlf) {
+  const std::string text =
+      "# a comment\r\n"
+      "gz, t ,gx,gy,temp,extra\r\n"
+      "\r\n"
+      "3,0.00,1,2,25.5,7\r\n"
+      "# another comment\n"
+      "-3,0.01,+1.5,-2e-3,25.5,8\n"
+      "6,0.02,1,2,25.5,9";  // no final newline
+  const RateLog log = parse_log(text, "mem.csv");
+  ASSERT_EQ(log.rows(), 3u);
+  EXPECT_EQ(log.names, (std::vector<std::string>{"gz", "t", "gx", "gy", "temp", "extra"}));
+  EXPECT_EQ(log.t_s(), (std::vector<double>{0.0, 0.01, 0.02}));
+  EXPECT_EQ(log.raw_dps(0), (std::vector<double>{1, 1.5, 1}));
+  EXPECT_EQ(log.raw_dps(1), (std::vector<double>{2, -2e-3, 2}));
+  EXPECT_EQ(log.raw_dps(2), (std::vector<double>{3, -3, 6}));
+  EXPECT_FALSE(log.has_true_rate());
+  EXPECT_EQ(log.line_of(0), 4u);
+  EXPECT_EQ(log.line_of(1), 6u);
+  EXPECT_EQ(log.line_of(2), 7u);
+}
+
+TEST(Log, RawCountsAreScaledBySensitivity) {
+  LogReadOptions o;
+  o.gyro_lsb_per_dps = 131;
+  const RateLog log = parse_log("t,gx,gy,gz,wx\n0,131,-262,0,5\n", "mem.csv", o);
+  EXPECT_DOUBLE_EQ(log.raw_dps(0)[0], 1.0);
+  EXPECT_DOUBLE_EQ(log.raw_dps(1)[0], -2.0);
+  EXPECT_EQ(log.column("wx")[0], 5.0);  // only the gyro columns are counts
+}
+
+TEST(Log, EveryMalformedInputNamesFileLineAndExpectation) {
+  test::expect_error([] { parse_log("t,gx,gy\n0,1,2\n", "a.csv"); }, {"a.csv:1:", "missing column(s) gz"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,2,3\n0.01,1,abc,3\n", "b.csv"); },
+                     {"b.csv:3:", "column 'gy'", "expected a number, found 'abc'"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,2,3\n0.01,1,nan,3\n", "c.csv"); },
+                     {"c.csv:3:", "column 'gy'", "finite number", "nan"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,2,3\n0.01,1,inf,3\n", "c.csv"); }, {"c.csv:3:", "finite"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,2,3\n0.01,1,2\n", "d.csv"); },
+                     {"d.csv:3:", "expected 4 fields", "found 3", "truncated"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,2,3\n0.01,1,2,3,4\n", "d.csv"); }, {"d.csv:3:", "found 5"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,2,3\n0.02,1,2,3\n# c\n0.01,1,2,3\n", "e.csv"); },
+                     {"e.csv:5:", "time goes back"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,2,3\n0,1,2,3\n", "e.csv"); }, {"e.csv:3:", "repeats"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,,3\n", "f.csv"); }, {"f.csv:2:", "an empty field"});
+  test::expect_error([] { parse_log("t,gx,gy,gz\n", "g.csv"); }, {"g.csv", "no data rows"});
+  test::expect_error([] { parse_log("# only a comment\n", "h.csv"); }, {"h.csv", "no header row"});
+  test::expect_error([] { parse_log("t,gx,gx,gz\n", "i.csv"); }, {"i.csv:1:", "'gx' appears twice"});
+  test::expect_error([] { read_log("/nonexistent/log.csv"); }, {"/nonexistent/log.csv", "cannot open"});
+}
+
+std::string big_log_text(std::size_t rows) {
+  std::string text = "t,gx,gy,gz,wx,wy,wz\n";
+  for (std::size_t r = 0; r < rows; ++r) {
+    if (r % 1000 == 7) text += "# comment\n";
+    const double t = static_cast<double>(r) * 0.01;
+    append_number(text, t);
+    text += ",";
+    append_number(text, std::sin(t) * 3.0);
+    text += ",-0.25,";
+    append_number(text, 1e-3 * static_cast<double>(r % 97));
+    text += ",0,0,0\n";
+  }
+  return text;
+}
+
+TEST(Log, ParallelParseGivesTheSameLogAndLineNumbers) {
+  const std::string text = big_log_text(200000);  // over the 4 MiB parallel threshold
+  ASSERT_GT(text.size(), std::size_t(4) << 20);
+  LogReadOptions one, four;
+  one.threads = 1;
+  four.threads = 4;
+  const RateLog a = parse_log(text, "big.csv", one);
+  const RateLog b = parse_log(text, "big.csv", four);
+  ASSERT_EQ(a.rows(), 200000u);
+  EXPECT_EQ(a.columns, b.columns);
+  for (std::size_t r : {0ul, 7ul, 8ul, 123456ul, 199999ul}) EXPECT_EQ(a.line_of(r), b.line_of(r)) << r;
+  EXPECT_EQ(a.line_of(199999), 2 + 199999 + 200u);  // header, rows, one comment per 1000 rows
+  // An error late in the file is reported on its own line by every parser.
+  std::string bad = text;
+  const std::size_t at = bad.rfind("\n", bad.size() - 2) + 1;  // start of the last row
+  bad[at] = 'x';
+  const std::string expected_line = "big.csv:" + std::to_string(a.line_of(199999)) + ":";
+  test::expect_error([&] { parse_log(bad, "big.csv", one); }, {expected_line, "column 't'"});
+  test::expect_error([&] { parse_log(bad, "big.csv", four); }, {expected_line, "column 't'"});
+}
+
+TEST(Log, StreamingReaderMatchesTheWholeFileRead) {
+  const auto dir = test::temp_dir("stream");
+  const auto path = (dir / "log.csv").string();
+  test::write_file(path, big_log_text(120000));
+  const RateLog whole = read_log(path);
+  LogReader reader(path);
+  RateLog block;
+  std::vector<std::vector<double>> columns(whole.names.size());
+  std::size_t blocks = 0;
+  while (reader.next(block)) {
+    ++blocks;
+    for (std::size_t c = 0; c < columns.size(); ++c)
+      columns[c].insert(columns[c].end(), block.columns[c].begin(), block.columns[c].end());
+  }
+  EXPECT_GT(blocks, 2u);
+  EXPECT_EQ(columns, whole.columns);
+}
+
+TEST(Log, NumbersReadExactlyAsFromChars) {
+  // Decimal forms a log may hold, each checked bit for bit against std::from_chars.
+  std::vector<std::string> fields;
+  Rng rng(3, 0);
+  char buffer[64];
+  for (int k = 0; k < 20000; ++k) {
+    const double x = (rng.uniform() - 0.5) * std::pow(10.0, static_cast<int>(rng.uniform() * 12) - 6);
+    auto r = std::to_chars(buffer, buffer + sizeof buffer, x);  // shortest
+    fields.emplace_back(buffer, r.ptr);
+    r = std::to_chars(buffer, buffer + sizeof buffer, x, std::chars_format::fixed, k % 9);
+    fields.emplace_back(buffer, r.ptr);
+    r = std::to_chars(buffer, buffer + sizeof buffer, x, std::chars_format::general, 15 + k % 3);
+    fields.emplace_back(buffer, r.ptr);
+  }
+  for (const char* special : {"0", "-0", "1.", ".5", "-.25", "123456789012345", "1234567890123456", "0.000000000000001",
+                              "9007199254740993", "1e-300", "2.2250738585072014e-308", "-7.5E+3"})
+    fields.emplace_back(special);
+  std::string text = "t,gx,gy,gz\n";
+  for (std::size_t k = 0; k < fields.size(); ++k) text += std::to_string(k) + "," + fields[k] + ",0,0\n";
+  const RateLog log = parse_log(text, "numbers.csv");
+  ASSERT_EQ(log.rows(), fields.size());
+  for (std::size_t k = 0; k < fields.size(); ++k) {
+    double expected = 0;
+    std::from_chars(fields[k].data(), fields[k].data() + fields[k].size(), expected);
+    if (fields[k] == ".5" || fields[k] == "-.25" || fields[k] == "1.") expected = std::stod(fields[k]);
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(log.raw_dps(0)[k]), std::bit_cast<std::uint64_t>(expected)) << fields[k];
+  }
+}
+
+TEST(Log, WrittenNumbersReadBackExactly) {
+  Rng rng(4, 0);
+  std::vector<double> values = {0.0, -0.0, 1e-6, -1e-6, 5e-7, 0.1, 0.30000000000000004, 8999999999.999999,
+                                9e9, 123.456789, -250.0, 1e-300, 2.5e15};
+  for (int k = 0; k < 50000; ++k) {
+    const double x = (rng.uniform() - 0.5) * std::pow(10.0, static_cast<int>(rng.uniform() * 14) - 6);
+    values.push_back(x);
+    values.push_back(std::round(x * 1e6) / 1e6);  // the written form of simulated and compensated rates
+    values.push_back(std::round(x * 1e2) / 1e2);
+  }
+  for (double v : values) {
+    std::string text;
+    append_csv_number(text, v);
+    double back = 0;
+    const auto r = std::from_chars(text.data(), text.data() + text.size(), back);
+    ASSERT_EQ(r.ptr, text.data() + text.size()) << text;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(back), std::bit_cast<std::uint64_t>(v)) << text;
+  }
+  std::string short_form;
+  append_csv_number(short_form, -12.5);
+  EXPECT_EQ(short_form, "-12.5");
+}
+
+TEST(Log, WriteThenReadIsExact) {
+  const auto dir = test::temp_dir("roundtrip");
+  RateLog log;
+  log.add_column("t", {0.0, 0.1, 0.30000000000000004});
+  log.add_column("gx", {1.0 / 3.0, -2.5e-300, 123456789.123456789});
+  log.add_column("gy", {0, -0.0, 1e-7});
+  log.add_column("gz", {std::nextafter(1.0, 2.0), -1, 2});
+  const auto path = (dir / "log.csv").string();
+  write_log(path, log, "a comment\nover two lines");
+  const RateLog back = read_log(path);
+  EXPECT_EQ(back.names, log.names);
+  EXPECT_EQ(back.columns, log.columns);
+}
+
+TEST(AtomicFile, NothingIsLeftWhenNotCommitted) {
+  const auto dir = test::temp_dir("atomic");
+  const auto path = (dir / "out.csv").string();
+  test::write_file(path, "old contents\n");
+  {
+    AtomicFile f(path);
+    f.write("half a fi");
+  }  // destroyed without commit, as when an error is thrown
+  EXPECT_EQ(read_text_file(path), "old contents\n");
+  std::size_t files = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir)) ++files;
+  EXPECT_EQ(files, 1u);  // no temporary file left behind
+  write_text_file(path, "new\n");
+  EXPECT_EQ(read_text_file(path), "new\n");
+  test::expect_error([] { AtomicFile f("/nonexistent-dir/out.csv"); }, {"/nonexistent-dir/out.csv", "cannot open"});
+}
+
+}  // namespace
+}  // namespace gyrocal

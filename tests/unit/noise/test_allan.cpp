@@ -1,0 +1,212 @@
+#include <cmath>
+
+#include "gyrocal/noise/allan.hpp"
+#include "gyrocal/core/random.hpp"
+#include "gyrocal/sim/sim.hpp"
+#include "support/helpers.hpp"
+
+namespace gyrocal {
+namespace {
+
+PhaseSeries phase_of(const std::vector<double>& y, double tau0) {
+  PhaseSeries x(tau0);
+  x.append(y.data(), y.size());
+  return x;
+}
+
+TEST(Allan, Nbs14ReferenceValues) {
+  // NIST SP 1065 (Riley 2008), Table 31: the 9-point NBS14 frequency data set, tau0 = 1 s.
+  const std::vector<double> y = {892, 809, 823, 798, 671, 644, 883, 903, 677};
+  const PhaseSeries x = phase_of(y, 1.0);
+  AllanOptions o;
+  o.kind = AllanKind::plain;
+  const auto plain = allan_deviation(x, {1, 2}, o);
+  ASSERT_EQ(plain.size(), 2u);
+  EXPECT_NEAR(plain[0].dev, 91.22945, 5e-5);
+  EXPECT_NEAR(plain[1].dev, 115.8082, 5e-4);
+  o.kind = AllanKind::overlapping;
+  const auto over = allan_deviation(x, {1, 2}, o);
+  EXPECT_NEAR(over[0].dev, 91.22945, 5e-5);
+  EXPECT_NEAR(over[1].dev, 85.95287, 5e-5);
+  EXPECT_EQ(over[0].terms, 8u);
+  EXPECT_EQ(over[1].terms, 6u);
+  for (const AllanPoint& p : over) {
+    EXPECT_LT(p.dev_low, p.dev);
+    EXPECT_GT(p.dev_high, p.dev);
+  }
+  // Modified at m = 1 equals the Allan deviation.
+  o.kind = AllanKind::modified;
+  EXPECT_NEAR(allan_deviation(x, {1}, o)[0].dev, 91.22945, 5e-5);
+}
+
+TEST(Allan, ModifiedDeviationMatchesItsDefinitionTermByTerm) {
+  Rng rng(4, 0);
+  std::vector<double> y(300);
+  for (double& v : y) v = rng.normal();
+  const PhaseSeries x = phase_of(y, 0.5);
+  const double* p = x.phase();
+  AllanOptions o;
+  o.kind = AllanKind::modified;
+  for (std::size_t m : {2u, 5u, 17u}) {
+    double s = 0;
+    const std::size_t N = x.size();
+    for (std::size_t j = 0; j + 3 * m <= N; ++j) {  // j = 0 .. N - 3m, N phase points
+      double inner = 0;
+      for (std::size_t i = j; i < j + m; ++i) inner += p[i + 2 * m] - 2 * p[i + m] + p[i];
+      s += inner * inner;
+    }
+    const double tau = 0.5 * static_cast<double>(m);
+    const double expected = std::sqrt(s / (2.0 * m * m * tau * tau * static_cast<double>(N - 3 * m + 1)));
+    EXPECT_NEAR(allan_deviation(x, {m}, o)[0].dev, expected, 1e-12 * expected) << m;
+  }
+}
+
+TEST(Allan, PhaseBuiltInBlocksIsTheSameAsAtOnce) {
+  Rng rng(5, 0);
+  std::vector<double> y(10000);
+  for (double& v : y) v = 3.0 + rng.normal();
+  PhaseSeries blocks(0.01);
+  blocks.append(y.data(), 777);
+  blocks.append(y.data() + 777, y.size() - 777);
+  EXPECT_EQ(blocks.samples(), y.size());
+  const auto a = allan_deviation(blocks, allan_clusters(y.size(), "octave"));
+  PhaseSeries once(0.01);
+  std::vector<double> shifted = y;  // a constant offset does not change any deviation
+  for (double& v : shifted) v += 100.0;
+  once.append(shifted.data(), shifted.size());
+  const auto b = allan_deviation(once, allan_clusters(y.size(), "octave"));
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) EXPECT_NEAR(a[k].dev, b[k].dev, 1e-9 * a[k].dev);
+  // One thread or many: the same numbers.
+  AllanOptions one;
+  one.threads = 1;
+  const auto c = allan_deviation(blocks, allan_clusters(y.size(), "octave"), one);
+  for (std::size_t k = 0; k < a.size(); ++k) EXPECT_NEAR(a[k].dev, c[k].dev, 1e-12 * a[k].dev);
+}
+
+TEST(Allan, ClusterSpacings) {
+  EXPECT_EQ(allan_clusters(20, "octave"), (std::vector<std::size_t>{1, 2, 4, 8}));
+  EXPECT_EQ(allan_clusters(250, "decade"), (std::vector<std::size_t>{1, 2, 5, 10, 20, 50, 100}));
+  EXPECT_EQ(allan_clusters(9, "all"), (std::vector<std::size_t>{1, 2, 3, 4}));
+  EXPECT_EQ(allan_clusters(2001, "4"), (std::vector<std::size_t>{1, 2, 3, 6, 10, 18, 32, 56, 100, 178, 316, 562, 1000}));
+  test::expect_error([] { allan_clusters(100, "weekly"); }, {"--taus", "octave"}, ErrorKind::usage);
+  test::expect_error([] { allan_clusters(2, "octave"); }, {"3 or more samples"});
+}
+
+// A static log of a gyro with one kind of noise only: no filter, no quantisation, no bias drift.
+DeviceProfile quiet_device() {
+  DeviceProfile d = test::clean_device();
+  d.gyro.noise_density_dps_rthz = 0;
+  d.gyro.lowpass_hz = 0;
+  d.gyro.lsb_per_dps = 0;
+  d.gyro.internal_rate_hz = d.gyro.sample_rate_hz;  // without a filter, decimation would alias the noise
+  return d;
+}
+
+std::vector<AllanPoint> static_adev(const DeviceProfile& d, double hours, std::uint64_t seed, double confidence,
+                                    int axis = 0) {
+  RatePlan plan;
+  plan.rest_s = 0;
+  plan.steps.push_back({Frame::outer, 0.0, hours * 3600.0});
+  const RateLog log = simulate(plan, d, SimOptions(seed));
+  const PhaseSeries x = phase_of(log.raw_dps(axis), 1.0 / d.gyro.sample_rate_hz);
+  AllanOptions o;
+  o.confidence = confidence;
+  return allan_deviation(x, allan_clusters(log.rows(), "octave"), o);
+}
+
+TEST(Allan, WhiteNoiseIsRecoveredWithinTheInterval) {
+  DeviceProfile d = quiet_device();
+  d.gyro.noise_density_dps_rthz = 0.01;
+  const auto c = static_adev(d, 1.0, 3, 0.999);
+  for (const AllanPoint& p : c) {
+    const double truth = 0.01 / std::sqrt(p.tau_s);  // IEEE Std 952: sigma = N / sqrt(tau)
+    if (p.edf < 3) continue;
+    EXPECT_GE(truth, p.dev_low) << p.tau_s;
+    EXPECT_LE(truth, p.dev_high) << p.tau_s;
+    if (p.tau_s < 100) {
+      EXPECT_EQ(p.alpha, 0) << p.tau_s;  // identified as white FM
+    }
+  }
+  const NoiseTerms t = noise_terms(c);
+  ASSERT_TRUE(t.white.value);
+  EXPECT_NEAR(*t.white.value, 0.01, 0.01 * 0.01);
+  EXPECT_NEAR(t.fit_white, 0.01, 0.01 * 0.01);
+  EXPECT_FALSE(t.random_walk.value);  // none there, and the reading says so
+  EXPECT_NE(t.random_walk.note.find("+0.5"), std::string::npos);
+}
+
+TEST(Allan, RateRandomWalkIsRecoveredWithinTheInterval) {
+  DeviceProfile d = quiet_device();
+  d.gyro.rate_random_walk_dps_rts = 1e-3;
+  const auto c = static_adev(d, 1.0, 4, 0.999);
+  for (const AllanPoint& p : c) {
+    if (p.edf < 3 || p.tau_s < 0.05) continue;  // the walk is stepped at the output rate
+    const double truth = 1e-3 * std::sqrt(p.tau_s / 3);  // sigma = K sqrt(tau / 3)
+    EXPECT_GE(truth, p.dev_low) << p.tau_s;
+    EXPECT_LE(truth, p.dev_high) << p.tau_s;
+  }
+  const NoiseTerms t = noise_terms(c);
+  ASSERT_TRUE(t.random_walk.value);
+  // The reading at 3 s rests on points of some thousand degrees of freedom: a few percent.
+  EXPECT_NEAR(*t.random_walk.value, 1e-3, 0.05e-3);
+}
+
+TEST(Allan, BiasInstabilityIsTheFlickerFloor) {
+  // The simulator's flicker floor B (Gauss-Markov processes from 1 s to 3000 s): the curve's
+  // minimum / 0.664 is B, up to the ripple of two processes per decade and the interval.
+  DeviceProfile d = quiet_device();
+  d.gyro.noise_density_dps_rthz = 0.002;
+  d.gyro.bias_instability_dps = 0.003;
+  const auto c = static_adev(d, 6.0, 5, 0.683);
+  const NoiseTerms t = noise_terms(c);
+  ASSERT_TRUE(t.bias_instability.value);
+  EXPECT_FALSE(t.bias_instability.upper_bound);
+  EXPECT_GT(t.bias_instability.tau_s, 10.0);
+  EXPECT_NEAR(*t.bias_instability.value, 0.003, 0.15 * 0.003);
+  EXPECT_NEAR(t.fit_bias_instability, 0.003, 0.15 * 0.003);
+}
+
+TEST(Allan, ShortLogsSayWhatTheyCannotSupport) {
+  DeviceProfile d = quiet_device();
+  d.gyro.noise_density_dps_rthz = 0.005;
+  const auto c = static_adev(d, 0.05, 6, 0.683);  // 3 minutes
+  AllanColumn col;
+  col.name = "gx";
+  col.rate_hz = d.gyro.sample_rate_hz;
+  col.samples = 18000;
+  col.adev = c;
+  col.terms = noise_terms(c);
+  EXPECT_TRUE(col.terms.white.value);
+  EXPECT_FALSE(col.terms.random_walk.value);
+  EXPECT_TRUE(col.terms.bias_instability.upper_bound);  // white noise still falling at the end
+  const Json j = allan_to_json({col});
+  EXPECT_TRUE(j["gx"]["rate_random_walk_dps_rts"].is_null());
+  EXPECT_EQ(j["gx"]["tau_s"].size(), c.size());
+  EXPECT_TRUE(j["gx"].contains("noise_density_dps_rthz") && j["gx"].contains("bias_instability_dph"));
+  EXPECT_FALSE(j["gx"]["notes"].empty());
+  const std::string table = allan_table({col});
+  EXPECT_EQ(table.find("nan"), std::string::npos);
+  EXPECT_NE(table.find("still falls"), std::string::npos);
+  // The noise file needs the random walk: a clear error, not a made-up value.
+  col.terms.fit_random_walk = 0;
+  test::expect_error([&] { kalibr_imu_yaml({col}, "/imu0"); }, {"gx", "too short"});
+  // With it, only the sensors the log has.
+  col.terms.random_walk.value = 2e-5;
+  const std::string yaml = kalibr_imu_yaml({col}, "/imu0");
+  EXPECT_NE(yaml.find("gyroscope_noise_density:"), std::string::npos);
+  EXPECT_NE(yaml.find("gyroscope_random_walk: 3.490659e-07"), std::string::npos);  // 2e-5 deg/s^2/sqrt(Hz) in rad
+  EXPECT_EQ(yaml.find("accelerometer"), std::string::npos);
+  EXPECT_NE(yaml.find("update_rate: 100"), std::string::npos);
+}
+
+TEST(Allan, DegreesOfFreedomFollowTheTable) {
+  // SP 1065 Table 5 at N = 1025 phase points: white FM at m = 1, random-walk FM at m = 100.
+  EXPECT_NEAR(allan_edf(0, 1, 1025), (3.0 * 1024 / 2 - 2.0 * 1023 / 1025) * 4 / 9, 1e-9);
+  EXPECT_NEAR(allan_edf(-2, 100, 1025), 1023.0 / (100 * 1022.0 * 1022) * (1024.0 * 1024 - 300 * 1024 + 40000), 1e-9);
+  EXPECT_NEAR(allan_edf(2, 10, 1025), 1026.0 * 1005 / (2 * 1015), 1e-9);
+  EXPECT_GE(allan_edf(-1, 400, 1025), 1.0);
+}
+
+}  // namespace
+}  // namespace gyrocal

@@ -1,0 +1,136 @@
+#include <cmath>
+
+#include "gyrocal/segment/segment.hpp"
+#include "gyrocal/sim/sim.hpp"
+#include "support/helpers.hpp"
+
+namespace gyrocal {
+namespace {
+
+RatePlan short_series_plan() {
+  SeriesPlanOptions o;
+  o.timing.hold_s = 20;
+  return make_series_plan(o);
+}
+
+RateLog without_true_rate(RateLog log) {
+  for (const char* name : {"wx", "wy", "wz"}) {
+    const int i = log.index(name);
+    log.names.erase(log.names.begin() + i);
+    log.columns.erase(log.columns.begin() + i);
+  }
+  return log;
+}
+
+TEST(Segment, TrueRateColumnsGiveOnePlateauPerStep) {
+  const RatePlan plan = short_series_plan();
+  const DeviceProfile d = test::clean_device();
+  const RateLog log = simulate(plan, d);
+  SegmentOptions o;
+  const SegmentResult r = segment(log, nullptr, o);
+  EXPECT_EQ(r.method, "true-rate columns");
+  ASSERT_EQ(r.table.rows.size(), plan.steps.size());
+  for (std::size_t k = 0; k < plan.steps.size(); ++k) {
+    const Plateau& p = r.table.rows[k];
+    EXPECT_EQ(p.axis, axis_index(plan.steps[k].frame)) << k;
+    EXPECT_EQ(p.rate_dps, plan.steps[k].rate_dps) << k;
+    EXPECT_EQ(p.true_dps[p.axis], plan.steps[k].rate_dps) << k;
+    // The hold less the settle margin at each end, at 100 Hz (zero-rate runs also take in the rests).
+    if (plan.steps[k].rate_dps != 0) {
+      EXPECT_NEAR(static_cast<double>(p.n), (20 - 2 * o.settle_s) * 100, 2) << k;
+    }
+  }
+}
+
+TEST(Segment, PlanTimingAloneFindsTheSamePlateaus) {
+  const RatePlan plan = short_series_plan();
+  const DeviceProfile d = test::clean_device();
+  const RateLog log = simulate(plan, d);
+  const SegmentResult truth = segment(log, &plan);
+  const SegmentResult blind = segment(without_true_rate(log), &plan);
+  EXPECT_EQ(blind.method, "plan timing matched to the gyro signal");
+  ASSERT_EQ(blind.table.rows.size(), truth.table.rows.size());
+  EXPECT_NEAR(blind.offset_s, 0.0, 0.05);
+  EXPECT_NEAR(blind.clock_scale, 1.0, 1e-4);
+  EXPECT_GE(blind.changes_matched, blind.changes_planned * 9 / 10);
+  for (std::size_t k = 0; k < truth.table.rows.size(); ++k) {
+    const Plateau &a = truth.table.rows[k], &b = blind.table.rows[k];
+    EXPECT_EQ(a.axis, b.axis);
+    EXPECT_EQ(a.rate_dps, b.rate_dps);
+    // Nearly the same samples: the means agree to a fraction of their noise.
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(a.raw_dps[i], b.raw_dps[i], a.raw_sd_dps[i] / std::sqrt(double(a.n))) << k;
+  }
+}
+
+TEST(Segment, PlanTimingWorksThroughTheBlindZone) {
+  // The paper's device: blind at +-1 deg/s, erratic at +-1.6 (its wandering gain adds changes the
+  // plan does not have). The plan still places every plateau, with no warning.
+  const RatePlan plan = short_series_plan();
+  const RateLog log = simulate(plan, load_device("paper"));
+  const SegmentResult truth = segment(log, &plan);
+  const SegmentResult blind = segment(without_true_rate(log), &plan);
+  EXPECT_TRUE(blind.warnings.empty()) << blind.warnings.front();
+  ASSERT_EQ(blind.table.rows.size(), plan.steps.size());
+  EXPECT_NEAR(blind.offset_s, 0.0, 0.05);
+  for (std::size_t k = 0; k < plan.steps.size(); ++k)
+    EXPECT_NEAR(blind.table.rows[k].raw_dps[blind.table.rows[k].axis], truth.table.rows[k].raw_dps[truth.table.rows[k].axis],
+                0.05)
+        << k;
+}
+
+TEST(Segment, PlanTimingFindsAShiftedAndStretchedLog) {
+  const RatePlan plan = short_series_plan();
+  RateLog log = without_true_rate(simulate(plan, test::clean_device()));
+  // The logger started 37.3 s before the table, and its clock runs 50 ppm fast.
+  for (double& t : log.column("t")) t = 37.3 + t * (1 + 50e-6);
+  const SegmentResult r = segment(log, &plan);
+  EXPECT_NEAR(r.offset_s, 37.3, 0.05);
+  EXPECT_NEAR(r.clock_scale, 1 + 50e-6, 2e-5);
+  EXPECT_EQ(r.table.rows.size(), plan.steps.size());
+}
+
+TEST(Segment, SaturatedSamplesAreLeftOutWithAWarning) {
+  RateListPlanOptions o;
+  o.rates_dps = {100, 300};
+  o.timing.hold_s = 20;
+  const RatePlan plan = make_rate_list_plan(o);
+  const RateLog log = simulate(plan, test::clean_device());
+  const SegmentResult r = segment(log, &plan);
+  ASSERT_EQ(r.table.rows.size(), 1u);  // the 300 deg/s plateau saturates entirely
+  EXPECT_EQ(r.table.rows[0].rate_dps, 100);
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_NE(r.warnings[0].find("plateau 2"), std::string::npos) << r.warnings[0];
+  EXPECT_NE(r.warnings[0].find("+300 deg/s"), std::string::npos) << r.warnings[0];
+  EXPECT_NE(r.warnings[0].find("samples saturated at +-250 deg/s; plateau left out"), std::string::npos) << r.warnings[0];
+  // A full scale at the 100 deg/s plateau's mean output saturates about half of its samples.
+  SegmentOptions so;
+  so.full_scale_dps = r.table.rows[0].raw_dps[0];
+  const SegmentResult part = segment(log, &plan, so);
+  ASSERT_FALSE(part.warnings.empty());
+  EXPECT_NE(part.warnings[0].find("saturated samples"), std::string::npos) << part.warnings[0];
+  EXPECT_LT(part.table.rows[0].n, r.table.rows[0].n);
+}
+
+TEST(Segment, BadInputIsRefusedClearly) {
+  const RatePlan plan = short_series_plan();
+  RateLog log = simulate(plan, test::clean_device());
+  log.source = "cal.csv";
+  test::expect_error([&] { segment(without_true_rate(log), nullptr); }, {"cal.csv", "no true-rate columns", "plan"});
+  // A log that stops half-way through the plan.
+  RateLog cut = without_true_rate(log);
+  for (auto& c : cut.columns) c.resize(c.size() / 2);
+  test::expect_error([&] { segment(cut, &plan); }, {"cal.csv", "shorter than the plan"});
+  // A plateau with too few samples.
+  SegmentOptions o;
+  o.min_samples = 5000;
+  test::expect_error([&] { segment(log, nullptr, o); }, {"cal.csv", "plateau 1", "expected at least 5000"});
+  // A plan that is not the one the log was recorded with.
+  RateListPlanOptions other;
+  other.rates_dps = {33, -77};
+  other.timing.hold_s = 500;
+  const RatePlan wrong = make_rate_list_plan(other);
+  test::expect_error([&] { segment(without_true_rate(log), &wrong); }, {"cal.csv", "cannot place the plan"});
+}
+
+}  // namespace
+}  // namespace gyrocal
