@@ -40,7 +40,8 @@ configure_file(cmake/builtin_data.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/b
 # one of include/gyrocal/ and may include only the stages before it (tests/check_layering.sh).
 add_library(gyrocal
   src/core/error.cpp src/core/files.cpp src/core/buffer.cpp src/core/json.cpp src/core/random.cpp
-  src/core/stats.cpp src/core/lsq.cpp src/core/parallel.cpp src/core/builtin_data.cpp
+  src/core/stats.cpp src/core/lsq.cpp src/core/parallel.cpp src/core/text.cpp
+  src/core/builtin_data.cpp
   src/plan/series.cpp src/plan/plan.cpp
   src/log/log.cpp
   src/sim/device.cpp src/sim/simulate.cpp
@@ -49,7 +50,7 @@ add_library(gyrocal
   src/models/table.cpp src/models/network.cpp src/models/nn.cpp src/models/registry.cpp
   src/evaluate/validate.cpp src/evaluate/compare.cpp src/evaluate/metrics.cpp
   src/deploy/compensate.cpp
-  src/noise/allan.cpp src/noise/noise_terms.cpp src/noise/allan_report.cpp
+  src/noise/allan.cpp src/noise/noise_terms.cpp src/noise/allan_report.cpp src/noise/allan_log.cpp
   src/report/gnuplot.cpp src/report/tables.cpp src/report/nn_plots.cpp src/report/allan_plot.cpp
   src/paper/reproduce.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp)

@@ -6,6 +6,7 @@
 #include "gyrocal/report/allan_plot.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/units.hpp"
 #include "progress.hpp"
 
 namespace gyrocal::cli {
@@ -34,71 +35,23 @@ void add_allan(CLI::App& app) {
       ->default_val(0.683)->check(CLI::Range(0.5, 0.999));
   cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)");
   cmd->callback([f] {
-    allan_clusters(1000, f->taus);  // a bad --taus is a usage error before the log is read
-    LogReadOptions read;
-    read.gyro_lsb_per_dps = f->lsb_per_dps;
-    LogReader reader(f->log, read);
-    std::vector<std::string> names = {"gx", "gy", "gz"};
-    for (const char* a : {"ax", "ay", "az"})
-      if (std::find(reader.names().begin(), reader.names().end(), a) != reader.names().end()) names.push_back(a);
-    // One pass over the file: each column integrated as it streams by; the time step checked.
-    std::vector<PhaseSeries> series;
-    RateLog block;
-    double dt = 0, last_t = NAN;
-    std::size_t rows = 0;
-    Progress progress("read " + f->log);
-    while (reader.next(block)) {
-      const std::vector<double>& t = block.t_s();
-      if (series.empty()) {
-        if (t.size() < 2) throw_at(f->log, block.line_of(0), "need two or more samples to tell the sample rate");
-        dt = t[1] - t[0];
-        for (std::size_t i = 0; i < names.size(); ++i) series.emplace_back(dt);
-        const double expected_rows = static_cast<double>(reader.file_size()) /
-                                     (static_cast<double>(reader.bytes_read()) / static_cast<double>(t.size()));
-        for (PhaseSeries& s : series) s.reserve(static_cast<std::size_t>(expected_rows));  // grows by remapping
-      }
-      for (std::size_t r = 0; r < t.size(); ++r) {
-        const double step = r > 0 ? t[r] - t[r - 1] : (std::isnan(last_t) ? dt : t[r] - last_t);
-        if (std::abs(step - dt) > 0.01 * dt)
-          throw_at(f->log, block.line_of(r),
-                   fmt::format("samples are not evenly spaced: the time step is {:g} s here, {:g} s at the start; "
-                               "an Allan deviation needs an unbroken log at one rate",
-                               step, dt));
-      }
-      last_t = t.back();
-      for (std::size_t i = 0; i < names.size(); ++i) {
-        const std::vector<double>& y = block.column(names[i]);
-        series[i].append(y.data(), y.size());
-      }
-      rows += t.size();
-      if (reader.file_size() > 0)
-        progress.update(static_cast<double>(reader.bytes_read()) / static_cast<double>(reader.file_size()));
-    }
+    AllanLogOptions options;
+    options.taus = f->taus;
+    options.allan.confidence = f->confidence;
+    if (f->plain) options.extra = AllanKind::plain;
+    if (f->modified) options.extra = AllanKind::modified;
+    options.gyro_lsb_per_dps = f->lsb_per_dps;
+    options.validate();  // a bad --taus is a usage error before the log is read
+    Progress progress("read " + f->log), compute("allan");
+    options.read_progress = progress.callback();
+    options.compute_progress = [&](double done) {
+      progress.finish();
+      compute.update(done);
+    };
+    const AllanLog result = allan_of_log(f->log, options);
     progress.finish();
-    if (rows == 0) throw_at(f->log, 0, "no data rows after the header");
-    const std::vector<std::size_t> clusters = allan_clusters(rows, f->taus);
-    std::vector<AllanColumn> columns;
-    Progress compute("allan");
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      AllanColumn c;
-      c.name = names[i];
-      c.accelerometer = names[i][0] == 'a';
-      c.rate_hz = 1.0 / dt;
-      c.samples = rows;
-      AllanOptions o;
-      o.confidence = f->confidence;
-      c.adev = allan_deviation(series[i], clusters, o);
-      if (f->plain || f->modified) {
-        o.kind = f->plain ? AllanKind::plain : AllanKind::modified;
-        c.extra = allan_deviation(series[i], clusters, o);
-        c.extra_kind = o.kind;
-      }
-      c.terms = noise_terms(c.adev);
-      columns.push_back(std::move(c));
-      series[i] = PhaseSeries(dt);  // its memory is no longer needed
-      compute.update(static_cast<double>(i + 1) / static_cast<double>(names.size()));
-    }
     compute.finish();
+    const std::vector<AllanColumn>& columns = result.columns;
     // The noise file first: if the log cannot give its values, nothing is written.
     std::string yaml;
     if (!f->kalibr.empty()) yaml = kalibr_imu_yaml(columns, f->topic);
@@ -108,8 +61,8 @@ void add_allan(CLI::App& app) {
       const std::string note = write_allan_plot(columns, f->plot);
       if (!note.empty()) warn(note);
     }
-    fmt::print("{}: {} samples at {:g} Hz ({:.3g} h), {} taus\n\n{}", f->log, rows, 1.0 / dt,
-               static_cast<double>(rows) * dt / 3600.0, clusters.size(), allan_table(columns));
+    fmt::print("{}: {} samples at {:g} Hz ({:.3g} h), {} taus\n\n{}", f->log, result.rows, 1.0 / result.tau0_s,
+               static_cast<double>(result.rows) * result.tau0_s / kSecondsPerHour, result.taus, allan_table(columns));
   });
 }
 

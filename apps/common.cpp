@@ -3,9 +3,9 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <sstream>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/text.hpp"
 #include "progress.hpp"
 
 namespace gyrocal::cli {
@@ -15,12 +15,8 @@ void info(const std::string& message) { std::fprintf(stderr, "%s\n", message.c_s
 
 std::vector<double> parse_number_list(const std::string& text, const std::string& flag) {
   std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    const auto b = item.find_first_not_of(" \t"), e = item.find_last_not_of(" \t");
-    if (b == std::string::npos) throw_usage(flag + ": empty entry in '" + text + "'");
-    item = item.substr(b, e - b + 1);
+  for (const std::string& item : split_list(text)) {
+    if (item.empty()) throw_usage(flag + ": empty entry in '" + text + "'");
     const char* first = item.data() + (item[0] == '+' ? 1 : 0);
     double v = 0;
     const auto r = std::from_chars(first, item.data() + item.size(), v);

@@ -1,9 +1,9 @@
 #include <fmt/format.h>
-#include <sstream>
 
 #include "common.hpp"
 #include "gyrocal/evaluate/compare.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/text.hpp"
 #include "gyrocal/models/model.hpp"
 #include "progress.hpp"
 
@@ -14,7 +14,7 @@ void add_compare(CLI::App& app) {
     std::string means, models, json, validation_log, validation_means;
     SegmentFlags seg;
     CompareOptions options;
-    int degree = 3, restarts = 5;
+    int degree = kComparePolyDegree, restarts = kCompareNnRestarts;
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
@@ -39,25 +39,13 @@ void add_compare(CLI::App& app) {
       ->default_val(f->restarts)->check(CLI::PositiveNumber);
   add_segment_flags(cmd, f->seg);
   cmd->callback([f] {
-    const PlateauTable means = read_means(f->means);
-    std::vector<std::string> names;
-    if (f->models.empty()) {
-      for (const ModelType& t : model_types()) names.push_back(t.name);
-    } else {
-      std::stringstream ss(f->models);
-      for (std::string item; std::getline(ss, item, ',');) {
-        if (item.empty()) throw_usage("--models: empty entry in '" + f->models + "'");
-        find_model_type(item);
-        names.push_back(item);
-      }
-    }
+    std::vector<std::string> names = split_list(f->models);
+    for (const std::string& name : names)
+      if (name.empty()) throw_usage("--models: empty entry in '" + f->models + "'");
     CompareOptions options = f->options;
-    for (const std::string& name : names) {
-      Json settings = Json::object();
-      if (name == "poly") settings["degree"] = f->degree;
-      if (name == "nn") settings["restarts"] = f->restarts, settings["seed"] = f->options.seed;
-      options.models.push_back({name, settings, name});
-    }
+    options.models = comparison_models(names, f->degree, f->restarts, f->options.seed);
+    options.validate();  // before any file is read
+    const PlateauTable means = read_means(f->means);
     PlateauTable validation;
     if (!f->validation_log.empty()) validation = segment_log_file(f->validation_log, f->seg).table;
     else if (!f->validation_means.empty()) validation = read_means(f->validation_means);

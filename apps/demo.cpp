@@ -1,11 +1,13 @@
 #include <chrono>
 #include <filesystem>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "common.hpp"
 #include "gyrocal/evaluate/compare.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/models/linear.hpp"
+#include "gyrocal/paper/reproduce.hpp"
 #include "gyrocal/report/nn_plots.hpp"
 #include "progress.hpp"
 #include "gyrocal/sim/sim.hpp"
@@ -41,7 +43,7 @@ void add_demo(CLI::App& app) {
     const RatePlan plan = make_series_plan(po);
     write_plan(path("plan.json"), plan);
     RateListPlanOptions vo;
-    vo.rates_dps = {-1, 2, -3, 30, -50, 70};
+    vo.rates_dps = paper_validation_rates_dps();
     vo.timing.hold_s = 30;
     const RatePlan vplan = make_rate_list_plan(vo);
     write_plan(path("validation-plan.json"), vplan);
@@ -83,9 +85,7 @@ void add_demo(CLI::App& app) {
     write_json_file(path("results.json"), validation_to_json(rows));
     // 6. Every model, cross-validated leave-one-rate-out, and scored on the validation runs.
     CompareOptions co;
-    for (const ModelType& t : model_types()) co.models.push_back({t.name, Json::object(), t.name});
-    for (CompareModel& m : co.models)
-      if (m.type == "nn") m.settings = {{"restarts", 5}, {"seed", f->seed}};  // as gyrocal compare does
+    co.models = comparison_models({}, kComparePolyDegree, kCompareNnRestarts, f->seed);  // as gyrocal compare does
     co.validation = &val_seg.table;
     co.seed = f->seed;
     Progress compare_progress("compare");
@@ -112,11 +112,11 @@ void add_demo(CLI::App& app) {
                "  gyrocal segment --log {0}/calibration.csv --plan {0}/plan.json --out {0}/means.csv\n"
                "  gyrocal fit --means {0}/means.csv --model linear --out {0}/linear.json\n"
                "  gyrocal fit --means {0}/means.csv --model nn --seed {2} --out {0}/nn.json\n"
-               "  gyrocal plan --rates -1,2,-3,30,-50,70 --hold-s 30 --frames outer --out {0}/validation-plan.json\n"
+               "  gyrocal plan --rates {4} --hold-s 30 --frames outer --out {0}/validation-plan.json\n"
                "  gyrocal simulate --plan {0}/validation-plan.json --device {1} --seed {3} --out {0}/validation.csv\n"
                "  gyrocal validate --model {0}/linear.json --model {0}/nn.json --log {0}/validation.csv --json {0}/results.json\n"
                "  gyrocal compare --means {0}/means.csv --validation-log {0}/validation.csv --plan {0}/validation-plan.json --seed {2} --json {0}/compare.json\n\n",
-               d, f->device, f->seed, f->seed + 1);
+               d, f->device, f->seed, f->seed + 1, fmt::format("{:g}", fmt::join(vo.rates_dps, ",")));
     fmt::print("Which model to use: every model type, fitted again without each rate (poly of degree 3, the network\n"
                "with 5 restarts inside each fold)\n{}", comparison_table(comparison));
     info(fmt::format("demo: {:.2f} s", seconds));

@@ -2,6 +2,7 @@
 
 #include "common.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/units.hpp"
 #include "progress.hpp"
 #include "gyrocal/sim/sim.hpp"
 
@@ -32,9 +33,7 @@ void add_simulate(CLI::App& app) {
     RatePlan plan;
     if (f->is_static) {
       if (!(f->hours > 0)) throw_usage("simulate --static: give --hours, the length of the log in h");
-      plan.kind = "static";
-      plan.rest_s = 0;
-      plan.steps.push_back({Frame::outer, 0.0, f->hours * 3600.0});
+      plan = make_static_plan(f->hours * kSecondsPerHour);
     } else if (!f->plan.empty()) {
       if (f->hours > 0) throw_usage("simulate: --hours goes with --static; a plan has its own length");
       plan = read_plan(f->plan);
@@ -42,13 +41,7 @@ void add_simulate(CLI::App& app) {
       throw_usage("simulate: give --plan plan.json, or --static --hours H");
     }
     DeviceProfile device = load_device(f->device);
-    if (f->sample_rate_hz > 0) {
-      const double ratio = device.gyro.internal_rate_hz / f->sample_rate_hz;
-      if (ratio < 1 || std::abs(ratio - std::round(ratio)) > 1e-9)
-        throw_usage(fmt::format("--sample-rate-hz: {:g} Hz is not a whole fraction of the device's internal {:g} Hz",
-                                f->sample_rate_hz, device.gyro.internal_rate_hz));
-      device.gyro.sample_rate_hz = f->sample_rate_hz;
-    }
+    if (f->sample_rate_hz > 0) device = with_sample_rate(device, f->sample_rate_hz);
     const double fs = device.gyro.sample_rate_hz;
     Progress progress("simulate");
     SimOptions options;

@@ -12,6 +12,7 @@
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/evaluate/metrics.hpp"
 #include "gyrocal/models/nn.hpp"
+#include "gyrocal/paper/reproduce.hpp"
 #include "gyrocal/segment/segment.hpp"
 #include "gyrocal/sim/sim.hpp"
 #include "gyrocal/core/random.hpp"
@@ -226,7 +227,7 @@ BENCHMARK(BM_AllanOctave)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 void BM_DemoPipeline(benchmark::State& state) {
   const RatePlan plan = make_series_plan({});
   RateListPlanOptions vo;
-  vo.rates_dps = {-1, 2, -3, 30, -50, 70};
+  vo.rates_dps = paper_validation_rates_dps();
   const RatePlan vplan = make_rate_list_plan(vo);
   const DeviceProfile device = load_device("paper");
   for (auto _ : state) {

@@ -79,9 +79,30 @@ double ModelComparison::score_dps() const {
   return (low.count ? low.mean_dps : 0.0) + (high.count ? high.mean_dps : 0.0);
 }
 
+std::vector<CompareModel> comparison_models(const std::vector<std::string>& types, int poly_degree, int nn_restarts,
+                                            std::uint64_t seed) {
+  std::vector<std::string> names = types;
+  if (names.empty())
+    for (const ModelType& t : model_types()) names.push_back(t.name);
+  std::vector<CompareModel> models;
+  for (const std::string& name : names) {
+    find_model_type(name);
+    Json settings = Json::object();
+    if (name == "poly") settings["degree"] = poly_degree;
+    if (name == "nn") settings["restarts"] = nn_restarts, settings["seed"] = seed;
+    models.push_back({name, settings, name});
+  }
+  return models;
+}
+
+void CompareOptions::validate() const {
+  if (!(confidence > 0 && confidence < 1)) throw_usage(fmt::format("confidence {} is not between 0 and 1", confidence));
+  if (!(low_band_dps > 0)) throw_usage(fmt::format("the low band's limit must be > 0 deg/s, not {:g}", low_band_dps));
+  for (const CompareModel& m : models) find_model_type(m.type);
+}
+
 Comparison compare_models(const PlateauTable& means, const CompareOptions& options) {
-  if (!(options.confidence > 0 && options.confidence < 1))
-    throw_usage(fmt::format("confidence {} is not between 0 and 1", options.confidence));
+  options.validate();
   std::vector<CompareModel> models = options.models;
   if (models.empty())
     for (const ModelType& t : model_types()) models.push_back({t.name, Json::object(), ""});

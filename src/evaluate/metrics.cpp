@@ -110,8 +110,12 @@ StabilityFigure stability(const RateLog& log, int axis, double t0, double t1, do
 
 }  // namespace
 
+void MetricsOptions::validate() const {
+  if (!(criterion > 0 && criterion < 1)) throw_usage("the threshold criterion must be between 0 and 1");
+}
+
 Metrics compute_metrics(const PlateauTable& means, const RateLog* log, const MetricsOptions& o) {
-  if (!(o.criterion > 0 && o.criterion < 1)) throw_usage("the threshold criterion must be between 0 and 1");
+  o.validate();
   Metrics out;
   out.source = means.source;
   out.criterion = o.criterion;

@@ -2,9 +2,11 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <fmt/format.h>
 
+#include "gyrocal/core/enum_table.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/parallel.hpp"
 #include "gyrocal/core/random.hpp"
@@ -246,23 +248,17 @@ Network Network::from_json(const Json& layers, const std::string& source) {
 
 // ---------------------------------------------------------------- training
 
-Trainer parse_trainer(const std::string& name) {
-  if (name == "lm") return Trainer::lm;
-  if (name == "gd") return Trainer::gd;
-  if (name == "gdx") return Trainer::gdx;
-  throw_usage("unknown trainer '" + name + "': expected lm, gd or gdx");
-}
+namespace {
 
-std::string to_string(Trainer t) {
-  switch (t) {
-    case Trainer::lm: return "lm";
-    case Trainer::gd: return "gd";
-    case Trainer::gdx: return "gdx";
-  }
-  return "lm";
-}
+constexpr EnumTable<Trainer, 3> kTrainers{"trainer", {{{Trainer::lm, "lm"}, {Trainer::gd, "gd"}, {Trainer::gdx, "gdx"}}}};
 
-void TrainOptions::check() const {
+}  // namespace
+
+Trainer parse_trainer(const std::string& name) { return kTrainers.parse(name); }
+
+std::string to_string(Trainer t) { return std::string(kTrainers.name(t)); }
+
+void TrainOptions::validate() const {
   if (max_epochs < 0) throw_usage("--epochs must be >= 0");
   if (!(goal_mse >= 0)) throw_usage("--goal must be >= 0");
   if (!(min_gradient >= 0)) throw_usage("--min-grad must be >= 0");
@@ -280,14 +276,44 @@ Json TrainSummary::to_json() const {
   for (const EpochRecord& r : epochs)
     e.push_back({{"epoch", r.epoch}, {"train_mse", r.train_mse}, {"val_mse", r.val_mse}, {"test_mse", r.test_mse},
                  {"mu", r.mu}, {"gradient", r.gradient}});
-  return {{"best_epoch", best_epoch}, {"best_val_mse", best_val_mse}, {"stop_reason", stop_reason}, {"epochs", e}};
+  return {{"best_epoch", best_epoch}, {"best_val_mse", best_val_mse}, {"stop_reason", stop_text()}, {"epochs", e}};
+}
+
+namespace {
+
+constexpr EnumTable<StopReason, 4> kStopReasons{"stop reason",
+                                                {{{StopReason::max_epochs, "maximum epochs reached"},
+                                                  {StopReason::goal_met, "performance goal met"},
+                                                  {StopReason::min_gradient, "gradient below the minimum"},
+                                                  {StopReason::mu_max, "mu reached its maximum"}}}};
+constexpr std::string_view kValidationStop[2] = {"validation error did not improve for ", " epochs"};
+
+}  // namespace
+
+std::string TrainSummary::stop_text() const {
+  if (stop_reason == StopReason::validation)
+    return fmt::format("{}{}{}", kValidationStop[0], max_fail, kValidationStop[1]);
+  return std::string(kStopReasons.name(stop_reason));
 }
 
 TrainSummary TrainSummary::from_json(const JsonObject& o) {
   TrainSummary s;
   s.best_epoch = o.integer("best_epoch");
   s.best_val_mse = o.number("best_val_mse");
-  s.stop_reason = o.string("stop_reason");
+  const std::string stop = o.string("stop_reason");
+  if (const auto r = kStopReasons.find(stop)) {
+    s.stop_reason = *r;
+  } else {
+    const std::string_view text(stop);
+    int count = 0;
+    const bool validation = text.starts_with(kValidationStop[0]) && text.ends_with(kValidationStop[1]) &&
+                            std::from_chars(text.data() + kValidationStop[0].size(),
+                                            text.data() + text.size() - kValidationStop[1].size(), count)
+                                    .ptr == text.data() + text.size() - kValidationStop[1].size();
+    if (!validation) o.fail("stop_reason", kStopReasons.expected() + " or \"validation error did not improve for N epochs\"");
+    s.stop_reason = StopReason::validation;
+    s.max_fail = count;
+  }
   const Json& e = o.array("epochs");
   for (std::size_t k = 0; k < e.size(); ++k) {
     const JsonObject r(e[k], o.source(), o.where("epochs") + "[" + std::to_string(k) + "]");
@@ -502,7 +528,7 @@ double subset_mse(const Network& net, const TrainingData& data, int subset) {
 }
 
 TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
-  o.check();
+  o.validate();
   if (d.inputs.cols() != static_cast<Eigen::Index>(d.subset.size()) || d.targets.cols() != d.inputs.cols())
     throw Error("training data: inputs, targets and subsets differ in size");
   const std::vector<std::size_t> train_i = indices_of(d, 0), val_i = indices_of(d, 1), test_i = indices_of(d, 2);
@@ -535,14 +561,14 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
   double best_val = validating ? first.val_mse : first.train_mse;
   int fails = 0;
   summary.best_epoch = 0;
-  summary.stop_reason = "maximum epochs reached";
+  summary.stop_reason = StopReason::max_epochs;
   for (int epoch = 1; epoch <= o.max_epochs; ++epoch) {
     if (perf <= o.goal_mse) {
-      summary.stop_reason = "performance goal met";
+      summary.stop_reason = StopReason::goal_met;
       break;
     }
     if (gradient_norm() < o.min_gradient) {
-      summary.stop_reason = "gradient below the minimum";
+      summary.stop_reason = StopReason::min_gradient;
       break;
     }
     bool stepped = false;
@@ -565,7 +591,7 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
       }
       if (!stepped) {
         net.set_parameters(theta);
-        summary.stop_reason = "mu reached its maximum";
+        summary.stop_reason = StopReason::mu_max;
         break;
       }
     } else {
@@ -599,7 +625,8 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
       summary.best_epoch = epoch;
       fails = 0;
     } else if (validating && ++fails >= o.max_fail) {
-      summary.stop_reason = fmt::format("validation error did not improve for {} epochs", o.max_fail);
+      summary.stop_reason = StopReason::validation;
+      summary.max_fail = o.max_fail;
       break;
     }
   }

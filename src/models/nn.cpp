@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <fmt/format.h>
 #include <numeric>
-#include <set>
 
+#include "gyrocal/core/enum_table.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/parallel.hpp"
 #include "gyrocal/core/random.hpp"
@@ -13,94 +13,185 @@ namespace gyrocal {
 
 // ---------------------------------------------------------------- settings
 
+namespace {
+
+constexpr EnumTable<Division, 2> kDivisions{"division", {{{Division::random, "random"}, {Division::plateau, "plateau"}}}};
+constexpr EnumTable<TrainingSamples, 2> kSamples{
+    "training samples", {{{TrainingSamples::means, "means"}, {TrainingSamples::raw, "raw"}}}};
+
+using Kind = NnSettingSpec::Kind;
+
+// A setting held in a member reached through `member` (a function of NnSettings& returning a
+// reference), of the JSON type T.
+template <class T, class Member>
+NnSettingSpec spec(std::string key, std::string help, Kind kind, Member member) {
+  NnSettingSpec s;
+  s.key = std::move(key);
+  s.help = std::move(help);
+  s.kind = kind;
+  s.get = [member](const NnSettings& n) { return Json(member(n)); };
+  s.set = [member](NnSettings& n, const Json& v) { member(n) = v.get<T>(); };
+  return s;
+}
+
+std::vector<NnSettingSpec> make_specs() {
+  std::vector<NnSettingSpec> t;
+  t.push_back(spec<std::vector<int>>("hidden", "Hidden layer sizes, comma-separated (5: the paper's 3-5-3; 8,4: two layers)",
+                                     Kind::sizes, [](auto& s) -> auto& { return s.hidden; }));
+  NnSettingSpec trainer;
+  trainer.key = "trainer";
+  trainer.help = "lm (Levenberg-Marquardt), gd (gradient descent) or gdx (momentum, adaptive rate)";
+  trainer.kind = Kind::text;
+  trainer.get = [](const NnSettings& s) { return Json(to_string(s.train.trainer)); };
+  trainer.set = [](NnSettings& s, const Json& v) { s.train.trainer = parse_trainer(v.get<std::string>()); };
+  t.push_back(trainer);
+  t.push_back(spec<std::uint64_t>("seed", "Seed of the division and the first initialisation", Kind::integer,
+                                  [](auto& s) -> auto& { return s.seed; }));
+  t.push_back(spec<int>("restarts", "Networks trained from successive seeds; the lowest validation error wins",
+                        Kind::integer, [](auto& s) -> auto& { return s.restarts; }));
+  NnSettingSpec divide;
+  divide.key = "divide";
+  divide.help = "random (samples, 70/15/15) or plateau (whole plateaus held out)";
+  divide.kind = Kind::text;
+  divide.get = [](const NnSettings& s) { return Json(to_string(s.divide)); };
+  divide.set = [](NnSettings& s, const Json& v) {
+    const auto d = kDivisions.find(v.get<std::string>());
+    if (!d) throw_usage("--divide: expected " + kDivisions.expected());
+    s.divide = *d;
+  };
+  t.push_back(divide);
+  NnSettingSpec samples;
+  samples.key = "samples";
+  samples.help = "means (one sample per plateau, as the paper) or raw (every sample, needs --log)";
+  samples.kind = Kind::text;
+  samples.get = [](const NnSettings& s) { return Json(to_string(s.samples)); };
+  samples.set = [](NnSettings& s, const Json& v) {
+    const auto m = kSamples.find(v.get<std::string>());
+    if (!m) throw_usage("--samples: expected " + kSamples.expected());
+    s.samples = *m;
+  };
+  t.push_back(samples);
+  t.push_back(spec<std::size_t>("decimate", "With --samples raw: keep every n-th sample", Kind::integer,
+                                [](auto& s) -> auto& { return s.decimate; }));
+  t.push_back(spec<double>("train_ratio", "Share of the training subset", Kind::real,
+                           [](auto& s) -> auto& { return s.train_ratio; }));
+  t.push_back(spec<double>("val_ratio", "Share of the validation subset", Kind::real,
+                           [](auto& s) -> auto& { return s.val_ratio; }));
+  t.push_back(spec<double>("test_ratio", "Share of the test subset", Kind::real,
+                           [](auto& s) -> auto& { return s.test_ratio; }));
+  t.push_back(spec<int>("epochs", "Most training epochs", Kind::integer,
+                        [](auto& s) -> auto& { return s.train.max_epochs; }));
+  t.push_back(spec<double>("goal", "Stop at this training MSE, scaled targets", Kind::real,
+                           [](auto& s) -> auto& { return s.train.goal_mse; }));
+  t.push_back(spec<double>("min_grad", "Stop below this gradient norm", Kind::real,
+                           [](auto& s) -> auto& { return s.train.min_gradient; }));
+  t.push_back(spec<int>("max_fail", "Stop after this many epochs without a better validation error", Kind::integer,
+                        [](auto& s) -> auto& { return s.train.max_fail; }));
+  t.push_back(spec<double>("mu", "Levenberg-Marquardt: initial mu", Kind::real,
+                           [](auto& s) -> auto& { return s.train.mu; }));
+  t.push_back(spec<double>("mu_dec", "mu factor after a successful step", Kind::real,
+                           [](auto& s) -> auto& { return s.train.mu_dec; }));
+  t.push_back(spec<double>("mu_inc", "mu factor after a failed step", Kind::real,
+                           [](auto& s) -> auto& { return s.train.mu_inc; }));
+  t.push_back(spec<double>("mu_max", "Stop when mu exceeds this", Kind::real,
+                           [](auto& s) -> auto& { return s.train.mu_max; }));
+  t.push_back(spec<double>("lr", "Gradient descent: learning rate", Kind::real,
+                           [](auto& s) -> auto& { return s.train.learning_rate; }));
+  t.push_back(spec<double>("lr_inc", "gdx: learning-rate factor after an improvement", Kind::real,
+                           [](auto& s) -> auto& { return s.train.lr_inc; }));
+  t.push_back(spec<double>("lr_dec", "gdx: learning-rate factor after too large a rise", Kind::real,
+                           [](auto& s) -> auto& { return s.train.lr_dec; }));
+  t.push_back(spec<double>("momentum", "gdx: momentum constant", Kind::real,
+                           [](auto& s) -> auto& { return s.train.momentum; }));
+  t.push_back(spec<double>("max_perf_inc", "gdx: largest accepted rise of the training error", Kind::real,
+                           [](auto& s) -> auto& { return s.train.max_perf_inc; }));
+  NnSettingSpec threads = spec<unsigned>("threads", "Threads of the training (0: every core; the result does not "
+                                         "depend on it)", Kind::integer,
+                                         [](auto& s) -> auto& { return s.train.threads; });
+  threads.saved = false;
+  threads.on_command_line = false;
+  t.push_back(threads);
+  return t;
+}
+
+}  // namespace
+
+std::string to_string(Division d) { return std::string(kDivisions.name(d)); }
+std::string to_string(TrainingSamples s) { return std::string(kSamples.name(s)); }
+
+const std::vector<NnSettingSpec>& nn_setting_specs() {
+  static const std::vector<NnSettingSpec> specs = make_specs();
+  return specs;
+}
+
+std::string NnSettingSpec::flag() const {
+  std::string f = "--" + key;
+  std::replace(f.begin(), f.end(), '_', '-');
+  return f;
+}
+
+std::string NnSettingSpec::default_text() const {
+  const Json v = get(NnSettings{});
+  if (kind == Kind::real) return fmt::format("{:g}", v.get<double>());
+  if (kind == Kind::text) return v.get<std::string>();
+  if (kind == Kind::sizes) {
+    std::string out;
+    for (const Json& n : v) {
+      if (!out.empty()) out += ',';
+      out += n.dump();
+    }
+    return out;
+  }
+  return v.dump();
+}
+
+void NnSettings::validate() const {
+  if (restarts < 1) throw_usage("--restarts must be >= 1");
+  if (decimate < 1) throw_usage("--decimate must be >= 1");
+  if (!(train_ratio > 0) || val_ratio < 0 || test_ratio < 0 || std::abs(train_ratio + val_ratio + test_ratio - 1.0) > 1e-9)
+    throw_usage("the division ratios must be >= 0 (training > 0) and add up to 1");
+  train.validate();
+}
+
 NnSettings NnSettings::from_json(const Json& j) {
   NnSettings s;
   if (j.is_null()) return s;
   if (!j.is_object()) throw_usage("network settings: expected an object");
-  static const std::set<std::string> known = {"hidden", "trainer", "seed", "restarts", "divide", "samples", "decimate",
-                                              "train_ratio", "val_ratio", "test_ratio", "epochs", "goal", "min_grad",
-                                              "max_fail", "mu", "mu_dec", "mu_inc", "mu_max", "lr", "lr_inc", "lr_dec",
-                                              "momentum", "max_perf_inc", "threads"};
+  const std::vector<NnSettingSpec>& specs = nn_setting_specs();
   for (const auto& [key, value] : j.items())
-    if (!known.count(key)) throw_usage("network settings: unknown setting '" + key + "'");
-  auto number = [&](const char* key, double& out) {
-    if (!j.contains(key)) return;
-    if (!j[key].is_number()) throw_usage(std::string("network settings: ") + key + ": expected a number");
-    out = j[key].get<double>();
-  };
-  auto integer = [&](const char* key, auto& out) {
-    if (!j.contains(key)) return;
-    if (!j[key].is_number_integer()) throw_usage(std::string("network settings: ") + key + ": expected an integer");
-    out = j[key].get<std::remove_reference_t<decltype(out)>>();
-  };
-  if (j.contains("hidden")) {
-    s.hidden.clear();
-    const Json& h = j["hidden"];
-    if (!h.is_array() || h.empty()) throw_usage("--hidden: expected one or more layer sizes, such as 5 or 8,4");
-    for (const Json& v : h) {
-      if (!v.is_number_integer() || v.get<long long>() < 1)
-        throw_usage("--hidden: every hidden layer needs at least 1 unit");
-      s.hidden.push_back(v.get<int>());
+    if (std::none_of(specs.begin(), specs.end(), [&](const NnSettingSpec& p) { return p.key == key; }))
+      throw_usage("network settings: unknown setting '" + key + "'");
+  for (const NnSettingSpec& p : specs) {
+    if (!j.contains(p.key)) continue;
+    const Json& v = j[p.key];
+    switch (p.kind) {
+      case Kind::real:
+        if (!v.is_number()) throw_usage("network settings: " + p.key + ": expected a number");
+        break;
+      case Kind::integer:
+        if (!v.is_number_integer()) throw_usage("network settings: " + p.key + ": expected an integer");
+        break;
+      case Kind::text:
+        if (!v.is_string()) throw_usage("network settings: " + p.key + ": expected a name");
+        break;
+      case Kind::sizes:
+        if (!v.is_array() || v.empty()) throw_usage("--hidden: expected one or more layer sizes, such as 5 or 8,4");
+        for (const Json& n : v)
+          if (!n.is_number_integer() || n.get<long long>() < 1)
+            throw_usage("--hidden: every hidden layer needs at least 1 unit");
+        break;
     }
+    p.set(s, v);
   }
-  if (j.contains("trainer")) s.train.trainer = parse_trainer(j["trainer"].get<std::string>());
-  integer("seed", s.seed);
-  integer("restarts", s.restarts);
-  if (j.contains("divide")) s.divide = j["divide"].get<std::string>();
-  if (j.contains("samples")) s.samples = j["samples"].get<std::string>();
-  integer("decimate", s.decimate);
-  number("train_ratio", s.train_ratio);
-  number("val_ratio", s.val_ratio);
-  number("test_ratio", s.test_ratio);
-  integer("epochs", s.train.max_epochs);
-  number("goal", s.train.goal_mse);
-  number("min_grad", s.train.min_gradient);
-  integer("max_fail", s.train.max_fail);
-  number("mu", s.train.mu);
-  number("mu_dec", s.train.mu_dec);
-  number("mu_inc", s.train.mu_inc);
-  number("mu_max", s.train.mu_max);
-  number("lr", s.train.learning_rate);
-  number("lr_inc", s.train.lr_inc);
-  number("lr_dec", s.train.lr_dec);
-  number("momentum", s.train.momentum);
-  number("max_perf_inc", s.train.max_perf_inc);
-  integer("threads", s.train.threads);
-  if (s.restarts < 1) throw_usage("--restarts must be >= 1");
-  if (s.divide != "random" && s.divide != "plateau") throw_usage("--divide: expected random or plateau");
-  if (s.samples != "means" && s.samples != "raw") throw_usage("--samples: expected means or raw");
-  if (s.decimate < 1) throw_usage("--decimate must be >= 1");
-  if (!(s.train_ratio > 0) || s.val_ratio < 0 || s.test_ratio < 0 ||
-      std::abs(s.train_ratio + s.val_ratio + s.test_ratio - 1.0) > 1e-9)
-    throw_usage("the division ratios must be >= 0 (training > 0) and add up to 1");
-  s.train.check();
+  s.validate();
   return s;
 }
 
 Json NnSettings::to_json() const {
-  return {{"hidden", hidden},
-          {"trainer", to_string(train.trainer)},
-          {"seed", seed},
-          {"restarts", restarts},
-          {"divide", divide},
-          {"samples", samples},
-          {"decimate", decimate},
-          {"train_ratio", train_ratio},
-          {"val_ratio", val_ratio},
-          {"test_ratio", test_ratio},
-          {"epochs", train.max_epochs},
-          {"goal", train.goal_mse},
-          {"min_grad", train.min_gradient},
-          {"max_fail", train.max_fail},
-          {"mu", train.mu},
-          {"mu_dec", train.mu_dec},
-          {"mu_inc", train.mu_inc},
-          {"mu_max", train.mu_max},
-          {"lr", train.learning_rate},
-          {"lr_inc", train.lr_inc},
-          {"lr_dec", train.lr_dec},
-          {"momentum", train.momentum},
-          {"max_perf_inc", train.max_perf_inc}};
+  Json out = Json::object();
+  for (const NnSettingSpec& p : nn_setting_specs())
+    if (p.saved) out[p.key] = p.get(*this);
+  return out;
 }
 
 // ---------------------------------------------------------------- model
@@ -169,10 +260,10 @@ std::string NnModel::summary() const {
     const EpochRecord& best = training.epochs[static_cast<std::size_t>(training.best_epoch)];
     s += fmt::format("  trained with {} on {} {} ({} train / {} validation / {} test, divided by {})\n",
                      to_string(settings.train.trainer), train_count + val_count + test_count,
-                     settings.samples == "raw" ? "raw samples" : "plateau means", train_count, val_count, test_count,
-                     settings.divide);
+                     settings.samples == TrainingSamples::raw ? "raw samples" : "plateau means", train_count, val_count, test_count,
+                     to_string(settings.divide));
     s += fmt::format("  stopped after {} epochs: {}; best validation epoch {}\n",
-                     training.epochs.back().epoch, training.stop_reason, training.best_epoch);
+                     training.epochs.back().epoch, training.stop_text(), training.best_epoch);
     s += fmt::format("  MSE at the best epoch (scaled targets): train {:.3g}, validation {:.3g}, test {:.3g}\n",
                      best.train_mse, best.val_mse, best.test_mse);
     if (restart_best_val_mse.size() > 1) {
@@ -233,7 +324,7 @@ NnFit fit_nn(const FitData& data, const NnSettings& s) {
   // Samples (3 x N, deg/s) and the plateau each belongs to.
   std::vector<Eigen::Vector3d> raw, target;
   std::vector<std::size_t> plateau_of;
-  if (s.samples == "means") {
+  if (s.samples == TrainingSamples::means) {
     for (std::size_t k = 0; k < means.rows.size(); ++k) {
       raw.push_back(means.rows[k].raw_dps);
       target.push_back(means.rows[k].true_dps);
@@ -261,7 +352,7 @@ NnFit fit_nn(const FitData& data, const NnSettings& s) {
   const std::size_t n = raw.size();
   Rng rng(s.seed, 202);
   std::vector<int> subset;
-  if (s.divide == "plateau") {
+  if (s.divide == Division::plateau) {
     const std::vector<int> by_plateau = divide_units(means.rows.size(), s, rng);
     for (std::size_t i = 0; i < n; ++i) subset.push_back(by_plateau[plateau_of[i]]);
   } else {

@@ -243,9 +243,13 @@ double allan_edf(int alpha, double m, double N) {
   return std::isfinite(edf) ? std::max(edf, 1.0) : 1.0;
 }
 
+void AllanOptions::validate() const {
+  if (!(confidence > 0 && confidence < 1)) throw_usage("the confidence must be between 0 and 1");
+}
+
 std::vector<AllanPoint> allan_deviation(const PhaseSeries& series, const std::vector<std::size_t>& clusters,
                                         const AllanOptions& o) {
-  if (!(o.confidence > 0 && o.confidence < 1)) throw_usage("the confidence must be between 0 and 1");
+  o.validate();
   const double* x = series.phase();
   const std::size_t N = series.size();  // phase points
   const unsigned threads = thread_count(o.threads);

@@ -88,10 +88,10 @@ PaperTables tables_from(std::string_view table1, std::string_view k, std::string
     v.group = static_cast<int>(row[c3.column("group", s3)]);
     v.rate_dps = row[c3.column("rate_dps", s3)];
     v.raw_dps = {row[c3.column("raw_x", s3)], row[c3.column("raw_y", s3)], row[c3.column("raw_z", s3)]};
-    v.trad_x = row[c3.column("trad_x", s3)];
-    v.nn_x = row[c3.column("nn_x", s3)];
-    v.trad_err = row[c3.column("trad_err", s3)];
-    v.nn_err = row[c3.column("nn_err", s3)];
+    v.trad_x_dps = row[c3.column("trad_x", s3)];
+    v.nn_x_dps = row[c3.column("nn_x", s3)];
+    v.trad_err_dps = row[c3.column("trad_err", s3)];
+    v.nn_err_dps = row[c3.column("nn_err", s3)];
     t.validation.push_back(v);
   }
   return t;
@@ -108,6 +108,12 @@ PaperTables read_paper_tables(const std::string& folder) {
   const std::string f = folder + "/";
   return tables_from(read_text_file(f + "table1_outer_frame_means.csv"), read_text_file(f + "scale_matrix_published.csv"),
                      read_text_file(f + "validation.csv"), f);
+}
+
+std::vector<double> paper_validation_rates_dps() {
+  std::vector<double> rates;
+  for (const PaperTables::Run& run : paper_tables().validation) rates.push_back(run.rate_dps);
+  return rates;
 }
 
 LineFit fit_line(const PaperTables& t, int axis, const std::vector<bool>& keep) {
@@ -180,19 +186,19 @@ Reproduction reproduce(const PaperTables& t, const ReproduceOptions& o) {
       r.findings.push_back(fmt::format(
           "Group {} is a {:+g} deg/s run but its raw x is printed as {:g}, while both published compensated values "
           "({:g}, {:g}) are positive: the raw sign is a misprint; {:g} is used below (|raw| / rate = {:.4f}).",
-          v.group, v.rate_dps, raw[0], v.trad_x, v.nn_x, -raw[0], std::abs(raw[0] / v.rate_dps)));
+          v.group, v.rate_dps, raw[0], v.trad_x_dps, v.nn_x_dps, -raw[0], std::abs(raw[0] / v.rate_dps)));
       raw[0] = -raw[0];
     }
     r.raw_used_dps.push_back(raw);
     const double with_K = (K_inv * raw)[0];
     const double with_line = (raw[0] - r.line_all.bias_dps) / r.line_all.scale;
-    r.trad_published_K_x.push_back(with_K);
-    r.trad_line_x.push_back(with_line);
-    if (std::abs(with_K - v.trad_x) > 0.05)
+    r.trad_published_K_x_dps.push_back(with_K);
+    r.trad_line_x_dps.push_back(with_line);
+    if (std::abs(with_K - v.trad_x_dps) > 0.05)
       r.findings.push_back(fmt::format(
           "Group {} ({:+g} deg/s): the published K gives a traditional x of {:.2f} (x / K_xx = {:.2f}), Table 1's line "
           "{:.2f}; the paper prints {:.2f} (error {:.2f}, recomputed {:.2f} and {:.2f}).",
-          v.group, v.rate_dps, with_K, raw[0] / t.K(0, 0), with_line, v.trad_x, v.trad_err,
+          v.group, v.rate_dps, with_K, raw[0] / t.K(0, 0), with_line, v.trad_x_dps, v.trad_err_dps,
           std::abs(with_K - v.rate_dps), std::abs(with_line - v.rate_dps)));
   }
 
@@ -221,23 +227,23 @@ Reproduction reproduce(const PaperTables& t, const ReproduceOptions& o) {
     }
   }
   for (std::size_t g = 0; g < t.validation.size(); ++g) {
-    r.nn_median_x.push_back(quantile(x[g], 0.5));
-    r.nn_min_x.push_back(*std::min_element(x[g].begin(), x[g].end()));
-    r.nn_max_x.push_back(*std::max_element(x[g].begin(), x[g].end()));
-    r.nn_median_err.push_back(quantile(err[g], 0.5));
-    r.nn_q1_err.push_back(quantile(err[g], 0.25));
-    r.nn_q3_err.push_back(quantile(err[g], 0.75));
+    r.nn_median_x_dps.push_back(quantile(x[g], 0.5));
+    r.nn_min_x_dps.push_back(*std::min_element(x[g].begin(), x[g].end()));
+    r.nn_max_x_dps.push_back(*std::max_element(x[g].begin(), x[g].end()));
+    r.nn_median_err_dps.push_back(quantile(err[g], 0.5));
+    r.nn_q1_err_dps.push_back(quantile(err[g], 0.25));
+    r.nn_q3_err_dps.push_back(quantile(err[g], 0.75));
   }
   // The headline: traditional against network error at the low validation rates.
   for (std::size_t g = 0; g < t.validation.size(); ++g) {
     const auto& v = t.validation[g];
     if (std::abs(v.rate_dps) < 1.5 || std::abs(v.rate_dps) > 5) continue;
-    const double trad = std::abs(r.trad_line_x[g] - v.rate_dps);
+    const double trad = std::abs(r.trad_line_x_dps[g] - v.rate_dps);
     r.findings.push_back(fmt::format(
         "At {:+g} deg/s the paper's traditional/network error ratio is {:.2f} / {:.2f} = {:.2f}; recomputed, Table 1's "
         "line gives {:.2f} and the retrained network {:.2f} (median of {} seeds, quartiles {:.2f} to {:.2f}): ratio {:.2f}.",
-        v.rate_dps, v.trad_err, v.nn_err, v.trad_err / v.nn_err, trad, r.nn_median_err[g], o.seeds, r.nn_q1_err[g],
-        r.nn_q3_err[g], r.nn_median_err[g] > 0 ? trad / r.nn_median_err[g] : INFINITY));
+        v.rate_dps, v.trad_err_dps, v.nn_err_dps, v.trad_err_dps / v.nn_err_dps, trad, r.nn_median_err_dps[g], o.seeds, r.nn_q1_err_dps[g],
+        r.nn_q3_err_dps[g], r.nn_median_err_dps[g] > 0 ? trad / r.nn_median_err_dps[g] : INFINITY));
   }
 
   if (o.simulate) {
@@ -326,11 +332,11 @@ Table validation_table(const Reproduction& r) {
   const auto& v = r.tables.validation;
   for (std::size_t g = 0; g < v.size(); ++g)
     t.rows.push_back({std::to_string(v[g].group), fmt::format("{:g}", v[g].rate_dps), fmt::format("{:g}", r.raw_used_dps[g][0]),
-                      f(v[g].trad_x, 2), f(r.trad_published_K_x[g], 2), f(r.trad_line_x[g], 2), f(v[g].trad_err, 2),
-                      f(std::abs(r.trad_published_K_x[g] - v[g].rate_dps), 2),
-                      f(std::abs(r.trad_line_x[g] - v[g].rate_dps), 2), f(v[g].nn_x, 2), f(r.nn_median_x[g], 2),
-                      fmt::format("{:.2f} to {:.2f}", r.nn_min_x[g], r.nn_max_x[g]), f(v[g].nn_err, 2),
-                      f(r.nn_median_err[g], 2), fmt::format("{:.2f} to {:.2f}", r.nn_q1_err[g], r.nn_q3_err[g])});
+                      f(v[g].trad_x_dps, 2), f(r.trad_published_K_x_dps[g], 2), f(r.trad_line_x_dps[g], 2), f(v[g].trad_err_dps, 2),
+                      f(std::abs(r.trad_published_K_x_dps[g] - v[g].rate_dps), 2),
+                      f(std::abs(r.trad_line_x_dps[g] - v[g].rate_dps), 2), f(v[g].nn_x_dps, 2), f(r.nn_median_x_dps[g], 2),
+                      fmt::format("{:.2f} to {:.2f}", r.nn_min_x_dps[g], r.nn_max_x_dps[g]), f(v[g].nn_err_dps, 2),
+                      f(r.nn_median_err_dps[g], 2), fmt::format("{:.2f} to {:.2f}", r.nn_q1_err_dps[g], r.nn_q3_err_dps[g])});
   return t;
 }
 
@@ -377,9 +383,9 @@ std::string write_reproduction_plots(const Reproduction& r, const std::string& b
   write_text_file(base + "-table1.dat", cal);
   std::string err = "# rate_dps trad_paper trad_line nn_paper nn_median nn_q1 nn_q3\n";
   for (std::size_t g = 0; g < p.validation.size(); ++g)
-    err += fmt::format("{} {} {} {} {} {} {}\n", p.validation[g].rate_dps, p.validation[g].trad_err,
-                       std::abs(r.trad_line_x[g] - p.validation[g].rate_dps), p.validation[g].nn_err, r.nn_median_err[g],
-                       r.nn_q1_err[g], r.nn_q3_err[g]);
+    err += fmt::format("{} {} {} {} {} {} {}\n", p.validation[g].rate_dps, p.validation[g].trad_err_dps,
+                       std::abs(r.trad_line_x_dps[g] - p.validation[g].rate_dps), p.validation[g].nn_err_dps, r.nn_median_err_dps[g],
+                       r.nn_q1_err_dps[g], r.nn_q3_err_dps[g]);
   write_text_file(base + "-errors.dat", err);
   std::string gp = fmt::format(
       "set terminal pngcairo size 900,800\nset output '{0}-table1.png'\nset multiplot layout 2,1\n"

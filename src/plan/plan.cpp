@@ -1,36 +1,40 @@
 #include "gyrocal/plan/plan.hpp"
 
 #include <cmath>
-#include <sstream>
 
 #include "gyrocal/core/axis.hpp"
+#include "gyrocal/core/enum_table.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/text.hpp"
 
 namespace gyrocal {
 
-Frame parse_frame(const std::string& name) {
-  if (name == "outer" || name == "x") return Frame::outer;
-  if (name == "middle" || name == "y") return Frame::middle;
-  if (name == "inner" || name == "z") return Frame::inner;
-  throw_usage("unknown frame '" + name + "': expected outer, middle or inner");
-}
+namespace {
 
-std::string to_string(Frame f) {
-  switch (f) {
-    case Frame::outer: return "outer";
-    case Frame::middle: return "middle";
-    case Frame::inner: return "inner";
-  }
-  return "outer";
-}
+// A frame is written by its name and also read by the letter of the axis it turns about.
+constexpr EnumTable<Frame, 6> kFrames{"frame",
+                                      {{{Frame::outer, "outer"},
+                                        {Frame::middle, "middle"},
+                                        {Frame::inner, "inner"},
+                                        {Frame::outer, "x"},
+                                        {Frame::middle, "y"},
+                                        {Frame::inner, "z"}}}};
+constexpr EnumTable<PlanKind, 3> kPlanKinds{
+    "plan kind", {{{PlanKind::calibration, "calibration"}, {PlanKind::validation, "validation"}, {PlanKind::still, "static"}}}};
+
+}  // namespace
+
+Frame parse_frame(const std::string& name) { return kFrames.parse(name); }
+
+std::string to_string(Frame f) { return std::string(kFrames.name(f)); }
+
+std::string to_string(PlanKind k) { return std::string(kPlanKinds.name(k)); }
 
 char axis_letter(Frame f) { return axis_letter(axis_index(f)); }
 
 std::vector<Frame> parse_frames(const std::string& comma_list) {
   std::vector<Frame> frames;
-  std::stringstream ss(comma_list);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
+  for (const std::string& item : split_list(comma_list)) {
     if (item.empty()) continue;
     const Frame f = parse_frame(item);
     for (Frame g : frames)
@@ -43,18 +47,35 @@ std::vector<Frame> parse_frames(const std::string& comma_list) {
 
 double ramp_s(double rate_dps, double accel_dps2) { return 2.0 * std::abs(rate_dps) / accel_dps2; }
 
-double RatePlan::duration_s() const {
-  double total = 0;
-  for (const PlanStep& s : steps) total += s.hold_s + ramp_s(s.rate_dps, accel_dps2) + rest_s;
-  return total;
+std::vector<PlanPhase> plan_timeline(const RatePlan& plan) {
+  std::vector<PlanPhase> phases;
+  phases.reserve(4 * plan.steps.size());
+  double t = 0;
+  for (std::size_t k = 0; k < plan.steps.size(); ++k) {
+    const PlanStep& s = plan.steps[k];
+    const double ramp = std::abs(s.rate_dps) / plan.accel_dps2;
+    const double dir = s.rate_dps >= 0 ? 1.0 : -1.0;
+    auto add = [&](PhaseKind kind, double duration, double start_dps, double slope_dps2) {
+      phases.push_back({k, kind, t, t + duration, start_dps, slope_dps2});
+      t += duration;
+    };
+    add(PhaseKind::ramp_up, ramp, 0.0, dir * plan.accel_dps2);
+    add(PhaseKind::hold, s.hold_s, s.rate_dps, 0.0);
+    add(PhaseKind::ramp_down, ramp, s.rate_dps, -dir * plan.accel_dps2);
+    add(PhaseKind::rest, plan.rest_s, 0.0, 0.0);
+  }
+  return phases;
 }
 
+double RatePlan::duration_s() const {
+  const std::vector<PlanPhase> phases = plan_timeline(*this);
+  return phases.empty() ? 0.0 : phases.back().end_s;
+}
+
+namespace {
+
 // A plan with no steps yet, after checking the timing.
-static RatePlan empty_plan(const std::string& kind, const PlanTiming& t) {
-  if (!(t.hold_s > 0)) throw_usage("the hold time must be > 0 s");
-  if (!(t.warmup_s >= 0)) throw_usage("the warm-up time must be >= 0 s");
-  if (!(t.accel_dps2 > 0)) throw_usage("the table acceleration must be > 0 deg/s^2");
-  if (!(t.rest_s >= 0)) throw_usage("the rest time must be >= 0 s");
+RatePlan empty_plan(PlanKind kind, const PlanTiming& t) {
   RatePlan plan;
   plan.kind = kind;
   plan.warmup_s = t.warmup_s;
@@ -63,27 +84,58 @@ static RatePlan empty_plan(const std::string& kind, const PlanTiming& t) {
   return plan;
 }
 
+}  // namespace
+
+RatePlan make_static_plan(double duration_s) {
+  if (!(duration_s > 0)) throw_usage("a static log needs a length > 0 s");
+  RatePlan plan;
+  plan.kind = PlanKind::still;
+  plan.rest_s = 0;
+  plan.steps.push_back({Frame::outer, 0.0, duration_s});
+  return plan;
+}
+
+void PlanTiming::validate() const {
+  if (!(hold_s > 0)) throw_usage("the hold time must be > 0 s");
+  if (!(warmup_s >= 0)) throw_usage("the warm-up time must be >= 0 s");
+  if (!(accel_dps2 > 0)) throw_usage("the table acceleration must be > 0 deg/s^2");
+  if (!(rest_s >= 0)) throw_usage("the rest time must be >= 0 s");
+}
+
+void SeriesPlanOptions::validate() const {
+  timing.validate();
+  if (!(min_dps > 0)) throw_usage("the minimum rate must be > 0 deg/s");
+  if (!(max_dps >= min_dps)) throw_usage("the maximum rate must be >= the minimum rate (deg/s)");
+  if (frames.empty()) throw_usage("the plan needs at least one frame");
+  if (!(zero_hold_s >= 0)) throw_usage("the zero-rate hold must be >= 0 s");
+  if (threshold_test && !(threshold_min_dps > 0 && threshold_min_dps < min_dps))
+    throw_usage("the threshold test's smallest rate must be > 0 and below the series' smallest rate (deg/s)");
+  if (resolution_base_dps != 0) {
+    if (!std::isfinite(resolution_base_dps)) throw_usage("the resolution test's base rate must be a finite number (deg/s)");
+    if (!(resolution_min_step_dps > 0 && resolution_max_step_dps >= resolution_min_step_dps))
+      throw_usage("the resolution test's steps need 0 < smallest <= largest (deg/s)");
+  }
+}
+
+void RateListPlanOptions::validate() const {
+  timing.validate();
+  if (rates_dps.empty()) throw_usage("the rate list is empty");
+  if (frames.empty()) throw_usage("the plan needs at least one frame");
+  for (double r : rates_dps)
+    if (!std::isfinite(r)) throw_usage("a rate in the list is not a finite number");
+}
+
 RatePlan make_series_plan(const SeriesPlanOptions& o) {
-  RatePlan plan = empty_plan("calibration", o.timing);
-  if (!(o.min_dps > 0)) throw_usage("the minimum rate must be > 0 deg/s");
-  if (!(o.max_dps >= o.min_dps)) throw_usage("the maximum rate must be >= the minimum rate (deg/s)");
-  if (o.frames.empty()) throw_usage("the plan needs at least one frame");
+  o.validate();
+  RatePlan plan = empty_plan(PlanKind::calibration, o.timing);
   plan.series = to_string(o.series);
-  if (!(o.zero_hold_s >= 0)) throw_usage("the zero-rate hold must be >= 0 s");
   const std::vector<double> magnitudes = series_values(o.series, o.min_dps, o.max_dps);
   std::vector<double> small, steps;
   if (o.threshold_test) {
-    if (!(o.threshold_min_dps > 0 && o.threshold_min_dps < o.min_dps))
-      throw_usage("the threshold test's smallest rate must be > 0 and below the series' smallest rate (deg/s)");
     for (double v : series_values(o.series, o.threshold_min_dps, o.min_dps))
       if (v < o.min_dps) small.push_back(v);
   }
-  if (o.resolution_base_dps != 0) {
-    if (!std::isfinite(o.resolution_base_dps)) throw_usage("the resolution test's base rate must be a finite number (deg/s)");
-    if (!(o.resolution_min_step_dps > 0 && o.resolution_max_step_dps >= o.resolution_min_step_dps))
-      throw_usage("the resolution test's steps need 0 < smallest <= largest (deg/s)");
-    steps = series_values(o.series, o.resolution_min_step_dps, o.resolution_max_step_dps);
-  }
+  if (o.resolution_base_dps != 0) steps = series_values(o.series, o.resolution_min_step_dps, o.resolution_max_step_dps);
   const double hold = o.timing.hold_s;
   const double base = o.resolution_base_dps;
   for (Frame f : o.frames) {
@@ -111,14 +163,10 @@ RatePlan make_series_plan(const SeriesPlanOptions& o) {
 }
 
 RatePlan make_rate_list_plan(const RateListPlanOptions& o) {
-  RatePlan plan = empty_plan("validation", o.timing);
-  if (o.rates_dps.empty()) throw_usage("the rate list is empty");
-  if (o.frames.empty()) throw_usage("the plan needs at least one frame");
+  o.validate();
+  RatePlan plan = empty_plan(PlanKind::validation, o.timing);
   for (Frame f : o.frames)
-    for (double r : o.rates_dps) {
-      if (!std::isfinite(r)) throw_usage("a rate in the list is not a finite number");
-      plan.steps.push_back({f, r, o.timing.hold_s});
-    }
+    for (double r : o.rates_dps) plan.steps.push_back({f, r, o.timing.hold_s});
   return plan;
 }
 
@@ -127,7 +175,7 @@ Json to_json(const RatePlan& plan) {
   for (const PlanStep& s : plan.steps)
     steps.push_back({{"frame", to_string(s.frame)}, {"rate_dps", s.rate_dps}, {"hold_s", s.hold_s}});
   Json doc = {{"format", format_tag("plan", 1)},
-              {"kind", plan.kind},
+              {"kind", to_string(plan.kind)},
               {"warmup_s", plan.warmup_s},
               {"accel_dps2", plan.accel_dps2},
               {"rest_s", plan.rest_s},
@@ -140,7 +188,9 @@ RatePlan plan_from_json(const Json& doc, const std::string& source) {
   check_format(doc, "plan", 1, source);
   JsonObject o(doc, source);
   RatePlan plan;
-  plan.kind = o.string_or("kind", "calibration");
+  const std::string kind = o.string_or("kind", "calibration");
+  if (const auto k = kPlanKinds.find(kind)) plan.kind = *k;
+  else o.fail("kind", kPlanKinds.expected());
   plan.series = o.string_or("series", "");
   plan.warmup_s = o.non_negative_or("warmup_s", 0.0);
   plan.accel_dps2 = o.positive("accel_dps2");
@@ -151,7 +201,7 @@ RatePlan plan_from_json(const Json& doc, const std::string& source) {
     JsonObject s(steps[i], source, "steps[" + std::to_string(i) + "]");
     PlanStep step;
     const std::string frame = s.string("frame");
-    if (frame != "outer" && frame != "middle" && frame != "inner") s.fail("frame", "outer, middle or inner");
+    if (frame != "outer" && frame != "middle" && frame != "inner") s.fail("frame", kFrames.expected());
     step.frame = parse_frame(frame);
     step.rate_dps = s.number("rate_dps");
     step.hold_s = s.positive("hold_s");

@@ -1,32 +1,24 @@
 #include "gyrocal/plan/series.hpp"
 
-#include <algorithm>
-#include <cctype>
 #include <cmath>
 
+#include "gyrocal/core/enum_table.hpp"
 #include "gyrocal/core/error.hpp"
 
 namespace gyrocal {
 
-Series parse_series(const std::string& name) {
-  std::string upper = name;
-  std::transform(upper.begin(), upper.end(), upper.begin(), [](unsigned char c) { return std::toupper(c); });
-  if (upper == "R5") return Series::R5;
-  if (upper == "R10") return Series::R10;
-  if (upper == "R20") return Series::R20;
-  if (upper == "R40") return Series::R40;
-  throw_usage("unknown preferred-number series '" + name + "': expected R5, R10, R20 or R40");
-}
+namespace {
 
-std::string to_string(Series s) {
-  switch (s) {
-    case Series::R5: return "R5";
-    case Series::R10: return "R10";
-    case Series::R20: return "R20";
-    case Series::R40: return "R40";
-  }
-  return "R5";
-}
+constexpr EnumTable<Series, 4> kSeries{
+    "preferred-number series",
+    {{{Series::R5, "R5"}, {Series::R10, "R10"}, {Series::R20, "R20"}, {Series::R40, "R40"}}},
+    true};
+
+}  // namespace
+
+Series parse_series(const std::string& name) { return kSeries.parse(name); }
+
+std::string to_string(Series s) { return std::string(kSeries.name(s)); }
 
 const std::vector<double>& series_decade(Series s) {
   // Rounded values of ISO 3 (GB/T 321), column "basic series, rounded".

@@ -238,17 +238,14 @@ std::vector<Change> detect_changes(const RateLog& log) {
 std::vector<Hold> holds_from_plan(const RateLog& log, const RatePlan& plan, SegmentResult& result) {
   std::vector<Hold> holds;
   std::vector<Change> planned;  // nominal changes at the ramp centres
-  double t = 0;
-  for (const PlanStep& s : plan.steps) {
-    const double ramp = std::abs(s.rate_dps) / plan.accel_dps2;
+  for (const PlanPhase& ph : plan_timeline(plan)) {
+    const PlanStep& s = plan.steps[ph.step];
     const int axis = axis_index(s.frame);
-    holds.push_back({axis, s.rate_dps, t + ramp, t + ramp + s.hold_s});
-    if (s.rate_dps != 0) {
-      const int sign = s.rate_dps > 0 ? 1 : -1;
-      planned.push_back({t + 0.5 * ramp, axis, sign});
-      planned.push_back({t + ramp + s.hold_s + 0.5 * ramp, axis, -sign});
-    }
-    t += s.hold_s + 2 * ramp + plan.rest_s;
+    const int sign = s.rate_dps > 0 ? 1 : -1;
+    if (ph.kind == PhaseKind::hold) holds.push_back({axis, s.rate_dps, ph.start_s, ph.end_s});
+    if (s.rate_dps == 0) continue;
+    if (ph.kind == PhaseKind::ramp_up) planned.push_back({0.5 * (ph.start_s + ph.end_s), axis, sign});
+    if (ph.kind == PhaseKind::ramp_down) planned.push_back({0.5 * (ph.start_s + ph.end_s), axis, -sign});
   }
   const std::vector<Change> detected = detect_changes(log);
   result.changes_detected = detected.size();
@@ -328,10 +325,14 @@ std::vector<Hold> holds_from_plan(const RateLog& log, const RatePlan& plan, Segm
 
 }  // namespace
 
+void SegmentOptions::validate() const {
+  if (!(settle_s >= 0)) throw_usage("the settle margin must be >= 0 s");
+  if (min_samples < 2) throw_usage("a plateau needs at least 2 samples");
+  if (!(full_scale_dps > 0)) throw_usage("the full scale must be > 0 deg/s");
+}
+
 SegmentResult segment(const RateLog& log, const RatePlan* plan, const SegmentOptions& o) {
-  if (!(o.settle_s >= 0)) throw_usage("the settle margin must be >= 0 s");
-  if (o.min_samples < 2) throw_usage("a plateau needs at least 2 samples");
-  if (!(o.full_scale_dps > 0)) throw_usage("the full scale must be > 0 deg/s");
+  o.validate();
   if (log.rows() < 2) throw_at(log.source, 0, "the log has fewer than 2 rows");
   SegmentResult result;
   result.table.source = log.source;

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <fmt/format.h>
 #include <filesystem>
 
 #include "gyrocal/core/builtin_data.hpp"
@@ -48,6 +49,25 @@ Eigen::Matrix3d DeviceProfile::mount_rotation() const {
 
 Eigen::Matrix3d DeviceProfile::linear_K() const { return gyro.scale_misalignment * mount_rotation(); }
 
+namespace {
+
+// rate_hz divides internal_hz a whole number of times (at least once).
+bool whole_fraction(double rate_hz, double internal_hz) {
+  const double ratio = internal_hz / rate_hz;
+  return !(std::abs(ratio - std::round(ratio)) > 1e-9 || ratio < 1);
+}
+
+}  // namespace
+
+DeviceProfile with_sample_rate(DeviceProfile device, double sample_rate_hz) {
+  if (!(sample_rate_hz > 0)) throw_usage("--sample-rate-hz: the output rate must be > 0 Hz");
+  if (!whole_fraction(sample_rate_hz, device.gyro.internal_rate_hz))
+    throw_usage(fmt::format("--sample-rate-hz: {:g} Hz is not a whole fraction of the device's internal {:g} Hz",
+                            sample_rate_hz, device.gyro.internal_rate_hz));
+  device.gyro.sample_rate_hz = sample_rate_hz;
+  return device;
+}
+
 DeviceProfile profile_from_json(const Json& doc, const std::string& source) {
   check_format(doc, "device", 1, source);
   JsonObject top(doc, source);
@@ -92,9 +112,7 @@ DeviceProfile profile_from_json(const Json& doc, const std::string& source) {
   s.lowpass_hz = g.non_negative_or("lowpass_hz", 0);
   s.internal_rate_hz = g.positive("internal_rate_hz");
   s.sample_rate_hz = g.positive("sample_rate_hz");
-  const double ratio = s.internal_rate_hz / s.sample_rate_hz;
-  if (std::abs(ratio - std::round(ratio)) > 1e-9 || ratio < 1)
-    g.fail("internal_rate_hz", "a whole multiple of sample_rate_hz");
+  if (!whole_fraction(s.sample_rate_hz, s.internal_rate_hz)) g.fail("internal_rate_hz", "a whole multiple of sample_rate_hz");
   if (s.lowpass_hz >= 0.45 * s.internal_rate_hz) g.fail("lowpass_hz", "less than 0.45 internal_rate_hz");
   if (g.has("temperature")) {
     const JsonObject t = g.object("temperature");

@@ -77,12 +77,6 @@ double respond(const AxisResponse& a, double full_scale, double u, double band_w
   return gain * u;
 }
 
-struct Phase {
-  double end_s;     // phase ends at this log time
-  double start_dps;
-  double slope_dps2;  // commanded rate = start + slope (t - phase start)
-  double begin_s;
-};
 
 }  // namespace
 
@@ -104,23 +98,7 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
   const std::size_t rows = simulated_rows(plan, device);
 
   // The table's timeline: per step, ramp up, hold, ramp down, rest (log time starts after warm-up).
-  std::vector<Phase> phases;
-  std::vector<std::size_t> phase_step;
-  double t = 0;
-  for (std::size_t k = 0; k < plan.steps.size(); ++k) {
-    const PlanStep& s = plan.steps[k];
-    const double ramp = std::abs(s.rate_dps) / plan.accel_dps2;
-    const double dir = s.rate_dps >= 0 ? 1.0 : -1.0;
-    auto add = [&](double duration, double start, double slope) {
-      phases.push_back({t + duration, start, slope, t});
-      phase_step.push_back(k);
-      t += duration;
-    };
-    add(ramp, 0.0, dir * plan.accel_dps2);
-    add(s.hold_s, s.rate_dps, 0.0);
-    add(ramp, s.rate_dps, -dir * plan.accel_dps2);
-    add(plan.rest_s, 0.0, 0.0);
-  }
+  const std::vector<PlanPhase> phases = plan_timeline(plan);
 
   RateLog log;
   log.source = "simulation";
@@ -227,13 +205,13 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
   for (std::size_t j = 0; j < total; ++j) {
     const double tj = static_cast<double>(j) * dt;
     while (phase + 1 < phases.size() && tj >= phases[phase].end_s) ++phase;
-    if (phase_step[phase] != current_step) {
-      current_step = phase_step[phase];
+    if (phases[phase].step != current_step) {
+      current_step = phases[phase].step;
       frame = plan.steps[current_step].frame;
       axis_body = moving_axis(frame);
     }
-    const Phase& ph = phases[phase];
-    double commanded = ph.start_dps + ph.slope_dps2 * (tj - ph.begin_s);
+    const PlanPhase& ph = phases[phase];
+    double commanded = ph.start_dps + ph.slope_dps2 * (tj - ph.start_s);
     if (ph.slope_dps2 != 0) {
       // Keep the ramp within its end values against rounding at the phase boundaries.
       const double r = plan.steps[current_step].rate_dps;

@@ -29,6 +29,15 @@ struct CompareModel {
   std::string label;                     // name in the results; empty: type(key=value,...)
 };
 
+// The models compared by default: these types (every registered one when empty), the poly model
+// of degree poly_degree and the network with nn_restarts restarts from seed, each labelled by its
+// type. gyrocal compare and gyrocal demo both use it.
+inline constexpr int kComparePolyDegree = 3;
+inline constexpr int kCompareNnRestarts = 5;
+std::vector<CompareModel> comparison_models(const std::vector<std::string>& types = {},
+                                            int poly_degree = kComparePolyDegree,
+                                            int nn_restarts = kCompareNnRestarts, std::uint64_t seed = 1);
+
 struct CompareOptions {
   std::vector<CompareModel> models;      // empty: every registered type with default settings
   double low_band_dps = 5.0;
@@ -38,6 +47,8 @@ struct CompareOptions {
   const PlateauTable* validation = nullptr;
   unsigned threads = 0;                  // folds fitted in parallel; 0: all hardware threads
   std::function<void(double fraction_done)> progress;
+  // Throws a usage Error for a confidence outside (0, 1) or a model type that does not exist.
+  void validate() const;
 };
 
 struct HeldOutError {

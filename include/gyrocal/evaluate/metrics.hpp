@@ -77,6 +77,7 @@ struct MetricsOptions {
   double criterion = 0.5;                    // the fraction of the expected output (IEEE Std 528: 50 %)
   std::optional<double> resolution_base_dps; // unset: the nonzero rate with the most plateaus on the axis, if 3+
   double resolution_max_step_dps = 1.0;      // increments above the base up to this count as resolution steps
+  void validate() const;                     // throws a usage Error naming the first setting out of range
 };
 
 struct Metrics {

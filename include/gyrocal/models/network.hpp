@@ -83,7 +83,7 @@ struct TrainOptions {
   double learning_rate = 0.01;
   double lr_inc = 1.05, lr_dec = 0.7, momentum = 0.9, max_perf_inc = 1.04;  // gdx
   unsigned threads = 0;       // 0: all hardware threads (the result does not depend on it)
-  void check() const;         // throws a usage Error for a setting out of range
+  void validate() const;      // throws a usage Error for a setting out of range
 };
 
 struct EpochRecord {
@@ -93,11 +93,23 @@ struct EpochRecord {
   double gradient = 0;       // norm of the gradient of the training SSE
 };
 
+// Why training stopped, each with its condition (the first one met ends the loop).
+enum class StopReason {
+  max_epochs,    // epoch == max_epochs
+  goal_met,      // training MSE <= goal_mse
+  min_gradient,  // |J^T e| < min_gradient
+  mu_max,        // LM: mu > mu_max after a failed step
+  validation,    // the validation MSE has not improved for max_fail epochs
+};
+
 struct TrainSummary {
   std::vector<EpochRecord> epochs;
   int best_epoch = 0;
-  std::string stop_reason;
+  StopReason stop_reason = StopReason::max_epochs;
+  int max_fail = 6;  // the validation stop's count, for its text
   double best_val_mse = 0;  // the training MSE where there is no validation subset
+  // "maximum epochs reached", ..., "validation error did not improve for 6 epochs" (as in the file)
+  std::string stop_text() const;
   Json to_json() const;
   static TrainSummary from_json(const JsonObject& o);
 };

@@ -6,26 +6,64 @@
 // the layers, weights, both scalings, the settings, the division and the training record.
 #pragma once
 
+#include <functional>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "gyrocal/models/model.hpp"
 #include "gyrocal/models/network.hpp"
 
 namespace gyrocal {
 
+// How the samples are divided into training, validation and test subsets.
+enum class Division {
+  random,   // each sample on its own ("random")
+  plateau,  // whole plateaus ("plateau"): a held-out plateau is one the network never saw
+};
+// What the network is trained on.
+enum class TrainingSamples {
+  means,  // one sample per plateau, its means ("means"; the paper's way)
+  raw,    // every sample inside the plateaus ("raw"; needs the log)
+};
+std::string to_string(Division d);
+std::string to_string(TrainingSamples s);
+
 struct NnSettings {
   std::vector<int> hidden = {5};
   TrainOptions train;
   std::uint64_t seed = 1;
   int restarts = 1;                  // networks trained from seeds seed, seed+1, ...; the best validation wins
-  std::string divide = "random";     // "random" samples, or whole "plateau"s
-  std::string samples = "means";     // "means" or "raw"
+  Division divide = Division::random;
+  TrainingSamples samples = TrainingSamples::means;
   std::size_t decimate = 1;          // raw samples: every n-th
   double train_ratio = 0.70, val_ratio = 0.15, test_ratio = 0.15;
 
-  static NnSettings from_json(const Json& settings);  // unknown keys and bad values: a usage Error
-  Json to_json() const;
+  // Throws a usage Error naming the first setting out of its range.
+  void validate() const;
+  // Reads the settings of nn_setting_specs(); unknown keys and bad values: a usage Error.
+  static NnSettings from_json(const Json& settings);
+  Json to_json() const;  // every saved setting
 };
+
+// One setting of the network, in the one table that fit's flags, NnSettings::from_json and
+// NnSettings::to_json all read: its JSON key (the flag is --key with '-' for '_'), what it means,
+// the kind of value it takes, and where it lives in NnSettings. The default shown in the help
+// comes from NnSettings{}.
+struct NnSettingSpec {
+  enum class Kind { real, integer, text, sizes };
+  std::string key;
+  std::string help;
+  Kind kind = Kind::real;
+  bool saved = true;            // written to the model file (not threads: it never changes a result)
+  bool on_command_line = true;  // a flag of gyrocal fit
+  std::function<Json(const NnSettings&)> get;
+  std::function<void(NnSettings&, const Json&)> set;  // the value is of the setting's kind
+
+  std::string flag() const;           // "--min-grad"
+  std::string default_text() const;   // "1e-07", "5", "random"
+};
+const std::vector<NnSettingSpec>& nn_setting_specs();
 
 class NnModel final : public Model {
  public:

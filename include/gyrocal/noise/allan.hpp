@@ -22,6 +22,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -73,6 +74,7 @@ struct AllanOptions {
   AllanKind kind = AllanKind::overlapping;
   double confidence = 0.683;      // of the interval (0.683: 1 sigma)
   unsigned threads = 0;           // 0: all hardware threads
+  void validate() const;          // throws a usage Error naming the first setting out of range
 };
 
 std::vector<AllanPoint> allan_deviation(const PhaseSeries& x, const std::vector<std::size_t>& clusters,
@@ -128,6 +130,26 @@ struct AllanColumn {
   std::optional<AllanKind> extra_kind;
   NoiseTerms terms;
 };
+
+// The analysis of a static log file, read once in blocks: gx, gy, gz (and ax, ay, az where the
+// log has them) each integrated to phase as the file streams by, then their curves and terms.
+struct AllanLogOptions {
+  std::string taus = "octave";           // cluster times: allan_clusters' spacing
+  AllanOptions allan;                    // the overlapping deviation's interval and threads
+  std::optional<AllanKind> extra;        // also the plain or the modified deviation
+  double gyro_lsb_per_dps = 0;           // > 0: gx, gy, gz are raw counts with this sensitivity
+  std::function<void(double fraction_done)> read_progress, compute_progress;
+  void validate() const;                 // a bad spacing or confidence: a usage Error
+};
+struct AllanLog {
+  std::vector<AllanColumn> columns;
+  std::size_t rows = 0;
+  double tau0_s = 0;                     // the sample interval
+  std::size_t taus = 0;                  // cluster times per column
+};
+// Throws a data Error at the line where the samples stop being evenly spaced (within 1 % of the
+// first interval): an Allan deviation needs an unbroken log at one rate.
+AllanLog allan_of_log(const std::string& path, const AllanLogOptions& options = {});
 
 // {"gx": {"unit", "rate_hz", "samples", "tau_s", "adev", "adev_low", "adev_high", "edf",
 // "noise_alpha", terms with units in their keys, "notes"}, ...}

@@ -22,7 +22,7 @@ struct PaperTables {
     int group = 0;
     double rate_dps = 0;
     Eigen::Vector3d raw_dps = Eigen::Vector3d::Zero();
-    double trad_x = 0, nn_x = 0, trad_err = 0, nn_err = 0;
+    double trad_x_dps = 0, nn_x_dps = 0, trad_err_dps = 0, nn_err_dps = 0;
   };
   std::vector<Run> validation;               // Tables 2, 3, 4
 };
@@ -30,6 +30,9 @@ struct PaperTables {
 // The built-in transcription (data/paper), or the CSVs in a folder.
 PaperTables paper_tables();
 PaperTables read_paper_tables(const std::string& folder);
+// The rates of the paper's six validation runs about the outer frame, in their order (Table 2 of
+// the built-in transcription: -1, 2, -3, 30, -50, 70 deg/s).
+std::vector<double> paper_validation_rates_dps();
 
 struct LineFit {
   double scale = 0, bias_dps = 0, residual_rms_dps = 0;
@@ -47,10 +50,10 @@ struct Reproduction {
   // Table 3's traditional row recomputed, per validation run (raw x sign corrected where it
   // contradicts the rate).
   std::vector<Eigen::Vector3d> raw_used_dps;
-  std::vector<double> trad_published_K_x, trad_line_x;
+  std::vector<double> trad_published_K_x_dps, trad_line_x_dps;
   // The network retrained on Table 1, per validation run, over the seeds.
   int seeds = 0;
-  std::vector<double> nn_median_x, nn_min_x, nn_max_x, nn_median_err, nn_q1_err, nn_q3_err;
+  std::vector<double> nn_median_x_dps, nn_min_x_dps, nn_max_x_dps, nn_median_err_dps, nn_q1_err_dps, nn_q3_err_dps;
   // Inconsistencies in words, with their numbers.
   std::vector<std::string> findings;
   // The `paper` profile's simulated Table 1 (x), per point.

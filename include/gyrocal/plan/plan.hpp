@@ -31,15 +31,20 @@ struct PlanStep {
   double hold_s = 0;    // time at the commanded rate, s (ramps not included)
 };
 
+// What a plan is for: "calibration" (a series), "validation" (a rate list) or "static" (the table
+// at rest, a log for the noise analysis).
+enum class PlanKind { calibration, validation, still };
+std::string to_string(PlanKind kind);
+
 struct RatePlan {
-  std::string kind = "calibration";  // "calibration" or "validation"
+  PlanKind kind = PlanKind::calibration;
   std::string series;                // "R5" ... or "" for an explicit rate list
   double warmup_s = 300;
   double accel_dps2 = 100;  // table angular acceleration for every rate change, deg/s^2
   double rest_s = 5;        // stop at zero rate between steps, s
   std::vector<PlanStep> steps;
 
-  double duration_s() const;  // logged time: steps, ramps and rests, warm-up excluded
+  double duration_s() const;  // logged time: steps, ramps and rests, warm-up excluded (plan_timeline)
 };
 
 // How long each step holds and how the table moves between steps.
@@ -48,6 +53,7 @@ struct PlanTiming {
   double warmup_s = 300.0;   // before the first step, not logged, s
   double accel_dps2 = 100.0; // table acceleration for every rate change, deg/s^2
   double rest_s = 5.0;       // stop at zero rate between steps, s
+  void validate() const;     // throws a usage Error naming the first time out of range
 };
 
 struct SeriesPlanOptions {
@@ -66,6 +72,7 @@ struct SeriesPlanOptions {
   // resolution_min_step_dps to resolution_max_step_dps, each increment between two base plateaus.
   double resolution_base_dps = 0;  // 0: no resolution test
   double resolution_min_step_dps = 0.001, resolution_max_step_dps = 1.0;
+  void validate() const;  // throws a usage Error naming the first setting out of range
 };
 
 // Per frame: zero, the threshold test when asked, then +m and -m for every series magnitude m
@@ -76,10 +83,14 @@ struct RateListPlanOptions {
   std::vector<double> rates_dps;
   std::vector<Frame> frames = {Frame::outer};
   PlanTiming timing{30.0};
+  void validate() const;  // throws a usage Error naming the first setting out of range
 };
 
 // The listed rates in their order, for each frame (validation runs).
 RatePlan make_rate_list_plan(const RateListPlanOptions& options);
+
+// The table at rest for duration_s: one zero-rate step with no rest (a log for gyrocal allan).
+RatePlan make_static_plan(double duration_s);
 
 Json to_json(const RatePlan& plan);
 RatePlan plan_from_json(const Json& doc, const std::string& source);
@@ -88,5 +99,19 @@ void write_plan(const std::string& path, const RatePlan& plan);
 
 // Ramp time from rest to rate_dps and back is 2 |rate| / accel.
 double ramp_s(double rate_dps, double accel_dps2);
+
+// The table's motion through a plan, phase by phase: for each step a ramp from rest to the
+// step's rate at accel_dps2, the hold, a ramp back to rest, and the rest at zero rate. Log time 0
+// is the end of the warm-up. This is the one definition of a step's motion: the plan's
+// duration, the simulator's commanded rate and segmentation by plan timing all read it.
+enum class PhaseKind { ramp_up, hold, ramp_down, rest };
+struct PlanPhase {
+  std::size_t step = 0;  // index in plan.steps
+  PhaseKind kind = PhaseKind::hold;
+  double start_s = 0, end_s = 0;  // log time
+  double start_dps = 0;           // commanded rate about the step's frame at start_s
+  double slope_dps2 = 0;          // its rate of change: rate = start_dps + slope_dps2 (t - start_s)
+};
+std::vector<PlanPhase> plan_timeline(const RatePlan& plan);
 
 }  // namespace gyrocal

@@ -83,6 +83,9 @@ DeviceProfile profile_from_json(const Json& doc, const std::string& source);
 Json to_json(const DeviceProfile& profile);
 // A built-in name (paper, mpu6050) or a path to a profile JSON file.
 DeviceProfile load_device(const std::string& name_or_path);
+// The same device sampled at sample_rate_hz, which must be a whole fraction of its internal rate
+// (a usage Error otherwise).
+DeviceProfile with_sample_rate(DeviceProfile device, double sample_rate_hz);
 std::vector<std::string> builtin_device_names();
 
 }  // namespace gyrocal

@@ -128,7 +128,8 @@ TEST(Network, EarlyStoppingReturnsTheBestValidationEpoch) {
   s.hidden = {12};
   const NnFit fit = fit_nn(FitData{t, nullptr}, s);
   const TrainSummary& tr = fit.model->training;
-  EXPECT_NE(tr.stop_reason.find("validation error did not improve for 6 epochs"), std::string::npos) << tr.stop_reason;
+  EXPECT_EQ(tr.stop_reason, StopReason::validation);
+  EXPECT_EQ(tr.stop_text(), "validation error did not improve for 6 epochs");
   EXPECT_EQ(tr.epochs.back().epoch, tr.best_epoch + 6);
   double best = 1e300;
   for (const EpochRecord& e : tr.epochs) best = std::min(best, e.val_mse);
@@ -146,8 +147,8 @@ TEST(Network, SameSeedSameWeightsWhateverTheThreads) {
   const RateLog log = simulate(plan, load_device("paper"));
   const SegmentResult seg = segment(log, &plan);
   NnSettings s;
-  s.samples = "raw";
-  s.divide = "plateau";
+  s.samples = TrainingSamples::raw;
+  s.divide = Division::plateau;
   s.train.max_epochs = 15;
   s.train.threads = 1;
   const NnFit a = fit_nn(FitData{seg.table, &log}, s);

@@ -56,13 +56,13 @@ TEST_F(Reproduce, Table1LineAgreesWithHandArithmetic) {
 TEST_F(Reproduce, TraditionalRowAgreesWithHandArithmetic) {
   // 34.92 / 1.1804 = 29.58 and -58.53 / 1.1804 = -49.58; the cross-axis terms of K move them by
   // less than 0.02 deg/s. 2.51 / 1.1804 = 2.13 and -3.97 / 1.1804 = -3.36, not the printed 1.27, -2.61.
-  EXPECT_NEAR(result->trad_published_K_x[3], 29.58, 0.02);
-  EXPECT_NEAR(result->trad_published_K_x[4], -49.58, 0.02);
-  EXPECT_NEAR(result->trad_published_K_x[1], 2.13, 0.01);
-  EXPECT_NEAR(result->trad_published_K_x[2], -3.36, 0.01);
+  EXPECT_NEAR(result->trad_published_K_x_dps[3], 29.58, 0.02);
+  EXPECT_NEAR(result->trad_published_K_x_dps[4], -49.58, 0.02);
+  EXPECT_NEAR(result->trad_published_K_x_dps[1], 2.13, 0.01);
+  EXPECT_NEAR(result->trad_published_K_x_dps[2], -3.36, 0.01);
   // With Table 1's line: (2.51 - 0.0857) / 1.1679 = 2.0757, error 0.08; (-3.97 - 0.0857) / 1.1679 = -3.4726, error 0.47.
-  EXPECT_NEAR(result->trad_line_x[1], 2.0757, 1e-3);
-  EXPECT_NEAR(result->trad_line_x[2], -3.4726, 1e-3);
+  EXPECT_NEAR(result->trad_line_x_dps[1], 2.0757, 1e-3);
+  EXPECT_NEAR(result->trad_line_x_dps[2], -3.4726, 1e-3);
   EXPECT_TRUE(any_finding(*result, {"Group 2", "1.27"}));
   EXPECT_TRUE(any_finding(*result, {"Group 3", "-2.61"}));
   EXPECT_FALSE(any_finding(*result, {"Group 4 (+30"}));  // reproduced: no finding
@@ -81,10 +81,10 @@ TEST_F(Reproduce, InconsistenciesAreFoundByTheArithmetic) {
 TEST_F(Reproduce, NetworkStatisticsCoverTheSeeds) {
   EXPECT_EQ(result->seeds, 20);
   for (std::size_t g = 0; g < 6; ++g) {
-    EXPECT_LE(result->nn_min_x[g], result->nn_median_x[g]);
-    EXPECT_LE(result->nn_median_x[g], result->nn_max_x[g]);
-    EXPECT_LE(result->nn_q1_err[g], result->nn_median_err[g]);
-    EXPECT_LE(result->nn_median_err[g], result->nn_q3_err[g]);
+    EXPECT_LE(result->nn_min_x_dps[g], result->nn_median_x_dps[g]);
+    EXPECT_LE(result->nn_median_x_dps[g], result->nn_max_x_dps[g]);
+    EXPECT_LE(result->nn_q1_err_dps[g], result->nn_median_err_dps[g]);
+    EXPECT_LE(result->nn_median_err_dps[g], result->nn_q3_err_dps[g]);
   }
 }
 

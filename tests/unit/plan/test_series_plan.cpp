@@ -80,7 +80,7 @@ TEST(Plan, RateListKeepsTheOrder) {
   o.timing.hold_s = 30;
   const RatePlan plan = make_rate_list_plan(o);
   ASSERT_EQ(plan.steps.size(), 6u);
-  EXPECT_EQ(plan.kind, "validation");
+  EXPECT_EQ(plan.kind, PlanKind::validation);
   for (std::size_t k = 0; k < 6; ++k) {
     EXPECT_EQ(plan.steps[k].rate_dps, o.rates_dps[k]);
     EXPECT_EQ(plan.steps[k].frame, Frame::outer);
