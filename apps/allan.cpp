@@ -1,12 +1,14 @@
+#include "gyrocal/noise/allan.hpp"
+
 #include <cmath>
 #include <fmt/format.h>
 
-#include "common.hpp"
-#include "gyrocal/noise/allan.hpp"
-#include "gyrocal/report/allan_plot.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/units.hpp"
+#include "gyrocal/report/allan_plot.hpp"
+
+#include "common.hpp"
 #include "progress.hpp"
 
 namespace gyrocal::cli {
@@ -19,20 +21,24 @@ void add_allan(CLI::App& app) {
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
-      "allan", "Allan deviation of a static log and the noise terms (IEEE Std 952) of each gyro axis, and of ax,ay,az "
-               "(m/s^2) when the log has them");
-  cmd->add_option("--log", f->log, "Static log (CSV with t and gx,gy,gz in deg/s; ax,ay,az in m/s^2 optional)")->required();
+      "allan",
+      "Allan deviation of a static log and the noise terms (IEEE Std 952) of each gyro axis, and of ax,ay,az "
+      "(m/s^2) when the log has them");
+  cmd->add_option("--log", f->log, "Static log (CSV with t and gx,gy,gz in deg/s; ax,ay,az in m/s^2 optional)")
+      ->required();
   cmd->add_option("--taus", f->taus, "Cluster times: octave, decade, all, or a number of taus per decade")
       ->default_val("octave");
   cmd->add_option("--json", f->json, "Write the curves and noise terms as JSON, keyed by column (gx, gy, gz, ...)");
-  cmd->add_option("--plot", f->plot, "Write the log-log plot with intervals and the fitted model (PNG, through gnuplot)");
+  cmd->add_option("--plot", f->plot,
+                  "Write the log-log plot with intervals and the fitted model (PNG, through gnuplot)");
   cmd->add_option("--kalibr", f->kalibr, "Write the noise file camera-IMU calibration tools read (imu.yaml)");
   cmd->add_option("--topic", f->topic, "The IMU topic named in the noise file")->default_val("/imu0");
   auto* plain = cmd->add_flag("--plain", f->plain, "Also the plain (non-overlapping) Allan deviation");
   auto* modified = cmd->add_flag("--modified", f->modified, "Also the modified Allan deviation");
   plain->excludes(modified);
   cmd->add_option("--confidence", f->confidence, "Confidence of the intervals (0.683: 1 sigma)")
-      ->default_val(0.683)->check(CLI::Range(0.5, 0.999));
+      ->default_val(0.683)
+      ->check(CLI::Range(0.5, 0.999));
   cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)");
   cmd->callback([f] {
     AllanLogOptions options;

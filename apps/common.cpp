@@ -6,6 +6,7 @@
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/text.hpp"
+
 #include "progress.hpp"
 
 namespace gyrocal::cli {
@@ -28,9 +29,9 @@ std::vector<double> parse_number_list(const std::string& text, const std::string
   return out;
 }
 
-
 void add_segment_flags(CLI::App* cmd, SegmentFlags& f) {
-  cmd->add_option("--plan", f.plan_path, "Plan the log was recorded with (plan.json); needed when the log has no wx,wy,wz");
+  cmd->add_option("--plan", f.plan_path,
+                  "Plan the log was recorded with (plan.json); needed when the log has no wx,wy,wz");
   cmd->add_option("--settle-s", f.options.settle_s, "Time dropped at each end of every hold, s")
       ->default_val(f.options.settle_s);
   cmd->add_option("--min-hold-s", f.options.min_hold_s, "Shortest constant-rate run taken as a plateau, s")

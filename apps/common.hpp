@@ -30,7 +30,6 @@ void warn(const std::string& message);
 void info(const std::string& message);  // to stderr: keeps stdout for the results
 std::vector<double> parse_number_list(const std::string& text, const std::string& flag);
 
-
 // Flags of segmentation, shared by segment, fit and validate.
 struct SegmentFlags {
   SegmentOptions options;

@@ -1,7 +1,8 @@
+#include "gyrocal/deploy/compensate.hpp"
+
 #include <fmt/format.h>
 
 #include "common.hpp"
-#include "gyrocal/deploy/compensate.hpp"
 #include "progress.hpp"
 
 namespace gyrocal::cli {

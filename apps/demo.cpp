@@ -3,16 +3,17 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
-#include "common.hpp"
-#include "gyrocal/evaluate/compare.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/evaluate/compare.hpp"
+#include "gyrocal/evaluate/validate.hpp"
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/paper/reproduce.hpp"
 #include "gyrocal/report/nn_plots.hpp"
-#include "progress.hpp"
-#include "gyrocal/sim/sim.hpp"
-#include "gyrocal/evaluate/validate.hpp"
 #include "gyrocal/report/tables.hpp"
+#include "gyrocal/sim/sim.hpp"
+
+#include "common.hpp"
+#include "progress.hpp"
 
 namespace gyrocal::cli {
 
@@ -23,8 +24,9 @@ void add_demo(CLI::App& app) {
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
-      "demo", "The source paper's experiment end to end on the simulator: R5 plan to 75 deg/s on three frames, "
-              "plateau means, least-squares b and K, six validation runs (Tables 1 to 4)");
+      "demo",
+      "The source paper's experiment end to end on the simulator: R5 plan to 75 deg/s on three frames, "
+      "plateau means, least-squares b and K, six validation runs (Tables 1 to 4)");
   cmd->add_option("--out", f->out, "Folder for every file the run makes (plan, logs, means, model, results)")
       ->default_val("demo-out");
   cmd->add_option("--seed", f->seed, "Random seed (the validation runs use seed + 1)")->default_val(1);
@@ -58,8 +60,10 @@ void add_demo(CLI::App& app) {
     so.seed = f->seed + 1;
     so.progress = nullptr;
     const RateLog val = simulate(vplan, device, so);
-    write_log(path("calibration.csv"), cal, fmt::format("gyrocal demo: calibration run, device {}, seed {}", device.name, f->seed));
-    write_log(path("validation.csv"), val, fmt::format("gyrocal demo: validation run, device {}, seed {}", device.name, f->seed + 1));
+    write_log(path("calibration.csv"), cal,
+              fmt::format("gyrocal demo: calibration run, device {}, seed {}", device.name, f->seed));
+    write_log(path("validation.csv"), val,
+              fmt::format("gyrocal demo: validation run, device {}, seed {}", device.name, f->seed + 1));
 
     // 3. Plateau means (Table 1 for each frame), 4. least-squares b and K.
     SegmentOptions seg;
@@ -107,18 +111,23 @@ void add_demo(CLI::App& app) {
     fmt::print("{}\n{}\n", validation_tables(val_seg.table, models, rows), band_table(band_errors(rows)));
     fmt::print("Files in {}/ (each step can be rerun by hand):\n", f->out);
     const std::string d = f->out;
-    fmt::print("  gyrocal plan --series R5 --max-dps 75 --out {0}/plan.json\n"
-               "  gyrocal simulate --plan {0}/plan.json --device {1} --seed {2} --out {0}/calibration.csv\n"
-               "  gyrocal segment --log {0}/calibration.csv --plan {0}/plan.json --out {0}/means.csv\n"
-               "  gyrocal fit --means {0}/means.csv --model linear --out {0}/linear.json\n"
-               "  gyrocal fit --means {0}/means.csv --model nn --seed {2} --out {0}/nn.json\n"
-               "  gyrocal plan --rates {4} --hold-s 30 --frames outer --out {0}/validation-plan.json\n"
-               "  gyrocal simulate --plan {0}/validation-plan.json --device {1} --seed {3} --out {0}/validation.csv\n"
-               "  gyrocal validate --model {0}/linear.json --model {0}/nn.json --log {0}/validation.csv --json {0}/results.json\n"
-               "  gyrocal compare --means {0}/means.csv --validation-log {0}/validation.csv --plan {0}/validation-plan.json --seed {2} --json {0}/compare.json\n\n",
-               d, f->device, f->seed, f->seed + 1, fmt::format("{:g}", fmt::join(vo.rates_dps, ",")));
-    fmt::print("Which model to use: every model type, fitted again without each rate (poly of degree 3, the network\n"
-               "with 5 restarts inside each fold)\n{}", comparison_table(comparison));
+    fmt::print(
+        "  gyrocal plan --series R5 --max-dps 75 --out {0}/plan.json\n"
+        "  gyrocal simulate --plan {0}/plan.json --device {1} --seed {2} --out {0}/calibration.csv\n"
+        "  gyrocal segment --log {0}/calibration.csv --plan {0}/plan.json --out {0}/means.csv\n"
+        "  gyrocal fit --means {0}/means.csv --model linear --out {0}/linear.json\n"
+        "  gyrocal fit --means {0}/means.csv --model nn --seed {2} --out {0}/nn.json\n"
+        "  gyrocal plan --rates {4} --hold-s 30 --frames outer --out {0}/validation-plan.json\n"
+        "  gyrocal simulate --plan {0}/validation-plan.json --device {1} --seed {3} --out {0}/validation.csv\n"
+        "  gyrocal validate --model {0}/linear.json --model {0}/nn.json --log {0}/validation.csv --json "
+        "{0}/results.json\n"
+        "  gyrocal compare --means {0}/means.csv --validation-log {0}/validation.csv --plan {0}/validation-plan.json "
+        "--seed {2} --json {0}/compare.json\n\n",
+        d, f->device, f->seed, f->seed + 1, fmt::format("{:g}", fmt::join(vo.rates_dps, ",")));
+    fmt::print(
+        "Which model to use: every model type, fitted again without each rate (poly of degree 3, the network\n"
+        "with 5 restarts inside each fold)\n{}",
+        comparison_table(comparison));
     info(fmt::format("demo: {:.2f} s", seconds));
   });
 }

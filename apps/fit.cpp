@@ -3,11 +3,12 @@
 #include <filesystem>
 #include <fmt/format.h>
 
-#include "common.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/models/model.hpp"
 #include "gyrocal/models/nn.hpp"
 #include "gyrocal/report/nn_plots.hpp"
+
+#include "common.hpp"
 
 namespace gyrocal::cli {
 
@@ -54,7 +55,9 @@ Json nn_settings(const NnFlags& f) {
         s[p.key] = sizes;
         break;
       }
-      case NnSettingSpec::Kind::text: s[p.key] = text; break;
+      case NnSettingSpec::Kind::text:
+        s[p.key] = text;
+        break;
       case NnSettingSpec::Kind::integer: {
         long long v = 0;
         const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
@@ -86,7 +89,8 @@ void add_fit(CLI::App& app) {
   auto f = std::make_shared<Flags>();
   std::string models;
   for (const ModelType& t : model_types()) models += "\n  " + t.name + ": " + t.description;
-  CLI::App* cmd = app.add_subcommand("fit", "Fit a compensation model to plateau means (or to the raw samples of a log)");
+  CLI::App* cmd =
+      app.add_subcommand("fit", "Fit a compensation model to plateau means (or to the raw samples of a log)");
   auto* means = cmd->add_option("--means", f->means, "Plateau-means file (CSV) from gyrocal segment");
   auto* log = cmd->add_option("--log", f->log, "Or a calibration log, segmented first (see gyrocal segment)");
   means->excludes(log);
@@ -109,7 +113,8 @@ void add_fit(CLI::App& app) {
     if (f->means.empty() && f->log.empty()) throw_usage("fit: give --means (plateau means) or --log");
     FitData data;
     RateLog log;
-    if (!f->means.empty()) data.means = read_means(f->means);
+    if (!f->means.empty())
+      data.means = read_means(f->means);
     else if (!f->log.empty()) {
       data.means = segment_log_file(f->log, f->seg, &log).table;
       data.log = &log;

@@ -3,12 +3,14 @@
 #include <cstdio>
 #include <exception>
 
-#include "common.hpp"
 #include "gyrocal/core/error.hpp"
 
+#include "common.hpp"
+
 int main(int argc, char** argv) {
-  CLI::App app{"gyrocal: calibrate and compensate MEMS gyroscopes from rate-table experiments.\n"
-               "Rates are deg/s and times s everywhere. Exit status: 0 done, 1 bad data, 2 bad usage."};
+  CLI::App app{
+      "gyrocal: calibrate and compensate MEMS gyroscopes from rate-table experiments.\n"
+      "Rates are deg/s and times s everywhere. Exit status: 0 done, 1 bad data, 2 bad usage."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "gyrocal 0.1.0");
   gyrocal::cli::add_plan(app);

@@ -1,7 +1,8 @@
+#include "gyrocal/evaluate/metrics.hpp"
+
 #include <fmt/format.h>
 
 #include "common.hpp"
-#include "gyrocal/evaluate/metrics.hpp"
 #include "progress.hpp"
 
 namespace gyrocal::cli {
@@ -13,17 +14,21 @@ void add_metrics(CLI::App& app) {
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
-      "metrics", "Figures of merit per axis from plateau means (IEEE Std 952 / 1431 rate-test data reduction): scale "
-                 "factor, nonlinearity, asymmetry, bias, cross-axis sensitivity, threshold, resolution, bias stability");
+      "metrics",
+      "Figures of merit per axis from plateau means (IEEE Std 952 / 1431 rate-test data reduction): scale "
+      "factor, nonlinearity, asymmetry, bias, cross-axis sensitivity, threshold, resolution, bias stability");
   cmd->add_option("--means", f->means, "Plateau-means file (CSV) from gyrocal segment")->required();
   cmd->add_option("--log", f->log, "The log the means came from: gives the bias stability (10 s and 100 s averages)");
   cmd->add_option("--json", f->json, "Write the figures as JSON: one object per axis (x, y, z), names with units");
-  cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "Read the log's gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)");
+  cmd->add_option("--lsb-per-dps", f->lsb_per_dps,
+                  "Read the log's gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)");
   cmd->add_option("--criterion", f->criterion,
                   "Fraction of the expected output that counts as sensed, for threshold and resolution")
-      ->default_val(0.5)->check(CLI::Range(0.01, 0.99));
-  auto* base = cmd->add_option("--resolution-base-dps", f->resolution_base_dps,
-                               "Base rate of the resolution test, deg/s (default: the rate repeated most, if 3 times or more)");
+      ->default_val(0.5)
+      ->check(CLI::Range(0.01, 0.99));
+  auto* base =
+      cmd->add_option("--resolution-base-dps", f->resolution_base_dps,
+                      "Base rate of the resolution test, deg/s (default: the rate repeated most, if 3 times or more)");
   cmd->add_option("--resolution-max-step-dps", f->resolution_max_step_dps,
                   "Increments above the base up to this are resolution steps, deg/s")
       ->default_val(1.0);

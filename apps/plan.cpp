@@ -1,8 +1,10 @@
+#include "gyrocal/plan/plan.hpp"
+
 #include <fmt/format.h>
 
-#include "common.hpp"
 #include "gyrocal/core/error.hpp"
-#include "gyrocal/plan/plan.hpp"
+
+#include "common.hpp"
 
 namespace gyrocal::cli {
 
@@ -17,18 +19,22 @@ void add_plan(CLI::App& app) {
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
-      "plan", "Write a rate schedule: 0 and both signs of every preferred number of a series (forward, then reverse, "
-              "frame by frame), or a list of validation rates");
+      "plan",
+      "Write a rate schedule: 0 and both signs of every preferred number of a series (forward, then reverse, "
+      "frame by frame), or a list of validation rates");
   cmd->add_option("--series", f->series, "Preferred-number series: R5, R10, R20 or R40")->default_val("R5");
   cmd->add_option("--max-dps", f->max_dps, "Largest rate magnitude, deg/s (the series is capped by it)");
   cmd->add_option("--min-dps", f->min_dps, "Smallest nonzero rate magnitude, deg/s")->default_val(1.0);
-  auto* rates = cmd->add_option("--rates", f->rates, "Comma-separated rates, deg/s, in order (a validation plan), e.g. -1,2,-3,30,-50,70");
+  auto* rates = cmd->add_option("--rates", f->rates,
+                                "Comma-separated rates, deg/s, in order (a validation plan), e.g. -1,2,-3,30,-50,70");
   cmd->add_option("--hold-s", f->hold_s, "Time held at each rate, s")->default_val(120.0);
-  cmd->add_option("--frames", f->frames,
-                  "Comma-separated frames to rotate: outer (x), middle (y), inner (z); default outer,middle,inner for a "
-                  "series and outer for --rates");
+  cmd->add_option(
+      "--frames", f->frames,
+      "Comma-separated frames to rotate: outer (x), middle (y), inner (z); default outer,middle,inner for a "
+      "series and outer for --rates");
   cmd->add_option("--warmup-s", f->warmup_s, "Warm-up before the first step, not logged, s")->default_val(300.0);
-  cmd->add_option("--accel-dps2", f->accel_dps2, "Table acceleration for every rate change, deg/s^2")->default_val(100.0);
+  cmd->add_option("--accel-dps2", f->accel_dps2, "Table acceleration for every rate change, deg/s^2")
+      ->default_val(100.0);
   cmd->add_option("--rest-s", f->rest_s, "Stop at zero rate between steps, s")->default_val(5.0);
   cmd->add_option("--out", f->out, "Plan file to write (JSON)")->required();
   const std::string tests = "Tests for gyrocal metrics (series plans)";
@@ -39,15 +45,18 @@ void add_plan(CLI::App& app) {
                 "Add the series values below --min-dps as +v, -v, 0 after the first zero step (threshold)")
       ->group(tests);
   cmd->add_option("--threshold-min-dps", f->threshold_min_dps, "Smallest rate of the threshold test, deg/s")
-      ->default_val(0.01)->group(tests);
+      ->default_val(0.01)
+      ->group(tests);
   auto* resolution = cmd->add_option("--resolution-test", f->resolution_base_dps,
                                      "Add base, base+d, base, ... at this base rate, deg/s, for the series values d "
                                      "from --resolution-min-step-dps to --resolution-max-step-dps (resolution)")
                          ->group(tests);
   cmd->add_option("--resolution-min-step-dps", f->resolution_min_step_dps, "Smallest increment, deg/s")
-      ->default_val(0.001)->group(tests);
+      ->default_val(0.001)
+      ->group(tests);
   cmd->add_option("--resolution-max-step-dps", f->resolution_max_step_dps, "Largest increment, deg/s")
-      ->default_val(1.0)->group(tests);
+      ->default_val(1.0)
+      ->group(tests);
   cmd->callback([f, rates, resolution] {
     const PlanTiming timing{f->hold_s, f->warmup_s, f->accel_dps2, f->rest_s};
     RatePlan plan;

@@ -1,8 +1,7 @@
 #include "progress.hpp"
 
-#include <unistd.h>
-
 #include <cstdio>
+#include <unistd.h>
 
 namespace gyrocal::cli {
 

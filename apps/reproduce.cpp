@@ -1,11 +1,13 @@
+#include "gyrocal/paper/reproduce.hpp"
+
 #include <chrono>
 #include <filesystem>
 #include <fmt/format.h>
 
-#include "common.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
-#include "gyrocal/paper/reproduce.hpp"
+
+#include "common.hpp"
 
 namespace gyrocal::cli {
 
@@ -17,8 +19,9 @@ void add_reproduce(CLI::App& app) {
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
-      "reproduce", "The source paper recomputed from its published tables: Table 1's line against the published K, "
-                   "Tables 3 and 4 recomputed, the network retrained over many seeds, the inconsistencies");
+      "reproduce",
+      "The source paper recomputed from its published tables: Table 1's line against the published K, "
+      "Tables 3 and 4 recomputed, the network retrained over many seeds, the inconsistencies");
   cmd->add_option("--out", f->out, "Folder for the Markdown report and its plots (none: terminal only)");
   cmd->add_option("--seed", f->seed, "First network seed, and the simulation's seed")->default_val(1);
   cmd->add_option("--seeds", f->seeds, "Networks trained on Table 1 (at least 20 for a fair median)")->default_val(25);
@@ -45,7 +48,8 @@ void add_reproduce(CLI::App& app) {
                                             note.empty() ? "reproduce-errors.png" : ""));
       fmt::print("\nreport: {}/REPORT.md\n", f->out);
     }
-    info(fmt::format("reproduce: {:.2f} s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()));
+    info(fmt::format("reproduce: {:.2f} s",
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()));
   });
 }
 

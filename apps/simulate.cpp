@@ -1,10 +1,11 @@
 #include <fmt/format.h>
 
-#include "common.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/units.hpp"
-#include "progress.hpp"
 #include "gyrocal/sim/sim.hpp"
+
+#include "common.hpp"
+#include "progress.hpp"
 
 namespace gyrocal::cli {
 
@@ -16,15 +17,18 @@ void add_simulate(CLI::App& app) {
     double hours = 0, sample_rate_hz = 0;
   };
   auto f = std::make_shared<Flags>();
-  CLI::App* cmd = app.add_subcommand("simulate", "Run a plan on the built-in rate table and MEMS gyro and write the log");
+  CLI::App* cmd =
+      app.add_subcommand("simulate", "Run a plan on the built-in rate table and MEMS gyro and write the log");
   auto* plan = cmd->add_option("--plan", f->plan, "Plan file (JSON) from gyrocal plan");
-  auto* still = cmd->add_flag("--static", f->is_static, "No plan: the table at rest for --hours (a log for gyrocal allan)");
+  auto* still =
+      cmd->add_flag("--static", f->is_static, "No plan: the table at rest for --hours (a log for gyrocal allan)");
   plan->excludes(still);
   auto* hours = cmd->add_option("--hours", f->hours, "With --static: length of the log, h");
   cmd->add_option("--device", f->device, "Device profile: paper, mpu6050 or a profile JSON file")->default_val("paper");
-  auto* rate = cmd->add_option("--sample-rate-hz", f->sample_rate_hz,
-                  "Output rate, Hz, instead of the profile's (a whole fraction of its internal rate, 1000 Hz for the "
-                  "built-in profiles)");
+  auto* rate = cmd->add_option(
+      "--sample-rate-hz", f->sample_rate_hz,
+      "Output rate, Hz, instead of the profile's (a whole fraction of its internal rate, 1000 Hz for the "
+      "built-in profiles)");
   cmd->add_option("--seed", f->seed, "Random seed; the same seed gives the same log, byte for byte")->default_val(1);
   cmd->add_option("--out", f->out, "Log file to write (CSV: t,gx,gy,gz,wx,wy,wz,temp; s, deg/s, deg C)")->required();
   cmd->callback([f, hours, rate] {
@@ -48,8 +52,9 @@ void add_simulate(CLI::App& app) {
     options.seed = f->seed;
     options.progress = progress.callback();
     const std::string source = f->is_static ? fmt::format("static, {:g} h", f->hours) : "plan " + f->plan;
-    LogWriter writer(f->out, {"t", "gx", "gy", "gz", "wx", "wy", "wz", "temp"},
-                     fmt::format("gyrocal simulate: {}, device {}, seed {}, {:g} Hz", source, device.name, f->seed, fs));
+    LogWriter writer(
+        f->out, {"t", "gx", "gy", "gz", "wx", "wy", "wz", "temp"},
+        fmt::format("gyrocal simulate: {}, device {}, seed {}, {:g} Hz", source, device.name, f->seed, fs));
     options.sink = [&](const RateLog& block) { writer.write(block); };
     simulate(plan, device, options);
     writer.commit();

@@ -1,8 +1,9 @@
 #include <filesystem>
 #include <fmt/format.h>
 
-#include "common.hpp"
 #include "gyrocal/report/tables.hpp"
+
+#include "common.hpp"
 
 namespace gyrocal::cli {
 

@@ -2,21 +2,20 @@
 // compensation. Run with `make bench`; the README lists the numbers measured on the project's
 // 2-core machine.
 #include <benchmark/benchmark.h>
-
 #include <filesystem>
 
-#include "gyrocal/noise/allan.hpp"
-#include "gyrocal/evaluate/compare.hpp"
-#include "gyrocal/deploy/compensate.hpp"
 #include "gyrocal/core/files.hpp"
-#include "gyrocal/models/linear.hpp"
+#include "gyrocal/core/random.hpp"
+#include "gyrocal/deploy/compensate.hpp"
+#include "gyrocal/evaluate/compare.hpp"
 #include "gyrocal/evaluate/metrics.hpp"
+#include "gyrocal/evaluate/validate.hpp"
+#include "gyrocal/models/linear.hpp"
 #include "gyrocal/models/nn.hpp"
+#include "gyrocal/noise/allan.hpp"
 #include "gyrocal/paper/reproduce.hpp"
 #include "gyrocal/segment/segment.hpp"
 #include "gyrocal/sim/sim.hpp"
-#include "gyrocal/core/random.hpp"
-#include "gyrocal/evaluate/validate.hpp"
 
 namespace gyrocal {
 namespace {
@@ -236,7 +235,8 @@ void BM_DemoPipeline(benchmark::State& state) {
     const PlateauTable means = segment(cal, &plan).table;
     const LinearModel linear = fit_linear(means);
     const NnFit nn = fit_nn(FitData{means, nullptr}, NnSettings{});
-    benchmark::DoNotOptimize(validate(segment(val, &vplan).table, {{"linear", &linear}, {"nn", nn.model.get()}}).size());
+    benchmark::DoNotOptimize(
+        validate(segment(val, &vplan).table, {{"linear", &linear}, {"nn", nn.model.get()}}).size());
   }
 }
 BENCHMARK(BM_DemoPipeline)->Unit(benchmark::kMillisecond)->Iterations(3);

@@ -1,10 +1,9 @@
 #include "gyrocal/core/buffer.hpp"
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <cstdint>
 #include <new>
+#include <sys/mman.h>
 
 namespace gyrocal {
 

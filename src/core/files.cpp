@@ -1,15 +1,12 @@
 #include "gyrocal/core/files.hpp"
 
-
-#include <cstdint>
 #include <algorithm>
-
-#include <unistd.h>
-
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <unistd.h>
 
 #include "gyrocal/core/error.hpp"
 

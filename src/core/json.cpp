@@ -26,9 +26,7 @@ Json parse_json(const std::string& text, const std::string& source) {
 
 Json read_json_file(const std::string& path) { return parse_json(read_text_file(path), path); }
 
-void write_json_file(const std::string& path, const Json& value) {
-  write_text_file(path, value.dump(2) + "\n");
-}
+void write_json_file(const std::string& path, const Json& value) { write_text_file(path, value.dump(2) + "\n"); }
 
 std::string format_tag(const std::string& kind, int version) {
   return "gyrocal." + kind + "/" + std::to_string(version);
@@ -38,15 +36,15 @@ void check_format(const Json& doc, const std::string& kind, int version, const s
   const std::string expected = format_tag(kind, version);
   if (!doc.is_object()) throw_at(source, 0, "expected a JSON object with \"format\": \"" + expected + "\"");
   auto it = doc.find("format");
-  if (it == doc.end() || !it->is_string())
-    throw_at(source, 0, "missing \"format\": expected \"" + expected + "\"");
+  if (it == doc.end() || !it->is_string()) throw_at(source, 0, "missing \"format\": expected \"" + expected + "\"");
   if (it->get<std::string>() != expected)
     throw_at(source, 0, "\"format\" is \"" + it->get<std::string>() + "\", expected \"" + expected + "\"");
 }
 
 JsonObject::JsonObject(const Json& value, std::string source, std::string path)
     : value_(value), source_(std::move(source)), path_(std::move(path)) {
-  if (!value_.is_object()) throw_at(source_, 0, (path_.empty() ? std::string("document") : path_) + ": expected an object");
+  if (!value_.is_object())
+    throw_at(source_, 0, (path_.empty() ? std::string("document") : path_) + ": expected an object");
 }
 
 std::string JsonObject::where(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }

@@ -7,8 +7,7 @@
 
 namespace gyrocal {
 
-LsqSolution least_squares(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Y, LsqMethod method,
-                          double rank_tolerance) {
+LsqSolution least_squares(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Y, LsqMethod method, double rank_tolerance) {
   LsqSolution out;
   const Eigen::Index n = A.cols();
   constexpr double inf = std::numeric_limits<double>::infinity();
@@ -20,8 +19,10 @@ LsqSolution least_squares(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Y, Ls
     out.condition_number = k > 0 && s[k - 1] > 0 ? s[0] / s[k - 1] : inf;
     for (Eigen::Index i = 0; i < k; ++i)
       if (s[i] > rank_tolerance * s[0]) ++out.rank;
-    if (Y.cols() == 1) out.x = Eigen::VectorXd(svd.solve(Eigen::VectorXd(Y.col(0))));
-    else out.x = svd.solve(Y);
+    if (Y.cols() == 1)
+      out.x = Eigen::VectorXd(svd.solve(Eigen::VectorXd(Y.col(0))));
+    else
+      out.x = svd.solve(Y);
     if (k == n) {
       const Eigen::MatrixXd V = svd.matrixV();
       out.unscaled_covariance = V * s.cwiseInverse().cwiseAbs2().asDiagonal() * V.transpose();
@@ -35,8 +36,10 @@ LsqSolution least_squares(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Y, Ls
     const double last = k > 0 ? std::abs(qr.matrixQR()(k - 1, k - 1)) : 0.0;
     out.condition_number = last > 0 ? first / last : inf;
     // One right-hand side through the vector kernels, as a vector solve would be written.
-    if (Y.cols() == 1) out.x = Eigen::VectorXd(qr.solve(Eigen::VectorXd(Y.col(0))));
-    else out.x = qr.solve(Y);
+    if (Y.cols() == 1)
+      out.x = Eigen::VectorXd(qr.solve(Eigen::VectorXd(Y.col(0))));
+    else
+      out.x = qr.solve(Y);
   }
   if (A.rows() < n) out.rank = std::min(out.rank, A.rows());
   return out;

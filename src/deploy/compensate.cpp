@@ -11,7 +11,9 @@ namespace gyrocal {
 
 namespace {
 
-void compensate_columns(const Model& model, RateLog& block, std::array<std::vector<double>, 3>& scratch,
+void compensate_columns(const Model& model,
+                        RateLog& block,
+                        std::array<std::vector<double>, 3>& scratch,
                         std::vector<unsigned>& flags) {
   const std::size_t n = block.rows();
   const bool blind = model.reports_blind();
@@ -46,7 +48,9 @@ std::vector<std::string> output_names(const Model& model, std::vector<std::strin
 
 }  // namespace
 
-CompensateSummary compensate_file(const Model& model, const std::string& in_path, const std::string& out_path,
+CompensateSummary compensate_file(const Model& model,
+                                  const std::string& in_path,
+                                  const std::string& out_path,
                                   const CompensateOptions& options) {
   std::error_code ec;
   if (std::filesystem::exists(out_path, ec) && std::filesystem::equivalent(in_path, out_path, ec))

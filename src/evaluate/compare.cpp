@@ -9,11 +9,11 @@
 
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
-#include "gyrocal/core/stats.hpp"
-#include "gyrocal/models/model.hpp"
-#include "gyrocal/core/random.hpp"
 #include "gyrocal/core/parallel.hpp"
+#include "gyrocal/core/random.hpp"
+#include "gyrocal/core/stats.hpp"
 #include "gyrocal/evaluate/validate.hpp"
+#include "gyrocal/models/model.hpp"
 
 namespace gyrocal {
 
@@ -33,8 +33,11 @@ std::string display_name(const CompareModel& m) {
 
 }  // namespace
 
-BandSummary bootstrap_mean(const std::vector<double>& values, const std::vector<std::size_t>& group,
-                           std::size_t resamples, double confidence, std::uint64_t seed) {
+BandSummary bootstrap_mean(const std::vector<double>& values,
+                           const std::vector<std::size_t>& group,
+                           std::size_t resamples,
+                           double confidence,
+                           std::uint64_t seed) {
   BandSummary b;
   b.count = values.size();
   if (values.empty()) return b;
@@ -79,7 +82,9 @@ double ModelComparison::score_dps() const {
   return (low.count ? low.mean_dps : 0.0) + (high.count ? high.mean_dps : 0.0);
 }
 
-std::vector<CompareModel> comparison_models(const std::vector<std::string>& types, int poly_degree, int nn_restarts,
+std::vector<CompareModel> comparison_models(const std::vector<std::string>& types,
+                                            int poly_degree,
+                                            int nn_restarts,
                                             std::uint64_t seed) {
   std::vector<std::string> names = types;
   if (names.empty())
@@ -137,32 +142,34 @@ Comparison compare_models(const PlateauTable& means, const CompareOptions& optio
   std::atomic<std::size_t> done{0};
   std::mutex progress_mutex;
   parallel_for(jobs.size(), options.threads, [&](std::size_t j) {
-      const std::size_t m = j / (F + 1), fold = j % (F + 1);
-      Job& job = jobs[j];
-      FitData data;
-      data.means.source = means.source;
-      std::vector<const Plateau*> held;
-      for (const Plateau& p : means.rows) {
-        if (fold < F && std::abs(p.rate_dps) == out.held_out_dps[fold]) held.push_back(&p);
-        else data.means.rows.push_back(p);
+    const std::size_t m = j / (F + 1), fold = j % (F + 1);
+    Job& job = jobs[j];
+    FitData data;
+    data.means.source = means.source;
+    std::vector<const Plateau*> held;
+    for (const Plateau& p : means.rows) {
+      if (fold < F && std::abs(p.rate_dps) == out.held_out_dps[fold])
+        held.push_back(&p);
+      else
+        data.means.rows.push_back(p);
+    }
+    try {
+      std::unique_ptr<Model> model = types[m]->fit(data, models[m].settings);
+      for (const Plateau* p : held) {
+        const Eigen::Vector3d w = model->rate_dps(p->raw_dps);
+        job.errors.push_back({p->axis, p->rate_dps, std::abs(w[p->axis] - p->true_dps[p->axis])});
       }
-      try {
-        std::unique_ptr<Model> model = types[m]->fit(data, models[m].settings);
-        for (const Plateau* p : held) {
-          const Eigen::Vector3d w = model->rate_dps(p->raw_dps);
-          job.errors.push_back({p->axis, p->rate_dps, std::abs(w[p->axis] - p->true_dps[p->axis])});
-        }
-        if (fold == F) job.full = std::move(model);
-      } catch (const Error& e) {
-        if (e.kind() == ErrorKind::usage) throw;
-        job.failure = fold < F ? fmt::format("without {:g} deg/s: {}", out.held_out_dps[fold], e.what())
-                               : fmt::format("on all means: {}", e.what());
-      }
-      const std::size_t finished = ++done;
-      if (options.progress) {
-        std::lock_guard lock(progress_mutex);
-        options.progress(static_cast<double>(finished) / static_cast<double>(jobs.size()));
-      }
+      if (fold == F) job.full = std::move(model);
+    } catch (const Error& e) {
+      if (e.kind() == ErrorKind::usage) throw;
+      job.failure = fold < F ? fmt::format("without {:g} deg/s: {}", out.held_out_dps[fold], e.what())
+                             : fmt::format("on all means: {}", e.what());
+    }
+    const std::size_t finished = ++done;
+    if (options.progress) {
+      std::lock_guard lock(progress_mutex);
+      options.progress(static_cast<double>(finished) / static_cast<double>(jobs.size()));
+    }
   });
 
   for (std::size_t m = 0; m < M; ++m) {
@@ -188,8 +195,7 @@ Comparison compare_models(const PlateauTable& means, const CompareOptions& optio
     c.high = bootstrap_mean(high, high_group, options.bootstrap_resamples, options.confidence, options.seed + 1);
     const std::unique_ptr<Model>& full = jobs[m * (F + 1) + F].full;
     if (options.validation && full) {
-      const std::vector<ValidationRow> rows =
-          validate(*options.validation, {NamedModel{c.model, full.get()}});
+      const std::vector<ValidationRow> rows = validate(*options.validation, {NamedModel{c.model, full.get()}});
       std::vector<double> vl, vh;
       std::vector<std::size_t> gl, gh;
       for (const ValidationRow& r : rows) {
@@ -212,7 +218,9 @@ Json comparison_to_json(const Comparison& c) {
   auto number = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
   for (const ModelComparison& m : c.models)
     for (const HeldOutError& e : m.held_out)
-      out.push_back({{"model", m.model}, {"axis", axis_name(e.axis)}, {"rate_dps", e.rate_dps},
+      out.push_back({{"model", m.model},
+                     {"axis", axis_name(e.axis)},
+                     {"rate_dps", e.rate_dps},
                      {"abs_error_dps", e.abs_error_dps}});
   for (std::size_t rank = 0; rank < c.models.size(); ++rank) {
     const ModelComparison& m = c.models[rank];
@@ -256,7 +264,9 @@ std::string comparison_table(const Comparison& c) {
     const ModelComparison& m = c.models[rank];
     s += fmt::format("  {:>4} {:<16} {:>10} {} {}", rank + 1, m.model, m.parameters, band(m.low), band(m.high));
     if (c.has_validation) {
-      auto v = [](const BandSummary& b) { return b.count ? fmt::format("{:>15.4f}", b.mean_dps) : fmt::format("{:>15}", "-"); };
+      auto v = [](const BandSummary& b) {
+        return b.count ? fmt::format("{:>15.4f}", b.mean_dps) : fmt::format("{:>15}", "-");
+      };
       s += fmt::format(" {}  {}", v(m.validation_low), v(m.validation_high));
     }
     s += "\n";

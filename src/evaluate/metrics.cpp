@@ -121,8 +121,8 @@ Metrics compute_metrics(const PlateauTable& means, const RateLog* log, const Met
   out.criterion = o.criterion;
   std::array<std::vector<Point>, 3> pts;
   for (const Plateau& p : means.rows)
-    pts[static_cast<std::size_t>(p.axis)].push_back({pts[static_cast<std::size_t>(p.axis)].size(), p.true_dps[p.axis],
-                                                       p.raw_dps[p.axis], p.rate_dps});
+    pts[static_cast<std::size_t>(p.axis)].push_back(
+        {pts[static_cast<std::size_t>(p.axis)].size(), p.true_dps[p.axis], p.raw_dps[p.axis], p.rate_dps});
   std::array<std::vector<bool>, 3> used;  // plateaus of each axis in its line fit
   for (int i = 0; i < 3; ++i) {
     AxisMetrics& a = out.axes[static_cast<std::size_t>(i)];
@@ -135,8 +135,10 @@ Metrics compute_metrics(const PlateauTable& means, const RateLog* log, const Met
     std::size_t zeros = 0, nonzero = 0;
     for (const Point& q : P) (zero(q) ? zeros : nonzero)++;
     if (zeros == 0 || nonzero < 2) {
-      out.notes.push_back(fmt::format("{} axis: {} zero-rate and {} rotating plateaus; the figures need one and two or "
-                                      "more", name, zeros, nonzero));
+      out.notes.push_back(
+          fmt::format("{} axis: {} zero-rate and {} rotating plateaus; the figures need one and two or "
+                      "more",
+                      name, zeros, nonzero));
       continue;
     }
     // The resolution test's base and increments, which stay out of the line fit (all but the
@@ -197,7 +199,8 @@ Metrics compute_metrics(const PlateauTable& means, const RateLog* log, const Met
       std::vector<bool> next(P.size(), false);
       for (std::size_t k = 0; k < P.size(); ++k) {
         if (!candidate[k]) continue;
-        if (zero(P[k])) next[k] = true;
+        if (zero(P[k]))
+          next[k] = true;
         else {
           const double th = P[k].x > 0 ? pos.value : neg.value;
           next[k] = std::isfinite(th) && std::abs(P[k].x) >= th;
@@ -222,8 +225,10 @@ Metrics compute_metrics(const PlateauTable& means, const RateLog* log, const Met
     for (double v : neg.failing) a.not_sensed_dps.push_back(-v);
     std::sort(a.not_sensed_dps.begin(), a.not_sensed_dps.end());
     if (std::isnan(a.threshold_dps))
-      out.notes.push_back(fmt::format("{} axis: the largest rate tested on one side fails the {:g} % criterion; no "
-                                      "threshold", name, 100 * o.criterion));
+      out.notes.push_back(
+          fmt::format("{} axis: the largest rate tested on one side fails the {:g} % criterion; no "
+                      "threshold",
+                      name, 100 * o.criterion));
     // Zero-rate bias, the residuals and the asymmetric fit over the fitted plateaus.
     double zx = 0, zy = 0, max_abs_x = 0, max_res = 0, ss = 0;
     std::size_t nz = 0, n = 0;
@@ -268,18 +273,20 @@ Metrics compute_metrics(const PlateauTable& means, const RateLog* log, const Met
         if (!ref) continue;
         const double expected = K * (P[k].x - ref->first);
         steps.emplace_back(std::round(std::abs(P[k].rate - *base) * 1e9) / 1e9,  // the plan's decimal
-                            (P[k].y - ref->second) / expected >= o.criterion);
+                           (P[k].y - ref->second) / expected >= o.criterion);
       }
       a.resolution_steps = steps.size();
       const Onset r = onset(steps);
       a.resolution_dps = r.value;
       a.resolution_upper_bound = r.upper_bound;
       if (steps.empty())
-        out.notes.push_back(fmt::format("{} axis: base rate {:g} deg/s but no increments within {:g} deg/s of it",
-                                        name, *base, o.resolution_max_step_dps));
+        out.notes.push_back(fmt::format("{} axis: base rate {:g} deg/s but no increments within {:g} deg/s of it", name,
+                                        *base, o.resolution_max_step_dps));
       else if (std::isnan(r.value))
-        out.notes.push_back(fmt::format("{} axis: the largest increment above {:g} deg/s fails the {:g} % criterion; "
-                                        "no resolution", name, *base, 100 * o.criterion));
+        out.notes.push_back(
+            fmt::format("{} axis: the largest increment above {:g} deg/s fails the {:g} % criterion; "
+                        "no resolution",
+                        name, *base, 100 * o.criterion));
     }
   }
   // Cross-axis sensitivity: output of axis i against the sensed input of axis j.
@@ -318,9 +325,10 @@ Metrics compute_metrics(const PlateauTable& means, const RateLog* log, const Met
       }
       const double span = longest->t_end_s - longest->t_start_s;
       if (span < 200)
-        out.notes.push_back(fmt::format("bias stability: the longest zero-rate plateau ({:g} to {:g} s) holds {:.0f} s; "
-                                        "100 s averages need 200 s or more (plan --zero-hold-s)",
-                                        longest->t_start_s, longest->t_end_s, span));
+        out.notes.push_back(
+            fmt::format("bias stability: the longest zero-rate plateau ({:g} to {:g} s) holds {:.0f} s; "
+                        "100 s averages need 200 s or more (plan --zero-hold-s)",
+                        longest->t_start_s, longest->t_end_s, span));
     }
   } else {
     out.notes.push_back("bias stability: give the log (--log) the means were segmented from");
@@ -338,31 +346,30 @@ Json metrics_to_json(const Metrics& m) {
     auto stab = [&](const StabilityFigure& f) {
       return Json{{"window_s", f.window_s}, {"averages", f.averages}, {"sigma_dph", num(f.sigma_dph)}};
     };
-    out[axis_name(a.axis)] = {
-        {"plateaus_fitted", a.plateaus_fitted},
-        {"scale_factor", num(a.scale_factor)},
-        {"scale_factor_pos", num(a.scale_factor_pos)},
-        {"scale_factor_neg", num(a.scale_factor_neg)},
-        {"bias_dps", num(a.bias_fit_dps)},
-        {"bias_zero_rate_dps", num(a.bias_zero_dps)},
-        {"full_scale_input_dps", num(a.full_scale_input_dps)},
-        {"nonlinearity_ppm", num(a.nonlinearity_ppm)},
-        {"nonlinearity_rms_ppm", num(a.nonlinearity_rms_ppm)},
-        {"residual_max_dps", num(a.residual_max_dps)},
-        {"asymmetry_ppm", num(a.asymmetry_ppm)},
-        {"cross_axis_percent", cross},
-        {"threshold_dps", num(a.threshold_dps)},
-        {"threshold_pos_dps", num(a.threshold_pos_dps)},
-        {"threshold_neg_dps", num(a.threshold_neg_dps)},
-        {"threshold_upper_bound", a.threshold_upper_bound},
-        {"not_sensed_dps", a.not_sensed_dps},
-        {"resolution_base_dps", num(a.resolution_base_dps)},
-        {"resolution_dps", num(a.resolution_dps)},
-        {"resolution_upper_bound", a.resolution_upper_bound},
-        {"resolution_steps", a.resolution_steps},
-        {"bias_stability_10s_dph", num(a.bias_stability_10s.sigma_dph)},
-        {"bias_stability_100s_dph", num(a.bias_stability_100s.sigma_dph)},
-        {"bias_stability", {stab(a.bias_stability_10s), stab(a.bias_stability_100s)}}};
+    out[axis_name(a.axis)] = {{"plateaus_fitted", a.plateaus_fitted},
+                              {"scale_factor", num(a.scale_factor)},
+                              {"scale_factor_pos", num(a.scale_factor_pos)},
+                              {"scale_factor_neg", num(a.scale_factor_neg)},
+                              {"bias_dps", num(a.bias_fit_dps)},
+                              {"bias_zero_rate_dps", num(a.bias_zero_dps)},
+                              {"full_scale_input_dps", num(a.full_scale_input_dps)},
+                              {"nonlinearity_ppm", num(a.nonlinearity_ppm)},
+                              {"nonlinearity_rms_ppm", num(a.nonlinearity_rms_ppm)},
+                              {"residual_max_dps", num(a.residual_max_dps)},
+                              {"asymmetry_ppm", num(a.asymmetry_ppm)},
+                              {"cross_axis_percent", cross},
+                              {"threshold_dps", num(a.threshold_dps)},
+                              {"threshold_pos_dps", num(a.threshold_pos_dps)},
+                              {"threshold_neg_dps", num(a.threshold_neg_dps)},
+                              {"threshold_upper_bound", a.threshold_upper_bound},
+                              {"not_sensed_dps", a.not_sensed_dps},
+                              {"resolution_base_dps", num(a.resolution_base_dps)},
+                              {"resolution_dps", num(a.resolution_dps)},
+                              {"resolution_upper_bound", a.resolution_upper_bound},
+                              {"resolution_steps", a.resolution_steps},
+                              {"bias_stability_10s_dph", num(a.bias_stability_10s.sigma_dph)},
+                              {"bias_stability_100s_dph", num(a.bias_stability_100s.sigma_dph)},
+                              {"bias_stability", {stab(a.bias_stability_10s), stab(a.bias_stability_100s)}}};
   }
   out["notes"] = m.notes;
   return out;
@@ -375,7 +382,9 @@ std::string metrics_table(const Metrics& m) {
     for (const AxisMetrics& a : m.axes) s += fmt::format(" {:>14}", value(a));
     s += "\n";
   };
-  auto f = [](double v, const char* spec) { return std::isfinite(v) ? fmt::format(fmt::runtime(spec), v) : std::string("-"); };
+  auto f = [](double v, const char* spec) {
+    return std::isfinite(v) ? fmt::format(fmt::runtime(spec), v) : std::string("-");
+  };
   s += fmt::format("  {:<38} {:>14} {:>14} {:>14}\n", "", "x", "y", "z");
   row("plateaus in the line fit", [](const AxisMetrics& a) { return std::to_string(a.plateaus_fitted); });
   row("scale factor ((deg/s)/(deg/s))", [&](const AxisMetrics& a) { return f(a.scale_factor, "{:.6f}"); });
@@ -383,7 +392,8 @@ std::string metrics_table(const Metrics& m) {
   row("bias, zero-rate plateaus (deg/s)", [&](const AxisMetrics& a) { return f(a.bias_zero_dps, "{:+.5f}"); });
   row("full-scale input tested (deg/s)", [&](const AxisMetrics& a) { return f(a.full_scale_input_dps, "{:g}"); });
   row("nonlinearity, max (ppm of FS output)", [&](const AxisMetrics& a) { return f(a.nonlinearity_ppm, "{:.0f}"); });
-  row("nonlinearity, RMS (ppm of FS output)", [&](const AxisMetrics& a) { return f(a.nonlinearity_rms_ppm, "{:.0f}"); });
+  row("nonlinearity, RMS (ppm of FS output)",
+      [&](const AxisMetrics& a) { return f(a.nonlinearity_rms_ppm, "{:.0f}"); });
   row("asymmetry (ppm)", [&](const AxisMetrics& a) { return f(a.asymmetry_ppm, "{:+.0f}"); });
   for (int j = 0; j < 3; ++j)
     row(fmt::format("cross-axis from {} (% of scale factor)", axis_letter(j)),
@@ -394,14 +404,16 @@ std::string metrics_table(const Metrics& m) {
   row("resolution (deg/s)", [&](const AxisMetrics& a) {
     return (a.resolution_upper_bound && std::isfinite(a.resolution_dps) ? "<= " : "") + f(a.resolution_dps, "{:g}");
   });
-  row("bias stability, 10 s (deg/h)", [&](const AxisMetrics& a) { return f(a.bias_stability_10s.sigma_dph, "{:.2f}"); });
-  row("bias stability, 100 s (deg/h)", [&](const AxisMetrics& a) { return f(a.bias_stability_100s.sigma_dph, "{:.2f}"); });
+  row("bias stability, 10 s (deg/h)",
+      [&](const AxisMetrics& a) { return f(a.bias_stability_10s.sigma_dph, "{:.2f}"); });
+  row("bias stability, 100 s (deg/h)",
+      [&](const AxisMetrics& a) { return f(a.bias_stability_100s.sigma_dph, "{:.2f}"); });
   for (const AxisMetrics& a : m.axes)
     if (!a.not_sensed_dps.empty()) {
       std::string list;
       for (double v : a.not_sensed_dps) list += fmt::format("{}{:+g}", list.empty() ? "" : " ", v);
-      s += fmt::format("  {} axis does not sense (below {:g} % of the expected output): {} deg/s\n", axis_letter(a.axis),
-                       100 * m.criterion, list);
+      s += fmt::format("  {} axis does not sense (below {:g} % of the expected output): {} deg/s\n",
+                       axis_letter(a.axis), 100 * m.criterion, list);
     }
   for (const std::string& note : m.notes) s += "  note: " + note + "\n";
   return s;

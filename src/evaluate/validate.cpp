@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+
 #include "gyrocal/core/axis.hpp"
 
 namespace gyrocal {

@@ -1,21 +1,20 @@
 #include "gyrocal/log/log.hpp"
 
-#include <fcntl.h>
-#include <sys/mman.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
-#include "gyrocal/core/error.hpp"
-#include "gyrocal/core/parallel.hpp"
-#include "gyrocal/core/files.hpp"
 #include "gyrocal/core/buffer.hpp"
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/files.hpp"
+#include "gyrocal/core/parallel.hpp"
 
 namespace gyrocal {
 
@@ -81,7 +80,7 @@ struct Part {
   std::size_t capacity = 0;
   std::size_t rows = 0;
   std::vector<std::pair<std::size_t, std::size_t>> marks;  // (row, line), relative
-  std::size_t lines = 0;                                    // newline-terminated lines consumed
+  std::size_t lines = 0;                                   // newline-terminated lines consumed
   ParseError error;
 };
 
@@ -150,17 +149,20 @@ std::string field_text(const char* f, const char* line_end) {
 
 // Parses the complete lines of [p, end). Line numbers in the result are relative to `first_line`.
 // `last_t` carries the previous time value across calls (NaN when none).
-void parse_lines(const char* p, const char* end, const Layout& layout, std::size_t first_line, Part& part,
-                 double& last_t, const std::function<void(double)>* progress = nullptr) {
+void parse_lines(const char* p,
+                 const char* end,
+                 const Layout& layout,
+                 std::size_t first_line,
+                 Part& part,
+                 double& last_t,
+                 const std::function<void(double)>* progress = nullptr) {
   const char* const begin = p;
   const std::size_t ncols = layout.ncols;
   double* const* dest = part.dest.data();
   std::size_t line = first_line;
   std::size_t last_row_line = static_cast<std::size_t>(-2);
   std::size_t row = 0;
-  auto fail = [&](std::string message) {
-    part.error = {true, line, std::move(message)};
-  };
+  auto fail = [&](std::string message) { part.error = {true, line, std::move(message)}; };
   // End of the line starting at `from` (before "\r\n" or "\n"): for the rare paths only.
   auto line_end_of = [end](const char* from) {
     const char* e = static_cast<const char*>(std::memchr(from, '\n', static_cast<std::size_t>(end - from)));
@@ -242,8 +244,11 @@ void parse_lines(const char* p, const char* end, const Layout& layout, std::size
   part.rows = row;
 }
 
-Layout parse_header(std::string_view text, const std::string& source, std::vector<std::string>& names,
-                    std::size_t& body_offset, std::size_t& header_line) {
+Layout parse_header(std::string_view text,
+                    const std::string& source,
+                    std::vector<std::string>& names,
+                    std::size_t& body_offset,
+                    std::size_t& header_line) {
   std::size_t pos = 0;
   std::size_t line = 1;
   while (pos < text.size()) {
@@ -257,7 +262,8 @@ Layout parse_header(std::string_view text, const std::string& source, std::vecto
       std::size_t start = 0;
       while (true) {
         std::size_t comma = l.find(',', start);
-        std::string_view name = l.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+        std::string_view name =
+            l.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
         const std::size_t b = name.find_first_not_of(" \t\"");
         const std::size_t e = name.find_last_not_of(" \t\"");
         std::string n = b == std::string_view::npos ? std::string() : std::string(name.substr(b, e - b + 1));
@@ -344,7 +350,8 @@ RateLog parse_log(std::string_view text, const std::string& source, const LogRea
     part.capacity = bound[k];
     double last_t = NAN;
     // The first part reports progress for all: the parts are of equal size and run together.
-    parse_lines(cuts[k], cuts[k + 1], layout, 0, part, last_t, k == 0 && options.progress ? &options.progress : nullptr);
+    parse_lines(cuts[k], cuts[k + 1], layout, 0, part, last_t,
+                k == 0 && options.progress ? &options.progress : nullptr);
     if (part.rows > 0) first_t[k] = part.dest[static_cast<std::size_t>(layout.t)][0];
   });
   // Part k starts on the line after the header plus the lines of the parts before it.
@@ -363,8 +370,7 @@ RateLog parse_log(std::string_view text, const std::string& source, const LogRea
     for (auto& [r, l] : part.marks) log.line_marks.emplace_back(rows + r, line + l);
     // Comment and blank lines leave a gap after a part's rows: close it.
     if (rows != offset[k])
-      for (auto& c : log.columns)
-        std::memmove(c.data() + rows, c.data() + offset[k], part.rows * sizeof(double));
+      for (auto& c : log.columns) std::memmove(c.data() + rows, c.data() + offset[k], part.rows * sizeof(double));
     if (part.rows) last_t = log.columns[static_cast<std::size_t>(layout.t)][rows + part.rows - 1];
     rows += part.rows;
     line += part.lines;
@@ -381,7 +387,8 @@ RateLog read_log(const std::string& path, const LogReadOptions& options) {
   struct stat st {};
   if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_size == 0) {
     ::close(fd);
-    if (S_ISREG(st.st_mode) && st.st_size == 0) throw_at(path, 0, "empty file: expected a header row such as t,gx,gy,gz");
+    if (S_ISREG(st.st_mode) && st.st_size == 0)
+      throw_at(path, 0, "empty file: expected a header row such as t,gx,gy,gz");
     const std::string text = read_text_file(path);
     return parse_log(text, path, options);
   }

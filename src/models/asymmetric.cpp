@@ -6,13 +6,16 @@
 
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
+
 #include "fit_internal.hpp"
 
 namespace gyrocal {
 
 // ---------------------------------------------------------------- linear-asym
 
-AsymmetricLinearModel::AsymmetricLinearModel(const Eigen::Vector3d& b, const Eigen::Matrix3d& K, const Eigen::Vector3d& sp,
+AsymmetricLinearModel::AsymmetricLinearModel(const Eigen::Vector3d& b,
+                                             const Eigen::Matrix3d& K,
+                                             const Eigen::Vector3d& sp,
                                              const Eigen::Vector3d& sn)
     : bias_dps_(b), K_(K), scale_pos_(sp), scale_neg_(sn) {
   for (int i = 0; i < 3; ++i) K_(i, i) = 0.5 * (sp[i] + sn[i]);
@@ -42,17 +45,22 @@ Eigen::Vector3d AsymmetricLinearModel::rate_dps(const Eigen::Vector3d& raw) cons
 Json AsymmetricLinearModel::to_json() const {
   Eigen::Matrix3d cross = K_;
   for (int i = 0; i < 3; ++i) cross(i, i) = 0;
-  return {{"format", format_tag("model", 1)}, {"type", "linear-asym"}, {"bias_dps", gyrocal::to_json(bias_dps_)},
-          {"K_cross", gyrocal::to_json(cross)}, {"scale_pos", gyrocal::to_json(scale_pos_)},
-          {"scale_neg", gyrocal::to_json(scale_neg_)}, {"residual_rms_dps", gyrocal::to_json(residual_rms_dps)}};
+  return {{"format", format_tag("model", 1)},
+          {"type", "linear-asym"},
+          {"bias_dps", gyrocal::to_json(bias_dps_)},
+          {"K_cross", gyrocal::to_json(cross)},
+          {"scale_pos", gyrocal::to_json(scale_pos_)},
+          {"scale_neg", gyrocal::to_json(scale_neg_)},
+          {"residual_rms_dps", gyrocal::to_json(residual_rms_dps)}};
 }
 
 std::string AsymmetricLinearModel::summary() const {
   std::string s = "linear model with separate positive and negative scale factors (15 parameters)\n";
   for (int i = 0; i < 3; ++i) {
     const double asym_ppm = 1e6 * (scale_pos_[i] - scale_neg_[i]) / (0.5 * (scale_pos_[i] + scale_neg_[i]));
-    s += fmt::format("  {}: bias {:+.5f} deg/s, scale + {:.6f} / - {:.6f} (asymmetry {:+.0f} ppm), residual RMS {:.5f} deg/s\n",
-                     axis_letter(i), bias_dps_[i], scale_pos_[i], scale_neg_[i], asym_ppm, residual_rms_dps[i]);
+    s += fmt::format(
+        "  {}: bias {:+.5f} deg/s, scale + {:.6f} / - {:.6f} (asymmetry {:+.0f} ppm), residual RMS {:.5f} deg/s\n",
+        axis_letter(i), bias_dps_[i], scale_pos_[i], scale_neg_[i], asym_ppm, residual_rms_dps[i]);
   }
   return s;
 }
@@ -99,7 +107,8 @@ AsymmetricLinearModel fit_linear_asym(const PlateauTable& means) {
 
 ModelType linear_asym_model_type() {
   return plain_model_type<AsymmetricLinearModel>(
-      "linear-asym", "bias, cross-axis terms and separate scale factors for positive and negative rates (15 parameters)",
+      "linear-asym",
+      "bias, cross-axis terms and separate scale factors for positive and negative rates (15 parameters)",
       fit_linear_asym);
 }
 

@@ -15,7 +15,9 @@ namespace gyrocal::internal {
 
 // Least squares of y on the columns of A through the SVD, refusing a rank-deficient design
 // (a singular value below 1e-10 of the largest) with a message naming what it could not find.
-inline Eigen::VectorXd solve_constrained(const Eigen::MatrixXd& A, const Eigen::VectorXd& y, const std::string& source,
+inline Eigen::VectorXd solve_constrained(const Eigen::MatrixXd& A,
+                                         const Eigen::VectorXd& y,
+                                         const std::string& source,
                                          const std::string& what) {
   const LsqSolution s = least_squares(A, y, LsqMethod::svd, 1e-10);
   if (!s.full_rank()) throw_at(source, 0, "cannot determine the " + what + ": the plateaus do not constrain it");

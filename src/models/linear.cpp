@@ -27,7 +27,9 @@ void LinearModel::rate_dps_batch(const double* const in[3], double* const out[3]
 }
 
 Json LinearModel::to_json() const {
-  Json doc = {{"format", format_tag("model", 1)}, {"type", "linear"}, {"bias_dps", gyrocal::to_json(bias_dps_)},
+  Json doc = {{"format", format_tag("model", 1)},
+              {"type", "linear"},
+              {"bias_dps", gyrocal::to_json(bias_dps_)},
               {"K", gyrocal::to_json(K_)}};
   if (plateaus > 0)
     doc["fit"] = {{"plateaus", plateaus},
@@ -43,7 +45,8 @@ std::string LinearModel::summary() const {
   const bool stats = plateaus > 0;
   s += "  b (deg/s):";
   for (int i = 0; i < 3; ++i)
-    s += stats ? fmt::format("  {:+.5f} +- {:.5f}", bias_dps_[i], bias_sd_dps[i]) : fmt::format("  {:+.5f}", bias_dps_[i]);
+    s += stats ? fmt::format("  {:+.5f} +- {:.5f}", bias_dps_[i], bias_sd_dps[i])
+               : fmt::format("  {:+.5f}", bias_dps_[i]);
   s += "\n  K:\n";
   for (int r = 0; r < 3; ++r) {
     s += "   ";
@@ -89,7 +92,8 @@ LinearModel fit_linear(const PlateauTable& means) {
     throw_at(src, 0,
              "cannot determine K: no plateau rotates the " + missing +
                  " frame; the linear model needs plateaus about all three frames");
-  if (n < 5) throw_at(src, 0, fmt::format("cannot fit b and K (12 parameters) from {} plateaus: expected at least 5", n));
+  if (n < 5)
+    throw_at(src, 0, fmt::format("cannot fit b and K (12 parameters) from {} plateaus: expected at least 5", n));
 
   Eigen::MatrixXd A(static_cast<long>(n), 4);
   Eigen::MatrixXd Y(static_cast<long>(n), 3);
@@ -125,8 +129,8 @@ LinearModel fit_linear(const PlateauTable& means) {
 }
 
 ModelType linear_model_type() {
-  return plain_model_type<LinearModel>("linear", "bias + full 3x3 scale/misalignment matrix by least squares (12 parameters)",
-                                       fit_linear);
+  return plain_model_type<LinearModel>(
+      "linear", "bias + full 3x3 scale/misalignment matrix by least squares (12 parameters)", fit_linear);
 }
 
 }  // namespace gyrocal

@@ -148,8 +148,13 @@ namespace {
 
 // y and J (n_out x P) at one input; J is written through the given block.
 template <typename Block>
-void jacobian_at(const std::vector<int>& sizes, const std::vector<std::size_t>& offsets, const double* theta,
-                 const double* x, Workspace& w, double* y, Block J) {
+void jacobian_at(const std::vector<int>& sizes,
+                 const std::vector<std::size_t>& offsets,
+                 const double* theta,
+                 const double* x,
+                 Workspace& w,
+                 double* y,
+                 Block J) {
   const std::size_t layers = sizes.size() - 1;
   for (int i = 0; i < sizes[0]; ++i) w.a[0][i] = x[i];
   for (std::size_t l = 0; l < layers; ++l) {
@@ -201,8 +206,11 @@ Json Network::to_json() const {
     }
     Json b = Json::array();
     for (int i = 0; i < n_out; ++i) b.push_back(theta_[static_cast<Eigen::Index>(offsets_[l] + n_out * n_in + i)]);
-    layers.push_back({{"inputs", n_in}, {"outputs", n_out}, {"activation", l + 2 < sizes_.size() ? "tanh" : "linear"},
-                      {"weights", W}, {"biases", b}});
+    layers.push_back({{"inputs", n_in},
+                      {"outputs", n_out},
+                      {"activation", l + 2 < sizes_.size() ? "tanh" : "linear"},
+                      {"weights", W},
+                      {"biases", b}});
   }
   return layers;
 }
@@ -214,8 +222,10 @@ Network Network::from_json(const Json& layers, const std::string& source) {
     const JsonObject o(layers[l], source, "layers[" + std::to_string(l) + "]");
     const int n_in = o.integer("inputs"), n_out = o.integer("outputs");
     if (n_in < 1 || n_out < 1) o.fail("inputs", "layer sizes >= 1");
-    if (l == 0) sizes.push_back(n_in);
-    else if (n_in != sizes.back()) o.fail("inputs", fmt::format("{} (the previous layer's outputs)", sizes.back()));
+    if (l == 0)
+      sizes.push_back(n_in);
+    else if (n_in != sizes.back())
+      o.fail("inputs", fmt::format("{} (the previous layer's outputs)", sizes.back()));
     sizes.push_back(n_out);
     const std::string act = o.string("activation");
     if (act != (l + 1 < layers.size() ? "tanh" : "linear"))
@@ -227,7 +237,8 @@ Network Network::from_json(const Json& layers, const std::string& source) {
     const int n_in = sizes[l], n_out = sizes[l + 1];
     const Json& W = o.array("weights");
     const Json& b = o.array("biases");
-    if (W.size() != static_cast<std::size_t>(n_out)) o.fail("weights", fmt::format("{} rows of {} numbers", n_out, n_in));
+    if (W.size() != static_cast<std::size_t>(n_out))
+      o.fail("weights", fmt::format("{} rows of {} numbers", n_out, n_in));
     if (b.size() != static_cast<std::size_t>(n_out)) o.fail("biases", fmt::format("{} numbers", n_out));
     for (int i = 0; i < n_out; ++i) {
       const Json& row = W[static_cast<std::size_t>(i)];
@@ -250,7 +261,8 @@ Network Network::from_json(const Json& layers, const std::string& source) {
 
 namespace {
 
-constexpr EnumTable<Trainer, 3> kTrainers{"trainer", {{{Trainer::lm, "lm"}, {Trainer::gd, "gd"}, {Trainer::gdx, "gdx"}}}};
+constexpr EnumTable<Trainer, 3> kTrainers{"trainer",
+                                          {{{Trainer::lm, "lm"}, {Trainer::gd, "gd"}, {Trainer::gdx, "gdx"}}}};
 
 }  // namespace
 
@@ -274,8 +286,12 @@ void TrainOptions::validate() const {
 Json TrainSummary::to_json() const {
   Json e = Json::array();
   for (const EpochRecord& r : epochs)
-    e.push_back({{"epoch", r.epoch}, {"train_mse", r.train_mse}, {"val_mse", r.val_mse}, {"test_mse", r.test_mse},
-                 {"mu", r.mu}, {"gradient", r.gradient}});
+    e.push_back({{"epoch", r.epoch},
+                 {"train_mse", r.train_mse},
+                 {"val_mse", r.val_mse},
+                 {"test_mse", r.test_mse},
+                 {"mu", r.mu},
+                 {"gradient", r.gradient}});
   return {{"best_epoch", best_epoch}, {"best_val_mse", best_val_mse}, {"stop_reason", stop_text()}, {"epochs", e}};
 }
 
@@ -310,7 +326,8 @@ TrainSummary TrainSummary::from_json(const JsonObject& o) {
                             std::from_chars(text.data() + kValidationStop[0].size(),
                                             text.data() + text.size() - kValidationStop[1].size(), count)
                                     .ptr == text.data() + text.size() - kValidationStop[1].size();
-    if (!validation) o.fail("stop_reason", kStopReasons.expected() + " or \"validation error did not improve for N epochs\"");
+    if (!validation)
+      o.fail("stop_reason", kStopReasons.expected() + " or \"validation error did not improve for N epochs\"");
     s.stop_reason = StopReason::validation;
     s.max_fail = count;
   }
@@ -338,12 +355,13 @@ struct Normal {
   std::size_t values = 0;
 };
 
-
 // The same sums for a network with one hidden layer, from the structure of its Jacobian: the row
 // of output k is [D_k (x) [x;1] | 0 .. [a;1] (in block k) .. 0] with D_k = W2(k,:) .* (1 - a^2),
 // so J^T J is assembled from products of chunk-wide matrices (hidden-hidden, hidden-output,
 // output-output blocks) instead of rank updates with mostly-zero rows.
-Normal accumulate_one_hidden(const Network& net, const TrainingData& d, const std::vector<std::size_t>& index,
+Normal accumulate_one_hidden(const Network& net,
+                             const TrainingData& d,
+                             const std::vector<std::size_t>& index,
                              unsigned threads) {
   const int I = net.sizes()[0], H = net.sizes()[1], O = net.sizes()[2];
   const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
@@ -354,7 +372,10 @@ Normal accumulate_one_hidden(const Network& net, const TrainingData& d, const st
   const Eigen::Map<const RowMajor> W2(theta + nh, O, H);
   const Eigen::Map<const Eigen::VectorXd> b2(theta + nh + O * H, O);
   // Parameter index of hidden (i, j) (j == I: the bias) and of output (k, m) (m == H: the bias).
-  auto hidden_index = [&](Eigen::Index c) { const Eigen::Index i = c / (I + 1), j = c % (I + 1); return j < I ? i * I + j : H * I + i; };
+  auto hidden_index = [&](Eigen::Index c) {
+    const Eigen::Index i = c / (I + 1), j = c % (I + 1);
+    return j < I ? i * I + j : H * I + i;
+  };
   auto output_index = [&](int k, Eigen::Index m) { return m < H ? nh + k * H + m : nh + O * H + k; };
   struct Sums {
     Eigen::MatrixXd hh, oo;
@@ -388,7 +409,8 @@ Normal accumulate_one_hidden(const Network& net, const TrainingData& d, const st
     for (int k = 0; k < O; ++k) {
       const Eigen::ArrayXXd Dk = S.colwise() * W2.row(k).transpose().array();  // H x M
       for (Eigen::Index i = 0; i < H; ++i)
-        for (Eigen::Index j = 0; j <= I; ++j) Jh.col(i * (I + 1) + j) = (Dk.row(i) * X.row(j).array()).transpose().matrix();
+        for (Eigen::Index j = 0; j <= I; ++j)
+          Jh.col(i * (I + 1) + j) = (Dk.row(i) * X.row(j).array()).transpose().matrix();
       r.hh.selfadjointView<Eigen::Lower>().rankUpdate(Jh.transpose());
       r.ho.push_back(Jh.transpose() * A.transpose());
       r.gh.noalias() += Jh.transpose() * E.row(k).transpose();
@@ -418,8 +440,10 @@ Normal accumulate_one_hidden(const Network& net, const TrainingData& d, const st
   }
   // Assemble the lower triangle of J^T J and J^T e in the network's parameter order.
   auto put = [&](Eigen::Index a, Eigen::Index b, double v) {
-    if (a >= b) total.JtJ(a, b) += v;
-    else total.JtJ(b, a) += v;
+    if (a >= b)
+      total.JtJ(a, b) += v;
+    else
+      total.JtJ(b, a) += v;
   };
   for (Eigen::Index p = 0; p < nh; ++p) {
     for (Eigen::Index q = 0; q <= p; ++q) put(hidden_index(p), hidden_index(q), hh(p, q));
@@ -427,7 +451,8 @@ Normal accumulate_one_hidden(const Network& net, const TrainingData& d, const st
   }
   for (int k = 0; k < O; ++k)
     for (Eigen::Index m = 0; m < no; ++m) {
-      for (Eigen::Index p = 0; p < nh; ++p) put(output_index(k, m), hidden_index(p), ho[static_cast<std::size_t>(k)](p, m));
+      for (Eigen::Index p = 0; p < nh; ++p)
+        put(output_index(k, m), hidden_index(p), ho[static_cast<std::size_t>(k)](p, m));
       for (Eigen::Index m2 = 0; m2 <= m; ++m2) put(output_index(k, m), output_index(k, m2), oo(m, m2));
       total.Jte[output_index(k, m)] = go[static_cast<std::size_t>(k)][m];
     }
@@ -435,7 +460,10 @@ Normal accumulate_one_hidden(const Network& net, const TrainingData& d, const st
 }
 
 // J^T J, J^T e and the SSE over the samples `index`, in unit scaling (e = y - target).
-Normal accumulate(const Network& net, const TrainingData& d, const std::vector<std::size_t>& index, unsigned threads,
+Normal accumulate(const Network& net,
+                  const TrainingData& d,
+                  const std::vector<std::size_t>& index,
+                  unsigned threads,
                   bool structured = true) {
   if (structured && net.sizes().size() == 3) return accumulate_one_hidden(net, d, index, threads);
   const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
@@ -456,7 +484,8 @@ Normal accumulate(const Network& net, const TrainingData& d, const std::vector<s
       const Eigen::Index r = static_cast<Eigen::Index>((s - first) * static_cast<std::size_t>(n_out));
       jacobian_at(net.sizes(), offsets, theta, d.inputs.col(static_cast<Eigen::Index>(i)).data(), w, y.data(),
                   J.block(r, 0, n_out, P));
-      for (int k = 0; k < n_out; ++k) e[r + k] = y[static_cast<std::size_t>(k)] - d.targets(k, static_cast<Eigen::Index>(i));
+      for (int k = 0; k < n_out; ++k)
+        e[r + k] = y[static_cast<std::size_t>(k)] - d.targets(k, static_cast<Eigen::Index>(i));
     }
     Normal& n = part[c];
     n.JtJ = Eigen::MatrixXd::Zero(P, P);
@@ -477,7 +506,10 @@ Normal accumulate(const Network& net, const TrainingData& d, const std::vector<s
   return total;
 }
 
-double sse_of(const Network& net, const TrainingData& d, const std::vector<std::size_t>& index, unsigned threads,
+double sse_of(const Network& net,
+              const TrainingData& d,
+              const std::vector<std::size_t>& index,
+              unsigned threads,
               std::size_t& values) {
   const std::size_t chunks = (index.size() + kChunk - 1) / kChunk;
   std::vector<double> part(chunks, 0.0);

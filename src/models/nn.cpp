@@ -15,9 +15,10 @@ namespace gyrocal {
 
 namespace {
 
-constexpr EnumTable<Division, 2> kDivisions{"division", {{{Division::random, "random"}, {Division::plateau, "plateau"}}}};
-constexpr EnumTable<TrainingSamples, 2> kSamples{
-    "training samples", {{{TrainingSamples::means, "means"}, {TrainingSamples::raw, "raw"}}}};
+constexpr EnumTable<Division, 2> kDivisions{"division",
+                                            {{{Division::random, "random"}, {Division::plateau, "plateau"}}}};
+constexpr EnumTable<TrainingSamples, 2> kSamples{"training samples",
+                                                 {{{TrainingSamples::means, "means"}, {TrainingSamples::raw, "raw"}}}};
 
 using Kind = NnSettingSpec::Kind;
 
@@ -36,8 +37,9 @@ NnSettingSpec spec(std::string key, std::string help, Kind kind, Member member) 
 
 std::vector<NnSettingSpec> make_specs() {
   std::vector<NnSettingSpec> t;
-  t.push_back(spec<std::vector<int>>("hidden", "Hidden layer sizes, comma-separated (5: the paper's 3-5-3; 8,4: two layers)",
-                                     Kind::sizes, [](auto& s) -> auto& { return s.hidden; }));
+  t.push_back(spec<std::vector<int>>(
+      "hidden", "Hidden layer sizes, comma-separated (5: the paper's 3-5-3; 8,4: two layers)", Kind::sizes,
+      [](auto& s) -> auto& { return s.hidden; }));
   NnSettingSpec trainer;
   trainer.key = "trainer";
   trainer.help = "lm (Levenberg-Marquardt), gd (gradient descent) or gdx (momentum, adaptive rate)";
@@ -45,10 +47,12 @@ std::vector<NnSettingSpec> make_specs() {
   trainer.get = [](const NnSettings& s) { return Json(to_string(s.train.trainer)); };
   trainer.set = [](NnSettings& s, const Json& v) { s.train.trainer = parse_trainer(v.get<std::string>()); };
   t.push_back(trainer);
-  t.push_back(spec<std::uint64_t>("seed", "Seed of the division and the first initialisation", Kind::integer,
-                                  [](auto& s) -> auto& { return s.seed; }));
-  t.push_back(spec<int>("restarts", "Networks trained from successive seeds; the lowest validation error wins",
-                        Kind::integer, [](auto& s) -> auto& { return s.restarts; }));
+  t.push_back(spec<std::uint64_t>(
+      "seed", "Seed of the division and the first initialisation", Kind::integer,
+      [](auto& s) -> auto& { return s.seed; }));
+  t.push_back(spec<int>(
+      "restarts", "Networks trained from successive seeds; the lowest validation error wins", Kind::integer,
+      [](auto& s) -> auto& { return s.restarts; }));
   NnSettingSpec divide;
   divide.key = "divide";
   divide.help = "random (samples, 70/15/15) or plateau (whole plateaus held out)";
@@ -71,43 +75,51 @@ std::vector<NnSettingSpec> make_specs() {
     s.samples = *m;
   };
   t.push_back(samples);
-  t.push_back(spec<std::size_t>("decimate", "With --samples raw: keep every n-th sample", Kind::integer,
-                                [](auto& s) -> auto& { return s.decimate; }));
-  t.push_back(spec<double>("train_ratio", "Share of the training subset", Kind::real,
-                           [](auto& s) -> auto& { return s.train_ratio; }));
-  t.push_back(spec<double>("val_ratio", "Share of the validation subset", Kind::real,
-                           [](auto& s) -> auto& { return s.val_ratio; }));
-  t.push_back(spec<double>("test_ratio", "Share of the test subset", Kind::real,
-                           [](auto& s) -> auto& { return s.test_ratio; }));
-  t.push_back(spec<int>("epochs", "Most training epochs", Kind::integer,
-                        [](auto& s) -> auto& { return s.train.max_epochs; }));
-  t.push_back(spec<double>("goal", "Stop at this training MSE, scaled targets", Kind::real,
-                           [](auto& s) -> auto& { return s.train.goal_mse; }));
-  t.push_back(spec<double>("min_grad", "Stop below this gradient norm", Kind::real,
-                           [](auto& s) -> auto& { return s.train.min_gradient; }));
-  t.push_back(spec<int>("max_fail", "Stop after this many epochs without a better validation error", Kind::integer,
-                        [](auto& s) -> auto& { return s.train.max_fail; }));
-  t.push_back(spec<double>("mu", "Levenberg-Marquardt: initial mu", Kind::real,
-                           [](auto& s) -> auto& { return s.train.mu; }));
-  t.push_back(spec<double>("mu_dec", "mu factor after a successful step", Kind::real,
-                           [](auto& s) -> auto& { return s.train.mu_dec; }));
-  t.push_back(spec<double>("mu_inc", "mu factor after a failed step", Kind::real,
-                           [](auto& s) -> auto& { return s.train.mu_inc; }));
-  t.push_back(spec<double>("mu_max", "Stop when mu exceeds this", Kind::real,
-                           [](auto& s) -> auto& { return s.train.mu_max; }));
-  t.push_back(spec<double>("lr", "Gradient descent: learning rate", Kind::real,
-                           [](auto& s) -> auto& { return s.train.learning_rate; }));
-  t.push_back(spec<double>("lr_inc", "gdx: learning-rate factor after an improvement", Kind::real,
-                           [](auto& s) -> auto& { return s.train.lr_inc; }));
-  t.push_back(spec<double>("lr_dec", "gdx: learning-rate factor after too large a rise", Kind::real,
-                           [](auto& s) -> auto& { return s.train.lr_dec; }));
-  t.push_back(spec<double>("momentum", "gdx: momentum constant", Kind::real,
-                           [](auto& s) -> auto& { return s.train.momentum; }));
-  t.push_back(spec<double>("max_perf_inc", "gdx: largest accepted rise of the training error", Kind::real,
-                           [](auto& s) -> auto& { return s.train.max_perf_inc; }));
-  NnSettingSpec threads = spec<unsigned>("threads", "Threads of the training (0: every core; the result does not "
-                                         "depend on it)", Kind::integer,
-                                         [](auto& s) -> auto& { return s.train.threads; });
+  t.push_back(spec<std::size_t>(
+      "decimate", "With --samples raw: keep every n-th sample", Kind::integer,
+      [](auto& s) -> auto& { return s.decimate; }));
+  t.push_back(spec<double>(
+      "train_ratio", "Share of the training subset", Kind::real, [](auto& s) -> auto& { return s.train_ratio; }));
+  t.push_back(spec<double>(
+      "val_ratio", "Share of the validation subset", Kind::real, [](auto& s) -> auto& { return s.val_ratio; }));
+  t.push_back(spec<double>(
+      "test_ratio", "Share of the test subset", Kind::real, [](auto& s) -> auto& { return s.test_ratio; }));
+  t.push_back(spec<int>(
+      "epochs", "Most training epochs", Kind::integer, [](auto& s) -> auto& { return s.train.max_epochs; }));
+  t.push_back(spec<double>(
+      "goal", "Stop at this training MSE, scaled targets", Kind::real,
+      [](auto& s) -> auto& { return s.train.goal_mse; }));
+  t.push_back(spec<double>(
+      "min_grad", "Stop below this gradient norm", Kind::real, [](auto& s) -> auto& { return s.train.min_gradient; }));
+  t.push_back(spec<int>(
+      "max_fail", "Stop after this many epochs without a better validation error", Kind::integer,
+      [](auto& s) -> auto& { return s.train.max_fail; }));
+  t.push_back(spec<double>(
+      "mu", "Levenberg-Marquardt: initial mu", Kind::real, [](auto& s) -> auto& { return s.train.mu; }));
+  t.push_back(spec<double>(
+      "mu_dec", "mu factor after a successful step", Kind::real, [](auto& s) -> auto& { return s.train.mu_dec; }));
+  t.push_back(spec<double>(
+      "mu_inc", "mu factor after a failed step", Kind::real, [](auto& s) -> auto& { return s.train.mu_inc; }));
+  t.push_back(spec<double>(
+      "mu_max", "Stop when mu exceeds this", Kind::real, [](auto& s) -> auto& { return s.train.mu_max; }));
+  t.push_back(spec<double>(
+      "lr", "Gradient descent: learning rate", Kind::real, [](auto& s) -> auto& { return s.train.learning_rate; }));
+  t.push_back(spec<double>(
+      "lr_inc", "gdx: learning-rate factor after an improvement", Kind::real,
+      [](auto& s) -> auto& { return s.train.lr_inc; }));
+  t.push_back(spec<double>(
+      "lr_dec", "gdx: learning-rate factor after too large a rise", Kind::real,
+      [](auto& s) -> auto& { return s.train.lr_dec; }));
+  t.push_back(spec<double>(
+      "momentum", "gdx: momentum constant", Kind::real, [](auto& s) -> auto& { return s.train.momentum; }));
+  t.push_back(spec<double>(
+      "max_perf_inc", "gdx: largest accepted rise of the training error", Kind::real,
+      [](auto& s) -> auto& { return s.train.max_perf_inc; }));
+  NnSettingSpec threads = spec<unsigned>(
+      "threads",
+      "Threads of the training (0: every core; the result does not "
+      "depend on it)",
+      Kind::integer, [](auto& s) -> auto& { return s.train.threads; });
   threads.saved = false;
   threads.on_command_line = false;
   t.push_back(threads);
@@ -148,7 +160,8 @@ std::string NnSettingSpec::default_text() const {
 void NnSettings::validate() const {
   if (restarts < 1) throw_usage("--restarts must be >= 1");
   if (decimate < 1) throw_usage("--decimate must be >= 1");
-  if (!(train_ratio > 0) || val_ratio < 0 || test_ratio < 0 || std::abs(train_ratio + val_ratio + test_ratio - 1.0) > 1e-9)
+  if (!(train_ratio > 0) || val_ratio < 0 || test_ratio < 0 ||
+      std::abs(train_ratio + val_ratio + test_ratio - 1.0) > 1e-9)
     throw_usage("the division ratios must be >= 0 (training > 0) and add up to 1");
   train.validate();
 }
@@ -260,10 +273,10 @@ std::string NnModel::summary() const {
     const EpochRecord& best = training.epochs[static_cast<std::size_t>(training.best_epoch)];
     s += fmt::format("  trained with {} on {} {} ({} train / {} validation / {} test, divided by {})\n",
                      to_string(settings.train.trainer), train_count + val_count + test_count,
-                     settings.samples == TrainingSamples::raw ? "raw samples" : "plateau means", train_count, val_count, test_count,
-                     to_string(settings.divide));
-    s += fmt::format("  stopped after {} epochs: {}; best validation epoch {}\n",
-                     training.epochs.back().epoch, training.stop_text(), training.best_epoch);
+                     settings.samples == TrainingSamples::raw ? "raw samples" : "plateau means", train_count, val_count,
+                     test_count, to_string(settings.divide));
+    s += fmt::format("  stopped after {} epochs: {}; best validation epoch {}\n", training.epochs.back().epoch,
+                     training.stop_text(), training.best_epoch);
     s += fmt::format("  MSE at the best epoch (scaled targets): train {:.3g}, validation {:.3g}, test {:.3g}\n",
                      best.train_mse, best.val_mse, best.test_mse);
     if (restart_best_val_mse.size() > 1) {
@@ -309,8 +322,7 @@ std::vector<int> divide_units(std::size_t n, const NnSettings& s, Rng& rng) {
     throw_usage(fmt::format("the validation subset is empty: {:g} of {} units rounds to none", s.val_ratio, n));
   if (s.test_ratio > 0 && n_test == 0)
     throw_usage(fmt::format("the test subset is empty: {:g} of {} units rounds to none", s.test_ratio, n));
-  if (n_val + n_test >= n)
-    throw_usage(fmt::format("the training subset is empty: {} units are too few to divide", n));
+  if (n_val + n_test >= n) throw_usage(fmt::format("the training subset is empty: {} units are too few to divide", n));
   std::vector<int> subset(n, 0);
   for (std::size_t k = 0; k < n; ++k) subset[order[k]] = k < n - n_val - n_test ? 0 : (k < n - n_test ? 1 : 2);
   return subset;

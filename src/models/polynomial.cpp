@@ -6,13 +6,16 @@
 
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
+
 #include "fit_internal.hpp"
 
 namespace gyrocal {
 
 // ---------------------------------------------------------------- poly
 
-PolynomialModel::PolynomialModel(const Eigen::Vector3d& b, const Eigen::Matrix3d& K, double rate_scale_dps,
+PolynomialModel::PolynomialModel(const Eigen::Vector3d& b,
+                                 const Eigen::Matrix3d& K,
+                                 double rate_scale_dps,
                                  const Eigen::MatrixXd& c)
     : bias_dps_(b), K_(K), rate_scale_dps_(rate_scale_dps), coefficients_(c) {
   Eigen::FullPivLU<Eigen::Matrix3d> lu(K_);
@@ -52,15 +55,21 @@ Eigen::Vector3d PolynomialModel::rate_dps(const Eigen::Vector3d& raw) const {
 }
 
 Json PolynomialModel::to_json() const {
-  return {{"format", format_tag("model", 1)}, {"type", "poly"}, {"degree", degree()},
-          {"bias_dps", gyrocal::to_json(bias_dps_)}, {"K", gyrocal::to_json(K_)}, {"rate_scale_dps", rate_scale_dps_},
-          {"odd_coefficients_dps", gyrocal::to_json(coefficients_)}, {"residual_rms_dps", gyrocal::to_json(residual_rms_dps)}};
+  return {{"format", format_tag("model", 1)},
+          {"type", "poly"},
+          {"degree", degree()},
+          {"bias_dps", gyrocal::to_json(bias_dps_)},
+          {"K", gyrocal::to_json(K_)},
+          {"rate_scale_dps", rate_scale_dps_},
+          {"odd_coefficients_dps", gyrocal::to_json(coefficients_)},
+          {"residual_rms_dps", gyrocal::to_json(residual_rms_dps)}};
 }
 
 std::string PolynomialModel::summary() const {
-  std::string s = fmt::format("linear model plus odd terms up to degree {} of each axis' rate ({} parameters), "
-                              "u = rate / {:g} deg/s\n",
-                              degree(), parameter_count(), rate_scale_dps_);
+  std::string s = fmt::format(
+      "linear model plus odd terms up to degree {} of each axis' rate ({} parameters), "
+      "u = rate / {:g} deg/s\n",
+      degree(), parameter_count(), rate_scale_dps_);
   for (int i = 0; i < 3; ++i) {
     s += fmt::format("  {}: bias {:+.5f} deg/s, scale {:.6f}", axis_letter(i), bias_dps_[i], K_(i, i));
     for (Eigen::Index m = 0; m < coefficients_.cols(); ++m)
@@ -118,7 +127,8 @@ PolynomialModel fit_poly(const PlateauTable& means, int degree) {
       for (int m = 0; m < terms; ++m, power *= u * u) A(r, 4 + m) = power;
       y[r] = p.raw_dps[i];
     }
-    const Eigen::VectorXd x = internal::solve_constrained(A, y, means.label(), fmt::format("degree-{} polynomial", degree));
+    const Eigen::VectorXd x =
+        internal::solve_constrained(A, y, means.label(), fmt::format("degree-{} polynomial", degree));
     b[i] = x[0];
     K.row(i) = x.segment(1, 3).transpose();
     c.row(i) = x.tail(terms).transpose();

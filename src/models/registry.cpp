@@ -1,11 +1,11 @@
 // The registry of model types: the one place that knows every concrete model. A new model adds
 // its ModelType here; nothing else in the library lists the models.
 #include "gyrocal/core/error.hpp"
-#include "gyrocal/models/linear.hpp"
 #include "gyrocal/models/asymmetric.hpp"
-#include "gyrocal/models/polynomial.hpp"
+#include "gyrocal/models/linear.hpp"
 #include "gyrocal/models/model.hpp"
 #include "gyrocal/models/nn.hpp"
+#include "gyrocal/models/polynomial.hpp"
 #include "gyrocal/models/table.hpp"
 
 namespace gyrocal {
@@ -15,7 +15,6 @@ const std::vector<ModelType>& model_types() {
                                                table_model_type(), nn_model_type()};
   return types;
 }
-
 
 const ModelType& find_model_type(const std::string& name) {
   std::string known;

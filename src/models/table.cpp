@@ -61,7 +61,9 @@ unsigned TableModel::blind_axes(const Eigen::Vector3d& raw) const {
   return flags;
 }
 
-void TableModel::rate_dps_batch_flagged(const double* const in[3], double* const out[3], unsigned* blind,
+void TableModel::rate_dps_batch_flagged(const double* const in[3],
+                                        double* const out[3],
+                                        unsigned* blind,
                                         std::size_t n) const {
   for (std::size_t r = 0; r < n; ++r) {
     blind[r] = 0;
@@ -92,22 +94,29 @@ Eigen::Vector3d TableModel::solve(const Eigen::Vector3d& raw, unsigned* blind_fl
 Json TableModel::to_json() const {
   Json axes = Json::array();
   for (const AxisTable& a : axes_)
-    axes.push_back({{"output_dps", a.output_dps}, {"rate_dps", a.rate_dps}, {"blind_low_dps", a.blind_low_dps},
-                    {"blind_high_dps", a.blind_high_dps}, {"blind_band_dps", a.blind_band_dps}});
-  return {{"format", format_tag("model", 1)}, {"type", "table"}, {"bias_dps", gyrocal::to_json(bias_dps_)},
-          {"K", gyrocal::to_json(K_)}, {"axes", axes}};
+    axes.push_back({{"output_dps", a.output_dps},
+                    {"rate_dps", a.rate_dps},
+                    {"blind_low_dps", a.blind_low_dps},
+                    {"blind_high_dps", a.blind_high_dps},
+                    {"blind_band_dps", a.blind_band_dps}});
+  return {{"format", format_tag("model", 1)},
+          {"type", "table"},
+          {"bias_dps", gyrocal::to_json(bias_dps_)},
+          {"K", gyrocal::to_json(K_)},
+          {"axes", axes}};
 }
 
 std::string TableModel::summary() const {
-  std::string s = fmt::format("calibration tables with the linear model's cross-axis terms ({} parameters)\n",
-                              parameter_count());
+  std::string s =
+      fmt::format("calibration tables with the linear model's cross-axis terms ({} parameters)\n", parameter_count());
   for (int i = 0; i < 3; ++i) {
     const AxisTable& a = axes_[static_cast<std::size_t>(i)];
     s += fmt::format("  {}: {} knots from {:+g} to {:+g} deg/s", axis_letter(i), a.rate_dps.size(), a.rate_dps.front(),
                      a.rate_dps.back());
     if (a.blind_band_dps > 0)
-      s += fmt::format("; blind from {:+g} to {:+g} deg/s: outputs within {:.3f} deg/s of the zero-rate output map to 0",
-                       a.blind_low_dps, a.blind_high_dps, a.blind_band_dps);
+      s +=
+          fmt::format("; blind from {:+g} to {:+g} deg/s: outputs within {:.3f} deg/s of the zero-rate output map to 0",
+                      a.blind_low_dps, a.blind_high_dps, a.blind_band_dps);
     s += "\n";
   }
   return s;
@@ -170,13 +179,16 @@ TableModel fit_table(const PlateauTable& means) {
     int zeros = 0;
     for (const Point& p : points) {
       if (!p.sensed) {
-        if (p.rate > 0) t.blind_high_dps = std::max(t.blind_high_dps, p.rate);
-        else t.blind_low_dps = std::min(t.blind_low_dps, p.rate);
+        if (p.rate > 0)
+          t.blind_high_dps = std::max(t.blind_high_dps, p.rate);
+        else
+          t.blind_low_dps = std::min(t.blind_low_dps, p.rate);
       }
       if (p.rate == 0) zero_sd += p.sd, zero_out += p.output, ++zeros;
     }
-    if (zeros == 0) throw_at(means.label(), 0,
-                             fmt::format("the table model needs a zero-rate plateau for the {} axis", axis_letter(i)));
+    if (zeros == 0)
+      throw_at(means.label(), 0,
+               fmt::format("the table model needs a zero-rate plateau for the {} axis", axis_letter(i)));
     zero_out /= zeros;
     const bool has_blind = t.blind_high_dps > 0 || t.blind_low_dps < 0;
     if (has_blind) t.blind_band_dps = 3.0 * zero_sd / zeros;
@@ -190,7 +202,8 @@ TableModel fit_table(const PlateauTable& means) {
     std::vector<std::array<double, 3>> blocks;  // rate sum, output sum, count
     for (const auto& [r, y] : knots) {
       blocks.push_back({r, y, 1});
-      while (blocks.size() > 1 && blocks.back()[1] / blocks.back()[2] <= blocks[blocks.size() - 2][1] / blocks[blocks.size() - 2][2]) {
+      while (blocks.size() > 1 &&
+             blocks.back()[1] / blocks.back()[2] <= blocks[blocks.size() - 2][1] / blocks[blocks.size() - 2][2]) {
         auto last = blocks.back();
         blocks.pop_back();
         for (int c = 0; c < 3; ++c) blocks.back()[static_cast<std::size_t>(c)] += last[static_cast<std::size_t>(c)];
@@ -206,7 +219,8 @@ TableModel fit_table(const PlateauTable& means) {
       if (z < static_cast<long>(t.rate_dps.size()) && t.rate_dps[static_cast<std::size_t>(z)] == 0.0) {
         const double y0 = t.output_dps[static_cast<std::size_t>(z)];
         const double lo = z > 0 ? t.output_dps[static_cast<std::size_t>(z - 1)] : -INFINITY;
-        const double hi = z + 1 < static_cast<long>(t.output_dps.size()) ? t.output_dps[static_cast<std::size_t>(z + 1)] : INFINITY;
+        const double hi =
+            z + 1 < static_cast<long>(t.output_dps.size()) ? t.output_dps[static_cast<std::size_t>(z + 1)] : INFINITY;
         const double band = std::min({t.blind_band_dps, 0.5 * (y0 - lo), 0.5 * (hi - y0)});
         t.blind_band_dps = band;
         t.output_dps[static_cast<std::size_t>(z)] = y0 + band;
@@ -215,15 +229,17 @@ TableModel fit_table(const PlateauTable& means) {
       }
     }
     if (t.output_dps.size() < 3)
-      throw_at(means.label(), 0,
-               fmt::format("the table model needs sensed plateaus on both sides of zero for the {} axis", axis_letter(i)));
+      throw_at(
+          means.label(), 0,
+          fmt::format("the table model needs sensed plateaus on both sides of zero for the {} axis", axis_letter(i)));
   }
   return TableModel(b, K, tables);
 }
 
 ModelType table_model_type() {
   return plain_model_type<TableModel>(
-      "table", "per-axis monotone piecewise-linear inverse of the calibration curve, blind zone mapped to 0", fit_table);
+      "table", "per-axis monotone piecewise-linear inverse of the calibration curve, blind zone mapped to 0",
+      fit_table);
 }
 
 }  // namespace gyrocal

@@ -8,8 +8,8 @@
 #include <cstring>
 #include <fmt/format.h>
 
-#include "gyrocal/core/error.hpp"
 #include "gyrocal/core/buffer.hpp"
+#include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/parallel.hpp"
 
@@ -17,14 +17,14 @@ namespace gyrocal {
 
 namespace {
 
-
 // Sum of squared second differences x[k+2m] - 2 x[k+m] + x[k] for k = first, first + step, ... < last.
 // Eight independent lanes in two four-double vectors (the same sum whatever the vector width);
 // built for AVX-512, AVX2 and plain x86-64, the best the processor has chosen at load time.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("avx512f", "avx2", "default")))
 #endif
-double second_difference_sum(const double* x, std::size_t m, std::size_t first, std::size_t last, std::size_t step) {
+double
+second_difference_sum(const double* x, std::size_t m, std::size_t first, std::size_t last, std::size_t step) {
   // GCC/Clang vector extension: four doubles, as many registers as the target has.
   typedef double v4d __attribute__((vector_size(32)));
   v4d acc0 = {0, 0, 0, 0}, acc1 = {0, 0, 0, 0};
@@ -59,7 +59,9 @@ double second_difference_sum(const double* x, std::size_t m, std::size_t first, 
 // The overlapping sums of every cluster size in one sweep over x: blocks of k in the outer loop,
 // cluster sizes inside, so that x[k .. k + block) stays in cache for all of them and each
 // cluster size adds only its two shifted blocks. sums[i] is the sum over k < N - 2 m[i].
-std::vector<double> overlapping_sums(const double* x, std::size_t N, const std::vector<std::size_t>& m,
+std::vector<double> overlapping_sums(const double* x,
+                                     std::size_t N,
+                                     const std::vector<std::size_t>& m,
                                      unsigned threads) {
   constexpr std::size_t block = 4096;
   const std::size_t K = N - 2 * m.front();  // the longest k range (smallest m)
@@ -141,8 +143,8 @@ std::vector<std::size_t> allan_clusters(std::size_t n, const std::string& spacin
     std::size_t per_decade = 0;
     const auto r = std::from_chars(spacing.data(), spacing.data() + spacing.size(), per_decade);
     if (r.ec != std::errc() || r.ptr != spacing.data() + spacing.size() || per_decade < 1 || per_decade > 1000)
-      throw_usage("--taus: expected octave, decade, all or a number of taus per decade (1 to 1000), found '" +
-                  spacing + "'");
+      throw_usage("--taus: expected octave, decade, all or a number of taus per decade (1 to 1000), found '" + spacing +
+                  "'");
     for (double e = 0;; e += 1.0 / static_cast<double>(per_decade)) {
       const auto v = static_cast<std::size_t>(std::llround(std::pow(10.0, e)));
       if (v > largest) break;
@@ -161,8 +163,10 @@ PhaseSeries::PhaseSeries(double tau0_s) : tau0_s_(tau0_s) {
 void PhaseSeries::reserve(std::size_t samples) {
   const std::size_t want = samples + 1;
   if (data_.data() && data_.size() >= want) return;
-  if (!data_.data()) data_ = DoubleBuffer(want);
-  else data_.grow(want);
+  if (!data_.data())
+    data_ = DoubleBuffer(want);
+  else
+    data_.grow(want);
 }
 
 namespace {
@@ -228,17 +232,23 @@ void PhaseSeries::append(const double* y, std::size_t n) {
 double allan_edf(int alpha, double m, double N) {
   double edf = 0;
   switch (alpha) {
-    case 2: edf = (N + 1) * (N - 2 * m) / (2 * (N - m)); break;
+    case 2:
+      edf = (N + 1) * (N - 2 * m) / (2 * (N - m));
+      break;
     case 1: {
       const double a = std::log((N - 1) / (2 * m)), b = std::log((2 * m + 1) * (N - 1) / 4);
       edf = a > 0 && b > 0 ? std::exp(std::sqrt(a * b)) : 1.0;
       break;
     }
-    case 0: edf = (3 * (N - 1) / (2 * m) - 2 * (N - 2) / N) * 4 * m * m / (4 * m * m + 5); break;
+    case 0:
+      edf = (3 * (N - 1) / (2 * m) - 2 * (N - 2) / N) * 4 * m * m / (4 * m * m + 5);
+      break;
     case -1:
       edf = m == 1 ? 2 * (N - 2) * (N - 2) / (2.3 * N - 4.9) : 5 * N * N / (4 * m * (N + 3 * m));
       break;
-    default: edf = (N - 2) / (m * (N - 3) * (N - 3)) * ((N - 1) * (N - 1) - 3 * m * (N - 1) + 4 * m * m); break;
+    default:
+      edf = (N - 2) / (m * (N - 3) * (N - 3)) * ((N - 1) * (N - 1) - 3 * m * (N - 1) + 4 * m * m);
+      break;
   }
   return std::isfinite(edf) ? std::max(edf, 1.0) : 1.0;
 }
@@ -247,7 +257,8 @@ void AllanOptions::validate() const {
   if (!(confidence > 0 && confidence < 1)) throw_usage("the confidence must be between 0 and 1");
 }
 
-std::vector<AllanPoint> allan_deviation(const PhaseSeries& series, const std::vector<std::size_t>& clusters,
+std::vector<AllanPoint> allan_deviation(const PhaseSeries& series,
+                                        const std::vector<std::size_t>& clusters,
                                         const AllanOptions& o) {
   o.validate();
   const double* x = series.phase();
@@ -299,9 +310,8 @@ std::vector<AllanPoint> allan_deviation(const PhaseSeries& series, const std::ve
     // Noise type (the previous tau's when too few points remain), degrees of freedom, interval.
     if (const auto a = noise_alpha(x, N, m, scratch)) last_alpha = a;
     p.alpha = last_alpha.value_or(0);
-    p.edf = o.kind == AllanKind::plain
-                ? allan_edf(p.alpha, 1.0, static_cast<double>((N - 1) / m + 1))
-                : allan_edf(p.alpha, static_cast<double>(m), static_cast<double>(N));
+    p.edf = o.kind == AllanKind::plain ? allan_edf(p.alpha, 1.0, static_cast<double>((N - 1) / m + 1))
+                                       : allan_edf(p.alpha, static_cast<double>(m), static_cast<double>(N));
     const boost::math::chi_squared chi(p.edf);
     const double lo = boost::math::quantile(chi, 0.5 * (1 - o.confidence));
     const double hi = boost::math::quantile(chi, 0.5 * (1 + o.confidence));

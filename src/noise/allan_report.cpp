@@ -103,8 +103,7 @@ std::string allan_table(const std::vector<AllanColumn>& columns) {
   if (columns.empty()) return "";
   std::string s = "Overlapping Allan deviation (1 sigma interval from the equivalent degrees of freedom)\n";
   s += fmt::format("  {:>12}", "tau_s");
-  for (const AllanColumn& c : columns)
-    s += fmt::format(" {:>34}", fmt::format("{} ({})", c.name, units_of(c).rate));
+  for (const AllanColumn& c : columns) s += fmt::format(" {:>34}", fmt::format("{} ({})", c.name, units_of(c).rate));
   s += "\n";
   std::vector<double> taus;
   for (const AllanColumn& c : columns)
@@ -115,9 +114,9 @@ std::string allan_table(const std::vector<AllanColumn>& columns) {
     s += fmt::format("  {:>12.6g}", tau);
     for (const AllanColumn& c : columns) {
       const auto it = std::find_if(c.adev.begin(), c.adev.end(), [&](const AllanPoint& p) { return p.tau_s == tau; });
-      s += it == c.adev.end() ? fmt::format(" {:>34}", "-")
-                              : fmt::format(" {:>34}", fmt::format("{:.4e} [{:.3e}, {:.3e}]", it->dev, it->dev_low,
-                                                                   it->dev_high));
+      s += it == c.adev.end()
+               ? fmt::format(" {:>34}", "-")
+               : fmt::format(" {:>34}", fmt::format("{:.4e} [{:.3e}, {:.3e}]", it->dev, it->dev_low, it->dev_high));
     }
     s += "\n";
   }
@@ -130,19 +129,23 @@ std::string allan_table(const std::vector<AllanColumn>& columns) {
     s += fmt::format("  {} ({} samples at {:g} Hz, {:.3g} h):\n", c.name, c.samples, c.rate_hz,
                      static_cast<double>(c.samples) / c.rate_hz / kSecondsPerHour);
     if (!c.accelerometer) {
-      s += fmt::format("    noise density        {} deg/s/sqrt(Hz) = {} rad/s/sqrt(Hz); angle random walk {} deg/sqrt(h)  [{:.4g} deg/s/sqrt(Hz)]\n",
-                       value(t.white, 1, "{:.4g}"), value(t.white, kDegToRad, "{:.4g}"), value(t.white, kRtHzPerRtH, "{:.4g}"),
-                       t.fit_white);
+      s += fmt::format(
+          "    noise density        {} deg/s/sqrt(Hz) = {} rad/s/sqrt(Hz); angle random walk {} deg/sqrt(h)  [{:.4g} "
+          "deg/s/sqrt(Hz)]\n",
+          value(t.white, 1, "{:.4g}"), value(t.white, kDegToRad, "{:.4g}"), value(t.white, kRtHzPerRtH, "{:.4g}"),
+          t.fit_white);
       s += fmt::format("    bias instability     {}{} deg/h at tau {:g} s  [{:.4g} deg/h]\n",
                        t.bias_instability.upper_bound ? "< " : "", value(t.bias_instability, kDphPerDps, "{:.4g}"),
                        t.bias_instability.tau_s, t.fit_bias_instability * kDphPerDps);
       s += fmt::format("    rate random walk     {} deg/s/sqrt(s) = {} deg/h/sqrt(h)  [{:.4g} deg/s/sqrt(s)]\n",
-                       value(t.random_walk, 1, "{:.4g}"), value(t.random_walk, kDphRthPerDpsRts, "{:.4g}"), t.fit_random_walk);
+                       value(t.random_walk, 1, "{:.4g}"), value(t.random_walk, kDphRthPerDpsRts, "{:.4g}"),
+                       t.fit_random_walk);
       s += fmt::format("    quantisation         {} deg  [{:.4g} deg]; rate ramp {} deg/s^2  [{:.4g} deg/s^2]\n",
                        value(t.quantization, 1, "{:.4g}"), t.fit_quantization, value(t.ramp, 1, "{:.4g}"), t.fit_ramp);
     } else {
-      s += fmt::format("    noise density        {} m/s^2/sqrt(Hz); velocity random walk {} m/s/sqrt(h)  [{:.4g} m/s^2/sqrt(Hz)]\n",
-                       value(t.white, 1, "{:.4g}"), value(t.white, kRtHzPerRtH, "{:.4g}"), t.fit_white);
+      s += fmt::format(
+          "    noise density        {} m/s^2/sqrt(Hz); velocity random walk {} m/s/sqrt(h)  [{:.4g} m/s^2/sqrt(Hz)]\n",
+          value(t.white, 1, "{:.4g}"), value(t.white, kRtHzPerRtH, "{:.4g}"), t.fit_white);
       s += fmt::format("    bias instability     {}{} m/s^2 = {} ug at tau {:g} s  [{:.4g} m/s^2]\n",
                        t.bias_instability.upper_bound ? "< " : "", value(t.bias_instability, 1, "{:.4g}"),
                        value(t.bias_instability, 1e6 / kStandardGravity, "{:.4g}"), t.bias_instability.tau_s,
@@ -171,11 +174,12 @@ std::string kalibr_imu_yaml(const std::vector<AllanColumn>& columns, const std::
     const char* walk_unit;
     double scale;
   };
-  std::string s = "# IMU noise parameters for camera-IMU calibration, written by gyrocal allan from the Allan\n"
-                  "# deviation of a static log: the largest value over the axes; continuous-time densities.\n";
+  std::string s =
+      "# IMU noise parameters for camera-IMU calibration, written by gyrocal allan from the Allan\n"
+      "# deviation of a static log: the largest value over the axes; continuous-time densities.\n";
   double rate_hz = 0;
-  for (const Sensor& sensor : {Sensor{true, "accelerometer_noise_density", "accelerometer_random_walk", "m/s^2/sqrt(Hz)",
-                                      "m/s^3/sqrt(Hz)", 1.0},
+  for (const Sensor& sensor : {Sensor{true, "accelerometer_noise_density", "accelerometer_random_walk",
+                                      "m/s^2/sqrt(Hz)", "m/s^3/sqrt(Hz)", 1.0},
                                Sensor{false, "gyroscope_noise_density", "gyroscope_random_walk", "rad/s/sqrt(Hz)",
                                       "rad/s^2/sqrt(Hz)", kDegToRad}}) {
     double density = 0, walk = 0;
@@ -188,11 +192,13 @@ std::string kalibr_imu_yaml(const std::vector<AllanColumn>& columns, const std::
       const double n = c.terms.white.value ? *c.terms.white.value : c.terms.fit_white;
       const double k = c.terms.random_walk.value ? *c.terms.random_walk.value : c.terms.fit_random_walk;
       if (!(n > 0))
-        throw Error(c.name + ": the log shows no white-noise stretch and the fit gives it no weight; cannot write the "
-                             "noise density");
+        throw Error(c.name +
+                    ": the log shows no white-noise stretch and the fit gives it no weight; cannot write the "
+                    "noise density");
       if (!(k > 0))
-        throw Error(c.name + ": the log is too short to show the random walk (no +1/2 slope, none in the fit); record "
-                             "a longer static log for the noise file");
+        throw Error(c.name +
+                    ": the log is too short to show the random walk (no +1/2 slope, none in the fit); record "
+                    "a longer static log for the noise file");
       density = std::max(density, n * sensor.scale);
       walk = std::max(walk, k * sensor.scale);
       axes += fmt::format("#   {}: density {:.4e}, random walk {:.4e}{}\n", c.name, n * sensor.scale, k * sensor.scale,

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <fmt/format.h>
 
-#include "gyrocal/core/units.hpp"
 #include "gyrocal/core/lsq.hpp"
+#include "gyrocal/core/units.hpp"
 #include "gyrocal/noise/allan.hpp"
 
 namespace gyrocal {
@@ -21,8 +21,13 @@ namespace {
 
 // The stretch of the curve (consecutive segments whose log-log slope is within 1/4 of slope)
 // with the most degrees of freedom, and the line of that slope through it, read at tau_ref.
-NoiseReading line_reading(const std::vector<AllanPoint>& c, std::size_t lo, std::size_t hi, double slope,
-                          double tau_ref, double factor, const std::string& what) {
+NoiseReading line_reading(const std::vector<AllanPoint>& c,
+                          std::size_t lo,
+                          std::size_t hi,
+                          double slope,
+                          double tau_ref,
+                          double factor,
+                          const std::string& what) {
   NoiseReading r;
   r.tau_s = tau_ref;
   std::size_t best_first = 0, best_last = 0;
@@ -97,9 +102,10 @@ NoiseTerms noise_terms(const std::vector<AllanPoint>& c) {
   b.points = 1;
   if (k + 1 == eligible) {
     b.upper_bound = true;
-    b.note = fmt::format("the curve still falls at the longest tau ({:g} s): the bias instability is below this value; "
-                         "a longer log shows the minimum",
-                         c[k].tau_s);
+    b.note = fmt::format(
+        "the curve still falls at the longest tau ({:g} s): the bias instability is below this value; "
+        "a longer log shows the minimum",
+        c[k].tau_s);
   } else if (k == s0) {
     b.note = "the curve is lowest at the shortest tau: it rises from there, so the flicker floor is not resolved";
   }
@@ -147,7 +153,8 @@ NoiseTerms noise_terms(const std::vector<AllanPoint>& c) {
     if (res < best) {
       best = res;
       coef.setZero();
-      for (std::size_t j = 0; j < cols.size(); ++j) coef[cols[j]] = s[static_cast<long>(j)] / scale[static_cast<long>(j)];
+      for (std::size_t j = 0; j < cols.size(); ++j)
+        coef[cols[j]] = s[static_cast<long>(j)] / scale[static_cast<long>(j)];
     }
   }
   t.fit_quantization = std::sqrt(coef[0]);

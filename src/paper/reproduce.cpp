@@ -7,15 +7,15 @@
 #include <fmt/format.h>
 #include <sstream>
 
-#include "gyrocal/sim/device.hpp"
 #include "gyrocal/core/builtin_data.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/files.hpp"
 #include "gyrocal/core/lsq.hpp"
 #include "gyrocal/core/stats.hpp"
-#include "gyrocal/core/files.hpp"
 #include "gyrocal/models/nn.hpp"
 #include "gyrocal/report/gnuplot.hpp"
 #include "gyrocal/segment/segment.hpp"
+#include "gyrocal/sim/device.hpp"
 #include "gyrocal/sim/sim.hpp"
 
 namespace gyrocal {
@@ -66,7 +66,9 @@ Csv parse_csv(std::string_view text, const std::string& source) {
   return csv;
 }
 
-PaperTables tables_from(std::string_view table1, std::string_view k, std::string_view validation,
+PaperTables tables_from(std::string_view table1,
+                        std::string_view k,
+                        std::string_view validation,
                         const std::string& where) {
   PaperTables t;
   const std::string s1 = where + "table1_outer_frame_means.csv", s2 = where + "scale_matrix_published.csv",
@@ -100,14 +102,15 @@ PaperTables tables_from(std::string_view table1, std::string_view k, std::string
 }  // namespace
 
 PaperTables paper_tables() {
-  return tables_from(builtin_data("paper/table1_outer_frame_means.csv"), builtin_data("paper/scale_matrix_published.csv"),
-                     builtin_data("paper/validation.csv"), "data/paper/");
+  return tables_from(builtin_data("paper/table1_outer_frame_means.csv"),
+                     builtin_data("paper/scale_matrix_published.csv"), builtin_data("paper/validation.csv"),
+                     "data/paper/");
 }
 
 PaperTables read_paper_tables(const std::string& folder) {
   const std::string f = folder + "/";
-  return tables_from(read_text_file(f + "table1_outer_frame_means.csv"), read_text_file(f + "scale_matrix_published.csv"),
-                     read_text_file(f + "validation.csv"), f);
+  return tables_from(read_text_file(f + "table1_outer_frame_means.csv"),
+                     read_text_file(f + "scale_matrix_published.csv"), read_text_file(f + "validation.csv"), f);
 }
 
 std::vector<double> paper_validation_rates_dps() {
@@ -164,7 +167,8 @@ Reproduction reproduce(const PaperTables& t, const ReproduceOptions& o) {
   // Findings the arithmetic exposes.
   std::string unsensed;
   for (std::size_t k = 0; k < n; ++k)
-    if (!r.sensed[k]) unsensed += fmt::format("{}{:+g} ({:g})", unsensed.empty() ? "" : ", ", t.rate_dps[k], t.mean_dps[k][0]);
+    if (!r.sensed[k])
+      unsensed += fmt::format("{}{:+g} ({:g})", unsensed.empty() ? "" : ", ", t.rate_dps[k], t.mean_dps[k][0]);
   r.findings.push_back(fmt::format(
       "Table 1's least-squares x line has scale {:.4f} and bias {:.4f} deg/s ({:.4f} and {:.4f} without the points the "
       "gyro does not sense: {}), not the published K_xx = {:.4f}: {:+.2f} % off.",
@@ -241,9 +245,10 @@ Reproduction reproduce(const PaperTables& t, const ReproduceOptions& o) {
     const double trad = std::abs(r.trad_line_x_dps[g] - v.rate_dps);
     r.findings.push_back(fmt::format(
         "At {:+g} deg/s the paper's traditional/network error ratio is {:.2f} / {:.2f} = {:.2f}; recomputed, Table 1's "
-        "line gives {:.2f} and the retrained network {:.2f} (median of {} seeds, quartiles {:.2f} to {:.2f}): ratio {:.2f}.",
-        v.rate_dps, v.trad_err_dps, v.nn_err_dps, v.trad_err_dps / v.nn_err_dps, trad, r.nn_median_err_dps[g], o.seeds, r.nn_q1_err_dps[g],
-        r.nn_q3_err_dps[g], r.nn_median_err_dps[g] > 0 ? trad / r.nn_median_err_dps[g] : INFINITY));
+        "line gives {:.2f} and the retrained network {:.2f} (median of {} seeds, quartiles {:.2f} to {:.2f}): ratio "
+        "{:.2f}.",
+        v.rate_dps, v.trad_err_dps, v.nn_err_dps, v.trad_err_dps / v.nn_err_dps, trad, r.nn_median_err_dps[g], o.seeds,
+        r.nn_q1_err_dps[g], r.nn_q3_err_dps[g], r.nn_median_err_dps[g] > 0 ? trad / r.nn_median_err_dps[g] : INFINITY));
   }
 
   if (o.simulate) {
@@ -326,17 +331,19 @@ Table lines(const Reproduction& r) {
 }
 
 Table validation_table(const Reproduction& r) {
-  Table t{{"group", "rate_dps", "raw_x", "trad_x paper", "trad_x K", "trad_x line", "trad_err paper", "trad_err K",
-           "trad_err line", "nn_x paper", "nn_x median", "nn_x range", "nn_err paper", "nn_err median", "nn_err quartiles"},
-          {}};
+  Table t{
+      {"group", "rate_dps", "raw_x", "trad_x paper", "trad_x K", "trad_x line", "trad_err paper", "trad_err K",
+       "trad_err line", "nn_x paper", "nn_x median", "nn_x range", "nn_err paper", "nn_err median", "nn_err quartiles"},
+      {}};
   const auto& v = r.tables.validation;
   for (std::size_t g = 0; g < v.size(); ++g)
-    t.rows.push_back({std::to_string(v[g].group), fmt::format("{:g}", v[g].rate_dps), fmt::format("{:g}", r.raw_used_dps[g][0]),
-                      f(v[g].trad_x_dps, 2), f(r.trad_published_K_x_dps[g], 2), f(r.trad_line_x_dps[g], 2), f(v[g].trad_err_dps, 2),
-                      f(std::abs(r.trad_published_K_x_dps[g] - v[g].rate_dps), 2),
-                      f(std::abs(r.trad_line_x_dps[g] - v[g].rate_dps), 2), f(v[g].nn_x_dps, 2), f(r.nn_median_x_dps[g], 2),
-                      fmt::format("{:.2f} to {:.2f}", r.nn_min_x_dps[g], r.nn_max_x_dps[g]), f(v[g].nn_err_dps, 2),
-                      f(r.nn_median_err_dps[g], 2), fmt::format("{:.2f} to {:.2f}", r.nn_q1_err_dps[g], r.nn_q3_err_dps[g])});
+    t.rows.push_back(
+        {std::to_string(v[g].group), fmt::format("{:g}", v[g].rate_dps), fmt::format("{:g}", r.raw_used_dps[g][0]),
+         f(v[g].trad_x_dps, 2), f(r.trad_published_K_x_dps[g], 2), f(r.trad_line_x_dps[g], 2), f(v[g].trad_err_dps, 2),
+         f(std::abs(r.trad_published_K_x_dps[g] - v[g].rate_dps), 2),
+         f(std::abs(r.trad_line_x_dps[g] - v[g].rate_dps), 2), f(v[g].nn_x_dps, 2), f(r.nn_median_x_dps[g], 2),
+         fmt::format("{:.2f} to {:.2f}", r.nn_min_x_dps[g], r.nn_max_x_dps[g]), f(v[g].nn_err_dps, 2),
+         f(r.nn_median_err_dps[g], 2), fmt::format("{:.2f} to {:.2f}", r.nn_q1_err_dps[g], r.nn_q3_err_dps[g])});
   return t;
 }
 
@@ -346,24 +353,29 @@ std::string reproduction_text(const Reproduction& r) {
   std::string s = "The source paper recomputed from its published tables (Cheng et al. 2018)\n\n";
   s += "1. Table 1 (outer frame): least-squares line of the output against the rate\n" + lines(r).text() + "\n";
   s += table1(r).text() + "\n";
-  s += fmt::format("2-3. Tables 3 and 4: the traditional model recomputed from Table 2 (published K with zero bias, and "
-                   "Table 1's line), and the network retrained on Table 1's {} points over {} seeds (outer frame only: "
-                   "the network learns the x rate alone)\n",
-                   r.tables.rate_dps.size(), r.seeds);
+  s += fmt::format(
+      "2-3. Tables 3 and 4: the traditional model recomputed from Table 2 (published K with zero bias, and "
+      "Table 1's line), and the network retrained on Table 1's {} points over {} seeds (outer frame only: "
+      "the network learns the x rate alone)\n",
+      r.tables.rate_dps.size(), r.seeds);
   s += validation_table(r).text() + "\n4-5. What the numbers do and do not support\n";
   for (const std::string& line : r.findings) s += "  - " + line + "\n";
   return s;
 }
 
-std::string reproduction_markdown(const Reproduction& r, const std::string& calibration_plot, const std::string& error_plot) {
-  std::string s = "# The source paper recomputed from its published tables\n\n"
-                  "Cheng, Xu, Xu, Liang, \"Calibration and Compensation of MEMS Gyroscope With Neural Network\", "
-                  "Piezoelectrics & Acoustooptics 40(1), 2018. Written by `gyrocal reproduce`.\n\n";
+std::string reproduction_markdown(const Reproduction& r,
+                                  const std::string& calibration_plot,
+                                  const std::string& error_plot) {
+  std::string s =
+      "# The source paper recomputed from its published tables\n\n"
+      "Cheng, Xu, Xu, Liang, \"Calibration and Compensation of MEMS Gyroscope With Neural Network\", "
+      "Piezoelectrics & Acoustooptics 40(1), 2018. Written by `gyrocal reproduce`.\n\n";
   s += "## Table 1: the calibration line\n\n" + lines(r).markdown() + "\n" + table1(r).markdown() + "\n";
   if (!calibration_plot.empty()) s += "![Table 1 calibration curve](" + calibration_plot + ")\n\n";
-  s += fmt::format("## Tables 3 and 4 recomputed\n\nTraditional model with the published K (zero bias: the paper gives "
-                   "none) and with Table 1's own line; the network retrained on Table 1 ({} seeds).\n\n",
-                   r.seeds);
+  s += fmt::format(
+      "## Tables 3 and 4 recomputed\n\nTraditional model with the published K (zero bias: the paper gives "
+      "none) and with Table 1's own line; the network retrained on Table 1 ({} seeds).\n\n",
+      r.seeds);
   s += validation_table(r).markdown() + "\n";
   if (!error_plot.empty()) s += "![Validation errors](" + error_plot + ")\n\n";
   s += "## What the numbers do and do not support\n\n";
@@ -377,22 +389,24 @@ std::string write_reproduction_plots(const Reproduction& r, const std::string& b
   double blind = 0;
   for (std::size_t k = 0; k < p.rate_dps.size(); ++k) {
     cal += fmt::format("{} {} {} {} {}\n", p.rate_dps[k], p.mean_dps[k][0],
-                       r.line_all.bias_dps + r.line_all.scale * p.rate_dps[k], r.line_all.residual_dps[k], r.sensed[k] ? 1 : 0);
+                       r.line_all.bias_dps + r.line_all.scale * p.rate_dps[k], r.line_all.residual_dps[k],
+                       r.sensed[k] ? 1 : 0);
     if (!r.sensed[k]) blind = std::max(blind, std::abs(p.rate_dps[k]));
   }
   write_text_file(base + "-table1.dat", cal);
   std::string err = "# rate_dps trad_paper trad_line nn_paper nn_median nn_q1 nn_q3\n";
   for (std::size_t g = 0; g < p.validation.size(); ++g)
     err += fmt::format("{} {} {} {} {} {} {}\n", p.validation[g].rate_dps, p.validation[g].trad_err_dps,
-                       std::abs(r.trad_line_x_dps[g] - p.validation[g].rate_dps), p.validation[g].nn_err_dps, r.nn_median_err_dps[g],
-                       r.nn_q1_err_dps[g], r.nn_q3_err_dps[g]);
+                       std::abs(r.trad_line_x_dps[g] - p.validation[g].rate_dps), p.validation[g].nn_err_dps,
+                       r.nn_median_err_dps[g], r.nn_q1_err_dps[g], r.nn_q3_err_dps[g]);
   write_text_file(base + "-errors.dat", err);
   std::string gp = fmt::format(
       "set terminal pngcairo size 900,800\nset output '{0}-table1.png'\nset multiplot layout 2,1\n"
       "set object 1 rect from {1},graph 0 to {2},graph 1 fc rgb '#eeeeee' fs solid behind\n"
       "set title 'Table 1: x output against rate (shaded: not sensed), fit x = {3:.4f} rate {4:+.4f}'\n"
       "set xlabel 'rate (deg/s)'\nset ylabel 'x output (deg/s)'\nset key top left\n"
-      "plot '{0}-table1.dat' using 1:3 with lines lw 2 title 'least-squares line', '' using 1:2 with points pt 7 title 'Table 1'\n"
+      "plot '{0}-table1.dat' using 1:3 with lines lw 2 title 'least-squares line', '' using 1:2 with points pt 7 title "
+      "'Table 1'\n"
       "set title 'residuals from the line'\nset ylabel 'residual (deg/s)'\n"
       "plot '{0}-table1.dat' using 1:4 with impulses lw 3 title 'residual'\nunset multiplot\nunset object 1\n"
       "set output '{0}-errors.png'\nset terminal pngcairo size 900,500\nset logscale y\nset key top left\n"

@@ -20,7 +20,8 @@ constexpr EnumTable<Frame, 6> kFrames{"frame",
                                         {Frame::middle, "y"},
                                         {Frame::inner, "z"}}}};
 constexpr EnumTable<PlanKind, 3> kPlanKinds{
-    "plan kind", {{{PlanKind::calibration, "calibration"}, {PlanKind::validation, "validation"}, {PlanKind::still, "static"}}}};
+    "plan kind",
+    {{{PlanKind::calibration, "calibration"}, {PlanKind::validation, "validation"}, {PlanKind::still, "static"}}}};
 
 }  // namespace
 
@@ -111,7 +112,8 @@ void SeriesPlanOptions::validate() const {
   if (threshold_test && !(threshold_min_dps > 0 && threshold_min_dps < min_dps))
     throw_usage("the threshold test's smallest rate must be > 0 and below the series' smallest rate (deg/s)");
   if (resolution_base_dps != 0) {
-    if (!std::isfinite(resolution_base_dps)) throw_usage("the resolution test's base rate must be a finite number (deg/s)");
+    if (!std::isfinite(resolution_base_dps))
+      throw_usage("the resolution test's base rate must be a finite number (deg/s)");
     if (!(resolution_min_step_dps > 0 && resolution_max_step_dps >= resolution_min_step_dps))
       throw_usage("the resolution test's steps need 0 < smallest <= largest (deg/s)");
   }
@@ -174,12 +176,8 @@ Json to_json(const RatePlan& plan) {
   Json steps = Json::array();
   for (const PlanStep& s : plan.steps)
     steps.push_back({{"frame", to_string(s.frame)}, {"rate_dps", s.rate_dps}, {"hold_s", s.hold_s}});
-  Json doc = {{"format", format_tag("plan", 1)},
-              {"kind", to_string(plan.kind)},
-              {"warmup_s", plan.warmup_s},
-              {"accel_dps2", plan.accel_dps2},
-              {"rest_s", plan.rest_s},
-              {"steps", steps}};
+  Json doc = {{"format", format_tag("plan", 1)}, {"kind", to_string(plan.kind)}, {"warmup_s", plan.warmup_s},
+              {"accel_dps2", plan.accel_dps2},   {"rest_s", plan.rest_s},        {"steps", steps}};
   if (!plan.series.empty()) doc["series"] = plan.series;
   return doc;
 }
@@ -189,8 +187,10 @@ RatePlan plan_from_json(const Json& doc, const std::string& source) {
   JsonObject o(doc, source);
   RatePlan plan;
   const std::string kind = o.string_or("kind", "calibration");
-  if (const auto k = kPlanKinds.find(kind)) plan.kind = *k;
-  else o.fail("kind", kPlanKinds.expected());
+  if (const auto k = kPlanKinds.find(kind))
+    plan.kind = *k;
+  else
+    o.fail("kind", kPlanKinds.expected());
   plan.series = o.string_or("series", "");
   plan.warmup_s = o.non_negative_or("warmup_s", 0.0);
   plan.accel_dps2 = o.positive("accel_dps2");

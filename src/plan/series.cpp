@@ -31,17 +31,20 @@ const std::vector<double>& series_decade(Series s) {
                                           3.15, 3.35, 3.55, 3.75, 4.00, 4.25, 4.50, 4.75, 5.00, 5.30,
                                           5.60, 6.00, 6.30, 6.70, 7.10, 7.50, 8.00, 8.50, 9.00, 9.50};
   switch (s) {
-    case Series::R5: return r5;
-    case Series::R10: return r10;
-    case Series::R20: return r20;
-    case Series::R40: return r40;
+    case Series::R5:
+      return r5;
+    case Series::R10:
+      return r10;
+    case Series::R20:
+      return r20;
+    case Series::R40:
+      return r40;
   }
   return r5;
 }
 
 std::vector<double> series_values(Series s, double min_value, double max_value) {
-  if (!(min_value > 0) || !(max_value >= min_value))
-    throw_usage("the series needs 0 < minimum <= maximum");
+  if (!(min_value > 0) || !(max_value >= min_value)) throw_usage("the series needs 0 < minimum <= maximum");
   std::vector<double> out;
   const int first_decade = static_cast<int>(std::floor(std::log10(min_value))) - 1;
   const int last_decade = static_cast<int>(std::floor(std::log10(max_value))) + 1;

@@ -20,8 +20,9 @@ std::string write_allan_plot(const std::vector<AllanColumn>& columns, const std:
     dat += "\n\n";
   }
   write_text_file(base + ".dat", dat);
-  const bool mixed = std::any_of(columns.begin(), columns.end(), [](const AllanColumn& c) { return c.accelerometer; }) &&
-                     std::any_of(columns.begin(), columns.end(), [](const AllanColumn& c) { return !c.accelerometer; });
+  const bool mixed =
+      std::any_of(columns.begin(), columns.end(), [](const AllanColumn& c) { return c.accelerometer; }) &&
+      std::any_of(columns.begin(), columns.end(), [](const AllanColumn& c) { return !c.accelerometer; });
   std::string gp = fmt::format(
       "# gnuplot script written by gyrocal allan\nset terminal pngcairo size 1000,750\nset output '{}'\n"
       "set logscale xy\nset format y '10^{{%L}}'\nset format x '10^{{%L}}'\nset grid xtics ytics mxtics mytics\n"
@@ -32,9 +33,10 @@ std::string write_allan_plot(const std::vector<AllanColumn>& columns, const std:
   gp += "plot ";
   for (std::size_t i = 0; i < columns.size(); ++i) {
     const char* colour = colours[i % 6];
-    gp += fmt::format("{}'{}.dat' index {} using 1:2:3:4 with yerrorbars pt 7 ps 0.8 lc rgb '{}' title '{}', "
-                      "'' index {} using 1:5 with lines dt 2 lw 2 lc rgb '{}' notitle",
-                      i ? ", " : "", base, i, colour, columns[i].name, i, colour);
+    gp += fmt::format(
+        "{}'{}.dat' index {} using 1:2:3:4 with yerrorbars pt 7 ps 0.8 lc rgb '{}' title '{}', "
+        "'' index {} using 1:5 with lines dt 2 lw 2 lc rgb '{}' notitle",
+        i ? ", " : "", base, i, colour, columns[i].name, i, colour);
   }
   gp += "\n";
   write_text_file(base + ".gp", gp);

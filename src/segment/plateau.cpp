@@ -44,8 +44,8 @@ void write_means(const std::string& path, const PlateauTable& table, const std::
 }
 
 PlateauTable parse_means(const std::string& text, const std::string& source) {
-  static const std::vector<std::string> required = {"axis", "rate_dps", "n",     "gx",    "gy", "gz",
-                                                    "sd_gx", "sd_gy",   "sd_gz", "wx",    "wy", "wz"};
+  static const std::vector<std::string> required = {"axis",  "rate_dps", "n",     "gx", "gy", "gz",
+                                                    "sd_gx", "sd_gy",    "sd_gz", "wx", "wy", "wz"};
   PlateauTable table;
   table.source = source;
   std::stringstream ss(text);
@@ -76,8 +76,9 @@ PlateauTable parse_means(const std::string& text, const std::string& source) {
         for (std::size_t i = 0; i < header.size(); ++i)
           if (header[i] == name) at = static_cast<int>(i);
         if (at < 0)
-          throw_at(source, line_no, "header: missing column '" + name +
-                                        "': a plateau-means file has axis,rate_dps,n,gx,gy,gz,sd_gx,sd_gy,sd_gz,wx,wy,wz");
+          throw_at(source, line_no,
+                   "header: missing column '" + name +
+                       "': a plateau-means file has axis,rate_dps,n,gx,gy,gz,sd_gx,sd_gy,sd_gz,wx,wy,wz");
         index.push_back(at);
       }
       for (const char* name : {"t_start_s", "t_end_s"}) {
@@ -89,15 +90,17 @@ PlateauTable parse_means(const std::string& text, const std::string& source) {
       continue;
     }
     if (fields.size() != header.size())
-      throw_at(source, line_no, "expected " + std::to_string(header.size()) + " fields, found " +
-                                    std::to_string(fields.size()) + (fields.size() < header.size() ? " (a truncated line?)" : ""));
+      throw_at(source, line_no,
+               "expected " + std::to_string(header.size()) + " fields, found " + std::to_string(fields.size()) +
+                   (fields.size() < header.size() ? " (a truncated line?)" : ""));
     auto number = [&](int column) {
       const std::string& f = fields[static_cast<std::size_t>(column)];
       double v = 0;
       const auto r = std::from_chars(f.data(), f.data() + f.size(), v);
       if (r.ec != std::errc() || r.ptr != f.data() + f.size() || !std::isfinite(v))
-        throw_at(source, line_no, "column '" + header[static_cast<std::size_t>(column)] +
-                                      "': expected a finite number, found '" + f + "'");
+        throw_at(
+            source, line_no,
+            "column '" + header[static_cast<std::size_t>(column)] + "': expected a finite number, found '" + f + "'");
       return v;
     };
     Plateau p;
@@ -118,7 +121,8 @@ PlateauTable parse_means(const std::string& text, const std::string& source) {
     if (index[13] >= 0) p.t_end_s = number(index[13]);
     table.rows.push_back(p);
   }
-  if (header.empty()) throw_at(source, 0, "no header row: expected axis,rate_dps,n,gx,gy,gz,sd_gx,sd_gy,sd_gz,wx,wy,wz");
+  if (header.empty())
+    throw_at(source, 0, "no header row: expected axis,rate_dps,n,gx,gy,gz,sd_gx,sd_gy,sd_gz,wx,wy,wz");
   if (table.rows.empty()) throw_at(source, 0, "no plateau rows after the header");
   return table;
 }

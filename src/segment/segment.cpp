@@ -13,8 +13,8 @@ namespace gyrocal {
 namespace {
 
 std::string describe(std::size_t index, int axis, double rate_dps, double t0, double t1) {
-  return fmt::format("plateau {} ({} axis, {:+g} deg/s, t = {:.2f} to {:.2f} s)", index + 1, axis_letter(axis), rate_dps, t0,
-                     t1);
+  return fmt::format("plateau {} ({} axis, {:+g} deg/s, t = {:.2f} to {:.2f} s)", index + 1, axis_letter(axis),
+                     rate_dps, t0, t1);
 }
 
 // Mean and spread of rows [a, b) of the log, leaving out saturated samples.
@@ -64,16 +64,20 @@ struct Hold {
 };
 
 // Turns holds into plateau rows: settle margin, saturation, sample count.
-void collect(const RateLog& log, const std::vector<Hold>& holds, const SegmentOptions& o, bool from_plan,
+void collect(const RateLog& log,
+             const std::vector<Hold>& holds,
+             const SegmentOptions& o,
+             bool from_plan,
              SegmentResult& result) {
   const auto& t = log.t_s();
   for (std::size_t k = 0; k < holds.size(); ++k) {
     const Hold& h = holds[k];
     const double t0 = h.begin_s + o.settle_s, t1 = h.end_s - o.settle_s;
     if (from_plan && t1 > t.back())
-      throw_at(log.source, 0,
-               fmt::format("the log ends at t = {:.2f} s but {} needs data until {:.2f} s: the log is shorter than the plan",
-                           t.back(), describe(k, h.axis, h.rate_dps, t0, t1), t1));
+      throw_at(
+          log.source, 0,
+          fmt::format("the log ends at t = {:.2f} s but {} needs data until {:.2f} s: the log is shorter than the plan",
+                      t.back(), describe(k, h.axis, h.rate_dps, t0, t1), t1));
     const std::size_t a = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), t0) - t.begin());
     const std::size_t b = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), t1) - t.begin());
     Accumulated acc = accumulate(log, a, std::max(a, b), o.full_scale_dps);
@@ -114,7 +118,9 @@ double sample_rate_hz(const RateLog& log) {
 }
 
 // Holds from runs of constant true rate.
-std::vector<Hold> holds_from_true_rate(const RateLog& log, const RatePlan* plan, const SegmentOptions& o,
+std::vector<Hold> holds_from_true_rate(const RateLog& log,
+                                       const RatePlan* plan,
+                                       const SegmentOptions& o,
                                        SegmentResult& result) {
   const auto& t = log.t_s();
   const std::array<const std::vector<double>*, 3> w = {&log.true_dps(0), &log.true_dps(1), &log.true_dps(2)};
@@ -131,7 +137,8 @@ std::vector<Hold> holds_from_true_rate(const RateLog& log, const RatePlan* plan,
   for (std::size_t r = 1; r <= n; ++r) {
     bool same = r < n;
     for (int i = 0; i < 3 && same; ++i)
-      same = std::abs((*w[static_cast<std::size_t>(i)])[r] - (*w[static_cast<std::size_t>(i)])[start]) <= o.rate_tolerance_dps;
+      same = std::abs((*w[static_cast<std::size_t>(i)])[r] - (*w[static_cast<std::size_t>(i)])[start]) <=
+             o.rate_tolerance_dps;
     if (same) continue;
     if (t[r - 1] - t[start] + dt >= min_hold) {
       int axis = 0;
@@ -154,9 +161,10 @@ std::vector<Hold> holds_from_true_rate(const RateLog& log, const RatePlan* plan,
         holds[k].rate_dps = plan->steps[k].rate_dps;
       }
     } else {
-      result.warnings.push_back(fmt::format("the log has {} constant-rate runs but the plan {} steps; plateaus labelled "
-                                            "from the true-rate columns",
-                                            holds.size(), plan->steps.size()));
+      result.warnings.push_back(
+          fmt::format("the log has {} constant-rate runs but the plan {} steps; plateaus labelled "
+                      "from the true-rate columns",
+                      holds.size(), plan->steps.size()));
     }
   }
   // A zero-rate plateau belongs to the series of the next rotating frame (else the previous).
@@ -200,7 +208,8 @@ std::vector<Change> detect_changes(const RateLog& log) {
   for (int i = 0; i < 3; ++i) {
     std::vector<double> d;
     d.reserve(nb);
-    for (std::size_t b = 1; b < nb; ++b) d.push_back(std::abs(mean[b][static_cast<std::size_t>(i)] - mean[b - 1][static_cast<std::size_t>(i)]));
+    for (std::size_t b = 1; b < nb; ++b)
+      d.push_back(std::abs(mean[b][static_cast<std::size_t>(i)] - mean[b - 1][static_cast<std::size_t>(i)]));
     noise = std::max(noise, 1.4826 * upper_median(d) / std::sqrt(2.0));
   }
   const double window_noise = noise * std::sqrt(2.0 / static_cast<double>(half));
@@ -265,15 +274,17 @@ std::vector<Hold> holds_from_plan(const RateLog& log, const RatePlan& plan, Segm
     for (const Change& p : planned)
       if (same_kind(d, p)) offsets.push_back(d.t_s - p.t_s);
   if (offsets.empty())
-    throw_at(log.source, 0, "cannot place the plan in the log: no rate change in the gyro signal has the axis and "
-                            "direction of a planned one");
+    throw_at(log.source, 0,
+             "cannot place the plan in the log: no rate change in the gyro signal has the axis and "
+             "direction of a planned one");
   std::sort(offsets.begin(), offsets.end());
   std::size_t best = 0, best_lo = 0, lo = 0;
   for (std::size_t hi = 0; hi < offsets.size(); ++hi) {
     while (offsets[hi] - offsets[lo] > 1.0) ++lo;
     if (hi - lo + 1 > best) best = hi - lo + 1, best_lo = lo;
   }
-  std::vector<double> window(offsets.begin() + static_cast<long>(best_lo), offsets.begin() + static_cast<long>(best_lo + best));
+  std::vector<double> window(offsets.begin() + static_cast<long>(best_lo),
+                             offsets.begin() + static_cast<long>(best_lo + best));
   const double offset0 = upper_median(window);
   // Match each planned change to the nearest detected one of its kind and fit log = offset + scale * plan.
   std::vector<std::pair<double, double>> pairs;
@@ -281,7 +292,7 @@ std::vector<Hold> holds_from_plan(const RateLog& log, const RatePlan& plan, Segm
     const double expect = offset0 + p.t_s;
     double nearest = NAN;
     for (auto it = std::lower_bound(detected.begin(), detected.end(), expect - 1.0,
-                                    [](const Change& c, double v) { return c.t_s < v; });
+                                    [](const Change&c, double v) { return c.t_s < v; });
          it != detected.end() && it->t_s <= expect + 1.0; ++it)
       if (same_kind(*it, p) && (std::isnan(nearest) || std::abs(it->t_s - expect) < std::abs(nearest - expect)))
         nearest = it->t_s;
@@ -306,16 +317,18 @@ std::vector<Hold> holds_from_plan(const RateLog& log, const RatePlan& plan, Segm
   result.clock_scale = scale;
   const std::size_t needed = std::min<std::size_t>(3, planned.size());
   if (pairs.size() < needed || std::abs(scale - 1) > 0.01)
-    throw_at(log.source, 0,
-             fmt::format("cannot place the plan in the log: {} of {} planned rate changes match the {} found in the gyro "
-                         "signal (clock scale {:.5f}); is this the plan the log was recorded with?",
-                         pairs.size(), planned.size(), detected.size(), scale));
+    throw_at(
+        log.source, 0,
+        fmt::format("cannot place the plan in the log: {} of {} planned rate changes match the {} found in the gyro "
+                    "signal (clock scale {:.5f}); is this the plan the log was recorded with?",
+                    pairs.size(), planned.size(), detected.size(), scale));
   // Blind or erratic low rates leave planned changes unseen, and a wandering low-rate gain adds
   // changes the plan does not have; only a plan most of whose changes are missing is suspect.
   if (pairs.size() * 2 < planned.size())
-    result.warnings.push_back(fmt::format("only {} of the {} planned rate changes were found in the gyro signal ({} "
-                                          "changes found); check that this is the plan the log was recorded with",
-                                          pairs.size(), planned.size(), detected.size()));
+    result.warnings.push_back(
+        fmt::format("only {} of the {} planned rate changes were found in the gyro signal ({} "
+                    "changes found); check that this is the plan the log was recorded with",
+                    pairs.size(), planned.size(), detected.size()));
   for (Hold& h : holds) {
     h.begin_s = offset + scale * h.begin_s;
     h.end_s = offset + scale * h.end_s;

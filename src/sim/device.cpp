@@ -2,8 +2,8 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
-#include <fmt/format.h>
 #include <filesystem>
+#include <fmt/format.h>
 
 #include "gyrocal/core/builtin_data.hpp"
 #include "gyrocal/core/error.hpp"
@@ -12,7 +12,6 @@
 namespace gyrocal {
 
 namespace {
-
 
 // A per-axis field: one number for all three axes, or an array of three.
 Eigen::Vector3d per_axis(const JsonObject& o, const std::string& key, double fallback, bool non_negative) {
@@ -103,8 +102,8 @@ DeviceProfile profile_from_json(const Json& doc, const std::string& source) {
   s.bias_instability_dps = g.non_negative_or("bias_instability_dps", 0);
   s.bias_instability_min_corr_s = g.non_negative_or("bias_instability_min_corr_s", 1);
   s.bias_instability_max_corr_s = g.non_negative_or("bias_instability_max_corr_s", 3000);
-  if (s.bias_instability_dps > 0 && !(s.bias_instability_max_corr_s > s.bias_instability_min_corr_s &&
-                                      s.bias_instability_min_corr_s > 0))
+  if (s.bias_instability_dps > 0 &&
+      !(s.bias_instability_max_corr_s > s.bias_instability_min_corr_s && s.bias_instability_min_corr_s > 0))
     g.fail("bias_instability_max_corr_s", "0 < bias_instability_min_corr_s < bias_instability_max_corr_s");
   s.rate_random_walk_dps_rts = g.non_negative_or("rate_random_walk_dps_rts", 0);
   s.full_scale_dps = g.positive("full_scale_dps");
@@ -112,7 +111,8 @@ DeviceProfile profile_from_json(const Json& doc, const std::string& source) {
   s.lowpass_hz = g.non_negative_or("lowpass_hz", 0);
   s.internal_rate_hz = g.positive("internal_rate_hz");
   s.sample_rate_hz = g.positive("sample_rate_hz");
-  if (!whole_fraction(s.sample_rate_hz, s.internal_rate_hz)) g.fail("internal_rate_hz", "a whole multiple of sample_rate_hz");
+  if (!whole_fraction(s.sample_rate_hz, s.internal_rate_hz))
+    g.fail("internal_rate_hz", "a whole multiple of sample_rate_hz");
   if (s.lowpass_hz >= 0.45 * s.internal_rate_hz) g.fail("lowpass_hz", "less than 0.45 internal_rate_hz");
   if (g.has("temperature")) {
     const JsonObject t = g.object("temperature");
@@ -139,9 +139,7 @@ DeviceProfile profile_from_json(const Json& doc, const std::string& source) {
 
 Json to_json(const DeviceProfile& p) {
   const GyroSpec& s = p.gyro;
-  auto axes = [&](auto member) {
-    return Json::array({s.axis[0].*member, s.axis[1].*member, s.axis[2].*member});
-  };
+  auto axes = [&](auto member) { return Json::array({s.axis[0].*member, s.axis[1].*member, s.axis[2].*member}); };
   Json g = {{"bias_dps", to_json(s.bias_dps)},
             {"scale_misalignment", to_json(s.scale_misalignment)},
             {"threshold_dps", axes(&AxisResponse::threshold_dps)},
@@ -176,16 +174,15 @@ Json to_json(const DeviceProfile& p) {
     g[table_keys[i]] = points;
   }
   const TableSpec& t = p.table;
-  Json table = {{"max_accel_dps2", t.max_accel_dps2},
-                {"rate_error_ppm", t.rate_error_ppm},
-                {"rate_noise_dps", t.rate_noise_dps},
-                {"mount_misalignment_deg", to_json(t.mount_misalignment_deg)},
-                {"earth_rate_dph", t.earth_rate_dph},
-                {"latitude_deg", t.latitude_deg}};
-  return {{"format", format_tag("device", 1)}, {"name", p.name}, {"description", p.description},
-          {"gyro", g}, {"table", table}};
+  Json table = {{"max_accel_dps2", t.max_accel_dps2}, {"rate_error_ppm", t.rate_error_ppm},
+                {"rate_noise_dps", t.rate_noise_dps}, {"mount_misalignment_deg", to_json(t.mount_misalignment_deg)},
+                {"earth_rate_dph", t.earth_rate_dph}, {"latitude_deg", t.latitude_deg}};
+  return {{"format", format_tag("device", 1)},
+          {"name", p.name},
+          {"description", p.description},
+          {"gyro", g},
+          {"table", table}};
 }
-
 
 std::vector<std::string> builtin_device_names() {
   std::vector<std::string> names;

@@ -1,5 +1,3 @@
-#include "gyrocal/sim/sim.hpp"
-
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -7,11 +5,11 @@
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/core/units.hpp"
+#include "gyrocal/sim/sim.hpp"
 
 namespace gyrocal {
 
 namespace {
-
 
 // Stream ids: each noise source has its own, so one can be switched off without changing others.
 enum Stream : std::uint64_t { kWhite = 1, kBand = 2, kFlicker = 3, kWalk = 4, kTable = 5 };
@@ -76,7 +74,6 @@ double respond(const AxisResponse& a, double full_scale, double u, double band_w
   gain *= u > 0 ? 1.0 + 0.5 * a.asymmetry : 1.0 - 0.5 * a.asymmetry;
   return gain * u;
 }
-
 
 }  // namespace
 
@@ -166,7 +163,8 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
 
   // Earth rate in the table's base frame: x up (outer axis), y east, z north.
   const double lat = tb.latitude_deg * kDegToRad;
-  const Eigen::Vector3d earth_base = tb.earth_rate_dph / kDphPerDps * Eigen::Vector3d(std::sin(lat), 0.0, std::cos(lat));
+  const Eigen::Vector3d earth_base =
+      tb.earth_rate_dph / kDphPerDps * Eigen::Vector3d(std::sin(lat), 0.0, std::cos(lat));
   const bool has_earth = tb.earth_rate_dph > 0;
   std::array<double, 3> angle_deg = {0, 0, 0};  // outer, middle, inner frame angles
   auto base_to_body = [&]() -> Eigen::Matrix3d {
@@ -181,9 +179,12 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
     const Eigen::Matrix3d Ri = Eigen::AngleAxisd(angle_deg[2] * kDegToRad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     const Eigen::Matrix3d Rm = Eigen::AngleAxisd(angle_deg[1] * kDegToRad, Eigen::Vector3d::UnitY()).toRotationMatrix();
     switch (f) {
-      case Frame::outer: return Ri.transpose() * Rm.transpose() * Eigen::Vector3d::UnitX();
-      case Frame::middle: return Ri.transpose() * Eigen::Vector3d::UnitY();
-      case Frame::inner: return Eigen::Vector3d::UnitZ();
+      case Frame::outer:
+        return Ri.transpose() * Rm.transpose() * Eigen::Vector3d::UnitX();
+      case Frame::middle:
+        return Ri.transpose() * Eigen::Vector3d::UnitY();
+      case Frame::inner:
+        return Eigen::Vector3d::UnitZ();
     }
     return Eigen::Vector3d::UnitX();
   };
@@ -194,7 +195,8 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
   std::size_t current_step = static_cast<std::size_t>(-1);
   Frame frame = plan.steps[0].frame;
   Eigen::Vector3d axis_body = moving_axis(frame);
-  Eigen::Vector3d earth_sensor = has_earth ? Eigen::Vector3d(R_mount * base_to_body() * earth_base) : Eigen::Vector3d::Zero();
+  Eigen::Vector3d earth_sensor =
+      has_earth ? Eigen::Vector3d(R_mount * base_to_body() * earth_base) : Eigen::Vector3d::Zero();
   Eigen::Vector3d bias_slow = Eigen::Vector3d::Zero();
   double temp_c = g.temp_start_c;
   Eigen::Vector3d scale_temp = Eigen::Vector3d::Ones();
@@ -239,8 +241,7 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
         }
       if (walk_sd > 0 && out > 0)
         for (int i = 0; i < 3; ++i) walk[i] += walk_sd * walk_rng.normal();
-      temp_c = g.temp_start_c +
-               g.temp_rise_c * (1.0 - std::exp(-(t_out + plan.warmup_s) / g.temp_time_constant_s));
+      temp_c = g.temp_start_c + g.temp_rise_c * (1.0 - std::exp(-(t_out + plan.warmup_s) / g.temp_time_constant_s));
       const double dT = temp_c - g.temp_start_c;
       bias_slow = g.bias_dps + g.bias_tempco_dps_per_c * dT + fl + walk;
       scale_temp = Eigen::Vector3d::Ones() + g.scale_tempco_ppm_per_c * (1e-6 * dT);
@@ -273,7 +274,8 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
       const double w = std::round(commanded * 1e6) / 1e6;
       col_w[static_cast<std::size_t>(frame)][r] = w == 0.0 ? 0.0 : w;
       col_temp[r] = std::round(temp_c * 1e4) / 1e4;
-      if (options.progress && out % report_every == 0) options.progress(static_cast<double>(out) / static_cast<double>(rows));
+      if (options.progress && out % report_every == 0)
+        options.progress(static_cast<double>(out) / static_cast<double>(rows));
       if (options.sink && (r + 1 == capacity || out + 1 == rows)) {
         for (auto& c : log.columns) c.resize(r + 1);
         options.sink(log);

@@ -1,17 +1,16 @@
 // Shared helpers of gyrocal's tests.
 #pragma once
 
-#include <gtest/gtest.h>
-
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <gtest/gtest.h>
 #include <initializer_list>
 #include <string>
 
-#include "gyrocal/sim/device.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/segment/segment.hpp"
+#include "gyrocal/sim/device.hpp"
 #include "gyrocal/sim/sim.hpp"
 
 namespace gyrocal::test {
@@ -31,14 +30,16 @@ inline void write_file(const std::filesystem::path& path, const std::string& tex
 }
 
 // Runs fn, expects a gyrocal::Error whose message contains every one of the parts.
-inline void expect_error(const std::function<void()>& fn, std::initializer_list<std::string> parts,
+inline void expect_error(const std::function<void()>& fn,
+                         std::initializer_list<std::string> parts,
                          ErrorKind kind = ErrorKind::data) {
   try {
     fn();
     ADD_FAILURE() << "expected gyrocal::Error";
   } catch (const Error& e) {
     const std::string what = e.what();
-    for (const std::string& p : parts) EXPECT_NE(what.find(p), std::string::npos) << "message: " << what << "\nmissing: " << p;
+    for (const std::string& p : parts)
+      EXPECT_NE(what.find(p), std::string::npos) << "message: " << what << "\nmissing: " << p;
     EXPECT_EQ(e.kind(), kind) << what;
   }
 }

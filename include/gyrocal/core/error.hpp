@@ -15,8 +15,7 @@ enum class ErrorKind { data, usage };
 
 class Error : public std::runtime_error {
  public:
-  explicit Error(const std::string& what, ErrorKind kind = ErrorKind::data)
-      : std::runtime_error(what), kind_(kind) {}
+  explicit Error(const std::string& what, ErrorKind kind = ErrorKind::data) : std::runtime_error(what), kind_(kind) {}
   ErrorKind kind() const noexcept { return kind_; }
 
  private:

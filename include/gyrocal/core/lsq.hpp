@@ -14,10 +14,10 @@ enum class LsqMethod {
 };
 
 struct LsqSolution {
-  Eigen::MatrixXd x;              // cols(A) x cols(Y)
-  Eigen::Index rank = 0;          // singular values (svd) or |R_kk| (qr) above tolerance times the largest
-  double condition_number = 0;    // largest over smallest singular value; infinite when one is 0
-  Eigen::VectorXd singular_values;  // svd only, descending
+  Eigen::MatrixXd x;                    // cols(A) x cols(Y)
+  Eigen::Index rank = 0;                // singular values (svd) or |R_kk| (qr) above tolerance times the largest
+  double condition_number = 0;          // largest over smallest singular value; infinite when one is 0
+  Eigen::VectorXd singular_values;      // svd only, descending
   Eigen::MatrixXd unscaled_covariance;  // svd only: (A^T A)^-1 = V S^-2 V^T, for parameter errors
   bool full_rank() const { return rank == x.rows(); }
 };
@@ -25,7 +25,9 @@ struct LsqSolution {
 // rank_tolerance is relative to the largest singular value (|R_11| for qr); a negative one takes
 // the factorisation's own default (machine epsilon times the size of A). A with fewer rows than
 // columns reports rank < cols.
-LsqSolution least_squares(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Y, LsqMethod method = LsqMethod::svd,
+LsqSolution least_squares(const Eigen::MatrixXd& A,
+                          const Eigen::MatrixXd& Y,
+                          LsqMethod method = LsqMethod::svd,
                           double rank_tolerance = 1e-10);
 
 }  // namespace gyrocal

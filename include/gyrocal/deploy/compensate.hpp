@@ -25,7 +25,9 @@ struct CompensateSummary {
   std::size_t bytes_in = 0;
 };
 
-CompensateSummary compensate_file(const Model& model, const std::string& in_path, const std::string& out_path,
+CompensateSummary compensate_file(const Model& model,
+                                  const std::string& in_path,
+                                  const std::string& out_path,
                                   const CompensateOptions& options = {});
 
 // In memory: a copy of log with gx, gy, gz compensated.

@@ -24,9 +24,9 @@
 namespace gyrocal {
 
 struct CompareModel {
-  std::string type;                      // a registered model type: linear, nn, table, ...
-  Json settings = Json::object();        // its options, as fit takes them
-  std::string label;                     // name in the results; empty: type(key=value,...)
+  std::string type;                // a registered model type: linear, nn, table, ...
+  Json settings = Json::object();  // its options, as fit takes them
+  std::string label;               // name in the results; empty: type(key=value,...)
 };
 
 // The models compared by default: these types (every registered one when empty), the poly model
@@ -36,16 +36,17 @@ inline constexpr int kComparePolyDegree = 3;
 inline constexpr int kCompareNnRestarts = 5;
 std::vector<CompareModel> comparison_models(const std::vector<std::string>& types = {},
                                             int poly_degree = kComparePolyDegree,
-                                            int nn_restarts = kCompareNnRestarts, std::uint64_t seed = 1);
+                                            int nn_restarts = kCompareNnRestarts,
+                                            std::uint64_t seed = 1);
 
 struct CompareOptions {
-  std::vector<CompareModel> models;      // empty: every registered type with default settings
+  std::vector<CompareModel> models;  // empty: every registered type with default settings
   double low_band_dps = 5.0;
   std::size_t bootstrap_resamples = 2000;
   double confidence = 0.95;
-  std::uint64_t seed = 1;                // of the bootstrap
+  std::uint64_t seed = 1;  // of the bootstrap
   const PlateauTable* validation = nullptr;
-  unsigned threads = 0;                  // folds fitted in parallel; 0: all hardware threads
+  unsigned threads = 0;  // folds fitted in parallel; 0: all hardware threads
   std::function<void(double fraction_done)> progress;
   // Throws a usage Error for a confidence outside (0, 1) or a model type that does not exist.
   void validate() const;
@@ -53,31 +54,31 @@ struct CompareOptions {
 
 struct HeldOutError {
   int axis = 0;
-  double rate_dps = 0;                   // commanded rate of the held-out plateau
-  double abs_error_dps = 0;              // |prediction - true rate| on its axis
+  double rate_dps = 0;       // commanded rate of the held-out plateau
+  double abs_error_dps = 0;  // |prediction - true rate| on its axis
 };
 
 struct BandSummary {
-  std::size_t count = 0;                 // errors in the band
-  double mean_dps = NAN;                 // mean absolute error
+  std::size_t count = 0;  // errors in the band
+  double mean_dps = NAN;  // mean absolute error
   double ci_low_dps = NAN, ci_high_dps = NAN;
 };
 
 struct ModelComparison {
   std::string model;
-  std::size_t parameters = 0;            // of the model fitted on all means
-  BandSummary low, high;                 // cross-validation
+  std::size_t parameters = 0;                   // of the model fitted on all means
+  BandSummary low, high;                        // cross-validation
   BandSummary validation_low, validation_high;  // on the validation table (count 0 without one)
   std::vector<HeldOutError> held_out;
-  std::vector<std::string> failures;     // folds the model could not be fitted in, with the reason
-  double score_dps() const;              // low.mean + high.mean: the ranking key (inf when failed)
+  std::vector<std::string> failures;  // folds the model could not be fitted in, with the reason
+  double score_dps() const;           // low.mean + high.mean: the ranking key (inf when failed)
 };
 
 struct Comparison {
   double low_band_dps = 5.0, confidence = 0.95;
-  std::vector<double> held_out_dps;      // the rate magnitudes held out, ascending
+  std::vector<double> held_out_dps;  // the rate magnitudes held out, ascending
   bool has_validation = false;
-  std::vector<ModelComparison> models;   // best first
+  std::vector<ModelComparison> models;  // best first
 };
 
 Comparison compare_models(const PlateauTable& means, const CompareOptions& options = {});
@@ -89,7 +90,10 @@ std::string comparison_table(const Comparison& comparison);
 
 // Mean of values and its percentile-bootstrap interval, resampling whole groups (values with
 // the same group index move together). Exposed for tests.
-BandSummary bootstrap_mean(const std::vector<double>& values, const std::vector<std::size_t>& group,
-                           std::size_t resamples, double confidence, std::uint64_t seed);
+BandSummary bootstrap_mean(const std::vector<double>& values,
+                           const std::vector<std::size_t>& group,
+                           std::size_t resamples,
+                           double confidence,
+                           std::uint64_t seed);
 
 }  // namespace gyrocal

@@ -47,44 +47,44 @@ namespace gyrocal {
 
 struct StabilityFigure {
   double window_s = 0;
-  std::size_t averages = 0;        // windows averaged; below 2 the figure is absent (NaN)
-  double sigma_dph = NAN;          // 1 sigma of the window averages, deg/h
+  std::size_t averages = 0;  // windows averaged; below 2 the figure is absent (NaN)
+  double sigma_dph = NAN;    // 1 sigma of the window averages, deg/h
 };
 
 struct AxisMetrics {
   int axis = 0;
   std::size_t plateaus_fitted = 0;
-  double scale_factor = NAN;                 // (deg/s output)/(deg/s input)
+  double scale_factor = NAN;                       // (deg/s output)/(deg/s input)
   double bias_fit_dps = NAN, bias_zero_dps = NAN;  // input-referred, deg/s
-  double full_scale_input_dps = NAN;         // largest |input| tested on the axis
-  double nonlinearity_ppm = NAN;             // of full-scale output: largest residual
-  double nonlinearity_rms_ppm = NAN;         // of full-scale output: RMS residual
-  double residual_max_dps = NAN;             // the largest residual itself, deg/s
+  double full_scale_input_dps = NAN;               // largest |input| tested on the axis
+  double nonlinearity_ppm = NAN;                   // of full-scale output: largest residual
+  double nonlinearity_rms_ppm = NAN;               // of full-scale output: RMS residual
+  double residual_max_dps = NAN;                   // the largest residual itself, deg/s
   double scale_factor_pos = NAN, scale_factor_neg = NAN;
   double asymmetry_ppm = NAN;
   double cross_axis_percent[3] = {NAN, NAN, NAN};  // by input axis; NaN on the diagonal
-  double threshold_dps = NAN;                // larger of the two signs
+  double threshold_dps = NAN;                      // larger of the two signs
   double threshold_pos_dps = NAN, threshold_neg_dps = NAN;
-  bool threshold_upper_bound = false;        // the smallest tested input already passed
-  std::vector<double> not_sensed_dps;        // tested inputs failing the 50 % criterion
+  bool threshold_upper_bound = false;  // the smallest tested input already passed
+  std::vector<double> not_sensed_dps;  // tested inputs failing the 50 % criterion
   double resolution_base_dps = NAN, resolution_dps = NAN;
   bool resolution_upper_bound = false;
-  std::size_t resolution_steps = 0;          // increments tested
+  std::size_t resolution_steps = 0;  // increments tested
   StabilityFigure bias_stability_10s, bias_stability_100s;
 };
 
 struct MetricsOptions {
-  double criterion = 0.5;                    // the fraction of the expected output (IEEE Std 528: 50 %)
-  std::optional<double> resolution_base_dps; // unset: the nonzero rate with the most plateaus on the axis, if 3+
-  double resolution_max_step_dps = 1.0;      // increments above the base up to this count as resolution steps
-  void validate() const;                     // throws a usage Error naming the first setting out of range
+  double criterion = 0.5;                     // the fraction of the expected output (IEEE Std 528: 50 %)
+  std::optional<double> resolution_base_dps;  // unset: the nonzero rate with the most plateaus on the axis, if 3+
+  double resolution_max_step_dps = 1.0;       // increments above the base up to this count as resolution steps
+  void validate() const;                      // throws a usage Error naming the first setting out of range
 };
 
 struct Metrics {
   std::string source;
   double criterion = 0.5;
   std::array<AxisMetrics, 3> axes;
-  std::vector<std::string> notes;            // what could not be computed, and why
+  std::vector<std::string> notes;  // what could not be computed, and why
 };
 
 // log (optional) is the log the means were segmented from: it gives the bias stability.

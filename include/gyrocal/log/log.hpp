@@ -23,8 +23,8 @@
 namespace gyrocal {
 
 struct RateLog {
-  std::string source;                       // file name, for messages
-  std::vector<std::string> names;           // in file order
+  std::string source;                        // file name, for messages
+  std::vector<std::string> names;            // in file order
   std::vector<std::vector<double>> columns;  // one per name, all the same length
 
   std::size_t rows() const { return columns.empty() ? 0 : columns.front().size(); }
@@ -47,8 +47,8 @@ struct RateLog {
 };
 
 struct LogReadOptions {
-  double gyro_lsb_per_dps = 0;  // > 0: gx, gy, gz are raw counts, divided by this on reading
-  unsigned threads = 0;         // 0: all hardware threads (the result does not depend on it)
+  double gyro_lsb_per_dps = 0;                         // > 0: gx, gy, gz are raw counts, divided by this on reading
+  unsigned threads = 0;                                // 0: all hardware threads (the result does not depend on it)
   std::function<void(double fraction_done)> progress;  // read_log: called as the file is parsed
 };
 

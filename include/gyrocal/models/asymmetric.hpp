@@ -13,7 +13,9 @@ namespace gyrocal {
 
 class AsymmetricLinearModel final : public Model {
  public:
-  AsymmetricLinearModel(const Eigen::Vector3d& bias_dps, const Eigen::Matrix3d& K, const Eigen::Vector3d& scale_pos,
+  AsymmetricLinearModel(const Eigen::Vector3d& bias_dps,
+                        const Eigen::Matrix3d& K,
+                        const Eigen::Vector3d& scale_pos,
                         const Eigen::Vector3d& scale_neg);
   std::string type() const override { return "linear-asym"; }
   Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override;

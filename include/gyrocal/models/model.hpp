@@ -33,7 +33,9 @@ class Model {
   virtual bool reports_blind() const { return false; }
   virtual unsigned blind_axes(const Eigen::Vector3d& raw_dps) const;
   // rate_dps_batch and blind_axes of every sample at once (blind[r]: the flags of sample r).
-  virtual void rate_dps_batch_flagged(const double* const in[3], double* const out[3], unsigned* blind,
+  virtual void rate_dps_batch_flagged(const double* const in[3],
+                                      double* const out[3],
+                                      unsigned* blind,
                                       std::size_t n) const;
   // The whole model, with "format" and "type".
   virtual Json to_json() const = 0;

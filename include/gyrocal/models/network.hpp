@@ -74,23 +74,23 @@ std::string to_string(Trainer t);
 struct TrainOptions {
   Trainer trainer = Trainer::lm;
   int max_epochs = 1000;
-  double goal_mse = 0.0;      // stop when the training MSE (unit scaling) reaches it
-  double min_gradient = 1e-7; // stop when the gradient norm falls below it
-  int max_fail = 6;           // validation checks: epochs without improvement before stopping
+  double goal_mse = 0.0;       // stop when the training MSE (unit scaling) reaches it
+  double min_gradient = 1e-7;  // stop when the gradient norm falls below it
+  int max_fail = 6;            // validation checks: epochs without improvement before stopping
   // Levenberg-Marquardt
   double mu = 0.001, mu_dec = 0.1, mu_inc = 10.0, mu_max = 1e10;
   // gradient descent (gd, gdx)
   double learning_rate = 0.01;
   double lr_inc = 1.05, lr_dec = 0.7, momentum = 0.9, max_perf_inc = 1.04;  // gdx
-  unsigned threads = 0;       // 0: all hardware threads (the result does not depend on it)
-  void validate() const;      // throws a usage Error for a setting out of range
+  unsigned threads = 0;   // 0: all hardware threads (the result does not depend on it)
+  void validate() const;  // throws a usage Error for a setting out of range
 };
 
 struct EpochRecord {
   int epoch = 0;
   double train_mse = 0, val_mse = 0, test_mse = 0;  // in unit (scaled) target space
-  double mu = 0;             // LM damping, or the learning rate for gd/gdx
-  double gradient = 0;       // norm of the gradient of the training SSE
+  double mu = 0;                                    // LM damping, or the learning rate for gd/gdx
+  double gradient = 0;                              // norm of the gradient of the training SSE
 };
 
 // Why training stopped, each with its condition (the first one met ends the loop).
@@ -106,7 +106,7 @@ struct TrainSummary {
   std::vector<EpochRecord> epochs;
   int best_epoch = 0;
   StopReason stop_reason = StopReason::max_epochs;
-  int max_fail = 6;  // the validation stop's count, for its text
+  int max_fail = 6;         // the validation stop's count, for its text
   double best_val_mse = 0;  // the training MSE where there is no validation subset
   // "maximum epochs reached", ..., "validation error did not improve for 6 epochs" (as in the file)
   std::string stop_text() const;

@@ -33,10 +33,10 @@ struct NnSettings {
   std::vector<int> hidden = {5};
   TrainOptions train;
   std::uint64_t seed = 1;
-  int restarts = 1;                  // networks trained from seeds seed, seed+1, ...; the best validation wins
+  int restarts = 1;  // networks trained from seeds seed, seed+1, ...; the best validation wins
   Division divide = Division::random;
   TrainingSamples samples = TrainingSamples::means;
-  std::size_t decimate = 1;          // raw samples: every n-th
+  std::size_t decimate = 1;  // raw samples: every n-th
   double train_ratio = 0.70, val_ratio = 0.15, test_ratio = 0.15;
 
   // Throws a usage Error naming the first setting out of its range.
@@ -60,8 +60,8 @@ struct NnSettingSpec {
   std::function<Json(const NnSettings&)> get;
   std::function<void(NnSettings&, const Json&)> set;  // the value is of the setting's kind
 
-  std::string flag() const;           // "--min-grad"
-  std::string default_text() const;   // "1e-07", "5", "random"
+  std::string flag() const;          // "--min-grad"
+  std::string default_text() const;  // "1e-07", "5", "random"
 };
 const std::vector<NnSettingSpec>& nn_setting_specs();
 

@@ -14,7 +14,9 @@ namespace gyrocal {
 class PolynomialModel final : public Model {
  public:
   // coefficients_dps(i, m): the term c_i,(2m+3) of axis i, deg/s.
-  PolynomialModel(const Eigen::Vector3d& bias_dps, const Eigen::Matrix3d& K, double rate_scale_dps,
+  PolynomialModel(const Eigen::Vector3d& bias_dps,
+                  const Eigen::Matrix3d& K,
+                  double rate_scale_dps,
                   const Eigen::MatrixXd& coefficients_dps);
   std::string type() const override { return "poly"; }
   Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override;

@@ -14,9 +14,9 @@
 namespace gyrocal {
 
 struct AxisTable {
-  std::vector<double> output_dps, rate_dps;  // knots, output strictly increasing
+  std::vector<double> output_dps, rate_dps;      // knots, output strictly increasing
   double blind_low_dps = 0, blind_high_dps = 0;  // rates the gyro does not sense (0, 0: none)
-  double blind_band_dps = 0;                 // outputs within this of the zero-rate output map to 0
+  double blind_band_dps = 0;                     // outputs within this of the zero-rate output map to 0
 };
 
 class TableModel final : public Model {
@@ -27,7 +27,9 @@ class TableModel final : public Model {
   std::size_t parameter_count() const override;
   bool reports_blind() const override;
   unsigned blind_axes(const Eigen::Vector3d& raw_dps) const override;
-  void rate_dps_batch_flagged(const double* const in[3], double* const out[3], unsigned* blind,
+  void rate_dps_batch_flagged(const double* const in[3],
+                              double* const out[3],
+                              unsigned* blind,
                               std::size_t n) const override;  // one solve per sample for both
   Json to_json() const override;
   std::string summary() const override;

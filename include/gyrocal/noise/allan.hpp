@@ -63,21 +63,22 @@ class PhaseSeries {
 struct AllanPoint {
   std::size_t m = 0;
   double tau_s = 0;
-  double dev = 0;                 // in the rate's unit
+  double dev = 0;                    // in the rate's unit
   double dev_low = 0, dev_high = 0;  // confidence interval
-  double edf = 0;                 // equivalent degrees of freedom
-  int alpha = 0;                  // identified noise: 2 white PM, 1 flicker PM, 0 white FM, -1 flicker FM, -2 random-walk FM
-  std::size_t terms = 0;          // squared differences summed
+  double edf = 0;                    // equivalent degrees of freedom
+  int alpha = 0;          // identified noise: 2 white PM, 1 flicker PM, 0 white FM, -1 flicker FM, -2 random-walk FM
+  std::size_t terms = 0;  // squared differences summed
 };
 
 struct AllanOptions {
   AllanKind kind = AllanKind::overlapping;
-  double confidence = 0.683;      // of the interval (0.683: 1 sigma)
-  unsigned threads = 0;           // 0: all hardware threads
-  void validate() const;          // throws a usage Error naming the first setting out of range
+  double confidence = 0.683;  // of the interval (0.683: 1 sigma)
+  unsigned threads = 0;       // 0: all hardware threads
+  void validate() const;      // throws a usage Error naming the first setting out of range
 };
 
-std::vector<AllanPoint> allan_deviation(const PhaseSeries& x, const std::vector<std::size_t>& clusters,
+std::vector<AllanPoint> allan_deviation(const PhaseSeries& x,
+                                        const std::vector<std::size_t>& clusters,
                                         const AllanOptions& options = {});
 
 // Equivalent degrees of freedom of the overlapping Allan variance (SP 1065 Table 5) for noise
@@ -97,11 +98,11 @@ double allan_edf(int alpha, double m, double N);
 // first peak of the curve at tau <= 1 s, and the fit at the first stretch the model explains
 // (quantisation or white noise) when there is one.
 struct NoiseReading {
-  std::optional<double> value;    // absent: the log cannot support it, and note says why
-  double tau_s = 0;               // where it was read (B: the minimum's tau)
+  std::optional<double> value;          // absent: the log cannot support it, and note says why
+  double tau_s = 0;                     // where it was read (B: the minimum's tau)
   double from_tau_s = 0, to_tau_s = 0;  // the stretch of the curve with the term's slope
-  std::size_t points = 0;         // curve points the reading rests on
-  bool upper_bound = false;       // B when the curve is still falling at the longest tau
+  std::size_t points = 0;               // curve points the reading rests on
+  bool upper_bound = false;             // B when the curve is still falling at the longest tau
   std::string note;
 };
 
@@ -121,8 +122,8 @@ NoiseTerms noise_terms(const std::vector<AllanPoint>& overlapping_adev);
 
 // One analysed column: its curves and terms.
 struct AllanColumn {
-  std::string name;               // gx, ..., ax, ...
-  bool accelerometer = false;     // unit m/s^2, else deg/s
+  std::string name;            // gx, ..., ax, ...
+  bool accelerometer = false;  // unit m/s^2, else deg/s
   double rate_hz = 0;
   std::size_t samples = 0;
   std::vector<AllanPoint> adev;   // overlapping
@@ -134,18 +135,18 @@ struct AllanColumn {
 // The analysis of a static log file, read once in blocks: gx, gy, gz (and ax, ay, az where the
 // log has them) each integrated to phase as the file streams by, then their curves and terms.
 struct AllanLogOptions {
-  std::string taus = "octave";           // cluster times: allan_clusters' spacing
-  AllanOptions allan;                    // the overlapping deviation's interval and threads
-  std::optional<AllanKind> extra;        // also the plain or the modified deviation
-  double gyro_lsb_per_dps = 0;           // > 0: gx, gy, gz are raw counts with this sensitivity
+  std::string taus = "octave";     // cluster times: allan_clusters' spacing
+  AllanOptions allan;              // the overlapping deviation's interval and threads
+  std::optional<AllanKind> extra;  // also the plain or the modified deviation
+  double gyro_lsb_per_dps = 0;     // > 0: gx, gy, gz are raw counts with this sensitivity
   std::function<void(double fraction_done)> read_progress, compute_progress;
-  void validate() const;                 // a bad spacing or confidence: a usage Error
+  void validate() const;  // a bad spacing or confidence: a usage Error
 };
 struct AllanLog {
   std::vector<AllanColumn> columns;
   std::size_t rows = 0;
-  double tau0_s = 0;                     // the sample interval
-  std::size_t taus = 0;                  // cluster times per column
+  double tau0_s = 0;     // the sample interval
+  std::size_t taus = 0;  // cluster times per column
 };
 // Throws a data Error at the line where the samples stop being evenly spaced (within 1 % of the
 // first interval): an Allan deviation needs an unbroken log at one rate.

@@ -15,8 +15,8 @@
 namespace gyrocal {
 
 struct PaperTables {
-  std::vector<double> rate_dps;              // Table 1: outer-frame rates
-  std::vector<Eigen::Vector3d> mean_dps;     // Table 1: mean x, y, z output
+  std::vector<double> rate_dps;                 // Table 1: outer-frame rates
+  std::vector<Eigen::Vector3d> mean_dps;        // Table 1: mean x, y, z output
   Eigen::Matrix3d K = Eigen::Matrix3d::Zero();  // section 2.2
   struct Run {
     int group = 0;
@@ -24,7 +24,7 @@ struct PaperTables {
     Eigen::Vector3d raw_dps = Eigen::Vector3d::Zero();
     double trad_x_dps = 0, nn_x_dps = 0, trad_err_dps = 0, nn_err_dps = 0;
   };
-  std::vector<Run> validation;               // Tables 2, 3, 4
+  std::vector<Run> validation;  // Tables 2, 3, 4
 };
 
 // The built-in transcription (data/paper), or the CSVs in a folder.
@@ -44,9 +44,9 @@ LineFit fit_line(const PaperTables& t, int axis, const std::vector<bool>& keep);
 
 struct Reproduction {
   PaperTables tables;
-  LineFit line_all, line_sensed;       // x against rate, all points / without the unsensed ones
-  std::vector<bool> sensed;            // per Table 1 point: output within 50 % of the line's prediction
-  double slope_y = 0, slope_z = 0;     // cross-axis slopes of y and z against the rate
+  LineFit line_all, line_sensed;    // x against rate, all points / without the unsensed ones
+  std::vector<bool> sensed;         // per Table 1 point: output within 50 % of the line's prediction
+  double slope_y = 0, slope_z = 0;  // cross-axis slopes of y and z against the rate
   // Table 3's traditional row recomputed, per validation run (raw x sign corrected where it
   // contradicts the rate).
   std::vector<Eigen::Vector3d> raw_used_dps;
@@ -70,7 +70,8 @@ Reproduction reproduce(const PaperTables& tables, const ReproduceOptions& option
 
 // The report as terminal text and as Markdown (with plot references when plots_base is given).
 std::string reproduction_text(const Reproduction& r);
-std::string reproduction_markdown(const Reproduction& r, const std::string& calibration_plot,
+std::string reproduction_markdown(const Reproduction& r,
+                                  const std::string& calibration_plot,
                                   const std::string& error_plot);
 // Writes the two plots (PNG through gnuplot, with their data files); returns a note when gnuplot
 // is missing, else "".

@@ -38,7 +38,7 @@ std::string to_string(PlanKind kind);
 
 struct RatePlan {
   PlanKind kind = PlanKind::calibration;
-  std::string series;                // "R5" ... or "" for an explicit rate list
+  std::string series;  // "R5" ... or "" for an explicit rate list
   double warmup_s = 300;
   double accel_dps2 = 100;  // table angular acceleration for every rate change, deg/s^2
   double rest_s = 5;        // stop at zero rate between steps, s
@@ -49,11 +49,11 @@ struct RatePlan {
 
 // How long each step holds and how the table moves between steps.
 struct PlanTiming {
-  double hold_s = 120.0;     // time at each rate, s
-  double warmup_s = 300.0;   // before the first step, not logged, s
-  double accel_dps2 = 100.0; // table acceleration for every rate change, deg/s^2
-  double rest_s = 5.0;       // stop at zero rate between steps, s
-  void validate() const;     // throws a usage Error naming the first time out of range
+  double hold_s = 120.0;      // time at each rate, s
+  double warmup_s = 300.0;    // before the first step, not logged, s
+  double accel_dps2 = 100.0;  // table acceleration for every rate change, deg/s^2
+  double rest_s = 5.0;        // stop at zero rate between steps, s
+  void validate() const;      // throws a usage Error naming the first time out of range
 };
 
 struct SeriesPlanOptions {

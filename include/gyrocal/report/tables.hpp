@@ -16,7 +16,8 @@ namespace gyrocal {
 std::string means_table(const PlateauTable& plateaus, int axis);
 
 // Tables 2 to 4 of validate's rows for these models over these plateaus.
-std::string validation_tables(const PlateauTable& plateaus, const std::vector<NamedModel>& models,
+std::string validation_tables(const PlateauTable& plateaus,
+                              const std::vector<NamedModel>& models,
                               const std::vector<ValidationRow>& rows);
 
 // band_errors() as a table, with the ratios of the first model's errors to each other's.

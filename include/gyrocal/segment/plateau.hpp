@@ -17,9 +17,9 @@
 namespace gyrocal {
 
 struct Plateau {
-  int axis = 0;          // 0, 1, 2 for x, y, z
-  double rate_dps = 0;   // commanded rate about that axis
-  std::size_t n = 0;     // samples averaged
+  int axis = 0;                                          // 0, 1, 2 for x, y, z
+  double rate_dps = 0;                                   // commanded rate about that axis
+  std::size_t n = 0;                                     // samples averaged
   Eigen::Vector3d raw_dps = Eigen::Vector3d::Zero();     // mean gx, gy, gz
   Eigen::Vector3d raw_sd_dps = Eigen::Vector3d::Zero();  // their standard deviations
   Eigen::Vector3d true_dps = Eigen::Vector3d::Zero();    // mean wx, wy, wz

@@ -20,12 +20,12 @@
 namespace gyrocal {
 
 struct SegmentOptions {
-  double settle_s = 2.0;              // dropped at each end of every hold, s
-  double min_hold_s = 10.0;           // shorter constant-rate runs (rests) are not plateaus, s
-  std::size_t min_samples = 20;       // a plateau with fewer usable samples is an error
-  double full_scale_dps = 250.0;      // |output| at or beyond this is saturated, deg/s
-  double rate_tolerance_dps = 1e-3;   // true-rate samples within this belong to one run, deg/s
-  void validate() const;              // throws a usage Error naming the first setting out of range
+  double settle_s = 2.0;             // dropped at each end of every hold, s
+  double min_hold_s = 10.0;          // shorter constant-rate runs (rests) are not plateaus, s
+  std::size_t min_samples = 20;      // a plateau with fewer usable samples is an error
+  double full_scale_dps = 250.0;     // |output| at or beyond this is saturated, deg/s
+  double rate_tolerance_dps = 1e-3;  // true-rate samples within this belong to one run, deg/s
+  void validate() const;             // throws a usage Error naming the first setting out of range
 };
 
 struct SegmentResult {

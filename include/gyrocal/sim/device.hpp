@@ -28,13 +28,13 @@
 namespace gyrocal {
 
 struct AxisResponse {
-  double threshold_dps = 0;       // |u| below this gives no output
-  double threshold_band_dps = 0;  // width of the onset above the threshold
-  double band_gain_sd = 0;        // wander of the gain inside the onset (1 sigma)
-  double band_corr_s = 20;        // correlation time of that wander, s
-  double asymmetry = 0;           // (K+ - K-) / K, fraction
-  double nonlinearity_quadratic = 0;  // nl2: coefficient of |u| / full_scale_dps
-  double nonlinearity_cubic = 0;      // nl3: coefficient of (u / full_scale_dps)^2
+  double threshold_dps = 0;                            // |u| below this gives no output
+  double threshold_band_dps = 0;                       // width of the onset above the threshold
+  double band_gain_sd = 0;                             // wander of the gain inside the onset (1 sigma)
+  double band_corr_s = 20;                             // correlation time of that wander, s
+  double asymmetry = 0;                                // (K+ - K-) / K, fraction
+  double nonlinearity_quadratic = 0;                   // nl2: coefficient of |u| / full_scale_dps
+  double nonlinearity_cubic = 0;                       // nl3: coefficient of (u / full_scale_dps)^2
   std::vector<std::pair<double, double>> scale_table;  // (input rate deg/s, factor), ascending
 };
 
@@ -42,14 +42,14 @@ struct GyroSpec {
   Eigen::Vector3d bias_dps = Eigen::Vector3d::Zero();
   Eigen::Matrix3d scale_misalignment = Eigen::Matrix3d::Identity();  // S, dimensionless
   std::array<AxisResponse, 3> axis{};
-  double noise_density_dps_rthz = 0;      // white rate noise N, deg/s/sqrt(Hz): tau-averages have sigma N/sqrt(tau)
-  double bias_instability_dps = 0;        // flicker bias floor B (Allan minimum ~ 0.664 B), deg/s
+  double noise_density_dps_rthz = 0;          // white rate noise N, deg/s/sqrt(Hz): tau-averages have sigma N/sqrt(tau)
+  double bias_instability_dps = 0;            // flicker bias floor B (Allan minimum ~ 0.664 B), deg/s
   double bias_instability_min_corr_s = 1;     // flicker band, shortest correlation time, s
   double bias_instability_max_corr_s = 3000;  // and longest, s
-  double rate_random_walk_dps_rts = 0;    // deg/s/sqrt(s)
+  double rate_random_walk_dps_rts = 0;        // deg/s/sqrt(s)
   double full_scale_dps = 250;
-  double lsb_per_dps = 131;   // quantisation step 1/lsb_per_dps; 0: no quantisation
-  double lowpass_hz = 42;     // 2nd-order Butterworth like the DLPF; 0: none
+  double lsb_per_dps = 131;  // quantisation step 1/lsb_per_dps; 0: no quantisation
+  double lowpass_hz = 42;    // 2nd-order Butterworth like the DLPF; 0: none
   double internal_rate_hz = 1000;
   double sample_rate_hz = 100;
   // Temperature: T(t) = start_c + rise_c (1 - exp(-(t + warm-up) / time_constant_s)).
@@ -62,10 +62,10 @@ struct GyroSpec {
 
 struct TableSpec {
   double max_accel_dps2 = 1000;
-  double rate_error_ppm = 0;     // actual rate = commanded (1 + ppm 1e-6)
-  double rate_noise_dps = 0;     // rate jitter, 1 sigma at the internal rate
+  double rate_error_ppm = 0;                                         // actual rate = commanded (1 + ppm 1e-6)
+  double rate_noise_dps = 0;                                         // rate jitter, 1 sigma at the internal rate
   Eigen::Vector3d mount_misalignment_deg = Eigen::Vector3d::Zero();  // small rotation, table -> sensor
-  double earth_rate_dph = 0;     // 15.041 for the Earth; 0 to leave it out
+  double earth_rate_dph = 0;                                         // 15.041 for the Earth; 0 to leave it out
   double latitude_deg = 0;
 };
 
@@ -75,8 +75,8 @@ struct DeviceProfile {
   GyroSpec gyro;
   TableSpec table;
 
-  Eigen::Matrix3d mount_rotation() const;       // R_mount, table frame to sensor frame
-  Eigen::Matrix3d linear_K() const;             // S R_mount: what a linear fit should find
+  Eigen::Matrix3d mount_rotation() const;  // R_mount, table frame to sensor frame
+  Eigen::Matrix3d linear_K() const;        // S R_mount: what a linear fit should find
 };
 
 DeviceProfile profile_from_json(const Json& doc, const std::string& source);

@@ -13,9 +13,9 @@
 #include <cstdint>
 #include <functional>
 
-#include "gyrocal/sim/device.hpp"
 #include "gyrocal/log/log.hpp"
 #include "gyrocal/plan/plan.hpp"
+#include "gyrocal/sim/device.hpp"
 
 namespace gyrocal {
 

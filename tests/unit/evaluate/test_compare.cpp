@@ -3,6 +3,7 @@
 #include "gyrocal/evaluate/compare.hpp"
 #include "gyrocal/segment/segment.hpp"
 #include "gyrocal/sim/sim.hpp"
+
 #include "support/helpers.hpp"
 
 namespace gyrocal {

@@ -4,6 +4,7 @@
 #include "gyrocal/evaluate/metrics.hpp"
 #include "gyrocal/segment/segment.hpp"
 #include "gyrocal/sim/sim.hpp"
+
 #include "support/helpers.hpp"
 
 namespace gyrocal {
@@ -29,8 +30,10 @@ Eigen::VectorXd expected_fit(const std::vector<double>& rates, bool two_slopes) 
   for (std::size_t k = 0; k < x.size(); ++k) {
     const long r = static_cast<long>(k);
     A(r, 0) = 1;
-    if (two_slopes) A(r, 1) = std::max(x[k], 0.0), A(r, 2) = std::min(x[k], 0.0);
-    else A(r, 1) = x[k];
+    if (two_slopes)
+      A(r, 1) = std::max(x[k], 0.0), A(r, 2) = std::min(x[k], 0.0);
+    else
+      A(r, 1) = x[k];
     y[r] = response(x[k]);
   }
   return A.colPivHouseholderQr().solve(y);
@@ -101,7 +104,8 @@ TEST(Metrics, RecoverScaleFactorNonlinearityAsymmetryBiasAndCrossAxis) {
     EXPECT_GT(max_res / (std::abs(line[1]) * 200.0) * 1e6, 1000.0);
     EXPECT_NEAR(a.nonlinearity_ppm, max_res * S(i, i) / fso * 1e6, 5 * sigma / fso * 1e6) << i;
     EXPECT_LT(a.nonlinearity_rms_ppm, a.nonlinearity_ppm);
-    EXPECT_NEAR(a.asymmetry_ppm, (two[1] - two[2]) / line[1] * 1e6, 5 * std::sqrt(2.0) * 2 * slope_sigma / K * 1e6) << i;
+    EXPECT_NEAR(a.asymmetry_ppm, (two[1] - two[2]) / line[1] * 1e6, 5 * std::sqrt(2.0) * 2 * slope_sigma / K * 1e6)
+        << i;
     EXPECT_NEAR(a.asymmetry_ppm, kAsym * 1e6, 200) << i;  // the device's own figure
     // Bias: the gyro's, referred to the input; the line's intercept also holds the response's own
     // offset (the asymmetry's even part).

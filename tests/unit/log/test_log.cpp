@@ -5,8 +5,9 @@
 #include <filesystem>
 
 #include "gyrocal/core/files.hpp"
-#include "gyrocal/log/log.hpp"
 #include "gyrocal/core/random.hpp"
+#include "gyrocal/log/log.hpp"
+
 #include "support/helpers.hpp"
 
 namespace gyrocal {
@@ -148,7 +149,7 @@ TEST(Log, NumbersReadExactlyAsFromChars) {
 
 TEST(Log, WrittenNumbersReadBackExactly) {
   Rng rng(4, 0);
-  std::vector<double> values = {0.0, -0.0, 1e-6, -1e-6, 5e-7, 0.1, 0.30000000000000004, 8999999999.999999,
+  std::vector<double> values = {0.0, -0.0,       1e-6,   -1e-6,  5e-7,  0.1, 0.30000000000000004, 8999999999.999999,
                                 9e9, 123.456789, -250.0, 1e-300, 2.5e15};
   for (int k = 0; k < 50000; ++k) {
     const double x = (rng.uniform() - 0.5) * std::pow(10.0, static_cast<int>(rng.uniform() * 14) - 6);

@@ -1,12 +1,13 @@
 #include <cmath>
 
+#include "gyrocal/core/random.hpp"
 #include "gyrocal/deploy/compensate.hpp"
 #include "gyrocal/models/asymmetric.hpp"
 #include "gyrocal/models/polynomial.hpp"
 #include "gyrocal/models/table.hpp"
-#include "gyrocal/core/random.hpp"
 #include "gyrocal/segment/segment.hpp"
 #include "gyrocal/sim/sim.hpp"
+
 #include "support/helpers.hpp"
 
 namespace gyrocal {
@@ -58,7 +59,8 @@ TEST(LinearVariants, FilesReadBackExactlyAndBadInputIsRefused) {
   const PlateauTable means = simulated_means(load_device("mpu6050"), 75);
   const auto dir = test::temp_dir("variants");
   for (const char* name : {"linear-asym", "poly"}) {
-    const auto model = find_model_type(name).fit(FitData{means, nullptr}, name == std::string("poly") ? Json{{"degree", 5}} : Json());
+    const auto model =
+        find_model_type(name).fit(FitData{means, nullptr}, name == std::string("poly") ? Json{{"degree", 5}} : Json());
     const std::string path = (dir / (std::string(name) + ".json")).string();
     save_model(path, *model);
     const auto back = load_model(path);
@@ -74,7 +76,8 @@ TEST(LinearVariants, FilesReadBackExactlyAndBadInputIsRefused) {
   test::expect_error([&] { fit_linear_asym(forward_only); }, {"fwd.csv", "x axis backwards"});
   Json bad = fit_poly(means, 3).to_json();
   bad["degree"] = 5;
-  test::expect_error([&] { model_from_json(bad, "p.json"); }, {"p.json", "odd_coefficients_dps", "3 rows of 2 numbers"});
+  test::expect_error([&] { model_from_json(bad, "p.json"); },
+                     {"p.json", "odd_coefficients_dps", "3 rows of 2 numbers"});
 }
 
 }  // namespace

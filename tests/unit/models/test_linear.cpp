@@ -4,6 +4,7 @@
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/segment/segment.hpp"
 #include "gyrocal/sim/sim.hpp"
+
 #include "support/helpers.hpp"
 
 namespace gyrocal {
@@ -34,7 +35,8 @@ TEST(Linear, SimulateThenRecoverBiasAndK) {
   const Eigen::Matrix3d K_true = d.linear_K();
   for (int i = 0; i < 3; ++i) {
     EXPECT_NEAR(m.bias_dps()[i], d.gyro.bias_dps[i], 5 * std::sqrt(cov(0, 0))) << "b" << i;
-    for (int j = 0; j < 3; ++j) EXPECT_NEAR(m.K()(i, j), K_true(i, j), 5 * std::sqrt(cov(j + 1, j + 1))) << "K" << i << j;
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(m.K()(i, j), K_true(i, j), 5 * std::sqrt(cov(j + 1, j + 1))) << "K" << i << j;
   }
   // The fit's own standard errors agree with the noise model within a factor of 2.
   EXPECT_GT(m.bias_sd_dps[0], 0.5 * std::sqrt(cov(0, 0)));

@@ -1,6 +1,7 @@
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/segment/plateau.hpp"
+
 #include "support/helpers.hpp"
 
 namespace gyrocal {
@@ -36,15 +37,28 @@ TEST(ModelIo, BadModelFilesAreRefusedClearly) {
     test::write_file(path, text);
     load_model(path);
   };
-  test::expect_error([&] { load(R"({"format": "gyrocal.model/1", "type": "linear", "bias_dps": [0, 0, 0], "K": [[1, 0, 0], [0, 1, 0]]})"); },
-                     {"m.json", "K: expected 3 rows of 3 numbers"});
-  test::expect_error([&] { load(R"({"format": "gyrocal.model/1", "type": "linear", "bias_dps": [0, 0], "K": [[1,0,0],[0,1,0],[0,0,1]]})"); },
-                     {"bias_dps: expected an array of 3 numbers"});
-  test::expect_error([&] { load(R"({"format": "gyrocal.model/1", "type": "linear", "bias_dps": [0, 0, 0], "K": [[1,0,0],[0,1,0],[0,0,0]]})"); },
-                     {"K: expected an invertible"});
-  test::expect_error([&] { load(R"({"format": "gyrocal.model/1", "type": "magic"})"); }, {"unknown model type 'magic'", "linear"});
-  test::expect_error([&] { load(R"({"format": "gyrocal.model/2", "type": "linear"})"); }, {"expected \"gyrocal.model/1\""});
-  test::expect_error([&] { load("{\n\"format\": \"gyrocal.model/1\",\n\"type\": linear\n}"); }, {"m.json:3:", "invalid JSON"});
+  test::expect_error(
+      [&] {
+        load(R"({"format": "gyrocal.model/1", "type": "linear", "bias_dps": [0, 0, 0], "K": [[1, 0, 0], [0, 1, 0]]})");
+      },
+      {"m.json", "K: expected 3 rows of 3 numbers"});
+  test::expect_error(
+      [&] {
+        load(R"({"format": "gyrocal.model/1", "type": "linear", "bias_dps": [0, 0], "K": [[1,0,0],[0,1,0],[0,0,1]]})");
+      },
+      {"bias_dps: expected an array of 3 numbers"});
+  test::expect_error(
+      [&] {
+        load(
+            R"({"format": "gyrocal.model/1", "type": "linear", "bias_dps": [0, 0, 0], "K": [[1,0,0],[0,1,0],[0,0,0]]})");
+      },
+      {"K: expected an invertible"});
+  test::expect_error([&] { load(R"({"format": "gyrocal.model/1", "type": "magic"})"); },
+                     {"unknown model type 'magic'", "linear"});
+  test::expect_error([&] { load(R"({"format": "gyrocal.model/2", "type": "linear"})"); },
+                     {"expected \"gyrocal.model/1\""});
+  test::expect_error([&] { load("{\n\"format\": \"gyrocal.model/1\",\n\"type\": linear\n}"); },
+                     {"m.json:3:", "invalid JSON"});
   test::expect_error([&] { load_model((dir / "missing.json").string()); }, {"missing.json", "cannot open"});
   test::expect_error([] { find_model_type("cubic"); }, {"unknown model 'cubic'", "linear"}, ErrorKind::usage);
 }
@@ -78,10 +92,12 @@ TEST(ModelIo, PlateauMeansReadBackExactly) {
     EXPECT_EQ(back.rows[k].true_dps, t.rows[k].true_dps);
     EXPECT_EQ(back.rows[k].t_end_s, t.rows[k].t_end_s);
   }
-  test::expect_error([] { parse_means("axis,rate_dps,n,gx,gy,gz\n", "m.csv"); }, {"m.csv:1:", "missing column 'sd_gx'"});
+  test::expect_error([] { parse_means("axis,rate_dps,n,gx,gy,gz\n", "m.csv"); },
+                     {"m.csv:1:", "missing column 'sd_gx'"});
   const std::string header = "axis,rate_dps,n,gx,gy,gz,sd_gx,sd_gy,sd_gz,wx,wy,wz\n";
   test::expect_error([&] { parse_means(header + "w,1,10,1,2,3,0,0,0,1,0,0\n", "m.csv"); }, {"m.csv:2:", "x, y or z"});
-  test::expect_error([&] { parse_means(header + "x,1,10,1,two,3,0,0,0,1,0,0\n", "m.csv"); }, {"m.csv:2:", "column 'gy'", "'two'"});
+  test::expect_error([&] { parse_means(header + "x,1,10,1,two,3,0,0,0,1,0,0\n", "m.csv"); },
+                     {"m.csv:2:", "column 'gy'", "'two'"});
   test::expect_error([&] { parse_means(header + "x,1,10,1,2,3\n", "m.csv"); }, {"m.csv:2:", "truncated"});
 }
 
@@ -98,7 +114,8 @@ TEST(DeviceIo, BuiltInProfilesLoadAndRoundTrip) {
   test::expect_error([] { load_device("mpu9999"); }, {"mpu9999", "paper", "mpu6050"});
   Json bad = to_json(paper);
   bad["gyro"]["internal_rate_hz"] = 250;
-  test::expect_error([&] { profile_from_json(bad, "dev.json"); }, {"dev.json", "gyro.internal_rate_hz", "whole multiple"});
+  test::expect_error([&] { profile_from_json(bad, "dev.json"); },
+                     {"dev.json", "gyro.internal_rate_hz", "whole multiple"});
 }
 
 }  // namespace

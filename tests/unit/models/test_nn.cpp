@@ -3,19 +3,21 @@
 #include <set>
 #include <tuple>
 
+#include "gyrocal/core/random.hpp"
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/models/network.hpp"
 #include "gyrocal/models/nn.hpp"
-#include "gyrocal/core/random.hpp"
 #include "gyrocal/segment/segment.hpp"
 #include "gyrocal/sim/sim.hpp"
+
 #include "support/helpers.hpp"
 
 namespace gyrocal {
 namespace {
 
 TEST(Network, JacobianMatchesFiniteDifferences) {
-  for (const std::vector<int>& sizes : {std::vector<int>{3, 5, 3}, std::vector<int>{3, 4, 6, 3}, std::vector<int>{2, 1}}) {
+  for (const std::vector<int>& sizes :
+       {std::vector<int>{3, 5, 3}, std::vector<int>{3, 4, 6, 3}, std::vector<int>{2, 1}}) {
     Network net(sizes);
     net.initialise(11);
     Rng rng(5, 0);
@@ -197,14 +199,33 @@ TEST(Network, ModelFileReadsBackExactly) {
 
 TEST(Network, BadSettingsAreRefusedClearly) {
   const FitData data{cubic_means(69), nullptr};
-  test::expect_error([&] { fit_nn(data, NnSettings::from_json({{"hidden", {0}}})); }, {"at least 1 unit"}, ErrorKind::usage);
-  test::expect_error([&] { fit_nn(data, NnSettings::from_json({{"val_ratio", 0.001}, {"train_ratio", 0.849}})); },
-                     {"validation subset is empty"}, ErrorKind::usage);
-  test::expect_error([&] { NnSettings::from_json({{"colour", "blue"}}); }, {"unknown setting 'colour'"}, ErrorKind::usage);
+  test::expect_error(
+      [&] {
+        fit_nn(data, NnSettings::from_json({{"hidden", {0}}}));
+      },
+      {"at least 1 unit"}, ErrorKind::usage);
+  test::expect_error(
+      [&] {
+        fit_nn(data, NnSettings::from_json({{"val_ratio", 0.001}, {"train_ratio", 0.849}}));
+      },
+      {"validation subset is empty"}, ErrorKind::usage);
+  test::expect_error(
+      [&] {
+        NnSettings::from_json({{"colour", "blue"}});
+      },
+      {"unknown setting 'colour'"}, ErrorKind::usage);
   test::expect_error([&] { NnSettings::from_json({{"trainer", "adam"}}); }, {"lm, gd or gdx"}, ErrorKind::usage);
   test::expect_error([&] { NnSettings::from_json({{"train_ratio", 0.5}}); }, {"add up to 1"}, ErrorKind::usage);
-  test::expect_error([&] { fit_nn(data, NnSettings::from_json({{"samples", "raw"}})); }, {"needs the log"}, ErrorKind::usage);
-  test::expect_error([&] { fit_nn(FitData{cubic_means(2), nullptr}, NnSettings{}); }, {"subset is empty"}, ErrorKind::usage);
+  test::expect_error(
+      [&] {
+        fit_nn(data, NnSettings::from_json({{"samples", "raw"}}));
+      },
+      {"needs the log"}, ErrorKind::usage);
+  test::expect_error(
+      [&] {
+        fit_nn(FitData{cubic_means(2), nullptr}, NnSettings{});
+      },
+      {"subset is empty"}, ErrorKind::usage);
 }
 
 TEST(Network, GradientDescentTrainersLowerTheError) {
@@ -212,7 +233,8 @@ TEST(Network, GradientDescentTrainersLowerTheError) {
     NnSettings s = NnSettings::from_json({{"trainer", trainer}, {"epochs", 300}, {"max_fail", 1000}});
     const NnFit fit = fit_nn(FitData{cubic_means(41), nullptr}, s);
     const auto& e = fit.model->training.epochs;
-    EXPECT_LT(e[static_cast<std::size_t>(fit.model->training.best_epoch)].train_mse, 0.5 * e.front().train_mse) << trainer;
+    EXPECT_LT(e[static_cast<std::size_t>(fit.model->training.best_epoch)].train_mse, 0.5 * e.front().train_mse)
+        << trainer;
   }
 }
 

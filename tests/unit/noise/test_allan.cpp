@@ -1,8 +1,9 @@
 #include <cmath>
 
-#include "gyrocal/noise/allan.hpp"
 #include "gyrocal/core/random.hpp"
+#include "gyrocal/noise/allan.hpp"
 #include "gyrocal/sim/sim.hpp"
+
 #include "support/helpers.hpp"
 
 namespace gyrocal {
@@ -88,7 +89,8 @@ TEST(Allan, ClusterSpacings) {
   EXPECT_EQ(allan_clusters(20, "octave"), (std::vector<std::size_t>{1, 2, 4, 8}));
   EXPECT_EQ(allan_clusters(250, "decade"), (std::vector<std::size_t>{1, 2, 5, 10, 20, 50, 100}));
   EXPECT_EQ(allan_clusters(9, "all"), (std::vector<std::size_t>{1, 2, 3, 4}));
-  EXPECT_EQ(allan_clusters(2001, "4"), (std::vector<std::size_t>{1, 2, 3, 6, 10, 18, 32, 56, 100, 178, 316, 562, 1000}));
+  EXPECT_EQ(allan_clusters(2001, "4"),
+            (std::vector<std::size_t>{1, 2, 3, 6, 10, 18, 32, 56, 100, 178, 316, 562, 1000}));
   test::expect_error([] { allan_clusters(100, "weekly"); }, {"--taus", "octave"}, ErrorKind::usage);
   test::expect_error([] { allan_clusters(2, "octave"); }, {"3 or more samples"});
 }
@@ -103,8 +105,8 @@ DeviceProfile quiet_device() {
   return d;
 }
 
-std::vector<AllanPoint> static_adev(const DeviceProfile& d, double hours, std::uint64_t seed, double confidence,
-                                    int axis = 0) {
+std::vector<AllanPoint> static_adev(
+    const DeviceProfile& d, double hours, std::uint64_t seed, double confidence, int axis = 0) {
   RatePlan plan;
   plan.rest_s = 0;
   plan.steps.push_back({Frame::outer, 0.0, hours * 3600.0});
@@ -141,7 +143,7 @@ TEST(Allan, RateRandomWalkIsRecoveredWithinTheInterval) {
   d.gyro.rate_random_walk_dps_rts = 1e-3;
   const auto c = static_adev(d, 1.0, 4, 0.999);
   for (const AllanPoint& p : c) {
-    if (p.edf < 3 || p.tau_s < 0.05) continue;  // the walk is stepped at the output rate
+    if (p.edf < 3 || p.tau_s < 0.05) continue;           // the walk is stepped at the output rate
     const double truth = 1e-3 * std::sqrt(p.tau_s / 3);  // sigma = K sqrt(tau / 3)
     EXPECT_GE(truth, p.dev_low) << p.tau_s;
     EXPECT_LE(truth, p.dev_high) << p.tau_s;

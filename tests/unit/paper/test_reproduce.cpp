@@ -1,6 +1,7 @@
 #include <cmath>
 
 #include "gyrocal/paper/reproduce.hpp"
+
 #include "support/helpers.hpp"
 
 namespace gyrocal {
@@ -60,7 +61,8 @@ TEST_F(Reproduce, TraditionalRowAgreesWithHandArithmetic) {
   EXPECT_NEAR(result->trad_published_K_x_dps[4], -49.58, 0.02);
   EXPECT_NEAR(result->trad_published_K_x_dps[1], 2.13, 0.01);
   EXPECT_NEAR(result->trad_published_K_x_dps[2], -3.36, 0.01);
-  // With Table 1's line: (2.51 - 0.0857) / 1.1679 = 2.0757, error 0.08; (-3.97 - 0.0857) / 1.1679 = -3.4726, error 0.47.
+  // With Table 1's line: (2.51 - 0.0857) / 1.1679 = 2.0757, error 0.08; (-3.97 - 0.0857) / 1.1679 = -3.4726, error
+  // 0.47.
   EXPECT_NEAR(result->trad_line_x_dps[1], 2.0757, 1e-3);
   EXPECT_NEAR(result->trad_line_x_dps[2], -3.4726, 1e-3);
   EXPECT_TRUE(any_finding(*result, {"Group 2", "1.27"}));

@@ -5,6 +5,7 @@
 
 #include "gyrocal/plan/plan.hpp"
 #include "gyrocal/plan/series.hpp"
+
 #include "support/helpers.hpp"
 
 namespace gyrocal {
@@ -37,8 +38,7 @@ TEST(Series, R5DecadeIsTheStandardsRoundedValues) {
 TEST(Series, ValuesAreExactDecimalsCappedByTheMaximum) {
   EXPECT_EQ(series_values(Series::R5, 1, 75), (std::vector<double>{1, 1.6, 2.5, 4, 6.3, 10, 16, 25, 40, 63, 75}));
   EXPECT_EQ(series_values(Series::R5, 1, 63), (std::vector<double>{1, 1.6, 2.5, 4, 6.3, 10, 16, 25, 40, 63}));
-  EXPECT_EQ(series_values(Series::R10, 1, 10),
-            (std::vector<double>{1, 1.25, 1.6, 2, 2.5, 3.15, 4, 5, 6.3, 8, 10}));
+  EXPECT_EQ(series_values(Series::R10, 1, 10), (std::vector<double>{1, 1.25, 1.6, 2, 2.5, 3.15, 4, 5, 6.3, 8, 10}));
   EXPECT_EQ(series_values(Series::R5, 0.1, 0.5), (std::vector<double>{0.1, 0.16, 0.25, 0.4, 0.5}));
   EXPECT_EQ(parse_series("r20"), Series::R20);
   test::expect_error([] { parse_series("R7"); }, {"R7", "R5, R10, R20 or R40"}, ErrorKind::usage);
@@ -107,8 +107,9 @@ TEST(Plan, JsonRoundTripIsExact) {
 }
 
 TEST(Plan, BadFilesAndSettingsAreRefusedClearly) {
-  test::expect_error([] { plan_from_json(parse_json("{\"format\": \"gyrocal.plan/1\",\n \"steps\": [}", "p.json"), "p.json"); },
-                     {"p.json:2:", "invalid JSON"});
+  test::expect_error(
+      [] { plan_from_json(parse_json("{\"format\": \"gyrocal.plan/1\",\n \"steps\": [}", "p.json"), "p.json"); },
+      {"p.json:2:", "invalid JSON"});
   test::expect_error([] { plan_from_json(parse_json(R"({"format": "gyrocal.model/1"})", "p.json"), "p.json"); },
                      {"p.json", "expected \"gyrocal.plan/1\""});
   test::expect_error(
@@ -122,7 +123,9 @@ TEST(Plan, BadFilesAndSettingsAreRefusedClearly) {
   test::expect_error(
       [] {
         plan_from_json(parse_json(R"({"format": "gyrocal.plan/1", "accel_dps2": 100,
-          "steps": [{"frame": "outer", "rate_dps": "fast", "hold_s": 10}]})", "p.json"), "p.json");
+          "steps": [{"frame": "outer", "rate_dps": "fast", "hold_s": 10}]})",
+                                  "p.json"),
+                       "p.json");
       },
       {"steps[0].rate_dps", "expected a number"});
   test::expect_error([] { read_plan("/nonexistent/plan.json"); }, {"/nonexistent/plan.json", "cannot open"});
@@ -146,10 +149,10 @@ TEST(Plan, ThresholdAndResolutionTestsBracketEveryStepWithReferences) {
   std::vector<double> rates;
   for (const PlanStep& s : p.steps) rates.push_back(s.rate_dps);
   // R5 below 1: 0.1 .. 0.63 as +v, -v, 0; then the series; then -4, -4 - d, -4, ... for d in R5.
-  const std::vector<double> expected = {0,    0.1,   -0.1,  0,     0.16,   -0.16, 0,      0.25, -0.25,  0,  0.4,
-                                        -0.4, 0,     0.63,  -0.63, 0,      1,     -1,     1.6,  -1.6,   2.5, -2.5,
-                                        4,    -4,    6.3,   -6.3,  10,     -10,   -4,     -4.01, -4,    -4.016, -4,
-                                        -4.025, -4,  -4.04, -4,    -4.063, -4,    -4.1,   -4};
+  const std::vector<double> expected = {0,      0.1, -0.1,  0,     0.16,   -0.16, 0,    0.25,  -0.25, 0,      0.4,
+                                        -0.4,   0,   0.63,  -0.63, 0,      1,     -1,   1.6,   -1.6,  2.5,    -2.5,
+                                        4,      -4,  6.3,   -6.3,  10,     -10,   -4,   -4.01, -4,    -4.016, -4,
+                                        -4.025, -4,  -4.04, -4,    -4.063, -4,    -4.1, -4};
   EXPECT_EQ(rates, expected);
   EXPECT_EQ(p.steps.front().hold_s, 600);
   EXPECT_EQ(p.steps[1].hold_s, o.timing.hold_s);

@@ -2,6 +2,7 @@
 
 #include "gyrocal/segment/segment.hpp"
 #include "gyrocal/sim/sim.hpp"
+
 #include "support/helpers.hpp"
 
 namespace gyrocal {
@@ -73,8 +74,8 @@ TEST(Segment, PlanTimingWorksThroughTheBlindZone) {
   ASSERT_EQ(blind.table.rows.size(), plan.steps.size());
   EXPECT_NEAR(blind.offset_s, 0.0, 0.05);
   for (std::size_t k = 0; k < plan.steps.size(); ++k)
-    EXPECT_NEAR(blind.table.rows[k].raw_dps[blind.table.rows[k].axis], truth.table.rows[k].raw_dps[truth.table.rows[k].axis],
-                0.05)
+    EXPECT_NEAR(blind.table.rows[k].raw_dps[blind.table.rows[k].axis],
+                truth.table.rows[k].raw_dps[truth.table.rows[k].axis], 0.05)
         << k;
 }
 
@@ -101,7 +102,8 @@ TEST(Segment, SaturatedSamplesAreLeftOutWithAWarning) {
   ASSERT_EQ(r.warnings.size(), 1u);
   EXPECT_NE(r.warnings[0].find("plateau 2"), std::string::npos) << r.warnings[0];
   EXPECT_NE(r.warnings[0].find("+300 deg/s"), std::string::npos) << r.warnings[0];
-  EXPECT_NE(r.warnings[0].find("samples saturated at +-250 deg/s; plateau left out"), std::string::npos) << r.warnings[0];
+  EXPECT_NE(r.warnings[0].find("samples saturated at +-250 deg/s; plateau left out"), std::string::npos)
+      << r.warnings[0];
   // A full scale at the 100 deg/s plateau's mean output saturates about half of its samples.
   SegmentOptions so;
   so.full_scale_dps = r.table.rows[0].raw_dps[0];

@@ -5,6 +5,7 @@
 #include "gyrocal/segment/plateau.hpp"
 #include "gyrocal/segment/segment.hpp"
 #include "gyrocal/sim/sim.hpp"
+
 #include "support/helpers.hpp"
 
 namespace gyrocal {
@@ -67,9 +68,9 @@ TEST(Sim, TableRampsAtThePlannedAcceleration) {
   const RateLog log = simulate(make_rate_list_plan(o), d);
   const auto& w = log.true_dps(0);
   EXPECT_EQ(w[0], 0.0);
-  EXPECT_NEAR(w[10], 10.0, 1e-9);   // 0.1 s at 100 deg/s^2
+  EXPECT_NEAR(w[10], 10.0, 1e-9);  // 0.1 s at 100 deg/s^2
   EXPECT_NEAR(w[49], 49.0, 1e-9);
-  EXPECT_EQ(w[60], 50.0);           // holding
+  EXPECT_EQ(w[60], 50.0);  // holding
   for (double v : log.true_dps(1)) EXPECT_EQ(v, 0.0);
   // Ramp up 0.5 s, hold 2 s, ramp down 0.5 s, rest 5 s.
   EXPECT_EQ(log.rows(), 800u);
@@ -111,7 +112,8 @@ TEST(Sim, EarthRateIsSeenThroughK) {
   d.gyro.lsb_per_dps = 0;
   const RateLog log = simulate(one_step(Frame::outer, 0, 10), d);
   const double lat = 60 * M_PI / 180, w = 15.041 / 3600;
-  const Eigen::Vector3d expected = d.gyro.bias_dps + d.linear_K() * Eigen::Vector3d(w * std::sin(lat), 0, w * std::cos(lat));
+  const Eigen::Vector3d expected =
+      d.gyro.bias_dps + d.linear_K() * Eigen::Vector3d(w * std::sin(lat), 0, w * std::cos(lat));
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(log.raw_dps(i)[500], expected[i], 2e-6);
 }
 
