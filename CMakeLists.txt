@@ -5,6 +5,7 @@ option(GYROCAL_WERROR "Treat compiler warnings as errors" OFF)
 option(GYROCAL_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
 option(GYROCAL_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(GYROCAL_BUILD_APPS "Build the gyrocal program" ON)
+option(GYROCAL_SANITIZE "A sanitizer build (set by the asan preset): no package or lint tests" OFF)
 
 if(PROJECT_IS_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

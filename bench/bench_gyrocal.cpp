@@ -204,7 +204,7 @@ BENCHMARK(BM_Metrics)->Unit(benchmark::kMicrosecond);
 // bench/allan_numpy.py times numpy; Arg: threads (0: all). The phase integration is included.
 void BM_AllanOctave(benchmark::State& state) {
   static const std::vector<double> y = [] {
-    Rng rng(1, 0);
+    Rng rng(1, Stream::user);
     std::vector<double> v(10'000'000);
     for (double& x : v) x = rng.normal();
     return v;

@@ -2,10 +2,10 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 # Unit tests mirror the library's stages (tests/unit/STAGE/test_*.cpp).
 add_executable(gyrocal_tests
-  unit/plan/test_series_plan.cpp unit/log/test_log.cpp unit/sim/test_sim.cpp unit/segment/test_segment.cpp
+  unit/core/test_core.cpp unit/plan/test_series_plan.cpp unit/log/test_log.cpp unit/sim/test_sim.cpp unit/segment/test_segment.cpp
   unit/models/test_linear.cpp unit/models/test_model_io.cpp unit/models/test_nn.cpp
   unit/models/test_asymmetric_polynomial.cpp unit/evaluate/test_compare.cpp unit/evaluate/test_metrics.cpp
-  unit/noise/test_allan.cpp unit/paper/test_reproduce.cpp)
+  unit/noise/test_allan.cpp unit/deploy/test_compensate.cpp unit/paper/test_reproduce.cpp)
 target_link_libraries(gyrocal_tests PRIVATE gyrocal GTest::gtest_main fmt::fmt gyrocal_warnings)
 target_compile_definitions(gyrocal_tests PRIVATE GYROCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(gyrocal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -18,7 +18,7 @@ endif()
 
 # The installed package, used by a project of its own (not in sanitizer builds, whose library
 # needs the sanitizer runtime in every program that links it).
-if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
+if(NOT GYROCAL_SANITIZE)
   add_test(NAME install_and_find_package
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
   set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 300)
@@ -27,3 +27,10 @@ endif()
 # The stages' dependency rule (docs/architecture.md), and the check's own refusals.
 add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME layering_check_refuses COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_layering_test.sh)
+
+# Formatting and clang-tidy over every translation unit (needs the compile database of the
+# release preset; not in sanitizer builds, whose flags clang-tidy does not take).
+if(CMAKE_EXPORT_COMPILE_COMMANDS AND NOT GYROCAL_SANITIZE)
+  add_test(NAME lint COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lint.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+  set_tests_properties(lint PROPERTIES TIMEOUT 1200)
+endif()

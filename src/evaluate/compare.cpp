@@ -59,7 +59,7 @@ BandSummary bootstrap_mean(const std::vector<double>& values,
     b.ci_low_dps = b.ci_high_dps = b.mean_dps;
     return b;
   }
-  Rng rng(seed, 0xb0075);
+  Rng rng(seed, Stream::bootstrap);
   std::vector<double> means(resamples);
   for (double& m : means) {
     double s = 0, c = 0;

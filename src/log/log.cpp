@@ -35,13 +35,13 @@ std::vector<double>& RateLog::column(std::string_view name) {
 }
 
 const std::vector<double>& RateLog::raw_dps(int axis) const {
-  static const char* names_[] = {"gx", "gy", "gz"};
-  return column(names_[axis]);
+  static const char* const names[] = {"gx", "gy", "gz"};
+  return column(names[axis]);
 }
 
 const std::vector<double>& RateLog::true_dps(int axis) const {
-  static const char* names_[] = {"wx", "wy", "wz"};
-  return column(names_[axis]);
+  static const char* const names[] = {"wx", "wy", "wz"};
+  return column(names[axis]);
 }
 
 std::size_t RateLog::line_of(std::size_t row) const {

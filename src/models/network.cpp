@@ -78,7 +78,7 @@ void Network::set_parameters(const Eigen::VectorXd& theta) {
 }
 
 void Network::initialise(std::uint64_t seed) {
-  Rng rng(seed, 101);
+  Rng rng(seed, Stream::nn_init);
   auto uniform = [&](double a) { return a * (2.0 * rng.uniform() - 1.0); };
   for (std::size_t l = 0; l + 1 < sizes_.size(); ++l) {
     const int n_in = sizes_[l], n_out = sizes_[l + 1];

@@ -171,9 +171,11 @@ NnSettings NnSettings::from_json(const Json& j) {
   if (j.is_null()) return s;
   if (!j.is_object()) throw_usage("network settings: expected an object");
   const std::vector<NnSettingSpec>& specs = nn_setting_specs();
-  for (const auto& [key, value] : j.items())
+  for (const auto& item : j.items()) {
+    const std::string& key = item.key();
     if (std::none_of(specs.begin(), specs.end(), [&](const NnSettingSpec& p) { return p.key == key; }))
       throw_usage("network settings: unknown setting '" + key + "'");
+  }
   for (const NnSettingSpec& p : specs) {
     if (!j.contains(p.key)) continue;
     const Json& v = j[p.key];
@@ -362,7 +364,7 @@ NnFit fit_nn(const FitData& data, const NnSettings& s) {
     }
   }
   const std::size_t n = raw.size();
-  Rng rng(s.seed, 202);
+  Rng rng(s.seed, Stream::nn_division);
   std::vector<int> subset;
   if (s.divide == Division::plateau) {
     const std::vector<int> by_plateau = divide_units(means.rows.size(), s, rng);

@@ -17,6 +17,11 @@ namespace gyrocal {
 
 namespace {
 
+// Long sums are cut into a fixed number of chunks whatever the thread count, each summed on its
+// own and the partial sums added in order: the same bits on one core or many.
+constexpr std::size_t kChunks = 8;
+constexpr std::size_t kParallelFrom = std::size_t(1) << 18;  // terms; shorter sums stay in one piece
+
 // Sum of squared second differences x[k+2m] - 2 x[k+m] + x[k] for k = first, first + step, ... < last.
 // Eight independent lanes in two four-double vectors (the same sum whatever the vector width);
 // built for AVX-512, AVX2 and plain x86-64, the best the processor has chosen at load time.
@@ -65,7 +70,7 @@ std::vector<double> overlapping_sums(const double* x,
                                      unsigned threads) {
   constexpr std::size_t block = 4096;
   const std::size_t K = N - 2 * m.front();  // the longest k range (smallest m)
-  const std::size_t chunks = K < (std::size_t(1) << 18) ? 1 : threads;
+  const std::size_t chunks = K < kParallelFrom ? 1 : kChunks;
   std::vector<std::vector<double>> partial(chunks, std::vector<double>(m.size(), 0.0));
   auto sweep = [&](std::size_t c) {
     const auto [a0, a1] = chunk_bounds(K, chunks, c);
@@ -203,7 +208,7 @@ void PhaseSeries::append(const double* y, std::size_t n) {
   }
   if (data_.size() < size_ + n) reserve(std::max(size_ + n, data_.size() + data_.size() / 4) - 1);
   double* out = data_.data() + size_;
-  const std::size_t T = n >= (std::size_t(1) << 20) ? std::min(8u, thread_count(0)) : 1;
+  const std::size_t T = n >= (std::size_t(1) << 20) ? kChunks : 1;
   Running end;
   if (T == 1) {
     end = prefix_sum(y, n, offset_, tau0_s_, {sum_, carry_}, out);
@@ -211,13 +216,13 @@ void PhaseSeries::append(const double* y, std::size_t n) {
     // A large block on all cores: each chunk's running sum from zero, then the chunks before it
     // added (one rounding more per sample, far below the compensated sum's own error).
     std::vector<Running> local(T);
-    parallel_for(T, static_cast<unsigned>(T), [&](std::size_t c) {
+    parallel_for(T, 0, [&](std::size_t c) {
       const auto [a, b] = chunk_bounds(n, T, c);
       local[c] = prefix_sum(y + a, b - a, offset_, tau0_s_, c == 0 ? Running{sum_, carry_} : Running{}, out + a);
     });
     std::vector<double> base(T, 0.0);
     for (std::size_t c = 1; c < T; ++c) base[c] = base[c - 1] + (local[c - 1].sum + local[c - 1].carry);
-    parallel_for(T - 1, static_cast<unsigned>(T - 1), [&](std::size_t k) {
+    parallel_for(T - 1, 0, [&](std::size_t k) {
       const auto [a, b] = chunk_bounds(n, T, k + 1);
       const double shift = base[k + 1] * tau0_s_;
       for (std::size_t i = a; i < b; ++i) out[i] += shift;
@@ -296,7 +301,7 @@ std::vector<AllanPoint> allan_deviation(const PhaseSeries& series,
       var /= 2 * tau2 * static_cast<double>(terms);
     } else {
       const std::size_t terms = N - 3 * m + 1;
-      const std::size_t chunks = terms < (std::size_t(1) << 18) ? 1 : std::min<std::size_t>(threads, terms);
+      const std::size_t chunks = terms < kParallelFrom ? 1 : kChunks;
       std::vector<double> partial(chunks, 0.0);
       parallel_for(chunks, threads, [&](std::size_t c) {
         const auto [a, b] = chunk_bounds(terms, chunks, c);

@@ -11,9 +11,6 @@ namespace gyrocal {
 
 namespace {
 
-// Stream ids: each noise source has its own, so one can be switched off without changing others.
-enum Stream : std::uint64_t { kWhite = 1, kBand = 2, kFlicker = 3, kWalk = 4, kTable = 5 };
-
 // 2nd-order Butterworth low-pass by the bilinear transform, transposed direct form II.
 struct Biquad {
   double b0 = 1, b1 = 0, b2 = 0, a1 = 0, a2 = 0, z1 = 0, z2 = 0;
@@ -110,8 +107,9 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
   std::array<double*, 3> col_w = {log.columns[4].data(), log.columns[5].data(), log.columns[6].data()};
   double* col_temp = log.columns[7].data();
 
-  Rng white(options.seed, kWhite), band_rng(options.seed, kBand), flicker_rng(options.seed, kFlicker),
-      walk_rng(options.seed, kWalk), table_rng(options.seed, kTable);
+  Rng white(options.seed, Stream::sim_white), band_rng(options.seed, Stream::sim_band),
+      flicker_rng(options.seed, Stream::sim_flicker), walk_rng(options.seed, Stream::sim_walk),
+      table_rng(options.seed, Stream::sim_table);
 
   const Eigen::Matrix3d R_mount = device.mount_rotation();
   const Eigen::Matrix3d& S = g.scale_misalignment;
@@ -242,9 +240,9 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
       if (walk_sd > 0 && out > 0)
         for (int i = 0; i < 3; ++i) walk[i] += walk_sd * walk_rng.normal();
       temp_c = g.temp_start_c + g.temp_rise_c * (1.0 - std::exp(-(t_out + plan.warmup_s) / g.temp_time_constant_s));
-      const double dT = temp_c - g.temp_start_c;
-      bias_slow = g.bias_dps + g.bias_tempco_dps_per_c * dT + fl + walk;
-      scale_temp = Eigen::Vector3d::Ones() + g.scale_tempco_ppm_per_c * (1e-6 * dT);
+      const double delta_temp_c = temp_c - g.temp_start_c;
+      bias_slow = g.bias_dps + g.bias_tempco_dps_per_c * delta_temp_c + fl + walk;
+      scale_temp = Eigen::Vector3d::Ones() + g.scale_tempco_ppm_per_c * (1e-6 * delta_temp_c);
       if (has_earth) earth_sensor = R_mount * base_to_body() * earth_base;
     }
 

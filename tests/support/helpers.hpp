@@ -1,11 +1,13 @@
 // Shared helpers of gyrocal's tests.
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <gtest/gtest.h>
 #include <initializer_list>
+#include <sstream>
 #include <string>
 
 #include "gyrocal/core/error.hpp"
@@ -42,6 +44,38 @@ inline void expect_error(const std::function<void()>& fn,
       EXPECT_NE(what.find(p), std::string::npos) << "message: " << what << "\nmissing: " << p;
     EXPECT_EQ(e.kind(), kind) << what;
   }
+}
+
+// |a(i, j) - b(i, j)| <= tolerance(i, j) for every entry; otherwise both matrices, their
+// difference and the worst entry, for EXPECT_TRUE(test::matrix_near(...)).
+inline ::testing::AssertionResult matrix_near(const Eigen::MatrixXd& a,
+                                              const Eigen::MatrixXd& b,
+                                              const Eigen::MatrixXd& tolerance) {
+  if (a.rows() != b.rows() || a.cols() != b.cols() || a.rows() != tolerance.rows() || a.cols() != tolerance.cols())
+    return ::testing::AssertionFailure() << "sizes differ: " << a.rows() << "x" << a.cols() << " against " << b.rows()
+                                         << "x" << b.cols() << " (tolerance " << tolerance.rows() << "x"
+                                         << tolerance.cols() << ")";
+  Eigen::Index wi = 0, wj = 0;
+  double worst = -1;
+  bool ok = true;
+  for (Eigen::Index i = 0; i < a.rows(); ++i)
+    for (Eigen::Index j = 0; j < a.cols(); ++j) {
+      const double excess = std::abs(a(i, j) - b(i, j)) - tolerance(i, j);
+      if (!(excess <= 0)) ok = false;
+      if (!(excess <= worst)) worst = excess, wi = i, wj = j;
+    }
+  if (ok) return ::testing::AssertionSuccess();
+  std::ostringstream out;
+  out.precision(10);
+  out << "\nactual:\n"
+      << a << "\nexpected:\n"
+      << b << "\ndifference:\n"
+      << (a - b) << "\nentry (" << wi << ", " << wj << ") is off by " << std::abs(a(wi, wj) - b(wi, wj))
+      << ", tolerance " << tolerance(wi, wj);
+  return ::testing::AssertionFailure() << out.str();
+}
+inline ::testing::AssertionResult matrix_near(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double tolerance) {
+  return matrix_near(a, b, Eigen::MatrixXd::Constant(a.rows(), a.cols(), tolerance));
 }
 
 // A gyro with white noise, quantisation and the DLPF only: no nonlinearity, drift or Earth rate,

@@ -20,7 +20,7 @@
 namespace gyrocal {
 
 struct SimOptions {
-  explicit SimOptions(std::uint64_t seed_ = 1) : seed(seed_) {}
+  explicit SimOptions(std::uint64_t seed_value = 1) : seed(seed_value) {}
   std::uint64_t seed = 1;
   std::function<void(double fraction_done)> progress;  // called about every 1 %
   // When set, the log is handed over in blocks of block_rows rows (the last one shorter) and

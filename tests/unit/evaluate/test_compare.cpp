@@ -64,8 +64,8 @@ TEST(Compare, CrossValidationPrefersTheModelOfTheDevice) {
     EXPECT_EQ(m->held_out.size(), held) << m->model;
     EXPECT_EQ(m->low.count + m->high.count, held) << m->model;
     EXPECT_TRUE(m->failures.empty()) << m->model;
-    EXPECT_LE(m->high.ci_low_dps, m->high.mean_dps);
-    EXPECT_GE(m->high.ci_high_dps, m->high.mean_dps);
+    // Resampling whole folds gives the high band's mean a spread (the folds' errors differ).
+    EXPECT_LT(m->high.ci_low_dps, m->high.ci_high_dps) << m->model;
   }
   EXPECT_EQ(lin.parameters, 12u);
   EXPECT_EQ(poly.parameters, 15u);
@@ -109,6 +109,19 @@ TEST(Compare, AModelThatCannotBeFittedInAFoldIsRankedLastWithTheReason) {
   means.source = "few.csv";
   o.models = {};
   test::expect_error([&] { compare_models(means, o); }, {"few.csv", "two or more"});
+}
+
+TEST(Compare, OneThreadOrManyGiveTheSameComparison) {
+  const PlateauTable means = simulated_means(test::clean_device(), 40);
+  CompareOptions o;
+  o.models = comparison_models({"linear", "poly", "table", "nn"}, 3, 2, 9);
+  o.bootstrap_resamples = 300;
+  o.threads = 1;
+  const Json one = comparison_to_json(compare_models(means, o));
+  o.threads = 3;
+  const Json many = comparison_to_json(compare_models(means, o));
+  EXPECT_EQ(one, many);
+  EXPECT_EQ(one.dump(), many.dump());
 }
 
 }  // namespace

@@ -101,7 +101,7 @@ TEST(Metrics, RecoverScaleFactorNonlinearityAsymmetryBiasAndCrossAxis) {
     EXPECT_NEAR(a.scale_factor, K, 5 * slope_sigma) << i;
     // The curvature of the cubic: about 2500 ppm of full scale at 200 deg/s here.
     const double fso = std::abs(K) * 200.0;
-    EXPECT_GT(max_res / (std::abs(line[1]) * 200.0) * 1e6, 1000.0);
+    ASSERT_GT(max_res / (std::abs(line[1]) * 200.0) * 1e6, 1000.0) << "fixture: the cubic must bend the curve";
     EXPECT_NEAR(a.nonlinearity_ppm, max_res * S(i, i) / fso * 1e6, 5 * sigma / fso * 1e6) << i;
     EXPECT_LT(a.nonlinearity_rms_ppm, a.nonlinearity_ppm);
     EXPECT_NEAR(a.asymmetry_ppm, (two[1] - two[2]) / line[1] * 1e6, 5 * std::sqrt(2.0) * 2 * slope_sigma / K * 1e6)

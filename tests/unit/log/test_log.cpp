@@ -121,7 +121,7 @@ TEST(Log, StreamingReaderMatchesTheWholeFileRead) {
 TEST(Log, NumbersReadExactlyAsFromChars) {
   // Decimal forms a log may hold, each checked bit for bit against std::from_chars.
   std::vector<std::string> fields;
-  Rng rng(3, 0);
+  Rng rng(3, Stream::user);
   char buffer[64];
   for (int k = 0; k < 20000; ++k) {
     const double x = (rng.uniform() - 0.5) * std::pow(10.0, static_cast<int>(rng.uniform() * 12) - 6);
@@ -148,7 +148,7 @@ TEST(Log, NumbersReadExactlyAsFromChars) {
 }
 
 TEST(Log, WrittenNumbersReadBackExactly) {
-  Rng rng(4, 0);
+  Rng rng(4, Stream::user);
   std::vector<double> values = {0.0, -0.0,       1e-6,   -1e-6,  5e-7,  0.1, 0.30000000000000004, 8999999999.999999,
                                 9e9, 123.456789, -250.0, 1e-300, 2.5e15};
   for (int k = 0; k < 50000; ++k) {
@@ -182,6 +182,27 @@ TEST(Log, WriteThenReadIsExact) {
   const RateLog back = read_log(path);
   EXPECT_EQ(back.names, log.names);
   EXPECT_EQ(back.columns, log.columns);
+}
+
+TEST(Log, AWriterFedInBlocksWritesTheBytesOfOneWrite) {
+  const RateLog log = parse_log(big_log_text(70000), "big.csv");
+  const auto dir = test::temp_dir("writer-blocks");
+  write_log((dir / "once.csv").string(), log, "a comment");
+  LogWriter writer((dir / "blocks.csv").string(), log.names, "a comment");
+  for (std::size_t first = 0; first < log.rows(); first += 9999) {  // blocks that are not the writer's
+    RateLog block;
+    for (std::size_t c = 0; c < log.names.size(); ++c) {
+      const auto& column = log.columns[c];
+      block.add_column(
+          log.names[c],
+          std::vector<double>(column.begin() + static_cast<std::ptrdiff_t>(first),
+                              column.begin() + static_cast<std::ptrdiff_t>(std::min(first + 9999, log.rows()))));
+    }
+    writer.write(block);
+  }
+  writer.commit();
+  EXPECT_EQ(writer.rows(), log.rows());
+  EXPECT_EQ(read_text_file((dir / "blocks.csv").string()), read_text_file((dir / "once.csv").string()));
 }
 
 TEST(AtomicFile, NothingIsLeftWhenNotCommitted) {

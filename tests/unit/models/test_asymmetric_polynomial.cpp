@@ -29,7 +29,7 @@ TEST(LinearAsym, RecoversScaleFactorAsymmetry) {
     EXPECT_NEAR(m.scale_neg()[i], S * (1 - asym[i] / 2), 1e-4) << i;
   }
   // Compensation inverts the forward model, whatever the signs.
-  Rng rng(2, 0);
+  Rng rng(2, Stream::user);
   for (int k = 0; k < 200; ++k) {
     const Eigen::Vector3d w(150 * (rng.uniform() - 0.5), 150 * (rng.uniform() - 0.5), 150 * (rng.uniform() - 0.5));
     EXPECT_LT((m.rate_dps(m.output_dps(w)) - w).norm(), 1e-9);
@@ -48,7 +48,7 @@ TEST(Poly, RecoversCubicNonlinearity) {
     EXPECT_NEAR(j["odd_coefficients_dps"][static_cast<std::size_t>(i)][0].get<double>(), expected, 0.01) << i;
     EXPECT_LT(m.residual_rms_dps[i], 0.01);
   }
-  Rng rng(3, 0);
+  Rng rng(3, Stream::user);
   for (int k = 0; k < 200; ++k) {
     const Eigen::Vector3d w(400 * (rng.uniform() - 0.5), 400 * (rng.uniform() - 0.5), 400 * (rng.uniform() - 0.5));
     EXPECT_LT((m.rate_dps(m.output_dps(w)) - w).norm(), 1e-8);

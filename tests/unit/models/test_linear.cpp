@@ -32,12 +32,10 @@ TEST(Linear, SimulateThenRecoverBiasAndK) {
   for (std::size_t r = 0; r < seg.table.rows.size(); ++r)
     A.row(static_cast<long>(r)) << 1, seg.table.rows[r].true_dps.transpose();
   const Eigen::Matrix4d cov = (A.transpose() * A).inverse() * sigma_p * sigma_p;
-  const Eigen::Matrix3d K_true = d.linear_K();
-  for (int i = 0; i < 3; ++i) {
-    EXPECT_NEAR(m.bias_dps()[i], d.gyro.bias_dps[i], 5 * std::sqrt(cov(0, 0))) << "b" << i;
-    for (int j = 0; j < 3; ++j)
-      EXPECT_NEAR(m.K()(i, j), K_true(i, j), 5 * std::sqrt(cov(j + 1, j + 1))) << "K" << i << j;
-  }
+  Eigen::Matrix3d K_tolerance;
+  for (int j = 0; j < 3; ++j) K_tolerance.col(j).setConstant(5 * std::sqrt(cov(j + 1, j + 1)));
+  EXPECT_TRUE(test::matrix_near(m.bias_dps(), d.gyro.bias_dps, 5 * std::sqrt(cov(0, 0))));
+  EXPECT_TRUE(test::matrix_near(m.K(), d.linear_K(), K_tolerance));
   // The fit's own standard errors agree with the noise model within a factor of 2.
   EXPECT_GT(m.bias_sd_dps[0], 0.5 * std::sqrt(cov(0, 0)));
   EXPECT_LT(m.bias_sd_dps[0], 2.0 * std::sqrt(cov(0, 0)) + 1e-4);

@@ -20,7 +20,7 @@ TEST(Network, JacobianMatchesFiniteDifferences) {
        {std::vector<int>{3, 5, 3}, std::vector<int>{3, 4, 6, 3}, std::vector<int>{2, 1}}) {
     Network net(sizes);
     net.initialise(11);
-    Rng rng(5, 0);
+    Rng rng(5, Stream::user);
     for (int trial = 0; trial < 5; ++trial) {
       Eigen::VectorXd x(sizes.front());
       for (auto& v : x) v = 2 * rng.uniform() - 1;
@@ -53,7 +53,7 @@ TEST(Network, NormalEquationsAgreeWithTheExplicitJacobian) {
     net.initialise(3);
     TrainingData d;
     const int n = 5000;  // more than one accumulation chunk
-    Rng rng(8, 0);
+    Rng rng(8, Stream::user);
     d.inputs.resize(3, n);
     d.targets.resize(3, n);
     for (int i = 0; i < n; ++i) {
@@ -124,7 +124,7 @@ TEST(Network, LevenbergMarquardtNeverRaisesTheTrainingError) {
 TEST(Network, EarlyStoppingReturnsTheBestValidationEpoch) {
   // Noisy targets: the network overfits, the validation error turns up, training stops.
   PlateauTable t = cubic_means(60);
-  Rng rng(9, 0);
+  Rng rng(9, Stream::user);
   for (Plateau& p : t.rows) p.raw_dps[0] += 0.8 * rng.normal();
   NnSettings s;
   s.hidden = {12};

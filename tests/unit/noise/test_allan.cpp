@@ -1,6 +1,7 @@
 #include <cmath>
 
 #include "gyrocal/core/random.hpp"
+#include "gyrocal/log/log.hpp"
 #include "gyrocal/noise/allan.hpp"
 #include "gyrocal/sim/sim.hpp"
 
@@ -41,7 +42,7 @@ TEST(Allan, Nbs14ReferenceValues) {
 }
 
 TEST(Allan, ModifiedDeviationMatchesItsDefinitionTermByTerm) {
-  Rng rng(4, 0);
+  Rng rng(4, Stream::user);
   std::vector<double> y(300);
   for (double& v : y) v = rng.normal();
   const PhaseSeries x = phase_of(y, 0.5);
@@ -63,7 +64,7 @@ TEST(Allan, ModifiedDeviationMatchesItsDefinitionTermByTerm) {
 }
 
 TEST(Allan, PhaseBuiltInBlocksIsTheSameAsAtOnce) {
-  Rng rng(5, 0);
+  Rng rng(5, Stream::user);
   std::vector<double> y(10000);
   for (double& v : y) v = 3.0 + rng.normal();
   PhaseSeries blocks(0.01);
@@ -83,6 +84,72 @@ TEST(Allan, PhaseBuiltInBlocksIsTheSameAsAtOnce) {
   one.threads = 1;
   const auto c = allan_deviation(blocks, allan_clusters(y.size(), "octave"), one);
   for (std::size_t k = 0; k < a.size(); ++k) EXPECT_NEAR(a[k].dev, c[k].dev, 1e-12 * a[k].dev);
+}
+
+TEST(Allan, OneThreadOrManyGiveTheSameBitsOnALongLog) {
+  // Long enough for every sum to be cut into chunks (2^18 terms and more) and for the phase to be
+  // integrated in pieces (a block of 2^20 samples and more).
+  Rng rng(6, Stream::user);
+  std::vector<double> y((std::size_t(1) << 20) + 12345);
+  for (double& v : y) v = 0.5 + 0.01 * rng.normal();
+  AllanOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const std::vector<std::size_t> clusters = {1, 3, 64, 1000};
+  PhaseSeries a(0.001), b(0.001);
+  a.append(y.data(), y.size());                                 // one large block: integrated on all cores
+  for (std::size_t first = 0; first < y.size(); first += 4096)  // small blocks: on the caller's thread
+    b.append(y.data() + first, std::min<std::size_t>(4096, y.size() - first));
+  for (AllanKind kind : {AllanKind::overlapping, AllanKind::modified}) {
+    one.kind = two.kind = kind;
+    const auto c1 = allan_deviation(a, clusters, one), c2 = allan_deviation(a, clusters, two);
+    ASSERT_EQ(c1.size(), clusters.size());
+    for (std::size_t k = 0; k < c1.size(); ++k) {
+      EXPECT_EQ(c1[k].dev, c2[k].dev) << "m " << clusters[k];  // exactly: the chunks do not depend on threads
+      const double blocks = allan_deviation(b, {clusters[k]}, one)[0].dev;
+      EXPECT_NEAR(blocks, c1[k].dev, 1e-9 * c1[k].dev) << "m " << clusters[k];
+    }
+  }
+}
+
+TEST(Allan, OfALogFileStreamsItAndRefusesGaps) {
+  const auto dir = test::temp_dir("allan-log");
+  std::string text = "t,gx,gy,gz,ax,ay,az\n";
+  Rng rng(7, Stream::user);
+  std::vector<double> gx;
+  for (int r = 0; r < 5000; ++r) {
+    gx.push_back(0.1 * rng.normal());
+    text += std::to_string(0.01 * r) + "," + std::to_string(gx.back()) + ",0,0,0,0,9.8\n";
+  }
+  test::write_file(dir / "static.csv", text);
+  AllanLogOptions o;
+  o.extra = AllanKind::modified;
+  const AllanLog result = allan_of_log((dir / "static.csv").string(), o);
+  EXPECT_EQ(result.rows, 5000u);
+  EXPECT_NEAR(result.tau0_s, 0.01, 1e-12);
+  ASSERT_EQ(result.columns.size(), 6u);  // the accelerometer comes along
+  EXPECT_EQ(result.columns[0].name, "gx");
+  EXPECT_TRUE(result.columns[3].accelerometer);
+  EXPECT_EQ(result.columns[0].extra_kind, AllanKind::modified);
+  // The same curve as the series in memory (the file holds the values to 6 decimals).
+  const RateLog log = read_log((dir / "static.csv").string());
+  PhaseSeries x(0.01);
+  x.append(log.raw_dps(0).data(), log.rows());
+  const auto expected = allan_deviation(x, allan_clusters(5000, "octave"));
+  ASSERT_EQ(result.columns[0].adev.size(), expected.size());
+  for (std::size_t k = 0; k < expected.size(); ++k)
+    EXPECT_NEAR(result.columns[0].adev[k].dev, expected[k].dev, 1e-9 * expected[k].dev);
+  // A sample missing at row 3000 (file line 3002) is a gap: refused at its line.
+  std::string gap;
+  std::size_t line = 0, at = 0;
+  while (line < 3001) at = text.find('\n', at) + 1, ++line;
+  gap = text.substr(0, at) + text.substr(text.find('\n', at) + 1);
+  test::write_file(dir / "gap.csv", gap);
+  test::expect_error([&] { allan_of_log((dir / "gap.csv").string()); },
+                     {"gap.csv:3002:", "not evenly spaced", "0.02 s here, 0.01 s at the start"});
+  AllanLogOptions bad;
+  bad.taus = "weekly";
+  test::expect_error([&] { allan_of_log((dir / "static.csv").string(), bad); }, {"--taus"}, ErrorKind::usage);
 }
 
 TEST(Allan, ClusterSpacings) {

@@ -1,4 +1,5 @@
 #include <cmath>
+#include <memory>
 
 #include "gyrocal/paper/reproduce.hpp"
 
@@ -21,12 +22,13 @@ class Reproduce : public ::testing::Test {
   static void SetUpTestSuite() {
     ReproduceOptions o;
     o.seeds = 20;
-    result = new Reproduction(reproduce(paper_tables(), o));
+    owned = std::make_unique<Reproduction>(reproduce(paper_tables(), o));
+    result = owned.get();
   }
-  static void TearDownTestSuite() { delete result; }
-  static Reproduction* result;
+  static void TearDownTestSuite() { owned.reset(); }
+  static inline std::unique_ptr<Reproduction> owned;
+  static inline const Reproduction* result = nullptr;
 };
-Reproduction* Reproduce::result = nullptr;
 
 TEST_F(Reproduce, TablesMatchTheTranscription) {
   const PaperTables t = paper_tables();
@@ -80,22 +82,23 @@ TEST_F(Reproduce, InconsistenciesAreFoundByTheArithmetic) {
   EXPECT_TRUE(any_finding(*result, {"-3 deg/s", "= 2.60"}));
 }
 
-TEST_F(Reproduce, NetworkStatisticsCoverTheSeeds) {
-  EXPECT_EQ(result->seeds, 20);
-  for (std::size_t g = 0; g < 6; ++g) {
-    EXPECT_LE(result->nn_min_x_dps[g], result->nn_median_x_dps[g]);
-    EXPECT_LE(result->nn_median_x_dps[g], result->nn_max_x_dps[g]);
-    EXPECT_LE(result->nn_q1_err_dps[g], result->nn_median_err_dps[g]);
-    EXPECT_LE(result->nn_median_err_dps[g], result->nn_q3_err_dps[g]);
+TEST_F(Reproduce, RetrainedNetworkDoesNotBeatTheLineAtLowRates) {
+  // The report's finding: the paper's traditional/network error ratios at +2 and -3 deg/s
+  // (3.65 and 2.60) are not reproduced. Retrained on Table 1, the network's median error over
+  // the seeds is larger than that of Table 1's line at both rates, so the ratio is below 1.
+  ASSERT_EQ(result->seeds, 20);
+  for (std::size_t g : {std::size_t{1}, std::size_t{2}}) {
+    const double rate = result->tables.validation[g].rate_dps;
+    const double line_error = std::abs(result->trad_line_x_dps[g] - rate);
+    EXPECT_LT(line_error / result->nn_median_err_dps[g], 1.0) << rate << " deg/s";
+    // The seeds give different networks: the quartiles of their errors are apart.
+    EXPECT_GT(result->nn_q3_err_dps[g] - result->nn_q1_err_dps[g], 0.01) << rate << " deg/s";
   }
 }
 
-TEST_F(Reproduce, SimulatorProfileFollowsTable1) {
-  const PaperTables& t = result->tables;
-  for (std::size_t k = 0; k < t.rate_dps.size(); ++k)
-    if (std::abs(t.rate_dps[k]) >= 2.5) {
-      EXPECT_NEAR(result->simulated_x_dps[k], t.mean_dps[k][0], 0.02 * std::abs(t.mean_dps[k][0])) << t.rate_dps[k];
-    }
+TEST_F(Reproduce, ReportInTextAndMarkdown) {
+  // (The simulated profile against Table 1 is checked in Sim.PaperProfileReproducesTable1AboveTheBlindZone.)
+  ASSERT_EQ(result->simulated_x_dps.size(), result->tables.rate_dps.size());
   const std::string text = reproduction_text(*result);
   EXPECT_NE(text.find("Table 1"), std::string::npos);
   const std::string md = reproduction_markdown(*result, "a.png", "b.png");

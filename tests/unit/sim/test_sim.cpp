@@ -1,7 +1,7 @@
 #include <cmath>
-#include <fstream>
 #include <map>
 
+#include "gyrocal/paper/reproduce.hpp"
 #include "gyrocal/segment/plateau.hpp"
 #include "gyrocal/segment/segment.hpp"
 #include "gyrocal/sim/sim.hpp"
@@ -127,13 +127,10 @@ TEST(Sim, PaperProfileReproducesTable1AboveTheBlindZone) {
   const SegmentResult r = segment(log, &plan);
   std::map<double, double> simulated;
   for (const Plateau& p : r.table.rows) simulated[p.rate_dps] = p.raw_dps[0];
-  std::ifstream in(test::source_dir() + "/data/paper/table1_outer_frame_means.csv");
-  std::string line;
+  const PaperTables t = paper_tables();
   int compared = 0;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#' || line[0] == 'r') continue;
-    const double rate = std::stod(line.substr(0, line.find(',')));
-    const double published = std::stod(line.substr(line.find(',') + 1));
+  for (std::size_t k = 0; k < t.rate_dps.size(); ++k) {
+    const double rate = t.rate_dps[k], published = t.mean_dps[k][0];
     ASSERT_EQ(simulated.count(rate), 1u) << rate;
     if (std::abs(rate) >= 2.5) {
       EXPECT_NEAR(simulated[rate], published, 0.02 * std::abs(published)) << rate;
@@ -143,6 +140,59 @@ TEST(Sim, PaperProfileReproducesTable1AboveTheBlindZone) {
     }
   }
   EXPECT_EQ(compared, 18);
+}
+
+TEST(Sim, StreamingToASinkGivesTheLogInMemory) {
+  const DeviceProfile d = load_device("mpu6050");
+  RateListPlanOptions o;
+  o.rates_dps = {-3, 40};
+  o.frames = {Frame::outer, Frame::inner};
+  o.timing.hold_s = 4;
+  const RatePlan plan = make_rate_list_plan(o);
+  const RateLog whole = simulate(plan, d, SimOptions(11));
+  SimOptions streamed(11);
+  streamed.block_rows = 777;  // not a divisor of the row count: the last block is shorter
+  std::vector<std::vector<double>> columns(whole.names.size());
+  std::size_t blocks = 0;
+  streamed.sink = [&](const RateLog& block) {
+    ++blocks;
+    ASSERT_EQ(block.names, whole.names);
+    for (std::size_t c = 0; c < columns.size(); ++c)
+      columns[c].insert(columns[c].end(), block.columns[c].begin(), block.columns[c].end());
+  };
+  EXPECT_EQ(simulate(plan, d, streamed).rows(), 0u);
+  ASSERT_GT(whole.rows() % 777, 0u);
+  EXPECT_EQ(blocks, whole.rows() / 777 + 1);
+  EXPECT_EQ(columns, whole.columns);
+}
+
+TEST(Sim, TheTableFollowsThePlanTimeline) {
+  const DeviceProfile d = test::clean_device();
+  const RatePlan plan = one_step(Frame::middle, -20, 3);
+  const std::vector<PlanPhase> phases = plan_timeline(plan);
+  ASSERT_EQ(phases.size(), 4u);
+  EXPECT_EQ(phases[0].kind, PhaseKind::ramp_up);
+  EXPECT_EQ(phases[3].kind, PhaseKind::rest);
+  EXPECT_DOUBLE_EQ(phases[1].start_s, 20.0 / plan.accel_dps2);
+  EXPECT_DOUBLE_EQ(phases[3].end_s, plan.duration_s());
+  const RateLog log = simulate(plan, d);
+  const std::vector<double>& t = log.t_s();
+  const std::vector<double>& wy = log.true_dps(1);
+  // At the hold's rate during the hold, at rest during the rest, between the two on the ramps
+  // (away from the edges by more than an output sample, which averages the samples inside it).
+  std::size_t checked = 0;
+  for (std::size_t r = 0; r < log.rows(); ++r)
+    for (const PlanPhase& ph : phases) {
+      if (t[r] < ph.start_s + 0.05 || t[r] > ph.end_s - 0.05) continue;
+      ++checked;
+      if (ph.slope_dps2 == 0) {
+        EXPECT_NEAR(wy[r], ph.start_dps, 1e-9) << t[r];
+      } else {
+        EXPECT_LE(std::abs(wy[r]), 20.0 + 1e-9) << t[r];
+        EXPECT_LT(wy[r], 0.0) << t[r];
+      }
+    }
+  EXPECT_GT(checked, log.rows() / 2);
 }
 
 }  // namespace
