@@ -44,11 +44,11 @@ add_library(gyrocal
   src/core/stats.cpp src/core/lsq.cpp src/core/parallel.cpp src/core/text.cpp
   src/core/builtin_data.cpp
   src/plan/series.cpp src/plan/plan.cpp
-  src/log/log.cpp
+  src/log/rate_log.cpp src/log/csv_parse.cpp src/log/read_log.cpp src/log/write_log.cpp
   src/sim/device.cpp src/sim/simulate.cpp
   src/segment/plateau.cpp src/segment/segment.cpp
   src/models/model.cpp src/models/linear.cpp src/models/asymmetric.cpp src/models/polynomial.cpp
-  src/models/table.cpp src/models/network.cpp src/models/nn.cpp src/models/registry.cpp
+  src/models/table.cpp src/models/network.cpp src/models/train.cpp src/models/nn.cpp src/models/registry.cpp
   src/evaluate/validate.cpp src/evaluate/compare.cpp src/evaluate/metrics.cpp
   src/deploy/compensate.cpp
   src/noise/allan.cpp src/noise/noise_terms.cpp src/noise/allan_report.cpp src/noise/allan_log.cpp

@@ -7,7 +7,8 @@
 #
 # BASE_REV defaults to HEAD^ (the previous commit); PROGRAM to build/release/gyrocal of this work
 # tree. BASE_PROGRAM=path skips the build and uses a program already built from BASE_REV. Compared: `gyrocal demo --out D --seed N` for seeds 1, 2 and 3 (every file and the printed
-# report), `gyrocal reproduce --out D`, and `gyrocal allan --json` of a simulated static log.
+# report), `gyrocal reproduce --out D`, `gyrocal allan --json` of a simulated static log, and
+# metrics, compensate and plan on the first demo's files.
 # Exit 0 when everything is identical, 1 when anything differs (each difference is shown).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -40,6 +41,10 @@ run_all() {  # run_all PROGRAM OUT: every command in OUT, with paths relative to
     for seed in 1 2 3; do
       "$g" demo --out "demo$seed" --seed "$seed" >"demo$seed.stdout" 2>"demo$seed.stderr"
     done
+    # The other verbs on the first demo's files: metrics, compensate (streamed) and a threshold plan.
+    "$g" metrics --means demo1/means.csv --log demo1/calibration.csv --json metrics.json >metrics.stdout 2>metrics.stderr
+    "$g" compensate --model demo1/nn.json --in demo1/validation.csv --out compensated.csv >compensate.stdout 2>&1
+    "$g" plan --series R10 --max-dps 200 --threshold-test --resolution-test 10 --out plan-r10.json >plan.stdout 2>&1
     "$g" reproduce --out reproduce >reproduce.stdout 2>reproduce.stderr
     "$g" simulate --static --hours 0.5 --device mpu6050 --seed 7 --out static.csv >/dev/null 2>&1
     "$g" allan --log static.csv --json allan.json >allan.stdout 2>allan.stderr

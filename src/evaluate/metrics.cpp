@@ -114,182 +114,232 @@ void MetricsOptions::validate() const {
   if (!(criterion > 0 && criterion < 1)) throw_usage("the threshold criterion must be between 0 and 1");
 }
 
-Metrics compute_metrics(const PlateauTable& means, const RateLog* log, const MetricsOptions& o) {
-  o.validate();
-  Metrics out;
-  out.source = means.source;
-  out.criterion = o.criterion;
-  std::array<std::vector<Point>, 3> pts;
-  for (const Plateau& p : means.rows)
-    pts[static_cast<std::size_t>(p.axis)].push_back(
-        {pts[static_cast<std::size_t>(p.axis)].size(), p.true_dps[p.axis], p.raw_dps[p.axis], p.rate_dps});
-  std::array<std::vector<bool>, 3> used;  // plateaus of each axis in its line fit
-  for (int i = 0; i < 3; ++i) {
-    AxisMetrics& a = out.axes[static_cast<std::size_t>(i)];
-    a.axis = i;
-    const std::vector<Point>& P = pts[static_cast<std::size_t>(i)];
-    const char name = axis_letter(i);
-    std::vector<bool>& in_fit = used[static_cast<std::size_t>(i)];
-    in_fit.assign(P.size(), false);
-    const auto zero = [](const Point& q) { return q.rate == 0; };
-    std::size_t zeros = 0, nonzero = 0;
-    for (const Point& q : P) (zero(q) ? zeros : nonzero)++;
-    if (zeros == 0 || nonzero < 2) {
-      out.notes.push_back(
-          fmt::format("{} axis: {} zero-rate and {} rotating plateaus; the figures need one and two or "
-                      "more",
-                      name, zeros, nonzero));
-      continue;
-    }
-    // The resolution test's base and increments, which stay out of the line fit (all but the
-    // first base plateau) so that the many repeats do not weigh it.
-    std::optional<double> base = o.resolution_base_dps;
-    if (!base) {
-      std::map<double, int> count;
-      for (const Point& q : P)
-        if (!zero(q)) ++count[q.rate];
-      int best = 0;
-      double most = 0;
-      for (const auto& [r, c] : count)
-        if (c > best) best = c, most = r;
-      if (best >= 3) base = most;
-    }
-    const auto is_base = [&](const Point& q) { return base && q.rate == *base; };
-    const auto is_step = [&](const Point& q) {
-      if (!base) return false;
-      const double d = (q.rate - *base) * (*base < 0 ? -1.0 : 1.0);
-      return d > 0 && d <= o.resolution_max_step_dps + 1e-12;
-    };
-    std::vector<bool> candidate(P.size(), true);
-    bool seen_base = false;
-    for (std::size_t k = 0; k < P.size(); ++k) {
-      if (is_step(P[k])) candidate[k] = false;
-      if (is_base(P[k])) {
-        candidate[k] = !seen_base;
-        seen_base = true;
-      }
-    }
-    // The nominal scale factor: start from the upper half of the rotating plateaus, then
-    // alternate fit and threshold until the fitted set stays the same.
-    std::vector<double> mags;
-    for (std::size_t k = 0; k < P.size(); ++k)
-      if (candidate[k] && !zero(P[k])) mags.push_back(std::abs(P[k].x));
-    std::sort(mags.begin(), mags.end());
-    const double upper = mags[mags.size() / 2];
-    for (std::size_t k = 0; k < P.size(); ++k) in_fit[k] = candidate[k] && (zero(P[k]) || std::abs(P[k].x) >= upper);
-    Eigen::Vector2d bk(NAN, NAN);
-    Onset pos, neg;
-    for (int iteration = 0; iteration < 20; ++iteration) {
-      std::vector<Point> fit;
-      for (std::size_t k = 0; k < P.size(); ++k)
-        if (in_fit[k]) fit.push_back(P[k]);
-      const auto c = line(fit);
-      if (!c) break;
-      bk = *c;
-      std::vector<std::pair<double, bool>> tp, tn;
-      for (std::size_t k = 0; k < P.size(); ++k) {
-        if (zero(P[k]) || !candidate[k]) continue;
-        const auto ref = reference(P, k, zero);
-        const double expected = bk[1] * (P[k].x - ref->first);
-        const bool pass = (P[k].y - ref->second) / expected >= o.criterion;
-        (P[k].x > 0 ? tp : tn).emplace_back(std::abs(P[k].x), pass);
-      }
-      pos = onset(tp);
-      neg = onset(tn);
-      std::vector<bool> next(P.size(), false);
-      for (std::size_t k = 0; k < P.size(); ++k) {
-        if (!candidate[k]) continue;
-        if (zero(P[k]))
-          next[k] = true;
-        else {
-          const double th = P[k].x > 0 ? pos.value : neg.value;
-          next[k] = std::isfinite(th) && std::abs(P[k].x) >= th;
-        }
-      }
-      if (next == in_fit) break;
-      in_fit = next;
-    }
-    if (!std::isfinite(bk[1])) {
-      out.notes.push_back(fmt::format("{} axis: too few distinct rates for a line fit", name));
-      continue;
-    }
-    const double K = bk[1];
-    a.scale_factor = K;
-    a.bias_fit_dps = bk[0] / K;
-    a.threshold_pos_dps = pos.value;
-    a.threshold_neg_dps = neg.value;
-    a.threshold_dps = std::max(pos.value, neg.value);
-    if (std::isnan(pos.value) || std::isnan(neg.value)) a.threshold_dps = NAN;
-    a.threshold_upper_bound = pos.upper_bound && neg.upper_bound;
-    for (double v : pos.failing) a.not_sensed_dps.push_back(v);
-    for (double v : neg.failing) a.not_sensed_dps.push_back(-v);
-    std::sort(a.not_sensed_dps.begin(), a.not_sensed_dps.end());
-    if (std::isnan(a.threshold_dps))
-      out.notes.push_back(
-          fmt::format("{} axis: the largest rate tested on one side fails the {:g} % criterion; no "
-                      "threshold",
-                      name, 100 * o.criterion));
-    // Zero-rate bias, the residuals and the asymmetric fit over the fitted plateaus.
-    double zx = 0, zy = 0, max_abs_x = 0, max_res = 0, ss = 0;
-    std::size_t nz = 0, n = 0;
-    std::vector<Point> fit;
-    for (std::size_t k = 0; k < P.size(); ++k) {
-      if (!in_fit[k]) continue;
-      fit.push_back(P[k]);
-      if (zero(P[k])) zx += P[k].x, zy += P[k].y, ++nz;
-      const double r = P[k].y - bk[0] - K * P[k].x;
-      max_res = std::max(max_res, std::abs(r));
-      ss += r * r;
-      ++n;
-      max_abs_x = std::max(max_abs_x, std::abs(P[k].x));
-    }
-    a.plateaus_fitted = n;
-    a.bias_zero_dps = (zy / static_cast<double>(nz) - K * zx / static_cast<double>(nz)) / K;
-    a.full_scale_input_dps = max_abs_x;
-    const double fso = std::abs(K) * max_abs_x;
-    a.residual_max_dps = max_res;
-    a.nonlinearity_ppm = max_res / fso * 1e6;
-    a.nonlinearity_rms_ppm = std::sqrt(ss / static_cast<double>(n)) / fso * 1e6;
-    Eigen::MatrixXd A(static_cast<long>(fit.size()), 3);
-    Eigen::VectorXd y(static_cast<long>(fit.size()));
-    for (std::size_t k = 0; k < fit.size(); ++k) {
-      A.row(static_cast<long>(k)) << 1.0, std::max(fit[k].x, 0.0), std::min(fit[k].x, 0.0);
-      y[static_cast<long>(k)] = fit[k].y;
-    }
-    if (const auto c = solve(A, y)) {
-      a.scale_factor_pos = (*c)[1];
-      a.scale_factor_neg = (*c)[2];
-      a.asymmetry_ppm = (a.scale_factor_pos - a.scale_factor_neg) / K * 1e6;
-    } else {
-      out.notes.push_back(fmt::format("{} axis: no asymmetry without sensed rates of both signs", name));
-    }
-    // Resolution.
-    if (base) {
-      a.resolution_base_dps = *base;
-      std::vector<std::pair<double, bool>> steps;
-      for (std::size_t k = 0; k < P.size(); ++k) {
-        if (!is_step(P[k])) continue;
-        const auto ref = reference(P, k, is_base);
-        if (!ref) continue;
-        const double expected = K * (P[k].x - ref->first);
-        steps.emplace_back(std::round(std::abs(P[k].rate - *base) * 1e9) / 1e9,  // the plan's decimal
-                           (P[k].y - ref->second) / expected >= o.criterion);
-      }
-      a.resolution_steps = steps.size();
-      const Onset r = onset(steps);
-      a.resolution_dps = r.value;
-      a.resolution_upper_bound = r.upper_bound;
-      if (steps.empty())
-        out.notes.push_back(fmt::format("{} axis: base rate {:g} deg/s but no increments within {:g} deg/s of it", name,
-                                        *base, o.resolution_max_step_dps));
-      else if (std::isnan(r.value))
-        out.notes.push_back(
-            fmt::format("{} axis: the largest increment above {:g} deg/s fails the {:g} % criterion; "
-                        "no resolution",
-                        name, *base, 100 * o.criterion));
+namespace {
+
+using Notes = std::vector<std::string>;
+
+bool is_zero(const Point& q) { return q.rate == 0; }
+
+// The resolution test in an axis' plateaus: its base rate (given, or the nonzero rate repeated
+// most when 3 times or more) and which plateaus are its increments.
+struct ResolutionTest {
+  std::optional<double> base;
+  double max_step_dps = 1.0;
+  bool is_base(const Point& q) const { return base && q.rate == *base; }
+  bool is_step(const Point& q) const {
+    if (!base) return false;
+    const double d = (q.rate - *base) * (*base < 0 ? -1.0 : 1.0);
+    return d > 0 && d <= max_step_dps + 1e-12;
+  }
+};
+
+ResolutionTest resolution_base(const std::vector<Point>& P, const MetricsOptions& o) {
+  ResolutionTest test;
+  test.max_step_dps = o.resolution_max_step_dps;
+  test.base = o.resolution_base_dps;
+  if (!test.base) {
+    std::map<double, int> count;
+    for (const Point& q : P)
+      if (!is_zero(q)) ++count[q.rate];
+    int best = 0;
+    double most = 0;
+    for (const auto& [r, c] : count)
+      if (c > best) best = c, most = r;
+    if (best >= 3) test.base = most;
+  }
+  return test;
+}
+
+// The plateaus that may enter the line fit: the resolution test's increments stay out, and so do
+// all its base plateaus but the first, so that the many repeats do not weigh the fit.
+std::vector<bool> line_candidates(const std::vector<Point>& P, const ResolutionTest& test) {
+  std::vector<bool> candidate(P.size(), true);
+  bool seen_base = false;
+  for (std::size_t k = 0; k < P.size(); ++k) {
+    if (test.is_step(P[k])) candidate[k] = false;
+    if (test.is_base(P[k])) {
+      candidate[k] = !seen_base;
+      seen_base = true;
     }
   }
-  // Cross-axis sensitivity: output of axis i against the sensed input of axis j.
+  return candidate;
+}
+
+// The line through the sensed plateaus and the threshold on each side (IEEE Std 528's criterion
+// against the zero-rate references around each plateau), found together: start from the upper
+// half of the rotating plateaus, then alternate fit and threshold until the fitted set stays the
+// same.
+struct ThresholdFit {
+  Eigen::Vector2d line{NAN, NAN};  // output = line[0] + line[1] input
+  Onset pos, neg;
+  std::vector<bool> in_fit;
+};
+
+ThresholdFit fit_with_threshold(const std::vector<Point>& P, const std::vector<bool>& candidate, double criterion) {
+  ThresholdFit f;
+  std::vector<bool>& in_fit = f.in_fit;
+  std::vector<double> mags;
+  for (std::size_t k = 0; k < P.size(); ++k)
+    if (candidate[k] && !is_zero(P[k])) mags.push_back(std::abs(P[k].x));
+  std::sort(mags.begin(), mags.end());
+  const double upper = mags[mags.size() / 2];
+  in_fit.assign(P.size(), false);
+  for (std::size_t k = 0; k < P.size(); ++k) in_fit[k] = candidate[k] && (is_zero(P[k]) || std::abs(P[k].x) >= upper);
+  for (int iteration = 0; iteration < 20; ++iteration) {
+    std::vector<Point> fit;
+    for (std::size_t k = 0; k < P.size(); ++k)
+      if (in_fit[k]) fit.push_back(P[k]);
+    const auto c = line(fit);
+    if (!c) break;
+    f.line = *c;
+    std::vector<std::pair<double, bool>> tp, tn;
+    for (std::size_t k = 0; k < P.size(); ++k) {
+      if (is_zero(P[k]) || !candidate[k]) continue;
+      const auto ref = reference(P, k, is_zero);
+      const double expected = f.line[1] * (P[k].x - ref->first);
+      const bool pass = (P[k].y - ref->second) / expected >= criterion;
+      (P[k].x > 0 ? tp : tn).emplace_back(std::abs(P[k].x), pass);
+    }
+    f.pos = onset(tp);
+    f.neg = onset(tn);
+    std::vector<bool> next(P.size(), false);
+    for (std::size_t k = 0; k < P.size(); ++k) {
+      if (!candidate[k]) continue;
+      if (is_zero(P[k])) {
+        next[k] = true;
+      } else {
+        const double th = P[k].x > 0 ? f.pos.value : f.neg.value;
+        next[k] = std::isfinite(th) && std::abs(P[k].x) >= th;
+      }
+    }
+    if (next == in_fit) break;
+    in_fit = next;
+  }
+  return f;
+}
+
+// Scale factor, fitted bias, threshold and the inputs not sensed.
+void threshold_figures(AxisMetrics& a, const ThresholdFit& f, double criterion, Notes& notes) {
+  const double K = f.line[1];
+  a.scale_factor = K;
+  a.bias_fit_dps = f.line[0] / K;
+  a.threshold_pos_dps = f.pos.value;
+  a.threshold_neg_dps = f.neg.value;
+  a.threshold_dps = std::max(f.pos.value, f.neg.value);
+  if (std::isnan(f.pos.value) || std::isnan(f.neg.value)) a.threshold_dps = NAN;
+  a.threshold_upper_bound = f.pos.upper_bound && f.neg.upper_bound;
+  for (double v : f.pos.failing) a.not_sensed_dps.push_back(v);
+  for (double v : f.neg.failing) a.not_sensed_dps.push_back(-v);
+  std::sort(a.not_sensed_dps.begin(), a.not_sensed_dps.end());
+  if (std::isnan(a.threshold_dps))
+    notes.push_back(fmt::format("{} axis: the largest rate tested on one side fails the {:g} % criterion; no threshold",
+                                axis_letter(a.axis), 100 * criterion));
+}
+
+// Zero-rate bias, full-scale input and the nonlinearity (largest and RMS residual of the line, in
+// ppm of the full-scale output) over the fitted plateaus, which it returns.
+std::vector<Point> line_figures(AxisMetrics& a, const std::vector<Point>& P, const ThresholdFit& f) {
+  const double K = f.line[1];
+  double zx = 0, zy = 0, max_abs_x = 0, max_res = 0, ss = 0;
+  std::size_t nz = 0, n = 0;
+  std::vector<Point> fit;
+  for (std::size_t k = 0; k < P.size(); ++k) {
+    if (!f.in_fit[k]) continue;
+    fit.push_back(P[k]);
+    if (is_zero(P[k])) zx += P[k].x, zy += P[k].y, ++nz;
+    const double r = P[k].y - f.line[0] - K * P[k].x;
+    max_res = std::max(max_res, std::abs(r));
+    ss += r * r;
+    ++n;
+    max_abs_x = std::max(max_abs_x, std::abs(P[k].x));
+  }
+  a.plateaus_fitted = n;
+  a.bias_zero_dps = (zy / static_cast<double>(nz) - K * zx / static_cast<double>(nz)) / K;
+  a.full_scale_input_dps = max_abs_x;
+  const double fso = std::abs(K) * max_abs_x;
+  a.residual_max_dps = max_res;
+  a.nonlinearity_ppm = max_res / fso * 1e6;
+  a.nonlinearity_rms_ppm = std::sqrt(ss / static_cast<double>(n)) / fso * 1e6;
+  return fit;
+}
+
+// One bias, separate slopes for positive and negative inputs over the fitted plateaus.
+void asymmetry(AxisMetrics& a, const std::vector<Point>& fit, Notes& notes) {
+  Eigen::MatrixXd A(static_cast<long>(fit.size()), 3);
+  Eigen::VectorXd y(static_cast<long>(fit.size()));
+  for (std::size_t k = 0; k < fit.size(); ++k) {
+    A.row(static_cast<long>(k)) << 1.0, std::max(fit[k].x, 0.0), std::min(fit[k].x, 0.0);
+    y[static_cast<long>(k)] = fit[k].y;
+  }
+  if (const auto c = solve(A, y)) {
+    a.scale_factor_pos = (*c)[1];
+    a.scale_factor_neg = (*c)[2];
+    a.asymmetry_ppm = (a.scale_factor_pos - a.scale_factor_neg) / a.scale_factor * 1e6;
+  } else {
+    notes.push_back(fmt::format("{} axis: no asymmetry without sensed rates of both signs", axis_letter(a.axis)));
+  }
+}
+
+// The smallest increment above the base that passes the criterion against the base plateaus
+// around it.
+void resolution(
+    AxisMetrics& a, const std::vector<Point>& P, const ResolutionTest& test, double criterion, Notes& notes) {
+  if (!test.base) return;
+  const double base = *test.base, K = a.scale_factor;
+  a.resolution_base_dps = base;
+  std::vector<std::pair<double, bool>> steps;
+  for (std::size_t k = 0; k < P.size(); ++k) {
+    if (!test.is_step(P[k])) continue;
+    const auto ref = reference(P, k, [&](const Point& q) { return test.is_base(q); });
+    if (!ref) continue;
+    const double expected = K * (P[k].x - ref->first);
+    steps.emplace_back(std::round(std::abs(P[k].rate - base) * 1e9) / 1e9,  // the plan's decimal
+                       (P[k].y - ref->second) / expected >= criterion);
+  }
+  a.resolution_steps = steps.size();
+  const Onset r = onset(steps);
+  a.resolution_dps = r.value;
+  a.resolution_upper_bound = r.upper_bound;
+  if (steps.empty())
+    notes.push_back(fmt::format("{} axis: base rate {:g} deg/s but no increments within {:g} deg/s of it",
+                                axis_letter(a.axis), base, test.max_step_dps));
+  else if (std::isnan(r.value))
+    notes.push_back(
+        fmt::format("{} axis: the largest increment above {:g} deg/s fails the {:g} % criterion; no resolution",
+                    axis_letter(a.axis), base, 100 * criterion));
+}
+
+// Every figure of one axis that its own plateaus give; false when they give none.
+bool axis_figures(
+    AxisMetrics& a, const std::vector<Point>& P, std::vector<bool>& in_fit, const MetricsOptions& o, Notes& notes) {
+  const char name = axis_letter(a.axis);
+  in_fit.assign(P.size(), false);
+  std::size_t zeros = 0, nonzero = 0;
+  for (const Point& q : P) (is_zero(q) ? zeros : nonzero)++;
+  if (zeros == 0 || nonzero < 2) {
+    notes.push_back(fmt::format("{} axis: {} zero-rate and {} rotating plateaus; the figures need one and two or more",
+                                name, zeros, nonzero));
+    return false;
+  }
+  const ResolutionTest test = resolution_base(P, o);
+  const ThresholdFit f = fit_with_threshold(P, line_candidates(P, test), o.criterion);
+  in_fit = f.in_fit;
+  if (!std::isfinite(f.line[1])) {
+    notes.push_back(fmt::format("{} axis: too few distinct rates for a line fit", name));
+    return false;
+  }
+  threshold_figures(a, f, o.criterion, notes);
+  asymmetry(a, line_figures(a, P, f), notes);
+  resolution(a, P, test, o.criterion, notes);
+  return true;
+}
+
+// Cross-axis sensitivity: the output of axis i against the sensed input of each other axis j,
+// in % of axis i's scale factor.
+void cross_axis(Metrics& out,
+                const PlateauTable& means,
+                const std::array<std::vector<Point>, 3>& pts,
+                const std::array<std::vector<bool>, 3>& used) {
   for (int i = 0; i < 3; ++i) {
     AxisMetrics& a = out.axes[static_cast<std::size_t>(i)];
     if (!std::isfinite(a.scale_factor)) continue;
@@ -307,32 +357,56 @@ Metrics compute_metrics(const PlateauTable& means, const RateLog* log, const Met
       if (const auto c = line(cross)) a.cross_axis_percent[j] = (*c)[1] / a.scale_factor * 100.0;
     }
   }
-  // Bias stability over the longest zero-rate plateau.
-  if (log) {
-    const Plateau* longest = nullptr;
-    for (const Plateau& p : means.rows)
-      if (p.rate_dps == 0 && std::isfinite(p.t_start_s) && std::isfinite(p.t_end_s) &&
-          (!longest || p.t_end_s - p.t_start_s > longest->t_end_s - longest->t_start_s))
-        longest = &p;
-    if (!longest) {
-      out.notes.push_back("bias stability: the means give no zero-rate plateau with t_start_s and t_end_s");
-    } else {
-      for (int i = 0; i < 3; ++i) {
-        AxisMetrics& a = out.axes[static_cast<std::size_t>(i)];
-        const double K = std::isfinite(a.scale_factor) ? a.scale_factor : 1.0;
-        a.bias_stability_10s = stability(*log, i, longest->t_start_s, longest->t_end_s, 10.0, K);
-        a.bias_stability_100s = stability(*log, i, longest->t_start_s, longest->t_end_s, 100.0, K);
-      }
-      const double span = longest->t_end_s - longest->t_start_s;
-      if (span < 200)
-        out.notes.push_back(
-            fmt::format("bias stability: the longest zero-rate plateau ({:g} to {:g} s) holds {:.0f} s; "
-                        "100 s averages need 200 s or more (plan --zero-hold-s)",
-                        longest->t_start_s, longest->t_end_s, span));
-    }
-  } else {
+}
+
+// Bias stability: 10 s and 100 s averages over the longest zero-rate plateau of the log.
+void bias_stability(Metrics& out, const PlateauTable& means, const RateLog* log) {
+  if (!log) {
     out.notes.push_back("bias stability: give the log (--log) the means were segmented from");
+    return;
   }
+  const Plateau* longest = nullptr;
+  for (const Plateau& p : means.rows)
+    if (p.rate_dps == 0 && std::isfinite(p.t_start_s) && std::isfinite(p.t_end_s) &&
+        (!longest || p.t_end_s - p.t_start_s > longest->t_end_s - longest->t_start_s))
+      longest = &p;
+  if (!longest) {
+    out.notes.push_back("bias stability: the means give no zero-rate plateau with t_start_s and t_end_s");
+    return;
+  }
+  for (int i = 0; i < 3; ++i) {
+    AxisMetrics& a = out.axes[static_cast<std::size_t>(i)];
+    const double K = std::isfinite(a.scale_factor) ? a.scale_factor : 1.0;
+    a.bias_stability_10s = stability(*log, i, longest->t_start_s, longest->t_end_s, 10.0, K);
+    a.bias_stability_100s = stability(*log, i, longest->t_start_s, longest->t_end_s, 100.0, K);
+  }
+  const double span = longest->t_end_s - longest->t_start_s;
+  if (span < 200)
+    out.notes.push_back(fmt::format(
+        "bias stability: the longest zero-rate plateau ({:g} to {:g} s) holds {:.0f} s; 100 s averages need "
+        "200 s or more (plan --zero-hold-s)",
+        longest->t_start_s, longest->t_end_s, span));
+}
+
+}  // namespace
+
+Metrics compute_metrics(const PlateauTable& means, const RateLog* log, const MetricsOptions& o) {
+  o.validate();
+  Metrics out;
+  out.source = means.source;
+  out.criterion = o.criterion;
+  std::array<std::vector<Point>, 3> pts;  // each axis' plateaus, in table order
+  for (const Plateau& p : means.rows)
+    pts[static_cast<std::size_t>(p.axis)].push_back(
+        {pts[static_cast<std::size_t>(p.axis)].size(), p.true_dps[p.axis], p.raw_dps[p.axis], p.rate_dps});
+  std::array<std::vector<bool>, 3> used;  // plateaus of each axis in its line fit
+  for (int i = 0; i < 3; ++i) {
+    AxisMetrics& a = out.axes[static_cast<std::size_t>(i)];
+    a.axis = i;
+    axis_figures(a, pts[static_cast<std::size_t>(i)], used[static_cast<std::size_t>(i)], o, out.notes);
+  }
+  cross_axis(out, means, pts, used);
+  bias_stability(out, means, log);
   return out;
 }
 

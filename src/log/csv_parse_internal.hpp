@@ -1,0 +1,65 @@
+// The CSV log parser shared by the whole-file reader and the streaming one: the header's layout,
+// and the parse of a run of complete lines into columns (Clinger's fast path for decimals).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace gyrocal::internal {
+
+struct Layout {
+  std::size_t ncols = 0;
+  int t = -1;
+  std::array<int, 3> gyro = {-1, -1, -1};
+  std::string header_text;  // for "expected N fields (t,gx,...)"
+  std::vector<std::string> names;
+};
+
+struct ParseError {
+  bool set = false;
+  std::size_t line = 0;  // relative to the part's first line
+  std::string message;
+};
+
+// Where one run of parse_lines writes: column c of row r goes to dest[c][r], r < capacity.
+struct Part {
+  std::vector<double*> dest;
+  std::size_t capacity = 0;
+  std::size_t rows = 0;
+  std::vector<std::pair<std::size_t, std::size_t>> marks;  // (row, line), relative
+  std::size_t lines = 0;                                   // newline-terminated lines consumed
+  ParseError error;
+};
+
+// A column of n values, its memory asking for transparent huge pages.
+void sized_column(std::vector<double>& c, std::size_t n);
+
+// Lines in [p, end), counting a last line without a newline: an upper bound on the data rows.
+std::size_t count_lines(const char* p, const char* end);
+
+// Parses the complete lines of [p, end). Line numbers in the result are relative to `first_line`.
+// `last_t` carries the previous time value across calls (NaN when none).
+void parse_lines(const char* p,
+                 const char* end,
+                 const Layout& layout,
+                 std::size_t first_line,
+                 Part& part,
+                 double& last_t,
+                 const std::function<void(double)>* progress = nullptr);
+
+// The header row (after comments and blank lines): the columns and where t, gx, gy, gz are.
+Layout parse_header(std::string_view text,
+                    const std::string& source,
+                    std::vector<std::string>& names,
+                    std::size_t& body_offset,
+                    std::size_t& header_line);
+
+// Raw counts to deg/s: gx, gy, gz divided by lsb_per_dps (nothing when it is not > 0).
+void scale_gyro(std::vector<std::vector<double>>& columns, const Layout& layout, double lsb_per_dps);
+
+}  // namespace gyrocal::internal

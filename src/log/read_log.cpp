@@ -1,0 +1,240 @@
+// Reading logs: the whole file mapped and parsed on all cores, or streamed in blocks.
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/parallel.hpp"
+#include "gyrocal/log/log.hpp"
+
+#include "csv_parse_internal.hpp"
+
+namespace gyrocal {
+
+using namespace internal;  // the parser shared with nothing outside log/
+
+RateLog parse_log(std::string_view text, const std::string& source, const LogReadOptions& options) {
+  RateLog log;
+  log.source = source;
+  std::size_t body = 0, header_line = 0;
+  const Layout layout = parse_header(text, source, log.names, body, header_line);
+  const char* begin = text.data() + body;
+  const char* end = text.data() + text.size();
+
+  unsigned threads = thread_count(options.threads);
+  const std::size_t bytes = static_cast<std::size_t>(end - begin);
+  if (bytes < (std::size_t(4) << 20)) threads = 1;
+  std::vector<const char*> cuts{begin};
+  for (unsigned k = 1; k < threads; ++k) {
+    const char* guess = begin + bytes * k / threads;
+    if (guess <= cuts.back()) continue;
+    const char* nl = static_cast<const char*>(std::memchr(guess, '\n', static_cast<std::size_t>(end - guess)));
+    if (!nl) break;
+    cuts.push_back(nl + 1);
+  }
+  cuts.push_back(end);
+  const std::size_t nparts = cuts.size() - 1;
+  auto run_parts = [&](const std::function<void(std::size_t)>& job) {
+    parallel_for(nparts, static_cast<unsigned>(nparts), job);
+  };
+  // First the lines of each part, so that every part parses straight into its place in the
+  // columns: one allocation, no copies.
+  std::vector<std::size_t> bound(nparts), offset(nparts + 1, 0);
+  run_parts([&](std::size_t k) { bound[k] = count_lines(cuts[k], cuts[k + 1]); });
+  for (std::size_t k = 0; k < nparts; ++k) offset[k + 1] = offset[k] + bound[k];
+  log.columns.assign(layout.ncols, {});
+  for (auto& c : log.columns) sized_column(c, offset[nparts]);
+  std::vector<Part> parts(nparts);
+  std::vector<double> first_t(nparts, NAN);
+  run_parts([&](std::size_t k) {
+    Part& part = parts[k];
+    for (auto& c : log.columns) part.dest.push_back(c.data() + offset[k]);
+    part.capacity = bound[k];
+    double last_t = NAN;
+    // The first part reports progress for all: the parts are of equal size and run together.
+    parse_lines(cuts[k], cuts[k + 1], layout, 0, part, last_t,
+                k == 0 && options.progress ? &options.progress : nullptr);
+    if (part.rows > 0) first_t[k] = part.dest[static_cast<std::size_t>(layout.t)][0];
+  });
+  // Part k starts on the line after the header plus the lines of the parts before it.
+  std::size_t line = header_line + 1;
+  std::size_t rows = 0;
+  double last_t = NAN;
+  for (std::size_t k = 0; k < nparts; ++k) {
+    Part& part = parts[k];
+    if (part.error.set) throw_at(source, line + part.error.line, part.error.message);
+    if (!std::isnan(first_t[k]) && !std::isnan(last_t) && !(first_t[k] > last_t)) {
+      char buf[128];
+      std::snprintf(buf, sizeof buf, "time goes back or repeats (t = %.9g s after %.9g s): expected t to increase",
+                    first_t[k], last_t);
+      throw_at(source, line + part.marks.front().second, buf);
+    }
+    for (auto& [r, l] : part.marks) log.line_marks.emplace_back(rows + r, line + l);
+    // Comment and blank lines leave a gap after a part's rows: close it.
+    if (rows != offset[k])
+      for (auto& c : log.columns) std::memmove(c.data() + rows, c.data() + offset[k], part.rows * sizeof(double));
+    if (part.rows) last_t = log.columns[static_cast<std::size_t>(layout.t)][rows + part.rows - 1];
+    rows += part.rows;
+    line += part.lines;
+  }
+  for (auto& c : log.columns) c.resize(rows);
+  if (rows == 0) throw_at(source, 0, "no data rows after the header");
+  scale_gyro(log.columns, layout, options.gyro_lsb_per_dps);
+  return log;
+}
+
+RateLog read_log(const std::string& path, const LogReadOptions& options) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) throw_at(path, 0, std::string("cannot open for reading: ") + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_size == 0) {
+    ::close(fd);
+    if (S_ISREG(st.st_mode) && st.st_size == 0)
+      throw_at(path, 0, "empty file: expected a header row such as t,gx,gy,gz");
+    const std::string text = read_text_file(path);
+    return parse_log(text, path, options);
+  }
+  const std::size_t size = static_cast<std::size_t>(st.st_size);
+  void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+  ::close(fd);
+  if (map == MAP_FAILED) return parse_log(read_text_file(path), path, options);
+  struct Unmap {
+    void* p;
+    std::size_t n;
+    ~Unmap() { ::munmap(p, n); }
+  } unmap{map, size};
+  return parse_log(std::string_view(static_cast<const char*>(map), size), path, options);
+}
+
+struct LogReader::State {
+  std::string path;
+  LogReadOptions options;
+  std::FILE* file = nullptr;
+  std::string buffer;
+  std::size_t pos = 0;  // first unparsed byte of buffer
+  bool eof = false;
+  std::size_t line = 0;  // line number of buffer[pos]
+  std::vector<std::string> names;
+  Layout layout;
+  double last_t = NAN;
+  std::size_t bytes_read = 0;
+  std::size_t file_size = 0;
+  std::size_t rows = 0;
+
+  bool fill(std::size_t want) {
+    if (eof) return false;
+    if (pos > 0) {
+      buffer.erase(0, pos);
+      pos = 0;
+    }
+    const std::size_t old = buffer.size();
+    buffer.resize(old + want);
+    const std::size_t n = std::fread(buffer.data() + old, 1, want, file);
+    buffer.resize(old + n);
+    bytes_read += n;
+    if (n < want) {
+      if (std::ferror(file)) throw_at(path, 0, "read error");
+      eof = true;
+    }
+    return n > 0;
+  }
+};
+
+LogReader::LogReader(const std::string& path, const LogReadOptions& options) : state_(std::make_unique<State>()) {
+  State& s = *state_;
+  s.path = path;
+  s.options = options;
+  s.file = std::fopen(path.c_str(), "rb");
+  if (!s.file) throw_at(path, 0, std::string("cannot open for reading: ") + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(::fileno(s.file), &st) == 0 && S_ISREG(st.st_mode)) s.file_size = static_cast<std::size_t>(st.st_size);
+  // Read until the header row is complete.
+  std::size_t body = 0, header_line = 0;
+  while (true) {
+    s.fill(1 << 16);
+    const std::string_view text(s.buffer);
+    bool complete = s.eof;
+    if (!complete) {
+      // The header is complete once a non-comment line ends with a newline.
+      std::size_t p = 0;
+      while (p < text.size()) {
+        const std::size_t eol = text.find('\n', p);
+        if (eol == std::string_view::npos) break;
+        const std::size_t first = text.find_first_not_of(" \t\r", p);
+        if (first < eol && text[first] != '#') {
+          complete = true;
+          break;
+        }
+        p = eol + 1;
+      }
+    }
+    if (complete) break;
+  }
+  if (s.buffer.empty()) throw_at(path, 0, "empty file: expected a header row such as t,gx,gy,gz");
+  s.layout = parse_header(s.buffer, path, s.names, body, header_line);
+  s.pos = body;
+  s.line = header_line + 1;
+}
+
+LogReader::~LogReader() {
+  if (state_ && state_->file) std::fclose(state_->file);
+}
+
+const std::vector<std::string>& LogReader::names() const { return state_->names; }
+std::size_t LogReader::bytes_read() const { return state_->bytes_read; }
+std::size_t LogReader::file_size() const { return state_->file_size; }
+
+bool LogReader::next(RateLog& block) {
+  State& s = *state_;
+  block.source = s.path;
+  block.names = s.names;
+  block.columns.resize(s.layout.ncols);
+  for (auto& c : block.columns) c.clear();
+  block.line_marks.clear();
+  constexpr std::size_t chunk = 1 << 20;
+  while (true) {
+    const std::size_t available = s.buffer.size() - s.pos;
+    if (available < chunk && !s.eof) s.fill(chunk);
+    const char* begin = s.buffer.data() + s.pos;
+    const char* end = s.buffer.data() + s.buffer.size();
+    if (begin == end) return false;
+    const char* stop = end;
+    if (!s.eof) {
+      const char* nl = static_cast<const char*>(::memrchr(begin, '\n', static_cast<std::size_t>(end - begin)));
+      if (!nl) {
+        if (s.fill(chunk)) continue;  // one very long line: read more
+        stop = end;
+      } else {
+        stop = nl + 1;
+      }
+    }
+    const std::size_t bound = count_lines(begin, stop);
+    Part part;
+    for (auto& c : block.columns) {
+      c.resize(bound);
+      part.dest.push_back(c.data());
+    }
+    part.capacity = bound;
+    parse_lines(begin, stop, s.layout, 0, part, s.last_t);
+    if (part.error.set) throw_at(s.path, s.line + part.error.line, part.error.message);
+    for (auto& [r, l] : part.marks) block.line_marks.emplace_back(r, s.line + l);
+    for (auto& c : block.columns) c.resize(part.rows);
+    s.line += part.lines;
+    s.pos = static_cast<std::size_t>(stop - s.buffer.data());
+    const std::size_t n = block.columns[0].size();
+    if (n == 0 && s.pos == s.buffer.size() && s.eof) return false;
+    if (n == 0) continue;  // only comments in this chunk
+    s.rows += n;
+    scale_gyro(block.columns, s.layout, s.options.gyro_lsb_per_dps);
+    return true;
+  }
+}
+
+}  // namespace gyrocal

@@ -1,0 +1,431 @@
+// The trainers: Levenberg-Marquardt (trainlm) and gradient descent (traingd, traingdx), with
+// early stopping on the validation subset.
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fmt/format.h>
+
+#include "gyrocal/core/enum_table.hpp"
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/parallel.hpp"
+#include "gyrocal/core/random.hpp"
+#include "gyrocal/models/network.hpp"
+
+#include "network_internal.hpp"
+
+namespace gyrocal {
+
+using namespace internal;  // the network's passes, shared with network.cpp
+
+// ---------------------------------------------------------------- training
+
+namespace {
+
+constexpr EnumTable<Trainer, 3> kTrainers{"trainer",
+                                          {{{Trainer::lm, "lm"}, {Trainer::gd, "gd"}, {Trainer::gdx, "gdx"}}}};
+
+}  // namespace
+
+Trainer parse_trainer(const std::string& name) { return kTrainers.parse(name); }
+
+std::string to_string(Trainer t) { return std::string(kTrainers.name(t)); }
+
+void TrainOptions::validate() const {
+  if (max_epochs < 0) throw_usage("--epochs must be >= 0");
+  if (!(goal_mse >= 0)) throw_usage("--goal must be >= 0");
+  if (!(min_gradient >= 0)) throw_usage("--min-grad must be >= 0");
+  if (max_fail < 1) throw_usage("--max-fail must be >= 1");
+  if (!(mu > 0) || !(mu_dec > 0 && mu_dec < 1) || !(mu_inc > 1) || !(mu_max >= mu))
+    throw_usage("Levenberg-Marquardt needs mu > 0, 0 < mu_dec < 1, mu_inc > 1 and mu_max >= mu");
+  if (!(learning_rate > 0)) throw_usage("--lr must be > 0");
+  if (!(momentum >= 0 && momentum < 1)) throw_usage("--momentum must be in [0, 1)");
+  if (!(lr_inc > 1) || !(lr_dec > 0 && lr_dec < 1) || !(max_perf_inc >= 1))
+    throw_usage("gdx needs lr_inc > 1, 0 < lr_dec < 1 and max_perf_inc >= 1");
+}
+
+Json TrainSummary::to_json() const {
+  Json e = Json::array();
+  for (const EpochRecord& r : epochs)
+    e.push_back({{"epoch", r.epoch},
+                 {"train_mse", r.train_mse},
+                 {"val_mse", r.val_mse},
+                 {"test_mse", r.test_mse},
+                 {"mu", r.mu},
+                 {"gradient", r.gradient}});
+  return {{"best_epoch", best_epoch}, {"best_val_mse", best_val_mse}, {"stop_reason", stop_text()}, {"epochs", e}};
+}
+
+namespace {
+
+constexpr EnumTable<StopReason, 4> kStopReasons{"stop reason",
+                                                {{{StopReason::max_epochs, "maximum epochs reached"},
+                                                  {StopReason::goal_met, "performance goal met"},
+                                                  {StopReason::min_gradient, "gradient below the minimum"},
+                                                  {StopReason::mu_max, "mu reached its maximum"}}}};
+constexpr std::string_view kValidationStop[2] = {"validation error did not improve for ", " epochs"};
+
+}  // namespace
+
+std::string TrainSummary::stop_text() const {
+  if (stop_reason == StopReason::validation)
+    return fmt::format("{}{}{}", kValidationStop[0], max_fail, kValidationStop[1]);
+  return std::string(kStopReasons.name(stop_reason));
+}
+
+TrainSummary TrainSummary::from_json(const JsonObject& o) {
+  TrainSummary s;
+  s.best_epoch = o.integer("best_epoch");
+  s.best_val_mse = o.number("best_val_mse");
+  const std::string stop = o.string("stop_reason");
+  if (const auto r = kStopReasons.find(stop)) {
+    s.stop_reason = *r;
+  } else {
+    const std::string_view text(stop);
+    int count = 0;
+    const bool validation = text.starts_with(kValidationStop[0]) && text.ends_with(kValidationStop[1]) &&
+                            std::from_chars(text.data() + kValidationStop[0].size(),
+                                            text.data() + text.size() - kValidationStop[1].size(), count)
+                                    .ptr == text.data() + text.size() - kValidationStop[1].size();
+    if (!validation)
+      o.fail("stop_reason", kStopReasons.expected() + " or \"validation error did not improve for N epochs\"");
+    s.stop_reason = StopReason::validation;
+    s.max_fail = count;
+  }
+  const Json& e = o.array("epochs");
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    const JsonObject r(e[k], o.source(), o.where("epochs") + "[" + std::to_string(k) + "]");
+    s.epochs.push_back({r.integer("epoch"), r.number("train_mse"), r.number("val_mse"), r.number("test_mse"),
+                        r.number("mu"), r.number("gradient")});
+  }
+  return s;
+}
+
+std::size_t TrainingData::count(int s) const {
+  return static_cast<std::size_t>(std::count(subset.begin(), subset.end(), s));
+}
+
+namespace {
+
+constexpr std::size_t kChunk = 2048;  // samples per accumulation chunk (fixed: results do not depend on threads)
+
+struct Normal {
+  Eigen::MatrixXd JtJ;  // lower triangle filled
+  Eigen::VectorXd Jte;
+  double sse = 0;
+  std::size_t values = 0;
+};
+
+// The same sums for a network with one hidden layer, from the structure of its Jacobian: the row
+// of output k is [D_k (x) [x;1] | 0 .. [a;1] (in block k) .. 0] with D_k = W2(k,:) .* (1 - a^2),
+// so J^T J is assembled from products of chunk-wide matrices (hidden-hidden, hidden-output,
+// output-output blocks) instead of rank updates with mostly-zero rows.
+Normal accumulate_one_hidden(const Network& net,
+                             const TrainingData& d,
+                             const std::vector<std::size_t>& index,
+                             unsigned threads) {
+  const int I = net.sizes()[0], H = net.sizes()[1], O = net.sizes()[2];
+  const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
+  const Eigen::Index nh = H * (I + 1), no = H + 1;
+  const double* theta = net.parameters().data();
+  const Eigen::Map<const RowMajor> W1(theta, H, I);
+  const Eigen::Map<const Eigen::VectorXd> b1(theta + H * I, H);
+  const Eigen::Map<const RowMajor> W2(theta + nh, O, H);
+  const Eigen::Map<const Eigen::VectorXd> b2(theta + nh + O * H, O);
+  // Parameter index of hidden (i, j) (j == I: the bias) and of output (k, m) (m == H: the bias).
+  auto hidden_index = [&](Eigen::Index c) {
+    const Eigen::Index i = c / (I + 1), j = c % (I + 1);
+    return j < I ? i * I + j : H * I + i;
+  };
+  auto output_index = [&](int k, Eigen::Index m) { return m < H ? nh + k * H + m : nh + O * H + k; };
+  struct Sums {
+    Eigen::MatrixXd hh, oo;
+    std::vector<Eigen::MatrixXd> ho;
+    Eigen::VectorXd gh;
+    std::vector<Eigen::VectorXd> go;
+    double sse = 0;
+    std::size_t values = 0;
+  };
+  const std::size_t chunks = (index.size() + kChunk - 1) / kChunk;
+  std::vector<Sums> part(chunks);
+  parallel_for(chunks, threads, [&](std::size_t c) {
+    const std::size_t first = c * kChunk, last = std::min(index.size(), first + kChunk);
+    const Eigen::Index M = static_cast<Eigen::Index>(last - first);
+    Eigen::MatrixXd X(I + 1, M), T(O, M);
+    for (Eigen::Index s = 0; s < M; ++s) {
+      const Eigen::Index i = static_cast<Eigen::Index>(index[first + static_cast<std::size_t>(s)]);
+      X.col(s).head(I) = d.inputs.col(i);
+      X(I, s) = 1.0;
+      T.col(s) = d.targets.col(i);
+    }
+    Eigen::MatrixXd A(H + 1, M);
+    A.topRows(H) = ((W1 * X.topRows(I)).colwise() + b1).unaryExpr(&activation);
+    A.row(H).setOnes();
+    const Eigen::MatrixXd E = ((W2 * A.topRows(H)).colwise() + b2) - T;
+    const Eigen::ArrayXXd S = 1.0 - A.topRows(H).array().square();
+    Sums& r = part[c];
+    r.hh = Eigen::MatrixXd::Zero(nh, nh);
+    r.gh = Eigen::VectorXd::Zero(nh);
+    Eigen::MatrixXd Jh(M, nh);
+    for (int k = 0; k < O; ++k) {
+      const Eigen::ArrayXXd Dk = S.colwise() * W2.row(k).transpose().array();  // H x M
+      for (Eigen::Index i = 0; i < H; ++i)
+        for (Eigen::Index j = 0; j <= I; ++j)
+          Jh.col(i * (I + 1) + j) = (Dk.row(i) * X.row(j).array()).transpose().matrix();
+      r.hh.selfadjointView<Eigen::Lower>().rankUpdate(Jh.transpose());
+      r.ho.push_back(Jh.transpose() * A.transpose());
+      r.gh.noalias() += Jh.transpose() * E.row(k).transpose();
+      r.go.push_back(A * E.row(k).transpose());
+    }
+    r.oo = A * A.transpose();
+    r.sse = E.squaredNorm();
+    r.values = static_cast<std::size_t>(M * O);
+  });
+  Normal total;
+  total.JtJ = Eigen::MatrixXd::Zero(P, P);
+  total.Jte = Eigen::VectorXd::Zero(P);
+  Eigen::MatrixXd hh = Eigen::MatrixXd::Zero(nh, nh), oo = Eigen::MatrixXd::Zero(no, no);
+  std::vector<Eigen::MatrixXd> ho(static_cast<std::size_t>(O), Eigen::MatrixXd::Zero(nh, no));
+  Eigen::VectorXd gh = Eigen::VectorXd::Zero(nh);
+  std::vector<Eigen::VectorXd> go(static_cast<std::size_t>(O), Eigen::VectorXd::Zero(no));
+  for (const Sums& r : part) {
+    hh += r.hh;
+    oo += r.oo;
+    gh += r.gh;
+    for (std::size_t k = 0; k < static_cast<std::size_t>(O); ++k) {
+      ho[k] += r.ho[k];
+      go[k] += r.go[k];
+    }
+    total.sse += r.sse;
+    total.values += r.values;
+  }
+  // Assemble the lower triangle of J^T J and J^T e in the network's parameter order.
+  auto put = [&](Eigen::Index a, Eigen::Index b, double v) {
+    if (a >= b)
+      total.JtJ(a, b) += v;
+    else
+      total.JtJ(b, a) += v;
+  };
+  for (Eigen::Index p = 0; p < nh; ++p) {
+    for (Eigen::Index q = 0; q <= p; ++q) put(hidden_index(p), hidden_index(q), hh(p, q));
+    total.Jte[hidden_index(p)] = gh[p];
+  }
+  for (int k = 0; k < O; ++k)
+    for (Eigen::Index m = 0; m < no; ++m) {
+      for (Eigen::Index p = 0; p < nh; ++p)
+        put(output_index(k, m), hidden_index(p), ho[static_cast<std::size_t>(k)](p, m));
+      for (Eigen::Index m2 = 0; m2 <= m; ++m2) put(output_index(k, m), output_index(k, m2), oo(m, m2));
+      total.Jte[output_index(k, m)] = go[static_cast<std::size_t>(k)][m];
+    }
+  return total;
+}
+
+// J^T J, J^T e and the SSE over the samples `index`, in unit scaling (e = y - target).
+Normal accumulate(const Network& net,
+                  const TrainingData& d,
+                  const std::vector<std::size_t>& index,
+                  unsigned threads,
+                  bool structured = true) {
+  if (structured && net.sizes().size() == 3) return accumulate_one_hidden(net, d, index, threads);
+  const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
+  const int n_out = net.sizes().back();
+  const std::size_t chunks = (index.size() + kChunk - 1) / kChunk;
+  std::vector<Normal> part(chunks);
+  const double* theta = net.parameters().data();
+  const std::vector<std::size_t>& offsets = net.offsets();
+  parallel_for(chunks, threads, [&](std::size_t c) {
+    const std::size_t first = c * kChunk, last = std::min(index.size(), first + kChunk);
+    const Eigen::Index rows = static_cast<Eigen::Index>((last - first) * static_cast<std::size_t>(n_out));
+    Eigen::MatrixXd J(rows, P);
+    Eigen::VectorXd e(rows);
+    Workspace w(net.sizes());
+    std::vector<double> y(static_cast<std::size_t>(n_out));
+    for (std::size_t s = first; s < last; ++s) {
+      const std::size_t i = index[s];
+      const Eigen::Index r = static_cast<Eigen::Index>((s - first) * static_cast<std::size_t>(n_out));
+      jacobian_at(net.sizes(), offsets, theta, d.inputs.col(static_cast<Eigen::Index>(i)).data(), w, y.data(),
+                  J.block(r, 0, n_out, P));
+      for (int k = 0; k < n_out; ++k)
+        e[r + k] = y[static_cast<std::size_t>(k)] - d.targets(k, static_cast<Eigen::Index>(i));
+    }
+    Normal& n = part[c];
+    n.JtJ = Eigen::MatrixXd::Zero(P, P);
+    n.JtJ.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose());
+    n.Jte.noalias() = J.transpose() * e;
+    n.sse = e.squaredNorm();
+    n.values = static_cast<std::size_t>(rows);
+  });
+  Normal total;
+  total.JtJ = Eigen::MatrixXd::Zero(P, P);
+  total.Jte = Eigen::VectorXd::Zero(P);
+  for (const Normal& n : part) {
+    total.JtJ += n.JtJ;
+    total.Jte += n.Jte;
+    total.sse += n.sse;
+    total.values += n.values;
+  }
+  return total;
+}
+
+double sse_of(const Network& net,
+              const TrainingData& d,
+              const std::vector<std::size_t>& index,
+              unsigned threads,
+              std::size_t& values) {
+  const std::size_t chunks = (index.size() + kChunk - 1) / kChunk;
+  std::vector<double> part(chunks, 0.0);
+  const int n_in = net.sizes().front();
+  parallel_for(chunks, threads, [&](std::size_t c) {
+    const std::size_t first = c * kChunk, last = std::min(index.size(), first + kChunk);
+    Eigen::MatrixXd X(n_in, static_cast<Eigen::Index>(last - first));
+    Eigen::MatrixXd T(d.targets.rows(), X.cols());
+    for (std::size_t s = first; s < last; ++s) {
+      X.col(static_cast<Eigen::Index>(s - first)) = d.inputs.col(static_cast<Eigen::Index>(index[s]));
+      T.col(static_cast<Eigen::Index>(s - first)) = d.targets.col(static_cast<Eigen::Index>(index[s]));
+    }
+    part[c] = (net.forward_batch(X) - T).squaredNorm();
+  });
+  double total = 0;
+  for (double p : part) total += p;
+  values = index.size() * static_cast<std::size_t>(net.sizes().back());
+  return total;
+}
+
+std::vector<std::size_t> indices_of(const TrainingData& d, int subset) {
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < d.subset.size(); ++i)
+    if (subset < 0 || d.subset[i] == subset) out.push_back(i);
+  return out;
+}
+
+double mse(const Network& net, const TrainingData& d, const std::vector<std::size_t>& index, unsigned threads) {
+  if (index.empty()) return 0.0;
+  std::size_t values = 0;
+  const double s = sse_of(net, d, index, threads, values);
+  return s / static_cast<double>(values);
+}
+
+}  // namespace
+
+NormalEquations normal_equations(const Network& net, const TrainingData& data, int subset, bool structured) {
+  Normal n = accumulate(net, data, indices_of(data, subset), 0, structured);
+  NormalEquations out;
+  out.JtJ = n.JtJ.selfadjointView<Eigen::Lower>();
+  out.Jte = n.Jte;
+  out.sse = n.sse;
+  return out;
+}
+
+double subset_mse(const Network& net, const TrainingData& data, int subset) {
+  return mse(net, data, indices_of(data, subset), 0);
+}
+
+TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
+  o.validate();
+  if (d.inputs.cols() != static_cast<Eigen::Index>(d.subset.size()) || d.targets.cols() != d.inputs.cols())
+    throw Error("training data: inputs, targets and subsets differ in size");
+  const std::vector<std::size_t> train_i = indices_of(d, 0), val_i = indices_of(d, 1), test_i = indices_of(d, 2);
+  if (train_i.empty()) throw_usage("the training subset is empty: give more samples or a larger training ratio");
+  const bool validating = !val_i.empty();
+  const unsigned threads = o.threads;
+  const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
+
+  TrainSummary summary;
+  Eigen::VectorXd theta = net.parameters();
+  Eigen::VectorXd best_theta = theta;
+  double mu = o.mu, lr = o.learning_rate;
+  Eigen::VectorXd momentum_step = Eigen::VectorXd::Zero(P);
+
+  Normal normal = accumulate(net, d, train_i, threads);
+  double perf = normal.sse / static_cast<double>(normal.values);
+  auto gradient_norm = [&] { return 2.0 * normal.Jte.norm(); };  // of the training SSE
+  auto record = [&](int epoch) {
+    EpochRecord r;
+    r.epoch = epoch;
+    r.train_mse = perf;
+    r.val_mse = mse(net, d, val_i, threads);
+    r.test_mse = mse(net, d, test_i, threads);
+    r.mu = o.trainer == Trainer::lm ? mu : lr;
+    r.gradient = gradient_norm();
+    summary.epochs.push_back(r);
+    return r;
+  };
+  EpochRecord first = record(0);
+  double best_val = validating ? first.val_mse : first.train_mse;
+  int fails = 0;
+  summary.best_epoch = 0;
+  summary.stop_reason = StopReason::max_epochs;
+  for (int epoch = 1; epoch <= o.max_epochs; ++epoch) {
+    if (perf <= o.goal_mse) {
+      summary.stop_reason = StopReason::goal_met;
+      break;
+    }
+    if (gradient_norm() < o.min_gradient) {
+      summary.stop_reason = StopReason::min_gradient;
+      break;
+    }
+    bool stepped = false;
+    if (o.trainer == Trainer::lm) {
+      // Damped Gauss-Newton steps until one lowers the training error (never accept a rise).
+      const Eigen::MatrixXd H = normal.JtJ.selfadjointView<Eigen::Lower>();
+      while (mu <= o.mu_max) {
+        Eigen::MatrixXd A = H;
+        A.diagonal().array() += mu;
+        const Eigen::VectorXd step = -A.ldlt().solve(normal.Jte);
+        net.set_parameters(theta + step);
+        const double trial = mse(net, d, train_i, threads);
+        if (trial < perf) {
+          theta += step;
+          mu = std::max(mu * o.mu_dec, 1e-20);
+          stepped = true;
+          break;
+        }
+        mu *= o.mu_inc;
+      }
+      if (!stepped) {
+        net.set_parameters(theta);
+        summary.stop_reason = StopReason::mu_max;
+        break;
+      }
+    } else {
+      // Gradient of the training MSE: 2 J^T e / values.
+      const Eigen::VectorXd g = 2.0 * normal.Jte / static_cast<double>(normal.values);
+      if (o.trainer == Trainer::gd) {
+        theta -= lr * g;
+        net.set_parameters(theta);
+      } else {
+        momentum_step = o.momentum * momentum_step - (1.0 - o.momentum) * lr * g;
+        net.set_parameters(theta + momentum_step);
+        const double trial = mse(net, d, train_i, threads);
+        if (trial > perf * o.max_perf_inc) {
+          // Too large a rise: discard the step and the momentum, slow down.
+          lr *= o.lr_dec;
+          momentum_step.setZero();
+          net.set_parameters(theta);
+        } else {
+          if (trial < perf) lr *= o.lr_inc;
+          theta += momentum_step;
+        }
+      }
+    }
+    normal = accumulate(net, d, train_i, threads);
+    perf = normal.sse / static_cast<double>(normal.values);
+    const EpochRecord r = record(epoch);
+    const double check = validating ? r.val_mse : r.train_mse;
+    if (check < best_val) {
+      best_val = check;
+      best_theta = theta;
+      summary.best_epoch = epoch;
+      fails = 0;
+    } else if (validating && ++fails >= o.max_fail) {
+      summary.stop_reason = StopReason::validation;
+      summary.max_fail = o.max_fail;
+      break;
+    }
+  }
+  summary.best_val_mse = best_val;
+  net.set_parameters(best_theta);
+  return summary;
+}
+
+}  // namespace gyrocal
