@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <limits>
 #include <mutex>
+#include <optional>
 
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
@@ -106,6 +107,61 @@ void CompareOptions::validate() const {
   for (const CompareModel& m : models) find_model_type(m.type);
 }
 
+namespace {
+
+// One fit of one model: without the plateaus of one held-out rate magnitude (a fold), or on all
+// means (the model scored on the validation table).
+struct FoldResult {
+  std::vector<HeldOutError> errors;  // on the held-out plateaus
+  std::string failure;               // why the model could not be fitted, when it could not
+  std::unique_ptr<Model> full;       // the fit on all means
+};
+
+// held_out_dps: the magnitude to hold out, or nullopt for the fit on all means. A usage error
+// (bad settings) is the user's and propagates; any other is the fold's failure.
+FoldResult run_fold(const ModelType& type,
+                    const Json& settings,
+                    const PlateauTable& means,
+                    std::optional<double> held_out_dps) {
+  FoldResult result;
+  FitData data;
+  data.means.source = means.source;
+  std::vector<const Plateau*> held;
+  for (const Plateau& p : means.rows) {
+    if (held_out_dps && std::abs(p.rate_dps) == *held_out_dps)
+      held.push_back(&p);
+    else
+      data.means.rows.push_back(p);
+  }
+  try {
+    std::unique_ptr<Model> model = type.fit(data, settings);
+    for (const Plateau* p : held) {
+      const Eigen::Vector3d w = model->rate_dps(p->raw_dps);
+      result.errors.push_back({p->axis, p->rate_dps, std::abs(w[p->axis] - p->true_dps[p->axis])});
+    }
+    if (!held_out_dps) result.full = std::move(model);
+  } catch (const Error& e) {
+    if (e.kind() == ErrorKind::usage) throw;
+    result.failure = held_out_dps ? fmt::format("without {:g} deg/s: {}", *held_out_dps, e.what())
+                                  : fmt::format("on all means: {}", e.what());
+  }
+  return result;
+}
+
+// Errors split into the low band (|rate| <= low_band_dps) and the high band, each with the group
+// (fold or plateau) it belongs to, for the bootstrap.
+struct Bands {
+  std::vector<double> low, high;
+  std::vector<std::size_t> low_group, high_group;
+  void add(double rate_dps, double abs_error_dps, std::size_t group, double low_band_dps) {
+    const bool is_low = std::abs(rate_dps) <= low_band_dps;
+    (is_low ? low : high).push_back(abs_error_dps);
+    (is_low ? low_group : high_group).push_back(group);
+  }
+};
+
+}  // namespace
+
 Comparison compare_models(const PlateauTable& means, const CompareOptions& options) {
   options.validate();
   std::vector<CompareModel> models = options.models;
@@ -131,40 +187,16 @@ Comparison compare_models(const PlateauTable& means, const CompareOptions& optio
   if (out.held_out_dps.size() < 2)
     throw_at(means.source, 0, "cross-validation needs plateaus at two or more nonzero rate magnitudes");
 
-  // One job per model and fold, and one per model fitted on all means (fold index F).
+  // One job per model and fold, and one per model fitted on all means (fold index F), all in
+  // parallel; each writes only its own result.
   const std::size_t F = out.held_out_dps.size(), M = models.size();
-  struct Job {
-    std::vector<HeldOutError> errors;
-    std::string failure;
-    std::unique_ptr<Model> full;
-  };
-  std::vector<Job> jobs(M * (F + 1));
+  std::vector<FoldResult> jobs(M * (F + 1));
   std::atomic<std::size_t> done{0};
   std::mutex progress_mutex;
   parallel_for(jobs.size(), options.threads, [&](std::size_t j) {
     const std::size_t m = j / (F + 1), fold = j % (F + 1);
-    Job& job = jobs[j];
-    FitData data;
-    data.means.source = means.source;
-    std::vector<const Plateau*> held;
-    for (const Plateau& p : means.rows) {
-      if (fold < F && std::abs(p.rate_dps) == out.held_out_dps[fold])
-        held.push_back(&p);
-      else
-        data.means.rows.push_back(p);
-    }
-    try {
-      std::unique_ptr<Model> model = types[m]->fit(data, models[m].settings);
-      for (const Plateau* p : held) {
-        const Eigen::Vector3d w = model->rate_dps(p->raw_dps);
-        job.errors.push_back({p->axis, p->rate_dps, std::abs(w[p->axis] - p->true_dps[p->axis])});
-      }
-      if (fold == F) job.full = std::move(model);
-    } catch (const Error& e) {
-      if (e.kind() == ErrorKind::usage) throw;
-      job.failure = fold < F ? fmt::format("without {:g} deg/s: {}", out.held_out_dps[fold], e.what())
-                             : fmt::format("on all means: {}", e.what());
-    }
+    jobs[j] = run_fold(*types[m], models[m].settings, means,
+                       fold < F ? std::optional<double>(out.held_out_dps[fold]) : std::nullopt);
     const std::size_t finished = ++done;
     if (options.progress) {
       std::lock_guard lock(progress_mutex);
@@ -172,13 +204,13 @@ Comparison compare_models(const PlateauTable& means, const CompareOptions& optio
     }
   });
 
+  // Per model, in index order: the band means with their intervals, resampling whole folds.
   for (std::size_t m = 0; m < M; ++m) {
     ModelComparison c;
     c.model = names[m];
-    std::vector<double> low, high;
-    std::vector<std::size_t> low_group, high_group;
+    Bands cv;
     for (std::size_t fold = 0; fold <= F; ++fold) {
-      Job& job = jobs[m * (F + 1) + fold];
+      const FoldResult& job = jobs[m * (F + 1) + fold];
       if (!job.failure.empty()) c.failures.push_back(job.failure);
       if (fold == F) {
         if (job.full) c.parameters = job.full->parameter_count();
@@ -186,25 +218,20 @@ Comparison compare_models(const PlateauTable& means, const CompareOptions& optio
       }
       for (const HeldOutError& e : job.errors) {
         c.held_out.push_back(e);
-        const bool is_low = std::abs(e.rate_dps) <= options.low_band_dps;
-        (is_low ? low : high).push_back(e.abs_error_dps);
-        (is_low ? low_group : high_group).push_back(fold);
+        cv.add(e.rate_dps, e.abs_error_dps, fold, options.low_band_dps);
       }
     }
-    c.low = bootstrap_mean(low, low_group, options.bootstrap_resamples, options.confidence, options.seed);
-    c.high = bootstrap_mean(high, high_group, options.bootstrap_resamples, options.confidence, options.seed + 1);
+    c.low = bootstrap_mean(cv.low, cv.low_group, options.bootstrap_resamples, options.confidence, options.seed);
+    c.high = bootstrap_mean(cv.high, cv.high_group, options.bootstrap_resamples, options.confidence, options.seed + 1);
     const std::unique_ptr<Model>& full = jobs[m * (F + 1) + F].full;
     if (options.validation && full) {
-      const std::vector<ValidationRow> rows = validate(*options.validation, {NamedModel{c.model, full.get()}});
-      std::vector<double> vl, vh;
-      std::vector<std::size_t> gl, gh;
-      for (const ValidationRow& r : rows) {
-        const bool is_low = std::abs(r.rate_dps) <= options.low_band_dps;
-        (is_low ? vl : vh).push_back(r.abs_error_dps);
-        (is_low ? gl : gh).push_back(r.plateau);
-      }
-      c.validation_low = bootstrap_mean(vl, gl, options.bootstrap_resamples, options.confidence, options.seed + 2);
-      c.validation_high = bootstrap_mean(vh, gh, options.bootstrap_resamples, options.confidence, options.seed + 3);
+      Bands v;
+      for (const ValidationRow& r : validate(*options.validation, {NamedModel{c.model, full.get()}}))
+        v.add(r.rate_dps, r.abs_error_dps, r.plateau, options.low_band_dps);
+      c.validation_low =
+          bootstrap_mean(v.low, v.low_group, options.bootstrap_resamples, options.confidence, options.seed + 2);
+      c.validation_high =
+          bootstrap_mean(v.high, v.high_group, options.bootstrap_resamples, options.confidence, options.seed + 3);
     }
     out.models.push_back(std::move(c));
   }
