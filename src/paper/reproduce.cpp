@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "gyrocal/core/builtin_data.hpp"
+#include "gyrocal/core/csv_table.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/lsq.hpp"
@@ -22,46 +23,9 @@ namespace gyrocal {
 
 namespace {
 
-// A small numeric CSV: '#' comments, a header row, then numbers.
-struct Csv {
-  std::vector<std::string> names;
-  std::vector<std::vector<double>> rows;
-  std::size_t column(const std::string& name, const std::string& source) const {
-    for (std::size_t i = 0; i < names.size(); ++i)
-      if (names[i] == name) return i;
-    throw_at(source, 0, "missing column '" + name + "'");
-  }
-};
-
-Csv parse_csv(std::string_view text, const std::string& source) {
-  Csv csv;
-  std::stringstream ss{std::string(text)};
-  std::string line;
-  std::size_t line_no = 0;
-  while (std::getline(ss, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> fields;
-    std::stringstream ls(line);
-    std::string f;
-    while (std::getline(ls, f, ',')) fields.push_back(f);
-    if (csv.names.empty()) {
-      csv.names = fields;
-      continue;
-    }
-    if (fields.size() != csv.names.size())
-      throw_at(source, line_no, fmt::format("expected {} fields, found {}", csv.names.size(), fields.size()));
-    std::vector<double> row;
-    for (std::size_t i = 0; i < fields.size(); ++i) {
-      double v = 0;
-      const auto r = std::from_chars(fields[i].data(), fields[i].data() + fields[i].size(), v);
-      if (r.ec != std::errc() || r.ptr != fields[i].data() + fields[i].size())
-        throw_at(source, line_no, "column '" + csv.names[i] + "': expected a number, found '" + fields[i] + "'");
-      row.push_back(v);
-    }
-    csv.rows.push_back(row);
-  }
+// The rows of a small numeric CSV; at least one.
+CsvTable numeric_csv(std::string_view text, const std::string& source) {
+  CsvTable csv = parse_csv_table(text, source);
   if (csv.rows.empty()) throw_at(source, 0, "no data rows");
   return csv;
 }
@@ -73,27 +37,28 @@ PaperTables tables_from(std::string_view table1,
   PaperTables t;
   const std::string s1 = where + "table1_outer_frame_means.csv", s2 = where + "scale_matrix_published.csv",
                     s3 = where + "validation.csv";
-  const Csv c1 = parse_csv(table1, s1);
-  const std::size_t r = c1.column("rate_dps", s1), x = c1.column("x_dps", s1), y = c1.column("y_dps", s1),
-                    z = c1.column("z_dps", s1);
-  for (const auto& row : c1.rows) {
-    t.rate_dps.push_back(row[r]);
-    t.mean_dps.emplace_back(row[x], row[y], row[z]);
+  const CsvTable c1 = numeric_csv(table1, s1);
+  const std::size_t r = c1.column("rate_dps"), x = c1.column("x_dps"), y = c1.column("y_dps"), z = c1.column("z_dps");
+  for (const CsvTable::Row& row : c1.rows) {
+    t.rate_dps.push_back(c1.number(row, r));
+    t.mean_dps.emplace_back(c1.number(row, x), c1.number(row, y), c1.number(row, z));
   }
-  const Csv c2 = parse_csv(k, s2);
+  const CsvTable c2 = numeric_csv(k, s2);
   if (c2.rows.size() != 3 || c2.names.size() != 3) throw_at(s2, 0, "expected a 3x3 matrix");
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) t.K(i, j) = c2.rows[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
-  const Csv c3 = parse_csv(validation, s3);
-  for (const auto& row : c3.rows) {
+  for (std::size_t i = 0; i < 3; ++i)
+    for (std::size_t j = 0; j < 3; ++j)
+      t.K(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = c2.number(c2.rows[i], j);
+  const CsvTable c3 = numeric_csv(validation, s3);
+  for (const CsvTable::Row& row : c3.rows) {
+    auto value = [&](const char* name) { return c3.number(row, c3.column(name)); };
     PaperTables::Run v;
-    v.group = static_cast<int>(row[c3.column("group", s3)]);
-    v.rate_dps = row[c3.column("rate_dps", s3)];
-    v.raw_dps = {row[c3.column("raw_x", s3)], row[c3.column("raw_y", s3)], row[c3.column("raw_z", s3)]};
-    v.trad_x_dps = row[c3.column("trad_x", s3)];
-    v.nn_x_dps = row[c3.column("nn_x", s3)];
-    v.trad_err_dps = row[c3.column("trad_err", s3)];
-    v.nn_err_dps = row[c3.column("nn_err", s3)];
+    v.group = static_cast<int>(value("group"));
+    v.rate_dps = value("rate_dps");
+    v.raw_dps = {value("raw_x"), value("raw_y"), value("raw_z")};
+    v.trad_x_dps = value("trad_x");
+    v.nn_x_dps = value("nn_x");
+    v.trad_err_dps = value("trad_err");
+    v.nn_err_dps = value("nn_err");
     t.validation.push_back(v);
   }
   return t;

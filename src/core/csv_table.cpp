@@ -1,0 +1,74 @@
+#include "gyrocal/core/csv_table.hpp"
+
+#include <charconv>
+#include <cmath>
+
+#include "gyrocal/core/error.hpp"
+
+namespace gyrocal {
+
+namespace {
+
+std::string_view trimmed(std::string_view s) {
+  const std::size_t b = s.find_first_not_of(" \t\r");
+  if (b == std::string_view::npos) return {};
+  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
+}
+
+}  // namespace
+
+std::optional<std::size_t> CsvTable::find(std::string_view name) const {
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return i;
+  return std::nullopt;
+}
+
+std::size_t CsvTable::column(std::string_view name, std::string_view what_has) const {
+  if (const auto i = find(name)) return *i;
+  throw_at(source, header_line, "header: missing column '" + std::string(name) + "'" + std::string(what_has));
+}
+
+double CsvTable::number(const Row& row, std::size_t column) const {
+  const std::string& f = row.fields[column];
+  double v = 0;
+  const auto r = std::from_chars(f.data(), f.data() + f.size(), v);
+  if (r.ec != std::errc() || r.ptr != f.data() + f.size() || !std::isfinite(v))
+    throw_at(source, row.line, "column '" + names[column] + "': expected a finite number, found '" + f + "'");
+  return v;
+}
+
+CsvTable parse_csv_table(std::string_view text, const std::string& source) {
+  CsvTable table;
+  table.source = source;
+  std::size_t line_no = 0;
+  for (std::size_t pos = 0; pos < text.size();) {
+    std::size_t eol = text.find('\n', pos);
+    if (eol == std::string_view::npos) eol = text.size();
+    const std::string_view line = text.substr(pos, eol - pos);
+    pos = eol + 1;
+    ++line_no;
+    const std::string_view content = trimmed(line);
+    if (content.empty() || content[0] == '#') continue;
+    std::vector<std::string> fields;
+    for (std::size_t start = 0;;) {
+      const std::size_t comma = line.find(',', start);
+      fields.emplace_back(
+          trimmed(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
+      if (comma == std::string_view::npos) break;
+      start = comma + 1;
+    }
+    if (table.names.empty()) {
+      table.names = std::move(fields);
+      table.header_line = line_no;
+      continue;
+    }
+    if (fields.size() != table.names.size())
+      throw_at(source, line_no,
+               "expected " + std::to_string(table.names.size()) + " fields, found " + std::to_string(fields.size()) +
+                   (fields.size() < table.names.size() ? " (a truncated line?)" : ""));
+    table.rows.push_back({line_no, std::move(fields)});
+  }
+  return table;
+}
+
+}  // namespace gyrocal
