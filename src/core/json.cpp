@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
@@ -130,6 +131,35 @@ Eigen::Matrix3d JsonObject::matrix3(const std::string& key) const {
     if (!row.is_array() || row.size() != 3 || !std::all_of(row.begin(), row.end(), is_finite_number))
       fail(key, "3 rows of 3 numbers");
     for (int c = 0; c < 3; ++c) m(r, c) = row[static_cast<std::size_t>(c)].get<double>();
+  }
+  return m;
+}
+
+std::vector<double> JsonObject::numbers(const std::string& key, std::optional<std::size_t> size) const {
+  const Json& v = array(key);
+  if (size && v.size() != *size) fail(key, fmt::format("an array of {} numbers", *size));
+  std::vector<double> out;
+  out.reserve(v.size());
+  for (const Json& x : v) {
+    if (!is_finite_number(x)) fail(key, "finite numbers");
+    out.push_back(x.get<double>());
+  }
+  return out;
+}
+
+Eigen::MatrixXd JsonObject::matrix(const std::string& key, Eigen::Index rows, Eigen::Index cols) const {
+  const Json& v = at(key);
+  const std::string shape = fmt::format("{} rows of {} numbers", rows, cols);
+  if (!v.is_array() || v.size() != static_cast<std::size_t>(rows)) fail(key, shape);
+  Eigen::MatrixXd m(rows, cols);
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    const Json& row = v[static_cast<std::size_t>(r)];
+    if (!row.is_array() || row.size() != static_cast<std::size_t>(cols)) fail(key, shape);
+    for (Eigen::Index c = 0; c < cols; ++c) {
+      const Json& x = row[static_cast<std::size_t>(c)];
+      if (!is_finite_number(x)) fail(key, "finite numbers");
+      m(r, c) = x.get<double>();
+    }
   }
   return m;
 }

@@ -50,13 +50,10 @@ MinMaxScaling MinMaxScaling::from_json(const JsonObject& o, std::size_t size) {
   MinMaxScaling s;
   s.min.resize(static_cast<Eigen::Index>(size));
   s.max.resize(static_cast<Eigen::Index>(size));
-  for (const char* key : {"min", "max"}) {
-    const Json& v = o.array(key);
-    if (v.size() != size) o.fail(key, fmt::format("an array of {} numbers", size));
-    for (std::size_t i = 0; i < size; ++i) {
-      if (!v[i].is_number() || !std::isfinite(v[i].get<double>())) o.fail(key, "finite numbers");
-      (std::string(key) == "min" ? s.min : s.max)[static_cast<Eigen::Index>(i)] = v[i].get<double>();
-    }
+  const std::vector<double> min = o.numbers("min", size), max = o.numbers("max", size);
+  for (std::size_t i = 0; i < size; ++i) {
+    s.min[static_cast<Eigen::Index>(i)] = min[i];
+    s.max[static_cast<Eigen::Index>(i)] = max[i];
   }
   if ((s.max.array() < s.min.array()).any()) o.fail("max", "max >= min in every component");
   return s;
@@ -174,23 +171,11 @@ Network Network::from_json(const Json& layers, const std::string& source) {
   for (std::size_t l = 0; l < layers.size(); ++l) {
     const JsonObject o(layers[l], source, "layers[" + std::to_string(l) + "]");
     const int n_in = sizes[l], n_out = sizes[l + 1];
-    const Json& W = o.array("weights");
-    const Json& b = o.array("biases");
-    if (W.size() != static_cast<std::size_t>(n_out))
-      o.fail("weights", fmt::format("{} rows of {} numbers", n_out, n_in));
-    if (b.size() != static_cast<std::size_t>(n_out)) o.fail("biases", fmt::format("{} numbers", n_out));
+    const Eigen::MatrixXd W = o.matrix("weights", n_out, n_in);
+    const std::vector<double> b = o.numbers("biases", static_cast<std::size_t>(n_out));
     for (int i = 0; i < n_out; ++i) {
-      const Json& row = W[static_cast<std::size_t>(i)];
-      if (!row.is_array() || row.size() != static_cast<std::size_t>(n_in))
-        o.fail("weights", fmt::format("{} rows of {} numbers", n_out, n_in));
-      for (int j = 0; j < n_in; ++j) {
-        const Json& v = row[static_cast<std::size_t>(j)];
-        if (!v.is_number() || !std::isfinite(v.get<double>())) o.fail("weights", "finite numbers");
-        net.theta_[static_cast<Eigen::Index>(net.offsets_[l] + i * n_in + j)] = v.get<double>();
-      }
-      const Json& v = b[static_cast<std::size_t>(i)];
-      if (!v.is_number() || !std::isfinite(v.get<double>())) o.fail("biases", "finite numbers");
-      net.theta_[static_cast<Eigen::Index>(net.offsets_[l] + n_out * n_in + i)] = v.get<double>();
+      for (int j = 0; j < n_in; ++j) net.theta_[static_cast<Eigen::Index>(net.offsets_[l] + i * n_in + j)] = W(i, j);
+      net.theta_[static_cast<Eigen::Index>(net.offsets_[l] + n_out * n_in + i)] = b[static_cast<std::size_t>(i)];
     }
   }
   return net;

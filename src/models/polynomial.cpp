@@ -83,20 +83,8 @@ std::unique_ptr<Model> PolynomialModel::read(const Json& doc, const std::string&
   const JsonObject o(doc, source);
   const int degree = o.integer("degree");
   if (degree < 3 || degree % 2 == 0) o.fail("degree", "an odd degree >= 3");
-  const Json& c = o.array("odd_coefficients_dps");
   const int terms = (degree - 1) / 2;
-  Eigen::MatrixXd coefficients(3, terms);
-  if (c.size() != 3) o.fail("odd_coefficients_dps", fmt::format("3 rows of {} numbers", terms));
-  for (int i = 0; i < 3; ++i) {
-    const Json& row = c[static_cast<std::size_t>(i)];
-    if (!row.is_array() || row.size() != static_cast<std::size_t>(terms))
-      o.fail("odd_coefficients_dps", fmt::format("3 rows of {} numbers", terms));
-    for (int m = 0; m < terms; ++m) {
-      const Json& v = row[static_cast<std::size_t>(m)];
-      if (!v.is_number() || !std::isfinite(v.get<double>())) o.fail("odd_coefficients_dps", "finite numbers");
-      coefficients(i, m) = v.get<double>();
-    }
-  }
+  const Eigen::MatrixXd coefficients = o.matrix("odd_coefficients_dps", 3, terms);
   const double scale = o.positive("rate_scale_dps");
   const Eigen::Matrix3d K = o.matrix3("K");
   if (std::abs(K.determinant()) < 1e-12) o.fail("K", "an invertible 3x3 matrix");

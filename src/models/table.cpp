@@ -129,13 +129,8 @@ std::unique_ptr<Model> TableModel::read(const Json& doc, const std::string& sour
   std::array<AxisTable, 3> tables;
   for (std::size_t i = 0; i < 3; ++i) {
     const JsonObject a(axes[i], source, "axes[" + std::to_string(i) + "]");
-    for (const char* key : {"output_dps", "rate_dps"}) {
-      const Json& v = a.array(key);
-      for (const Json& x : v) {
-        if (!x.is_number() || !std::isfinite(x.get<double>())) a.fail(key, "finite numbers");
-        (std::string(key) == "output_dps" ? tables[i].output_dps : tables[i].rate_dps).push_back(x.get<double>());
-      }
-    }
+    tables[i].output_dps = a.numbers("output_dps");
+    tables[i].rate_dps = a.numbers("rate_dps");
     if (tables[i].output_dps.size() != tables[i].rate_dps.size() || tables[i].output_dps.size() < 2)
       a.fail("rate_dps", "as many knots as output_dps, at least 2");
     if (std::find(tables[i].rate_dps.begin(), tables[i].rate_dps.end(), 0.0) == tables[i].rate_dps.end())

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,11 @@ class JsonObject {
   Eigen::Vector3d vector3(const std::string& key) const;
   Eigen::Vector3d vector3_or(const std::string& key, const Eigen::Vector3d& fallback) const;
   Eigen::Matrix3d matrix3(const std::string& key) const;  // three rows of three
+  // An array of finite numbers: "an array of N numbers" when size is given and differs, "finite
+  // numbers" when one is not.
+  std::vector<double> numbers(const std::string& key, std::optional<std::size_t> size = std::nullopt) const;
+  // rows arrays of cols finite numbers each ("R rows of C numbers", "finite numbers").
+  Eigen::MatrixXd matrix(const std::string& key, Eigen::Index rows, Eigen::Index cols) const;
   const Json& array(const std::string& key) const;
   const Json& raw() const { return value_; }
   [[noreturn]] void fail(const std::string& key, const std::string& expected) const;
