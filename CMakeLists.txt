@@ -36,6 +36,7 @@ foreach(name IN LISTS GYROCAL_BUILTIN_DATA)
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/${name})
 endforeach()
 configure_file(cmake/builtin_data.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp @ONLY)
+configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/include/gyrocal/core/version.hpp @ONLY)
 
 # The library by stage, in pipeline order (docs/architecture.md); each folder of src/ mirrors the
 # one of include/gyrocal/ and may include only the stages before it (tests/check_layering.sh).
@@ -59,6 +60,7 @@ add_library(gyrocal::gyrocal ALIAS gyrocal)
 target_compile_features(gyrocal PUBLIC cxx_std_20)
 target_include_directories(gyrocal PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(gyrocal PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE fmt::fmt $<BUILD_INTERFACE:Boost::headers> $<BUILD_INTERFACE:gyrocal_warnings>)
@@ -77,7 +79,8 @@ endif()
 
 install(TARGETS gyrocal EXPORT gyrocalTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(DIRECTORY include/gyrocal DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/gyrocal ${CMAKE_CURRENT_BINARY_DIR}/generated/include/gyrocal
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT gyrocalTargets NAMESPACE gyrocal:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gyrocal)
 configure_package_config_file(cmake/gyrocalConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/gyrocalConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gyrocal)

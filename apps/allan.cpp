@@ -1,3 +1,4 @@
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/noise/allan.hpp"
 
 #include <cmath>

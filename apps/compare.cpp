@@ -1,3 +1,4 @@
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/evaluate/compare.hpp"
 
 #include <fmt/format.h>

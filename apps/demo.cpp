@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/evaluate/compare.hpp"
 #include "gyrocal/evaluate/validate.hpp"
 #include "gyrocal/models/linear.hpp"

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/models/model.hpp"
 #include "gyrocal/models/nn.hpp"
 #include "gyrocal/report/nn_plots.hpp"

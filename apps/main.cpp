@@ -4,6 +4,7 @@
 #include <exception>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/version.hpp"
 
 #include "common.hpp"
 
@@ -12,7 +13,7 @@ int main(int argc, char** argv) {
       "gyrocal: calibrate and compensate MEMS gyroscopes from rate-table experiments.\n"
       "Rates are deg/s and times s everywhere. Exit status: 0 done, 1 bad data, 2 bad usage."};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "gyrocal 0.1.0");
+  app.set_version_flag("--version", std::string("gyrocal ") + gyrocal::kVersion);
   gyrocal::cli::add_plan(app);
   gyrocal::cli::add_simulate(app);
   gyrocal::cli::add_segment(app);

@@ -1,6 +1,7 @@
 #include <filesystem>
 #include <fmt/format.h>
 
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/report/tables.hpp"
 
 #include "common.hpp"

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/deploy/compensate.hpp"
 #include "gyrocal/evaluate/compare.hpp"

@@ -10,6 +10,7 @@
 
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/core/parallel.hpp"
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/core/stats.hpp"

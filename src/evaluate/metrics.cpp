@@ -8,7 +8,9 @@
 
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/core/lsq.hpp"
+#include "gyrocal/core/stats.hpp"
 #include "gyrocal/core/units.hpp"
 
 namespace gyrocal {
@@ -197,7 +199,7 @@ ThresholdFit fit_with_threshold(const std::vector<Point>& P, const std::vector<b
       if (is_zero(P[k]) || !candidate[k]) continue;
       const auto ref = reference(P, k, is_zero);
       const double expected = f.line[1] * (P[k].x - ref->first);
-      const bool pass = (P[k].y - ref->second) / expected >= criterion;
+      const bool pass = reaches_fraction(P[k].y - ref->second, expected, criterion);
       (P[k].x > 0 ? tp : tn).emplace_back(std::abs(P[k].x), pass);
     }
     f.pos = onset(tp);
@@ -294,7 +296,7 @@ void resolution(
     if (!ref) continue;
     const double expected = K * (P[k].x - ref->first);
     steps.emplace_back(std::round(std::abs(P[k].rate - base) * 1e9) / 1e9,  // the plan's decimal
-                       (P[k].y - ref->second) / expected >= criterion);
+                       reaches_fraction(P[k].y - ref->second, expected, criterion));
   }
   a.resolution_steps = steps.size();
   const Onset r = onset(steps);

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "gyrocal/core/axis.hpp"
+#include "gyrocal/core/json.hpp"
 
 namespace gyrocal {
 

@@ -6,6 +6,7 @@
 
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
 
 #include "fit_internal.hpp"
 

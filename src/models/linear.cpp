@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/core/lsq.hpp"
 
 namespace gyrocal {

@@ -1,6 +1,7 @@
 #include "gyrocal/models/model.hpp"
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
 
 namespace gyrocal {
 

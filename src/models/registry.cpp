@@ -1,6 +1,7 @@
 // The registry of model types: the one place that knows every concrete model. A new model adds
 // its ModelType here; nothing else in the library lists the models.
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/models/asymmetric.hpp"
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/models/model.hpp"

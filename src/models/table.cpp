@@ -7,6 +7,8 @@
 
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
+#include "gyrocal/core/stats.hpp"
 #include "gyrocal/models/linear.hpp"
 
 namespace gyrocal {
@@ -165,7 +167,7 @@ TableModel fit_table(const PlateauTable& means) {
         if (j != i) y -= K(i, j) * p.true_dps[j];
       const double r = zero ? 0.0 : p.true_dps[i];
       const double expected = K(i, i) * r;
-      const bool sensed = zero || std::abs(y - b[i] - expected) <= 0.5 * std::abs(expected);
+      const bool sensed = zero || within_fraction(y - b[i], expected, 0.5);
       points.push_back({r, y, p.raw_sd_dps[i], sensed});
     }
     AxisTable& t = tables[static_cast<std::size_t>(i)];

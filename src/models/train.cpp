@@ -8,6 +8,7 @@
 
 #include "gyrocal/core/enum_table.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/core/parallel.hpp"
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/models/network.hpp"

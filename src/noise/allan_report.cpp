@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/core/units.hpp"
 #include "gyrocal/noise/allan.hpp"
 

@@ -122,7 +122,7 @@ Reproduction reproduce(const PaperTables& t, const ReproduceOptions& o) {
   r.sensed.assign(n, true);
   for (std::size_t k = 0; k < n; ++k) {
     const double expected = r.line_all.scale * t.rate_dps[k];
-    if (t.rate_dps[k] != 0 && std::abs(t.mean_dps[k][0] - r.line_all.bias_dps - expected) > 0.5 * std::abs(expected))
+    if (t.rate_dps[k] != 0 && !within_fraction(t.mean_dps[k][0] - r.line_all.bias_dps, expected, 0.5))
       r.sensed[k] = false;
   }
   r.line_sensed = fit_line(t, 0, r.sensed);

@@ -5,6 +5,7 @@
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/enum_table.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/core/text.hpp"
 
 namespace gyrocal {

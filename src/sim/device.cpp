@@ -7,6 +7,7 @@
 
 #include "gyrocal/core/builtin_data.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/core/units.hpp"
 
 namespace gyrocal {

@@ -34,6 +34,19 @@ double quantile(std::vector<double> values, double q);
 // needs); 0 for no values. O(n) by selection.
 double upper_median(std::vector<double> values);
 
+// Whether a gyro senses an input, from the output change it gives against the change its
+// nominal scale factor predicts. Two forms are in use:
+//   reaches_fraction: the change is at least `fraction` of the expected one (IEEE Std 528's
+//     threshold criterion, 50 %; gyrocal metrics);
+//   within_fraction: the change is within `fraction` of the expected one on either side (the
+//     calibration curve's sensed points in gyrocal reproduce and the table model).
+inline bool reaches_fraction(double change, double expected_change, double fraction) {
+  return change / expected_change >= fraction;
+}
+inline bool within_fraction(double change, double expected_change, double fraction) {
+  return std::abs(change - expected_change) <= fraction * std::abs(expected_change);
+}
+
 // Regression statistics of y against t: correlation R and the least-squares line
 // y = slope t + offset.
 struct Regression {

@@ -39,7 +39,7 @@
 #include <string>
 #include <vector>
 
-#include "gyrocal/core/json.hpp"
+#include "gyrocal/core/json_fwd.hpp"
 #include "gyrocal/log/log.hpp"
 #include "gyrocal/segment/plateau.hpp"
 

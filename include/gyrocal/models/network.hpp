@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "gyrocal/core/json.hpp"
+#include "gyrocal/core/json_fwd.hpp"
 
 namespace gyrocal {
 

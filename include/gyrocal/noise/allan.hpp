@@ -29,7 +29,7 @@
 #include <vector>
 
 #include "gyrocal/core/buffer.hpp"
-#include "gyrocal/core/json.hpp"
+#include "gyrocal/core/json_fwd.hpp"
 
 namespace gyrocal {
 

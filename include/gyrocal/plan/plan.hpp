@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "gyrocal/core/json.hpp"
+#include "gyrocal/core/json_fwd.hpp"
 #include "gyrocal/plan/series.hpp"
 
 namespace gyrocal {

@@ -23,7 +23,7 @@
 #include <utility>
 #include <vector>
 
-#include "gyrocal/core/json.hpp"
+#include "gyrocal/core/json_fwd.hpp"
 
 namespace gyrocal {
 

@@ -1,5 +1,6 @@
 #include <cmath>
 
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/evaluate/compare.hpp"
 #include "gyrocal/segment/segment.hpp"
 #include "gyrocal/sim/sim.hpp"

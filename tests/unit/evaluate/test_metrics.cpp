@@ -1,6 +1,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/evaluate/metrics.hpp"
 #include "gyrocal/segment/segment.hpp"
 #include "gyrocal/sim/sim.hpp"

@@ -1,5 +1,6 @@
 #include <cmath>
 
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/deploy/compensate.hpp"
 #include "gyrocal/models/asymmetric.hpp"

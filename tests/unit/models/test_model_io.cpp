@@ -1,4 +1,5 @@
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/segment/plateau.hpp"
 

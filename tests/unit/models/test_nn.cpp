@@ -3,6 +3,7 @@
 #include <set>
 #include <tuple>
 
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/models/network.hpp"

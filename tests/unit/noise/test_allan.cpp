@@ -1,5 +1,6 @@
 #include <cmath>
 
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/log/log.hpp"
 #include "gyrocal/noise/allan.hpp"

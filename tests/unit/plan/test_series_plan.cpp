@@ -3,6 +3,7 @@
 #include <set>
 #include <sstream>
 
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/plan/plan.hpp"
 #include "gyrocal/plan/series.hpp"
 
