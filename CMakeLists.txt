@@ -42,7 +42,7 @@ configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/includ
 # one of include/gyrocal/ and may include only the stages before it (tests/check_layering.sh).
 add_library(gyrocal
   src/core/error.cpp src/core/files.cpp src/core/buffer.cpp src/core/json.cpp src/core/random.cpp
-  src/core/stats.cpp src/core/lsq.cpp src/core/parallel.cpp src/core/text.cpp src/core/csv_table.cpp
+  src/core/stats.cpp src/core/lsq.cpp src/core/parallel.cpp src/core/text.cpp src/core/csv_table.cpp src/core/text_table.cpp
   src/core/builtin_data.cpp
   src/plan/series.cpp src/plan/plan.cpp
   src/log/rate_log.cpp src/log/csv_parse.cpp src/log/read_log.cpp src/log/write_log.cpp

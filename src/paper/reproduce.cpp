@@ -13,6 +13,7 @@
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/lsq.hpp"
 #include "gyrocal/core/stats.hpp"
+#include "gyrocal/core/text_table.hpp"
 #include "gyrocal/models/nn.hpp"
 #include "gyrocal/report/gnuplot.hpp"
 #include "gyrocal/segment/segment.hpp"
@@ -236,44 +237,10 @@ Reproduction reproduce(const PaperTables& t, const ReproduceOptions& o) {
 
 namespace {
 
-struct Table {
-  std::vector<std::string> head;
-  std::vector<std::vector<std::string>> rows;
-  std::string text() const {
-    std::vector<std::size_t> w(head.size());
-    for (std::size_t c = 0; c < head.size(); ++c) {
-      w[c] = head[c].size();
-      for (const auto& row : rows) w[c] = std::max(w[c], row[c].size());
-    }
-    std::string s;
-    auto line = [&](const std::vector<std::string>& cells) {
-      s += " ";
-      for (std::size_t c = 0; c < cells.size(); ++c) s += fmt::format(" {:>{}}", cells[c], w[c]);
-      s += "\n";
-    };
-    line(head);
-    for (const auto& row : rows) line(row);
-    return s;
-  }
-  std::string markdown() const {
-    std::string s = "|";
-    for (const auto& h : head) s += " " + h + " |";
-    s += "\n|";
-    for (std::size_t c = 0; c < head.size(); ++c) s += " ---: |";
-    s += "\n";
-    for (const auto& row : rows) {
-      s += "|";
-      for (const auto& cell : row) s += " " + cell + " |";
-      s += "\n";
-    }
-    return s;
-  }
-};
-
 std::string f(double v, int digits = 4) { return std::isnan(v) ? "-" : fmt::format("{:.{}f}", v, digits); }
 
-Table table1(const Reproduction& r) {
-  Table t{{"rate_dps", "x_dps", "fit_dps", "residual_dps", "sensed", "simulated_x_dps", "difference_%"}, {}};
+TextTable table1(const Reproduction& r) {
+  TextTable t{{"rate_dps", "x_dps", "fit_dps", "residual_dps", "sensed", "simulated_x_dps", "difference_%"}, {}};
   const PaperTables& p = r.tables;
   for (std::size_t k = 0; k < p.rate_dps.size(); ++k) {
     const double fit = r.line_all.bias_dps + r.line_all.scale * p.rate_dps[k];
@@ -285,7 +252,7 @@ Table table1(const Reproduction& r) {
   return t;
 }
 
-Table lines(const Reproduction& r) {
+TextTable lines(const Reproduction& r) {
   const Eigen::Matrix3d& K = r.tables.K;
   return {{"quantity", "published", "recomputed", "recomputed, sensed points only"},
           {{"K_xx (x scale)", f(K(0, 0)), f(r.line_all.scale), f(r.line_sensed.scale)},
@@ -295,8 +262,8 @@ Table lines(const Reproduction& r) {
            {"K_zx (z against x rate)", f(K(2, 0)), f(r.slope_z), "-"}}};
 }
 
-Table validation_table(const Reproduction& r) {
-  Table t{
+TextTable validation_table(const Reproduction& r) {
+  TextTable t{
       {"group", "rate_dps", "raw_x", "trad_x paper", "trad_x K", "trad_x line", "trad_err paper", "trad_err K",
        "trad_err line", "nn_x paper", "nn_x median", "nn_x range", "nn_err paper", "nn_err median", "nn_err quartiles"},
       {}};

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "gyrocal/core/axis.hpp"
+#include "gyrocal/core/text_table.hpp"
 
 namespace gyrocal {
 
@@ -10,25 +11,26 @@ std::string validation_tables(const PlateauTable& plateaus,
                               const std::vector<NamedModel>& models,
                               const std::vector<ValidationRow>& rows) {
   const std::size_t n = plateaus.rows.size();
-  std::string s;
-  s += "Table 2: mean raw output of each validation plateau (deg/s)\n";
-  s += fmt::format("  {:>5} {:>4} {:>10} {:>10} {:>10} {:>10}\n", "group", "axis", "rate_dps", "raw_x", "raw_y",
-                   "raw_z");
+  TextTable raw{{"group", "axis", "rate_dps", "raw_x", "raw_y", "raw_z"}, {}, {5, 4, 10, 10, 10, 10}};
   for (std::size_t k = 0; k < n; ++k) {
     const Plateau& p = plateaus.rows[k];
-    s += fmt::format("  {:>5} {:>4} {:>10.3f} {:>10.4f} {:>10.4f} {:>10.4f}\n", k + 1, axis_letter(p.axis), p.rate_dps,
-                     p.raw_dps[0], p.raw_dps[1], p.raw_dps[2]);
+    raw.rows.push_back({fmt::format("{}", k + 1), axis_name(p.axis), fmt::format("{:.3f}", p.rate_dps),
+                        fmt::format("{:.4f}", p.raw_dps[0]), fmt::format("{:.4f}", p.raw_dps[1]),
+                        fmt::format("{:.4f}", p.raw_dps[2])});
   }
+  std::string s = "Table 2: mean raw output of each validation plateau (deg/s)\n" + raw.text();
   auto by_model = [&](const std::string& title, auto value) {
-    s += title;
-    s += fmt::format("  {:>5} {:>10}", "group", "rate_dps");
-    for (const NamedModel& m : models) s += fmt::format(" {:>12}", m.name.substr(0, 12));
-    s += "\n";
-    for (std::size_t k = 0; k < n; ++k) {
-      s += fmt::format("  {:>5} {:>10.3f}", k + 1, plateaus.rows[k].rate_dps);
-      for (std::size_t j = 0; j < models.size(); ++j) s += fmt::format(" {:>12.4f}", value(rows[j * n + k]));
-      s += "\n";
+    TextTable t{{"group", "rate_dps"}, {}, {5, 10}};
+    for (const NamedModel& m : models) {
+      t.head.push_back(m.name.substr(0, 12));
+      t.min_width.push_back(12);
     }
+    for (std::size_t k = 0; k < n; ++k) {
+      std::vector<std::string> row = {fmt::format("{}", k + 1), fmt::format("{:.3f}", plateaus.rows[k].rate_dps)};
+      for (std::size_t j = 0; j < models.size(); ++j) row.push_back(fmt::format("{:.4f}", value(rows[j * n + k])));
+      t.rows.push_back(std::move(row));
+    }
+    s += title + t.text();
   };
   by_model("Table 3: compensated output on the rotated axis (deg/s)\n",
            [](const ValidationRow& r) { return r.compensated_dps[r.axis]; });
@@ -38,12 +40,13 @@ std::string validation_tables(const PlateauTable& plateaus,
 }
 
 std::string band_table(const std::vector<BandError>& bands, double low_band_dps) {
+  TextTable t{{"model", "low_band", "high_band"}, {}, {12, 10, 10}, {true}};
+  for (const BandError& b : bands)
+    t.rows.push_back({b.model.substr(0, 12), fmt::format("{:.4f}", b.low_dps), fmt::format("{:.4f}", b.high_dps)});
   std::string s =
       fmt::format("Mean absolute error on the rotated axis (deg/s): low band |rate| <= {:g} deg/s, high band above\n",
-                  low_band_dps);
-  s += fmt::format("  {:<12} {:>10} {:>10}\n", "model", "low_band", "high_band");
-  for (const BandError& b : bands)
-    s += fmt::format("  {:<12} {:>10.4f} {:>10.4f}\n", b.model.substr(0, 12), b.low_dps, b.high_dps);
+                  low_band_dps) +
+      t.text();
   for (std::size_t k = 1; k < bands.size(); ++k) {
     auto ratio = [](double a, double b) { return b > 0 ? fmt::format("{:.2f}", a / b) : std::string("-"); };
     s += fmt::format("  {} / {}: low band {}, high band {} (above 1: {} is the more accurate)\n", bands[0].model,
@@ -54,14 +57,14 @@ std::string band_table(const std::vector<BandError>& bands, double low_band_dps)
 }
 
 std::string means_table(const PlateauTable& plateaus, int axis) {
-  std::string s =
-      fmt::format("  {:>9} {:>6} {:>10} {:>10} {:>10} {:>8}\n", "rate_dps", "n", "x_dps", "y_dps", "z_dps", "sd_dps");
+  TextTable t{{"rate_dps", "n", "x_dps", "y_dps", "z_dps", "sd_dps"}, {}, {9, 6, 10, 10, 10, 8}};
   for (const Plateau& p : plateaus.rows) {
     if (p.axis != axis) continue;
-    s += fmt::format("  {:>9g} {:>6} {:>10.4f} {:>10.4f} {:>10.4f} {:>8.4f}\n", p.rate_dps, p.n, p.raw_dps[0],
-                     p.raw_dps[1], p.raw_dps[2], p.raw_sd_dps[axis]);
+    t.rows.push_back({fmt::format("{:g}", p.rate_dps), fmt::format("{}", p.n), fmt::format("{:.4f}", p.raw_dps[0]),
+                      fmt::format("{:.4f}", p.raw_dps[1]), fmt::format("{:.4f}", p.raw_dps[2]),
+                      fmt::format("{:.4f}", p.raw_sd_dps[axis])});
   }
-  return s;
+  return t.text();
 }
 
 }  // namespace gyrocal
