@@ -105,4 +105,16 @@ void append_rounded(std::string& out, double value, double resolution) {
   append_number(out, rounded);
 }
 
+void append_comment(std::string& out, std::string_view comment) {
+  std::size_t start = 0;
+  while (start < comment.size()) {
+    std::size_t nl = comment.find('\n', start);
+    if (nl == std::string_view::npos) nl = comment.size();
+    out += "# ";
+    out += comment.substr(start, nl - start);
+    out += '\n';
+    start = nl + 1;
+  }
+}
+
 }  // namespace gyrocal

@@ -29,15 +29,7 @@ void append_csv_rows(std::string& out, const RateLog& log, std::size_t first, st
 LogWriter::LogWriter(const std::string& path, std::vector<std::string> names, const std::string& comment)
     : file_(path), names_(std::move(names)) {
   std::string head;
-  if (!comment.empty()) {
-    std::size_t start = 0;
-    while (start <= comment.size()) {
-      std::size_t nl = comment.find('\n', start);
-      if (nl == std::string::npos) nl = comment.size();
-      head += "# " + comment.substr(start, nl - start) + "\n";
-      start = nl + 1;
-    }
-  }
+  append_comment(head, comment);
   append_csv_header(head, names_);
   file_.write(head);
 }

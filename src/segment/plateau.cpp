@@ -1,7 +1,5 @@
 #include "gyrocal/segment/plateau.hpp"
 
-#include <charconv>
-#include <sstream>
 
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/csv_table.hpp"
@@ -12,11 +10,7 @@ namespace gyrocal {
 
 void write_means(const std::string& path, const PlateauTable& table, const std::string& comment) {
   std::string out;
-  if (!comment.empty()) {
-    std::stringstream ss(comment);
-    std::string line;
-    while (std::getline(ss, line)) out += "# " + line + "\n";
-  }
+  append_comment(out, comment);
   // The time columns are written when every plateau has them (tables built from a log do).
   bool times = true;
   for (const Plateau& p : table.rows) times = times && std::isfinite(p.t_start_s) && std::isfinite(p.t_end_s);

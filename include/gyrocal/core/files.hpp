@@ -38,6 +38,10 @@ class AtomicFile {
 // Writes text to path atomically.
 void write_text_file(const std::string& path, std::string_view text);
 
+// Appends each line of comment as "# line\n", the comment lines that open gyrocal's CSV files
+// (nothing for an empty comment; a final newline adds no empty line).
+void append_comment(std::string& out, std::string_view comment);
+
 // Appends the shortest decimal form of value that reads back exactly ("0.01", "-1.5e-09").
 void append_number(std::string& out, double value);
 // The same value, faster for the common case of a decimal with at most 6 fraction digits
