@@ -1,4 +1,3 @@
-#include "gyrocal/core/json.hpp"
 #include "gyrocal/noise/allan.hpp"
 
 #include <cmath>
@@ -6,6 +5,7 @@
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/core/units.hpp"
 #include "gyrocal/report/allan_plot.hpp"
 

@@ -1,9 +1,9 @@
-#include "gyrocal/core/json.hpp"
 #include "gyrocal/evaluate/compare.hpp"
 
 #include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/core/text.hpp"
 #include "gyrocal/models/model.hpp"
 

@@ -1,7 +1,8 @@
-#include "gyrocal/core/json.hpp"
 #include "gyrocal/evaluate/metrics.hpp"
 
 #include <fmt/format.h>
+
+#include "gyrocal/core/json.hpp"
 
 #include "common.hpp"
 #include "progress.hpp"

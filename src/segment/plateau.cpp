@@ -1,6 +1,5 @@
 #include "gyrocal/segment/plateau.hpp"
 
-
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/csv_table.hpp"
 #include "gyrocal/core/error.hpp"
