@@ -109,7 +109,11 @@ std::string JsonObject::string_or(const std::string& key, const std::string& fal
   return has(key) ? string(key) : fallback;
 }
 
-static bool is_finite_number(const Json& v) { return v.is_number() && std::isfinite(v.get<double>()); }
+namespace {
+
+bool is_finite_number(const Json& v) { return v.is_number() && std::isfinite(v.get<double>()); }
+
+}  // namespace
 
 Eigen::Vector3d JsonObject::vector3(const std::string& key) const {
   const Json& v = at(key);

@@ -35,6 +35,7 @@
 // classification until the set of sensed plateaus no longer changes.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>

@@ -9,6 +9,8 @@
 // model reports the zone. Outside the table the end segments are extended.
 #pragma once
 
+#include <array>
+
 #include "gyrocal/models/model.hpp"
 
 namespace gyrocal {

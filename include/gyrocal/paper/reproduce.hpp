@@ -68,7 +68,8 @@ struct ReproduceOptions {
 
 Reproduction reproduce(const PaperTables& tables, const ReproduceOptions& options = {});
 
-// The report as terminal text and as Markdown (with plot references when plots_base is given).
+// The report as terminal text and as Markdown (the latter referring to the two plots by the
+// file names given).
 std::string reproduction_text(const Reproduction& r);
 std::string reproduction_markdown(const Reproduction& r,
                                   const std::string& calibration_plot,

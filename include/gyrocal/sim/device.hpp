@@ -12,7 +12,8 @@
 //
 // S is the 3x3 scale-factor and cross-axis matrix; the linear part of the whole chain is
 // K = S R_mount, which is what the least-squares calibration recovers. Profiles are JSON files
-// ("format": "gyrocal.device/1") with units in every field name; `paper` and `mpu6050` are built
+// ("format": "gyrocal.device/1") with units in every field name that carries one (asymmetry,
+// band_gain_sd and scale_misalignment are dimensionless); `paper` and `mpu6050` are built
 // in (data/devices/).
 #pragma once
 
