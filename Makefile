@@ -3,7 +3,7 @@
 JOBS ?= $(shell nproc)
 BUILD := build/release
 
-.PHONY: all deps build demo test bench bench-day asan clean
+.PHONY: all deps build demo test bench bench-day asan lint clean
 
 all: build
 
@@ -36,6 +36,9 @@ asan: deps
 	@cmake --preset asan >/dev/null
 	@cmake --build --preset asan -j $(JOBS)
 	ctest --preset asan -j $(JOBS)
+
+lint: build
+	tests/lint.sh . $(BUILD)
 
 clean:
 	rm -rf build demo-out
