@@ -21,9 +21,9 @@ void add_segment(CLI::App& app) {
   cmd->callback([f] {
     const SegmentResult r = segment_log_file(f->log, f->seg);
     write_means(f->out, r.table,
-                fmt::format("gyrocal segment: log {}, plateaus from {}, settle {:g} s", f->log, r.method,
+                fmt::format("gyrocal segment: log {}, plateaus from {}, settle {:g} s", f->log, to_string(r.method),
                             f->seg.options.settle_s));
-    fmt::print("{}: {} plateaus from {}\n", f->out, r.table.rows.size(), r.method);
+    fmt::print("{}: {} plateaus from {}\n", f->out, r.table.rows.size(), to_string(r.method));
     if (r.changes_planned > 0)
       fmt::print(
           "plan aligned: log time = {:.3f} s + {:.6f} x plan time; {} of {} planned rate changes matched, "

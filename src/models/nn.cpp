@@ -36,46 +36,43 @@ NnSettingSpec spec(std::string key, std::string help, Kind kind, Member member) 
   return s;
 }
 
+// A setting that is one of an enum's names, read and written through its table; a name that is
+// none of them is a usage Error naming the flag.
+template <class E, std::size_t N, class Member>
+NnSettingSpec named_spec(std::string key, std::string help, const EnumTable<E, N>& table, Member member) {
+  NnSettingSpec s;
+  s.key = std::move(key);
+  s.help = std::move(help);
+  s.kind = Kind::text;
+  s.get = [&table, member](const NnSettings& n) { return Json(std::string(table.name(member(n)))); };
+  s.set = [&table, member, flag = s.flag()](NnSettings& n, const Json& v) {
+    const auto value = table.find(v.get<std::string>());
+    if (!value) throw_usage(flag + ": expected " + table.expected());
+    member(n) = *value;
+  };
+  return s;
+}
+
 std::vector<NnSettingSpec> make_specs() {
   std::vector<NnSettingSpec> t;
   t.push_back(spec<std::vector<int>>(
       "hidden", "Hidden layer sizes, comma-separated (5: the paper's 3-5-3; 8,4: two layers)", Kind::sizes,
       [](auto& s) -> auto& { return s.hidden; }));
-  NnSettingSpec trainer;
-  trainer.key = "trainer";
-  trainer.help = "lm (Levenberg-Marquardt), gd (gradient descent) or gdx (momentum, adaptive rate)";
-  trainer.kind = Kind::text;
-  trainer.get = [](const NnSettings& s) { return Json(to_string(s.train.trainer)); };
-  trainer.set = [](NnSettings& s, const Json& v) { s.train.trainer = parse_trainer(v.get<std::string>()); };
-  t.push_back(trainer);
+  t.push_back(named_spec(
+      "trainer", "lm (Levenberg-Marquardt), gd (gradient descent) or gdx (momentum, adaptive rate)", kTrainers,
+      [](auto& s) -> auto& { return s.train.trainer; }));
   t.push_back(spec<std::uint64_t>(
       "seed", "Seed of the division and the first initialisation", Kind::integer,
       [](auto& s) -> auto& { return s.seed; }));
   t.push_back(spec<int>(
       "restarts", "Networks trained from successive seeds; the lowest validation error wins", Kind::integer,
       [](auto& s) -> auto& { return s.restarts; }));
-  NnSettingSpec divide;
-  divide.key = "divide";
-  divide.help = "random (samples, 70/15/15) or plateau (whole plateaus held out)";
-  divide.kind = Kind::text;
-  divide.get = [](const NnSettings& s) { return Json(to_string(s.divide)); };
-  divide.set = [](NnSettings& s, const Json& v) {
-    const auto d = kDivisions.find(v.get<std::string>());
-    if (!d) throw_usage("--divide: expected " + kDivisions.expected());
-    s.divide = *d;
-  };
-  t.push_back(divide);
-  NnSettingSpec samples;
-  samples.key = "samples";
-  samples.help = "means (one sample per plateau, as the paper) or raw (every sample, needs --log)";
-  samples.kind = Kind::text;
-  samples.get = [](const NnSettings& s) { return Json(to_string(s.samples)); };
-  samples.set = [](NnSettings& s, const Json& v) {
-    const auto m = kSamples.find(v.get<std::string>());
-    if (!m) throw_usage("--samples: expected " + kSamples.expected());
-    s.samples = *m;
-  };
-  t.push_back(samples);
+  t.push_back(named_spec(
+      "divide", "random (samples, 70/15/15) or plateau (whole plateaus held out)", kDivisions,
+      [](auto& s) -> auto& { return s.divide; }));
+  t.push_back(named_spec(
+      "samples", "means (one sample per plateau, as the paper) or raw (every sample, needs --log)", kSamples,
+      [](auto& s) -> auto& { return s.samples; }));
   t.push_back(spec<std::size_t>(
       "decimate", "With --samples raw: keep every n-th sample", Kind::integer,
       [](auto& s) -> auto& { return s.decimate; }));

@@ -21,13 +21,6 @@ using namespace internal;  // the network's passes, shared with network.cpp
 
 // ---------------------------------------------------------------- training
 
-namespace {
-
-constexpr EnumTable<Trainer, 3> kTrainers{"trainer",
-                                          {{{Trainer::lm, "lm"}, {Trainer::gd, "gd"}, {Trainer::gdx, "gdx"}}}};
-
-}  // namespace
-
 Trainer parse_trainer(const std::string& name) { return kTrainers.parse(name); }
 
 std::string to_string(Trainer t) { return std::string(kTrainers.name(t)); }

@@ -338,6 +338,10 @@ std::vector<Hold> holds_from_plan(const RateLog& log, const RatePlan& plan, Segm
 
 }  // namespace
 
+std::string to_string(SegmentMethod method) {
+  return method == SegmentMethod::true_rate ? "true-rate columns" : "plan timing matched to the gyro signal";
+}
+
 void SegmentOptions::validate() const {
   if (!(settle_s >= 0)) throw_usage("the settle margin must be >= 0 s");
   if (min_samples < 2) throw_usage("a plateau needs at least 2 samples");
@@ -350,12 +354,12 @@ SegmentResult segment(const RateLog& log, const RatePlan* plan, const SegmentOpt
   SegmentResult result;
   result.table.source = log.source;
   if (log.has_true_rate()) {
-    result.method = "true-rate columns";
+    result.method = SegmentMethod::true_rate;
     collect(log, holds_from_true_rate(log, plan, o, result), o, false, result);
   } else {
     if (!plan)
       throw_at(log.source, 0, "the log has no true-rate columns (wx, wy, wz): give the plan it was recorded with");
-    result.method = "plan timing matched to the gyro signal";
+    result.method = SegmentMethod::plan_timing;
     collect(log, holds_from_plan(log, *plan, result), o, true, result);
   }
   if (result.table.rows.empty()) throw_at(log.source, 0, "no plateau left after segmenting");

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "gyrocal/core/enum_table.hpp"
 #include "gyrocal/core/json_fwd.hpp"
 
 namespace gyrocal {
@@ -68,6 +69,8 @@ class Network {
 };
 
 enum class Trainer { lm, gd, gdx };
+inline constexpr EnumTable<Trainer, 3> kTrainers{"trainer",
+                                                 {{{Trainer::lm, "lm"}, {Trainer::gd, "gd"}, {Trainer::gdx, "gdx"}}}};
 Trainer parse_trainer(const std::string& name);
 std::string to_string(Trainer t);
 

@@ -28,10 +28,17 @@ struct SegmentOptions {
   void validate() const;             // throws a usage Error naming the first setting out of range
 };
 
+// Where the plateaus came from.
+enum class SegmentMethod {
+  true_rate,    // runs of constant wx, wy, wz ("true-rate columns")
+  plan_timing,  // the plan's timeline placed in the log by its rate changes ("plan timing matched to the gyro signal")
+};
+std::string to_string(SegmentMethod method);
+
 struct SegmentResult {
   PlateauTable table;
   std::vector<std::string> warnings;
-  std::string method;  // "true-rate columns" or "plan timing matched to the gyro signal"
+  SegmentMethod method = SegmentMethod::true_rate;
   // Plan alignment (without true-rate columns): log time = offset + scale * plan time.
   double offset_s = 0, clock_scale = 1, alignment_rms_s = 0;
   std::size_t changes_detected = 0, changes_matched = 0, changes_planned = 0;

@@ -29,7 +29,7 @@ TEST(Segment, TrueRateColumnsGiveOnePlateauPerStep) {
   const RateLog log = simulate(plan, d);
   SegmentOptions o;
   const SegmentResult r = segment(log, nullptr, o);
-  EXPECT_EQ(r.method, "true-rate columns");
+  EXPECT_EQ(r.method, SegmentMethod::true_rate);
   ASSERT_EQ(r.table.rows.size(), plan.steps.size());
   for (std::size_t k = 0; k < plan.steps.size(); ++k) {
     const Plateau& p = r.table.rows[k];
@@ -49,7 +49,7 @@ TEST(Segment, PlanTimingAloneFindsTheSamePlateaus) {
   const RateLog log = simulate(plan, d);
   const SegmentResult truth = segment(log, &plan);
   const SegmentResult blind = segment(without_true_rate(log), &plan);
-  EXPECT_EQ(blind.method, "plan timing matched to the gyro signal");
+  EXPECT_EQ(blind.method, SegmentMethod::plan_timing);
   ASSERT_EQ(blind.table.rows.size(), truth.table.rows.size());
   EXPECT_NEAR(blind.offset_s, 0.0, 0.05);
   EXPECT_NEAR(blind.clock_scale, 1.0, 1e-4);
