@@ -2,6 +2,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
+#include <optional>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
@@ -110,7 +111,9 @@ void add_fit(CLI::App& app) {
       if (type.name != "poly") throw_usage("fit: --degree applies to --model poly only");
       settings["degree"] = f->degree;
     }
-    if (type.name == "nn") NnSettings::from_json(settings);  // bad settings are usage errors before any file is read
+    // Bad network settings are usage errors before any file is read.
+    const std::optional<NnSettings> nn_settings_read =
+        type.name == "nn" ? std::optional<NnSettings>(NnSettings::from_json(settings)) : std::nullopt;
     if (f->means.empty() && f->log.empty()) throw_usage("fit: give --means (plateau means) or --log");
     FitData data;
     RateLog log;
@@ -123,7 +126,7 @@ void add_fit(CLI::App& app) {
     std::unique_ptr<Model> model;
     std::vector<std::string> notes;
     if (type.name == "nn") {
-      NnFit fit = fit_nn(data, NnSettings::from_json(settings));
+      NnFit fit = fit_nn(data, *nn_settings_read);
       save_model(f->out, *fit.model);
       if (!f->nn.no_plots) {
         const auto p = std::filesystem::path(f->out);

@@ -12,13 +12,11 @@
 
 namespace gyrocal::internal {
 
-// A column of n values, its memory asking for transparent huge pages (io.hpp).
 void sized_column(std::vector<double>& c, std::size_t n) {
   reserve_huge_pages(c, n);
   c.resize(n);
 }
 
-// Lines in [p, end), counting a last line without a newline: an upper bound on the data rows.
 std::size_t count_lines(const char* p, const char* end) {
   std::size_t n = 0;
   while (p < end) {
@@ -79,8 +77,6 @@ std::string field_text(const char* f, const char* line_end) {
 
 }  // namespace
 
-// Parses the complete lines of [p, end). Line numbers in the result are relative to `first_line`.
-// `last_t` carries the previous time value across calls (NaN when none).
 void parse_lines(const char* p,
                  const char* end,
                  const Layout& layout,

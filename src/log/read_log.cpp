@@ -41,19 +41,17 @@ RateLog parse_log(std::string_view text, const std::string& source, const LogRea
   }
   cuts.push_back(end);
   const std::size_t nparts = cuts.size() - 1;
-  auto run_parts = [&](const std::function<void(std::size_t)>& job) {
-    parallel_for(nparts, static_cast<unsigned>(nparts), job);
-  };
   // First the lines of each part, so that every part parses straight into its place in the
   // columns: one allocation, no copies.
   std::vector<std::size_t> bound(nparts), offset(nparts + 1, 0);
-  run_parts([&](std::size_t k) { bound[k] = count_lines(cuts[k], cuts[k + 1]); });
+  parallel_for(nparts, static_cast<unsigned>(nparts),
+               [&](std::size_t k) { bound[k] = count_lines(cuts[k], cuts[k + 1]); });
   for (std::size_t k = 0; k < nparts; ++k) offset[k + 1] = offset[k] + bound[k];
   log.columns.assign(layout.ncols, {});
   for (auto& c : log.columns) sized_column(c, offset[nparts]);
   std::vector<Part> parts(nparts);
   std::vector<double> first_t(nparts, NAN);
-  run_parts([&](std::size_t k) {
+  parallel_for(nparts, static_cast<unsigned>(nparts), [&](std::size_t k) {
     Part& part = parts[k];
     for (auto& c : log.columns) part.dest.push_back(c.data() + offset[k]);
     part.capacity = bound[k];

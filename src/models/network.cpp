@@ -1,15 +1,11 @@
 #include "gyrocal/models/network.hpp"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <fmt/format.h>
 
-#include "gyrocal/core/enum_table.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
-#include "gyrocal/core/parallel.hpp"
 #include "gyrocal/core/random.hpp"
 
 #include "network_internal.hpp"

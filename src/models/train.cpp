@@ -10,7 +10,6 @@
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/parallel.hpp"
-#include "gyrocal/core/random.hpp"
 #include "gyrocal/models/network.hpp"
 
 #include "network_internal.hpp"

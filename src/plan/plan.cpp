@@ -47,8 +47,6 @@ std::vector<Frame> parse_frames(const std::string& comma_list) {
   return frames;
 }
 
-double ramp_s(double rate_dps, double accel_dps2) { return 2.0 * std::abs(rate_dps) / accel_dps2; }
-
 std::vector<PlanPhase> plan_timeline(const RatePlan& plan) {
   std::vector<PlanPhase> phases;
   phases.reserve(4 * plan.steps.size());

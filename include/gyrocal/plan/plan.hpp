@@ -97,9 +97,6 @@ RatePlan plan_from_json(const Json& doc, const std::string& source);
 RatePlan read_plan(const std::string& path);
 void write_plan(const std::string& path, const RatePlan& plan);
 
-// Ramp time from rest to rate_dps and back is 2 |rate| / accel.
-double ramp_s(double rate_dps, double accel_dps2);
-
 // The table's motion through a plan, phase by phase: for each step a ramp from rest to the
 // step's rate at accel_dps2, the hold, a ramp back to rest, and the rest at zero rate. Log time 0
 // is the end of the warm-up. This is the one definition of a step's motion: the plan's
