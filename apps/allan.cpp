@@ -42,6 +42,8 @@ void add_allan(CLI::App& app) {
       ->check(CLI::Range(0.5, 0.999));
   cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)");
   cmd->callback([f] {
+    check_paths({f->log}, {f->json, f->kalibr, f->plot});
+    if (f->plot == "-") throw_usage("--plot: a plot is written to a PNG file, not to standard output");
     AllanLogOptions options;
     options.taus = f->taus;
     options.allan.confidence = f->confidence;
@@ -68,7 +70,7 @@ void add_allan(CLI::App& app) {
       const std::string note = write_allan_plot(columns, f->plot);
       if (!note.empty()) warn(note);
     }
-    fmt::print("{}: {} samples at {:g} Hz ({:.3g} h), {} taus\n\n{}", f->log, result.rows, 1.0 / result.tau0_s,
+    fmt::print(summary(), "{}: {} samples at {:g} Hz ({:.3g} h), {} taus\n\n{}", f->log, result.rows, 1.0 / result.tau0_s,
                static_cast<double>(result.rows) * result.tau0_s / kSecondsPerHour, result.taus, allan_table(columns));
   });
 }

@@ -3,16 +3,38 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <exception>
+#include <filesystem>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/files.hpp"
 #include "gyrocal/core/text.hpp"
 
 #include "progress.hpp"
 
 namespace gyrocal::cli {
 
-void warn(const std::string& message) { std::fprintf(stderr, "gyrocal: warning: %s\n", message.c_str()); }
-void info(const std::string& message) { std::fprintf(stderr, "%s\n", message.c_str()); }
+namespace {
+bool g_stdout_carries_a_file = false;
+}
+
+void check_paths(const std::vector<std::string>& inputs, const std::vector<std::string>& outputs) {
+  check_outputs(inputs, outputs);
+  for (const std::string& out : outputs) g_stdout_carries_a_file = g_stdout_carries_a_file || out == "-";
+}
+
+std::FILE* summary() { return g_stdout_carries_a_file ? stderr : stdout; }
+
+// Standard output is flushed first, so that results and messages sent to one terminal or file
+// never interleave mid-line.
+void warn(const std::string& message) {
+  std::fflush(stdout);
+  std::fprintf(stderr, "gyrocal: warning: %s\n", message.c_str());
+}
+void info(const std::string& message) {
+  std::fflush(stdout);
+  std::fprintf(stderr, "%s\n", message.c_str());
+}
 
 std::vector<double> parse_number_list(const std::string& text, const std::string& flag) {
   std::vector<double> out;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <functional>
 #include <string>
 #include <vector>
@@ -25,6 +26,13 @@ void add_reproduce(CLI::App& app);
 void add_compare(CLI::App& app);
 void add_metrics(CLI::App& app);
 void add_allan(CLI::App& app);
+
+// Before anything is read: refuses, as a usage error, an output that is the same file as an input
+// or another output. When an output is "-" (standard output), the verb's summary goes to standard
+// error instead (summary()).
+void check_paths(const std::vector<std::string>& inputs, const std::vector<std::string>& outputs);
+std::FILE* summary();
+
 
 void warn(const std::string& message);
 void info(const std::string& message);  // to stderr: keeps stdout for the results

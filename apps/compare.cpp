@@ -48,6 +48,7 @@ void add_compare(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   add_segment_flags(cmd, f->seg);
   cmd->callback([f] {
+    check_paths({f->means, f->validation_log, f->validation_means, f->seg.plan_path}, {f->json});
     std::vector<std::string> names = split_list(f->models);
     for (const std::string& name : names)
       if (name.empty()) throw_usage("--models: empty entry in '" + f->models + "'");
@@ -66,7 +67,7 @@ void add_compare(CLI::App& app) {
     const Comparison c = compare_models(means, options);
     progress.finish();
     if (!f->json.empty()) write_json_file(f->json, comparison_to_json(c));
-    fmt::print("{}: {} plateaus; poly of degree {}, the network with {} restarts inside each fold\n\n{}", f->means,
+    fmt::print(summary(), "{}: {} plateaus; poly of degree {}, the network with {} restarts inside each fold\n\n{}", f->means,
                means.rows.size(), f->degree, f->restarts, comparison_table(c));
   });
 }

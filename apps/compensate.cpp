@@ -20,6 +20,7 @@ void add_compensate(CLI::App& app) {
   cmd->add_option("--out", f->out, "Compensated log to write (CSV)")->required();
   cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)");
   cmd->callback([f] {
+    check_paths({f->model, f->in}, {f->out});
     const auto model = load_model(f->model);
     Progress progress("compensate");
     CompensateOptions options;
@@ -27,7 +28,7 @@ void add_compensate(CLI::App& app) {
     options.progress = progress.callback();
     const CompensateSummary s = compensate_file(*model, f->in, f->out, options);
     progress.finish();
-    fmt::print("{}: {} rows compensated with the {} model {}\n", f->out, s.rows, model->type(), f->model);
+    fmt::print(summary(), "{}: {} rows compensated with the {} model {}\n", f->out, s.rows, model->type(), f->model);
   });
 }
 

@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/files.hpp"
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/evaluate/compare.hpp"
 #include "gyrocal/evaluate/validate.hpp"
@@ -35,10 +36,8 @@ void add_demo(CLI::App& app) {
   cmd->callback([f] {
     namespace fs = std::filesystem;
     const auto start = std::chrono::steady_clock::now();
-    std::error_code ec;
-    fs::create_directories(f->out, ec);
-    if (ec) throw Error(f->out + ": cannot create the folder: " + ec.message());
-    const DeviceProfile device = load_device(f->device);
+    const DeviceProfile device = load_device(f->device);  // a bad --device creates nothing
+    make_output_folder(f->out);
     auto path = [&](const std::string& name) { return (fs::path(f->out) / name).string(); };
 
     // 1. Plan: the paper's 23 rate points per frame, 2 min each, forward then reverse.

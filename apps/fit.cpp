@@ -103,6 +103,7 @@ void add_fit(CLI::App& app) {
   auto* degree = cmd->add_option("--degree", f->degree, "Odd degree of the polynomial terms (--model poly; default 3)")
                      ->group("Polynomial (--model poly)");
   cmd->callback([f, degree] {
+    check_paths({f->means, f->log, f->seg.plan_path}, {f->out});
     const ModelType& type = find_model_type(f->model);
     Json settings = nn_settings(f->nn);
     if (type.name != "nn" && !settings.empty())
@@ -128,7 +129,7 @@ void add_fit(CLI::App& app) {
     if (type.name == "nn") {
       NnFit fit = fit_nn(data, *nn_settings_read);
       save_model(f->out, *fit.model);
-      if (!f->nn.no_plots) {
+      if (!f->nn.no_plots && f->out != "-") {
         const auto p = std::filesystem::path(f->out);
         const std::string base = (p.parent_path() / p.stem()).string();
         const PlotResult plots = write_nn_plots(fit, base);
@@ -141,9 +142,9 @@ void add_fit(CLI::App& app) {
       model = type.fit(data, settings);
       save_model(f->out, *model);
     }
-    fmt::print("{}: {} model from {} plateaus, {} parameters\n{}", f->out, model->type(), data.means.rows.size(),
+    fmt::print(summary(), "{}: {} model from {} plateaus, {} parameters\n{}", f->out, model->type(), data.means.rows.size(),
                model->parameter_count(), model->summary());
-    for (const std::string& n : notes) fmt::print("{}\n", n);
+    for (const std::string& n : notes) fmt::print(summary(), "{}\n", n);
   });
 }
 

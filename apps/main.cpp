@@ -1,9 +1,13 @@
 // gyrocal: MEMS gyroscope calibration and compensation from rate-table experiments.
 // Exit status: 0 done, 1 bad data or a failed computation, 2 bad usage.
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <exception>
+#include <new>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/files.hpp"
 #include "gyrocal/core/version.hpp"
 
 #include "common.hpp"
@@ -25,17 +29,33 @@ int main(int argc, char** argv) {
   gyrocal::cli::add_allan(app);
   gyrocal::cli::add_demo(app);
   gyrocal::cli::add_reproduce(app);
+  // Every file a verb writes moves into place when the verb has finished: all of them or none.
+  int status = 0;
   try {
+    gyrocal::OutputBatch outputs;
     app.parse(argc, argv);
+    outputs.commit();
   } catch (const CLI::ParseError& e) {
+    std::fflush(stdout);
     const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    status = code == 0 ? 0 : 2;
   } catch (const gyrocal::Error& e) {
+    std::fflush(stdout);
     std::fprintf(stderr, "gyrocal: error: %s\n", e.what());
-    return e.kind() == gyrocal::ErrorKind::usage ? 2 : 1;
+    status = e.kind() == gyrocal::ErrorKind::usage ? 2 : 1;
+  } catch (const std::bad_alloc&) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "gyrocal: error: out of memory\n");
+    status = 1;
   } catch (const std::exception& e) {
+    std::fflush(stdout);
     std::fprintf(stderr, "gyrocal: error: %s\n", e.what());
-    return 1;
+    status = 1;
   }
-  return 0;
+  // Results printed to standard output count as output: a failed write is a failed run.
+  if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    std::fprintf(stderr, "gyrocal: error: standard output: write failed: %s\n", std::strerror(errno));
+    if (status == 0) status = 1;
+  }
+  return status;
 }

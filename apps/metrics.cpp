@@ -35,6 +35,7 @@ void add_metrics(CLI::App& app) {
                   "Increments above the base up to this are resolution steps, deg/s")
       ->default_val(1.0);
   cmd->callback([f, base] {
+    check_paths({f->means, f->log}, {f->json});
     const PlateauTable means = read_means(f->means);
     RateLog log;
     if (!f->log.empty()) {
@@ -51,7 +52,7 @@ void add_metrics(CLI::App& app) {
     o.resolution_max_step_dps = f->resolution_max_step_dps;
     const Metrics m = compute_metrics(means, f->log.empty() ? nullptr : &log, o);
     if (!f->json.empty()) write_json_file(f->json, metrics_to_json(m));
-    fmt::print("{}: {} plateaus\n\n{}", f->means, means.rows.size(), metrics_table(m));
+    fmt::print(summary(), "{}: {} plateaus\n\n{}", f->means, means.rows.size(), metrics_table(m));
   });
 }
 

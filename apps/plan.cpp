@@ -58,6 +58,7 @@ void add_plan(CLI::App& app) {
       ->default_val(1.0)
       ->group(tests);
   cmd->callback([f, rates, resolution] {
+    check_paths({}, {f->out});
     const PlanTiming timing{f->hold_s, f->warmup_s, f->accel_dps2, f->rest_s};
     RatePlan plan;
     if (rates->count() > 0) {
@@ -91,9 +92,9 @@ void add_plan(CLI::App& app) {
     const Frame first = plan.steps.front().frame;
     for (const PlanStep& s : plan.steps)
       if (s.frame == first) list += fmt::format("{}{:g}", list.empty() ? "" : " ", s.rate_dps);
-    fmt::print("{}: {} plan, {} steps, {:.0f} s of logging after a {:g} s warm-up\n", f->out, to_string(plan.kind),
+    fmt::print(summary(), "{}: {} plan, {} steps, {:.0f} s of logging after a {:g} s warm-up\n", f->out, to_string(plan.kind),
                plan.steps.size(), plan.duration_s(), plan.warmup_s);
-    fmt::print("rates (deg/s) per frame: {}\n", list);
+    fmt::print(summary(), "rates (deg/s) per frame: {}\n", list);
   });
 }
 

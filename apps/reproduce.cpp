@@ -34,19 +34,17 @@ void add_reproduce(CLI::App& app) {
     o.seed = f->seed;
     o.seeds = f->seeds;
     const Reproduction r = reproduce(tables, o);
-    fmt::print("{}", reproduction_text(r));
+    fmt::print(summary(), "{}", reproduction_text(r));
     if (!f->out.empty()) {
       namespace fs = std::filesystem;
-      std::error_code ec;
-      fs::create_directories(f->out, ec);
-      if (ec) throw Error(f->out + ": cannot create the folder: " + ec.message());
+      make_output_folder(f->out);
       const std::string base = (fs::path(f->out) / "reproduce").string();
       const std::string note = write_reproduction_plots(r, base);
       if (!note.empty()) warn(note);
       write_text_file((fs::path(f->out) / "REPORT.md").string(),
                       reproduction_markdown(r, note.empty() ? "reproduce-table1.png" : "",
                                             note.empty() ? "reproduce-errors.png" : ""));
-      fmt::print("\nreport: {}/REPORT.md\n", f->out);
+      fmt::print(summary(), "\nreport: {}/REPORT.md\n", f->out);
     }
     info(fmt::format("reproduce: {:.2f} s",
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()));

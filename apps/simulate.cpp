@@ -32,6 +32,7 @@ void add_simulate(CLI::App& app) {
   cmd->add_option("--seed", f->seed, "Random seed; the same seed gives the same log, byte for byte")->default_val(1);
   cmd->add_option("--out", f->out, "Log file to write (CSV: t,gx,gy,gz,wx,wy,wz,temp; s, deg/s, deg C)")->required();
   cmd->callback([f, hours, rate] {
+    check_paths({f->plan, f->device}, {f->out});
     if (hours->count() > 0 && !(f->hours > 0)) throw_usage("--hours: the length of the log must be > 0 h");
     if (rate->count() > 0 && !(f->sample_rate_hz > 0)) throw_usage("--sample-rate-hz: the output rate must be > 0 Hz");
     RatePlan plan;
@@ -59,7 +60,7 @@ void add_simulate(CLI::App& app) {
     simulate(plan, device, options);
     writer.commit();
     progress.finish();
-    fmt::print("{}: {} samples, {:.1f} s at {:g} Hz, device {}, seed {}\n", f->out, writer.rows(),
+    fmt::print(summary(), "{}: {} samples, {:.1f} s at {:g} Hz, device {}, seed {}\n", f->out, writer.rows(),
                static_cast<double>(writer.rows()) / fs, fs, device.name, f->seed);
   });
 }

@@ -45,12 +45,16 @@ void add_validate(CLI::App& app) {
                   "Write the results as JSON records: model, axis, rate_dps, raw_dps, compensated_dps, abs_error_dps");
   add_segment_flags(cmd, f->seg);
   cmd->callback([f] {
+    std::vector<std::string> inputs = f->models;
+    inputs.push_back(f->log);
+    inputs.push_back(f->seg.plan_path);
+    check_paths(inputs, {f->json});
     const LoadedModels loaded = load_models(f->models);
     const std::vector<NamedModel>& models = loaded.named;
     const SegmentResult seg = segment_log_file(f->log, f->seg);
     const std::vector<ValidationRow> rows = validate(seg.table, models);
     if (!f->json.empty()) write_json_file(f->json, validation_to_json(rows));
-    fmt::print("{}: {} validation plateaus from {}\n\n{}\n{}", f->log, seg.table.rows.size(), to_string(seg.method),
+    fmt::print(summary(), "{}: {} validation plateaus from {}\n\n{}\n{}", f->log, seg.table.rows.size(), to_string(seg.method),
                validation_tables(seg.table, models, rows), band_table(band_errors(rows)));
   });
 }

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <charconv>
-#include <filesystem>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
@@ -52,9 +51,7 @@ CompensateSummary compensate_file(const Model& model,
                                   const std::string& in_path,
                                   const std::string& out_path,
                                   const CompensateOptions& options) {
-  std::error_code ec;
-  if (std::filesystem::exists(out_path, ec) && std::filesystem::equivalent(in_path, out_path, ec))
-    throw_usage("the output file '" + out_path + "' is the input file: inputs are never overwritten");
+  check_outputs({in_path}, {out_path});
   LogReader reader(in_path, options.read);
   AtomicFile file(out_path);
   std::string text;

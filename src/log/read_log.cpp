@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/files.hpp"
 #include "gyrocal/core/parallel.hpp"
 #include "gyrocal/log/log.hpp"
 
@@ -91,6 +92,7 @@ RateLog parse_log(std::string_view text, const std::string& source, const LogRea
 RateLog read_log(const std::string& path, const LogReadOptions& options) {
   const int fd = ::open(path.c_str(), O_RDONLY);
   if (fd < 0) throw_at(path, 0, std::string("cannot open for reading: ") + std::strerror(errno));
+  note_input(path);
   struct stat st {};
   if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_size == 0) {
     ::close(fd);
@@ -151,6 +153,7 @@ LogReader::LogReader(const std::string& path, const LogReadOptions& options) : s
   s.options = options;
   s.file = std::fopen(path.c_str(), "rb");
   if (!s.file) throw_at(path, 0, std::string("cannot open for reading: ") + std::strerror(errno));
+  note_input(path);
   struct stat st {};
   if (::fstat(::fileno(s.file), &st) == 0 && S_ISREG(st.st_mode)) s.file_size = static_cast<std::size_t>(st.st_size);
   // Read until the header row is complete.

@@ -325,31 +325,34 @@ std::string write_reproduction_plots(const Reproduction& r, const std::string& b
                        r.sensed[k] ? 1 : 0);
     if (!r.sensed[k]) blind = std::max(blind, std::abs(p.rate_dps[k]));
   }
-  write_text_file(base + "-table1.dat", cal);
   std::string err = "# rate_dps trad_paper trad_line nn_paper nn_median nn_q1 nn_q3\n";
   for (std::size_t g = 0; g < p.validation.size(); ++g)
     err += fmt::format("{} {} {} {} {} {} {}\n", p.validation[g].rate_dps, p.validation[g].trad_err_dps,
                        std::abs(r.trad_line_x_dps[g] - p.validation[g].rate_dps), p.validation[g].nn_err_dps,
                        r.nn_median_err_dps[g], r.nn_q1_err_dps[g], r.nn_q3_err_dps[g]);
-  write_text_file(base + "-errors.dat", err);
-  std::string gp = fmt::format(
-      "set terminal pngcairo size 900,800\nset output '{0}-table1.png'\nset multiplot layout 2,1\n"
+  GnuplotFiles files;
+  files.data = {{base + "-table1.dat", std::move(cal)}, {base + "-errors.dat", std::move(err)}};
+  files.pngs = {base + "-table1.png", base + "-errors.png"};
+  files.script_path = base + "-plots.gp";
+  const auto script = [&](const PlotFileName& name) {
+  return fmt::format(      "set terminal pngcairo size 900,800\nset output {0}\nset multiplot layout 2,1\n"
       "set object 1 rect from {1},graph 0 to {2},graph 1 fc rgb '#eeeeee' fs solid behind\n"
       "set title 'Table 1: x output against rate (shaded: not sensed), fit x = {3:.4f} rate {4:+.4f}'\n"
       "set xlabel 'rate (deg/s)'\nset ylabel 'x output (deg/s)'\nset key top left\n"
-      "plot '{0}-table1.dat' using 1:3 with lines lw 2 title 'least-squares line', '' using 1:2 with points pt 7 title "
+      "plot {5} using 1:3 with lines lw 2 title 'least-squares line', '' using 1:2 with points pt 7 title "
       "'Table 1'\n"
       "set title 'residuals from the line'\nset ylabel 'residual (deg/s)'\n"
-      "plot '{0}-table1.dat' using 1:4 with impulses lw 3 title 'residual'\nunset multiplot\nunset object 1\n"
-      "set output '{0}-errors.png'\nset terminal pngcairo size 900,500\nset logscale y\nset key top left\n"
+      "plot {5} using 1:4 with impulses lw 3 title 'residual'\nunset multiplot\nunset object 1\n"
+      "set output {6}\nset terminal pngcairo size 900,500\nset logscale y\nset key top left\n"
       "set title 'Validation errors against rate'\nset xlabel 'rate (deg/s)'\nset ylabel 'absolute error (deg/s)'\n"
-      "plot '{0}-errors.dat' using 1:2 with points pt 5 ps 1.5 title 'traditional, paper', "
+      "plot {7} using 1:2 with points pt 5 ps 1.5 title 'traditional, paper', "
       "'' using 1:3 with points pt 4 ps 1.5 title 'traditional, recomputed (Table 1 line)', "
       "'' using 1:4 with points pt 7 ps 1.5 title 'network, paper', "
       "'' using 1:5:6:7 with yerrorbars pt 6 ps 1.5 title 'network, retrained (median, quartiles)'\n",
-      base, -blind, blind, r.line_all.scale, r.line_all.bias_dps);
-  write_text_file(base + "-plots.gp", gp);
-  return run_gnuplot(base + "-plots.gp");
+      name(files.pngs[0]), -blind, blind, r.line_all.scale, r.line_all.bias_dps, name(files.data[0].first),
+      name(files.pngs[1]), name(files.data[1].first));
+  };
+  return plot_with_gnuplot(files, script);
 }
 
 }  // namespace gyrocal

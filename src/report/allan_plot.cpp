@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <fmt/format.h>
 
-#include "gyrocal/core/files.hpp"
 #include "gyrocal/report/gnuplot.hpp"
 
 namespace gyrocal {
@@ -19,28 +18,33 @@ std::string write_allan_plot(const std::vector<AllanColumn>& columns, const std:
                          c.terms.model_dev(p.tau_s));
     dat += "\n\n";
   }
-  write_text_file(base + ".dat", dat);
   const bool mixed =
       std::any_of(columns.begin(), columns.end(), [](const AllanColumn& c) { return c.accelerometer; }) &&
       std::any_of(columns.begin(), columns.end(), [](const AllanColumn& c) { return !c.accelerometer; });
-  std::string gp = fmt::format(
-      "# gnuplot script written by gyrocal allan\nset terminal pngcairo size 1000,750\nset output '{}'\n"
-      "set logscale xy\nset format y '10^{{%L}}'\nset format x '10^{{%L}}'\nset grid xtics ytics mxtics mytics\n"
-      "set xlabel 'cluster time tau (s)'\nset ylabel 'overlapping Allan deviation ({})'\nset key bottom left\n"
-      "set title 'Allan deviation: points with 1 sigma intervals, lines the fitted noise model'\n",
-      png, mixed ? "deg/s for g*, m/s^2 for a*" : (columns.front().accelerometer ? "m/s^2" : "deg/s"));
-  const char* colours[] = {"#0072bd", "#d95319", "#77ac30", "#7e2f8e", "#edb120", "#4dbeee"};
-  gp += "plot ";
-  for (std::size_t i = 0; i < columns.size(); ++i) {
-    const char* colour = colours[i % 6];
-    gp += fmt::format(
-        "{}'{}.dat' index {} using 1:2:3:4 with yerrorbars pt 7 ps 0.8 lc rgb '{}' title '{}', "
-        "'' index {} using 1:5 with lines dt 2 lw 2 lc rgb '{}' notitle",
-        i ? ", " : "", base, i, colour, columns[i].name, i, colour);
-  }
-  gp += "\n";
-  write_text_file(base + ".gp", gp);
-  return run_gnuplot(base + ".gp");
+  GnuplotFiles files;
+  files.data = {{base + ".dat", std::move(dat)}};
+  files.pngs = {png};
+  files.script_path = base + ".gp";
+  const auto script = [&](const PlotFileName& name) {
+    std::string gp = fmt::format(
+        "# gnuplot script written by gyrocal allan\nset terminal pngcairo size 1000,750\nset output {}\n"
+        "set logscale xy\nset format y '10^{{%L}}'\nset format x '10^{{%L}}'\nset grid xtics ytics mxtics mytics\n"
+        "set xlabel 'cluster time tau (s)'\nset ylabel 'overlapping Allan deviation ({})'\nset key bottom left\n"
+        "set title 'Allan deviation: points with 1 sigma intervals, lines the fitted noise model'\n",
+        name(png), mixed ? "deg/s for g*, m/s^2 for a*" : (columns.front().accelerometer ? "m/s^2" : "deg/s"));
+    const char* colours[] = {"#0072bd", "#d95319", "#77ac30", "#7e2f8e", "#edb120", "#4dbeee"};
+    gp += "plot ";
+    for (std::size_t i = 0; i < columns.size(); ++i) {
+      const char* colour = colours[i % 6];
+      gp += fmt::format(
+          "{}{} index {} using 1:2:3:4 with yerrorbars pt 7 ps 0.8 lc rgb '{}' title {} noenhanced, "
+          "'' index {} using 1:5 with lines dt 2 lw 2 lc rgb '{}' notitle",
+          i ? ", " : "", name(files.data[0].first), i, colour, gnuplot_string(columns[i].name), i, colour);
+    }
+    gp += "\n";
+    return gp;
+  };
+  return plot_with_gnuplot(files, script);
 }
 
 }  // namespace gyrocal

@@ -182,7 +182,7 @@ expect_fail "late error" 1 "late.csv:$(($(wc -l < val.csv) + 1)):" "$gyrocal" co
 check "no output after a late error" test ! -e late-out.csv
 check "input unchanged" cmp val.csv val-copy.csv
 expect_fail "one frame only" 1 "cannot determine K" "$gyrocal" fit --log val.csv --model linear --out one.json
-expect_fail "output over input" 2 "is the input file" "$gyrocal" compensate --model linear.json --in val.csv --out val.csv
+expect_fail "output over input" 2 "inputs are never overwritten" "$gyrocal" compensate --model linear.json --in val.csv --out val.csv
 check "help on a verb" "$gyrocal" simulate --help
 check "help names units" grep -q "deg/s" last-out.txt
 # Saturation is a warning, not an error.
