@@ -63,6 +63,9 @@ void add_segment_flags(CLI::App* cmd, SegmentFlags& f) {
   cmd->add_option("--full-scale-dps", f.options.full_scale_dps,
                   "Gyro range, deg/s: samples at or beyond it are saturated and left out")
       ->default_val(f.options.full_scale_dps);
+  cmd->add_flag("--accept-plan-mismatch", f.options.accept_plan_mismatch,
+                "Segment by the plan's timing even when it explains fewer than half of the log's rate changes "
+                "(a warning instead of an error)");
   cmd->add_option("--lsb-per-dps", f.lsb_per_dps,
                   "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s) (131 for an MPU6050 at +-250 deg/s)");
 }

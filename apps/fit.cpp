@@ -6,6 +6,7 @@
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
+#include "gyrocal/evaluate/validate.hpp"
 #include "gyrocal/models/model.hpp"
 #include "gyrocal/models/nn.hpp"
 #include "gyrocal/report/nn_plots.hpp"
@@ -142,6 +143,7 @@ void add_fit(CLI::App& app) {
       model = type.fit(data, settings);
       save_model(f->out, *model);
     }
+    print_warnings(plausibility_warnings(*model, data.means));
     fmt::print(summary(), "{}: {} model from {} plateaus, {} parameters\n{}", f->out, model->type(), data.means.rows.size(),
                model->parameter_count(), model->summary());
     for (const std::string& n : notes) fmt::print(summary(), "{}\n", n);

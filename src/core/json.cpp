@@ -1,7 +1,9 @@
 #include "gyrocal/core/json.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <limits>
 #include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
@@ -16,12 +18,21 @@ Json parse_json(const std::string& text, const std::string& source) {
     const std::size_t byte = std::min<std::size_t>(e.byte, text.size());
     const std::size_t line = 1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + byte, '\n'));
     std::string what = e.what();
-    // nlohmann's message starts with "[json.exception.parse_error.101] parse error at line ..., column ...: "
-    if (auto pos = what.find(": "); pos != std::string::npos && what.rfind("[json", 0) == 0) {
-      auto second = what.find(": ", pos + 2);
-      if (second != std::string::npos) what = what.substr(second + 2);
+    // nlohmann's message starts with "[json.exception.parse_error.101] parse error at line L, column C: ".
+    if (const auto column = what.find("column "); column != std::string::npos) {
+      if (const auto colon = what.find(": ", column); colon != std::string::npos) what = what.substr(colon + 2);
+    } else if (const auto bracket = what.find("] "); bracket != std::string::npos) {
+      what = what.substr(bracket + 2);
     }
-    throw_at(source, line, "invalid JSON: " + what);
+    const std::size_t first = text.find_first_not_of(" \t\r\n\xef\xbb\xbf");
+    const bool looks_csv = first != std::string::npos && (text[first] == '#' || std::isalpha(static_cast<unsigned char>(text[first])));
+    throw_at(source, line,
+             "invalid JSON: " + what + (looks_csv ? " (expected a JSON file; this looks like a CSV or text file)" : ""));
+  } catch (const Json::exception& e) {
+    // Numbers out of range (1e400) and other value errors: no position is known.
+    std::string what = e.what();
+    if (const auto bracket = what.find("] "); bracket != std::string::npos) what = what.substr(bracket + 2);
+    throw_at(source, 0, "invalid JSON: " + what);
   }
 }
 
@@ -54,7 +65,8 @@ void JsonObject::fail(const std::string& key, const std::string& expected) const
   throw_at(source_, 0, where(key) + ": expected " + expected);
 }
 
-bool JsonObject::has(const std::string& key) const { return value_.contains(key) && !value_.at(key).is_null(); }
+// A key given as null is there: null is no number, and is refused rather than read as a default.
+bool JsonObject::has(const std::string& key) const { return value_.contains(key); }
 
 const Json& JsonObject::at(const std::string& key) const {
   auto it = value_.find(key);
@@ -94,9 +106,20 @@ double JsonObject::non_negative_or(const std::string& key, double fallback) cons
 }
 
 int JsonObject::integer(const std::string& key) const {
+  return static_cast<int>(integer_in(key, std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
+}
+
+long long JsonObject::integer_in(const std::string& key, long long lo, long long hi) const {
   const Json& v = at(key);
   if (!v.is_number_integer()) fail(key, "an integer");
-  return v.get<int>();
+  const bool in_range = v.is_number_unsigned() ? v.get<unsigned long long>() <= static_cast<unsigned long long>(std::max(hi, 0LL)) && v.get<unsigned long long>() >= static_cast<unsigned long long>(std::max(lo, 0LL))
+                                               : v.get<long long>() >= lo && v.get<long long>() <= hi;
+  if (!in_range) fail(key, fmt::format("an integer from {} to {}", lo, hi));
+  return v.get<long long>();
+}
+
+std::size_t JsonObject::count(const std::string& key, std::size_t limit) const {
+  return static_cast<std::size_t>(integer_in(key, 0, static_cast<long long>(limit)));
 }
 
 std::string JsonObject::string(const std::string& key) const {

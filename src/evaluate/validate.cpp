@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fmt/format.h>
 
 #include "gyrocal/core/axis.hpp"
+#include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
+#include "gyrocal/core/stats.hpp"
 
 namespace gyrocal {
 
@@ -21,6 +24,11 @@ std::vector<ValidationRow> validate(const PlateauTable& plateaus, const std::vec
       r.raw_dps = p.raw_dps;
       r.true_dps = p.true_dps;
       r.compensated_dps = m.model->rate_dps(p.raw_dps);
+      if (!r.compensated_dps.allFinite())
+        throw_at(plateaus.label(), 0,
+                 fmt::format("plateau {} ({} axis, {:+g} deg/s): the model '{}' gives a non-finite rate; the model does "
+                             "not hold there (outside its range, or a damaged model file)",
+                             k + 1, axis_letter(p.axis), p.rate_dps, m.name));
       r.abs_error_dps = std::abs(r.compensated_dps[p.axis] - p.true_dps[p.axis]);
       rows.push_back(r);
     }
@@ -60,6 +68,41 @@ std::vector<BandError> band_errors(const std::vector<ValidationRow>& rows, doubl
     if (b.high_count) b.high_dps /= static_cast<double>(b.high_count);
   }
   return bands;
+}
+
+std::vector<std::string> plausibility_warnings(const Model& model, const PlateauTable& means) {
+  std::vector<std::string> out;
+  // The gyro's own scale on each axis: the slope of its output on that axis against the table
+  // rate over that axis's plateaus (model-free, from the means).
+  for (int axis = 0; axis < 3; ++axis) {
+    std::vector<double> rate, raw;
+    for (const Plateau& p : means.rows)
+      if (p.axis == axis) rate.push_back(p.rate_dps), raw.push_back(p.raw_dps[axis]);
+    if (rate.size() < 2) continue;
+    const Regression g = regress(rate, raw);
+    if (std::isfinite(g.slope) && std::abs(g.slope - 1) > kScaleLimit)
+      out.push_back(fmt::format("{}: the gyro's output on the {} axis is {:.4g} per deg/s of table rate (a MEMS gyro's "
+                                "is within a few percent of 1): the plateau means do not look like a gyro on a rate "
+                                "table; check the plan, the log and --lsb-per-dps",
+                                means.label(), axis_letter(axis), g.slope));
+  }
+  double ss = 0;
+  std::vector<double> sd;
+  for (const Plateau& p : means.rows) {
+    const double e = model.rate_dps(p.raw_dps)[p.axis] - p.rate_dps;
+    ss += e * e;
+    sd.push_back(p.raw_sd_dps[p.axis]);
+  }
+  if (!means.rows.empty()) {
+    const double rms = std::sqrt(ss / static_cast<double>(means.rows.size()));
+    const double noise = upper_median(sd);
+    if (!(rms <= std::max(1.0, kResidualLimit * noise)))
+      out.push_back(fmt::format("{}: the {} model's RMS error on its own plateaus is {:.4g} deg/s, far above the "
+                                "plateaus' noise ({:.3g} deg/s median sample standard deviation): the model is not "
+                                "fit for use",
+                                means.label(), model.type(), rms, noise));
+  }
+  return out;
 }
 
 }  // namespace gyrocal

@@ -69,8 +69,15 @@ std::string AsymmetricLinearModel::summary() const {
 std::unique_ptr<Model> AsymmetricLinearModel::read(const Json& doc, const std::string& source) {
   const JsonObject o(doc, source);
   const Eigen::Vector3d sp = o.vector3("scale_pos"), sn = o.vector3("scale_neg");
-  if ((sp.array() <= 0).any() || (sn.array() <= 0).any()) o.fail("scale_pos", "positive scale factors");
-  auto m = std::make_unique<AsymmetricLinearModel>(o.vector3("bias_dps"), o.matrix3("K_cross"), sp, sn);
+  if (!((sp.array() > 0).all() && (sn.array() > 0).all())) o.fail("scale_pos", "positive scale factors");
+  const Eigen::Matrix3d cross = o.matrix3("K_cross");
+  // The scale matrix of every octant of rate signs must be invertible.
+  for (unsigned signs = 0; signs < 8; ++signs) {
+    Eigen::Matrix3d M = cross;
+    for (int i = 0; i < 3; ++i) M(i, i) = (signs >> i) & 1u ? sp[i] : sn[i];
+    require_invertible(M, source, "K_cross with scale_pos and scale_neg");
+  }
+  auto m = std::make_unique<AsymmetricLinearModel>(o.vector3("bias_dps"), cross, sp, sn);
   m->residual_rms_dps = o.vector3_or("residual_rms_dps", Eigen::Vector3d::Zero());
   return m;
 }

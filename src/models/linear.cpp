@@ -65,7 +65,7 @@ std::unique_ptr<Model> LinearModel::read(const Json& doc, const std::string& sou
   const JsonObject o(doc, source);
   const Eigen::Vector3d b = o.vector3("bias_dps");
   const Eigen::Matrix3d K = o.matrix3("K");
-  if (std::abs(K.determinant()) < 1e-12) o.fail("K", "an invertible 3x3 matrix");
+  require_invertible(K, source, "K");
   auto model = std::make_unique<LinearModel>(b, K);
   if (o.has("fit")) {
     const JsonObject f = o.object("fit");

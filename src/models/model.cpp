@@ -1,5 +1,9 @@
 #include "gyrocal/models/model.hpp"
 
+#include <Eigen/SVD>
+#include <cmath>
+#include <fmt/format.h>
+
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
 
@@ -22,6 +26,18 @@ void Model::rate_dps_batch(const double* const in[3], double* const out[3], std:
     out[1][r] = w[1];
     out[2][r] = w[2];
   }
+}
+
+void require_invertible(const Eigen::Matrix3d& K, const std::string& source, const std::string& what) {
+  if (!K.allFinite()) throw_at(source, 0, what + ": every entry must be a finite number");
+  const Eigen::Vector3d sv = Eigen::JacobiSVD<Eigen::Matrix3d>(K).singularValues();
+  const double condition = sv[2] > 0 ? sv[0] / sv[2] : INFINITY;
+  if (!(condition <= kMaxConditionNumber))
+    throw_at(source, 0,
+             fmt::format("{}: the scale-factor matrix is {} (condition number {:.3g}, at most {:g} accepted) and "
+                         "cannot be inverted to compensate",
+                         what, std::isinf(condition) ? "singular" : "ill-conditioned", condition,
+                         kMaxConditionNumber));
 }
 
 void require_no_settings(const Json& settings, const std::string& model) {

@@ -153,8 +153,14 @@ Network Network::from_json(const Json& layers, const std::string& source) {
   std::vector<int> sizes;
   for (std::size_t l = 0; l < layers.size(); ++l) {
     const JsonObject o(layers[l], source, "layers[" + std::to_string(l) + "]");
-    const int n_in = o.integer("inputs"), n_out = o.integer("outputs");
-    if (n_in < 1 || n_out < 1) o.fail("inputs", "layer sizes >= 1");
+    // Sizes are checked against the weights the file holds before anything is allocated.
+    const int n_in = static_cast<int>(o.integer_in("inputs", 1, kMaxLayerUnits));
+    const int n_out = static_cast<int>(o.integer_in("outputs", 1, kMaxLayerUnits));
+    const Json& weights = o.array("weights");
+    if (weights.size() != static_cast<std::size_t>(n_out) ||
+        !std::all_of(weights.begin(), weights.end(),
+                     [&](const Json& row) { return row.is_array() && row.size() == static_cast<std::size_t>(n_in); }))
+      o.fail("weights", fmt::format("{} rows of {} numbers (outputs x inputs)", n_out, n_in));
     if (l == 0)
       sizes.push_back(n_in);
     else if (n_in != sizes.back())

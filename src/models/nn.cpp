@@ -156,7 +156,7 @@ std::string NnSettingSpec::default_text() const {
 }
 
 void NnSettings::validate() const {
-  if (restarts < 1) throw_usage("--restarts must be >= 1");
+  if (restarts < 1 || restarts > 10000) throw_usage("--restarts must be from 1 to 10000");
   if (decimate < 1) throw_usage("--decimate must be >= 1");
   if (!(train_ratio > 0) || val_ratio < 0 || test_ratio < 0 ||
       std::abs(train_ratio + val_ratio + test_ratio - 1.0) > 1e-9)
@@ -189,9 +189,11 @@ NnSettings NnSettings::from_json(const Json& j) {
         break;
       case Kind::sizes:
         if (!v.is_array() || v.empty()) throw_usage("--hidden: expected one or more layer sizes, such as 5 or 8,4");
+        if (v.size() > kMaxHiddenLayers)
+          throw_usage(fmt::format("--hidden: at most {} hidden layers", kMaxHiddenLayers));
         for (const Json& n : v)
-          if (!n.is_number_integer() || n.get<long long>() < 1)
-            throw_usage("--hidden: every hidden layer needs at least 1 unit");
+          if (!n.is_number_integer() || n.get<long long>() < 1 || n.get<long long>() > kMaxLayerUnits)
+            throw_usage(fmt::format("--hidden: every hidden layer needs 1 to {} units", kMaxLayerUnits));
         break;
     }
     p.set(s, v);
@@ -297,12 +299,17 @@ std::unique_ptr<Model> NnModel::read(const Json& doc, const std::string& source)
   if (o.has("training")) {
     const JsonObject t = o.object("training");
     model->training = TrainSummary::from_json(t);
-    model->settings = NnSettings::from_json(t.raw().at("settings"));
+    try {  // settings are flags' words; in a file a bad one is bad data
+      model->settings = NnSettings::from_json(t.object("settings").raw());
+    } catch (const Error& e) {
+      throw_at(source, 0, std::string("training.settings: ") + e.what());
+    }
     const JsonObject div = t.object("division");
-    model->train_count = static_cast<std::size_t>(div.integer("train"));
-    model->val_count = static_cast<std::size_t>(div.integer("validation"));
-    model->test_count = static_cast<std::size_t>(div.integer("test"));
-    for (const Json& v : t.array("restart_best_val_mse")) model->restart_best_val_mse.push_back(v.get<double>());
+    constexpr std::size_t kMaxCount = std::size_t{1} << 48;
+    model->train_count = div.count("train", kMaxCount);
+    model->val_count = div.count("validation", kMaxCount);
+    model->test_count = div.count("test", kMaxCount);
+    model->restart_best_val_mse = t.numbers("restart_best_val_mse");
   }
   return model;
 }

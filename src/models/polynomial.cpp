@@ -38,8 +38,10 @@ Eigen::Vector3d PolynomialModel::output_dps(const Eigen::Vector3d& w) const {
 Eigen::Vector3d PolynomialModel::rate_dps(const Eigen::Vector3d& raw) const {
   // Newton's method from the linear inverse; the odd terms are small against K near the
   // calibrated range, so it converges in a few steps.
+  // A raw output the model cannot invert (beyond a turning point of the polynomial, far outside the
+  // calibrated range) gives NaN, which compensate and validate refuse.
   Eigen::Vector3d w = K_inv_ * (raw - bias_dps_);
-  for (int iteration = 0; iteration < 12; ++iteration) {
+  for (int iteration = 0; iteration < 50; ++iteration) {
     Eigen::Matrix3d J = K_;
     for (int i = 0; i < 3; ++i) {
       const double u = w[i] / rate_scale_dps_;
@@ -50,9 +52,11 @@ Eigen::Vector3d PolynomialModel::rate_dps(const Eigen::Vector3d& raw) const {
     }
     const Eigen::Vector3d step = J.fullPivLu().solve(output_dps(w) - raw);
     w -= step;
-    if (step.cwiseAbs().maxCoeff() < 1e-12 * (1 + w.cwiseAbs().maxCoeff())) break;
+    if (step.cwiseAbs().maxCoeff() < 1e-12 * (1 + w.cwiseAbs().maxCoeff())) return w;
   }
-  return w;
+  // Not converged to the last bits: accept what reproduces the raw output to 1e-9 deg/s.
+  if (w.allFinite() && (output_dps(w) - raw).cwiseAbs().maxCoeff() <= 1e-9 * (1 + raw.cwiseAbs().maxCoeff())) return w;
+  return Eigen::Vector3d::Constant(NAN);
 }
 
 Json PolynomialModel::to_json() const {
@@ -88,7 +92,7 @@ std::unique_ptr<Model> PolynomialModel::read(const Json& doc, const std::string&
   const Eigen::MatrixXd coefficients = o.matrix("odd_coefficients_dps", 3, terms);
   const double scale = o.positive("rate_scale_dps");
   const Eigen::Matrix3d K = o.matrix3("K");
-  if (std::abs(K.determinant()) < 1e-12) o.fail("K", "an invertible 3x3 matrix");
+  require_invertible(K, source, "K");
   auto m = std::make_unique<PolynomialModel>(o.vector3("bias_dps"), K, scale, coefficients);
   m->residual_rms_dps = o.vector3_or("residual_rms_dps", Eigen::Vector3d::Zero());
   return m;

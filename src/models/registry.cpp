@@ -39,6 +39,10 @@ std::unique_ptr<Model> model_from_json(const Json& doc, const std::string& sourc
 
 std::unique_ptr<Model> load_model(const std::string& path) { return model_from_json(read_json_file(path), path); }
 
-void save_model(const std::string& path, const Model& model) { write_json_file(path, model.to_json()); }
+void save_model(const std::string& path, const Model& model) {
+  const Json doc = model.to_json();
+  model_from_json(doc, path);  // what cannot be read back is not written
+  write_json_file(path, doc);
+}
 
 }  // namespace gyrocal

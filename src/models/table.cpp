@@ -141,8 +141,10 @@ std::unique_ptr<Model> TableModel::read(const Json& doc, const std::string& sour
     tables[i].blind_high_dps = a.number("blind_high_dps");
     tables[i].blind_band_dps = a.non_negative_or("blind_band_dps", 0);
   }
+  const Eigen::Matrix3d K = o.matrix3("K");
+  require_invertible(K, source, "K");
   try {
-    return std::make_unique<TableModel>(o.vector3("bias_dps"), o.matrix3("K"), tables);
+    return std::make_unique<TableModel>(o.vector3("bias_dps"), K, tables);
   } catch (const Error& e) {
     throw_at(source, 0, std::string("axes: ") + e.what());
   }

@@ -25,7 +25,8 @@ Trainer parse_trainer(const std::string& name) { return kTrainers.parse(name); }
 std::string to_string(Trainer t) { return std::string(kTrainers.name(t)); }
 
 void TrainOptions::validate() const {
-  if (max_epochs < 0) throw_usage("--epochs must be >= 0");
+  // Every epoch is recorded (the performance plot), so the count is bounded.
+  if (max_epochs < 0 || max_epochs > kMaxEpochs) throw_usage(fmt::format("--epochs must be from 0 to {}", kMaxEpochs));
   if (!(goal_mse >= 0)) throw_usage("--goal must be >= 0");
   if (!(min_gradient >= 0)) throw_usage("--min-grad must be >= 0");
   if (max_fail < 1) throw_usage("--max-fail must be >= 1");

@@ -183,6 +183,7 @@ struct Change {
   double t_s;
   int axis;
   int sign;
+  double size_dps = 0;  // magnitude of the step (planned: the rate)
 };
 
 // Rate changes in the gyro signal: peaks of the difference between the mean output in the half
@@ -239,12 +240,15 @@ std::vector<Change> detect_changes(const RateLog& log) {
     int axis = 0;
     for (int i = 1; i < 3; ++i)
       if (std::abs(step[b][static_cast<std::size_t>(i)]) > std::abs(step[b][static_cast<std::size_t>(axis)])) axis = i;
-    changes.push_back({t[b * block], axis, step[b][static_cast<std::size_t>(axis)] > 0 ? 1 : -1});
+    changes.push_back({t[b * block], axis, step[b][static_cast<std::size_t>(axis)] > 0 ? 1 : -1, score[b]});
   }
   return changes;
 }
 
-std::vector<Hold> holds_from_plan(const RateLog& log, const RatePlan& plan, SegmentResult& result) {
+std::vector<Hold> holds_from_plan(const RateLog& log,
+                                  const RatePlan& plan,
+                                  const SegmentOptions& options,
+                                  SegmentResult& result) {
   std::vector<Hold> holds;
   std::vector<Change> planned;  // nominal changes at the ramp centres
   for (const PlanPhase& ph : plan_timeline(plan)) {
@@ -253,8 +257,9 @@ std::vector<Hold> holds_from_plan(const RateLog& log, const RatePlan& plan, Segm
     const int sign = s.rate_dps > 0 ? 1 : -1;
     if (ph.kind == PhaseKind::hold) holds.push_back({axis, s.rate_dps, ph.start_s, ph.end_s});
     if (s.rate_dps == 0) continue;
-    if (ph.kind == PhaseKind::ramp_up) planned.push_back({0.5 * (ph.start_s + ph.end_s), axis, sign});
-    if (ph.kind == PhaseKind::ramp_down) planned.push_back({0.5 * (ph.start_s + ph.end_s), axis, -sign});
+    const double size = std::abs(s.rate_dps);
+    if (ph.kind == PhaseKind::ramp_up) planned.push_back({0.5 * (ph.start_s + ph.end_s), axis, sign, size});
+    if (ph.kind == PhaseKind::ramp_down) planned.push_back({0.5 * (ph.start_s + ph.end_s), axis, -sign, size});
   }
   const std::vector<Change> detected = detect_changes(log);
   result.changes_detected = detected.size();
@@ -322,13 +327,50 @@ std::vector<Hold> holds_from_plan(const RateLog& log, const RatePlan& plan, Segm
         fmt::format("cannot place the plan in the log: {} of {} planned rate changes match the {} found in the gyro "
                     "signal (clock scale {:.5f}); is this the plan the log was recorded with?",
                     pairs.size(), planned.size(), detected.size(), scale));
-  // Blind or erratic low rates leave planned changes unseen, and a wandering low-rate gain adds
-  // changes the plan does not have; only a plan most of whose changes are missing is suspect.
-  if (pairs.size() * 2 < planned.size())
-    result.warnings.push_back(
-        fmt::format("only {} of the {} planned rate changes were found in the gyro signal ({} "
-                    "changes found); check that this is the plan the log was recorded with",
-                    pairs.size(), planned.size(), detected.size()));
+  // The plan must explain the log: at least half of the planned rate changes found, and at least
+  // half of the large rate changes found (as large as the median planned one or larger) explained
+  // by the plan. Blind or erratic low rates leave some planned changes unseen and a wandering
+  // low-rate gain adds small ones, but a wrong plan, a wrong log or a clock that runs at another
+  // rate fails one of the two by far.
+  std::vector<double> sizes;
+  for (const Change& p : planned) sizes.push_back(p.size_dps);
+  const double large_dps = 0.5 * upper_median(sizes);
+  std::size_t large = 0, large_explained = 0;
+  for (const Change& d : detected) {
+    if (d.size_dps < large_dps) continue;
+    ++large;
+    const auto it = std::lower_bound(pairs.begin(), pairs.end(), d.t_s,
+                                     [](const std::pair<double, double>& m, double v) { return m.second < v; });
+    if (it != pairs.end() && it->second == d.t_s) ++large_explained;
+  }
+  // Planned changes past either end of the log are not counted: a log shorter than its plan is
+  // reported as such when the plateaus are placed.
+  const double log_begin_s = log.t_s().front(), log_end_s = log.t_s().back();
+  std::size_t planned_inside = 0;
+  for (const Change& p : planned) {
+    const double t = offset + scale * p.t_s;
+    if (t >= log_begin_s && t <= log_end_s) ++planned_inside;
+  }
+  const bool few_planned = pairs.size() * 2 < planned_inside;
+  const bool few_explained = large_explained * 2 < large;
+  if (few_planned || few_explained) {
+    const double plan_span = planned.back().t_s - planned.front().t_s;
+    const double log_span = detected.back().t_s - detected.front().t_s;
+    const std::string cause =
+        plan_span > 0 && std::abs(log_span / plan_span - 1) > 0.05
+            ? fmt::format("the log's rate changes span {:.1f} s and the plan's {:.1f} s (ratio {:.3f}): a clock scale "
+                          "of the log's time column, a different plan or a different log",
+                          log_span, plan_span, log_span / plan_span)
+            : "a different plan or a different log";
+    const std::string text = fmt::format(
+        "the plan explains too few of the log's rate changes: {} of {} planned changes match one found in the gyro "
+        "signal, and {} of the {} changes of {:g} deg/s or more found there are planned (at least half of each must "
+        "match); likely cause: {}",
+        pairs.size(), planned_inside, large_explained, large, large_dps, cause);
+    if (!options.accept_plan_mismatch)
+      throw_at(log.source, 0, text + "; --accept-plan-mismatch segments anyway");
+    result.warnings.push_back(text + "; segmented anyway (--accept-plan-mismatch)");
+  }
   for (Hold& h : holds) {
     h.begin_s = offset + scale * h.begin_s;
     h.end_s = offset + scale * h.end_s;
@@ -360,7 +402,7 @@ SegmentResult segment(const RateLog& log, const RatePlan* plan, const SegmentOpt
     if (!plan)
       throw_at(log.source, 0, "the log has no true-rate columns (wx, wy, wz): give the plan it was recorded with");
     result.method = SegmentMethod::plan_timing;
-    collect(log, holds_from_plan(log, *plan, result), o, true, result);
+    collect(log, holds_from_plan(log, *plan, o, result), o, true, result);
   }
   if (result.table.rows.empty()) throw_at(log.source, 0, "no plateau left after segmenting");
   return result;

@@ -76,7 +76,7 @@ check "band summary" grep -q "linear / nn: low band" last-out.txt
 check "results for both models" test "$(grep -c '"model": "nn"' both.json)" -eq 6
 check "compensate with nn" "$gyrocal" compensate --model nn.json --in val.csv --out comp-nn.csv
 check "nn compensation is right" awk -F, 'NR > 1 && $5 == 70 { n++; s += $2 } END { m = s / n; exit !(m > 69.8 && m < 70.2) }' comp-nn.csv
-expect_fail "zero hidden units" 2 "at least 1 unit" "$gyrocal" fit --means means.csv --model nn --hidden 0 --out z.json
+expect_fail "zero hidden units" 2 "1 to 1000 units" "$gyrocal" fit --means means.csv --model nn --hidden 0 --out z.json
 expect_fail "raw samples need a log" 2 "needs the log" "$gyrocal" fit --means means.csv --model nn --samples raw --out z.json
 expect_fail "network flags on linear" 2 "apply to --model nn only" "$gyrocal" fit --means means.csv --model linear --hidden 5 --out z.json
 expect_fail "unknown trainer" 2 "lm, gd or gdx" "$gyrocal" fit --means means.csv --model nn --trainer adam --out z.json

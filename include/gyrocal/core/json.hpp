@@ -36,7 +36,10 @@ class JsonObject {
   double number_or(const std::string& key, double fallback) const;
   double positive(const std::string& key) const;  // > 0
   double non_negative_or(const std::string& key, double fallback) const;
-  int integer(const std::string& key) const;
+  int integer(const std::string& key) const;  // within the range of int
+  long long integer_in(const std::string& key, long long lo, long long hi) const;
+  // A count or size, 0 to limit: checked before anything is allocated for it.
+  std::size_t count(const std::string& key, std::size_t limit) const;
   std::string string(const std::string& key) const;
   std::string string_or(const std::string& key, const std::string& fallback) const;
   Eigen::Vector3d vector3(const std::string& key) const;

@@ -43,4 +43,13 @@ struct BandError {
 };
 std::vector<BandError> band_errors(const std::vector<ValidationRow>& rows, double low_band_dps = 5.0);
 
+// Signs that a model fitted to these plateau means is not a gyro's calibration (a plan that did
+// not match the log, a wrong log): one line for each axis whose output per deg/s of table rate
+// is far from 1 (|scale - 1| > kScaleLimit, a MEMS gyro's scale error being a few percent), and
+// one when the model's errors on the plateaus (RMS, deg/s) exceed kResidualLimit times the
+// plateaus' median sample standard deviation and 1 deg/s. Empty when the fit looks like a gyro.
+inline constexpr double kScaleLimit = 0.2;
+inline constexpr double kResidualLimit = 10.0;
+std::vector<std::string> plausibility_warnings(const Model& model, const PlateauTable& means);
+
 }  // namespace gyrocal

@@ -73,8 +73,18 @@ ModelType plain_model_type(const std::string& name, const std::string& descripti
 }
 const ModelType& find_model_type(const std::string& name);  // throws a usage Error naming the known ones
 
+// Reads a model, refusing one that cannot compensate (a singular or ill-conditioned K among them).
 std::unique_ptr<Model> model_from_json(const Json& doc, const std::string& source);
 std::unique_ptr<Model> load_model(const std::string& path);
+// Writes the model; a model that model_from_json would refuse is refused before anything is written.
 void save_model(const std::string& path, const Model& model);
+
+// The largest condition number (largest over smallest singular value) of a scale-factor matrix K
+// that a model accepts: beyond it, inverting K to compensate magnifies an error in the raw output
+// a million times or more. It is scale-free: K = 1e-5 I is as good as K = I.
+inline constexpr double kMaxConditionNumber = 1e6;
+// Throws Error, naming source and what ("K"), when K has a non-finite entry or a condition
+// number above kMaxConditionNumber (singular included).
+void require_invertible(const Eigen::Matrix3d& K, const std::string& source, const std::string& what);
 
 }  // namespace gyrocal

@@ -25,6 +25,9 @@ struct SegmentOptions {
   std::size_t min_samples = 20;      // a plateau with fewer usable samples is an error
   double full_scale_dps = 250.0;     // |output| at or beyond this is saturated, deg/s
   double rate_tolerance_dps = 1e-3;  // true-rate samples within this belong to one run, deg/s
+  // By plan timing, a plan that explains fewer than half of the planned or of the detected rate
+  // changes is refused; with this it is a warning.
+  bool accept_plan_mismatch = false;
   void validate() const;             // throws a usage Error naming the first setting out of range
 };
 

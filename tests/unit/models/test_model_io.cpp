@@ -53,7 +53,7 @@ TEST(ModelIo, BadModelFilesAreRefusedClearly) {
         load(
             R"({"format": "gyrocal.model/1", "type": "linear", "bias_dps": [0, 0, 0], "K": [[1,0,0],[0,1,0],[0,0,0]]})");
       },
-      {"K: expected an invertible"});
+      {"K: the scale-factor matrix is singular"});
   test::expect_error([&] { load(R"({"format": "gyrocal.model/1", "type": "magic"})"); },
                      {"unknown model type 'magic'", "linear"});
   test::expect_error([&] { load(R"({"format": "gyrocal.model/2", "type": "linear"})"); },

@@ -204,7 +204,7 @@ TEST(Network, BadSettingsAreRefusedClearly) {
       [&] {
         fit_nn(data, NnSettings::from_json({{"hidden", {0}}}));
       },
-      {"at least 1 unit"}, ErrorKind::usage);
+      {"1 to 1000 units"}, ErrorKind::usage);
   test::expect_error(
       [&] {
         fit_nn(data, NnSettings::from_json({{"val_ratio", 0.001}, {"train_ratio", 0.849}}));
