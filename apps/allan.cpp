@@ -40,7 +40,8 @@ void add_allan(CLI::App& app) {
   cmd->add_option("--confidence", f->confidence, "Confidence of the intervals (0.683: 1 sigma)")
       ->default_val(0.683)
       ->check(CLI::Range(0.5, 0.999));
-  cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)");
+  cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)")
+      ->check(positive_finite());
   cmd->callback([f] {
     check_paths({f->log}, {f->json, f->kalibr, f->plot});
     if (f->plot == "-") throw_usage("--plot: a plot is written to a PNG file, not to standard output");

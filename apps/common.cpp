@@ -2,6 +2,8 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <optional>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -25,6 +27,35 @@ void check_paths(const std::vector<std::string>& inputs, const std::vector<std::
 
 std::FILE* summary() { return g_stdout_carries_a_file ? stderr : stdout; }
 
+CLI::Validator positive_finite() {
+  return CLI::Validator(
+      [](std::string& text) {
+        const std::optional<double> v = parse_finite(text);
+        return v && *v > 0 ? std::string() : "expected a finite number > 0, found '" + clipped(text) + "'";
+      },
+      "NUMBER > 0");
+}
+
+CLI::Validator finite_number() {
+  return CLI::Validator(
+      [](std::string& text) {
+        return parse_finite(text) ? std::string() : "expected a finite number, found '" + clipped(text) + "'";
+      },
+      "NUMBER");
+}
+
+CLI::Validator whole_number() {
+  return CLI::Validator(
+      [](std::string& text) {
+        std::uint64_t v = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        return ec == std::errc() && end == text.data() + text.size() && !text.empty()
+                   ? std::string()
+                   : "expected a whole number from 0 to 18446744073709551615, found '" + clipped(text) + "'";
+      },
+      "UINT");
+}
+
 // Standard output is flushed first, so that results and messages sent to one terminal or file
 // never interleave mid-line.
 void warn(const std::string& message) {
@@ -40,12 +71,9 @@ std::vector<double> parse_number_list(const std::string& text, const std::string
   std::vector<double> out;
   for (const std::string& item : split_list(text)) {
     if (item.empty()) throw_usage(flag + ": empty entry in '" + text + "'");
-    const char* first = item.data() + (item[0] == '+' ? 1 : 0);
-    double v = 0;
-    const auto r = std::from_chars(first, item.data() + item.size(), v);
-    if (r.ec != std::errc() || r.ptr != item.data() + item.size() || !std::isfinite(v))
-      throw_usage(flag + ": expected comma-separated numbers, found '" + item + "'");
-    out.push_back(v);
+    const std::optional<double> v = parse_finite(item);
+    if (!v) throw_usage(flag + ": expected comma-separated finite numbers, found '" + clipped(item) + "'");
+    out.push_back(*v);
   }
   if (out.empty()) throw_usage(flag + ": expected comma-separated numbers");
   return out;
@@ -67,7 +95,8 @@ void add_segment_flags(CLI::App* cmd, SegmentFlags& f) {
                 "Segment by the plan's timing even when it explains fewer than half of the log's rate changes "
                 "(a warning instead of an error)");
   cmd->add_option("--lsb-per-dps", f.lsb_per_dps,
-                  "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s) (131 for an MPU6050 at +-250 deg/s)");
+                  "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s) (131 for an MPU6050 at +-250 deg/s)")
+      ->check(positive_finite());
 }
 
 void print_warnings(const std::vector<std::string>& warnings) {

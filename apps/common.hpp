@@ -34,6 +34,12 @@ void check_paths(const std::vector<std::string>& inputs, const std::vector<std::
 std::FILE* summary();
 
 
+// Checks of a flag's text, run before CLI11 converts it: a finite number > 0; a finite number; a
+// whole number from 0 to 18446744073709551615 (seeds and counts, which would otherwise wrap).
+CLI::Validator positive_finite();
+CLI::Validator finite_number();
+CLI::Validator whole_number();
+
 void warn(const std::string& message);
 void info(const std::string& message);  // to stderr: keeps stdout for the results
 std::vector<double> parse_number_list(const std::string& text, const std::string& flag);

@@ -34,14 +34,17 @@ void add_compare(CLI::App& app) {
       cmd->add_option("--validation-means", f->validation_means, "Or on these validation plateau means (CSV)");
   vlog->excludes(vmeans);
   cmd->add_option("--low-band-dps", f->options.low_band_dps, "Upper limit of the low band, deg/s")
-      ->default_val(f->options.low_band_dps);
+      ->default_val(f->options.low_band_dps)
+      ->check(positive_finite());
   cmd->add_option("--bootstrap", f->options.bootstrap_resamples, "Bootstrap resamples for the intervals")
-      ->default_val(f->options.bootstrap_resamples);
+      ->default_val(f->options.bootstrap_resamples)
+      ->check(whole_number());
   cmd->add_option("--confidence", f->options.confidence, "Confidence of the intervals")
       ->default_val(f->options.confidence)
       ->check(CLI::Range(0.5, 0.999));
   cmd->add_option("--seed", f->options.seed, "Seed of the bootstrap and of the network's first restart")
-      ->default_val(f->options.seed);
+      ->default_val(f->options.seed)
+      ->check(whole_number());
   cmd->add_option("--degree", f->degree, "Odd degree of the poly model")->default_val(f->degree);
   cmd->add_option("--restarts", f->restarts, "Network restarts inside each fold (the lowest validation error wins)")
       ->default_val(f->restarts)

@@ -18,7 +18,8 @@ void add_compensate(CLI::App& app) {
   cmd->add_option("--model", f->model, "Model file (JSON)")->required();
   cmd->add_option("--in", f->in, "Log to compensate (CSV)")->required();
   cmd->add_option("--out", f->out, "Compensated log to write (CSV)")->required();
-  cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)");
+  cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)")
+      ->check(positive_finite());
   cmd->callback([f] {
     check_paths({f->model, f->in}, {f->out});
     const auto model = load_model(f->model);

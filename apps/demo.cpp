@@ -31,7 +31,9 @@ void add_demo(CLI::App& app) {
       "plateau means, least-squares b and K, six validation runs (Tables 1 to 4)");
   cmd->add_option("--out", f->out, "Folder for every file the run makes (plan, logs, means, model, results)")
       ->default_val("demo-out");
-  cmd->add_option("--seed", f->seed, "Random seed (the validation runs use seed + 1)")->default_val(1);
+  cmd->add_option("--seed", f->seed, "Random seed (the validation runs use seed + 1)")
+      ->default_val(1)
+      ->check(whole_number());
   cmd->add_option("--device", f->device, "Device profile: paper, mpu6050 or a profile JSON file")->default_val("paper");
   cmd->callback([f] {
     namespace fs = std::filesystem;

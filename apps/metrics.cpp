@@ -23,17 +23,20 @@ void add_metrics(CLI::App& app) {
   cmd->add_option("--log", f->log, "The log the means came from: gives the bias stability (10 s and 100 s averages)");
   cmd->add_option("--json", f->json, "Write the figures as JSON: one object per axis (x, y, z), names with units");
   cmd->add_option("--lsb-per-dps", f->lsb_per_dps,
-                  "Read the log's gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)");
+                  "Read the log's gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)")
+      ->check(positive_finite());
   cmd->add_option("--criterion", f->criterion,
                   "Fraction of the expected output that counts as sensed, for threshold and resolution")
       ->default_val(0.5)
       ->check(CLI::Range(0.01, 0.99));
   auto* base =
       cmd->add_option("--resolution-base-dps", f->resolution_base_dps,
-                      "Base rate of the resolution test, deg/s (default: the rate repeated most, if 3 times or more)");
+                      "Base rate of the resolution test, deg/s (default: the rate repeated most, if 3 times or more)")
+          ->check(finite_number());
   cmd->add_option("--resolution-max-step-dps", f->resolution_max_step_dps,
                   "Increments above the base up to this are resolution steps, deg/s")
-      ->default_val(1.0);
+      ->default_val(1.0)
+      ->check(positive_finite());
   cmd->callback([f, base] {
     check_paths({f->means, f->log}, {f->json});
     const PlateauTable means = read_means(f->means);

@@ -23,7 +23,9 @@ void add_reproduce(CLI::App& app) {
       "The source paper recomputed from its published tables: Table 1's line against the published K, "
       "Tables 3 and 4 recomputed, the network retrained over many seeds, the inconsistencies");
   cmd->add_option("--out", f->out, "Folder for the Markdown report and its plots (none: terminal only)");
-  cmd->add_option("--seed", f->seed, "First network seed, and the simulation's seed")->default_val(1);
+  cmd->add_option("--seed", f->seed, "First network seed, and the simulation's seed")
+      ->default_val(1)
+      ->check(whole_number());
   cmd->add_option("--seeds", f->seeds, "Networks trained on Table 1 (at least 20 for a fair median)")->default_val(25);
   cmd->add_option("--tables", f->tables, "Folder with the paper's CSV tables (default: the built-in transcription)");
   cmd->callback([f] {

@@ -29,11 +29,15 @@ void add_simulate(CLI::App& app) {
       "--sample-rate-hz", f->sample_rate_hz,
       "Output rate, Hz, instead of the profile's (a whole fraction of its internal rate, 1000 Hz for the "
       "built-in profiles)");
-  cmd->add_option("--seed", f->seed, "Random seed; the same seed gives the same log, byte for byte")->default_val(1);
+  cmd->add_option("--seed", f->seed, "Random seed; the same seed gives the same log, byte for byte")
+      ->default_val(1)
+      ->check(whole_number());
   cmd->add_option("--out", f->out, "Log file to write (CSV: t,gx,gy,gz,wx,wy,wz,temp; s, deg/s, deg C)")->required();
   cmd->callback([f, hours, rate] {
     check_paths({f->plan, f->device}, {f->out});
-    if (hours->count() > 0 && !(f->hours > 0)) throw_usage("--hours: the length of the log must be > 0 h");
+    if (hours->count() > 0 && !(f->hours > 0 && f->hours * kSecondsPerHour <= kMaxPlanTime_s))
+      throw_usage(fmt::format("--hours: the length of the log must be > 0 h and at most {:g} h",
+                              kMaxPlanTime_s / kSecondsPerHour));
     if (rate->count() > 0 && !(f->sample_rate_hz > 0)) throw_usage("--sample-rate-hz: the output rate must be > 0 Hz");
     RatePlan plan;
     if (f->is_static) {

@@ -2,8 +2,10 @@
 
 #include <charconv>
 #include <cmath>
+#include <unordered_set>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/text.hpp"
 
 namespace gyrocal {
 
@@ -30,17 +32,18 @@ std::size_t CsvTable::column(std::string_view name, std::string_view what_has) c
 
 double CsvTable::number(const Row& row, std::size_t column) const {
   const std::string& f = row.fields[column];
-  double v = 0;
-  const auto r = std::from_chars(f.data(), f.data() + f.size(), v);
-  if (r.ec != std::errc() || r.ptr != f.data() + f.size() || !std::isfinite(v))
-    throw_at(source, row.line, "column '" + names[column] + "': expected a finite number, found '" + f + "'");
-  return v;
+  const std::optional<double> v = parse_finite(f);
+  if (!v)
+    throw_at(source, row.line,
+             "column '" + clipped(names[column]) + "': expected a finite number, found '" + clipped(f) + "'");
+  return *v;
 }
 
 CsvTable parse_csv_table(std::string_view text, const std::string& source) {
   CsvTable table;
   table.source = source;
   std::size_t line_no = 0;
+  text = without_bom(text);
   for (std::size_t pos = 0; pos < text.size();) {
     std::size_t eol = text.find('\n', pos);
     if (eol == std::string_view::npos) eol = text.size();
@@ -58,6 +61,13 @@ CsvTable parse_csv_table(std::string_view text, const std::string& source) {
       start = comma + 1;
     }
     if (table.names.empty()) {
+      std::unordered_set<std::string_view> seen;
+      for (std::size_t i = 0; i < fields.size(); ++i) {
+        if (fields[i].empty())
+          throw_at(source, line_no, "header: column " + std::to_string(i + 1) + " has no name");
+        if (!seen.insert(fields[i]).second)
+          throw_at(source, line_no, "header: column '" + clipped(fields[i]) + "' appears twice");
+      }
       table.names = std::move(fields);
       table.header_line = line_no;
       continue;

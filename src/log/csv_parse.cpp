@@ -4,9 +4,12 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <optional>
+#include <unordered_set>
 
 #include "gyrocal/core/buffer.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/text.hpp"
 
 #include "csv_parse_internal.hpp"
 
@@ -60,7 +63,19 @@ inline std::from_chars_result parse_number(const char* f, const char* end, doubl
     }
   }
   const bool exponent_or_letter = p < end && ((*p | 0x20) >= 'a' && (*p | 0x20) <= 'z');
-  if (digits == 0 || digits > 15 || exponent_or_letter) return std::from_chars(f, end, out);
+  if (digits == 0 || digits > 15 || exponent_or_letter) {
+    auto r = std::from_chars(f, end, out);
+    if (r.ec == std::errc::result_out_of_range) {
+      // Underflow reads as the nearest double (0 or a subnormal) as in parse_finite; overflow stays refused.
+      const char* e = f;
+      while (e < end && *e != ',' && *e != '\n' && *e != '\r' && !is_space(*e)) ++e;
+      if (const std::optional<double> v = parse_finite(std::string_view(f, static_cast<std::size_t>(e - f)))) {
+        out = *v;
+        r = {e, std::errc()};
+      }
+    }
+    return r;
+  }
   const double v = static_cast<double>(m) / kPow10[fraction];
   out = negative ? -v : v;
   return {p, std::errc()};
@@ -71,8 +86,7 @@ std::string field_text(const char* f, const char* line_end) {
   while (e < line_end && *e != ',') ++e;
   std::string text(f, e);
   while (!text.empty() && is_space(text.back())) text.pop_back();
-  if (text.size() > 40) text = text.substr(0, 40) + "...";
-  return text;
+  return clipped(text);
 }
 
 }  // namespace
@@ -115,7 +129,7 @@ void parse_lines(const char* p,
     for (std::size_t c = 0; c < ncols; ++c) {
       while (f < end && is_space(*f)) ++f;
       const char* number_start = f;
-      if (f < end && *f == '+') ++f;
+      if (f < end && *f == '+' && !(f + 1 < end && (f[1] == '-' || f[1] == '+'))) ++f;
       double v = 0;
       const auto result = parse_number(f, end, v);
       const char* after = result.ptr;
@@ -177,7 +191,8 @@ Layout parse_header(std::string_view text,
                     std::vector<std::string>& names,
                     std::size_t& body_offset,
                     std::size_t& header_line) {
-  std::size_t pos = 0;
+  // A UTF-8 byte order mark (spreadsheets write one) is skipped, as JSON readers do.
+  std::size_t pos = text.starts_with("\xef\xbb\xbf") ? 3 : 0;
   std::size_t line = 1;
   while (pos < text.size()) {
     std::size_t eol = text.find('\n', pos);
@@ -187,6 +202,7 @@ Layout parse_header(std::string_view text,
     std::size_t first = l.find_first_not_of(" \t");
     if (first != std::string_view::npos && l[first] != '#') {
       Layout layout;
+      std::unordered_set<std::string> seen;  // linear in the number of columns
       std::size_t start = 0;
       while (true) {
         std::size_t comma = l.find(',', start);
@@ -196,9 +212,8 @@ Layout parse_header(std::string_view text,
         const std::size_t e = name.find_last_not_of(" \t\"");
         std::string n = b == std::string_view::npos ? std::string() : std::string(name.substr(b, e - b + 1));
         if (n.empty()) throw_at(source, line, "header: column " + std::to_string(names.size() + 1) + " has no name");
-        for (const auto& existing : names)
-          if (existing == n) throw_at(source, line, "header: column '" + n + "' appears twice");
-        names.push_back(n);
+        if (!seen.insert(n).second) throw_at(source, line, "header: column '" + clipped(n) + "' appears twice");
+        names.push_back(std::move(n));
         if (comma == std::string_view::npos) break;
         start = comma + 1;
       }
@@ -217,7 +232,7 @@ Layout parse_header(std::string_view text,
       if (!missing.empty())
         throw_at(source, line,
                  "header: missing column(s)" + missing + ": a log needs t (s) and gx,gy,gz (deg/s), found '" +
-                     std::string(l) + "'");
+                     clipped(l, 80) + "'");
       for (std::size_t i = 0; i < names.size(); ++i) layout.header_text += (i ? "," : "") + names[i];
       layout.names = names;
       body_offset = eol < text.size() ? eol + 1 : text.size();
@@ -231,7 +246,9 @@ Layout parse_header(std::string_view text,
 }
 
 void scale_gyro(std::vector<std::vector<double>>& columns, const Layout& layout, double lsb_per_dps) {
-  if (!(lsb_per_dps > 0)) return;
+  if (lsb_per_dps == 0) return;  // not given: gx,gy,gz are deg/s
+  if (!(lsb_per_dps > 0) || !std::isfinite(lsb_per_dps))
+    throw_usage("--lsb-per-dps: the sensitivity must be a finite number > 0 LSB/(deg/s)");
   const double k = 1.0 / lsb_per_dps;
   for (int g : layout.gyro)
     for (double& v : columns[static_cast<std::size_t>(g)]) v *= k;

@@ -182,7 +182,8 @@ NnSettings NnSettings::from_json(const Json& j) {
         if (!v.is_number()) throw_usage("network settings: " + p.key + ": expected a number");
         break;
       case Kind::integer:
-        if (!v.is_number_integer()) throw_usage("network settings: " + p.key + ": expected an integer");
+        if (!v.is_number_integer() || (!v.is_number_unsigned() && v.get<long long>() < 0))
+          throw_usage("network settings: " + p.key + ": expected a whole number >= 0");
         break;
       case Kind::text:
         if (!v.is_string()) throw_usage("network settings: " + p.key + ": expected a name");

@@ -1,6 +1,7 @@
 #include "gyrocal/plan/plan.hpp"
 
 #include <cmath>
+#include <fmt/format.h>
 
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/enum_table.hpp"
@@ -87,7 +88,8 @@ RatePlan empty_plan(PlanKind kind, const PlanTiming& t) {
 }  // namespace
 
 RatePlan make_static_plan(double duration_s) {
-  if (!(duration_s > 0)) throw_usage("a static log needs a length > 0 s");
+  if (!(duration_s > 0 && duration_s <= kMaxPlanTime_s))
+    throw_usage(fmt::format("a static log needs a length > 0 s and at most {:g} s", kMaxPlanTime_s));
   RatePlan plan;
   plan.kind = PlanKind::still;
   plan.rest_s = 0;
@@ -96,16 +98,19 @@ RatePlan make_static_plan(double duration_s) {
 }
 
 void PlanTiming::validate() const {
-  if (!(hold_s > 0)) throw_usage("the hold time must be > 0 s");
-  if (!(warmup_s >= 0)) throw_usage("the warm-up time must be >= 0 s");
-  if (!(accel_dps2 > 0)) throw_usage("the table acceleration must be > 0 deg/s^2");
-  if (!(rest_s >= 0)) throw_usage("the rest time must be >= 0 s");
+  // Finite and at most a year each: a plan is a schedule a table can run, and its length must
+  // give a countable number of samples.
+  if (!(hold_s > 0 && hold_s <= kMaxPlanTime_s)) throw_usage(fmt::format("the hold time must be > 0 s and at most {:g} s", kMaxPlanTime_s));
+  if (!(warmup_s >= 0 && warmup_s <= kMaxPlanTime_s)) throw_usage(fmt::format("the warm-up time must be from 0 to {:g} s", kMaxPlanTime_s));
+  if (!(accel_dps2 > 0 && std::isfinite(accel_dps2))) throw_usage("the table acceleration must be a finite number > 0 deg/s^2");
+  if (!(rest_s >= 0 && rest_s <= kMaxPlanTime_s)) throw_usage(fmt::format("the rest time must be from 0 to {:g} s", kMaxPlanTime_s));
 }
 
 void SeriesPlanOptions::validate() const {
   timing.validate();
   if (!(min_dps > 0)) throw_usage("the minimum rate must be > 0 deg/s");
-  if (!(max_dps >= min_dps)) throw_usage("the maximum rate must be >= the minimum rate (deg/s)");
+  if (!(max_dps >= min_dps) || !std::isfinite(max_dps))
+    throw_usage("the maximum rate must be a finite number >= the minimum rate (deg/s)");
   if (frames.empty()) throw_usage("the plan needs at least one frame");
   if (!(zero_hold_s >= 0)) throw_usage("the zero-rate hold must be >= 0 s");
   if (threshold_test && !(threshold_min_dps > 0 && threshold_min_dps < min_dps))
@@ -113,8 +118,10 @@ void SeriesPlanOptions::validate() const {
   if (resolution_base_dps != 0) {
     if (!std::isfinite(resolution_base_dps))
       throw_usage("the resolution test's base rate must be a finite number (deg/s)");
-    if (!(resolution_min_step_dps > 0 && resolution_max_step_dps >= resolution_min_step_dps))
-      throw_usage("the resolution test's steps need 0 < smallest <= largest (deg/s)");
+    // Steps below 1e-6 deg/s would vanish in the plan file's rates (and in any table's setting).
+    if (!(resolution_min_step_dps >= 1e-6 && resolution_max_step_dps >= resolution_min_step_dps &&
+          std::isfinite(resolution_max_step_dps)))
+      throw_usage("the resolution test's steps need 1e-6 deg/s <= smallest <= largest, both finite");
   }
 }
 
@@ -125,6 +132,18 @@ void RateListPlanOptions::validate() const {
   for (double r : rates_dps)
     if (!std::isfinite(r)) throw_usage("a rate in the list is not a finite number");
 }
+
+namespace {
+
+// A made plan keeps to the same bound on its whole length as a read one.
+RatePlan checked(RatePlan plan) {
+  if (!(plan.duration_s() <= kMaxPlanTime_s))
+    throw_usage(fmt::format("the plan would last {:.4g} s; at most {:g} s (a year) is accepted", plan.duration_s(),
+                            kMaxPlanTime_s));
+  return plan;
+}
+
+}  // namespace
 
 RatePlan make_series_plan(const SeriesPlanOptions& o) {
   o.validate();
@@ -160,7 +179,7 @@ RatePlan make_series_plan(const SeriesPlanOptions& o) {
       }
     }
   }
-  return plan;
+  return checked(std::move(plan));
 }
 
 RatePlan make_rate_list_plan(const RateListPlanOptions& o) {
@@ -168,7 +187,7 @@ RatePlan make_rate_list_plan(const RateListPlanOptions& o) {
   RatePlan plan = empty_plan(PlanKind::validation, o.timing);
   for (Frame f : o.frames)
     for (double r : o.rates_dps) plan.steps.push_back({f, r, o.timing.hold_s});
-  return plan;
+  return checked(std::move(plan));
 }
 
 Json to_json(const RatePlan& plan) {
@@ -204,8 +223,14 @@ RatePlan plan_from_json(const Json& doc, const std::string& source) {
     step.frame = parse_frame(frame);
     step.rate_dps = s.number("rate_dps");
     step.hold_s = s.positive("hold_s");
+    if (step.hold_s > kMaxPlanTime_s) s.fail("hold_s", fmt::format("a hold of at most {:g} s", kMaxPlanTime_s));
     plan.steps.push_back(step);
   }
+  if (plan.warmup_s > kMaxPlanTime_s) o.fail("warmup_s", fmt::format("a warm-up of at most {:g} s", kMaxPlanTime_s));
+  if (plan.rest_s > kMaxPlanTime_s) o.fail("rest_s", fmt::format("a rest of at most {:g} s", kMaxPlanTime_s));
+  if (!(plan.duration_s() <= kMaxPlanTime_s))
+    o.fail("steps", fmt::format("a schedule of at most {:g} s in all (this one lasts {:.4g} s)", kMaxPlanTime_s,
+                                plan.duration_s()));
   return plan;
 }
 

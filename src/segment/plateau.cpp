@@ -59,11 +59,15 @@ PlateauTable parse_means(const std::string& text, const std::string& source) {
     p.axis = name[0] - 'x';
     p.rate_dps = csv.number(row, rate);
     const double count = csv.number(row, n);
-    if (count < 1 || count != std::floor(count)) throw_at(source, row.line, "column 'n': expected a sample count >= 1");
+    if (count < 1 || count != std::floor(count) || count > 9007199254740992.0)
+      throw_at(source, row.line, "column 'n': expected a whole sample count from 1 to 2^53");
     p.n = static_cast<std::size_t>(count);
     for (std::size_t i = 0; i < 3; ++i) {
       p.raw_dps[static_cast<Eigen::Index>(i)] = csv.number(row, g[i]);
       p.raw_sd_dps[static_cast<Eigen::Index>(i)] = csv.number(row, sd[i]);
+      if (p.raw_sd_dps[static_cast<Eigen::Index>(i)] < 0)
+        throw_at(source, row.line, "column 'sd_g" + std::string(1, axis_letter(static_cast<int>(i))) +
+                                       "': expected a standard deviation >= 0 deg/s");
       p.true_dps[static_cast<Eigen::Index>(i)] = csv.number(row, w[i]);
     }
     if (t_start) p.t_start_s = csv.number(row, *t_start);

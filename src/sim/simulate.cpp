@@ -1,6 +1,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/random.hpp"
@@ -75,7 +76,11 @@ double respond(const AxisResponse& a, double full_scale, double u, double band_w
 }  // namespace
 
 std::size_t simulated_rows(const RatePlan& plan, const DeviceProfile& device) {
-  return static_cast<std::size_t>(std::floor(plan.duration_s() * device.gyro.sample_rate_hz + 1e-9));
+  const double rows = std::floor(plan.duration_s() * device.gyro.sample_rate_hz + 1e-9);
+  if (!(rows >= 0 && rows <= 1e13))  // 1e13 rows: some 400 TB of log
+    throw Error(fmt::format("the plan lasts {:.4g} s: at {:g} Hz that is more samples than a log can hold",
+                            plan.duration_s(), device.gyro.sample_rate_hz));
+  return static_cast<std::size_t>(rows);
 }
 
 namespace {
