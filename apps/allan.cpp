@@ -17,8 +17,8 @@ namespace gyrocal::cli {
 void add_allan(CLI::App& app) {
   struct Flags {
     std::string log, taus = "octave", json, plot, kalibr, topic = "/imu0";
-    double lsb_per_dps = 0, confidence = 0.683;
-    bool plain = false, modified = false;
+    double lsb_per_dps = 0, confidence = 0.683, rate_hz = 0;
+    bool plain = false, modified = false, strict = false;
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
@@ -34,6 +34,13 @@ void add_allan(CLI::App& app) {
                   "Write the log-log plot with intervals and the fitted model (PNG, through gnuplot)");
   cmd->add_option("--kalibr", f->kalibr, "Write the noise file camera-IMU calibration tools read (imu.yaml)");
   cmd->add_option("--topic", f->topic, "The IMU topic named in the noise file")->default_val("/imu0");
+  cmd->add_flag("--strict", f->strict,
+                "Refuse to write the noise file when the log shows no random walk (by default it gets an upper "
+                "bound, marked as one)");
+  cmd->add_option("--rate-hz", f->rate_hz,
+                  "Take the sample index as the clock at this rate, Hz, for timestamps that jitter (PC time over a "
+                  "serial link); refused when the timestamps' mean rate differs by more than 1 %")
+      ->check(positive_finite());
   auto* plain = cmd->add_flag("--plain", f->plain, "Also the plain (non-overlapping) Allan deviation");
   auto* modified = cmd->add_flag("--modified", f->modified, "Also the modified Allan deviation");
   plain->excludes(modified);
@@ -51,6 +58,7 @@ void add_allan(CLI::App& app) {
     if (f->plain) options.extra = AllanKind::plain;
     if (f->modified) options.extra = AllanKind::modified;
     options.gyro_lsb_per_dps = f->lsb_per_dps;
+    options.rate_hz = f->rate_hz;
     options.validate();  // a bad --taus is a usage error before the log is read
     Progress progress("read " + f->log), compute("allan");
     options.read_progress = progress.callback();
@@ -63,8 +71,11 @@ void add_allan(CLI::App& app) {
     compute.finish();
     const std::vector<AllanColumn>& columns = result.columns;
     // The noise file first: if the log cannot give its values, nothing is written.
+    print_warnings(result.warnings);
     std::string yaml;
-    if (!f->kalibr.empty()) yaml = kalibr_imu_yaml(columns, f->topic);
+    std::vector<std::string> yaml_warnings;
+    if (!f->kalibr.empty()) yaml = kalibr_imu_yaml(columns, f->topic, f->strict, &yaml_warnings);
+    print_warnings(yaml_warnings);
     if (!f->json.empty()) write_json_file(f->json, allan_to_json(columns));
     if (!f->kalibr.empty()) write_text_file(f->kalibr, yaml);
     if (!f->plot.empty()) {

@@ -238,6 +238,15 @@ Comparison compare_models(const PlateauTable& means, const CompareOptions& optio
   }
   std::stable_sort(out.models.begin(), out.models.end(),
                    [](const ModelComparison& a, const ModelComparison& b) { return a.score_dps() < b.score_dps(); });
+  // A ranking needs at least one model scored: when every model failed somewhere, it is a failed
+  // computation, with the reasons.
+  if (std::none_of(out.models.begin(), out.models.end(),
+                   [](const ModelComparison& m) { return std::isfinite(m.score_dps()); })) {
+    std::string reasons;
+    for (const ModelComparison& m : out.models)
+      if (!m.failures.empty()) reasons += "; " + m.model + ": " + m.failures.front();
+    throw_at(means.label(), 0, "no model could be fitted in every fold, so there is no ranking" + reasons);
+  }
   return out;
 }
 

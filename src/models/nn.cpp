@@ -320,17 +320,25 @@ std::unique_ptr<Model> NnModel::read(const Json& doc, const std::string& source)
 namespace {
 
 // 0 train, 1 validation, 2 test for each of n units, in the proportions asked, in a random order.
-std::vector<int> divide_units(std::size_t n, const NnSettings& s, Rng& rng) {
+// A division that leaves a subset empty: with fewer than 10 units the data are too few (bad data,
+// reported against source); with more, the ratios asked for are too small (bad usage).
+[[noreturn]] void empty_subset(std::size_t n, const std::string& source, const std::string& message) {
+  if (n < 10) throw_at(source, 0, message + " (too few plateaus or samples to divide)");
+  throw_usage(message);
+}
+
+std::vector<int> divide_units(std::size_t n, const NnSettings& s, Rng& rng, const std::string& source) {
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), 0);
   for (std::size_t i = n; i > 1; --i) std::swap(order[i - 1], order[static_cast<std::size_t>(rng.uniform() * i)]);
   const std::size_t n_val = static_cast<std::size_t>(std::llround(s.val_ratio * static_cast<double>(n)));
   const std::size_t n_test = static_cast<std::size_t>(std::llround(s.test_ratio * static_cast<double>(n)));
   if (s.val_ratio > 0 && n_val == 0)
-    throw_usage(fmt::format("the validation subset is empty: {:g} of {} units rounds to none", s.val_ratio, n));
+    empty_subset(n, source, fmt::format("the validation subset is empty: {:g} of {} units rounds to none", s.val_ratio, n));
   if (s.test_ratio > 0 && n_test == 0)
-    throw_usage(fmt::format("the test subset is empty: {:g} of {} units rounds to none", s.test_ratio, n));
-  if (n_val + n_test >= n) throw_usage(fmt::format("the training subset is empty: {} units are too few to divide", n));
+    empty_subset(n, source, fmt::format("the test subset is empty: {:g} of {} units rounds to none", s.test_ratio, n));
+  if (n_val + n_test >= n)
+    empty_subset(n, source, fmt::format("the training subset is empty: {} units are too few to divide", n));
   std::vector<int> subset(n, 0);
   for (std::size_t k = 0; k < n; ++k) subset[order[k]] = k < n - n_val - n_test ? 0 : (k < n - n_test ? 1 : 2);
   return subset;
@@ -373,10 +381,10 @@ NnFit fit_nn(const FitData& data, const NnSettings& s) {
   Rng rng(s.seed, Stream::nn_division);
   std::vector<int> subset;
   if (s.divide == Division::plateau) {
-    const std::vector<int> by_plateau = divide_units(means.rows.size(), s, rng);
+    const std::vector<int> by_plateau = divide_units(means.rows.size(), s, rng, means.label());
     for (std::size_t i = 0; i < n; ++i) subset.push_back(by_plateau[plateau_of[i]]);
   } else {
-    subset = divide_units(n, s, rng);
+    subset = divide_units(n, s, rng, means.label());
   }
   NnFit fit;
   fit.raw_dps.resize(3, static_cast<Eigen::Index>(n));

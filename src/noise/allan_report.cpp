@@ -61,6 +61,7 @@ Json allan_to_json(const std::vector<AllanColumn>& columns) {
     note("bias instability", t.bias_instability);
     note("random walk", t.random_walk);
     note("ramp", t.ramp);
+    if (!t.fit_note.empty()) notes.push_back("fit: " + t.fit_note);
     if (u.gyro) {
       j["quantization_deg"] = opt(t.quantization.value);
       j["noise_density_dps_rthz"] = opt(t.white.value);
@@ -77,7 +78,9 @@ Json allan_to_json(const std::vector<AllanColumn>& columns) {
                   {"noise_density_dps_rthz", t.fit_white},
                   {"bias_instability_dph", t.fit_bias_instability * kDphPerDps},
                   {"rate_random_walk_dps_rts", t.fit_random_walk},
-                  {"rate_ramp_dps2", t.fit_ramp}};
+                  {"rate_ramp_dps2", t.fit_ramp},
+                  {"from_tau_s", t.fit_from_tau_s},
+                  {"to_tau_s", t.fit_to_tau_s}};
     } else {
       j["quantization_mps"] = opt(t.quantization.value);
       j["noise_density_mps2_rthz"] = opt(t.white.value);
@@ -90,7 +93,9 @@ Json allan_to_json(const std::vector<AllanColumn>& columns) {
                   {"noise_density_mps2_rthz", t.fit_white},
                   {"bias_instability_mps2", t.fit_bias_instability},
                   {"random_walk_mps3_rthz", t.fit_random_walk},
-                  {"ramp_mps3", t.fit_ramp}};
+                  {"ramp_mps3", t.fit_ramp},
+                  {"from_tau_s", t.fit_from_tau_s},
+                  {"to_tau_s", t.fit_to_tau_s}};
     }
     j["bias_instability_tau_s"] = t.bias_instability.value ? Json(t.bias_instability.tau_s) : Json(nullptr);
     j["bias_instability_upper_bound"] = t.bias_instability.upper_bound;
@@ -162,11 +167,15 @@ std::string allan_table(const std::vector<AllanColumn>& columns) {
                                   {"quantisation", &t.quantization},
                                   {"ramp", &t.ramp}})
       if (!r->note.empty()) s += fmt::format("    note, {}: {}\n", term, r->note);
+    if (!t.fit_note.empty()) s += fmt::format("    note, fit: {}\n", t.fit_note);
   }
   return s;
 }
 
-std::string kalibr_imu_yaml(const std::vector<AllanColumn>& columns, const std::string& topic) {
+std::string kalibr_imu_yaml(const std::vector<AllanColumn>& columns,
+                            const std::string& topic,
+                            bool strict,
+                            std::vector<std::string>* warnings) {
   struct Sensor {
     bool accel;
     const char* density_key;
@@ -185,27 +194,46 @@ std::string kalibr_imu_yaml(const std::vector<AllanColumn>& columns, const std::
                                       "rad/s^2/sqrt(Hz)", kDegToRad}}) {
     double density = 0, walk = 0;
     std::string axes;
-    bool any = false;
+    bool any = false, walk_bound = false;
     for (const AllanColumn& c : columns) {
       if (c.accelerometer != sensor.accel) continue;
       any = true;
       rate_hz = c.rate_hz;
       const double n = c.terms.white.value ? *c.terms.white.value : c.terms.fit_white;
-      const double k = c.terms.random_walk.value ? *c.terms.random_walk.value : c.terms.fit_random_walk;
+      double k = c.terms.random_walk.value ? *c.terms.random_walk.value : c.terms.fit_random_walk;
       if (!(n > 0))
         throw Error(c.name +
                     ": the log shows no white-noise stretch and the fit gives it no weight; cannot write the "
                     "noise density");
-      if (!(k > 0))
-        throw Error(c.name +
-                    ": the log is too short to show the random walk (no +1/2 slope, none in the fit); record "
-                    "a longer static log for the noise file");
+      bool bound = false;
+      if (!(k > 0)) {
+        if (strict || c.adev.empty())
+          throw Error(c.name +
+                      ": the log is too short to show the random walk (no +1/2 slope, none in the fit); record "
+                      "a longer static log for the noise file");
+        // A random walk K adds K sqrt(tau / 3) to the deviation (IEEE Std 952, Table 1), which cannot
+        // exceed the upper end of the interval at the longest tau: K <= dev_high sqrt(3 / tau).
+        const AllanPoint& last = c.adev.back();
+        k = last.dev_high * std::sqrt(3.0 / last.tau_s);
+        bound = true;
+        if (warnings)
+          warnings->push_back(fmt::format(
+              "{}: the log shows no random walk (no +1/2 slope, none in the fit); the noise file gets the upper "
+              "bound {:.4e} {} consistent with the deviation at the longest tau ({:g} s), marked as a bound "
+              "(--strict refuses instead)",
+              c.name, k * sensor.scale, sensor.walk_unit, last.tau_s));
+      }
       density = std::max(density, n * sensor.scale);
-      walk = std::max(walk, k * sensor.scale);
+      if (k * sensor.scale > walk) walk = k * sensor.scale, walk_bound = bound;  // the value written is this axis'
+
       axes += fmt::format("#   {}: density {:.4e}, random walk {:.4e}{}\n", c.name, n * sensor.scale, k * sensor.scale,
-                          c.terms.random_walk.value ? "" : " (random walk from the model fit)");
+                          bound ? " (an upper bound: the log shows no random walk)"
+                                : (c.terms.random_walk.value ? "" : " (random walk from the model fit)"));
     }
     if (!any) continue;
+    if (walk_bound)
+      axes += fmt::format("# {}: an upper bound from the longest tau of a log too short to show the random walk\n",
+                          sensor.walk_key);
     s += fmt::format("{}{}: {:.6e}   # {}\n{}: {:.6e}   # {}\n", axes, sensor.density_key, density, sensor.density_unit,
                      sensor.walk_key, walk, sensor.walk_unit);
   }

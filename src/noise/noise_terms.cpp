@@ -72,6 +72,53 @@ NoiseReading line_reading(const std::vector<AllanPoint>& c,
   return r;
 }
 
+
+// The weighted non-negative least-squares fit of the five terms to the points lo..hi.
+void fit_model(const std::vector<AllanPoint>& c, std::size_t lo, std::size_t hi, NoiseTerms& t) {
+  const long P = static_cast<long>(hi + 1 - lo);
+  Eigen::MatrixXd A(P, 5);
+  Eigen::VectorXd y(P);
+  for (long i = 0; i < P; ++i) {
+    const AllanPoint& q = c[lo + static_cast<std::size_t>(i)];
+    const double tau = q.tau_s, v = q.dev;
+    // Relative sd of the AVAR estimate, sqrt(2 / edf), and 10 % for what the model leaves out.
+    const double w = 1.0 / (v * v * std::sqrt(2.0 / q.edf + 0.01));
+    A.row(i) << 3 / (tau * tau), 1 / tau, kFlickerFloor * kFlickerFloor, tau / 3, tau * tau / 2;
+    A.row(i) *= w;
+    y[i] = v * v * w;
+  }
+  double best = INFINITY;
+  Eigen::VectorXd coef = Eigen::VectorXd::Zero(5);
+  for (unsigned mask = 1; mask < 32; ++mask) {
+    std::vector<long> cols;
+    for (long j = 0; j < 5; ++j)
+      if (mask & (1u << j)) cols.push_back(j);
+    if (static_cast<long>(cols.size()) > P) continue;
+    Eigen::MatrixXd As(P, static_cast<long>(cols.size()));
+    Eigen::VectorXd scale(static_cast<long>(cols.size()));
+    for (std::size_t j = 0; j < cols.size(); ++j) {
+      scale[static_cast<long>(j)] = A.col(cols[j]).norm();
+      As.col(static_cast<long>(j)) = A.col(cols[j]) / scale[static_cast<long>(j)];
+    }
+    const LsqSolution lsq = least_squares(As, y, LsqMethod::qr, -1);
+    if (!lsq.full_rank()) continue;
+    const Eigen::VectorXd s = lsq.x.col(0);
+    if ((s.array() < 0).any()) continue;
+    const double res = (As * s - y).squaredNorm();
+    if (res < best) {
+      best = res;
+      coef.setZero();
+      for (std::size_t j = 0; j < cols.size(); ++j)
+        coef[cols[j]] = s[static_cast<long>(j)] / scale[static_cast<long>(j)];
+    }
+  }
+  t.fit_quantization = std::sqrt(coef[0]);
+  t.fit_white = std::sqrt(coef[1]);
+  t.fit_bias_instability = std::sqrt(coef[2]);
+  t.fit_random_walk = std::sqrt(coef[3]);
+  t.fit_ramp = std::sqrt(coef[4]);
+}
+
 }  // namespace
 
 NoiseTerms noise_terms(const std::vector<AllanPoint>& c) {
@@ -116,52 +163,38 @@ NoiseTerms noise_terms(const std::vector<AllanPoint>& c) {
   t.random_walk = line_reading(c, k, c.size() - 1, 0.5, 3.0, 1.0, "random-walk");
   t.ramp = line_reading(c, k, c.size() - 1, 1.0, std::sqrt(2.0), 1.0, "ramp");
   // The weighted non-negative fit of the whole model (from f0 on): every subset of the five
-  // terms, the feasible one with the least weighted residual.
+  // terms, the feasible one with the least weighted residual. The fit must explain every point it
+  // is fitted to: its deviation within the point's interval widened by the 10 % the weights allow
+  // for what the model leaves out (kFitAllowance). Where it does not, the end of the stretch on
+  // the side of the worst point is dropped and the fit repeated; the stretch kept is reported.
   std::size_t f0 = s0;
   if (const NoiseReading* first = t.quantization.value ? &t.quantization : t.white.value ? &t.white : nullptr)
     while (f0 < c.size() && c[f0].tau_s < first->from_tau_s) ++f0;
-  const long P = static_cast<long>(c.size() - f0);
-  Eigen::MatrixXd A(P, 5);
-  Eigen::VectorXd y(P);
-  for (long i = 0; i < P; ++i) {
-    const AllanPoint& q = c[f0 + static_cast<std::size_t>(i)];
-    const double tau = q.tau_s, v = q.dev;
-    // Relative sd of the AVAR estimate, sqrt(2 / edf), and 10 % for what the model leaves out.
-    const double w = 1.0 / (v * v * std::sqrt(2.0 / q.edf + 0.01));
-    A.row(i) << 3 / (tau * tau), 1 / tau, kFlickerFloor * kFlickerFloor, tau / 3, tau * tau / 2;
-    A.row(i) *= w;
-    y[i] = v * v * w;
-  }
-  double best = INFINITY;
-  Eigen::VectorXd coef = Eigen::VectorXd::Zero(5);
-  for (unsigned mask = 1; mask < 32; ++mask) {
-    std::vector<long> cols;
-    for (long j = 0; j < 5; ++j)
-      if (mask & (1u << j)) cols.push_back(j);
-    if (static_cast<long>(cols.size()) > P) continue;
-    Eigen::MatrixXd As(P, static_cast<long>(cols.size()));
-    Eigen::VectorXd scale(static_cast<long>(cols.size()));
-    for (std::size_t j = 0; j < cols.size(); ++j) {
-      scale[static_cast<long>(j)] = A.col(cols[j]).norm();
-      As.col(static_cast<long>(j)) = A.col(cols[j]) / scale[static_cast<long>(j)];
+  std::size_t lo = f0, hi = c.size() - 1;
+  while (true) {
+    fit_model(c, lo, hi, t);
+    std::size_t worst = lo;
+    double worst_excess = 0;
+    for (std::size_t i = lo; i <= hi; ++i) {
+      const double m = t.model_dev(c[i].tau_s);
+      const double excess = std::max({std::log(m / (c[i].dev_high * kFitAllowance)),
+                                      std::log(c[i].dev_low / kFitAllowance / m), 0.0});
+      if (!(excess <= worst_excess)) worst_excess = excess, worst = i;
     }
-    const LsqSolution lsq = least_squares(As, y, LsqMethod::qr, -1);
-    if (!lsq.full_rank()) continue;
-    const Eigen::VectorXd s = lsq.x.col(0);
-    if ((s.array() < 0).any()) continue;
-    const double res = (As * s - y).squaredNorm();
-    if (res < best) {
-      best = res;
-      coef.setZero();
-      for (std::size_t j = 0; j < cols.size(); ++j)
-        coef[cols[j]] = s[static_cast<long>(j)] / scale[static_cast<long>(j)];
-    }
+    if (worst_excess == 0 || hi - lo + 1 <= 3) break;
+    if (worst - lo <= hi - worst)
+      ++lo;
+    else
+      --hi;
   }
-  t.fit_quantization = std::sqrt(coef[0]);
-  t.fit_white = std::sqrt(coef[1]);
-  t.fit_bias_instability = std::sqrt(coef[2]);
-  t.fit_random_walk = std::sqrt(coef[3]);
-  t.fit_ramp = std::sqrt(coef[4]);
+  t.fit_from_tau_s = c[lo].tau_s;
+  t.fit_to_tau_s = c[hi].tau_s;
+  if (lo > f0 || hi + 1 < c.size())
+    t.fit_note = fmt::format(
+        "the fitted model follows the curve from tau {:g} s to {:g} s{}{}: outside that stretch the five terms cannot "
+        "explain it within its intervals",
+        c[lo].tau_s, c[hi].tau_s, lo > f0 ? fmt::format("; it leaves out {} shorter tau(s)", lo - f0) : "",
+        hi + 1 < c.size() ? fmt::format("; it leaves out {} longer tau(s)", c.size() - 1 - hi) : "");
   return t;
 }
 

@@ -129,8 +129,11 @@ check "allan json curves" grep -q '"mdev": \[' allan.json
 check "allan json noise density" grep -Eq '"noise_density_dps_rthz": 0\.00[45]' allan.json
 check "allan plot" test -s allan.png
 check "allan names the units" grep -q "deg/s/sqrt(Hz)" last-out.txt
-expect_fail "allan noise file needs the random walk" 1 "too short" "$gyrocal" allan --log static.csv --kalibr imu.yaml --json allan2.json
+expect_fail "allan --strict noise file needs the random walk" 1 "too short" "$gyrocal" allan --log static.csv --kalibr imu.yaml --json allan2.json --strict
 check "no files after a refused noise file" test ! -e imu.yaml -a ! -e allan2.json
+check "allan noise file with a bound on the random walk" "$gyrocal" allan --log static.csv --kalibr imu.yaml --json allan2.json
+check "the bound is warned of" grep -q "upper bound" last-err.txt
+check "the bound is marked in the file" grep -q "upper bound" imu.yaml
 awk -F, '/^#/ {next} $1 == "t" {print $0 ",ax,ay,az"; next} {print $0 "," 0.01 * sin($1) ",-0.02,9.81"}' static.csv > imu-static.csv
 check "allan with accelerometer" "$gyrocal" allan --log imu-static.csv --taus decade --json allan-imu.json
 check "accelerometer in m/s^2" grep -q '"unit": "m/s^2"' allan-imu.json

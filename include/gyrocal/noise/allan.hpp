@@ -106,6 +106,10 @@ struct NoiseReading {
   std::string note;
 };
 
+// The factor by which a point's interval is widened when the fitted model is checked against it:
+// the 10 % the fit's weights allow for what the five-term model leaves out.
+inline constexpr double kFitAllowance = 1.1;
+
 struct NoiseTerms {
   NoiseReading quantization;      // Q, u s
   NoiseReading white;             // N, u / sqrt(Hz) = u sqrt(s)
@@ -114,6 +118,10 @@ struct NoiseTerms {
   NoiseReading ramp;              // R, u / s
   // The weighted fit of the whole model (each >= 0; 0 when the curve gives that term no weight).
   double fit_quantization = 0, fit_white = 0, fit_bias_instability = 0, fit_random_walk = 0, fit_ramp = 0;
+  // The stretch of the curve the fit explains: every point in it has the model's deviation within
+  // its interval widened by kFitAllowance. fit_note says which taus are left out, when any are.
+  double fit_from_tau_s = 0, fit_to_tau_s = 0;
+  std::string fit_note;
   // sigma(tau) of the fitted model.
   double model_dev(double tau_s) const;
 };
@@ -139,11 +147,21 @@ struct AllanLogOptions {
   AllanOptions allan;              // the overlapping deviation's interval and threads
   std::optional<AllanKind> extra;  // also the plain or the modified deviation
   double gyro_lsb_per_dps = 0;     // > 0: gx, gy, gz are raw counts with this sensitivity
+  // > 0: the sample index is the clock, at this rate (Hz), for logs whose timestamps jitter; the
+  // timestamps' mean rate must agree within 1 %.
+  double rate_hz = 0;
   std::function<void(double fraction_done)> read_progress, compute_progress;
   void validate() const;  // a bad spacing or confidence: a usage Error
 };
+// A log is taken as static unless its true-rate columns exceed kStaticTrueRateLimit_dps or the
+// one-second means of a gyro axis span more than kStaticRangeLimit_dps (a consumer MEMS gyro's
+// bias drifts by far less at rest; a turn by hand or by table moves them by tens of deg/s).
+inline constexpr double kStaticTrueRateLimit_dps = 0.1;
+inline constexpr double kStaticRangeLimit_dps = 1.0;
+
 struct AllanLog {
   std::vector<AllanColumn> columns;
+  std::vector<std::string> warnings;  // signs that the log is not static
   std::size_t rows = 0;
   double tau0_s = 0;     // the sample interval
   std::size_t taus = 0;  // cluster times per column
@@ -157,8 +175,13 @@ AllanLog allan_of_log(const std::string& path, const AllanLogOptions& options = 
 Json allan_to_json(const std::vector<AllanColumn>& columns);
 std::string allan_table(const std::vector<AllanColumn>& columns);
 // The calibration tools' imu.yaml (noise densities and random walks in rad/s and m/s^2 units,
-// update rate): the largest of the axes, for the sensors the log has. Throws when a value the
-// file needs cannot be read from the log.
-std::string kalibr_imu_yaml(const std::vector<AllanColumn>& columns, const std::string& topic);
+// update rate): the largest of the axes, for the sensors the log has. Throws when the log shows
+// no white noise. A log too short to show the random walk gets a conservative value: the upper
+// bound K <= adev_high(tau_max) sqrt(3 / tau_max), marked as a bound in a comment and added to
+// warnings; strict throws instead.
+std::string kalibr_imu_yaml(const std::vector<AllanColumn>& columns,
+                            const std::string& topic,
+                            bool strict = false,
+                            std::vector<std::string>* warnings = nullptr);
 
 }  // namespace gyrocal

@@ -226,7 +226,7 @@ TEST(Network, BadSettingsAreRefusedClearly) {
       [&] {
         fit_nn(FitData{cubic_means(2), nullptr}, NnSettings{});
       },
-      {"subset is empty"}, ErrorKind::usage);
+      {"cubic", "subset is empty", "too few plateaus"}, ErrorKind::data);
 }
 
 TEST(Network, GradientDescentTrainersLowerTheError) {

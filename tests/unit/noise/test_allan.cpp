@@ -1,7 +1,9 @@
 #include <cmath>
+#include <fmt/format.h>
 
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/random.hpp"
+#include "gyrocal/core/units.hpp"
 #include "gyrocal/log/log.hpp"
 #include "gyrocal/noise/allan.hpp"
 #include "gyrocal/sim/sim.hpp"
@@ -258,9 +260,19 @@ TEST(Allan, ShortLogsSayWhatTheyCannotSupport) {
   const std::string table = allan_table({col});
   EXPECT_EQ(table.find("nan"), std::string::npos);
   EXPECT_NE(table.find("still falls"), std::string::npos);
-  // The noise file needs the random walk: a clear error, not a made-up value.
+  // Without a random walk: strict refuses; otherwise the upper bound from the longest tau,
+  // dev_high sqrt(3 / tau), marked as a bound and warned of.
   col.terms.fit_random_walk = 0;
-  test::expect_error([&] { kalibr_imu_yaml({col}, "/imu0"); }, {"gx", "too short"});
+  test::expect_error([&] { kalibr_imu_yaml({col}, "/imu0", true); }, {"gx", "too short"});
+  std::vector<std::string> warnings;
+  const std::string bounded = kalibr_imu_yaml({col}, "/imu0", false, &warnings);
+  const double bound_rad = c.back().dev_high * std::sqrt(3.0 / c.back().tau_s) * kDegToRad;
+  EXPECT_NE(bounded.find(fmt::format("gyroscope_random_walk: {:.6e}", bound_rad)), std::string::npos) << bounded;
+  EXPECT_NE(bounded.find("upper bound"), std::string::npos);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("upper bound"), std::string::npos);
+  // At the longest tau, the bound's own deviation K sqrt(tau / 3) is the interval's top.
+  EXPECT_NEAR(bound_rad / kDegToRad * std::sqrt(c.back().tau_s / 3), c.back().dev_high, 1e-12 * c.back().dev_high);
   // With it, only the sensors the log has.
   col.terms.random_walk.value = 2e-5;
   const std::string yaml = kalibr_imu_yaml({col}, "/imu0");
