@@ -13,6 +13,8 @@ gtest_discover_tests(gyrocal_tests DISCOVERY_TIMEOUT 60)
 
 if(GYROCAL_BUILD_APPS)
   add_test(NAME cli_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_test.sh $<TARGET_FILE:gyrocal_cli>)
+  add_test(NAME reliability COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/reliability_test.sh $<TARGET_FILE:gyrocal_cli>
+           ${PROJECT_SOURCE_DIR}/data)
   set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 600)
 endif()
 

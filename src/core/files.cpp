@@ -207,7 +207,7 @@ void check_outputs(const std::vector<std::string>& inputs, const std::vector<std
         throw_usage("the output '" + out + "' is the input '" + in + "': inputs are never overwritten");
     // Two outputs that do not exist yet are one file when their spellings resolve alike.
     const auto norm = [](const std::string& p) {
-      return std::filesystem::weakly_canonical(std::filesystem::path(follow_symlinks(p))).string();
+      return std::filesystem::weakly_canonical(std::filesystem::absolute(follow_symlinks(p))).string();
     };
     for (std::size_t j = 0; j < i; ++j)
       if (!outputs[j].empty() && outputs[j] != "-" && (same_file(outputs[j], out) || norm(outputs[j]) == norm(out)))

@@ -36,6 +36,14 @@ Json parse_json(const std::string& text, const std::string& source) {
   }
 }
 
+bool is_json_exception(const std::exception& e) { return dynamic_cast<const Json::exception*>(&e) != nullptr; }
+
+void throw_json_error(const std::string& source, const std::exception& e) {
+  std::string what = e.what();
+  if (const auto bracket = what.find("] "); bracket != std::string::npos) what = what.substr(bracket + 2);
+  throw_at(source, 0, "unexpected JSON content: " + what);
+}
+
 Json read_json_file(const std::string& path) { return parse_json(read_text_file(path), path); }
 
 void write_json_file(const std::string& path, const Json& value) { write_text_file(path, value.dump(2) + "\n"); }

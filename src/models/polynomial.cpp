@@ -127,6 +127,9 @@ PolynomialModel fit_poly(const PlateauTable& means, int degree) {
     c.row(i) = x.tail(terms).transpose();
     rms[i] = std::sqrt((A * x - y).squaredNorm() / static_cast<double>(n));
   }
+  if (!b.allFinite() || !c.allFinite())
+    throw_at(means.label(), 0, "the least-squares fit overflows: the plateau means hold values too large for a gyro");
+  require_invertible(K, means.label(), "the fitted K");
   PolynomialModel m(b, K, scale, c);
   m.residual_rms_dps = rms;
   return m;

@@ -31,7 +31,7 @@ std::unique_ptr<Model> model_from_json(const Json& doc, const std::string& sourc
   const JsonObject o(doc, source);
   const std::string type = o.string("type");
   for (const ModelType& t : model_types())
-    if (t.name == type) return t.read(doc, source);
+    if (t.name == type) return with_json_errors(source, [&] { return t.read(doc, source); });
   std::string known;
   for (const ModelType& t : model_types()) known += (known.empty() ? "" : ", ") + t.name;
   throw_at(source, 0, "\"type\": unknown model type '" + type + "', expected one of " + known);

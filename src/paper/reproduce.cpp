@@ -36,6 +36,7 @@ PaperTables tables_from(std::string_view table1,
                         std::string_view validation,
                         const std::string& where) {
   PaperTables t;
+  t.source = where + "table1_outer_frame_means.csv";
   const std::string s1 = where + "table1_outer_frame_means.csv", s2 = where + "scale_matrix_published.csv",
                     s3 = where + "validation.csv";
   const CsvTable c1 = numeric_csv(table1, s1);
@@ -99,7 +100,8 @@ LineFit fit_line(const PaperTables& t, int axis, const std::vector<bool>& keep) 
     x[static_cast<Eigen::Index>(i)] = t.mean_dps[rows[i]][axis];
   }
   const LsqSolution lsq = least_squares(A, x);
-  if (rows.size() < 2 || !lsq.full_rank()) throw Error("a line needs two or more distinct rates");
+  if (rows.size() < 2 || !lsq.full_rank())
+    throw_at(t.source, 0, "Table 1: a line needs two or more distinct rates");
   fit.bias_dps = lsq.x(0, 0);
   fit.scale = lsq.x(1, 0);
   double ss = 0;

@@ -234,7 +234,11 @@ RatePlan plan_from_json(const Json& doc, const std::string& source) {
   return plan;
 }
 
-RatePlan read_plan(const std::string& path) { return plan_from_json(read_json_file(path), path); }
+RatePlan read_plan(const std::string& path) {
+  RatePlan plan = with_json_errors(path, [&] { return plan_from_json(read_json_file(path), path); });
+  plan.source = path;
+  return plan;
+}
 
 void write_plan(const std::string& path, const RatePlan& plan) { write_json_file(path, to_json(plan)); }
 

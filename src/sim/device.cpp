@@ -204,7 +204,7 @@ DeviceProfile load_device(const std::string& name_or_path) {
     for (const auto& n : builtin_device_names()) known += (known.empty() ? "" : ", ") + n;
     throw_at(name_or_path, 0, "no such device profile: expected one of " + known + " or a profile JSON file");
   }
-  return profile_from_json(read_json_file(name_or_path), name_or_path);
+  return with_json_errors(name_or_path, [&] { return profile_from_json(read_json_file(name_or_path), name_or_path); });
 }
 
 }  // namespace gyrocal

@@ -8,6 +8,9 @@
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+
+#include "gyrocal/core/error.hpp"
+#include <exception>
 #include <optional>
 #include <string>
 #include <vector>
@@ -24,6 +27,22 @@ void write_json_file(const std::string& path, const Json& value);
 // Checks doc["format"] == "gyrocal.<kind>/<version>".
 void check_format(const Json& doc, const std::string& kind, int version, const std::string& source);
 std::string format_tag(const std::string& kind, int version);
+
+// Runs read(), turning a JSON library error (a value of the wrong type deep in a document) into
+// an Error naming source: readers check what they expect, and this catches what they do not.
+[[noreturn]] void throw_json_error(const std::string& source, const std::exception& e);
+bool is_json_exception(const std::exception& e);
+template <class Read>
+auto with_json_errors(const std::string& source, Read read) -> decltype(read()) {
+  try {
+    return read();
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    if (!is_json_exception(e)) throw;
+    throw_json_error(source, e);
+  }
+}
 
 // A view of one JSON object that reports what is missing or of the wrong type, with its path.
 class JsonObject {

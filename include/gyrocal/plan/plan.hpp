@@ -47,6 +47,7 @@ struct RatePlan {
   double accel_dps2 = 100;  // table angular acceleration for every rate change, deg/s^2
   double rest_s = 5;        // stop at zero rate between steps, s
   std::vector<PlanStep> steps;
+  std::string source;  // the file it was read from ("" for a plan made here), for messages
 
   double duration_s() const;  // logged time: steps, ramps and rests, warm-up excluded (plan_timeline)
 };
