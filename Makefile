@@ -1,9 +1,11 @@
-# gyrocal: make demo | make test | make bench | make asan
+# gyrocal: make demo | make test | make bench | make asan | make fuzz
 # Each target installs missing Debian packages first (scripts/install-deps), then configures and builds.
 JOBS ?= $(shell nproc)
 BUILD := build/release
 
-.PHONY: all deps build demo test bench bench-day asan lint clean
+FUZZ_SECONDS ?= 60
+
+.PHONY: all deps build demo test bench bench-day asan asan-build fuzz lint clean
 
 all: build
 
@@ -32,10 +34,17 @@ bench: bench-deps build
 bench-day: bench-deps build
 	bench/allan_day.sh $(BUILD)
 
-asan: deps
+# The whole test suite under AddressSanitizer and UndefinedBehaviorSanitizer (clang).
+asan-build: deps
 	@cmake --preset asan >/dev/null
 	@cmake --build --preset asan -j $(JOBS)
+
+asan: asan-build
 	ctest --preset asan -j $(JOBS)
+
+# Every reader's libFuzzer target for FUZZ_SECONDS each, in the same sanitizer build.
+fuzz: asan-build
+	fuzz/run.sh build/asan $(FUZZ_SECONDS)
 
 lint: build
 	tests/lint.sh . $(BUILD)

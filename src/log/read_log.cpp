@@ -128,6 +128,13 @@ struct LogReader::State {
   std::size_t file_size = 0;
   std::size_t rows = 0;
 
+  State() = default;
+  State(const State&) = delete;
+  State& operator=(const State&) = delete;
+  ~State() {  // also when the constructor of LogReader throws, so the file is never left open
+    if (file) std::fclose(file);
+  }
+
   bool fill(std::size_t want) {
     if (eof) return false;
     if (pos > 0) {
@@ -184,9 +191,7 @@ LogReader::LogReader(const std::string& path, const LogReadOptions& options) : s
   s.line = header_line + 1;
 }
 
-LogReader::~LogReader() {
-  if (state_ && state_->file) std::fclose(state_->file);
-}
+LogReader::~LogReader() = default;
 
 const std::vector<std::string>& LogReader::names() const { return state_->names; }
 std::size_t LogReader::bytes_read() const { return state_->bytes_read; }

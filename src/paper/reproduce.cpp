@@ -31,10 +31,12 @@ CsvTable numeric_csv(std::string_view text, const std::string& source) {
   return csv;
 }
 
-PaperTables tables_from(std::string_view table1,
-                        std::string_view k,
-                        std::string_view validation,
-                        const std::string& where) {
+}  // namespace
+
+PaperTables parse_paper_tables(std::string_view table1,
+                               std::string_view k,
+                               std::string_view validation,
+                               const std::string& where) {
   PaperTables t;
   t.source = where + "table1_outer_frame_means.csv";
   const std::string s1 = where + "table1_outer_frame_means.csv", s2 = where + "scale_matrix_published.csv",
@@ -54,7 +56,10 @@ PaperTables tables_from(std::string_view table1,
   for (const CsvTable::Row& row : c3.rows) {
     auto value = [&](const char* name) { return c3.number(row, c3.column(name)); };
     PaperTables::Run v;
-    v.group = static_cast<int>(value("group"));
+    const double group = value("group");
+    if (group != std::floor(group) || group < 0 || group > 1e6)
+      throw_at(s3, row.line, "column 'group': expected a whole group number from 0 to 1000000");
+    v.group = static_cast<int>(group);
     v.rate_dps = value("rate_dps");
     v.raw_dps = {value("raw_x"), value("raw_y"), value("raw_z")};
     v.trad_x_dps = value("trad_x");
@@ -66,17 +71,15 @@ PaperTables tables_from(std::string_view table1,
   return t;
 }
 
-}  // namespace
-
 PaperTables paper_tables() {
-  return tables_from(builtin_data("paper/table1_outer_frame_means.csv"),
+  return parse_paper_tables(builtin_data("paper/table1_outer_frame_means.csv"),
                      builtin_data("paper/scale_matrix_published.csv"), builtin_data("paper/validation.csv"),
                      "data/paper/");
 }
 
 PaperTables read_paper_tables(const std::string& folder) {
   const std::string f = folder + "/";
-  return tables_from(read_text_file(f + "table1_outer_frame_means.csv"),
+  return parse_paper_tables(read_text_file(f + "table1_outer_frame_means.csv"),
                      read_text_file(f + "scale_matrix_published.csv"), read_text_file(f + "validation.csv"), f);
 }
 

@@ -31,6 +31,11 @@ struct PaperTables {
 // The built-in transcription (data/paper), or the CSVs in a folder.
 PaperTables paper_tables();
 PaperTables read_paper_tables(const std::string& folder);
+// The three tables from their texts; where (a folder ending in '/', or "") names them in messages.
+PaperTables parse_paper_tables(std::string_view table1,
+                               std::string_view k,
+                               std::string_view validation,
+                               const std::string& where);
 // The rates of the paper's six validation runs about the outer frame, in their order (Table 2 of
 // the built-in transcription: -1, 2, -3, 30, -50, 70 deg/s).
 std::vector<double> paper_validation_rates_dps();

@@ -100,6 +100,37 @@ TEST(Log, ParallelParseGivesTheSameLogAndLineNumbers) {
   test::expect_error([&] { parse_log(bad, "big.csv", four); }, {expected_line, "column 't'"});
 }
 
+// Found by fuzzing: a LogReader whose constructor refused the header left its file open.
+TEST(Log, RefusedStreamLeavesNoFileOpen) {
+  const std::string path = (std::filesystem::temp_directory_path() / "gyrocal-test-badheader.csv").string();
+  write_text_file(path, "t,gx,gy\n0,1,2\n");
+  const auto open_files = [] {
+    return std::distance(std::filesystem::directory_iterator("/proc/self/fd"), std::filesystem::directory_iterator{});
+  };
+  const auto before = open_files();
+  for (int i = 0; i < 50; ++i) EXPECT_THROW(LogReader reader(path), Error);
+  EXPECT_EQ(open_files(), before);
+  std::filesystem::remove(path);
+}
+
+// The reliability campaign's number syntax: '+-5' refused, underflow read as 0, a BOM skipped,
+// and a header's error message clipped.
+TEST(Log, OneNumberSyntaxAndClippedMessages) {
+  test::expect_error([] { parse_log("t,gx,gy,gz\n0,1,+-5,3\n0.01,1,2,3\n", "pm.csv"); }, {"pm.csv:2", "'+-5'"});
+  const RateLog tiny = parse_log("t,gx,gy,gz\n0,1e-400,2,3\n0.01,1,2,3\n", "tiny.csv");
+  EXPECT_EQ(tiny.raw_dps(0)[0], 0.0);
+  const RateLog bom = parse_log("\xef\xbb\xbft,gx,gy,gz\n0,1,2,3\n0.01,1,2,3\n", "bom.csv");
+  EXPECT_EQ(bom.rows(), 2u);
+  std::string wide(100000, 'x');
+  try {
+    parse_log(wide + "\n", "wide.csv");
+    ADD_FAILURE() << "a header without t,gx,gy,gz was accepted";
+  } catch (const Error& e) {
+    EXPECT_LT(std::string(e.what()).size(), 400u);
+  }
+  test::expect_error([] { parse_log("t,gx,gy,gz,gx\n0,1,2,3,4\n", "dup.csv"); }, {"dup.csv:1", "'gx' appears twice"});
+}
+
 TEST(Log, StreamingReaderMatchesTheWholeFileRead) {
   const auto dir = test::temp_dir("stream");
   const auto path = (dir / "log.csv").string();

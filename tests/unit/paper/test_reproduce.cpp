@@ -30,6 +30,19 @@ class Reproduce : public ::testing::Test {
   static inline const Reproduction* result = nullptr;
 };
 
+// Found by fuzzing: a group number beyond int was converted with undefined behaviour; and the
+// tables take only finite numbers (D13).
+TEST(ReproduceTables, BadNumbersAreRefusedWithTheirFile) {
+  const std::string table1 = "rate_dps,x_dps,y_dps,z_dps\n-1,-1.1,0,0\n1,1.1,0,0\n";
+  const std::string k = "a,b,c\n1,0,0\n0,1,0\n0,0,1\n";
+  const std::string head = "group,rate_dps,raw_x,raw_y,raw_z,trad_x,nn_x,trad_err,nn_err\n";
+  EXPECT_NO_THROW(parse_paper_tables(table1, k, head + "1,1,1,0,0,1,1,0,0\n", "t/"));
+  test::expect_error([&] { parse_paper_tables(table1, k, head + "7.8e21,1,1,0,0,1,1,0,0\n", "t/"); },
+                     {"t/validation.csv:2", "group"});
+  test::expect_error([&] { parse_paper_tables("rate_dps,x_dps,y_dps,z_dps\n-1,nan,0,0\n", k, head + "1,1,1,0,0,1,1,0,0\n", "t/"); },
+                     {"t/table1_outer_frame_means.csv:2", "finite number"});
+}
+
 TEST_F(Reproduce, TablesMatchTheTranscription) {
   const PaperTables t = paper_tables();
   ASSERT_EQ(t.rate_dps.size(), 23u);

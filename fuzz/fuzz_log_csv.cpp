@@ -1,0 +1,47 @@
+// The log CSV reader: the whole-file parser (parallel, in memory) and the streaming reader (in
+// blocks from a file), which must agree on what they accept and on every value.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <unistd.h>
+
+#include "fuzz_support.hpp"
+#include "gyrocal/log/log.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace gyrocal;
+  const std::string_view text = fuzz::text_of(data, size);
+  bool whole_ok = false;
+  RateLog whole;
+  fuzz::expect_accept_or_refuse([&] {
+    whole = parse_log(text, "fuzz.csv");
+    whole_ok = true;
+  });
+  // The same bytes through the streaming reader.
+  static const std::string path = "/tmp/gyrocal-fuzz-log-" + std::to_string(::getpid()) + ".csv";
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) std::abort();
+  if (size > 0 && std::fwrite(data, 1, size, f) != size) std::abort();
+  std::fclose(f);
+  bool stream_ok = false;
+  std::size_t rows = 0;
+  bool same_values = true;
+  fuzz::expect_accept_or_refuse([&] {
+    LogReader reader(path);
+    RateLog block;
+    while (reader.next(block)) {
+      if (whole_ok)
+        for (std::size_t c = 0; c < block.columns.size() && c < whole.columns.size(); ++c)
+          for (std::size_t r = 0; r < block.rows(); ++r)
+            if (rows + r < whole.rows() && block.columns[c][r] != whole.columns[c][rows + r]) same_values = false;
+      rows += block.rows();
+    }
+    if (rows == 0) throw Error("no rows");  // the whole-file parser refuses an empty body too
+    stream_ok = true;
+  });
+  std::remove(path.c_str());
+  if (whole_ok != stream_ok) std::abort();
+  if (whole_ok && (rows != whole.rows() || !same_values)) std::abort();
+  return 0;
+}

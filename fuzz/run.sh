@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# Runs every libFuzzer target of a sanitizer build for SECONDS each (default 60), from a seed
+# corpus made of the project's own files: the built-in data, and plans, logs, means and models
+# written by the build's gyrocal. New inputs found stay in BUILD/fuzz/corpus/ for the next run.
+# A crash, a sanitizer report, a leak or more than 1 s on one input fails the run; the input is
+# kept in BUILD/fuzz/artifacts/. Prints executions and coverage per target.
+#   fuzz/run.sh BUILD [SECONDS]
+set -euo pipefail
+build=$(cd "$1" && pwd)
+seconds=${2:-60}
+src=$(cd "$(dirname "$0")/.." && pwd)
+gyrocal="$build/gyrocal"
+work="$build/fuzz"
+seeds="$work/seeds"
+rm -rf "$seeds"
+mkdir -p "$seeds" "$work/corpus" "$work/artifacts"
+
+# Seeds, from what gyrocal reads and writes.
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+(
+  cd "$tmp"
+  export ASAN_OPTIONS=detect_leaks=0
+  "$gyrocal" plan --series R5 --max-dps 75 --hold-s 12 --warmup-s 0 --out plan.json >/dev/null
+  "$gyrocal" plan --rates -1,2,-3,30 --hold-s 10 --frames outer,inner --out rates.json >/dev/null
+  "$gyrocal" plan --series R10 --max-dps 20 --threshold-test --zero-hold-s 30 --resolution-test 10 --out tests.json >/dev/null
+  "$gyrocal" simulate --plan plan.json --device mpu6050 --seed 1 --out log.csv >/dev/null
+  "$gyrocal" segment --log log.csv --out means.csv >/dev/null
+  for m in linear linear-asym poly table; do "$gyrocal" fit --means means.csv --model "$m" --out "$m.json" >/dev/null 2>&1; done
+  "$gyrocal" fit --means means.csv --model nn --epochs 3 --no-plots --out nn.json >/dev/null 2>&1
+  "$gyrocal" simulate --static --hours 0.001 --device mpu6050 --out static.csv >/dev/null
+  "$gyrocal" compensate --model table.json --in static.csv --out blind.csv >/dev/null
+)
+mkdir -p "$seeds/fuzz_log_csv" "$seeds/fuzz_means_csv" "$seeds/fuzz_plan_json" "$seeds/fuzz_model_json" \
+  "$seeds/fuzz_device_json" "$seeds/fuzz_paper_tables"
+head -c 6000 "$tmp/log.csv" | sed '$d' > "$seeds/fuzz_log_csv/log.csv"
+head -c 6000 "$tmp/static.csv" | sed '$d' > "$seeds/fuzz_log_csv/static.csv"
+head -c 6000 "$tmp/blind.csv" | sed '$d' > "$seeds/fuzz_log_csv/compensated.csv"
+printf 't,gx,gy,gz\r\n# a comment\r\n0,1,2,3\r\n\r\n0.01, 1.5e-3 ,+2,-3\r\n' > "$seeds/fuzz_log_csv/crlf.csv"
+printf '\xef\xbb\xbft,gz,gy,gx,ax,ay,az\n0,1,2,3,0,0,9.8\n0.01,1,2,3,0,0,9.8' > "$seeds/fuzz_log_csv/bom.csv"
+cp "$tmp/means.csv" "$seeds/fuzz_means_csv/"
+cp "$tmp"/plan.json "$tmp"/rates.json "$tmp"/tests.json "$seeds/fuzz_plan_json/"
+for m in linear linear-asym poly table nn; do cp "$tmp/$m.json" "$seeds/fuzz_model_json/"; done
+cp "$src"/data/devices/*.json "$seeds/fuzz_device_json/"
+{
+  cat "$src/data/paper/table1_outer_frame_means.csv"; printf '\0'
+  cat "$src/data/paper/scale_matrix_published.csv"; printf '\0'
+  cat "$src/data/paper/validation.csv"
+} > "$seeds/fuzz_paper_tables/paper"
+
+status=0
+printf '%-18s %12s %10s %10s %8s %s\n' target executions coverage features corpus result
+for target in fuzz_log_csv fuzz_means_csv fuzz_plan_json fuzz_model_json fuzz_device_json fuzz_paper_tables; do
+  mkdir -p "$work/corpus/$target"
+  log="$work/$target.log"
+  set +e
+  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    "$build/fuzz/$target" -max_total_time="$seconds" -timeout=1 -rss_limit_mb=2048 -max_len=16384 \
+    -print_final_stats=1 -artifact_prefix="$work/artifacts/$target-" \
+    "$work/corpus/$target" "$seeds/$target" >"$log" 2>&1
+  rc=$?
+  set -e
+  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  done_line=$(grep -E '^#[0-9]+.*(DONE|pulse|NEW|REDUCE)' "$log" | tail -1)
+  cov=$(sed -n 's/.* cov: \([0-9]*\).*/\1/p' <<<"$done_line")
+  ft=$(sed -n 's/.* ft: \([0-9]*\).*/\1/p' <<<"$done_line")
+  corp=$(sed -n 's/.* corp: \([0-9]*\)\/.*/\1/p' <<<"$done_line")
+  result=ok
+  if [[ $rc -ne 0 ]]; then result="FAILED (see $log)"; status=1; fi
+  printf '%-18s %12s %10s %10s %8s %s\n' "$target" "${runs:-?}" "${cov:-?}" "${ft:-?}" "${corp:-?}" "$result"
+  if [[ $rc -ne 0 ]]; then grep -E 'ERROR|SUMMARY|runtime error|Test unit written|terminate|what\(\)' "$log" | head -8; fi
+done
+exit $status
