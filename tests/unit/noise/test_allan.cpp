@@ -155,6 +155,65 @@ TEST(Allan, OfALogFileStreamsItAndRefusesGaps) {
   test::expect_error([&] { allan_of_log((dir / "static.csv").string(), bad); }, {"--taus"}, ErrorKind::usage);
 }
 
+// Jittery timestamps (PC time over a serial link): --rate-hz takes the sample index as the clock,
+// refused when the timestamps' mean rate is more than 1 % away; a rotating log is warned of.
+TEST(Allan, RateFromTheSampleIndexAndLogsThatAreNotStatic) {
+  const auto dir = test::temp_dir("allan-jitter");
+  std::string text = "t,gx,gy,gz\n";
+  Rng rng(8, Stream::user);
+  for (int r = 0; r < 4000; ++r)
+    text += std::to_string(0.01 * r + 0.003 * rng.uniform()) + "," + std::to_string(0.1 * rng.normal()) + ",0,0\n";
+  test::write_file(dir / "jitter.csv", text);
+  test::expect_error([&] { allan_of_log((dir / "jitter.csv").string()); }, {"not evenly spaced", "--rate-hz"});
+  AllanLogOptions o;
+  o.rate_hz = 100;
+  const AllanLog result = allan_of_log((dir / "jitter.csv").string(), o);
+  EXPECT_EQ(result.rows, 4000u);
+  EXPECT_DOUBLE_EQ(result.tau0_s, 0.01);
+  EXPECT_TRUE(result.warnings.empty());
+  o.rate_hz = 102;
+  test::expect_error([&] { allan_of_log((dir / "jitter.csv").string(), o); }, {"--rate-hz 102", "more than 1 %"});
+  // A turn of 30 deg/s in the middle: the one-second means span it.
+  std::string turning = "t,gx,gy,gz\n";
+  for (int r = 0; r < 4000; ++r)
+    turning += std::to_string(0.01 * r) + "," + std::to_string((r > 2000 && r < 2500 ? 30 : 0) + 0.1 * rng.normal()) +
+               ",0,0\n";
+  test::write_file(dir / "turning.csv", turning);
+  const AllanLog turned = allan_of_log((dir / "turning.csv").string());
+  ASSERT_EQ(turned.warnings.size(), 1u);
+  EXPECT_NE(turned.warnings[0].find("is this log static?"), std::string::npos);
+}
+
+// The real case of a coarsely quantised sensor: the fitted model lay 15 times above the curve at
+// the shortest tau. Here a white noise of 0.01 quantised in steps of 0.05 over a slow wander; the
+// fit must follow every point of the stretch it reports within its widened interval.
+TEST(Allan, TheFittedModelExplainsTheStretchItReports) {
+  Rng rng(9, Stream::user);
+  std::vector<double> y;
+  double wander = 0;
+  for (int r = 0; r < 200000; ++r) {
+    wander += 0.0005 * rng.normal();
+    y.push_back(0.05 * std::round((wander + 0.01 * rng.normal()) / 0.05));
+  }
+  PhaseSeries x(0.01);
+  x.append(y.data(), y.size());
+  const auto c = allan_deviation(x, allan_clusters(y.size(), "octave"));
+  const NoiseTerms t = noise_terms(c);
+  ASSERT_LT(t.fit_from_tau_s, t.fit_to_tau_s);
+  std::size_t inside = 0;
+  for (const AllanPoint& p : c) {
+    if (p.tau_s < t.fit_from_tau_s || p.tau_s > t.fit_to_tau_s) continue;
+    ++inside;
+    const double m = t.model_dev(p.tau_s);
+    EXPECT_GE(m, p.dev_low / kFitAllowance) << "tau " << p.tau_s;
+    EXPECT_LE(m, p.dev_high * kFitAllowance) << "tau " << p.tau_s;
+  }
+  EXPECT_GE(inside, 4u);
+  if (t.fit_from_tau_s > c.front().tau_s || t.fit_to_tau_s < c.back().tau_s) {
+    EXPECT_NE(t.fit_note.find("leaves out"), std::string::npos);
+  }
+}
+
 TEST(Allan, ClusterSpacings) {
   EXPECT_EQ(allan_clusters(20, "octave"), (std::vector<std::size_t>{1, 2, 4, 8}));
   EXPECT_EQ(allan_clusters(250, "decade"), (std::vector<std::size_t>{1, 2, 5, 10, 20, 50, 100}));

@@ -90,6 +90,28 @@ TEST(Segment, PlanTimingFindsAShiftedAndStretchedLog) {
   EXPECT_EQ(r.table.rows.size(), plan.steps.size());
 }
 
+// D4 of the reliability campaign: a log whose clock runs at half speed gave means, a model and
+// 35,000 deg/s errors. The plan must explain at least half of the planned and of the large
+// detected rate changes, or the log is refused naming the likely cause.
+TEST(Segment, APlanThatDoesNotExplainTheLogIsRefused) {
+  const RatePlan plan = short_series_plan();
+  RateLog log = without_true_rate(simulate(plan, test::clean_device()));
+  for (double& t : log.column("t")) t *= 2;
+  test::expect_error([&] { segment(log, &plan); }, {"explains too few", "clock scale", "--accept-plan-mismatch"});
+  SegmentOptions o;
+  o.accept_plan_mismatch = true;
+  const SegmentResult r = segment(log, &plan, o);
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings.front().find("segmented anyway"), std::string::npos);
+  // A different plan on the right log.
+  RateListPlanOptions v;
+  v.rates_dps = {-1, 2, -3, 30};
+  v.timing.hold_s = 20;
+  const RatePlan other = make_rate_list_plan(v);
+  const RateLog right = without_true_rate(simulate(plan, test::clean_device()));
+  test::expect_error([&] { segment(right, &other); }, {"explains too few"});
+}
+
 TEST(Segment, SaturatedSamplesAreLeftOutWithAWarning) {
   RateListPlanOptions o;
   o.rates_dps = {100, 300};
