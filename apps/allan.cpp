@@ -82,8 +82,9 @@ void add_allan(CLI::App& app) {
       const std::string note = write_allan_plot(columns, f->plot);
       if (!note.empty()) warn(note);
     }
-    fmt::print(summary(), "{}: {} samples at {:g} Hz ({:.3g} h), {} taus\n\n{}", f->log, result.rows, 1.0 / result.tau0_s,
-               static_cast<double>(result.rows) * result.tau0_s / kSecondsPerHour, result.taus, allan_table(columns));
+    fmt::print(summary(), "{}: {} samples at {:g} Hz ({:.3g} h), {} taus\n\n{}", f->log, result.rows,
+               1.0 / result.tau0_s, static_cast<double>(result.rows) * result.tau0_s / kSecondsPerHour, result.taus,
+               allan_table(columns));
   });
 }
 

@@ -3,10 +3,10 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <optional>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <optional>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"

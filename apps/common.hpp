@@ -33,7 +33,6 @@ void add_allan(CLI::App& app);
 void check_paths(const std::vector<std::string>& inputs, const std::vector<std::string>& outputs);
 std::FILE* summary();
 
-
 // Checks of a flag's text, run before CLI11 converts it: a finite number > 0; a finite number; a
 // whole number from 0 to 18446744073709551615 (seeds and counts, which would otherwise wrap).
 CLI::Validator positive_finite();

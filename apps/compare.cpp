@@ -70,8 +70,8 @@ void add_compare(CLI::App& app) {
     const Comparison c = compare_models(means, options);
     progress.finish();
     if (!f->json.empty()) write_json_file(f->json, comparison_to_json(c));
-    fmt::print(summary(), "{}: {} plateaus; poly of degree {}, the network with {} restarts inside each fold\n\n{}", f->means,
-               means.rows.size(), f->degree, f->restarts, comparison_table(c));
+    fmt::print(summary(), "{}: {} plateaus; poly of degree {}, the network with {} restarts inside each fold\n\n{}",
+               f->means, means.rows.size(), f->degree, f->restarts, comparison_table(c));
   });
 }
 

@@ -144,8 +144,8 @@ void add_fit(CLI::App& app) {
       save_model(f->out, *model);
     }
     print_warnings(plausibility_warnings(*model, data.means));
-    fmt::print(summary(), "{}: {} model from {} plateaus, {} parameters\n{}", f->out, model->type(), data.means.rows.size(),
-               model->parameter_count(), model->summary());
+    fmt::print(summary(), "{}: {} model from {} plateaus, {} parameters\n{}", f->out, model->type(),
+               data.means.rows.size(), model->parameter_count(), model->summary());
     for (const std::string& n : notes) fmt::print(summary(), "{}\n", n);
   });
 }

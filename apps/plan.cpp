@@ -92,8 +92,8 @@ void add_plan(CLI::App& app) {
     const Frame first = plan.steps.front().frame;
     for (const PlanStep& s : plan.steps)
       if (s.frame == first) list += fmt::format("{}{:g}", list.empty() ? "" : " ", s.rate_dps);
-    fmt::print(summary(), "{}: {} plan, {} steps, {:.0f} s of logging after a {:g} s warm-up\n", f->out, to_string(plan.kind),
-               plan.steps.size(), plan.duration_s(), plan.warmup_s);
+    fmt::print(summary(), "{}: {} plan, {} steps, {:.0f} s of logging after a {:g} s warm-up\n", f->out,
+               to_string(plan.kind), plan.steps.size(), plan.duration_s(), plan.warmup_s);
     fmt::print(summary(), "rates (deg/s) per frame: {}\n", list);
   });
 }

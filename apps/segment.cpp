@@ -27,9 +27,9 @@ void add_segment(CLI::App& app) {
     fmt::print(summary(), "{}: {} plateaus from {}\n", f->out, r.table.rows.size(), to_string(r.method));
     if (r.changes_planned > 0)
       fmt::print(summary(),
-          "plan aligned: log time = {:.3f} s + {:.6f} x plan time; {} of {} planned rate changes matched, "
-          "RMS {:.3f} s\n",
-          r.offset_s, r.clock_scale, r.changes_matched, r.changes_planned, r.alignment_rms_s);
+                 "plan aligned: log time = {:.3f} s + {:.6f} x plan time; {} of {} planned rate changes matched, "
+                 "RMS {:.3f} s\n",
+                 r.offset_s, r.clock_scale, r.changes_matched, r.changes_planned, r.alignment_rms_s);
     for (int axis = 0; axis < 3; ++axis) {
       bool any = false;
       for (const Plateau& p : r.table.rows) any = any || p.axis == axis;

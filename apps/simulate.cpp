@@ -35,9 +35,9 @@ void add_simulate(CLI::App& app) {
   cmd->add_option("--out", f->out, "Log file to write (CSV: t,gx,gy,gz,wx,wy,wz,temp; s, deg/s, deg C)")->required();
   cmd->callback([f, hours, rate] {
     check_paths({f->plan, f->device}, {f->out});
-    if (hours->count() > 0 && !(f->hours > 0 && f->hours * kSecondsPerHour <= kMaxPlanTime_s))
+    if (hours->count() > 0 && !(f->hours > 0 && f->hours * kSecondsPerHour <= kMaxPlanSeconds))
       throw_usage(fmt::format("--hours: the length of the log must be > 0 h and at most {:g} h",
-                              kMaxPlanTime_s / kSecondsPerHour));
+                              kMaxPlanSeconds / kSecondsPerHour));
     if (rate->count() > 0 && !(f->sample_rate_hz > 0)) throw_usage("--sample-rate-hz: the output rate must be > 0 Hz");
     RatePlan plan;
     if (f->is_static) {

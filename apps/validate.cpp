@@ -54,8 +54,8 @@ void add_validate(CLI::App& app) {
     const SegmentResult seg = segment_log_file(f->log, f->seg);
     const std::vector<ValidationRow> rows = validate(seg.table, models);
     if (!f->json.empty()) write_json_file(f->json, validation_to_json(rows));
-    fmt::print(summary(), "{}: {} validation plateaus from {}\n\n{}\n{}", f->log, seg.table.rows.size(), to_string(seg.method),
-               validation_tables(seg.table, models, rows), band_table(band_errors(rows)));
+    fmt::print(summary(), "{}: {} validation plateaus from {}\n\n{}\n{}", f->log, seg.table.rows.size(),
+               to_string(seg.method), validation_tables(seg.table, models, rows), band_table(band_errors(rows)));
   });
 }
 

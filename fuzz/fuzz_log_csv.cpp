@@ -6,9 +6,11 @@
 #include <string>
 #include <unistd.h>
 
-#include "fuzz_support.hpp"
 #include "gyrocal/log/log.hpp"
 
+#include "fuzz_support.hpp"
+
+// NOLINTNEXTLINE(readability-identifier-naming): the entry point libFuzzer calls
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace gyrocal;
   const std::string_view text = fuzz::text_of(data, size);

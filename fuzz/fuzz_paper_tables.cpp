@@ -1,8 +1,10 @@
 // The reproduce verb's table reader: the three CSVs of the paper, given as one input split at
 // NUL bytes (Table 1, the published K, the validation runs).
-#include "fuzz_support.hpp"
 #include "gyrocal/paper/reproduce.hpp"
 
+#include "fuzz_support.hpp"
+
+// NOLINTNEXTLINE(readability-identifier-naming): the entry point libFuzzer calls
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace gyrocal;
   const std::string_view text = fuzz::text_of(data, size);

@@ -63,8 +63,7 @@ CsvTable parse_csv_table(std::string_view text, const std::string& source) {
     if (table.names.empty()) {
       std::unordered_set<std::string_view> seen;
       for (std::size_t i = 0; i < fields.size(); ++i) {
-        if (fields[i].empty())
-          throw_at(source, line_no, "header: column " + std::to_string(i + 1) + " has no name");
+        if (fields[i].empty()) throw_at(source, line_no, "header: column " + std::to_string(i + 1) + " has no name");
         if (!seen.insert(fields[i]).second)
           throw_at(source, line_no, "header: column '" + clipped(fields[i]) + "' appears twice");
       }

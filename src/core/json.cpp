@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <limits>
 #include <fmt/format.h>
+#include <limits>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
@@ -25,9 +25,11 @@ Json parse_json(const std::string& text, const std::string& source) {
       what = what.substr(bracket + 2);
     }
     const std::size_t first = text.find_first_not_of(" \t\r\n\xef\xbb\xbf");
-    const bool looks_csv = first != std::string::npos && (text[first] == '#' || std::isalpha(static_cast<unsigned char>(text[first])));
-    throw_at(source, line,
-             "invalid JSON: " + what + (looks_csv ? " (expected a JSON file; this looks like a CSV or text file)" : ""));
+    const bool looks_csv =
+        first != std::string::npos && (text[first] == '#' || std::isalpha(static_cast<unsigned char>(text[first])));
+    throw_at(
+        source, line,
+        "invalid JSON: " + what + (looks_csv ? " (expected a JSON file; this looks like a CSV or text file)" : ""));
   } catch (const Json::exception& e) {
     // Numbers out of range (1e400) and other value errors: no position is known.
     std::string what = e.what();
@@ -120,8 +122,10 @@ int JsonObject::integer(const std::string& key) const {
 long long JsonObject::integer_in(const std::string& key, long long lo, long long hi) const {
   const Json& v = at(key);
   if (!v.is_number_integer()) fail(key, "an integer");
-  const bool in_range = v.is_number_unsigned() ? v.get<unsigned long long>() <= static_cast<unsigned long long>(std::max(hi, 0LL)) && v.get<unsigned long long>() >= static_cast<unsigned long long>(std::max(lo, 0LL))
-                                               : v.get<long long>() >= lo && v.get<long long>() <= hi;
+  const bool in_range = v.is_number_unsigned()
+                            ? v.get<unsigned long long>() <= static_cast<unsigned long long>(std::max(hi, 0LL)) &&
+                                  v.get<unsigned long long>() >= static_cast<unsigned long long>(std::max(lo, 0LL))
+                            : v.get<long long>() >= lo && v.get<long long>() <= hi;
   if (!in_range) fail(key, fmt::format("an integer from {} to {}", lo, hi));
   return v.get<long long>();
 }

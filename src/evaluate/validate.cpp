@@ -25,10 +25,11 @@ std::vector<ValidationRow> validate(const PlateauTable& plateaus, const std::vec
       r.true_dps = p.true_dps;
       r.compensated_dps = m.model->rate_dps(p.raw_dps);
       if (!r.compensated_dps.allFinite())
-        throw_at(plateaus.label(), 0,
-                 fmt::format("plateau {} ({} axis, {:+g} deg/s): the model '{}' gives a non-finite rate; the model does "
-                             "not hold there (outside its range, or a damaged model file)",
-                             k + 1, axis_letter(p.axis), p.rate_dps, m.name));
+        throw_at(
+            plateaus.label(), 0,
+            fmt::format("plateau {} ({} axis, {:+g} deg/s): the model '{}' gives a non-finite rate; the model does "
+                        "not hold there (outside its range, or a damaged model file)",
+                        k + 1, axis_letter(p.axis), p.rate_dps, m.name));
       r.abs_error_dps = std::abs(r.compensated_dps[p.axis] - p.true_dps[p.axis]);
       rows.push_back(r);
     }
@@ -81,10 +82,11 @@ std::vector<std::string> plausibility_warnings(const Model& model, const Plateau
     if (rate.size() < 2) continue;
     const Regression g = regress(rate, raw);
     if (std::isfinite(g.slope) && std::abs(g.slope - 1) > kScaleLimit)
-      out.push_back(fmt::format("{}: the gyro's output on the {} axis is {:.4g} per deg/s of table rate (a MEMS gyro's "
-                                "is within a few percent of 1): the plateau means do not look like a gyro on a rate "
-                                "table; check the plan, the log and --lsb-per-dps",
-                                means.label(), axis_letter(axis), g.slope));
+      out.push_back(
+          fmt::format("{}: the gyro's output on the {} axis is {:.4g} per deg/s of table rate (a MEMS gyro's "
+                      "is within a few percent of 1): the plateau means do not look like a gyro on a rate "
+                      "table; check the plan, the log and --lsb-per-dps",
+                      means.label(), axis_letter(axis), g.slope));
   }
   double ss = 0;
   std::vector<double> sd;
@@ -97,10 +99,11 @@ std::vector<std::string> plausibility_warnings(const Model& model, const Plateau
     const double rms = std::sqrt(ss / static_cast<double>(means.rows.size()));
     const double noise = upper_median(sd);
     if (!(rms <= std::max(1.0, kResidualLimit * noise)))
-      out.push_back(fmt::format("{}: the {} model's RMS error on its own plateaus is {:.4g} deg/s, far above the "
-                                "plateaus' noise ({:.3g} deg/s median sample standard deviation): the model is not "
-                                "fit for use",
-                                means.label(), model.type(), rms, noise));
+      out.push_back(
+          fmt::format("{}: the {} model's RMS error on its own plateaus is {:.4g} deg/s, far above the "
+                      "plateaus' noise ({:.3g} deg/s median sample standard deviation): the model is not "
+                      "fit for use",
+                      means.label(), model.type(), rms, noise));
   }
   return out;
 }

@@ -116,7 +116,8 @@ LinearModel fit_linear(const PlateauTable& means) {
   // Covariance of each output's 4 parameters: sigma^2 (A^T A)^-1.
   const Eigen::MatrixXd& AtA_inv = lsq.unscaled_covariance;
 
-  if (!X.allFinite()) throw_at(src, 0, "the least-squares fit overflows: the plateau means hold values too large for a gyro");
+  if (!X.allFinite())
+    throw_at(src, 0, "the least-squares fit overflows: the plateau means hold values too large for a gyro");
   require_invertible(X.bottomRows(3).transpose(), src, "the fitted K");
   LinearModel model(X.row(0).transpose(), X.bottomRows(3).transpose());
   model.plateaus = n;

@@ -36,8 +36,7 @@ void require_invertible(const Eigen::Matrix3d& K, const std::string& source, con
     throw_at(source, 0,
              fmt::format("{}: the scale-factor matrix is {} (condition number {:.3g}, at most {:g} accepted) and "
                          "cannot be inverted to compensate",
-                         what, std::isinf(condition) ? "singular" : "ill-conditioned", condition,
-                         kMaxConditionNumber));
+                         what, std::isinf(condition) ? "singular" : "ill-conditioned", condition, kMaxConditionNumber));
 }
 
 void require_no_settings(const Json& settings, const std::string& model) {

@@ -334,7 +334,8 @@ std::vector<int> divide_units(std::size_t n, const NnSettings& s, Rng& rng, cons
   const std::size_t n_val = static_cast<std::size_t>(std::llround(s.val_ratio * static_cast<double>(n)));
   const std::size_t n_test = static_cast<std::size_t>(std::llround(s.test_ratio * static_cast<double>(n)));
   if (s.val_ratio > 0 && n_val == 0)
-    empty_subset(n, source, fmt::format("the validation subset is empty: {:g} of {} units rounds to none", s.val_ratio, n));
+    empty_subset(n, source,
+                 fmt::format("the validation subset is empty: {:g} of {} units rounds to none", s.val_ratio, n));
   if (s.test_ratio > 0 && n_test == 0)
     empty_subset(n, source, fmt::format("the test subset is empty: {:g} of {} units rounds to none", s.test_ratio, n));
   if (n_val + n_test >= n)

@@ -47,15 +47,17 @@ struct StaticCheck {
   }
 
   void warn(const std::string& path, std::vector<std::string>& warnings) const {
-    if (true_rate_dps > kStaticTrueRateLimit_dps)
-      warnings.push_back(fmt::format("{}: the true-rate columns (wx, wy, wz) reach {:.4g} deg/s: the table turns, so "
-                                     "this is not a static log and the noise terms describe the turning too",
-                                     path, true_rate_dps));
+    if (true_rate_dps > kStaticTrueRateLimitDps)
+      warnings.push_back(
+          fmt::format("{}: the true-rate columns (wx, wy, wz) reach {:.4g} deg/s: the table turns, so "
+                      "this is not a static log and the noise terms describe the turning too",
+                      path, true_rate_dps));
     for (int i = 0; i < 3; ++i)
-      if (high[i] - low[i] > kStaticRangeLimit_dps)
-        warnings.push_back(fmt::format("{}: the one-second means of g{} span {:.4g} deg/s (at most {:g} deg/s is "
-                                       "expected of a gyro at rest): is this log static?",
-                                       path, axis_letter(i), high[i] - low[i], kStaticRangeLimit_dps));
+      if (high[i] - low[i] > kStaticRangeLimitDps)
+        warnings.push_back(
+            fmt::format("{}: the one-second means of g{} span {:.4g} deg/s (at most {:g} deg/s is "
+                        "expected of a gyro at rest): is this log static?",
+                        path, axis_letter(i), high[i] - low[i], kStaticRangeLimitDps));
   }
 };
 

@@ -72,7 +72,6 @@ NoiseReading line_reading(const std::vector<AllanPoint>& c,
   return r;
 }
 
-
 // The weighted non-negative least-squares fit of the five terms to the points lo..hi.
 void fit_model(const std::vector<AllanPoint>& c, std::size_t lo, std::size_t hi, NoiseTerms& t) {
   const long P = static_cast<long>(hi + 1 - lo);
@@ -177,8 +176,8 @@ NoiseTerms noise_terms(const std::vector<AllanPoint>& c) {
     double worst_excess = 0;
     for (std::size_t i = lo; i <= hi; ++i) {
       const double m = t.model_dev(c[i].tau_s);
-      const double excess = std::max({std::log(m / (c[i].dev_high * kFitAllowance)),
-                                      std::log(c[i].dev_low / kFitAllowance / m), 0.0});
+      const double excess =
+          std::max({std::log(m / (c[i].dev_high * kFitAllowance)), std::log(c[i].dev_low / kFitAllowance / m), 0.0});
       if (!(excess <= worst_excess)) worst_excess = excess, worst = i;
     }
     if (worst_excess == 0 || hi - lo + 1 <= 3) break;

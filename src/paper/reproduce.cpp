@@ -73,14 +73,14 @@ PaperTables parse_paper_tables(std::string_view table1,
 
 PaperTables paper_tables() {
   return parse_paper_tables(builtin_data("paper/table1_outer_frame_means.csv"),
-                     builtin_data("paper/scale_matrix_published.csv"), builtin_data("paper/validation.csv"),
-                     "data/paper/");
+                            builtin_data("paper/scale_matrix_published.csv"), builtin_data("paper/validation.csv"),
+                            "data/paper/");
 }
 
 PaperTables read_paper_tables(const std::string& folder) {
   const std::string f = folder + "/";
   return parse_paper_tables(read_text_file(f + "table1_outer_frame_means.csv"),
-                     read_text_file(f + "scale_matrix_published.csv"), read_text_file(f + "validation.csv"), f);
+                            read_text_file(f + "scale_matrix_published.csv"), read_text_file(f + "validation.csv"), f);
 }
 
 std::vector<double> paper_validation_rates_dps() {
@@ -103,8 +103,7 @@ LineFit fit_line(const PaperTables& t, int axis, const std::vector<bool>& keep) 
     x[static_cast<Eigen::Index>(i)] = t.mean_dps[rows[i]][axis];
   }
   const LsqSolution lsq = least_squares(A, x);
-  if (rows.size() < 2 || !lsq.full_rank())
-    throw_at(t.source, 0, "Table 1: a line needs two or more distinct rates");
+  if (rows.size() < 2 || !lsq.full_rank()) throw_at(t.source, 0, "Table 1: a line needs two or more distinct rates");
   fit.bias_dps = lsq.x(0, 0);
   fit.scale = lsq.x(1, 0);
   double ss = 0;
@@ -340,22 +339,23 @@ std::string write_reproduction_plots(const Reproduction& r, const std::string& b
   files.pngs = {base + "-table1.png", base + "-errors.png"};
   files.script_path = base + "-plots.gp";
   const auto script = [&](const PlotFileName& name) {
-  return fmt::format(      "set terminal pngcairo size 900,800\nset output {0}\nset multiplot layout 2,1\n"
-      "set object 1 rect from {1},graph 0 to {2},graph 1 fc rgb '#eeeeee' fs solid behind\n"
-      "set title 'Table 1: x output against rate (shaded: not sensed), fit x = {3:.4f} rate {4:+.4f}'\n"
-      "set xlabel 'rate (deg/s)'\nset ylabel 'x output (deg/s)'\nset key top left\n"
-      "plot {5} using 1:3 with lines lw 2 title 'least-squares line', '' using 1:2 with points pt 7 title "
-      "'Table 1'\n"
-      "set title 'residuals from the line'\nset ylabel 'residual (deg/s)'\n"
-      "plot {5} using 1:4 with impulses lw 3 title 'residual'\nunset multiplot\nunset object 1\n"
-      "set output {6}\nset terminal pngcairo size 900,500\nset logscale y\nset key top left\n"
-      "set title 'Validation errors against rate'\nset xlabel 'rate (deg/s)'\nset ylabel 'absolute error (deg/s)'\n"
-      "plot {7} using 1:2 with points pt 5 ps 1.5 title 'traditional, paper', "
-      "'' using 1:3 with points pt 4 ps 1.5 title 'traditional, recomputed (Table 1 line)', "
-      "'' using 1:4 with points pt 7 ps 1.5 title 'network, paper', "
-      "'' using 1:5:6:7 with yerrorbars pt 6 ps 1.5 title 'network, retrained (median, quartiles)'\n",
-      name(files.pngs[0]), -blind, blind, r.line_all.scale, r.line_all.bias_dps, name(files.data[0].first),
-      name(files.pngs[1]), name(files.data[1].first));
+    return fmt::format(
+        "set terminal pngcairo size 900,800\nset output {0}\nset multiplot layout 2,1\n"
+        "set object 1 rect from {1},graph 0 to {2},graph 1 fc rgb '#eeeeee' fs solid behind\n"
+        "set title 'Table 1: x output against rate (shaded: not sensed), fit x = {3:.4f} rate {4:+.4f}'\n"
+        "set xlabel 'rate (deg/s)'\nset ylabel 'x output (deg/s)'\nset key top left\n"
+        "plot {5} using 1:3 with lines lw 2 title 'least-squares line', '' using 1:2 with points pt 7 title "
+        "'Table 1'\n"
+        "set title 'residuals from the line'\nset ylabel 'residual (deg/s)'\n"
+        "plot {5} using 1:4 with impulses lw 3 title 'residual'\nunset multiplot\nunset object 1\n"
+        "set output {6}\nset terminal pngcairo size 900,500\nset logscale y\nset key top left\n"
+        "set title 'Validation errors against rate'\nset xlabel 'rate (deg/s)'\nset ylabel 'absolute error (deg/s)'\n"
+        "plot {7} using 1:2 with points pt 5 ps 1.5 title 'traditional, paper', "
+        "'' using 1:3 with points pt 4 ps 1.5 title 'traditional, recomputed (Table 1 line)', "
+        "'' using 1:4 with points pt 7 ps 1.5 title 'network, paper', "
+        "'' using 1:5:6:7 with yerrorbars pt 6 ps 1.5 title 'network, retrained (median, quartiles)'\n",
+        name(files.pngs[0]), -blind, blind, r.line_all.scale, r.line_all.bias_dps, name(files.data[0].first),
+        name(files.pngs[1]), name(files.data[1].first));
   };
   return plot_with_gnuplot(files, script);
 }

@@ -88,8 +88,8 @@ RatePlan empty_plan(PlanKind kind, const PlanTiming& t) {
 }  // namespace
 
 RatePlan make_static_plan(double duration_s) {
-  if (!(duration_s > 0 && duration_s <= kMaxPlanTime_s))
-    throw_usage(fmt::format("a static log needs a length > 0 s and at most {:g} s", kMaxPlanTime_s));
+  if (!(duration_s > 0 && duration_s <= kMaxPlanSeconds))
+    throw_usage(fmt::format("a static log needs a length > 0 s and at most {:g} s", kMaxPlanSeconds));
   RatePlan plan;
   plan.kind = PlanKind::still;
   plan.rest_s = 0;
@@ -100,10 +100,14 @@ RatePlan make_static_plan(double duration_s) {
 void PlanTiming::validate() const {
   // Finite and at most a year each: a plan is a schedule a table can run, and its length must
   // give a countable number of samples.
-  if (!(hold_s > 0 && hold_s <= kMaxPlanTime_s)) throw_usage(fmt::format("the hold time must be > 0 s and at most {:g} s", kMaxPlanTime_s));
-  if (!(warmup_s >= 0 && warmup_s <= kMaxPlanTime_s)) throw_usage(fmt::format("the warm-up time must be from 0 to {:g} s", kMaxPlanTime_s));
-  if (!(accel_dps2 > 0 && std::isfinite(accel_dps2))) throw_usage("the table acceleration must be a finite number > 0 deg/s^2");
-  if (!(rest_s >= 0 && rest_s <= kMaxPlanTime_s)) throw_usage(fmt::format("the rest time must be from 0 to {:g} s", kMaxPlanTime_s));
+  if (!(hold_s > 0 && hold_s <= kMaxPlanSeconds))
+    throw_usage(fmt::format("the hold time must be > 0 s and at most {:g} s", kMaxPlanSeconds));
+  if (!(warmup_s >= 0 && warmup_s <= kMaxPlanSeconds))
+    throw_usage(fmt::format("the warm-up time must be from 0 to {:g} s", kMaxPlanSeconds));
+  if (!(accel_dps2 > 0 && std::isfinite(accel_dps2)))
+    throw_usage("the table acceleration must be a finite number > 0 deg/s^2");
+  if (!(rest_s >= 0 && rest_s <= kMaxPlanSeconds))
+    throw_usage(fmt::format("the rest time must be from 0 to {:g} s", kMaxPlanSeconds));
 }
 
 void SeriesPlanOptions::validate() const {
@@ -137,9 +141,9 @@ namespace {
 
 // A made plan keeps to the same bound on its whole length as a read one.
 RatePlan checked(RatePlan plan) {
-  if (!(plan.duration_s() <= kMaxPlanTime_s))
+  if (!(plan.duration_s() <= kMaxPlanSeconds))
     throw_usage(fmt::format("the plan would last {:.4g} s; at most {:g} s (a year) is accepted", plan.duration_s(),
-                            kMaxPlanTime_s));
+                            kMaxPlanSeconds));
   return plan;
 }
 
@@ -223,13 +227,13 @@ RatePlan plan_from_json(const Json& doc, const std::string& source) {
     step.frame = parse_frame(frame);
     step.rate_dps = s.number("rate_dps");
     step.hold_s = s.positive("hold_s");
-    if (step.hold_s > kMaxPlanTime_s) s.fail("hold_s", fmt::format("a hold of at most {:g} s", kMaxPlanTime_s));
+    if (step.hold_s > kMaxPlanSeconds) s.fail("hold_s", fmt::format("a hold of at most {:g} s", kMaxPlanSeconds));
     plan.steps.push_back(step);
   }
-  if (plan.warmup_s > kMaxPlanTime_s) o.fail("warmup_s", fmt::format("a warm-up of at most {:g} s", kMaxPlanTime_s));
-  if (plan.rest_s > kMaxPlanTime_s) o.fail("rest_s", fmt::format("a rest of at most {:g} s", kMaxPlanTime_s));
-  if (!(plan.duration_s() <= kMaxPlanTime_s))
-    o.fail("steps", fmt::format("a schedule of at most {:g} s in all (this one lasts {:.4g} s)", kMaxPlanTime_s,
+  if (plan.warmup_s > kMaxPlanSeconds) o.fail("warmup_s", fmt::format("a warm-up of at most {:g} s", kMaxPlanSeconds));
+  if (plan.rest_s > kMaxPlanSeconds) o.fail("rest_s", fmt::format("a rest of at most {:g} s", kMaxPlanSeconds));
+  if (!(plan.duration_s() <= kMaxPlanSeconds))
+    o.fail("steps", fmt::format("a schedule of at most {:g} s in all (this one lasts {:.4g} s)", kMaxPlanSeconds,
                                 plan.duration_s()));
   return plan;
 }

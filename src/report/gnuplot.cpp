@@ -50,7 +50,8 @@ Run run_gnuplot(const std::string& folder, const std::string& script) {
   }
   ::close(pipe_fds[0]);
   // gnuplot ending early must not end this program with SIGPIPE.
-  struct sigaction ignore {}, old {};
+  struct sigaction ignore {
+  }, old{};
   ignore.sa_handler = SIG_IGN;
   sigemptyset(&ignore.sa_mask);
   ::sigaction(SIGPIPE, &ignore, &old);
@@ -89,7 +90,8 @@ std::string gnuplot_string(std::string_view text) {
   return out;
 }
 
-std::string plot_with_gnuplot(const GnuplotFiles& files, const std::function<std::string(const PlotFileName&)>& script) {
+std::string plot_with_gnuplot(const GnuplotFiles& files,
+                              const std::function<std::string(const PlotFileName&)>& script) {
   OutputBatch batch;
   const std::string folder = folder_of(files.script_path);
   std::map<std::string, std::string> staged;  // path -> temporary file name in folder

@@ -66,8 +66,9 @@ PlateauTable parse_means(const std::string& text, const std::string& source) {
       p.raw_dps[static_cast<Eigen::Index>(i)] = csv.number(row, g[i]);
       p.raw_sd_dps[static_cast<Eigen::Index>(i)] = csv.number(row, sd[i]);
       if (p.raw_sd_dps[static_cast<Eigen::Index>(i)] < 0)
-        throw_at(source, row.line, "column 'sd_g" + std::string(1, axis_letter(static_cast<int>(i))) +
-                                       "': expected a standard deviation >= 0 deg/s");
+        throw_at(source, row.line,
+                 "column 'sd_g" + std::string(1, axis_letter(static_cast<int>(i))) +
+                     "': expected a standard deviation >= 0 deg/s");
       p.true_dps[static_cast<Eigen::Index>(i)] = csv.number(row, w[i]);
     }
     if (t_start) p.t_start_s = csv.number(row, *t_start);

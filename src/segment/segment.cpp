@@ -358,17 +358,17 @@ std::vector<Hold> holds_from_plan(const RateLog& log,
     const double log_span = detected.back().t_s - detected.front().t_s;
     const std::string cause =
         plan_span > 0 && std::abs(log_span / plan_span - 1) > 0.05
-            ? fmt::format("the log's rate changes span {:.1f} s and the plan's {:.1f} s (ratio {:.3f}): a clock scale "
-                          "of the log's time column, a different plan or a different log",
-                          log_span, plan_span, log_span / plan_span)
+            ? fmt::format(
+                  "the log's rate changes span {:.1f} s and the plan's {:.1f} s (ratio {:.3f}): a clock scale "
+                  "of the log's time column, a different plan or a different log",
+                  log_span, plan_span, log_span / plan_span)
             : "a different plan or a different log";
     const std::string text = fmt::format(
         "the plan explains too few of the log's rate changes: {} of {} planned changes match one found in the gyro "
         "signal, and {} of the {} changes of {:g} deg/s or more found there are planned (at least half of each must "
         "match); likely cause: {}",
         pairs.size(), planned_inside, large_explained, large, large_dps, cause);
-    if (!options.accept_plan_mismatch)
-      throw_at(log.source, 0, text + "; --accept-plan-mismatch segments anyway");
+    if (!options.accept_plan_mismatch) throw_at(log.source, 0, text + "; --accept-plan-mismatch segments anyway");
     result.warnings.push_back(text + "; segmented anyway (--accept-plan-mismatch)");
   }
   for (Hold& h : holds) {

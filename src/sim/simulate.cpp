@@ -265,10 +265,10 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
   const TableSpec& tb = device.table;
   if (plan.steps.empty()) throw_usage("the plan has no steps");
   if (plan.accel_dps2 > tb.max_accel_dps2 * (1 + 1e-12))
-    throw Error(fmt::format("{}: \"accel_dps2\": the plan asks for {:g} deg/s^2 but the table of device '{}' reaches at "
-                            "most {:g} deg/s^2",
-                            plan.source.empty() ? "the plan" : plan.source, plan.accel_dps2, device.name,
-                            tb.max_accel_dps2));
+    throw Error(
+        fmt::format("{}: \"accel_dps2\": the plan asks for {:g} deg/s^2 but the table of device '{}' reaches at "
+                    "most {:g} deg/s^2",
+                    plan.source.empty() ? "the plan" : plan.source, plan.accel_dps2, device.name, tb.max_accel_dps2));
 
   const double fs = g.sample_rate_hz;
   const std::size_t per_output = static_cast<std::size_t>(std::llround(g.internal_rate_hz / fs));  // internal samples

@@ -7,13 +7,13 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
-
-#include "gyrocal/core/error.hpp"
 #include <exception>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "gyrocal/core/error.hpp"
 
 namespace gyrocal {
 

@@ -33,7 +33,6 @@ inline constexpr int kMaxLayerUnits = 1000;
 inline constexpr std::size_t kMaxHiddenLayers = 8;
 inline constexpr int kMaxEpochs = 100000;
 
-
 // x_unit = 2 (x - min) / (max - min) - 1 per component; a component with no range maps to 0.
 struct MinMaxScaling {
   Eigen::VectorXd min, max;
@@ -83,7 +82,7 @@ std::string to_string(Trainer t);
 
 struct TrainOptions {
   Trainer trainer = Trainer::lm;
-  int max_epochs = 1000;  // at most kMaxEpochs
+  int max_epochs = 1000;       // at most kMaxEpochs
   double goal_mse = 0.0;       // stop when the training MSE (unit scaling) reaches it
   double min_gradient = 1e-7;  // stop when the gradient norm falls below it
   int max_fail = 6;            // validation checks: epochs without improvement before stopping

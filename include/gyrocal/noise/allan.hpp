@@ -153,11 +153,11 @@ struct AllanLogOptions {
   std::function<void(double fraction_done)> read_progress, compute_progress;
   void validate() const;  // a bad spacing or confidence: a usage Error
 };
-// A log is taken as static unless its true-rate columns exceed kStaticTrueRateLimit_dps or the
-// one-second means of a gyro axis span more than kStaticRangeLimit_dps (a consumer MEMS gyro's
+// A log is taken as static unless its true-rate columns exceed kStaticTrueRateLimitDps or the
+// one-second means of a gyro axis span more than kStaticRangeLimitDps (a consumer MEMS gyro's
 // bias drifts by far less at rest; a turn by hand or by table moves them by tens of deg/s).
-inline constexpr double kStaticTrueRateLimit_dps = 0.1;
-inline constexpr double kStaticRangeLimit_dps = 1.0;
+inline constexpr double kStaticTrueRateLimitDps = 0.1;
+inline constexpr double kStaticRangeLimitDps = 1.0;
 
 struct AllanLog {
   std::vector<AllanColumn> columns;

@@ -25,7 +25,7 @@ struct PaperTables {
     double trad_x_dps = 0, nn_x_dps = 0, trad_err_dps = 0, nn_err_dps = 0;
   };
   std::vector<Run> validation;  // Tables 2, 3, 4
-  std::string source;  // Table 1's file, for messages
+  std::string source;           // Table 1's file, for messages
 };
 
 // The built-in transcription (data/paper), or the CSVs in a folder.

@@ -18,8 +18,7 @@
 namespace gyrocal {
 
 // The longest time a plan may give any hold, rest or warm-up, and its whole duration: a year, s.
-inline constexpr double kMaxPlanTime_s = 3.2e7;
-
+inline constexpr double kMaxPlanSeconds = 3.2e7;
 
 enum class Frame { outer = 0, middle = 1, inner = 2 };
 

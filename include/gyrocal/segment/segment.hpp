@@ -28,7 +28,7 @@ struct SegmentOptions {
   // By plan timing, a plan that explains fewer than half of the planned or of the detected rate
   // changes is refused; with this it is a warning.
   bool accept_plan_mismatch = false;
-  void validate() const;             // throws a usage Error naming the first setting out of range
+  void validate() const;  // throws a usage Error naming the first setting out of range
 };
 
 // Where the plateaus came from.

@@ -85,8 +85,11 @@ TEST(AtomicFile, AnInputIsNeverReplaced) {
                      ErrorKind::usage);
   test::expect_error([&] { check_outputs({d / "in.csv"}, {d / "hard.csv"}); }, {"inputs are never overwritten"},
                      ErrorKind::usage);
-  test::expect_error([&] { check_outputs({}, {d / "n.json", d.path.string() + "/./n.json"}); }, {"are one file"},
-                     ErrorKind::usage);
+  test::expect_error(
+      [&] {
+        check_outputs({}, {d / "n.json", d.path.string() + "/./n.json"});
+      },
+      {"are one file"}, ErrorKind::usage);
   test::expect_error([&] { check_outputs({}, {"-", "-"}); }, {"standard output"}, ErrorKind::usage);
   EXPECT_NO_THROW(check_outputs({d / "in.csv"}, {d / "other.csv", "-", ""}));
   // Within a run, what was read is refused as an output, also when derived from another name.
@@ -124,8 +127,8 @@ TEST(ParseFinite, OneSyntaxForFilesAndFlags) {
   EXPECT_EQ(parse_finite("1.5"), 1.5);
   EXPECT_EQ(parse_finite("+1"), 1.0);
   EXPECT_EQ(parse_finite("-2e3"), -2000.0);
-  EXPECT_EQ(parse_finite("1e-400"), 0.0);          // underflow rounds to the nearest double
-  EXPECT_EQ(parse_finite("5e-321"), 5e-321);        // a subnormal reads as itself
+  EXPECT_EQ(parse_finite("1e-400"), 0.0);     // underflow rounds to the nearest double
+  EXPECT_EQ(parse_finite("5e-321"), 5e-321);  // a subnormal reads as itself
   EXPECT_FALSE(parse_finite("+-5"));
   EXPECT_FALSE(parse_finite("++5"));
   EXPECT_FALSE(parse_finite("1e400"));

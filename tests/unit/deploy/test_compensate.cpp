@@ -64,7 +64,8 @@ TEST(Compensate, TheOutputIsNeverTheInput) {
   const std::string in = (dir / "in.csv").string();
   write_log(in, f.log);
   const std::string before = read_text_file(in);
-  test::expect_error([&] { compensate_file(fit_linear(f.means), in, in); }, {"is the input", "inputs are never overwritten"}, ErrorKind::usage);
+  test::expect_error([&] { compensate_file(fit_linear(f.means), in, in); },
+                     {"is the input", "inputs are never overwritten"}, ErrorKind::usage);
   EXPECT_EQ(read_text_file(in), before);
 }
 

@@ -39,8 +39,9 @@ TEST(ReproduceTables, BadNumbersAreRefusedWithTheirFile) {
   EXPECT_NO_THROW(parse_paper_tables(table1, k, head + "1,1,1,0,0,1,1,0,0\n", "t/"));
   test::expect_error([&] { parse_paper_tables(table1, k, head + "7.8e21,1,1,0,0,1,1,0,0\n", "t/"); },
                      {"t/validation.csv:2", "group"});
-  test::expect_error([&] { parse_paper_tables("rate_dps,x_dps,y_dps,z_dps\n-1,nan,0,0\n", k, head + "1,1,1,0,0,1,1,0,0\n", "t/"); },
-                     {"t/table1_outer_frame_means.csv:2", "finite number"});
+  test::expect_error(
+      [&] { parse_paper_tables("rate_dps,x_dps,y_dps,z_dps\n-1,nan,0,0\n", k, head + "1,1,1,0,0,1,1,0,0\n", "t/"); },
+      {"t/table1_outer_frame_means.csv:2", "finite number"});
 }
 
 TEST_F(Reproduce, TablesMatchTheTranscription) {

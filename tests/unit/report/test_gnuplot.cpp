@@ -44,8 +44,10 @@ TEST(Gnuplot, APlotOfAHostileNameIsMadeAndRunsNothing) {
   });
   EXPECT_TRUE(fs::exists(base + ".dat"));
   EXPECT_TRUE(fs::exists(base + ".gp"));
-  if (note.empty()) EXPECT_GT(fs::file_size(base + ".png"), 0u);
-  else EXPECT_NE(note.find("gnuplot"), std::string::npos) << note;
+  if (note.empty())
+    EXPECT_GT(fs::file_size(base + ".png"), 0u);
+  else
+    EXPECT_NE(note.find("gnuplot"), std::string::npos) << note;
   EXPECT_FALSE(fs::exists("INJECTED"));
   EXPECT_FALSE(fs::exists(d / "INJECTED"));
   for (const auto& e : fs::directory_iterator(d)) EXPECT_FALSE(e.path().filename().string().starts_with(".gyrocal-"));
