@@ -190,6 +190,8 @@ Eigen::MatrixXd JsonObject::matrix(const std::string& key, Eigen::Index rows, Ei
   const Json& v = at(key);
   const std::string shape = fmt::format("{} rows of {} numbers", rows, cols);
   if (!v.is_array() || v.size() != static_cast<std::size_t>(rows)) fail(key, shape);
+  for (const Json& row : v)  // the shape is checked before the matrix is allocated
+    if (!row.is_array() || row.size() != static_cast<std::size_t>(cols)) fail(key, shape);
   Eigen::MatrixXd m(rows, cols);
   for (Eigen::Index r = 0; r < rows; ++r) {
     const Json& row = v[static_cast<std::size_t>(r)];

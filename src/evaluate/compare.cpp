@@ -104,7 +104,9 @@ std::vector<CompareModel> comparison_models(const std::vector<std::string>& type
 
 void CompareOptions::validate() const {
   if (!(confidence > 0 && confidence < 1)) throw_usage(fmt::format("confidence {} is not between 0 and 1", confidence));
-  if (!(low_band_dps > 0)) throw_usage(fmt::format("the low band's limit must be > 0 deg/s, not {:g}", low_band_dps));
+  if (!(low_band_dps > 0) || !std::isfinite(low_band_dps))
+    throw_usage(fmt::format("the low band's limit must be a finite number > 0 deg/s, not {:g}", low_band_dps));
+  if (bootstrap_resamples > 1000000) throw_usage("--bootstrap: at most 1000000 resamples");
   for (const CompareModel& m : models) find_model_type(m.type);
 }
 

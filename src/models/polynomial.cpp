@@ -86,8 +86,8 @@ std::string PolynomialModel::summary() const {
 
 std::unique_ptr<Model> PolynomialModel::read(const Json& doc, const std::string& source) {
   const JsonObject o(doc, source);
-  const int degree = o.integer("degree");
-  if (degree < 3 || degree % 2 == 0) o.fail("degree", "an odd degree >= 3");
+  const int degree = static_cast<int>(o.integer_in("degree", 3, 15));
+  if (degree % 2 == 0) o.fail("degree", "an odd degree from 3 to 15");
   const int terms = (degree - 1) / 2;
   const Eigen::MatrixXd coefficients = o.matrix("odd_coefficients_dps", 3, terms);
   const double scale = o.positive("rate_scale_dps");

@@ -152,7 +152,7 @@ check "reproduce" "$gyrocal" reproduce --out repro --seeds 20
 check "reproduce finds the misprint" grep -q "raw sign is a misprint" last-out.txt
 check "reproduce report" grep -q "What the numbers do and do not support" repro/REPORT.md
 check "reproduce plots" test -s repro/reproduce-table1.png -a -s repro/reproduce-errors.png
-expect_fail "reproduce bad seeds" 2 "--seeds must be >= 1" "$gyrocal" reproduce --seeds 0
+expect_fail "reproduce bad seeds" 2 "--seeds must be from 1 to 10000" "$gyrocal" reproduce --seeds 0
 
 # Bad usage: exit 2.
 expect_fail "unknown series" 2 "R7" "$gyrocal" plan --series R7 --max-dps 75 --out p.json
