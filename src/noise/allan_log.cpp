@@ -136,6 +136,12 @@ AllanLog allan_of_log(const std::string& path, const AllanLogOptions& o) {
     c.rate_hz = 1.0 / dt;
     c.samples = rows;
     c.adev = allan_deviation(series[i], clusters, o.allan);
+    for (const AllanPoint& p : c.adev)
+      if (!std::isfinite(p.dev) || !std::isfinite(p.dev_high))
+        throw_at(path, 0,
+                 fmt::format("column '{}': the Allan deviation overflows at tau {:g} s: the values are too large "
+                             "for a sensor's output",
+                             names[i], p.tau_s));
     if (o.extra) {
       AllanOptions extra = o.allan;
       extra.kind = *o.extra;

@@ -95,6 +95,8 @@ if command -v gnuplot >/dev/null; then
   if [[ -s "$odd/n\"n-regression.png" ]]; then ok; else bad "D3: fit plot missing in an odd folder"; fi
   run "D3 reproduce" 0 "" "$gyrocal" reproduce --seeds 2 --out "$odd/rep"
   if [[ -s "$odd/rep/reproduce-table1.png" && -s "$odd/rep/REPORT.md" ]]; then ok; else bad "D3: reproduce plots missing"; fi
+  run "D3 demo" 0 "" "$gyrocal" demo --out "$odd/demo"
+  if [[ -s "$odd/demo/nn-regression.png" && -s "$odd/demo/nn-plots.gp" ]]; then ok; else bad "D3: demo plots missing"; fi
   none INJECTED "D3"
   no_temporaries "D3"
 fi
@@ -146,6 +148,8 @@ run "D6 plan --rest-s inf" 2 "rest time" "$gyrocal" plan --series R5 --max-dps 7
 run "D6 plan --max-dps inf" 2 "" "$gyrocal" plan --series R5 --max-dps inf --out p.json
 sed 's/"rest_s": [0-9.e+-]*/"rest_s": null/' plan.json > null-rest.json
 run "D6 null in a plan" 1 "rest_s" "$gyrocal" simulate --plan null-rest.json --out s.csv
+awk -F, 'BEGIN{OFS=","} /^#/ || /^t/ {print; next} {$2="1e300"; print}' static.csv > huge.csv
+run "D6 allan of values that overflow" 1 "overflows" "$gyrocal" allan --log huge.csv
 run "D7 --hours inf" 2 "--hours" "$gyrocal" simulate --static --hours inf --out s.csv
 run "D7 huge hold" 2 "hold time" "$gyrocal" plan --series R5 --max-dps 75 --hold-s 1e308 --out p.json
 none p.json "D6/D7"
