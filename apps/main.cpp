@@ -5,6 +5,7 @@
 #include <cstring>
 #include <exception>
 #include <new>
+#include <string>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
@@ -31,31 +32,28 @@ int main(int argc, char** argv) {
   gyrocal::cli::add_reproduce(app);
   // Every file a verb writes moves into place when the verb has finished: all of them or none.
   int status = 0;
+  // Results already printed are flushed first, so that the message comes after them.
+  const auto error = [&status](const char* message, int code) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "gyrocal: error: %s\n", message);
+    status = code;
+  };
   try {
     gyrocal::OutputBatch outputs;
     app.parse(argc, argv);
     outputs.commit();
   } catch (const CLI::ParseError& e) {
     std::fflush(stdout);
-    const int code = app.exit(e);
-    status = code == 0 ? 0 : 2;
+    status = app.exit(e) == 0 ? 0 : 2;
   } catch (const gyrocal::Error& e) {
-    std::fflush(stdout);
-    std::fprintf(stderr, "gyrocal: error: %s\n", e.what());
-    status = e.kind() == gyrocal::ErrorKind::usage ? 2 : 1;
+    error(e.what(), e.kind() == gyrocal::ErrorKind::usage ? 2 : 1);
   } catch (const std::bad_alloc&) {
-    std::fflush(stdout);
-    std::fprintf(stderr, "gyrocal: error: out of memory\n");
-    status = 1;
+    error("out of memory", 1);
   } catch (const std::exception& e) {
-    std::fflush(stdout);
-    std::fprintf(stderr, "gyrocal: error: %s\n", e.what());
-    status = 1;
+    error(e.what(), 1);
   }
   // Results printed to standard output count as output: a failed write is a failed run.
-  if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
-    std::fprintf(stderr, "gyrocal: error: standard output: write failed: %s\n", std::strerror(errno));
-    if (status == 0) status = 1;
-  }
+  if (std::fflush(stdout) != 0 || std::ferror(stdout))
+    error((std::string("standard output: write failed: ") + std::strerror(errno)).c_str(), status == 0 ? 1 : status);
   return status;
 }

@@ -119,13 +119,15 @@ Target resolve_output(const std::string& path) {
   return t;
 }
 
-// Creates a new temporary file in folder, named ".gyrocal-PID-N.tmp" (short, so that any valid
-// target name works, and with no character that needs quoting); returns its descriptor.
-int create_temporary(const std::string& folder, const std::string& for_path, std::string& name) {
+// Creates a new temporary file beside for_path's target, named ".gyrocal-PID-N.tmp" (short, so
+// that any valid target name works, and with no character that needs quoting); returns its
+// descriptor, and its path in full.
+int create_temporary(const std::string& target, const std::string& for_path, std::string& full) {
   static std::atomic<unsigned> counter{0};
+  const std::string folder = parent_folder(target);
   for (int attempt = 0; attempt < 1000; ++attempt) {
-    name = ".gyrocal-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".tmp";
-    const std::string full = folder == "." ? name : folder + "/" + name;
+    const std::string name = ".gyrocal-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".tmp";
+    full = folder == "." ? name : folder + "/" + name;
     const int fd = ::open(full.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd >= 0) return fd;
     if (errno != EEXIST) throw_at(for_path, 0, std::string("cannot open for writing: ") + std::strerror(errno));
@@ -247,10 +249,7 @@ AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
   }
   target_ = t.file;
   // The temporary file sits beside the target so that rename() stays within one file system.
-  const std::string folder = parent_folder(target_);
-  std::string name;
-  const int fd = create_temporary(folder, path_, name);
-  staging_ = folder == "." ? name : folder + "/" + name;
+  const int fd = create_temporary(target_, path_, staging_);
   slot_ = register_temporary(staging_);
   if (t.exists) {  // the replacement keeps the old file's permission bits and, where allowed, owner
     ::fchmod(fd, t.st.st_mode & 07777);
@@ -340,16 +339,14 @@ void OutputBatch::commit() {
   committed_ = true;
 }
 
-std::string OutputBatch::reserve(const std::string& path, std::string& folder) {
+std::string OutputBatch::reserve(const std::string& path) {
   const Target t = resolve_output(path);
   if (t.kind != Target::Kind::replace) throw_usage(path + ": a plot is written to a file, not to a device or '-'");
-  folder = parent_folder(t.file);
-  std::string name;
-  ::close(create_temporary(folder, path, name));
-  Pending p{path, folder == "." ? name : folder + "/" + name, t.file, -1, true};
+  Pending p{path, "", t.file, -1, true};
+  ::close(create_temporary(t.file, path, p.staging));
   p.slot = register_temporary(p.staging);
-  g_batch->pending.push_back(std::move(p));
-  return name;
+  g_batch->pending.push_back(p);
+  return p.staging;
 }
 
 void make_output_folder(const std::string& path) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <climits>
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
@@ -11,19 +12,27 @@
 
 namespace gyrocal {
 
+namespace {
+
+// nlohmann's message without its "[json.exception.KIND.N] " prefix.
+std::string without_exception_id(const Json::exception& e) {
+  const std::string what = e.what();
+  const auto bracket = what.find("] ");
+  return bracket == std::string::npos ? what : what.substr(bracket + 2);
+}
+
+}  // namespace
+
 Json parse_json(const std::string& text, const std::string& source) {
   try {
     return Json::parse(text);
   } catch (const Json::parse_error& e) {
     const std::size_t byte = std::min<std::size_t>(e.byte, text.size());
     const std::size_t line = 1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + byte, '\n'));
-    std::string what = e.what();
-    // nlohmann's message starts with "[json.exception.parse_error.101] parse error at line L, column C: ".
-    if (const auto column = what.find("column "); column != std::string::npos) {
+    // After the prefix, "parse error at line L, column C: " repeats the position the message gives.
+    std::string what = without_exception_id(e);
+    if (const auto column = what.find("column "); column != std::string::npos)
       if (const auto colon = what.find(": ", column); colon != std::string::npos) what = what.substr(colon + 2);
-    } else if (const auto bracket = what.find("] "); bracket != std::string::npos) {
-      what = what.substr(bracket + 2);
-    }
     const std::size_t first = text.find_first_not_of(" \t\r\n\xef\xbb\xbf");
     const bool looks_csv =
         first != std::string::npos && (text[first] == '#' || std::isalpha(static_cast<unsigned char>(text[first])));
@@ -32,18 +41,12 @@ Json parse_json(const std::string& text, const std::string& source) {
         "invalid JSON: " + what + (looks_csv ? " (expected a JSON file; this looks like a CSV or text file)" : ""));
   } catch (const Json::exception& e) {
     // Numbers out of range (1e400) and other value errors: no position is known.
-    std::string what = e.what();
-    if (const auto bracket = what.find("] "); bracket != std::string::npos) what = what.substr(bracket + 2);
-    throw_at(source, 0, "invalid JSON: " + what);
+    throw_at(source, 0, "invalid JSON: " + without_exception_id(e));
   }
 }
 
-bool is_json_exception(const std::exception& e) { return dynamic_cast<const Json::exception*>(&e) != nullptr; }
-
-void throw_json_error(const std::string& source, const std::exception& e) {
-  std::string what = e.what();
-  if (const auto bracket = what.find("] "); bracket != std::string::npos) what = what.substr(bracket + 2);
-  throw_at(source, 0, "unexpected JSON content: " + what);
+void throw_json_error(const std::string& source, const Json::exception& e) {
+  throw_at(source, 0, "unexpected JSON content: " + without_exception_id(e));
 }
 
 Json read_json_file(const std::string& path) { return parse_json(read_text_file(path), path); }
@@ -122,12 +125,11 @@ int JsonObject::integer(const std::string& key) const {
 long long JsonObject::integer_in(const std::string& key, long long lo, long long hi) const {
   const Json& v = at(key);
   if (!v.is_number_integer()) fail(key, "an integer");
-  const bool in_range = v.is_number_unsigned()
-                            ? v.get<unsigned long long>() <= static_cast<unsigned long long>(std::max(hi, 0LL)) &&
-                                  v.get<unsigned long long>() >= static_cast<unsigned long long>(std::max(lo, 0LL))
-                            : v.get<long long>() >= lo && v.get<long long>() <= hi;
-  if (!in_range) fail(key, fmt::format("an integer from {} to {}", lo, hi));
-  return v.get<long long>();
+  // An unsigned value beyond long long is out of every range asked for.
+  const bool representable = !v.is_number_unsigned() || v.get<unsigned long long>() <= LLONG_MAX;
+  const long long x = representable ? v.get<long long>() : 0;
+  if (!representable || x < lo || x > hi) fail(key, fmt::format("an integer from {} to {}", lo, hi));
+  return x;
 }
 
 std::size_t JsonObject::count(const std::string& key, std::size_t limit) const {

@@ -69,19 +69,15 @@ CompensateSummary compensate_file(const Model& model,
   while (reader.next(block)) {
     compensate_columns(model, block, scratch, flags);
     const std::size_t n = block.rows(), ncols = block.columns.size();
-    for (const char* name : {"gx", "gy", "gz"}) {
-      const std::vector<double>& g = block.column(name);
-      for (std::size_t r = 0; r < n; ++r)
-        if (!std::isfinite(g[r]))
-          throw_at(in_path, 0,
-                   fmt::format("data row {}: the model gives a non-finite rate ({}) for this raw output; the model "
-                               "does not hold there (outside its range, or a damaged model file)",
-                               summary.rows + r + 1, g[r]));
-    }
     for (std::size_t r = 0; r < n; ++r)
       for (std::size_t c = 0; c < ncols; ++c) {
         double v = block.columns[c][r];
         if (is_gyro[c]) {
+          if (!std::isfinite(v))
+            throw_at(in_path, 0,
+                     fmt::format("data row {}: the model gives a non-finite rate ({}) for this raw output; the "
+                                 "model does not hold there (outside its range, or a damaged model file)",
+                                 summary.rows + r + 1, v));
           v = std::round(v * scale) / scale;
           if (v == 0.0) v = 0.0;
         }

@@ -208,6 +208,7 @@ RatePlan plan_from_json(const Json& doc, const std::string& source) {
   check_format(doc, "plan", 1, source);
   JsonObject o(doc, source);
   RatePlan plan;
+  plan.source = source;
   const std::string kind = o.string_or("kind", "calibration");
   if (const auto k = kPlanKinds.find(kind))
     plan.kind = *k;
@@ -239,9 +240,7 @@ RatePlan plan_from_json(const Json& doc, const std::string& source) {
 }
 
 RatePlan read_plan(const std::string& path) {
-  RatePlan plan = with_json_errors(path, [&] { return plan_from_json(read_json_file(path), path); });
-  plan.source = path;
-  return plan;
+  return with_json_errors(path, [&] { return plan_from_json(read_json_file(path), path); });
 }
 
 void write_plan(const std::string& path, const RatePlan& plan) { write_json_file(path, to_json(plan)); }

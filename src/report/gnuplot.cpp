@@ -105,8 +105,7 @@ std::string plot_with_gnuplot(const GnuplotFiles& files,
   }
   for (const std::string& png : files.pngs) {
     if (folder_of(png) != folder) throw_usage(png + ": a plot's files must share one folder");
-    std::string png_folder;
-    staged[png] = batch.reserve(png, png_folder);
+    staged[png] = plain_name(batch.reserve(png));
   }
   write_text_file(files.script_path, script([](const std::string& path) { return gnuplot_string(path); }));
   const std::string run_script = script([&](const std::string& path) {

@@ -293,15 +293,19 @@ std::vector<Hold> holds_from_plan(const RateLog& log,
   const double offset0 = upper_median(window);
   // Match each planned change to the nearest detected one of its kind and fit log = offset + scale * plan.
   std::vector<std::pair<double, double>> pairs;
+  std::vector<bool> explained(detected.size(), false);  // detected changes matched to a planned one
   for (const Change& p : planned) {
     const double expect = offset0 + p.t_s;
-    double nearest = NAN;
+    auto nearest = detected.end();
     for (auto it = std::lower_bound(detected.begin(), detected.end(), expect - 1.0,
                                     [](const Change&c, double v) { return c.t_s < v; });
          it != detected.end() && it->t_s <= expect + 1.0; ++it)
-      if (same_kind(*it, p) && (std::isnan(nearest) || std::abs(it->t_s - expect) < std::abs(nearest - expect)))
-        nearest = it->t_s;
-    if (!std::isnan(nearest)) pairs.emplace_back(p.t_s, nearest);
+      if (same_kind(*it, p) &&
+          (nearest == detected.end() || std::abs(it->t_s - expect) < std::abs(nearest->t_s - expect)))
+        nearest = it;
+    if (nearest == detected.end()) continue;
+    pairs.emplace_back(p.t_s, nearest->t_s);
+    explained[static_cast<std::size_t>(nearest - detected.begin())] = true;
   }
   double offset = offset0, scale = 1.0;
   if (pairs.size() >= 3 && pairs.back().first - pairs.front().first > 10.0) {
@@ -336,12 +340,10 @@ std::vector<Hold> holds_from_plan(const RateLog& log,
   for (const Change& p : planned) sizes.push_back(p.size_dps);
   const double large_dps = 0.5 * upper_median(sizes);
   std::size_t large = 0, large_explained = 0;
-  for (const Change& d : detected) {
-    if (d.size_dps < large_dps) continue;
+  for (std::size_t k = 0; k < detected.size(); ++k) {
+    if (detected[k].size_dps < large_dps) continue;
     ++large;
-    const auto it = std::lower_bound(pairs.begin(), pairs.end(), d.t_s,
-                                     [](const std::pair<double, double>& m, double v) { return m.second < v; });
-    if (it != pairs.end() && it->second == d.t_s) ++large_explained;
+    large_explained += explained[k];
   }
   // Planned changes past either end of the log are not counted: a log shorter than its plan is
   // reported as such when the plateaus are placed.

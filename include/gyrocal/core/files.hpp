@@ -79,10 +79,10 @@ class OutputBatch {
   OutputBatch& operator=(const OutputBatch&) = delete;
   ~OutputBatch();
   void commit();
-  // A temporary name for path that another program (gnuplot) is to write; moved into place with
-  // the batch, unless dropped. The name is a plain file name in path's folder with no character
-  // that needs quoting; path's folder is returned in folder.
-  std::string reserve(const std::string& path, std::string& folder);
+  // A temporary file for path that another program (gnuplot) is to write, beside path's target;
+  // moved into place with the batch, unless dropped. Its file name has no character that needs
+  // quoting.
+  std::string reserve(const std::string& path);
   void drop(const std::string& path);  // forgets a reserved path and removes what was written there
 
  private:

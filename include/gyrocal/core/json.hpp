@@ -30,16 +30,12 @@ std::string format_tag(const std::string& kind, int version);
 
 // Runs read(), turning a JSON library error (a value of the wrong type deep in a document) into
 // an Error naming source: readers check what they expect, and this catches what they do not.
-[[noreturn]] void throw_json_error(const std::string& source, const std::exception& e);
-bool is_json_exception(const std::exception& e);
+[[noreturn]] void throw_json_error(const std::string& source, const Json::exception& e);
 template <class Read>
 auto with_json_errors(const std::string& source, Read read) -> decltype(read()) {
   try {
     return read();
-  } catch (const Error&) {
-    throw;
-  } catch (const std::exception& e) {
-    if (!is_json_exception(e)) throw;
+  } catch (const Json::exception& e) {
     throw_json_error(source, e);
   }
 }
