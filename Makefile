@@ -44,7 +44,7 @@ asan: asan-build
 
 # Every reader's libFuzzer target for FUZZ_SECONDS each, in the same sanitizer build.
 fuzz: asan-build
-	fuzz/run.sh build/asan $(FUZZ_SECONDS)
+	tests/fuzz/run.sh build/asan $(FUZZ_SECONDS)
 
 lint: build
 	tests/lint.sh . $(BUILD)

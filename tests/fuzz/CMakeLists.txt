@@ -1,6 +1,6 @@
 # libFuzzer targets, one for every reader of untrusted input (built by the asan preset with clang:
 # the library and the tests carry -fsanitize=fuzzer-no-link there, these link libFuzzer's main).
-# fuzz/run.sh makes their seed corpora from the project's own files and runs each for a while.
+# tests/fuzz/run.sh makes their seed corpora from the project's own files and runs each for a while.
 set(GYROCAL_FUZZ_TARGETS fuzz_log_csv fuzz_means_csv fuzz_plan_json fuzz_model_json fuzz_device_json
     fuzz_paper_tables)
 foreach(target IN LISTS GYROCAL_FUZZ_TARGETS)

@@ -4,11 +4,11 @@
 # written by the build's gyrocal. New inputs found stay in BUILD/fuzz/corpus/ for the next run.
 # A crash, a sanitizer report, a leak or more than 1 s on one input fails the run; the input is
 # kept in BUILD/fuzz/artifacts/. Prints executions and coverage per target.
-#   fuzz/run.sh BUILD [SECONDS]
+#   tests/fuzz/run.sh BUILD [SECONDS]
 set -euo pipefail
 build=$(cd "$1" && pwd)
 seconds=${2:-60}
-src=$(cd "$(dirname "$0")/.." && pwd)
+src=$(cd "$(dirname "$0")/../.." && pwd)
 gyrocal="$build/gyrocal"
 work="$build/fuzz"
 seeds="$work/seeds"
@@ -55,7 +55,7 @@ for target in fuzz_log_csv fuzz_means_csv fuzz_plan_json fuzz_model_json fuzz_de
   log="$work/$target.log"
   set +e
   ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    "$build/fuzz/$target" -max_total_time="$seconds" -timeout=1 -rss_limit_mb=2048 -max_len=16384 \
+    "$build/tests/fuzz/$target" -max_total_time="$seconds" -timeout=1 -rss_limit_mb=2048 -max_len=16384 \
     -print_final_stats=1 -artifact_prefix="$work/artifacts/$target-" \
     "$work/corpus/$target" "$seeds/$target" >"$log" 2>&1
   rc=$?
