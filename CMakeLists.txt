@@ -37,6 +37,11 @@ foreach(name IN LISTS GYROCAL_BUILTIN_DATA)
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/${name})
 endforeach()
 configure_file(cmake/builtin_data.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp @ONLY)
+# The compensation kernels' text, for the C headers that export writes (one definition with the
+# runtime, which includes the same file).
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/include/gyrocal/runtime/kernels.inc GYROCAL_KERNELS)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS include/gyrocal/runtime/kernels.inc)
+configure_file(cmake/kernels_text.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/kernels_text.cpp @ONLY)
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/include/gyrocal/core/version.hpp @ONLY)
 
 # The library by stage, in pipeline order (docs/architecture.md); each folder of src/ mirrors the
@@ -44,7 +49,7 @@ configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/includ
 add_library(gyrocal
   src/core/error.cpp src/core/files.cpp src/core/buffer.cpp src/core/json.cpp src/core/random.cpp
   src/core/stats.cpp src/core/lsq.cpp src/core/parallel.cpp src/core/text.cpp src/core/csv_table.cpp src/core/text_table.cpp
-  src/core/builtin_data.cpp
+  src/core/builtin_data.cpp src/core/sha256.cpp
   src/plan/series.cpp src/plan/plan.cpp
   src/log/rate_log.cpp src/log/csv_parse.cpp src/log/read_log.cpp src/log/write_log.cpp
   src/sim/device.cpp src/sim/simulate.cpp
@@ -52,11 +57,11 @@ add_library(gyrocal
   src/models/model.cpp src/models/linear.cpp src/models/asymmetric.cpp src/models/polynomial.cpp
   src/models/table.cpp src/models/network.cpp src/models/train.cpp src/models/nn.cpp src/models/registry.cpp
   src/evaluate/validate.cpp src/evaluate/compare.cpp src/evaluate/metrics.cpp
-  src/deploy/compensate.cpp
+  src/deploy/compensate.cpp src/deploy/export.cpp
   src/noise/allan.cpp src/noise/noise_terms.cpp src/noise/allan_report.cpp src/noise/allan_log.cpp
   src/report/gnuplot.cpp src/report/tables.cpp src/report/nn_plots.cpp src/report/allan_plot.cpp
   src/paper/reproduce.cpp
-  ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp)
+  ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/kernels_text.cpp)
 add_library(gyrocal::gyrocal ALIAS gyrocal)
 target_compile_features(gyrocal PUBLIC cxx_std_20)
 target_include_directories(gyrocal PUBLIC
@@ -72,7 +77,8 @@ if(GYROCAL_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   add_executable(gyrocal_cli
     apps/main.cpp apps/common.cpp apps/progress.cpp apps/plan.cpp apps/simulate.cpp apps/segment.cpp apps/fit.cpp
-    apps/validate.cpp apps/compensate.cpp apps/demo.cpp apps/reproduce.cpp apps/compare.cpp apps/metrics.cpp apps/allan.cpp)
+    apps/validate.cpp apps/compensate.cpp apps/demo.cpp apps/reproduce.cpp apps/compare.cpp apps/metrics.cpp apps/allan.cpp
+    apps/export.cpp)
   set_target_properties(gyrocal_cli PROPERTIES OUTPUT_NAME gyrocal)
   target_link_libraries(gyrocal_cli PRIVATE gyrocal fmt::fmt CLI11::CLI11 gyrocal_warnings)
   install(TARGETS gyrocal_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -6,7 +6,7 @@ add_executable(gyrocal_tests
   unit/models/test_linear.cpp unit/models/test_model_io.cpp unit/models/test_nn.cpp
   unit/models/test_asymmetric_polynomial.cpp unit/evaluate/test_compare.cpp unit/evaluate/test_metrics.cpp
   unit/noise/test_allan.cpp unit/deploy/test_compensate.cpp unit/paper/test_reproduce.cpp unit/core/test_files.cpp
-  unit/report/test_gnuplot.cpp)
+  unit/report/test_gnuplot.cpp unit/deploy/test_export.cpp)
 target_link_libraries(gyrocal_tests PRIVATE gyrocal GTest::gtest_main fmt::fmt gyrocal_warnings)
 target_compile_definitions(gyrocal_tests PRIVATE GYROCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(gyrocal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -17,6 +17,10 @@ if(GYROCAL_BUILD_APPS)
   add_test(NAME reliability COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/reliability_test.sh $<TARGET_FILE:gyrocal_cli>
            ${PROJECT_SOURCE_DIR}/data)
   set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 600)
+  # Every model type as a C header: compiled by gcc, clang, g++ and clang++, self-tested here.
+  add_test(NAME export_headers COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/export_test.sh $<TARGET_FILE:gyrocal_cli>
+           ${CMAKE_CURRENT_BINARY_DIR}/export_headers)
+  set_tests_properties(export_headers PROPERTIES TIMEOUT 600)
 endif()
 
 # The installed package, used by a project of its own (not in sanitizer builds, whose library
@@ -36,4 +40,15 @@ add_test(NAME layering_check_refuses COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_l
 if(CMAKE_EXPORT_COMPILE_COMMANDS AND NOT GYROCAL_SANITIZE)
   add_test(NAME lint COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lint.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
   set_tests_properties(lint PROPERTIES TIMEOUT 1200)
+endif()
+
+# The exported C headers on emulated Cortex-M chips (tests/firmware/run.sh): built by
+# arm-none-eabi-gcc for a Cortex-M4F and a Cortex-M0, run under qemu-system-arm, checked by
+# firmware_check against the library. Not in sanitizer builds (the chips' code is not the host's).
+add_executable(firmware_check firmware/firmware_check.cpp)
+target_link_libraries(firmware_check PRIVATE gyrocal fmt::fmt gyrocal_warnings)
+if(GYROCAL_BUILD_APPS AND NOT GYROCAL_SANITIZE)
+  add_test(NAME firmware COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/firmware/run.sh $<TARGET_FILE:gyrocal_cli>
+           $<TARGET_FILE:firmware_check> ${CMAKE_CURRENT_BINARY_DIR}/firmware)
+  set_tests_properties(firmware PROPERTIES TIMEOUT 1200)
 endif()

@@ -24,6 +24,7 @@ enum class Stream : std::uint64_t {
   sim_table = 5,        // the rate table's rate noise
   nn_init = 101,        // the network's initial weights (Nguyen-Widrow)
   nn_division = 202,    // the division of samples into training, validation and test
+  export_vectors = 303, // the test inputs of an exported model
   bootstrap = 0xb0075,  // compare's bootstrap resamples
 };
 

@@ -24,6 +24,9 @@ class AsymmetricLinearModel final : public Model {
   std::string summary() const override;
   // The forward model: raw output for a table rate.
   Eigen::Vector3d output_dps(const Eigen::Vector3d& rate_dps) const;
+  const Eigen::Vector3d& bias_dps() const { return bias_dps_; }
+  // The cross-axis terms, with the mean of the two scale factors on the diagonal.
+  const Eigen::Matrix3d& K() const { return K_; }
   const Eigen::Vector3d& scale_pos() const { return scale_pos_; }
   const Eigen::Vector3d& scale_neg() const { return scale_neg_; }
   Eigen::Vector3d residual_rms_dps = Eigen::Vector3d::Zero();

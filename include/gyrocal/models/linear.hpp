@@ -28,6 +28,7 @@ class LinearModel final : public Model {
 
   const Eigen::Vector3d& bias_dps() const { return bias_dps_; }
   const Eigen::Matrix3d& K() const { return K_; }
+  const Eigen::Matrix3d& K_inv() const { return K_inv_; }
 
   // Fit statistics (zero when the model was not fitted here).
   std::size_t plateaus = 0;

@@ -77,6 +77,8 @@ class NnModel final : public Model {
   std::string summary() const override;
 
   const Network& network() const { return net_; }
+  const MinMaxScaling& input_scaling() const { return input_; }
+  const MinMaxScaling& target_scaling() const { return target_; }
   static std::unique_ptr<Model> read(const Json& doc, const std::string& source);
 
   // What training produced (empty for a model read without a record).

@@ -24,6 +24,11 @@ class PolynomialModel final : public Model {
   Json to_json() const override;
   std::string summary() const override;
   Eigen::Vector3d output_dps(const Eigen::Vector3d& rate_dps) const;
+  const Eigen::Vector3d& bias_dps() const { return bias_dps_; }
+  const Eigen::Matrix3d& K() const { return K_; }
+  const Eigen::Matrix3d& K_inv() const { return K_inv_; }
+  double rate_scale_dps() const { return rate_scale_dps_; }
+  const Eigen::MatrixXd& coefficients_dps() const { return coefficients_; }
   int degree() const { return 1 + 2 * static_cast<int>(coefficients_.cols()); }
   Eigen::Vector3d residual_rms_dps = Eigen::Vector3d::Zero();
   static std::unique_ptr<Model> read(const Json& doc, const std::string& source);

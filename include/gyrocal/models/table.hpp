@@ -37,6 +37,9 @@ class TableModel final : public Model {
   std::string summary() const override;
   // True when the output of axis i lies in that axis' blind band (its rate is reported as 0).
   bool blind(int axis, double corrected_output_dps) const;
+  const Eigen::Vector3d& bias_dps() const { return bias_dps_; }
+  const Eigen::Matrix3d& K() const { return K_; }
+  const Eigen::Matrix3d& K_inv() const { return K_inv_; }
   const AxisTable& axis(int i) const { return axes_[static_cast<std::size_t>(i)]; }
   static std::unique_ptr<Model> read(const Json& doc, const std::string& source);
 

@@ -1,0 +1,125 @@
+// Export of a model to where the gyro is: a self-contained C header for firmware, or the
+// parameter files of PX4 and ArduPilot.
+//
+// The header carries the kernels of gyrocal/runtime/kernels.inc (the runtime's own code) with
+// its model's numbers, in one numeric form:
+//   f64  double, equal to the library's compensation within kF64ToleranceDps;
+//   f32  float, within kF32ToleranceDps over the model's range;
+//   q31  fixed point from int16 counts to int32 rates in 2^-16 deg/s, within 1 output LSB of the
+//        library's result for the same counts.
+// Each header holds golden vectors computed by the library in double and a self-test; export
+// measures the form against the library on many inputs over the model's range and refuses to
+// write a header that misses its tolerance.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "gyrocal/core/enum_table.hpp"
+#include "gyrocal/models/model.hpp"
+
+namespace gyrocal {
+
+enum class Numeric { f32, f64, q31 };
+inline constexpr EnumTable<Numeric, 3> kNumerics{
+    "numeric form", {{{Numeric::f32, "f32"}, {Numeric::f64, "f64"}, {Numeric::q31, "q31"}}}};
+std::string to_string(Numeric n);
+Numeric parse_numeric(const std::string& name);
+
+inline constexpr double kF64ToleranceDps = 1e-9;
+inline constexpr double kF32ToleranceDps = 2e-4;
+inline constexpr int kQ31RateFractionBits = 16;  // q31 rates: int32 in units of 2^-16 deg/s
+inline constexpr double kQ31RateLsbDps = 1.0 / 65536.0;
+// The tolerance of a numeric form in deg/s (q31: one output LSB).
+double tolerance_dps(Numeric n);
+
+struct ExportOptions {
+  std::string prefix = "gyrocal";  // C names: PREFIX_compensate, ...
+  Numeric numeric = Numeric::f32;
+  double lsb_per_dps = 0;  // the sensitivity; q31 needs it, the others state it when given
+  double range_dps = 0;    // > 0: the valid raw output is +-range_dps on every axis
+  std::string model_name;  // provenance: the model file's name and SHA-256
+  std::string model_sha256;
+  std::size_t test_inputs = 20000;  // inputs of the accuracy measurement
+  std::uint64_t seed = 1;
+};
+
+// Throws a usage Error unless prefix is a C identifier that leaves room for gyrocal's suffixes.
+void check_c_prefix(const std::string& prefix);
+
+// The raw outputs a model is valid for, per axis, and where that range comes from.
+struct ExportRange {
+  Eigen::Vector3d low_dps, high_dps;
+  std::string source;
+};
+ExportRange export_range(const Model& model, const ExportOptions& options);
+
+// A model in one numeric form, evaluated on the host by the runtime's kernels.
+class Compensator {
+ public:
+  virtual ~Compensator() = default;
+  // f32 and f64: raw in deg/s (rounded to float first for f32).
+  virtual unsigned evaluate(const double raw_dps[3], double rate_dps[3]) const = 0;
+  // q31: raw counts in, rates in 2^-16 deg/s out.
+  virtual unsigned evaluate_q(const std::int16_t raw_counts[3], std::int32_t rate[3]) const = 0;
+  // The C definitions of the model's data: arrays, then "static const TYPE PREFIX_model = {...};".
+  virtual std::string c_definitions(const std::string& prefix) const = 0;
+  virtual std::string kernel() const = 0;   // the kernel's name without prefix: "linear", "q_nn"
+  virtual std::string section() const = 0;  // the model's section of kernels.inc: "linear", "fixed-nn"
+  virtual std::size_t data_bytes() const = 0;  // bytes of the model's data in the header
+};
+
+// Throws Error when a model cannot be put in this form (a network wider than the kernels hold, a
+// fixed-point range that would overflow), saying why.
+std::unique_ptr<Compensator> make_compensator(const Model& model, const ExportOptions& options);
+
+// The counts of raw outputs in deg/s: round(raw lsb_per_dps), saturated to int16.
+std::int16_t to_counts(double raw_dps, double lsb_per_dps);
+
+// The form's accuracy against the library, on the golden vectors and on test_inputs inputs drawn
+// uniformly from the range.
+struct ExportAccuracy {
+  double max_error_dps = 0;      // f32, f64
+  double max_error_lsb = 0;      // q31: |rate - 2^16 library| at most
+  Eigen::Vector3d worst_raw_dps = Eigen::Vector3d::Zero();
+  std::size_t inputs = 0;
+  std::size_t flag_differences = 0;  // inputs whose blind flags differ from the library's
+  std::size_t not_evaluable = 0;     // inputs the library itself cannot compensate (non-finite)
+};
+
+// At least 32 inputs over the range: zero, sweeps of each axis, points across the whole box and,
+// where the model has one, the middle of each blind band.
+std::vector<Eigen::Vector3d> golden_inputs(const Model& model, const ExportRange& range);
+
+struct CHeader {
+  std::string text;
+  ExportAccuracy accuracy;
+  ExportRange range;
+  std::size_t golden_vectors = 0;
+  std::size_t data_bytes = 0;
+};
+// Throws Error when the form misses its tolerance on any input.
+CHeader export_c_header(const Model& model, const ExportOptions& options);
+
+// The kernels' text as kernels.inc holds it, and one form's sections with the names filled in.
+const std::string& kernel_source();
+std::string kernel_text(const std::string& prefix, Numeric numeric, const std::string& section);
+
+// Parameter files of flight stacks that hold gyro offsets only.
+enum class FlightStack { px4, ardupilot };
+struct ParameterFile {
+  std::string text;
+  Eigen::Vector3d offset_rad_s = Eigen::Vector3d::Zero();
+  std::vector<std::string> dropped;  // what the stack cannot hold, one line each
+  double dropped_max_dps = 0;        // the largest rate error of offsets alone over the range
+  Eigen::Vector3d dropped_worst_raw_dps = Eigen::Vector3d::Zero();
+};
+ParameterFile export_parameters(const Model& model,
+                                FlightStack stack,
+                                const ExportOptions& options,
+                                const std::string& device);
+
+}  // namespace gyrocal

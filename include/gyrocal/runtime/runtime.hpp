@@ -1,0 +1,49 @@
+// The compensation runtime: header-only, standard library only (<cstdint>), no heap, no
+// exceptions, no Eigen. It evaluates every model type in double (f64), float (f32) and fixed point
+// (q31), with the kernels of kernels.inc, the same text that `gyrocal export --format c` writes
+// into a firmware header, so that compensation has one definition on the host and on the chip.
+//
+//   gyrocal::runtime::f64::linear_model m = {...};
+//   unsigned flags = gyrocal::runtime::f64::linear(&m, raw_dps, rate_dps);
+//
+// The model structures hold pointers to their tables (knots, weights), which the caller keeps
+// alive; gyrocal's exporter fills them from a model file (deploy/export.hpp).
+#pragma once
+
+#include <cstdint>
+
+namespace gyrocal::runtime {
+
+// Flags returned by every kernel.
+inline constexpr unsigned kBlindX = 1u, kBlindY = 2u, kBlindZ = 4u;  // axis mapped to 0 in the blind zone
+inline constexpr unsigned kOutOfRange = 8u;  // not evaluable here; the rate is the linear inverse
+
+// NOLINTBEGIN: the kernels are C99 text shared with the exported headers
+#define GR_FN(name) name
+#define GR_C(value) static_cast<GR_REAL>(value)
+
+namespace f64 {
+#define GR_REAL double
+#define GR_EXP_TERMS 13
+#include "gyrocal/runtime/kernels.inc"  // IWYU pragma: keep
+#undef GR_REAL
+#undef GR_EXP_TERMS
+}  // namespace f64
+
+namespace f32 {
+#define GR_REAL float
+#define GR_EXP_TERMS 7
+#include "gyrocal/runtime/kernels.inc"  // IWYU pragma: keep
+#undef GR_REAL
+#undef GR_EXP_TERMS
+}  // namespace f32
+
+#undef GR_FN
+#undef GR_C
+// NOLINTEND
+
+// The fixed-point kernels are included with both real types (they do not use GR_REAL); q31 names
+// them once.
+namespace q31 = f64;
+
+}  // namespace gyrocal::runtime

@@ -1,0 +1,1212 @@
+#include "gyrocal/deploy/export.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
+#include "gyrocal/core/random.hpp"
+#include "gyrocal/core/units.hpp"
+#include "gyrocal/core/version.hpp"
+#include "gyrocal/models/asymmetric.hpp"
+#include "gyrocal/models/linear.hpp"
+#include "gyrocal/models/nn.hpp"
+#include "gyrocal/models/polynomial.hpp"
+#include "gyrocal/models/table.hpp"
+#include "gyrocal/runtime/runtime.hpp"
+
+namespace gyrocal {
+
+namespace rt = runtime;
+
+std::string to_string(Numeric n) { return std::string(kNumerics.name(n)); }
+Numeric parse_numeric(const std::string& name) { return kNumerics.parse(name); }
+
+double tolerance_dps(Numeric n) {
+  switch (n) {
+    case Numeric::f64: return kF64ToleranceDps;
+    case Numeric::f32: return kF32ToleranceDps;
+    case Numeric::q31: return kQ31RateLsbDps;
+  }
+  return 0;
+}
+
+void check_c_prefix(const std::string& prefix) {
+  const bool ok = !prefix.empty() && prefix.size() <= 24 && (std::isalpha(static_cast<unsigned char>(prefix[0])) != 0) &&
+                  std::all_of(prefix.begin(), prefix.end(),
+                              [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_'; });
+  if (!ok)
+    throw_usage(fmt::format("--prefix '{}': expected a C identifier of 1 to 24 letters, digits and '_', starting with a "
+                            "letter",
+                            prefix));
+}
+
+std::int16_t to_counts(double raw_dps, double lsb_per_dps) {
+  const double c = std::round(raw_dps * lsb_per_dps);
+  return static_cast<std::int16_t>(std::clamp(c, -32768.0, 32767.0));
+}
+
+namespace {
+
+// ---------------------------------------------------------------- C text of numbers
+
+std::string c_double(double v) {
+  if (!std::isfinite(v)) throw Error("a model number is not finite and cannot be exported");
+  std::string s = fmt::format("{:.17g}", v);
+  if (s.find_first_of(".e") == std::string::npos) s += ".0";
+  return s;
+}
+std::string c_float(float v) {
+  if (!std::isfinite(v)) throw Error("a model number does not fit in a float and cannot be exported as f32");
+  std::string s = fmt::format("{:.9g}", v);
+  if (s.find_first_of(".e") == std::string::npos) s += ".0";
+  return s + "f";
+}
+std::string c_real(double v) { return c_double(v); }
+std::string c_real(float v) { return c_float(v); }
+std::string c_i64(std::int64_t v) {
+  if (v == std::numeric_limits<std::int64_t>::min()) return "INT64_MIN";
+  return fmt::format("INT64_C({})", v);
+}
+std::string c_i32(std::int32_t v) { return v == std::numeric_limits<std::int32_t>::min() ? "INT32_MIN" : std::to_string(v); }
+
+template <class T, class F>
+std::string c_list(const T* v, std::size_t n, F format) {
+  std::string s = "{";
+  for (std::size_t i = 0; i < n; ++i) s += (i ? ", " : "") + format(v[i]);
+  return s + "}";
+}
+template <class R>
+std::string reals(const R* v, std::size_t n) {
+  return c_list(v, n, [](R x) { return c_real(x); });
+}
+std::string i64s(const std::int64_t* v, std::size_t n) { return c_list(v, n, c_i64); }
+std::string i32s(const std::int32_t* v, std::size_t n) { return c_list(v, n, c_i32); }
+std::string uints(const unsigned* v, std::size_t n) {
+  return c_list(v, n, [](unsigned x) { return std::to_string(x) + "u"; });
+}
+
+template <class R>
+const char* c_type() {
+  return std::is_same_v<R, double> ? "double" : "float";
+}
+
+// Row-major copy of a 3x3 matrix.
+template <class R>
+void put9(R out[9], const Eigen::Matrix3d& m) {
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) out[3 * r + c] = static_cast<R>(m(r, c));
+}
+template <class R>
+void put3(R out[3], const Eigen::Vector3d& v) {
+  for (int i = 0; i < 3; ++i) out[i] = static_cast<R>(v[i]);
+}
+
+Eigen::Matrix3d inverse(const Eigen::Matrix3d& m) { return m.fullPivLu().inverse(); }
+
+// ---------------------------------------------------------------- the runtime's kernels by type
+
+template <class R>
+struct Rt;
+template <>
+struct Rt<double> {
+  using linear_model = rt::f64::linear_model;
+  using asym_model = rt::f64::asym_model;
+  using poly_model = rt::f64::poly_model;
+  using table_model = rt::f64::table_model;
+  using nn_model = rt::f64::nn_model;
+  static unsigned run(const linear_model* m, const double* in, double* out) { return rt::f64::linear(m, in, out); }
+  static unsigned run(const asym_model* m, const double* in, double* out) { return rt::f64::asym(m, in, out); }
+  static unsigned run(const poly_model* m, const double* in, double* out) { return rt::f64::poly(m, in, out); }
+  static unsigned run(const table_model* m, const double* in, double* out) { return rt::f64::table(m, in, out); }
+  static unsigned run(const nn_model* m, const double* in, double* out) { return rt::f64::nn(m, in, out); }
+  static constexpr double kTolerance = 1e-12;
+};
+template <>
+struct Rt<float> {
+  using linear_model = rt::f32::linear_model;
+  using asym_model = rt::f32::asym_model;
+  using poly_model = rt::f32::poly_model;
+  using table_model = rt::f32::table_model;
+  using nn_model = rt::f32::nn_model;
+  static unsigned run(const linear_model* m, const float* in, float* out) { return rt::f32::linear(m, in, out); }
+  static unsigned run(const asym_model* m, const float* in, float* out) { return rt::f32::asym(m, in, out); }
+  static unsigned run(const poly_model* m, const float* in, float* out) { return rt::f32::poly(m, in, out); }
+  static unsigned run(const table_model* m, const float* in, float* out) { return rt::f32::table(m, in, out); }
+  static unsigned run(const nn_model* m, const float* in, float* out) { return rt::f32::nn(m, in, out); }
+  static constexpr float kTolerance = 4e-6F;
+};
+
+// A floating-point form: M is the runtime's model structure.
+template <class R, class M>
+class RealCompensator : public Compensator {
+ public:
+  unsigned evaluate(const double raw_dps[3], double rate_dps[3]) const override {
+    const R in[3] = {static_cast<R>(raw_dps[0]), static_cast<R>(raw_dps[1]), static_cast<R>(raw_dps[2])};
+    R out[3];
+    const unsigned flags = Rt<R>::run(&m_, in, out);
+    for (int i = 0; i < 3; ++i) rate_dps[i] = out[i];
+    return flags;
+  }
+  unsigned evaluate_q(const std::int16_t*, std::int32_t*) const override {
+    throw Error("internal: a floating-point form has no fixed-point evaluation");
+  }
+
+ protected:
+  M m_{};
+};
+
+std::string model_init(const std::string& prefix, const std::string& type, const std::string& init) {
+  return fmt::format("static const {0}_{1} {0}_model = {2};\n", prefix, type, init);
+}
+
+template <class R>
+class LinearForm final : public RealCompensator<R, typename Rt<R>::linear_model> {
+ public:
+  explicit LinearForm(const LinearModel& model) {
+    put3(this->m_.bias_dps, model.bias_dps());
+    put9(this->m_.k_inv_minus_identity, model.K_inv() - Eigen::Matrix3d::Identity());
+  }
+  std::string c_definitions(const std::string& p) const override {
+    return model_init(p, "linear_model",
+                      "{" + reals(this->m_.bias_dps, 3) + ", " + reals(this->m_.k_inv_minus_identity, 9) + "}");
+  }
+  std::string kernel() const override { return "linear"; }
+  std::string section() const override { return "linear"; }
+  std::size_t data_bytes() const override { return sizeof(this->m_); }
+};
+
+template <class R>
+class AsymForm final : public RealCompensator<R, typename Rt<R>::asym_model> {
+ public:
+  explicit AsymForm(const AsymmetricLinearModel& model) {
+    put3(this->m_.bias_dps, model.bias_dps());
+    put9(this->m_.mean_inv, inverse(model.K()) - Eigen::Matrix3d::Identity());
+    for (unsigned s = 0; s < 8; ++s) {
+      Eigen::Matrix3d M = model.K();
+      for (int i = 0; i < 3; ++i) M(i, i) = (s >> i) & 1u ? model.scale_pos()[i] : model.scale_neg()[i];
+      put9(this->m_.octant_inv[s], inverse(M) - Eigen::Matrix3d::Identity());
+    }
+  }
+  std::string c_definitions(const std::string& p) const override {
+    std::string octants = "{";
+    for (unsigned s = 0; s < 8; ++s) octants += (s ? ", " : "") + reals(this->m_.octant_inv[s], 9);
+    return model_init(p, "asym_model",
+                      "{" + reals(this->m_.bias_dps, 3) + ", " + reals(this->m_.mean_inv, 9) + ", " + octants + "}}");
+  }
+  std::string kernel() const override { return "asym"; }
+  std::string section() const override { return "linear-asym"; }
+  std::size_t data_bytes() const override { return sizeof(this->m_); }
+};
+
+template <class R>
+class PolyForm final : public RealCompensator<R, typename Rt<R>::poly_model> {
+ public:
+  explicit PolyForm(const PolynomialModel& model) {
+    put3(this->m_.bias_dps, model.bias_dps());
+    put9(this->m_.k, model.K());
+    put9(this->m_.k_inv, model.K_inv());
+    this->m_.rate_scale_dps = static_cast<R>(model.rate_scale_dps());
+    this->m_.tolerance = Rt<R>::kTolerance;
+    const Eigen::MatrixXd& c = model.coefficients_dps();
+    this->m_.terms = static_cast<unsigned>(c.cols());
+    for (int i = 0; i < 3; ++i)
+      for (Eigen::Index t = 0; t < c.cols(); ++t) coefficients_.push_back(static_cast<R>(c(i, t)));
+    this->m_.coefficients_dps = coefficients_.data();
+  }
+  std::string c_definitions(const std::string& p) const override {
+    const auto& m = this->m_;
+    std::string s = fmt::format("static const {} {}_coefficients_dps[{}] = {};\n", c_type<R>(), p, coefficients_.size(),
+                                reals(coefficients_.data(), coefficients_.size()));
+    return s + model_init(p, "poly_model",
+                          fmt::format("{{{}, {}, {}, {}, {}, {}u, {}_coefficients_dps}}", reals(m.bias_dps, 3),
+                                      reals(m.k, 9), reals(m.k_inv, 9), c_real(m.rate_scale_dps), c_real(m.tolerance),
+                                      m.terms, p));
+  }
+  std::string kernel() const override { return "poly"; }
+  std::string section() const override { return "poly"; }
+  std::size_t data_bytes() const override { return sizeof(this->m_) + coefficients_.size() * sizeof(R); }
+
+ private:
+  std::vector<R> coefficients_;
+};
+
+// The outputs of axis a's blind band: from the first zero-rate knot to the last of its run.
+bool blind_band(const AxisTable& a, double* low, double* high) {
+  if (a.blind_band_dps <= 0) return false;
+  const auto first = std::find(a.rate_dps.begin(), a.rate_dps.end(), 0.0);
+  if (first == a.rate_dps.end()) return false;
+  const auto last = std::find_if(first, a.rate_dps.end(), [](double r) { return r != 0.0; }) - 1;
+  *low = a.output_dps[static_cast<std::size_t>(first - a.rate_dps.begin())];
+  *high = a.output_dps[static_cast<std::size_t>(last - a.rate_dps.begin())];
+  return true;
+}
+
+template <class R>
+class TableForm final : public RealCompensator<R, typename Rt<R>::table_model> {
+ public:
+  explicit TableForm(const TableModel& model) {
+    auto& m = this->m_;
+    put3(m.bias_dps, model.bias_dps());
+    put9(m.k, model.K());
+    put9(m.k_inv, model.K_inv());
+    for (int i = 0; i < 3; ++i) {
+      const AxisTable& a = model.axis(i);
+      for (double v : a.output_dps) output_[i].push_back(static_cast<R>(v));
+      for (double v : a.rate_dps) rate_[i].push_back(static_cast<R>(v));
+      for (std::size_t k = 1; k < output_[i].size(); ++k)
+        if (!(output_[i][k] > output_[i][k - 1]))
+          throw Error(fmt::format("the table's knots of axis {} are too close to be told apart in {}", i,
+                                  c_type<R>()));
+      m.output_dps[i] = output_[i].data();
+      m.rate_dps[i] = rate_[i].data();
+      m.knots[i] = static_cast<unsigned>(output_[i].size());
+      double lo = 0, hi = 0;
+      m.has_blind[i] = blind_band(a, &lo, &hi) ? 1u : 0u;
+      m.blind_low_output_dps[i] = static_cast<R>(lo);
+      m.blind_high_output_dps[i] = static_cast<R>(hi);
+    }
+  }
+  std::string c_definitions(const std::string& p) const override {
+    const auto& m = this->m_;
+    std::string s;
+    const char* axes[] = {"x", "y", "z"};
+    for (int i = 0; i < 3; ++i) {
+      s += fmt::format("static const {} {}_output_dps_{}[{}] = {};\n", c_type<R>(), p, axes[i], output_[i].size(),
+                       reals(output_[i].data(), output_[i].size()));
+      s += fmt::format("static const {} {}_rate_dps_{}[{}] = {};\n", c_type<R>(), p, axes[i], rate_[i].size(),
+                       reals(rate_[i].data(), rate_[i].size()));
+    }
+    return s + model_init(p, "table_model",
+                          fmt::format("{{{0}, {1}, {{{2}_output_dps_x, {2}_output_dps_y, {2}_output_dps_z}}, "
+                                      "{{{2}_rate_dps_x, {2}_rate_dps_y, {2}_rate_dps_z}}, {3}, {4}, {5}, {6}}}",
+                                      reals(m.bias_dps, 3), reals(m.k, 9) + ", " + reals(m.k_inv, 9), p,
+                                      uints(m.knots, 3), uints(m.has_blind, 3), reals(m.blind_low_output_dps, 3),
+                                      reals(m.blind_high_output_dps, 3)));
+  }
+  std::string kernel() const override { return "table"; }
+  std::string section() const override { return "table"; }
+  std::size_t data_bytes() const override {
+    std::size_t n = sizeof(this->m_);
+    for (int i = 0; i < 3; ++i) n += (output_[i].size() + rate_[i].size()) * sizeof(R);
+    return n;
+  }
+
+ private:
+  std::vector<R> output_[3], rate_[3];
+};
+
+void check_network(const Network& net) {
+  for (int s : net.sizes())
+    if (s > rt::f64::nn_max_units)
+      throw Error(fmt::format("the network has a layer of {} units; exported networks hold up to {} per layer", s,
+                              static_cast<int>(rt::f64::nn_max_units)));
+}
+
+template <class R>
+class NnForm final : public RealCompensator<R, typename Rt<R>::nn_model> {
+ public:
+  explicit NnForm(const NnModel& model) {
+    const Network& net = model.network();
+    check_network(net);
+    auto& m = this->m_;
+    for (int s : net.sizes()) sizes_.push_back(static_cast<std::uint16_t>(s));
+    // The runtime's order is the network's own: per layer W row-major, then the biases.
+    for (Eigen::Index k = 0; k < net.parameters().size(); ++k) parameters_.push_back(static_cast<R>(net.parameters()[k]));
+    m.layers = static_cast<unsigned>(sizes_.size() - 1);
+    m.sizes = sizes_.data();
+    m.parameters = parameters_.data();
+    const MinMaxScaling& in = model.input_scaling();
+    const MinMaxScaling& out = model.target_scaling();
+    for (int i = 0; i < 3; ++i) {
+      m.input_min_dps[i] = static_cast<R>(in.min[i]);
+      m.input_range_dps[i] = static_cast<R>(in.max[i] - in.min[i]);
+      m.target_min_dps[i] = static_cast<R>(out.min[i]);
+      m.target_half_dps[i] = static_cast<R>(0.5 * (out.max[i] - out.min[i]));
+    }
+  }
+  std::string c_definitions(const std::string& p) const override {
+    const auto& m = this->m_;
+    std::string s = fmt::format("static const uint16_t {}_sizes[{}] = {};\n", p, sizes_.size(),
+                                c_list(sizes_.data(), sizes_.size(), [](std::uint16_t v) { return std::to_string(v); }));
+    s += fmt::format("static const {} {}_parameters[{}] = {};\n", c_type<R>(), p, parameters_.size(),
+                     reals(parameters_.data(), parameters_.size()));
+    return s + model_init(p, "nn_model",
+                          fmt::format("{{{}u, {}_sizes, {}_parameters, {}, {}, {}, {}}}", m.layers, p, p,
+                                      reals(m.input_min_dps, 3), reals(m.input_range_dps, 3),
+                                      reals(m.target_min_dps, 3), reals(m.target_half_dps, 3)));
+  }
+  std::string kernel() const override { return "nn"; }
+  std::string section() const override { return "nn"; }
+  std::size_t data_bytes() const override {
+    return sizeof(this->m_) + sizes_.size() * sizeof(std::uint16_t) + parameters_.size() * sizeof(R);
+  }
+
+ private:
+  std::vector<std::uint16_t> sizes_;
+  std::vector<R> parameters_;
+};
+
+// ---------------------------------------------------------------- fixed point
+
+std::int64_t round_to_i64(double v, const std::string& what) {
+  if (!(std::abs(v) < 9.2e18)) throw Error(fmt::format("{} does not fit in 64 bits of fixed point", what));
+  return static_cast<std::int64_t>(std::llround(v));
+}
+std::int32_t round_to_i32(double v, const std::string& what) {
+  if (!(std::abs(v) < 2147483647.0)) throw Error(fmt::format("{} does not fit in 32 bits of fixed point", what));
+  return static_cast<std::int32_t>(std::lround(v));
+}
+
+// out = round((A c - offset) / 2^shift) in units of 2^-frac: A in (units of out) per count, with the
+// largest shift that keeps every coefficient below 2^30.
+rt::q31::q_affine make_affine(const Eigen::Matrix3d& per_count, const Eigen::Vector3d& offset, int frac) {
+  rt::q31::q_affine m{};
+  const double largest = std::max(per_count.cwiseAbs().maxCoeff(), 1e-300);
+  int shift = static_cast<int>(std::floor(std::log2(std::ldexp(1.0, 30) / (largest * std::ldexp(1.0, frac)))));
+  shift = std::clamp(shift, 1, 40);
+  while (shift > 1 && std::abs(offset.cwiseAbs().maxCoeff()) * std::ldexp(1.0, frac + shift) > 4e18) --shift;
+  m.shift = static_cast<unsigned>(shift);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c)
+      m.a[3 * r + c] = round_to_i32(std::ldexp(per_count(r, c), frac + shift), "a scale-factor coefficient");
+    m.offset[r] = round_to_i64(std::ldexp(offset[r], frac + shift), "a bias");
+  }
+  return m;
+}
+
+std::string affine_init(const rt::q31::q_affine& m) {
+  return fmt::format("{{{}, {}, {}u}}", i32s(m.a, 9), i64s(m.offset, 3), m.shift);
+}
+
+template <class M>
+class FixedCompensator : public Compensator {
+ public:
+  unsigned evaluate(const double*, double*) const override {
+    throw Error("internal: the q31 form evaluates counts (evaluate_q)");
+  }
+
+ protected:
+  M m_{};
+};
+
+class QLinearForm final : public FixedCompensator<rt::q31::q_linear_model> {
+ public:
+  QLinearForm(const LinearModel& model, double lsb) {
+    m_.map = make_affine(model.K_inv() / lsb, model.K_inv() * model.bias_dps(), kQ31RateFractionBits);
+  }
+  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override { return rt::q31::q_linear(&m_, c, out); }
+  std::string c_definitions(const std::string& p) const override {
+    return model_init(p, "q_linear_model", "{" + affine_init(m_.map) + "}");
+  }
+  std::string kernel() const override { return "q_linear"; }
+  std::string section() const override { return "fixed-linear"; }
+  std::size_t data_bytes() const override { return sizeof(m_); }
+};
+
+class QAsymForm final : public FixedCompensator<rt::q31::q_asym_model> {
+ public:
+  QAsymForm(const AsymmetricLinearModel& model, double lsb) {
+    const Eigen::Vector3d& b = model.bias_dps();
+    const Eigen::Matrix3d mean = inverse(model.K());
+    m_.mean = make_affine(mean / lsb, mean * b, kQ31RateFractionBits);
+    for (unsigned s = 0; s < 8; ++s) {
+      Eigen::Matrix3d M = model.K();
+      for (int i = 0; i < 3; ++i) M(i, i) = (s >> i) & 1u ? model.scale_pos()[i] : model.scale_neg()[i];
+      const Eigen::Matrix3d inv = inverse(M);
+      m_.octant[s] = make_affine(inv / lsb, inv * b, kQ31RateFractionBits);
+    }
+  }
+  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override { return rt::q31::q_asym(&m_, c, out); }
+  std::string c_definitions(const std::string& p) const override {
+    std::string octants = "{";
+    for (unsigned s = 0; s < 8; ++s) octants += (s ? ", " : "") + affine_init(m_.octant[s]);
+    return model_init(p, "q_asym_model", "{" + affine_init(m_.mean) + ", " + octants + "}}");
+  }
+  std::string kernel() const override { return "q_asym"; }
+  std::string section() const override { return "fixed-linear-asym"; }
+  std::size_t data_bytes() const override { return sizeof(m_); }
+};
+
+constexpr int kInternalFractionBits = 24;  // fixed-point rates inside poly and table: 2^-24 deg/s
+
+class QPolyForm final : public FixedCompensator<rt::q31::q_poly_model> {
+ public:
+  QPolyForm(const PolynomialModel& model, double lsb) {
+    const Eigen::Matrix3d& Ki = model.K_inv();
+    if (Ki.cwiseAbs().maxCoeff() >= 2.0)
+      throw Error("the q31 form of poly needs |K^-1| < 2 in every entry (a gyro's K is near the identity)");
+    m_.linear = make_affine(Ki / lsb, Ki * model.bias_dps(), kInternalFractionBits);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) m_.k_inv[3 * r + c] = round_to_i32(std::ldexp(Ki(r, c), 28), "K^-1");
+    const double W = model.rate_scale_dps();
+    m_.inv_scale = round_to_i32(std::ldexp(1.0, 30) / W, "1 / rate_scale_dps (a rate scale below 0.5 deg/s)");
+    m_.w_limit = round_to_i64(std::ldexp(1.4 * W, kInternalFractionBits), "1.4 rate_scale_dps");
+    const Eigen::MatrixXd& c = model.coefficients_dps();
+    m_.terms = static_cast<unsigned>(c.cols());
+    for (int i = 0; i < 3; ++i) {
+      // Horner's partial sums stay below sum_t |c_t| 1.96^t deg/s for |u| <= 1.4.
+      double bound = 0;
+      for (Eigen::Index t = 0; t < c.cols(); ++t) {
+        bound += std::abs(c(i, t)) * std::pow(1.96, static_cast<double>(t));
+        coefficients_.push_back(round_to_i64(std::ldexp(c(i, t), kInternalFractionBits), "an odd-term coefficient"));
+      }
+      if (bound >= 60.0)
+        throw Error(fmt::format("the q31 form of poly holds odd terms up to 60 deg/s at 1.4 times the rate scale; "
+                                "axis {}'s reach {:.3g} deg/s: use f32",
+                                i, bound));
+    }
+    m_.coefficients = coefficients_.data();
+  }
+  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override { return rt::q31::q_poly(&m_, c, out); }
+  std::string c_definitions(const std::string& p) const override {
+    std::string s = fmt::format("static const int64_t {}_coefficients[{}] = {};\n", p, coefficients_.size(),
+                                i64s(coefficients_.data(), coefficients_.size()));
+    return s + model_init(p, "q_poly_model",
+                          fmt::format("{{{}, {}, {}, {}, {}u, {}_coefficients}}", affine_init(m_.linear),
+                                      i32s(m_.k_inv, 9), m_.inv_scale, c_i64(m_.w_limit), m_.terms, p));
+  }
+  std::string kernel() const override { return "q_poly"; }
+  std::string section() const override { return "fixed-poly"; }
+  std::size_t data_bytes() const override { return sizeof(m_) + coefficients_.size() * sizeof(std::int64_t); }
+
+ private:
+  std::vector<std::int64_t> coefficients_;
+};
+
+class QTableForm final : public FixedCompensator<rt::q31::q_table_model> {
+ public:
+  QTableForm(const TableModel& model, double lsb) {
+    m_.raw = make_affine(Eigen::Matrix3d::Identity() / lsb, Eigen::Vector3d::Zero(), kInternalFractionBits);
+    m_.linear = make_affine(model.K_inv() / lsb, model.K_inv() * model.bias_dps(), kInternalFractionBits);
+    const Eigen::Matrix3d& K = model.K();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) {
+        if (r != c && std::abs(K(r, c)) >= 1.0)
+          throw Error("the q31 form of table holds cross-axis terms below 1 (|K_ij| < 1 off the diagonal)");
+        m_.cross[3 * r + c] = r == c ? 0 : round_to_i32(std::ldexp(K(r, c), 30), "a cross-axis term");
+      }
+    for (int i = 0; i < 3; ++i) {
+      const AxisTable& a = model.axis(i);
+      for (double v : a.output_dps) output_[i].push_back(round_to_i64(std::ldexp(v, kInternalFractionBits), "a knot"));
+      for (double v : a.rate_dps) rate_[i].push_back(round_to_i64(std::ldexp(v, kInternalFractionBits), "a knot"));
+      for (std::size_t k = 1; k < output_[i].size(); ++k)
+        if (!(output_[i][k] > output_[i][k - 1]))
+          throw Error(fmt::format("the table's knots of axis {} are closer than 2^-24 deg/s", i));
+      m_.output[i] = output_[i].data();
+      m_.rate[i] = rate_[i].data();
+      m_.knots[i] = static_cast<unsigned>(output_[i].size());
+      double lo = 0, hi = 0;
+      m_.has_blind[i] = blind_band(a, &lo, &hi) ? 1u : 0u;
+      m_.blind_low_output[i] = round_to_i64(std::ldexp(lo, kInternalFractionBits), "a blind band");
+      m_.blind_high_output[i] = round_to_i64(std::ldexp(hi, kInternalFractionBits), "a blind band");
+    }
+  }
+  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override { return rt::q31::q_table(&m_, c, out); }
+  std::string c_definitions(const std::string& p) const override {
+    std::string s;
+    const char* axes[] = {"x", "y", "z"};
+    for (int i = 0; i < 3; ++i) {
+      s += fmt::format("static const int64_t {}_output_{}[{}] = {};\n", p, axes[i], output_[i].size(),
+                       i64s(output_[i].data(), output_[i].size()));
+      s += fmt::format("static const int64_t {}_rate_{}[{}] = {};\n", p, axes[i], rate_[i].size(),
+                       i64s(rate_[i].data(), rate_[i].size()));
+    }
+    return s + model_init(p, "q_table_model",
+                          fmt::format("{{{0}, {1}, {2}, {{{3}_output_x, {3}_output_y, {3}_output_z}}, "
+                                      "{{{3}_rate_x, {3}_rate_y, {3}_rate_z}}, {4}, {5}, {6}, {7}}}",
+                                      affine_init(m_.raw), affine_init(m_.linear), i32s(m_.cross, 9), p,
+                                      uints(m_.knots, 3), uints(m_.has_blind, 3), i64s(m_.blind_low_output, 3),
+                                      i64s(m_.blind_high_output, 3)));
+  }
+  std::string kernel() const override { return "q_table"; }
+  std::string section() const override { return "fixed-table"; }
+  std::size_t data_bytes() const override {
+    std::size_t n = sizeof(m_);
+    for (int i = 0; i < 3; ++i) n += (output_[i].size() + rate_[i].size()) * sizeof(std::int64_t);
+    return n;
+  }
+
+ private:
+  std::vector<std::int64_t> output_[3], rate_[3];
+};
+
+class QNnForm final : public FixedCompensator<rt::q31::q_nn_model> {
+ public:
+  QNnForm(const NnModel& model, double lsb) {
+    const Network& net = model.network();
+    check_network(net);
+    for (int s : net.sizes()) sizes_.push_back(static_cast<std::uint16_t>(s));
+    const Eigen::VectorXd& theta = net.parameters();
+    for (std::size_t l = 0; l + 1 < sizes_.size(); ++l) {
+      const std::size_t n_in = sizes_[l], n_out = sizes_[l + 1];
+      const std::size_t first = net.offsets()[l];
+      double largest = 1e-300;
+      for (std::size_t k = 0; k < n_in * n_out; ++k)
+        largest = std::max(largest, std::abs(theta[static_cast<Eigen::Index>(first + k)]));
+      const int shift = std::clamp(static_cast<int>(std::floor(std::log2(std::ldexp(1.0, 30) / largest))), 0, 40);
+      if (shift < 8) throw Error("the q31 form of nn holds weights below 2^22");
+      shift_.push_back(static_cast<std::uint8_t>(shift));
+      for (std::size_t k = 0; k < n_in * n_out; ++k)
+        weights_.push_back(round_to_i32(std::ldexp(theta[static_cast<Eigen::Index>(first + k)], shift), "a weight"));
+      for (std::size_t k = 0; k < n_out; ++k) {
+        const double b = theta[static_cast<Eigen::Index>(first + n_in * n_out + k)];
+        if (!(std::abs(b) < 1e6)) throw Error("the q31 form of nn holds biases below 1e6");
+        biases_.push_back(round_to_i64(std::ldexp(b, 32), "a bias"));
+      }
+    }
+    m_.layers = static_cast<unsigned>(sizes_.size() - 1);
+    m_.sizes = sizes_.data();
+    m_.weights = weights_.data();
+    m_.biases = biases_.data();
+    m_.shift = shift_.data();
+    // u = counts 2 / (range lsb) - (2 min / range + 1), in Q31.
+    const MinMaxScaling& in = model.input_scaling();
+    double largest_gain = 1e-300;
+    for (int i = 0; i < 3; ++i) {
+      const double range = in.max[i] - in.min[i];
+      if (range > 0) largest_gain = std::max(largest_gain, 2.0 / (range * lsb));
+    }
+    const int input_shift =
+        std::clamp(static_cast<int>(std::floor(std::log2(std::ldexp(1.0, 30) / (largest_gain * std::ldexp(1.0, 31))))),
+                   1, 40);
+    m_.input_shift = static_cast<unsigned>(input_shift);
+    for (int i = 0; i < 3; ++i) {
+      const double range = in.max[i] - in.min[i];
+      m_.input_gain[i] = range > 0 ? round_to_i32(std::ldexp(2.0 / (range * lsb), 31 + input_shift), "an input gain") : 0;
+      m_.input_offset[i] = range > 0 ? round_to_i64(std::ldexp(2.0 * in.min[i] / range + 1.0, 31), "an input offset") : 0;
+    }
+    // rate_Q16 = round((min 2^(16+ts) + (y+1)_Q28 half 2^(ts-12)) / 2^ts)
+    const MinMaxScaling& out = model.target_scaling();
+    double largest_half = 1e-300, largest_min = 1e-300;
+    for (int i = 0; i < 3; ++i) {
+      largest_half = std::max(largest_half, 0.5 * std::abs(out.max[i] - out.min[i]));
+      largest_min = std::max(largest_min, std::abs(out.min[i]));
+    }
+    int ts = static_cast<int>(std::floor(std::log2(std::ldexp(1.0, 30) / largest_half))) + 12;
+    ts = std::min(ts, static_cast<int>(std::floor(std::log2(std::ldexp(1.0, 60) / largest_min))) - 16);
+    if (ts < 13) throw Error("the q31 form of nn holds target ranges below 2^30 deg/s");
+    ts = std::min(ts, 50);
+    m_.target_shift = static_cast<unsigned>(ts);
+    for (int i = 0; i < 3; ++i) {
+      m_.target_min[i] = round_to_i64(std::ldexp(out.min[i], 16 + ts), "a target minimum");
+      m_.target_half[i] = round_to_i32(std::ldexp(0.5 * (out.max[i] - out.min[i]), ts - 12), "a target range");
+    }
+  }
+  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override { return rt::q31::q_nn(&m_, c, out); }
+  std::string c_definitions(const std::string& p) const override {
+    std::string s = fmt::format("static const uint16_t {}_sizes[{}] = {};\n", p, sizes_.size(),
+                                c_list(sizes_.data(), sizes_.size(), [](std::uint16_t v) { return std::to_string(v); }));
+    s += fmt::format("static const int32_t {}_weights[{}] = {};\n", p, weights_.size(),
+                     i32s(weights_.data(), weights_.size()));
+    s += fmt::format("static const int64_t {}_biases[{}] = {};\n", p, biases_.size(),
+                     i64s(biases_.data(), biases_.size()));
+    s += fmt::format("static const uint8_t {}_shift[{}] = {};\n", p, shift_.size(),
+                     c_list(shift_.data(), shift_.size(), [](std::uint8_t v) { return std::to_string(v); }));
+    return s + model_init(p, "q_nn_model",
+                          fmt::format("{{{0}u, {1}_sizes, {1}_weights, {1}_biases, {1}_shift, {2}, {3}, {4}u, {5}, {6}, "
+                                      "{7}u}}",
+                                      m_.layers, p, i32s(m_.input_gain, 3), i64s(m_.input_offset, 3), m_.input_shift,
+                                      i64s(m_.target_min, 3), i32s(m_.target_half, 3), m_.target_shift));
+  }
+  std::string kernel() const override { return "q_nn"; }
+  std::string section() const override { return "fixed-nn"; }
+  std::size_t data_bytes() const override {
+    return sizeof(m_) + sizes_.size() * 2 + weights_.size() * 4 + biases_.size() * 8 + shift_.size();
+  }
+
+ private:
+  std::vector<std::uint16_t> sizes_;
+  std::vector<std::int32_t> weights_;
+  std::vector<std::int64_t> biases_;
+  std::vector<std::uint8_t> shift_;
+};
+
+template <class R>
+std::unique_ptr<Compensator> make_real(const Model& model) {
+  if (const auto* m = dynamic_cast<const LinearModel*>(&model)) return std::make_unique<LinearForm<R>>(*m);
+  if (const auto* m = dynamic_cast<const AsymmetricLinearModel*>(&model)) return std::make_unique<AsymForm<R>>(*m);
+  if (const auto* m = dynamic_cast<const PolynomialModel*>(&model)) return std::make_unique<PolyForm<R>>(*m);
+  if (const auto* m = dynamic_cast<const TableModel*>(&model)) return std::make_unique<TableForm<R>>(*m);
+  if (const auto* m = dynamic_cast<const NnModel*>(&model)) return std::make_unique<NnForm<R>>(*m);
+  throw Error("the " + model.type() + " model has no C form");
+}
+
+std::unique_ptr<Compensator> make_fixed(const Model& model, double lsb) {
+  if (const auto* m = dynamic_cast<const LinearModel*>(&model)) return std::make_unique<QLinearForm>(*m, lsb);
+  if (const auto* m = dynamic_cast<const AsymmetricLinearModel*>(&model)) return std::make_unique<QAsymForm>(*m, lsb);
+  if (const auto* m = dynamic_cast<const PolynomialModel*>(&model)) return std::make_unique<QPolyForm>(*m, lsb);
+  if (const auto* m = dynamic_cast<const TableModel*>(&model)) return std::make_unique<QTableForm>(*m, lsb);
+  if (const auto* m = dynamic_cast<const NnModel*>(&model)) return std::make_unique<QNnForm>(*m, lsb);
+  throw Error("the " + model.type() + " model has no C form");
+}
+
+}  // namespace
+
+std::unique_ptr<Compensator> make_compensator(const Model& model, const ExportOptions& options) {
+  switch (options.numeric) {
+    case Numeric::f64: return make_real<double>(model);
+    case Numeric::f32: return make_real<float>(model);
+    case Numeric::q31:
+      if (!(options.lsb_per_dps > 0)) throw_usage("--numeric q31 takes int16 counts: give --lsb-per-dps");
+      return make_fixed(model, options.lsb_per_dps);
+  }
+  throw Error("internal: unknown numeric form");
+}
+
+// ---------------------------------------------------------------- range and vectors
+
+namespace {
+
+// The largest raw output magnitude a linear model is exported for when neither --range-dps nor a
+// sensitivity says: the widest full scale of common MEMS gyros.
+constexpr double kDefaultLinearRangeDps = 2000;
+
+}  // namespace
+
+ExportRange export_range(const Model& model, const ExportOptions& options) {
+  ExportRange r;
+  if (options.range_dps > 0) {
+    r.low_dps = Eigen::Vector3d::Constant(-options.range_dps);
+    r.high_dps = Eigen::Vector3d::Constant(options.range_dps);
+    r.source = fmt::format("+-{:g} deg/s on every axis (--range-dps)", options.range_dps);
+  } else if (const auto* t = dynamic_cast<const TableModel*>(&model)) {
+    for (int i = 0; i < 3; ++i) {
+      r.low_dps[i] = t->axis(i).output_dps.front();
+      r.high_dps[i] = t->axis(i).output_dps.back();
+    }
+    r.source = "the outputs of the table's first and last knots";
+  } else if (const auto* n = dynamic_cast<const NnModel*>(&model)) {
+    r.low_dps = n->input_scaling().min;
+    r.high_dps = n->input_scaling().max;
+    r.source = "the raw outputs the network was trained on (its input scaling)";
+  } else if (const auto* p = dynamic_cast<const PolynomialModel*>(&model)) {
+    const double W = p->rate_scale_dps();
+    for (int i = 0; i < 3; ++i) {
+      Eigen::Vector3d w = Eigen::Vector3d::Zero();
+      w[i] = W;
+      const double hi = p->output_dps(w)[i];
+      w[i] = -W;
+      const double lo = p->output_dps(w)[i];
+      r.low_dps[i] = std::min(lo, hi);
+      r.high_dps[i] = std::max(lo, hi);
+    }
+    r.source = fmt::format("the outputs at +-{:g} deg/s, the polynomial's rate scale (its calibrated range)", W);
+  } else if (options.lsb_per_dps > 0) {
+    const double full = 32767.0 / options.lsb_per_dps;
+    r.low_dps = Eigen::Vector3d::Constant(-full);
+    r.high_dps = Eigen::Vector3d::Constant(full);
+    r.source = fmt::format("+-{:.6g} deg/s, the int16 full scale at {:g} LSB/(deg/s)", full, options.lsb_per_dps);
+  } else {
+    r.low_dps = Eigen::Vector3d::Constant(-kDefaultLinearRangeDps);
+    r.high_dps = Eigen::Vector3d::Constant(kDefaultLinearRangeDps);
+    r.source = fmt::format("+-{:g} deg/s: a linear model holds at any rate (set --range-dps)", kDefaultLinearRangeDps);
+  }
+  if (options.lsb_per_dps > 0) {
+    const double full = 32767.0 / options.lsb_per_dps;
+    for (int i = 0; i < 3; ++i) {
+      r.low_dps[i] = std::max(r.low_dps[i], -full);
+      r.high_dps[i] = std::min(r.high_dps[i], full);
+    }
+  }
+  return r;
+}
+
+std::vector<Eigen::Vector3d> golden_inputs(const Model& model, const ExportRange& range) {
+  std::vector<Eigen::Vector3d> v;
+  const Eigen::Vector3d mid = 0.5 * (range.low_dps + range.high_dps);
+  // zero rate: the raw output at rest is near the middle for a calibrated range
+  v.push_back(mid);
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k <= 8; ++k) {
+      Eigen::Vector3d x = mid;
+      x[i] = range.low_dps[i] + (range.high_dps[i] - range.low_dps[i]) * k / 8.0;
+      v.push_back(x);
+    }
+  for (int corner = 0; corner < 8; ++corner) {
+    Eigen::Vector3d x;
+    for (int i = 0; i < 3; ++i) x[i] = (corner >> i) & 1 ? 0.9 * range.high_dps[i] + 0.1 * mid[i] : 0.9 * range.low_dps[i] + 0.1 * mid[i];
+    v.push_back(x);
+  }
+  Rng rng(1, Stream::export_vectors);
+  for (int k = 0; k < 8; ++k) {
+    Eigen::Vector3d x;
+    for (int i = 0; i < 3; ++i) x[i] = range.low_dps[i] + (range.high_dps[i] - range.low_dps[i]) * rng.uniform();
+    v.push_back(x);
+  }
+  if (const auto* t = dynamic_cast<const TableModel*>(&model))
+    for (int i = 0; i < 3; ++i) {
+      double lo = 0, hi = 0;
+      if (!blind_band(t->axis(i), &lo, &hi)) continue;
+      Eigen::Vector3d x = t->bias_dps();
+      x[i] = 0.5 * (lo + hi);
+      v.push_back(x);
+    }
+  return v;
+}
+
+namespace {
+
+// The library's rate and flags for one raw input.
+struct Reference {
+  Eigen::Vector3d rate;
+  unsigned flags;
+};
+Reference reference(const Model& model, const Eigen::Vector3d& raw) {
+  return {model.rate_dps(raw), model.reports_blind() ? model.blind_axes(raw) : 0u};
+}
+
+// The input a form actually sees: float-rounded for f32, counts for q31 (as deg/s).
+Eigen::Vector3d as_seen(const Eigen::Vector3d& raw, const ExportOptions& o) {
+  Eigen::Vector3d x = raw;
+  for (int i = 0; i < 3; ++i) {
+    if (o.numeric == Numeric::f32) x[i] = static_cast<float>(raw[i]);
+    if (o.numeric == Numeric::q31) x[i] = to_counts(raw[i], o.lsb_per_dps) / o.lsb_per_dps;
+  }
+  return x;
+}
+
+// |form - library| of one input (deg/s, or output LSBs for q31); false when the library gives no rate.
+bool compare_one(const Model& model,
+                 const Compensator& form,
+                 const ExportOptions& o,
+                 const Eigen::Vector3d& raw,
+                 double* error,
+                 bool* flags_differ) {
+  const Eigen::Vector3d x = as_seen(raw, o);
+  const Reference ref = reference(model, x);
+  if (!ref.rate.allFinite()) return false;
+  unsigned flags = 0;
+  double e = 0;
+  if (o.numeric == Numeric::q31) {
+    const std::int16_t c[3] = {to_counts(raw[0], o.lsb_per_dps), to_counts(raw[1], o.lsb_per_dps),
+                               to_counts(raw[2], o.lsb_per_dps)};
+    std::int32_t q[3];
+    flags = form.evaluate_q(c, q);
+    for (int i = 0; i < 3; ++i) e = std::max(e, std::abs(q[i] - std::ldexp(ref.rate[i], kQ31RateFractionBits)));
+  } else {
+    const double in[3] = {x[0], x[1], x[2]};
+    double out[3];
+    flags = form.evaluate(in, out);
+    for (int i = 0; i < 3; ++i) e = std::max(e, std::abs(out[i] - ref.rate[i]));
+  }
+  *error = e;
+  *flags_differ = (flags & 7u) != ref.flags || (flags & rt::kOutOfRange) != 0;
+  return true;
+}
+
+ExportAccuracy measure(const Model& model,
+                       const Compensator& form,
+                       const ExportOptions& o,
+                       const ExportRange& range,
+                       const std::vector<Eigen::Vector3d>& golden) {
+  ExportAccuracy a;
+  Rng rng(o.seed, Stream::export_vectors);
+  const std::size_t n = golden.size() + o.test_inputs;
+  for (std::size_t k = 0; k < n; ++k) {
+    Eigen::Vector3d raw;
+    if (k < golden.size())
+      raw = golden[k];
+    else
+      for (int i = 0; i < 3; ++i) raw[i] = range.low_dps[i] + (range.high_dps[i] - range.low_dps[i]) * rng.uniform();
+    double e = 0;
+    bool differ = false;
+    if (!compare_one(model, form, o, raw, &e, &differ)) {
+      ++a.not_evaluable;
+      continue;
+    }
+    ++a.inputs;
+    a.flag_differences += differ ? 1 : 0;
+    double& worst = o.numeric == Numeric::q31 ? a.max_error_lsb : a.max_error_dps;
+    if (e > worst) {
+      worst = e;
+      a.worst_raw_dps = raw;
+    }
+  }
+  if (o.numeric == Numeric::q31) a.max_error_dps = a.max_error_lsb * kQ31RateLsbDps;
+  return a;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- kernel text
+
+namespace internal {
+extern const char* const kKernelSource;  // kernels.inc, compiled in (generated/kernels_text.cpp)
+}
+
+const std::string& kernel_source() {
+  static const std::string text = internal::kKernelSource;
+  return text;
+}
+
+namespace {
+
+// The text of one section, from its marker line to the next one.
+std::string section_text(const std::string& name) {
+  const std::string& src = kernel_source();
+  const std::string marker = "/* gyrocal-kernel: " + name + " */";
+  const std::size_t at = src.find(marker + "\n");
+  if (at == std::string::npos) throw Error("internal: kernels.inc has no section " + name);
+  const std::size_t end = src.find("/* gyrocal-kernel: ", at + marker.size());
+  return src.substr(at, end == std::string::npos ? std::string::npos : end - at);
+}
+
+// Replaces NAME(arg) by replace(arg) throughout text.
+template <class F>
+std::string replace_calls(const std::string& text, const std::string& name, F replace) {
+  std::string out;
+  std::size_t pos = 0;
+  const std::string open = name + "(";
+  while (true) {
+    const std::size_t at = text.find(open, pos);
+    if (at == std::string::npos) break;
+    const std::size_t close = text.find(')', at);
+    if (close == std::string::npos) throw Error("internal: an unclosed " + name + " in kernels.inc");
+    out.append(text, pos, at - pos);
+    out += replace(text.substr(at + open.size(), close - at - open.size()));
+    pos = close + 1;
+  }
+  return out + text.substr(pos);
+}
+
+std::string replace_all(std::string text, const std::string& from, const std::string& to) {
+  for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+    text.replace(at, from.size(), to);
+  return text;
+}
+
+}  // namespace
+
+std::string kernel_text(const std::string& prefix, Numeric numeric, const std::string& section) {
+  std::string text = section_text("common");
+  if (numeric == Numeric::q31) {
+    text += section_text("fixed") + section_text(section);
+  } else {
+    text += section_text("real") + section_text(section);
+    const bool f = numeric == Numeric::f32;
+    text = replace_calls(text, "GR_C", [f](const std::string& v) { return f ? v + "f" : v; });
+    text = replace_all(text, "GR_REAL", f ? "float" : "double");
+    text = replace_all(text, "GR_EXP_TERMS", f ? "7" : "13");
+  }
+  return replace_calls(text, "GR_FN", [&prefix](const std::string& v) { return prefix + "_" + v; });
+}
+
+// ---------------------------------------------------------------- the header
+
+namespace {
+
+std::string vec3(const Eigen::Vector3d& v, const char* format = "{:+.6g}") {
+  return fmt::format("({}, {}, {})", fmt::format(fmt::runtime(format), v[0]), fmt::format(fmt::runtime(format), v[1]),
+                     fmt::format(fmt::runtime(format), v[2]));
+}
+
+// The fit's statistics, where the model file has them, as comment lines.
+std::vector<std::string> fit_lines(const Model& model) {
+  std::vector<std::string> lines;
+  const Json doc = model.to_json();
+  if (doc.contains("fit")) {
+    const Json& f = doc["fit"];
+    lines.push_back(fmt::format("fit: {} plateaus, condition number {:.4g}", f.value("plateaus", 0),
+                                f.value("condition_number", 0.0)));
+    const auto v = [](const Json& a) { return Eigen::Vector3d(a[0].get<double>(), a[1].get<double>(), a[2].get<double>()); };
+    lines.push_back("residual RMS (deg/s) x y z: " + vec3(v(f["residual_rms_dps"]), "{:.6f}"));
+    lines.push_back("standard error of b (deg/s): " + vec3(v(f["bias_sd_dps"]), "{:.6f}"));
+    for (int r = 0; r < 3; ++r)
+      lines.push_back(fmt::format("standard error of K row {}: {}", "xyz"[r], vec3(v(f["K_sd"][r]), "{:.6f}")));
+  } else if (doc.contains("residual_rms_dps")) {
+    const Json& a = doc["residual_rms_dps"];
+    lines.push_back(fmt::format("fit residual RMS (deg/s) x y z: ({:.6f}, {:.6f}, {:.6f}); the model file holds no "
+                                "standard errors",
+                                a[0].get<double>(), a[1].get<double>(), a[2].get<double>()));
+  } else if (doc.contains("training")) {
+    const Json& t = doc["training"];
+    const Json& epochs = t["epochs"];
+    const int best = t.value("best_epoch", 0);
+    for (const Json& e : epochs)
+      if (e.value("epoch", -1) == best)
+        lines.push_back(fmt::format("training: best epoch {}, MSE (scaled targets) train {:.4g}, validation {:.4g}, "
+                                    "test {:.4g}",
+                                    best, e.value("train_mse", 0.0), e.value("val_mse", 0.0), e.value("test_mse", 0.0)));
+  }
+  if (lines.empty()) lines.emplace_back("the model file holds no fit statistics");
+  return lines;
+}
+
+}  // namespace
+
+CHeader export_c_header(const Model& model, const ExportOptions& o) {
+  check_c_prefix(o.prefix);
+  const std::unique_ptr<Compensator> form = make_compensator(model, o);
+  CHeader h;
+  h.range = export_range(model, o);
+  const std::vector<Eigen::Vector3d> golden = golden_inputs(model, h.range);
+  h.accuracy = measure(model, *form, o, h.range, golden);
+  h.golden_vectors = golden.size();
+  h.data_bytes = form->data_bytes();
+  const bool q = o.numeric == Numeric::q31;
+  const double tolerance = q ? 1.0 : tolerance_dps(o.numeric);
+  const double error = q ? h.accuracy.max_error_lsb : h.accuracy.max_error_dps;
+  if (!(error <= tolerance))
+    throw Error(fmt::format("the {} form of this {} model differs from the library by {:.3g} {} at raw {} deg/s, above "
+                            "its tolerance of {:g}{}",
+                            to_string(o.numeric), model.type(), error, q ? "output LSB" : "deg/s",
+                            vec3(h.accuracy.worst_raw_dps), tolerance,
+                            o.numeric == Numeric::f64 ? "" : ": use --numeric f64"));
+  if (h.accuracy.inputs == 0) throw Error("the model gives no finite rate anywhere in its range");
+
+  const std::string& p = o.prefix;
+  std::string P = p;
+  std::transform(P.begin(), P.end(), P.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  const char* real = o.numeric == Numeric::f64 ? "double" : "float";
+  std::string s;
+  // ---- provenance
+  s += fmt::format("/* {}.h: gyro compensation by a {} model, {} form.\n", p, model.type(), to_string(o.numeric));
+  s += " *\n";
+  s += fmt::format(" * Written by gyrocal {} (gyrocal export --format c --numeric {}).\n", kVersion,
+                   to_string(o.numeric));
+  s += fmt::format(" * Model file: {} (format {}, type {})\n", o.model_name.empty() ? "(not named)" : o.model_name,
+                   format_tag("model", 1), model.type());
+  if (!o.model_sha256.empty()) s += fmt::format(" * SHA-256 of the model file: {}\n", o.model_sha256);
+  s += " *\n * Input contract\n";
+  if (q) {
+    s += fmt::format(" *   raw_counts: int16 counts of the gyro on its own axes x, y, z, at {:g} LSB/(deg/s)\n",
+                     o.lsb_per_dps);
+    s += " *   rate: int32 in units of 2^-16 deg/s (Q16.16: q31 with a full scale of 32768 deg/s), on the\n"
+         " *   calibrated axes x, y, z; rounded to nearest, saturated to +-(2^31 - 1)\n";
+  } else {
+    s += fmt::format(" *   raw_dps: {} deg/s, the gyro's output on its own axes x, y, z", real);
+    s += o.lsb_per_dps > 0 ? fmt::format(" (counts / {:g} LSB/(deg/s))\n", o.lsb_per_dps) : "\n";
+    s += fmt::format(" *   rate_dps: {} deg/s on the calibrated axes x, y, z\n", real);
+  }
+  s += fmt::format(" *   valid raw outputs (deg/s): x {:+.6g} to {:+.6g}, y {:+.6g} to {:+.6g}, z {:+.6g} to {:+.6g}\n",
+                   h.range.low_dps[0], h.range.high_dps[0], h.range.low_dps[1], h.range.high_dps[1],
+                   h.range.low_dps[2], h.range.high_dps[2]);
+  s += fmt::format(" *   ({})\n", h.range.source);
+  s += " *   flags returned: bit i (1, 2, 4) when axis i lay in the blind zone and was mapped to 0;\n"
+       " *   bit 3 (8) when the input is outside what this form evaluates (the rate is then the linear inverse)\n";
+  s += " *\n * The fit\n";
+  for (const std::string& line : fit_lines(model)) s += " *   " + line + "\n";
+  s += " *\n * Accuracy against gyrocal's double-precision compensation\n";
+  if (q)
+    s += fmt::format(" *   tolerance: 1 output LSB (2^-16 deg/s) for the same counts; measured maximum {:.3f} LSB\n",
+                     h.accuracy.max_error_lsb);
+  else
+    s += fmt::format(" *   tolerance: {:g} deg/s; measured maximum {:.3g} deg/s\n", tolerance, h.accuracy.max_error_dps);
+  s += fmt::format(" *   over {} inputs: the {} golden vectors and uniform draws from the valid range\n",
+                   h.accuracy.inputs, golden.size());
+  if (h.accuracy.flag_differences > 0)
+    s += fmt::format(" *   flags differ from gyrocal's on {} of them (at the edge of a blind band)\n",
+                     h.accuracy.flag_differences);
+  if (model.type() == "nn") {
+    if (q)
+      s += " *   tanh: fixed point, error below 2e-9 (measured by gyrocal's tests)\n";
+    else
+      s += fmt::format(" *   tanh: this header's own, maximum error {} (measured by gyrocal's tests)\n",
+                       o.numeric == Numeric::f64 ? "4e-16" : "2e-7");
+  }
+  s += fmt::format(" *   self-test: {}_self_test() returns the number of golden vectors outside the tolerance\n", p);
+  s += " *\n * C99, no heap, no recursion, no variable-length arrays, only <stdint.h>. Compiles as C++.\n */\n";
+  s += fmt::format("#ifndef {0}_H\n#define {0}_H\n\n#include <stdint.h>\n\n", P);
+  s += fmt::format("#define {}_FLAG_OUT_OF_RANGE 8u\n", P);
+  if (q) {
+    s += fmt::format("#define {}_RATE_FRACTION_BITS 16 /* rate_dps = rate / 65536.0 */\n", P);
+    s += fmt::format("#define {}_LSB_PER_DPS {}\n", P, c_double(o.lsb_per_dps));
+  } else {
+    // in the header's own type, so that float code stays in float
+    s += fmt::format("#define {}_TOLERANCE_DPS {}\n", P,
+                     o.numeric == Numeric::f32 ? c_float(static_cast<float>(tolerance)) : c_double(tolerance));
+  }
+  s += "\n/* ---- the kernel (gyrocal's runtime, kernels.inc) ---- */\n\n";
+  s += kernel_text(p, o.numeric, form->section());
+  s += "\n/* ---- the model ---- */\n\n";
+  s += form->c_definitions(p);
+  // ---- the API
+  s += "\n/* ---- the interface ---- */\n\n";
+  const std::string fn = p + "_" + form->kernel();
+  if (q) {
+    s += fmt::format(
+        "/* The compensated rate of one sample; returns its flags. rate may not overlap raw_counts. */\n"
+        "static inline unsigned {0}_compensate_q(const int16_t raw_counts[3], int32_t rate[3]) {{\n"
+        "  return {1}(&{0}_model, raw_counts, rate);\n}}\n\n"
+        "/* n samples interleaved x, y, z (a FIFO block); flags[k] gets sample k's flags unless flags is 0.\n"
+        " * Returns the flags of all samples or-ed. */\n"
+        "static inline unsigned {0}_compensate_q_block(const int16_t* raw_counts, int32_t* rate, uint32_t n, uint8_t* "
+        "flags) {{\n"
+        "  unsigned all = 0u;\n  uint32_t k;\n"
+        "  for (k = 0; k < n; ++k) {{\n"
+        "    const unsigned f = {1}(&{0}_model, raw_counts + 3u * k, rate + 3u * k);\n"
+        "    if (flags) flags[k] = (uint8_t)f;\n    all |= f;\n  }}\n  return all;\n}}\n\n",
+        p, fn);
+  } else {
+    s += fmt::format(
+        "/* The compensated rate of one sample; returns its flags. rate_dps may be raw_dps. */\n"
+        "static inline unsigned {0}_compensate(const {2} raw_dps[3], {2} rate_dps[3]) {{\n"
+        "  return {1}(&{0}_model, raw_dps, rate_dps);\n}}\n\n"
+        "/* n samples interleaved x, y, z (a FIFO block); flags[k] gets sample k's flags unless flags is 0.\n"
+        " * Returns the flags of all samples or-ed. rate_dps may be raw_dps. */\n"
+        "static inline unsigned {0}_compensate_block(const {2}* raw_dps, {2}* rate_dps, uint32_t n, uint8_t* flags) "
+        "{{\n"
+        "  unsigned all = 0u;\n  uint32_t k;\n"
+        "  for (k = 0; k < n; ++k) {{\n"
+        "    const unsigned f = {1}(&{0}_model, raw_dps + 3u * k, rate_dps + 3u * k);\n"
+        "    if (flags) flags[k] = (uint8_t)f;\n    all |= f;\n  }}\n  return all;\n}}\n\n",
+        p, fn, real);
+  }
+  // ---- golden vectors
+  std::string raw_list, rate_list, flag_list;
+  for (std::size_t k = 0; k < golden.size(); ++k) {
+    const Eigen::Vector3d x = as_seen(golden[k], o);
+    const Reference ref = reference(model, x);
+    const char* sep = k ? ",\n    " : "    ";
+    if (q) {
+      std::int64_t expected[3];
+      std::int32_t counts[3];
+      for (int i = 0; i < 3; ++i) {
+        counts[i] = to_counts(golden[k][i], o.lsb_per_dps);
+        expected[i] = std::llround(std::ldexp(ref.rate[i], kQ31RateFractionBits));
+      }
+      raw_list += sep + i32s(counts, 3);
+      rate_list += sep + i64s(expected, 3);
+    } else if (o.numeric == Numeric::f32) {
+      const float in[3] = {static_cast<float>(x[0]), static_cast<float>(x[1]), static_cast<float>(x[2])};
+      const float out[3] = {static_cast<float>(ref.rate[0]), static_cast<float>(ref.rate[1]),
+                            static_cast<float>(ref.rate[2])};
+      raw_list += sep + reals(in, 3);
+      rate_list += sep + reals(out, 3);
+    } else {
+      raw_list += sep + reals(x.data(), 3);
+      rate_list += sep + reals(ref.rate.data(), 3);
+    }
+    flag_list += (k ? ", " : "") + std::to_string(ref.flags) + "u";
+  }
+  const std::size_t n = golden.size();
+  s += fmt::format("/* ---- the self-test: {} golden vectors computed by gyrocal in double ---- */\n\n", n);
+  if (q) {
+    s += fmt::format("static const int16_t {}_golden_counts[{}][3] = {{\n{}}};\n", p, n, raw_list);
+    s += fmt::format("static const int64_t {}_golden_rate[{}][3] = {{\n{}}};\n", p, n, rate_list);
+  } else {
+    s += fmt::format("static const {} {}_golden_raw_dps[{}][3] = {{\n{}}};\n", real, p, n, raw_list);
+    s += fmt::format("static const {} {}_golden_rate_dps[{}][3] = {{\n{}}};\n", real, p, n, rate_list);
+  }
+  s += fmt::format("static const uint8_t {}_golden_flags[{}] = {{{}}};\n\n", p, n, flag_list);
+  s += fmt::format("/* The number of golden vectors whose rate or flags miss the tolerance: 0 when the header works. */\n"
+                   "static inline int {}_self_test(void) {{\n  int failures = 0;\n  unsigned k, i;\n"
+                   "  for (k = 0; k < {}u; ++k) {{\n",
+                   p, n);
+  if (q)
+    s += fmt::format("    int32_t rate[3];\n    int bad = {0}_compensate_q({0}_golden_counts[k], rate) != {0}_golden_flags[k];\n"
+                     "    for (i = 0; i < 3u; ++i) {{\n"
+                     "      const int64_t d = (int64_t)rate[i] - {0}_golden_rate[k][i];\n"
+                     "      if (d > 1 || d < -1) bad = 1;\n    }}\n",
+                     p);
+  else
+    s += fmt::format("    {1} rate[3];\n    int bad = {0}_compensate({0}_golden_raw_dps[k], rate) != {0}_golden_flags[k];\n"
+                     "    for (i = 0; i < 3u; ++i) {{\n"
+                     "      const {1} d = rate[i] - {0}_golden_rate_dps[k][i];\n"
+                     "      if (!(d <= {2}_TOLERANCE_DPS && d >= -{2}_TOLERANCE_DPS)) bad = 1;\n    }}\n",
+                     p, real, P);
+  s += "    failures += bad;\n  }\n  return failures;\n}\n\n";
+  s += fmt::format("#endif /* {}_H */\n", P);
+  h.text = std::move(s);
+  return h;
+}
+
+// ---------------------------------------------------------------- flight-stack parameters
+
+namespace {
+
+// The raw output at zero rate: the bias for models that have one, otherwise found by Newton's
+// method on the model itself.
+Eigen::Vector3d zero_rate_output(const Model& model) {
+  if (const auto* m = dynamic_cast<const LinearModel*>(&model)) return m->bias_dps();
+  if (const auto* m = dynamic_cast<const AsymmetricLinearModel*>(&model)) return m->bias_dps();
+  if (const auto* m = dynamic_cast<const PolynomialModel*>(&model)) return m->bias_dps();
+  if (const auto* m = dynamic_cast<const TableModel*>(&model)) return m->bias_dps();
+  Eigen::Vector3d x = Eigen::Vector3d::Zero();
+  for (int iteration = 0; iteration < 50; ++iteration) {
+    const Eigen::Vector3d f = model.rate_dps(x);
+    Eigen::Matrix3d J;
+    for (int j = 0; j < 3; ++j) {
+      Eigen::Vector3d h = x;
+      h[j] += 1e-4;
+      J.col(j) = (model.rate_dps(h) - f) / 1e-4;
+    }
+    const Eigen::Vector3d step = J.fullPivLu().solve(f);
+    x -= step;
+    if (step.cwiseAbs().maxCoeff() < 1e-10) break;
+  }
+  if (!x.allFinite() || model.rate_dps(x).cwiseAbs().maxCoeff() > 1e-6)
+    throw Error("cannot find the raw output at which the model gives zero rate");
+  return x;
+}
+
+}  // namespace
+
+ParameterFile export_parameters(const Model& model,
+                                FlightStack stack,
+                                const ExportOptions& options,
+                                const std::string& device) {
+  ParameterFile f;
+  const Eigen::Vector3d offset_dps = zero_rate_output(model);
+  f.offset_rad_s = offset_dps * (kPi / 180.0);
+  // What the stack drops: the model against raw - offset over the model's range.
+  const ExportRange range = export_range(model, options);
+  std::vector<Eigen::Vector3d> inputs = golden_inputs(model, range);
+  Rng rng(options.seed, Stream::export_vectors);
+  for (std::size_t k = 0; k < 2000; ++k) {
+    Eigen::Vector3d raw;
+    for (int i = 0; i < 3; ++i) raw[i] = range.low_dps[i] + (range.high_dps[i] - range.low_dps[i]) * rng.uniform();
+    inputs.push_back(raw);
+  }
+  for (const Eigen::Vector3d& raw : inputs) {
+    const Eigen::Vector3d full = model.rate_dps(raw);
+    if (!full.allFinite()) continue;
+    const double e = (full - (raw - offset_dps)).cwiseAbs().maxCoeff();
+    if (e > f.dropped_max_dps) {
+      f.dropped_max_dps = e;
+      f.dropped_worst_raw_dps = raw;
+    }
+  }
+  const std::string type = model.type();
+  if (const auto* m = dynamic_cast<const LinearModel*>(&model)) {
+    const Eigen::Matrix3d& K = m->K();
+    f.dropped.push_back(fmt::format("scale factors {:.6f} {:.6f} {:.6f} (the stack assumes 1)", K(0, 0), K(1, 1), K(2, 2)));
+    double cross = 0;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        if (r != c) cross = std::max(cross, std::abs(K(r, c)));
+    f.dropped.push_back(fmt::format("misalignment: cross-axis terms up to {:.6f} (the stack assumes 0)", cross));
+  } else {
+    f.dropped.push_back("scale factors and misalignment (the stack assumes 1 and 0)");
+    f.dropped.push_back("the " + type + " model's nonlinearity" +
+                        (type == "nn" ? " (the whole network)" : type == "table" ? " and its blind zone" : ""));
+  }
+  f.dropped.push_back(fmt::format("together: up to {:.4g} deg/s of error over the model's range ({}), at raw {} deg/s",
+                                  f.dropped_max_dps, range.source, vec3(f.dropped_worst_raw_dps)));
+  const std::string source = options.model_name.empty() ? "(not named)" : options.model_name;
+  const std::string about = fmt::format("gyro offsets from the gyrocal {} model {}{}; device: {}", type, source,
+                                        options.model_sha256.empty() ? "" : " (SHA-256 " + options.model_sha256 + ")",
+                                        device.empty() ? "not named" : device);
+  const char* axes[] = {"X", "Y", "Z"};
+  if (stack == FlightStack::px4) {
+    f.text = "# QGroundControl parameter file, written by gyrocal " + std::string(kVersion) + "\n";
+    f.text += "# " + about + "\n";
+    f.text += "# Offsets in rad/s, subtracted from the raw gyro by PX4; this file leaves CAL_GYRO0_ID unchanged.\n";
+    f.text += "#\n# Vehicle-Id\tComponent-Id\tName\tValue\tType\n";
+    for (int i = 0; i < 3; ++i)
+      f.text += fmt::format("1\t1\tCAL_GYRO0_{}OFF\t{:.9g}\t9\n", axes[i], static_cast<float>(f.offset_rad_s[i]));
+  } else {
+    f.text = "# ArduPilot parameter file, written by gyrocal " + std::string(kVersion) + "\n";
+    f.text += "# " + about + "\n";
+    f.text += "# Offsets in rad/s, subtracted from the raw gyro by ArduPilot (first IMU).\n";
+    for (int i = 0; i < 3; ++i)
+      f.text += fmt::format("INS_GYROFFS_{},{:.9g}\n", axes[i], static_cast<float>(f.offset_rad_s[i]));
+  }
+  return f;
+}
+
+}  // namespace gyrocal

@@ -1,0 +1,126 @@
+#!/usr/bin/env bash
+# gyrocal export from the command line: every model type in every numeric form as a C header
+# that compiles cleanly as C99 under gcc and clang and as C++ under g++ and clang++, whose
+# self-test passes on this host; the PX4 and ArduPilot parameter files; and the refusals.
+#   tests/e2e/export_test.sh GYROCAL WORK_DIR
+set -uo pipefail
+gyrocal=$1
+work=$2
+rm -rf "$work"
+mkdir -p "$work"
+cd "$work" || exit 1
+failures=0
+checks=0
+pass() { checks=$((checks + 1)); }
+fail() {
+  checks=$((checks + 1))
+  failures=$((failures + 1))
+  echo "FAIL: $*"
+}
+
+"$gyrocal" demo --out demo > /dev/null || { echo "demo failed"; exit 1; }
+cp demo/linear.json demo/nn.json .
+for type in linear-asym poly table; do "$gyrocal" fit --means demo/means.csv --model "$type" --out "$type.json" > /dev/null; done
+
+cat > selftest.c << 'C'
+#include HEADER
+#include <stdio.h>
+int main(void) {
+  const int failures = gyrocal_self_test();
+  printf("%d\n", failures);
+  return failures != 0;
+}
+C
+strict=(-Wall -Wextra -Werror -pedantic -Wconversion -Wdouble-promotion -Wshadow -Wcast-qual -Wstrict-aliasing)
+for model in linear linear-asym poly table nn; do
+  for numeric in f32 f64 q31; do
+    header="$model-$numeric.h"
+    if ! "$gyrocal" export --model "$model.json" --numeric "$numeric" --lsb-per-dps 131 --out "$header" > "$header.txt"; then
+      fail "export $model $numeric"
+      continue
+    fi
+    pass
+    for cc in "gcc -std=c99" "clang -std=c99" "g++ -x c++ -std=c++17" "clang++ -x c++ -std=c++20"; do
+      # shellcheck disable=SC2086
+      if $cc "${strict[@]}" -DHEADER="\"$header\"" selftest.c -o selftest 2> cc.txt && [[ $(./selftest) == 0 ]]; then
+        pass
+      else
+        fail "$model $numeric: $cc"
+        head -5 cc.txt
+      fi
+    done
+    # nothing from the C library but stdint.h
+    if grep '#include' "$header" | grep -qv '<stdint.h>'; then fail "$header includes more than <stdint.h>"; else pass; fi
+    if grep -Eq 'malloc|free\(|alloca' "$header"; then fail "$header allocates"; else pass; fi
+  done
+done
+
+# A prefix names everything: two headers in one program.
+"$gyrocal" export --model linear.json --prefix gyro_a --out a.h > /dev/null
+"$gyrocal" export --model nn.json --prefix gyro_b --out b.h > /dev/null
+cat > two.c << 'C'
+#include "a.h"
+#include "b.h"
+int main(void) { return gyro_a_self_test() + gyro_b_self_test(); }
+C
+if gcc -std=c99 "${strict[@]}" two.c -o two && ./two; then pass; else fail "two prefixes in one program"; fi
+
+# Provenance: the model file's SHA-256 and the version.
+sum=$(sha256sum linear.json | cut -d' ' -f1)
+if grep -q "SHA-256 of the model file: $sum" linear-f32.h && grep -q "Written by gyrocal" linear-f32.h; then pass; else
+  fail "the header names the model's SHA-256"; fi
+
+# PX4 and ArduPilot: offsets in rad/s; the scale and misalignment they cannot hold are listed, and
+# exit 1 unless --allow-partial.
+if "$gyrocal" export --model linear.json --format px4 --out gyro.params 2> px4.err; then
+  fail "px4 export of a model whose scale error exceeds the threshold exits 0"
+else pass; fi
+[[ -e gyro.params ]] && fail "a refused px4 export wrote its file" || pass
+grep -q "scale factors" px4.err && pass || fail "px4 refusal names what is dropped"
+if "$gyrocal" export --model linear.json --format px4 --out gyro.params --allow-partial --device "bench MPU-6050" 2> px4.err; then
+  pass
+else fail "px4 --allow-partial"; fi
+bias_x=$(python3 -c "import json,math; print(json.load(open('linear.json'))['bias_dps'][0]*math.pi/180)")
+if python3 - "$bias_x" << 'PY'
+import sys
+rows = [l.split('\t') for l in open('gyro.params') if not l.startswith('#')]
+names = {r[2]: (float(r[3]), r[4].strip()) for r in rows}
+assert set(names) == {'CAL_GYRO0_XOFF', 'CAL_GYRO0_YOFF', 'CAL_GYRO0_ZOFF'}, names
+assert names['CAL_GYRO0_XOFF'][1] == '9'
+assert abs(names['CAL_GYRO0_XOFF'][0] - float(sys.argv[1])) < 1e-8
+PY
+then pass; else fail "px4 file: names, type 9 and the x offset in rad/s"; fi
+grep -q "bench MPU-6050" gyro.params && pass || fail "px4 file names the device"
+"$gyrocal" export --model linear.json --format ardupilot --out gyro.parm --allow-partial 2> /dev/null
+if grep -q '^INS_GYROFFS_X,' gyro.parm && grep -q '^INS_GYROFFS_Y,' gyro.parm && grep -q '^INS_GYROFFS_Z,' gyro.parm; then
+  pass
+else fail "ardupilot file"; fi
+# A model with the identity K: nothing dropped beyond the threshold, exit 0.
+python3 -c "
+import json; m = json.load(open('linear.json')); m['K'] = [[1,0,0],[0,1,0],[0,0,1]]; m.pop('fit', None)
+json.dump(m, open('offsets-only.json', 'w'))"
+if "$gyrocal" export --model offsets-only.json --format ardupilot --out ok.parm 2> /dev/null; then pass; else
+  fail "an offsets-only model exports to ardupilot with exit 0"; fi
+
+# Refusals: exit 2 for usage, 1 for data; nothing written.
+expect() {  # status, description, command...
+  local want=$1 what=$2
+  shift 2
+  "$@" > out.txt 2> err.txt
+  local got=$?
+  if [[ $got == "$want" ]]; then pass; else
+    fail "$what: exit $got, expected $want"
+    cat err.txt
+  fi
+}
+expect 2 "q31 without --lsb-per-dps" "$gyrocal" export --model linear.json --numeric q31 --out q.h
+expect 2 "a prefix that is no C name" "$gyrocal" export --model linear.json --prefix '1x;' --out q.h
+expect 2 "an unknown format" "$gyrocal" export --model linear.json --format betaflight --out q.h
+expect 2 "an unknown numeric form" "$gyrocal" export --model linear.json --numeric f16 --out q.h
+expect 2 "the model as output" "$gyrocal" export --model linear.json --out linear.json
+expect 1 "a log as model" "$gyrocal" export --model demo/calibration.csv --out q.h
+[[ -e q.h ]] && fail "a refused export wrote q.h" || pass
+cmp -s linear.json demo/linear.json && pass || fail "the model file was changed"
+
+echo "export: $checks checks, $failures failed"
+[[ $failures == 0 ]]

@@ -1,0 +1,150 @@
+// The host side of the firmware tests. Writes a block of test inputs for a model as a C header,
+// and checks what the emulated chip printed for them against the library's compensation, within
+// the tolerance of the numeric form (and against the host's runtime, which should agree).
+//
+//   firmware_check inputs MODEL.json f32|f64|q31 LSB_PER_DPS COUNT OUT.h
+//   firmware_check check  MODEL.json f32|f64|q31 LSB_PER_DPS COUNT CHIP_OUTPUT.txt
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fmt/format.h>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/random.hpp"
+#include "gyrocal/deploy/export.hpp"
+
+namespace {
+
+using gyrocal::Numeric;
+
+std::vector<Eigen::Vector3d> test_inputs(const gyrocal::Model& model, const gyrocal::ExportOptions& o, std::size_t n) {
+  const gyrocal::ExportRange range = gyrocal::export_range(model, o);
+  gyrocal::Rng rng(7, gyrocal::Stream::user);
+  std::vector<Eigen::Vector3d> v;
+  for (std::size_t k = 0; k < n; ++k) {
+    Eigen::Vector3d x;
+    for (int i = 0; i < 3; ++i) x[i] = range.low_dps[i] + (range.high_dps[i] - range.low_dps[i]) * rng.uniform();
+    v.push_back(x);
+  }
+  return v;
+}
+
+int write_inputs(const std::vector<Eigen::Vector3d>& inputs, const gyrocal::ExportOptions& o, const char* path) {
+  std::string s = fmt::format("#define TEST_INPUTS {}u\n", inputs.size());
+  const char* type = o.numeric == Numeric::q31 ? "int16_t" : o.numeric == Numeric::f64 ? "double" : "float";
+  s += fmt::format("static const {} test_inputs[{}][3] = {{\n", type, inputs.size());
+  for (const Eigen::Vector3d& x : inputs) {
+    s += "  {";
+    for (int i = 0; i < 3; ++i) {
+      if (o.numeric == Numeric::q31)
+        s += std::to_string(gyrocal::to_counts(x[i], o.lsb_per_dps));
+      else if (o.numeric == Numeric::f32)
+        s += fmt::format("{:.9g}f", static_cast<float>(x[i]));
+      else
+        s += fmt::format("{:.17g}", x[i]);
+      s += i < 2 ? ", " : "},\n";
+    }
+  }
+  s += "};\n";
+  std::ofstream(path) << s;
+  return 0;
+}
+
+int check(const gyrocal::Model& model,
+          const std::vector<Eigen::Vector3d>& inputs,
+          const gyrocal::ExportOptions& o,
+          const char* path) {
+  std::ifstream in(path);
+  std::string word;
+  unsigned self_test = 1;
+  if (!(in >> word) || word != "self-test" || !(in >> std::hex >> self_test)) {
+    std::fprintf(stderr, "%s: no self-test line\n", path);
+    return 1;
+  }
+  const auto form = gyrocal::make_compensator(model, o);
+  double worst = 0, worst_host = 0;
+  std::size_t flag_errors = 0, lines = 0;
+  for (const Eigen::Vector3d& raw : inputs) {
+    double chip[3];
+    for (int i = 0; i < 3; ++i) {
+      if (o.numeric == Numeric::f64) {
+        std::uint32_t hi = 0, lo = 0;
+        in >> std::hex >> hi >> lo;
+        const std::uint64_t bits = std::uint64_t{hi} << 32 | lo;
+        std::memcpy(&chip[i], &bits, sizeof(double));
+      } else {
+        std::uint32_t w = 0;
+        in >> std::hex >> w;
+        if (o.numeric == Numeric::f32) {
+          float f;
+          std::memcpy(&f, &w, sizeof f);
+          chip[i] = f;
+        } else {
+          chip[i] = static_cast<std::int32_t>(w);
+        }
+      }
+    }
+    unsigned flags = 0;
+    if (!(in >> std::hex >> flags)) {
+      std::fprintf(stderr, "%s: output ends after %zu of %zu inputs\n", path, lines, inputs.size());
+      return 1;
+    }
+    ++lines;
+    // The library at the input the chip saw; the host runtime on the same input.
+    Eigen::Vector3d seen = raw;
+    double host[3];
+    unsigned host_flags = 0;
+    if (o.numeric == Numeric::q31) {
+      std::int16_t c[3];
+      std::int32_t q[3];
+      for (int i = 0; i < 3; ++i) c[i] = gyrocal::to_counts(raw[i], o.lsb_per_dps), seen[i] = c[i] / o.lsb_per_dps;
+      host_flags = form->evaluate_q(c, q);
+      for (int i = 0; i < 3; ++i) host[i] = q[i];
+    } else {
+      if (o.numeric == Numeric::f32)
+        for (int i = 0; i < 3; ++i) seen[i] = static_cast<float>(raw[i]);
+      const double x[3] = {seen[0], seen[1], seen[2]};
+      host_flags = form->evaluate(x, host);
+    }
+    const Eigen::Vector3d lib = model.rate_dps(seen);
+    const unsigned lib_flags = model.reports_blind() ? model.blind_axes(seen) : 0u;
+    flag_errors += flags != lib_flags || flags != host_flags;
+    for (int i = 0; i < 3; ++i) {
+      const double reference = o.numeric == Numeric::q31 ? std::ldexp(lib[i], 16) : lib[i];
+      worst = std::max(worst, std::abs(chip[i] - reference));
+      worst_host = std::max(worst_host, std::abs(chip[i] - host[i]));
+    }
+  }
+  const double tolerance = o.numeric == Numeric::q31 ? 1.0 : gyrocal::tolerance_dps(o.numeric);
+  const char* unit = o.numeric == Numeric::q31 ? "LSB" : "deg/s";
+  std::printf("%s %s: self-test %u failures; %zu outputs, max |chip - library| %.3g %s (tolerance %g), max |chip - host "
+              "runtime| %.3g %s, %zu flag differences\n",
+              model.type().c_str(), gyrocal::to_string(o.numeric).c_str(), self_test, lines, worst, unit, tolerance,
+              worst_host, unit, flag_errors);
+  return self_test == 0 && worst <= tolerance && flag_errors == 0 && lines == inputs.size() ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 7) {
+    std::fprintf(stderr, "usage: firmware_check inputs|check MODEL NUMERIC LSB_PER_DPS COUNT FILE\n");
+    return 2;
+  }
+  try {
+    const auto model = gyrocal::load_model(argv[2]);
+    gyrocal::ExportOptions o;
+    o.numeric = gyrocal::parse_numeric(argv[3]);
+    o.lsb_per_dps = std::stod(argv[4]);
+    const auto inputs = test_inputs(*model, o, std::stoul(argv[5]));
+    if (std::strcmp(argv[1], "inputs") == 0) return write_inputs(inputs, o, argv[6]);
+    return check(*model, inputs, o, argv[6]);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "firmware_check: %s\n", e.what());
+    return 1;
+  }
+}

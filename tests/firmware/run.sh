@@ -1,0 +1,108 @@
+#!/usr/bin/env bash
+# Every model type exported as C, built for two real instruction sets and run on QEMU:
+#   Cortex-M4F (mps2-an386): f32 in hardware float, f64 in software double, q31;
+#   Cortex-M0 (microbit, nRF51): f32 in software float, q31.
+# Each image runs the header's self-test and a block of test inputs; firmware_check compares what
+# the chip printed with the library's compensation, within each form's tolerance. Then the cost of
+# every form: flash and stack bytes, and instructions executed per sample (QEMU single-stepped,
+# one translation block per instruction, counted from its exec log).
+#   tests/firmware/run.sh GYROCAL FIRMWARE_CHECK WORK_DIR
+# Writes WORK_DIR/cost.md, the table of the README.
+set -euo pipefail
+gyrocal=$1
+check=$2
+work=$3
+here=$(cd "$(dirname "$0")" && pwd)
+for tool in arm-none-eabi-gcc arm-none-eabi-nm arm-none-eabi-size qemu-system-arm; do
+  command -v "$tool" > /dev/null || { echo "run.sh: $tool is missing: scripts/install-deps installs it" >&2; exit 1; }
+done
+rm -rf "$work"
+mkdir -p "$work"
+cd "$work"
+
+# The models: the paper's device (its table has a blind zone), all five types.
+"$gyrocal" demo --out demo > /dev/null
+cp demo/linear.json linear.json
+cp demo/nn.json nn.json
+for type in linear-asym poly table; do "$gyrocal" fit --means demo/means.csv --model "$type" --out "$type.json" > /dev/null; done
+
+lsb=131  # the MPU-6050 at +-250 deg/s
+inputs=64
+flags_common=(-std=c99 -Wall -Wextra -Werror -pedantic -O2 -ffreestanding -nostdlib -fstack-usage -I"$here" -I.)
+m4=(-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16)
+m0=(-mcpu=cortex-m0 -mthumb -mfloat-abi=soft)
+qemu_common=(-nographic -monitor none -serial none)
+
+# instructions executed by an image
+count() {
+  timeout 300 qemu-system-arm -M "$1" "${qemu_common[@]}" -semihosting-config enable=on,target=native \
+    -singlestep -d exec,nochain -D "$2.log" -kernel "$2" > /dev/null
+  local n
+  n=$(grep -c '^Trace' "$2.log")
+  rm -f "$2.log"
+  echo "$n"
+}
+
+# The bytes of the symbols of one ELF type (FUNC or OBJECT) whose names match a pattern, each
+# address counted once (libgcc gives one routine several names).
+symbol_bytes() {
+  arm-none-eabi-readelf -sW "$1" | awk -v type="$2" -v pat="$3" \
+    '$4 == type && $8 ~ pat && !seen[$2]++ { total += $3 } END { print total + 0 }'
+}
+
+failures=0
+echo "| model | chip | form | code bytes | model data bytes | libgcc helpers bytes | stack bytes at most | instructions per sample |" > cost.md
+echo "| --- | --- | --- | --- | --- | --- | --- | --- |" >> cost.md
+run() {  # model chip numeric
+  local model=$1 chip=$2 numeric=$3 name="$1-$2-$3"
+  local -a arch machine_flags
+  if [[ $chip == m4f ]]; then arch=("${m4[@]}"); machine=mps2-an386; else arch=("${m0[@]}"); machine=microbit; fi
+  local real=()
+  case $numeric in
+    f32) real=(-DREAL=float) ;;
+    f64) real=(-DREAL=double) ;;
+    q31) real=(-DFIXED) ;;
+  esac
+  mkdir -p "$name"
+  "$gyrocal" export --model "$model.json" --format c --numeric "$numeric" --lsb-per-dps "$lsb" \
+    --out "$name/gyrocal.h" > "$name/export.txt"
+  "$check" inputs "$model.json" "$numeric" "$lsb" "$inputs" "$name/inputs.h"
+  local cflags=("${flags_common[@]}" "${arch[@]}" "${real[@]}" -DHEADER='"gyrocal.h"' -DINPUTS='"inputs.h"' -I"$name")
+  arm-none-eabi-gcc "${cflags[@]}" "$here/main.c" "$here/startup.c" -T "$here/image.ld" -lgcc -o "$name/test.elf"
+  rm -f "$name/chip.txt"
+  if ! timeout 120 qemu-system-arm -M "$machine" "${qemu_common[@]}" -chardev "file,id=sh,path=$name/chip.txt" \
+      -semihosting-config "enable=on,target=native,chardev=sh" -kernel "$name/test.elf"; then
+    echo "FAIL $name: the image exited with an error (self-test or fault)"; sed -n 1,3p "$name/chip.txt"
+    failures=$((failures + 1))
+  fi
+  if ! "$check" check "$model.json" "$numeric" "$lsb" "$inputs" "$name/chip.txt" | sed "s/^/$chip: /"; then
+    echo "FAIL $name"
+    failures=$((failures + 1))
+  fi
+  # The cost: images that compensate 0 and n samples and do nothing else.
+  local n=256
+  (cd "$name" && arm-none-eabi-gcc "${cflags[@]}" -DBENCH=0 "$here/main.c" "$here/startup.c" -T "$here/image.ld" -lgcc -o bench0.elf)
+  (cd "$name" && arm-none-eabi-gcc "${cflags[@]}" -DBENCH=$n "$here/main.c" "$here/startup.c" -T "$here/image.ld" -lgcc -o bench.elf)
+  local c0 c1 code data helpers stack
+  c0=$(count "$machine" "$name/bench0.elf")
+  c1=$(count "$machine" "$name/bench.elf")
+  # code: the compensation and the kernel functions the compiler kept apart; data: the model's
+  # constants; helpers: the compiler's software float and 64-bit routines (libgcc)
+  code=$(symbol_bytes "$name/bench.elf" FUNC '^(compensate_one|gyrocal_)')
+  data=$(symbol_bytes "$name/bench.elf" OBJECT '^gyrocal_')
+  helpers=$(symbol_bytes "$name/bench.elf" FUNC '^__')
+  # stack: the frames of compensate_one and of every kernel function, summed (an upper bound)
+  stack=$(cat "$name"/bench.elf-main.su | awk '$1 ~ /compensate_one|gyrocal_/ { s += $2 } END { print s + 0 }')
+  echo "| $model | $chip | $numeric | $code | $data | $helpers | ${stack:-?} | $(((c1 - c0) / n)) |" >> cost.md
+}
+
+for model in linear linear-asym poly table nn; do
+  for numeric in f32 f64 q31; do run "$model" m4f "$numeric"; done
+  for numeric in f32 q31; do run "$model" m0 "$numeric"; done
+done
+cat cost.md
+if ((failures > 0)); then
+  echo "firmware: $failures failed"
+  exit 1
+fi
+echo "firmware: every model type in every form matched the library on Cortex-M4F and Cortex-M0"

@@ -1,0 +1,205 @@
+#include <cmath>
+#include <regex>
+#include <fmt/format.h>
+
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/random.hpp"
+#include "gyrocal/core/sha256.hpp"
+#include "gyrocal/core/units.hpp"
+#include "gyrocal/deploy/export.hpp"
+#include "gyrocal/models/asymmetric.hpp"
+#include "gyrocal/models/linear.hpp"
+#include "gyrocal/models/nn.hpp"
+#include "gyrocal/models/polynomial.hpp"
+#include "gyrocal/models/table.hpp"
+#include "gyrocal/runtime/runtime.hpp"
+
+#include "support/helpers.hpp"
+
+namespace gyrocal {
+namespace {
+
+// Every model type fitted to one simulated calibration of the paper's device (its table has a
+// blind zone).
+struct Models {
+  PlateauTable means = test::simulated_means(load_device("paper"), 75, 5);
+  std::vector<std::unique_ptr<Model>> all = [this] {
+    std::vector<std::unique_ptr<Model>> v;
+    v.push_back(std::make_unique<LinearModel>(fit_linear(means)));
+    v.push_back(std::make_unique<AsymmetricLinearModel>(fit_linear_asym(means)));
+    v.push_back(std::make_unique<PolynomialModel>(fit_poly(means, 5)));
+    v.push_back(std::make_unique<TableModel>(fit_table(means)));
+    v.push_back(std::move(fit_nn(FitData{means, nullptr}, NnSettings{}).model));
+    return v;
+  }();
+};
+const Models& models() {
+  static const Models m;
+  return m;
+}
+
+ExportOptions options(Numeric n) {
+  ExportOptions o;
+  o.numeric = n;
+  o.lsb_per_dps = 131;
+  o.test_inputs = 2000;
+  return o;
+}
+
+// The runtime (the exported header's own code) against the library, on the golden vectors and on
+// uniform draws over the model's range: the tolerance of each form, and the same blind flags.
+TEST(Export, EveryModelTypeInEveryFormMatchesTheLibraryWithinItsTolerance) {
+  for (const auto& model : models().all)
+    for (Numeric n : {Numeric::f64, Numeric::f32, Numeric::q31}) {
+      const ExportOptions o = options(n);
+      const auto form = make_compensator(*model, o);
+      const ExportRange range = export_range(*model, o);
+      std::vector<Eigen::Vector3d> inputs = golden_inputs(*model, range);
+      ASSERT_GE(inputs.size(), 32u);
+      Rng rng(3, Stream::user);
+      for (int k = 0; k < 2000; ++k) {
+        Eigen::Vector3d x;
+        for (int i = 0; i < 3; ++i) x[i] = range.low_dps[i] + (range.high_dps[i] - range.low_dps[i]) * rng.uniform();
+        inputs.push_back(x);
+      }
+      double worst = 0;
+      for (const Eigen::Vector3d& raw : inputs) {
+        Eigen::Vector3d seen = raw, out;
+        unsigned flags = 0;
+        if (n == Numeric::q31) {
+          std::int16_t c[3];
+          std::int32_t q[3];
+          for (int i = 0; i < 3; ++i) c[i] = to_counts(raw[i], o.lsb_per_dps), seen[i] = c[i] / o.lsb_per_dps;
+          flags = form->evaluate_q(c, q);
+          for (int i = 0; i < 3; ++i) out[i] = q[i] / 65536.0;
+        } else {
+          if (n == Numeric::f32)
+            for (int i = 0; i < 3; ++i) seen[i] = static_cast<float>(raw[i]);
+          double r[3];
+          const double x[3] = {seen[0], seen[1], seen[2]};
+          flags = form->evaluate(x, r);
+          out = {r[0], r[1], r[2]};
+        }
+        const Eigen::Vector3d lib = model->rate_dps(seen);
+        ASSERT_TRUE(lib.allFinite());
+        worst = std::max(worst, (out - lib).cwiseAbs().maxCoeff());
+        EXPECT_EQ(flags, model->reports_blind() ? model->blind_axes(seen) : 0u)
+            << model->type() << " " << to_string(n) << " at " << raw.transpose();
+      }
+      EXPECT_LE(worst, tolerance_dps(n)) << model->type() << " " << to_string(n);
+      // Not vacuous: f32 and q31 do differ from the library, by rounding.
+      if (n != Numeric::f64) {
+        EXPECT_GT(worst, 0.0) << model->type() << " " << to_string(n);
+      }
+    }
+}
+
+TEST(Export, GoldenVectorsCoverTheBlindZone) {
+  const Model& table = *models().all[3];
+  ASSERT_EQ(table.type(), "table");
+  ASSERT_TRUE(table.reports_blind());
+  const auto v = golden_inputs(table, export_range(table, options(Numeric::f32)));
+  unsigned blind = 0;
+  for (const Eigen::Vector3d& x : v) blind |= table.blind_axes(x);
+  EXPECT_EQ(blind, 7u);  // every axis' blind band has a vector in it
+}
+
+// The kernels' own tanh: the errors the headers state.
+TEST(Export, TheKernelsTanhMeetsItsStatedError) {
+  double e64 = 0, e32 = 0, eq = 0;
+  for (double x = -25; x <= 25; x += 1.0 / 4096) {
+    const long double exact = std::tanh(static_cast<long double>(x));
+    e64 = std::max(e64, static_cast<double>(std::abs(runtime::f64::tanh(x) - exact)));
+    const float xf = static_cast<float>(x);
+    e32 = std::max(e32, static_cast<double>(std::abs(runtime::f32::tanh(xf) - std::tanh(static_cast<long double>(xf)))));
+    const auto z = static_cast<std::int64_t>(std::llround(std::ldexp(x, 32)));
+    const long double exact_q = std::tanh(std::ldexp(static_cast<long double>(z), -32));
+    eq = std::max(eq, static_cast<double>(std::abs(std::ldexp(static_cast<long double>(runtime::q31::q_tanh(z)), -31) -
+                                                   exact_q)));
+  }
+  EXPECT_LE(e64, 4e-16);
+  EXPECT_LE(e32, 2e-7);
+  EXPECT_LE(eq, 2e-9);
+  EXPECT_GT(e32, 0.0);
+}
+
+TEST(Export, TheHeaderCarriesItsProvenanceKernelAndSelfTest) {
+  const Model& nn = *models().all[4];
+  ExportOptions o = options(Numeric::f32);
+  o.prefix = "imu0";
+  o.model_name = "nn.json";
+  o.model_sha256 = std::string(64, 'a');
+  const CHeader h = export_c_header(nn, o);
+  for (const char* part : {"gyrocal 0.", "nn.json", "gyrocal.model/1", "SHA-256 of the model file: aaaa", "LSB/(deg/s)",
+                           "valid raw outputs (deg/s)", "tolerance: 0.0002 deg/s", "static inline unsigned imu0_compensate(",
+                           "imu0_compensate_block(", "static inline int imu0_self_test(void)", "imu0_tanh(",
+                           "#include <stdint.h>"})
+    EXPECT_NE(h.text.find(part), std::string::npos) << part;
+  EXPECT_EQ(h.text.find("GR_"), std::string::npos);  // every marker of kernels.inc filled in
+  const std::size_t code = h.text.find("---- the kernel");
+  ASSERT_NE(code, std::string::npos);
+  // float code stays in float: no double declared anywhere in the code
+  EXPECT_FALSE(std::regex_search(h.text.substr(code), std::regex(R"(\bdouble\s+[A-Za-z_*])"))) << h.text;
+  EXPECT_GE(h.golden_vectors, 32u);
+  EXPECT_EQ(h.text.find("#include", h.text.find("#include") + 1), std::string::npos);  // one include only
+}
+
+TEST(Export, RefusesWhatItCannotDeliver) {
+  const Model& linear = *models().all[0];
+  ExportOptions o = options(Numeric::q31);
+  o.lsb_per_dps = 0;
+  EXPECT_THROW(make_compensator(linear, o), Error);
+  // f32 cannot keep 2e-4 deg/s at 5000 deg/s: refused, not written with a wrong promise.
+  ExportOptions wide = options(Numeric::f32);
+  wide.lsb_per_dps = 0;
+  wide.range_dps = 5000;
+  try {
+    export_c_header(linear, wide);
+    ADD_FAILURE() << "an f32 header beyond its tolerance was written";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--numeric f64"), std::string::npos) << e.what();
+  }
+  for (const char* bad : {"", "1abc", "a-b", "x;y", "abcdefghijklmnopqrstuvwxyz"}) EXPECT_THROW(check_c_prefix(bad), Error);
+  EXPECT_NO_THROW(check_c_prefix("imu_0"));
+}
+
+TEST(Export, FlightStackFilesHoldTheOffsetsInRadiansPerSecondAndListWhatIsDropped) {
+  const auto& linear = dynamic_cast<const LinearModel&>(*models().all[0]);
+  const ExportOptions o = options(Numeric::f32);
+  const ParameterFile px4 = export_parameters(linear, FlightStack::px4, o, "bench");
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(px4.offset_rad_s[i], linear.bias_dps()[i] * kPi / 180, 1e-15);
+  EXPECT_NE(px4.text.find(fmt::format("1\t1\tCAL_GYRO0_XOFF\t{:.9g}\t9\n", static_cast<float>(px4.offset_rad_s[0]))),
+            std::string::npos)
+      << px4.text;
+  EXPECT_NE(px4.text.find("CAL_GYRO0_ZOFF"), std::string::npos);
+  // The paper's K has scale errors of percents: offsets alone are off by degrees per second.
+  EXPECT_GT(px4.dropped_max_dps, 0.5);
+  const ParameterFile ap = export_parameters(linear, FlightStack::ardupilot, o, "");
+  EXPECT_NE(ap.text.find(fmt::format("INS_GYROFFS_Y,{:.9g}\n", static_cast<float>(ap.offset_rad_s[1]))),
+            std::string::npos)
+      << ap.text;
+  // A gyro with K = I loses nothing.
+  const LinearModel exact(linear.bias_dps(), Eigen::Matrix3d::Identity());
+  EXPECT_LT(export_parameters(exact, FlightStack::px4, o, "").dropped_max_dps, 1e-9);
+  // A network's zero-rate output is found by solving the network.
+  const Model& nn = *models().all[4];
+  const ParameterFile from_nn = export_parameters(nn, FlightStack::ardupilot, o, "");
+  EXPECT_LT(nn.rate_dps(from_nn.offset_rad_s * 180 / kPi).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+// FIPS 180-2, appendix B: the three examples.
+TEST(Sha256, MatchesTheStandardsExamples) {
+  EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  EXPECT_EQ(sha256_hex(std::string(1000000, 'a')), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+  EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  // Across block boundaries in pieces: the same digest as at once.
+  Sha256 h;
+  const std::string text(200, 'q');
+  for (std::size_t k = 0; k < text.size(); k += 7) h.update(std::string_view(text).substr(k, 7));
+  EXPECT_EQ(h.hex_digest(), sha256_hex(text));
+}
+
+}  // namespace
+}  // namespace gyrocal
