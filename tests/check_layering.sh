@@ -5,8 +5,8 @@
 #
 # Each folder of include/gyrocal/ and of src/ is a stage. A file of a stage may include gyrocal
 # headers of the stages listed for it below and no others, and a private header only from its
-# own folder of src/. runtime/ may include the standard library alone (it must build for a chip
-# with nothing else), and the library may not include apps/. Prints every broken include as
+# own folder of src/. runtime/ may include the standard library and its own files alone (it must
+# build for a chip with nothing else), and the library may not include apps/. Prints every broken include as
 # FILE:LINE: STAGE may not include WHAT, and exits 1 when there is one.
 set -euo pipefail
 root=${1:-$(cd "$(dirname "$0")/.." && pwd)}
@@ -21,7 +21,7 @@ declare -A allowed=(
   [noise]="core log noise"
   [models]="core plan log segment models"
   [evaluate]="core plan log segment models evaluate"
-  [deploy]="core plan log segment models deploy"
+  [deploy]="core plan log segment models runtime deploy"
   [report]="core plan log segment models evaluate noise report"
   [paper]="core plan log sim segment models evaluate noise report paper"
   [runtime]=""
@@ -50,7 +50,9 @@ for base in include/gyrocal src; do
         [[ $line =~ ^[[:space:]]*#[[:space:]]*include[[:space:]]*([\"\<])([^\"\>]+)[\"\>] ]] || continue
         kind=${BASH_REMATCH[1]} what=${BASH_REMATCH[2]}
         if [[ $stage == runtime ]]; then
-          if [[ $kind == '"' ]]; then
+          if [[ $kind == '"' && $what == gyrocal/runtime/* ]]; then
+            :  # its own files (kernels.inc)
+          elif [[ $kind == '"' ]]; then
             report "$rel:$n: runtime may include the standard library only, not \"$what\""
           elif [[ $what == */* || ( $what == *.* && $c_headers != *" $what "* ) ]]; then
             report "$rel:$n: runtime may include the standard library only, not <$what>"
@@ -72,7 +74,7 @@ for base in include/gyrocal src; do
           report "$rel:$n: $stage may not include \"$what\" (only gyrocal/STAGE/... or a private header of its own folder)"
         fi
       done <"$file"
-    done < <(find "$dir" -type f \( -name '*.hpp' -o -name '*.cpp' -o -name '*.h' \) -print0)
+    done < <(find "$dir" -type f \( -name '*.hpp' -o -name '*.cpp' -o -name '*.h' -o -name '*.inc' \) -print0)
   done
 done
 

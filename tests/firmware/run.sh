@@ -50,8 +50,17 @@ symbol_bytes() {
     '$4 == type && $8 ~ pat && !seen[$2]++ { total += $3 } END { print total + 0 }'
 }
 
+# The bytes of literal pools (constants placed in the code, ".word" lines of the disassembly)
+# inside the functions whose names match a pattern: the model's numbers the compiler folded in.
+pool_bytes() {
+  arm-none-eabi-objdump -d "$1" | awk -v pat="$2" '
+    /^[0-9a-f]+ <.*>:$/ { name = $2; gsub(/[<>:]/, "", name); inside = name ~ pat; next }
+    inside && /\.word/ { total += 4 }
+    END { print total + 0 }'
+}
+
 failures=0
-echo "| model | chip | form | code bytes | model data bytes | libgcc helpers bytes | stack bytes at most | instructions per sample |" > cost.md
+echo "| model | chip | form | code bytes | data bytes (model and constants) | libgcc helpers bytes | stack bytes at most | instructions per sample |" > cost.md
 echo "| --- | --- | --- | --- | --- | --- | --- | --- |" >> cost.md
 run() {  # model chip numeric
   local model=$1 chip=$2 numeric=$3 name="$1-$2-$3"
@@ -86,13 +95,16 @@ run() {  # model chip numeric
   local c0 c1 code data helpers stack
   c0=$(count "$machine" "$name/bench0.elf")
   c1=$(count "$machine" "$name/bench.elf")
-  # code: the compensation and the kernel functions the compiler kept apart; data: the model's
-  # constants; helpers: the compiler's software float and 64-bit routines (libgcc)
-  code=$(symbol_bytes "$name/bench.elf" FUNC '^(compensate_one|gyrocal_)')
-  data=$(symbol_bytes "$name/bench.elf" OBJECT '^gyrocal_')
+  # code: the compensation and the kernel functions the compiler kept apart, their instructions
+  # only; data: the model's and the kernel's constants, in arrays or in the code's literal pools;
+  # helpers: the compiler's software float and 64-bit routines (libgcc)
+  local pool
+  pool=$(pool_bytes "$name/bench.elf" '^(compensate_one|gyrocal_)')
+  code=$(($(symbol_bytes "$name/bench.elf" FUNC '^(compensate_one|gyrocal_)') - pool))
+  data=$(($(symbol_bytes "$name/bench.elf" OBJECT '^gyrocal_') + pool))
   helpers=$(symbol_bytes "$name/bench.elf" FUNC '^__')
   # stack: the frames of compensate_one and of every kernel function, summed (an upper bound)
-  stack=$(cat "$name"/bench.elf-main.su | awk '$1 ~ /compensate_one|gyrocal_/ { s += $2 } END { print s + 0 }')
+  stack=$(awk '$1 ~ /compensate_one|gyrocal_/ { s += $2 } END { print s + 0 }' "$name/bench.elf-main.su")
   echo "| $model | $chip | $numeric | $code | $data | $helpers | ${stack:-?} | $(((c1 - c0) / n)) |" >> cost.md
 }
 
