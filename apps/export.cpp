@@ -78,9 +78,10 @@ void add_export(CLI::App& app) {
     if (!within && !f->allow_partial) {
       std::string list;
       for (const std::string& line : p.dropped) list += "\n  " + line;
-      throw Error(fmt::format("{} holds the gyro offsets only; it cannot hold:{}\nThat is more than --max-dropped-dps "
-                              "{:g} deg/s: nothing written. Give --allow-partial to write the offsets anyway.",
-                              f->format, list, f->max_dropped_dps));
+      throw Error(
+          fmt::format("{} holds the gyro offsets only; it cannot hold:{}\nThat is more than --max-dropped-dps "
+                      "{:g} deg/s: nothing written. Give --allow-partial to write the offsets anyway.",
+                      f->format, list, f->max_dropped_dps));
     }
     write_text_file(f->out, p.text);
     fmt::print(summary(), "{}: {} gyro offsets (rad/s) x {:+.9g} y {:+.9g} z {:+.9g}\n", f->out, f->format,

@@ -27,21 +27,26 @@ Numeric parse_numeric(const std::string& name) { return kNumerics.parse(name); }
 
 double tolerance_dps(Numeric n) {
   switch (n) {
-    case Numeric::f64: return kF64ToleranceDps;
-    case Numeric::f32: return kF32ToleranceDps;
-    case Numeric::q31: return kQ31RateLsbDps;
+    case Numeric::f64:
+      return kF64ToleranceDps;
+    case Numeric::f32:
+      return kF32ToleranceDps;
+    case Numeric::q31:
+      return kQ31RateLsbDps;
   }
   return 0;
 }
 
 void check_c_prefix(const std::string& prefix) {
-  const bool ok = !prefix.empty() && prefix.size() <= 24 && (std::isalpha(static_cast<unsigned char>(prefix[0])) != 0) &&
+  const bool ok = !prefix.empty() && prefix.size() <= 24 &&
+                  (std::isalpha(static_cast<unsigned char>(prefix[0])) != 0) &&
                   std::all_of(prefix.begin(), prefix.end(),
                               [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_'; });
   if (!ok)
-    throw_usage(fmt::format("--prefix '{}': expected a C identifier of 1 to 24 letters, digits and '_', starting with a "
-                            "letter",
-                            prefix));
+    throw_usage(
+        fmt::format("--prefix '{}': expected a C identifier of 1 to 24 letters, digits and '_', starting with a "
+                    "letter",
+                    prefix));
 }
 
 std::int16_t to_counts(double raw_dps, double lsb_per_dps) {
@@ -71,7 +76,9 @@ std::string c_i64(std::int64_t v) {
   if (v == std::numeric_limits<std::int64_t>::min()) return "INT64_MIN";
   return fmt::format("INT64_C({})", v);
 }
-std::string c_i32(std::int32_t v) { return v == std::numeric_limits<std::int32_t>::min() ? "INT32_MIN" : std::to_string(v); }
+std::string c_i32(std::int32_t v) {
+  return v == std::numeric_limits<std::int32_t>::min() ? "INT32_MIN" : std::to_string(v);
+}
 
 template <class T, class F>
 std::string c_list(const T* v, std::size_t n, F format) {
@@ -113,30 +120,30 @@ template <class R>
 struct Rt;
 template <>
 struct Rt<double> {
-  using linear_model = rt::f64::linear_model;
-  using asym_model = rt::f64::asym_model;
-  using poly_model = rt::f64::poly_model;
-  using table_model = rt::f64::table_model;
-  using nn_model = rt::f64::nn_model;
-  static unsigned run(const linear_model* m, const double* in, double* out) { return rt::f64::linear(m, in, out); }
-  static unsigned run(const asym_model* m, const double* in, double* out) { return rt::f64::asym(m, in, out); }
-  static unsigned run(const poly_model* m, const double* in, double* out) { return rt::f64::poly(m, in, out); }
-  static unsigned run(const table_model* m, const double* in, double* out) { return rt::f64::table(m, in, out); }
-  static unsigned run(const nn_model* m, const double* in, double* out) { return rt::f64::nn(m, in, out); }
+  using LinearModelData = rt::f64::linear_model;
+  using AsymModelData = rt::f64::asym_model;
+  using PolyModelData = rt::f64::poly_model;
+  using TableModelData = rt::f64::table_model;
+  using NnModelData = rt::f64::nn_model;
+  static unsigned run(const LinearModelData* m, const double* in, double* out) { return rt::f64::linear(m, in, out); }
+  static unsigned run(const AsymModelData* m, const double* in, double* out) { return rt::f64::asym(m, in, out); }
+  static unsigned run(const PolyModelData* m, const double* in, double* out) { return rt::f64::poly(m, in, out); }
+  static unsigned run(const TableModelData* m, const double* in, double* out) { return rt::f64::table(m, in, out); }
+  static unsigned run(const NnModelData* m, const double* in, double* out) { return rt::f64::nn(m, in, out); }
   static constexpr double kTolerance = 1e-12;
 };
 template <>
 struct Rt<float> {
-  using linear_model = rt::f32::linear_model;
-  using asym_model = rt::f32::asym_model;
-  using poly_model = rt::f32::poly_model;
-  using table_model = rt::f32::table_model;
-  using nn_model = rt::f32::nn_model;
-  static unsigned run(const linear_model* m, const float* in, float* out) { return rt::f32::linear(m, in, out); }
-  static unsigned run(const asym_model* m, const float* in, float* out) { return rt::f32::asym(m, in, out); }
-  static unsigned run(const poly_model* m, const float* in, float* out) { return rt::f32::poly(m, in, out); }
-  static unsigned run(const table_model* m, const float* in, float* out) { return rt::f32::table(m, in, out); }
-  static unsigned run(const nn_model* m, const float* in, float* out) { return rt::f32::nn(m, in, out); }
+  using LinearModelData = rt::f32::linear_model;
+  using AsymModelData = rt::f32::asym_model;
+  using PolyModelData = rt::f32::poly_model;
+  using TableModelData = rt::f32::table_model;
+  using NnModelData = rt::f32::nn_model;
+  static unsigned run(const LinearModelData* m, const float* in, float* out) { return rt::f32::linear(m, in, out); }
+  static unsigned run(const AsymModelData* m, const float* in, float* out) { return rt::f32::asym(m, in, out); }
+  static unsigned run(const PolyModelData* m, const float* in, float* out) { return rt::f32::poly(m, in, out); }
+  static unsigned run(const TableModelData* m, const float* in, float* out) { return rt::f32::table(m, in, out); }
+  static unsigned run(const NnModelData* m, const float* in, float* out) { return rt::f32::nn(m, in, out); }
   static constexpr float kTolerance = 4e-6F;
 };
 
@@ -147,7 +154,7 @@ class RealCompensator : public Compensator {
   unsigned evaluate(const double raw_dps[3], double rate_dps[3]) const override {
     const R in[3] = {static_cast<R>(raw_dps[0]), static_cast<R>(raw_dps[1]), static_cast<R>(raw_dps[2])};
     R out[3];
-    const unsigned flags = Rt<R>::run(&m_, in, out);
+    const unsigned flags = Rt<R>::run(&model_data, in, out);
     for (int i = 0; i < 3; ++i) rate_dps[i] = out[i];
     return flags;
   }
@@ -156,7 +163,7 @@ class RealCompensator : public Compensator {
   }
 
  protected:
-  M m_{};
+  M model_data{};  // the runtime structure of the model
 };
 
 std::string model_init(const std::string& prefix, const std::string& type, const std::string& init) {
@@ -164,71 +171,73 @@ std::string model_init(const std::string& prefix, const std::string& type, const
 }
 
 template <class R>
-class LinearForm final : public RealCompensator<R, typename Rt<R>::linear_model> {
+class LinearForm final : public RealCompensator<R, typename Rt<R>::LinearModelData> {
  public:
   explicit LinearForm(const LinearModel& model) {
-    put3(this->m_.bias_dps, model.bias_dps());
-    put9(this->m_.k_inv_minus_identity, model.K_inv() - Eigen::Matrix3d::Identity());
+    put3(this->model_data.bias_dps, model.bias_dps());
+    put9(this->model_data.k_inv_minus_identity, model.K_inv() - Eigen::Matrix3d::Identity());
   }
   std::string c_definitions(const std::string& p) const override {
-    return model_init(p, "linear_model",
-                      "{" + reals(this->m_.bias_dps, 3) + ", " + reals(this->m_.k_inv_minus_identity, 9) + "}");
+    return model_init(
+        p, "linear_model",
+        "{" + reals(this->model_data.bias_dps, 3) + ", " + reals(this->model_data.k_inv_minus_identity, 9) + "}");
   }
   std::string kernel() const override { return "linear"; }
   std::string section() const override { return "linear"; }
-  std::size_t data_bytes() const override { return sizeof(this->m_); }
+  std::size_t data_bytes() const override { return sizeof(this->model_data); }
 };
 
 template <class R>
-class AsymForm final : public RealCompensator<R, typename Rt<R>::asym_model> {
+class AsymForm final : public RealCompensator<R, typename Rt<R>::AsymModelData> {
  public:
   explicit AsymForm(const AsymmetricLinearModel& model) {
-    put3(this->m_.bias_dps, model.bias_dps());
-    put9(this->m_.mean_inv, inverse(model.K()) - Eigen::Matrix3d::Identity());
+    put3(this->model_data.bias_dps, model.bias_dps());
+    put9(this->model_data.mean_inv, inverse(model.K()) - Eigen::Matrix3d::Identity());
     for (unsigned s = 0; s < 8; ++s) {
       Eigen::Matrix3d M = model.K();
       for (int i = 0; i < 3; ++i) M(i, i) = (s >> i) & 1u ? model.scale_pos()[i] : model.scale_neg()[i];
-      put9(this->m_.octant_inv[s], inverse(M) - Eigen::Matrix3d::Identity());
+      put9(this->model_data.octant_inv[s], inverse(M) - Eigen::Matrix3d::Identity());
     }
   }
   std::string c_definitions(const std::string& p) const override {
     std::string octants = "{";
-    for (unsigned s = 0; s < 8; ++s) octants += (s ? ", " : "") + reals(this->m_.octant_inv[s], 9);
-    return model_init(p, "asym_model",
-                      "{" + reals(this->m_.bias_dps, 3) + ", " + reals(this->m_.mean_inv, 9) + ", " + octants + "}}");
+    for (unsigned s = 0; s < 8; ++s) octants += (s ? ", " : "") + reals(this->model_data.octant_inv[s], 9);
+    return model_init(
+        p, "asym_model",
+        "{" + reals(this->model_data.bias_dps, 3) + ", " + reals(this->model_data.mean_inv, 9) + ", " + octants + "}}");
   }
   std::string kernel() const override { return "asym"; }
   std::string section() const override { return "linear-asym"; }
-  std::size_t data_bytes() const override { return sizeof(this->m_); }
+  std::size_t data_bytes() const override { return sizeof(this->model_data); }
 };
 
 template <class R>
-class PolyForm final : public RealCompensator<R, typename Rt<R>::poly_model> {
+class PolyForm final : public RealCompensator<R, typename Rt<R>::PolyModelData> {
  public:
   explicit PolyForm(const PolynomialModel& model) {
-    put3(this->m_.bias_dps, model.bias_dps());
-    put9(this->m_.k, model.K());
-    put9(this->m_.k_inv, model.K_inv());
-    this->m_.rate_scale_dps = static_cast<R>(model.rate_scale_dps());
-    this->m_.tolerance = Rt<R>::kTolerance;
+    put3(this->model_data.bias_dps, model.bias_dps());
+    put9(this->model_data.k, model.K());
+    put9(this->model_data.k_inv, model.K_inv());
+    this->model_data.rate_scale_dps = static_cast<R>(model.rate_scale_dps());
+    this->model_data.tolerance = Rt<R>::kTolerance;
     const Eigen::MatrixXd& c = model.coefficients_dps();
-    this->m_.terms = static_cast<unsigned>(c.cols());
+    this->model_data.terms = static_cast<unsigned>(c.cols());
     for (int i = 0; i < 3; ++i)
       for (Eigen::Index t = 0; t < c.cols(); ++t) coefficients_.push_back(static_cast<R>(c(i, t)));
-    this->m_.coefficients_dps = coefficients_.data();
+    this->model_data.coefficients_dps = coefficients_.data();
   }
   std::string c_definitions(const std::string& p) const override {
-    const auto& m = this->m_;
+    const auto& m = this->model_data;
     std::string s = fmt::format("static const {} {}_coefficients_dps[{}] = {};\n", c_type<R>(), p, coefficients_.size(),
                                 reals(coefficients_.data(), coefficients_.size()));
-    return s + model_init(p, "poly_model",
-                          fmt::format("{{{}, {}, {}, {}, {}, {}u, {}_coefficients_dps}}", reals(m.bias_dps, 3),
-                                      reals(m.k, 9), reals(m.k_inv, 9), c_real(m.rate_scale_dps), c_real(m.tolerance),
-                                      m.terms, p));
+    return s + model_init(
+                   p, "poly_model",
+                   fmt::format("{{{}, {}, {}, {}, {}, {}u, {}_coefficients_dps}}", reals(m.bias_dps, 3), reals(m.k, 9),
+                               reals(m.k_inv, 9), c_real(m.rate_scale_dps), c_real(m.tolerance), m.terms, p));
   }
   std::string kernel() const override { return "poly"; }
   std::string section() const override { return "poly"; }
-  std::size_t data_bytes() const override { return sizeof(this->m_) + coefficients_.size() * sizeof(R); }
+  std::size_t data_bytes() const override { return sizeof(this->model_data) + coefficients_.size() * sizeof(R); }
 
  private:
   std::vector<R> coefficients_;
@@ -246,10 +255,10 @@ bool blind_band(const AxisTable& a, double* low, double* high) {
 }
 
 template <class R>
-class TableForm final : public RealCompensator<R, typename Rt<R>::table_model> {
+class TableForm final : public RealCompensator<R, typename Rt<R>::TableModelData> {
  public:
   explicit TableForm(const TableModel& model) {
-    auto& m = this->m_;
+    auto& m = this->model_data;
     put3(m.bias_dps, model.bias_dps());
     put9(m.k, model.K());
     put9(m.k_inv, model.K_inv());
@@ -259,8 +268,7 @@ class TableForm final : public RealCompensator<R, typename Rt<R>::table_model> {
       for (double v : a.rate_dps) rate_[i].push_back(static_cast<R>(v));
       for (std::size_t k = 1; k < output_[i].size(); ++k)
         if (!(output_[i][k] > output_[i][k - 1]))
-          throw Error(fmt::format("the table's knots of axis {} are too close to be told apart in {}", i,
-                                  c_type<R>()));
+          throw Error(fmt::format("the table's knots of axis {} are too close to be told apart in {}", i, c_type<R>()));
       m.output_dps[i] = output_[i].data();
       m.rate_dps[i] = rate_[i].data();
       m.knots[i] = static_cast<unsigned>(output_[i].size());
@@ -271,7 +279,7 @@ class TableForm final : public RealCompensator<R, typename Rt<R>::table_model> {
     }
   }
   std::string c_definitions(const std::string& p) const override {
-    const auto& m = this->m_;
+    const auto& m = this->model_data;
     std::string s;
     const char* axes[] = {"x", "y", "z"};
     for (int i = 0; i < 3; ++i) {
@@ -290,7 +298,7 @@ class TableForm final : public RealCompensator<R, typename Rt<R>::table_model> {
   std::string kernel() const override { return "table"; }
   std::string section() const override { return "table"; }
   std::size_t data_bytes() const override {
-    std::size_t n = sizeof(this->m_);
+    std::size_t n = sizeof(this->model_data);
     for (int i = 0; i < 3; ++i) n += (output_[i].size() + rate_[i].size()) * sizeof(R);
     return n;
   }
@@ -307,15 +315,16 @@ void check_network(const Network& net) {
 }
 
 template <class R>
-class NnForm final : public RealCompensator<R, typename Rt<R>::nn_model> {
+class NnForm final : public RealCompensator<R, typename Rt<R>::NnModelData> {
  public:
   explicit NnForm(const NnModel& model) {
     const Network& net = model.network();
     check_network(net);
-    auto& m = this->m_;
+    auto& m = this->model_data;
     for (int s : net.sizes()) sizes_.push_back(static_cast<std::uint16_t>(s));
     // The runtime's order is the network's own: per layer W row-major, then the biases.
-    for (Eigen::Index k = 0; k < net.parameters().size(); ++k) parameters_.push_back(static_cast<R>(net.parameters()[k]));
+    for (Eigen::Index k = 0; k < net.parameters().size(); ++k)
+      parameters_.push_back(static_cast<R>(net.parameters()[k]));
     m.layers = static_cast<unsigned>(sizes_.size() - 1);
     m.sizes = sizes_.data();
     m.parameters = parameters_.data();
@@ -329,9 +338,10 @@ class NnForm final : public RealCompensator<R, typename Rt<R>::nn_model> {
     }
   }
   std::string c_definitions(const std::string& p) const override {
-    const auto& m = this->m_;
-    std::string s = fmt::format("static const uint16_t {}_sizes[{}] = {};\n", p, sizes_.size(),
-                                c_list(sizes_.data(), sizes_.size(), [](std::uint16_t v) { return std::to_string(v); }));
+    const auto& m = this->model_data;
+    std::string s =
+        fmt::format("static const uint16_t {}_sizes[{}] = {};\n", p, sizes_.size(),
+                    c_list(sizes_.data(), sizes_.size(), [](std::uint16_t v) { return std::to_string(v); }));
     s += fmt::format("static const {} {}_parameters[{}] = {};\n", c_type<R>(), p, parameters_.size(),
                      reals(parameters_.data(), parameters_.size()));
     return s + model_init(p, "nn_model",
@@ -342,7 +352,7 @@ class NnForm final : public RealCompensator<R, typename Rt<R>::nn_model> {
   std::string kernel() const override { return "nn"; }
   std::string section() const override { return "nn"; }
   std::size_t data_bytes() const override {
-    return sizeof(this->m_) + sizes_.size() * sizeof(std::uint16_t) + parameters_.size() * sizeof(R);
+    return sizeof(this->model_data) + sizes_.size() * sizeof(std::uint16_t) + parameters_.size() * sizeof(R);
   }
 
  private:
@@ -390,21 +400,23 @@ class FixedCompensator : public Compensator {
   }
 
  protected:
-  M m_{};
+  M model_data{};  // the runtime structure of the model
 };
 
 class QLinearForm final : public FixedCompensator<rt::q31::q_linear_model> {
  public:
   QLinearForm(const LinearModel& model, double lsb) {
-    m_.map = make_affine(model.K_inv() / lsb, model.K_inv() * model.bias_dps(), kQ31RateFractionBits);
+    model_data.map = make_affine(model.K_inv() / lsb, model.K_inv() * model.bias_dps(), kQ31RateFractionBits);
   }
-  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override { return rt::q31::q_linear(&m_, c, out); }
+  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override {
+    return rt::q31::q_linear(&model_data, c, out);
+  }
   std::string c_definitions(const std::string& p) const override {
-    return model_init(p, "q_linear_model", "{" + affine_init(m_.map) + "}");
+    return model_init(p, "q_linear_model", "{" + affine_init(model_data.map) + "}");
   }
   std::string kernel() const override { return "q_linear"; }
   std::string section() const override { return "fixed-linear"; }
-  std::size_t data_bytes() const override { return sizeof(m_); }
+  std::size_t data_bytes() const override { return sizeof(model_data); }
 };
 
 class QAsymForm final : public FixedCompensator<rt::q31::q_asym_model> {
@@ -412,23 +424,25 @@ class QAsymForm final : public FixedCompensator<rt::q31::q_asym_model> {
   QAsymForm(const AsymmetricLinearModel& model, double lsb) {
     const Eigen::Vector3d& b = model.bias_dps();
     const Eigen::Matrix3d mean = inverse(model.K());
-    m_.mean = make_affine(mean / lsb, mean * b, kQ31RateFractionBits);
+    model_data.mean = make_affine(mean / lsb, mean * b, kQ31RateFractionBits);
     for (unsigned s = 0; s < 8; ++s) {
       Eigen::Matrix3d M = model.K();
       for (int i = 0; i < 3; ++i) M(i, i) = (s >> i) & 1u ? model.scale_pos()[i] : model.scale_neg()[i];
       const Eigen::Matrix3d inv = inverse(M);
-      m_.octant[s] = make_affine(inv / lsb, inv * b, kQ31RateFractionBits);
+      model_data.octant[s] = make_affine(inv / lsb, inv * b, kQ31RateFractionBits);
     }
   }
-  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override { return rt::q31::q_asym(&m_, c, out); }
+  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override {
+    return rt::q31::q_asym(&model_data, c, out);
+  }
   std::string c_definitions(const std::string& p) const override {
     std::string octants = "{";
-    for (unsigned s = 0; s < 8; ++s) octants += (s ? ", " : "") + affine_init(m_.octant[s]);
-    return model_init(p, "q_asym_model", "{" + affine_init(m_.mean) + ", " + octants + "}}");
+    for (unsigned s = 0; s < 8; ++s) octants += (s ? ", " : "") + affine_init(model_data.octant[s]);
+    return model_init(p, "q_asym_model", "{" + affine_init(model_data.mean) + ", " + octants + "}}");
   }
   std::string kernel() const override { return "q_asym"; }
   std::string section() const override { return "fixed-linear-asym"; }
-  std::size_t data_bytes() const override { return sizeof(m_); }
+  std::size_t data_bytes() const override { return sizeof(model_data); }
 };
 
 constexpr int kInternalFractionBits = 24;  // fixed-point rates inside poly and table: 2^-24 deg/s
@@ -439,14 +453,14 @@ class QPolyForm final : public FixedCompensator<rt::q31::q_poly_model> {
     const Eigen::Matrix3d& Ki = model.K_inv();
     if (Ki.cwiseAbs().maxCoeff() >= 2.0)
       throw Error("the q31 form of poly needs |K^-1| < 2 in every entry (a gyro's K is near the identity)");
-    m_.linear = make_affine(Ki / lsb, Ki * model.bias_dps(), kInternalFractionBits);
+    model_data.linear = make_affine(Ki / lsb, Ki * model.bias_dps(), kInternalFractionBits);
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) m_.k_inv[3 * r + c] = round_to_i32(std::ldexp(Ki(r, c), 28), "K^-1");
+      for (int c = 0; c < 3; ++c) model_data.k_inv[3 * r + c] = round_to_i32(std::ldexp(Ki(r, c), 28), "K^-1");
     const double W = model.rate_scale_dps();
-    m_.inv_scale = round_to_i32(std::ldexp(1.0, 30) / W, "1 / rate_scale_dps (a rate scale below 0.5 deg/s)");
-    m_.w_limit = round_to_i64(std::ldexp(1.4 * W, kInternalFractionBits), "1.4 rate_scale_dps");
+    model_data.inv_scale = round_to_i32(std::ldexp(1.0, 30) / W, "1 / rate_scale_dps (a rate scale below 0.5 deg/s)");
+    model_data.w_limit = round_to_i64(std::ldexp(1.4 * W, kInternalFractionBits), "1.4 rate_scale_dps");
     const Eigen::MatrixXd& c = model.coefficients_dps();
-    m_.terms = static_cast<unsigned>(c.cols());
+    model_data.terms = static_cast<unsigned>(c.cols());
     for (int i = 0; i < 3; ++i) {
       // Horner's partial sums stay below sum_t |c_t| 1.96^t deg/s for |u| <= 1.4.
       double bound = 0;
@@ -455,23 +469,27 @@ class QPolyForm final : public FixedCompensator<rt::q31::q_poly_model> {
         coefficients_.push_back(round_to_i64(std::ldexp(c(i, t), kInternalFractionBits), "an odd-term coefficient"));
       }
       if (bound >= 60.0)
-        throw Error(fmt::format("the q31 form of poly holds odd terms up to 60 deg/s at 1.4 times the rate scale; "
-                                "axis {}'s reach {:.3g} deg/s: use f32",
-                                i, bound));
+        throw Error(
+            fmt::format("the q31 form of poly holds odd terms up to 60 deg/s at 1.4 times the rate scale; "
+                        "axis {}'s reach {:.3g} deg/s: use f32",
+                        i, bound));
     }
-    m_.coefficients = coefficients_.data();
+    model_data.coefficients = coefficients_.data();
   }
-  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override { return rt::q31::q_poly(&m_, c, out); }
+  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override {
+    return rt::q31::q_poly(&model_data, c, out);
+  }
   std::string c_definitions(const std::string& p) const override {
     std::string s = fmt::format("static const int64_t {}_coefficients[{}] = {};\n", p, coefficients_.size(),
                                 i64s(coefficients_.data(), coefficients_.size()));
     return s + model_init(p, "q_poly_model",
-                          fmt::format("{{{}, {}, {}, {}, {}u, {}_coefficients}}", affine_init(m_.linear),
-                                      i32s(m_.k_inv, 9), m_.inv_scale, c_i64(m_.w_limit), m_.terms, p));
+                          fmt::format("{{{}, {}, {}, {}, {}u, {}_coefficients}}", affine_init(model_data.linear),
+                                      i32s(model_data.k_inv, 9), model_data.inv_scale, c_i64(model_data.w_limit),
+                                      model_data.terms, p));
   }
   std::string kernel() const override { return "q_poly"; }
   std::string section() const override { return "fixed-poly"; }
-  std::size_t data_bytes() const override { return sizeof(m_) + coefficients_.size() * sizeof(std::int64_t); }
+  std::size_t data_bytes() const override { return sizeof(model_data) + coefficients_.size() * sizeof(std::int64_t); }
 
  private:
   std::vector<std::int64_t> coefficients_;
@@ -480,14 +498,14 @@ class QPolyForm final : public FixedCompensator<rt::q31::q_poly_model> {
 class QTableForm final : public FixedCompensator<rt::q31::q_table_model> {
  public:
   QTableForm(const TableModel& model, double lsb) {
-    m_.raw = make_affine(Eigen::Matrix3d::Identity() / lsb, Eigen::Vector3d::Zero(), kInternalFractionBits);
-    m_.linear = make_affine(model.K_inv() / lsb, model.K_inv() * model.bias_dps(), kInternalFractionBits);
+    model_data.raw = make_affine(Eigen::Matrix3d::Identity() / lsb, Eigen::Vector3d::Zero(), kInternalFractionBits);
+    model_data.linear = make_affine(model.K_inv() / lsb, model.K_inv() * model.bias_dps(), kInternalFractionBits);
     const Eigen::Matrix3d& K = model.K();
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) {
         if (r != c && std::abs(K(r, c)) >= 1.0)
           throw Error("the q31 form of table holds cross-axis terms below 1 (|K_ij| < 1 off the diagonal)");
-        m_.cross[3 * r + c] = r == c ? 0 : round_to_i32(std::ldexp(K(r, c), 30), "a cross-axis term");
+        model_data.cross[3 * r + c] = r == c ? 0 : round_to_i32(std::ldexp(K(r, c), 30), "a cross-axis term");
       }
     for (int i = 0; i < 3; ++i) {
       const AxisTable& a = model.axis(i);
@@ -496,16 +514,18 @@ class QTableForm final : public FixedCompensator<rt::q31::q_table_model> {
       for (std::size_t k = 1; k < output_[i].size(); ++k)
         if (!(output_[i][k] > output_[i][k - 1]))
           throw Error(fmt::format("the table's knots of axis {} are closer than 2^-24 deg/s", i));
-      m_.output[i] = output_[i].data();
-      m_.rate[i] = rate_[i].data();
-      m_.knots[i] = static_cast<unsigned>(output_[i].size());
+      model_data.output[i] = output_[i].data();
+      model_data.rate[i] = rate_[i].data();
+      model_data.knots[i] = static_cast<unsigned>(output_[i].size());
       double lo = 0, hi = 0;
-      m_.has_blind[i] = blind_band(a, &lo, &hi) ? 1u : 0u;
-      m_.blind_low_output[i] = round_to_i64(std::ldexp(lo, kInternalFractionBits), "a blind band");
-      m_.blind_high_output[i] = round_to_i64(std::ldexp(hi, kInternalFractionBits), "a blind band");
+      model_data.has_blind[i] = blind_band(a, &lo, &hi) ? 1u : 0u;
+      model_data.blind_low_output[i] = round_to_i64(std::ldexp(lo, kInternalFractionBits), "a blind band");
+      model_data.blind_high_output[i] = round_to_i64(std::ldexp(hi, kInternalFractionBits), "a blind band");
     }
   }
-  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override { return rt::q31::q_table(&m_, c, out); }
+  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override {
+    return rt::q31::q_table(&model_data, c, out);
+  }
   std::string c_definitions(const std::string& p) const override {
     std::string s;
     const char* axes[] = {"x", "y", "z"};
@@ -515,17 +535,18 @@ class QTableForm final : public FixedCompensator<rt::q31::q_table_model> {
       s += fmt::format("static const int64_t {}_rate_{}[{}] = {};\n", p, axes[i], rate_[i].size(),
                        i64s(rate_[i].data(), rate_[i].size()));
     }
-    return s + model_init(p, "q_table_model",
-                          fmt::format("{{{0}, {1}, {2}, {{{3}_output_x, {3}_output_y, {3}_output_z}}, "
-                                      "{{{3}_rate_x, {3}_rate_y, {3}_rate_z}}, {4}, {5}, {6}, {7}}}",
-                                      affine_init(m_.raw), affine_init(m_.linear), i32s(m_.cross, 9), p,
-                                      uints(m_.knots, 3), uints(m_.has_blind, 3), i64s(m_.blind_low_output, 3),
-                                      i64s(m_.blind_high_output, 3)));
+    return s + model_init(
+                   p, "q_table_model",
+                   fmt::format("{{{0}, {1}, {2}, {{{3}_output_x, {3}_output_y, {3}_output_z}}, "
+                               "{{{3}_rate_x, {3}_rate_y, {3}_rate_z}}, {4}, {5}, {6}, {7}}}",
+                               affine_init(model_data.raw), affine_init(model_data.linear), i32s(model_data.cross, 9),
+                               p, uints(model_data.knots, 3), uints(model_data.has_blind, 3),
+                               i64s(model_data.blind_low_output, 3), i64s(model_data.blind_high_output, 3)));
   }
   std::string kernel() const override { return "q_table"; }
   std::string section() const override { return "fixed-table"; }
   std::size_t data_bytes() const override {
-    std::size_t n = sizeof(m_);
+    std::size_t n = sizeof(model_data);
     for (int i = 0; i < 3; ++i) n += (output_[i].size() + rate_[i].size()) * sizeof(std::int64_t);
     return n;
   }
@@ -558,11 +579,11 @@ class QNnForm final : public FixedCompensator<rt::q31::q_nn_model> {
         biases_.push_back(round_to_i64(std::ldexp(b, 32), "a bias"));
       }
     }
-    m_.layers = static_cast<unsigned>(sizes_.size() - 1);
-    m_.sizes = sizes_.data();
-    m_.weights = weights_.data();
-    m_.biases = biases_.data();
-    m_.shift = shift_.data();
+    model_data.layers = static_cast<unsigned>(sizes_.size() - 1);
+    model_data.sizes = sizes_.data();
+    model_data.weights = weights_.data();
+    model_data.biases = biases_.data();
+    model_data.shift = shift_.data();
     // u = counts 2 / (range lsb) - (2 min / range + 1), in Q31.
     const MinMaxScaling& in = model.input_scaling();
     double largest_gain = 1e-300;
@@ -570,14 +591,15 @@ class QNnForm final : public FixedCompensator<rt::q31::q_nn_model> {
       const double range = in.max[i] - in.min[i];
       if (range > 0) largest_gain = std::max(largest_gain, 2.0 / (range * lsb));
     }
-    const int input_shift =
-        std::clamp(static_cast<int>(std::floor(std::log2(std::ldexp(1.0, 30) / (largest_gain * std::ldexp(1.0, 31))))),
-                   1, 40);
-    m_.input_shift = static_cast<unsigned>(input_shift);
+    const int input_shift = std::clamp(
+        static_cast<int>(std::floor(std::log2(std::ldexp(1.0, 30) / (largest_gain * std::ldexp(1.0, 31))))), 1, 40);
+    model_data.input_shift = static_cast<unsigned>(input_shift);
     for (int i = 0; i < 3; ++i) {
       const double range = in.max[i] - in.min[i];
-      m_.input_gain[i] = range > 0 ? round_to_i32(std::ldexp(2.0 / (range * lsb), 31 + input_shift), "an input gain") : 0;
-      m_.input_offset[i] = range > 0 ? round_to_i64(std::ldexp(2.0 * in.min[i] / range + 1.0, 31), "an input offset") : 0;
+      model_data.input_gain[i] =
+          range > 0 ? round_to_i32(std::ldexp(2.0 / (range * lsb), 31 + input_shift), "an input gain") : 0;
+      model_data.input_offset[i] =
+          range > 0 ? round_to_i64(std::ldexp(2.0 * in.min[i] / range + 1.0, 31), "an input offset") : 0;
     }
     // rate_Q16 = round((min 2^(16+ts) + (y+1)_Q28 half 2^(ts-12)) / 2^ts)
     const MinMaxScaling& out = model.target_scaling();
@@ -590,32 +612,37 @@ class QNnForm final : public FixedCompensator<rt::q31::q_nn_model> {
     ts = std::min(ts, static_cast<int>(std::floor(std::log2(std::ldexp(1.0, 60) / largest_min))) - 16);
     if (ts < 13) throw Error("the q31 form of nn holds target ranges below 2^30 deg/s");
     ts = std::min(ts, 50);
-    m_.target_shift = static_cast<unsigned>(ts);
+    model_data.target_shift = static_cast<unsigned>(ts);
     for (int i = 0; i < 3; ++i) {
-      m_.target_min[i] = round_to_i64(std::ldexp(out.min[i], 16 + ts), "a target minimum");
-      m_.target_half[i] = round_to_i32(std::ldexp(0.5 * (out.max[i] - out.min[i]), ts - 12), "a target range");
+      model_data.target_min[i] = round_to_i64(std::ldexp(out.min[i], 16 + ts), "a target minimum");
+      model_data.target_half[i] = round_to_i32(std::ldexp(0.5 * (out.max[i] - out.min[i]), ts - 12), "a target range");
     }
   }
-  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override { return rt::q31::q_nn(&m_, c, out); }
+  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override {
+    return rt::q31::q_nn(&model_data, c, out);
+  }
   std::string c_definitions(const std::string& p) const override {
-    std::string s = fmt::format("static const uint16_t {}_sizes[{}] = {};\n", p, sizes_.size(),
-                                c_list(sizes_.data(), sizes_.size(), [](std::uint16_t v) { return std::to_string(v); }));
+    std::string s =
+        fmt::format("static const uint16_t {}_sizes[{}] = {};\n", p, sizes_.size(),
+                    c_list(sizes_.data(), sizes_.size(), [](std::uint16_t v) { return std::to_string(v); }));
     s += fmt::format("static const int32_t {}_weights[{}] = {};\n", p, weights_.size(),
                      i32s(weights_.data(), weights_.size()));
     s += fmt::format("static const int64_t {}_biases[{}] = {};\n", p, biases_.size(),
                      i64s(biases_.data(), biases_.size()));
     s += fmt::format("static const uint8_t {}_shift[{}] = {};\n", p, shift_.size(),
                      c_list(shift_.data(), shift_.size(), [](std::uint8_t v) { return std::to_string(v); }));
-    return s + model_init(p, "q_nn_model",
-                          fmt::format("{{{0}u, {1}_sizes, {1}_weights, {1}_biases, {1}_shift, {2}, {3}, {4}u, {5}, {6}, "
-                                      "{7}u}}",
-                                      m_.layers, p, i32s(m_.input_gain, 3), i64s(m_.input_offset, 3), m_.input_shift,
-                                      i64s(m_.target_min, 3), i32s(m_.target_half, 3), m_.target_shift));
+    return s + model_init(
+                   p, "q_nn_model",
+                   fmt::format("{{{0}u, {1}_sizes, {1}_weights, {1}_biases, {1}_shift, {2}, {3}, {4}u, {5}, {6}, "
+                               "{7}u}}",
+                               model_data.layers, p, i32s(model_data.input_gain, 3), i64s(model_data.input_offset, 3),
+                               model_data.input_shift, i64s(model_data.target_min, 3), i32s(model_data.target_half, 3),
+                               model_data.target_shift));
   }
   std::string kernel() const override { return "q_nn"; }
   std::string section() const override { return "fixed-nn"; }
   std::size_t data_bytes() const override {
-    return sizeof(m_) + sizes_.size() * 2 + weights_.size() * 4 + biases_.size() * 8 + shift_.size();
+    return sizeof(model_data) + sizes_.size() * 2 + weights_.size() * 4 + biases_.size() * 8 + shift_.size();
   }
 
  private:
@@ -648,8 +675,10 @@ std::unique_ptr<Compensator> make_fixed(const Model& model, double lsb) {
 
 std::unique_ptr<Compensator> make_compensator(const Model& model, const ExportOptions& options) {
   switch (options.numeric) {
-    case Numeric::f64: return make_real<double>(model);
-    case Numeric::f32: return make_real<float>(model);
+    case Numeric::f64:
+      return make_real<double>(model);
+    case Numeric::f32:
+      return make_real<float>(model);
     case Numeric::q31:
       if (!(options.lsb_per_dps > 0)) throw_usage("--numeric q31 takes int16 counts: give --lsb-per-dps");
       return make_fixed(model, options.lsb_per_dps);
@@ -728,7 +757,8 @@ std::vector<Eigen::Vector3d> golden_inputs(const Model& model, const ExportRange
     }
   for (int corner = 0; corner < 8; ++corner) {
     Eigen::Vector3d x;
-    for (int i = 0; i < 3; ++i) x[i] = (corner >> i) & 1 ? 0.9 * range.high_dps[i] + 0.1 * mid[i] : 0.9 * range.low_dps[i] + 0.1 * mid[i];
+    for (int i = 0; i < 3; ++i)
+      x[i] = (corner >> i) & 1 ? 0.9 * range.high_dps[i] + 0.1 * mid[i] : 0.9 * range.low_dps[i] + 0.1 * mid[i];
     v.push_back(x);
   }
   Rng rng(1, Stream::export_vectors);
@@ -912,29 +942,74 @@ std::vector<std::string> fit_lines(const Model& model) {
     const Json& f = doc["fit"];
     lines.push_back(fmt::format("fit: {} plateaus, condition number {:.4g}", f.value("plateaus", 0),
                                 f.value("condition_number", 0.0)));
-    const auto v = [](const Json& a) { return Eigen::Vector3d(a[0].get<double>(), a[1].get<double>(), a[2].get<double>()); };
+    const auto v = [](const Json& a) {
+      return Eigen::Vector3d(a[0].get<double>(), a[1].get<double>(), a[2].get<double>());
+    };
     lines.push_back("residual RMS (deg/s) x y z: " + vec3(v(f["residual_rms_dps"]), "{:.6f}"));
     lines.push_back("standard error of b (deg/s): " + vec3(v(f["bias_sd_dps"]), "{:.6f}"));
     for (int r = 0; r < 3; ++r)
       lines.push_back(fmt::format("standard error of K row {}: {}", "xyz"[r], vec3(v(f["K_sd"][r]), "{:.6f}")));
   } else if (doc.contains("residual_rms_dps")) {
     const Json& a = doc["residual_rms_dps"];
-    lines.push_back(fmt::format("fit residual RMS (deg/s) x y z: ({:.6f}, {:.6f}, {:.6f}); the model file holds no "
-                                "standard errors",
-                                a[0].get<double>(), a[1].get<double>(), a[2].get<double>()));
+    lines.push_back(
+        fmt::format("fit residual RMS (deg/s) x y z: ({:.6f}, {:.6f}, {:.6f}); the model file holds no "
+                    "standard errors",
+                    a[0].get<double>(), a[1].get<double>(), a[2].get<double>()));
   } else if (doc.contains("training")) {
     const Json& t = doc["training"];
     const Json& epochs = t["epochs"];
     const int best = t.value("best_epoch", 0);
     for (const Json& e : epochs)
       if (e.value("epoch", -1) == best)
-        lines.push_back(fmt::format("training: best epoch {}, MSE (scaled targets) train {:.4g}, validation {:.4g}, "
-                                    "test {:.4g}",
-                                    best, e.value("train_mse", 0.0), e.value("val_mse", 0.0), e.value("test_mse", 0.0)));
+        lines.push_back(
+            fmt::format("training: best epoch {}, MSE (scaled targets) train {:.4g}, validation {:.4g}, "
+                        "test {:.4g}",
+                        best, e.value("train_mse", 0.0), e.value("val_mse", 0.0), e.value("test_mse", 0.0)));
   }
   if (lines.empty()) lines.emplace_back("the model file holds no fit statistics");
   return lines;
 }
+
+}  // namespace
+
+namespace {
+
+// The cost of each model type's forms on the chips, as tests/firmware/run.sh measured it for the
+// demo's model of that type (arm-none-eabi-gcc 12.2 -O2, QEMU 7.2); run.sh fails when its
+// measurement leaves these by more than 10 %, so that the headers never state a stale cost.
+struct ChipCost {
+  const char* type;
+  const char* chip;
+  Numeric numeric;
+  int code_bytes, data_bytes, instructions;
+};
+constexpr ChipCost kChipCosts[] = {
+    {"linear", "Cortex-M4F", Numeric::f32, 160, 48, 51},
+    {"linear", "Cortex-M4F", Numeric::f64, 344, 96, 1357},
+    {"linear", "Cortex-M4F", Numeric::q31, 248, 80, 121},
+    {"linear", "Cortex-M0", Numeric::f32, 204, 48, 1970},
+    {"linear", "Cortex-M0", Numeric::q31, 372, 88, 619},
+    {"linear-asym", "Cortex-M4F", Numeric::f32, 400, 388, 120},
+    {"linear-asym", "Cortex-M4F", Numeric::f64, 736, 772, 2813},
+    {"linear-asym", "Cortex-M4F", Numeric::q31, 588, 656, 273},
+    {"linear-asym", "Cortex-M0", Numeric::f32, 516, 388, 3969},
+    {"linear-asym", "Cortex-M0", Numeric::q31, 740, 660, 1266},
+    {"poly", "Cortex-M4F", Numeric::f32, 852, 252, 546},
+    {"poly", "Cortex-M4F", Numeric::f64, 1976, 420, 35961},
+    {"poly", "Cortex-M4F", Numeric::q31, 932, 172, 1567},
+    {"poly", "Cortex-M0", Numeric::f32, 1136, 256, 26601},
+    {"poly", "Cortex-M0", Numeric::q31, 1144, 176, 6344},
+    {"table", "Cortex-M4F", Numeric::f32, 484, 720, 1663},
+    {"table", "Cortex-M4F", Numeric::f64, 776, 1388, 19909},
+    {"table", "Cortex-M4F", Numeric::q31, 1244, 1320, 4957},
+    {"table", "Cortex-M0", Numeric::f32, 600, 724, 20546},
+    {"table", "Cortex-M0", Numeric::q31, 1632, 1328, 16127},
+    {"nn", "Cortex-M4F", Numeric::f32, 552, 254, 916},
+    {"nn", "Cortex-M4F", Numeric::f64, 886, 502, 51891},
+    {"nn", "Cortex-M4F", Numeric::q31, 1262, 332, 3271},
+    {"nn", "Cortex-M0", Numeric::f32, 708, 262, 40789},
+    {"nn", "Cortex-M0", Numeric::q31, 1588, 348, 13092},
+};
 
 }  // namespace
 
@@ -951,11 +1026,11 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
   const double tolerance = q ? 1.0 : tolerance_dps(o.numeric);
   const double error = q ? h.accuracy.max_error_lsb : h.accuracy.max_error_dps;
   if (!(error <= tolerance))
-    throw Error(fmt::format("the {} form of this {} model differs from the library by {:.3g} {} at raw {} deg/s, above "
-                            "its tolerance of {:g}{}",
-                            to_string(o.numeric), model.type(), error, q ? "output LSB" : "deg/s",
-                            vec3(h.accuracy.worst_raw_dps), tolerance,
-                            o.numeric == Numeric::f64 ? "" : ": use --numeric f64"));
+    throw Error(
+        fmt::format("the {} form of this {} model differs from the library by {:.3g} {} at raw {} deg/s, above "
+                    "its tolerance of {:g}{}",
+                    to_string(o.numeric), model.type(), error, q ? "output LSB" : "deg/s",
+                    vec3(h.accuracy.worst_raw_dps), tolerance, o.numeric == Numeric::f64 ? "" : ": use --numeric f64"));
   if (h.accuracy.inputs == 0) throw Error("the model gives no finite rate anywhere in its range");
 
   const std::string& p = o.prefix;
@@ -983,8 +1058,8 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
     s += fmt::format(" *   rate_dps: {} deg/s on the calibrated axes x, y, z\n", real);
   }
   s += fmt::format(" *   valid raw outputs (deg/s): x {:+.6g} to {:+.6g}, y {:+.6g} to {:+.6g}, z {:+.6g} to {:+.6g}\n",
-                   h.range.low_dps[0], h.range.high_dps[0], h.range.low_dps[1], h.range.high_dps[1],
-                   h.range.low_dps[2], h.range.high_dps[2]);
+                   h.range.low_dps[0], h.range.high_dps[0], h.range.low_dps[1], h.range.high_dps[1], h.range.low_dps[2],
+                   h.range.high_dps[2]);
   s += fmt::format(" *   ({})\n", h.range.source);
   s += " *   flags returned: bit i (1, 2, 4) when axis i lay in the blind zone and was mapped to 0;\n"
        " *   bit 3 (8) when the input is outside what this form evaluates (the rate is then the linear inverse)\n";
@@ -995,7 +1070,8 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
     s += fmt::format(" *   tolerance: 1 output LSB (2^-16 deg/s) for the same counts; measured maximum {:.3f} LSB\n",
                      h.accuracy.max_error_lsb);
   else
-    s += fmt::format(" *   tolerance: {:g} deg/s; measured maximum {:.3g} deg/s\n", tolerance, h.accuracy.max_error_dps);
+    s +=
+        fmt::format(" *   tolerance: {:g} deg/s; measured maximum {:.3g} deg/s\n", tolerance, h.accuracy.max_error_dps);
   s += fmt::format(" *   over {} inputs: the {} golden vectors and uniform draws from the valid range\n",
                    h.accuracy.inputs, golden.size());
   if (h.accuracy.flag_differences > 0)
@@ -1009,6 +1085,15 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
                        o.numeric == Numeric::f64 ? "4e-16" : "2e-7");
   }
   s += fmt::format(" *   self-test: {}_self_test() returns the number of golden vectors outside the tolerance\n", p);
+  s += " *   the tolerances of the three forms: f64 1e-9 deg/s, f32 2e-4 deg/s over the valid range, q31 1 output\n"
+       " *   LSB for the same counts\n";
+  s += " *\n * Cost, measured by gyrocal's firmware test for the demo's model of this type (QEMU, instructions\n"
+       " * executed per sample; arm-none-eabi-gcc 12.2 -O2; this header's model data: ";
+  s += fmt::format("{} bytes)\n", h.data_bytes);
+  for (const ChipCost& c : kChipCosts)
+    if (c.type == model.type() && c.numeric == o.numeric)
+      s += fmt::format(" *   {}: {} bytes of code, {} of data, {} instructions per sample\n", c.chip, c.code_bytes,
+                       c.data_bytes, c.instructions);
   s += " *\n * C99, no heap, no recursion, no variable-length arrays, only <stdint.h>. Compiles as C++.\n */\n";
   s += fmt::format("#ifndef {0}_H\n#define {0}_H\n\n#include <stdint.h>\n\n", P);
   s += fmt::format("#define {}_FLAG_OUT_OF_RANGE 8u\n", P);
@@ -1093,22 +1178,25 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
     s += fmt::format("static const {} {}_golden_rate_dps[{}][3] = {{\n{}}};\n", real, p, n, rate_list);
   }
   s += fmt::format("static const uint8_t {}_golden_flags[{}] = {{{}}};\n\n", p, n, flag_list);
-  s += fmt::format("/* The number of golden vectors whose rate or flags miss the tolerance: 0 when the header works. */\n"
-                   "static inline int {}_self_test(void) {{\n  int failures = 0;\n  unsigned k, i;\n"
-                   "  for (k = 0; k < {}u; ++k) {{\n",
-                   p, n);
+  s += fmt::format(
+      "/* The number of golden vectors whose rate or flags miss the tolerance: 0 when the header works. */\n"
+      "static inline int {}_self_test(void) {{\n  int failures = 0;\n  unsigned k, i;\n"
+      "  for (k = 0; k < {}u; ++k) {{\n",
+      p, n);
   if (q)
-    s += fmt::format("    int32_t rate[3];\n    int bad = {0}_compensate_q({0}_golden_counts[k], rate) != {0}_golden_flags[k];\n"
-                     "    for (i = 0; i < 3u; ++i) {{\n"
-                     "      const int64_t d = (int64_t)rate[i] - {0}_golden_rate[k][i];\n"
-                     "      if (d > 1 || d < -1) bad = 1;\n    }}\n",
-                     p);
+    s += fmt::format(
+        "    int32_t rate[3];\n    int bad = {0}_compensate_q({0}_golden_counts[k], rate) != {0}_golden_flags[k];\n"
+        "    for (i = 0; i < 3u; ++i) {{\n"
+        "      const int64_t d = (int64_t)rate[i] - {0}_golden_rate[k][i];\n"
+        "      if (d > 1 || d < -1) bad = 1;\n    }}\n",
+        p);
   else
-    s += fmt::format("    {1} rate[3];\n    int bad = {0}_compensate({0}_golden_raw_dps[k], rate) != {0}_golden_flags[k];\n"
-                     "    for (i = 0; i < 3u; ++i) {{\n"
-                     "      const {1} d = rate[i] - {0}_golden_rate_dps[k][i];\n"
-                     "      if (!(d <= {2}_TOLERANCE_DPS && d >= -{2}_TOLERANCE_DPS)) bad = 1;\n    }}\n",
-                     p, real, P);
+    s += fmt::format(
+        "    {1} rate[3];\n    int bad = {0}_compensate({0}_golden_raw_dps[k], rate) != {0}_golden_flags[k];\n"
+        "    for (i = 0; i < 3u; ++i) {{\n"
+        "      const {1} d = rate[i] - {0}_golden_rate_dps[k][i];\n"
+        "      if (!(d <= {2}_TOLERANCE_DPS && d >= -{2}_TOLERANCE_DPS)) bad = 1;\n    }}\n",
+        p, real, P);
   s += "    failures += bad;\n  }\n  return failures;\n}\n\n";
   s += fmt::format("#endif /* {}_H */\n", P);
   h.text = std::move(s);
@@ -1174,7 +1262,8 @@ ParameterFile export_parameters(const Model& model,
   const std::string type = model.type();
   if (const auto* m = dynamic_cast<const LinearModel*>(&model)) {
     const Eigen::Matrix3d& K = m->K();
-    f.dropped.push_back(fmt::format("scale factors {:.6f} {:.6f} {:.6f} (the stack assumes 1)", K(0, 0), K(1, 1), K(2, 2)));
+    f.dropped.push_back(
+        fmt::format("scale factors {:.6f} {:.6f} {:.6f} (the stack assumes 1)", K(0, 0), K(1, 1), K(2, 2)));
     double cross = 0;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c)
@@ -1183,7 +1272,9 @@ ParameterFile export_parameters(const Model& model,
   } else {
     f.dropped.push_back("scale factors and misalignment (the stack assumes 1 and 0)");
     f.dropped.push_back("the " + type + " model's nonlinearity" +
-                        (type == "nn" ? " (the whole network)" : type == "table" ? " and its blind zone" : ""));
+                        (type == "nn"      ? " (the whole network)"
+                         : type == "table" ? " and its blind zone"
+                                           : ""));
   }
   f.dropped.push_back(fmt::format("together: up to {:.4g} deg/s of error over the model's range ({}), at raw {} deg/s",
                                   f.dropped_max_dps, range.source, vec3(f.dropped_worst_raw_dps)));

@@ -121,10 +121,11 @@ int check(const gyrocal::Model& model,
   }
   const double tolerance = o.numeric == Numeric::q31 ? 1.0 : gyrocal::tolerance_dps(o.numeric);
   const char* unit = o.numeric == Numeric::q31 ? "LSB" : "deg/s";
-  std::printf("%s %s: self-test %u failures; %zu outputs, max |chip - library| %.3g %s (tolerance %g), max |chip - host "
-              "runtime| %.3g %s, %zu flag differences\n",
-              model.type().c_str(), gyrocal::to_string(o.numeric).c_str(), self_test, lines, worst, unit, tolerance,
-              worst_host, unit, flag_errors);
+  std::printf(
+      "%s %s: self-test %u failures; %zu outputs, max |chip - library| %.3g %s (tolerance %g), max |chip - host "
+      "runtime| %.3g %s, %zu flag differences\n",
+      model.type().c_str(), gyrocal::to_string(o.numeric).c_str(), self_test, lines, worst, unit, tolerance, worst_host,
+      unit, flag_errors);
   return self_test == 0 && worst <= tolerance && flag_errors == 0 && lines == inputs.size() ? 0 : 1;
 }
 

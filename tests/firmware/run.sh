@@ -105,7 +105,29 @@ run() {  # model chip numeric
   helpers=$(symbol_bytes "$name/bench.elf" FUNC '^__')
   # stack: the frames of compensate_one and of every kernel function, summed (an upper bound)
   stack=$(awk '$1 ~ /compensate_one|gyrocal_/ { s += $2 } END { print s + 0 }' "$name/bench.elf-main.su")
-  echo "| $model | $chip | $numeric | $code | $data | $helpers | ${stack:-?} | $(((c1 - c0) / n)) |" >> cost.md
+  local per_sample=$(((c1 - c0) / n))
+  echo "| $model | $chip | $numeric | $code | $data | $helpers | ${stack:-?} | $per_sample |" >> cost.md
+  # The header states the cost of its type (kChipCosts in src/deploy/export.cpp): it must be this.
+  local label stated
+  label=$([[ $chip == m4f ]] && echo Cortex-M4F || echo Cortex-M0)
+  stated=$(sed -n "s/^ \*   $label: \([0-9]*\) bytes of code, \([0-9]*\) of data, \([0-9]*\) instructions per sample$/\1 \2 \3/p" \
+    "$name/gyrocal.h")
+  if [[ -z $stated ]]; then
+    echo "FAIL $name: the header states no cost for $label"
+    failures=$((failures + 1))
+  else
+    local -a s
+    read -r -a s <<< "$stated"
+    local measured=("$code" "$data" "$per_sample") k
+    for k in 0 1 2; do
+      if (((measured[k] - s[k]) * 10 > s[k] || (s[k] - measured[k]) * 10 > s[k])); then
+        echo "FAIL $name: the header states $stated (code, data, instructions); measured ${measured[*]}:" \
+          "update kChipCosts in src/deploy/export.cpp"
+        failures=$((failures + 1))
+        break
+      fi
+    done
+  fi
 }
 
 for model in linear linear-asym poly table nn; do

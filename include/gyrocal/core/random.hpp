@@ -16,16 +16,16 @@ namespace gyrocal {
 // The registry of stream ids: every source of random numbers in the library draws from its own.
 // The values are part of the results (changing one changes that source's numbers for a seed).
 enum class Stream : std::uint64_t {
-  user = 0,             // tests and benchmarks
-  sim_white = 1,        // the simulator's white rate noise
-  sim_band = 2,         // its blind-zone onset band
-  sim_flicker = 3,      // its bias instability
-  sim_walk = 4,         // its rate random walk
-  sim_table = 5,        // the rate table's rate noise
-  nn_init = 101,        // the network's initial weights (Nguyen-Widrow)
-  nn_division = 202,    // the division of samples into training, validation and test
-  export_vectors = 303, // the test inputs of an exported model
-  bootstrap = 0xb0075,  // compare's bootstrap resamples
+  user = 0,              // tests and benchmarks
+  sim_white = 1,         // the simulator's white rate noise
+  sim_band = 2,          // its blind-zone onset band
+  sim_flicker = 3,       // its bias instability
+  sim_walk = 4,          // its rate random walk
+  sim_table = 5,         // the rate table's rate noise
+  nn_init = 101,         // the network's initial weights (Nguyen-Widrow)
+  nn_division = 202,     // the division of samples into training, validation and test
+  export_vectors = 303,  // the test inputs of an exported model
+  bootstrap = 0xb0075,   // compare's bootstrap resamples
 };
 
 class Rng {

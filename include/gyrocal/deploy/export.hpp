@@ -67,8 +67,8 @@ class Compensator {
   virtual unsigned evaluate_q(const std::int16_t raw_counts[3], std::int32_t rate[3]) const = 0;
   // The C definitions of the model's data: arrays, then "static const TYPE PREFIX_model = {...};".
   virtual std::string c_definitions(const std::string& prefix) const = 0;
-  virtual std::string kernel() const = 0;   // the kernel's name without prefix: "linear", "q_nn"
-  virtual std::string section() const = 0;  // the model's section of kernels.inc: "linear", "fixed-nn"
+  virtual std::string kernel() const = 0;      // the kernel's name without prefix: "linear", "q_nn"
+  virtual std::string section() const = 0;     // the model's section of kernels.inc: "linear", "fixed-nn"
   virtual std::size_t data_bytes() const = 0;  // bytes of the model's data in the header
 };
 
@@ -82,8 +82,8 @@ std::int16_t to_counts(double raw_dps, double lsb_per_dps);
 // The form's accuracy against the library, on the golden vectors and on test_inputs inputs drawn
 // uniformly from the range.
 struct ExportAccuracy {
-  double max_error_dps = 0;      // f32, f64
-  double max_error_lsb = 0;      // q31: |rate - 2^16 library| at most
+  double max_error_dps = 0;  // f32, f64
+  double max_error_lsb = 0;  // q31: |rate - 2^16 library| at most
   Eigen::Vector3d worst_raw_dps = Eigen::Vector3d::Zero();
   std::size_t inputs = 0;
   std::size_t flag_differences = 0;  // inputs whose blind flags differ from the library's

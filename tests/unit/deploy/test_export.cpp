@@ -1,6 +1,6 @@
 #include <cmath>
-#include <regex>
 #include <fmt/format.h>
+#include <regex>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/random.hpp"
@@ -111,11 +111,12 @@ TEST(Export, TheKernelsTanhMeetsItsStatedError) {
     const long double exact = std::tanh(static_cast<long double>(x));
     e64 = std::max(e64, static_cast<double>(std::abs(runtime::f64::tanh(x) - exact)));
     const float xf = static_cast<float>(x);
-    e32 = std::max(e32, static_cast<double>(std::abs(runtime::f32::tanh(xf) - std::tanh(static_cast<long double>(xf)))));
+    e32 =
+        std::max(e32, static_cast<double>(std::abs(runtime::f32::tanh(xf) - std::tanh(static_cast<long double>(xf)))));
     const auto z = static_cast<std::int64_t>(std::llround(std::ldexp(x, 32)));
     const long double exact_q = std::tanh(std::ldexp(static_cast<long double>(z), -32));
-    eq = std::max(eq, static_cast<double>(std::abs(std::ldexp(static_cast<long double>(runtime::q31::q_tanh(z)), -31) -
-                                                   exact_q)));
+    eq = std::max(eq, static_cast<double>(
+                          std::abs(std::ldexp(static_cast<long double>(runtime::q31::q_tanh(z)), -31) - exact_q)));
   }
   EXPECT_LE(e64, 4e-16);
   EXPECT_LE(e32, 2e-7);
@@ -130,10 +131,10 @@ TEST(Export, TheHeaderCarriesItsProvenanceKernelAndSelfTest) {
   o.model_name = "nn.json";
   o.model_sha256 = std::string(64, 'a');
   const CHeader h = export_c_header(nn, o);
-  for (const char* part : {"gyrocal 0.", "nn.json", "gyrocal.model/1", "SHA-256 of the model file: aaaa", "LSB/(deg/s)",
-                           "valid raw outputs (deg/s)", "tolerance: 0.0002 deg/s", "static inline unsigned imu0_compensate(",
-                           "imu0_compensate_block(", "static inline int imu0_self_test(void)", "imu0_tanh(",
-                           "#include <stdint.h>"})
+  for (const char* part :
+       {"gyrocal 0.", "nn.json", "gyrocal.model/1", "SHA-256 of the model file: aaaa", "LSB/(deg/s)",
+        "valid raw outputs (deg/s)", "tolerance: 0.0002 deg/s", "static inline unsigned imu0_compensate(",
+        "imu0_compensate_block(", "static inline int imu0_self_test(void)", "imu0_tanh(", "#include <stdint.h>"})
     EXPECT_NE(h.text.find(part), std::string::npos) << part;
   EXPECT_EQ(h.text.find("GR_"), std::string::npos);  // every marker of kernels.inc filled in
   const std::size_t code = h.text.find("---- the kernel");
@@ -159,7 +160,8 @@ TEST(Export, RefusesWhatItCannotDeliver) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("--numeric f64"), std::string::npos) << e.what();
   }
-  for (const char* bad : {"", "1abc", "a-b", "x;y", "abcdefghijklmnopqrstuvwxyz"}) EXPECT_THROW(check_c_prefix(bad), Error);
+  for (const char* bad : {"", "1abc", "a-b", "x;y", "abcdefghijklmnopqrstuvwxyz"})
+    EXPECT_THROW(check_c_prefix(bad), Error);
   EXPECT_NO_THROW(check_c_prefix("imu_0"));
 }
 
