@@ -8,11 +8,15 @@
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/deploy/compensate.hpp"
+#include "gyrocal/deploy/export.hpp"
 #include "gyrocal/evaluate/compare.hpp"
 #include "gyrocal/evaluate/metrics.hpp"
 #include "gyrocal/evaluate/validate.hpp"
+#include "gyrocal/models/asymmetric.hpp"
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/models/nn.hpp"
+#include "gyrocal/models/polynomial.hpp"
+#include "gyrocal/models/table.hpp"
 #include "gyrocal/noise/allan.hpp"
 #include "gyrocal/paper/reproduce.hpp"
 #include "gyrocal/segment/segment.hpp"
@@ -115,6 +119,62 @@ void BM_CompensateBatch(benchmark::State& state) {
   batch_throughput(state, fit_linear(segment(sample_log(), &plan).table));
 }
 BENCHMARK(BM_CompensateBatch)->Unit(benchmark::kMicrosecond);
+
+// The five model types fitted to the sample log's plateaus.
+const std::vector<std::unique_ptr<Model>>& all_models() {
+  static const std::vector<std::unique_ptr<Model>> models = [] {
+    const RatePlan plan = plan_with_hold(20);
+    const PlateauTable means = segment(sample_log(), &plan).table;
+    std::vector<std::unique_ptr<Model>> v;
+    v.push_back(std::make_unique<LinearModel>(fit_linear(means)));
+    v.push_back(std::make_unique<AsymmetricLinearModel>(fit_linear_asym(means)));
+    v.push_back(std::make_unique<PolynomialModel>(fit_poly(means)));
+    v.push_back(std::make_unique<TableModel>(fit_table(means)));
+    v.push_back(std::move(fit_nn(FitData{means, nullptr}, NnSettings{}).model));
+    return v;
+  }();
+  return models;
+}
+
+// One sample at a time, as firmware compensates: the runtime's kernels (the exported header's
+// code, here on the host) in f64, f32 and q31, against the library's own rate_dps of the same
+// model. Args: model (0 linear, 1 linear-asym, 2 poly, 3 table, 4 nn), form (0 f64, 1 f32, 2 q31;
+// 3: the library).
+void BM_CompensateSample(benchmark::State& state) {
+  const Model& model = *all_models()[static_cast<std::size_t>(state.range(0))];
+  const RateLog& log = sample_log();
+  const std::size_t n = std::min<std::size_t>(log.rows(), 65536);
+  const auto& x = log.raw_dps(0);
+  const auto& y = log.raw_dps(1);
+  const auto& z = log.raw_dps(2);
+  state.SetLabel(model.type());
+  if (state.range(1) == 3) {
+    for (auto _ : state)
+      for (std::size_t r = 0; r < n; ++r) benchmark::DoNotOptimize(model.rate_dps({x[r], y[r], z[r]}));
+  } else {
+    ExportOptions o;
+    o.numeric = state.range(1) == 0 ? Numeric::f64 : state.range(1) == 1 ? Numeric::f32 : Numeric::q31;
+    o.lsb_per_dps = 131;
+    const auto form = make_compensator(model, o);
+    if (o.numeric == Numeric::q31) {
+      std::vector<std::int16_t> counts(3 * n);
+      for (std::size_t r = 0; r < n; ++r)
+        for (int i = 0; i < 3; ++i) counts[3 * r + i] = to_counts(log.raw_dps(i)[r], o.lsb_per_dps);
+      std::int32_t out[3];
+      for (auto _ : state)
+        for (std::size_t r = 0; r < n; ++r) benchmark::DoNotOptimize(form->evaluate_q(&counts[3 * r], out));
+    } else {
+      double out[3];
+      for (auto _ : state)
+        for (std::size_t r = 0; r < n; ++r) {
+          const double in[3] = {x[r], y[r], z[r]};
+          benchmark::DoNotOptimize(form->evaluate(in, out));
+        }
+    }
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
+}
+BENCHMARK(BM_CompensateSample)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond);
 
 // Bytes and rows per second of a pass over the log file `in`; removes the files afterwards.
 void file_counters(benchmark::State& state, const std::string& in, const std::string& out) {

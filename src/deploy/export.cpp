@@ -51,6 +51,7 @@ void check_c_prefix(const std::string& prefix) {
 
 std::int16_t to_counts(double raw_dps, double lsb_per_dps) {
   const double c = std::round(raw_dps * lsb_per_dps);
+  if (std::isnan(c)) return 0;
   return static_cast<std::int16_t>(std::clamp(c, -32768.0, 32767.0));
 }
 
@@ -101,15 +102,24 @@ const char* c_type() {
   return std::is_same_v<R, double> ? "double" : "float";
 }
 
+// A model number in the form's type; one that the type cannot hold is refused.
+template <class R>
+R real_of(double v) {
+  if (!std::isfinite(v) || std::abs(v) > static_cast<double>(std::numeric_limits<R>::max()))
+    throw Error(fmt::format("a model number ({:g}) does not fit in a {}: this form cannot hold the model", v,
+                            std::is_same_v<R, double> ? "double" : "float"));
+  return static_cast<R>(v);
+}
+
 // Row-major copy of a 3x3 matrix.
 template <class R>
 void put9(R out[9], const Eigen::Matrix3d& m) {
   for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) out[3 * r + c] = static_cast<R>(m(r, c));
+    for (int c = 0; c < 3; ++c) out[3 * r + c] = real_of<R>(m(r, c));
 }
 template <class R>
 void put3(R out[3], const Eigen::Vector3d& v) {
-  for (int i = 0; i < 3; ++i) out[i] = static_cast<R>(v[i]);
+  for (int i = 0; i < 3; ++i) out[i] = real_of<R>(v[i]);
 }
 
 Eigen::Matrix3d inverse(const Eigen::Matrix3d& m) { return m.fullPivLu().inverse(); }
@@ -147,12 +157,20 @@ struct Rt<float> {
   static constexpr float kTolerance = 4e-6F;
 };
 
+// An input in the form's type: beyond its range, its largest value (a float cast of a double it
+// cannot hold would be undefined).
+template <class R>
+R to_real(double v) {
+  const double limit = static_cast<double>(std::numeric_limits<R>::max());
+  return static_cast<R>(std::isnan(v) ? v : std::clamp(v, -limit, limit));
+}
+
 // A floating-point form: M is the runtime's model structure.
 template <class R, class M>
 class RealCompensator : public Compensator {
  public:
   unsigned evaluate(const double raw_dps[3], double rate_dps[3]) const override {
-    const R in[3] = {static_cast<R>(raw_dps[0]), static_cast<R>(raw_dps[1]), static_cast<R>(raw_dps[2])};
+    const R in[3] = {to_real<R>(raw_dps[0]), to_real<R>(raw_dps[1]), to_real<R>(raw_dps[2])};
     R out[3];
     const unsigned flags = Rt<R>::run(&model_data, in, out);
     for (int i = 0; i < 3; ++i) rate_dps[i] = out[i];
@@ -218,12 +236,12 @@ class PolyForm final : public RealCompensator<R, typename Rt<R>::PolyModelData> 
     put3(this->model_data.bias_dps, model.bias_dps());
     put9(this->model_data.k, model.K());
     put9(this->model_data.k_inv, model.K_inv());
-    this->model_data.rate_scale_dps = static_cast<R>(model.rate_scale_dps());
+    this->model_data.rate_scale_dps = real_of<R>(model.rate_scale_dps());
     this->model_data.tolerance = Rt<R>::kTolerance;
     const Eigen::MatrixXd& c = model.coefficients_dps();
     this->model_data.terms = static_cast<unsigned>(c.cols());
     for (int i = 0; i < 3; ++i)
-      for (Eigen::Index t = 0; t < c.cols(); ++t) coefficients_.push_back(static_cast<R>(c(i, t)));
+      for (Eigen::Index t = 0; t < c.cols(); ++t) coefficients_.push_back(real_of<R>(c(i, t)));
     this->model_data.coefficients_dps = coefficients_.data();
   }
   std::string c_definitions(const std::string& p) const override {
@@ -264,8 +282,8 @@ class TableForm final : public RealCompensator<R, typename Rt<R>::TableModelData
     put9(m.k_inv, model.K_inv());
     for (int i = 0; i < 3; ++i) {
       const AxisTable& a = model.axis(i);
-      for (double v : a.output_dps) output_[i].push_back(static_cast<R>(v));
-      for (double v : a.rate_dps) rate_[i].push_back(static_cast<R>(v));
+      for (double v : a.output_dps) output_[i].push_back(real_of<R>(v));
+      for (double v : a.rate_dps) rate_[i].push_back(real_of<R>(v));
       for (std::size_t k = 1; k < output_[i].size(); ++k)
         if (!(output_[i][k] > output_[i][k - 1]))
           throw Error(fmt::format("the table's knots of axis {} are too close to be told apart in {}", i, c_type<R>()));
@@ -274,8 +292,8 @@ class TableForm final : public RealCompensator<R, typename Rt<R>::TableModelData
       m.knots[i] = static_cast<unsigned>(output_[i].size());
       double lo = 0, hi = 0;
       m.has_blind[i] = blind_band(a, &lo, &hi) ? 1u : 0u;
-      m.blind_low_output_dps[i] = static_cast<R>(lo);
-      m.blind_high_output_dps[i] = static_cast<R>(hi);
+      m.blind_low_output_dps[i] = real_of<R>(lo);
+      m.blind_high_output_dps[i] = real_of<R>(hi);
     }
   }
   std::string c_definitions(const std::string& p) const override {
@@ -323,18 +341,17 @@ class NnForm final : public RealCompensator<R, typename Rt<R>::NnModelData> {
     auto& m = this->model_data;
     for (int s : net.sizes()) sizes_.push_back(static_cast<std::uint16_t>(s));
     // The runtime's order is the network's own: per layer W row-major, then the biases.
-    for (Eigen::Index k = 0; k < net.parameters().size(); ++k)
-      parameters_.push_back(static_cast<R>(net.parameters()[k]));
+    for (Eigen::Index k = 0; k < net.parameters().size(); ++k) parameters_.push_back(real_of<R>(net.parameters()[k]));
     m.layers = static_cast<unsigned>(sizes_.size() - 1);
     m.sizes = sizes_.data();
     m.parameters = parameters_.data();
     const MinMaxScaling& in = model.input_scaling();
     const MinMaxScaling& out = model.target_scaling();
     for (int i = 0; i < 3; ++i) {
-      m.input_min_dps[i] = static_cast<R>(in.min[i]);
-      m.input_range_dps[i] = static_cast<R>(in.max[i] - in.min[i]);
-      m.target_min_dps[i] = static_cast<R>(out.min[i]);
-      m.target_half_dps[i] = static_cast<R>(0.5 * (out.max[i] - out.min[i]));
+      m.input_min_dps[i] = real_of<R>(in.min[i]);
+      m.input_range_dps[i] = real_of<R>(in.max[i] - in.min[i]);
+      m.target_min_dps[i] = real_of<R>(out.min[i]);
+      m.target_half_dps[i] = real_of<R>(0.5 * (out.max[i] - out.min[i]));
     }
   }
   std::string c_definitions(const std::string& p) const override {
@@ -446,6 +463,10 @@ class QAsymForm final : public FixedCompensator<rt::q31::q_asym_model> {
 };
 
 constexpr int kInternalFractionBits = 24;  // fixed-point rates inside poly and table: 2^-24 deg/s
+// What the q31 table holds, so that its 64-bit interpolation cannot overflow: knots within the
+// int32 output's range, and segments no steeper than this (a gyro's are near 1).
+constexpr double kQ31LargestRateDps = 32768;
+constexpr double kQ31LargestSlope = 1000;
 
 class QPolyForm final : public FixedCompensator<rt::q31::q_poly_model> {
  public:
@@ -511,9 +532,19 @@ class QTableForm final : public FixedCompensator<rt::q31::q_table_model> {
       const AxisTable& a = model.axis(i);
       for (double v : a.output_dps) output_[i].push_back(round_to_i64(std::ldexp(v, kInternalFractionBits), "a knot"));
       for (double v : a.rate_dps) rate_[i].push_back(round_to_i64(std::ldexp(v, kInternalFractionBits), "a knot"));
-      for (std::size_t k = 1; k < output_[i].size(); ++k)
+      for (std::size_t k = 0; k < a.output_dps.size(); ++k)
+        if (!(std::abs(a.output_dps[k]) <= kQ31LargestRateDps && std::abs(a.rate_dps[k]) <= kQ31LargestRateDps))
+          throw Error(fmt::format("the q31 form of table holds knots within +-{:g} deg/s", kQ31LargestRateDps));
+      for (std::size_t k = 1; k < output_[i].size(); ++k) {
         if (!(output_[i][k] > output_[i][k - 1]))
           throw Error(fmt::format("the table's knots of axis {} are closer than 2^-24 deg/s", i));
+        const double slope = (a.rate_dps[k] - a.rate_dps[k - 1]) / (a.output_dps[k] - a.output_dps[k - 1]);
+        if (!(slope <= kQ31LargestSlope))
+          throw Error(
+              fmt::format("the q31 form of table holds segments of slope up to {:g} (deg/s of rate per deg/s of "
+                          "output); axis {} has {:.3g}",
+                          kQ31LargestSlope, i, slope));
+      }
       model_data.output[i] = output_[i].data();
       model_data.rate[i] = rate_[i].data();
       model_data.knots[i] = static_cast<unsigned>(output_[i].size());
@@ -793,7 +824,7 @@ Reference reference(const Model& model, const Eigen::Vector3d& raw) {
 Eigen::Vector3d as_seen(const Eigen::Vector3d& raw, const ExportOptions& o) {
   Eigen::Vector3d x = raw;
   for (int i = 0; i < 3; ++i) {
-    if (o.numeric == Numeric::f32) x[i] = static_cast<float>(raw[i]);
+    if (o.numeric == Numeric::f32) x[i] = to_real<float>(raw[i]);
     if (o.numeric == Numeric::q31) x[i] = to_counts(raw[i], o.lsb_per_dps) / o.lsb_per_dps;
   }
   return x;
@@ -1157,9 +1188,8 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
       raw_list += sep + i32s(counts, 3);
       rate_list += sep + i64s(expected, 3);
     } else if (o.numeric == Numeric::f32) {
-      const float in[3] = {static_cast<float>(x[0]), static_cast<float>(x[1]), static_cast<float>(x[2])};
-      const float out[3] = {static_cast<float>(ref.rate[0]), static_cast<float>(ref.rate[1]),
-                            static_cast<float>(ref.rate[2])};
+      const float in[3] = {to_real<float>(x[0]), to_real<float>(x[1]), to_real<float>(x[2])};
+      const float out[3] = {real_of<float>(ref.rate[0]), real_of<float>(ref.rate[1]), real_of<float>(ref.rate[2])};
       raw_list += sep + reals(in, 3);
       rate_list += sep + reals(out, 3);
     } else {

@@ -32,7 +32,7 @@ trap 'rm -rf "$tmp"' EXIT
   "$gyrocal" compensate --model table.json --in static.csv --out blind.csv >/dev/null
 )
 mkdir -p "$seeds/fuzz_log_csv" "$seeds/fuzz_means_csv" "$seeds/fuzz_plan_json" "$seeds/fuzz_model_json" \
-  "$seeds/fuzz_device_json" "$seeds/fuzz_paper_tables"
+  "$seeds/fuzz_device_json" "$seeds/fuzz_paper_tables" "$seeds/fuzz_export"
 head -c 6000 "$tmp/log.csv" | sed '$d' > "$seeds/fuzz_log_csv/log.csv"
 head -c 6000 "$tmp/static.csv" | sed '$d' > "$seeds/fuzz_log_csv/static.csv"
 head -c 6000 "$tmp/blind.csv" | sed '$d' > "$seeds/fuzz_log_csv/compensated.csv"
@@ -40,7 +40,7 @@ printf 't,gx,gy,gz\r\n# a comment\r\n0,1,2,3\r\n\r\n0.01, 1.5e-3 ,+2,-3\r\n' > "
 printf '\xef\xbb\xbft,gz,gy,gx,ax,ay,az\n0,1,2,3,0,0,9.8\n0.01,1,2,3,0,0,9.8' > "$seeds/fuzz_log_csv/bom.csv"
 cp "$tmp/means.csv" "$seeds/fuzz_means_csv/"
 cp "$tmp"/plan.json "$tmp"/rates.json "$tmp"/tests.json "$seeds/fuzz_plan_json/"
-for m in linear linear-asym poly table nn; do cp "$tmp/$m.json" "$seeds/fuzz_model_json/"; done
+for m in linear linear-asym poly table nn; do cp "$tmp/$m.json" "$seeds/fuzz_model_json/" "$seeds/fuzz_export/"; done
 cp "$src"/data/devices/*.json "$seeds/fuzz_device_json/"
 {
   cat "$src/data/paper/table1_outer_frame_means.csv"; printf '\0'
@@ -50,7 +50,8 @@ cp "$src"/data/devices/*.json "$seeds/fuzz_device_json/"
 
 status=0
 printf '%-18s %12s %10s %10s %8s %s\n' target executions coverage features corpus result
-for target in fuzz_log_csv fuzz_means_csv fuzz_plan_json fuzz_model_json fuzz_device_json fuzz_paper_tables; do
+for target in fuzz_log_csv fuzz_means_csv fuzz_plan_json fuzz_model_json fuzz_device_json fuzz_paper_tables \
+  fuzz_export; do
   mkdir -p "$work/corpus/$target"
   log="$work/$target.log"
   set +e

@@ -54,6 +54,7 @@ static inline GR_REAL GR_FN(tanh)(GR_REAL x) {
   static const GR_REAL ln2_lo = GR_C(1.4286068202862268e-06); /* ln 2 - ln2_hi */
   GR_REAL t, r, p, base, scale;
   int k, n, i;
+  if (x != x) return x; /* NaN */
   if (x > GR_C(20.0)) return GR_C(1.0);
   if (x < GR_C(-20.0)) return GR_C(-1.0);
   t = x + x;
@@ -561,7 +562,11 @@ static inline unsigned GR_FN(q_nn)(const GR_FN(q_nn_model) * m, const int16_t ra
     n_in = n_out;
   }
   for (i = 0; i < 3u; ++i) {
-    const int64_t y1 = GR_FN(q_shift)(a[i] + ((int64_t)1 << 32), 4u); /* (y + 1) in Q28 */
+    int64_t y1 = GR_FN(q_shift)(a[i] + ((int64_t)1 << 32), 4u); /* (y + 1) in Q28 */
+    if (y1 > ((int64_t)1 << 32) || y1 < -((int64_t)1 << 32)) { /* |y + 1| > 16: far outside the targets */
+      y1 = y1 > 0 ? (int64_t)1 << 32 : -((int64_t)1 << 32);
+      flags = 8u;
+    }
     rate[i] = GR_FN(q_saturate)(GR_FN(q_shift)(m->target_min[i] + y1 * m->target_half[i], m->target_shift));
   }
   return flags;
