@@ -28,7 +28,7 @@ for type in linear-asym poly table; do "$gyrocal" fit --means demo/means.csv --m
 
 lsb=131  # the MPU-6050 at +-250 deg/s
 inputs=64
-flags_common=(-std=c99 -Wall -Wextra -Werror -pedantic -O2 -ffreestanding -nostdlib -fstack-usage -I"$here" -I.)
+flags_common=(-std=c99 -Wall -Wextra -Werror -pedantic -Wconversion -Wdouble-promotion -Wshadow -O2 -ffreestanding -nostdlib -fstack-usage -I"$here" -I.)
 m4=(-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16)
 m0=(-mcpu=cortex-m0 -mthumb -mfloat-abi=soft)
 qemu_common=(-nographic -monitor none -serial none)

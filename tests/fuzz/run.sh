@@ -40,7 +40,10 @@ printf 't,gx,gy,gz\r\n# a comment\r\n0,1,2,3\r\n\r\n0.01, 1.5e-3 ,+2,-3\r\n' > "
 printf '\xef\xbb\xbft,gz,gy,gx,ax,ay,az\n0,1,2,3,0,0,9.8\n0.01,1,2,3,0,0,9.8' > "$seeds/fuzz_log_csv/bom.csv"
 cp "$tmp/means.csv" "$seeds/fuzz_means_csv/"
 cp "$tmp"/plan.json "$tmp"/rates.json "$tmp"/tests.json "$seeds/fuzz_plan_json/"
-for m in linear linear-asym poly table nn; do cp "$tmp/$m.json" "$seeds/fuzz_model_json/" "$seeds/fuzz_export/"; done
+for m in linear linear-asym poly table nn; do
+  cp "$tmp/$m.json" "$seeds/fuzz_model_json/"
+  cp "$tmp/$m.json" "$seeds/fuzz_export/"
+done
 cp "$src"/data/devices/*.json "$seeds/fuzz_device_json/"
 {
   cat "$src/data/paper/table1_outer_frame_means.csv"; printf '\0'
