@@ -20,18 +20,15 @@ static char* put_hex(char* p, uint32_t v) {
 #if defined(FIXED)
 typedef int16_t input_t;
 typedef int32_t output_t;
-__attribute__((noinline)) unsigned compensate_one(const input_t* in, output_t* out);
-__attribute__((noinline)) unsigned compensate_one(const input_t* in, output_t* out) {
-  return gyrocal_compensate_q(in, out);
-}
+#define COMPENSATE gyrocal_compensate_q
 #else
 typedef REAL input_t;
 typedef REAL output_t;
-__attribute__((noinline)) unsigned compensate_one(const input_t* in, output_t* out);
-__attribute__((noinline)) unsigned compensate_one(const input_t* in, output_t* out) {
-  return gyrocal_compensate(in, out);
-}
+#define COMPENSATE gyrocal_compensate
 #endif
+/* Not inlined: its size and its instructions are the cost of compensation. */
+__attribute__((noinline)) unsigned compensate_one(const input_t* in, output_t* out);
+__attribute__((noinline)) unsigned compensate_one(const input_t* in, output_t* out) { return COMPENSATE(in, out); }
 
 #if defined(BENCH)
 volatile unsigned sink;

@@ -13,9 +13,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace gyrocal;
   fuzz::expect_accept_or_refuse([&] {
-    const std::string source = "fuzz-model.json";
-    const std::unique_ptr<Model> model =
-        model_from_json(parse_json(std::string(fuzz::text_of(data, size)), source), source);
+    const std::unique_ptr<Model> model = fuzz::model_of(data, size);
     for (Numeric n : {Numeric::f64, Numeric::f32, Numeric::q31}) {
       ExportOptions o;
       o.numeric = n;

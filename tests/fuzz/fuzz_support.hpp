@@ -8,11 +8,19 @@
 #include <string_view>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
+#include "gyrocal/models/model.hpp"
 
 namespace gyrocal::fuzz {
 
 inline std::string_view text_of(const std::uint8_t* data, std::size_t size) {
   return {reinterpret_cast<const char*>(data), size};
+}
+
+// The model a fuzz input holds, read as a model file would be (throws Error when refused).
+inline std::unique_ptr<Model> model_of(const std::uint8_t* data, std::size_t size) {
+  const std::string source = "fuzz-model.json";
+  return model_from_json(parse_json(std::string(text_of(data, size)), source), source);
 }
 
 // Runs read(); a gyrocal::Error (the input refused with a message) is the expected way to fail.
