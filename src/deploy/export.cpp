@@ -1035,11 +1035,11 @@ constexpr ChipCost kChipCosts[] = {
     {"table", "Cortex-M4F", Numeric::q31, 1244, 1320, 4957},
     {"table", "Cortex-M0", Numeric::f32, 600, 724, 20546},
     {"table", "Cortex-M0", Numeric::q31, 1632, 1328, 16127},
-    {"nn", "Cortex-M4F", Numeric::f32, 552, 254, 916},
-    {"nn", "Cortex-M4F", Numeric::f64, 886, 502, 51891},
-    {"nn", "Cortex-M4F", Numeric::q31, 1262, 332, 3271},
-    {"nn", "Cortex-M0", Numeric::f32, 708, 262, 40789},
-    {"nn", "Cortex-M0", Numeric::q31, 1588, 348, 13092},
+    {"nn", "Cortex-M4F", Numeric::f32, 564, 254, 931},
+    {"nn", "Cortex-M4F", Numeric::f64, 906, 498, 52077},
+    {"nn", "Cortex-M4F", Numeric::q31, 1354, 332, 3292},
+    {"nn", "Cortex-M0", Numeric::f32, 732, 262, 40988},
+    {"nn", "Cortex-M0", Numeric::q31, 1692, 348, 13169},
 };
 
 }  // namespace
