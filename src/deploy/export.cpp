@@ -1012,34 +1012,34 @@ struct ChipCost {
   const char* type;
   const char* chip;
   Numeric numeric;
-  int code_bytes, data_bytes, instructions;
+  int code_bytes, data_bytes, stack_bytes, instructions;
 };
 constexpr ChipCost kChipCosts[] = {
-    {"linear", "Cortex-M4F", Numeric::f32, 160, 48, 51},
-    {"linear", "Cortex-M4F", Numeric::f64, 344, 96, 1357},
-    {"linear", "Cortex-M4F", Numeric::q31, 248, 80, 121},
-    {"linear", "Cortex-M0", Numeric::f32, 204, 48, 1970},
-    {"linear", "Cortex-M0", Numeric::q31, 372, 88, 619},
-    {"linear-asym", "Cortex-M4F", Numeric::f32, 400, 388, 120},
-    {"linear-asym", "Cortex-M4F", Numeric::f64, 736, 772, 2813},
-    {"linear-asym", "Cortex-M4F", Numeric::q31, 588, 656, 273},
-    {"linear-asym", "Cortex-M0", Numeric::f32, 516, 388, 3969},
-    {"linear-asym", "Cortex-M0", Numeric::q31, 740, 660, 1266},
-    {"poly", "Cortex-M4F", Numeric::f32, 852, 252, 546},
-    {"poly", "Cortex-M4F", Numeric::f64, 1976, 420, 35961},
-    {"poly", "Cortex-M4F", Numeric::q31, 932, 172, 1567},
-    {"poly", "Cortex-M0", Numeric::f32, 1136, 256, 26601},
-    {"poly", "Cortex-M0", Numeric::q31, 1144, 176, 6344},
-    {"table", "Cortex-M4F", Numeric::f32, 484, 720, 1663},
-    {"table", "Cortex-M4F", Numeric::f64, 776, 1388, 19909},
-    {"table", "Cortex-M4F", Numeric::q31, 1244, 1320, 4957},
-    {"table", "Cortex-M0", Numeric::f32, 600, 724, 20546},
-    {"table", "Cortex-M0", Numeric::q31, 1632, 1328, 16127},
-    {"nn", "Cortex-M4F", Numeric::f32, 564, 254, 931},
-    {"nn", "Cortex-M4F", Numeric::f64, 906, 498, 52077},
-    {"nn", "Cortex-M4F", Numeric::q31, 1354, 332, 3292},
-    {"nn", "Cortex-M0", Numeric::f32, 732, 262, 40988},
-    {"nn", "Cortex-M0", Numeric::q31, 1692, 348, 13169},
+    {"linear", "Cortex-M4F", Numeric::f32, 160, 48, 0, 51},
+    {"linear", "Cortex-M4F", Numeric::f64, 344, 96, 48, 1357},
+    {"linear", "Cortex-M4F", Numeric::q31, 248, 80, 56, 121},
+    {"linear", "Cortex-M0", Numeric::f32, 204, 48, 24, 1970},
+    {"linear", "Cortex-M0", Numeric::q31, 372, 88, 96, 619},
+    {"linear-asym", "Cortex-M4F", Numeric::f32, 400, 388, 4, 120},
+    {"linear-asym", "Cortex-M4F", Numeric::f64, 736, 772, 80, 2813},
+    {"linear-asym", "Cortex-M4F", Numeric::q31, 588, 656, 88, 273},
+    {"linear-asym", "Cortex-M0", Numeric::f32, 516, 388, 56, 3969},
+    {"linear-asym", "Cortex-M0", Numeric::q31, 740, 660, 136, 1266},
+    {"poly", "Cortex-M4F", Numeric::f32, 852, 252, 128, 546},
+    {"poly", "Cortex-M4F", Numeric::f64, 1976, 420, 432, 35961},
+    {"poly", "Cortex-M4F", Numeric::q31, 932, 172, 176, 1567},
+    {"poly", "Cortex-M0", Numeric::f32, 1136, 256, 144, 26601},
+    {"poly", "Cortex-M0", Numeric::q31, 1144, 176, 288, 6344},
+    {"table", "Cortex-M4F", Numeric::f32, 484, 720, 88, 1663},
+    {"table", "Cortex-M4F", Numeric::f64, 776, 1388, 160, 19909},
+    {"table", "Cortex-M4F", Numeric::q31, 1244, 1320, 184, 4957},
+    {"table", "Cortex-M0", Numeric::f32, 600, 724, 112, 20546},
+    {"table", "Cortex-M0", Numeric::q31, 1632, 1328, 320, 16127},
+    {"nn", "Cortex-M4F", Numeric::f32, 564, 254, 304, 931},
+    {"nn", "Cortex-M4F", Numeric::f64, 906, 498, 592, 52077},
+    {"nn", "Cortex-M4F", Numeric::q31, 1354, 332, 624, 3292},
+    {"nn", "Cortex-M0", Numeric::f32, 732, 262, 328, 40988},
+    {"nn", "Cortex-M0", Numeric::q31, 1692, 348, 808, 13169},
 };
 
 }  // namespace
@@ -1119,12 +1119,12 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
   s += " *   the tolerances of the three forms: f64 1e-9 deg/s, f32 2e-4 deg/s over the valid range, q31 1 output\n"
        " *   LSB for the same counts\n";
   s += " *\n * Cost, measured by gyrocal's firmware test for the demo's model of this type (QEMU, instructions\n"
-       " * executed per sample; arm-none-eabi-gcc 12.2 -O2; this header's model data: ";
+       " * executed per sample; arm-none-eabi-gcc 12.2 -O2; no static RAM; this header's model data: ";
   s += fmt::format("{} bytes)\n", h.data_bytes);
   for (const ChipCost& c : kChipCosts)
     if (c.type == model.type() && c.numeric == o.numeric)
-      s += fmt::format(" *   {}: {} bytes of code, {} of data, {} instructions per sample\n", c.chip, c.code_bytes,
-                       c.data_bytes, c.instructions);
+      s += fmt::format(" *   {}: {} bytes of code, {} of data, {} of stack at most, {} instructions per sample\n",
+                       c.chip, c.code_bytes, c.data_bytes, c.stack_bytes, c.instructions);
   s += " *\n * C99, no heap, no recursion, no variable-length arrays, only <stdint.h>. Compiles as C++.\n */\n";
   s += fmt::format("#ifndef {0}_H\n#define {0}_H\n\n#include <stdint.h>\n\n", P);
   s += fmt::format("#define {}_FLAG_OUT_OF_RANGE 8u\n", P);

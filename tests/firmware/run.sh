@@ -110,7 +110,7 @@ run() {  # model chip numeric
   # The header states the cost of its type (kChipCosts in src/deploy/export.cpp): it must be this.
   local label stated
   label=$([[ $chip == m4f ]] && echo Cortex-M4F || echo Cortex-M0)
-  stated=$(sed -n "s/^ \*   $label: \([0-9]*\) bytes of code, \([0-9]*\) of data, \([0-9]*\) instructions per sample$/\1 \2 \3/p" \
+  stated=$(sed -n "s/^ \*   $label: \([0-9]*\) bytes of code, \([0-9]*\) of data, \([0-9]*\) of stack at most, \([0-9]*\) instructions per sample$/\1 \2 \3 \4/p" \
     "$name/gyrocal.h")
   if [[ -z $stated ]]; then
     echo "FAIL $name: the header states no cost for $label"
@@ -118,10 +118,10 @@ run() {  # model chip numeric
   else
     local -a s
     read -r -a s <<< "$stated"
-    local measured=("$code" "$data" "$per_sample") k
-    for k in 0 1 2; do
+    local measured=("$code" "$data" "${stack:-0}" "$per_sample") k
+    for k in 0 1 2 3; do
       if (((measured[k] - s[k]) * 10 > s[k] || (s[k] - measured[k]) * 10 > s[k])); then
-        echo "FAIL $name: the header states $stated (code, data, instructions); measured ${measured[*]}:" \
+        echo "FAIL $name: the header states $stated (code, data, stack, instructions); measured ${measured[*]}:" \
           "update kChipCosts in src/deploy/export.cpp"
         failures=$((failures + 1))
         break
