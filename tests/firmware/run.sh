@@ -33,14 +33,11 @@ m4=(-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16)
 m0=(-mcpu=cortex-m0 -mthumb -mfloat-abi=soft)
 qemu_common=(-nographic -monitor none -serial none)
 
-# instructions executed by an image
+# instructions executed by an image: QEMU's exec log through a pipe, never on disk (an f64
+# network's 256 samples are 13 million lines)
 count() {
   timeout 300 qemu-system-arm -M "$1" "${qemu_common[@]}" -semihosting-config enable=on,target=native \
-    -singlestep -d exec,nochain -D "$2.log" -kernel "$2" > /dev/null
-  local n
-  n=$(grep -c '^Trace' "$2.log")
-  rm -f "$2.log"
-  echo "$n"
+    -singlestep -d exec,nochain -D /dev/stdout -kernel "$2" 2> /dev/null | grep -c '^Trace'
 }
 
 # The bytes of the symbols of one ELF type (FUNC or OBJECT) whose names match a pattern, each
