@@ -56,6 +56,7 @@ void add_export(CLI::App& app) {
     const std::string text = read_text_file(f->model);
     o.model_name = std::filesystem::path(f->model).filename().string();
     o.model_sha256 = sha256_hex(text);
+    if (f->out != "-") o.header_name = std::filesystem::path(f->out).filename().string();
     const std::unique_ptr<Model> model = model_from_json(parse_json(text, f->model), f->model);
     if (f->format == "c") {
       const CHeader h = export_c_header(*model, o);

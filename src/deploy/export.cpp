@@ -1070,7 +1070,8 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
   const char* real = o.numeric == Numeric::f64 ? "double" : "float";
   std::string s;
   // ---- provenance
-  s += fmt::format("/* {}.h: gyro compensation by a {} model, {} form.\n", p, model.type(), to_string(o.numeric));
+  s += fmt::format("/* {}: gyro compensation by a {} model, {} form.\n",
+                   o.header_name.empty() ? p + ".h" : o.header_name, model.type(), to_string(o.numeric));
   s += " *\n";
   s += fmt::format(" * Written by gyrocal {} (gyrocal export --format c --numeric {}).\n", kVersion,
                    to_string(o.numeric));

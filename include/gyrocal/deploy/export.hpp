@@ -43,6 +43,7 @@ struct ExportOptions {
   double range_dps = 0;    // > 0: the valid raw output is +-range_dps on every axis
   std::string model_name;  // provenance: the model file's name and SHA-256
   std::string model_sha256;
+  std::string header_name;          // the header's file name, for its first line (default PREFIX.h)
   std::size_t test_inputs = 20000;  // inputs of the accuracy measurement
   std::uint64_t seed = 1;
 };
