@@ -727,6 +727,17 @@ constexpr double kDefaultLinearRangeDps = 2000;
 
 }  // namespace
 
+namespace {
+
+// A raw output drawn uniformly from the range.
+Eigen::Vector3d uniform_in(const ExportRange& range, Rng& rng) {
+  Eigen::Vector3d x;
+  for (int i = 0; i < 3; ++i) x[i] = range.low_dps[i] + (range.high_dps[i] - range.low_dps[i]) * rng.uniform();
+  return x;
+}
+
+}  // namespace
+
 ExportRange export_range(const Model& model, const ExportOptions& options) {
   ExportRange r;
   if (options.range_dps > 0) {
@@ -793,11 +804,7 @@ std::vector<Eigen::Vector3d> golden_inputs(const Model& model, const ExportRange
     v.push_back(x);
   }
   Rng rng(1, Stream::export_vectors);
-  for (int k = 0; k < 8; ++k) {
-    Eigen::Vector3d x;
-    for (int i = 0; i < 3; ++i) x[i] = range.low_dps[i] + (range.high_dps[i] - range.low_dps[i]) * rng.uniform();
-    v.push_back(x);
-  }
+  for (int k = 0; k < 8; ++k) v.push_back(uniform_in(range, rng));
   if (const auto* t = dynamic_cast<const TableModel*>(&model))
     for (int i = 0; i < 3; ++i) {
       double lo = 0, hi = 0;
@@ -868,11 +875,7 @@ ExportAccuracy measure(const Model& model,
   Rng rng(o.seed, Stream::export_vectors);
   const std::size_t n = golden.size() + o.test_inputs;
   for (std::size_t k = 0; k < n; ++k) {
-    Eigen::Vector3d raw;
-    if (k < golden.size())
-      raw = golden[k];
-    else
-      for (int i = 0; i < 3; ++i) raw[i] = range.low_dps[i] + (range.high_dps[i] - range.low_dps[i]) * rng.uniform();
+    const Eigen::Vector3d raw = k < golden.size() ? golden[k] : uniform_in(range, rng);
     double e = 0;
     bool differ = false;
     if (!compare_one(model, form, o, raw, &e, &differ)) {
@@ -965,37 +968,37 @@ std::string vec3(const Eigen::Vector3d& v, const char* format = "{:+.6g}") {
                      fmt::format(fmt::runtime(format), v[2]));
 }
 
-// The fit's statistics, where the model file has them, as comment lines.
+// The residual RMS of the models that keep one (and no standard errors).
+const Eigen::Vector3d* residual_rms(const Model& model) {
+  if (const auto* m = dynamic_cast<const AsymmetricLinearModel*>(&model)) return &m->residual_rms_dps;
+  if (const auto* m = dynamic_cast<const PolynomialModel*>(&model)) return &m->residual_rms_dps;
+  return nullptr;
+}
+
+// The fit's statistics, where the model has them, as comment lines.
 std::vector<std::string> fit_lines(const Model& model) {
   std::vector<std::string> lines;
-  const Json doc = model.to_json();
-  if (doc.contains("fit")) {
-    const Json& f = doc["fit"];
-    lines.push_back(fmt::format("fit: {} plateaus, condition number {:.4g}", f.value("plateaus", 0),
-                                f.value("condition_number", 0.0)));
-    const auto v = [](const Json& a) {
-      return Eigen::Vector3d(a[0].get<double>(), a[1].get<double>(), a[2].get<double>());
-    };
-    lines.push_back("residual RMS (deg/s) x y z: " + vec3(v(f["residual_rms_dps"]), "{:.6f}"));
-    lines.push_back("standard error of b (deg/s): " + vec3(v(f["bias_sd_dps"]), "{:.6f}"));
+  if (const auto* m = dynamic_cast<const LinearModel*>(&model); m && m->plateaus > 0) {
+    lines.push_back(fmt::format("fit: {} plateaus, condition number {:.4g}", m->plateaus, m->condition_number));
+    lines.push_back("residual RMS (deg/s) x y z: " + vec3(m->residual_rms_dps, "{:.6f}"));
+    lines.push_back("standard error of b (deg/s): " + vec3(m->bias_sd_dps, "{:.6f}"));
     for (int r = 0; r < 3; ++r)
-      lines.push_back(fmt::format("standard error of K row {}: {}", "xyz"[r], vec3(v(f["K_sd"][r]), "{:.6f}")));
-  } else if (doc.contains("residual_rms_dps")) {
-    const Json& a = doc["residual_rms_dps"];
+      lines.push_back(
+          fmt::format("standard error of K row {}: {}", "xyz"[r], vec3(m->K_sd.row(r).transpose(), "{:.6f}")));
+  } else if (const Eigen::Vector3d* rms = residual_rms(model)) {
     lines.push_back(
         fmt::format("fit residual RMS (deg/s) x y z: ({:.6f}, {:.6f}, {:.6f}); the model file holds no "
                     "standard errors",
-                    a[0].get<double>(), a[1].get<double>(), a[2].get<double>()));
-  } else if (doc.contains("training")) {
-    const Json& t = doc["training"];
-    const Json& epochs = t["epochs"];
-    const int best = t.value("best_epoch", 0);
-    for (const Json& e : epochs)
-      if (e.value("epoch", -1) == best)
-        lines.push_back(
-            fmt::format("training: best epoch {}, MSE (scaled targets) train {:.4g}, validation {:.4g}, "
-                        "test {:.4g}",
-                        best, e.value("train_mse", 0.0), e.value("val_mse", 0.0), e.value("test_mse", 0.0)));
+                    (*rms)[0], (*rms)[1], (*rms)[2]));
+  } else if (const auto* nn = dynamic_cast<const NnModel*>(&model); nn && !nn->training.epochs.empty()) {
+    const TrainSummary& t = nn->training;
+    const auto best =
+        std::find_if(t.epochs.begin(), t.epochs.end(), [&t](const EpochRecord& e) { return e.epoch == t.best_epoch; });
+    if (best != t.epochs.end())
+      lines.push_back(
+          fmt::format("training: best epoch {}, MSE (scaled targets) train {:.4g}, validation {:.4g}, "
+                      "test {:.4g}",
+                      t.best_epoch, best->train_mse, best->val_mse, best->test_mse));
   }
   if (lines.empty()) lines.emplace_back("the model file holds no fit statistics");
   return lines;
@@ -1276,11 +1279,7 @@ ParameterFile export_parameters(const Model& model,
   const ExportRange range = export_range(model, options);
   std::vector<Eigen::Vector3d> inputs = golden_inputs(model, range);
   Rng rng(options.seed, Stream::export_vectors);
-  for (std::size_t k = 0; k < 2000; ++k) {
-    Eigen::Vector3d raw;
-    for (int i = 0; i < 3; ++i) raw[i] = range.low_dps[i] + (range.high_dps[i] - range.low_dps[i]) * rng.uniform();
-    inputs.push_back(raw);
-  }
+  for (std::size_t k = 0; k < 2000; ++k) inputs.push_back(uniform_in(range, rng));
   for (const Eigen::Vector3d& raw : inputs) {
     const Eigen::Vector3d full = model.rate_dps(raw);
     if (!full.allFinite()) continue;
