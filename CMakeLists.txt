@@ -28,7 +28,7 @@ target_compile_options(gyrocal_warnings INTERFACE -Wall -Wextra -Wpedantic -Wmis
 
 # Built-in data (device profiles, the source paper's tables) is compiled into the library so the
 # program works from any folder.
-set(GYROCAL_BUILTIN_DATA devices/paper.json devices/mpu6050.json paper/table1_outer_frame_means.csv
+set(GYROCAL_BUILTIN_DATA devices/paper.json devices/mpu6050.json devices/mpu6050-hand.json paper/table1_outer_frame_means.csv
     paper/scale_matrix_published.csv paper/validation.csv)
 set(builtin_entries "")
 foreach(name IN LISTS GYROCAL_BUILTIN_DATA)
@@ -49,14 +49,14 @@ configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/includ
 add_library(gyrocal
   src/core/error.cpp src/core/files.cpp src/core/buffer.cpp src/core/json.cpp src/core/random.cpp
   src/core/stats.cpp src/core/lsq.cpp src/core/parallel.cpp src/core/text.cpp src/core/csv_table.cpp src/core/text_table.cpp
-  src/core/builtin_data.cpp src/core/sha256.cpp
-  src/plan/series.cpp src/plan/plan.cpp
+  src/core/builtin_data.cpp src/core/sha256.cpp src/core/lm.cpp
+  src/plan/series.cpp src/plan/plan.cpp src/plan/procedure.cpp
   src/log/rate_log.cpp src/log/csv_parse.cpp src/log/read_log.cpp src/log/write_log.cpp
-  src/sim/device.cpp src/sim/simulate.cpp
-  src/segment/plateau.cpp src/segment/segment.cpp
+  src/sim/device.cpp src/sim/simulate.cpp src/sim/handheld.cpp
+  src/segment/plateau.cpp src/segment/segment.cpp src/segment/static_detect.cpp
   src/models/model.cpp src/models/linear.cpp src/models/asymmetric.cpp src/models/polynomial.cpp
-  src/models/table.cpp src/models/network.cpp src/models/train.cpp src/models/nn.cpp src/models/registry.cpp
-  src/evaluate/validate.cpp src/evaluate/compare.cpp src/evaluate/metrics.cpp
+  src/models/table.cpp src/models/network.cpp src/models/train.cpp src/models/nn.cpp src/models/registry.cpp src/models/handheld.cpp
+  src/evaluate/validate.cpp src/evaluate/compare.cpp src/evaluate/metrics.cpp src/evaluate/turns.cpp src/evaluate/procedures.cpp
   src/deploy/compensate.cpp src/deploy/export.cpp
   src/noise/allan.cpp src/noise/noise_terms.cpp src/noise/allan_report.cpp src/noise/allan_log.cpp
   src/report/gnuplot.cpp src/report/tables.cpp src/report/nn_plots.cpp src/report/allan_plot.cpp

@@ -99,6 +99,32 @@ void add_segment_flags(CLI::App* cmd, SegmentFlags& f) {
       ->check(positive_finite());
 }
 
+void add_static_flags(CLI::App* cmd, StaticFlags& f) {
+  const std::string group = "Static intervals (hand-held sessions)";
+  StaticOptions& o = f.options;
+  cmd->add_option("--static-window-s", o.window_s, "Window of the detector's variance, s")
+      ->default_val(o.window_s)
+      ->group(group);
+  cmd->add_option("--static-threshold", o.threshold,
+                  "Static where every axis' window variance is below this many times the quietest stretch's")
+      ->default_val(o.threshold)
+      ->group(group);
+  cmd->add_option("--static-max-rate-dps", o.max_rate_dps,
+                  "and the window's mean rate is within this of the rest's, deg/s")
+      ->default_val(o.max_rate_dps)
+      ->group(group);
+  cmd->add_option("--min-static-s", o.min_static_s, "Shortest static interval, s")
+      ->default_val(o.min_static_s)
+      ->group(group);
+  cmd->add_option("--static-edge-s", o.edge_s, "Dropped at each end of a static interval, s")
+      ->default_val(o.edge_s)
+      ->group(group);
+  cmd->add_option("--accel-lsb-per-g", f.accel_lsb_per_g,
+                  "Read ax,ay,az as raw counts with this sensitivity, LSB/g (16384 for an MPU-6050 at +-2 g)")
+      ->check(positive_finite())
+      ->group(group);
+}
+
 void print_warnings(const std::vector<std::string>& warnings) {
   for (const std::string& w : warnings) warn(w);
 }

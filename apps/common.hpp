@@ -11,6 +11,7 @@
 #include "gyrocal/log/log.hpp"
 #include "gyrocal/plan/plan.hpp"
 #include "gyrocal/segment/segment.hpp"
+#include "gyrocal/segment/static_detect.hpp"
 
 namespace gyrocal::cli {
 
@@ -24,6 +25,7 @@ void add_compensate(CLI::App& app);
 void add_demo(CLI::App& app);
 void add_reproduce(CLI::App& app);
 void add_compare(CLI::App& app);
+void add_compare_procedures(CLI::App& app);
 void add_metrics(CLI::App& app);
 void add_allan(CLI::App& app);
 void add_export(CLI::App& app);
@@ -55,5 +57,12 @@ void add_segment_flags(CLI::App* cmd, SegmentFlags& flags);
 // keep, when given, receives the log itself.
 SegmentResult segment_log_file(const std::string& log_path, const SegmentFlags& flags, RateLog* keep = nullptr);
 void print_warnings(const std::vector<std::string>& warnings);
+
+// Flags of the static-interval detector (hand-held sessions), shared by fit and validate.
+struct StaticFlags {
+  StaticOptions options;
+  double accel_lsb_per_g = 0;
+};
+void add_static_flags(CLI::App* cmd, StaticFlags& flags);
 
 }  // namespace gyrocal::cli

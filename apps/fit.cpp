@@ -7,6 +7,8 @@
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/evaluate/validate.hpp"
+#include "gyrocal/core/files.hpp"
+#include "gyrocal/models/handheld.hpp"
 #include "gyrocal/models/model.hpp"
 #include "gyrocal/models/nn.hpp"
 #include "gyrocal/report/nn_plots.hpp"
@@ -80,6 +82,73 @@ Json nn_settings(const NnFlags& f) {
   return s;
 }
 
+// fit --procedure: a hand-held session.
+struct HandheldFlags {
+  std::string procedure, parts, intervals;
+  double turn_deg = 360, gravity_mps2 = kStandardGravity;
+  bool g_sensitivity = false;
+  StaticFlags detect;
+};
+
+void add_handheld_flags(CLI::App* cmd, HandheldFlags& f) {
+  const std::string group = "Without a rate table (--procedure)";
+  cmd->add_option("--procedure", f.procedure,
+                  "Calibrate from a hand-held session instead of plateaus: ferraris (six poses and three turns) or "
+                  "multi-position; the log needs ax,ay,az")
+      ->group(group);
+  cmd->add_option("--turn-deg", f.turn_deg,
+                  "ferraris: each turn's angle, deg (+ counter-clockwise seen from above; the direction is read from "
+                  "the data)")
+      ->default_val(360.0)
+      ->group(group);
+  cmd->add_option("--parts", f.parts,
+                  "Hand annotation instead of the detector: JSON {\"x_p\": [first_row, last_row], ..., \"x_rot\": [...]}, "
+                  "data rows from 0")
+      ->group(group);
+  cmd->add_flag("--g-sensitivity", f.g_sensitivity, "Also fit the gyro's g-sensitivity G, deg/s per m/s^2")->group(group);
+  cmd->add_option("--gravity-mps2", f.gravity_mps2, "Local gravity, m/s^2")->default_val(kStandardGravity)->group(group);
+  cmd->add_option("--intervals", f.intervals, "Write the static intervals found (CSV, for a plot)")->group(group);
+  add_static_flags(cmd, f.detect);
+}
+
+void fit_handheld_verb(const HandheldFlags& h, const std::string& log_path, double lsb_per_dps, double full_scale_dps,
+                       const std::string& out) {
+  HandheldFitOptions o;
+  o.procedure = parse_procedure(h.procedure);
+  o.turn_deg = h.turn_deg;
+  o.gravity_mps2 = h.gravity_mps2;
+  o.g_sensitivity = h.g_sensitivity;
+  o.full_scale_dps = full_scale_dps;
+  o.detect = h.detect.options;
+  o.validate();
+  if (!h.parts.empty()) o.parts = read_parts(h.parts, o.procedure);
+  LogReadOptions read;
+  read.gyro_lsb_per_dps = lsb_per_dps;
+  read.accel_lsb_per_g = h.detect.accel_lsb_per_g;
+  const RateLog log = read_log(log_path, read);
+  const HandheldFit fit = fit_handheld(log, o);
+  if (!h.intervals.empty()) {
+    AtomicFile file(h.intervals);
+    file.write(static_intervals_csv(fit.detection));
+    file.commit();
+  }
+  save_model(out, fit.model);
+  print_warnings(fit.warnings);
+  const StaticDetection& d = fit.detection;
+  fmt::print(summary(),
+             "{}: {} static intervals found (reference noise SD gyro {:.4f} {:.4f} {:.4f} deg/s, accel {:.4f} {:.4f} "
+             "{:.4f} m/s^2){}\n\n{}\n",
+             log_path, d.intervals.size(), std::sqrt(d.gyro_noise_var_dps2[0]), std::sqrt(d.gyro_noise_var_dps2[1]),
+             std::sqrt(d.gyro_noise_var_dps2[2]), std::sqrt(d.accel_noise_var_mps4[0]),
+             std::sqrt(d.accel_noise_var_mps4[1]), std::sqrt(d.accel_noise_var_mps4[2]),
+             o.parts.empty() ? "" : "; the poses and turns are the --parts annotation", handheld_report(fit));
+  fmt::print(summary(), "{}: {} model from a {} session, {} parameters\n{}", out, fit.model.type(), h.procedure,
+             fit.model.parameter_count(), fit.model.summary());
+  if (o.procedure == ProcedureKind::multi_position)
+    fmt::print(summary(), "  gravity direction carried between poses: RMS error {:.3f} deg over {} motions\n",
+               fit.gyro_direction_rms_deg, fit.motions_used);
+}
+
 }  // namespace
 
 void add_fit(CLI::App& app) {
@@ -88,6 +157,7 @@ void add_fit(CLI::App& app) {
     SegmentFlags seg;
     NnFlags nn;
     int degree = 3;
+    HandheldFlags hand;
   };
   auto f = std::make_shared<Flags>();
   std::string models;
@@ -101,10 +171,19 @@ void add_fit(CLI::App& app) {
   cmd->add_option("--out", f->out, "Model file to write (JSON)")->required();
   add_segment_flags(cmd, f->seg);
   add_nn_flags(cmd, f->nn);
+  add_handheld_flags(cmd, f->hand);
   auto* degree = cmd->add_option("--degree", f->degree, "Odd degree of the polynomial terms (--model poly; default 3)")
                      ->group("Polynomial (--model poly)");
   cmd->callback([f, degree] {
-    check_paths({f->means, f->log, f->seg.plan_path}, {f->out});
+    check_paths({f->means, f->log, f->seg.plan_path, f->hand.parts}, {f->out, f->hand.intervals});
+    if (!f->hand.procedure.empty()) {
+      if (f->log.empty()) throw_usage("fit --procedure: give --log, the hand-held session's log");
+      if (f->model != "linear") throw_usage("fit --procedure: the hand-held calibration fits --model linear only");
+      fit_handheld_verb(f->hand, f->log, f->seg.lsb_per_dps, f->seg.options.full_scale_dps, f->out);
+      return;
+    }
+    if (!f->hand.parts.empty() || !f->hand.intervals.empty() || f->hand.g_sensitivity)
+      throw_usage("fit: --parts, --intervals and --g-sensitivity go with --procedure");
     const ModelType& type = find_model_type(f->model);
     Json settings = nn_settings(f->nn);
     if (type.name != "nn" && !settings.empty())

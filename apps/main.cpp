@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   gyrocal::cli::add_validate(app);
   gyrocal::cli::add_compensate(app);
   gyrocal::cli::add_compare(app);
+  gyrocal::cli::add_compare_procedures(app);
   gyrocal::cli::add_metrics(app);
   gyrocal::cli::add_allan(app);
   gyrocal::cli::add_export(app);

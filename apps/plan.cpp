@@ -1,4 +1,5 @@
 #include "gyrocal/plan/plan.hpp"
+#include "gyrocal/plan/procedure.hpp"
 
 #include <fmt/format.h>
 
@@ -16,6 +17,9 @@ void add_plan(CLI::App& app) {
     double zero_hold_s = 0, threshold_min_dps = 0.01, resolution_base_dps = 0, resolution_min_step_dps = 0.001,
            resolution_max_step_dps = 1.0;
     bool threshold_test = false;
+    std::string procedure;
+    double turn_deg = 360, initial_rest_s = 50, move_s = 2, turn_s = 4;
+    std::size_t poses = 36;
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
@@ -57,8 +61,44 @@ void add_plan(CLI::App& app) {
   cmd->add_option("--resolution-max-step-dps", f->resolution_max_step_dps, "Largest increment, deg/s")
       ->default_val(1.0)
       ->group(tests);
-  cmd->callback([f, rates, resolution] {
+  const std::string hand = "Without a rate table (--procedure)";
+  cmd->add_option("--procedure", f->procedure,
+                  "Write a hand-held procedure and print the operator's instructions: ferraris (six poses and three "
+                  "turns) or multi-position")
+      ->group(hand);
+  cmd->add_option("--turn-deg", f->turn_deg,
+                  "ferraris: each turn, deg, signed: + is counter-clockwise seen from above (right-hand rule about "
+                  "the axis pointing up)")
+      ->default_val(360.0)
+      ->group(hand);
+  cmd->add_option("--poses", f->poses, "multi-position: poses after the initial rest (12 at least recommended)")
+      ->default_val(36)
+      ->group(hand);
+  cmd->add_option("--initial-rest-s", f->initial_rest_s, "multi-position: the first rest, s (for the gyro bias)")
+      ->default_val(50.0)
+      ->group(hand);
+  cmd->add_option("--move-s", f->move_s, "Each motion by hand between poses, s")->default_val(2.0)->group(hand);
+  cmd->add_option("--turn-s", f->turn_s, "ferraris: each turn, s")->default_val(4.0)->group(hand);
+  auto* hold = cmd->get_option("--hold-s");
+  cmd->callback([f, rates, resolution, hold] {
     check_paths({}, {f->out});
+    if (!f->procedure.empty()) {
+      if (rates->count() > 0 || f->max_dps > 0)
+        throw_usage("plan --procedure: a hand-held procedure has no rates; leave out --rates and --max-dps");
+      ProcedureOptions o;
+      o.kind = parse_procedure(f->procedure);
+      o.turn_deg = f->turn_deg;
+      o.hold_s = hold->count() > 0 ? f->hold_s : 0;
+      o.initial_rest_s = f->initial_rest_s;
+      o.poses = f->poses;
+      o.move_s = f->move_s;
+      o.turn_s = f->turn_s;
+      const Procedure p = make_procedure(o);
+      write_procedure(f->out, p);
+      fmt::print(summary(), "{}: {} procedure, {} steps, {} poses, {:.0f} s\n\n{}", f->out, to_string(p.kind),
+                 p.steps.size(), p.poses(), p.duration_s(), procedure_instructions(p));
+      return;
+    }
     const PlanTiming timing{f->hold_s, f->warmup_s, f->accel_dps2, f->rest_s};
     RatePlan plan;
     if (rates->count() > 0) {

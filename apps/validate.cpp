@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include "gyrocal/core/json.hpp"
+#include "gyrocal/evaluate/turns.hpp"
 #include "gyrocal/report/tables.hpp"
 
 #include "common.hpp"
@@ -35,6 +36,8 @@ void add_validate(CLI::App& app) {
     std::vector<std::string> models;
     std::string log, json;
     SegmentFlags seg;
+    StaticFlags detect;
+    double turn_deg = 0, min_turn_deg = 10;
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
@@ -44,7 +47,34 @@ void add_validate(CLI::App& app) {
   cmd->add_option("--json", f->json,
                   "Write the results as JSON records: model, axis, rate_dps, raw_dps, compensated_dps, abs_error_dps");
   add_segment_flags(cmd, f->seg);
-  cmd->callback([f] {
+  auto* turn = cmd->add_option("--turn-deg", f->turn_deg,
+                               "Turn test instead of plateaus: integrate every turn between two rests of a log without a "
+                               "rate table, raw and compensated, against this angle, deg (0: report the angles only)")
+                   ->group("Turn test (no rate table)");
+  cmd->add_option("--min-turn-deg", f->min_turn_deg, "Smaller motions between rests are not turns, deg")
+      ->default_val(10.0)
+      ->group("Turn test (no rate table)");
+  add_static_flags(cmd, f->detect);
+  cmd->callback([f, turn] {
+    if (turn->count() > 0) {
+      check_paths({f->models.front(), f->log}, {f->json});
+      if (f->models.size() != 1) throw_usage("validate --turn-deg: give one --model");
+      if (!f->json.empty()) throw_usage("validate --turn-deg: --json is for plateau validation");
+      const auto model = load_model(f->models.front());
+      LogReadOptions read;
+      read.gyro_lsb_per_dps = f->seg.lsb_per_dps;
+      read.accel_lsb_per_g = f->detect.accel_lsb_per_g;
+      const RateLog log = read_log(f->log, read);
+      const TurnTest turns = check_turns(log, *model, f->detect.options, f->min_turn_deg);
+      if (turns.turns.empty())
+        throw_at(f->log, 0,
+                 fmt::format("no turn of {:g} deg or more between two rests: a turn test needs a rest before and after "
+                             "the turn",
+                             f->min_turn_deg));
+      fmt::print(summary(), "{}: {} turn(s) between rests, model {}\n\n{}", f->log, turns.turns.size(), f->models.front(),
+                 turns_table(turns, f->turn_deg));
+      return;
+    }
     std::vector<std::string> inputs = f->models;
     inputs.push_back(f->log);
     inputs.push_back(f->seg.plan_path);

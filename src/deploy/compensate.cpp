@@ -23,6 +23,31 @@ void compensate_columns(const Model& model,
       if (!block.has(name)) block.add_column(name, std::vector<double>(n));
   const int gi[3] = {block.index("gx"), block.index("gy"), block.index("gz")};
   for (auto& s : scratch) s.resize(n);
+  // The accelerometer part: ax, ay, az corrected in place; the gyro's g-sensitivity removed from
+  // its input (in scratch, then swapped in) before the gyro part is applied.
+  if (const AccelCorrection* a = model.accel_correction()) {
+    const int ai[3] = {block.index("ax"), block.index("ay"), block.index("az")};
+    const bool has_accel = ai[0] >= 0 && ai[1] >= 0 && ai[2] >= 0;
+    if (a->has_g_sensitivity && !has_accel)
+      throw Error(
+          "the model removes the gyro's g-sensitivity, which needs the accelerometer: the log has no ax,ay,az");
+    if (has_accel) {
+      double* ac[3];
+      for (int i = 0; i < 3; ++i) ac[i] = block.columns[static_cast<std::size_t>(ai[i])].data();
+      for (std::size_t r = 0; r < n; ++r) {
+        const Eigen::Vector3d f = a->specific_force_mps2(Eigen::Vector3d(ac[0][r], ac[1][r], ac[2][r]));
+        for (int i = 0; i < 3; ++i) ac[i][r] = f[i];
+        if (a->has_g_sensitivity) {
+          const Eigen::Vector3d gf = a->g_sensitivity_dps_per_mps2 * f;
+          for (int i = 0; i < 3; ++i)
+            scratch[static_cast<std::size_t>(i)][r] = block.columns[static_cast<std::size_t>(gi[i])][r] - gf[i];
+        }
+      }
+      if (a->has_g_sensitivity)
+        for (int i = 0; i < 3; ++i)
+          block.columns[static_cast<std::size_t>(gi[i])].swap(scratch[static_cast<std::size_t>(i)]);
+    }
+  }
   const double* in[3] = {block.columns[static_cast<std::size_t>(gi[0])].data(),
                          block.columns[static_cast<std::size_t>(gi[1])].data(),
                          block.columns[static_cast<std::size_t>(gi[2])].data()};
@@ -63,21 +88,28 @@ CompensateSummary compensate_file(const Model& model,
   std::array<std::vector<double>, 3> scratch;
   std::vector<unsigned> flags;
   CompensateSummary summary;
-  std::vector<bool> is_gyro;
-  for (const std::string& name : names) is_gyro.push_back(name == "gx" || name == "gy" || name == "gz");
-  const double scale = 1.0 / options.resolution_dps;
+  // Compensated columns are rounded: gx, gy, gz to resolution_dps, and ax, ay, az (when the model
+  // corrects them) to 1e-6 m/s^2.
+  std::vector<double> rounding;
+  const bool accel = model.accel_correction() != nullptr;
+  for (const std::string& name : names)
+    rounding.push_back(name == "gx" || name == "gy" || name == "gz"                ? options.resolution_dps
+                       : accel && (name == "ax" || name == "ay" || name == "az") ? 1e-6
+                                                                                 : 0.0);
   while (reader.next(block)) {
     compensate_columns(model, block, scratch, flags);
     const std::size_t n = block.rows(), ncols = block.columns.size();
     for (std::size_t r = 0; r < n; ++r)
       for (std::size_t c = 0; c < ncols; ++c) {
         double v = block.columns[c][r];
-        if (is_gyro[c]) {
+        if (rounding[c] > 0) {
           if (!std::isfinite(v))
             throw_at(in_path, 0,
-                     fmt::format("data row {}: the model gives a non-finite rate ({}) for this raw output; the "
+                     fmt::format("data row {}: the model gives a non-finite {} ({}) for this raw output; the "
                                  "model does not hold there (outside its range, or a damaged model file)",
-                                 summary.rows + r + 1, v));
+                                 summary.rows + r + 1, rounding[c] == 1e-6 && names[c][0] == 'a' ? "specific force" : "rate",
+                                 v));
+          const double scale = 1.0 / rounding[c];
           v = std::round(v * scale) / scale;
           if (v == 0.0) v = 0.0;
         }

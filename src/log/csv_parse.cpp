@@ -9,6 +9,7 @@
 
 #include "gyrocal/core/buffer.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/units.hpp"
 #include "gyrocal/core/text.hpp"
 
 #include "csv_parse_internal.hpp"
@@ -223,6 +224,9 @@ Layout parse_header(std::string_view text,
         if (names[i] == "gx") layout.gyro[0] = static_cast<int>(i);
         if (names[i] == "gy") layout.gyro[1] = static_cast<int>(i);
         if (names[i] == "gz") layout.gyro[2] = static_cast<int>(i);
+        if (names[i] == "ax") layout.accel[0] = static_cast<int>(i);
+        if (names[i] == "ay") layout.accel[1] = static_cast<int>(i);
+        if (names[i] == "az") layout.accel[2] = static_cast<int>(i);
       }
       std::string missing;
       if (layout.t < 0) missing += " t";
@@ -245,13 +249,24 @@ Layout parse_header(std::string_view text,
   throw_at(source, 0, "no header row: expected a line such as t,gx,gy,gz,wx,wy,wz");
 }
 
-void scale_gyro(std::vector<std::vector<double>>& columns, const Layout& layout, double lsb_per_dps) {
-  if (lsb_per_dps == 0) return;  // not given: gx,gy,gz are deg/s
-  if (!(lsb_per_dps > 0) || !std::isfinite(lsb_per_dps))
-    throw_usage("--lsb-per-dps: the sensitivity must be a finite number > 0 LSB/(deg/s)");
-  const double k = 1.0 / lsb_per_dps;
-  for (int g : layout.gyro)
-    for (double& v : columns[static_cast<std::size_t>(g)]) v *= k;
+void scale_counts(std::vector<std::vector<double>>& columns, const Layout& layout, double lsb_per_dps,
+                  double accel_lsb_per_g) {
+  if (lsb_per_dps != 0) {  // not given: gx,gy,gz are deg/s
+    if (!(lsb_per_dps > 0) || !std::isfinite(lsb_per_dps))
+      throw_usage("--lsb-per-dps: the sensitivity must be a finite number > 0 LSB/(deg/s)");
+    const double k = 1.0 / lsb_per_dps;
+    for (int g : layout.gyro)
+      for (double& v : columns[static_cast<std::size_t>(g)]) v *= k;
+  }
+  if (accel_lsb_per_g != 0) {  // not given: ax,ay,az are m/s^2
+    if (!(accel_lsb_per_g > 0) || !std::isfinite(accel_lsb_per_g))
+      throw_usage("--accel-lsb-per-g: the sensitivity must be a finite number > 0 LSB/g");
+    for (int a : layout.accel)
+      if (a < 0) throw_usage("--accel-lsb-per-g: the log has no ax,ay,az columns to read as counts");
+    const double k = kStandardGravity / accel_lsb_per_g;
+    for (int a : layout.accel)
+      for (double& v : columns[static_cast<std::size_t>(a)]) v *= k;
+  }
 }
 
 }  // namespace gyrocal::internal

@@ -16,6 +16,7 @@ struct Layout {
   std::size_t ncols = 0;
   int t = -1;
   std::array<int, 3> gyro = {-1, -1, -1};
+  std::array<int, 3> accel = {-1, -1, -1};  // ax, ay, az when present
   std::string header_text;  // for "expected N fields (t,gx,...)"
   std::vector<std::string> names;
 };
@@ -60,6 +61,8 @@ Layout parse_header(std::string_view text,
                     std::size_t& header_line);
 
 // Raw counts to deg/s: gx, gy, gz divided by lsb_per_dps (nothing when it is not > 0).
-void scale_gyro(std::vector<std::vector<double>>& columns, const Layout& layout, double lsb_per_dps);
+// Raw counts to units: gx, gy, gz by gyro_lsb_per_dps, ax, ay, az by accel_lsb_per_g (to m/s^2).
+void scale_counts(std::vector<std::vector<double>>& columns, const Layout& layout, double gyro_lsb_per_dps,
+                  double accel_lsb_per_g);
 
 }  // namespace gyrocal::internal

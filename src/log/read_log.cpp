@@ -85,7 +85,7 @@ RateLog parse_log(std::string_view text, const std::string& source, const LogRea
   }
   for (auto& c : log.columns) c.resize(rows);
   if (rows == 0) throw_at(source, 0, "no data rows after the header");
-  scale_gyro(log.columns, layout, options.gyro_lsb_per_dps);
+  scale_counts(log.columns, layout, options.gyro_lsb_per_dps, options.accel_lsb_per_g);
   return log;
 }
 
@@ -238,7 +238,7 @@ bool LogReader::next(RateLog& block) {
     if (n == 0 && s.pos == s.buffer.size() && s.eof) return false;
     if (n == 0) continue;  // only comments in this chunk
     s.rows += n;
-    scale_gyro(block.columns, s.layout, s.options.gyro_lsb_per_dps);
+    scale_counts(block.columns, s.layout, s.options.gyro_lsb_per_dps, s.options.accel_lsb_per_g);
     return true;
   }
 }

@@ -16,6 +16,26 @@ LinearModel::LinearModel(const Eigen::Vector3d& bias_dps, const Eigen::Matrix3d&
   K_inv_ = lu.inverse();
 }
 
+void LinearModel::set_accel(const Eigen::Vector3d& bias_mps2, const Eigen::Matrix3d& K_a) {
+  require_invertible(K_a, "the accelerometer part", "K_a");
+  AccelCorrection a;
+  a.bias_mps2 = bias_mps2;
+  a.K = K_a;
+  a.K_inv = K_a.inverse();
+  if (accel_) {
+    a.has_g_sensitivity = accel_->has_g_sensitivity;
+    a.g_sensitivity_dps_per_mps2 = accel_->g_sensitivity_dps_per_mps2;
+  }
+  accel_ = a;
+}
+
+void LinearModel::set_g_sensitivity(const Eigen::Matrix3d& G) {
+  if (!accel_) throw Error("the g-sensitivity needs the accelerometer part");
+  if (!G.allFinite()) throw Error("the g-sensitivity is not finite");
+  accel_->has_g_sensitivity = true;
+  accel_->g_sensitivity_dps_per_mps2 = G;
+}
+
 void LinearModel::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const {
   const double b0 = bias_dps_[0], b1 = bias_dps_[1], b2 = bias_dps_[2];
   const Eigen::Matrix3d& M = K_inv_;
@@ -38,12 +58,31 @@ Json LinearModel::to_json() const {
                   {"residual_rms_dps", gyrocal::to_json(residual_rms_dps)},
                   {"bias_sd_dps", gyrocal::to_json(bias_sd_dps)},
                   {"K_sd", gyrocal::to_json(K_sd)}};
+  if (!handheld.procedure.empty())
+    doc["fit"] = {{"procedure", handheld.procedure},
+                  {"poses", handheld.poses},
+                  {"bias_sd_dps", gyrocal::to_json(bias_sd_dps)},
+                  {"K_sd", gyrocal::to_json(K_sd)},
+                  {"accel_bias_sd_mps2", gyrocal::to_json(handheld.accel_bias_sd_mps2)},
+                  {"accel_K_sd", gyrocal::to_json(handheld.accel_K_sd)},
+                  {"g_sensitivity_sd_dps_per_mps2", gyrocal::to_json(handheld.g_sensitivity_sd)},
+                  {"gravity_sd_before_mps2", handheld.gravity_sd_before_mps2},
+                  {"gravity_sd_after_mps2", handheld.gravity_sd_after_mps2}};
+  if (accel_) {
+    doc["accel"] = {{"bias_mps2", gyrocal::to_json(accel_->bias_mps2)}, {"K", gyrocal::to_json(accel_->K)}};
+    if (accel_->has_g_sensitivity)
+      doc["g_sensitivity_dps_per_mps2"] = gyrocal::to_json(accel_->g_sensitivity_dps_per_mps2);
+  }
   return doc;
 }
 
 std::string LinearModel::summary() const {
-  std::string s = "linear model: output = b + K w   (w: table rate; compensation w = K^-1 (output - b))\n";
-  const bool stats = plateaus > 0;
+  const bool hand = !handheld.procedure.empty();
+  std::string s = accel_ && accel_->has_g_sensitivity
+                      ? "linear model: output = b + K w + G f   (compensation w = K^-1 (output - b - G f))\n"
+                  : hand ? "linear model: output = b + K w   (w: rate in the calibrated frame; w = K^-1 (output - b))\n"
+                         : "linear model: output = b + K w   (w: table rate; compensation w = K^-1 (output - b))\n";
+  const bool stats = plateaus > 0 || hand;
   s += "  b (deg/s):";
   for (int i = 0; i < 3; ++i)
     s += stats ? fmt::format("  {:+.5f} +- {:.5f}", bias_dps_[i], bias_sd_dps[i])
@@ -55,9 +94,39 @@ std::string LinearModel::summary() const {
       s += stats ? fmt::format("  {:+.6f} +- {:.6f}", K_(r, c), K_sd(r, c)) : fmt::format("  {:+.6f}", K_(r, c));
     s += "\n";
   }
-  if (stats)
+  if (plateaus > 0)
     s += fmt::format("  {} plateaus, residual RMS (deg/s) x {:.5f} y {:.5f} z {:.5f}, condition number {:.1f}\n",
                      plateaus, residual_rms_dps[0], residual_rms_dps[1], residual_rms_dps[2], condition_number);
+  if (accel_) {
+    s += "accelerometer: a = b_a + K_a f   (f: specific force in the calibrated frame; f = K_a^-1 (a - b_a))\n";
+    s += "  b_a (m/s^2):";
+    for (int i = 0; i < 3; ++i)
+      s += hand ? fmt::format("  {:+.5f} +- {:.5f}", accel_->bias_mps2[i], handheld.accel_bias_sd_mps2[i])
+                : fmt::format("  {:+.5f}", accel_->bias_mps2[i]);
+    s += "\n  K_a:\n";
+    for (int r = 0; r < 3; ++r) {
+      s += "   ";
+      for (int c = 0; c < 3; ++c)
+        s += hand ? fmt::format("  {:+.6f} +- {:.6f}", accel_->K(r, c), handheld.accel_K_sd(r, c))
+                  : fmt::format("  {:+.6f}", accel_->K(r, c));
+      s += "\n";
+    }
+    if (accel_->has_g_sensitivity) {
+      s += "  G (deg/s per m/s^2):\n";
+      for (int r = 0; r < 3; ++r) {
+        s += "   ";
+        for (int c = 0; c < 3; ++c)
+          s += fmt::format("  {:+.6f} +- {:.6f}", accel_->g_sensitivity_dps_per_mps2(r, c),
+                           handheld.g_sensitivity_sd(r, c));
+        s += "\n";
+      }
+    }
+  }
+  if (hand)
+    s += fmt::format("  {} procedure, {} poses; gravity magnitude SD over the poses {:.5f} m/s^2 raw, {:.5f} m/s^2 "
+                     "calibrated\n",
+                     handheld.procedure, handheld.poses, handheld.gravity_sd_before_mps2,
+                     handheld.gravity_sd_after_mps2);
   return s;
 }
 
@@ -67,7 +136,28 @@ std::unique_ptr<Model> LinearModel::read(const Json& doc, const std::string& sou
   const Eigen::Matrix3d K = o.matrix3("K");
   require_invertible(K, source, "K");
   auto model = std::make_unique<LinearModel>(b, K);
-  if (o.has("fit")) {
+  if (o.has("accel")) {
+    const JsonObject a = o.object("accel");
+    const Eigen::Matrix3d K_a = a.matrix3("K");
+    require_invertible(K_a, source, "accel.K");
+    model->set_accel(a.vector3("bias_mps2"), K_a);
+    if (o.has("g_sensitivity_dps_per_mps2")) model->set_g_sensitivity(o.matrix3("g_sensitivity_dps_per_mps2"));
+  } else if (o.has("g_sensitivity_dps_per_mps2")) {
+    o.fail("accel", "an accelerometer part beside g_sensitivity_dps_per_mps2 (G acts on the specific force)");
+  }
+  if (o.has("fit") && o.object("fit").has("procedure")) {
+    const JsonObject f = o.object("fit");
+    LinearModel::HandheldStats& h = model->handheld;
+    h.procedure = f.string("procedure");
+    h.poses = f.count("poses", 1000000);
+    model->bias_sd_dps = f.vector3("bias_sd_dps");
+    model->K_sd = f.matrix3("K_sd");
+    h.accel_bias_sd_mps2 = f.vector3_or("accel_bias_sd_mps2", Eigen::Vector3d::Zero());
+    if (f.has("accel_K_sd")) h.accel_K_sd = f.matrix3("accel_K_sd");
+    if (f.has("g_sensitivity_sd_dps_per_mps2")) h.g_sensitivity_sd = f.matrix3("g_sensitivity_sd_dps_per_mps2");
+    h.gravity_sd_before_mps2 = f.number_or("gravity_sd_before_mps2", 0);
+    h.gravity_sd_after_mps2 = f.number_or("gravity_sd_after_mps2", 0);
+  } else if (o.has("fit")) {
     const JsonObject f = o.object("fit");
     model->plateaus = static_cast<std::size_t>(f.integer("plateaus"));
     model->condition_number = f.number("condition_number");

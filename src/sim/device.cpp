@@ -99,11 +99,11 @@ DeviceProfile profile_from_json(const Json& doc, const std::string& source) {
     a.nonlinearity_cubic = nl3[i];
     a.scale_table = scale_table(g, table_keys[i]);
   }
-  s.noise_density_dps_rthz = g.non_negative_or("noise_density_dps_rthz", 0);
-  s.bias_instability_dps = g.non_negative_or("bias_instability_dps", 0);
+  s.noise_density_dps_rthz = per_axis(g, "noise_density_dps_rthz", 0, true);
+  s.bias_instability_dps = per_axis(g, "bias_instability_dps", 0, true);
   s.bias_instability_min_corr_s = g.non_negative_or("bias_instability_min_corr_s", 1);
   s.bias_instability_max_corr_s = g.non_negative_or("bias_instability_max_corr_s", 3000);
-  if (s.bias_instability_dps > 0 &&
+  if (s.bias_instability_dps.maxCoeff() > 0 &&
       !(s.bias_instability_max_corr_s > s.bias_instability_min_corr_s && s.bias_instability_min_corr_s > 0))
     g.fail("bias_instability_max_corr_s", "0 < bias_instability_min_corr_s < bias_instability_max_corr_s");
   s.rate_random_walk_dps_rts = g.non_negative_or("rate_random_walk_dps_rts", 0);
@@ -123,6 +123,34 @@ DeviceProfile profile_from_json(const Json& doc, const std::string& source) {
     if (!(s.temp_time_constant_s > 0)) t.fail("time_constant_s", "a number > 0");
     s.bias_tempco_dps_per_c = t.vector3_or("bias_tempco_dps_per_c", Eigen::Vector3d::Zero());
     s.scale_tempco_ppm_per_c = t.vector3_or("scale_tempco_ppm_per_c", Eigen::Vector3d::Zero());
+  }
+  if (g.has("g_sensitivity_dps_per_mps2")) s.g_sensitivity_dps_per_mps2 = g.matrix3("g_sensitivity_dps_per_mps2");
+  if (top.has("accel")) {
+    const JsonObject a = top.object("accel");
+    AccelSpec& ac = p.accel;
+    ac.present = true;
+    ac.bias_mps2 = a.vector3_or("bias_mps2", Eigen::Vector3d::Zero());
+    ac.scale_misalignment = a.has("scale_misalignment") ? a.matrix3("scale_misalignment") : Eigen::Matrix3d::Identity();
+    if (std::abs(ac.scale_misalignment.determinant()) < 1e-6) a.fail("scale_misalignment", "an invertible 3x3 matrix");
+    ac.noise_density_mps2_rthz = per_axis(a, "noise_density_mps2_rthz", 0, true);
+    ac.full_scale_g = a.has("full_scale_g") ? a.positive("full_scale_g") : 2;
+    ac.lsb_per_g = a.non_negative_or("lsb_per_g", 16384);
+    ac.lowpass_hz = a.non_negative_or("lowpass_hz", 0);
+    if (ac.lowpass_hz >= 0.45 * s.internal_rate_hz) a.fail("lowpass_hz", "less than 0.45 internal_rate_hz");
+  }
+  if (top.has("dlpf_modes")) {
+    const Json& modes = top.array("dlpf_modes");
+    for (std::size_t k = 0; k < modes.size(); ++k) {
+      const JsonObject m(modes[k], source, fmt::format("dlpf_modes[{}]", k));
+      DlpfMode d;
+      d.mode = static_cast<int>(m.integer_in("mode", 0, 255));
+      d.lowpass_hz = m.positive("lowpass_hz");
+      d.internal_rate_hz = m.positive("internal_rate_hz");
+      if (d.lowpass_hz >= 0.45 * d.internal_rate_hz) m.fail("lowpass_hz", "less than 0.45 internal_rate_hz");
+      if (!whole_fraction(s.sample_rate_hz, d.internal_rate_hz))
+        m.fail("internal_rate_hz", "a whole multiple of the gyro's sample_rate_hz");
+      p.dlpf_modes.push_back(d);
+    }
   }
   if (top.has("table")) {
     const JsonObject t = top.object("table");
@@ -150,8 +178,8 @@ Json to_json(const DeviceProfile& p) {
             {"asymmetry", axes(&AxisResponse::asymmetry)},
             {"nonlinearity_quadratic", axes(&AxisResponse::nonlinearity_quadratic)},
             {"nonlinearity_cubic", axes(&AxisResponse::nonlinearity_cubic)},
-            {"noise_density_dps_rthz", s.noise_density_dps_rthz},
-            {"bias_instability_dps", s.bias_instability_dps},
+            {"noise_density_dps_rthz", to_json(s.noise_density_dps_rthz)},
+            {"bias_instability_dps", to_json(s.bias_instability_dps)},
             {"bias_instability_min_corr_s", s.bias_instability_min_corr_s},
             {"bias_instability_max_corr_s", s.bias_instability_max_corr_s},
             {"rate_random_walk_dps_rts", s.rate_random_walk_dps_rts},
@@ -166,6 +194,7 @@ Json to_json(const DeviceProfile& p) {
               {"time_constant_s", s.temp_time_constant_s},
               {"bias_tempco_dps_per_c", to_json(s.bias_tempco_dps_per_c)},
               {"scale_tempco_ppm_per_c", to_json(s.scale_tempco_ppm_per_c)}}}};
+  if (!s.g_sensitivity_dps_per_mps2.isZero()) g["g_sensitivity_dps_per_mps2"] = to_json(s.g_sensitivity_dps_per_mps2);
   const char* table_keys[] = {"scale_table_x", "scale_table_y", "scale_table_z"};
   for (int i = 0; i < 3; ++i) {
     const auto& table = s.axis[static_cast<std::size_t>(i)].scale_table;
@@ -178,11 +207,51 @@ Json to_json(const DeviceProfile& p) {
   Json table = {{"max_accel_dps2", t.max_accel_dps2}, {"rate_error_ppm", t.rate_error_ppm},
                 {"rate_noise_dps", t.rate_noise_dps}, {"mount_misalignment_deg", to_json(t.mount_misalignment_deg)},
                 {"earth_rate_dph", t.earth_rate_dph}, {"latitude_deg", t.latitude_deg}};
-  return {{"format", format_tag("device", 1)},
-          {"name", p.name},
-          {"description", p.description},
-          {"gyro", g},
-          {"table", table}};
+  Json doc = {{"format", format_tag("device", 1)},
+              {"name", p.name},
+              {"description", p.description},
+              {"gyro", g},
+              {"table", table}};
+  if (p.accel.present) {
+    const AccelSpec& a = p.accel;
+    doc["accel"] = {{"bias_mps2", to_json(a.bias_mps2)},
+                    {"scale_misalignment", to_json(a.scale_misalignment)},
+                    {"noise_density_mps2_rthz", to_json(a.noise_density_mps2_rthz)},
+                    {"full_scale_g", a.full_scale_g},
+                    {"lsb_per_g", a.lsb_per_g},
+                    {"lowpass_hz", a.lowpass_hz}};
+  }
+  if (!p.dlpf_modes.empty()) {
+    Json modes = Json::array();
+    for (const DlpfMode& d : p.dlpf_modes)
+      modes.push_back({{"mode", d.mode}, {"lowpass_hz", d.lowpass_hz}, {"internal_rate_hz", d.internal_rate_hz}});
+    doc["dlpf_modes"] = modes;
+  }
+  return doc;
+}
+
+DeviceProfile with_dlpf_mode(DeviceProfile device, int mode) {
+  std::string known;
+  for (const DlpfMode& d : device.dlpf_modes) {
+    if (d.mode == mode) {
+      device.gyro.lowpass_hz = d.lowpass_hz;
+      device.gyro.internal_rate_hz = d.internal_rate_hz;
+      return device;
+    }
+    known += fmt::format("{}{} ({:g} Hz)", known.empty() ? "" : ", ", d.mode, d.lowpass_hz);
+  }
+  if (known.empty())
+    throw_usage(fmt::format("--dlpf-mode: device '{}' lists no filter modes; give --dlpf-hz instead", device.name));
+  throw_usage(fmt::format("--dlpf-mode: device '{}' has no mode {}: expected one of {}", device.name, mode, known));
+}
+
+DeviceProfile with_lowpass(DeviceProfile device, double lowpass_hz) {
+  if (!(lowpass_hz >= 0) || !(lowpass_hz < 0.45 * device.gyro.internal_rate_hz))
+    throw_usage(fmt::format("--dlpf-hz: expected 0 (no filter) up to {:g} Hz, 0.45 of the device's internal rate "
+                            "{:g} Hz, not {:g}",
+                            0.45 * device.gyro.internal_rate_hz, device.gyro.internal_rate_hz, lowpass_hz));
+  device.gyro.lowpass_hz = lowpass_hz;
+  return device;
 }
 
 std::vector<std::string> builtin_device_names() {

@@ -7,73 +7,9 @@
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/core/units.hpp"
 #include "gyrocal/sim/sim.hpp"
+#include "gyro_chain.hpp"
 
 namespace gyrocal {
-
-namespace {
-
-// 2nd-order Butterworth low-pass by the bilinear transform, transposed direct form II.
-struct Biquad {
-  double b0 = 1, b1 = 0, b2 = 0, a1 = 0, a2 = 0, z1 = 0, z2 = 0;
-  Biquad() = default;
-  Biquad(double cutoff_hz, double rate_hz) {
-    const double k = std::tan(kPi * cutoff_hz / rate_hz);
-    const double q = M_SQRT1_2;
-    const double norm = 1.0 / (1.0 + k / q + k * k);
-    b0 = k * k * norm;
-    b1 = 2.0 * b0;
-    b2 = b0;
-    a1 = 2.0 * (k * k - 1.0) * norm;
-    a2 = (1.0 - k / q + k * k) * norm;
-  }
-  void settle(double x) {  // state of a long constant input x
-    z2 = (b2 - a2) * x;
-    z1 = (b1 - a1) * x + z2;
-  }
-  double operator()(double x) {
-    const double y = b0 * x + z1;
-    z1 = b1 * x - a1 * y + z2;
-    z2 = b2 * x - a2 * y;
-    return y;
-  }
-};
-
-// First-order Gauss-Markov process of variance sigma^2 and correlation time tau, advanced in
-// exact discrete steps of dt.
-struct Markov {
-  double phi = 0, drive = 0, x = 0;
-  std::size_t every = 1;  // advance once every `every` output samples (tau >> dt)
-};
-
-double smoothstep(double x) { return x <= 0 ? 0 : x >= 1 ? 1 : x * x * (3 - 2 * x); }
-
-double interpolate(const std::vector<std::pair<double, double>>& table, double u) {
-  if (u <= table.front().first) return table.front().second;
-  if (u >= table.back().first) return table.back().second;
-  auto it = std::upper_bound(table.begin(), table.end(), u, [](double v, const auto& p) { return v < p.first; });
-  const auto& hi = *it;
-  const auto& lo = *(it - 1);
-  return lo.second + (hi.second - lo.second) * (u - lo.first) / (hi.first - lo.first);
-}
-
-double respond(const AxisResponse& a, double full_scale, double u, double band_wander) {
-  const double mag = std::abs(u);
-  double gain = 1.0;
-  if (a.threshold_dps > 0 || a.threshold_band_dps > 0) {
-    if (mag <= a.threshold_dps) return 0.0;
-    if (mag < a.threshold_dps + a.threshold_band_dps) {
-      const double s = smoothstep((mag - a.threshold_dps) / a.threshold_band_dps);
-      gain = std::max(0.0, s + a.band_gain_sd * band_wander * 4.0 * s * (1.0 - s));
-    }
-  }
-  if (!a.scale_table.empty()) gain *= interpolate(a.scale_table, u);
-  const double r = u / full_scale;
-  gain *= 1.0 + a.nonlinearity_quadratic * std::abs(r) + a.nonlinearity_cubic * r * r;
-  gain *= u > 0 ? 1.0 + 0.5 * a.asymmetry : 1.0 - 0.5 * a.asymmetry;
-  return gain * u;
-}
-
-}  // namespace
 
 std::size_t simulated_rows(const RatePlan& plan, const DeviceProfile& device) {
   const double rows = std::floor(plan.duration_s() * device.gyro.sample_rate_hz + 1e-9);
@@ -84,84 +20,6 @@ std::size_t simulated_rows(const RatePlan& plan, const DeviceProfile& device) {
 }
 
 namespace {
-
-// The gyro's noise sources, each on its own random stream: white rate noise (per internal
-// sample), the blind-zone onset band's gain wander, the bias instability and the rate random
-// walk (per output sample).
-class NoiseSources {
- public:
-  NoiseSources(const GyroSpec& g, std::uint64_t seed)
-      : white_(seed, Stream::sim_white),
-        band_rng_(seed, Stream::sim_band),
-        flicker_rng_(seed, Stream::sim_flicker),
-        walk_rng_(seed, Stream::sim_walk) {
-    const double dt_out = 1.0 / g.sample_rate_hz;
-    // IEEE Std 952's angle random walk N: a tau-average of the rate has 1 sigma N / sqrt(tau) (and
-    // so does the Allan deviation), i.e. the two-sided rate spectrum is N^2.
-    white_sd_ = g.noise_density_dps_rthz * std::sqrt(g.internal_rate_hz);
-    // Low-rate gain wander, one Gauss-Markov process of unit variance per axis.
-    for (std::size_t i = 0; i < 3; ++i) {
-      const double tau = g.axis[i].band_corr_s;
-      band_[i].phi = std::exp(-dt_out / tau);
-      band_[i].drive = std::sqrt(1 - band_[i].phi * band_[i].phi);
-      band_[i].x = band_rng_.normal();
-    }
-    // Bias instability: a flicker (1/f) floor approximated by Gauss-Markov processes, two per
-    // decade of correlation time. A process of variance q and correlation time tau has the
-    // two-sided spectrum 2 q tau / (1 + (2 pi f tau)^2); d of them per decade sum to about
-    // d q / (2 f ln 10) inside the band. IEEE Std 952's flicker spectrum is B^2 / (2 pi f), two-sided
-    // like its white-noise N^2 (so that the Allan deviation's floor is sqrt(2 ln 2 / pi) B), so
-    // q = B^2 ln 10 / (pi d).
-    if (g.bias_instability_dps > 0) {
-      const double per_decade = 2.0;
-      const double q = g.bias_instability_dps * g.bias_instability_dps * std::log(10.0) / (kPi * per_decade);
-      const double decades = std::log10(g.bias_instability_max_corr_s / g.bias_instability_min_corr_s);
-      const int n = std::max(1, static_cast<int>(std::lround(decades * per_decade)) + 1);
-      const double fs = g.sample_rate_hz;
-      for (int j = 0; j < n; ++j) {
-        const double tau = g.bias_instability_min_corr_s * std::pow(10.0, j / per_decade);
-        std::array<Markov, 3> p{};
-        for (auto& mk : p) {
-          // Advance slow processes less often: exact for any step, cheaper, smooth enough at tau/100.
-          mk.every = std::max<std::size_t>(1, static_cast<std::size_t>(tau / 100.0 * fs));
-          const double step = static_cast<double>(mk.every) * dt_out;
-          mk.phi = std::exp(-step / tau);
-          mk.drive = std::sqrt(q * (1 - mk.phi * mk.phi));
-          mk.x = std::sqrt(q) * flicker_rng_.normal();
-        }
-        flicker_.push_back(p);
-      }
-    }
-    walk_sd_ = g.rate_random_walk_dps_rts * std::sqrt(dt_out);
-  }
-
-  // Advances the slow terms to output sample `out`; returns the bias drift (flicker + walk).
-  Eigen::Vector3d advance_slow(std::size_t out) {
-    for (std::size_t i = 0; i < 3; ++i) band_[i].x = band_[i].phi * band_[i].x + band_[i].drive * band_rng_.normal();
-    Eigen::Vector3d fl = Eigen::Vector3d::Zero();
-    for (auto& p : flicker_)
-      for (std::size_t i = 0; i < 3; ++i) {
-        if (out % p[i].every == 0) p[i].x = p[i].phi * p[i].x + p[i].drive * flicker_rng_.normal();
-        fl[static_cast<long>(i)] += p[i].x;
-      }
-    if (walk_sd_ > 0 && out > 0)
-      for (int i = 0; i < 3; ++i) walk_[i] += walk_sd_ * walk_rng_.normal();
-    return fl + walk_;
-  }
-  double band(int axis) const { return band_[static_cast<std::size_t>(axis)].x; }
-  // Adds one internal sample of white noise to y.
-  void add_white(Eigen::Vector3d& y) {
-    if (white_sd_ > 0)
-      for (int i = 0; i < 3; ++i) y[i] += white_sd_ * white_.normal();
-  }
-
- private:
-  Rng white_, band_rng_, flicker_rng_, walk_rng_;
-  double white_sd_ = 0, walk_sd_ = 0;
-  std::array<Markov, 3> band_{};
-  std::vector<std::array<Markov, 3>> flicker_;
-  Eigen::Vector3d walk_ = Eigen::Vector3d::Zero();
-};
 
 // The three frames' angles, and what they do to the sensor: which sensor direction the moving
 // frame turns about, and where the Earth's rate points.
@@ -211,15 +69,6 @@ class TableAttitude {
   bool has_earth_ = false;
   std::array<double, 3> angle_deg_ = {0, 0, 0};  // outer, middle, inner frame angles
 };
-
-// What the chip reports for an internal value: clamped to full scale, quantised to its step,
-// and printed to a millionth of a deg/s (never as -0).
-double output_sample(double y, double full_scale_dps, double q_step) {
-  double value = std::clamp(y, -full_scale_dps, full_scale_dps);
-  if (q_step > 0) value = std::round(value / q_step) * q_step;
-  value = std::round(value * 1e6) / 1e6;
-  return value == 0.0 ? 0.0 : value;
-}
 
 // The log being filled: all of it in memory, or blocks of capacity rows handed to the sink.
 class BlockSink {
@@ -272,7 +121,7 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
 
   const double fs = g.sample_rate_hz;
   const std::size_t per_output = static_cast<std::size_t>(std::llround(g.internal_rate_hz / fs));  // internal samples
-  const double dt = 1.0 / g.internal_rate_hz, dt_out = 1.0 / fs;
+  const double dt = 1.0 / g.internal_rate_hz;
   const std::size_t rows = simulated_rows(plan, device);
   const std::vector<PlanPhase> phases = plan_timeline(plan);  // log time starts after the warm-up
 
@@ -282,25 +131,16 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
   const std::array<double*, 3> col_w = {sink.column(4), sink.column(5), sink.column(6)};
   double* const col_temp = sink.column(7);
 
-  NoiseSources noise(g, options.seed);
+  sim_internal::GyroChain gyro(g, options.seed, plan.warmup_s);
   Rng table_rng(options.seed, Stream::sim_table);
   TableAttitude table(device);
-  const Eigen::Matrix3d& S = g.scale_misalignment;
-  std::array<Biquad, 3> lpf{};
-  if (g.lowpass_hz > 0)
-    for (auto& f : lpf) f = Biquad(g.lowpass_hz, g.internal_rate_hz);
 
   const double rate_gain = 1.0 + tb.rate_error_ppm * 1e-6;
-  const double q_step = g.lsb_per_dps > 0 ? 1.0 / g.lsb_per_dps : 0.0;
   std::size_t phase = 0;
   std::size_t current_step = static_cast<std::size_t>(-1);
   Frame frame = plan.steps[0].frame;
   Eigen::Vector3d axis_body = table.moving_axis(frame);
   Eigen::Vector3d earth_sensor = table.earth_in_sensor();
-  Eigen::Vector3d bias_slow = Eigen::Vector3d::Zero();
-  double temp_c = g.temp_start_c;
-  Eigen::Vector3d scale_temp = Eigen::Vector3d::Ones();
-  bool first = true;
 
   const std::size_t total = rows * per_output;
   const std::size_t report_every = std::max<std::size_t>(1, rows / 100);
@@ -331,39 +171,24 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
     const std::size_t out = j / per_output;
     const bool sample_now = j % per_output == 0;
     if (sample_now) {
-      // Slow terms advance at the output rate.
-      const double t_out = static_cast<double>(out) * dt_out;
-      const Eigen::Vector3d drift = noise.advance_slow(out);
-      temp_c = g.temp_start_c + g.temp_rise_c * (1.0 - std::exp(-(t_out + plan.warmup_s) / g.temp_time_constant_s));
-      const double delta_temp_c = temp_c - g.temp_start_c;
-      bias_slow = g.bias_dps + g.bias_tempco_dps_per_c * delta_temp_c + drift;
-      scale_temp = Eigen::Vector3d::Ones() + g.scale_tempco_ppm_per_c * (1e-6 * delta_temp_c);
+      gyro.begin_output(out);
       if (table.has_earth()) earth_sensor = table.earth_in_sensor();
     }
 
     // The gyro: response per axis, scale and misalignment, bias, white noise, the low-pass filter.
     const Eigen::Vector3d u = table.R_mount() * (axis_body * actual) + earth_sensor;
-    Eigen::Vector3d v;
-    for (int i = 0; i < 3; ++i)
-      v[i] = respond(g.axis[static_cast<std::size_t>(i)], g.full_scale_dps, u[i], noise.band(i));
-    Eigen::Vector3d y = bias_slow + scale_temp.cwiseProduct(S * v);
-    if (first && g.lowpass_hz > 0) {
-      for (int i = 0; i < 3; ++i) lpf[static_cast<std::size_t>(i)].settle(y[i]);  // warmed up: no start transient
-      first = false;
-    }
-    noise.add_white(y);
-    for (int i = 0; i < 3; ++i) y[i] = g.lowpass_hz > 0 ? lpf[static_cast<std::size_t>(i)](y[i]) : y[i];
+    const Eigen::Vector3d y = gyro.internal(u);
 
     if (sample_now) {
       const std::size_t r = sink.row(out);
       col_t[r] = static_cast<double>(out) / fs;
       for (std::size_t i = 0; i < 3; ++i) {
-        col_g[i][r] = output_sample(y[static_cast<Eigen::Index>(i)], g.full_scale_dps, q_step);
+        col_g[i][r] = gyro.output(y[static_cast<Eigen::Index>(i)]);
         col_w[i][r] = 0.0;
       }
       const double w = std::round(commanded * 1e6) / 1e6;
       col_w[static_cast<std::size_t>(frame)][r] = w == 0.0 ? 0.0 : w;
-      col_temp[r] = std::round(temp_c * 1e4) / 1e4;
+      col_temp[r] = std::round(gyro.temp_c() * 1e4) / 1e4;
       if (options.progress && out % report_every == 0)
         options.progress(static_cast<double>(out) / static_cast<double>(rows));
       sink.written(out);

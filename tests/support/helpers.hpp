@@ -84,7 +84,7 @@ inline DeviceProfile clean_device() {
   DeviceProfile d = load_device("mpu6050");
   d.name = "clean";
   for (auto& a : d.gyro.axis) a = AxisResponse{};
-  d.gyro.bias_instability_dps = 0;
+  d.gyro.bias_instability_dps.setConstant(0);
   d.gyro.rate_random_walk_dps_rts = 0;
   d.gyro.temp_rise_c = 0;
   d.gyro.bias_tempco_dps_per_c.setZero();

@@ -22,6 +22,8 @@ enum class Stream : std::uint64_t {
   sim_flicker = 3,       // its bias instability
   sim_walk = 4,          // its rate random walk
   sim_table = 5,         // the rate table's rate noise
+  sim_accel = 6,         // the accelerometer's white noise
+  sim_hand = 7,          // a hand-held session's poses, rates and wobble
   nn_init = 101,         // the network's initial weights (Nguyen-Widrow)
   nn_division = 202,     // the division of samples into training, validation and test
   export_vectors = 303,  // the test inputs of an exported model

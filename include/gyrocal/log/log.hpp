@@ -3,7 +3,8 @@
 // A log file is CSV with a header row naming its columns, in any order: t (s) and gx, gy, gz
 // (raw gyro output, deg/s) are required; wx, wy, wz (true rate from the table, deg/s, about the
 // table's x/y/z = outer/middle/inner axes) and temp (deg C) are optional; other numeric columns
-// are carried along. Lines starting with '#' and blank lines are ignored. Time must increase
+// are carried along; ax, ay, az (accelerometer, m/s^2) are read by the hand-held calibration.
+// Lines starting with '#' and blank lines are ignored. Time must increase
 // strictly. Every value must be a finite number. Logs in raw LSB are read with a sensitivity.
 //
 // read_log() maps the file and parses it on all cores; LogReader streams it in blocks of rows
@@ -48,6 +49,7 @@ struct RateLog {
 
 struct LogReadOptions {
   double gyro_lsb_per_dps = 0;                         // > 0: gx, gy, gz are raw counts, divided by this on reading
+  double accel_lsb_per_g = 0;                          // > 0: ax, ay, az are raw counts, times g0 / this (m/s^2)
   unsigned threads = 0;                                // 0: all hardware threads (the result does not depend on it)
   std::function<void(double fraction_done)> progress;  // read_log: called as the file is parsed
 };

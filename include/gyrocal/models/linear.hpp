@@ -9,7 +9,13 @@
 // The fit reports the residual RMS per axis, the condition number of the design, and standard
 // errors of b and K from the residual variance; it refuses a design that cannot determine K,
 // such as plateaus about one frame only.
+//
+// Fitted to a hand-held session (models/handheld.hpp), the model also carries an accelerometer
+// part in the same convention, a = b_a + K_a f, and optionally the gyro's g-sensitivity G:
+// output = b + K w + G f, w and f in the calibrated frame.
 #pragma once
+
+#include <optional>
 
 #include "gyrocal/models/model.hpp"
 
@@ -22,13 +28,29 @@ class LinearModel final : public Model {
   std::string type() const override { return "linear"; }
   Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override { return K_inv_ * (raw_dps - bias_dps_); }
   void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const override;
-  std::size_t parameter_count() const override { return 12; }
+  std::size_t parameter_count() const override {
+    return 12 + (accel_ ? 12 : 0) + (accel_ && accel_->has_g_sensitivity ? 9 : 0);
+  }
   Json to_json() const override;
   std::string summary() const override;
 
   const Eigen::Vector3d& bias_dps() const { return bias_dps_; }
   const Eigen::Matrix3d& K() const { return K_; }
   const Eigen::Matrix3d& K_inv() const { return K_inv_; }
+  const AccelCorrection* accel_correction() const override { return accel_ ? &*accel_ : nullptr; }
+  // Adds the accelerometer part (K_a checked for inversion) and, when given, G.
+  void set_accel(const Eigen::Vector3d& bias_mps2, const Eigen::Matrix3d& K_a);
+  void set_g_sensitivity(const Eigen::Matrix3d& G_dps_per_mps2);
+
+  // Statistics of a hand-held fit (procedure empty when the model was not fitted to one).
+  struct HandheldStats {
+    std::string procedure;
+    std::size_t poses = 0;
+    Eigen::Vector3d accel_bias_sd_mps2 = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d accel_K_sd = Eigen::Matrix3d::Zero();
+    Eigen::Matrix3d g_sensitivity_sd = Eigen::Matrix3d::Zero();
+    double gravity_sd_before_mps2 = 0, gravity_sd_after_mps2 = 0;
+  } handheld;
 
   // Fit statistics (zero when the model was not fitted here).
   std::size_t plateaus = 0;
@@ -43,6 +65,7 @@ class LinearModel final : public Model {
   Eigen::Vector3d bias_dps_;
   Eigen::Matrix3d K_;
   Eigen::Matrix3d K_inv_;
+  std::optional<AccelCorrection> accel_;
 };
 
 // Least-squares b and K; throws Error when the plateaus cannot determine them.

@@ -18,6 +18,18 @@
 
 namespace gyrocal {
 
+// The accelerometer part of a model fitted to a hand-held session: f = K^-1 (a - b), f the
+// specific force in the calibrated frame (m/s^2), and optionally the gyro's g-sensitivity G
+// (deg/s per m/s^2), removed from the raw gyro output as G f before the gyro is compensated.
+struct AccelCorrection {
+  Eigen::Vector3d bias_mps2 = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d K_inv = Eigen::Matrix3d::Identity();
+  bool has_g_sensitivity = false;
+  Eigen::Matrix3d g_sensitivity_dps_per_mps2 = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d specific_force_mps2(const Eigen::Vector3d& a) const { return K_inv * (a - bias_mps2); }
+};
+
 class Model {
  public:
   virtual ~Model() = default;
@@ -37,11 +49,19 @@ class Model {
                                       double* const out[3],
                                       unsigned* blind,
                                       std::size_t n) const;
+  // Models with an accelerometer part (hand-held calibrations) return it: compensate then
+  // corrects ax, ay, az as well, and removes the g-sensitivity from gx, gy, gz first.
+  virtual const AccelCorrection* accel_correction() const { return nullptr; }
   // The whole model, with "format" and "type".
   virtual Json to_json() const = 0;
   // A few lines for a person: the parameters and how well they fit.
   virtual std::string summary() const = 0;
 };
+
+// The compensated rate of one sample: with the model's g-sensitivity removed first when it has
+// one (accel_mps2, the raw accelerometer, must then be given), as compensate does.
+Eigen::Vector3d compensated_rate_dps(const Model& model, const Eigen::Vector3d& raw_dps,
+                                     const Eigen::Vector3d* accel_mps2);
 
 // What a model is fitted to: the plateau means, and the log they came from when there is one
 // (for models that train on every raw sample inside the plateaus).

@@ -43,15 +43,17 @@ struct GyroSpec {
   Eigen::Vector3d bias_dps = Eigen::Vector3d::Zero();
   Eigen::Matrix3d scale_misalignment = Eigen::Matrix3d::Identity();  // S, dimensionless
   std::array<AxisResponse, 3> axis{};
-  double noise_density_dps_rthz = 0;          // white rate noise N, deg/s/sqrt(Hz): tau-averages have sigma N/sqrt(tau)
-  double bias_instability_dps = 0;            // flicker bias floor B (Allan minimum ~ 0.664 B), deg/s
+  // Per axis (a profile may give one number for all three):
+  Eigen::Vector3d noise_density_dps_rthz = Eigen::Vector3d::Zero();  // white rate noise N, deg/s/sqrt(Hz): tau-averages have sigma N/sqrt(tau)
+  Eigen::Vector3d bias_instability_dps = Eigen::Vector3d::Zero();    // flicker bias floor B (Allan minimum ~ 0.664 B), deg/s
   double bias_instability_min_corr_s = 1;     // flicker band, shortest correlation time, s
   double bias_instability_max_corr_s = 3000;  // and longest, s
   double rate_random_walk_dps_rts = 0;        // deg/s/sqrt(s)
   double full_scale_dps = 250;
   double lsb_per_dps = 131;  // quantisation step 1/lsb_per_dps; 0: no quantisation
   double lowpass_hz = 42;    // 2nd-order Butterworth like the DLPF; 0: none
-  double internal_rate_hz = 1000;
+  double internal_rate_hz = 1000;  // the chip's own rate: output samples are every k-th internal one, unfiltered
+                                   // beyond lowpass_hz, so noise between sample_rate_hz / 2 and lowpass_hz aliases
   double sample_rate_hz = 100;
   // Temperature: T(t) = start_c + rise_c (1 - exp(-(t + warm-up) / time_constant_s)).
   double temp_start_c = 25;
@@ -59,6 +61,29 @@ struct GyroSpec {
   double temp_time_constant_s = 600;
   Eigen::Vector3d bias_tempco_dps_per_c = Eigen::Vector3d::Zero();
   Eigen::Vector3d scale_tempco_ppm_per_c = Eigen::Vector3d::Zero();
+  // g-sensitivity G: output += G f, f the specific force on the sensor axes (hand-held sessions).
+  Eigen::Matrix3d g_sensitivity_dps_per_mps2 = Eigen::Matrix3d::Zero();
+};
+
+// A low-pass setting of the chip (the MPU-6050's DLPF_CFG): its bandwidth and the internal rate
+// it runs at.
+struct DlpfMode {
+  int mode = 0;
+  double lowpass_hz = 0;
+  double internal_rate_hz = 1000;
+};
+
+// The accelerometer beside the gyro (hand-held sessions): output = b + S f + noise, f the
+// specific force (m/s^2) on the sensor axes, filtered like the gyro at its internal rate, then
+// quantised and clamped.
+struct AccelSpec {
+  bool present = false;  // false: the profile has no "accel" section
+  Eigen::Vector3d bias_mps2 = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d scale_misalignment = Eigen::Matrix3d::Identity();  // S, dimensionless
+  Eigen::Vector3d noise_density_mps2_rthz = Eigen::Vector3d::Zero();
+  double full_scale_g = 2;
+  double lsb_per_g = 16384;  // quantisation step g0 / lsb_per_g; 0: no quantisation
+  double lowpass_hz = 0;     // 0: the gyro's lowpass_hz
 };
 
 struct TableSpec {
@@ -74,7 +99,9 @@ struct DeviceProfile {
   std::string name;
   std::string description;
   GyroSpec gyro;
+  AccelSpec accel;
   TableSpec table;
+  std::vector<DlpfMode> dlpf_modes;  // the chip's filter settings, when the profile lists them
 
   Eigen::Matrix3d mount_rotation() const;  // R_mount, table frame to sensor frame
   Eigen::Matrix3d linear_K() const;        // S R_mount: what a linear fit should find
@@ -88,5 +115,9 @@ DeviceProfile load_device(const std::string& name_or_path);
 // (a usage Error otherwise).
 DeviceProfile with_sample_rate(DeviceProfile device, double sample_rate_hz);
 std::vector<std::string> builtin_device_names();
+// The same device with the chip's filter set to one of its listed modes (--dlpf-mode), or to a
+// bandwidth at its own internal rate (--dlpf-hz); usage Errors name what the profile offers.
+DeviceProfile with_dlpf_mode(DeviceProfile device, int mode);
+DeviceProfile with_lowpass(DeviceProfile device, double lowpass_hz);
 
 }  // namespace gyrocal

@@ -51,7 +51,7 @@ const FigureRun& figures_run() {
   static const FigureRun run = [] {
     FigureRun r;
     r.device = test::clean_device();
-    r.device.gyro.noise_density_dps_rthz = kNoise;
+    r.device.gyro.noise_density_dps_rthz.setConstant(kNoise);
     for (auto& a : r.device.gyro.axis) {
       a.threshold_dps = kThreshold;
       a.nonlinearity_cubic = kCubic;
@@ -169,7 +169,7 @@ TEST(Metrics, ResolutionOfAQuantisedGyroIsTheStepThatCrossesTheNextLevel) {
   // output reads 10.00 until the input passes 10.025, so increments below 0.015 deg/s give no
   // output change and 0.016 (R10) and above give at least half the expected change.
   DeviceProfile d = test::clean_device();
-  d.gyro.noise_density_dps_rthz = 0;
+  d.gyro.noise_density_dps_rthz.setConstant(0);
   d.gyro.bias_dps.setZero();
   d.gyro.scale_misalignment.setIdentity();
   d.gyro.lsb_per_dps = 20;

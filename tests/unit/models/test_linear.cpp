@@ -25,7 +25,7 @@ TEST(Linear, SimulateThenRecoverBiasAndK) {
   // Tolerance from the noise: a plateau mean of n samples of white noise of density N at fs has
   // sigma_p = N sqrt(fs / 2) / sqrt(n) (the quantisation step adds q^2 / 12 per sample); the
   // least-squares estimates then have sigma_p^2 (A^T A)^-1 on the diagonal. Allow 5 sigma.
-  const double N = d.gyro.noise_density_dps_rthz, fs = d.gyro.sample_rate_hz, q = 1 / d.gyro.lsb_per_dps;
+  const double N = d.gyro.noise_density_dps_rthz[0], fs = d.gyro.sample_rate_hz, q = 1 / d.gyro.lsb_per_dps;
   const double n = static_cast<double>(seg.table.rows[1].n);
   const double sigma_p = std::sqrt((N * N * fs / 2 + q * q / 12) / n);
   Eigen::MatrixXd A(static_cast<long>(seg.table.rows.size()), 4);

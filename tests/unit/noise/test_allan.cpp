@@ -227,7 +227,7 @@ TEST(Allan, ClusterSpacings) {
 // A static log of a gyro with one kind of noise only: no filter, no quantisation, no bias drift.
 DeviceProfile quiet_device() {
   DeviceProfile d = test::clean_device();
-  d.gyro.noise_density_dps_rthz = 0;
+  d.gyro.noise_density_dps_rthz.setConstant(0);
   d.gyro.lowpass_hz = 0;
   d.gyro.lsb_per_dps = 0;
   d.gyro.internal_rate_hz = d.gyro.sample_rate_hz;  // without a filter, decimation would alias the noise
@@ -248,7 +248,7 @@ std::vector<AllanPoint> static_adev(
 
 TEST(Allan, WhiteNoiseIsRecoveredWithinTheInterval) {
   DeviceProfile d = quiet_device();
-  d.gyro.noise_density_dps_rthz = 0.01;
+  d.gyro.noise_density_dps_rthz.setConstant(0.01);
   const auto c = static_adev(d, 1.0, 3, 0.999);
   for (const AllanPoint& p : c) {
     const double truth = 0.01 / std::sqrt(p.tau_s);  // IEEE Std 952: sigma = N / sqrt(tau)
@@ -287,8 +287,8 @@ TEST(Allan, BiasInstabilityIsTheFlickerFloor) {
   // The simulator's flicker floor B (Gauss-Markov processes from 1 s to 3000 s): the curve's
   // minimum / 0.664 is B, up to the ripple of two processes per decade and the interval.
   DeviceProfile d = quiet_device();
-  d.gyro.noise_density_dps_rthz = 0.002;
-  d.gyro.bias_instability_dps = 0.003;
+  d.gyro.noise_density_dps_rthz.setConstant(0.002);
+  d.gyro.bias_instability_dps.setConstant(0.003);
   const auto c = static_adev(d, 6.0, 5, 0.683);
   const NoiseTerms t = noise_terms(c);
   ASSERT_TRUE(t.bias_instability.value);
@@ -300,7 +300,7 @@ TEST(Allan, BiasInstabilityIsTheFlickerFloor) {
 
 TEST(Allan, ShortLogsSayWhatTheyCannotSupport) {
   DeviceProfile d = quiet_device();
-  d.gyro.noise_density_dps_rthz = 0.005;
+  d.gyro.noise_density_dps_rthz.setConstant(0.005);
   const auto c = static_adev(d, 0.05, 6, 0.683);  // 3 minutes
   AllanColumn col;
   col.name = "gx";

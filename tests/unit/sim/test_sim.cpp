@@ -45,7 +45,7 @@ TEST(Sim, WhiteNoiseHasTheDensityThroughTheFilter) {
   // Two-sided density N^2 (one-sided 2 N^2) through a 2nd-order Butterworth of cut-off fc, whose
   // noise bandwidth is fc pi/(4 sin(pi/4)): variance 2 N^2 fc pi/(4 sin(pi/4)), plus the
   // quantisation step's q^2/12.
-  const double fc = d.gyro.lowpass_hz, q = 1.0 / d.gyro.lsb_per_dps, N = d.gyro.noise_density_dps_rthz;
+  const double fc = d.gyro.lowpass_hz, q = 1.0 / d.gyro.lsb_per_dps, N = d.gyro.noise_density_dps_rthz[0];
   const double expected_sd = std::sqrt(2 * N * N * fc * M_PI / (4 * std::sin(M_PI / 4)) + q * q / 12);
   for (int i = 0; i < 3; ++i) {
     RunningStats s;
@@ -108,7 +108,7 @@ TEST(Sim, EarthRateIsSeenThroughK) {
   DeviceProfile d = test::clean_device();
   d.table.earth_rate_dph = 15.041;
   d.table.latitude_deg = 60;
-  d.gyro.noise_density_dps_rthz = 0;
+  d.gyro.noise_density_dps_rthz.setConstant(0);
   d.gyro.lsb_per_dps = 0;
   const RateLog log = simulate(one_step(Frame::outer, 0, 10), d);
   const double lat = 60 * M_PI / 180, w = 15.041 / 3600;

@@ -1,0 +1,104 @@
+// Calibration from a hand-held session: no rate table, gravity and known turns instead.
+//
+// Both procedures of plan/procedure.hpp give a linear model (output = b + K w, w in the
+// calibrated frame) with an accelerometer part (a = b_a + K_a f), and optionally the gyro's
+// g-sensitivity G (output += G f), from the static intervals of segment/static_detect.hpp.
+//
+//   multi-position  (Tedaldi, Pretto, Menegatti 2014) The gyro bias is the mean of the initial
+//      rest. The accelerometer's b_a and a lower-triangular K_a (which fixes the calibrated frame:
+//      x along the accelerometer's x axis, y in its x-y plane) minimise, by Levenberg-Marquardt,
+//      the spread of |K_a^-1 (a_k - b_a)| about g over the poses k. The gyro's K then minimises,
+//      again by Levenberg-Marquardt, the difference between the gravity direction measured in each
+//      pose and the one predicted by rotating the previous pose's direction through the
+//      compensated gyro, integrated by quaternion (exact exponential) at the log's rate.
+//   ferraris  (Ferraris, Grimaldi, Parvis 1995) The accelerometer's b_a and full K_a come by
+//      least squares from the six faces, taken as +-g along each box axis. The gyro bias is the
+//      mean over all rests, and column i of K is the integrated rate of the turn about axis i
+//      divided by the turn angle along the measured gravity direction of its pose.
+//
+// Every parameter gets a standard error: from the Jacobian at the solution and the residual
+// variance (Levenberg-Marquardt, least squares), or from the gyro's noise over the integration
+// time (the turns). Warnings name what the session cannot determine.
+#pragma once
+
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "gyrocal/core/units.hpp"
+#include "gyrocal/log/log.hpp"
+#include "gyrocal/models/linear.hpp"
+#include "gyrocal/plan/procedure.hpp"
+#include "gyrocal/segment/static_detect.hpp"
+
+namespace gyrocal {
+
+// A hand annotation: name -> [first_row, last_row] (data rows from 0, both ends included).
+using Parts = std::vector<std::pair<std::string, std::pair<std::size_t, std::size_t>>>;
+// Reads {"x_p": [first, last], ...}; names x_p ... z_a and x_rot ... z_rot (ferraris) or any
+// (multi-position poses, none ending in _rot).
+Parts read_parts(const std::string& path, ProcedureKind kind);
+
+struct HandheldFitOptions {
+  ProcedureKind procedure = ProcedureKind::multi_position;
+  double turn_deg = 360;  // ferraris: the turns' angle; the sign found in the data is used
+  double gravity_mps2 = kStandardGravity;
+  bool g_sensitivity = false;  // fit G too
+  double full_scale_dps = 250;  // a motion with a gyro sample at or beyond this is saturated and left out
+  StaticOptions detect;
+  Parts parts;  // ferraris or multi-position: the hand annotation; empty: automatic
+  void validate() const;
+};
+
+struct PoseResult {
+  std::string name;
+  StaticInterval interval;
+  double gravity_raw_mps2 = 0;      // |a| of the pose's mean
+  double gravity_cal_mps2 = 0;      // |f| after calibration
+  double direction_error_deg = -1;  // multi-position: predicted vs measured gravity after the motion into it
+};
+
+struct TurnResult {
+  std::string name;  // x_rot ...
+  int axis = 0;
+  std::size_t first = 0, last = 0;  // rows integrated
+  double raw_angle_deg = 0;         // the raw rate about the axis, bias removed, integrated
+  double calibrated_angle_deg = 0;  // the compensated rate along the pose's vertical, integrated
+  double expected_deg = 0;          // signed
+};
+
+struct HandheldFit {
+  LinearModel model{Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity()};
+  ProcedureKind procedure = ProcedureKind::multi_position;
+  StaticDetection detection;
+  std::vector<PoseResult> poses;
+  std::vector<TurnResult> turns;
+  std::vector<std::string> warnings;
+  double initial_rest_s = 0;
+  int accel_iterations = 0, gyro_iterations = 0;
+  double gyro_direction_rms_deg = 0;  // multi-position
+  std::size_t motions_used = 0;       // multi-position: motions between poses in the gyro fit
+};
+
+HandheldFit fit_handheld(const RateLog& log, const HandheldFitOptions& options);
+
+// The poses and turns as text tables for a person.
+std::string handheld_report(const HandheldFit& fit);
+
+// The true parameters of a simulated device in the frame a procedure calibrates in: the box's
+// (ferraris: the sensor axes themselves) or the accelerometer's (multi-position: K_a lower
+// triangular, so K_a = L Q with Q a rotation, and the gyro's K seen in that frame is S_g Q^T).
+struct FrameTruth {
+  Eigen::Vector3d gyro_bias_dps;
+  Eigen::Matrix3d gyro_K;
+  Eigen::Vector3d accel_bias_mps2;
+  Eigen::Matrix3d accel_K;
+};
+FrameTruth truth_in_frame(const Eigen::Vector3d& gyro_bias_dps,
+                          const Eigen::Matrix3d& gyro_S,
+                          const Eigen::Vector3d& accel_bias_mps2,
+                          const Eigen::Matrix3d& accel_S,
+                          ProcedureKind procedure);
+
+}  // namespace gyrocal

@@ -1,0 +1,165 @@
+#include "gyrocal/evaluate/procedures.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/models/handheld.hpp"
+#include "gyrocal/plan/plan.hpp"
+#include "gyrocal/plan/procedure.hpp"
+#include "gyrocal/segment/segment.hpp"
+#include "gyrocal/sim/handheld.hpp"
+#include "gyrocal/sim/sim.hpp"
+
+namespace gyrocal {
+
+namespace {
+
+// Sums of squared errors per group, and their counts.
+struct Pool {
+  double bias = 0, scale = 0, cross = 0, abias = 0, ascale = 0, across = 0;
+  std::size_t n_bias = 0, n_scale = 0, n_cross = 0, n_abias = 0, n_ascale = 0, n_across = 0;
+  bool accel = false;
+  double session_s = 0;
+
+  void add_gyro(const Eigen::Vector3d& b, const Eigen::Matrix3d& K, const Eigen::Vector3d& bt, const Eigen::Matrix3d& Kt) {
+    for (int i = 0; i < 3; ++i) {
+      bias += std::pow(b[i] - bt[i], 2);
+      ++n_bias;
+      for (int j = 0; j < 3; ++j)
+        if (i == j) {
+          scale += std::pow((K(i, i) - Kt(i, i)) / Kt(i, i), 2);
+          ++n_scale;
+        } else {
+          cross += std::pow(K(i, j) - Kt(i, j), 2);
+          ++n_cross;
+        }
+    }
+  }
+  // The accelerometer; lower_only: the frame fixes the upper triangle at 0 (not an error).
+  void add_accel(const Eigen::Vector3d& b, const Eigen::Matrix3d& K, const Eigen::Vector3d& bt, const Eigen::Matrix3d& Kt,
+                 bool lower_only) {
+    accel = true;
+    for (int i = 0; i < 3; ++i) {
+      abias += std::pow(b[i] - bt[i], 2);
+      ++n_abias;
+      for (int j = 0; j < 3; ++j)
+        if (i == j) {
+          ascale += std::pow((K(i, i) - Kt(i, i)) / Kt(i, i), 2);
+          ++n_ascale;
+        } else if (!lower_only || j < i) {
+          across += std::pow(K(i, j) - Kt(i, j), 2);
+          ++n_across;
+        }
+    }
+  }
+  ParameterErrors result() const {
+    auto rms = [](double s, std::size_t n) { return n ? std::sqrt(s / static_cast<double>(n)) : 0.0; };
+    ParameterErrors e;
+    e.gyro_bias_dps = rms(bias, n_bias);
+    e.gyro_scale = rms(scale, n_scale);
+    e.gyro_cross = rms(cross, n_cross);
+    if (accel) {
+      e.accel_bias_mps2 = rms(abias, n_abias);
+      e.accel_scale = rms(ascale, n_ascale);
+      e.accel_cross = rms(across, n_across);
+    }
+    e.session_s = session_s;
+    return e;
+  }
+};
+
+}  // namespace
+
+void ProcedureComparisonOptions::validate() const {
+  if (!(seeds >= 1 && seeds <= 1000)) throw_usage("--seeds: expected 1 to 1000");
+  if (!(pose_error_deg >= 0 && pose_error_deg <= 30)) throw_usage("--pose-error-deg: expected 0 to 30 deg");
+  if (!(hold_s >= 5 && hold_s <= 3600)) throw_usage("--hold-s: expected 5 to 3600 s");
+}
+
+ProcedureComparison compare_procedures(const DeviceProfile& device, const ProcedureComparisonOptions& o) {
+  o.validate();
+  if (!device.accel.present)
+    throw_usage(fmt::format("device '{}' has no accelerometer: the hand-held procedures need one", device.name));
+  ProcedureComparison c;
+  c.device = device.name;
+  c.seeds = o.seeds;
+  c.pose_error_deg = o.pose_error_deg;
+  Pool table, fer, mp;
+  // The rate table: R5 from 1 to 75 deg/s about every frame.
+  SeriesPlanOptions so;
+  so.timing.hold_s = o.hold_s;
+  so.timing.accel_dps2 = std::min(so.timing.accel_dps2, device.table.max_accel_dps2);
+  const RatePlan plan = make_series_plan(so);
+  table.session_s = plan.duration_s();
+  ProcedureOptions fo;
+  fo.kind = ProcedureKind::ferraris;
+  const Procedure ferraris = make_procedure(fo);
+  fer.session_s = ferraris.duration_s();
+  ProcedureOptions mo;
+  mo.kind = ProcedureKind::multi_position;
+  const Procedure multi = make_procedure(mo);
+  mp.session_s = multi.duration_s();
+  const FrameTruth tf = truth_in_frame(device.gyro.bias_dps, device.gyro.scale_misalignment, device.accel.bias_mps2,
+                                       device.accel.scale_misalignment, ProcedureKind::ferraris);
+  const FrameTruth tm = truth_in_frame(device.gyro.bias_dps, device.gyro.scale_misalignment, device.accel.bias_mps2,
+                                       device.accel.scale_misalignment, ProcedureKind::multi_position);
+  for (std::size_t k = 0; k < o.seeds; ++k) {
+    const std::uint64_t seed = k + 1;
+    {
+      SimOptions so2(seed);
+      const RateLog log = simulate(plan, device, so2);
+      const LinearModel m = fit_linear(segment(log, nullptr).table);
+      table.add_gyro(m.bias_dps(), m.K(), device.gyro.bias_dps, device.linear_K());
+    }
+    HandheldOptions ho;
+    ho.seed = seed;
+    ho.pose_error_deg = o.pose_error_deg;
+    for (int which = 0; which < 2; ++which) {
+      HandheldFitOptions hf;
+      hf.procedure = which == 0 ? ProcedureKind::ferraris : ProcedureKind::multi_position;
+      const HandheldFit f = fit_handheld(simulate_handheld(which == 0 ? ferraris : multi, device, ho), hf);
+      const FrameTruth& t = which == 0 ? tf : tm;
+      Pool& p = which == 0 ? fer : mp;
+      const AccelCorrection& a = *f.model.accel_correction();
+      p.add_gyro(f.model.bias_dps(), f.model.K(), t.gyro_bias_dps, t.gyro_K);
+      p.add_accel(a.bias_mps2, a.K, t.accel_bias_mps2, t.accel_K, which == 1);
+    }
+    if (o.progress) o.progress(static_cast<double>(k + 1) / static_cast<double>(o.seeds));
+  }
+  c.rate_table = table.result();
+  c.ferraris = fer.result();
+  c.multi_position = mp.result();
+  return c;
+}
+
+std::string procedure_comparison_table(const ProcedureComparison& c) {
+  std::string s = fmt::format(
+      "Device {}, {} seeds, hand-held poses {:g} deg off (1 sigma); RMS error against the truth, smaller is better\n\n",
+      c.device, c.seeds, c.pose_error_deg);
+  s += "| parameter | rate table | ferraris | multi-position | best |\n|---|---:|---:|---:|---|\n";
+  const char* names[] = {"rate table", "ferraris", "multi-position"};
+  auto row = [&](const char* what, double a, double b, double m, const char* fmtstr, double scale) {
+    const double v[3] = {a, b, m};
+    int best = -1;
+    for (int i = 0; i < 3; ++i)
+      if (v[i] >= 0 && (best < 0 || v[i] < v[best])) best = i;
+    auto cell = [&](double x) { return x < 0 ? std::string("-") : fmt::format(fmt::runtime(fmtstr), x * scale); };
+    s += fmt::format("| {} | {} | {} | {} | {} |\n", what, cell(a), cell(b), cell(m), best >= 0 ? names[best] : "");
+  };
+  row("gyro bias, deg/s", c.rate_table.gyro_bias_dps, c.ferraris.gyro_bias_dps, c.multi_position.gyro_bias_dps, "{:.4f}",
+      1);
+  row("gyro scale, %", c.rate_table.gyro_scale, c.ferraris.gyro_scale, c.multi_position.gyro_scale, "{:.3f}", 100);
+  row("gyro cross-axis, % (K_ij)", c.rate_table.gyro_cross, c.ferraris.gyro_cross, c.multi_position.gyro_cross,
+      "{:.3f}", 100);
+  row("accel bias, m/s^2", c.rate_table.accel_bias_mps2, c.ferraris.accel_bias_mps2,
+      c.multi_position.accel_bias_mps2, "{:.4f}", 1);
+  row("accel scale, %", c.rate_table.accel_scale, c.ferraris.accel_scale, c.multi_position.accel_scale, "{:.3f}", 100);
+  row("accel cross-axis, % (K_a ij)", c.rate_table.accel_cross, c.ferraris.accel_cross, c.multi_position.accel_cross,
+      "{:.3f}", 100);
+  s += fmt::format("| logged time per calibration, s | {:.0f} | {:.0f} | {:.0f} | |\n", c.rate_table.session_s,
+                   c.ferraris.session_s, c.multi_position.session_s);
+  return s;
+}
+
+}  // namespace gyrocal
