@@ -10,15 +10,19 @@ namespace gyrocal::cli {
 void add_compensate(CLI::App& app) {
   struct Flags {
     std::string model, in, out;
-    double lsb_per_dps = 0;
+    double lsb_per_dps = 0, accel_lsb_per_g = 0;
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
-      "compensate", "Stream a log through a model: same columns, gx,gy,gz replaced by compensated rates (deg/s)");
+      "compensate",
+      "Stream a log through a model: same columns, gx,gy,gz replaced by compensated rates (deg/s), and ax,ay,az by "
+      "the specific force (m/s^2) when the model has an accelerometer part");
   cmd->add_option("--model", f->model, "Model file (JSON)")->required();
   cmd->add_option("--in", f->in, "Log to compensate (CSV)")->required();
   cmd->add_option("--out", f->out, "Compensated log to write (CSV)")->required();
   cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)")
+      ->check(positive_finite());
+  cmd->add_option("--accel-lsb-per-g", f->accel_lsb_per_g, "Read ax,ay,az as raw counts with this sensitivity, LSB/g")
       ->check(positive_finite());
   cmd->callback([f] {
     check_paths({f->model, f->in}, {f->out});
@@ -26,6 +30,7 @@ void add_compensate(CLI::App& app) {
     Progress progress("compensate");
     CompensateOptions options;
     options.read.gyro_lsb_per_dps = f->lsb_per_dps;
+    options.read.accel_lsb_per_g = f->accel_lsb_per_g;
     options.progress = progress.callback();
     const CompensateSummary s = compensate_file(*model, f->in, f->out, options);
     progress.finish();

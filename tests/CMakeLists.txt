@@ -17,6 +17,10 @@ if(GYROCAL_BUILD_APPS)
   add_test(NAME reliability COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/reliability_test.sh $<TARGET_FILE:gyrocal_cli>
            ${PROJECT_SOURCE_DIR}/data)
   set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 600)
+  # Calibration without a rate table, on simulated sessions and the real MPU-6050 recordings.
+  add_test(NAME handheld_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/handheld_test.sh $<TARGET_FILE:gyrocal_cli>
+           ${CMAKE_CURRENT_SOURCE_DIR}/data/mpu6050-hand)
+  set_tests_properties(handheld_end_to_end PROPERTIES TIMEOUT 600)
   # Every model type as a C header: compiled by gcc, clang, g++ and clang++, self-tested here.
   add_test(NAME export_headers COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/export_test.sh $<TARGET_FILE:gyrocal_cli>
            ${CMAKE_CURRENT_BINARY_DIR}/export_headers)

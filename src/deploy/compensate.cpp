@@ -107,7 +107,7 @@ CompensateSummary compensate_file(const Model& model,
             throw_at(in_path, 0,
                      fmt::format("data row {}: the model gives a non-finite {} ({}) for this raw output; the "
                                  "model does not hold there (outside its range, or a damaged model file)",
-                                 summary.rows + r + 1, rounding[c] == 1e-6 && names[c][0] == 'a' ? "specific force" : "rate",
+                                 summary.rows + r + 1, names[c][0] == 'a' ? "specific force" : "rate",
                                  v));
           const double scale = 1.0 / rounding[c];
           v = std::round(v * scale) / scale;

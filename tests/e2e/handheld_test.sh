@@ -1,0 +1,124 @@
+#!/usr/bin/env bash
+# End-to-end test of calibration without a rate table: plan --procedure, simulate of a hand-held
+# session, fit --procedure (detected and annotated), the turn test, compensate with the
+# accelerometer, compare-procedures, on simulated sessions and on the real MPU-6050 recordings in
+# tests/data/mpu6050-hand; and the refusals, which leave no output behind.
+set -u
+gyrocal="$1"
+real="$2"
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+cd "$dir"
+passed=0
+failed=0
+
+keep() { if [[ $1 == "$gyrocal" ]]; then cp out.txt last-out.txt; cp err.txt last-err.txt; fi; }
+check() {  # check NAME COMMAND...: the command must succeed
+  local name=$1; shift
+  if "$@" >out.txt 2>err.txt; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: $name"; cat out.txt err.txt; fi
+  keep "$1"
+}
+expect_fail() {  # expect_fail NAME STATUS TEXT COMMAND...: exit STATUS and TEXT on stderr
+  local name=$1 status=$2 text=$3; shift 3
+  "$@" >out.txt 2>err.txt
+  local got=$?
+  keep "$1"
+  if [[ $got -eq $status ]] && grep -qF -- "$text" err.txt; then passed=$((passed + 1)); else
+    failed=$((failed + 1)); echo "FAIL: $name (exit $got, expected $status and '$text')"; cat err.txt; fi
+}
+# value FILE PATTERN FIELD: the FIELD-th whitespace field of the first line matching PATTERN
+value() { grep -m1 -- "$2" "$1" | awk -v f="$3" '{print $f}'; }
+within() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN{d=a-b; if (d<0) d=-d; exit !(d<=t)}'; }
+
+# The procedures and their instructions.
+check "plan ferraris" "$gyrocal" plan --procedure ferraris --out fer.json
+check "ferraris: three turns" test "$(grep -c '"kind": "turn"' fer.json)" -eq 3
+check "ferraris: the sign convention is printed" grep -q "counter-clockwise seen from above" last-out.txt
+check "ferraris: faces named" grep -q "x_a: rest 5 s with the -x axis pointing up" last-out.txt
+check "plan clockwise turns" "$gyrocal" plan --procedure ferraris --turn-deg -360 --out fer-cw.json
+check "clockwise instructions" grep -q "turn it 360 deg clockwise" last-out.txt
+check "plan multi-position" "$gyrocal" plan --procedure multi-position --poses 36 --out mp.json
+check "multi-position: 37 rests" test "$(grep -c '"kind": "rest"' mp.json)" -eq 37
+expect_fail "unknown procedure" 2 "ferraris" "$gyrocal" plan --procedure tumble --out x.json
+expect_fail "turn too small" 2 "--turn-deg" "$gyrocal" plan --procedure ferraris --turn-deg 5 --out x.json
+check "no plan written on failure" test ! -e x.json
+
+# Hand-held sessions, reproducible.
+check "simulate ferraris" "$gyrocal" simulate --plan fer.json --device mpu6050 --seed 3 --out fer.csv
+check "the log has the accelerometer" grep -q "^t,gx,gy,gz,ax,ay,az,temp$" fer.csv
+check "simulate again" "$gyrocal" simulate --plan fer.json --device mpu6050 --seed 3 --out fer2.csv
+check "same seed, same bytes" cmp fer.csv fer2.csv
+check "simulate multi-position" "$gyrocal" simulate --plan mp.json --device mpu6050 --seed 4 --out mp.csv
+check "simulate clockwise" "$gyrocal" simulate --plan fer-cw.json --device mpu6050 --seed 3 --out fer-cw.csv
+expect_fail "a device without accelerometer" 2 "no accelerometer" "$gyrocal" simulate --plan fer.json --device paper --out y.csv
+check "no log written on failure" test ! -e y.csv
+
+# Fits on simulated sessions: the truth of the mpu6050 profile is K_xx 1.015, b_x -1.84 deg/s.
+check "fit ferraris" "$gyrocal" fit --procedure ferraris --log fer.csv --out fer-model.json --intervals fer-iv.csv
+check "9 rests found" grep -q "fer.csv: 9 static intervals found" last-out.txt
+check "three turns reported" test "$(grep -cE '^[xyz]_rot ' last-out.txt)" -eq 3
+check "intervals written" test "$(wc -l < fer-iv.csv)" -eq 10
+check "model has the accelerometer" grep -q '"accel"' fer-model.json
+check "ferraris K_xx" within "$(grep -A2 '"K": \[' fer-model.json | sed -n 3p | tr -d ' [,')" 1.015 0.003
+check "fit clockwise, --turn-deg left at +360" "$gyrocal" fit --procedure ferraris --log fer-cw.csv --out fer-cw-model.json
+check "the direction is read from the data" grep -q "the data's direction is used" last-err.txt
+check "fit multi-position" "$gyrocal" fit --procedure multi-position --log mp.csv --out mp-model.json
+check "37 poses" grep -q "multi-position procedure, 37 poses" last-out.txt
+check "standard errors printed" grep -q "+-" last-out.txt
+
+# A hand annotation: the detected rests by name, and the turns between the repeated faces.
+awk -F, 'NR > 1 { f[NR-1] = $1; l[NR-1] = $2 } END {
+  split("z_p z_p z_a x_p x_p x_a y_p y_p y_a", n, " ");
+  printf "{\"z_p\": [%d, %d], \"z_rot\": [%d, %d], \"z_a\": [%d, %d], \"x_p\": [%d, %d], \"x_rot\": [%d, %d], ", f[1], l[1], l[1], f[2], f[3], l[3], f[4], l[4], l[4], f[5];
+  printf "\"x_a\": [%d, %d], \"y_p\": [%d, %d], \"y_rot\": [%d, %d], \"y_a\": [%d, %d]}\n", f[6], l[6], f[7], l[7], l[7], f[8], f[9], l[9] }' fer-iv.csv > parts.json
+check "fit with --parts" "$gyrocal" fit --procedure ferraris --log fer.csv --parts parts.json --out fer-parts.json
+check "the annotation is used" grep -q "the poses and turns are the --parts annotation" last-out.txt
+check "annotated K_xx" within "$(grep -A2 '"K": \[' fer-parts.json | sed -n 3p | tr -d ' [,')" 1.015 0.003
+echo '{"x_up": [0, 10]}' > bad-parts.json
+expect_fail "a part with a bad name" 2 "x_p, x_a" "$gyrocal" fit --procedure ferraris --log fer.csv --parts bad-parts.json --out z.json
+echo '{"x_p": [0, 999999]}' > far-parts.json
+expect_fail "a part beyond the log" 1 "ends at row 999999" "$gyrocal" fit --procedure ferraris --log fer.csv --parts far-parts.json --out z.json
+cut -d, -f1-4 mp.csv > gyro-only.csv
+expect_fail "a log without the accelerometer" 1 "ax,ay,az" "$gyrocal" fit --procedure multi-position --log gyro-only.csv --out z.json
+check "no model written on failure" test ! -e z.json
+
+# The real MPU-6050: calibrate from its multi-position session, check on its 90 deg turn.
+cp "$real/multipos_calibration.csv" session.csv
+sum_before=$(cksum < session.csv)
+check "fit the real session" "$gyrocal" fit --procedure multi-position --log session.csv --out real.json
+check "the input is unchanged" test "$(cksum < session.csv)" = "$sum_before"
+check "10 rests in the real session" grep -q "session.csv: 10 static intervals found" last-out.txt
+check "fewer poses than recommended: a warning" grep -q "9 poses after the initial rest; 12 or more are recommended" last-err.txt
+check "saturated motions are left out" grep -q "saturates the gyro" last-err.txt
+check "the short session's scale uncertainty is shown" grep -q "scale is uncertain by" last-err.txt
+before=$(grep "gravity magnitude SD" last-out.txt | sed 's/.*poses \([0-9.]*\) m.s.2 raw, \([0-9.]*\) m.s.2 calibrated/\1 \2/')
+check "gravity tighter after calibration" awk -v b="${before% *}" -v a="${before#* }" 'BEGIN{exit !(a < b / 100)}'
+check "turn test" "$gyrocal" validate --model real.json --log "$real/rot_90deg_x.csv" --turn-deg 90
+raw_deg=$(grep -E '^ +[0-9.]+ +[0-9.]+ +[0-9.]+ \(' last-out.txt | awk '{print $3}')
+cal_deg=$(grep -E '^ +[0-9.]+ +[0-9.]+ +[0-9.]+ \(' last-out.txt | awk '{print $9}')
+check "raw gyro far from 90 deg" awk -v r="$raw_deg" 'BEGIN{exit !(r < 70)}'
+check "calibrated gyro within 4 deg of 90" within "$cal_deg" 90 4
+check "the rests' gravity, raw and calibrated" grep -qE "^ +0.00 +14.72 +8.955. +9.82" last-out.txt
+check "compensate a real static log" "$gyrocal" compensate --model real.json --in "$real/static_test_100s.csv" --out comp.csv
+check "compensated gravity magnitude near g" awk -F, 'NR>1{n++; s+=sqrt($5^2+$6^2+$7^2)} END{m=s/n; exit !(m>9.78 && m<9.84)}' comp.csv
+check "compensated gyro near zero at rest" awk -F, 'NR>1{n++; s+=$2} END{m=s/n; exit !(m>-0.05 && m<0.05)}' comp.csv
+
+# Raw counts: the same session as the source wrote it (counts / 131, counts / 16384 g).
+awk -F, 'NR==1{print; next} {printf "%s,%.0f,%.0f,%.0f,%.0f,%.0f,%.0f\n", $1, $2*131, $3*131, $4*131, $5*16384/9.80665, $6*16384/9.80665, $7*16384/9.80665}' session.csv > counts.csv
+check "fit from counts" "$gyrocal" fit --procedure multi-position --log counts.csv --lsb-per-dps 131 --accel-lsb-per-g 16384 --out counts.json
+check "counts give the same K_xx" within "$(grep -A2 '"K": \[' counts.json | sed -n 3p | tr -d ' [,')" "$(grep -A2 '"K": \[' real.json | sed -n 3p | tr -d ' [,')" 1e-4
+expect_fail "counts read as m/s^2" 1 "not gravity in m/s^2" "$gyrocal" fit --procedure multi-position --log counts.csv --lsb-per-dps 131 --out z.json
+expect_fail "--accel-lsb-per-g without accelerometer" 2 "no ax,ay,az" "$gyrocal" compensate --model real.json --in gyro-only.csv --accel-lsb-per-g 16384 --out z.csv
+check "no log written on failure" test ! -e z.csv
+
+# The chip's filter setting.
+check "simulate with DLPF mode 0" "$gyrocal" simulate --static --hours 0.01 --device mpu6050 --dlpf-mode 0 --out dlpf0.csv
+expect_fail "an unknown DLPF mode" 2 "expected one of 0 (256 Hz)" "$gyrocal" simulate --static --hours 0.01 --device mpu6050 --dlpf-mode 9 --out w.csv
+expect_fail "a filter too wide for the internal rate" 2 "--dlpf-hz" "$gyrocal" simulate --static --hours 0.01 --device mpu6050 --dlpf-hz 600 --out w.csv
+
+# Which procedure recovers what.
+check "compare-procedures" "$gyrocal" compare-procedures --seeds 2 --hold-s 10
+check "the table has every parameter" test "$(grep -cE '^\| (gyro|accel) ' last-out.txt)" -eq 6
+
+echo "$passed passed, $failed failed"
+[[ $failed -eq 0 ]]
