@@ -15,7 +15,7 @@ namespace gyrocal::cli {
 void add_export(CLI::App& app) {
   struct Flags {
     std::string model, format = "c", out, prefix = "gyrocal", numeric = "f32", device;
-    double lsb_per_dps = 0, range_dps = 0, max_dropped_dps = 0.1;
+    double lsb_per_dps = 0, range_dps = 0, max_dropped_dps = 0.1, accel_lsb_per_g = 0;
     bool allow_partial = false;
   };
   auto f = std::make_shared<Flags>();
@@ -30,6 +30,9 @@ void add_export(CLI::App& app) {
                   "f32 (float), f64 (double) or q31 (int16 counts to int32 rates in 2^-16 deg/s; needs --lsb-per-dps)")
       ->capture_default_str();
   cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "The gyro's sensitivity, LSB/(deg/s): the counts of q31")
+      ->check(positive_finite());
+  cmd->add_option("--accel-lsb-per-g", f->accel_lsb_per_g,
+                  "The accelerometer's sensitivity, LSB/g: the counts of q31 for a model with an accelerometer part")
       ->check(positive_finite());
   cmd->add_option("--range-dps", f->range_dps,
                   "Valid raw output, +- deg/s on every axis (default: the model's own range)")
@@ -50,6 +53,7 @@ void add_export(CLI::App& app) {
     o.prefix = f->prefix;
     o.numeric = parse_numeric(f->numeric);
     o.lsb_per_dps = f->lsb_per_dps;
+    o.accel_lsb_per_g = f->accel_lsb_per_g;
     o.range_dps = f->range_dps;
     if (f->format == "c") check_c_prefix(o.prefix);
     // The model is parsed from the very bytes that are hashed.

@@ -122,5 +122,34 @@ expect 1 "a log as model" "$gyrocal" export --model demo/calibration.csv --out q
 [[ -e q.h ]] && fail "a refused export wrote q.h" || pass
 cmp -s linear.json demo/linear.json && pass || fail "the model file was changed"
 
+# A hand-held calibration's model: the gyro and the accelerometer part (and the g-sensitivity) in
+# every form that carries them, compiled strictly, self-tested; a corrupted coefficient fails it.
+"$gyrocal" plan --procedure multi-position --poses 20 --out mp.json > /dev/null
+"$gyrocal" simulate --plan mp.json --device mpu6050 --out mp.csv > /dev/null
+"$gyrocal" fit --procedure multi-position --log mp.csv --out hand.json > /dev/null 2>&1 || fail "fit hand.json"
+"$gyrocal" fit --procedure multi-position --log mp.csv --g-sensitivity --out hand-g.json > /dev/null 2>&1 || fail "fit hand-g.json"
+for case in "hand f32" "hand f64" "hand q31" "hand-g f32" "hand-g f64"; do
+  read -r model numeric <<< "$case"
+  header="$model-$numeric.h"
+  if ! "$gyrocal" export --model "$model.json" --numeric "$numeric" --lsb-per-dps 131 --accel-lsb-per-g 16384 --out "$header" > /dev/null; then
+    fail "export $model $numeric"
+    continue
+  fi
+  grep -q "_accel_self_test" "$header" && pass || fail "$header has no accelerometer part"
+  for cc in "gcc -std=c99" "clang -std=c99" "g++ -x c++ -std=c++17"; do
+    # shellcheck disable=SC2086
+    if $cc "${strict[@]}" -DHEADER="\"$header\"" selftest.c -o selftest 2> cc.txt && [[ $(./selftest) == 0 ]]; then
+      pass
+    else
+      fail "$model $numeric: $cc"
+      head -5 cc.txt
+    fi
+  done
+done
+sed 's/gyrocal_g_sensitivity\[9\] = {/&0.01f + /' hand-g-f32.h > corrupt.h
+gcc -std=c99 -DHEADER='"corrupt.h"' selftest.c -o selftest && [[ $(./selftest) != 0 ]] && pass || fail "a corrupted G passes the self-test"
+expect 2 "q31 with the g-sensitivity" "$gyrocal" export --model hand-g.json --numeric q31 --lsb-per-dps 131 --accel-lsb-per-g 16384 --out q.h
+expect 2 "q31 accelerometer without its counts" "$gyrocal" export --model hand.json --numeric q31 --lsb-per-dps 131 --out q.h
+
 echo "export: $checks checks, $failures failed"
 [[ $failures == 0 ]]

@@ -30,9 +30,18 @@ trap 'rm -rf "$tmp"' EXIT
   "$gyrocal" fit --means means.csv --model nn --epochs 3 --no-plots --out nn.json >/dev/null 2>&1
   "$gyrocal" simulate --static --hours 0.001 --device mpu6050 --out static.csv >/dev/null
   "$gyrocal" compensate --model table.json --in static.csv --out blind.csv >/dev/null
+  "$gyrocal" plan --procedure ferraris --out ferraris.json >/dev/null
+  "$gyrocal" plan --procedure multi-position --poses 12 --initial-rest-s 20 --out multi.json >/dev/null
+  "$gyrocal" plan --procedure multi-position --poses 10 --initial-rest-s 5 --hold-s 1 --move-s 0.5 --out short.json >/dev/null
+  "$gyrocal" simulate --plan short.json --device mpu6050 --sample-rate-hz 20 --out short.csv >/dev/null
+  "$gyrocal" simulate --plan ferraris.json --device mpu6050 --sample-rate-hz 10 --out ferraris.csv >/dev/null
 )
 mkdir -p "$seeds/fuzz_log_csv" "$seeds/fuzz_means_csv" "$seeds/fuzz_plan_json" "$seeds/fuzz_model_json" \
-  "$seeds/fuzz_device_json" "$seeds/fuzz_paper_tables" "$seeds/fuzz_export"
+  "$seeds/fuzz_device_json" "$seeds/fuzz_paper_tables" "$seeds/fuzz_export" "$seeds/fuzz_procedure_json" \
+  "$seeds/fuzz_handheld_log"
+cp "$tmp"/ferraris.json "$tmp"/multi.json "$tmp"/short.json "$seeds/fuzz_procedure_json/"
+head -c 16000 "$tmp/short.csv" | sed '$d' > "$seeds/fuzz_handheld_log/multi.csv"
+head -c 16000 "$tmp/ferraris.csv" | sed '$d' > "$seeds/fuzz_handheld_log/ferraris.csv"
 head -c 6000 "$tmp/log.csv" | sed '$d' > "$seeds/fuzz_log_csv/log.csv"
 head -c 6000 "$tmp/static.csv" | sed '$d' > "$seeds/fuzz_log_csv/static.csv"
 head -c 6000 "$tmp/blind.csv" | sed '$d' > "$seeds/fuzz_log_csv/compensated.csv"
@@ -54,7 +63,7 @@ cp "$src"/data/devices/*.json "$seeds/fuzz_device_json/"
 status=0
 printf '%-18s %12s %10s %10s %8s %s\n' target executions coverage features corpus result
 for target in fuzz_log_csv fuzz_means_csv fuzz_plan_json fuzz_model_json fuzz_device_json fuzz_paper_tables \
-  fuzz_export; do
+  fuzz_export fuzz_procedure_json fuzz_handheld_log; do
   mkdir -p "$work/corpus/$target"
   log="$work/$target.log"
   set +e

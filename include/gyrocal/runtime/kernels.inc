@@ -91,6 +91,15 @@ static inline unsigned GR_FN(linear)(const GR_FN(linear_model) * m, const GR_REA
   return 0u;
 }
 
+/* The gyro's g-sensitivity G (deg/s per m/s^2, row-major) removed from a raw output before it is
+ * compensated: raw_dps -= G f, f the compensated specific force (m/s^2) of the same sample. */
+static inline void GR_FN(remove_g)(const GR_REAL g_sensitivity[9], const GR_REAL force_mps2[3], GR_REAL raw_dps[3]) {
+  unsigned i;
+  for (i = 0; i < 3u; ++i)
+    raw_dps[i] -= g_sensitivity[3u * i] * force_mps2[0] + g_sensitivity[3u * i + 1u] * force_mps2[1] +
+                  g_sensitivity[3u * i + 2u] * force_mps2[2];
+}
+
 /* gyrocal-kernel: linear-asym */
 
 typedef struct {
