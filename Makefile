@@ -30,6 +30,7 @@ bench: bench-deps build
 	bench/compare_read.sh $(BUILD)
 	bench/compare_nn.sh $(BUILD)
 	bench/compare_allan.sh $(BUILD)
+	bench/compare_multiposition.sh $(BUILD)
 
 bench-day: bench-deps build
 	bench/allan_day.sh $(BUILD)

@@ -13,6 +13,7 @@
 #include "gyrocal/evaluate/metrics.hpp"
 #include "gyrocal/evaluate/validate.hpp"
 #include "gyrocal/models/asymmetric.hpp"
+#include "gyrocal/models/handheld.hpp"
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/models/nn.hpp"
 #include "gyrocal/models/polynomial.hpp"
@@ -20,6 +21,7 @@
 #include "gyrocal/noise/allan.hpp"
 #include "gyrocal/paper/reproduce.hpp"
 #include "gyrocal/segment/segment.hpp"
+#include "gyrocal/sim/handheld.hpp"
 #include "gyrocal/sim/sim.hpp"
 
 namespace gyrocal {
@@ -301,6 +303,51 @@ void BM_DemoPipeline(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_DemoPipeline)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// Hand-held sessions of the mpu6050 profile, seed 1: Ferraris (67 s) and multi-position with 36
+// poses (230 s), as plan --procedure writes them.
+const RateLog& handheld_log(ProcedureKind kind) {
+  static const auto make = [](ProcedureKind k) {
+    ProcedureOptions o;
+    o.kind = k;
+    return simulate_handheld(make_procedure(o), load_device("mpu6050"));
+  };
+  static const RateLog ferraris = make(ProcedureKind::ferraris);
+  static const RateLog multi = make(ProcedureKind::multi_position);
+  return kind == ProcedureKind::ferraris ? ferraris : multi;
+}
+
+void BM_SimulateHandheld(benchmark::State& state) {
+  ProcedureOptions o;
+  o.kind = ProcedureKind::multi_position;
+  const Procedure p = make_procedure(o);
+  const DeviceProfile device = load_device("mpu6050");
+  std::size_t rows = 0;
+  for (auto _ : state) {
+    const RateLog log = simulate_handheld(p, device);
+    rows = log.rows();
+    benchmark::DoNotOptimize(log.columns.data());
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * rows));
+}
+BENCHMARK(BM_SimulateHandheld)->Unit(benchmark::kMillisecond);
+
+void BM_DetectStatic(benchmark::State& state) {
+  const RateLog& log = handheld_log(ProcedureKind::multi_position);
+  for (auto _ : state) benchmark::DoNotOptimize(detect_static(log).intervals.size());
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * log.rows()));
+}
+BENCHMARK(BM_DetectStatic)->Unit(benchmark::kMillisecond);
+
+// Arg 0: Ferraris; 1: multi-position.
+void BM_FitHandheld(benchmark::State& state) {
+  const ProcedureKind kind = state.range(0) == 0 ? ProcedureKind::ferraris : ProcedureKind::multi_position;
+  const RateLog& log = handheld_log(kind);
+  HandheldFitOptions o;
+  o.procedure = kind;
+  for (auto _ : state) benchmark::DoNotOptimize(fit_handheld(log, o).model.K()(0, 0));
+}
+BENCHMARK(BM_FitHandheld)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace gyrocal
