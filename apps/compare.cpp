@@ -1,11 +1,11 @@
 #include "gyrocal/evaluate/compare.hpp"
-#include "gyrocal/evaluate/procedures.hpp"
 
 #include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/text.hpp"
+#include "gyrocal/evaluate/procedures.hpp"
 #include "gyrocal/models/model.hpp"
 
 #include "common.hpp"

@@ -5,9 +5,9 @@
 #include <optional>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/files.hpp"
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/evaluate/validate.hpp"
-#include "gyrocal/core/files.hpp"
 #include "gyrocal/models/handheld.hpp"
 #include "gyrocal/models/model.hpp"
 #include "gyrocal/models/nn.hpp"
@@ -101,17 +101,24 @@ void add_handheld_flags(CLI::App* cmd, HandheldFlags& f) {
                   "the data)")
       ->default_val(360.0)
       ->group(group);
-  cmd->add_option("--parts", f.parts,
-                  "Hand annotation instead of the detector: JSON {\"x_p\": [first_row, last_row], ..., \"x_rot\": [...]}, "
-                  "data rows from 0")
+  cmd->add_option(
+         "--parts", f.parts,
+         "Hand annotation instead of the detector: JSON {\"x_p\": [first_row, last_row], ..., \"x_rot\": [...]}, "
+         "data rows from 0")
       ->group(group);
-  cmd->add_flag("--g-sensitivity", f.g_sensitivity, "Also fit the gyro's g-sensitivity G, deg/s per m/s^2")->group(group);
-  cmd->add_option("--gravity-mps2", f.gravity_mps2, "Local gravity, m/s^2")->default_val(kStandardGravity)->group(group);
+  cmd->add_flag("--g-sensitivity", f.g_sensitivity, "Also fit the gyro's g-sensitivity G, deg/s per m/s^2")
+      ->group(group);
+  cmd->add_option("--gravity-mps2", f.gravity_mps2, "Local gravity, m/s^2")
+      ->default_val(kStandardGravity)
+      ->group(group);
   cmd->add_option("--intervals", f.intervals, "Write the static intervals found (CSV, for a plot)")->group(group);
   add_static_flags(cmd, f.detect);
 }
 
-void fit_handheld_verb(const HandheldFlags& h, const std::string& log_path, double lsb_per_dps, double full_scale_dps,
+void fit_handheld_verb(const HandheldFlags& h,
+                       const std::string& log_path,
+                       double lsb_per_dps,
+                       double full_scale_dps,
                        const std::string& out) {
   HandheldFitOptions o;
   o.procedure = parse_procedure(h.procedure);

@@ -1,9 +1,9 @@
 #include "gyrocal/plan/plan.hpp"
-#include "gyrocal/plan/procedure.hpp"
 
 #include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/plan/procedure.hpp"
 
 #include "common.hpp"
 
@@ -95,7 +95,7 @@ void add_plan(CLI::App& app) {
       o.turn_s = f->turn_s;
       const Procedure p = make_procedure(o);
       write_procedure(f->out, p);
-      fmt::print(summary(), "{}: {} procedure, {} steps, {} poses, {:.0f} s\n\n{}", f->out, to_string(p.kind),
+      fmt::print(summary(), "{}: {} procedure, {} steps, {} rests, {:.0f} s\n\n{}", f->out, to_string(p.kind),
                  p.steps.size(), p.poses(), p.duration_s(), procedure_instructions(p));
       return;
     }

@@ -2,8 +2,8 @@
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
-#include "gyrocal/sim/handheld.hpp"
 #include "gyrocal/core/units.hpp"
+#include "gyrocal/sim/handheld.hpp"
 #include "gyrocal/sim/sim.hpp"
 
 #include "common.hpp"
@@ -23,8 +23,9 @@ void add_simulate(CLI::App& app) {
   auto f = std::make_shared<Flags>();
   CLI::App* cmd =
       app.add_subcommand("simulate", "Run a plan on the built-in rate table and MEMS gyro and write the log");
-  auto* plan = cmd->add_option(
-      "--plan", f->plan, "Plan file (JSON) from gyrocal plan: a rate plan, or a hand-held procedure (plan --procedure)");
+  auto* plan =
+      cmd->add_option("--plan", f->plan,
+                      "Plan file (JSON) from gyrocal plan: a rate plan, or a hand-held procedure (plan --procedure)");
   auto* still =
       cmd->add_flag("--static", f->is_static, "No plan: the table at rest for --hours (a log for gyrocal allan)");
   plan->excludes(still);
@@ -34,11 +35,12 @@ void add_simulate(CLI::App& app) {
       "--sample-rate-hz", f->sample_rate_hz,
       "Output rate, Hz, instead of the profile's (a whole fraction of its internal rate, 1000 Hz for the "
       "built-in profiles)");
-  auto* dlpf_mode = cmd->add_option("--dlpf-mode", f->dlpf_mode,
-                                    "The chip's low-pass setting from the profile's list (MPU-6050 DLPF_CFG 0 to 6; 0 is "
-                                    "256 Hz at 8 kHz)");
-  auto* dlpf_hz =
-      cmd->add_option("--dlpf-hz", f->dlpf_hz, "Or the low-pass bandwidth, Hz, at the profile's internal rate (0: none)");
+  auto* dlpf_mode =
+      cmd->add_option("--dlpf-mode", f->dlpf_mode,
+                      "The chip's low-pass setting from the profile's list (MPU-6050 DLPF_CFG 0 to 6; 0 is "
+                      "256 Hz at 8 kHz)");
+  auto* dlpf_hz = cmd->add_option("--dlpf-hz", f->dlpf_hz,
+                                  "Or the low-pass bandwidth, Hz, at the profile's internal rate (0: none)");
   dlpf_mode->excludes(dlpf_hz);
   const std::string hand = "Hand-held procedures";
   cmd->add_option("--pose-error-deg", f->hand.pose_error_deg, "Each pose's tilt off the planned one, deg (1 sigma)")
@@ -83,7 +85,8 @@ void add_simulate(CLI::App& app) {
         write_log(f->out, log,
                   fmt::format("gyrocal simulate: {} procedure {}, device {}, seed {}, {:g} Hz", to_string(proc.kind),
                               f->plan, device.name, f->seed, device.gyro.sample_rate_hz));
-        fmt::print(summary(), "{}: {} samples, {:.1f} s at {:g} Hz, hand-held {} session of {} poses, device {}, seed {}\n",
+        fmt::print(summary(),
+                   "{}: {} samples, {:.1f} s at {:g} Hz, hand-held {} session of {} rests, device {}, seed {}\n",
                    f->out, log.rows(), static_cast<double>(log.rows()) / device.gyro.sample_rate_hz,
                    device.gyro.sample_rate_hz, to_string(proc.kind), proc.poses(), device.name, f->seed);
         return;

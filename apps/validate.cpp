@@ -47,10 +47,11 @@ void add_validate(CLI::App& app) {
   cmd->add_option("--json", f->json,
                   "Write the results as JSON records: model, axis, rate_dps, raw_dps, compensated_dps, abs_error_dps");
   add_segment_flags(cmd, f->seg);
-  auto* turn = cmd->add_option("--turn-deg", f->turn_deg,
-                               "Turn test instead of plateaus: integrate every turn between two rests of a log without a "
-                               "rate table, raw and compensated, against this angle, deg (0: report the angles only)")
-                   ->group("Turn test (no rate table)");
+  auto* turn =
+      cmd->add_option("--turn-deg", f->turn_deg,
+                      "Turn test instead of plateaus: integrate every turn between two rests of a log without a "
+                      "rate table, raw and compensated, against this angle, deg (0: report the angles only)")
+          ->group("Turn test (no rate table)");
   cmd->add_option("--min-turn-deg", f->min_turn_deg, "Smaller motions between rests are not turns, deg")
       ->default_val(10.0)
       ->group("Turn test (no rate table)");
@@ -71,8 +72,8 @@ void add_validate(CLI::App& app) {
                  fmt::format("no turn of {:g} deg or more between two rests: a turn test needs a rest before and after "
                              "the turn",
                              f->min_turn_deg));
-      fmt::print(summary(), "{}: {} turn(s) between rests, model {}\n\n{}", f->log, turns.turns.size(), f->models.front(),
-                 turns_table(turns, f->turn_deg));
+      fmt::print(summary(), "{}: {} turn(s) between rests, model {}\n\n{}", f->log, turns.turns.size(),
+                 f->models.front(), turns_table(turns, f->turn_deg));
       return;
     }
     std::vector<std::string> inputs = f->models;

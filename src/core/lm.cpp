@@ -95,7 +95,8 @@ LmResult levenberg_marquardt(const Residuals& r,
   out.condition_number = s[n - 1] > 0 ? s[0] / s[n - 1] : std::numeric_limits<double>::infinity();
   const double variance = m > n ? out.cost / static_cast<double>(m - n) : 0;
   Eigen::VectorXd inv_s2(n);
-  for (Eigen::Index k = 0; k < n; ++k) inv_s2[k] = s[k] > 0 ? 1 / (s[k] * s[k]) : std::numeric_limits<double>::infinity();
+  for (Eigen::Index k = 0; k < n; ++k)
+    inv_s2[k] = s[k] > 0 ? 1 / (s[k] * s[k]) : std::numeric_limits<double>::infinity();
   out.covariance = svd.matrixV() * inv_s2.asDiagonal() * svd.matrixV().transpose() * variance;
   out.standard_error = out.covariance.diagonal().cwiseMax(0).cwiseSqrt();
   return out;

@@ -29,8 +29,7 @@ void compensate_columns(const Model& model,
     const int ai[3] = {block.index("ax"), block.index("ay"), block.index("az")};
     const bool has_accel = ai[0] >= 0 && ai[1] >= 0 && ai[2] >= 0;
     if (a->has_g_sensitivity && !has_accel)
-      throw Error(
-          "the model removes the gyro's g-sensitivity, which needs the accelerometer: the log has no ax,ay,az");
+      throw Error("the model removes the gyro's g-sensitivity, which needs the accelerometer: the log has no ax,ay,az");
     if (has_accel) {
       double* ac[3];
       for (int i = 0; i < 3; ++i) ac[i] = block.columns[static_cast<std::size_t>(ai[i])].data();
@@ -93,7 +92,7 @@ CompensateSummary compensate_file(const Model& model,
   std::vector<double> rounding;
   const bool accel = model.accel_correction() != nullptr;
   for (const std::string& name : names)
-    rounding.push_back(name == "gx" || name == "gy" || name == "gz"                ? options.resolution_dps
+    rounding.push_back(name == "gx" || name == "gy" || name == "gz"              ? options.resolution_dps
                        : accel && (name == "ax" || name == "ay" || name == "az") ? 1e-6
                                                                                  : 0.0);
   while (reader.next(block)) {
@@ -107,8 +106,7 @@ CompensateSummary compensate_file(const Model& model,
             throw_at(in_path, 0,
                      fmt::format("data row {}: the model gives a non-finite {} ({}) for this raw output; the "
                                  "model does not hold there (outside its range, or a damaged model file)",
-                                 summary.rows + r + 1, names[c][0] == 'a' ? "specific force" : "rate",
-                                 v));
+                                 summary.rows + r + 1, names[c][0] == 'a' ? "specific force" : "rate", v));
           const double scale = 1.0 / rounding[c];
           v = std::round(v * scale) / scale;
           if (v == 0.0) v = 0.0;

@@ -1100,7 +1100,8 @@ std::string accel_text(const LinearModel& model, const ExportOptions& o, const s
   if (q && !(o.accel_lsb_per_g > 0))
     throw_usage("export: this model has an accelerometer part: the q31 form needs --accel-lsb-per-g (its counts)");
   if (q && a.has_g_sensitivity)
-    throw_usage("export: the q31 form does not remove the gyro's g-sensitivity; use --numeric f32 or f64 for this model");
+    throw_usage(
+        "export: the q31 form does not remove the gyro's g-sensitivity; use --numeric f32 or f64 for this model");
   const double tolerance = q ? 1.0 : o.numeric == Numeric::f64 ? 1e-9 : 2e-4;
   // The inputs: zero g, each face at 1 g, and uniform draws within +-16 g (or the counts' range).
   const double range_mps2 = q ? 32767.0 / o.accel_lsb_per_g * kStandardGravity : 16 * kStandardGravity;
@@ -1177,8 +1178,9 @@ std::string accel_text(const LinearModel& model, const ExportOptions& o, const s
         "  (void){0}_linear(&{0}_accel_model, accel_mps2, force_mps2);\n}}\n\n",
         p, real);
     if (a.has_g_sensitivity) {
-      s += fmt::format("/* The gyro's g-sensitivity G, deg/s per m/s^2, row-major */\nstatic const {} {}_g_sensitivity[9] = {};\n\n",
-                       real, p, f64 ? g_init<double>(a) : g_init<float>(a));
+      s += fmt::format(
+          "/* The gyro's g-sensitivity G, deg/s per m/s^2, row-major */\nstatic const {} {}_g_sensitivity[9] = {};\n\n",
+          real, p, f64 ? g_init<double>(a) : g_init<float>(a));
       s += fmt::format(
           "/* The compensated rate of one sample with the gyro's g-sensitivity removed first; force_mps2 is the\n"
           " * same sample's {0}_accel_compensate output. Returns the flags of {0}_compensate. */\n"
@@ -1234,7 +1236,8 @@ std::string accel_text(const LinearModel& model, const ExportOptions& o, const s
         const Eigen::Vector3d w(30.0 * static_cast<double>(k), -20.0, 10.0 * static_cast<double>(k % 3));
         const Eigen::Vector3d raw = model.bias_dps() + model.K() * w;
         const bool f64 = o.numeric == Numeric::f64;
-        const Eigen::Vector3d ax = f64 ? seen(golden[k]) : Eigen::Vector3d(seen(golden[k]).cast<float>().cast<double>());
+        const Eigen::Vector3d ax =
+            f64 ? seen(golden[k]) : Eigen::Vector3d(seen(golden[k]).cast<float>().cast<double>());
         const Eigen::Vector3d rx = f64 ? raw : Eigen::Vector3d(raw.cast<float>().cast<double>());
         const Eigen::Vector3d expected = compensated_rate_dps(model, rx, &ax);
         const char* sep = k > 1 ? ",\n    " : "    ";
@@ -1263,11 +1266,12 @@ std::string accel_text(const LinearModel& model, const ExportOptions& o, const s
         "    failures += bad;\n  }}\n  return failures;\n}}\n\n",
         p, n, real, P,
         a.has_g_sensitivity
-            ? fmt::format("    if (k > 0u) {{\n      {1} w[3];\n"
-                          "      (void){0}_compensate_with_g({0}_g_golden_raw_dps[k - 1u], f, w);\n"
-                          "      for (i = 0; i < 3u; ++i) {{\n        const {1} e = w[i] - {0}_g_golden_rate_dps[k - 1u][i];\n"
-                          "        if (!(e <= {2}_TOLERANCE_DPS && e >= -{2}_TOLERANCE_DPS)) bad = 1;\n      }}\n    }}\n",
-                          p, real, P)
+            ? fmt::format(
+                  "    if (k > 0u) {{\n      {1} w[3];\n"
+                  "      (void){0}_compensate_with_g({0}_g_golden_raw_dps[k - 1u], f, w);\n"
+                  "      for (i = 0; i < 3u; ++i) {{\n        const {1} e = w[i] - {0}_g_golden_rate_dps[k - 1u][i];\n"
+                  "        if (!(e <= {2}_TOLERANCE_DPS && e >= -{2}_TOLERANCE_DPS)) bad = 1;\n      }}\n    }}\n",
+                  p, real, P)
             : std::string());
   }
   return s;
@@ -1330,8 +1334,9 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
     s += " *   accel_mps2: the accelerometer on its own axes, m/s^2";
     s += q ? fmt::format(" (int16 counts at {:g} LSB/g; force out in 2^-16 m/s^2)\n", o.accel_lsb_per_g) : "\n";
     s += fmt::format(" *   {}_accel_compensate gives the specific force on the calibrated axes", p);
-    s += ac->has_g_sensitivity ? fmt::format("; {}_compensate_with_g removes\n *   the gyro's g-sensitivity with it\n", p)
-                               : std::string("\n");
+    s += ac->has_g_sensitivity
+             ? fmt::format("; {}_compensate_with_g removes\n *   the gyro's g-sensitivity with it\n", p)
+             : std::string("\n");
   }
   s += " *\n * The fit\n";
   for (const std::string& line : fit_lines(model)) s += " *   " + line + "\n";

@@ -22,7 +22,10 @@ struct Pool {
   bool accel = false;
   double session_s = 0;
 
-  void add_gyro(const Eigen::Vector3d& b, const Eigen::Matrix3d& K, const Eigen::Vector3d& bt, const Eigen::Matrix3d& Kt) {
+  void add_gyro(const Eigen::Vector3d& b,
+                const Eigen::Matrix3d& K,
+                const Eigen::Vector3d& bt,
+                const Eigen::Matrix3d& Kt) {
     for (int i = 0; i < 3; ++i) {
       bias += std::pow(b[i] - bt[i], 2);
       ++n_bias;
@@ -37,7 +40,10 @@ struct Pool {
     }
   }
   // The accelerometer; lower_only: the frame fixes the upper triangle at 0 (not an error).
-  void add_accel(const Eigen::Vector3d& b, const Eigen::Matrix3d& K, const Eigen::Vector3d& bt, const Eigen::Matrix3d& Kt,
+  void add_accel(const Eigen::Vector3d& b,
+                 const Eigen::Matrix3d& K,
+                 const Eigen::Vector3d& bt,
+                 const Eigen::Matrix3d& Kt,
                  bool lower_only) {
     accel = true;
     for (int i = 0; i < 3; ++i) {
@@ -147,13 +153,13 @@ std::string procedure_comparison_table(const ProcedureComparison& c) {
     auto cell = [&](double x) { return x < 0 ? std::string("-") : fmt::format(fmt::runtime(fmtstr), x * scale); };
     s += fmt::format("| {} | {} | {} | {} | {} |\n", what, cell(a), cell(b), cell(m), best >= 0 ? names[best] : "");
   };
-  row("gyro bias, deg/s", c.rate_table.gyro_bias_dps, c.ferraris.gyro_bias_dps, c.multi_position.gyro_bias_dps, "{:.4f}",
-      1);
+  row("gyro bias, deg/s", c.rate_table.gyro_bias_dps, c.ferraris.gyro_bias_dps, c.multi_position.gyro_bias_dps,
+      "{:.4f}", 1);
   row("gyro scale, %", c.rate_table.gyro_scale, c.ferraris.gyro_scale, c.multi_position.gyro_scale, "{:.3f}", 100);
   row("gyro cross-axis, % (K_ij)", c.rate_table.gyro_cross, c.ferraris.gyro_cross, c.multi_position.gyro_cross,
       "{:.3f}", 100);
-  row("accel bias, m/s^2", c.rate_table.accel_bias_mps2, c.ferraris.accel_bias_mps2,
-      c.multi_position.accel_bias_mps2, "{:.4f}", 1);
+  row("accel bias, m/s^2", c.rate_table.accel_bias_mps2, c.ferraris.accel_bias_mps2, c.multi_position.accel_bias_mps2,
+      "{:.4f}", 1);
   row("accel scale, %", c.rate_table.accel_scale, c.ferraris.accel_scale, c.multi_position.accel_scale, "{:.3f}", 100);
   row("accel cross-axis, % (K_a ij)", c.rate_table.accel_cross, c.ferraris.accel_cross, c.multi_position.accel_cross,
       "{:.3f}", 100);

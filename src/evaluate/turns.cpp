@@ -5,8 +5,8 @@
 #include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
-#include "gyrocal/core/units.hpp"
 #include "gyrocal/core/rotation.hpp"
+#include "gyrocal/core/units.hpp"
 
 namespace gyrocal {
 
@@ -49,8 +49,8 @@ TurnTest check_turns(const RateLog& log, const Model& model, const StaticOptions
     c.last = b.first;
     c.start_s = t[c.first];
     c.end_s = t[c.last];
-    c.rest_bias_removed = angles_of([&](std::size_t k) { return Eigen::Vector3d(raw(k) - a.gyro_mean_dps); }, t,
-                                    c.first, c.last);
+    c.rest_bias_removed =
+        angles_of([&](std::size_t k) { return Eigen::Vector3d(raw(k) - a.gyro_mean_dps); }, t, c.first, c.last);
     if (c.rest_bias_removed.unwrapped_deg < min_angle_deg) continue;
     c.raw = angles_of(raw, t, c.first, c.last);
     c.compensated = angles_of(

@@ -9,8 +9,8 @@
 
 #include "gyrocal/core/buffer.hpp"
 #include "gyrocal/core/error.hpp"
-#include "gyrocal/core/units.hpp"
 #include "gyrocal/core/text.hpp"
+#include "gyrocal/core/units.hpp"
 
 #include "csv_parse_internal.hpp"
 
@@ -249,7 +249,9 @@ Layout parse_header(std::string_view text,
   throw_at(source, 0, "no header row: expected a line such as t,gx,gy,gz,wx,wy,wz");
 }
 
-void scale_counts(std::vector<std::vector<double>>& columns, const Layout& layout, double lsb_per_dps,
+void scale_counts(std::vector<std::vector<double>>& columns,
+                  const Layout& layout,
+                  double lsb_per_dps,
                   double accel_lsb_per_g) {
   if (lsb_per_dps != 0) {  // not given: gx,gy,gz are deg/s
     if (!(lsb_per_dps > 0) || !std::isfinite(lsb_per_dps))

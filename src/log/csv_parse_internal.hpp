@@ -17,7 +17,7 @@ struct Layout {
   int t = -1;
   std::array<int, 3> gyro = {-1, -1, -1};
   std::array<int, 3> accel = {-1, -1, -1};  // ax, ay, az when present
-  std::string header_text;  // for "expected N fields (t,gx,...)"
+  std::string header_text;                  // for "expected N fields (t,gx,...)"
   std::vector<std::string> names;
 };
 
@@ -62,7 +62,9 @@ Layout parse_header(std::string_view text,
 
 // Raw counts to deg/s: gx, gy, gz divided by lsb_per_dps (nothing when it is not > 0).
 // Raw counts to units: gx, gy, gz by gyro_lsb_per_dps, ax, ay, az by accel_lsb_per_g (to m/s^2).
-void scale_counts(std::vector<std::vector<double>>& columns, const Layout& layout, double gyro_lsb_per_dps,
+void scale_counts(std::vector<std::vector<double>>& columns,
+                  const Layout& layout,
+                  double gyro_lsb_per_dps,
                   double accel_lsb_per_g);
 
 }  // namespace gyrocal::internal

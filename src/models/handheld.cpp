@@ -1,7 +1,7 @@
 #include "gyrocal/models/handheld.hpp"
 
-#include <Eigen/LU>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
@@ -101,9 +101,10 @@ struct Session {
           seen = seen || sign * u[i] > 0.5;
         }
         if (!seen)
-          warn(fmt::format("no pose has {}{} pointing up (within 60 deg): the poses do not span all directions, "
-                           "so the {} bias and scale of the accelerometer separate poorly (see their standard errors)",
-                           sign > 0 ? '+' : '-', axis_letter(i), axis_letter(i)));
+          warn(
+              fmt::format("no pose has {}{} pointing up (within 60 deg): the poses do not span all directions, "
+                          "so the {} bias and scale of the accelerometer separate poorly (see their standard errors)",
+                          sign > 0 ? '+' : '-', axis_letter(i), axis_letter(i)));
       }
   }
 
@@ -148,9 +149,10 @@ struct Session {
     for (int i = 0; i < 3; ++i) {
       const double rel = fit.model.K_sd(i, i) / std::abs(fit.model.K()(i, i));
       if (rel > 0.002)
-        warn(fmt::format("the gyro's {} scale is uncertain by {:.2f} % (1 sigma): a longer or richer session "
-                         "narrows it",
-                         axis_letter(i), 100 * rel));
+        warn(
+            fmt::format("the gyro's {} scale is uncertain by {:.2f} % (1 sigma): a longer or richer session "
+                        "narrows it",
+                        axis_letter(i), 100 * rel));
     }
   }
 
@@ -171,9 +173,10 @@ void Session::multi_position() {
     warn(fmt::format("the initial rest lasts {:.1f} s; {:g} s or more is recommended for the gyro bias",
                      fit.initial_rest_s, kRecommendedInitialRestS));
   if (n - 1 < kRecommendedPoses)
-    warn(fmt::format("{} poses after the initial rest; {} or more are recommended (36 better): the parameters are "
-                     "less certain, see their standard errors",
-                     n - 1, kRecommendedPoses));
+    warn(
+        fmt::format("{} poses after the initial rest; {} or more are recommended (36 better): the parameters are "
+                    "less certain, see their standard errors",
+                    n - 1, kRecommendedPoses));
   if (n < 10)
     throw_at(log.source, 0,
              fmt::format("{} poses with the initial rest: the accelerometer's 9 parameters need 10 at the least", n));
@@ -194,7 +197,8 @@ void Session::multi_position() {
     const Eigen::Matrix3d L = lower_from(p, 3);
     const Eigen::Matrix3d Li = L.inverse();
     Eigen::VectorXd r(static_cast<Eigen::Index>(n));
-    for (std::size_t k = 0; k < n; ++k) r[static_cast<Eigen::Index>(k)] = (Li * (rests[k].accel_mean_mps2 - b)).norm() - g0;
+    for (std::size_t k = 0; k < n; ++k)
+      r[static_cast<Eigen::Index>(k)] = (Li * (rests[k].accel_mean_mps2 - b)).norm() - g0;
     return r;
   };
   const LmResult a = levenberg_marquardt(accel_r, p0);
@@ -230,9 +234,10 @@ void Session::multi_position() {
   for (std::size_t k = 1; k < n; ++k) {
     MotionData m{rests[k - 1].last, rests[k].first, k - 1, k, {}};
     if (const int axis = saturated_axis(m.first, m.last); axis >= 0) {
-      warn(fmt::format("the motion into {} ({:.1f} to {:.1f} s) saturates the gyro (|g{}| reaches {:g} deg/s): left "
-                       "out of the gyro fit; turn more slowly",
-                       names[k], log.t_s()[m.first], log.t_s()[m.last], axis_letter(axis), o.full_scale_dps));
+      warn(
+          fmt::format("the motion into {} ({:.1f} to {:.1f} s) saturates the gyro (|g{}| reaches {:g} deg/s): left "
+                      "out of the gyro fit; turn more slowly",
+                      names[k], log.t_s()[m.first], log.t_s()[m.last], axis_letter(axis), o.full_scale_dps));
       continue;
     }
     for (std::size_t r = m.first; r < m.last; ++r) m.rates.push_back(unbiased(r, b, Gp));
@@ -314,9 +319,10 @@ void Session::multi_position() {
   }
   fit.gyro_direction_rms_deg = std::sqrt(ss / static_cast<double>(motions.size()));
   if (gr.condition_number > 1e4)
-    warn(fmt::format("the motions between the poses determine the gyro's K poorly (condition number {:.3g}): turn "
-                     "about every axis between poses",
-                     gr.condition_number));
+    warn(
+        fmt::format("the motions between the poses determine the gyro's K poorly (condition number {:.3g}): turn "
+                    "about every axis between poses",
+                    gr.condition_number));
 }
 
 void Session::ferraris() {
@@ -326,8 +332,8 @@ void Session::ferraris() {
     std::string face = names[k];
     if (face.empty() || face.ends_with("_rot")) face = face_name(rests[k].accel_mean_mps2);
     if (face.empty()) {
-      warn(fmt::format("the rest at {:.1f} to {:.1f} s is more than 30 deg from every face: left out",
-                       rests[k].start_s, rests[k].end_s));
+      warn(fmt::format("the rest at {:.1f} to {:.1f} s is more than 30 deg from every face: left out", rests[k].start_s,
+                       rests[k].end_s));
       continue;
     }
     names[k] = face;
@@ -377,8 +383,8 @@ void Session::ferraris() {
   const Eigen::MatrixXd res = Y - A * s.x;
   for (int i = 0; i < 3; ++i) {
     // With 4 poses the fit is exact; the noise of the means then bounds the error.
-    const double var = np > 4 ? res.col(i).squaredNorm() / static_cast<double>(np - 4)
-                              : fit.detection.accel_noise_var_mps4[i] / 100.0;
+    const double var =
+        np > 4 ? res.col(i).squaredNorm() / static_cast<double>(np - 4) : fit.detection.accel_noise_var_mps4[i] / 100.0;
     fit.model.handheld.accel_bias_sd_mps2[i] = std::sqrt(var * s.unscaled_covariance(0, 0));
     for (int j = 0; j < 3; ++j)
       fit.model.handheld.accel_K_sd(i, j) = std::sqrt(var * s.unscaled_covariance(j + 1, j + 1));
@@ -447,9 +453,10 @@ void Session::ferraris() {
       continue;
     }
     if (const int axis = saturated_axis(w->first, w->last); axis >= 0)
-      warn(fmt::format("{}_rot saturates the gyro (|g{}| reaches {:g} deg/s): its K column is too small; turn more "
-                       "slowly",
-                       axis_letter(i), axis_letter(axis), o.full_scale_dps));
+      warn(
+          fmt::format("{}_rot saturates the gyro (|g{}| reaches {:g} deg/s): its K column is too small; turn more "
+                      "slowly",
+                      axis_letter(i), axis_letter(axis), o.full_scale_dps));
     const Eigen::Vector3d v = integral(w->first, w->last);
     const Eigen::Vector3d u = force(w->up).normalized();
     // The direction of the turn is read from the data: either sign is accepted.
@@ -463,10 +470,10 @@ void Session::ferraris() {
     const double T = t[w->last] - t[w->first];
     Eigen::Vector3d u_var = Eigen::Vector3d::Zero();
     for (int j = 0; j < 3; ++j)
-      for (int k = 0; k < 3; ++k)
-        u_var[j] += std::pow(fit.model.handheld.accel_K_sd(j, k) * u[k] / Ka(j, j), 2);
+      for (int k = 0; k < 3; ++k) u_var[j] += std::pow(fit.model.handheld.accel_K_sd(j, k) * u[k] / Ka(j, j), 2);
     for (int r = 0; r < 3; ++r) {
-      const double noise = std::hypot(noise_density(r) * std::sqrt(T), fit.model.bias_sd_dps[r] * T) / std::abs(o.turn_deg);
+      const double noise =
+          std::hypot(noise_density(r) * std::sqrt(T), fit.model.bias_sd_dps[r] * T) / std::abs(o.turn_deg);
       Ksd(r, i) = std::sqrt(noise * noise + u_var[r]);
     }
     TurnResult tr;
@@ -480,9 +487,10 @@ void Session::ferraris() {
       warn(fmt::format("{}: the data turn {} about {}; --turn-deg says {:+g}: the data's direction is used", tr.name,
                        theta > 0 ? "counter-clockwise (+)" : "clockwise (-)", axis_letter(i), o.turn_deg));
     if (std::abs(std::abs(v[i]) - std::abs(o.turn_deg)) > 0.2 * std::abs(o.turn_deg))
-      warn(fmt::format("{}: the raw gyro integrates to {:.1f} deg, far from the {:g} deg expected: check "
-                       "--turn-deg and the annotation",
-                       tr.name, v[i], std::abs(o.turn_deg)));
+      warn(
+          fmt::format("{}: the raw gyro integrates to {:.1f} deg, far from the {:g} deg expected: check "
+                      "--turn-deg and the annotation",
+                      tr.name, v[i], std::abs(o.turn_deg)));
     fit.turns.push_back(tr);
   }
   if (!no_turn.empty())
@@ -591,8 +599,8 @@ HandheldFit fit_handheld(const RateLog& log, const HandheldFitOptions& o) {
 }
 
 std::string handheld_report(const HandheldFit& fit) {
-  std::string s = fmt::format("{:<14} {:>9} {:>9} {:>7} {:>14} {:>14} {:>12}\n", "pose", "start_s", "end_s",
-                              "samples", "|a| raw m/s^2", "|f| cal m/s^2",
+  std::string s = fmt::format("{:<14} {:>9} {:>9} {:>7} {:>14} {:>14} {:>12}\n", "pose", "start_s", "end_s", "samples",
+                              "|a| raw m/s^2", "|f| cal m/s^2",
                               fit.procedure == ProcedureKind::multi_position ? "dir err deg" : "");
   for (const PoseResult& p : fit.poses)
     s += fmt::format("{:<14} {:>9.2f} {:>9.2f} {:>7} {:>14.4f} {:>14.4f} {:>12}\n", p.name, p.interval.start_s,

@@ -123,10 +123,10 @@ std::string LinearModel::summary() const {
     }
   }
   if (hand)
-    s += fmt::format("  {} procedure, {} poses; gravity magnitude SD over the poses {:.5f} m/s^2 raw, {:.5f} m/s^2 "
-                     "calibrated\n",
-                     handheld.procedure, handheld.poses, handheld.gravity_sd_before_mps2,
-                     handheld.gravity_sd_after_mps2);
+    s += fmt::format(
+        "  {} procedure, {} poses; gravity magnitude SD over the poses {:.5f} m/s^2 raw, {:.5f} m/s^2 "
+        "calibrated\n",
+        handheld.procedure, handheld.poses, handheld.gravity_sd_before_mps2, handheld.gravity_sd_after_mps2);
   return s;
 }
 

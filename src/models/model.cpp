@@ -44,7 +44,8 @@ void require_no_settings(const Json& settings, const std::string& model) {
     throw_usage("the " + model + " model takes no settings");
 }
 
-Eigen::Vector3d compensated_rate_dps(const Model& model, const Eigen::Vector3d& raw_dps,
+Eigen::Vector3d compensated_rate_dps(const Model& model,
+                                     const Eigen::Vector3d& raw_dps,
                                      const Eigen::Vector3d* accel_mps2) {
   const AccelCorrection* a = model.accel_correction();
   if (!a || !a->has_g_sensitivity) return model.rate_dps(raw_dps);

@@ -117,8 +117,8 @@ Procedure make_procedure(const ProcedureOptions& o) {
       const char* name;
       int axis;
       bool turn;
-    } order[] = {{"z_p", 2, true}, {"z_a", 2, false}, {"x_p", 0, true},
-                 {"x_a", 0, false}, {"y_p", 1, true}, {"y_a", 1, false}};
+    } order[] = {{"z_p", 2, true},  {"z_a", 2, false}, {"x_p", 0, true},
+                 {"x_a", 0, false}, {"y_p", 1, true},  {"y_a", 1, false}};
     for (const auto& face : order) {
       if (!p.steps.empty()) p.steps.push_back(move(o.move_s));
       p.steps.push_back(rest(face.name, face_up(face.name), p.hold_s));
@@ -183,8 +183,8 @@ std::string procedure_instructions(const Procedure& p) {
           s += fmt::format("{:3}. initial rest: {:g} s still, any orientation (flat on the table is easiest)\n", ++k,
                            st.duration_s);
         } else {
-          s += fmt::format("{:3}. {}: hold {:g} s still with {} pointing up (up = [{:+.2f}, {:+.2f}, {:+.2f}])\n",
-                           ++k, st.name, st.duration_s, direction_words(st.up), st.up[0], st.up[1], st.up[2]);
+          s += fmt::format("{:3}. {}: hold {:g} s still with {} pointing up (up = [{:+.2f}, {:+.2f}, {:+.2f}])\n", ++k,
+                           st.name, st.duration_s, direction_words(st.up), st.up[0], st.up[1], st.up[2]);
         }
         break;
       case StepKind::move:
@@ -199,7 +199,7 @@ std::string procedure_instructions(const Procedure& p) {
         break;
     }
   }
-  s += fmt::format("\n{} poses, {:.0f} s in all.\n", p.poses(), p.duration_s());
+  s += fmt::format("\n{} rests, {:.0f} s in all.\n", p.poses(), p.duration_s());
   return s;
 }
 

@@ -42,7 +42,8 @@ double sample_rate(const RateLog& log) {
 void StaticOptions::validate() const {
   if (!(window_s >= 0.05 && window_s <= 60)) throw_usage("--static-window-s: expected 0.05 to 60 s");
   if (!(threshold > 1 && threshold <= 1000)) throw_usage("--static-threshold: expected a factor above 1, up to 1000");
-  if (!(max_rate_dps > 0 && max_rate_dps <= 100)) throw_usage("--static-max-rate-dps: expected above 0, up to 100 deg/s");
+  if (!(max_rate_dps > 0 && max_rate_dps <= 100))
+    throw_usage("--static-max-rate-dps: expected above 0, up to 100 deg/s");
   if (!(min_static_s > 0 && min_static_s <= 3600)) throw_usage("--min-static-s: expected above 0, up to 3600 s");
   if (!(edge_s >= 0 && edge_s <= 10)) throw_usage("--static-edge-s: expected 0 to 10 s");
 }

@@ -247,9 +247,10 @@ DeviceProfile with_dlpf_mode(DeviceProfile device, int mode) {
 
 DeviceProfile with_lowpass(DeviceProfile device, double lowpass_hz) {
   if (!(lowpass_hz >= 0) || !(lowpass_hz < 0.45 * device.gyro.internal_rate_hz))
-    throw_usage(fmt::format("--dlpf-hz: expected 0 (no filter) up to {:g} Hz, 0.45 of the device's internal rate "
-                            "{:g} Hz, not {:g}",
-                            0.45 * device.gyro.internal_rate_hz, device.gyro.internal_rate_hz, lowpass_hz));
+    throw_usage(
+        fmt::format("--dlpf-hz: expected 0 (no filter) up to {:g} Hz, 0.45 of the device's internal rate "
+                    "{:g} Hz, not {:g}",
+                    0.45 * device.gyro.internal_rate_hz, device.gyro.internal_rate_hz, lowpass_hz));
   device.gyro.lowpass_hz = lowpass_hz;
   return device;
 }

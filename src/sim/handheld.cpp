@@ -7,6 +7,7 @@
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/core/units.hpp"
+
 #include "gyro_chain.hpp"
 
 namespace gyrocal {
@@ -31,8 +32,8 @@ double min_jerk_rate(double s) { return 30 * s * s * (1 - s) * (1 - s); }
 // vanishes at both ends, so that the motion ends exactly where it was aimed.
 struct Motion {
   double duration_s = 0;
-  double warp = 0;                                        // rate-profile warp, fraction
-  Eigen::Vector3d axis_body = Eigen::Vector3d::UnitZ();   // move: the body axis; turn: the vertical at the start
+  double warp = 0;                                       // rate-profile warp, fraction
+  Eigen::Vector3d axis_body = Eigen::Vector3d::UnitZ();  // move: the body axis; turn: the vertical at the start
   double angle_rad = 0;
   Eigen::Vector3d wobble_axis = Eigen::Vector3d::UnitX();  // c, in the body frame at the wobble's root
   double wobble_rad = 0;
@@ -47,9 +48,10 @@ struct Motion {
     const double theta_rate = angle_rad * min_jerk_rate(sw) * dsw / duration_s;
     const double n = wobble_cycles;
     const double w = wobble_rad * std::sin(kPi * s) * std::sin(2 * kPi * n * s);
-    const double w_rate = wobble_rad * kPi *
-                          (std::cos(kPi * s) * std::sin(2 * kPi * n * s) + 2 * n * std::sin(kPi * s) * std::cos(2 * kPi * n * s)) /
-                          duration_s;
+    const double w_rate =
+        wobble_rad * kPi *
+        (std::cos(kPi * s) * std::sin(2 * kPi * n * s) + 2 * n * std::sin(kPi * s) * std::cos(2 * kPi * n * s)) /
+        duration_s;
     const Eigen::Vector3d a = Eigen::AngleAxisd(-w, wobble_axis) * axis_body;
     return a * theta_rate + wobble_axis * w_rate;
   }

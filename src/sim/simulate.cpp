@@ -7,6 +7,7 @@
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/core/units.hpp"
 #include "gyrocal/sim/sim.hpp"
+
 #include "gyro_chain.hpp"
 
 namespace gyrocal {

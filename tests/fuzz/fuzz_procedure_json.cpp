@@ -13,8 +13,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   using namespace gyrocal;
   fuzz::expect_accept_or_refuse([&] {
     const std::string source = "fuzz-procedure.json";
-    const Procedure p = with_json_errors(
-        source, [&] { return procedure_from_json(parse_json(std::string(fuzz::text_of(data, size)), source), source); });
+    const Procedure p = with_json_errors(source, [&] {
+      return procedure_from_json(parse_json(std::string(fuzz::text_of(data, size)), source), source);
+    });
     if (!std::isfinite(p.duration_s()) || p.steps.empty()) std::abort();
     const Procedure back = procedure_from_json(to_json(p), source);
     if (back.steps.size() != p.steps.size()) std::abort();

@@ -24,7 +24,9 @@ inline Eigen::Quaterniond rotation_exp(const Eigen::Vector3d& v) {
 // The rotation from the attitude at t[first] to the attitude at t[last], in the body frame at
 // t[first], of the rates rate_dps(k) (deg/s) for k = first ... last - 1.
 template <class Rate>
-Eigen::Quaterniond integrate_rates(const Rate& rate_dps, const std::vector<double>& t, std::size_t first,
+Eigen::Quaterniond integrate_rates(const Rate& rate_dps,
+                                   const std::vector<double>& t,
+                                   std::size_t first,
                                    std::size_t last) {
   Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
   for (std::size_t k = first; k < last; ++k) {

@@ -39,10 +39,10 @@ double tolerance_dps(Numeric n);
 struct ExportOptions {
   std::string prefix = "gyrocal";  // C names: PREFIX_compensate, ...
   Numeric numeric = Numeric::f32;
-  double lsb_per_dps = 0;  // the sensitivity; q31 needs it, the others state it when given
+  double lsb_per_dps = 0;      // the sensitivity; q31 needs it, the others state it when given
   double accel_lsb_per_g = 0;  // the accelerometer's, for a model with an accelerometer part in q31
-  double range_dps = 0;    // > 0: the valid raw output is +-range_dps on every axis
-  std::string model_name;  // provenance: the model file's name and SHA-256
+  double range_dps = 0;        // > 0: the valid raw output is +-range_dps on every axis
+  std::string model_name;      // provenance: the model file's name and SHA-256
   std::string model_sha256;
   std::string header_name;          // the header's file name, for its first line (default PREFIX.h)
   std::size_t test_inputs = 20000;  // inputs of the accuracy measurement

@@ -27,13 +27,13 @@ struct ProcedureComparisonOptions {
 };
 
 struct ParameterErrors {
-  double gyro_bias_dps = 0;      // RMS of b - b_true
-  double gyro_scale = 0;         // RMS of (K_ii - K_ii_true) / K_ii_true
-  double gyro_cross = 0;         // RMS of K_ij - K_ij_true, i != j
-  double accel_bias_mps2 = -1;   // -1: not calibrated
+  double gyro_bias_dps = 0;     // RMS of b - b_true
+  double gyro_scale = 0;        // RMS of (K_ii - K_ii_true) / K_ii_true
+  double gyro_cross = 0;        // RMS of K_ij - K_ij_true, i != j
+  double accel_bias_mps2 = -1;  // -1: not calibrated
   double accel_scale = -1;
   double accel_cross = -1;
-  double session_s = 0;          // logged time of one calibration
+  double session_s = 0;  // logged time of one calibration
 };
 
 struct ProcedureComparison {

@@ -23,8 +23,8 @@
 namespace gyrocal {
 
 struct TurnAngles {
-  double rotation_deg = 0;  // the rotation's angle, 0 to 180
-  double unwrapped_deg = 0;  // integral of the rate along the mean axis, any size, >= 0
+  double rotation_deg = 0;                         // the rotation's angle, 0 to 180
+  double unwrapped_deg = 0;                        // integral of the rate along the mean axis, any size, >= 0
   Eigen::Vector3d axis = Eigen::Vector3d::Zero();  // the turn's mean axis (unit)
 };
 
@@ -46,7 +46,9 @@ struct TurnTest {
   std::vector<RestGravity> rests;  // every rest found, when the log has an accelerometer
 };
 
-TurnTest check_turns(const RateLog& log, const Model& model, const StaticOptions& options = {},
+TurnTest check_turns(const RateLog& log,
+                     const Model& model,
+                     const StaticOptions& options = {},
                      double min_angle_deg = 10);
 
 // Text tables of the turns against expected_deg (0: no comparison) and of the rests' gravity.

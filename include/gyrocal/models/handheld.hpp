@@ -44,7 +44,7 @@ struct HandheldFitOptions {
   ProcedureKind procedure = ProcedureKind::multi_position;
   double turn_deg = 360;  // ferraris: the turns' angle; the sign found in the data is used
   double gravity_mps2 = kStandardGravity;
-  bool g_sensitivity = false;  // fit G too
+  bool g_sensitivity = false;   // fit G too
   double full_scale_dps = 250;  // a motion with a gyro sample at or beyond this is saturated and left out
   StaticOptions detect;
   Parts parts;  // ferraris or multi-position: the hand annotation; empty: automatic

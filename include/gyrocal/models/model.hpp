@@ -60,7 +60,8 @@ class Model {
 
 // The compensated rate of one sample: with the model's g-sensitivity removed first when it has
 // one (accel_mps2, the raw accelerometer, must then be given), as compensate does.
-Eigen::Vector3d compensated_rate_dps(const Model& model, const Eigen::Vector3d& raw_dps,
+Eigen::Vector3d compensated_rate_dps(const Model& model,
+                                     const Eigen::Vector3d& raw_dps,
                                      const Eigen::Vector3d* accel_mps2);
 
 // What a model is fitted to: the plateau means, and the log they came from when there is one

@@ -31,20 +31,20 @@ enum class StepKind { rest, move, turn };
 
 struct ProcedureStep {
   StepKind kind = StepKind::rest;
-  std::string name;                             // rest: pose name (x_p ... or pose_N); turn: x_rot ...
+  std::string name;                               // rest: pose name (x_p ... or pose_N); turn: x_rot ...
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();  // rest: the sensor-frame direction that points up
-  int axis = 2;                                 // turn: the sensor axis turned about (it points up)
-  double angle_deg = 0;                         // turn: signed, right-hand rule about the up axis
+  int axis = 2;                                   // turn: the sensor axis turned about (it points up)
+  double angle_deg = 0;                           // turn: signed, right-hand rule about the up axis
   double duration_s = 0;
 };
 
 struct Procedure {
   ProcedureKind kind = ProcedureKind::ferraris;
-  double turn_deg = 360;        // ferraris: each turn, signed
-  double hold_s = 3;            // each pose
-  double initial_rest_s = 50;   // multi-position: the first rest (gyro bias)
-  double move_s = 2;            // each hand motion between poses
-  double turn_s = 4;            // ferraris: each turn
+  double turn_deg = 360;       // ferraris: each turn, signed
+  double hold_s = 3;           // each pose
+  double initial_rest_s = 50;  // multi-position: the first rest (gyro bias)
+  double move_s = 2;           // each hand motion between poses
+  double turn_s = 4;           // ferraris: each turn
   std::vector<ProcedureStep> steps;
   std::string source;  // file it was read from, for messages
 
@@ -55,9 +55,9 @@ struct Procedure {
 struct ProcedureOptions {
   ProcedureKind kind = ProcedureKind::ferraris;
   double turn_deg = 360;
-  double hold_s = 0;            // 0: 5 s (ferraris), 3 s (multi-position)
-  double initial_rest_s = 50;   // multi-position
-  std::size_t poses = 36;       // multi-position
+  double hold_s = 0;           // 0: 5 s (ferraris), 3 s (multi-position)
+  double initial_rest_s = 50;  // multi-position
+  std::size_t poses = 36;      // multi-position
   double move_s = 2;
   double turn_s = 4;
   void validate() const;  // throws a usage Error naming the first setting out of range

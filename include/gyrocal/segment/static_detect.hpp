@@ -44,9 +44,9 @@ struct StaticInterval {
 
 struct StaticDetection {
   std::vector<StaticInterval> intervals;
-  Eigen::Vector3d gyro_noise_var_dps2 = Eigen::Vector3d::Zero();     // the reference, per axis
-  Eigen::Vector3d accel_noise_var_mps4 = Eigen::Vector3d::Zero();    // the reference, per axis
-  Eigen::Vector3d rest_rate_dps = Eigen::Vector3d::Zero();           // the reference blocks' mean rate
+  Eigen::Vector3d gyro_noise_var_dps2 = Eigen::Vector3d::Zero();   // the reference, per axis
+  Eigen::Vector3d accel_noise_var_mps4 = Eigen::Vector3d::Zero();  // the reference, per axis
+  Eigen::Vector3d rest_rate_dps = Eigen::Vector3d::Zero();         // the reference blocks' mean rate
   double sample_rate_hz = 0;
   bool has_accel = false;
 };

@@ -44,14 +44,16 @@ struct GyroSpec {
   Eigen::Matrix3d scale_misalignment = Eigen::Matrix3d::Identity();  // S, dimensionless
   std::array<AxisResponse, 3> axis{};
   // Per axis (a profile may give one number for all three):
-  Eigen::Vector3d noise_density_dps_rthz = Eigen::Vector3d::Zero();  // white rate noise N, deg/s/sqrt(Hz): tau-averages have sigma N/sqrt(tau)
-  Eigen::Vector3d bias_instability_dps = Eigen::Vector3d::Zero();    // flicker bias floor B (Allan minimum ~ 0.664 B), deg/s
+  Eigen::Vector3d noise_density_dps_rthz =
+      Eigen::Vector3d::Zero();  // white rate noise N, deg/s/sqrt(Hz): tau-averages have sigma N/sqrt(tau)
+  Eigen::Vector3d bias_instability_dps =
+      Eigen::Vector3d::Zero();                // flicker bias floor B (Allan minimum ~ 0.664 B), deg/s
   double bias_instability_min_corr_s = 1;     // flicker band, shortest correlation time, s
   double bias_instability_max_corr_s = 3000;  // and longest, s
   double rate_random_walk_dps_rts = 0;        // deg/s/sqrt(s)
   double full_scale_dps = 250;
-  double lsb_per_dps = 131;  // quantisation step 1/lsb_per_dps; 0: no quantisation
-  double lowpass_hz = 42;    // 2nd-order Butterworth like the DLPF; 0: none
+  double lsb_per_dps = 131;        // quantisation step 1/lsb_per_dps; 0: no quantisation
+  double lowpass_hz = 42;          // 2nd-order Butterworth like the DLPF; 0: none
   double internal_rate_hz = 1000;  // the chip's own rate: output samples are every k-th internal one, unfiltered
                                    // beyond lowpass_hz, so noise between sample_rate_hz / 2 and lowpass_hz aliases
   double sample_rate_hz = 100;

@@ -13,6 +13,7 @@
 #include "gyrocal/deploy/compensate.hpp"
 #include "gyrocal/models/handheld.hpp"
 #include "gyrocal/sim/handheld.hpp"
+
 #include "support/helpers.hpp"
 
 namespace gyrocal {
@@ -76,7 +77,8 @@ TEST(LevenbergMarquardt, FitsAnExponentialAndGivesItsStandardErrors) {
   }
   const Residuals r = [&](const Eigen::VectorXd& p) {
     Eigen::VectorXd out(50);
-    for (int k = 0; k < 50; ++k) out[k] = p[0] * std::exp(-p[1] * x[static_cast<std::size_t>(k)]) - y[static_cast<std::size_t>(k)];
+    for (int k = 0; k < 50; ++k)
+      out[k] = p[0] * std::exp(-p[1] * x[static_cast<std::size_t>(k)]) - y[static_cast<std::size_t>(k)];
     return out;
   };
   const LmResult res = levenberg_marquardt(r, Eigen::Vector2d(1, 0.1));
@@ -210,10 +212,11 @@ Spread spread_of(ProcedureKind kind, const DeviceProfile& d, double pose_error_d
   }
   s.K_rms = std::sqrt(k2 / 20);
   s.b_rms_dps = std::sqrt(b2 / 20);
-  fmt::print("{} at {:g} deg pose error, 20 seeds: worst |K - K_true| {:.5f} (RMS {:.5f}), |b - b_true| {:.5f} deg/s "
-             "(RMS {:.5f}); accelerometer |K_a - K_a_true| {:.5f}, |b_a - b_a_true| {:.5f} m/s^2\n",
-             to_string(kind), pose_error_deg, s.worst.K_max, s.K_rms, s.worst.b_max_dps, s.b_rms_dps, s.worst.Ka_max,
-             s.worst.ba_max_mps2);
+  fmt::print(
+      "{} at {:g} deg pose error, 20 seeds: worst |K - K_true| {:.5f} (RMS {:.5f}), |b - b_true| {:.5f} deg/s "
+      "(RMS {:.5f}); accelerometer |K_a - K_a_true| {:.5f}, |b_a - b_a_true| {:.5f} m/s^2\n",
+      to_string(kind), pose_error_deg, s.worst.K_max, s.K_rms, s.worst.b_max_dps, s.b_rms_dps, s.worst.Ka_max,
+      s.worst.ba_max_mps2);
   return s;
 }
 
@@ -276,6 +279,31 @@ TEST(Handheld, FitReportsWhatTheSessionCannotDetermine) {
     gyro_only.columns.erase(gyro_only.columns.begin() + i);
   }
   test::expect_error([&] { fit_handheld(gyro_only, fo); }, {"ax,ay,az"});
+}
+
+TEST(Handheld, RecoversTheGyrosGSensitivity) {
+  // The datasheet's 0.1 deg/s/g on every axis, and a cross term: fitted within 5 % of 0.0102.
+  DeviceProfile d = linear_mpu6050();
+  d.gyro.g_sensitivity_dps_per_mps2 = Eigen::Matrix3d::Identity() * (0.1 / kStandardGravity);
+  d.gyro.g_sensitivity_dps_per_mps2(0, 2) = 0.05 / kStandardGravity;
+  ProcedureOptions po;
+  po.kind = ProcedureKind::multi_position;
+  const RateLog log = simulate_handheld(make_procedure(po), d, HandheldOptions{});
+  HandheldFitOptions fo;
+  fo.g_sensitivity = true;
+  const HandheldFit fit = fit_handheld(log, fo);
+  const FrameTruth t = truth_in_frame(d.gyro.bias_dps, d.gyro.scale_misalignment, d.accel.bias_mps2,
+                                      d.accel.scale_misalignment, ProcedureKind::multi_position);
+  const Eigen::Matrix3d& G = fit.model.accel_correction()->g_sensitivity_dps_per_mps2;
+  // G acts on the specific force in the calibrated frame: the truth is G_body Q^T, Q the frame's rotation.
+  const Eigen::Matrix3d Q = (t.accel_K.inverse() * d.accel.scale_misalignment);
+  const Eigen::Matrix3d G_true = d.gyro.g_sensitivity_dps_per_mps2 * Q.transpose();
+  EXPECT_LT((G - G_true).cwiseAbs().maxCoeff(), 0.05 * 0.1 / kStandardGravity) << G << "\n" << G_true;
+  EXPECT_LT((fit.model.bias_dps() - t.gyro_bias_dps).cwiseAbs().maxCoeff(), 0.01);
+  EXPECT_LT((fit.model.K() - t.gyro_K).cwiseAbs().maxCoeff(), 1e-3);
+  // Without G in the fit, the bias takes the initial rest's G f: about 0.1 deg/s off on z.
+  const HandheldFit plain = fit_handheld(log, HandheldFitOptions{});
+  EXPECT_GT((plain.model.bias_dps() - t.gyro_bias_dps).cwiseAbs().maxCoeff(), 0.05);
 }
 
 TEST(Handheld, CompensateCorrectsTheAccelerometerAndTheModelRoundTrips) {

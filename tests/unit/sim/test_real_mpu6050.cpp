@@ -8,6 +8,7 @@
 #include "gyrocal/noise/allan.hpp"
 #include "gyrocal/plan/procedure.hpp"
 #include "gyrocal/sim/handheld.hpp"
+
 #include "support/helpers.hpp"
 
 namespace gyrocal {
@@ -27,7 +28,9 @@ Procedure one_rest(double seconds) {
 }
 
 // The Allan deviation of the profile: the RMS over `seeds` simulated logs as long as the real one.
-std::vector<AllanColumn> simulated_allan(const DeviceProfile& device, double seconds, int seeds,
+std::vector<AllanColumn> simulated_allan(const DeviceProfile& device,
+                                         double seconds,
+                                         int seeds,
                                          const std::filesystem::path& dir) {
   std::vector<AllanColumn> mean;
   for (int seed = 1; seed <= seeds; ++seed) {
@@ -42,7 +45,8 @@ std::vector<AllanColumn> simulated_allan(const DeviceProfile& device, double sec
         for (AllanPoint& p : c.adev) p.dev = p.dev * p.dev;
     } else {
       for (std::size_t c = 0; c < mean.size(); ++c)
-        for (std::size_t k = 0; k < mean[c].adev.size(); ++k) mean[c].adev[k].dev += std::pow(a.columns[c].adev[k].dev, 2);
+        for (std::size_t k = 0; k < mean[c].adev.size(); ++k)
+          mean[c].adev[k].dev += std::pow(a.columns[c].adev[k].dev, 2);
     }
   }
   for (AllanColumn& c : mean)
