@@ -1524,7 +1524,9 @@ ParameterFile export_parameters(const Model& model,
   const ExportRange range = export_range(model, options);
   std::vector<Eigen::Vector3d> inputs = golden_inputs(model, range);
   Rng rng(options.seed, Stream::export_vectors);
-  for (std::size_t k = 0; k < 2000; ++k) inputs.push_back(uniform_in(range, rng));
+  // 2000 uniform draws (fewer when test_inputs asks for fewer).
+  const std::size_t draws = std::min<std::size_t>(2000, options.test_inputs);
+  for (std::size_t k = 0; k < draws; ++k) inputs.push_back(uniform_in(range, rng));
   for (const Eigen::Vector3d& raw : inputs) {
     const Eigen::Vector3d full = model.rate_dps(raw);
     if (!full.allFinite()) continue;

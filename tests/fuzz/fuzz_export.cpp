@@ -34,8 +34,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       });
       fuzz::expect_accept_or_refuse([&] { (void)export_c_header(*model, o); });
     }
+    ExportOptions few;
+    few.test_inputs = 16;  // as for the headers: a model whose inverse iterates long stays within the time limit
     for (FlightStack stack : {FlightStack::px4, FlightStack::ardupilot})
-      fuzz::expect_accept_or_refuse([&] { (void)export_parameters(*model, stack, ExportOptions{}, "fuzz"); });
+      fuzz::expect_accept_or_refuse([&] { (void)export_parameters(*model, stack, few, "fuzz"); });
   });
   return 0;
 }

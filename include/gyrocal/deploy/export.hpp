@@ -45,7 +45,7 @@ struct ExportOptions {
   std::string model_name;      // provenance: the model file's name and SHA-256
   std::string model_sha256;
   std::string header_name;          // the header's file name, for its first line (default PREFIX.h)
-  std::size_t test_inputs = 20000;  // inputs of the accuracy measurement
+  std::size_t test_inputs = 20000;  // inputs of the accuracy measurement (parameter files: up to 2000 of them)
   std::uint64_t seed = 1;
 };
 
