@@ -2,29 +2,13 @@
 # End-to-end test of the gyrocal program on real files: every verb, the exit statuses, the error
 # messages, and that a failed run leaves no output and never changes its inputs.
 set -u
+harness="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/harness.sh"
 gyrocal="$1"
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 cd "$dir"
-passed=0
-failed=0
-
-keep() {  # the program's last output stays in last-out.txt / last-err.txt for the checks after it
-  if [[ $1 == "$gyrocal" ]]; then cp out.txt last-out.txt; cp err.txt last-err.txt; fi
-}
-check() {  # check NAME COMMAND...: the command must succeed
-  local name=$1; shift
-  if "$@" >out.txt 2>err.txt; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: $name"; cat out.txt err.txt; fi
-  keep "$1"
-}
-expect_fail() {  # expect_fail NAME STATUS TEXT COMMAND...: exit STATUS and TEXT on stderr
-  local name=$1 status=$2 text=$3; shift 3
-  "$@" >out.txt 2>err.txt
-  local got=$?
-  keep "$1"
-  if [[ $got -eq $status ]] && grep -qF -- "$text" err.txt; then passed=$((passed + 1)); else
-    failed=$((failed + 1)); echo "FAIL: $name (exit $got, expected $status and '$text')"; cat err.txt; fi
-}
+# shellcheck source=harness.sh
+source "$harness"
 
 # The paper's plan and a validation plan.
 check "plan R5" "$gyrocal" plan --series R5 --max-dps 75 --hold-s 20 --out plan.json

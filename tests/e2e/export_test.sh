@@ -32,6 +32,20 @@ int main(void) {
 }
 C
 strict=(-Wall -Wextra -Werror -pedantic -Wconversion -Wdouble-promotion -Wshadow -Wcast-qual -Wstrict-aliasing)
+# compiles HEADER strictly with each compiler given and runs its self-test: one check per compiler
+compile_and_self_test() {
+  local header=$1 what=$2; shift 2
+  local cc
+  for cc in "$@"; do
+    # shellcheck disable=SC2086
+    if $cc "${strict[@]}" -DHEADER="\"$header\"" selftest.c -o selftest 2> cc.txt && [[ $(./selftest) == 0 ]]; then
+      pass
+    else
+      fail "$what: $cc"
+      head -5 cc.txt
+    fi
+  done
+}
 for model in linear linear-asym poly table nn; do
   for numeric in f32 f64 q31; do
     header="$model-$numeric.h"
@@ -40,15 +54,8 @@ for model in linear linear-asym poly table nn; do
       continue
     fi
     pass
-    for cc in "gcc -std=c99" "clang -std=c99" "g++ -x c++ -std=c++17" "clang++ -x c++ -std=c++20"; do
-      # shellcheck disable=SC2086
-      if $cc "${strict[@]}" -DHEADER="\"$header\"" selftest.c -o selftest 2> cc.txt && [[ $(./selftest) == 0 ]]; then
-        pass
-      else
-        fail "$model $numeric: $cc"
-        head -5 cc.txt
-      fi
-    done
+    compile_and_self_test "$header" "$model $numeric" "gcc -std=c99" "clang -std=c99" "g++ -x c++ -std=c++17" \
+      "clang++ -x c++ -std=c++20"
     # nothing from the C library but stdint.h
     if grep '#include' "$header" | grep -qv '<stdint.h>'; then fail "$header includes more than <stdint.h>"; else pass; fi
     if grep -Eq 'malloc|free\(|alloca' "$header"; then fail "$header allocates"; else pass; fi
@@ -136,15 +143,7 @@ for case in "hand f32" "hand f64" "hand q31" "hand-g f32" "hand-g f64"; do
     continue
   fi
   grep -q "_accel_self_test" "$header" && pass || fail "$header has no accelerometer part"
-  for cc in "gcc -std=c99" "clang -std=c99" "g++ -x c++ -std=c++17"; do
-    # shellcheck disable=SC2086
-    if $cc "${strict[@]}" -DHEADER="\"$header\"" selftest.c -o selftest 2> cc.txt && [[ $(./selftest) == 0 ]]; then
-      pass
-    else
-      fail "$model $numeric: $cc"
-      head -5 cc.txt
-    fi
-  done
+  compile_and_self_test "$header" "$model $numeric" "gcc -std=c99" "clang -std=c99" "g++ -x c++ -std=c++17"
 done
 sed 's/gyrocal_g_sensitivity\[9\] = {/&0.01f + /' hand-g-f32.h > corrupt.h
 gcc -std=c99 -DHEADER='"corrupt.h"' selftest.c -o selftest && [[ $(./selftest) != 0 ]] && pass || fail "a corrupted G passes the self-test"

@@ -4,30 +4,14 @@
 # accelerometer, compare-procedures, on simulated sessions and on the real MPU-6050 recordings in
 # tests/data/mpu6050-hand; and the refusals, which leave no output behind.
 set -u
+harness="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/harness.sh"
 gyrocal="$1"
 real="$2"
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 cd "$dir"
-passed=0
-failed=0
-
-keep() { if [[ $1 == "$gyrocal" ]]; then cp out.txt last-out.txt; cp err.txt last-err.txt; fi; }
-check() {  # check NAME COMMAND...: the command must succeed
-  local name=$1; shift
-  if "$@" >out.txt 2>err.txt; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: $name"; cat out.txt err.txt; fi
-  keep "$1"
-}
-expect_fail() {  # expect_fail NAME STATUS TEXT COMMAND...: exit STATUS and TEXT on stderr
-  local name=$1 status=$2 text=$3; shift 3
-  "$@" >out.txt 2>err.txt
-  local got=$?
-  keep "$1"
-  if [[ $got -eq $status ]] && grep -qF -- "$text" err.txt; then passed=$((passed + 1)); else
-    failed=$((failed + 1)); echo "FAIL: $name (exit $got, expected $status and '$text')"; cat err.txt; fi
-}
-# value FILE PATTERN FIELD: the FIELD-th whitespace field of the first line matching PATTERN
-value() { grep -m1 -- "$2" "$1" | awk -v f="$3" '{print $f}'; }
+# shellcheck source=harness.sh
+source "$harness"
 within() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN{d=a-b; if (d<0) d=-d; exit !(d<=t)}'; }
 
 # The procedures and their instructions.

@@ -281,17 +281,28 @@ TEST(Handheld, FitReportsWhatTheSessionCannotDetermine) {
   test::expect_error([&] { fit_handheld(gyro_only, fo); }, {"ax,ay,az"});
 }
 
+// A 36-pose multi-position session of d (seed 1), fitted with the g-sensitivity.
+struct Session {
+  RateLog log;
+  HandheldFit fit;
+};
+Session g_sensitivity_session(const DeviceProfile& d) {
+  ProcedureOptions po;
+  po.kind = ProcedureKind::multi_position;
+  Session s{simulate_handheld(make_procedure(po), d, HandheldOptions{}), {}};
+  HandheldFitOptions fo;
+  fo.g_sensitivity = true;
+  s.fit = fit_handheld(s.log, fo);
+  return s;
+}
+
 TEST(Handheld, RecoversTheGyrosGSensitivity) {
   // The datasheet's 0.1 deg/s/g on every axis, and a cross term: fitted within 5 % of 0.0102.
   DeviceProfile d = linear_mpu6050();
   d.gyro.g_sensitivity_dps_per_mps2 = Eigen::Matrix3d::Identity() * (0.1 / kStandardGravity);
   d.gyro.g_sensitivity_dps_per_mps2(0, 2) = 0.05 / kStandardGravity;
-  ProcedureOptions po;
-  po.kind = ProcedureKind::multi_position;
-  const RateLog log = simulate_handheld(make_procedure(po), d, HandheldOptions{});
-  HandheldFitOptions fo;
-  fo.g_sensitivity = true;
-  const HandheldFit fit = fit_handheld(log, fo);
+  const Session session = g_sensitivity_session(d);
+  const HandheldFit& fit = session.fit;
   const FrameTruth t = truth_in_frame(d.gyro.bias_dps, d.gyro.scale_misalignment, d.accel.bias_mps2,
                                       d.accel.scale_misalignment, ProcedureKind::multi_position);
   const Eigen::Matrix3d& G = fit.model.accel_correction()->g_sensitivity_dps_per_mps2;
@@ -302,18 +313,14 @@ TEST(Handheld, RecoversTheGyrosGSensitivity) {
   EXPECT_LT((fit.model.bias_dps() - t.gyro_bias_dps).cwiseAbs().maxCoeff(), 0.01);
   EXPECT_LT((fit.model.K() - t.gyro_K).cwiseAbs().maxCoeff(), 1e-3);
   // Without G in the fit, the bias takes the initial rest's G f: about 0.1 deg/s off on z.
-  const HandheldFit plain = fit_handheld(log, HandheldFitOptions{});
+  const HandheldFit plain = fit_handheld(session.log, HandheldFitOptions{});
   EXPECT_GT((plain.model.bias_dps() - t.gyro_bias_dps).cwiseAbs().maxCoeff(), 0.05);
 }
 
 TEST(Handheld, CompensateCorrectsTheAccelerometerAndTheModelRoundTrips) {
-  const DeviceProfile d = linear_mpu6050();
-  ProcedureOptions po;
-  po.kind = ProcedureKind::multi_position;
-  const RateLog log = simulate_handheld(make_procedure(po), d, HandheldOptions{});
-  HandheldFitOptions fo;
-  fo.g_sensitivity = true;
-  const HandheldFit fit = fit_handheld(log, fo);
+  const Session session = g_sensitivity_session(linear_mpu6050());
+  const RateLog& log = session.log;
+  const HandheldFit& fit = session.fit;
   const auto back = model_from_json(fit.model.to_json(), "round trip");
   EXPECT_EQ(back->to_json(), fit.model.to_json());
   ASSERT_NE(back->accel_correction(), nullptr);
