@@ -106,11 +106,12 @@ void add_static_flags(CLI::App* cmd, StaticFlags& f) {
       ->default_val(o.window_s)
       ->group(group);
   cmd->add_option("--static-threshold", o.threshold,
-                  "Static where every axis' window variance is below this many times the quietest stretch's")
+                  "Static where the accelerometer's window variance (summed over its axes; without one, each gyro "
+                  "axis') is below this many times the quietest stretch's")
       ->default_val(o.threshold)
       ->group(group);
   cmd->add_option("--static-max-rate-dps", o.max_rate_dps,
-                  "and the window's mean rate is within this of the rest's, deg/s")
+                  "Static also needs the window's mean rate within this of the rest's, deg/s")
       ->default_val(o.max_rate_dps)
       ->group(group);
   cmd->add_option("--min-static-s", o.min_static_s, "Shortest static interval, s")
