@@ -162,11 +162,15 @@ struct Session {
 
 void Session::multi_position() {
   const std::size_t n = rests.size();
+  std::string found;
+  for (const StaticInterval& r : rests)
+    found += fmt::format("{}{:.1f} to {:.1f} s", found.empty() ? "" : ", ", r.start_s, r.end_s);
   if (n < 4)
     throw_at(log.source, 0,
-             fmt::format("{} static intervals found: a multi-position calibration needs an initial rest and "
-                         "9 poses at the least ({} recommended); see the intervals printed, or adjust the detector",
-                         n, kRecommendedPoses));
+             fmt::format("{} static intervals found ({}): a multi-position calibration needs an initial rest and "
+                         "9 poses at the least ({} recommended); adjust the detector (--static-threshold, "
+                         "--min-static-s) or annotate the session (--parts)",
+                         n, found.empty() ? "none" : found, kRecommendedPoses));
   const StaticInterval& rest0 = rests.front();
   fit.initial_rest_s = rest0.end_s - rest0.start_s;
   if (fit.initial_rest_s < kRecommendedInitialRestS)
@@ -179,7 +183,9 @@ void Session::multi_position() {
                     n - 1, kRecommendedPoses));
   if (n < 10)
     throw_at(log.source, 0,
-             fmt::format("{} poses with the initial rest: the accelerometer's 9 parameters need 10 at the least", n));
+             fmt::format("{} rests found with the initial rest ({}): the accelerometer's 9 parameters need 10 at the "
+                         "least",
+                         n, found));
   for (std::size_t k = 0; k < n; ++k) fit.poses.push_back({names[k], rests[k]});
   check_directions();
 
