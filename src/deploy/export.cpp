@@ -1054,10 +1054,16 @@ namespace {
 // The specific force a floating-point form computes for one raw accelerometer vector, m/s^2, by
 // the runtime's linear kernel.
 template <class R>
-Eigen::Vector3d accel_form(const AccelCorrection& a, const Eigen::Vector3d& raw) {
+typename Rt<R>::LinearModelData accel_data(const AccelCorrection& a) {
   typename Rt<R>::LinearModelData m{};
   put3(m.bias_dps, a.bias_mps2);
   put9(m.k_inv_minus_identity, a.K_inv - Eigen::Matrix3d::Identity());
+  return m;
+}
+
+template <class R>
+Eigen::Vector3d accel_form(const AccelCorrection& a, const Eigen::Vector3d& raw) {
+  const typename Rt<R>::LinearModelData m = accel_data<R>(a);
   const R in[3] = {to_real<R>(raw[0]), to_real<R>(raw[1]), to_real<R>(raw[2])};
   R out[3];
   Rt<R>::run(&m, in, out);
@@ -1066,9 +1072,7 @@ Eigen::Vector3d accel_form(const AccelCorrection& a, const Eigen::Vector3d& raw)
 
 template <class R>
 std::string accel_init(const AccelCorrection& a) {
-  typename Rt<R>::LinearModelData m{};
-  put3(m.bias_dps, a.bias_mps2);
-  put9(m.k_inv_minus_identity, a.K_inv - Eigen::Matrix3d::Identity());
+  const typename Rt<R>::LinearModelData m = accel_data<R>(a);
   return "{" + reals(m.bias_dps, 3) + ", " + reals(m.k_inv_minus_identity, 9) + "}";
 }
 

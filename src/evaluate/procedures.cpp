@@ -15,60 +15,51 @@ namespace gyrocal {
 
 namespace {
 
-// Sums of squared errors per group, and their counts.
+// The RMS of the errors added to it.
+struct Rms {
+  double sum = 0;
+  std::size_t n = 0;
+  void add(double e) {
+    sum += e * e;
+    ++n;
+  }
+  double value() const { return n ? std::sqrt(sum / static_cast<double>(n)) : 0.0; }
+};
+
+// One sensor's errors: bias, scale factors (relative), cross-axis terms.
+struct SensorErrors {
+  Rms bias, scale, cross;
+  // lower_only: the frame fixes the upper triangle at 0, which is then no error.
+  void add(const Eigen::Vector3d& b,
+           const Eigen::Matrix3d& K,
+           const Eigen::Vector3d& bt,
+           const Eigen::Matrix3d& Kt,
+           bool lower_only = false) {
+    for (int i = 0; i < 3; ++i) {
+      bias.add(b[i] - bt[i]);
+      for (int j = 0; j < 3; ++j)
+        if (i == j)
+          scale.add((K(i, i) - Kt(i, i)) / Kt(i, i));
+        else if (!lower_only || j < i)
+          cross.add(K(i, j) - Kt(i, j));
+    }
+  }
+};
+
 struct Pool {
-  double bias = 0, scale = 0, cross = 0, abias = 0, ascale = 0, across = 0;
-  std::size_t n_bias = 0, n_scale = 0, n_cross = 0, n_abias = 0, n_ascale = 0, n_across = 0;
-  bool accel = false;
+  SensorErrors gyro, accel;
+  bool has_accel = false;
   double session_s = 0;
 
-  void add_gyro(const Eigen::Vector3d& b,
-                const Eigen::Matrix3d& K,
-                const Eigen::Vector3d& bt,
-                const Eigen::Matrix3d& Kt) {
-    for (int i = 0; i < 3; ++i) {
-      bias += std::pow(b[i] - bt[i], 2);
-      ++n_bias;
-      for (int j = 0; j < 3; ++j)
-        if (i == j) {
-          scale += std::pow((K(i, i) - Kt(i, i)) / Kt(i, i), 2);
-          ++n_scale;
-        } else {
-          cross += std::pow(K(i, j) - Kt(i, j), 2);
-          ++n_cross;
-        }
-    }
-  }
-  // The accelerometer; lower_only: the frame fixes the upper triangle at 0 (not an error).
-  void add_accel(const Eigen::Vector3d& b,
-                 const Eigen::Matrix3d& K,
-                 const Eigen::Vector3d& bt,
-                 const Eigen::Matrix3d& Kt,
-                 bool lower_only) {
-    accel = true;
-    for (int i = 0; i < 3; ++i) {
-      abias += std::pow(b[i] - bt[i], 2);
-      ++n_abias;
-      for (int j = 0; j < 3; ++j)
-        if (i == j) {
-          ascale += std::pow((K(i, i) - Kt(i, i)) / Kt(i, i), 2);
-          ++n_ascale;
-        } else if (!lower_only || j < i) {
-          across += std::pow(K(i, j) - Kt(i, j), 2);
-          ++n_across;
-        }
-    }
-  }
   ParameterErrors result() const {
-    auto rms = [](double s, std::size_t n) { return n ? std::sqrt(s / static_cast<double>(n)) : 0.0; };
     ParameterErrors e;
-    e.gyro_bias_dps = rms(bias, n_bias);
-    e.gyro_scale = rms(scale, n_scale);
-    e.gyro_cross = rms(cross, n_cross);
-    if (accel) {
-      e.accel_bias_mps2 = rms(abias, n_abias);
-      e.accel_scale = rms(ascale, n_ascale);
-      e.accel_cross = rms(across, n_across);
+    e.gyro_bias_dps = gyro.bias.value();
+    e.gyro_scale = gyro.scale.value();
+    e.gyro_cross = gyro.cross.value();
+    if (has_accel) {
+      e.accel_bias_mps2 = accel.bias.value();
+      e.accel_scale = accel.scale.value();
+      e.accel_cross = accel.cross.value();
     }
     e.session_s = session_s;
     return e;
@@ -116,7 +107,7 @@ ProcedureComparison compare_procedures(const DeviceProfile& device, const Proced
       SimOptions so2(seed);
       const RateLog log = simulate(plan, device, so2);
       const LinearModel m = fit_linear(segment(log, nullptr).table);
-      table.add_gyro(m.bias_dps(), m.K(), device.gyro.bias_dps, device.linear_K());
+      table.gyro.add(m.bias_dps(), m.K(), device.gyro.bias_dps, device.linear_K());
     }
     HandheldOptions ho;
     ho.seed = seed;
@@ -128,8 +119,9 @@ ProcedureComparison compare_procedures(const DeviceProfile& device, const Proced
       const FrameTruth& t = which == 0 ? tf : tm;
       Pool& p = which == 0 ? fer : mp;
       const AccelCorrection& a = *f.model.accel_correction();
-      p.add_gyro(f.model.bias_dps(), f.model.K(), t.gyro_bias_dps, t.gyro_K);
-      p.add_accel(a.bias_mps2, a.K, t.accel_bias_mps2, t.accel_K, which == 1);
+      p.gyro.add(f.model.bias_dps(), f.model.K(), t.gyro_bias_dps, t.gyro_K);
+      p.accel.add(a.bias_mps2, a.K, t.accel_bias_mps2, t.accel_K, which == 1);
+      p.has_accel = true;
     }
     if (o.progress) o.progress(static_cast<double>(k + 1) / static_cast<double>(o.seeds));
   }

@@ -12,12 +12,16 @@ namespace gyrocal {
 
 namespace {
 
+// The angles of rows [first, last): each row's rate evaluated once, for both integrals.
 template <class Rate>
 TurnAngles angles_of(const Rate& rate, const std::vector<double>& t, std::size_t first, std::size_t last) {
+  std::vector<Eigen::Vector3d> w;
+  w.reserve(last - first);
+  for (std::size_t k = first; k < last; ++k) w.push_back(rate(k));
   TurnAngles a;
-  a.rotation_deg = rotation_angle_deg(integrate_rates(rate, t, first, last));
+  a.rotation_deg = rotation_angle_deg(integrate_rates([&](std::size_t k) { return w[k - first]; }, t, first, last));
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (std::size_t k = first; k < last; ++k) sum += rate(k) * (t[k + 1] - t[k]);
+  for (std::size_t k = first; k < last; ++k) sum += w[k - first] * (t[k + 1] - t[k]);
   a.axis = sum.norm() > 0 ? Eigen::Vector3d(sum.normalized()) : Eigen::Vector3d::Zero();
   a.unwrapped_deg = std::abs(sum.dot(a.axis));
   return a;

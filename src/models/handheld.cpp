@@ -156,6 +156,21 @@ struct Session {
     }
   }
 
+  // The fitted gyro into fit.model, beside the accelerometer part and the statistics it holds.
+  void set_gyro(const Eigen::Vector3d& b,
+                const Eigen::Matrix3d& K,
+                const Eigen::Matrix3d& K_sd,
+                const Eigen::Matrix3d* G) {
+    LinearModel model(b, K);
+    const AccelCorrection& a = *fit.model.accel_correction();
+    model.set_accel(a.bias_mps2, a.K);
+    if (G) model.set_g_sensitivity(*G);
+    model.handheld = fit.model.handheld;
+    model.bias_sd_dps = fit.model.bias_sd_dps;
+    model.K_sd = K_sd;
+    fit.model = std::move(model);
+  }
+
   void multi_position();
   void ferraris();
 };
@@ -309,13 +324,7 @@ void Session::multi_position() {
     }
     cov_M += dm * dm.transpose();
   }
-  LinearModel model(b, K);
-  model.set_accel(accel.bias_mps2, accel.K);
-  if (o.g_sensitivity) model.set_g_sensitivity(G);
-  model.handheld = fit.model.handheld;
-  model.bias_sd_dps = fit.model.bias_sd_dps;
-  model.K_sd = inverse_sd(K, cov_M);
-  fit.model = std::move(model);
+  set_gyro(b, K, inverse_sd(K, cov_M), Gp);
   double ss = 0;
   for (const MotionData& m : motions) {
     const Eigen::Vector3d v = predict(m, M, u[m.from_pose]).normalized();
@@ -505,13 +514,7 @@ void Session::ferraris() {
          "across)");
   const Eigen::Matrix3d K = V * U.inverse();
   require_invertible(K, log.source, "the fitted K");
-  LinearModel model(b, K);
-  model.set_accel(fit.model.accel_correction()->bias_mps2, fit.model.accel_correction()->K);
-  if (o.g_sensitivity) model.set_g_sensitivity(G);
-  model.handheld = fit.model.handheld;
-  model.bias_sd_dps = fit.model.bias_sd_dps;
-  model.K_sd = Ksd;
-  fit.model = std::move(model);
+  set_gyro(b, K, Ksd, Gp);
   // The turns compensated: the rate along the pose's vertical, integrated.
   for (TurnResult& tr : fit.turns) {
     const auto& w = windows[static_cast<std::size_t>(tr.axis)];

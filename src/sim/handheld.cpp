@@ -6,6 +6,7 @@
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/random.hpp"
+#include "gyrocal/core/rotation.hpp"
 #include "gyrocal/core/units.hpp"
 
 #include "gyro_chain.hpp"
@@ -15,13 +16,6 @@ namespace gyrocal {
 namespace {
 
 using Quat = Eigen::Quaterniond;
-
-// Rotation by the rotation vector v (rad).
-Quat exp_map(const Eigen::Vector3d& v) {
-  const double a = v.norm();
-  if (a < 1e-12) return Quat(1, 0.5 * v.x(), 0.5 * v.y(), 0.5 * v.z()).normalized();
-  return Quat(Eigen::AngleAxisd(a, v / a));
-}
 
 // Minimum-jerk profile s^3 (10 - 15 s + 6 s^2) from 0 to 1: its derivative, for s in [0, 1].
 double min_jerk_rate(double s) { return 30 * s * s * (1 - s) * (1 - s); }
@@ -88,7 +82,7 @@ Quat pose_orientation(const Eigen::Vector3d& up, double yaw_rad, double tilt_sd_
   const Quat level = Quat::FromTwoVectors(up.normalized(), Eigen::Vector3d::UnitZ());
   const Quat heading(Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()));
   const Eigen::Vector3d tilt(tilt_sd_rad * rng.normal(), tilt_sd_rad * rng.normal(), 0);
-  return (exp_map(tilt) * heading * level).normalized();
+  return (rotation_exp(tilt) * heading * level).normalized();
 }
 
 }  // namespace
@@ -193,7 +187,7 @@ RateLog simulate_handheld(const Procedure& proc, const DeviceProfile& device, co
     Eigen::Vector3d noisy = clean;
     for (int i = 0; i < 3; ++i) noisy[i] += accel_white_sd[i] * accel_noise.normal();
     y_accel = accel_lpf(clean, noisy);
-    q = (q * exp_map(w_rad * dt)).normalized();
+    q = (q * rotation_exp(w_rad * dt)).normalized();
 
     if (sample_now) {
       log.columns[0][out] = static_cast<double>(out) / fs;
