@@ -20,6 +20,14 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # header-only: Boost.Math's chi-squared quantiles
+# The binary log readers' libraries (Debian's libsqlite3-dev, libbz2-dev, liblz4-dev, libzstd-dev),
+# linked by name so that the installed package's consumers link them the same way.
+foreach(lib IN ITEMS sqlite3 bz2 lz4 zstd)
+  find_library(GYROCAL_LIB_${lib} NAMES ${lib})
+  if(NOT GYROCAL_LIB_${lib})
+    message(FATAL_ERROR "lib${lib} not found: run scripts/install-deps")
+  endif()
+endforeach()
 
 # Warnings for gyrocal's own targets only; nothing global.
 add_library(gyrocal_warnings INTERFACE)
@@ -52,6 +60,7 @@ add_library(gyrocal
   src/core/builtin_data.cpp src/core/sha256.cpp src/core/lm.cpp
   src/plan/series.cpp src/plan/plan.cpp src/plan/procedure.cpp
   src/log/rate_log.cpp src/log/csv_parse.cpp src/log/read_log.cpp src/log/write_log.cpp
+  src/log/binary_common.cpp src/log/ulog.cpp src/log/dataflash.cpp src/log/rosbag1.cpp src/log/rosbag2.cpp src/log/mcap.cpp
   src/sim/device.cpp src/sim/simulate.cpp src/sim/handheld.cpp
   src/segment/plateau.cpp src/segment/segment.cpp src/segment/static_detect.cpp
   src/models/model.cpp src/models/linear.cpp src/models/asymmetric.cpp src/models/polynomial.cpp
@@ -69,7 +78,7 @@ target_include_directories(gyrocal PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(gyrocal PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE fmt::fmt $<BUILD_INTERFACE:Boost::headers> $<BUILD_INTERFACE:gyrocal_warnings>)
+  PRIVATE fmt::fmt $<BUILD_INTERFACE:Boost::headers> $<BUILD_INTERFACE:gyrocal_warnings> sqlite3 bz2 lz4 zstd)
 target_include_directories(gyrocal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 set_target_properties(gyrocal PROPERTIES EXPORT_NAME gyrocal)
 
@@ -78,7 +87,7 @@ if(GYROCAL_BUILD_APPS)
   add_executable(gyrocal_cli
     apps/main.cpp apps/common.cpp apps/progress.cpp apps/plan.cpp apps/simulate.cpp apps/segment.cpp apps/fit.cpp
     apps/validate.cpp apps/compensate.cpp apps/demo.cpp apps/reproduce.cpp apps/compare.cpp apps/metrics.cpp apps/allan.cpp
-    apps/export.cpp)
+    apps/export.cpp apps/convert.cpp)
   set_target_properties(gyrocal_cli PROPERTIES OUTPUT_NAME gyrocal)
   target_link_libraries(gyrocal_cli PRIVATE gyrocal fmt::fmt CLI11::CLI11 gyrocal_warnings)
   install(TARGETS gyrocal_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -16,7 +16,8 @@ namespace gyrocal::cli {
 
 void add_allan(CLI::App& app) {
   struct Flags {
-    std::string log, taus = "octave", json, plot, kalibr, topic = "/imu0";
+    std::string log, taus = "octave", json, plot, kalibr;
+    LogSourceFlags source;
     double lsb_per_dps = 0, confidence = 0.683, rate_hz = 0;
     bool plain = false, modified = false, strict = false;
   };
@@ -25,7 +26,9 @@ void add_allan(CLI::App& app) {
       "allan",
       "Allan deviation of a static log and the noise terms (IEEE Std 952) of each gyro axis, and of ax,ay,az "
       "(m/s^2) when the log has them");
-  cmd->add_option("--log", f->log, "Static log (CSV with t and gx,gy,gz in deg/s; ax,ay,az in m/s^2 optional)")
+  cmd->add_option("--log", f->log,
+                  "Static log: CSV with t and gx,gy,gz in deg/s (ax,ay,az in m/s^2 optional), or a ULog, DataFlash "
+                  "or ROS bag")
       ->required();
   cmd->add_option("--taus", f->taus, "Cluster times: octave, decade, all, or a number of taus per decade")
       ->default_val("octave");
@@ -33,7 +36,10 @@ void add_allan(CLI::App& app) {
   cmd->add_option("--plot", f->plot,
                   "Write the log-log plot with intervals and the fitted model (PNG, through gnuplot)");
   cmd->add_option("--kalibr", f->kalibr, "Write the noise file camera-IMU calibration tools read (imu.yaml)");
-  cmd->add_option("--topic", f->topic, "The IMU topic named in the noise file")->default_val("/imu0");
+  add_log_source_flags(cmd, f->source);
+  cmd->get_option("--topic")->description(
+      "A binary log's gyro stream (see gyrocal convert --help), and the IMU topic named in the noise file "
+      "(default there: /imu0)");
   cmd->add_flag("--strict", f->strict,
                 "Refuse to write the noise file when the log shows no random walk (by default it gets an upper "
                 "bound, marked as one)");
@@ -57,7 +63,7 @@ void add_allan(CLI::App& app) {
     options.allan.confidence = f->confidence;
     if (f->plain) options.extra = AllanKind::plain;
     if (f->modified) options.extra = AllanKind::modified;
-    options.gyro_lsb_per_dps = f->lsb_per_dps;
+    options.read = log_read_options(f->source, f->lsb_per_dps);
     options.rate_hz = f->rate_hz;
     options.validate();  // a bad --taus is a usage error before the log is read
     Progress progress("read " + f->log), compute("allan");
@@ -74,7 +80,7 @@ void add_allan(CLI::App& app) {
     print_warnings(result.warnings);
     std::string yaml;
     std::vector<std::string> yaml_warnings;
-    if (!f->kalibr.empty()) yaml = kalibr_imu_yaml(columns, f->topic, f->strict, &yaml_warnings);
+    if (!f->kalibr.empty()) yaml = kalibr_imu_yaml(columns, f->source.topic.empty() ? std::string("/imu0") : f->source.topic, f->strict, &yaml_warnings);
     print_warnings(yaml_warnings);
     if (!f->json.empty()) write_json_file(f->json, allan_to_json(columns));
     if (!f->kalibr.empty()) write_text_file(f->kalibr, yaml);

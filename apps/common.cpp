@@ -79,7 +79,31 @@ std::vector<double> parse_number_list(const std::string& text, const std::string
   return out;
 }
 
+void add_log_source_flags(CLI::App* cmd, LogSourceFlags& f) {
+  const std::string group = "Binary logs (ULog, DataFlash, ROS bags)";
+  cmd->add_option("--topic", f.topic,
+                  "The gyro stream to read: a ULog topic (sensor_gyro, sensor_gyro_fifo, sensor_combined, vehicle_imu, "
+                  "vehicle_angular_velocity), a DataFlash message (IMU, IMU2, IMU3, GYR) or a bag's sensor_msgs/Imu "
+                  "topic (default: the raw gyro stream, named on stderr)")
+      ->group(group);
+  cmd->add_option("--instance", f.instance,
+                  "The instance of a multi-instance ULog topic or DataFlash IMU (default: 0, the first)")
+      ->check(CLI::Range(0, 255))
+      ->group(group);
+}
+
+LogReadOptions log_read_options(const LogSourceFlags& source, double gyro_lsb_per_dps, double accel_lsb_per_g) {
+  LogReadOptions read;
+  read.topic = source.topic;
+  read.instance = source.instance;
+  read.gyro_lsb_per_dps = gyro_lsb_per_dps;
+  read.accel_lsb_per_g = accel_lsb_per_g;
+  read.notice = [](const std::string& message) { info(message); };
+  return read;
+}
+
 void add_segment_flags(CLI::App* cmd, SegmentFlags& f) {
+  add_log_source_flags(cmd, f.source);
   cmd->add_option("--plan", f.plan_path,
                   "Plan the log was recorded with (plan.json); needed when the log has no wx,wy,wz");
   cmd->add_option("--settle-s", f.options.settle_s, "Time dropped at each end of every hold, s")
@@ -134,8 +158,7 @@ SegmentResult segment_log_file(const std::string& log_path, const SegmentFlags& 
   RatePlan plan;
   const bool with_plan = !f.plan_path.empty();
   if (with_plan) plan = read_plan(f.plan_path);
-  LogReadOptions read;
-  read.gyro_lsb_per_dps = f.lsb_per_dps;
+  LogReadOptions read = log_read_options(f.source, f.lsb_per_dps);
   Progress progress("read " + log_path);
   read.progress = progress.callback();
   RateLog log = read_log(log_path, read);

@@ -29,6 +29,7 @@ void add_compare_procedures(CLI::App& app);
 void add_metrics(CLI::App& app);
 void add_allan(CLI::App& app);
 void add_export(CLI::App& app);
+void add_convert(CLI::App& app);
 
 // Before anything is read: refuses, as a usage error, an output that is the same file as an input
 // or another output. When an output is "-" (standard output), the verb's summary goes to standard
@@ -46,11 +47,22 @@ void warn(const std::string& message);
 void info(const std::string& message);  // to stderr: keeps stdout for the results
 std::vector<double> parse_number_list(const std::string& text, const std::string& flag);
 
+// Which stream of a binary log (ULog, DataFlash, ROS bag) a verb reads: --topic, --instance.
+struct LogSourceFlags {
+  std::string topic;
+  int instance = -1;
+};
+void add_log_source_flags(CLI::App* cmd, LogSourceFlags& flags);
+// The options to read a log with: the stream, counts' sensitivities, the readers' notices on stderr.
+LogReadOptions log_read_options(const LogSourceFlags& source, double gyro_lsb_per_dps = 0,
+                                double accel_lsb_per_g = 0);
+
 // Flags of segmentation, shared by segment, fit and validate.
 struct SegmentFlags {
   SegmentOptions options;
   double lsb_per_dps = 0;
   std::string plan_path;
+  LogSourceFlags source;
 };
 void add_segment_flags(CLI::App* cmd, SegmentFlags& flags);
 // Reads the log (and plan, when given) and segments it, printing warnings.

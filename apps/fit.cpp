@@ -117,6 +117,7 @@ void add_handheld_flags(CLI::App* cmd, HandheldFlags& f) {
 
 void fit_handheld_verb(const HandheldFlags& h,
                        const std::string& log_path,
+                       const LogSourceFlags& source,
                        double lsb_per_dps,
                        double full_scale_dps,
                        const std::string& out) {
@@ -129,9 +130,7 @@ void fit_handheld_verb(const HandheldFlags& h,
   o.detect = h.detect.options;
   o.validate();
   if (!h.parts.empty()) o.parts = read_parts(h.parts, o.procedure);
-  LogReadOptions read;
-  read.gyro_lsb_per_dps = lsb_per_dps;
-  read.accel_lsb_per_g = h.detect.accel_lsb_per_g;
+  const LogReadOptions read = log_read_options(source, lsb_per_dps, h.detect.accel_lsb_per_g);
   const RateLog log = read_log(log_path, read);
   const HandheldFit fit = fit_handheld(log, o);
   if (!h.intervals.empty()) {
@@ -186,7 +185,7 @@ void add_fit(CLI::App& app) {
     if (!f->hand.procedure.empty()) {
       if (f->log.empty()) throw_usage("fit --procedure: give --log, the hand-held session's log");
       if (f->model != "linear") throw_usage("fit --procedure: the hand-held calibration fits --model linear only");
-      fit_handheld_verb(f->hand, f->log, f->seg.lsb_per_dps, f->seg.options.full_scale_dps, f->out);
+      fit_handheld_verb(f->hand, f->log, f->seg.source, f->seg.lsb_per_dps, f->seg.options.full_scale_dps, f->out);
       return;
     }
     if (!f->hand.parts.empty() || !f->hand.intervals.empty() || f->hand.g_sensitivity)

@@ -12,6 +12,7 @@ namespace gyrocal::cli {
 void add_metrics(CLI::App& app) {
   struct Flags {
     std::string means, log, json;
+    LogSourceFlags source;
     double lsb_per_dps = 0, criterion = 0.5, resolution_base_dps = 0, resolution_max_step_dps = 1.0;
   };
   auto f = std::make_shared<Flags>();
@@ -21,6 +22,7 @@ void add_metrics(CLI::App& app) {
       "factor, nonlinearity, asymmetry, bias, cross-axis sensitivity, threshold, resolution, bias stability");
   cmd->add_option("--means", f->means, "Plateau-means file (CSV) from gyrocal segment")->required();
   cmd->add_option("--log", f->log, "The log the means came from: gives the bias stability (10 s and 100 s averages)");
+  add_log_source_flags(cmd, f->source);
   cmd->add_option("--json", f->json, "Write the figures as JSON: one object per axis (x, y, z), names with units");
   cmd->add_option("--lsb-per-dps", f->lsb_per_dps,
                   "Read the log's gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)")
@@ -42,8 +44,7 @@ void add_metrics(CLI::App& app) {
     const PlateauTable means = read_means(f->means);
     RateLog log;
     if (!f->log.empty()) {
-      LogReadOptions read;
-      read.gyro_lsb_per_dps = f->lsb_per_dps;
+      LogReadOptions read = log_read_options(f->source, f->lsb_per_dps);
       Progress progress("read " + f->log);
       read.progress = progress.callback();
       log = read_log(f->log, read);

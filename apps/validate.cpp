@@ -43,7 +43,7 @@ void add_validate(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "validate", "Compensate each plateau of a validation log with one or more models (the paper's Tables 2 to 4)");
   cmd->add_option("--model", f->models, "Model file (JSON); repeat for several")->required();
-  cmd->add_option("--log", f->log, "Validation log (CSV)")->required();
+  cmd->add_option("--log", f->log, "Validation log (CSV, ULog, DataFlash or a ROS bag)")->required();
   cmd->add_option("--json", f->json,
                   "Write the results as JSON records: model, axis, rate_dps, raw_dps, compensated_dps, abs_error_dps");
   add_segment_flags(cmd, f->seg);
@@ -62,9 +62,7 @@ void add_validate(CLI::App& app) {
       if (f->models.size() != 1) throw_usage("validate --turn-deg: give one --model");
       if (!f->json.empty()) throw_usage("validate --turn-deg: --json is for plateau validation");
       const auto model = load_model(f->models.front());
-      LogReadOptions read;
-      read.gyro_lsb_per_dps = f->seg.lsb_per_dps;
-      read.accel_lsb_per_g = f->detect.accel_lsb_per_g;
+      const LogReadOptions read = log_read_options(f->seg.source, f->seg.lsb_per_dps, f->detect.accel_lsb_per_g);
       const RateLog log = read_log(f->log, read);
       const TurnTest turns = check_turns(log, *model, f->detect.options, f->min_turn_deg);
       if (turns.turns.empty())

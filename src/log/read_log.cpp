@@ -15,6 +15,7 @@
 #include "gyrocal/core/parallel.hpp"
 #include "gyrocal/log/log.hpp"
 
+#include "binary_internal.hpp"
 #include "csv_parse_internal.hpp"
 
 namespace gyrocal {
@@ -89,7 +90,33 @@ RateLog parse_log(std::string_view text, const std::string& source, const LogRea
   return log;
 }
 
+namespace {
+
+// A binary log read whole: its stream's blocks, appended.
+RateLog read_binary_log(const std::string& path, LogFormat format, const LogReadOptions& options) {
+  if (options.gyro_lsb_per_dps != 0 || options.accel_lsb_per_g != 0)
+    throw_usage(std::string("--lsb-per-dps and --accel-lsb-per-g are for CSV logs in counts: a ") +
+                log_format_name(format) + " log is read in its own units");
+  const std::unique_ptr<ImuStream> stream = open_imu_stream(path, format, options);
+  RateLog log;
+  log.source = path;
+  log.names = stream->names();
+  log.columns.assign(log.names.size(), {});
+  RateLog block;
+  while (stream->next(block)) {
+    for (std::size_t c = 0; c < log.columns.size(); ++c)
+      log.columns[c].insert(log.columns[c].end(), block.columns[c].begin(), block.columns[c].end());
+    if (options.progress && stream->file_size() > 0)
+      options.progress(static_cast<double>(stream->bytes_read()) / static_cast<double>(stream->file_size()));
+  }
+  return log;
+}
+
+}  // namespace
+
 RateLog read_log(const std::string& path, const LogReadOptions& options) {
+  if (const LogFormat format = detect_log_format(path); format != LogFormat::csv)
+    return read_binary_log(path, format, options);
   const int fd = ::open(path.c_str(), O_RDONLY);
   if (fd < 0) throw_at(path, 0, std::string("cannot open for reading: ") + std::strerror(errno));
   note_input(path);
@@ -114,6 +141,7 @@ RateLog read_log(const std::string& path, const LogReadOptions& options) {
 }
 
 struct LogReader::State {
+  std::unique_ptr<ImuStream> binary;  // a binary log's stream; null for CSV
   std::string path;
   LogReadOptions options;
   std::FILE* file = nullptr;
@@ -158,6 +186,13 @@ LogReader::LogReader(const std::string& path, const LogReadOptions& options) : s
   State& s = *state_;
   s.path = path;
   s.options = options;
+  if (const LogFormat format = detect_log_format(path); format != LogFormat::csv) {
+    if (options.gyro_lsb_per_dps != 0 || options.accel_lsb_per_g != 0)
+      throw_usage(std::string("--lsb-per-dps and --accel-lsb-per-g are for CSV logs in counts: a ") +
+                  log_format_name(format) + " log is read in its own units");
+    s.binary = open_imu_stream(path, format, options);
+    return;
+  }
   s.file = std::fopen(path.c_str(), "rb");
   if (!s.file) throw_at(path, 0, std::string("cannot open for reading: ") + std::strerror(errno));
   note_input(path);
@@ -193,12 +228,17 @@ LogReader::LogReader(const std::string& path, const LogReadOptions& options) : s
 
 LogReader::~LogReader() = default;
 
-const std::vector<std::string>& LogReader::names() const { return state_->names; }
-std::size_t LogReader::bytes_read() const { return state_->bytes_read; }
-std::size_t LogReader::file_size() const { return state_->file_size; }
+const std::vector<std::string>& LogReader::names() const {
+  return state_->binary ? state_->binary->names() : state_->names;
+}
+std::size_t LogReader::bytes_read() const {
+  return state_->binary ? state_->binary->bytes_read() : state_->bytes_read;
+}
+std::size_t LogReader::file_size() const { return state_->binary ? state_->binary->file_size() : state_->file_size; }
 
 bool LogReader::next(RateLog& block) {
   State& s = *state_;
+  if (s.binary) return s.binary->next(block);
   block.source = s.path;
   block.names = s.names;
   block.columns.resize(s.layout.ncols);

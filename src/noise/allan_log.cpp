@@ -65,9 +65,7 @@ struct StaticCheck {
 
 AllanLog allan_of_log(const std::string& path, const AllanLogOptions& o) {
   o.validate();
-  LogReadOptions read;
-  read.gyro_lsb_per_dps = o.gyro_lsb_per_dps;
-  LogReader reader(path, read);
+  LogReader reader(path, o.read);
   std::vector<std::string> names = {"gx", "gy", "gz"};
   for (const char* a : {"ax", "ay", "az"})
     if (std::find(reader.names().begin(), reader.names().end(), a) != reader.names().end()) names.push_back(a);

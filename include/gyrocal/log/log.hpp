@@ -9,6 +9,14 @@
 //
 // read_log() maps the file and parses it on all cores; LogReader streams it in blocks of rows
 // for constant-memory passes (compensate). Both report errors as "file:line: what was expected".
+//
+// Both also read the loggers' own binary formats, told by their first bytes and never by the
+// name: PX4 ULog, ArduPilot DataFlash, ROS 1 bags, and rosbag2 (its sqlite3 .db3 file, its MCAP
+// file, or the bag's folder). One gyro stream of the file becomes the columns t, gx, gy, gz, and
+// ax, ay, az and temp where the stream carries them, in gyrocal's units (the readers convert rad/s
+// to deg/s). LogReadOptions::topic and ::instance choose the stream; without them the reader takes
+// the raw gyro stream and says which it took (LogReadOptions::notice). Their errors name the file
+// and the byte offset or message. docs/file-formats.md lists what each reader takes.
 #pragma once
 
 #include <array>
@@ -47,11 +55,23 @@ struct RateLog {
   void add_column(std::string name, std::vector<double> values = {});
 };
 
+enum class LogFormat { csv, ulog, dataflash, rosbag1, rosbag2_sqlite3, mcap, rosbag2_folder };
+
+// The format of the file (or a rosbag2 folder) at path, by its first bytes; CSV for anything else.
+LogFormat detect_log_format(const std::string& path);
+const char* log_format_name(LogFormat format);
+
 struct LogReadOptions {
   double gyro_lsb_per_dps = 0;                         // > 0: gx, gy, gz are raw counts, divided by this on reading
   double accel_lsb_per_g = 0;                          // > 0: ax, ay, az are raw counts, times g0 / this (m/s^2)
   unsigned threads = 0;                                // 0: all hardware threads (the result does not depend on it)
   std::function<void(double fraction_done)> progress;  // read_log: called as the file is parsed
+  // Binary logs only: the stream to read (a ULog topic, a DataFlash message name, a bag's topic),
+  // empty for the raw gyro stream; the instance of a multi-instance one (-1: the first).
+  std::string topic;
+  int instance = -1;
+  // Binary logs only: what the reader chose and converted, and what it warns of, as it happens.
+  std::function<void(const std::string& message)> notice;
 };
 
 RateLog read_log(const std::string& path, const LogReadOptions& options = {});

@@ -28,6 +28,8 @@
 #include <string>
 #include <vector>
 
+#include "gyrocal/log/log.hpp"
+
 #include "gyrocal/core/buffer.hpp"
 #include "gyrocal/core/json_fwd.hpp"
 
@@ -146,7 +148,7 @@ struct AllanLogOptions {
   std::string taus = "octave";     // cluster times: allan_clusters' spacing
   AllanOptions allan;              // the overlapping deviation's interval and threads
   std::optional<AllanKind> extra;  // also the plain or the modified deviation
-  double gyro_lsb_per_dps = 0;     // > 0: gx, gy, gz are raw counts with this sensitivity
+  LogReadOptions read;             // how the log is read: counts, a binary log's stream
   // > 0: the sample index is the clock, at this rate (Hz), for logs whose timestamps jitter; the
   // timestamps' mean rate must agree within 1 %.
   double rate_hz = 0;

@@ -1,0 +1,406 @@
+// The binary readers' shared parts: format detection, the bounded file buffer, the sample sink,
+// the decompressors (Debian's libbz2, liblz4, libzstd), CRC-32, and sensor_msgs/Imu decoding.
+#include <algorithm>
+#include <array>
+#include <bzlib.h>
+#include <cerrno>
+#include <cmath>
+#include <dirent.h>
+#include <fmt/format.h>
+#include <lz4frame.h>
+#include <sys/stat.h>
+#include <zstd.h>
+
+#include "gyrocal/core/axis.hpp"
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/files.hpp"
+#include "gyrocal/core/text.hpp"
+#include "gyrocal/core/units.hpp"
+
+#include "binary_internal.hpp"
+
+namespace gyrocal {
+
+namespace {
+
+bool starts_with(const std::string& head, std::string_view magic) {
+  return head.size() >= magic.size() && std::memcmp(head.data(), magic.data(), magic.size()) == 0;
+}
+
+std::string first_bytes(const std::string& path, std::size_t n) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return {};
+  std::string head(n, '\0');
+  head.resize(std::fread(head.data(), 1, n, f));
+  std::fclose(f);
+  return head;
+}
+
+}  // namespace
+
+LogFormat detect_log_format(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return LogFormat::rosbag2_folder;
+  const std::string head = first_bytes(path, 16);
+  if (starts_with(head, std::string_view("ULog\x01\x12\x35", 7))) return LogFormat::ulog;
+  if (starts_with(head, std::string_view("\xa3\x95\x80", 3))) return LogFormat::dataflash;
+  if (starts_with(head, "#ROSBAG V2.0\n")) return LogFormat::rosbag1;
+  if (starts_with(head, std::string_view("SQLite format 3\0", 16))) return LogFormat::rosbag2_sqlite3;
+  if (starts_with(head, std::string_view("\x89MCAP0\r\n", 8))) return LogFormat::mcap;
+  return LogFormat::csv;
+}
+
+const char* log_format_name(LogFormat format) {
+  switch (format) {
+    case LogFormat::csv: return "CSV";
+    case LogFormat::ulog: return "PX4 ULog";
+    case LogFormat::dataflash: return "ArduPilot DataFlash";
+    case LogFormat::rosbag1: return "ROS 1 bag";
+    case LogFormat::rosbag2_sqlite3: return "rosbag2 sqlite3";
+    case LogFormat::mcap: return "MCAP";
+    case LogFormat::rosbag2_folder: return "rosbag2 folder";
+  }
+  return "?";
+}
+
+namespace internal {
+
+void notify(const LogReadOptions& options, const std::string& message) {
+  if (options.notice) options.notice(message);
+}
+
+void throw_at_offset(const std::string& path, std::uint64_t offset, const std::string& message) {
+  throw Error(fmt::format("{}: byte offset {}: {}", path, offset, message));
+}
+
+std::unique_ptr<ImuStream> open_imu_stream(const std::string& path, LogFormat format, const LogReadOptions& options) {
+  switch (format) {
+    case LogFormat::ulog: return open_ulog(path, options);
+    case LogFormat::dataflash: return open_dataflash(path, options);
+    case LogFormat::rosbag1: return open_rosbag1(path, options);
+    case LogFormat::rosbag2_sqlite3:
+    case LogFormat::rosbag2_folder: return open_rosbag2(path, options);
+    case LogFormat::mcap: return open_mcap(path, options);
+    case LogFormat::csv: break;
+  }
+  return nullptr;
+}
+
+// ByteFile ------------------------------------------------------------------------------------
+
+ByteFile::ByteFile(const std::string& path) : path_(path) {
+  file_ = std::fopen(path.c_str(), "rb");
+  if (!file_) throw_at(path, 0, std::string("cannot open for reading: ") + std::strerror(errno));
+  note_input(path);
+  struct stat st {};
+  if (::fstat(::fileno(file_), &st) == 0 && S_ISREG(st.st_mode)) size_ = static_cast<std::uint64_t>(st.st_size);
+  buffer_.resize(1 << 20);
+}
+
+ByteFile::~ByteFile() {
+  if (file_) std::fclose(file_);
+}
+
+const std::uint8_t* ByteFile::need(std::size_t n) {
+  if (end_ - pos_ >= n) return buffer_.data() + pos_;
+  if (n > size_ - std::min(size_, offset_)) return nullptr;  // the file ends first: no read, no allocation
+  std::memmove(buffer_.data(), buffer_.data() + pos_, end_ - pos_);
+  end_ -= pos_;
+  pos_ = 0;
+  if (buffer_.size() < n) buffer_.resize(std::max(n, buffer_.size() * 2));
+  while (end_ < n) {
+    const std::size_t want = std::max(n - end_, std::min<std::size_t>(buffer_.size() - end_, 1 << 20));
+    const std::size_t got = std::fread(buffer_.data() + end_, 1, std::min(want, buffer_.size() - end_), file_);
+    read_ += got;
+    end_ += got;
+    if (got == 0) {
+      if (std::ferror(file_)) throw_at(path_, 0, "read error");
+      return nullptr;
+    }
+  }
+  return buffer_.data() + pos_;
+}
+
+std::size_t ByteFile::available() { return static_cast<std::size_t>(size_ - std::min(size_, offset_)); }
+
+void ByteFile::skip(std::size_t n) {
+  if (end_ - pos_ >= n) {
+    pos_ += n;
+  } else {  // past the buffer: seek
+    seek(offset_ + n);
+    return;
+  }
+  offset_ += n;
+}
+
+void ByteFile::seek(std::uint64_t offset) {
+  if (offset >= offset_ && offset - offset_ <= end_ - pos_) {
+    pos_ += static_cast<std::size_t>(offset - offset_);
+    offset_ = offset;
+    return;
+  }
+  if (::fseeko(file_, static_cast<off_t>(offset), SEEK_SET) != 0) throw_at_offset(path_, offset, "cannot seek");
+  offset_ = offset;
+  pos_ = end_ = 0;
+}
+
+// Columns and samples --------------------------------------------------------------------------
+
+std::vector<std::string> StreamColumns::names() const {
+  std::vector<std::string> n = {"t", "gx", "gy", "gz"};
+  if (accel) n.insert(n.end(), {"ax", "ay", "az"});
+  if (temp) n.emplace_back("temp");
+  return n;
+}
+
+void SampleSink::begin(RateLog& block, const std::vector<std::string>& names) {
+  block.source = path_;
+  block.names = names;
+  block.columns.resize(names.size());
+  for (auto& c : block.columns) {
+    c.clear();
+    c.reserve(kBlockRows);
+  }
+  block.line_marks.clear();
+  block_ = &block;
+}
+
+void SampleSink::add(double t_s, const double gyro_rad_s[3], const double* accel_m_s2, double temp_c,
+                     const std::function<std::string()>& where) {
+  auto refuse = [&](const std::string& what) { throw Error(fmt::format("{}: {}: {}", path_, where(), what)); };
+  if (!std::isfinite(t_s)) refuse("the time is not a finite number");
+  if (!(t_s > last_t_))
+    refuse(fmt::format("time goes back or repeats (t = {:.9f} s after {:.9f} s): expected the sensor's time to "
+                       "increase",
+                       t_s, last_t_));
+  constexpr double kDegPerRad = 180.0 / kPi;
+  auto& c = block_->columns;
+  c[0].push_back(t_s);
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(gyro_rad_s[i]))
+      refuse(fmt::format("g{}: expected a finite rate, found {}", axis_letter(i), gyro_rad_s[i]));
+    c[static_cast<std::size_t>(1 + i)].push_back(gyro_rad_s[i] * kDegPerRad);
+  }
+  std::size_t k = 4;
+  if (columns_.accel) {
+    for (int i = 0; i < 3; ++i) {
+      const double a = accel_m_s2 ? accel_m_s2[i] : NAN;
+      if (!std::isfinite(a)) refuse(fmt::format("a{}: expected a finite specific force, found {}", axis_letter(i), a));
+      c[k++].push_back(a);
+    }
+  }
+  if (columns_.temp) {
+    if (!std::isfinite(temp_c)) refuse(fmt::format("temp: expected a finite temperature, found {}", temp_c));
+    c[k++].push_back(temp_c);
+  }
+  last_t_ = t_s;
+  ++total_;
+}
+
+// Decompression --------------------------------------------------------------------------------
+
+namespace {
+void check_size(std::size_t size, const std::string& path, std::uint64_t offset) {
+  if (size > kMaxChunkBytes)
+    throw_at_offset(path, offset,
+                    fmt::format("a compressed chunk claims {} bytes uncompressed, more than the {} MiB a chunk may "
+                                "hold: a corrupt chunk",
+                                size, kMaxChunkBytes >> 20));
+}
+}  // namespace
+
+void decompress_bz2(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size,
+                    const std::string& path, std::uint64_t offset) {
+  check_size(size, path, offset);
+  out.resize(size);
+  unsigned int got = static_cast<unsigned int>(size);
+  if (n > 0xffffffffu || size > 0xffffffffu)
+    throw_at_offset(path, offset, "a bz2 chunk over 4 GiB: expected a chunk of a few MiB");
+  const int rc = BZ2_bzBuffToBuffDecompress(reinterpret_cast<char*>(out.data()), &got,
+                                            const_cast<char*>(reinterpret_cast<const char*>(in)),
+                                            static_cast<unsigned int>(n), 0, 0);
+  if (rc != BZ_OK || got != size)
+    throw_at_offset(path, offset,
+                    fmt::format("corrupt bz2 chunk (libbz2 error {}, {} of the {} bytes it should hold): expected a "
+                                "whole bz2 stream",
+                                rc, rc == BZ_OK ? got : 0, size));
+}
+
+void decompress_lz4_frame(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size,
+                          const std::string& path, std::uint64_t offset) {
+  check_size(size, path, offset);
+  out.resize(size);
+  LZ4F_dctx* ctx = nullptr;
+  if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION)))
+    throw_at_offset(path, offset, "cannot start an lz4 decompressor");
+  std::size_t produced = 0, consumed = 0;
+  std::size_t rc = 1;
+  while (rc != 0 && consumed < n) {
+    std::size_t dst = size - produced, src = n - consumed;
+    rc = LZ4F_decompress(ctx, out.data() + produced, &dst, in + consumed, &src, nullptr);
+    if (LZ4F_isError(rc)) break;
+    produced += dst;
+    consumed += src;
+    if (dst == 0 && src == 0) break;
+  }
+  const bool error = LZ4F_isError(rc);
+  const std::string what = error ? LZ4F_getErrorName(rc) : "";
+  LZ4F_freeDecompressionContext(ctx);
+  if (error || rc != 0 || produced != size)
+    throw_at_offset(path, offset,
+                    fmt::format("corrupt lz4 chunk ({}{} of the {} bytes it should hold): expected a whole lz4 frame",
+                                error ? what + ", " : std::string(), produced, size));
+}
+
+void decompress_zstd(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size,
+                     const std::string& path, std::uint64_t offset) {
+  check_size(size, path, offset);
+  out.resize(size);
+  const std::size_t rc = ZSTD_decompress(out.data(), size, in, n);
+  if (ZSTD_isError(rc) || rc != size)
+    throw_at_offset(path, offset,
+                    fmt::format("corrupt zstd chunk ({}): expected a zstd frame of {} bytes",
+                                ZSTD_isError(rc) ? ZSTD_getErrorName(rc) : fmt::format("{} bytes", rc), size));
+}
+
+std::uint32_t crc32(const std::uint8_t* p, std::size_t n, std::uint32_t crc) {
+  static const std::array<std::uint32_t, 256> table = [] {
+    std::array<std::uint32_t, 256> t{};
+    for (std::uint32_t i = 0; i < 256; ++i) {
+      std::uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  crc = ~crc;
+  for (std::size_t i = 0; i < n; ++i) crc = table[(crc ^ p[i]) & 0xffu] ^ (crc >> 8);
+  return ~crc;
+}
+
+// sensor_msgs/Imu ------------------------------------------------------------------------------
+
+namespace {
+
+// The 37 float64 after the header: orientation (4), its covariance (9), angular_velocity (3), its
+// covariance (9), linear_acceleration (3), its covariance (9).
+constexpr std::size_t kImuDoubles = 37;
+
+template <typename Load>
+void fill_imu(const std::uint8_t* d, ImuMessage& m, Load load) {
+  for (int i = 0; i < 3; ++i) m.gyro_rad_s[i] = load(d + 8 * (13 + i));
+  m.gyro_provided = load(d + 8 * 16) != -1.0;
+  for (int i = 0; i < 3; ++i) m.accel_m_s2[i] = load(d + 8 * (25 + i));
+  m.accel_provided = load(d + 8 * 28) != -1.0;
+}
+
+}  // namespace
+
+bool decode_ros1_imu(const std::uint8_t* p, std::size_t n, ImuMessage& m, std::string& error) {
+  // Header: uint32 seq, time stamp (uint32 sec, uint32 nsec), string frame_id (uint32 length).
+  if (n < 16) {
+    error = fmt::format("{} bytes, fewer than a sensor_msgs/Imu header", n);
+    return false;
+  }
+  const std::uint32_t sec = load_le<std::uint32_t>(p + 4), nsec = load_le<std::uint32_t>(p + 8);
+  const std::uint32_t len = load_le<std::uint32_t>(p + 12);
+  const std::size_t expected = 16 + static_cast<std::size_t>(len) + 8 * kImuDoubles;
+  if (len > n || n != expected) {
+    error = fmt::format("{} bytes, expected {} for a sensor_msgs/Imu with a frame_id of {} bytes", n,
+                        len > n ? std::string("more") : std::to_string(expected), len);
+    return false;
+  }
+  m.stamp_ns = static_cast<std::int64_t>(sec) * 1000000000 + nsec;
+  fill_imu(p + 16 + len, m, [](const std::uint8_t* q) { return load_le<double>(q); });
+  return true;
+}
+
+bool decode_cdr_imu(const std::uint8_t* p, std::size_t n, ImuMessage& m, std::string& error) {
+  if (n < 4 + 12) {
+    error = fmt::format("{} bytes, fewer than a CDR sensor_msgs/msg/Imu header", n);
+    return false;
+  }
+  // Encapsulation (DDS-XTypes 1.3, 7.6.3.1.2): 0x0000/0x0001 CDR (XCDR1) big/little endian,
+  // 0x0006/0x0007 PLAIN_CDR2, where 8-byte values align to 4.
+  const unsigned kind = (unsigned(p[0]) << 8) | p[1];
+  if (kind != 0 && kind != 1 && kind != 6 && kind != 7) {
+    error = fmt::format("encapsulation 0x{:04x}: expected CDR (0x0000, 0x0001) or plain CDR2 (0x0006, 0x0007)", kind);
+    return false;
+  }
+  const bool little = kind & 1u;
+  const std::size_t align8 = kind >= 6 ? 4 : 8;
+  const std::uint8_t* d = p + 4;  // alignment counts from here
+  const std::size_t body = n - 4;
+  auto u32 = [&](std::size_t at) { return little ? load_le<std::uint32_t>(d + at) : load_be<std::uint32_t>(d + at); };
+  const std::int32_t sec = static_cast<std::int32_t>(u32(0));
+  const std::uint32_t nsec = u32(4);
+  const std::uint32_t len = u32(8);  // with the NUL
+  std::size_t at = 12 + static_cast<std::size_t>(len);
+  if (len > body) {
+    error = fmt::format("frame_id of {} bytes in a message of {}", len, n);
+    return false;
+  }
+  at = (at + align8 - 1) / align8 * align8;
+  if (body != at + 8 * kImuDoubles) {
+    error = fmt::format("{} bytes, expected {} for a sensor_msgs/msg/Imu with a frame_id of {} bytes", n,
+                        4 + at + 8 * kImuDoubles, len);
+    return false;
+  }
+  m.stamp_ns = static_cast<std::int64_t>(sec) * 1000000000 + nsec;
+  if (little)
+    fill_imu(d + at, m, [](const std::uint8_t* q) { return load_le<double>(q); });
+  else
+    fill_imu(d + at, m, [](const std::uint8_t* q) { return load_be<double>(q); });
+  return true;
+}
+
+std::size_t choose_imu_topic(const std::vector<TopicChoice>& topics, const std::string& wanted,
+                             const std::string& imu_type, const std::string& path, const LogReadOptions& options) {
+  std::vector<std::size_t> imu;
+  for (std::size_t i = 0; i < topics.size(); ++i)
+    if (topics[i].type == imu_type) imu.push_back(i);
+  auto listing = [&] {
+    std::string s;
+    for (std::size_t i : imu)
+      s += fmt::format("{}{}{}", s.empty() ? "" : ", ", topics[i].name,
+                       topics[i].messages ? fmt::format(" ({} messages)", topics[i].messages) : std::string());
+    return s.empty() ? std::string("none") : s;
+  };
+  std::size_t chosen = topics.size();
+  if (!wanted.empty()) {
+    for (std::size_t i = 0; i < topics.size(); ++i)
+      if (topics[i].name == wanted) chosen = i;
+    if (chosen == topics.size())
+      throw Error(fmt::format("{}: --topic {}: no such topic; the {} topics are: {}", path, clipped(wanted), imu_type,
+                              listing()));
+    if (topics[chosen].type != imu_type)
+      throw Error(fmt::format("{}: --topic {}: the topic is {}, expected {}; the {} topics are: {}", path, wanted,
+                              clipped(topics[chosen].type), imu_type, imu_type, listing()));
+  } else {
+    if (imu.empty()) {
+      std::string all;
+      for (const auto& t : topics) all += fmt::format("{}{} ({})", all.empty() ? "" : ", ", t.name, t.type);
+      throw Error(fmt::format("{}: no {} topic in the bag; its topics are: {}", path, imu_type,
+                              all.empty() ? std::string("none") : clipped(all, 400)));
+    }
+    chosen = imu.front();
+    for (std::size_t i : imu)
+      if (topics[i].name.find("raw") != std::string::npos) {
+        chosen = i;
+        break;
+      }
+  }
+  std::string others;
+  for (std::size_t i : imu)
+    if (i != chosen) others += fmt::format("{}{}", others.empty() ? "" : ", ", topics[i].name);
+  const bool raw = topics[chosen].name.find("raw") != std::string::npos;
+  notify(options, fmt::format("{}: reading {} ({}){}{}", path, topics[chosen].name, imu_type,
+                              !wanted.empty() ? ""
+                              : raw           ? ", the Imu topic whose name says raw"
+                                              : ", the first Imu topic",
+                              others.empty() ? "" : "; other Imu topics: " + others + " (choose with --topic)"));
+  return chosen;
+}
+
+}  // namespace internal
+}  // namespace gyrocal

@@ -1,0 +1,164 @@
+// What the binary log readers share: the file read in order through a bounded buffer, the
+// samples gathered into blocks of columns in gyrocal's units, little- and big-endian loads, the
+// decompressors, and the one interface every reader streams through.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "gyrocal/log/log.hpp"
+
+namespace gyrocal::internal {
+
+// One reader of one binary format: the columns it yields, then blocks of rows until the end.
+class ImuStream {
+ public:
+  virtual ~ImuStream() = default;
+  virtual const std::vector<std::string>& names() const = 0;
+  virtual bool next(RateLog& block) = 0;  // false at the end
+  virtual std::size_t bytes_read() const = 0;
+  virtual std::size_t file_size() const = 0;
+};
+
+std::unique_ptr<ImuStream> open_ulog(const std::string& path, const LogReadOptions& options);
+std::unique_ptr<ImuStream> open_dataflash(const std::string& path, const LogReadOptions& options);
+std::unique_ptr<ImuStream> open_rosbag1(const std::string& path, const LogReadOptions& options);
+std::unique_ptr<ImuStream> open_rosbag2(const std::string& path, const LogReadOptions& options);  // .db3 or folder
+std::unique_ptr<ImuStream> open_mcap(const std::string& path, const LogReadOptions& options);
+std::unique_ptr<ImuStream> open_imu_stream(const std::string& path, LogFormat format, const LogReadOptions& options);
+
+// Little-endian loads (every format here but big-endian CDR).
+template <typename T>
+inline T load_le(const std::uint8_t* p) {
+  T v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+template <typename T>
+inline T load_be(const std::uint8_t* p) {
+  std::uint8_t b[sizeof(T)];
+  for (std::size_t i = 0; i < sizeof(T); ++i) b[i] = p[sizeof(T) - 1 - i];
+  T v;
+  std::memcpy(&v, b, sizeof v);
+  return v;
+}
+
+// A file read front to back through a buffer that holds only what is being decoded: the bytes at
+// the current offset are viewed with need(), consumed with skip(). Memory is the largest record.
+class ByteFile {
+ public:
+  explicit ByteFile(const std::string& path);
+  ByteFile(const ByteFile&) = delete;
+  ByteFile& operator=(const ByteFile&) = delete;
+  ~ByteFile();
+
+  // n bytes from the current offset, or nullptr when the file ends first (available() tells how
+  // many there are).
+  const std::uint8_t* need(std::size_t n);
+  std::size_t available();  // bytes left in the file from the current offset
+  void skip(std::size_t n);  // n <= what need(n) returned
+  void seek(std::uint64_t offset);
+  std::uint64_t offset() const { return offset_; }
+  std::uint64_t size() const { return size_; }
+  const std::string& path() const { return path_; }
+  // How far the reading has come: the current offset (the progress through the file).
+  std::size_t bytes_read() const { return static_cast<std::size_t>(std::min(offset_, size_)); }
+
+ private:
+  std::string path_;
+  std::FILE* file_ = nullptr;
+  std::uint64_t size_ = 0;
+  std::uint64_t offset_ = 0;  // file offset of buffer_[pos_]
+  std::uint64_t read_ = 0;
+  std::vector<std::uint8_t> buffer_;
+  std::size_t pos_ = 0, end_ = 0;
+};
+
+// The columns a stream yields: t, gx, gy, gz, then ax, ay, az and temp when the stream has them.
+struct StreamColumns {
+  bool accel = false;
+  bool temp = false;
+  std::vector<std::string> names() const;
+};
+
+// Gathers samples into a block in gyrocal's units: t in s, the gyro in deg/s (from rad/s), the
+// accelerometer in m/s^2, the temperature in deg C. Refuses a time that does not increase and a
+// value that is not finite, naming the file and `where` (the reader's offset and message).
+class SampleSink {
+ public:
+  SampleSink(std::string path, StreamColumns columns) : path_(std::move(path)), columns_(columns) {}
+  void begin(RateLog& block, const std::vector<std::string>& names);
+  // gyro in rad/s. accel may be null when the stream has none; temp is ignored without one.
+  void add(double t_s, const double gyro_rad_s[3], const double* accel_m_s2, double temp_c,
+           const std::function<std::string()>& where);
+  std::size_t rows() const { return block_ ? block_->rows() : 0; }
+  std::size_t total() const { return total_; }
+  bool full() const { return rows() >= kBlockRows; }
+  static constexpr std::size_t kBlockRows = 1 << 15;
+
+ private:
+  std::string path_;
+  StreamColumns columns_;
+  RateLog* block_ = nullptr;
+  double last_t_ = -1e300;
+  std::size_t total_ = 0;
+};
+
+// "file: byte offset N: message".
+[[noreturn]] void throw_at_offset(const std::string& path, std::uint64_t offset, const std::string& message);
+
+// Decompressors: the whole of `in` into exactly `size` bytes, or an Error naming `where`.
+// Compressed blocks claiming more than kMaxChunkBytes are refused before anything is allocated.
+inline constexpr std::size_t kMaxChunkBytes = std::size_t(512) << 20;
+void decompress_bz2(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size,
+                    const std::string& path, std::uint64_t offset);
+void decompress_lz4_frame(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size,
+                          const std::string& path, std::uint64_t offset);
+void decompress_zstd(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size,
+                     const std::string& path, std::uint64_t offset);
+
+// CRC-32 (ISO-HDLC, the zlib polynomial 0xEDB88320 reflected), as MCAP's chunks carry it.
+std::uint32_t crc32(const std::uint8_t* p, std::size_t n, std::uint32_t crc = 0);
+
+// A sensor_msgs/Imu message, decoded.
+struct ImuMessage {
+  std::int64_t stamp_ns = 0;  // header.stamp
+  double gyro_rad_s[3] = {0, 0, 0};
+  double accel_m_s2[3] = {0, 0, 0};
+  bool gyro_provided = true;   // angular_velocity_covariance[0] != -1
+  bool accel_provided = true;  // linear_acceleration_covariance[0] != -1
+};
+// ROS 1 serialisation (little-endian, packed): false with `error` set when the bytes are not one.
+bool decode_ros1_imu(const std::uint8_t* p, std::size_t n, ImuMessage& m, std::string& error);
+// ROS 2 CDR (XCDR1 or XCDR2 plain, either endianness): the same.
+bool decode_cdr_imu(const std::uint8_t* p, std::size_t n, ImuMessage& m, std::string& error);
+
+// Which Imu topic a bag reader takes: the one asked for, or the raw one by its name.
+struct TopicChoice {
+  std::string name;
+  std::string type;
+  std::size_t messages = 0;  // 0 when the file does not say
+};
+// Picks among `topics` (all of them, any type) the one `wanted` names, or with none the Imu topic
+// whose name says it is raw (…raw…), else the first Imu topic. Refuses a missing topic (listing
+// the Imu topics there are) and a topic of another type. `imu_type` is the type's full name.
+std::size_t choose_imu_topic(const std::vector<TopicChoice>& topics, const std::string& wanted,
+                             const std::string& imu_type, const std::string& path, const LogReadOptions& options);
+
+void notify(const LogReadOptions& options, const std::string& message);
+
+// Nanoseconds as seconds: whole seconds and the fraction converted apart, one rounding each.
+inline double seconds_of_ns(std::int64_t ns) {
+  const std::int64_t s = ns / 1000000000, rest = ns % 1000000000;
+  return static_cast<double>(s) + static_cast<double>(rest) / 1e9;
+}
+
+}  // namespace gyrocal::internal

@@ -1,0 +1,349 @@
+// ArduPilot DataFlash (.bin), from ArduPilot's libraries/AP_Logger/LogStructure.h: packed
+// little-endian records, each "A3 95", a type byte and the fields its FMT record (type 128)
+// defines by format letters; FMTU and UNIT records, where a log has them, give the units.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fmt/format.h>
+#include <map>
+
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/text.hpp"
+
+#include "binary_internal.hpp"
+
+namespace gyrocal::internal {
+
+namespace {
+
+constexpr std::uint8_t kHead1 = 0xA3, kHead2 = 0x95, kFmtType = 128;
+
+// Bytes of each format letter (LogStructure.h); 0 for a letter it does not define.
+std::size_t letter_size(char c) {
+  switch (c) {
+    case 'b':
+    case 'B':
+    case 'M': return 1;
+    case 'h':
+    case 'H':
+    case 'c':
+    case 'C':
+    case 'g': return 2;
+    case 'i':
+    case 'I':
+    case 'f':
+    case 'e':
+    case 'E':
+    case 'L':
+    case 'n': return 4;
+    case 'q':
+    case 'Q':
+    case 'd': return 8;
+    case 'N': return 16;
+    case 'Z':
+    case 'a': return 64;
+    default: return 0;
+  }
+}
+
+double letter_value(const std::uint8_t* p, char c) {
+  switch (c) {
+    case 'b': return static_cast<std::int8_t>(p[0]);
+    case 'B':
+    case 'M': return p[0];
+    case 'h': return load_le<std::int16_t>(p);
+    case 'H': return load_le<std::uint16_t>(p);
+    case 'c': return load_le<std::int16_t>(p) * 0.01;
+    case 'C': return load_le<std::uint16_t>(p) * 0.01;
+    case 'i': return load_le<std::int32_t>(p);
+    case 'I': return load_le<std::uint32_t>(p);
+    case 'e': return load_le<std::int32_t>(p) * 0.01;
+    case 'E': return load_le<std::uint32_t>(p) * 0.01;
+    case 'L': return load_le<std::int32_t>(p) * 1e-7;
+    case 'f': return load_le<float>(p);
+    case 'd': return load_le<double>(p);
+    case 'q': return static_cast<double>(load_le<std::int64_t>(p));
+    case 'Q': return static_cast<double>(load_le<std::uint64_t>(p));
+    case 'g': {  // IEEE half precision
+      const unsigned h = load_le<std::uint16_t>(p);
+      const int e = static_cast<int>((h >> 10) & 0x1f);
+      const double m = h & 0x3ff;
+      const double v = e == 0 ? std::ldexp(m, -24) : e == 31 ? (m ? NAN : INFINITY) : std::ldexp(m + 1024, e - 25);
+      return (h & 0x8000) ? -v : v;
+    }
+    default: return NAN;
+  }
+}
+
+std::string fixed_text(const std::uint8_t* p, std::size_t n) {
+  std::size_t len = 0;
+  while (len < n && p[len]) ++len;
+  return std::string(reinterpret_cast<const char*>(p), len);
+}
+
+struct MessageFormat {
+  std::string name, format;
+  std::vector<std::string> columns;
+  std::vector<std::size_t> offsets;  // of each column, from the record's start (after the 3-byte head)
+  std::size_t length = 0;            // of the whole record
+  int column(std::string_view n) const {
+    for (std::size_t i = 0; i < columns.size(); ++i)
+      if (columns[i] == n) return static_cast<int>(i);
+    return -1;
+  }
+};
+
+class DataFlashStream final : public ImuStream {
+ public:
+  DataFlashStream(const std::string& path, const LogReadOptions& options)
+      : file_(path), options_(options), sink_(path, {}) {
+    name_ = options.topic.empty() ? "IMU" : options.topic;
+    if (name_ != "IMU" && name_ != "IMU2" && name_ != "IMU3" && name_ != "GYR")
+      throw Error(fmt::format("{}: --topic {}: not a gyro message gyrocal reads from a DataFlash log; expected IMU "
+                              "(with --instance), IMU2, IMU3 or GYR",
+                              path, clipped(name_)));
+    // Old logs name the second and third IMU IMU2 and IMU3; newer ones have one IMU with an
+    // instance column I.
+    instance_ = options.instance >= 0 ? options.instance : 0;
+    if (name_ == "IMU2" || name_ == "IMU3") {
+      const int implied = name_ == "IMU2" ? 1 : 2;
+      if (options.instance >= 0 && options.instance != implied)
+        throw Error(fmt::format("{}: --topic {} is instance {}, not --instance {}", path, name_, implied,
+                                options.instance));
+      instance_ = implied;
+    }
+    const bool imu = name_ != "GYR";
+    sink_ = SampleSink(path, {imu, imu});
+    names_ = StreamColumns{imu, imu}.names();
+    notify(options_, fmt::format("{}: ArduPilot DataFlash: reading {} instance {}{}; time from {}; gx,gy,gz converted "
+                                 "from rad/s to deg/s{}",
+                                 path, name_, instance_, options.topic.empty() ? " (the IMU message)" : "",
+                                 imu ? "TimeUS (us since boot)" : "SampleUS, the sensor's sample time (us since boot)",
+                                 imu ? "; ax,ay,az (AccX..Z) in m/s^2, temp (T) in deg C" : ""));
+    if (imu)
+      notify(options_, fmt::format("{}: note: ArduPilot logs IMU after its own gyro offsets (INS_GYROFFS_*) and its "
+                                   "low-pass (INS_GYRO_FILTER); a GYR stream (INS_RAW_LOG_OPT) is the sensor's raw "
+                                   "output",
+                                   path));
+  }
+
+  const std::vector<std::string>& names() const override { return names_; }
+  std::size_t bytes_read() const override { return file_.bytes_read(); }
+  std::size_t file_size() const override { return static_cast<std::size_t>(file_.size()); }
+
+  bool next(RateLog& block) override {
+    if (done_) return false;
+    sink_.begin(block, names_);
+    while (!sink_.full())
+      if (!step()) {
+        finish();
+        break;
+      }
+    return block.rows() > 0;
+  }
+
+ private:
+  ByteFile file_;
+  LogReadOptions options_;
+  SampleSink sink_;
+  std::vector<std::string> names_;
+  std::string name_;
+  int instance_ = 0;
+  std::array<const MessageFormat*, 256> formats_{};
+  std::vector<std::unique_ptr<MessageFormat>> owned_;
+  std::map<char, std::string> units_;                 // UNIT: id -> label
+  std::map<std::uint8_t, std::string> unit_ids_;      // FMTU: type -> unit ids per column
+  std::map<std::string, std::size_t> counts_;         // records per message name
+  std::map<int, std::size_t> instances_;              // records of our message per instance
+  std::uint64_t record_offset_ = 0;
+  std::uint64_t skipped_ = 0, first_skip_ = 0;
+  bool units_checked_ = false;
+  bool done_ = false;
+
+  [[noreturn]] void fail(const std::string& what) const { throw_at_offset(file_.path(), record_offset_, what); }
+
+  // Finds the next record head of a known type from the current offset, counting what it skips.
+  bool resync() {
+    const std::uint64_t from = file_.offset();
+    while (true) {
+      const std::uint8_t* p = file_.need(3);
+      if (!p) {
+        const std::size_t rest = file_.available();
+        if (rest) file_.skip(rest);
+        skipped_ += file_.offset() - from;
+        return false;
+      }
+      if (p[0] == kHead1 && p[1] == kHead2 && (formats_[p[2]] || p[2] == kFmtType)) break;
+      file_.skip(1);
+    }
+    skipped_ += file_.offset() - from;
+    return true;
+  }
+
+  bool step() {
+    record_offset_ = file_.offset();
+    const std::uint8_t* h = file_.need(3);
+    if (!h) {
+      if (file_.available()) truncated(fmt::format("a record head ({} bytes)", file_.available()));
+      return false;
+    }
+    if (h[0] != kHead1 || h[1] != kHead2) {
+      if (skipped_ == 0) first_skip_ = record_offset_;
+      if (!resync()) return false;
+      return true;
+    }
+    const std::uint8_t type = h[2];
+    std::size_t length = type == kFmtType ? 89 : (formats_[type] ? formats_[type]->length : 0);
+    if (length == 0)
+      fail(fmt::format("a record of type {}, which no FMT record before it defines: expected FMT first", type));
+    const std::uint8_t* p = file_.need(length);
+    if (!p) {
+      truncated(fmt::format("a {} record of {} bytes", type == kFmtType ? std::string("FMT") : formats_[type]->name,
+                            length));
+      return false;
+    }
+    if (type == kFmtType) {
+      define(p);
+    } else {
+      const MessageFormat& f = *formats_[type];
+      ++counts_[f.name];
+      if (f.name == "UNIT" && f.column("Id") >= 0 && f.column("Label") >= 0) {
+        const std::size_t id = f.offsets[static_cast<std::size_t>(f.column("Id"))];
+        const std::size_t label = f.offsets[static_cast<std::size_t>(f.column("Label"))];
+        units_[static_cast<char>(p[id])] = fixed_text(p + label, 64);
+      } else if (f.name == "FMTU" && f.column("FmtType") >= 0 && f.column("UnitIds") >= 0) {
+        const std::size_t ft = f.offsets[static_cast<std::size_t>(f.column("FmtType"))];
+        const std::size_t ids = f.offsets[static_cast<std::size_t>(f.column("UnitIds"))];
+        unit_ids_[p[ft]] = fixed_text(p + ids, 16);
+      } else if (f.name == name_ || (name_ == "IMU" && (f.name == "IMU2" || f.name == "IMU3"))) {
+        decode(f, type, p);
+      }
+    }
+    file_.skip(length);
+    return true;
+  }
+
+  void define(const std::uint8_t* p) {
+    auto f = std::make_unique<MessageFormat>();
+    const std::uint8_t type = p[3];
+    f->length = p[4];
+    f->name = fixed_text(p + 5, 4);
+    f->format = fixed_text(p + 9, 16);
+    const std::string columns = fixed_text(p + 25, 64);
+    std::size_t start = 0;
+    while (start <= columns.size()) {
+      std::size_t comma = columns.find(',', start);
+      if (comma == std::string::npos) comma = columns.size();
+      f->columns.push_back(columns.substr(start, comma - start));
+      start = comma + 1;
+    }
+    if (type == kFmtType) {
+      if (f->length != 89) fail(fmt::format("the FMT record defines FMT as {} bytes: expected 89", f->length));
+      return;
+    }
+    std::size_t at = 3;
+    for (char c : f->format) {
+      const std::size_t n = letter_size(c);
+      if (n == 0)
+        fail(fmt::format("FMT of {} (type {}): unknown format letter '{}' in '{}'", clipped(f->name), type,
+                         std::string(1, c), clipped(f->format)));
+      f->offsets.push_back(at);
+      at += n;
+    }
+    if (at != f->length)
+      fail(fmt::format("FMT of {} (type {}): format '{}' is {} bytes, the record says {}: a corrupt definition",
+                       clipped(f->name), type, clipped(f->format), at, f->length));
+    if (f->columns.size() != f->format.size())
+      fail(fmt::format("FMT of {} (type {}): {} columns for {} format letters", clipped(f->name), type,
+                       f->columns.size(), f->format.size()));
+    formats_[type] = f.get();
+    owned_.push_back(std::move(f));
+  }
+
+  double value(const MessageFormat& f, const std::uint8_t* p, int column) const {
+    return letter_value(p + f.offsets[static_cast<std::size_t>(column)], f.format[static_cast<std::size_t>(column)]);
+  }
+
+  void check_units(const MessageFormat& f, std::uint8_t type, int gyro) {
+    units_checked_ = true;
+    const auto ids = unit_ids_.find(type);
+    if (ids == unit_ids_.end()) {
+      notify(options_, fmt::format("{}: the log has no FMTU units for {}: rad/s and m/s^2 as ArduPilot documents them",
+                                   file_.path(), f.name));
+      return;
+    }
+    const std::size_t g = static_cast<std::size_t>(gyro);
+    if (g >= ids->second.size()) return;
+    const auto unit = units_.find(ids->second[g]);
+    if (unit != units_.end() && unit->second != "rad/s")
+      fail(fmt::format("{}.{} is in '{}' by its FMTU and UNIT records: expected rad/s", f.name, f.columns[g],
+                       clipped(unit->second)));
+  }
+
+  void decode(const MessageFormat& f, std::uint8_t type, const std::uint8_t* p) {
+    int instance = f.name == "IMU2" ? 1 : f.name == "IMU3" ? 2 : 0;
+    if (const int i = f.column("I"); i >= 0) instance = static_cast<int>(value(f, p, i));
+    ++instances_[instance];
+    if (instance != instance_) return;
+    const int gx = f.column("GyrX"), gy = f.column("GyrY"), gz = f.column("GyrZ");
+    int t = name_ == "GYR" ? f.column("SampleUS") : -1;
+    if (t < 0) t = f.column("TimeUS");
+    if (gx < 0 || gy < 0 || gz < 0 || t < 0)
+      fail(fmt::format("{} has no {}: expected TimeUS and GyrX, GyrY, GyrZ", f.name,
+                       t < 0 ? "TimeUS" : "GyrX, GyrY or GyrZ"));
+    if (!units_checked_) check_units(f, type, gx);
+    const double g[3] = {value(f, p, gx), value(f, p, gy), value(f, p, gz)};
+    double a[3] = {NAN, NAN, NAN}, temp = NAN;
+    if (name_ != "GYR") {
+      const int ax = f.column("AccX"), ay = f.column("AccY"), az = f.column("AccZ"), tc = f.column("T");
+      if (ax < 0 || ay < 0 || az < 0 || tc < 0) fail(fmt::format("{} has no AccX, AccY, AccZ or T", f.name));
+      a[0] = value(f, p, ax);
+      a[1] = value(f, p, ay);
+      a[2] = value(f, p, az);
+      temp = value(f, p, tc);
+    }
+    const std::uint64_t at = record_offset_;
+    const std::string& name = f.name;
+    sink_.add(value(f, p, t) / 1e6, g, a, temp, [&] { return fmt::format("byte offset {} ({} record)", at, name); });
+  }
+
+  void truncated(const std::string& what) {
+    notify(options_, fmt::format("{}: warning: the log ends at byte offset {} inside {} (a recording cut short): "
+                                 "read up to the last whole record",
+                                 file_.path(), file_.size(), what));
+  }
+
+  void finish() {
+    done_ = true;
+    const std::string& path = file_.path();
+    if (skipped_)
+      notify(options_, fmt::format("{}: warning: skipped {} bytes that are not records, the first at byte offset {} "
+                                   "(a corrupt or erased stretch of the log)",
+                                   path, skipped_, first_skip_));
+    std::string instances;
+    for (const auto& [i, n] : instances_) instances += fmt::format("{}{} ({} records)", instances.empty() ? "" : ", ", i, n);
+    if (sink_.total() == 0) {
+      std::string names;
+      for (const char* n : {"IMU", "IMU2", "IMU3", "GYR"})
+        if (counts_.count(n)) names += fmt::format("{}{} ({} records)", names.empty() ? "" : ", ", n, counts_[n]);
+      throw Error(fmt::format("{}: no {} instance {} records in the log; {}{}", path, name_, instance_,
+                              instances.empty() ? "" : "instances of it: " + instances + "; ",
+                              names.empty() ? "the log has no IMU, IMU2, IMU3 or GYR records"
+                                            : "gyro messages in the log: " + names));
+    }
+    std::string also;
+    for (const char* n : {"IMU", "IMU2", "IMU3", "GYR"})
+      if (counts_.count(n) && n != name_) also += fmt::format("{}{}", also.empty() ? "" : ", ", n);
+    notify(options_, fmt::format("{}: read {} samples of {} instance {}{}{}", path, sink_.total(), name_, instance_,
+                                 instances.find(',') != std::string::npos ? "; instances: " + instances : "",
+                                 also.empty() ? "" : "; also in the log: " + also + " (choose with --topic)"));
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<ImuStream> open_dataflash(const std::string& path, const LogReadOptions& options) {
+  return std::make_unique<DataFlashStream>(path, options);
+}
+
+}  // namespace gyrocal::internal

@@ -1,0 +1,353 @@
+// MCAP, from the MCAP Format Specification (mcap.dev/spec): the magic "\x89MCAP0\r\n", records of
+// uint8 opcode, uint64 length and content (little-endian), chunks uncompressed or compressed with
+// lz4 (frame format) or zstd, and a summary section after DataEnd that repeats the schemas and
+// channels. The ros2 profile's messages are CDR; sensor_msgs/msg/Imu is decoded as in rosbag2.
+#include <algorithm>
+#include <fmt/format.h>
+#include <map>
+#include <set>
+
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/text.hpp"
+
+#include "binary_internal.hpp"
+
+namespace gyrocal::internal {
+
+namespace {
+
+constexpr std::uint8_t kHeader = 0x01, kFooter = 0x02, kSchema = 0x03, kChannel = 0x04, kMessage = 0x05,
+                       kChunk = 0x06, kStatistics = 0x0B, kDataEnd = 0x0F;
+constexpr std::size_t kMagic = 8;
+constexpr std::size_t kMaxRecordBytes = kMaxChunkBytes;
+
+// Bounds-checked reads of a record's content.
+struct Cursor {
+  const std::uint8_t* p;
+  std::size_t n, at = 0;
+  bool ok = true;
+  template <typename T>
+  T get() {
+    if (n - at < sizeof(T)) {
+      ok = false;
+      at = n;
+      return T{};
+    }
+    const T v = load_le<T>(p + at);
+    at += sizeof(T);
+    return v;
+  }
+  std::string_view bytes(std::size_t len) {
+    if (n - at < len) {
+      ok = false;
+      at = n;
+      return {};
+    }
+    const std::string_view v(reinterpret_cast<const char*>(p + at), len);
+    at += len;
+    return v;
+  }
+  std::string_view string() { return bytes(get<std::uint32_t>()); }
+};
+
+struct Channel {
+  std::uint16_t schema = 0;
+  std::string topic, encoding;
+};
+
+class McapStream final : public ImuStream {
+ public:
+  McapStream(const std::string& path, const LogReadOptions& options)
+      : file_(path), options_(options), sink_(path, {true, false}), names_(StreamColumns{true, false}.names()) {
+    file_.skip(kMagic);
+    if (!read_summary()) {
+      notify(options_, fmt::format("{}: warning: the MCAP file has no summary section (a recording that did not "
+                                   "close): its channels are read from its records, a first pass over the file",
+                                   path));
+      file_.seek(kMagic);
+      scan(false);
+    }
+    choose();
+    file_.seek(kMagic);
+  }
+
+  const std::vector<std::string>& names() const override { return names_; }
+  std::size_t bytes_read() const override { return file_.bytes_read(); }
+  std::size_t file_size() const override { return static_cast<std::size_t>(file_.size()); }
+
+  bool next(RateLog& block) override {
+    if (done_) return false;
+    sink_.begin(block, names_);
+    while (!sink_.full())
+      if (!step(true)) {
+        finish();
+        break;
+      }
+    return block.rows() > 0;
+  }
+
+ private:
+  ByteFile file_;
+  LogReadOptions options_;
+  SampleSink sink_;
+  std::vector<std::string> names_;
+  std::map<std::uint16_t, std::string> schemas_;  // id -> name
+  std::map<std::uint16_t, Channel> channels_;
+  std::map<std::uint16_t, std::size_t> counts_;
+  std::set<std::uint16_t> selected_;
+  std::vector<std::uint8_t> chunk_;
+  std::uint64_t chunk_offset_ = 0;
+  std::size_t pending_ = 0;
+  bool in_chunk_ = false;
+  bool use_log_time_ = false, clock_told_ = false, ended_ = false, done_ = false;
+
+  [[noreturn]] void fail(std::uint64_t at, const std::string& what) const { throw_at_offset(file_.path(), at, what); }
+
+  void truncated(std::uint64_t at, const std::string& what) {
+    notify(options_, fmt::format("{}: warning: the file ends at byte offset {} inside {} that starts at byte offset "
+                                 "{} (a recording cut short): read up to the last whole record",
+                                 file_.path(), file_.size(), what, at));
+  }
+
+  // The footer's summary section: schemas, channels and statistics. False when there is none.
+  bool read_summary() {
+    const std::uint64_t size = file_.size();
+    constexpr std::uint64_t kFooterBytes = 1 + 8 + 20;
+    if (size < kMagic + kFooterBytes + kMagic) return false;
+    file_.seek(size - kMagic - kFooterBytes);
+    const std::uint8_t* p = file_.need(kFooterBytes + kMagic);
+    if (!p || p[0] != kFooter || load_le<std::uint64_t>(p + 1) != 20 ||
+        std::memcmp(p + kFooterBytes, "\x89MCAP0\r\n", kMagic) != 0)
+      return false;
+    const std::uint64_t summary = load_le<std::uint64_t>(p + 9);
+    if (summary == 0) return false;
+    if (summary < kMagic || summary >= size - kMagic - kFooterBytes)
+      fail(size - kMagic - kFooterBytes, fmt::format("the footer's summary_start {} is outside the file", summary));
+    file_.seek(summary);
+    while (file_.offset() < size - kMagic - kFooterBytes) {
+      const std::uint64_t at = file_.offset();
+      const std::uint8_t* h = file_.need(9);
+      if (!h) break;
+      const std::uint8_t op = h[0];
+      const std::uint64_t len = load_le<std::uint64_t>(h + 1);
+      if (len > kMaxRecordBytes || len > file_.available() - 9)
+        fail(at, fmt::format("a summary record of {} bytes in a file of {}", len, size));
+      const std::uint8_t* c = file_.need(9 + len);
+      definition(op, c + 9, static_cast<std::size_t>(len), at);
+      if (op == kStatistics) statistics(c + 9, static_cast<std::size_t>(len), at);
+      file_.skip(9 + len);
+    }
+    return !channels_.empty();
+  }
+
+  void definition(std::uint8_t op, const std::uint8_t* c, std::size_t n, std::uint64_t at) {
+    Cursor r{c, n};
+    if (op == kSchema) {
+      const auto id = r.get<std::uint16_t>();
+      const std::string name(r.string());
+      if (!r.ok) fail(at, "a Schema record cut short: expected id, name, encoding, data");
+      schemas_[id] = name;
+    } else if (op == kChannel) {
+      Channel ch;
+      const auto id = r.get<std::uint16_t>();
+      ch.schema = r.get<std::uint16_t>();
+      ch.topic = std::string(r.string());
+      ch.encoding = std::string(r.string());
+      if (!r.ok) fail(at, "a Channel record cut short: expected id, schema_id, topic, message_encoding");
+      channels_[id] = std::move(ch);
+    }
+  }
+
+  void statistics(const std::uint8_t* c, std::size_t n, std::uint64_t at) {
+    Cursor r{c, n};
+    r.get<std::uint64_t>();  // message_count
+    r.get<std::uint16_t>();
+    for (int i = 0; i < 4; ++i) r.get<std::uint32_t>();
+    r.get<std::uint64_t>();
+    r.get<std::uint64_t>();
+    const std::uint32_t bytes = r.get<std::uint32_t>();
+    Cursor m{c + r.at, std::min<std::size_t>(bytes, n - r.at)};
+    while (m.at + 10 <= m.n) {
+      const auto id = m.get<std::uint16_t>();
+      counts_[id] = static_cast<std::size_t>(m.get<std::uint64_t>());
+    }
+    if (!r.ok) fail(at, "a Statistics record cut short");
+  }
+
+  // One record from the file, or from the open chunk; false at DataEnd or the end of the file.
+  bool step(bool decode) {
+    if (in_chunk_) {
+      if (pending_ < chunk_.size()) {
+        inner(decode);
+        return true;
+      }
+      in_chunk_ = false;
+    }
+    if (ended_) return false;
+    const std::uint64_t at = file_.offset();
+    const std::uint8_t* h = file_.need(9);
+    if (!h) {
+      if (file_.available()) truncated(at, "a record header");
+      ended_ = true;
+      return false;
+    }
+    const std::uint8_t op = h[0];
+    const std::uint64_t len = load_le<std::uint64_t>(h + 1);
+    if (op == kDataEnd || op == kFooter) {
+      ended_ = true;
+      return false;
+    }
+    if (len > file_.available() - 9) {
+      truncated(at, fmt::format("a record of {} bytes (opcode 0x{:02x})", len, op));
+      ended_ = true;
+      return false;
+    }
+    if (len > kMaxRecordBytes) fail(at, fmt::format("a record of {} bytes: more than a chunk may hold", len));
+    const std::uint8_t* c = file_.need(9 + len) + 9;
+    const std::size_t n = static_cast<std::size_t>(len);
+    if (op == kChunk) {
+      open_chunk(c, n, at);
+    } else if (op == kMessage) {
+      if (decode) message(c, n, at, 0);
+    } else if (!decode) {
+      definition(op, c, n, at);
+    } else if (op == kHeader) {
+      Cursor r{c, n};
+      const std::string profile(r.string()), library(r.string());
+      if (r.ok && profile != "ros2")
+        notify(options_, fmt::format("{}: MCAP profile '{}' (written by {}): read as ros2, CDR messages", file_.path(),
+                                     clipped(profile), clipped(library)));
+    }
+    file_.skip(9 + len);
+    return true;
+  }
+
+  void open_chunk(const std::uint8_t* c, std::size_t n, std::uint64_t at) {
+    Cursor r{c, n};
+    r.get<std::uint64_t>();
+    r.get<std::uint64_t>();
+    const std::uint64_t size = r.get<std::uint64_t>();
+    const std::uint32_t crc = r.get<std::uint32_t>();
+    const std::string compression(r.string());
+    const std::uint64_t records = r.get<std::uint64_t>();
+    if (!r.ok || records > n - r.at) fail(at, "a Chunk record cut short: expected its header and records");
+    const std::uint8_t* data = c + r.at;
+    const std::size_t rn = static_cast<std::size_t>(records);
+    if (size > kMaxChunkBytes) fail(at, fmt::format("a chunk of {} bytes uncompressed: more than may be read", size));
+    if (compression.empty()) {
+      if (size != records)
+        fail(at, fmt::format("an uncompressed chunk of {} bytes that says it holds {}", records, size));
+      chunk_.assign(data, data + rn);
+    } else if (compression == "zstd") {
+      decompress_zstd(data, rn, chunk_, static_cast<std::size_t>(size), file_.path(), at);
+    } else if (compression == "lz4") {
+      decompress_lz4_frame(data, rn, chunk_, static_cast<std::size_t>(size), file_.path(), at);
+    } else {
+      fail(at, fmt::format("chunk compression '{}': expected none, lz4 or zstd", clipped(compression)));
+    }
+    if (crc != 0 && crc32(chunk_.data(), chunk_.size()) != crc)
+      fail(at, fmt::format("a corrupt chunk: its records' CRC-32 is {:08x}, the chunk says {:08x}",
+                           crc32(chunk_.data(), chunk_.size()), crc));
+    chunk_offset_ = at;
+    pending_ = 0;
+    in_chunk_ = true;
+  }
+
+  // One record of the open chunk.
+  void inner(bool decode) {
+    const std::size_t start = pending_;
+    auto bad = [&](const std::string& what) {
+      fail(chunk_offset_, fmt::format("in the chunk, at byte {} of its {} uncompressed bytes: {}", start,
+                                      chunk_.size(), what));
+    };
+    if (chunk_.size() - pending_ < 9) bad("a record header cut short");
+    const std::uint8_t op = chunk_[pending_];
+    const std::uint64_t len = load_le<std::uint64_t>(chunk_.data() + pending_ + 1);
+    if (len > chunk_.size() - pending_ - 9) bad(fmt::format("a record of {} bytes runs past the chunk", len));
+    const std::uint8_t* c = chunk_.data() + pending_ + 9;
+    pending_ += 9 + static_cast<std::size_t>(len);
+    if (op == kMessage) {
+      if (decode) message(c, static_cast<std::size_t>(len), chunk_offset_, start);
+    } else if (!decode) {
+      definition(op, c, static_cast<std::size_t>(len), chunk_offset_);
+    }
+  }
+
+  void scan(bool decode) {
+    while (step(decode)) {
+    }
+    ended_ = false;
+    in_chunk_ = false;
+  }
+
+  void choose() {
+    std::vector<TopicChoice> topics;
+    std::map<std::string, std::size_t> index;
+    for (const auto& [id, ch] : channels_) {
+      const auto schema = schemas_.find(ch.schema);
+      const std::string type = schema == schemas_.end() ? std::string("(no schema)") : schema->second;
+      if (!index.count(ch.topic)) {
+        index[ch.topic] = topics.size();
+        topics.push_back({ch.topic, type, 0});
+      }
+      topics[index[ch.topic]].messages += counts_.count(id) ? counts_[id] : 0;
+    }
+    const std::size_t k = choose_imu_topic(topics, options_.topic, "sensor_msgs/msg/Imu", file_.path(), options_);
+    for (const auto& [id, ch] : channels_)
+      if (ch.topic == topics[k].name) {
+        if (ch.encoding != "cdr")
+          throw Error(fmt::format("{}: topic {}: message encoding '{}', expected cdr", file_.path(), ch.topic,
+                                  clipped(ch.encoding)));
+        selected_.insert(id);
+      }
+  }
+
+  void message(const std::uint8_t* c, std::size_t n, std::uint64_t at, std::size_t pos) {
+    Cursor r{c, n};
+    const auto channel = r.get<std::uint16_t>();
+    r.get<std::uint32_t>();
+    const std::uint64_t log_time = r.get<std::uint64_t>();
+    r.get<std::uint64_t>();
+    auto where = [&] {
+      return pos || in_chunk_ ? fmt::format("byte offset {} (chunk), byte {} in it (a Message record)", at, pos)
+                              : fmt::format("byte offset {} (a Message record)", at);
+    };
+    if (!r.ok) throw Error(fmt::format("{}: {}: cut short", file_.path(), where()));
+    if (!selected_.count(channel)) return;
+    ImuMessage m;
+    std::string error;
+    if (!decode_cdr_imu(c + r.at, n - r.at, m, error)) throw Error(fmt::format("{}: {}: {}", file_.path(), where(), error));
+    if (!clock_told_) {
+      clock_told_ = true;
+      use_log_time_ = m.stamp_ns == 0;
+      notify(options_, use_log_time_
+                           ? fmt::format("{}: warning: the messages' header.stamp is 0: time from log_time, when the "
+                                         "message was received, not when it was measured",
+                                         file_.path())
+                           : fmt::format("{}: time from header.stamp, the driver's time of the sample; gx,gy,gz from "
+                                         "angular_velocity, converted from rad/s to deg/s; ax,ay,az from "
+                                         "linear_acceleration in m/s^2",
+                                         file_.path()));
+    }
+    if (!m.gyro_provided)
+      throw Error(fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)",
+                              file_.path(), where()));
+    const double t_s =
+        use_log_time_ ? seconds_of_ns(static_cast<std::int64_t>(log_time)) : seconds_of_ns(m.stamp_ns);
+    sink_.add(t_s, m.gyro_rad_s, m.accel_m_s2, 0, where);
+  }
+
+  void finish() {
+    done_ = true;
+    if (sink_.total() == 0) throw Error(fmt::format("{}: the topic has no messages in the file", file_.path()));
+    notify(options_, fmt::format("{}: read {} Imu messages", file_.path(), sink_.total()));
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<ImuStream> open_mcap(const std::string& path, const LogReadOptions& options) {
+  return std::make_unique<McapStream>(path, options);
+}
+
+}  // namespace gyrocal::internal

@@ -1,0 +1,372 @@
+// ROS 1 bags, format 2.0 (ROS wiki, "Bags/Format/2.0"): "#ROSBAG V2.0\n", then records of a
+// header (length-prefixed name=value fields; op gives the kind) and data. Messages sit in chunks,
+// uncompressed or compressed with bz2 or lz4; the index after the chunks repeats the connections.
+// sensor_msgs/Imu is read in ROS 1 serialisation (little-endian, packed).
+#include <algorithm>
+#include <fmt/format.h>
+#include <map>
+#include <optional>
+#include <set>
+
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/text.hpp"
+
+#include "binary_internal.hpp"
+
+namespace gyrocal::internal {
+
+namespace {
+
+constexpr std::uint8_t kOpMessage = 0x02, kOpBagHeader = 0x03, kOpChunk = 0x05, kOpChunkInfo = 0x06,
+                       kOpConnection = 0x07;
+constexpr std::size_t kMagicBytes = 13;
+constexpr std::size_t kMaxHeaderBytes = std::size_t(64) << 20;
+// sensor_msgs/Imu's MD5 sum (ros/common_msgs): the definition this reader decodes.
+constexpr std::string_view kImuMd5 = "6a62c6daae103f4ff57a132d6f95cec2";
+
+// The fields of a record header, by name.
+struct Header {
+  std::map<std::string, std::string, std::less<>> fields;
+  std::optional<std::string_view> get(std::string_view name) const {
+    const auto it = fields.find(name);
+    if (it == fields.end()) return std::nullopt;
+    return std::string_view(it->second);
+  }
+};
+
+// Parses header fields from [p, p + n); an empty string when they are well formed, else what is wrong.
+std::string parse_header(const std::uint8_t* p, std::size_t n, Header& h) {
+  h.fields.clear();
+  std::size_t at = 0;
+  while (at < n) {
+    if (n - at < 4) return "a header field cut short";
+    const std::uint32_t len = load_le<std::uint32_t>(p + at);
+    at += 4;
+    if (len > n - at) return fmt::format("a header field of {} bytes in a header of {}", len, n);
+    const std::string_view field(reinterpret_cast<const char*>(p + at), len);
+    const std::size_t eq = field.find('=');
+    if (eq == std::string_view::npos) return "a header field without '=': expected name=value";
+    h.fields.emplace(std::string(field.substr(0, eq)), std::string(field.substr(eq + 1)));
+    at += len;
+  }
+  return {};
+}
+
+template <typename T>
+std::optional<T> field_value(const Header& h, std::string_view name) {
+  const auto v = h.get(name);
+  if (!v || v->size() != sizeof(T)) return std::nullopt;
+  return load_le<T>(reinterpret_cast<const std::uint8_t*>(v->data()));
+}
+
+struct Connection {
+  std::string topic, type, md5;
+};
+
+class RosBag1Stream final : public ImuStream {
+ public:
+  RosBag1Stream(const std::string& path, const LogReadOptions& options)
+      : file_(path), options_(options), sink_(path, {true, false}), names_(StreamColumns{true, false}.names()) {
+    file_.skip(kMagicBytes);
+    Header h;
+    std::vector<std::uint8_t> data;
+    if (!top_record(h, data)) throw_at_offset(path, kMagicBytes, "no bag header record: expected one after the magic");
+    if (op_of(h) != kOpBagHeader) fail(kMagicBytes, "the first record is not the bag header (op 0x03)");
+    const auto index = field_value<std::uint64_t>(h, "index_pos");
+    if (!index) fail(kMagicBytes, "the bag header has no index_pos");
+    first_chunk_ = file_.offset();
+    index_pos_ = *index;
+    if (index_pos_ > 0 && index_pos_ < file_.size()) {
+      read_index();
+    } else {
+      notify(options_, fmt::format("{}: warning: the bag has no index (a recording that did not close): its "
+                                   "connections are read from its chunks, a first pass over the file",
+                                   path));
+      index_pos_ = file_.size();
+      scan_connections();
+    }
+    choose();
+    file_.seek(first_chunk_);
+  }
+
+  const std::vector<std::string>& names() const override { return names_; }
+  std::size_t bytes_read() const override { return file_.bytes_read(); }
+  std::size_t file_size() const override { return static_cast<std::size_t>(file_.size()); }
+
+  bool next(RateLog& block) override {
+    if (done_) return false;
+    sink_.begin(block, names_);
+    while (!sink_.full()) {
+      if (pending_ < chunk_.size()) {  // the rest of the chunk being read
+        inner_records(chunk_, chunk_offset_, pending_, true);
+        continue;
+      }
+      if (!next_chunk()) {
+        finish();
+        break;
+      }
+    }
+    return block.rows() > 0;
+  }
+
+ private:
+  ByteFile file_;
+  LogReadOptions options_;
+  SampleSink sink_;
+  std::vector<std::string> names_;
+  std::uint64_t first_chunk_ = 0, index_pos_ = 0;
+  std::map<std::uint32_t, Connection> connections_;
+  std::map<std::uint32_t, std::size_t> counts_;  // messages per connection, from the chunk infos
+  std::set<std::uint32_t> selected_;
+  std::vector<std::uint8_t> chunk_, raw_;
+  std::uint64_t chunk_offset_ = 0;
+  std::size_t pending_ = 0;  // next inner record of chunk_
+  bool use_record_time_ = false, clock_told_ = false;
+  bool done_ = false;
+
+  [[noreturn]] void fail(std::uint64_t at, const std::string& what) const { throw_at_offset(file_.path(), at, what); }
+
+  static std::uint8_t op_of(const Header& h) {
+    const auto op = h.get("op");
+    return op && op->size() == 1 ? static_cast<std::uint8_t>((*op)[0]) : 0;
+  }
+
+  // One top-level record at the current offset; false at the end of the file, or when the file ends
+  // inside it (warned of; a cut-off uncompressed chunk keeps its whole records in `data`).
+  bool top_record(Header& h, std::vector<std::uint8_t>& data, bool* cut = nullptr) {
+    const std::uint64_t at = file_.offset();
+    if (cut) *cut = false;
+    const std::uint8_t* p = file_.need(4);
+    if (!p) {
+      if (file_.available()) truncated(at, "a record's header length");
+      return false;
+    }
+    const std::uint32_t hlen = load_le<std::uint32_t>(p);
+    if (hlen > kMaxHeaderBytes) fail(at, fmt::format("a record header of {} bytes: expected a few hundred", hlen));
+    p = file_.need(4 + std::size_t(hlen) + 4);
+    if (!p) {
+      truncated(at, "a record header");
+      return false;
+    }
+    if (const std::string e = parse_header(p + 4, hlen, h); !e.empty()) fail(at, "record header: " + e);
+    const std::uint32_t dlen = load_le<std::uint32_t>(p + 4 + hlen);
+    file_.skip(4 + std::size_t(hlen) + 4);
+    if (dlen > kMaxChunkBytes) fail(at, fmt::format("a record of {} bytes of data: more than a chunk may hold", dlen));
+    const std::size_t have = std::min<std::size_t>(dlen, file_.available());
+    if (have < dlen) {
+      truncated(at, fmt::format("a record of {} bytes (op 0x{:02x})", dlen, op_of(h)));
+      if (cut && op_of(h) == kOpChunk) {
+        const std::uint8_t* d = file_.need(have);
+        data.assign(d, d + have);
+        file_.skip(have);
+        *cut = true;
+        return true;
+      }
+      return false;
+    }
+    const std::uint8_t* d = file_.need(dlen);
+    data.assign(d, d + dlen);
+    file_.skip(dlen);
+    return true;
+  }
+
+  void truncated(std::uint64_t at, const std::string& what) {
+    notify(options_, fmt::format("{}: warning: the bag ends at byte offset {} inside {} that starts at byte offset {} "
+                                 "(a recording cut short): read up to the last whole record",
+                                 file_.path(), file_.size(), what, at));
+  }
+
+  void connection(const Header& h, const std::uint8_t* data, std::size_t n, std::uint64_t at) {
+    const auto conn = field_value<std::uint32_t>(h, "conn");
+    const auto topic = h.get("topic");
+    if (!conn || !topic) fail(at, "a connection record without conn or topic");
+    Header d;
+    if (const std::string e = parse_header(data, n, d); !e.empty()) fail(at, "connection record's data: " + e);
+    Connection c;
+    c.topic = std::string(*topic);
+    c.type = std::string(d.get("type").value_or(""));
+    c.md5 = std::string(d.get("md5sum").value_or(""));
+    connections_[*conn] = std::move(c);
+  }
+
+  void read_index() {
+    file_.seek(index_pos_);
+    Header h;
+    std::vector<std::uint8_t> data;
+    while (true) {
+      const std::uint64_t at = file_.offset();
+      if (!top_record(h, data)) break;
+      const std::uint8_t op = op_of(h);
+      if (op == kOpConnection) {
+        connection(h, data.data(), data.size(), at);
+      } else if (op == kOpChunkInfo) {
+        for (std::size_t k = 0; k + 8 <= data.size(); k += 8)
+          counts_[load_le<std::uint32_t>(data.data() + k)] += load_le<std::uint32_t>(data.data() + k + 4);
+      }
+    }
+  }
+
+  // Decompresses the chunk record (h, data) into chunk_.
+  void open_chunk(const Header& h, std::vector<std::uint8_t>& data, std::uint64_t at, bool cut) {
+    const std::string compression(h.get("compression").value_or(""));
+    const auto size = field_value<std::uint32_t>(h, "size");
+    if (!size) fail(at, "a chunk record without its size field");
+    if (compression == "none") {
+      if (!cut && data.size() != *size)
+        fail(at, fmt::format("an uncompressed chunk of {} bytes that says it holds {}", data.size(), *size));
+      chunk_.swap(data);
+    } else if (cut) {
+      chunk_.clear();  // a compressed chunk cut short cannot be read
+    } else if (compression == "bz2") {
+      decompress_bz2(data.data(), data.size(), chunk_, *size, file_.path(), at);
+    } else if (compression == "lz4") {
+      decompress_lz4_frame(data.data(), data.size(), chunk_, *size, file_.path(), at);
+    } else {
+      fail(at, fmt::format("chunk compression '{}': expected none, bz2 or lz4", clipped(compression)));
+    }
+    chunk_offset_ = at;
+    pending_ = 0;
+  }
+
+  // The records of chunk_ from pending_: connections, or (decode) the selected messages, until the
+  // block is full or the chunk ends.
+  void inner_records(const std::vector<std::uint8_t>& c, std::uint64_t at, std::size_t& pos, bool decode) {
+    Header h;
+    while (pos < c.size()) {
+      if (decode && sink_.full()) return;
+      const std::size_t start = pos;
+      auto bad = [&](const std::string& what) {
+        fail(at, fmt::format("in the chunk, at byte {} of its {} uncompressed bytes: {}", start, c.size(), what));
+      };
+      if (c.size() - pos < 4) break;  // cut off: whole records only
+      const std::uint32_t hlen = load_le<std::uint32_t>(c.data() + pos);
+      if (hlen > c.size() - pos - 4) break;
+      if (const std::string e = parse_header(c.data() + pos + 4, hlen, h); !e.empty()) bad("record header: " + e);
+      pos += 4 + std::size_t(hlen);
+      if (c.size() - pos < 4) {
+        pos = c.size();
+        break;
+      }
+      const std::uint32_t dlen = load_le<std::uint32_t>(c.data() + pos);
+      pos += 4;
+      if (dlen > c.size() - pos) {
+        pos = c.size();
+        break;
+      }
+      const std::uint8_t* d = c.data() + pos;
+      pos += dlen;
+      const std::uint8_t op = op_of(h);
+      if (op == kOpConnection) {
+        if (!decode) connection(h, d, dlen, at);
+      } else if (op == kOpMessage && decode) {
+        const auto conn = field_value<std::uint32_t>(h, "conn");
+        if (!conn) bad("a message record without conn");
+        if (selected_.count(*conn)) message(h, d, dlen, at, start);
+      } else if (op == 0) {
+        bad("a record without op");
+      }
+    }
+    pos = c.size();
+  }
+
+  void scan_connections() {
+    Header h;
+    std::vector<std::uint8_t> data;
+    while (true) {
+      const std::uint64_t at = file_.offset();
+      bool cut = false;
+      if (!top_record(h, data, &cut)) break;
+      if (op_of(h) == kOpChunk) {
+        open_chunk(h, data, at, cut);
+        std::size_t pos = 0;
+        inner_records(chunk_, at, pos, false);
+      } else if (op_of(h) == kOpConnection) {
+        connection(h, data.data(), data.size(), at);
+      }
+      if (cut) break;
+    }
+    chunk_.clear();
+    pending_ = 0;
+  }
+
+  void choose() {
+    std::vector<TopicChoice> topics;
+    std::map<std::string, std::size_t> index;
+    for (const auto& [id, c] : connections_) {
+      if (!index.count(c.topic)) {
+        index[c.topic] = topics.size();
+        topics.push_back({c.topic, c.type, 0});
+      }
+      topics[index[c.topic]].messages += counts_.count(id) ? counts_[id] : 0;
+    }
+    const std::size_t k = choose_imu_topic(topics, options_.topic, "sensor_msgs/Imu", file_.path(), options_);
+    for (const auto& [id, c] : connections_)
+      if (c.topic == topics[k].name) {
+        if (!c.md5.empty() && c.md5 != kImuMd5)
+          throw Error(fmt::format("{}: topic {}: sensor_msgs/Imu with MD5 sum {}, expected {} (a different "
+                                  "definition of the message)",
+                                  file_.path(), c.topic, clipped(c.md5), kImuMd5));
+        selected_.insert(id);
+      }
+  }
+
+  bool next_chunk() {
+    Header h;
+    while (file_.offset() < index_pos_) {
+      const std::uint64_t at = file_.offset();
+      bool cut = false;
+      if (!top_record(h, raw_, &cut)) return false;
+      if (op_of(h) == kOpChunk) {
+        open_chunk(h, raw_, at, cut);
+        if (cut) index_pos_ = 0;  // nothing after it
+        return true;
+      }
+    }
+    return false;
+  }
+
+  void message(const Header& h, const std::uint8_t* d, std::size_t n, std::uint64_t at, std::size_t pos) {
+    ImuMessage m;
+    std::string error;
+    auto where = [&] { return fmt::format("byte offset {} (chunk), byte {} in it (an Imu message)", at, pos); };
+    if (!decode_ros1_imu(d, n, m, error)) throw Error(fmt::format("{}: {}: {}", file_.path(), where(), error));
+    const auto time = field_value<std::uint64_t>(h, "time");
+    if (!clock_told_) {
+      clock_told_ = true;
+      use_record_time_ = m.stamp_ns == 0;
+      notify(options_, use_record_time_
+                           ? fmt::format("{}: warning: the messages' header.stamp is 0: time from the bag's record "
+                                         "time, when the message was received, not when it was measured",
+                                         file_.path())
+                           : fmt::format("{}: time from header.stamp, the driver's time of the sample; gx,gy,gz from "
+                                         "angular_velocity, converted from rad/s to deg/s; ax,ay,az from "
+                                         "linear_acceleration in m/s^2",
+                                         file_.path()));
+    }
+    double t_s = seconds_of_ns(m.stamp_ns);
+    if (use_record_time_) {
+      if (!time) throw Error(fmt::format("{}: {}: a message record without its time", file_.path(), where()));
+      const std::uint64_t v = *time;
+      t_s = static_cast<double>(v & 0xffffffffu) + static_cast<double>(v >> 32) / 1e9;
+    }
+    if (!m.gyro_provided)
+      throw Error(fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)",
+                              file_.path(), where()));
+    sink_.add(t_s, m.gyro_rad_s, m.accel_m_s2, 0, where);
+  }
+
+  void finish() {
+    done_ = true;
+    if (sink_.total() == 0)
+      throw Error(fmt::format("{}: the topic has no messages in the bag's chunks", file_.path()));
+    notify(options_, fmt::format("{}: read {} Imu messages", file_.path(), sink_.total()));
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<ImuStream> open_rosbag1(const std::string& path, const LogReadOptions& options) {
+  return std::make_unique<RosBag1Stream>(path, options);
+}
+
+}  // namespace gyrocal::internal

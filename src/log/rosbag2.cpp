@@ -1,0 +1,249 @@
+// rosbag2: its sqlite3 storage (the schema of ros2/rosbag2's rosbag2_storage_sqlite3: tables
+// topics(id, name, type, serialization_format, ...) and messages(id, topic_id, timestamp, data)),
+// opened read-only and immutable so that nothing is created beside it; and a bag's folder, whose
+// storage files (.db3 or .mcap, told by their first bytes) are read one after another.
+#include <algorithm>
+#include <dirent.h>
+#include <fmt/format.h>
+#include <sqlite3.h>
+#include <sys/stat.h>
+
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/files.hpp"
+#include "gyrocal/core/text.hpp"
+
+#include "binary_internal.hpp"
+
+namespace gyrocal::internal {
+
+namespace {
+
+// An RFC 3986 file: URI for the path, so that '?', '#' and '%' in a name stay part of it.
+std::string file_uri(const std::string& path) {
+  std::string uri = "file:";
+  for (unsigned char c : path) {
+    if (std::isalnum(c) || c == '/' || c == '-' || c == '_' || c == '.' || c == '~')
+      uri += static_cast<char>(c);
+    else
+      uri += fmt::format("%{:02X}", c);
+  }
+  return uri + "?immutable=1";
+}
+
+class Statement {
+ public:
+  Statement(sqlite3* db, const char* sql, const std::string& path) {
+    if (sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) != SQLITE_OK)
+      throw Error(fmt::format("{}: sqlite: {} (in \"{}\"): expected a rosbag2 sqlite3 bag", path, sqlite3_errmsg(db),
+                              sql));
+  }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+  sqlite3_stmt* get() const { return stmt_; }
+
+ private:
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+class SqliteStream final : public ImuStream {
+ public:
+  SqliteStream(const std::string& path, const LogReadOptions& options)
+      : path_(path), options_(options), sink_(path, {true, false}), names_(StreamColumns{true, false}.names()) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) throw_at(path, 0, "cannot open for reading: no such file");
+    size_ = static_cast<std::size_t>(st.st_size);
+    note_input(path);
+    if (sqlite3_open_v2(file_uri(path).c_str(), &db_, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr) != SQLITE_OK) {
+      const std::string e = db_ ? sqlite3_errmsg(db_) : "out of memory";
+      sqlite3_close(db_);
+      db_ = nullptr;
+      throw Error(fmt::format("{}: sqlite: {}", path, e));
+    }
+    std::vector<TopicChoice> topics;
+    std::vector<std::pair<std::int64_t, std::string>> ids;  // id, serialization_format
+    {
+      Statement s(db_, "SELECT id, name, type, serialization_format FROM topics ORDER BY id", path);
+      int rc;
+      while ((rc = sqlite3_step(s.get())) == SQLITE_ROW) {
+        auto text = [&](int col) {
+          const unsigned char* v = sqlite3_column_text(s.get(), col);
+          return v ? std::string(reinterpret_cast<const char*>(v)) : std::string();
+        };
+        topics.push_back({text(1), text(2), 0});
+        ids.emplace_back(sqlite3_column_int64(s.get(), 0), text(3));
+      }
+      if (rc != SQLITE_DONE) throw Error(fmt::format("{}: sqlite: {} (reading topics)", path, sqlite3_errmsg(db_)));
+    }
+    const std::size_t k = choose_imu_topic(topics, options.topic, "sensor_msgs/msg/Imu", path, options);
+    if (ids[k].second != "cdr")
+      throw Error(fmt::format("{}: topic {}: serialization_format '{}', expected cdr", path, topics[k].name,
+                              clipped(ids[k].second)));
+    messages_ = std::make_unique<Statement>(
+        db_, "SELECT timestamp, data, id FROM messages WHERE topic_id = ? ORDER BY id", path);
+    sqlite3_bind_int64(messages_->get(), 1, ids[k].first);
+  }
+  ~SqliteStream() override {
+    messages_.reset();
+    if (db_) sqlite3_close(db_);
+  }
+
+  const std::vector<std::string>& names() const override { return names_; }
+  std::size_t bytes_read() const override { return done_ ? size_ : 0; }
+  std::size_t file_size() const override { return size_; }
+
+  bool next(RateLog& block) override {
+    if (done_) return false;
+    sink_.begin(block, names_);
+    while (!sink_.full()) {
+      const int rc = sqlite3_step(messages_->get());
+      if (rc == SQLITE_DONE) {
+        done_ = true;
+        if (sink_.total() == 0) throw Error(fmt::format("{}: the topic has no messages in the bag", path_));
+        notify(options_, fmt::format("{}: read {} Imu messages", path_, sink_.total()));
+        break;
+      }
+      if (rc != SQLITE_ROW)
+        throw Error(fmt::format("{}: sqlite: {} (reading messages, after {} of them)", path_, sqlite3_errmsg(db_),
+                                sink_.total()));
+      sqlite3_stmt* s = messages_->get();
+      const std::int64_t receive_ns = sqlite3_column_int64(s, 0);
+      const auto* data = static_cast<const std::uint8_t*>(sqlite3_column_blob(s, 1));
+      const std::size_t n = static_cast<std::size_t>(sqlite3_column_bytes(s, 1));
+      const std::int64_t id = sqlite3_column_int64(s, 2);
+      auto where = [&] { return fmt::format("messages.id {}", id); };
+      ImuMessage m;
+      std::string error;
+      if (!data || !decode_cdr_imu(data, n, m, error))
+        throw Error(fmt::format("{}: {}: {}", path_, where(), data ? error : std::string("an empty message")));
+      if (!clock_told_) {
+        clock_told_ = true;
+        use_receive_time_ = m.stamp_ns == 0;
+        notify(options_, use_receive_time_
+                             ? fmt::format("{}: warning: the messages' header.stamp is 0: time from the bag's "
+                                           "timestamp, when the message was received, not when it was measured",
+                                           path_)
+                             : fmt::format("{}: time from header.stamp, the driver's time of the sample; gx,gy,gz "
+                                           "from angular_velocity, converted from rad/s to deg/s; ax,ay,az from "
+                                           "linear_acceleration in m/s^2",
+                                           path_));
+      }
+      if (!m.gyro_provided)
+        throw Error(fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)", path_,
+                                where()));
+      const double t_s = seconds_of_ns(use_receive_time_ ? receive_ns : m.stamp_ns);
+      sink_.add(t_s, m.gyro_rad_s, m.accel_m_s2, 0, where);
+    }
+    return block.rows() > 0;
+  }
+
+ private:
+  std::string path_;
+  LogReadOptions options_;
+  SampleSink sink_;
+  std::vector<std::string> names_;
+  sqlite3* db_ = nullptr;
+  std::unique_ptr<Statement> messages_;
+  std::size_t size_ = 0;
+  bool use_receive_time_ = false, clock_told_ = false, done_ = false;
+};
+
+// A bag's folder: its storage files in the order of their split index (name_0, name_1, ...).
+class FolderStream final : public ImuStream {
+ public:
+  FolderStream(const std::string& path, const LogReadOptions& options) : path_(path), options_(options) {
+    DIR* dir = ::opendir(path.c_str());
+    if (!dir) throw_at(path, 0, "cannot open the folder");
+    while (const dirent* e = ::readdir(dir)) {
+      const std::string name = e->d_name;
+      if (name == "." || name == "..") continue;
+      const std::string file = path + "/" + name;
+      struct stat st {};
+      if (::stat(file.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
+      const LogFormat f = detect_log_format(file);
+      if (f == LogFormat::rosbag2_sqlite3 || f == LogFormat::mcap) files_.push_back(file);
+    }
+    ::closedir(dir);
+    // Natural order: the split index after the last '_' counts as a number.
+    auto index = [](const std::string& f) {
+      const std::size_t dot = f.rfind('.'), us = f.rfind('_', dot);
+      long long v = -1;
+      if (us != std::string::npos && dot != std::string::npos && dot > us + 1) {
+        v = 0;
+        for (std::size_t i = us + 1; i < dot; ++i) {
+          if (f[i] < '0' || f[i] > '9') return -1LL;
+          v = v * 10 + (f[i] - '0');
+        }
+      }
+      return v;
+    };
+    std::sort(files_.begin(), files_.end(), [&](const std::string& a, const std::string& b) {
+      const long long ia = index(a), ib = index(b);
+      return ia != ib ? ia < ib : a < b;
+    });
+    if (files_.empty())
+      throw_at(path, 0, "a folder without a rosbag2 storage file (.db3 or .mcap): expected a bag's folder");
+    notify(options_, fmt::format("{}: rosbag2 folder: {} storage file{}", path, files_.size(),
+                                 files_.size() == 1 ? "" : "s, read in order"));
+    open(0);
+  }
+
+  const std::vector<std::string>& names() const override { return current_->names(); }
+  std::size_t bytes_read() const override { return done_bytes_ + current_->bytes_read(); }
+  std::size_t file_size() const override { return total_bytes_; }
+
+  bool next(RateLog& block) override {
+    while (true) {
+      if (current_->next(block)) {
+        check_time(block);
+        return true;
+      }
+      if (index_ + 1 >= files_.size()) return false;
+      done_bytes_ += current_->file_size();
+      open(index_ + 1);
+    }
+  }
+
+ private:
+  std::string path_;
+  LogReadOptions options_;
+  std::vector<std::string> files_;
+  std::size_t index_ = 0;
+  std::unique_ptr<ImuStream> current_;
+  std::size_t done_bytes_ = 0, total_bytes_ = 0;
+  double last_t_ = -1e300;
+
+  void open(std::size_t k) {
+    index_ = k;
+    const std::vector<std::string> names = current_ ? current_->names() : std::vector<std::string>{};
+    current_ = open_imu_stream(files_[k], detect_log_format(files_[k]), options_);
+    if (k == 0) {
+      for (const std::string& f : files_) {
+        struct stat st {};
+        if (::stat(f.c_str(), &st) == 0) total_bytes_ += static_cast<std::size_t>(st.st_size);
+      }
+    } else if (current_->names() != names) {
+      throw_at(files_[k], 0, "its columns differ from the bag's first storage file's");
+    }
+  }
+
+  // Time must go on increasing from one storage file into the next.
+  void check_time(const RateLog& block) {
+    const std::vector<double>& t = block.t_s();
+    if (!t.empty() && !(t.front() > last_t_))
+      throw_at(files_[index_], 0,
+               fmt::format("its first time {:.9f} s does not follow the previous file's last, {:.9f} s", t.front(),
+                           last_t_));
+    if (!t.empty()) last_t_ = t.back();
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<ImuStream> open_rosbag2(const std::string& path, const LogReadOptions& options) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return std::make_unique<FolderStream>(path, options);
+  return std::make_unique<SqliteStream>(path, options);
+}
+
+}  // namespace gyrocal::internal

@@ -1,0 +1,538 @@
+// PX4 ULog, from the "ULog File Format" specification in the PX4 User Guide (docs.px4.io,
+// dev_log/ulog_file_format): a 16-byte header, then messages of uint16 size, uint8 type and a
+// payload; the 'F' messages define the layout of every logged topic, 'A' subscribes a topic
+// instance to a msg_id, 'D' carries its data. Little-endian, packed, trailing padding not written.
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <map>
+#include <optional>
+#include <set>
+
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/text.hpp"
+
+#include "binary_internal.hpp"
+
+namespace gyrocal::internal {
+
+namespace {
+
+enum class Kind { i8, u8, i16, u16, i32, u32, i64, u64, f32, f64, boolean, character, nested };
+
+struct Field {
+  std::string name;
+  Kind kind = Kind::u8;
+  std::size_t offset = 0, size = 0, count = 1;  // size of one element
+};
+
+struct Format {
+  std::vector<Field> fields;
+  std::size_t size = 0;      // with padding
+  std::size_t unpadded = 0;  // without the trailing _padding fields, which 'D' messages leave out
+  const Field* find(std::string_view name) const {
+    for (const Field& f : fields)
+      if (f.name == name) return &f;
+    return nullptr;
+  }
+};
+
+std::optional<std::pair<Kind, std::size_t>> basic_type(std::string_view t) {
+  static const std::pair<std::string_view, std::pair<Kind, std::size_t>> types[] = {
+      {"int8_t", {Kind::i8, 1}},   {"uint8_t", {Kind::u8, 1}},   {"int16_t", {Kind::i16, 2}},
+      {"uint16_t", {Kind::u16, 2}}, {"int32_t", {Kind::i32, 4}},  {"uint32_t", {Kind::u32, 4}},
+      {"int64_t", {Kind::i64, 8}},  {"uint64_t", {Kind::u64, 8}}, {"float", {Kind::f32, 4}},
+      {"double", {Kind::f64, 8}},   {"bool", {Kind::boolean, 1}}, {"char", {Kind::character, 1}}};
+  for (const auto& [name, type] : types)
+    if (name == t) return type;
+  return std::nullopt;
+}
+
+double load_value(const std::uint8_t* p, Kind k) {
+  switch (k) {
+    case Kind::i8: return static_cast<std::int8_t>(p[0]);
+    case Kind::u8:
+    case Kind::boolean:
+    case Kind::character: return p[0];
+    case Kind::i16: return load_le<std::int16_t>(p);
+    case Kind::u16: return load_le<std::uint16_t>(p);
+    case Kind::i32: return load_le<std::int32_t>(p);
+    case Kind::u32: return load_le<std::uint32_t>(p);
+    case Kind::i64: return static_cast<double>(load_le<std::int64_t>(p));
+    case Kind::u64: return static_cast<double>(load_le<std::uint64_t>(p));
+    case Kind::f32: return load_le<float>(p);
+    case Kind::f64: return load_le<double>(p);
+    case Kind::nested: break;
+  }
+  return NAN;
+}
+
+std::uint64_t load_u64(const std::uint8_t* p, const Field& f) {
+  if (f.kind == Kind::u64 || f.kind == Kind::i64) return load_le<std::uint64_t>(p + f.offset);
+  return static_cast<std::uint64_t>(std::max(0.0, load_value(p + f.offset, f.kind)));
+}
+
+// The topics a gyro can be read from, and what each one is.
+struct TopicInfo {
+  std::string_view name;
+  bool raw;
+  std::string_view what;
+};
+constexpr TopicInfo kTopics[] = {
+    {"sensor_gyro", true, "the sensor's output in the FRD board frame, before PX4's calibration"},
+    {"sensor_gyro_fifo", true, "the sensor's FIFO at its full rate, before PX4's calibration"},
+    {"sensor_combined", false, "calibrated and averaged by PX4"},
+    {"vehicle_imu", false, "calibrated and integrated by PX4 (delta angles)"},
+    {"vehicle_angular_velocity", false, "calibrated, bias-corrected and filtered by PX4"},
+};
+
+const TopicInfo* topic_info(std::string_view name) {
+  for (const TopicInfo& t : kTopics)
+    if (t.name == name) return &t;
+  return nullptr;
+}
+
+class ULogStream final : public ImuStream {
+ public:
+  ULogStream(const std::string& path, const LogReadOptions& options)
+      : file_(path), options_(options), sink_(path, {}) {
+    const std::uint8_t* h = file_.need(16);
+    if (!h) throw_at_offset(path, 0, "a ULog file of fewer than 16 bytes: expected its header");
+    if (h[7] != 1) notify(options_, fmt::format("{}: ULog version {}, read as version 1", path, h[7]));
+    file_.skip(16);
+    read_definitions();
+    // The subscriptions at the start of the data section tell which raw topics are logged.
+    const std::uint64_t data_start = file_.offset();
+    quiet_ = true;
+    std::uint16_t size = 0;
+    while (file_.offset() - data_start < (std::uint64_t(4) << 20)) {
+      const std::uint8_t* p = message(size);
+      if (!p) break;
+      if (message_type_ == 'A' && size > 3) subscribed_.emplace(reinterpret_cast<const char*>(p + 3), size - 3u);
+    }
+    quiet_ = false;
+    file_.seek(data_start);
+    choose();
+  }
+
+  const std::vector<std::string>& names() const override { return names_; }
+  std::size_t bytes_read() const override { return file_.bytes_read(); }
+  std::size_t file_size() const override { return static_cast<std::size_t>(file_.size()); }
+
+  bool next(RateLog& block) override {
+    if (done_) return false;
+    sink_.begin(block, names_);
+    while (!sink_.full()) {
+      if (!step()) {
+        finish();
+        break;
+      }
+    }
+    return block.rows() > 0;
+  }
+
+ private:
+  ByteFile file_;
+  LogReadOptions options_;
+  SampleSink sink_;
+  std::vector<std::string> names_;
+  std::map<std::string, std::string, std::less<>> format_text_;  // name -> "type field;..."
+  std::map<std::string, Format, std::less<>> formats_;
+  std::vector<std::string> defined_order_;
+  std::array<std::uint64_t, 3> appended_{0, 0, 0};
+  std::string topic_;
+  const TopicInfo* info_ = nullptr;
+  int instance_ = 0;
+  const Format* format_ = nullptr;
+  std::map<std::uint16_t, std::pair<std::string, int>> subscriptions_;  // msg_id -> topic, multi_id
+  std::map<std::pair<std::string, int>, std::size_t> messages_;        // per topic instance
+  std::set<std::uint16_t> selected_;
+  // Where in a message the values are.
+  const Field *t_ = nullptr, *gyro_[3] = {nullptr, nullptr, nullptr}, *accel_ = nullptr, *temp_ = nullptr;
+  const Field *dt_ = nullptr, *dv_dt_ = nullptr, *scale_ = nullptr, *samples_ = nullptr;
+  std::string clock_;
+  std::size_t dropouts_ = 0;
+  double dropout_ms_ = 0;
+  std::uint64_t message_offset_ = 0;
+  char message_type_ = 0;
+  bool done_ = false, quiet_ = false;
+  std::set<std::string, std::less<>> subscribed_;  // topics subscribed near the start of the data
+
+  std::string where() const { return fmt::format("byte offset {} ('{}' message)", message_offset_, message_type_); }
+  [[noreturn]] void fail(const std::string& what) const { throw_at_offset(file_.path(), message_offset_, what); }
+
+  // The next message's header and payload; false at the end of the file (a cut-off last message
+  // is warned of). Within appended data, a message that would run past the next appended offset
+  // is cut off there, as the specification's appended-data flag means.
+  const std::uint8_t* message(std::uint16_t& size) {
+    while (true) {
+      message_offset_ = file_.offset();
+      for (std::uint64_t a : appended_)
+        if (a > message_offset_ && a < message_offset_ + 3) {
+          file_.seek(a);
+          message_offset_ = a;
+        }
+      const std::uint8_t* h = file_.need(3);
+      if (!h) {
+        if (file_.available() > 0) truncated("a message header");
+        return nullptr;
+      }
+      size = load_le<std::uint16_t>(h);
+      message_type_ = static_cast<char>(h[2]);
+      std::uint64_t next_appended = 0;
+      for (std::uint64_t a : appended_)
+        if (a > message_offset_ + 3 && a < message_offset_ + 3 + size && (next_appended == 0 || a < next_appended))
+          next_appended = a;
+      if (next_appended) {  // the log was cut here and data appended: go on from the appended part
+        file_.seek(next_appended);
+        continue;
+      }
+      const std::uint8_t* p = file_.need(3 + std::size_t(size));
+      if (!p) {
+        truncated(fmt::format("a '{}' message of {} bytes", printable(message_type_), size));
+        return nullptr;
+      }
+      file_.skip(3 + std::size_t(size));
+      return p + 3;
+    }
+  }
+
+  static std::string printable(char c) {
+    return (c >= 0x20 && c < 0x7f) ? std::string(1, c) : fmt::format("\\x{:02x}", static_cast<unsigned char>(c));
+  }
+
+  void truncated(const std::string& what) {
+    if (quiet_) return;
+    notify(options_, fmt::format("{}: warning: the log ends at byte offset {} inside {} (a recording cut short): "
+                                 "read up to the last whole message",
+                                 file_.path(), file_.size(), what));
+  }
+
+  void read_definitions() {
+    bool first = true;
+    while (true) {
+      const std::uint64_t at = file_.offset();
+      const std::uint8_t* h = file_.need(3);
+      if (!h) break;
+      const char type = static_cast<char>(h[2]);
+      if (type == 'A' || type == 'D' || type == 'L' || type == 'C' || type == 'S' || type == 'O' || type == 'R') break;
+      std::uint16_t size = 0;
+      const std::uint8_t* p = message(size);
+      if (!p) break;
+      if (type == 'B') {
+        if (!first) fail("a flag-bits ('B') message after the first message: expected it first or not at all");
+        if (size < 40) fail(fmt::format("a flag-bits ('B') message of {} bytes: expected 40", size));
+        const std::uint8_t* incompat = p + 8;
+        if (incompat[0] & ~1u)
+          fail(fmt::format("incompatible flag bits 0x{:02x} set: this reader knows only bit 0 (data appended)",
+                           incompat[0]));
+        for (int i = 1; i < 8; ++i)
+          if (incompat[i]) fail(fmt::format("incompatible flag byte {} is 0x{:02x}: expected 0", i, incompat[i]));
+        if (incompat[0] & 1u)
+          for (int i = 0; i < 3; ++i) appended_[static_cast<std::size_t>(i)] = load_le<std::uint64_t>(p + 16 + 8 * i);
+      } else if (type == 'F') {
+        const std::string_view text(reinterpret_cast<const char*>(p), size);
+        const std::size_t colon = text.find(':');
+        if (colon == std::string_view::npos || colon == 0)
+          fail("a format ('F') message without 'name:': expected \"name:type field;...\"");
+        std::string name(text.substr(0, colon));
+        if (!format_text_.count(name)) defined_order_.push_back(name);
+        format_text_[name] = std::string(text.substr(colon + 1));
+      } else if (type != 'I' && type != 'M' && type != 'P' && type != 'Q') {
+        fail(fmt::format("unknown message type '{}' in the definitions: expected B, F, I, M, P or Q",
+                         printable(type)));
+      }
+      (void)at;
+      first = false;
+    }
+  }
+
+  const Format& resolve(const std::string& name, int depth = 0) {
+    if (auto it = formats_.find(name); it != formats_.end()) return it->second;
+    if (depth > 16) fail(fmt::format("format '{}' nests deeper than 16 levels: a loop?", clipped(name)));
+    const auto text = format_text_.find(name);
+    if (text == format_text_.end()) fail(fmt::format("format '{}' is used but no 'F' message defines it", clipped(name)));
+    Format f;
+    std::size_t pos = 0;
+    const std::string& s = text->second;
+    while (pos < s.size()) {
+      std::size_t semi = s.find(';', pos);
+      if (semi == std::string::npos) semi = s.size();
+      const std::string_view item(s.data() + pos, semi - pos);
+      pos = semi + 1;
+      if (item.empty()) continue;
+      const std::size_t space = item.find(' ');
+      if (space == std::string_view::npos)
+        fail(fmt::format("format '{}': field '{}' has no name: expected \"type name\"", clipped(name), clipped(item)));
+      std::string_view type = item.substr(0, space);
+      Field field;
+      field.name = std::string(item.substr(space + 1));
+      if (const std::size_t bracket = type.find('['); bracket != std::string_view::npos) {
+        const std::string_view n = type.substr(bracket + 1, type.size() - bracket - 2);
+        field.count = 0;
+        for (char c : n) {
+          if (c < '0' || c > '9' || field.count > 65535)
+            fail(fmt::format("format '{}': bad array size in '{}'", clipped(name), clipped(item)));
+          field.count = field.count * 10 + static_cast<std::size_t>(c - '0');
+        }
+        type = type.substr(0, bracket);
+      }
+      if (const auto basic = basic_type(type)) {
+        field.kind = basic->first;
+        field.size = basic->second;
+      } else {
+        field.kind = Kind::nested;
+        field.size = resolve(std::string(type), depth + 1).size;
+      }
+      field.offset = f.size;
+      f.size += field.size * field.count;
+      if (f.size > 65535) fail(fmt::format("format '{}' is larger than a message can be", clipped(name)));
+      if (!field.name.starts_with("_padding")) f.unpadded = f.size;
+      f.fields.push_back(std::move(field));
+    }
+    return formats_.emplace(name, std::move(f)).first->second;
+  }
+
+  void choose() {
+    const std::string& path = file_.path();
+    auto defined = [&](std::string_view t) { return format_text_.count(std::string(t)) > 0; };
+    std::string listing;
+    for (const TopicInfo& t : kTopics)
+      if (defined(t.name))
+        listing += fmt::format("{}{} ({})", listing.empty() ? "" : ", ", t.name, t.raw ? "raw" : "processed");
+    if (listing.empty()) listing = "none";
+    if (!options_.topic.empty()) {
+      topic_ = options_.topic;
+      info_ = topic_info(topic_);
+      if (!info_)
+        throw Error(fmt::format("{}: --topic {}: not a gyro topic gyrocal reads; expected one of sensor_gyro, "
+                                "sensor_gyro_fifo, sensor_combined, vehicle_imu, vehicle_angular_velocity "
+                                "(in this log: {})",
+                                path, clipped(topic_), listing));
+      if (!defined(topic_))
+        throw Error(fmt::format("{}: --topic {}: the log does not hold this topic; its gyro topics are: {}", path,
+                                topic_, listing));
+    } else {
+      // The first raw topic logged, else the first defined.
+      for (const TopicInfo& t : kTopics)
+        if (t.raw && defined(t.name) && subscribed_.count(t.name)) {
+          info_ = &t;
+          break;
+        }
+      for (const TopicInfo& t : kTopics)
+        if (!info_ && t.raw && defined(t.name)) info_ = &t;
+      if (!info_)
+        throw Error(fmt::format(
+            "{}: the log holds no raw gyro topic (sensor_gyro, sensor_gyro_fifo); its gyro topics are: {}. A "
+            "processed topic was calibrated by PX4, and a calibration from it calibrates that calibration: choose one "
+            "with --topic only if that is what you mean, or log sensor_gyro at the sensor's rate",
+            path, listing));
+      topic_ = std::string(info_->name);
+    }
+    instance_ = options_.instance < 0 ? 0 : options_.instance;
+    format_ = &resolve(topic_);
+    const Format& f = *format_;
+    auto need_field = [&](std::string_view n, std::size_t count) {
+      const Field* field = f.find(n);
+      if (!field || field->count != count || field->kind == Kind::nested)
+        throw Error(fmt::format("{}: format {} has no field {}{}: the topic's layout is not one this reader knows",
+                                path, topic_, n, count > 1 ? fmt::format("[{}]", count) : std::string()));
+      return field;
+    };
+    const Field* sample = f.find("timestamp_sample");
+    clock_ = "timestamp_sample, the time the sensor was read (us since boot)";
+    if (topic_ == "sensor_combined" || !sample) {
+      sample = need_field("timestamp", 1);
+      clock_ = topic_ == "sensor_combined" ? "timestamp, the gyro's sample time (us since boot)"
+                                           : "timestamp (us since boot; the topic has no timestamp_sample)";
+    }
+    t_ = sample;
+    bool accel = false, temp = false;
+    if (topic_ == "sensor_gyro") {
+      for (int i = 0; i < 3; ++i) gyro_[i] = need_field(std::string(1, "xyz"[i]), 1);
+      temp_ = f.find("temperature");
+      temp = temp_ != nullptr;
+    } else if (topic_ == "sensor_gyro_fifo") {
+      for (int i = 0; i < 3; ++i) gyro_[i] = need_field(std::string(1, "xyz"[i]), 32);
+      dt_ = need_field("dt", 1);
+      scale_ = need_field("scale", 1);
+      samples_ = need_field("samples", 1);
+    } else if (topic_ == "sensor_combined") {
+      gyro_[0] = need_field("gyro_rad", 3);
+      accel_ = f.find("accelerometer_m_s2");
+      accel = accel_ && accel_->count == 3;
+      if (!accel) accel_ = nullptr;
+    } else if (topic_ == "vehicle_imu") {
+      gyro_[0] = need_field("delta_angle", 3);
+      dt_ = need_field("delta_angle_dt", 1);
+      accel_ = f.find("delta_velocity");
+      dv_dt_ = f.find("delta_velocity_dt");
+      accel = accel_ && accel_->count == 3 && dv_dt_;
+      if (!accel) accel_ = nullptr;
+    } else {
+      gyro_[0] = need_field("xyz", 3);
+    }
+    sink_ = SampleSink(path, {accel, temp});
+    names_ = StreamColumns{accel, temp}.names();
+    std::string others;
+    for (const TopicInfo& t : kTopics)
+      if (defined(t.name) && t.name != topic_)
+        others += fmt::format("{}{} ({})", others.empty() ? "" : ", ", t.name, t.raw ? "raw" : "processed");
+    notify(options_,
+           fmt::format("{}: PX4 ULog: reading {} instance {} ({}){}; time from {}; gx,gy,gz converted from rad/s to "
+                       "deg/s{}{}",
+                       path, topic_, instance_, info_->what, options_.topic.empty() ? ", the raw gyro topic" : "",
+                       clock_, accel ? (topic_ == "vehicle_imu" ? "; ax,ay,az from delta_velocity / delta_velocity_dt"
+                                                                : "; ax,ay,az in m/s^2")
+                                     : "",
+                       others.empty() ? "" : "; also in the log: " + others + " (choose with --topic)"));
+    if (!info_->raw)
+      notify(options_, fmt::format("{}: warning: {} is {}: a calibration from it calibrates what PX4's own "
+                                   "calibration left, not the sensor (sensor_gyro is the raw topic)",
+                                   path, topic_, info_->what));
+  }
+
+  // One message; false at the end of the file.
+  bool step() {
+    std::uint16_t size = 0;
+    const std::uint8_t* p = message(size);
+    if (!p) return false;
+    switch (message_type_) {
+      case 'A': {
+        if (size < 3) fail("a subscription ('A') message of fewer than 3 bytes");
+        const int multi = p[0];
+        const std::uint16_t id = load_le<std::uint16_t>(p + 1);
+        std::string name(reinterpret_cast<const char*>(p + 3), size - 3u);
+        if (!format_text_.count(name))
+          fail(fmt::format("a subscription to '{}', which no 'F' message defines", clipped(name)));
+        subscriptions_[id] = {name, multi};
+        messages_.try_emplace({name, multi}, 0);
+        if (name == topic_ && multi == instance_) selected_.insert(id);
+        break;
+      }
+      case 'R':
+        if (size >= 3) {
+          const std::uint16_t id = load_le<std::uint16_t>(p + 1);
+          subscriptions_.erase(id);
+          selected_.erase(id);
+        }
+        break;
+      case 'D': {
+        if (size < 2) fail("a data ('D') message of fewer than 2 bytes");
+        const std::uint16_t id = load_le<std::uint16_t>(p);
+        const auto sub = subscriptions_.find(id);
+        if (sub == subscriptions_.end())
+          fail(fmt::format("data for msg_id {}, which no 'A' message subscribed: expected a subscription first", id));
+        ++messages_[sub->second];
+        if (selected_.count(id)) decode(p + 2, size - 2u);
+        break;
+      }
+      case 'O':
+        if (size >= 2) {
+          ++dropouts_;
+          dropout_ms_ += load_le<std::uint16_t>(p);
+        }
+        break;
+      case 'L':
+      case 'C':
+      case 'S':
+      case 'I':
+      case 'M':
+      case 'P':
+      case 'Q': break;
+      case 'F':
+        fail("a format ('F') message in the data section: expected every format before the first subscription");
+      default:
+        fail(fmt::format("unknown message type '{}': expected one of A, D, L, C, S, O, R, I, M, P, Q (is the file "
+                         "corrupt here?)",
+                         printable(message_type_)));
+    }
+    return true;
+  }
+
+  void decode(const std::uint8_t* d, std::size_t n) {
+    const Format& f = *format_;
+    if (n < f.unpadded || n > f.size)
+      fail(fmt::format("a {} message of {} bytes: expected {} (its format, less trailing padding){}", topic_, n,
+                       f.unpadded, f.size != f.unpadded ? fmt::format(" to {}", f.size) : std::string()));
+    const double t_us = static_cast<double>(load_u64(d, *t_));
+    double g[3], a[3] = {NAN, NAN, NAN};
+    double temp = temp_ ? load_value(d + temp_->offset, temp_->kind) : NAN;
+    const auto where = [this] { return this->where(); };
+    if (topic_ == "sensor_gyro_fifo") {
+      const int count = static_cast<int>(load_value(d + samples_->offset, samples_->kind));
+      const double dt_us = load_value(d + dt_->offset, dt_->kind);
+      const double scale = load_value(d + scale_->offset, scale_->kind);
+      if (count < 1 || count > 32) fail(fmt::format("sensor_gyro_fifo: {} samples, expected 1 to 32", count));
+      if (!(dt_us > 0) || !std::isfinite(dt_us)) fail(fmt::format("sensor_gyro_fifo: dt {} us, expected > 0", dt_us));
+      // timestamp_sample is the newest sample's; the others are dt apart before it.
+      for (int s = 0; s < count; ++s) {
+        for (int i = 0; i < 3; ++i)
+          g[i] = scale * load_le<std::int16_t>(d + gyro_[i]->offset + 2 * static_cast<std::size_t>(s));
+        sink_.add((t_us - (count - 1 - s) * dt_us) / 1e6, g, nullptr, NAN, where);
+      }
+      return;
+    }
+    if (topic_ == "sensor_gyro") {
+      for (int i = 0; i < 3; ++i) g[i] = load_value(d + gyro_[i]->offset, gyro_[i]->kind);
+    } else {
+      for (int i = 0; i < 3; ++i) g[i] = load_value(d + gyro_[0]->offset + 4 * static_cast<std::size_t>(i), Kind::f32);
+      if (gyro_[0]->kind != Kind::f32) fail(fmt::format("{}: expected float gyro fields", topic_));
+    }
+    if (accel_)
+      for (int i = 0; i < 3; ++i) a[i] = load_value(d + accel_->offset + 4 * static_cast<std::size_t>(i), accel_->kind);
+    if (topic_ == "vehicle_imu") {
+      const double dt_us = load_value(d + dt_->offset, dt_->kind);
+      if (!(dt_us > 0)) fail(fmt::format("vehicle_imu: delta_angle_dt {} us, expected > 0", dt_us));
+      for (double& v : g) v /= dt_us * 1e-6;
+      if (accel_) {
+        const double dv_us = load_value(d + dv_dt_->offset, dv_dt_->kind);
+        if (!(dv_us > 0)) fail(fmt::format("vehicle_imu: delta_velocity_dt {} us, expected > 0", dv_us));
+        for (double& v : a) v /= dv_us * 1e-6;
+      }
+    }
+    sink_.add(t_us / 1e6, g, accel_ ? a : nullptr, temp, where);
+  }
+
+  void finish() {
+    done_ = true;
+    const std::string& path = file_.path();
+    std::string instances;
+    std::size_t ours = 0;
+    for (const auto& [key, count] : messages_)
+      if (key.first == topic_) {
+        instances += fmt::format("{}{} ({} messages)", instances.empty() ? "" : ", ", key.second, count);
+        if (key.second == instance_) ours = count;
+      }
+    if (dropouts_)
+      notify(options_, fmt::format("{}: warning: {} dropouts ('O' messages), {:g} ms in all: the logger lost data "
+                                   "there, and the samples around them are further apart",
+                                   path, dropouts_, dropout_ms_));
+    if (sink_.total() == 0) {
+      std::string logged;
+      for (const TopicInfo& t : kTopics) {
+        std::size_t n = 0;
+        for (const auto& [key, count] : messages_)
+          if (key.first == t.name) n += count;
+        if (n) logged += fmt::format("{}{} ({} messages, {})", logged.empty() ? "" : ", ", t.name, n,
+                                     t.raw ? "raw" : "processed");
+      }
+      throw Error(fmt::format(
+          "{}: no {} instance {} data in the log{}; gyro topics with data: {}", path, topic_, instance_,
+          instances.empty() ? std::string(" (the topic is defined but never logged)")
+                            : "; its instances: " + instances + " (choose with --instance)",
+          logged.empty() ? std::string("none") : logged + " (choose with --topic)"));
+    }
+    (void)ours;
+    notify(options_, fmt::format("{}: read {} samples of {} instance {}{}", path, sink_.total(), topic_, instance_,
+                                 instances.find(',') != std::string::npos ? "; its instances: " + instances : ""));
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<ImuStream> open_ulog(const std::string& path, const LogReadOptions& options) {
+  return std::make_unique<ULogStream>(path, options);
+}
+
+}  // namespace gyrocal::internal
