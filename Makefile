@@ -31,6 +31,7 @@ bench: bench-deps build
 	bench/compare_nn.sh $(BUILD)
 	bench/compare_allan.sh $(BUILD)
 	bench/compare_multiposition.sh $(BUILD)
+	bench/compare_binary_read.sh $(BUILD)
 
 bench-day: bench-deps build
 	bench/allan_day.sh $(BUILD)

@@ -80,7 +80,9 @@ void add_allan(CLI::App& app) {
     print_warnings(result.warnings);
     std::string yaml;
     std::vector<std::string> yaml_warnings;
-    if (!f->kalibr.empty()) yaml = kalibr_imu_yaml(columns, f->source.topic.empty() ? std::string("/imu0") : f->source.topic, f->strict, &yaml_warnings);
+    if (!f->kalibr.empty())
+      yaml = kalibr_imu_yaml(columns, f->source.topic.empty() ? std::string("/imu0") : f->source.topic, f->strict,
+                             &yaml_warnings);
     print_warnings(yaml_warnings);
     if (!f->json.empty()) write_json_file(f->json, allan_to_json(columns));
     if (!f->kalibr.empty()) write_text_file(f->kalibr, yaml);

@@ -54,8 +54,7 @@ struct LogSourceFlags {
 };
 void add_log_source_flags(CLI::App* cmd, LogSourceFlags& flags);
 // The options to read a log with: the stream, counts' sensitivities, the readers' notices on stderr.
-LogReadOptions log_read_options(const LogSourceFlags& source, double gyro_lsb_per_dps = 0,
-                                double accel_lsb_per_g = 0);
+LogReadOptions log_read_options(const LogSourceFlags& source, double gyro_lsb_per_dps = 0, double accel_lsb_per_g = 0);
 
 // Flags of segmentation, shared by segment, fit and validate.
 struct SegmentFlags {

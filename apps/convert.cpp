@@ -25,9 +25,11 @@ void add_convert(CLI::App& app) {
   cmd->add_option("--log", f->log, "The log to read (its format is told by its first bytes)")->required();
   cmd->add_option("--out", f->out, "The CSV log to write")->required();
   add_log_source_flags(cmd, f->source);
-  cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "A CSV log's gx,gy,gz are raw counts with this sensitivity, LSB/(deg/s)")
+  cmd->add_option("--lsb-per-dps", f->lsb_per_dps,
+                  "A CSV log's gx,gy,gz are raw counts with this sensitivity, LSB/(deg/s)")
       ->check(positive_finite());
-  cmd->add_option("--accel-lsb-per-g", f->accel_lsb_per_g, "A CSV log's ax,ay,az are raw counts with this sensitivity, LSB/g")
+  cmd->add_option("--accel-lsb-per-g", f->accel_lsb_per_g,
+                  "A CSV log's ax,ay,az are raw counts with this sensitivity, LSB/g")
       ->check(positive_finite());
   cmd->callback([f] {
     check_paths({f->log}, {f->out});

@@ -15,7 +15,9 @@ void add_segment(CLI::App& app) {
   auto f = std::make_shared<Flags>();
   CLI::App* cmd =
       app.add_subcommand("segment", "Average each rate plateau of a log into plateau means (the paper's Table 1)");
-  cmd->add_option("--log", f->log, "Log file: CSV with t,gx,gy,gz and optionally wx,wy,wz, or a ULog, DataFlash or ROS bag")->required();
+  cmd->add_option("--log", f->log,
+                  "Log file: CSV with t,gx,gy,gz and optionally wx,wy,wz, or a ULog, DataFlash or ROS bag")
+      ->required();
   cmd->add_option("--out", f->out, "Plateau-means file to write (CSV)")->required();
   add_segment_flags(cmd, f->seg);
   cmd->callback([f] {

@@ -22,6 +22,10 @@ if(GYROCAL_BUILD_APPS)
   add_test(NAME handheld_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/handheld_test.sh $<TARGET_FILE:gyrocal_cli>
            ${CMAKE_CURRENT_SOURCE_DIR}/data/mpu6050-hand)
   set_tests_properties(handheld_end_to_end PROPERTIES TIMEOUT 600)
+  # The binary log readers through the program, on the real files (../shared/logformats when there).
+  add_test(NAME logformats_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/logformats_test.sh $<TARGET_FILE:gyrocal_cli>
+           ${CMAKE_CURRENT_SOURCE_DIR}/data/logformats ${PROJECT_SOURCE_DIR}/../shared/logformats)
+  set_tests_properties(logformats_end_to_end PROPERTIES TIMEOUT 300)
   # Every model type as a C header: compiled by gcc, clang, g++ and clang++, self-tested here.
   add_test(NAME export_headers COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/export_test.sh $<TARGET_FILE:gyrocal_cli>
            ${CMAKE_CURRENT_BINARY_DIR}/export_headers)

@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cmath>
 #include <dirent.h>
+#include <exception>
 #include <fmt/format.h>
 #include <lz4frame.h>
 #include <sys/stat.h>
@@ -14,6 +15,7 @@
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/parallel.hpp"
 #include "gyrocal/core/text.hpp"
 #include "gyrocal/core/units.hpp"
 
@@ -52,13 +54,20 @@ LogFormat detect_log_format(const std::string& path) {
 
 const char* log_format_name(LogFormat format) {
   switch (format) {
-    case LogFormat::csv: return "CSV";
-    case LogFormat::ulog: return "PX4 ULog";
-    case LogFormat::dataflash: return "ArduPilot DataFlash";
-    case LogFormat::rosbag1: return "ROS 1 bag";
-    case LogFormat::rosbag2_sqlite3: return "rosbag2 sqlite3";
-    case LogFormat::mcap: return "MCAP";
-    case LogFormat::rosbag2_folder: return "rosbag2 folder";
+    case LogFormat::csv:
+      return "CSV";
+    case LogFormat::ulog:
+      return "PX4 ULog";
+    case LogFormat::dataflash:
+      return "ArduPilot DataFlash";
+    case LogFormat::rosbag1:
+      return "ROS 1 bag";
+    case LogFormat::rosbag2_sqlite3:
+      return "rosbag2 sqlite3";
+    case LogFormat::mcap:
+      return "MCAP";
+    case LogFormat::rosbag2_folder:
+      return "rosbag2 folder";
   }
   return "?";
 }
@@ -75,13 +84,19 @@ void throw_at_offset(const std::string& path, std::uint64_t offset, const std::s
 
 std::unique_ptr<ImuStream> open_imu_stream(const std::string& path, LogFormat format, const LogReadOptions& options) {
   switch (format) {
-    case LogFormat::ulog: return open_ulog(path, options);
-    case LogFormat::dataflash: return open_dataflash(path, options);
-    case LogFormat::rosbag1: return open_rosbag1(path, options);
+    case LogFormat::ulog:
+      return open_ulog(path, options);
+    case LogFormat::dataflash:
+      return open_dataflash(path, options);
+    case LogFormat::rosbag1:
+      return open_rosbag1(path, options);
     case LogFormat::rosbag2_sqlite3:
-    case LogFormat::rosbag2_folder: return open_rosbag2(path, options);
-    case LogFormat::mcap: return open_mcap(path, options);
-    case LogFormat::csv: break;
+    case LogFormat::rosbag2_folder:
+      return open_rosbag2(path, options);
+    case LogFormat::mcap:
+      return open_mcap(path, options);
+    case LogFormat::csv:
+      break;
   }
   return nullptr;
 }
@@ -111,7 +126,6 @@ const std::uint8_t* ByteFile::need(std::size_t n) {
   while (end_ < n) {
     const std::size_t want = std::max(n - end_, std::min<std::size_t>(buffer_.size() - end_, 1 << 20));
     const std::size_t got = std::fread(buffer_.data() + end_, 1, std::min(want, buffer_.size() - end_), file_);
-    read_ += got;
     end_ += got;
     if (got == 0) {
       if (std::ferror(file_)) throw_at(path_, 0, "read error");
@@ -165,14 +179,18 @@ void SampleSink::begin(RateLog& block, const std::vector<std::string>& names) {
   block_ = &block;
 }
 
-void SampleSink::add(double t_s, const double gyro_rad_s[3], const double* accel_m_s2, double temp_c,
+void SampleSink::add(double t_s,
+                     const double gyro_rad_s[3],
+                     const double* accel_m_s2,
+                     double temp_c,
                      const std::function<std::string()>& where) {
   auto refuse = [&](const std::string& what) { throw Error(fmt::format("{}: {}: {}", path_, where(), what)); };
   if (!std::isfinite(t_s)) refuse("the time is not a finite number");
   if (!(t_s > last_t_))
-    refuse(fmt::format("time goes back or repeats (t = {:.9f} s after {:.9f} s): expected the sensor's time to "
-                       "increase",
-                       t_s, last_t_));
+    refuse(
+        fmt::format("time goes back or repeats (t = {:.9f} s after {:.9f} s): expected the sensor's time to "
+                    "increase",
+                    t_s, last_t_));
   constexpr double kDegPerRad = 180.0 / kPi;
   auto& c = block_->columns;
   c[0].push_back(t_s);
@@ -209,8 +227,12 @@ void check_size(std::size_t size, const std::string& path, std::uint64_t offset)
 }
 }  // namespace
 
-void decompress_bz2(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size,
-                    const std::string& path, std::uint64_t offset) {
+void decompress_bz2(const std::uint8_t* in,
+                    std::size_t n,
+                    std::vector<std::uint8_t>& out,
+                    std::size_t size,
+                    const std::string& path,
+                    std::uint64_t offset) {
   check_size(size, path, offset);
   out.resize(size);
   unsigned int got = static_cast<unsigned int>(size);
@@ -226,8 +248,12 @@ void decompress_bz2(const std::uint8_t* in, std::size_t n, std::vector<std::uint
                                 rc, rc == BZ_OK ? got : 0, size));
 }
 
-void decompress_lz4_frame(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size,
-                          const std::string& path, std::uint64_t offset) {
+void decompress_lz4_frame(const std::uint8_t* in,
+                          std::size_t n,
+                          std::vector<std::uint8_t>& out,
+                          std::size_t size,
+                          const std::string& path,
+                          std::uint64_t offset) {
   check_size(size, path, offset);
   out.resize(size);
   LZ4F_dctx* ctx = nullptr;
@@ -252,8 +278,12 @@ void decompress_lz4_frame(const std::uint8_t* in, std::size_t n, std::vector<std
                                 error ? what + ", " : std::string(), produced, size));
 }
 
-void decompress_zstd(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size,
-                     const std::string& path, std::uint64_t offset) {
+void decompress_zstd(const std::uint8_t* in,
+                     std::size_t n,
+                     std::vector<std::uint8_t>& out,
+                     std::size_t size,
+                     const std::string& path,
+                     std::uint64_t offset) {
   check_size(size, path, offset);
   out.resize(size);
   const std::size_t rc = ZSTD_decompress(out.data(), size, in, n);
@@ -263,18 +293,81 @@ void decompress_zstd(const std::uint8_t* in, std::size_t n, std::vector<std::uin
                                 ZSTD_isError(rc) ? ZSTD_getErrorName(rc) : fmt::format("{} bytes", rc), size));
 }
 
+void unpack_chunks(std::vector<ChunkJob>& jobs, int chunk_kind, const std::string& path) {
+  std::vector<std::exception_ptr> errors(jobs.size());
+  parallel_for(jobs.size(), 0, [&](std::size_t i) {
+    ChunkJob& job = jobs[i];
+    if (job.kind != chunk_kind) return;
+    try {
+      std::vector<std::uint8_t> out;
+      if (job.compression == "bz2")
+        decompress_bz2(job.bytes.data(), job.bytes.size(), out, job.size, path, job.offset);
+      else if (job.compression == "lz4")
+        decompress_lz4_frame(job.bytes.data(), job.bytes.size(), out, job.size, path, job.offset);
+      else if (job.compression == "zstd")
+        decompress_zstd(job.bytes.data(), job.bytes.size(), out, job.size, path, job.offset);
+      else
+        out.swap(job.bytes);
+      if (job.crc != 0) {
+        const std::uint32_t crc = crc32(out.data(), out.size());
+        if (crc != job.crc)
+          throw_at_offset(
+              path, job.offset,
+              fmt::format("a corrupt chunk: its records' CRC-32 is {:08x}, the chunk says {:08x}", crc, job.crc));
+      }
+      job.bytes.swap(out);
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
+  });
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+ChunkJob* ChunkQueue::next(const Produce& produce) {
+  if (pos_ < jobs_.size()) return &jobs_[pos_++];
+  jobs_.clear();
+  pos_ = 0;
+  if (ended_) return nullptr;
+  const std::size_t most = 2 * std::size_t(thread_count(0));
+  std::size_t bytes = 0;
+  while (jobs_.size() < most && bytes < (std::size_t(64) << 20)) {
+    ChunkJob job;
+    if (!produce(job)) {
+      ended_ = true;
+      break;
+    }
+    bytes += job.kind == chunk_kind_ ? job.size : job.bytes.size();
+    jobs_.push_back(std::move(job));
+  }
+  unpack_chunks(jobs_, chunk_kind_, path_);
+  if (jobs_.empty()) return nullptr;
+  return &jobs_[pos_++];
+}
+
+// Slicing by 8 (eight tables, eight bytes a step): the same CRC as the bytewise loop, several
+// times faster.
 std::uint32_t crc32(const std::uint8_t* p, std::size_t n, std::uint32_t crc) {
-  static const std::array<std::uint32_t, 256> table = [] {
-    std::array<std::uint32_t, 256> t{};
+  static const auto tables = [] {
+    std::array<std::array<std::uint32_t, 256>, 8> t{};
     for (std::uint32_t i = 0; i < 256; ++i) {
       std::uint32_t c = i;
       for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
+      t[0][i] = c;
     }
+    for (std::size_t k = 1; k < 8; ++k)
+      for (std::size_t i = 0; i < 256; ++i) t[k][i] = (t[k - 1][i] >> 8) ^ t[0][t[k - 1][i] & 0xffu];
     return t;
   }();
   crc = ~crc;
-  for (std::size_t i = 0; i < n; ++i) crc = table[(crc ^ p[i]) & 0xffu] ^ (crc >> 8);
+  while (n >= 8) {
+    const std::uint32_t lo = load_le<std::uint32_t>(p) ^ crc, hi = load_le<std::uint32_t>(p + 4);
+    crc = tables[7][lo & 0xffu] ^ tables[6][(lo >> 8) & 0xffu] ^ tables[5][(lo >> 16) & 0xffu] ^ tables[4][lo >> 24] ^
+          tables[3][hi & 0xffu] ^ tables[2][(hi >> 8) & 0xffu] ^ tables[1][(hi >> 16) & 0xffu] ^ tables[0][hi >> 24];
+    p += 8;
+    n -= 8;
+  }
+  while (n--) crc = tables[0][(crc ^ *p++) & 0xffu] ^ (crc >> 8);
   return ~crc;
 }
 
@@ -354,8 +447,11 @@ bool decode_cdr_imu(const std::uint8_t* p, std::size_t n, ImuMessage& m, std::st
   return true;
 }
 
-std::size_t choose_imu_topic(const std::vector<TopicChoice>& topics, const std::string& wanted,
-                             const std::string& imu_type, const std::string& path, const LogReadOptions& options) {
+std::size_t choose_imu_topic(const std::vector<TopicChoice>& topics,
+                             const std::string& wanted,
+                             const std::string& imu_type,
+                             const std::string& path,
+                             const LogReadOptions& options) {
   std::vector<std::size_t> imu;
   for (std::size_t i = 0; i < topics.size(); ++i)
     if (topics[i].type == imu_type) imu.push_back(i);

@@ -63,7 +63,7 @@ class ByteFile {
   // n bytes from the current offset, or nullptr when the file ends first (available() tells how
   // many there are).
   const std::uint8_t* need(std::size_t n);
-  std::size_t available();  // bytes left in the file from the current offset
+  std::size_t available();   // bytes left in the file from the current offset
   void skip(std::size_t n);  // n <= what need(n) returned
   void seek(std::uint64_t offset);
   std::uint64_t offset() const { return offset_; }
@@ -77,7 +77,6 @@ class ByteFile {
   std::FILE* file_ = nullptr;
   std::uint64_t size_ = 0;
   std::uint64_t offset_ = 0;  // file offset of buffer_[pos_]
-  std::uint64_t read_ = 0;
   std::vector<std::uint8_t> buffer_;
   std::size_t pos_ = 0, end_ = 0;
 };
@@ -97,7 +96,10 @@ class SampleSink {
   SampleSink(std::string path, StreamColumns columns) : path_(std::move(path)), columns_(columns) {}
   void begin(RateLog& block, const std::vector<std::string>& names);
   // gyro in rad/s. accel may be null when the stream has none; temp is ignored without one.
-  void add(double t_s, const double gyro_rad_s[3], const double* accel_m_s2, double temp_c,
+  void add(double t_s,
+           const double gyro_rad_s[3],
+           const double* accel_m_s2,
+           double temp_c,
            const std::function<std::string()>& where);
   std::size_t rows() const { return block_ ? block_->rows() : 0; }
   std::size_t total() const { return total_; }
@@ -118,12 +120,59 @@ class SampleSink {
 // Decompressors: the whole of `in` into exactly `size` bytes, or an Error naming `where`.
 // Compressed blocks claiming more than kMaxChunkBytes are refused before anything is allocated.
 inline constexpr std::size_t kMaxChunkBytes = std::size_t(512) << 20;
-void decompress_bz2(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size,
-                    const std::string& path, std::uint64_t offset);
-void decompress_lz4_frame(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size,
-                          const std::string& path, std::uint64_t offset);
-void decompress_zstd(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size,
-                     const std::string& path, std::uint64_t offset);
+void decompress_bz2(const std::uint8_t* in,
+                    std::size_t n,
+                    std::vector<std::uint8_t>& out,
+                    std::size_t size,
+                    const std::string& path,
+                    std::uint64_t offset);
+void decompress_lz4_frame(const std::uint8_t* in,
+                          std::size_t n,
+                          std::vector<std::uint8_t>& out,
+                          std::size_t size,
+                          const std::string& path,
+                          std::uint64_t offset);
+void decompress_zstd(const std::uint8_t* in,
+                     std::size_t n,
+                     std::vector<std::uint8_t>& out,
+                     std::size_t size,
+                     const std::string& path,
+                     std::uint64_t offset);
+
+// A chunk of a bag or MCAP file, read from the file in order and unpacked (decompressed and its
+// CRC checked) apart from it, so that several chunks unpack on several cores at once.
+struct ChunkJob {
+  std::vector<std::uint8_t> bytes;  // as read; after unpack_chunks, the uncompressed records
+  std::string compression;          // "" or "none", "bz2", "lz4", "zstd"
+  std::size_t size = 0;             // uncompressed
+  std::uint32_t crc = 0;            // CRC-32 of the uncompressed bytes; 0: not checked
+  std::uint64_t offset = 0;         // of the chunk's record in the file, for messages
+  int kind = 0;                     // the reader's own: a chunk, or another record passed along in order
+};
+// Unpacks the jobs on all cores (those of kind `chunk_kind` only); when several fail, the error
+// of the first in file order is thrown.
+void unpack_chunks(std::vector<ChunkJob>& jobs, int chunk_kind, const std::string& path);
+
+// The reader's jobs, a batch at a time: up to two per core and 64 MiB of uncompressed bytes
+// (at least one) read by `produce`, then unpacked together; handed out in file order.
+class ChunkQueue {
+ public:
+  using Produce = std::function<bool(ChunkJob&)>;
+  ChunkQueue(std::string path, int chunk_kind) : path_(std::move(path)), chunk_kind_(chunk_kind) {}
+  ChunkJob* next(const Produce& produce);  // null at the end
+  void reset() {
+    jobs_.clear();
+    pos_ = 0;
+    ended_ = false;
+  }
+
+ private:
+  std::string path_;
+  int chunk_kind_;
+  std::vector<ChunkJob> jobs_;
+  std::size_t pos_ = 0;
+  bool ended_ = false;
+};
 
 // CRC-32 (ISO-HDLC, the zlib polynomial 0xEDB88320 reflected), as MCAP's chunks carry it.
 std::uint32_t crc32(const std::uint8_t* p, std::size_t n, std::uint32_t crc = 0);
@@ -150,8 +199,11 @@ struct TopicChoice {
 // Picks among `topics` (all of them, any type) the one `wanted` names, or with none the Imu topic
 // whose name says it is raw (…raw…), else the first Imu topic. Refuses a missing topic (listing
 // the Imu topics there are) and a topic of another type. `imu_type` is the type's full name.
-std::size_t choose_imu_topic(const std::vector<TopicChoice>& topics, const std::string& wanted,
-                             const std::string& imu_type, const std::string& path, const LogReadOptions& options);
+std::size_t choose_imu_topic(const std::vector<TopicChoice>& topics,
+                             const std::string& wanted,
+                             const std::string& imu_type,
+                             const std::string& path,
+                             const LogReadOptions& options);
 
 void notify(const LogReadOptions& options, const std::string& message);
 

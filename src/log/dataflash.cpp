@@ -23,47 +23,69 @@ std::size_t letter_size(char c) {
   switch (c) {
     case 'b':
     case 'B':
-    case 'M': return 1;
+    case 'M':
+      return 1;
     case 'h':
     case 'H':
     case 'c':
     case 'C':
-    case 'g': return 2;
+    case 'g':
+      return 2;
     case 'i':
     case 'I':
     case 'f':
     case 'e':
     case 'E':
     case 'L':
-    case 'n': return 4;
+    case 'n':
+      return 4;
     case 'q':
     case 'Q':
-    case 'd': return 8;
-    case 'N': return 16;
+    case 'd':
+      return 8;
+    case 'N':
+      return 16;
     case 'Z':
-    case 'a': return 64;
-    default: return 0;
+    case 'a':
+      return 64;
+    default:
+      return 0;
   }
 }
 
 double letter_value(const std::uint8_t* p, char c) {
   switch (c) {
-    case 'b': return static_cast<std::int8_t>(p[0]);
+    case 'b':
+      return static_cast<std::int8_t>(p[0]);
     case 'B':
-    case 'M': return p[0];
-    case 'h': return load_le<std::int16_t>(p);
-    case 'H': return load_le<std::uint16_t>(p);
-    case 'c': return load_le<std::int16_t>(p) * 0.01;
-    case 'C': return load_le<std::uint16_t>(p) * 0.01;
-    case 'i': return load_le<std::int32_t>(p);
-    case 'I': return load_le<std::uint32_t>(p);
-    case 'e': return load_le<std::int32_t>(p) * 0.01;
-    case 'E': return load_le<std::uint32_t>(p) * 0.01;
-    case 'L': return load_le<std::int32_t>(p) * 1e-7;
-    case 'f': return load_le<float>(p);
-    case 'd': return load_le<double>(p);
-    case 'q': return static_cast<double>(load_le<std::int64_t>(p));
-    case 'Q': return static_cast<double>(load_le<std::uint64_t>(p));
+    case 'M':
+      return p[0];
+    case 'h':
+      return load_le<std::int16_t>(p);
+    case 'H':
+      return load_le<std::uint16_t>(p);
+    case 'c':
+      return load_le<std::int16_t>(p) * 0.01;
+    case 'C':
+      return load_le<std::uint16_t>(p) * 0.01;
+    case 'i':
+      return load_le<std::int32_t>(p);
+    case 'I':
+      return load_le<std::uint32_t>(p);
+    case 'e':
+      return load_le<std::int32_t>(p) * 0.01;
+    case 'E':
+      return load_le<std::uint32_t>(p) * 0.01;
+    case 'L':
+      return load_le<std::int32_t>(p) * 1e-7;
+    case 'f':
+      return load_le<float>(p);
+    case 'd':
+      return load_le<double>(p);
+    case 'q':
+      return static_cast<double>(load_le<std::int64_t>(p));
+    case 'Q':
+      return static_cast<double>(load_le<std::uint64_t>(p));
     case 'g': {  // IEEE half precision
       const unsigned h = load_le<std::uint16_t>(p);
       const int e = static_cast<int>((h >> 10) & 0x1f);
@@ -71,7 +93,8 @@ double letter_value(const std::uint8_t* p, char c) {
       const double v = e == 0 ? std::ldexp(m, -24) : e == 31 ? (m ? NAN : INFINITY) : std::ldexp(m + 1024, e - 25);
       return (h & 0x8000) ? -v : v;
     }
-    default: return NAN;
+    default:
+      return NAN;
   }
 }
 
@@ -99,17 +122,18 @@ class DataFlashStream final : public ImuStream {
       : file_(path), options_(options), sink_(path, {}) {
     name_ = options.topic.empty() ? "IMU" : options.topic;
     if (name_ != "IMU" && name_ != "IMU2" && name_ != "IMU3" && name_ != "GYR")
-      throw Error(fmt::format("{}: --topic {}: not a gyro message gyrocal reads from a DataFlash log; expected IMU "
-                              "(with --instance), IMU2, IMU3 or GYR",
-                              path, clipped(name_)));
+      throw Error(
+          fmt::format("{}: --topic {}: not a gyro message gyrocal reads from a DataFlash log; expected IMU "
+                      "(with --instance), IMU2, IMU3 or GYR",
+                      path, clipped(name_)));
     // Old logs name the second and third IMU IMU2 and IMU3; newer ones have one IMU with an
     // instance column I.
     instance_ = options.instance >= 0 ? options.instance : 0;
     if (name_ == "IMU2" || name_ == "IMU3") {
       const int implied = name_ == "IMU2" ? 1 : 2;
       if (options.instance >= 0 && options.instance != implied)
-        throw Error(fmt::format("{}: --topic {} is instance {}, not --instance {}", path, name_, implied,
-                                options.instance));
+        throw Error(
+            fmt::format("{}: --topic {} is instance {}, not --instance {}", path, name_, implied, options.instance));
       instance_ = implied;
     }
     const bool imu = name_ != "GYR";
@@ -151,10 +175,10 @@ class DataFlashStream final : public ImuStream {
   int instance_ = 0;
   std::array<const MessageFormat*, 256> formats_{};
   std::vector<std::unique_ptr<MessageFormat>> owned_;
-  std::map<char, std::string> units_;                 // UNIT: id -> label
-  std::map<std::uint8_t, std::string> unit_ids_;      // FMTU: type -> unit ids per column
-  std::map<std::string, std::size_t> counts_;         // records per message name
-  std::map<int, std::size_t> instances_;              // records of our message per instance
+  std::map<char, std::string> units_;             // UNIT: id -> label
+  std::map<std::uint8_t, std::string> unit_ids_;  // FMTU: type -> unit ids per column
+  std::map<std::string, std::size_t> counts_;     // records per message name
+  std::map<int, std::size_t> instances_;          // records of our message per instance
   std::uint64_t record_offset_ = 0;
   std::uint64_t skipped_ = 0, first_skip_ = 0;
   bool units_checked_ = false;
@@ -198,8 +222,8 @@ class DataFlashStream final : public ImuStream {
       fail(fmt::format("a record of type {}, which no FMT record before it defines: expected FMT first", type));
     const std::uint8_t* p = file_.need(length);
     if (!p) {
-      truncated(fmt::format("a {} record of {} bytes", type == kFmtType ? std::string("FMT") : formats_[type]->name,
-                            length));
+      truncated(
+          fmt::format("a {} record of {} bytes", type == kFmtType ? std::string("FMT") : formats_[type]->name, length));
       return false;
     }
     if (type == kFmtType) {
@@ -275,7 +299,8 @@ class DataFlashStream final : public ImuStream {
     const std::size_t g = static_cast<std::size_t>(gyro);
     if (g >= ids->second.size()) return;
     const auto unit = units_.find(ids->second[g]);
-    if (unit != units_.end() && unit->second != "rad/s")
+    // LogStructure.h has written the unit as "rad/s" and, in older logs, "radians/second".
+    if (unit != units_.end() && unit->second != "rad/s" && unit->second != "radians/second")
       fail(fmt::format("{}.{} is in '{}' by its FMTU and UNIT records: expected rad/s", f.name, f.columns[g],
                        clipped(unit->second)));
   }
@@ -321,15 +346,16 @@ class DataFlashStream final : public ImuStream {
                                    "(a corrupt or erased stretch of the log)",
                                    path, skipped_, first_skip_));
     std::string instances;
-    for (const auto& [i, n] : instances_) instances += fmt::format("{}{} ({} records)", instances.empty() ? "" : ", ", i, n);
+    for (const auto& [i, n] : instances_)
+      instances += fmt::format("{}{} ({} records)", instances.empty() ? "" : ", ", i, n);
     if (sink_.total() == 0) {
       std::string names;
       for (const char* n : {"IMU", "IMU2", "IMU3", "GYR"})
         if (counts_.count(n)) names += fmt::format("{}{} ({} records)", names.empty() ? "" : ", ", n, counts_[n]);
-      throw Error(fmt::format("{}: no {} instance {} records in the log; {}{}", path, name_, instance_,
-                              instances.empty() ? "" : "instances of it: " + instances + "; ",
-                              names.empty() ? "the log has no IMU, IMU2, IMU3 or GYR records"
-                                            : "gyro messages in the log: " + names));
+      throw Error(fmt::format(
+          "{}: no {} instance {} records in the log; {}{}", path, name_, instance_,
+          instances.empty() ? "" : "instances of it: " + instances + "; ",
+          names.empty() ? "the log has no IMU, IMU2, IMU3 or GYR records" : "gyro messages in the log: " + names));
     }
     std::string also;
     for (const char* n : {"IMU", "IMU2", "IMU3", "GYR"})

@@ -16,8 +16,8 @@ namespace gyrocal::internal {
 
 namespace {
 
-constexpr std::uint8_t kHeader = 0x01, kFooter = 0x02, kSchema = 0x03, kChannel = 0x04, kMessage = 0x05,
-                       kChunk = 0x06, kStatistics = 0x0B, kDataEnd = 0x0F;
+constexpr std::uint8_t kHeader = 0x01, kFooter = 0x02, kSchema = 0x03, kChannel = 0x04, kMessage = 0x05, kChunk = 0x06,
+                       kStatistics = 0x0B, kDataEnd = 0x0F;
 constexpr std::size_t kMagic = 8;
 constexpr std::size_t kMaxRecordBytes = kMaxChunkBytes;
 
@@ -65,7 +65,7 @@ class McapStream final : public ImuStream {
                                    "close): its channels are read from its records, a first pass over the file",
                                    path));
       file_.seek(kMagic);
-      scan(false);
+      scan();
     }
     choose();
     file_.seek(kMagic);
@@ -78,11 +78,16 @@ class McapStream final : public ImuStream {
   bool next(RateLog& block) override {
     if (done_) return false;
     sink_.begin(block, names_);
-    while (!sink_.full())
-      if (!step(true)) {
+    while (!sink_.full()) {
+      if (pending_ < chunk_.size()) {
+        inner(true);
+        continue;
+      }
+      if (!next_job(true)) {
         finish();
         break;
       }
+    }
     return block.rows() > 0;
   }
 
@@ -95,10 +100,10 @@ class McapStream final : public ImuStream {
   std::map<std::uint16_t, Channel> channels_;
   std::map<std::uint16_t, std::size_t> counts_;
   std::set<std::uint16_t> selected_;
-  std::vector<std::uint8_t> chunk_;
+  ChunkQueue queue_{file_.path(), kChunkJob};
+  std::vector<std::uint8_t> chunk_;  // the records of the chunk being read
   std::uint64_t chunk_offset_ = 0;
   std::size_t pending_ = 0;
-  bool in_chunk_ = false;
   bool use_log_time_ = false, clock_told_ = false, ended_ = false, done_ = false;
 
   [[noreturn]] void fail(std::uint64_t at, const std::string& what) const { throw_at_offset(file_.path(), at, what); }
@@ -174,91 +179,92 @@ class McapStream final : public ImuStream {
     if (!r.ok) fail(at, "a Statistics record cut short");
   }
 
-  // One record from the file, or from the open chunk; false at DataEnd or the end of the file.
-  bool step(bool decode) {
-    if (in_chunk_) {
-      if (pending_ < chunk_.size()) {
-        inner(decode);
+  enum JobKind { kChunkJob = 1, kMessageJob = 2 };
+
+  // The next chunk, or (decode) message outside a chunk, from the file; definitions on the way
+  // (when not decoding) are taken in. False at DataEnd or the end of the file.
+  bool produce(ChunkJob& job, bool decode) {
+    while (!ended_) {
+      const std::uint64_t at = file_.offset();
+      const std::uint8_t* h = file_.need(9);
+      if (!h) {
+        if (file_.available()) truncated(at, "a record header");
+        break;
+      }
+      const std::uint8_t op = h[0];
+      const std::uint64_t len = load_le<std::uint64_t>(h + 1);
+      if (op == kDataEnd || op == kFooter) break;
+      if (len > file_.available() - 9) {
+        truncated(at, fmt::format("a record of {} bytes (opcode 0x{:02x})", len, op));
+        break;
+      }
+      if (len > kMaxRecordBytes) fail(at, fmt::format("a record of {} bytes: more than a chunk may hold", len));
+      const std::uint8_t* c = file_.need(9 + len) + 9;
+      const std::size_t n = static_cast<std::size_t>(len);
+      bool taken = false;
+      if (op == kChunk) {
+        Cursor r{c, n};
+        r.get<std::uint64_t>();
+        r.get<std::uint64_t>();
+        const std::uint64_t size = r.get<std::uint64_t>();
+        job.crc = r.get<std::uint32_t>();
+        job.compression = std::string(r.string());
+        const std::uint64_t records = r.get<std::uint64_t>();
+        if (!r.ok || records > n - r.at) fail(at, "a Chunk record cut short: expected its header and records");
+        if (size > kMaxChunkBytes)
+          fail(at, fmt::format("a chunk of {} bytes uncompressed: more than may be read", size));
+        if (!job.compression.empty() && job.compression != "lz4" && job.compression != "zstd")
+          fail(at, fmt::format("chunk compression '{}': expected none, lz4 or zstd", clipped(job.compression)));
+        if (job.compression.empty() && size != records)
+          fail(at, fmt::format("an uncompressed chunk of {} bytes that says it holds {}", records, size));
+        job.bytes.assign(c + r.at, c + r.at + records);
+        job.size = static_cast<std::size_t>(size);
+        job.kind = kChunkJob;
+        taken = true;
+      } else if (op == kMessage && decode) {
+        job.bytes.assign(c, c + n);
+        job.kind = kMessageJob;
+        taken = true;
+      } else if (!decode) {
+        definition(op, c, n, at);
+      } else if (op == kHeader) {
+        Cursor r{c, n};
+        const std::string profile(r.string()), library(r.string());
+        if (r.ok && profile != "ros2")
+          notify(options_, fmt::format("{}: MCAP profile '{}' (written by {}): read as ros2, CDR messages",
+                                       file_.path(), clipped(profile), clipped(library)));
+      }
+      file_.skip(9 + len);
+      if (taken) {
+        job.offset = at;
         return true;
       }
-      in_chunk_ = false;
     }
-    if (ended_) return false;
-    const std::uint64_t at = file_.offset();
-    const std::uint8_t* h = file_.need(9);
-    if (!h) {
-      if (file_.available()) truncated(at, "a record header");
-      ended_ = true;
-      return false;
+    ended_ = true;
+    return false;
+  }
+
+  // Makes the next job current: a chunk's records to walk, or a message outside a chunk (decoded
+  // here). False at the end.
+  bool next_job(bool decode) {
+    ChunkJob* job = queue_.next([&](ChunkJob& j) { return produce(j, decode); });
+    if (!job) return false;
+    if (job->kind == kMessageJob) {
+      message(job->bytes.data(), job->bytes.size(), job->offset, 0, false);
+      return true;
     }
-    const std::uint8_t op = h[0];
-    const std::uint64_t len = load_le<std::uint64_t>(h + 1);
-    if (op == kDataEnd || op == kFooter) {
-      ended_ = true;
-      return false;
-    }
-    if (len > file_.available() - 9) {
-      truncated(at, fmt::format("a record of {} bytes (opcode 0x{:02x})", len, op));
-      ended_ = true;
-      return false;
-    }
-    if (len > kMaxRecordBytes) fail(at, fmt::format("a record of {} bytes: more than a chunk may hold", len));
-    const std::uint8_t* c = file_.need(9 + len) + 9;
-    const std::size_t n = static_cast<std::size_t>(len);
-    if (op == kChunk) {
-      open_chunk(c, n, at);
-    } else if (op == kMessage) {
-      if (decode) message(c, n, at, 0);
-    } else if (!decode) {
-      definition(op, c, n, at);
-    } else if (op == kHeader) {
-      Cursor r{c, n};
-      const std::string profile(r.string()), library(r.string());
-      if (r.ok && profile != "ros2")
-        notify(options_, fmt::format("{}: MCAP profile '{}' (written by {}): read as ros2, CDR messages", file_.path(),
-                                     clipped(profile), clipped(library)));
-    }
-    file_.skip(9 + len);
+    chunk_.swap(job->bytes);
+    chunk_offset_ = job->offset;
+    pending_ = 0;
     return true;
   }
 
-  void open_chunk(const std::uint8_t* c, std::size_t n, std::uint64_t at) {
-    Cursor r{c, n};
-    r.get<std::uint64_t>();
-    r.get<std::uint64_t>();
-    const std::uint64_t size = r.get<std::uint64_t>();
-    const std::uint32_t crc = r.get<std::uint32_t>();
-    const std::string compression(r.string());
-    const std::uint64_t records = r.get<std::uint64_t>();
-    if (!r.ok || records > n - r.at) fail(at, "a Chunk record cut short: expected its header and records");
-    const std::uint8_t* data = c + r.at;
-    const std::size_t rn = static_cast<std::size_t>(records);
-    if (size > kMaxChunkBytes) fail(at, fmt::format("a chunk of {} bytes uncompressed: more than may be read", size));
-    if (compression.empty()) {
-      if (size != records)
-        fail(at, fmt::format("an uncompressed chunk of {} bytes that says it holds {}", records, size));
-      chunk_.assign(data, data + rn);
-    } else if (compression == "zstd") {
-      decompress_zstd(data, rn, chunk_, static_cast<std::size_t>(size), file_.path(), at);
-    } else if (compression == "lz4") {
-      decompress_lz4_frame(data, rn, chunk_, static_cast<std::size_t>(size), file_.path(), at);
-    } else {
-      fail(at, fmt::format("chunk compression '{}': expected none, lz4 or zstd", clipped(compression)));
-    }
-    if (crc != 0 && crc32(chunk_.data(), chunk_.size()) != crc)
-      fail(at, fmt::format("a corrupt chunk: its records' CRC-32 is {:08x}, the chunk says {:08x}",
-                           crc32(chunk_.data(), chunk_.size()), crc));
-    chunk_offset_ = at;
-    pending_ = 0;
-    in_chunk_ = true;
-  }
-
-  // One record of the open chunk.
+  // One record of the current chunk.
   void inner(bool decode) {
     const std::size_t start = pending_;
     auto bad = [&](const std::string& what) {
-      fail(chunk_offset_, fmt::format("in the chunk, at byte {} of its {} uncompressed bytes: {}", start,
-                                      chunk_.size(), what));
+      fail(chunk_offset_,
+           fmt::format("in the chunk, at byte {} of its {} uncompressed bytes: {}", start, chunk_.size(), what));
     };
     if (chunk_.size() - pending_ < 9) bad("a record header cut short");
     const std::uint8_t op = chunk_[pending_];
@@ -267,17 +273,20 @@ class McapStream final : public ImuStream {
     const std::uint8_t* c = chunk_.data() + pending_ + 9;
     pending_ += 9 + static_cast<std::size_t>(len);
     if (op == kMessage) {
-      if (decode) message(c, static_cast<std::size_t>(len), chunk_offset_, start);
+      if (decode) message(c, static_cast<std::size_t>(len), chunk_offset_, start, true);
     } else if (!decode) {
       definition(op, c, static_cast<std::size_t>(len), chunk_offset_);
     }
   }
 
-  void scan(bool decode) {
-    while (step(decode)) {
-    }
+  // The first pass of a file without a summary: the schemas and channels wherever they are.
+  void scan() {
+    while (next_job(false))
+      while (pending_ < chunk_.size()) inner(false);
+    queue_.reset();
+    chunk_.clear();
+    pending_ = 0;
     ended_ = false;
-    in_chunk_ = false;
   }
 
   void choose() {
@@ -302,21 +311,22 @@ class McapStream final : public ImuStream {
       }
   }
 
-  void message(const std::uint8_t* c, std::size_t n, std::uint64_t at, std::size_t pos) {
+  void message(const std::uint8_t* c, std::size_t n, std::uint64_t at, std::size_t pos, bool in_chunk) {
     Cursor r{c, n};
     const auto channel = r.get<std::uint16_t>();
     r.get<std::uint32_t>();
     const std::uint64_t log_time = r.get<std::uint64_t>();
     r.get<std::uint64_t>();
     auto where = [&] {
-      return pos || in_chunk_ ? fmt::format("byte offset {} (chunk), byte {} in it (a Message record)", at, pos)
-                              : fmt::format("byte offset {} (a Message record)", at);
+      return in_chunk ? fmt::format("byte offset {} (chunk), byte {} in it (a Message record)", at, pos)
+                      : fmt::format("byte offset {} (a Message record)", at);
     };
     if (!r.ok) throw Error(fmt::format("{}: {}: cut short", file_.path(), where()));
     if (!selected_.count(channel)) return;
     ImuMessage m;
     std::string error;
-    if (!decode_cdr_imu(c + r.at, n - r.at, m, error)) throw Error(fmt::format("{}: {}: {}", file_.path(), where(), error));
+    if (!decode_cdr_imu(c + r.at, n - r.at, m, error))
+      throw Error(fmt::format("{}: {}: {}", file_.path(), where(), error));
     if (!clock_told_) {
       clock_told_ = true;
       use_log_time_ = m.stamp_ns == 0;
@@ -330,10 +340,9 @@ class McapStream final : public ImuStream {
                                          file_.path()));
     }
     if (!m.gyro_provided)
-      throw Error(fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)",
-                              file_.path(), where()));
-    const double t_s =
-        use_log_time_ ? seconds_of_ns(static_cast<std::int64_t>(log_time)) : seconds_of_ns(m.stamp_ns);
+      throw Error(fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)", file_.path(),
+                              where()));
+    const double t_s = use_log_time_ ? seconds_of_ns(static_cast<std::int64_t>(log_time)) : seconds_of_ns(m.stamp_ns);
     sink_.add(t_s, m.gyro_rad_s, m.accel_m_s2, 0, where);
   }
 

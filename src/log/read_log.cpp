@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "gyrocal/core/buffer.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/parallel.hpp"
@@ -103,7 +104,15 @@ RateLog read_binary_log(const std::string& path, LogFormat format, const LogRead
   log.names = stream->names();
   log.columns.assign(log.names.size(), {});
   RateLog block;
+  bool first = true;
   while (stream->next(block)) {
+    if (first && stream->bytes_read() > 0) {  // room for all the rows the file's size promises
+      const double per_byte = static_cast<double>(block.rows()) / static_cast<double>(stream->bytes_read());
+      const auto expected = static_cast<std::size_t>(per_byte * static_cast<double>(stream->file_size()) * 1.05) + 16;
+      // No record of any of the formats is under 16 bytes.
+      for (auto& c : log.columns) reserve_huge_pages(c, std::min(expected, stream->file_size() / 16 + 16));
+    }
+    first = false;
     for (std::size_t c = 0; c < log.columns.size(); ++c)
       log.columns[c].insert(log.columns[c].end(), block.columns[c].begin(), block.columns[c].end());
     if (options.progress && stream->file_size() > 0)
@@ -231,9 +240,7 @@ LogReader::~LogReader() = default;
 const std::vector<std::string>& LogReader::names() const {
   return state_->binary ? state_->binary->names() : state_->names;
 }
-std::size_t LogReader::bytes_read() const {
-  return state_->binary ? state_->binary->bytes_read() : state_->bytes_read;
-}
+std::size_t LogReader::bytes_read() const { return state_->binary ? state_->binary->bytes_read() : state_->bytes_read; }
 std::size_t LogReader::file_size() const { return state_->binary ? state_->binary->file_size() : state_->file_size; }
 
 bool LogReader::next(RateLog& block) {

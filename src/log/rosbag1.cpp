@@ -52,6 +52,34 @@ std::string parse_header(const std::uint8_t* p, std::size_t n, Header& h) {
   return {};
 }
 
+// The three fields a message record is read by (op, conn, time), found without building a map:
+// false when the header is malformed.
+struct MessageFields {
+  std::uint8_t op = 0;
+  std::optional<std::uint32_t> conn;
+  std::optional<std::uint64_t> time;
+};
+bool scan_fields(const std::uint8_t* p, std::size_t n, MessageFields& m) {
+  std::size_t at = 0;
+  while (at < n) {
+    if (n - at < 4) return false;
+    const std::uint32_t len = load_le<std::uint32_t>(p + at);
+    at += 4;
+    if (len > n - at) return false;
+    const char* f = reinterpret_cast<const char*>(p + at);
+    const void* eq = std::memchr(f, '=', len);
+    if (!eq) return false;
+    const std::string_view name(f, static_cast<std::size_t>(static_cast<const char*>(eq) - f));
+    const std::uint8_t* v = p + at + name.size() + 1;
+    const std::size_t vn = len - name.size() - 1;
+    if (name == "op" && vn == 1) m.op = v[0];
+    if (name == "conn" && vn == 4) m.conn = load_le<std::uint32_t>(v);
+    if (name == "time" && vn == 8) m.time = load_le<std::uint64_t>(v);
+    at += len;
+  }
+  return true;
+}
+
 template <typename T>
 std::optional<T> field_value(const Header& h, std::string_view name) {
   const auto v = h.get(name);
@@ -118,8 +146,11 @@ class RosBag1Stream final : public ImuStream {
   std::map<std::uint32_t, Connection> connections_;
   std::map<std::uint32_t, std::size_t> counts_;  // messages per connection, from the chunk infos
   std::set<std::uint32_t> selected_;
-  std::vector<std::uint8_t> chunk_, raw_;
+  static constexpr int kChunkJob = 1;
+  ChunkQueue queue_{file_.path(), kChunkJob};
+  std::vector<std::uint8_t> chunk_;  // the records of the chunk being read
   std::uint64_t chunk_offset_ = 0;
+  bool stopped_ = false;
   std::size_t pending_ = 0;  // next inner record of chunk_
   bool use_record_time_ = false, clock_told_ = false;
   bool done_ = false;
@@ -206,26 +237,46 @@ class RosBag1Stream final : public ImuStream {
     }
   }
 
-  // Decompresses the chunk record (h, data) into chunk_.
-  void open_chunk(const Header& h, std::vector<std::uint8_t>& data, std::uint64_t at, bool cut) {
-    const std::string compression(h.get("compression").value_or(""));
-    const auto size = field_value<std::uint32_t>(h, "size");
-    if (!size) fail(at, "a chunk record without its size field");
-    if (compression == "none") {
-      if (!cut && data.size() != *size)
-        fail(at, fmt::format("an uncompressed chunk of {} bytes that says it holds {}", data.size(), *size));
-      chunk_.swap(data);
-    } else if (cut) {
-      chunk_.clear();  // a compressed chunk cut short cannot be read
-    } else if (compression == "bz2") {
-      decompress_bz2(data.data(), data.size(), chunk_, *size, file_.path(), at);
-    } else if (compression == "lz4") {
-      decompress_lz4_frame(data.data(), data.size(), chunk_, *size, file_.path(), at);
-    } else {
-      fail(at, fmt::format("chunk compression '{}': expected none, bz2 or lz4", clipped(compression)));
+  // The next chunk from the file, as read (unpacked by the queue); connection records on the way
+  // are taken in. False at the index or the end of the file.
+  bool produce(ChunkJob& job) {
+    Header h;
+    while (!stopped_ && file_.offset() < index_pos_) {
+      const std::uint64_t at = file_.offset();
+      bool cut = false;
+      if (!top_record(h, job.bytes, &cut)) break;
+      if (op_of(h) == kOpConnection) {
+        connection(h, job.bytes.data(), job.bytes.size(), at);
+        continue;
+      }
+      if (op_of(h) != kOpChunk) continue;
+      job.compression = std::string(h.get("compression").value_or(""));
+      const auto size = field_value<std::uint32_t>(h, "size");
+      if (!size) fail(at, "a chunk record without its size field");
+      if (job.compression != "none" && job.compression != "bz2" && job.compression != "lz4")
+        fail(at, fmt::format("chunk compression '{}': expected none, bz2 or lz4", clipped(job.compression)));
+      if (job.compression == "none" && !cut && job.bytes.size() != *size)
+        fail(at, fmt::format("an uncompressed chunk of {} bytes that says it holds {}", job.bytes.size(), *size));
+      if (cut) {
+        stopped_ = true;                       // nothing after it
+        if (job.compression != "none") break;  // a compressed chunk cut short cannot be read
+      }
+      job.size = job.compression == "none" ? job.bytes.size() : *size;
+      job.offset = at;
+      job.kind = kChunkJob;
+      return true;
     }
-    chunk_offset_ = at;
+    stopped_ = true;
+    return false;
+  }
+
+  bool next_chunk() {
+    ChunkJob* job = queue_.next([this](ChunkJob& j) { return produce(j); });
+    if (!job) return false;
+    chunk_.swap(job->bytes);
+    chunk_offset_ = job->offset;
     pending_ = 0;
+    return true;
   }
 
   // The records of chunk_ from pending_: connections, or (decode) the selected messages, until the
@@ -241,7 +292,12 @@ class RosBag1Stream final : public ImuStream {
       if (c.size() - pos < 4) break;  // cut off: whole records only
       const std::uint32_t hlen = load_le<std::uint32_t>(c.data() + pos);
       if (hlen > c.size() - pos - 4) break;
-      if (const std::string e = parse_header(c.data() + pos + 4, hlen, h); !e.empty()) bad("record header: " + e);
+      const std::uint8_t* header = c.data() + pos + 4;
+      MessageFields fields;
+      if (!scan_fields(header, hlen, fields)) {
+        const std::string e = parse_header(header, hlen, h);
+        bad("record header: " + (e.empty() ? std::string("malformed") : e));
+      }
       pos += 4 + std::size_t(hlen);
       if (c.size() - pos < 4) {
         pos = c.size();
@@ -255,13 +311,15 @@ class RosBag1Stream final : public ImuStream {
       }
       const std::uint8_t* d = c.data() + pos;
       pos += dlen;
-      const std::uint8_t op = op_of(h);
+      const std::uint8_t op = fields.op;
       if (op == kOpConnection) {
-        if (!decode) connection(h, d, dlen, at);
+        if (!decode) {
+          if (const std::string e = parse_header(header, hlen, h); !e.empty()) bad("record header: " + e);
+          connection(h, d, dlen, at);
+        }
       } else if (op == kOpMessage && decode) {
-        const auto conn = field_value<std::uint32_t>(h, "conn");
-        if (!conn) bad("a message record without conn");
-        if (selected_.count(*conn)) message(h, d, dlen, at, start);
+        if (!fields.conn) bad("a message record without conn");
+        if (selected_.count(*fields.conn)) message(fields.time, d, dlen, at, start);
       } else if (op == 0) {
         bad("a record without op");
       }
@@ -270,23 +328,14 @@ class RosBag1Stream final : public ImuStream {
   }
 
   void scan_connections() {
-    Header h;
-    std::vector<std::uint8_t> data;
-    while (true) {
-      const std::uint64_t at = file_.offset();
-      bool cut = false;
-      if (!top_record(h, data, &cut)) break;
-      if (op_of(h) == kOpChunk) {
-        open_chunk(h, data, at, cut);
-        std::size_t pos = 0;
-        inner_records(chunk_, at, pos, false);
-      } else if (op_of(h) == kOpConnection) {
-        connection(h, data.data(), data.size(), at);
-      }
-      if (cut) break;
+    while (next_chunk()) {
+      std::size_t pos = 0;
+      inner_records(chunk_, chunk_offset_, pos, false);
     }
+    queue_.reset();
     chunk_.clear();
     pending_ = 0;
+    stopped_ = false;
   }
 
   void choose() {
@@ -303,34 +352,20 @@ class RosBag1Stream final : public ImuStream {
     for (const auto& [id, c] : connections_)
       if (c.topic == topics[k].name) {
         if (!c.md5.empty() && c.md5 != kImuMd5)
-          throw Error(fmt::format("{}: topic {}: sensor_msgs/Imu with MD5 sum {}, expected {} (a different "
-                                  "definition of the message)",
-                                  file_.path(), c.topic, clipped(c.md5), kImuMd5));
+          throw Error(
+              fmt::format("{}: topic {}: sensor_msgs/Imu with MD5 sum {}, expected {} (a different "
+                          "definition of the message)",
+                          file_.path(), c.topic, clipped(c.md5), kImuMd5));
         selected_.insert(id);
       }
   }
 
-  bool next_chunk() {
-    Header h;
-    while (file_.offset() < index_pos_) {
-      const std::uint64_t at = file_.offset();
-      bool cut = false;
-      if (!top_record(h, raw_, &cut)) return false;
-      if (op_of(h) == kOpChunk) {
-        open_chunk(h, raw_, at, cut);
-        if (cut) index_pos_ = 0;  // nothing after it
-        return true;
-      }
-    }
-    return false;
-  }
-
-  void message(const Header& h, const std::uint8_t* d, std::size_t n, std::uint64_t at, std::size_t pos) {
+  void message(
+      std::optional<std::uint64_t> time, const std::uint8_t* d, std::size_t n, std::uint64_t at, std::size_t pos) {
     ImuMessage m;
     std::string error;
     auto where = [&] { return fmt::format("byte offset {} (chunk), byte {} in it (an Imu message)", at, pos); };
     if (!decode_ros1_imu(d, n, m, error)) throw Error(fmt::format("{}: {}: {}", file_.path(), where(), error));
-    const auto time = field_value<std::uint64_t>(h, "time");
     if (!clock_told_) {
       clock_told_ = true;
       use_record_time_ = m.stamp_ns == 0;
@@ -350,15 +385,14 @@ class RosBag1Stream final : public ImuStream {
       t_s = static_cast<double>(v & 0xffffffffu) + static_cast<double>(v >> 32) / 1e9;
     }
     if (!m.gyro_provided)
-      throw Error(fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)",
-                              file_.path(), where()));
+      throw Error(fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)", file_.path(),
+                              where()));
     sink_.add(t_s, m.gyro_rad_s, m.accel_m_s2, 0, where);
   }
 
   void finish() {
     done_ = true;
-    if (sink_.total() == 0)
-      throw Error(fmt::format("{}: the topic has no messages in the bag's chunks", file_.path()));
+    if (sink_.total() == 0) throw Error(fmt::format("{}: the topic has no messages in the bag's chunks", file_.path()));
     notify(options_, fmt::format("{}: read {} Imu messages", file_.path(), sink_.total()));
   }
 };

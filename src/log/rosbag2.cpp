@@ -34,8 +34,8 @@ class Statement {
  public:
   Statement(sqlite3* db, const char* sql, const std::string& path) {
     if (sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) != SQLITE_OK)
-      throw Error(fmt::format("{}: sqlite: {} (in \"{}\"): expected a rosbag2 sqlite3 bag", path, sqlite3_errmsg(db),
-                              sql));
+      throw Error(
+          fmt::format("{}: sqlite: {} (in \"{}\"): expected a rosbag2 sqlite3 bag", path, sqlite3_errmsg(db), sql));
   }
   ~Statement() { sqlite3_finalize(stmt_); }
   Statement(const Statement&) = delete;
@@ -54,16 +54,15 @@ class SqliteStream final : public ImuStream {
     if (::stat(path.c_str(), &st) != 0) throw_at(path, 0, "cannot open for reading: no such file");
     size_ = static_cast<std::size_t>(st.st_size);
     note_input(path);
-    if (sqlite3_open_v2(file_uri(path).c_str(), &db_, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr) != SQLITE_OK) {
-      const std::string e = db_ ? sqlite3_errmsg(db_) : "out of memory";
-      sqlite3_close(db_);
-      db_ = nullptr;
-      throw Error(fmt::format("{}: sqlite: {}", path, e));
-    }
+    sqlite3* db = nullptr;
+    const int open_rc = sqlite3_open_v2(file_uri(path).c_str(), &db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr);
+    db_.reset(db);  // closed by its owner, also when this constructor throws
+    if (open_rc != SQLITE_OK)
+      throw Error(fmt::format("{}: sqlite: {}", path, db ? sqlite3_errmsg(db) : "out of memory"));
     std::vector<TopicChoice> topics;
     std::vector<std::pair<std::int64_t, std::string>> ids;  // id, serialization_format
     {
-      Statement s(db_, "SELECT id, name, type, serialization_format FROM topics ORDER BY id", path);
+      Statement s(db_.get(), "SELECT id, name, type, serialization_format FROM topics ORDER BY id", path);
       int rc;
       while ((rc = sqlite3_step(s.get())) == SQLITE_ROW) {
         auto text = [&](int col) {
@@ -73,19 +72,16 @@ class SqliteStream final : public ImuStream {
         topics.push_back({text(1), text(2), 0});
         ids.emplace_back(sqlite3_column_int64(s.get(), 0), text(3));
       }
-      if (rc != SQLITE_DONE) throw Error(fmt::format("{}: sqlite: {} (reading topics)", path, sqlite3_errmsg(db_)));
+      if (rc != SQLITE_DONE)
+        throw Error(fmt::format("{}: sqlite: {} (reading topics)", path, sqlite3_errmsg(db_.get())));
     }
     const std::size_t k = choose_imu_topic(topics, options.topic, "sensor_msgs/msg/Imu", path, options);
     if (ids[k].second != "cdr")
       throw Error(fmt::format("{}: topic {}: serialization_format '{}', expected cdr", path, topics[k].name,
                               clipped(ids[k].second)));
     messages_ = std::make_unique<Statement>(
-        db_, "SELECT timestamp, data, id FROM messages WHERE topic_id = ? ORDER BY id", path);
+        db_.get(), "SELECT timestamp, data, id FROM messages WHERE topic_id = ? ORDER BY id", path);
     sqlite3_bind_int64(messages_->get(), 1, ids[k].first);
-  }
-  ~SqliteStream() override {
-    messages_.reset();
-    if (db_) sqlite3_close(db_);
   }
 
   const std::vector<std::string>& names() const override { return names_; }
@@ -104,7 +100,7 @@ class SqliteStream final : public ImuStream {
         break;
       }
       if (rc != SQLITE_ROW)
-        throw Error(fmt::format("{}: sqlite: {} (reading messages, after {} of them)", path_, sqlite3_errmsg(db_),
+        throw Error(fmt::format("{}: sqlite: {} (reading messages, after {} of them)", path_, sqlite3_errmsg(db_.get()),
                                 sink_.total()));
       sqlite3_stmt* s = messages_->get();
       const std::int64_t receive_ns = sqlite3_column_int64(s, 0);
@@ -129,8 +125,8 @@ class SqliteStream final : public ImuStream {
                                            path_));
       }
       if (!m.gyro_provided)
-        throw Error(fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)", path_,
-                                where()));
+        throw Error(
+            fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)", path_, where()));
       const double t_s = seconds_of_ns(use_receive_time_ ? receive_ns : m.stamp_ns);
       sink_.add(t_s, m.gyro_rad_s, m.accel_m_s2, 0, where);
     }
@@ -142,7 +138,10 @@ class SqliteStream final : public ImuStream {
   LogReadOptions options_;
   SampleSink sink_;
   std::vector<std::string> names_;
-  sqlite3* db_ = nullptr;
+  struct Close {
+    void operator()(sqlite3* db) const { sqlite3_close(db); }
+  };
+  std::unique_ptr<sqlite3, Close> db_;  // declared before the statement, so closed after it
   std::unique_ptr<Statement> messages_;
   std::size_t size_ = 0;
   bool use_receive_time_ = false, clock_told_ = false, done_ = false;

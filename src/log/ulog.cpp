@@ -39,7 +39,7 @@ struct Format {
 
 std::optional<std::pair<Kind, std::size_t>> basic_type(std::string_view t) {
   static const std::pair<std::string_view, std::pair<Kind, std::size_t>> types[] = {
-      {"int8_t", {Kind::i8, 1}},   {"uint8_t", {Kind::u8, 1}},   {"int16_t", {Kind::i16, 2}},
+      {"int8_t", {Kind::i8, 1}},    {"uint8_t", {Kind::u8, 1}},   {"int16_t", {Kind::i16, 2}},
       {"uint16_t", {Kind::u16, 2}}, {"int32_t", {Kind::i32, 4}},  {"uint32_t", {Kind::u32, 4}},
       {"int64_t", {Kind::i64, 8}},  {"uint64_t", {Kind::u64, 8}}, {"float", {Kind::f32, 4}},
       {"double", {Kind::f64, 8}},   {"bool", {Kind::boolean, 1}}, {"char", {Kind::character, 1}}};
@@ -50,19 +50,30 @@ std::optional<std::pair<Kind, std::size_t>> basic_type(std::string_view t) {
 
 double load_value(const std::uint8_t* p, Kind k) {
   switch (k) {
-    case Kind::i8: return static_cast<std::int8_t>(p[0]);
+    case Kind::i8:
+      return static_cast<std::int8_t>(p[0]);
     case Kind::u8:
     case Kind::boolean:
-    case Kind::character: return p[0];
-    case Kind::i16: return load_le<std::int16_t>(p);
-    case Kind::u16: return load_le<std::uint16_t>(p);
-    case Kind::i32: return load_le<std::int32_t>(p);
-    case Kind::u32: return load_le<std::uint32_t>(p);
-    case Kind::i64: return static_cast<double>(load_le<std::int64_t>(p));
-    case Kind::u64: return static_cast<double>(load_le<std::uint64_t>(p));
-    case Kind::f32: return load_le<float>(p);
-    case Kind::f64: return load_le<double>(p);
-    case Kind::nested: break;
+    case Kind::character:
+      return p[0];
+    case Kind::i16:
+      return load_le<std::int16_t>(p);
+    case Kind::u16:
+      return load_le<std::uint16_t>(p);
+    case Kind::i32:
+      return load_le<std::int32_t>(p);
+    case Kind::u32:
+      return load_le<std::uint32_t>(p);
+    case Kind::i64:
+      return static_cast<double>(load_le<std::int64_t>(p));
+    case Kind::u64:
+      return static_cast<double>(load_le<std::uint64_t>(p));
+    case Kind::f32:
+      return load_le<float>(p);
+    case Kind::f64:
+      return load_le<double>(p);
+    case Kind::nested:
+      break;
   }
   return NAN;
 }
@@ -94,8 +105,7 @@ const TopicInfo* topic_info(std::string_view name) {
 
 class ULogStream final : public ImuStream {
  public:
-  ULogStream(const std::string& path, const LogReadOptions& options)
-      : file_(path), options_(options), sink_(path, {}) {
+  ULogStream(const std::string& path, const LogReadOptions& options) : file_(path), options_(options), sink_(path, {}) {
     const std::uint8_t* h = file_.need(16);
     if (!h) throw_at_offset(path, 0, "a ULog file of fewer than 16 bytes: expected its header");
     if (h[7] != 1) notify(options_, fmt::format("{}: ULog version {}, read as version 1", path, h[7]));
@@ -145,7 +155,7 @@ class ULogStream final : public ImuStream {
   int instance_ = 0;
   const Format* format_ = nullptr;
   std::map<std::uint16_t, std::pair<std::string, int>> subscriptions_;  // msg_id -> topic, multi_id
-  std::map<std::pair<std::string, int>, std::size_t> messages_;        // per topic instance
+  std::map<std::pair<std::string, int>, std::size_t> messages_;         // per topic instance
   std::set<std::uint16_t> selected_;
   // Where in a message the values are.
   const Field *t_ = nullptr, *gyro_[3] = {nullptr, nullptr, nullptr}, *accel_ = nullptr, *temp_ = nullptr;
@@ -211,7 +221,6 @@ class ULogStream final : public ImuStream {
   void read_definitions() {
     bool first = true;
     while (true) {
-      const std::uint64_t at = file_.offset();
       const std::uint8_t* h = file_.need(3);
       if (!h) break;
       const char type = static_cast<char>(h[2]);
@@ -239,10 +248,8 @@ class ULogStream final : public ImuStream {
         if (!format_text_.count(name)) defined_order_.push_back(name);
         format_text_[name] = std::string(text.substr(colon + 1));
       } else if (type != 'I' && type != 'M' && type != 'P' && type != 'Q') {
-        fail(fmt::format("unknown message type '{}' in the definitions: expected B, F, I, M, P or Q",
-                         printable(type)));
+        fail(fmt::format("unknown message type '{}' in the definitions: expected B, F, I, M, P or Q", printable(type)));
       }
-      (void)at;
       first = false;
     }
   }
@@ -251,7 +258,8 @@ class ULogStream final : public ImuStream {
     if (auto it = formats_.find(name); it != formats_.end()) return it->second;
     if (depth > 16) fail(fmt::format("format '{}' nests deeper than 16 levels: a loop?", clipped(name)));
     const auto text = format_text_.find(name);
-    if (text == format_text_.end()) fail(fmt::format("format '{}' is used but no 'F' message defines it", clipped(name)));
+    if (text == format_text_.end())
+      fail(fmt::format("format '{}' is used but no 'F' message defines it", clipped(name)));
     Format f;
     std::size_t pos = 0;
     const std::string& s = text->second;
@@ -305,10 +313,11 @@ class ULogStream final : public ImuStream {
       topic_ = options_.topic;
       info_ = topic_info(topic_);
       if (!info_)
-        throw Error(fmt::format("{}: --topic {}: not a gyro topic gyrocal reads; expected one of sensor_gyro, "
-                                "sensor_gyro_fifo, sensor_combined, vehicle_imu, vehicle_angular_velocity "
-                                "(in this log: {})",
-                                path, clipped(topic_), listing));
+        throw Error(
+            fmt::format("{}: --topic {}: not a gyro topic gyrocal reads; expected one of sensor_gyro, "
+                        "sensor_gyro_fifo, sensor_combined, vehicle_imu, vehicle_angular_velocity "
+                        "(in this log: {})",
+                        path, clipped(topic_), listing));
       if (!defined(topic_))
         throw Error(fmt::format("{}: --topic {}: the log does not hold this topic; its gyro topics are: {}", path,
                                 topic_, listing));
@@ -378,14 +387,15 @@ class ULogStream final : public ImuStream {
     for (const TopicInfo& t : kTopics)
       if (defined(t.name) && t.name != topic_)
         others += fmt::format("{}{} ({})", others.empty() ? "" : ", ", t.name, t.raw ? "raw" : "processed");
-    notify(options_,
-           fmt::format("{}: PX4 ULog: reading {} instance {} ({}){}; time from {}; gx,gy,gz converted from rad/s to "
-                       "deg/s{}{}",
-                       path, topic_, instance_, info_->what, options_.topic.empty() ? ", the raw gyro topic" : "",
-                       clock_, accel ? (topic_ == "vehicle_imu" ? "; ax,ay,az from delta_velocity / delta_velocity_dt"
-                                                                : "; ax,ay,az in m/s^2")
-                                     : "",
-                       others.empty() ? "" : "; also in the log: " + others + " (choose with --topic)"));
+    notify(
+        options_,
+        fmt::format("{}: PX4 ULog: reading {} instance {} ({}){}; time from {}; gx,gy,gz converted from rad/s to "
+                    "deg/s{}{}",
+                    path, topic_, instance_, info_->what, options_.topic.empty() ? ", the raw gyro topic" : "", clock_,
+                    accel ? (topic_ == "vehicle_imu" ? "; ax,ay,az from delta_velocity / delta_velocity_dt"
+                                                     : "; ax,ay,az in m/s^2")
+                          : "",
+                    others.empty() ? "" : "; also in the log: " + others + " (choose with --topic)"));
     if (!info_->raw)
       notify(options_, fmt::format("{}: warning: {} is {}: a calibration from it calibrates what PX4's own "
                                    "calibration left, not the sensor (sensor_gyro is the raw topic)",
@@ -439,13 +449,15 @@ class ULogStream final : public ImuStream {
       case 'I':
       case 'M':
       case 'P':
-      case 'Q': break;
+      case 'Q':
+        break;
       case 'F':
         fail("a format ('F') message in the data section: expected every format before the first subscription");
       default:
-        fail(fmt::format("unknown message type '{}': expected one of A, D, L, C, S, O, R, I, M, P, Q (is the file "
-                         "corrupt here?)",
-                         printable(message_type_)));
+        fail(
+            fmt::format("unknown message type '{}': expected one of A, D, L, C, S, O, R, I, M, P, Q (is the file "
+                        "corrupt here?)",
+                        printable(message_type_)));
     }
     return true;
   }
@@ -498,11 +510,9 @@ class ULogStream final : public ImuStream {
     done_ = true;
     const std::string& path = file_.path();
     std::string instances;
-    std::size_t ours = 0;
     for (const auto& [key, count] : messages_)
       if (key.first == topic_) {
         instances += fmt::format("{}{} ({} messages)", instances.empty() ? "" : ", ", key.second, count);
-        if (key.second == instance_) ours = count;
       }
     if (dropouts_)
       notify(options_, fmt::format("{}: warning: {} dropouts ('O' messages), {:g} ms in all: the logger lost data "
@@ -514,16 +524,16 @@ class ULogStream final : public ImuStream {
         std::size_t n = 0;
         for (const auto& [key, count] : messages_)
           if (key.first == t.name) n += count;
-        if (n) logged += fmt::format("{}{} ({} messages, {})", logged.empty() ? "" : ", ", t.name, n,
-                                     t.raw ? "raw" : "processed");
+        if (n)
+          logged +=
+              fmt::format("{}{} ({} messages, {})", logged.empty() ? "" : ", ", t.name, n, t.raw ? "raw" : "processed");
       }
-      throw Error(fmt::format(
-          "{}: no {} instance {} data in the log{}; gyro topics with data: {}", path, topic_, instance_,
-          instances.empty() ? std::string(" (the topic is defined but never logged)")
-                            : "; its instances: " + instances + " (choose with --instance)",
-          logged.empty() ? std::string("none") : logged + " (choose with --topic)"));
+      throw Error(fmt::format("{}: no {} instance {} data in the log{}; gyro topics with data: {}", path, topic_,
+                              instance_,
+                              instances.empty() ? std::string(" (the topic is defined but never logged)")
+                                                : "; its instances: " + instances + " (choose with --instance)",
+                              logged.empty() ? std::string("none") : logged + " (choose with --topic)"));
     }
-    (void)ours;
     notify(options_, fmt::format("{}: read {} samples of {} instance {}{}", path, sink_.total(), topic_, instance_,
                                  instances.find(',') != std::string::npos ? "; its instances: " + instances : ""));
   }

@@ -60,10 +60,16 @@ cp "$src"/data/devices/*.json "$seeds/fuzz_device_json/"
   cat "$src/data/paper/validation.csv"
 } > "$seeds/fuzz_paper_tables/paper"
 
+"$build/tests/fuzz/fuzz_binary_seeds" "$seeds"
+# The real logs that are small enough (tests/data/logformats/), cut to the length the targets take.
+head -c 16384 "$src/tests/data/logformats/mcap/cdr_test_0.mcap" > "$seeds/fuzz_mcap/cdr_test_0.mcap"
+head -c 16384 "$src/tests/data/logformats/ulog/pyulog__sample_log_small.ulg" > "$seeds/fuzz_ulog/px4-head.ulg"
+
 status=0
-printf '%-18s %12s %10s %10s %8s %s\n' target executions coverage features corpus result
+printf '%-22s %12s %10s %10s %8s %s\n' target executions coverage features corpus result
 for target in fuzz_log_csv fuzz_means_csv fuzz_plan_json fuzz_model_json fuzz_device_json fuzz_paper_tables \
-  fuzz_export fuzz_procedure_json fuzz_handheld_log; do
+  fuzz_export fuzz_procedure_json fuzz_handheld_log fuzz_ulog fuzz_dataflash fuzz_rosbag1 fuzz_rosbag2_sqlite3 \
+  fuzz_mcap; do
   mkdir -p "$work/corpus/$target"
   log="$work/$target.log"
   set +e
@@ -80,7 +86,7 @@ for target in fuzz_log_csv fuzz_means_csv fuzz_plan_json fuzz_model_json fuzz_de
   corp=$(sed -n 's/.* corp: \([0-9]*\)\/.*/\1/p' <<<"$done_line")
   result=ok
   if [[ $rc -ne 0 ]]; then result="FAILED (see $log)"; status=1; fi
-  printf '%-18s %12s %10s %10s %8s %s\n' "$target" "${runs:-?}" "${cov:-?}" "${ft:-?}" "${corp:-?}" "$result"
+  printf '%-22s %12s %10s %10s %8s %s\n' "$target" "${runs:-?}" "${cov:-?}" "${ft:-?}" "${corp:-?}" "$result"
   if [[ $rc -ne 0 ]]; then grep -E 'ERROR|SUMMARY|runtime error|Test unit written|terminate|what\(\)' "$log" | head -8; fi
 done
 exit $status

@@ -54,10 +54,10 @@ void put_be(std::string& out, T v) {
 // PX4 ULog --------------------------------------------------------------------------------------
 
 struct ULogOptions {
-  int instances = 1;            // sensor_gyro multi_id 0..instances-1 (instance k's rates are + k)
-  bool combined = true;         // also sensor_combined, 2 samples for each gyro sample
-  bool appended = false;        // the flag bits say data appended, at the end of the file
-  bool fifo = false;            // sensor_gyro_fifo instead of sensor_gyro: 4 samples per message
+  int instances = 1;      // sensor_gyro multi_id 0..instances-1 (instance k's rates are + k)
+  bool combined = true;   // also sensor_combined, 2 samples for each gyro sample
+  bool appended = false;  // the flag bits say data appended, at the end of the file
+  bool fifo = false;      // sensor_gyro_fifo instead of sensor_gyro: 4 samples per message
 };
 
 inline std::string ulog_message(char type, const std::string& payload) {
@@ -67,7 +67,8 @@ inline std::string ulog_message(char type, const std::string& payload) {
   return m + payload;
 }
 
-inline std::string ulog_file(const std::vector<ImuSample>& samples, const ULogOptions& o = {},
+inline std::string ulog_file(const std::vector<ImuSample>& samples,
+                             const ULogOptions& o = {},
                              std::vector<std::size_t>* message_ends = nullptr) {
   std::string f("ULog\x01\x12\x35\x01", 8);
   put<std::uint64_t>(f, 1000);
@@ -75,15 +76,18 @@ inline std::string ulog_file(const std::vector<ImuSample>& samples, const ULogOp
   if (o.appended) flags[8] = 1;
   const std::size_t flags_at = f.size() + 3;
   f += ulog_message('B', flags);
-  f += ulog_message('F', "sensor_gyro:uint64_t timestamp;uint64_t timestamp_sample;uint32_t device_id;float x;float "
-                         "y;float z;float temperature;uint32_t error_count;uint8_t[3] clip_counter;uint8_t samples;"
-                         "uint8_t[4] _padding0;");
-  f += ulog_message('F', "sensor_gyro_fifo:uint64_t timestamp;uint64_t timestamp_sample;uint32_t device_id;float "
-                         "dt;float scale;uint8_t samples;int16_t[32] x;int16_t[32] y;int16_t[32] z;uint8_t[1] "
-                         "_padding0;");
-  f += ulog_message('F', "sensor_combined:uint64_t timestamp;float[3] gyro_rad;uint32_t gyro_integral_dt;int32_t "
-                         "accelerometer_timestamp_relative;float[3] accelerometer_m_s2;uint32_t "
-                         "accelerometer_integral_dt;uint8_t accelerometer_clipping;uint8_t[3] _padding0;");
+  f += ulog_message('F',
+                    "sensor_gyro:uint64_t timestamp;uint64_t timestamp_sample;uint32_t device_id;float x;float "
+                    "y;float z;float temperature;uint32_t error_count;uint8_t[3] clip_counter;uint8_t samples;"
+                    "uint8_t[4] _padding0;");
+  f += ulog_message('F',
+                    "sensor_gyro_fifo:uint64_t timestamp;uint64_t timestamp_sample;uint32_t device_id;float "
+                    "dt;float scale;uint8_t samples;int16_t[32] x;int16_t[32] y;int16_t[32] z;uint8_t[1] "
+                    "_padding0;");
+  f += ulog_message('F',
+                    "sensor_combined:uint64_t timestamp;float[3] gyro_rad;uint32_t gyro_integral_dt;int32_t "
+                    "accelerometer_timestamp_relative;float[3] accelerometer_m_s2;uint32_t "
+                    "accelerometer_integral_dt;uint8_t accelerometer_clipping;uint8_t[3] _padding0;");
   {
     std::string info;
     const std::string key = "char[6] sys_name";
@@ -119,12 +123,13 @@ inline std::string ulog_file(const std::vector<ImuSample>& samples, const ULogOp
       put<std::uint32_t>(d, 2424842u + static_cast<std::uint32_t>(k));
       if (o.fifo) {
         put<float>(d, 5000.0f);  // dt, us (200 Hz)
-        put<float>(d, 0.001f);                       // scale: rad/s per count
+        put<float>(d, 0.001f);   // scale: rad/s per count
         d.push_back(static_cast<char>(per));
         for (int axis = 0; axis < 3; ++axis)
           for (std::size_t j = 0; j < 32; ++j)
-            put<std::int16_t>(d, j < per ? static_cast<std::int16_t>(std::lround(samples[i + j].gyro_rad_s[axis] * 1000))
-                                         : std::int16_t(0));
+            put<std::int16_t>(d, j < per
+                                     ? static_cast<std::int16_t>(std::lround(samples[i + j].gyro_rad_s[axis] * 1000))
+                                     : std::int16_t(0));
       } else {
         for (int axis = 0; axis < 3; ++axis) put<float>(d, static_cast<float>(s.gyro_rad_s[axis] + k));
         put<float>(d, static_cast<float>(s.temp_c));
@@ -161,7 +166,10 @@ inline std::string ulog_file(const std::vector<ImuSample>& samples, const ULogOp
 
 // ArduPilot DataFlash ---------------------------------------------------------------------------
 
-inline std::string df_fmt(std::uint8_t type, std::uint8_t length, const std::string& name, const std::string& format,
+inline std::string df_fmt(std::uint8_t type,
+                          std::uint8_t length,
+                          const std::string& name,
+                          const std::string& format,
                           const std::string& columns) {
   std::string r("\xa3\x95\x80", 3);
   r.push_back(static_cast<char>(type));
@@ -178,8 +186,11 @@ inline std::string df_fmt(std::uint8_t type, std::uint8_t length, const std::str
 }
 
 // New-style logs: one IMU message with an instance column I, and FMTU/UNIT records when `units`.
-inline std::string dataflash_file(const std::vector<ImuSample>& samples, int instances = 2, bool units = true,
-                                  std::vector<std::size_t>* record_ends = nullptr, const char* gyro_unit = "rad/s") {
+inline std::string dataflash_file(const std::vector<ImuSample>& samples,
+                                  int instances = 2,
+                                  bool units = true,
+                                  std::vector<std::size_t>* record_ends = nullptr,
+                                  const char* gyro_unit = "rad/s") {
   std::string f = df_fmt(128, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns");
   f += df_fmt(129, 3 + 8 + 1 + 64, "UNIT", "QbZ", "TimeUS,Id,Label");
   f += df_fmt(130, 3 + 8 + 1 + 16 + 16, "FMTU", "QBNN", "TimeUS,FmtType,UnitIds,MultIds");
@@ -187,8 +198,12 @@ inline std::string dataflash_file(const std::vector<ImuSample>& samples, int ins
               "TimeUS,I,GyrX,GyrY,GyrZ,AccX,AccY,AccZ,EG,EA,T,GH,AH,GHz,AHz");
   auto head = [](std::uint8_t type) { return std::string("\xa3\x95", 2) + static_cast<char>(type); };
   if (units) {
-    for (auto [id, label] : {std::pair<char, const char*>{'s', "s"}, {'E', gyro_unit}, {'o', "m/s/s"}, {'O', "degC"},
-                             {'-', ""}, {'#', "instance"}}) {
+    for (auto [id, label] : {std::pair<char, const char*>{'s', "s"},
+                             {'E', gyro_unit},
+                             {'o', "m/s/s"},
+                             {'O', "degC"},
+                             {'-', ""},
+                             {'#', "instance"}}) {
       std::string r = head(129);
       put<std::uint64_t>(r, 0);
       r.push_back(id);
@@ -287,8 +302,8 @@ inline std::string bag_record(const std::string& header, const std::string& data
 inline std::string bz2_compress(const std::string& in) {
   std::string out(in.size() + in.size() / 100 + 600 + 1, '\0');
   unsigned int n = static_cast<unsigned int>(out.size());
-  if (BZ2_bzBuffToBuffCompress(out.data(), &n, const_cast<char*>(in.data()), static_cast<unsigned int>(in.size()), 9,
-                               0, 0) != BZ_OK)
+  if (BZ2_bzBuffToBuffCompress(out.data(), &n, const_cast<char*>(in.data()), static_cast<unsigned int>(in.size()), 9, 0,
+                               0) != BZ_OK)
     throw std::runtime_error("bz2");
   out.resize(n);
   return out;
@@ -347,7 +362,7 @@ inline std::string rosbag1_file(const std::vector<ImuSample>& samples, const Bag
                                 bag_field("time", bin<std::uint64_t>(time)),
                             std::string(40, 'x'));
     }
-    const std::string data = o.compression == "bz2" ? bz2_compress(inner)
+    const std::string data = o.compression == "bz2"   ? bz2_compress(inner)
                              : o.compression == "lz4" ? lz4_compress(inner)
                                                       : inner;
     chunks.emplace_back(f.size(), last - first);
@@ -362,7 +377,8 @@ inline std::string rosbag1_file(const std::vector<ImuSample>& samples, const Bag
     for (const auto& [pos, count] : chunks) {
       std::string data = bin<std::uint32_t>(0) + bin<std::uint32_t>(static_cast<std::uint32_t>(count));
       f += bag_record(bag_field("op", "\x06") + bag_field("ver", bin<std::uint32_t>(1)) +
-                          bag_field("chunk_pos", bin<std::uint64_t>(pos)) + bag_field("start_time", bin<std::uint64_t>(0)) +
+                          bag_field("chunk_pos", bin<std::uint64_t>(pos)) +
+                          bag_field("start_time", bin<std::uint64_t>(0)) +
                           bag_field("end_time", bin<std::uint64_t>(0)) + bag_field("count", bin<std::uint32_t>(1)),
                       data);
     }
@@ -375,7 +391,9 @@ inline std::string rosbag1_file(const std::vector<ImuSample>& samples, const Bag
 
 // MCAP ------------------------------------------------------------------------------------------
 
-inline std::string mcap_string(const std::string& s) { return bin<std::uint32_t>(static_cast<std::uint32_t>(s.size())) + s; }
+inline std::string mcap_string(const std::string& s) {
+  return bin<std::uint32_t>(static_cast<std::uint32_t>(s.size())) + s;
+}
 inline std::string mcap_record(std::uint8_t op, const std::string& content) {
   std::string r(1, static_cast<char>(op));
   put<std::uint64_t>(r, content.size());
@@ -401,15 +419,15 @@ struct McapOptions {
 inline std::string mcap_file(const std::vector<ImuSample>& samples, const McapOptions& o = {}) {
   std::string f("\x89MCAP0\r\n", 8);
   f += mcap_record(0x01, mcap_string("ros2") + mcap_string("gyrocal test writer"));
-  const std::string schema =
-      mcap_record(0x03, bin<std::uint16_t>(1) + mcap_string("sensor_msgs/msg/Imu") + mcap_string("ros2msg") +
-                            mcap_string("std_msgs/Header header\n..."));
+  const std::string schema = mcap_record(0x03, bin<std::uint16_t>(1) + mcap_string("sensor_msgs/msg/Imu") +
+                                                   mcap_string("ros2msg") + mcap_string("std_msgs/Header header\n..."));
   const std::string schema2 = mcap_record(0x03, bin<std::uint16_t>(2) + mcap_string("std_msgs/msg/String") +
                                                     mcap_string("ros2msg") + mcap_string("string data"));
   const std::string channel = mcap_record(0x04, bin<std::uint16_t>(1) + bin<std::uint16_t>(1) + mcap_string(o.topic) +
                                                     mcap_string("cdr") + bin<std::uint32_t>(0));
-  const std::string channel2 = mcap_record(0x04, bin<std::uint16_t>(2) + bin<std::uint16_t>(2) +
-                                                     mcap_string("/chatter") + mcap_string("cdr") + bin<std::uint32_t>(0));
+  const std::string channel2 =
+      mcap_record(0x04, bin<std::uint16_t>(2) + bin<std::uint16_t>(2) + mcap_string("/chatter") + mcap_string("cdr") +
+                            bin<std::uint32_t>(0));
   for (std::size_t first = 0; first < samples.size(); first += o.per_chunk) {
     std::string inner = first == 0 ? schema + schema2 + channel + channel2 : std::string();
     const std::size_t last = std::min(samples.size(), first + o.per_chunk);
@@ -441,18 +459,21 @@ inline std::string mcap_file(const std::vector<ImuSample>& samples, const McapOp
 // rosbag2 sqlite3 -------------------------------------------------------------------------------
 
 // Writes a Foxy-style bag database (topics and messages only) at path.
-inline void write_rosbag2_db(const std::string& path, const std::vector<ImuSample>& samples, bool big_endian = false,
+inline void write_rosbag2_db(const std::string& path,
+                             const std::vector<ImuSample>& samples,
+                             bool big_endian = false,
                              const std::string& topic = "/imu") {
   sqlite3* db = nullptr;
   if (sqlite3_open(path.c_str(), &db) != SQLITE_OK) throw std::runtime_error("sqlite open");
   auto exec = [&](const char* sql) {
     if (sqlite3_exec(db, sql, nullptr, nullptr, nullptr) != SQLITE_OK) throw std::runtime_error(sqlite3_errmsg(db));
   };
-  exec("CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL, serialization_format "
-       "TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);"
-       "CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL, data "
-       "BLOB NOT NULL);"
-       "CREATE INDEX timestamp_idx ON messages (timestamp ASC);");
+  exec(
+      "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL, serialization_format "
+      "TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);"
+      "CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL, data "
+      "BLOB NOT NULL);"
+      "CREATE INDEX timestamp_idx ON messages (timestamp ASC);");
   sqlite3_stmt* t = nullptr;
   sqlite3_prepare_v2(db, "INSERT INTO topics VALUES (?, ?, ?, 'cdr', '')", -1, &t, nullptr);
   auto topic_row = [&](int id, const std::string& name, const char* type) {

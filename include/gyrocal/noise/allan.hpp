@@ -28,10 +28,9 @@
 #include <string>
 #include <vector>
 
-#include "gyrocal/log/log.hpp"
-
 #include "gyrocal/core/buffer.hpp"
 #include "gyrocal/core/json_fwd.hpp"
+#include "gyrocal/log/log.hpp"
 
 namespace gyrocal {
 

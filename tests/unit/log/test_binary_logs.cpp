@@ -3,8 +3,8 @@
 // here for what the real ones do not cover.
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 #include <filesystem>
+#include <fmt/format.h>
 #include <fstream>
 #include <regex>
 
@@ -59,8 +59,12 @@ std::string write_temp(const std::string& name, const std::string& bytes) {
   return p.string();
 }
 
-void expect_samples(const RateLog& log, const std::vector<ImuSample>& s, std::size_t n, bool accel,
-                    double clock_offset_us = 0, double tolerance = 1e-12) {
+void expect_samples(const RateLog& log,
+                    const std::vector<ImuSample>& s,
+                    std::size_t n,
+                    bool accel,
+                    double clock_offset_us = 0,
+                    double tolerance = 1e-12) {
   ASSERT_EQ(log.rows(), n);
   for (std::size_t i = 0; i < n; ++i) {
     EXPECT_NEAR(log.t_s()[i], (static_cast<double>(s[i].t_us) + clock_offset_us) / 1e6, 1e-9) << i;
@@ -109,8 +113,7 @@ TEST(BinaryLogs, RealULogProcessedTopicsAreReadWithAWarning) {
                           {0.0034213480539619923, 0.0015138390008360147, 0.0010593823390081525}};
   for (int i = 0; i < 3; ++i) {
     EXPECT_DOUBLE_EQ(c.log.t_s()[static_cast<std::size_t>(i)], t[i]);
-    for (int k = 0; k < 3; ++k)
-      EXPECT_DOUBLE_EQ(c.log.raw_dps(k)[static_cast<std::size_t>(i)], dps(g[i][k]));
+    for (int k = 0; k < 3; ++k) EXPECT_DOUBLE_EQ(c.log.raw_dps(k)[static_cast<std::size_t>(i)], dps(g[i][k]));
   }
   EXPECT_NEAR(c.log.t_s().back() - c.log.t_s().front(), 6.496152, 1e-9);
   EXPECT_TRUE(c.noticed("warning: sensor_combined is calibrated"));
@@ -139,8 +142,9 @@ TEST(BinaryLogs, RealULogFromPx4OneSixWithAppendedData) {
 
 TEST(BinaryLogs, RealDataFlashMatchesMavlogdumpForEveryImuRecord) {
   const std::string path = shared_file("ardupilot_dataflash/pymavlink__test.BIN");
-  if (path.empty()) GTEST_SKIP() << "../shared/logformats/ardupilot_dataflash/ is not beside the project (LGPL-3.0 "
-                                    "data, not copied into tests/data)";
+  if (path.empty())
+    GTEST_SKIP() << "../shared/logformats/ardupilot_dataflash/ is not beside the project (LGPL-3.0 "
+                    "data, not copied into tests/data)";
   const Read imu = read(path), imu2 = read(path, "", 1), by_name = read(path, "IMU2");
   ASSERT_EQ(imu.log.rows(), 45u);
   ASSERT_EQ(imu2.log.rows(), 45u);
@@ -206,7 +210,8 @@ TEST(BinaryLogs, RealRosbag2SqliteIsReadImmutablyAsAFileOrAFolder) {
   for (const auto& e : fs::directory_iterator(dir / "bag")) files.push_back(e.path().filename().string());
   std::sort(files.begin(), files.end());
   EXPECT_EQ(files, (std::vector<std::string>{"metadata.yaml", "rosbag2_test_0.db3"}));
-  test::expect_error([&] { read(db, "/pose"); }, {"--topic /pose", "geometry_msgs/msg/PoseStamped", "expected sensor_msgs/msg/Imu"});
+  test::expect_error([&] { read(db, "/pose"); },
+                     {"--topic /pose", "geometry_msgs/msg/PoseStamped", "expected sensor_msgs/msg/Imu"});
 }
 
 TEST(BinaryLogs, RealMcapWithoutImuNamesItsTopics) {
@@ -235,7 +240,8 @@ TEST(BinaryLogs, ULogInstancesFifoAndAppendedData) {
   ASSERT_EQ(fifo.log.rows(), 40u);
   for (std::size_t i = 0; i < 40; ++i) {
     EXPECT_NEAR(fifo.log.t_s()[i], static_cast<double>(s[i].t_us) / 1e6, 1e-9);
-    EXPECT_NEAR(fifo.log.raw_dps(1)[i], dps(static_cast<double>(0.001f) * static_cast<double>(std::lround(s[i].gyro_rad_s[1] * 1000))), 1e-9);
+    EXPECT_NEAR(fifo.log.raw_dps(1)[i],
+                dps(static_cast<double>(0.001f) * static_cast<double>(std::lround(s[i].gyro_rad_s[1] * 1000))), 1e-9);
   }
 }
 
@@ -248,7 +254,8 @@ TEST(BinaryLogs, ULogCutAtEveryByteReadsTheWholeMessagesBeforeTheCut) {
   const std::size_t data_start = ends.front();
   for (std::size_t cut = data_start; cut < full.size(); ++cut) {
     const std::string path = write_temp("cut.ulg", full.substr(0, cut));
-    const std::size_t whole = static_cast<std::size_t>(std::upper_bound(ends.begin(), ends.end(), cut) - ends.begin()) - 1;
+    const std::size_t whole =
+        static_cast<std::size_t>(std::upper_bound(ends.begin(), ends.end(), cut) - ends.begin()) - 1;
     if (whole == 0) {
       test::expect_error([&] { read(path); }, {"no sensor_gyro instance 0 data"});
       continue;
@@ -366,6 +373,49 @@ TEST(BinaryLogs, Rosbag2SqliteWrittenHereLittleAndBigEndian) {
   }
 }
 
+// Cut at every `step` bytes, a file reads as a prefix of the whole one's rows, growing with the
+// cut, or is refused with an Error (too little left to read); never anything else.
+void expect_prefixes(const std::string& full, const std::string& name, std::size_t step, std::size_t first = 0) {
+  const RateLog whole = read(write_temp(name, full)).log;
+  std::size_t last_rows = 0;
+  for (std::size_t cut = first; cut < full.size(); cut += step) {
+    const std::string path = write_temp(name, full.substr(0, cut));
+    RateLog log;
+    try {
+      log = read(path).log;
+    } catch (const Error&) {
+      EXPECT_EQ(last_rows, 0u) << "a longer prefix was refused at " << cut;
+      continue;
+    }
+    ASSERT_LE(log.rows(), whole.rows()) << cut;
+    ASSERT_GE(log.rows(), last_rows) << cut;
+    for (std::size_t c = 0; c < whole.columns.size(); ++c)
+      for (std::size_t r = 0; r < log.rows(); ++r) ASSERT_EQ(log.columns[c][r], whole.columns[c][r]) << cut;
+    last_rows = log.rows();
+  }
+  EXPECT_GT(last_rows, whole.rows() / 2);
+}
+
+TEST(BinaryLogs, EveryFormatCutAnywhereReadsAPrefix) {
+  const auto s = test::imu_samples(120);
+  test::BagOptions bag;
+  bag.index = false;
+  bag.per_chunk = 16;
+  expect_prefixes(test::rosbag1_file(s, bag), "cut.bag", 101);
+  bag.compression = "lz4";
+  expect_prefixes(test::rosbag1_file(s, bag), "cut.bag", 307);
+  test::McapOptions mcap;
+  mcap.summary = false;
+  mcap.per_chunk = 16;
+  expect_prefixes(test::mcap_file(s, mcap), "cut.mcap", 97);
+  mcap.compression = "zstd";
+  expect_prefixes(test::mcap_file(s, mcap), "cut.mcap", 53);
+  expect_prefixes(test::dataflash_file(s, 2, true), "cut.bin", 7);
+  test::ULogOptions ulog;
+  ulog.appended = true;
+  expect_prefixes(test::ulog_file(s, ulog), "cut.ulg", 13);
+}
+
 TEST(BinaryLogs, StreamingGivesTheSameRowsAsTheWholeRead) {
   const auto s = test::imu_samples(80000, 1000);
   test::ULogOptions o;
@@ -393,7 +443,8 @@ TEST(BinaryLogs, FormatsAreToldByTheirBytesNotTheirNames) {
   EXPECT_EQ(detect_log_format(write_temp("a.db3", test::rosbag1_file(s))), LogFormat::rosbag1);
   EXPECT_EQ(detect_log_format(write_temp("a.log", test::dataflash_file(s))), LogFormat::dataflash);
   EXPECT_EQ(read(write_temp("looks.csv", test::ulog_file(s))).log.rows(), 20u);
-  test::expect_error([&] { read(test::temp_dir("empty-folder").string()); }, {"a folder without a rosbag2 storage file"});
+  test::expect_error([&] { read(test::temp_dir("empty-folder").string()); },
+                     {"a folder without a rosbag2 storage file"});
   LogReadOptions counts;
   counts.gyro_lsb_per_dps = 131;
   test::expect_error([&] { read_log(write_temp("c.ulg", test::ulog_file(s)), counts); },
