@@ -195,9 +195,10 @@ void SampleSink::add(double t_s,
   auto& c = block_->columns;
   c[0].push_back(t_s);
   for (int i = 0; i < 3; ++i) {
-    if (!std::isfinite(gyro_rad_s[i]))
-      refuse(fmt::format("g{}: expected a finite rate, found {}", axis_letter(i), gyro_rad_s[i]));
-    c[static_cast<std::size_t>(1 + i)].push_back(gyro_rad_s[i] * kDegPerRad);
+    const double dps = gyro_rad_s[i] * kDegPerRad;  // finite rad/s can overflow as deg/s
+    if (!std::isfinite(dps))
+      refuse(fmt::format("g{}: expected a finite rate, found {} rad/s", axis_letter(i), gyro_rad_s[i]));
+    c[static_cast<std::size_t>(1 + i)].push_back(dps);
   }
   std::size_t k = 4;
   if (columns_.accel) {
@@ -227,6 +228,50 @@ void check_size(std::size_t size, const std::string& path, std::uint64_t offset)
 }
 }  // namespace
 
+namespace {
+
+// The output buffer of a decompression: it grows with what comes out, up to the size the chunk
+// claims, so that a chunk which claims much and holds little costs little. Once full, the
+// decompressor writes to a one-byte spare, so that it can finish its stream (a checksum, an end
+// mark) and any byte more is seen.
+struct Output {
+  std::vector<std::uint8_t>& out;
+  std::size_t size, produced = 0;
+  bool full = false, overflow = false;
+  std::uint8_t spare = 0;
+  Output(std::vector<std::uint8_t>& o, std::size_t claimed, std::size_t input) : out(o), size(claimed) {
+    out.resize(std::min(claimed, std::max<std::size_t>(input * 64, std::size_t(1) << 20)));
+  }
+  void make_room() {
+    if (produced < out.size()) return;
+    if (out.size() < size)
+      out.resize(std::min(size, std::max<std::size_t>(out.size() * 2, 1)));
+    else
+      full = true;
+  }
+  std::uint8_t* next() { return full ? &spare : out.data() + produced; }
+  std::size_t room() const { return full ? 1 : out.size() - produced; }
+  void advance(std::size_t k) {
+    if (full)
+      overflow = overflow || k > 0;
+    else
+      produced += k;
+  }
+};
+
+[[noreturn]] void corrupt(const char* kind,
+                          const std::string& what,
+                          std::size_t produced,
+                          std::size_t size,
+                          const std::string& path,
+                          std::uint64_t offset) {
+  throw_at_offset(path, offset,
+                  fmt::format("corrupt {} chunk ({}{} bytes out, of the {} it should hold): expected a whole {} stream",
+                              kind, what.empty() ? "" : what + ", ", produced, size, kind));
+}
+
+}  // namespace
+
 void decompress_bz2(const std::uint8_t* in,
                     std::size_t n,
                     std::vector<std::uint8_t>& out,
@@ -234,18 +279,38 @@ void decompress_bz2(const std::uint8_t* in,
                     const std::string& path,
                     std::uint64_t offset) {
   check_size(size, path, offset);
-  out.resize(size);
-  unsigned int got = static_cast<unsigned int>(size);
-  if (n > 0xffffffffu || size > 0xffffffffu)
-    throw_at_offset(path, offset, "a bz2 chunk over 4 GiB: expected a chunk of a few MiB");
-  const int rc = BZ2_bzBuffToBuffDecompress(reinterpret_cast<char*>(out.data()), &got,
-                                            const_cast<char*>(reinterpret_cast<const char*>(in)),
-                                            static_cast<unsigned int>(n), 0, 0);
-  if (rc != BZ_OK || got != size)
-    throw_at_offset(path, offset,
-                    fmt::format("corrupt bz2 chunk (libbz2 error {}, {} of the {} bytes it should hold): expected a "
-                                "whole bz2 stream",
-                                rc, rc == BZ_OK ? got : 0, size));
+  if (n > 0xffffffffu) throw_at_offset(path, offset, "a bz2 chunk over 4 GiB: expected a chunk of a few MiB");
+  Output o(out, size, n);
+  bz_stream z{};
+  if (BZ2_bzDecompressInit(&z, 0, 0) != BZ_OK) throw_at_offset(path, offset, "cannot start a bz2 decompressor");
+  z.next_in = const_cast<char*>(reinterpret_cast<const char*>(in));
+  z.avail_in = static_cast<unsigned int>(n);
+  int rc = BZ_OK;
+  std::string error;
+  while (true) {
+    o.make_room();
+    z.next_out = reinterpret_cast<char*>(o.next());
+    z.avail_out = static_cast<unsigned int>(std::min<std::size_t>(o.room(), 0xffffffffu));
+    const unsigned int before = z.avail_out;
+    const unsigned int input_before = z.avail_in;
+    rc = BZ2_bzDecompress(&z);
+    o.advance(before - z.avail_out);
+    if (o.overflow) {
+      error = "more bytes than it claims";
+      break;
+    }
+    if (rc == BZ_STREAM_END) break;
+    if (rc != BZ_OK) {
+      error = fmt::format("libbz2 error {}", rc);
+      break;
+    }
+    if (before == z.avail_out && input_before == z.avail_in) {
+      error = "the stream ends early";
+      break;
+    }
+  }
+  BZ2_bzDecompressEnd(&z);
+  if (rc != BZ_STREAM_END || !error.empty() || o.produced != size) corrupt("bz2", error, o.produced, size, path, offset);
 }
 
 void decompress_lz4_frame(const std::uint8_t* in,
@@ -255,27 +320,33 @@ void decompress_lz4_frame(const std::uint8_t* in,
                           const std::string& path,
                           std::uint64_t offset) {
   check_size(size, path, offset);
-  out.resize(size);
+  Output o(out, size, n);
   LZ4F_dctx* ctx = nullptr;
   if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION)))
     throw_at_offset(path, offset, "cannot start an lz4 decompressor");
-  std::size_t produced = 0, consumed = 0;
-  std::size_t rc = 1;
-  while (rc != 0 && consumed < n) {
-    std::size_t dst = size - produced, src = n - consumed;
-    rc = LZ4F_decompress(ctx, out.data() + produced, &dst, in + consumed, &src, nullptr);
-    if (LZ4F_isError(rc)) break;
-    produced += dst;
+  std::size_t consumed = 0, rc = 1;
+  std::string error;
+  while (rc != 0) {
+    o.make_room();
+    std::size_t dst = o.room(), src = n - consumed;
+    rc = LZ4F_decompress(ctx, o.next(), &dst, in + consumed, &src, nullptr);
+    if (LZ4F_isError(rc)) {
+      error = LZ4F_getErrorName(rc);
+      break;
+    }
+    o.advance(dst);
     consumed += src;
-    if (dst == 0 && src == 0) break;
+    if (o.overflow) {
+      error = "more bytes than it claims";
+      break;
+    }
+    if (rc != 0 && dst == 0 && src == 0) {
+      error = "the frame ends early";
+      break;
+    }
   }
-  const bool error = LZ4F_isError(rc);
-  const std::string what = error ? LZ4F_getErrorName(rc) : "";
   LZ4F_freeDecompressionContext(ctx);
-  if (error || rc != 0 || produced != size)
-    throw_at_offset(path, offset,
-                    fmt::format("corrupt lz4 chunk ({}{} of the {} bytes it should hold): expected a whole lz4 frame",
-                                error ? what + ", " : std::string(), produced, size));
+  if (!error.empty() || o.produced != size) corrupt("lz4", error, o.produced, size, path, offset);
 }
 
 void decompress_zstd(const std::uint8_t* in,
@@ -285,12 +356,37 @@ void decompress_zstd(const std::uint8_t* in,
                      const std::string& path,
                      std::uint64_t offset) {
   check_size(size, path, offset);
-  out.resize(size);
-  const std::size_t rc = ZSTD_decompress(out.data(), size, in, n);
-  if (ZSTD_isError(rc) || rc != size)
-    throw_at_offset(path, offset,
-                    fmt::format("corrupt zstd chunk ({}): expected a zstd frame of {} bytes",
-                                ZSTD_isError(rc) ? ZSTD_getErrorName(rc) : fmt::format("{} bytes", rc), size));
+  // A frame that states its size must state the chunk's: checked before anything is allocated.
+  const unsigned long long stated = ZSTD_getFrameContentSize(in, n);
+  if (stated != ZSTD_CONTENTSIZE_UNKNOWN && stated != ZSTD_CONTENTSIZE_ERROR && stated != size)
+    corrupt("zstd", fmt::format("its frame says {} bytes", stated), 0, size, path, offset);
+  Output o(out, size, n);
+  ZSTD_DCtx* ctx = ZSTD_createDCtx();
+  if (!ctx) throw_at_offset(path, offset, "cannot start a zstd decompressor");
+  ZSTD_inBuffer src{in, n, 0};
+  std::string error;
+  std::size_t rc = 1;
+  while (rc != 0) {
+    o.make_room();
+    ZSTD_outBuffer dst{o.next(), o.room(), 0};
+    const std::size_t input_before = src.pos;
+    rc = ZSTD_decompressStream(ctx, &dst, &src);
+    if (ZSTD_isError(rc)) {
+      error = ZSTD_getErrorName(rc);
+      break;
+    }
+    o.advance(dst.pos);
+    if (o.overflow) {
+      error = "more bytes than it claims";
+      break;
+    }
+    if (rc != 0 && dst.pos == 0 && src.pos == input_before) {
+      error = "the frame ends early";
+      break;
+    }
+  }
+  ZSTD_freeDCtx(ctx);
+  if (!error.empty() || o.produced != size) corrupt("zstd", error, o.produced, size, path, offset);
 }
 
 void unpack_chunks(std::vector<ChunkJob>& jobs, int chunk_kind, const std::string& path) {

@@ -118,7 +118,10 @@ class ULogStream final : public ImuStream {
     while (file_.offset() - data_start < (std::uint64_t(4) << 20)) {
       const std::uint8_t* p = message(size);
       if (!p) break;
-      if (message_type_ == 'A' && size > 3) subscribed_.emplace(reinterpret_cast<const char*>(p + 3), size - 3u);
+      if (message_type_ == 'A' && size > 3) {
+        subscribed_.emplace(reinterpret_cast<const char*>(p + 3), size - 3u);
+        subscribed_instances_.emplace(std::string(reinterpret_cast<const char*>(p + 3), size - 3u), p[0]);
+      }
     }
     quiet_ = false;
     file_.seek(data_start);
@@ -167,6 +170,19 @@ class ULogStream final : public ImuStream {
   char message_type_ = 0;
   bool done_ = false, quiet_ = false;
   std::set<std::string, std::less<>> subscribed_;  // topics subscribed near the start of the data
+  std::set<std::pair<std::string, int>> subscribed_instances_;
+  // sensor_gyro's accelerometer: sensor_accel of the same instance, its latest sample held at each
+  // gyro sample; the gyro samples before the first accelerometer sample wait for it.
+  struct PendingGyro {
+    double t_us, g[3], temp;
+    std::uint64_t offset;
+  };
+  const Format* accel_format_ = nullptr;
+  const Field* accel_xyz_[3] = {nullptr, nullptr, nullptr};
+  std::set<std::uint16_t> accel_ids_;
+  bool have_accel_ = false;
+  double last_accel_[3] = {0, 0, 0};
+  std::vector<PendingGyro> pending_;
 
   std::string where() const { return fmt::format("byte offset {} ('{}' message)", message_offset_, message_type_); }
   [[noreturn]] void fail(const std::string& what) const { throw_at_offset(file_.path(), message_offset_, what); }
@@ -361,6 +377,14 @@ class ULogStream final : public ImuStream {
       for (int i = 0; i < 3; ++i) gyro_[i] = need_field(std::string(1, "xyz"[i]), 1);
       temp_ = f.find("temperature");
       temp = temp_ != nullptr;
+      if (defined("sensor_accel") && subscribed_instances_.count({"sensor_accel", instance_})) {
+        accel_format_ = &resolve("sensor_accel");
+        for (int i = 0; i < 3; ++i) accel_xyz_[i] = accel_format_->find(std::string(1, "xyz"[i]));
+        accel = accel_xyz_[0] && accel_xyz_[1] && accel_xyz_[2];
+        for (const Field* a : accel_xyz_)
+          if (a && (a->kind != Kind::f32 || a->count != 1)) accel = false;
+        if (!accel) accel_format_ = nullptr;
+      }
     } else if (topic_ == "sensor_gyro_fifo") {
       for (int i = 0; i < 3; ++i) gyro_[i] = need_field(std::string(1, "xyz"[i]), 32);
       dt_ = need_field("dt", 1);
@@ -392,9 +416,12 @@ class ULogStream final : public ImuStream {
         fmt::format("{}: PX4 ULog: reading {} instance {} ({}){}; time from {}; gx,gy,gz converted from rad/s to "
                     "deg/s{}{}",
                     path, topic_, instance_, info_->what, options_.topic.empty() ? ", the raw gyro topic" : "", clock_,
-                    accel ? (topic_ == "vehicle_imu" ? "; ax,ay,az from delta_velocity / delta_velocity_dt"
-                                                     : "; ax,ay,az in m/s^2")
-                          : "",
+                    !accel                     ? ""
+                    : topic_ == "vehicle_imu"  ? "; ax,ay,az from delta_velocity / delta_velocity_dt"
+                    : accel_format_ != nullptr ? fmt::format("; ax,ay,az (m/s^2) from sensor_accel instance {}, its "
+                                                             "latest sample at each gyro sample",
+                                                             instance_)
+                                               : "; ax,ay,az in m/s^2",
                     others.empty() ? "" : "; also in the log: " + others + " (choose with --topic)"));
     if (!info_->raw)
       notify(options_, fmt::format("{}: warning: {} is {}: a calibration from it calibrates what PX4's own "
@@ -418,6 +445,7 @@ class ULogStream final : public ImuStream {
         subscriptions_[id] = {name, multi};
         messages_.try_emplace({name, multi}, 0);
         if (name == topic_ && multi == instance_) selected_.insert(id);
+        if (accel_format_ && name == "sensor_accel" && multi == instance_) accel_ids_.insert(id);
         break;
       }
       case 'R':
@@ -425,6 +453,7 @@ class ULogStream final : public ImuStream {
           const std::uint16_t id = load_le<std::uint16_t>(p + 1);
           subscriptions_.erase(id);
           selected_.erase(id);
+          accel_ids_.erase(id);
         }
         break;
       case 'D': {
@@ -435,6 +464,7 @@ class ULogStream final : public ImuStream {
           fail(fmt::format("data for msg_id {}, which no 'A' message subscribed: expected a subscription first", id));
         ++messages_[sub->second];
         if (selected_.count(id)) decode(p + 2, size - 2u);
+        if (accel_ids_.count(id)) accel_sample(p + 2, size - 2u);
         break;
       }
       case 'O':
@@ -487,6 +517,19 @@ class ULogStream final : public ImuStream {
     }
     if (topic_ == "sensor_gyro") {
       for (int i = 0; i < 3; ++i) g[i] = load_value(d + gyro_[i]->offset, gyro_[i]->kind);
+      if (accel_format_) {
+        if (!have_accel_) {
+          if (pending_.size() >= kMaxPending)
+            fail(
+                fmt::format("{} sensor_gyro samples and not one of sensor_accel instance {}: the accelerometer "
+                            "promised by the subscriptions is not logged with the gyro",
+                            kMaxPending, instance_));
+          pending_.push_back({t_us, {g[0], g[1], g[2]}, temp, message_offset_});
+          return;
+        }
+        sink_.add(t_us / 1e6, g, last_accel_, temp, where);
+        return;
+      }
     } else {
       for (int i = 0; i < 3; ++i) g[i] = load_value(d + gyro_[0]->offset + 4 * static_cast<std::size_t>(i), Kind::f32);
       if (gyro_[0]->kind != Kind::f32) fail(fmt::format("{}: expected float gyro fields", topic_));
@@ -506,8 +549,30 @@ class ULogStream final : public ImuStream {
     sink_.add(t_us / 1e6, g, accel_ ? a : nullptr, temp, where);
   }
 
+  static constexpr std::size_t kMaxPending = 4096;
+
+  void accel_sample(const std::uint8_t* d, std::size_t n) {
+    const Format& f = *accel_format_;
+    if (n < f.unpadded || n > f.size)
+      fail(fmt::format("a sensor_accel message of {} bytes: expected {} (its format, less trailing padding)", n,
+                       f.unpadded));
+    for (int i = 0; i < 3; ++i) last_accel_[i] = load_value(d + accel_xyz_[i]->offset, Kind::f32);
+    have_accel_ = true;
+    for (const PendingGyro& g : pending_) {  // the samples before the first accelerometer sample
+      const std::uint64_t at = g.offset;
+      sink_.add(g.t_us / 1e6, g.g, last_accel_, g.temp,
+                [at] { return fmt::format("byte offset {} ('D' message)", at); });
+    }
+    pending_.clear();
+  }
+
   void finish() {
     done_ = true;
+    if (!pending_.empty())
+      throw Error(
+          fmt::format("{}: sensor_accel instance {} is subscribed but never logged, and its ax,ay,az "
+                      "columns cannot be filled",
+                      file_.path(), instance_));
     const std::string& path = file_.path();
     std::string instances;
     for (const auto& [key, count] : messages_)

@@ -22,7 +22,8 @@ check "the raw topic is named" grep -q "reading sensor_gyro instance 0" last-err
 check "the clock is named" grep -q "time from timestamp_sample" last-err.txt
 check "the unit conversion is named" grep -q "converted from rad/s to deg/s" last-err.txt
 check "the other topics are listed" grep -q "also in the log: sensor_combined (processed)" last-err.txt
-check "the columns" test "$(grep -v '^#' gyro.csv | head -1)" = "t,gx,gy,gz,temp"
+check "the columns" test "$(grep -v '^#' gyro.csv | head -1)" = "t,gx,gy,gz,ax,ay,az,temp"
+check "the accelerometer from sensor_accel" grep -q "ax,ay,az (m/s^2) from sensor_accel instance 0" last-err.txt
 check "six samples" test "$(grep -vc '^#' gyro.csv)" -eq 7
 check "first sample in deg/s" grep -q "^21.311647,-2.36649961107709" gyro.csv
 check "instance 2" "$gyrocal" convert --log "$ulg" --instance 2 --out gyro2.csv

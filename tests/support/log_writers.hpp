@@ -58,6 +58,7 @@ struct ULogOptions {
   bool combined = true;   // also sensor_combined, 2 samples for each gyro sample
   bool appended = false;  // the flag bits say data appended, at the end of the file
   bool fifo = false;      // sensor_gyro_fifo instead of sensor_gyro: 4 samples per message
+  bool accel = true;      // sensor_accel of every instance, each sample after its gyro sample
 };
 
 inline std::string ulog_message(char type, const std::string& payload) {
@@ -81,6 +82,10 @@ inline std::string ulog_file(const std::vector<ImuSample>& samples,
                     "y;float z;float temperature;uint32_t error_count;uint8_t[3] clip_counter;uint8_t samples;"
                     "uint8_t[4] _padding0;");
   f += ulog_message('F',
+                    "sensor_accel:uint64_t timestamp;uint64_t timestamp_sample;uint32_t device_id;float x;float "
+                    "y;float z;float temperature;uint32_t error_count;uint8_t[3] clip_counter;uint8_t samples;"
+                    "uint8_t[4] _padding0;");
+  f += ulog_message('F',
                     "sensor_gyro_fifo:uint64_t timestamp;uint64_t timestamp_sample;uint32_t device_id;float "
                     "dt;float scale;uint8_t samples;int16_t[32] x;int16_t[32] y;int16_t[32] z;uint8_t[1] "
                     "_padding0;");
@@ -101,6 +106,15 @@ inline std::string ulog_file(const std::vector<ImuSample>& samples,
     put<std::uint16_t>(a, id++);
     f += ulog_message('A', a + (o.fifo ? "sensor_gyro_fifo" : "sensor_gyro"));
   }
+  const std::uint16_t accel_id = id;
+  const bool accel = o.accel && !o.fifo;
+  if (accel)
+    for (int k = 0; k < o.instances; ++k) {
+      std::string a;
+      a.push_back(static_cast<char>(k));
+      put<std::uint16_t>(a, id++);
+      f += ulog_message('A', a + "sensor_accel");
+    }
   const std::uint16_t combined_id = id;
   if (o.combined) {
     std::string a(1, '\0');
@@ -138,6 +152,19 @@ inline std::string ulog_file(const std::vector<ImuSample>& samples,
       }
       f += ulog_message('D', d);
       end();
+      if (accel) {
+        std::string a;
+        put<std::uint16_t>(a, static_cast<std::uint16_t>(accel_id + k));
+        put<std::uint64_t>(a, s.t_us + 160);
+        put<std::uint64_t>(a, s.t_us + 20);
+        put<std::uint32_t>(a, 2424843u);
+        for (int axis = 0; axis < 3; ++axis) put<float>(a, static_cast<float>(s.accel_m_s2[axis]));
+        put<float>(a, static_cast<float>(s.temp_c));
+        put<std::uint32_t>(a, 0);
+        a.append(4, '\0');
+        f += ulog_message('D', a);
+        end();
+      }
     }
     if (o.combined)
       for (int half = 0; half < 2; ++half) {

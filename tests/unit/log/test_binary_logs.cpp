@@ -3,6 +3,7 @@
 // here for what the real ones do not cover.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
@@ -81,7 +82,13 @@ TEST(BinaryLogs, RealULogSensorGyroIsTheDefaultWithItsThreeInstances) {
   const std::string path = data_file("ulog/pyulog__sample_log_small.ulg");
   const Read r = read(path);
   ASSERT_EQ(r.log.rows(), 6u);
-  EXPECT_EQ(r.log.names, (std::vector<std::string>{"t", "gx", "gy", "gz", "temp"}));
+  EXPECT_EQ(r.log.names, (std::vector<std::string>{"t", "gx", "gy", "gz", "ax", "ay", "az", "temp"}));
+  EXPECT_TRUE(r.noticed("ax,ay,az (m/s^2) from sensor_accel instance 0"));
+  for (std::size_t i = 0; i < 6; ++i) {  // the board at rest: gravity
+    const double g = std::hypot(r.log.column("ax")[i], r.log.column("ay")[i], r.log.column("az")[i]);
+    EXPECT_GT(g, 9.5);
+    EXPECT_LT(g, 10.1);
+  }
   EXPECT_DOUBLE_EQ(r.log.t_s()[0], 21.311647);  // timestamp_sample, the sensor's clock
   EXPECT_DOUBLE_EQ(r.log.raw_dps(0)[0], dps(-0.04130320996046066));
   EXPECT_DOUBLE_EQ(r.log.raw_dps(1)[0], dps(0.008715800009667873));
@@ -226,13 +233,21 @@ TEST(BinaryLogs, ULogInstancesFifoAndAppendedData) {
   test::ULogOptions o;
   o.instances = 3;
   const std::string path = write_temp("multi.ulg", test::ulog_file(s, o));
-  expect_samples(read(path).log, s, 40, false, 0, 1e-4 * kDegPerRad);
+  const Read r0 = read(path);
+  expect_samples(r0.log, s, 40, false, 0, 1e-4 * kDegPerRad);
+  // Each gyro sample carries the latest accelerometer sample: the previous one, which the writer
+  // puts after it; the first waits for its own.
+  for (std::size_t i = 0; i < 40; ++i)
+    EXPECT_EQ(r0.log.column("az")[i], static_cast<double>(static_cast<float>(s[i == 0 ? 0 : i - 1].accel_m_s2[2])));
   const Read r = read(path, "", 2);
   EXPECT_NEAR(r.log.raw_dps(0)[0], dps(static_cast<float>(s[0].gyro_rad_s[0] + 2)), 1e-12);
   const Read c = read(path, "sensor_combined");
   EXPECT_EQ(c.log.rows(), 80u);
   EXPECT_NEAR(c.log.column("az")[1], s[0].accel_m_s2[2], 1e-6);
   o.instances = 1;
+  o.accel = false;
+  EXPECT_EQ(read(write_temp("noaccel.ulg", test::ulog_file(s, o))).log.names,
+            (std::vector<std::string>{"t", "gx", "gy", "gz", "temp"}));
   o.fifo = true;
   o.appended = true;
   const Read fifo = read(write_temp("fifo.ulg", test::ulog_file(s, o)));
@@ -249,6 +264,7 @@ TEST(BinaryLogs, ULogCutAtEveryByteReadsTheWholeMessagesBeforeTheCut) {
   const auto s = test::imu_samples(12);
   test::ULogOptions o;
   o.combined = false;
+  o.accel = false;
   std::vector<std::size_t> ends;
   const std::string full = test::ulog_file(s, o, &ends);
   const std::size_t data_start = ends.front();
@@ -321,6 +337,24 @@ TEST(BinaryLogs, Ros1BagsUncompressedBz2Lz4WithAndWithoutIndex) {
   const std::size_t damage = bag.find("BZh", chunk) + 40;
   bag[damage] = static_cast<char>(bag[damage] ^ 0x55);
   test::expect_error([&] { read(write_temp("bad.bag", bag)); }, {"byte offset", "corrupt bz2 chunk"});
+  // A rate that is finite in rad/s but not in deg/s is refused, naming the message.
+  auto wild = s;
+  wild[7].gyro_rad_s[2] = -1e307;
+  test::expect_error([&] { read(write_temp("wild.bag", test::rosbag1_file(wild))); },
+                     {"(an Imu message)", "gz: expected a finite rate, found -1e+307 rad/s"});
+  // A chunk that claims more than it holds, or holds more than it claims.
+  for (const char* compression : {"bz2", "lz4"}) {
+    o.compression = compression;
+    std::string lie = test::rosbag1_file(s, o);
+    const std::size_t at = lie.find("size=", lie.find(std::string("compression=") + compression)) + 5;
+    std::uint32_t claimed = 0;
+    std::memcpy(&claimed, lie.data() + at, 4);
+    for (const std::uint32_t wrong : {claimed - 100, claimed + 100, 500000000u}) {
+      std::memcpy(lie.data() + at, &wrong, 4);
+      test::expect_error([&] { read(write_temp("lie.bag", lie)); },
+                         {fmt::format("corrupt {} chunk", compression), fmt::format("of the {} it should hold", wrong)});
+    }
+  }
   // A recording cut inside its last, uncompressed chunk keeps that chunk's whole messages.
   o.compression = "none";
   o.index = false;
