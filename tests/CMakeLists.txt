@@ -10,7 +10,8 @@ add_executable(gyrocal_tests
   unit/log/test_binary_logs.cpp)
 target_link_libraries(gyrocal_tests PRIVATE gyrocal GTest::gtest_main fmt::fmt gyrocal_warnings sqlite3 bz2 lz4 zstd)
 target_compile_definitions(gyrocal_tests PRIVATE GYROCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_include_directories(gyrocal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# src/ for the private headers a test reaches into (the binary readers' CRC-32)
+target_include_directories(gyrocal_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 gtest_discover_tests(gyrocal_tests DISCOVERY_TIMEOUT 60)
 
 if(GYROCAL_BUILD_APPS)

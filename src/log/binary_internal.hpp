@@ -23,9 +23,20 @@ class ImuStream {
  public:
   virtual ~ImuStream() = default;
   virtual const std::vector<std::string>& names() const = 0;
-  virtual bool next(RateLog& block) = 0;  // false at the end
+  // The next rows into block (in place of its rows, or after them once append_rows() was called);
+  // false at the end.
+  virtual bool next(RateLog& block) = 0;
   virtual std::size_t bytes_read() const = 0;
   virtual std::size_t file_size() const = 0;
+  // From now on next() appends to the block it is given (a whole read, without copies); false
+  // when this stream cannot.
+  virtual bool append_rows() {
+    append_ = true;
+    return true;
+  }
+
+ protected:
+  bool append_ = false;
 };
 
 std::unique_ptr<ImuStream> open_ulog(const std::string& path, const LogReadOptions& options);
@@ -94,14 +105,15 @@ struct StreamColumns {
 class SampleSink {
  public:
   SampleSink(std::string path, StreamColumns columns) : path_(std::move(path)), columns_(columns) {}
-  void begin(RateLog& block, const std::vector<std::string>& names);
+  // Starts a block: cleared, or (append) kept with the new rows to go after its own.
+  void begin(RateLog& block, const std::vector<std::string>& names, bool append = false);
   // gyro in rad/s. accel may be null when the stream has none; temp is ignored without one.
   void add(double t_s,
            const double gyro_rad_s[3],
            const double* accel_m_s2,
            double temp_c,
            const std::function<std::string()>& where);
-  std::size_t rows() const { return block_ ? block_->rows() : 0; }
+  std::size_t rows() const { return block_ ? block_->rows() - first_row_ : 0; }  // of this block
   std::size_t total() const { return total_; }
   bool full() const { return rows() >= kBlockRows; }
   static constexpr std::size_t kBlockRows = 1 << 15;
@@ -110,6 +122,7 @@ class SampleSink {
   std::string path_;
   StreamColumns columns_;
   RateLog* block_ = nullptr;
+  std::size_t first_row_ = 0;
   double last_t_ = -1e300;
   std::size_t total_ = 0;
 };
@@ -174,8 +187,11 @@ class ChunkQueue {
   bool ended_ = false;
 };
 
-// CRC-32 (ISO-HDLC, the zlib polynomial 0xEDB88320 reflected), as MCAP's chunks carry it.
+// CRC-32 (ISO-HDLC, the zlib polynomial 0xEDB88320 reflected), as MCAP's chunks carry it: by
+// carry-less multiplication where the CPU has it (x86-64 PCLMULQDQ), else by tables; and bytewise,
+// the definition the tests hold both to.
 std::uint32_t crc32(const std::uint8_t* p, std::size_t n, std::uint32_t crc = 0);
+std::uint32_t crc32_bytewise(const std::uint8_t* p, std::size_t n, std::uint32_t crc = 0);
 
 // A sensor_msgs/Imu message, decoded.
 struct ImuMessage {

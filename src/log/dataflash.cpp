@@ -157,13 +157,13 @@ class DataFlashStream final : public ImuStream {
 
   bool next(RateLog& block) override {
     if (done_) return false;
-    sink_.begin(block, names_);
+    sink_.begin(block, names_, append_);
     while (!sink_.full())
       if (!step()) {
         finish();
         break;
       }
-    return block.rows() > 0;
+    return sink_.rows() > 0;
   }
 
  private:
@@ -307,7 +307,12 @@ class DataFlashStream final : public ImuStream {
 
   void decode(const MessageFormat& f, std::uint8_t type, const std::uint8_t* p) {
     int instance = f.name == "IMU2" ? 1 : f.name == "IMU3" ? 2 : 0;
-    if (const int i = f.column("I"); i >= 0) instance = static_cast<int>(value(f, p, i));
+    if (const int i = f.column("I"); i >= 0) {
+      const double v = value(f, p, i);
+      if (!(v >= 0 && v <= 255 && v == std::floor(v)))
+        fail(fmt::format("{}: instance column I is {}: expected a whole number from 0 to 255", f.name, v));
+      instance = static_cast<int>(v);
+    }
     ++instances_[instance];
     if (instance != instance_) return;
     const int gx = f.column("GyrX"), gy = f.column("GyrY"), gz = f.column("GyrZ");

@@ -77,7 +77,7 @@ class McapStream final : public ImuStream {
 
   bool next(RateLog& block) override {
     if (done_) return false;
-    sink_.begin(block, names_);
+    sink_.begin(block, names_, append_);
     while (!sink_.full()) {
       if (pending_ < chunk_.size()) {
         inner(true);
@@ -88,7 +88,7 @@ class McapStream final : public ImuStream {
         break;
       }
     }
-    return block.rows() > 0;
+    return sink_.rows() > 0;
   }
 
  private:

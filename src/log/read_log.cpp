@@ -103,20 +103,35 @@ RateLog read_binary_log(const std::string& path, LogFormat format, const LogRead
   log.source = path;
   log.names = stream->names();
   log.columns.assign(log.names.size(), {});
+  auto progress = [&] {
+    if (options.progress && stream->file_size() > 0)
+      options.progress(static_cast<double>(stream->bytes_read()) / static_cast<double>(stream->file_size()));
+  };
+  // Room for all the rows the file's size promises, from the first block's rows per byte (no
+  // record of any of the formats is under 16 bytes).
+  auto reserve = [&](std::size_t rows) {
+    if (stream->bytes_read() == 0) return;
+    const double per_byte = static_cast<double>(rows) / static_cast<double>(stream->bytes_read());
+    const auto expected = static_cast<std::size_t>(per_byte * static_cast<double>(stream->file_size()) * 1.05) + 16;
+    for (auto& c : log.columns) reserve_huge_pages(c, std::min(expected, stream->file_size() / 16 + 16));
+  };
+  if (stream->append_rows()) {  // the rows go straight into the log's columns
+    bool first = true;
+    while (stream->next(log)) {
+      if (first) reserve(log.rows());
+      first = false;
+      progress();
+    }
+    return log;
+  }
   RateLog block;
   bool first = true;
   while (stream->next(block)) {
-    if (first && stream->bytes_read() > 0) {  // room for all the rows the file's size promises
-      const double per_byte = static_cast<double>(block.rows()) / static_cast<double>(stream->bytes_read());
-      const auto expected = static_cast<std::size_t>(per_byte * static_cast<double>(stream->file_size()) * 1.05) + 16;
-      // No record of any of the formats is under 16 bytes.
-      for (auto& c : log.columns) reserve_huge_pages(c, std::min(expected, stream->file_size() / 16 + 16));
-    }
+    if (first) reserve(block.rows());
     first = false;
     for (std::size_t c = 0; c < log.columns.size(); ++c)
       log.columns[c].insert(log.columns[c].end(), block.columns[c].begin(), block.columns[c].end());
-    if (options.progress && stream->file_size() > 0)
-      options.progress(static_cast<double>(stream->bytes_read()) / static_cast<double>(stream->file_size()));
+    progress();
   }
   return log;
 }

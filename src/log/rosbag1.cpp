@@ -123,7 +123,7 @@ class RosBag1Stream final : public ImuStream {
 
   bool next(RateLog& block) override {
     if (done_) return false;
-    sink_.begin(block, names_);
+    sink_.begin(block, names_, append_);
     while (!sink_.full()) {
       if (pending_ < chunk_.size()) {  // the rest of the chunk being read
         inner_records(chunk_, chunk_offset_, pending_, true);
@@ -134,7 +134,7 @@ class RosBag1Stream final : public ImuStream {
         break;
       }
     }
-    return block.rows() > 0;
+    return sink_.rows() > 0;
   }
 
  private:

@@ -10,6 +10,7 @@
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/parallel.hpp"
 #include "gyrocal/core/text.hpp"
 
 #include "binary_internal.hpp"
@@ -55,7 +56,8 @@ class SqliteStream final : public ImuStream {
     size_ = static_cast<std::size_t>(st.st_size);
     note_input(path);
     sqlite3* db = nullptr;
-    const int open_rc = sqlite3_open_v2(file_uri(path).c_str(), &db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr);
+    const int open_rc = sqlite3_open_v2(file_uri(path).c_str(), &db,
+                                        SQLITE_OPEN_READONLY | SQLITE_OPEN_URI | SQLITE_OPEN_NOMUTEX, nullptr);
     db_.reset(db);  // closed by its owner, also when this constructor throws
     if (open_rc != SQLITE_OK)
       throw Error(fmt::format("{}: sqlite: {}", path, db ? sqlite3_errmsg(db) : "out of memory"));
@@ -79,58 +81,147 @@ class SqliteStream final : public ImuStream {
     if (ids[k].second != "cdr")
       throw Error(fmt::format("{}: topic {}: serialization_format '{}', expected cdr", path, topics[k].name,
                               clipped(ids[k].second)));
-    messages_ = std::make_unique<Statement>(
-        db_.get(), "SELECT timestamp, data, id FROM messages WHERE topic_id = ? ORDER BY id", path);
-    sqlite3_bind_int64(messages_->get(), 1, ids[k].first);
+    topic_id_ = ids[k].first;
+    // The ends of the id range, each from the rowid tree (one aggregate at a time: sqlite's min/max
+    // optimisation; together they would scan an index).
+    auto end_id = [&](const char* sql, std::int64_t& id) {
+      Statement q(db_.get(), sql, path);
+      if (sqlite3_step(q.get()) != SQLITE_ROW || sqlite3_column_type(q.get(), 0) == SQLITE_NULL) return false;
+      id = sqlite3_column_int64(q.get(), 0);
+      return true;
+    };
+    if (end_id("SELECT min(id) FROM messages", first_id_) && end_id("SELECT max(id) FROM messages", last_id_)) {
+      next_id_ = first_id_;
+    } else {
+      first_id_ = last_id_ = 0;
+      next_id_ = 1;
+    }
   }
 
   const std::vector<std::string>& names() const override { return names_; }
-  std::size_t bytes_read() const override { return done_ ? size_ : 0; }
+  std::size_t bytes_read() const override {
+    if (last_id_ <= first_id_) return done_ ? size_ : 0;
+    const double done =
+        static_cast<double>(std::min(next_id_, last_id_) - first_id_) / static_cast<double>(last_id_ - first_id_);
+    return static_cast<std::size_t>(done * static_cast<double>(size_));
+  }
   std::size_t file_size() const override { return size_; }
 
   bool next(RateLog& block) override {
     if (done_) return false;
-    sink_.begin(block, names_);
+    sink_.begin(block, names_, append_);
     while (!sink_.full()) {
-      const int rc = sqlite3_step(messages_->get());
-      if (rc == SQLITE_DONE) {
+      if (job_ < jobs_.size()) {
+        Job& j = jobs_[job_];
+        if (row_ < j.rows.size()) {
+          add(j.rows[row_++]);
+          continue;
+        }
+        if (!j.error.empty()) throw Error(fmt::format("{}: {}", path_, j.error));
+        ++job_;
+        row_ = 0;
+        continue;
+      }
+      if (next_id_ > last_id_) {
         done_ = true;
         if (sink_.total() == 0) throw Error(fmt::format("{}: the topic has no messages in the bag", path_));
         notify(options_, fmt::format("{}: read {} Imu messages", path_, sink_.total()));
         break;
       }
-      if (rc != SQLITE_ROW)
-        throw Error(fmt::format("{}: sqlite: {} (reading messages, after {} of them)", path_, sqlite3_errmsg(db_.get()),
-                                sink_.total()));
-      sqlite3_stmt* s = messages_->get();
-      const std::int64_t receive_ns = sqlite3_column_int64(s, 0);
-      const auto* data = static_cast<const std::uint8_t*>(sqlite3_column_blob(s, 1));
-      const std::size_t n = static_cast<std::size_t>(sqlite3_column_bytes(s, 1));
-      const std::int64_t id = sqlite3_column_int64(s, 2);
-      auto where = [&] { return fmt::format("messages.id {}", id); };
-      ImuMessage m;
-      std::string error;
-      if (!data || !decode_cdr_imu(data, n, m, error))
-        throw Error(fmt::format("{}: {}: {}", path_, where(), data ? error : std::string("an empty message")));
-      if (!clock_told_) {
-        clock_told_ = true;
-        use_receive_time_ = m.stamp_ns == 0;
-        notify(options_, use_receive_time_
-                             ? fmt::format("{}: warning: the messages' header.stamp is 0: time from the bag's "
-                                           "timestamp, when the message was received, not when it was measured",
-                                           path_)
-                             : fmt::format("{}: time from header.stamp, the driver's time of the sample; gx,gy,gz "
-                                           "from angular_velocity, converted from rad/s to deg/s; ax,ay,az from "
-                                           "linear_acceleration in m/s^2",
-                                           path_));
-      }
-      if (!m.gyro_provided)
-        throw Error(
-            fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)", path_, where()));
-      const double t_s = seconds_of_ns(use_receive_time_ ? receive_ns : m.stamp_ns);
-      sink_.add(t_s, m.gyro_rad_s, m.accel_m_s2, 0, where);
+      run_batch();
     }
-    return block.rows() > 0;
+    return sink_.rows() > 0;
+  }
+
+ private:
+  // The messages of a range of ids, read and decoded on its own connection.
+  struct Row {
+    std::int64_t id = 0, receive_ns = 0;
+    ImuMessage m;
+  };
+  struct Job {
+    std::int64_t from = 0, to = 0;  // ids [from, to)
+    std::vector<Row> rows;
+    std::string error;  // after the rows: the first message that could not be read
+  };
+  struct Reader {
+    std::unique_ptr<sqlite3, void (*)(sqlite3*)> db{nullptr, [](sqlite3* d) { sqlite3_close(d); }};
+    std::unique_ptr<Statement> query;
+  };
+  static constexpr std::int64_t kIdsPerJob = 32768;
+
+  void run_batch() {
+    const std::size_t count = 2 * std::size_t(thread_count(0));
+    jobs_.assign(count, {});
+    std::size_t used = 0;
+    for (Job& j : jobs_) {
+      if (next_id_ > last_id_) break;
+      j.from = next_id_;
+      j.to = next_id_ + kIdsPerJob;
+      next_id_ = j.to;
+      ++used;
+    }
+    jobs_.resize(used);
+    while (readers_.size() < used) readers_.emplace_back(open_reader());
+    parallel_for(used, 0, [&](std::size_t k) { read_job(*readers_[k], jobs_[k], topic_id_); });
+    job_ = row_ = 0;
+  }
+
+  std::unique_ptr<Reader> open_reader() {
+    auto r = std::make_unique<Reader>();
+    sqlite3* db = nullptr;
+    const int rc = sqlite3_open_v2(file_uri(path_).c_str(), &db,
+                                   SQLITE_OPEN_READONLY | SQLITE_OPEN_URI | SQLITE_OPEN_NOMUTEX, nullptr);
+    r->db.reset(db);
+    if (rc != SQLITE_OK) throw Error(fmt::format("{}: sqlite: {}", path_, db ? sqlite3_errmsg(db) : "out of memory"));
+    r->query = std::make_unique<Statement>(
+        db, "SELECT id, timestamp, data FROM messages WHERE id >= ? AND id < ? AND topic_id = ? ORDER BY id", path_);
+    return r;
+  }
+
+  static void read_job(Reader& r, Job& j, std::int64_t topic) {
+    sqlite3_stmt* s = r.query->get();
+    sqlite3_reset(s);
+    sqlite3_bind_int64(s, 1, j.from);
+    sqlite3_bind_int64(s, 2, j.to);
+    sqlite3_bind_int64(s, 3, topic);
+    int rc;
+    while ((rc = sqlite3_step(s)) == SQLITE_ROW) {
+      Row row;
+      row.id = sqlite3_column_int64(s, 0);
+      row.receive_ns = sqlite3_column_int64(s, 1);
+      const auto* data = static_cast<const std::uint8_t*>(sqlite3_column_blob(s, 2));
+      const std::size_t n = static_cast<std::size_t>(sqlite3_column_bytes(s, 2));
+      std::string error;
+      if (!data || !decode_cdr_imu(data, n, row.m, error)) {
+        j.error = fmt::format("messages.id {}: {}", row.id, data ? error : std::string("an empty message"));
+        return;
+      }
+      j.rows.push_back(row);
+    }
+    if (rc != SQLITE_DONE)
+      j.error =
+          fmt::format("sqlite: {} (reading messages {} to {})", sqlite3_errmsg(sqlite3_db_handle(s)), j.from, j.to - 1);
+  }
+
+  void add(const Row& r) {
+    auto where = [&] { return fmt::format("messages.id {}", r.id); };
+    if (!clock_told_) {
+      clock_told_ = true;
+      use_receive_time_ = r.m.stamp_ns == 0;
+      notify(options_, use_receive_time_
+                           ? fmt::format("{}: warning: the messages' header.stamp is 0: time from the bag's "
+                                         "timestamp, when the message was received, not when it was measured",
+                                         path_)
+                           : fmt::format("{}: time from header.stamp, the driver's time of the sample; gx,gy,gz "
+                                         "from angular_velocity, converted from rad/s to deg/s; ax,ay,az from "
+                                         "linear_acceleration in m/s^2",
+                                         path_));
+    }
+    if (!r.m.gyro_provided)
+      throw Error(
+          fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)", path_, where()));
+    sink_.add(seconds_of_ns(use_receive_time_ ? r.receive_ns : r.m.stamp_ns), r.m.gyro_rad_s, r.m.accel_m_s2, 0, where);
   }
 
  private:
@@ -141,8 +232,11 @@ class SqliteStream final : public ImuStream {
   struct Close {
     void operator()(sqlite3* db) const { sqlite3_close(db); }
   };
-  std::unique_ptr<sqlite3, Close> db_;  // declared before the statement, so closed after it
-  std::unique_ptr<Statement> messages_;
+  std::unique_ptr<sqlite3, Close> db_;
+  std::int64_t topic_id_ = 0, first_id_ = 0, next_id_ = 1, last_id_ = 0;
+  std::vector<std::unique_ptr<Reader>> readers_;  // one connection per job of a batch
+  std::vector<Job> jobs_;
+  std::size_t job_ = 0, row_ = 0;
   std::size_t size_ = 0;
   bool use_receive_time_ = false, clock_told_ = false, done_ = false;
 };
@@ -188,6 +282,7 @@ class FolderStream final : public ImuStream {
   }
 
   const std::vector<std::string>& names() const override { return current_->names(); }
+  bool append_rows() override { return false; }  // each file's first rows are checked against the last's
   std::size_t bytes_read() const override { return done_bytes_ + current_->bytes_read(); }
   std::size_t file_size() const override { return total_bytes_; }
 

@@ -80,7 +80,8 @@ double load_value(const std::uint8_t* p, Kind k) {
 
 std::uint64_t load_u64(const std::uint8_t* p, const Field& f) {
   if (f.kind == Kind::u64 || f.kind == Kind::i64) return load_le<std::uint64_t>(p + f.offset);
-  return static_cast<std::uint64_t>(std::max(0.0, load_value(p + f.offset, f.kind)));
+  const double v = load_value(p + f.offset, f.kind);  // a timestamp of a float type, in range or 0
+  return v >= 0 && v < 1.8e19 ? static_cast<std::uint64_t>(v) : 0;
 }
 
 // The topics a gyro can be read from, and what each one is.
@@ -134,14 +135,14 @@ class ULogStream final : public ImuStream {
 
   bool next(RateLog& block) override {
     if (done_) return false;
-    sink_.begin(block, names_);
+    sink_.begin(block, names_, append_);
     while (!sink_.full()) {
       if (!step()) {
         finish();
         break;
       }
     }
-    return block.rows() > 0;
+    return sink_.rows() > 0;
   }
 
  private:
@@ -502,10 +503,11 @@ class ULogStream final : public ImuStream {
     double temp = temp_ ? load_value(d + temp_->offset, temp_->kind) : NAN;
     const auto where = [this] { return this->where(); };
     if (topic_ == "sensor_gyro_fifo") {
-      const int count = static_cast<int>(load_value(d + samples_->offset, samples_->kind));
+      const double samples = load_value(d + samples_->offset, samples_->kind);
+      const int count = samples >= 1 && samples <= 32 ? static_cast<int>(samples) : 0;
       const double dt_us = load_value(d + dt_->offset, dt_->kind);
       const double scale = load_value(d + scale_->offset, scale_->kind);
-      if (count < 1 || count > 32) fail(fmt::format("sensor_gyro_fifo: {} samples, expected 1 to 32", count));
+      if (count < 1 || count != samples) fail(fmt::format("sensor_gyro_fifo: {} samples, expected 1 to 32", samples));
       if (!(dt_us > 0) || !std::isfinite(dt_us)) fail(fmt::format("sensor_gyro_fifo: dt {} us, expected > 0", dt_us));
       // timestamp_sample is the newest sample's; the others are dt apart before it.
       for (int s = 0; s < count; ++s) {

@@ -58,7 +58,7 @@ check "compensate a ULog" "$gyrocal" compensate --model lin.json --in "$ulg" --o
 check "six compensated rows" test "$(grep -vc '^#' comp.csv)" -eq 7
 expect_fail "segment names what is missing" 1 "the log has no true-rate columns" "$gyrocal" segment --log "$ulg" --out means.csv
 check "no means written" test ! -e means.csv
-expect_fail "an MCAP without Imu" 1 "no sensor_msgs/msg/Imu topic in the bag; its topics are: /test_topic" \
+expect_fail "an MCAP without Imu" 1 "no sensor_msgs/msg/Imu topic in the file; its topics are: /test_topic" \
   "$gyrocal" convert --log "$data/mcap/cdr_test_0.mcap" --out x.csv
 
 if [[ -n "$shared" && -d "$shared" ]]; then

@@ -13,6 +13,7 @@
 #include "gyrocal/log/log.hpp"
 
 #include "support/helpers.hpp"
+#include "log/binary_internal.hpp"
 #include "support/log_writers.hpp"
 
 namespace gyrocal {
@@ -467,6 +468,18 @@ TEST(BinaryLogs, StreamingGivesTheSameRowsAsTheWholeRead) {
   EXPECT_EQ(rows, 80000u);
   EXPECT_GT(blocks, 1u);
   EXPECT_EQ(reader.bytes_read(), reader.file_size());
+}
+
+TEST(BinaryLogs, Crc32IsTheBytewiseDefinitionAtEveryLengthAndAlignment) {
+  const std::string check = "123456789";  // the check value of CRC-32/ISO-HDLC
+  EXPECT_EQ(internal::crc32(reinterpret_cast<const std::uint8_t*>(check.data()), check.size()), 0xCBF43926u);
+  std::vector<std::uint8_t> data(5000);
+  std::uint32_t v = 12345;
+  for (auto& b : data) b = static_cast<std::uint8_t>((v = v * 1103515245u + 12345u) >> 24);
+  for (std::size_t offset = 0; offset < 16; offset += 5)
+    for (std::size_t n = 0; n + offset <= data.size(); n += n < 300 ? 1 : 97)
+      ASSERT_EQ(internal::crc32(data.data() + offset, n, 7), internal::crc32_bytewise(data.data() + offset, n, 7))
+          << n << " bytes at " << offset;
 }
 
 TEST(BinaryLogs, FormatsAreToldByTheirBytesNotTheirNames) {
