@@ -31,12 +31,12 @@ class ImuStream {
   // From now on next() appends to the block it is given (a whole read, without copies); false
   // when this stream cannot.
   virtual bool append_rows() {
-    append_ = true;
+    append_mode = true;
     return true;
   }
 
  protected:
-  bool append_ = false;
+  bool append_mode = false;
 };
 
 std::unique_ptr<ImuStream> open_ulog(const std::string& path, const LogReadOptions& options);

@@ -157,7 +157,7 @@ class DataFlashStream final : public ImuStream {
 
   bool next(RateLog& block) override {
     if (done_) return false;
-    sink_.begin(block, names_, append_);
+    sink_.begin(block, names_, append_mode);
     while (!sink_.full())
       if (!step()) {
         finish();

@@ -77,7 +77,7 @@ class McapStream final : public ImuStream {
 
   bool next(RateLog& block) override {
     if (done_) return false;
-    sink_.begin(block, names_, append_);
+    sink_.begin(block, names_, append_mode);
     while (!sink_.full()) {
       if (pending_ < chunk_.size()) {
         inner(true);
@@ -100,7 +100,7 @@ class McapStream final : public ImuStream {
   std::map<std::uint16_t, Channel> channels_;
   std::map<std::uint16_t, std::size_t> counts_;
   std::set<std::uint16_t> selected_;
-  ChunkQueue queue_{file_.path(), kChunkJob};
+  ChunkQueue queue_{file_.path(), chunk_job};
   std::vector<std::uint8_t> chunk_;  // the records of the chunk being read
   std::uint64_t chunk_offset_ = 0;
   std::size_t pending_ = 0;
@@ -179,7 +179,7 @@ class McapStream final : public ImuStream {
     if (!r.ok) fail(at, "a Statistics record cut short");
   }
 
-  enum JobKind { kChunkJob = 1, kMessageJob = 2 };
+  enum JobKind { chunk_job = 1, message_job = 2 };
 
   // The next chunk, or (decode) message outside a chunk, from the file; definitions on the way
   // (when not decoding) are taken in. False at DataEnd or the end of the file.
@@ -219,11 +219,11 @@ class McapStream final : public ImuStream {
           fail(at, fmt::format("an uncompressed chunk of {} bytes that says it holds {}", records, size));
         job.bytes.assign(c + r.at, c + r.at + records);
         job.size = static_cast<std::size_t>(size);
-        job.kind = kChunkJob;
+        job.kind = chunk_job;
         taken = true;
       } else if (op == kMessage && decode) {
         job.bytes.assign(c, c + n);
-        job.kind = kMessageJob;
+        job.kind = message_job;
         taken = true;
       } else if (!decode) {
         definition(op, c, n, at);
@@ -249,7 +249,7 @@ class McapStream final : public ImuStream {
   bool next_job(bool decode) {
     ChunkJob* job = queue_.next([&](ChunkJob& j) { return produce(j, decode); });
     if (!job) return false;
-    if (job->kind == kMessageJob) {
+    if (job->kind == message_job) {
       message(job->bytes.data(), job->bytes.size(), job->offset, 0, false);
       return true;
     }

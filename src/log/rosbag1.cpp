@@ -123,7 +123,7 @@ class RosBag1Stream final : public ImuStream {
 
   bool next(RateLog& block) override {
     if (done_) return false;
-    sink_.begin(block, names_, append_);
+    sink_.begin(block, names_, append_mode);
     while (!sink_.full()) {
       if (pending_ < chunk_.size()) {  // the rest of the chunk being read
         inner_records(chunk_, chunk_offset_, pending_, true);

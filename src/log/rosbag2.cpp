@@ -109,7 +109,7 @@ class SqliteStream final : public ImuStream {
 
   bool next(RateLog& block) override {
     if (done_) return false;
-    sink_.begin(block, names_, append_);
+    sink_.begin(block, names_, append_mode);
     while (!sink_.full()) {
       if (job_ < jobs_.size()) {
         Job& j = jobs_[job_];

@@ -135,7 +135,7 @@ class ULogStream final : public ImuStream {
 
   bool next(RateLog& block) override {
     if (done_) return false;
-    sink_.begin(block, names_, append_);
+    sink_.begin(block, names_, append_mode);
     while (!sink_.full()) {
       if (!step()) {
         finish();

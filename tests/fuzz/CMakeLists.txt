@@ -17,13 +17,11 @@ foreach(format_topic IN ITEMS "ulog|sensor_combined" "dataflash|GYR" "rosbag1|/i
   set(target fuzz_${format})
   add_executable(${target} fuzz_binary_log.cpp)
   target_compile_definitions(${target} PRIVATE GYROCAL_FUZZ_FORMAT=${format} GYROCAL_FUZZ_SECOND_TOPIC="${topic}")
-  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(${target} PRIVATE gyrocal gyrocal_warnings)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
 endforeach()
 
 # Writes the binary targets' seeds (small files of each format, from tests/support/log_writers.hpp).
 add_executable(fuzz_binary_seeds fuzz_binary_seeds.cpp)
-target_include_directories(fuzz_binary_seeds PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_features(fuzz_binary_seeds PRIVATE cxx_std_20)
 target_link_libraries(fuzz_binary_seeds PRIVATE gyrocal_warnings sqlite3 bz2 lz4 zstd)

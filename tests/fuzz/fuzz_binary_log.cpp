@@ -10,8 +10,17 @@
 
 #include "gyrocal/log/log.hpp"
 
+#include "../../src/log/binary_internal.hpp"
 #include "fuzz_support.hpp"
-#include "log/binary_internal.hpp"
+
+// The build names the format and a second stream to ask for; these defaults let tools that read
+// the file without the build's flags (clang-tidy) see a whole target.
+#ifndef GYROCAL_FUZZ_FORMAT
+#define GYROCAL_FUZZ_FORMAT ulog
+#endif
+#ifndef GYROCAL_FUZZ_SECOND_TOPIC
+#define GYROCAL_FUZZ_SECOND_TOPIC "sensor_combined"
+#endif
 
 // NOLINTNEXTLINE(readability-identifier-naming): the entry point libFuzzer calls
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -4,7 +4,7 @@
 #include <fstream>
 #include <string>
 
-#include "support/log_writers.hpp"
+#include "../support/log_writers.hpp"
 
 int main(int argc, char** argv) {
   namespace fs = std::filesystem;

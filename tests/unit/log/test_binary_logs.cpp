@@ -12,8 +12,8 @@
 #include "gyrocal/core/units.hpp"
 #include "gyrocal/log/log.hpp"
 
-#include "support/helpers.hpp"
 #include "log/binary_internal.hpp"
+#include "support/helpers.hpp"
 #include "support/log_writers.hpp"
 
 namespace gyrocal {
@@ -352,8 +352,8 @@ TEST(BinaryLogs, Ros1BagsUncompressedBz2Lz4WithAndWithoutIndex) {
     std::memcpy(&claimed, lie.data() + at, 4);
     for (const std::uint32_t wrong : {claimed - 100, claimed + 100, 500000000u}) {
       std::memcpy(lie.data() + at, &wrong, 4);
-      test::expect_error([&] { read(write_temp("lie.bag", lie)); },
-                         {fmt::format("corrupt {} chunk", compression), fmt::format("of the {} it should hold", wrong)});
+      test::expect_error([&] { read(write_temp("lie.bag", lie)); }, {fmt::format("corrupt {} chunk", compression),
+                                                                     fmt::format("of the {} it should hold", wrong)});
     }
   }
   // A recording cut inside its last, uncompressed chunk keeps that chunk's whole messages.
