@@ -12,7 +12,9 @@
 #include <exception>
 #include <fmt/format.h>
 #include <lz4frame.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
+#include <unistd.h>
 #include <zstd.h>
 
 #include "gyrocal/core/axis.hpp"
@@ -106,20 +108,43 @@ std::unique_ptr<ImuStream> open_imu_stream(const std::string& path, LogFormat fo
 
 // ByteFile ------------------------------------------------------------------------------------
 
+namespace {
+constexpr std::uint64_t kKeptBehind = std::uint64_t(8) << 20;
+}
+
 ByteFile::ByteFile(const std::string& path) : path_(path) {
   file_ = std::fopen(path.c_str(), "rb");
   if (!file_) throw_at(path, 0, std::string("cannot open for reading: ") + std::strerror(errno));
   note_input(path);
   struct stat st {};
   if (::fstat(::fileno(file_), &st) == 0 && S_ISREG(st.st_mode)) size_ = static_cast<std::uint64_t>(st.st_size);
+  if (size_ > 0) {
+    void* m = ::mmap(nullptr, static_cast<std::size_t>(size_), PROT_READ, MAP_PRIVATE, ::fileno(file_), 0);
+    if (m != MAP_FAILED) {
+      map_ = static_cast<const std::uint8_t*>(m);
+      ::madvise(m, static_cast<std::size_t>(size_), MADV_SEQUENTIAL);
+      return;
+    }
+  }
   buffer_.resize(1 << 20);
 }
 
 ByteFile::~ByteFile() {
+  if (map_) ::munmap(const_cast<std::uint8_t*>(map_), static_cast<std::size_t>(size_));
   if (file_) std::fclose(file_);
 }
 
+void ByteFile::release_behind() {
+  if (offset_ < released_ + 2 * kKeptBehind) return;
+  const std::uint64_t page = static_cast<std::uint64_t>(::sysconf(_SC_PAGESIZE));
+  const std::uint64_t to = (offset_ - kKeptBehind) / page * page;
+  if (to <= released_) return;
+  ::madvise(const_cast<std::uint8_t*>(map_) + released_, static_cast<std::size_t>(to - released_), MADV_DONTNEED);
+  released_ = to;
+}
+
 const std::uint8_t* ByteFile::need(std::size_t n) {
+  if (map_) return n <= size_ - std::min(size_, offset_) ? map_ + offset_ : nullptr;
   if (end_ - pos_ >= n) return buffer_.data() + pos_;
   if (n > size_ - std::min(size_, offset_)) return nullptr;  // the file ends first: no read, no allocation
   std::memmove(buffer_.data(), buffer_.data() + pos_, end_ - pos_);
@@ -141,6 +166,11 @@ const std::uint8_t* ByteFile::need(std::size_t n) {
 std::size_t ByteFile::available() { return static_cast<std::size_t>(size_ - std::min(size_, offset_)); }
 
 void ByteFile::skip(std::size_t n) {
+  if (map_) {
+    offset_ += n;
+    release_behind();
+    return;
+  }
   if (end_ - pos_ >= n) {
     pos_ += n;
   } else {  // past the buffer: seek
@@ -151,6 +181,15 @@ void ByteFile::skip(std::size_t n) {
 }
 
 void ByteFile::seek(std::uint64_t offset) {
+  if (map_) {
+    offset_ = offset;
+    // Back before what was given back: those pages come again from the page cache on use.
+    if (offset_ < released_)
+      released_ = offset_ / static_cast<std::uint64_t>(::sysconf(_SC_PAGESIZE)) *
+                  static_cast<std::uint64_t>(::sysconf(_SC_PAGESIZE));
+    release_behind();
+    return;
+  }
   if (offset >= offset_ && offset - offset_ <= end_ - pos_) {
     pos_ += static_cast<std::size_t>(offset - offset_);
     offset_ = offset;

@@ -62,8 +62,10 @@ inline T load_be(const std::uint8_t* p) {
   return v;
 }
 
-// A file read front to back through a buffer that holds only what is being decoded: the bytes at
-// the current offset are viewed with need(), consumed with skip(). Memory is the largest record.
+// A file read front to back: the bytes at the current offset are viewed with need(), consumed with
+// skip(). A regular file is mapped, and the pages left more than 8 MiB behind are given back, so
+// that memory stays bounded however long the file; anything else is read through a buffer that
+// holds the largest record. A view stays valid until the reading has moved 8 MiB past it.
 class ByteFile {
  public:
   explicit ByteFile(const std::string& path);
@@ -90,6 +92,9 @@ class ByteFile {
   std::uint64_t offset_ = 0;  // file offset of buffer_[pos_]
   std::vector<std::uint8_t> buffer_;
   std::size_t pos_ = 0, end_ = 0;
+  const std::uint8_t* map_ = nullptr;  // the whole file, or null: read through buffer_
+  std::uint64_t released_ = 0;         // the map's pages before this were given back
+  void release_behind();
 };
 
 // The columns a stream yields: t, gx, gy, gz, then ax, ay, az and temp when the stream has them.

@@ -109,6 +109,9 @@ struct MessageFormat {
   std::vector<std::string> columns;
   std::vector<std::size_t> offsets;  // of each column, from the record's start (after the 3-byte head)
   std::size_t length = 0;            // of the whole record
+  // Found once, at the definition: what the record is to this reader, and where its columns are.
+  enum class Role { other, unit, fmtu, gyro } role = Role::other;
+  int time_us = -1, sample_us = -1, instance = -1, gyro[3] = {-1, -1, -1}, accel[3] = {-1, -1, -1}, temp = -1;
   int column(std::string_view n) const {
     for (std::size_t i = 0; i < columns.size(); ++i)
       if (columns[i] == n) return static_cast<int>(i);
@@ -177,7 +180,8 @@ class DataFlashStream final : public ImuStream {
   std::vector<std::unique_ptr<MessageFormat>> owned_;
   std::map<char, std::string> units_;             // UNIT: id -> label
   std::map<std::uint8_t, std::string> unit_ids_;  // FMTU: type -> unit ids per column
-  std::map<std::string, std::size_t> counts_;     // records per message name
+  std::map<std::string, std::size_t> counts_;     // records per message name, at the end
+  std::array<std::size_t, 256> type_counts_{};    // records per type, as they are read
   std::map<int, std::size_t> instances_;          // records of our message per instance
   std::uint64_t record_offset_ = 0;
   std::uint64_t skipped_ = 0, first_skip_ = 0;
@@ -230,16 +234,16 @@ class DataFlashStream final : public ImuStream {
       define(p);
     } else {
       const MessageFormat& f = *formats_[type];
-      ++counts_[f.name];
-      if (f.name == "UNIT" && f.column("Id") >= 0 && f.column("Label") >= 0) {
+      ++type_counts_[type];
+      if (f.role == MessageFormat::Role::unit) {
         const std::size_t id = f.offsets[static_cast<std::size_t>(f.column("Id"))];
         const std::size_t label = f.offsets[static_cast<std::size_t>(f.column("Label"))];
         units_[static_cast<char>(p[id])] = fixed_text(p + label, 64);
-      } else if (f.name == "FMTU" && f.column("FmtType") >= 0 && f.column("UnitIds") >= 0) {
+      } else if (f.role == MessageFormat::Role::fmtu) {
         const std::size_t ft = f.offsets[static_cast<std::size_t>(f.column("FmtType"))];
         const std::size_t ids = f.offsets[static_cast<std::size_t>(f.column("UnitIds"))];
         unit_ids_[p[ft]] = fixed_text(p + ids, 16);
-      } else if (f.name == name_ || (name_ == "IMU" && (f.name == "IMU2" || f.name == "IMU3"))) {
+      } else if (f.role == MessageFormat::Role::gyro) {
         decode(f, type, p);
       }
     }
@@ -280,6 +284,24 @@ class DataFlashStream final : public ImuStream {
     if (f->columns.size() != f->format.size())
       fail(fmt::format("FMT of {} (type {}): {} columns for {} format letters", clipped(f->name), type,
                        f->columns.size(), f->format.size()));
+    if (f->name == "UNIT" && f->column("Id") >= 0 && f->column("Label") >= 0) f->role = MessageFormat::Role::unit;
+    if (f->name == "FMTU" && f->column("FmtType") >= 0 && f->column("UnitIds") >= 0)
+      f->role = MessageFormat::Role::fmtu;
+    if (f->name == name_ || (name_ == "IMU" && (f->name == "IMU2" || f->name == "IMU3"))) {
+      f->role = MessageFormat::Role::gyro;
+      f->time_us = f->column("TimeUS");
+      f->sample_us = f->column("SampleUS");
+      f->instance = f->column("I");
+      for (int i = 0; i < 3; ++i) {
+        f->gyro[i] = f->column(std::string("Gyr") + "XYZ"[i]);
+        f->accel[i] = f->column(std::string("Acc") + "XYZ"[i]);
+      }
+      f->temp = f->column("T");
+    }
+    if (const MessageFormat* old = formats_[type]) {  // a redefinition: the old name keeps its count
+      counts_[old->name] += type_counts_[type];
+      type_counts_[type] = 0;
+    }
     formats_[type] = f.get();
     owned_.push_back(std::move(f));
   }
@@ -307,30 +329,26 @@ class DataFlashStream final : public ImuStream {
 
   void decode(const MessageFormat& f, std::uint8_t type, const std::uint8_t* p) {
     int instance = f.name == "IMU2" ? 1 : f.name == "IMU3" ? 2 : 0;
-    if (const int i = f.column("I"); i >= 0) {
-      const double v = value(f, p, i);
+    if (f.instance >= 0) {
+      const double v = value(f, p, f.instance);
       if (!(v >= 0 && v <= 255 && v == std::floor(v)))
         fail(fmt::format("{}: instance column I is {}: expected a whole number from 0 to 255", f.name, v));
       instance = static_cast<int>(v);
     }
     ++instances_[instance];
     if (instance != instance_) return;
-    const int gx = f.column("GyrX"), gy = f.column("GyrY"), gz = f.column("GyrZ");
-    int t = name_ == "GYR" ? f.column("SampleUS") : -1;
-    if (t < 0) t = f.column("TimeUS");
-    if (gx < 0 || gy < 0 || gz < 0 || t < 0)
+    const int t = name_ == "GYR" && f.sample_us >= 0 ? f.sample_us : f.time_us;
+    if (f.gyro[0] < 0 || f.gyro[1] < 0 || f.gyro[2] < 0 || t < 0)
       fail(fmt::format("{} has no {}: expected TimeUS and GyrX, GyrY, GyrZ", f.name,
                        t < 0 ? "TimeUS" : "GyrX, GyrY or GyrZ"));
-    if (!units_checked_) check_units(f, type, gx);
-    const double g[3] = {value(f, p, gx), value(f, p, gy), value(f, p, gz)};
+    if (!units_checked_) check_units(f, type, f.gyro[0]);
+    const double g[3] = {value(f, p, f.gyro[0]), value(f, p, f.gyro[1]), value(f, p, f.gyro[2])};
     double a[3] = {NAN, NAN, NAN}, temp = NAN;
     if (name_ != "GYR") {
-      const int ax = f.column("AccX"), ay = f.column("AccY"), az = f.column("AccZ"), tc = f.column("T");
-      if (ax < 0 || ay < 0 || az < 0 || tc < 0) fail(fmt::format("{} has no AccX, AccY, AccZ or T", f.name));
-      a[0] = value(f, p, ax);
-      a[1] = value(f, p, ay);
-      a[2] = value(f, p, az);
-      temp = value(f, p, tc);
+      if (f.accel[0] < 0 || f.accel[1] < 0 || f.accel[2] < 0 || f.temp < 0)
+        fail(fmt::format("{} has no AccX, AccY, AccZ or T", f.name));
+      for (int i = 0; i < 3; ++i) a[i] = value(f, p, f.accel[i]);
+      temp = value(f, p, f.temp);
     }
     const std::uint64_t at = record_offset_;
     const std::string& name = f.name;
@@ -345,6 +363,8 @@ class DataFlashStream final : public ImuStream {
 
   void finish() {
     done_ = true;
+    for (std::size_t type = 0; type < 256; ++type)
+      if (formats_[type] && type_counts_[type]) counts_[formats_[type]->name] += type_counts_[type];
     const std::string& path = file_.path();
     if (skipped_)
       notify(options_, fmt::format("{}: warning: skipped {} bytes that are not records, the first at byte offset {} "
