@@ -409,8 +409,15 @@ void decompress_zstd(const std::uint8_t* in,
   if (stated != ZSTD_CONTENTSIZE_UNKNOWN && stated != ZSTD_CONTENTSIZE_ERROR && stated != size)
     corrupt("zstd", fmt::format("its frame says {} bytes", stated), 0, size, path, offset);
   Output o(out, size, n);
-  ZSTD_DCtx* ctx = ZSTD_createDCtx();
+  // One decompression context per thread, reset for each chunk.
+  struct Context {
+    ZSTD_DCtx* ctx = ZSTD_createDCtx();
+    ~Context() { ZSTD_freeDCtx(ctx); }
+  };
+  static thread_local Context context;
+  ZSTD_DCtx* ctx = context.ctx;
   if (!ctx) throw_at_offset(path, offset, "cannot start a zstd decompressor");
+  ZSTD_DCtx_reset(ctx, ZSTD_reset_session_only);
   ZSTD_inBuffer src{in, n, 0};
   std::string error;
   std::size_t rc = 1;
@@ -433,11 +440,10 @@ void decompress_zstd(const std::uint8_t* in,
       break;
     }
   }
-  ZSTD_freeDCtx(ctx);
   if (!error.empty() || o.produced != size) corrupt("zstd", error, o.produced, size, path, offset);
 }
 
-void unpack_chunks(std::vector<ChunkJob>& jobs, int chunk_kind, const std::string& path) {
+void unpack_chunks(std::vector<ChunkJob>& jobs, int chunk_kind, const std::string& path, const ChunkDecoder* decode) {
   std::vector<std::exception_ptr> errors(jobs.size());
   parallel_for(jobs.size(), 0, [&](std::size_t i) {
     ChunkJob& job = jobs[i];
@@ -460,6 +466,7 @@ void unpack_chunks(std::vector<ChunkJob>& jobs, int chunk_kind, const std::strin
               fmt::format("a corrupt chunk: its records' CRC-32 is {:08x}, the chunk says {:08x}", crc, job.crc));
       }
       job.bytes.swap(out);
+      if (decode) (*decode)(job);
     } catch (...) {
       errors[i] = std::current_exception();
     }
@@ -468,7 +475,7 @@ void unpack_chunks(std::vector<ChunkJob>& jobs, int chunk_kind, const std::strin
     if (e) std::rethrow_exception(e);
 }
 
-ChunkJob* ChunkQueue::next(const Produce& produce) {
+ChunkJob* ChunkQueue::next(const Produce& produce, const ChunkDecoder* decode) {
   if (pos_ < jobs_.size()) return &jobs_[pos_++];
   jobs_.clear();
   pos_ = 0;
@@ -484,7 +491,7 @@ ChunkJob* ChunkQueue::next(const Produce& produce) {
     bytes += job.kind == chunk_kind_ ? job.size : job.bytes.size();
     jobs_.push_back(std::move(job));
   }
-  unpack_chunks(jobs_, chunk_kind_, path_);
+  unpack_chunks(jobs_, chunk_kind_, path_, decode);
   if (jobs_.empty()) return nullptr;
   return &jobs_[pos_++];
 }

@@ -157,6 +157,21 @@ void decompress_zstd(const std::uint8_t* in,
                      const std::string& path,
                      std::uint64_t offset);
 
+// A sensor_msgs/Imu message, decoded.
+struct ImuMessage {
+  std::int64_t stamp_ns = 0;  // header.stamp
+  double gyro_rad_s[3] = {0, 0, 0};
+  double accel_m_s2[3] = {0, 0, 0};
+  bool gyro_provided = true;   // angular_velocity_covariance[0] != -1
+  bool accel_provided = true;  // linear_acceleration_covariance[0] != -1
+};
+// One message of a chunk, decoded where the chunk was unpacked.
+struct DecodedImu {
+  ImuMessage m;
+  std::uint64_t record_time_ns = 0;  // the container's receive time of the message
+  std::size_t pos = 0;               // of its record in the uncompressed chunk
+};
+
 // A chunk of a bag or MCAP file, read from the file in order and unpacked (decompressed and its
 // CRC checked) apart from it, so that several chunks unpack on several cores at once.
 struct ChunkJob {
@@ -166,10 +181,18 @@ struct ChunkJob {
   std::uint32_t crc = 0;            // CRC-32 of the uncompressed bytes; 0: not checked
   std::uint64_t offset = 0;         // of the chunk's record in the file, for messages
   int kind = 0;                     // the reader's own: a chunk, or another record passed along in order
+  // What the reader's decoder made of the chunk's records, on the core that unpacked it: the
+  // selected messages, then (when not empty) the error that stopped it, a whole message.
+  std::vector<DecodedImu> decoded;
+  std::string decode_error;
 };
 // Unpacks the jobs on all cores (those of kind `chunk_kind` only); when several fail, the error
 // of the first in file order is thrown.
-void unpack_chunks(std::vector<ChunkJob>& jobs, int chunk_kind, const std::string& path);
+using ChunkDecoder = std::function<void(ChunkJob&)>;
+void unpack_chunks(std::vector<ChunkJob>& jobs,
+                   int chunk_kind,
+                   const std::string& path,
+                   const ChunkDecoder* decode = nullptr);
 
 // The reader's jobs, a batch at a time: up to two per core and 64 MiB of uncompressed bytes
 // (at least one) read by `produce`, then unpacked together; handed out in file order.
@@ -177,7 +200,8 @@ class ChunkQueue {
  public:
   using Produce = std::function<bool(ChunkJob&)>;
   ChunkQueue(std::string path, int chunk_kind) : path_(std::move(path)), chunk_kind_(chunk_kind) {}
-  ChunkJob* next(const Produce& produce);  // null at the end
+  // The next job, its chunk unpacked and (with decode) decoded; null at the end.
+  ChunkJob* next(const Produce& produce, const ChunkDecoder* decode = nullptr);
   void reset() {
     jobs_.clear();
     pos_ = 0;
@@ -198,14 +222,6 @@ class ChunkQueue {
 std::uint32_t crc32(const std::uint8_t* p, std::size_t n, std::uint32_t crc = 0);
 std::uint32_t crc32_bytewise(const std::uint8_t* p, std::size_t n, std::uint32_t crc = 0);
 
-// A sensor_msgs/Imu message, decoded.
-struct ImuMessage {
-  std::int64_t stamp_ns = 0;  // header.stamp
-  double gyro_rad_s[3] = {0, 0, 0};
-  double accel_m_s2[3] = {0, 0, 0};
-  bool gyro_provided = true;   // angular_velocity_covariance[0] != -1
-  bool accel_provided = true;  // linear_acceleration_covariance[0] != -1
-};
 // ROS 1 serialisation (little-endian, packed): false with `error` set when the bytes are not one.
 bool decode_ros1_imu(const std::uint8_t* p, std::size_t n, ImuMessage& m, std::string& error);
 // ROS 2 CDR (XCDR1 or XCDR2 plain, either endianness): the same.

@@ -79,10 +79,12 @@ class McapStream final : public ImuStream {
     if (done_) return false;
     sink_.begin(block, names_, append_mode);
     while (!sink_.full()) {
-      if (pending_ < chunk_.size()) {
-        inner(true);
+      if (job_ && next_decoded_ < job_->decoded.size()) {
+        add(job_->decoded[next_decoded_++], job_->offset);
         continue;
       }
+      if (job_ && !job_->decode_error.empty()) throw Error(job_->decode_error);
+      job_ = nullptr;
       if (!next_job(true)) {
         finish();
         break;
@@ -101,6 +103,8 @@ class McapStream final : public ImuStream {
   std::map<std::uint16_t, std::size_t> counts_;
   std::set<std::uint16_t> selected_;
   ChunkQueue queue_{file_.path(), chunk_job};
+  ChunkJob* job_ = nullptr;  // the decoded chunk being added
+  std::size_t next_decoded_ = 0;
   std::vector<std::uint8_t> chunk_;  // the records of the chunk being read
   std::uint64_t chunk_offset_ = 0;
   std::size_t pending_ = 0;
@@ -247,10 +251,16 @@ class McapStream final : public ImuStream {
   // Makes the next job current: a chunk's records to walk, or a message outside a chunk (decoded
   // here). False at the end.
   bool next_job(bool decode) {
-    ChunkJob* job = queue_.next([&](ChunkJob& j) { return produce(j, decode); });
+    const ChunkDecoder decoder = [this](ChunkJob& j) { decode_chunk(j); };
+    ChunkJob* job = queue_.next([&](ChunkJob& j) { return produce(j, decode); }, decode ? &decoder : nullptr);
     if (!job) return false;
     if (job->kind == message_job) {
-      message(job->bytes.data(), job->bytes.size(), job->offset, 0, false);
+      message(job->bytes.data(), job->bytes.size(), job->offset);
+      return true;
+    }
+    if (decode) {  // its messages decoded already, on the core that unpacked it
+      job_ = job;
+      next_decoded_ = 0;
       return true;
     }
     chunk_.swap(job->bytes);
@@ -259,8 +269,58 @@ class McapStream final : public ImuStream {
     return true;
   }
 
-  // One record of the current chunk.
-  void inner(bool decode) {
+  // The selected messages of an unpacked chunk, decoded (on a worker: it reads only what choose()
+  // fixed). The first record that cannot be read ends it with its message.
+  void decode_chunk(ChunkJob& j) const {
+    const std::vector<std::uint8_t>& c = j.bytes;
+    std::size_t pos = 0;
+    j.decoded.reserve(c.size() / 320 + 1);  // a sensor_msgs/Imu record is over 320 bytes
+    auto error = [&](std::size_t at, const std::string& what) {
+      j.decode_error = fmt::format("{}: byte offset {}: in the chunk, at byte {} of its {} uncompressed bytes: {}",
+                                   file_.path(), j.offset, at, c.size(), what);
+    };
+    while (pos < c.size()) {
+      if (c.size() - pos < 9) return error(pos, "a record header cut short");
+      const std::uint8_t op = c[pos];
+      const std::uint64_t len = load_le<std::uint64_t>(c.data() + pos + 1);
+      if (len > c.size() - pos - 9) return error(pos, fmt::format("a record of {} bytes runs past the chunk", len));
+      const std::size_t start = pos;
+      const std::uint8_t* r = c.data() + pos + 9;
+      const std::size_t n = static_cast<std::size_t>(len);
+      pos += 9 + n;
+      if (op != kMessage) continue;
+      Cursor m{r, n};
+      const auto channel = m.get<std::uint16_t>();
+      m.get<std::uint32_t>();
+      DecodedImu d;
+      d.record_time_ns = m.get<std::uint64_t>();
+      m.get<std::uint64_t>();
+      d.pos = start;
+      const std::string where =
+          fmt::format("{}: byte offset {} (chunk), byte {} in it (a Message record)", file_.path(), j.offset, start);
+      if (!m.ok) {
+        j.decode_error = where + ": cut short";
+        return;
+      }
+      if (!selected_.count(channel)) continue;
+      std::string why;
+      if (!decode_cdr_imu(r + m.at, n - m.at, d.m, why)) {
+        j.decode_error = where + ": " + why;
+        return;
+      }
+      j.decoded.push_back(d);
+    }
+    j.bytes = {};  // the samples are all that is needed now
+  }
+
+  void add(const DecodedImu& d, std::uint64_t at) {
+    auto where = [&] { return fmt::format("byte offset {} (chunk), byte {} in it (a Message record)", at, d.pos); };
+    take(d.m, d.record_time_ns, where);
+  }
+
+  // One record of the current chunk, for its definitions (the first pass of a file without a
+  // summary).
+  void inner_definitions() {
     const std::size_t start = pending_;
     auto bad = [&](const std::string& what) {
       fail(chunk_offset_,
@@ -272,17 +332,13 @@ class McapStream final : public ImuStream {
     if (len > chunk_.size() - pending_ - 9) bad(fmt::format("a record of {} bytes runs past the chunk", len));
     const std::uint8_t* c = chunk_.data() + pending_ + 9;
     pending_ += 9 + static_cast<std::size_t>(len);
-    if (op == kMessage) {
-      if (decode) message(c, static_cast<std::size_t>(len), chunk_offset_, start, true);
-    } else if (!decode) {
-      definition(op, c, static_cast<std::size_t>(len), chunk_offset_);
-    }
+    if (op != kMessage) definition(op, c, static_cast<std::size_t>(len), chunk_offset_);
   }
 
   // The first pass of a file without a summary: the schemas and channels wherever they are.
   void scan() {
     while (next_job(false))
-      while (pending_ < chunk_.size()) inner(false);
+      while (pending_ < chunk_.size()) inner_definitions();
     queue_.reset();
     chunk_.clear();
     pending_ = 0;
@@ -311,22 +367,25 @@ class McapStream final : public ImuStream {
       }
   }
 
-  void message(const std::uint8_t* c, std::size_t n, std::uint64_t at, std::size_t pos, bool in_chunk) {
+  // A Message record outside any chunk.
+  void message(const std::uint8_t* c, std::size_t n, std::uint64_t at) {
     Cursor r{c, n};
     const auto channel = r.get<std::uint16_t>();
     r.get<std::uint32_t>();
     const std::uint64_t log_time = r.get<std::uint64_t>();
     r.get<std::uint64_t>();
-    auto where = [&] {
-      return in_chunk ? fmt::format("byte offset {} (chunk), byte {} in it (a Message record)", at, pos)
-                      : fmt::format("byte offset {} (a Message record)", at);
-    };
+    auto where = [&] { return fmt::format("byte offset {} (a Message record)", at); };
     if (!r.ok) throw Error(fmt::format("{}: {}: cut short", file_.path(), where()));
     if (!selected_.count(channel)) return;
     ImuMessage m;
     std::string error;
     if (!decode_cdr_imu(c + r.at, n - r.at, m, error))
       throw Error(fmt::format("{}: {}: {}", file_.path(), where(), error));
+    take(m, log_time, where);
+  }
+
+  // A decoded message into the block: the clock chosen at the first, the checks of every one.
+  void take(const ImuMessage& m, std::uint64_t log_time, const std::function<std::string()>& where) {
     if (!clock_told_) {
       clock_told_ = true;
       use_log_time_ = m.stamp_ns == 0;

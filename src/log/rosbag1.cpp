@@ -125,11 +125,13 @@ class RosBag1Stream final : public ImuStream {
     if (done_) return false;
     sink_.begin(block, names_, append_mode);
     while (!sink_.full()) {
-      if (pending_ < chunk_.size()) {  // the rest of the chunk being read
-        inner_records(chunk_, chunk_offset_, pending_, true);
+      if (job_ && next_decoded_ < job_->decoded.size()) {
+        take(job_->decoded[next_decoded_++], job_->offset);
         continue;
       }
-      if (!next_chunk()) {
+      if (job_ && !job_->decode_error.empty()) throw Error(job_->decode_error);
+      job_ = nullptr;
+      if (!next_decoded_chunk()) {
         finish();
         break;
       }
@@ -151,7 +153,8 @@ class RosBag1Stream final : public ImuStream {
   std::vector<std::uint8_t> chunk_;  // the records of the chunk being read
   std::uint64_t chunk_offset_ = 0;
   bool stopped_ = false;
-  std::size_t pending_ = 0;  // next inner record of chunk_
+  ChunkJob* job_ = nullptr;  // the decoded chunk being added
+  std::size_t next_decoded_ = 0;
   bool use_record_time_ = false, clock_told_ = false;
   bool done_ = false;
 
@@ -270,21 +273,74 @@ class RosBag1Stream final : public ImuStream {
     return false;
   }
 
+  // The next chunk, unpacked and its selected messages decoded on the core that unpacked it.
+  bool next_decoded_chunk() {
+    const ChunkDecoder decoder = [this](ChunkJob& j) { decode_chunk(j); };
+    job_ = queue_.next([this](ChunkJob& j) { return produce(j); }, &decoder);
+    next_decoded_ = 0;
+    return job_ != nullptr;
+  }
+
+  // The selected messages of an unpacked chunk (on a worker: it reads only what choose() fixed).
+  // A record that cannot be read ends it with its message; a record cut off by the end of the file
+  // ends it quietly.
+  void decode_chunk(ChunkJob& j) const {
+    const std::vector<std::uint8_t>& c = j.bytes;
+    std::size_t pos = 0;
+    j.decoded.reserve(c.size() / 320 + 1);  // a sensor_msgs/Imu record is over 320 bytes
+    while (pos < c.size()) {
+      const std::size_t start = pos;
+      auto bad = [&](const std::string& what) {
+        j.decode_error = fmt::format("{}: byte offset {}: in the chunk, at byte {} of its {} uncompressed bytes: {}",
+                                     file_.path(), j.offset, start, c.size(), what);
+      };
+      if (c.size() - pos < 4) break;
+      const std::uint32_t hlen = load_le<std::uint32_t>(c.data() + pos);
+      if (hlen > c.size() - pos - 4) break;
+      const std::uint8_t* header = c.data() + pos + 4;
+      MessageFields fields;
+      if (!scan_fields(header, hlen, fields)) {
+        Header h;
+        const std::string e = parse_header(header, hlen, h);
+        return bad("record header: " + (e.empty() ? std::string("malformed") : e));
+      }
+      pos += 4 + std::size_t(hlen);
+      if (c.size() - pos < 4) break;
+      const std::uint32_t dlen = load_le<std::uint32_t>(c.data() + pos);
+      pos += 4;
+      if (dlen > c.size() - pos) break;
+      const std::uint8_t* d = c.data() + pos;
+      pos += dlen;
+      if (fields.op == 0) return bad("a record without op");
+      if (fields.op != kOpMessage) continue;
+      if (!fields.conn) return bad("a message record without conn");
+      if (!selected_.count(*fields.conn)) continue;
+      DecodedImu m;
+      m.pos = start;
+      m.record_time_ns = fields.time ? (*fields.time & 0xffffffffu) * 1000000000u + (*fields.time >> 32) : kNoTime;
+      std::string error;
+      if (!decode_ros1_imu(d, dlen, m.m, error)) {
+        j.decode_error = fmt::format("{}: byte offset {} (chunk), byte {} in it (an Imu message): {}", file_.path(),
+                                     j.offset, start, error);
+        return;
+      }
+      j.decoded.push_back(m);
+    }
+    j.bytes = {};  // the samples are all that is needed now
+  }
+
   bool next_chunk() {
     ChunkJob* job = queue_.next([this](ChunkJob& j) { return produce(j); });
     if (!job) return false;
     chunk_.swap(job->bytes);
     chunk_offset_ = job->offset;
-    pending_ = 0;
     return true;
   }
 
-  // The records of chunk_ from pending_: connections, or (decode) the selected messages, until the
-  // block is full or the chunk ends.
-  void inner_records(const std::vector<std::uint8_t>& c, std::uint64_t at, std::size_t& pos, bool decode) {
+  // The connection records of a chunk (the first pass of a bag without an index).
+  void inner_records(const std::vector<std::uint8_t>& c, std::uint64_t at, std::size_t& pos) {
     Header h;
     while (pos < c.size()) {
-      if (decode && sink_.full()) return;
       const std::size_t start = pos;
       auto bad = [&](const std::string& what) {
         fail(at, fmt::format("in the chunk, at byte {} of its {} uncompressed bytes: {}", start, c.size(), what));
@@ -313,13 +369,8 @@ class RosBag1Stream final : public ImuStream {
       pos += dlen;
       const std::uint8_t op = fields.op;
       if (op == kOpConnection) {
-        if (!decode) {
-          if (const std::string e = parse_header(header, hlen, h); !e.empty()) bad("record header: " + e);
-          connection(h, d, dlen, at);
-        }
-      } else if (op == kOpMessage && decode) {
-        if (!fields.conn) bad("a message record without conn");
-        if (selected_.count(*fields.conn)) message(fields.time, d, dlen, at, start);
+        if (const std::string e = parse_header(header, hlen, h); !e.empty()) bad("record header: " + e);
+        connection(h, d, dlen, at);
       } else if (op == 0) {
         bad("a record without op");
       }
@@ -330,11 +381,10 @@ class RosBag1Stream final : public ImuStream {
   void scan_connections() {
     while (next_chunk()) {
       std::size_t pos = 0;
-      inner_records(chunk_, chunk_offset_, pos, false);
+      inner_records(chunk_, chunk_offset_, pos);
     }
     queue_.reset();
     chunk_.clear();
-    pending_ = 0;
     stopped_ = false;
   }
 
@@ -360,12 +410,12 @@ class RosBag1Stream final : public ImuStream {
       }
   }
 
-  void message(
-      std::optional<std::uint64_t> time, const std::uint8_t* d, std::size_t n, std::uint64_t at, std::size_t pos) {
-    ImuMessage m;
-    std::string error;
-    auto where = [&] { return fmt::format("byte offset {} (chunk), byte {} in it (an Imu message)", at, pos); };
-    if (!decode_ros1_imu(d, n, m, error)) throw Error(fmt::format("{}: {}: {}", file_.path(), where(), error));
+  static constexpr std::uint64_t kNoTime = ~std::uint64_t(0);
+
+  // A decoded message into the block: the clock chosen at the first, the checks of every one.
+  void take(const DecodedImu& d, std::uint64_t at) {
+    const ImuMessage& m = d.m;
+    auto where = [&] { return fmt::format("byte offset {} (chunk), byte {} in it (an Imu message)", at, d.pos); };
     if (!clock_told_) {
       clock_told_ = true;
       use_record_time_ = m.stamp_ns == 0;
@@ -380,9 +430,9 @@ class RosBag1Stream final : public ImuStream {
     }
     double t_s = seconds_of_ns(m.stamp_ns);
     if (use_record_time_) {
-      if (!time) throw Error(fmt::format("{}: {}: a message record without its time", file_.path(), where()));
-      const std::uint64_t v = *time;
-      t_s = static_cast<double>(v & 0xffffffffu) + static_cast<double>(v >> 32) / 1e9;
+      if (d.record_time_ns == kNoTime)
+        throw Error(fmt::format("{}: {}: a message record without its time", file_.path(), where()));
+      t_s = seconds_of_ns(static_cast<std::int64_t>(d.record_time_ns));
     }
     if (!m.gyro_provided)
       throw Error(fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)", file_.path(),
