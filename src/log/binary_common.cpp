@@ -686,6 +686,31 @@ bool decode_cdr_imu(const std::uint8_t* p, std::size_t n, ImuMessage& m, std::st
   return true;
 }
 
+void ImuClock::add(SampleSink& sink,
+                   const ImuMessage& m,
+                   std::int64_t receive_ns,
+                   const LogReadOptions& options,
+                   const std::function<std::string()>& where) {
+  if (!told_) {
+    told_ = true;
+    use_receive_ = m.stamp_ns == 0;
+    notify(options, use_receive_
+                        ? fmt::format("{}: warning: the messages' header.stamp is 0: time from {}, when the message "
+                                      "was received, not when it was measured",
+                                      path_, receive_)
+                        : fmt::format("{}: time from header.stamp, the driver's time of the sample; gx,gy,gz from "
+                                      "angular_velocity, converted from rad/s to deg/s; ax,ay,az from "
+                                      "linear_acceleration in m/s^2",
+                                      path_));
+  }
+  if (!m.gyro_provided)
+    throw Error(
+        fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)", path_, where()));
+  if (use_receive_ && receive_ns < 0)
+    throw Error(fmt::format("{}: {}: a message record without its time", path_, where()));
+  sink.add(seconds_of_ns(use_receive_ ? receive_ns : m.stamp_ns), m.gyro_rad_s, m.accel_m_s2, 0, where);
+}
+
 std::size_t choose_imu_topic(const std::vector<TopicChoice>& topics,
                              const std::string& wanted,
                              const std::string& imu_type,

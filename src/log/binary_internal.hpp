@@ -14,6 +14,7 @@
 #include <string_view>
 #include <vector>
 
+#include "gyrocal/core/error.hpp"
 #include "gyrocal/log/log.hpp"
 
 namespace gyrocal::internal {
@@ -216,6 +217,60 @@ class ChunkQueue {
   bool ended_ = false;
 };
 
+// What the readers of one file share: the file, the sink, the columns, and next() as a loop of
+// step() (one record or sample; false at the end) until the block is full, then finish().
+class FileReader : public ImuStream {
+ public:
+  FileReader(const std::string& path, const LogReadOptions& options, StreamColumns columns = {})
+      : file_(path), options_(options), sink_(path, columns), names_(columns.names()) {}
+  const std::vector<std::string>& names() const override { return names_; }
+  std::size_t bytes_read() const override { return file_.bytes_read(); }
+  std::size_t file_size() const override { return static_cast<std::size_t>(file_.size()); }
+  bool next(RateLog& block) override {
+    if (done_) return false;
+    sink_.begin(block, names_, append_mode);
+    while (!sink_.full())
+      if (!step()) {
+        done_ = true;
+        finish();
+        break;
+      }
+    return sink_.rows() > 0;
+  }
+
+ protected:
+  virtual bool step() = 0;
+  virtual void finish() = 0;
+  ByteFile file_;
+  LogReadOptions options_;
+  SampleSink sink_;
+  std::vector<std::string> names_;
+  bool done_ = false;
+};
+
+// A reader of chunks whose messages are decoded where the chunks are unpacked (ROS 1 bags, MCAP):
+// a step adds the next decoded message through take(), or makes the next job current.
+class ChunkFileReader : public FileReader {
+ public:
+  using FileReader::FileReader;
+
+ protected:
+  virtual void take(const DecodedImu& message, std::uint64_t chunk_offset) = 0;
+  virtual bool next_decoded_job() = 0;  // sets job_ (or handles a record outside a chunk); false at the end
+  bool step() final {
+    if (job_ && next_decoded_ < job_->decoded.size()) {
+      take(job_->decoded[next_decoded_++], job_->offset);
+      return true;
+    }
+    if (job_ && !job_->decode_error.empty()) throw Error(job_->decode_error);
+    job_ = nullptr;
+    next_decoded_ = 0;
+    return next_decoded_job();
+  }
+  ChunkJob* job_ = nullptr;  // the decoded chunk being added
+  std::size_t next_decoded_ = 0;
+};
+
 // CRC-32 (ISO-HDLC, the zlib polynomial 0xEDB88320 reflected), as MCAP's chunks carry it: by
 // carry-less multiplication where the CPU has it (x86-64 PCLMULQDQ), else by tables; and bytewise,
 // the definition the tests hold both to.
@@ -226,6 +281,24 @@ std::uint32_t crc32_bytewise(const std::uint8_t* p, std::size_t n, std::uint32_t
 bool decode_ros1_imu(const std::uint8_t* p, std::size_t n, ImuMessage& m, std::string& error);
 // ROS 2 CDR (XCDR1 or XCDR2 plain, either endianness): the same.
 bool decode_cdr_imu(const std::uint8_t* p, std::size_t n, ImuMessage& m, std::string& error);
+
+// The clock of a bag's Imu messages, chosen at the first and said once: header.stamp, the driver's
+// time of the sample, or (when the driver leaves it 0) the container's receive time, with a
+// warning. add() checks every message and gives it to the sink; `receive_ns` < 0 when the record
+// has no receive time.
+class ImuClock {
+ public:
+  ImuClock(std::string path, std::string receive_name) : path_(std::move(path)), receive_(std::move(receive_name)) {}
+  void add(SampleSink& sink,
+           const ImuMessage& m,
+           std::int64_t receive_ns,
+           const LogReadOptions& options,
+           const std::function<std::string()>& where);
+
+ private:
+  std::string path_, receive_;
+  bool told_ = false, use_receive_ = false;
+};
 
 // Which Imu topic a bag reader takes: the one asked for, or the raw one by its name.
 struct TopicChoice {

@@ -119,10 +119,9 @@ struct MessageFormat {
   }
 };
 
-class DataFlashStream final : public ImuStream {
+class DataFlashStream final : public FileReader {
  public:
-  DataFlashStream(const std::string& path, const LogReadOptions& options)
-      : file_(path), options_(options), sink_(path, {}) {
+  DataFlashStream(const std::string& path, const LogReadOptions& options) : FileReader(path, options) {
     name_ = options.topic.empty() ? "IMU" : options.topic;
     if (name_ != "IMU" && name_ != "IMU2" && name_ != "IMU3" && name_ != "GYR")
       throw Error(
@@ -154,26 +153,7 @@ class DataFlashStream final : public ImuStream {
                                    path));
   }
 
-  const std::vector<std::string>& names() const override { return names_; }
-  std::size_t bytes_read() const override { return file_.bytes_read(); }
-  std::size_t file_size() const override { return static_cast<std::size_t>(file_.size()); }
-
-  bool next(RateLog& block) override {
-    if (done_) return false;
-    sink_.begin(block, names_, append_mode);
-    while (!sink_.full())
-      if (!step()) {
-        finish();
-        break;
-      }
-    return sink_.rows() > 0;
-  }
-
  private:
-  ByteFile file_;
-  LogReadOptions options_;
-  SampleSink sink_;
-  std::vector<std::string> names_;
   std::string name_;
   int instance_ = 0;
   std::array<const MessageFormat*, 256> formats_{};
@@ -186,7 +166,6 @@ class DataFlashStream final : public ImuStream {
   std::uint64_t record_offset_ = 0;
   std::uint64_t skipped_ = 0, first_skip_ = 0;
   bool units_checked_ = false;
-  bool done_ = false;
 
   [[noreturn]] void fail(const std::string& what) const { throw_at_offset(file_.path(), record_offset_, what); }
 
@@ -208,7 +187,7 @@ class DataFlashStream final : public ImuStream {
     return true;
   }
 
-  bool step() {
+  bool step() override {
     record_offset_ = file_.offset();
     const std::uint8_t* h = file_.need(3);
     if (!h) {
@@ -361,8 +340,7 @@ class DataFlashStream final : public ImuStream {
                                  file_.path(), file_.size(), what));
   }
 
-  void finish() {
-    done_ = true;
+  void finish() override {
     for (std::size_t type = 0; type < 256; ++type)
       if (formats_[type] && type_counts_[type]) counts_[formats_[type]->name] += type_counts_[type];
     const std::string& path = file_.path();

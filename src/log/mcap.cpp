@@ -55,10 +55,9 @@ struct Channel {
   std::string topic, encoding;
 };
 
-class McapStream final : public ImuStream {
+class McapStream final : public ChunkFileReader {
  public:
-  McapStream(const std::string& path, const LogReadOptions& options)
-      : file_(path), options_(options), sink_(path, {true, false}), names_(StreamColumns{true, false}.names()) {
+  McapStream(const std::string& path, const LogReadOptions& options) : ChunkFileReader(path, options, {true, false}) {
     file_.skip(kMagic);
     if (!read_summary()) {
       notify(options_, fmt::format("{}: warning: the MCAP file has no summary section (a recording that did not "
@@ -71,44 +70,17 @@ class McapStream final : public ImuStream {
     file_.seek(kMagic);
   }
 
-  const std::vector<std::string>& names() const override { return names_; }
-  std::size_t bytes_read() const override { return file_.bytes_read(); }
-  std::size_t file_size() const override { return static_cast<std::size_t>(file_.size()); }
-
-  bool next(RateLog& block) override {
-    if (done_) return false;
-    sink_.begin(block, names_, append_mode);
-    while (!sink_.full()) {
-      if (job_ && next_decoded_ < job_->decoded.size()) {
-        add(job_->decoded[next_decoded_++], job_->offset);
-        continue;
-      }
-      if (job_ && !job_->decode_error.empty()) throw Error(job_->decode_error);
-      job_ = nullptr;
-      if (!next_job(true)) {
-        finish();
-        break;
-      }
-    }
-    return sink_.rows() > 0;
-  }
-
  private:
-  ByteFile file_;
-  LogReadOptions options_;
-  SampleSink sink_;
-  std::vector<std::string> names_;
   std::map<std::uint16_t, std::string> schemas_;  // id -> name
   std::map<std::uint16_t, Channel> channels_;
   std::map<std::uint16_t, std::size_t> counts_;
   std::set<std::uint16_t> selected_;
   ChunkQueue queue_{file_.path(), chunk_job};
-  ChunkJob* job_ = nullptr;  // the decoded chunk being added
-  std::size_t next_decoded_ = 0;
   std::vector<std::uint8_t> chunk_;  // the records of the chunk being read
   std::uint64_t chunk_offset_ = 0;
   std::size_t pending_ = 0;
-  bool use_log_time_ = false, clock_told_ = false, ended_ = false, done_ = false;
+  ImuClock clock_{file_.path(), "log_time"};
+  bool ended_ = false;
 
   [[noreturn]] void fail(std::uint64_t at, const std::string& what) const { throw_at_offset(file_.path(), at, what); }
 
@@ -260,7 +232,6 @@ class McapStream final : public ImuStream {
     }
     if (decode) {  // its messages decoded already, on the core that unpacked it
       job_ = job;
-      next_decoded_ = 0;
       return true;
     }
     chunk_.swap(job->bytes);
@@ -313,7 +284,9 @@ class McapStream final : public ImuStream {
     j.bytes = {};  // the samples are all that is needed now
   }
 
-  void add(const DecodedImu& d, std::uint64_t at) {
+  bool next_decoded_job() override { return next_job(true); }
+
+  void take(const DecodedImu& d, std::uint64_t at) override {
     auto where = [&] { return fmt::format("byte offset {} (chunk), byte {} in it (a Message record)", at, d.pos); };
     take(d.m, d.record_time_ns, where);
   }
@@ -386,27 +359,10 @@ class McapStream final : public ImuStream {
 
   // A decoded message into the block: the clock chosen at the first, the checks of every one.
   void take(const ImuMessage& m, std::uint64_t log_time, const std::function<std::string()>& where) {
-    if (!clock_told_) {
-      clock_told_ = true;
-      use_log_time_ = m.stamp_ns == 0;
-      notify(options_, use_log_time_
-                           ? fmt::format("{}: warning: the messages' header.stamp is 0: time from log_time, when the "
-                                         "message was received, not when it was measured",
-                                         file_.path())
-                           : fmt::format("{}: time from header.stamp, the driver's time of the sample; gx,gy,gz from "
-                                         "angular_velocity, converted from rad/s to deg/s; ax,ay,az from "
-                                         "linear_acceleration in m/s^2",
-                                         file_.path()));
-    }
-    if (!m.gyro_provided)
-      throw Error(fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)", file_.path(),
-                              where()));
-    const double t_s = use_log_time_ ? seconds_of_ns(static_cast<std::int64_t>(log_time)) : seconds_of_ns(m.stamp_ns);
-    sink_.add(t_s, m.gyro_rad_s, m.accel_m_s2, 0, where);
+    clock_.add(sink_, m, static_cast<std::int64_t>(log_time), options_, where);
   }
 
-  void finish() {
-    done_ = true;
+  void finish() override {
     if (sink_.total() == 0) throw Error(fmt::format("{}: the topic has no messages in the file", file_.path()));
     notify(options_, fmt::format("{}: read {} Imu messages", file_.path(), sink_.total()));
   }

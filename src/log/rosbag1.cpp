@@ -91,10 +91,10 @@ struct Connection {
   std::string topic, type, md5;
 };
 
-class RosBag1Stream final : public ImuStream {
+class RosBag1Stream final : public ChunkFileReader {
  public:
   RosBag1Stream(const std::string& path, const LogReadOptions& options)
-      : file_(path), options_(options), sink_(path, {true, false}), names_(StreamColumns{true, false}.names()) {
+      : ChunkFileReader(path, options, {true, false}) {
     file_.skip(kMagicBytes);
     Header h;
     std::vector<std::uint8_t> data;
@@ -117,33 +117,7 @@ class RosBag1Stream final : public ImuStream {
     file_.seek(first_chunk_);
   }
 
-  const std::vector<std::string>& names() const override { return names_; }
-  std::size_t bytes_read() const override { return file_.bytes_read(); }
-  std::size_t file_size() const override { return static_cast<std::size_t>(file_.size()); }
-
-  bool next(RateLog& block) override {
-    if (done_) return false;
-    sink_.begin(block, names_, append_mode);
-    while (!sink_.full()) {
-      if (job_ && next_decoded_ < job_->decoded.size()) {
-        take(job_->decoded[next_decoded_++], job_->offset);
-        continue;
-      }
-      if (job_ && !job_->decode_error.empty()) throw Error(job_->decode_error);
-      job_ = nullptr;
-      if (!next_decoded_chunk()) {
-        finish();
-        break;
-      }
-    }
-    return sink_.rows() > 0;
-  }
-
  private:
-  ByteFile file_;
-  LogReadOptions options_;
-  SampleSink sink_;
-  std::vector<std::string> names_;
   std::uint64_t first_chunk_ = 0, index_pos_ = 0;
   std::map<std::uint32_t, Connection> connections_;
   std::map<std::uint32_t, std::size_t> counts_;  // messages per connection, from the chunk infos
@@ -153,10 +127,7 @@ class RosBag1Stream final : public ImuStream {
   std::vector<std::uint8_t> chunk_;  // the records of the chunk being read
   std::uint64_t chunk_offset_ = 0;
   bool stopped_ = false;
-  ChunkJob* job_ = nullptr;  // the decoded chunk being added
-  std::size_t next_decoded_ = 0;
-  bool use_record_time_ = false, clock_told_ = false;
-  bool done_ = false;
+  ImuClock clock_{file_.path(), "the bag's record time"};
 
   [[noreturn]] void fail(std::uint64_t at, const std::string& what) const { throw_at_offset(file_.path(), at, what); }
 
@@ -274,10 +245,9 @@ class RosBag1Stream final : public ImuStream {
   }
 
   // The next chunk, unpacked and its selected messages decoded on the core that unpacked it.
-  bool next_decoded_chunk() {
+  bool next_decoded_job() override {
     const ChunkDecoder decoder = [this](ChunkJob& j) { decode_chunk(j); };
     job_ = queue_.next([this](ChunkJob& j) { return produce(j); }, &decoder);
-    next_decoded_ = 0;
     return job_ != nullptr;
   }
 
@@ -413,35 +383,13 @@ class RosBag1Stream final : public ImuStream {
   static constexpr std::uint64_t kNoTime = ~std::uint64_t(0);
 
   // A decoded message into the block: the clock chosen at the first, the checks of every one.
-  void take(const DecodedImu& d, std::uint64_t at) {
-    const ImuMessage& m = d.m;
+  void take(const DecodedImu& d, std::uint64_t at) override {
     auto where = [&] { return fmt::format("byte offset {} (chunk), byte {} in it (an Imu message)", at, d.pos); };
-    if (!clock_told_) {
-      clock_told_ = true;
-      use_record_time_ = m.stamp_ns == 0;
-      notify(options_, use_record_time_
-                           ? fmt::format("{}: warning: the messages' header.stamp is 0: time from the bag's record "
-                                         "time, when the message was received, not when it was measured",
-                                         file_.path())
-                           : fmt::format("{}: time from header.stamp, the driver's time of the sample; gx,gy,gz from "
-                                         "angular_velocity, converted from rad/s to deg/s; ax,ay,az from "
-                                         "linear_acceleration in m/s^2",
-                                         file_.path()));
-    }
-    double t_s = seconds_of_ns(m.stamp_ns);
-    if (use_record_time_) {
-      if (d.record_time_ns == kNoTime)
-        throw Error(fmt::format("{}: {}: a message record without its time", file_.path(), where()));
-      t_s = seconds_of_ns(static_cast<std::int64_t>(d.record_time_ns));
-    }
-    if (!m.gyro_provided)
-      throw Error(fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)", file_.path(),
-                              where()));
-    sink_.add(t_s, m.gyro_rad_s, m.accel_m_s2, 0, where);
+    clock_.add(sink_, d.m, d.record_time_ns == kNoTime ? -1 : static_cast<std::int64_t>(d.record_time_ns), options_,
+               where);
   }
 
-  void finish() {
-    done_ = true;
+  void finish() override {
     if (sink_.total() == 0) throw Error(fmt::format("{}: the topic has no messages in the bag's chunks", file_.path()));
     notify(options_, fmt::format("{}: read {} Imu messages", file_.path(), sink_.total()));
   }

@@ -205,23 +205,7 @@ class SqliteStream final : public ImuStream {
   }
 
   void add(const Row& r) {
-    auto where = [&] { return fmt::format("messages.id {}", r.id); };
-    if (!clock_told_) {
-      clock_told_ = true;
-      use_receive_time_ = r.m.stamp_ns == 0;
-      notify(options_, use_receive_time_
-                           ? fmt::format("{}: warning: the messages' header.stamp is 0: time from the bag's "
-                                         "timestamp, when the message was received, not when it was measured",
-                                         path_)
-                           : fmt::format("{}: time from header.stamp, the driver's time of the sample; gx,gy,gz "
-                                         "from angular_velocity, converted from rad/s to deg/s; ax,ay,az from "
-                                         "linear_acceleration in m/s^2",
-                                         path_));
-    }
-    if (!r.m.gyro_provided)
-      throw Error(
-          fmt::format("{}: {}: the message says it has no angular velocity (covariance[0] = -1)", path_, where()));
-    sink_.add(seconds_of_ns(use_receive_time_ ? r.receive_ns : r.m.stamp_ns), r.m.gyro_rad_s, r.m.accel_m_s2, 0, where);
+    clock_.add(sink_, r.m, r.receive_ns, options_, [&] { return fmt::format("messages.id {}", r.id); });
   }
 
  private:
@@ -238,7 +222,8 @@ class SqliteStream final : public ImuStream {
   std::vector<Job> jobs_;
   std::size_t job_ = 0, row_ = 0;
   std::size_t size_ = 0;
-  bool use_receive_time_ = false, clock_told_ = false, done_ = false;
+  ImuClock clock_{path_, "the bag's timestamp"};
+  bool done_ = false;
 };
 
 // A bag's folder: its storage files in the order of their split index (name_0, name_1, ...).

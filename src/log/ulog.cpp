@@ -104,9 +104,9 @@ const TopicInfo* topic_info(std::string_view name) {
   return nullptr;
 }
 
-class ULogStream final : public ImuStream {
+class ULogStream final : public FileReader {
  public:
-  ULogStream(const std::string& path, const LogReadOptions& options) : file_(path), options_(options), sink_(path, {}) {
+  ULogStream(const std::string& path, const LogReadOptions& options) : FileReader(path, options) {
     const std::uint8_t* h = file_.need(16);
     if (!h) throw_at_offset(path, 0, "a ULog file of fewer than 16 bytes: expected its header");
     if (h[7] != 1) notify(options_, fmt::format("{}: ULog version {}, read as version 1", path, h[7]));
@@ -129,27 +129,7 @@ class ULogStream final : public ImuStream {
     choose();
   }
 
-  const std::vector<std::string>& names() const override { return names_; }
-  std::size_t bytes_read() const override { return file_.bytes_read(); }
-  std::size_t file_size() const override { return static_cast<std::size_t>(file_.size()); }
-
-  bool next(RateLog& block) override {
-    if (done_) return false;
-    sink_.begin(block, names_, append_mode);
-    while (!sink_.full()) {
-      if (!step()) {
-        finish();
-        break;
-      }
-    }
-    return sink_.rows() > 0;
-  }
-
  private:
-  ByteFile file_;
-  LogReadOptions options_;
-  SampleSink sink_;
-  std::vector<std::string> names_;
   std::map<std::string, std::string, std::less<>> format_text_;  // name -> "type field;..."
   std::map<std::string, Format, std::less<>> formats_;
   std::vector<std::string> defined_order_;
@@ -169,7 +149,7 @@ class ULogStream final : public ImuStream {
   double dropout_ms_ = 0;
   std::uint64_t message_offset_ = 0;
   char message_type_ = 0;
-  bool done_ = false, quiet_ = false;
+  bool quiet_ = false;
   std::set<std::string, std::less<>> subscribed_;  // topics subscribed near the start of the data
   std::set<std::pair<std::string, int>> subscribed_instances_;
   // sensor_gyro's accelerometer: sensor_accel of the same instance, its latest sample held at each
@@ -431,7 +411,7 @@ class ULogStream final : public ImuStream {
   }
 
   // One message; false at the end of the file.
-  bool step() {
+  bool step() override {
     std::uint16_t size = 0;
     const std::uint8_t* p = message(size);
     if (!p) return false;
@@ -568,8 +548,7 @@ class ULogStream final : public ImuStream {
     pending_.clear();
   }
 
-  void finish() {
-    done_ = true;
+  void finish() override {
     if (!pending_.empty())
       throw Error(
           fmt::format("{}: sensor_accel instance {} is subscribed but never logged, and its ax,ay,az "
