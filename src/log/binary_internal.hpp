@@ -241,6 +241,17 @@ class FileReader : public ImuStream {
  protected:
   virtual bool step() = 0;
   virtual void finish() = 0;
+  ByteFile& file() { return file_; }
+  const ByteFile& file() const { return file_; }
+  const LogReadOptions& options() const { return options_; }
+  SampleSink& sink() { return sink_; }
+  // The columns, once the stream is chosen (before the first next()).
+  void set_columns(StreamColumns columns) {
+    sink_ = SampleSink(file_.path(), columns);
+    names_ = columns.names();
+  }
+
+ private:
   ByteFile file_;
   LogReadOptions options_;
   SampleSink sink_;
@@ -249,23 +260,26 @@ class FileReader : public ImuStream {
 };
 
 // A reader of chunks whose messages are decoded where the chunks are unpacked (ROS 1 bags, MCAP):
-// a step adds the next decoded message through take(), or makes the next job current.
+// a step adds the next decoded message through take(), or gets the next job.
 class ChunkFileReader : public FileReader {
  public:
   using FileReader::FileReader;
 
  protected:
   virtual void take(const DecodedImu& message, std::uint64_t chunk_offset) = 0;
-  virtual bool next_decoded_job() = 0;  // sets job_ (or handles a record outside a chunk); false at the end
+  // The next decoded chunk (or an empty job, for a record handled otherwise); null at the end.
+  virtual ChunkJob* next_decoded_job() = 0;
+
+ private:
   bool step() final {
     if (job_ && next_decoded_ < job_->decoded.size()) {
       take(job_->decoded[next_decoded_++], job_->offset);
       return true;
     }
     if (job_ && !job_->decode_error.empty()) throw Error(job_->decode_error);
-    job_ = nullptr;
     next_decoded_ = 0;
-    return next_decoded_job();
+    job_ = next_decoded_job();
+    return job_ != nullptr;
   }
   ChunkJob* job_ = nullptr;  // the decoded chunk being added
   std::size_t next_decoded_ = 0;

@@ -121,8 +121,8 @@ struct MessageFormat {
 
 class DataFlashStream final : public FileReader {
  public:
-  DataFlashStream(const std::string& path, const LogReadOptions& options) : FileReader(path, options) {
-    name_ = options.topic.empty() ? "IMU" : options.topic;
+  DataFlashStream(const std::string& path, const LogReadOptions& read_options) : FileReader(path, read_options) {
+    name_ = read_options.topic.empty() ? "IMU" : read_options.topic;
     if (name_ != "IMU" && name_ != "IMU2" && name_ != "IMU3" && name_ != "GYR")
       throw Error(
           fmt::format("{}: --topic {}: not a gyro message gyrocal reads from a DataFlash log; expected IMU "
@@ -130,27 +130,26 @@ class DataFlashStream final : public FileReader {
                       path, clipped(name_)));
     // Old logs name the second and third IMU IMU2 and IMU3; newer ones have one IMU with an
     // instance column I.
-    instance_ = options.instance >= 0 ? options.instance : 0;
+    instance_ = read_options.instance >= 0 ? read_options.instance : 0;
     if (name_ == "IMU2" || name_ == "IMU3") {
       const int implied = name_ == "IMU2" ? 1 : 2;
-      if (options.instance >= 0 && options.instance != implied)
-        throw Error(
-            fmt::format("{}: --topic {} is instance {}, not --instance {}", path, name_, implied, options.instance));
+      if (read_options.instance >= 0 && read_options.instance != implied)
+        throw Error(fmt::format("{}: --topic {} is instance {}, not --instance {}", path, name_, implied,
+                                read_options.instance));
       instance_ = implied;
     }
     const bool imu = name_ != "GYR";
-    sink_ = SampleSink(path, {imu, imu});
-    names_ = StreamColumns{imu, imu}.names();
-    notify(options_, fmt::format("{}: ArduPilot DataFlash: reading {} instance {}{}; time from {}; gx,gy,gz converted "
-                                 "from rad/s to deg/s{}",
-                                 path, name_, instance_, options.topic.empty() ? " (the IMU message)" : "",
-                                 imu ? "TimeUS (us since boot)" : "SampleUS, the sensor's sample time (us since boot)",
-                                 imu ? "; ax,ay,az (AccX..Z) in m/s^2, temp (T) in deg C" : ""));
+    set_columns({imu, imu});
+    notify(options(), fmt::format("{}: ArduPilot DataFlash: reading {} instance {}{}; time from {}; gx,gy,gz converted "
+                                  "from rad/s to deg/s{}",
+                                  path, name_, instance_, read_options.topic.empty() ? " (the IMU message)" : "",
+                                  imu ? "TimeUS (us since boot)" : "SampleUS, the sensor's sample time (us since boot)",
+                                  imu ? "; ax,ay,az (AccX..Z) in m/s^2, temp (T) in deg C" : ""));
     if (imu)
-      notify(options_, fmt::format("{}: note: ArduPilot logs IMU after its own gyro offsets (INS_GYROFFS_*) and its "
-                                   "low-pass (INS_GYRO_FILTER); a GYR stream (INS_RAW_LOG_OPT) is the sensor's raw "
-                                   "output",
-                                   path));
+      notify(options(), fmt::format("{}: note: ArduPilot logs IMU after its own gyro offsets (INS_GYROFFS_*) and its "
+                                    "low-pass (INS_GYRO_FILTER); a GYR stream (INS_RAW_LOG_OPT) is the sensor's raw "
+                                    "output",
+                                    path));
   }
 
  private:
@@ -167,31 +166,31 @@ class DataFlashStream final : public FileReader {
   std::uint64_t skipped_ = 0, first_skip_ = 0;
   bool units_checked_ = false;
 
-  [[noreturn]] void fail(const std::string& what) const { throw_at_offset(file_.path(), record_offset_, what); }
+  [[noreturn]] void fail(const std::string& what) const { throw_at_offset(file().path(), record_offset_, what); }
 
   // Finds the next record head of a known type from the current offset, counting what it skips.
   bool resync() {
-    const std::uint64_t from = file_.offset();
+    const std::uint64_t from = file().offset();
     while (true) {
-      const std::uint8_t* p = file_.need(3);
+      const std::uint8_t* p = file().need(3);
       if (!p) {
-        const std::size_t rest = file_.available();
-        if (rest) file_.skip(rest);
-        skipped_ += file_.offset() - from;
+        const std::size_t rest = file().available();
+        if (rest) file().skip(rest);
+        skipped_ += file().offset() - from;
         return false;
       }
       if (p[0] == kHead1 && p[1] == kHead2 && (formats_[p[2]] || p[2] == kFmtType)) break;
-      file_.skip(1);
+      file().skip(1);
     }
-    skipped_ += file_.offset() - from;
+    skipped_ += file().offset() - from;
     return true;
   }
 
   bool step() override {
-    record_offset_ = file_.offset();
-    const std::uint8_t* h = file_.need(3);
+    record_offset_ = file().offset();
+    const std::uint8_t* h = file().need(3);
     if (!h) {
-      if (file_.available()) truncated(fmt::format("a record head ({} bytes)", file_.available()));
+      if (file().available()) truncated(fmt::format("a record head ({} bytes)", file().available()));
       return false;
     }
     if (h[0] != kHead1 || h[1] != kHead2) {
@@ -203,7 +202,7 @@ class DataFlashStream final : public FileReader {
     std::size_t length = type == kFmtType ? 89 : (formats_[type] ? formats_[type]->length : 0);
     if (length == 0)
       fail(fmt::format("a record of type {}, which no FMT record before it defines: expected FMT first", type));
-    const std::uint8_t* p = file_.need(length);
+    const std::uint8_t* p = file().need(length);
     if (!p) {
       truncated(
           fmt::format("a {} record of {} bytes", type == kFmtType ? std::string("FMT") : formats_[type]->name, length));
@@ -226,7 +225,7 @@ class DataFlashStream final : public FileReader {
         decode(f, type, p);
       }
     }
-    file_.skip(length);
+    file().skip(length);
     return true;
   }
 
@@ -293,8 +292,8 @@ class DataFlashStream final : public FileReader {
     units_checked_ = true;
     const auto ids = unit_ids_.find(type);
     if (ids == unit_ids_.end()) {
-      notify(options_, fmt::format("{}: the log has no FMTU units for {}: rad/s and m/s^2 as ArduPilot documents them",
-                                   file_.path(), f.name));
+      notify(options(), fmt::format("{}: the log has no FMTU units for {}: rad/s and m/s^2 as ArduPilot documents them",
+                                    file().path(), f.name));
       return;
     }
     const std::size_t g = static_cast<std::size_t>(gyro);
@@ -331,27 +330,27 @@ class DataFlashStream final : public FileReader {
     }
     const std::uint64_t at = record_offset_;
     const std::string& name = f.name;
-    sink_.add(value(f, p, t) / 1e6, g, a, temp, [&] { return fmt::format("byte offset {} ({} record)", at, name); });
+    sink().add(value(f, p, t) / 1e6, g, a, temp, [&] { return fmt::format("byte offset {} ({} record)", at, name); });
   }
 
   void truncated(const std::string& what) {
-    notify(options_, fmt::format("{}: warning: the log ends at byte offset {} inside {} (a recording cut short): "
-                                 "read up to the last whole record",
-                                 file_.path(), file_.size(), what));
+    notify(options(), fmt::format("{}: warning: the log ends at byte offset {} inside {} (a recording cut short): "
+                                  "read up to the last whole record",
+                                  file().path(), file().size(), what));
   }
 
   void finish() override {
     for (std::size_t type = 0; type < 256; ++type)
       if (formats_[type] && type_counts_[type]) counts_[formats_[type]->name] += type_counts_[type];
-    const std::string& path = file_.path();
+    const std::string& path = file().path();
     if (skipped_)
-      notify(options_, fmt::format("{}: warning: skipped {} bytes that are not records, the first at byte offset {} "
-                                   "(a corrupt or erased stretch of the log)",
-                                   path, skipped_, first_skip_));
+      notify(options(), fmt::format("{}: warning: skipped {} bytes that are not records, the first at byte offset {} "
+                                    "(a corrupt or erased stretch of the log)",
+                                    path, skipped_, first_skip_));
     std::string instances;
     for (const auto& [i, n] : instances_)
       instances += fmt::format("{}{} ({} records)", instances.empty() ? "" : ", ", i, n);
-    if (sink_.total() == 0) {
+    if (sink().total() == 0) {
       std::string names;
       for (const char* n : {"IMU", "IMU2", "IMU3", "GYR"})
         if (counts_.count(n)) names += fmt::format("{}{} ({} records)", names.empty() ? "" : ", ", n, counts_[n]);
@@ -363,9 +362,9 @@ class DataFlashStream final : public FileReader {
     std::string also;
     for (const char* n : {"IMU", "IMU2", "IMU3", "GYR"})
       if (counts_.count(n) && n != name_) also += fmt::format("{}{}", also.empty() ? "" : ", ", n);
-    notify(options_, fmt::format("{}: read {} samples of {} instance {}{}{}", path, sink_.total(), name_, instance_,
-                                 instances.find(',') != std::string::npos ? "; instances: " + instances : "",
-                                 also.empty() ? "" : "; also in the log: " + also + " (choose with --topic)"));
+    notify(options(), fmt::format("{}: read {} samples of {} instance {}{}{}", path, sink().total(), name_, instance_,
+                                  instances.find(',') != std::string::npos ? "; instances: " + instances : "",
+                                  also.empty() ? "" : "; also in the log: " + also + " (choose with --topic)"));
   }
 };
 

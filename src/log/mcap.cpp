@@ -57,17 +57,18 @@ struct Channel {
 
 class McapStream final : public ChunkFileReader {
  public:
-  McapStream(const std::string& path, const LogReadOptions& options) : ChunkFileReader(path, options, {true, false}) {
-    file_.skip(kMagic);
+  McapStream(const std::string& path, const LogReadOptions& read_options)
+      : ChunkFileReader(path, read_options, {true, false}) {
+    file().skip(kMagic);
     if (!read_summary()) {
-      notify(options_, fmt::format("{}: warning: the MCAP file has no summary section (a recording that did not "
-                                   "close): its channels are read from its records, a first pass over the file",
-                                   path));
-      file_.seek(kMagic);
+      notify(options(), fmt::format("{}: warning: the MCAP file has no summary section (a recording that did not "
+                                    "close): its channels are read from its records, a first pass over the file",
+                                    path));
+      file().seek(kMagic);
       scan();
     }
     choose();
-    file_.seek(kMagic);
+    file().seek(kMagic);
   }
 
  private:
@@ -75,28 +76,29 @@ class McapStream final : public ChunkFileReader {
   std::map<std::uint16_t, Channel> channels_;
   std::map<std::uint16_t, std::size_t> counts_;
   std::set<std::uint16_t> selected_;
-  ChunkQueue queue_{file_.path(), chunk_job};
+  ChunkQueue queue_{file().path(), chunk_job};
   std::vector<std::uint8_t> chunk_;  // the records of the chunk being read
   std::uint64_t chunk_offset_ = 0;
   std::size_t pending_ = 0;
-  ImuClock clock_{file_.path(), "log_time"};
+  ImuClock clock_{file().path(), "log_time"};
+  ChunkJob handled_;  // the empty job after a message outside any chunk
   bool ended_ = false;
 
-  [[noreturn]] void fail(std::uint64_t at, const std::string& what) const { throw_at_offset(file_.path(), at, what); }
+  [[noreturn]] void fail(std::uint64_t at, const std::string& what) const { throw_at_offset(file().path(), at, what); }
 
   void truncated(std::uint64_t at, const std::string& what) {
-    notify(options_, fmt::format("{}: warning: the file ends at byte offset {} inside {} that starts at byte offset "
-                                 "{} (a recording cut short): read up to the last whole record",
-                                 file_.path(), file_.size(), what, at));
+    notify(options(), fmt::format("{}: warning: the file ends at byte offset {} inside {} that starts at byte offset "
+                                  "{} (a recording cut short): read up to the last whole record",
+                                  file().path(), file().size(), what, at));
   }
 
   // The footer's summary section: schemas, channels and statistics. False when there is none.
   bool read_summary() {
-    const std::uint64_t size = file_.size();
+    const std::uint64_t size = file().size();
     constexpr std::uint64_t kFooterBytes = 1 + 8 + 20;
     if (size < kMagic + kFooterBytes + kMagic) return false;
-    file_.seek(size - kMagic - kFooterBytes);
-    const std::uint8_t* p = file_.need(kFooterBytes + kMagic);
+    file().seek(size - kMagic - kFooterBytes);
+    const std::uint8_t* p = file().need(kFooterBytes + kMagic);
     if (!p || p[0] != kFooter || load_le<std::uint64_t>(p + 1) != 20 ||
         std::memcmp(p + kFooterBytes, "\x89MCAP0\r\n", kMagic) != 0)
       return false;
@@ -104,19 +106,19 @@ class McapStream final : public ChunkFileReader {
     if (summary == 0) return false;
     if (summary < kMagic || summary >= size - kMagic - kFooterBytes)
       fail(size - kMagic - kFooterBytes, fmt::format("the footer's summary_start {} is outside the file", summary));
-    file_.seek(summary);
-    while (file_.offset() < size - kMagic - kFooterBytes) {
-      const std::uint64_t at = file_.offset();
-      const std::uint8_t* h = file_.need(9);
+    file().seek(summary);
+    while (file().offset() < size - kMagic - kFooterBytes) {
+      const std::uint64_t at = file().offset();
+      const std::uint8_t* h = file().need(9);
       if (!h) break;
       const std::uint8_t op = h[0];
       const std::uint64_t len = load_le<std::uint64_t>(h + 1);
-      if (len > kMaxRecordBytes || len > file_.available() - 9)
+      if (len > kMaxRecordBytes || len > file().available() - 9)
         fail(at, fmt::format("a summary record of {} bytes in a file of {}", len, size));
-      const std::uint8_t* c = file_.need(9 + len);
+      const std::uint8_t* c = file().need(9 + len);
       definition(op, c + 9, static_cast<std::size_t>(len), at);
       if (op == kStatistics) statistics(c + 9, static_cast<std::size_t>(len), at);
-      file_.skip(9 + len);
+      file().skip(9 + len);
     }
     return !channels_.empty();
   }
@@ -161,21 +163,21 @@ class McapStream final : public ChunkFileReader {
   // (when not decoding) are taken in. False at DataEnd or the end of the file.
   bool produce(ChunkJob& job, bool decode) {
     while (!ended_) {
-      const std::uint64_t at = file_.offset();
-      const std::uint8_t* h = file_.need(9);
+      const std::uint64_t at = file().offset();
+      const std::uint8_t* h = file().need(9);
       if (!h) {
-        if (file_.available()) truncated(at, "a record header");
+        if (file().available()) truncated(at, "a record header");
         break;
       }
       const std::uint8_t op = h[0];
       const std::uint64_t len = load_le<std::uint64_t>(h + 1);
       if (op == kDataEnd || op == kFooter) break;
-      if (len > file_.available() - 9) {
+      if (len > file().available() - 9) {
         truncated(at, fmt::format("a record of {} bytes (opcode 0x{:02x})", len, op));
         break;
       }
       if (len > kMaxRecordBytes) fail(at, fmt::format("a record of {} bytes: more than a chunk may hold", len));
-      const std::uint8_t* c = file_.need(9 + len) + 9;
+      const std::uint8_t* c = file().need(9 + len) + 9;
       const std::size_t n = static_cast<std::size_t>(len);
       bool taken = false;
       if (op == kChunk) {
@@ -207,10 +209,10 @@ class McapStream final : public ChunkFileReader {
         Cursor r{c, n};
         const std::string profile(r.string()), library(r.string());
         if (r.ok && profile != "ros2")
-          notify(options_, fmt::format("{}: MCAP profile '{}' (written by {}): read as ros2, CDR messages",
-                                       file_.path(), clipped(profile), clipped(library)));
+          notify(options(), fmt::format("{}: MCAP profile '{}' (written by {}): read as ros2, CDR messages",
+                                        file().path(), clipped(profile), clipped(library)));
       }
-      file_.skip(9 + len);
+      file().skip(9 + len);
       if (taken) {
         job.offset = at;
         return true;
@@ -222,18 +224,10 @@ class McapStream final : public ChunkFileReader {
 
   // Makes the next job current: a chunk's records to walk, or a message outside a chunk (decoded
   // here). False at the end.
-  bool next_job(bool decode) {
-    const ChunkDecoder decoder = [this](ChunkJob& j) { decode_chunk(j); };
-    ChunkJob* job = queue_.next([&](ChunkJob& j) { return produce(j, decode); }, decode ? &decoder : nullptr);
+  // The next chunk of the first pass (no decoding) made current; false at the end.
+  bool next_scan_job() {
+    ChunkJob* job = queue_.next([&](ChunkJob& j) { return produce(j, false); });
     if (!job) return false;
-    if (job->kind == message_job) {
-      message(job->bytes.data(), job->bytes.size(), job->offset);
-      return true;
-    }
-    if (decode) {  // its messages decoded already, on the core that unpacked it
-      job_ = job;
-      return true;
-    }
     chunk_.swap(job->bytes);
     chunk_offset_ = job->offset;
     pending_ = 0;
@@ -248,7 +242,7 @@ class McapStream final : public ChunkFileReader {
     j.decoded.reserve(c.size() / 320 + 1);  // a sensor_msgs/Imu record is over 320 bytes
     auto error = [&](std::size_t at, const std::string& what) {
       j.decode_error = fmt::format("{}: byte offset {}: in the chunk, at byte {} of its {} uncompressed bytes: {}",
-                                   file_.path(), j.offset, at, c.size(), what);
+                                   file().path(), j.offset, at, c.size(), what);
     };
     while (pos < c.size()) {
       if (c.size() - pos < 9) return error(pos, "a record header cut short");
@@ -268,7 +262,7 @@ class McapStream final : public ChunkFileReader {
       m.get<std::uint64_t>();
       d.pos = start;
       const std::string where =
-          fmt::format("{}: byte offset {} (chunk), byte {} in it (a Message record)", file_.path(), j.offset, start);
+          fmt::format("{}: byte offset {} (chunk), byte {} in it (a Message record)", file().path(), j.offset, start);
       if (!m.ok) {
         j.decode_error = where + ": cut short";
         return;
@@ -284,7 +278,17 @@ class McapStream final : public ChunkFileReader {
     j.bytes = {};  // the samples are all that is needed now
   }
 
-  bool next_decoded_job() override { return next_job(true); }
+  // The next chunk, its messages decoded on the core that unpacked it; a message outside any chunk
+  // is added here (and an empty job given back).
+  ChunkJob* next_decoded_job() override {
+    const ChunkDecoder decoder = [this](ChunkJob& j) { decode_chunk(j); };
+    ChunkJob* job = queue_.next([&](ChunkJob& j) { return produce(j, true); }, &decoder);
+    if (job && job->kind == message_job) {
+      message(job->bytes.data(), job->bytes.size(), job->offset);
+      return &handled_;
+    }
+    return job;
+  }
 
   void take(const DecodedImu& d, std::uint64_t at) override {
     auto where = [&] { return fmt::format("byte offset {} (chunk), byte {} in it (a Message record)", at, d.pos); };
@@ -310,7 +314,7 @@ class McapStream final : public ChunkFileReader {
 
   // The first pass of a file without a summary: the schemas and channels wherever they are.
   void scan() {
-    while (next_job(false))
+    while (next_scan_job())
       while (pending_ < chunk_.size()) inner_definitions();
     queue_.reset();
     chunk_.clear();
@@ -330,11 +334,11 @@ class McapStream final : public ChunkFileReader {
       }
       topics[index[ch.topic]].messages += counts_.count(id) ? counts_[id] : 0;
     }
-    const std::size_t k = choose_imu_topic(topics, options_.topic, "sensor_msgs/msg/Imu", file_.path(), options_);
+    const std::size_t k = choose_imu_topic(topics, options().topic, "sensor_msgs/msg/Imu", file().path(), options());
     for (const auto& [id, ch] : channels_)
       if (ch.topic == topics[k].name) {
         if (ch.encoding != "cdr")
-          throw Error(fmt::format("{}: topic {}: message encoding '{}', expected cdr", file_.path(), ch.topic,
+          throw Error(fmt::format("{}: topic {}: message encoding '{}', expected cdr", file().path(), ch.topic,
                                   clipped(ch.encoding)));
         selected_.insert(id);
       }
@@ -348,23 +352,23 @@ class McapStream final : public ChunkFileReader {
     const std::uint64_t log_time = r.get<std::uint64_t>();
     r.get<std::uint64_t>();
     auto where = [&] { return fmt::format("byte offset {} (a Message record)", at); };
-    if (!r.ok) throw Error(fmt::format("{}: {}: cut short", file_.path(), where()));
+    if (!r.ok) throw Error(fmt::format("{}: {}: cut short", file().path(), where()));
     if (!selected_.count(channel)) return;
     ImuMessage m;
     std::string error;
     if (!decode_cdr_imu(c + r.at, n - r.at, m, error))
-      throw Error(fmt::format("{}: {}: {}", file_.path(), where(), error));
+      throw Error(fmt::format("{}: {}: {}", file().path(), where(), error));
     take(m, log_time, where);
   }
 
   // A decoded message into the block: the clock chosen at the first, the checks of every one.
   void take(const ImuMessage& m, std::uint64_t log_time, const std::function<std::string()>& where) {
-    clock_.add(sink_, m, static_cast<std::int64_t>(log_time), options_, where);
+    clock_.add(sink(), m, static_cast<std::int64_t>(log_time), options(), where);
   }
 
   void finish() override {
-    if (sink_.total() == 0) throw Error(fmt::format("{}: the topic has no messages in the file", file_.path()));
-    notify(options_, fmt::format("{}: read {} Imu messages", file_.path(), sink_.total()));
+    if (sink().total() == 0) throw Error(fmt::format("{}: the topic has no messages in the file", file().path()));
+    notify(options(), fmt::format("{}: read {} Imu messages", file().path(), sink().total()));
   }
 };
 

@@ -93,28 +93,28 @@ struct Connection {
 
 class RosBag1Stream final : public ChunkFileReader {
  public:
-  RosBag1Stream(const std::string& path, const LogReadOptions& options)
-      : ChunkFileReader(path, options, {true, false}) {
-    file_.skip(kMagicBytes);
+  RosBag1Stream(const std::string& path, const LogReadOptions& read_options)
+      : ChunkFileReader(path, read_options, {true, false}) {
+    file().skip(kMagicBytes);
     Header h;
     std::vector<std::uint8_t> data;
     if (!top_record(h, data)) throw_at_offset(path, kMagicBytes, "no bag header record: expected one after the magic");
     if (op_of(h) != kOpBagHeader) fail(kMagicBytes, "the first record is not the bag header (op 0x03)");
     const auto index = field_value<std::uint64_t>(h, "index_pos");
     if (!index) fail(kMagicBytes, "the bag header has no index_pos");
-    first_chunk_ = file_.offset();
+    first_chunk_ = file().offset();
     index_pos_ = *index;
-    if (index_pos_ > 0 && index_pos_ < file_.size()) {
+    if (index_pos_ > 0 && index_pos_ < file().size()) {
       read_index();
     } else {
-      notify(options_, fmt::format("{}: warning: the bag has no index (a recording that did not close): its "
-                                   "connections are read from its chunks, a first pass over the file",
-                                   path));
-      index_pos_ = file_.size();
+      notify(options(), fmt::format("{}: warning: the bag has no index (a recording that did not close): its "
+                                    "connections are read from its chunks, a first pass over the file",
+                                    path));
+      index_pos_ = file().size();
       scan_connections();
     }
     choose();
-    file_.seek(first_chunk_);
+    file().seek(first_chunk_);
   }
 
  private:
@@ -123,13 +123,13 @@ class RosBag1Stream final : public ChunkFileReader {
   std::map<std::uint32_t, std::size_t> counts_;  // messages per connection, from the chunk infos
   std::set<std::uint32_t> selected_;
   static constexpr int kChunkJob = 1;
-  ChunkQueue queue_{file_.path(), kChunkJob};
+  ChunkQueue queue_{file().path(), kChunkJob};
   std::vector<std::uint8_t> chunk_;  // the records of the chunk being read
   std::uint64_t chunk_offset_ = 0;
   bool stopped_ = false;
-  ImuClock clock_{file_.path(), "the bag's record time"};
+  ImuClock clock_{file().path(), "the bag's record time"};
 
-  [[noreturn]] void fail(std::uint64_t at, const std::string& what) const { throw_at_offset(file_.path(), at, what); }
+  [[noreturn]] void fail(std::uint64_t at, const std::string& what) const { throw_at_offset(file().path(), at, what); }
 
   static std::uint8_t op_of(const Header& h) {
     const auto op = h.get("op");
@@ -139,46 +139,46 @@ class RosBag1Stream final : public ChunkFileReader {
   // One top-level record at the current offset; false at the end of the file, or when the file ends
   // inside it (warned of; a cut-off uncompressed chunk keeps its whole records in `data`).
   bool top_record(Header& h, std::vector<std::uint8_t>& data, bool* cut = nullptr) {
-    const std::uint64_t at = file_.offset();
+    const std::uint64_t at = file().offset();
     if (cut) *cut = false;
-    const std::uint8_t* p = file_.need(4);
+    const std::uint8_t* p = file().need(4);
     if (!p) {
-      if (file_.available()) truncated(at, "a record's header length");
+      if (file().available()) truncated(at, "a record's header length");
       return false;
     }
     const std::uint32_t hlen = load_le<std::uint32_t>(p);
     if (hlen > kMaxHeaderBytes) fail(at, fmt::format("a record header of {} bytes: expected a few hundred", hlen));
-    p = file_.need(4 + std::size_t(hlen) + 4);
+    p = file().need(4 + std::size_t(hlen) + 4);
     if (!p) {
       truncated(at, "a record header");
       return false;
     }
     if (const std::string e = parse_header(p + 4, hlen, h); !e.empty()) fail(at, "record header: " + e);
     const std::uint32_t dlen = load_le<std::uint32_t>(p + 4 + hlen);
-    file_.skip(4 + std::size_t(hlen) + 4);
+    file().skip(4 + std::size_t(hlen) + 4);
     if (dlen > kMaxChunkBytes) fail(at, fmt::format("a record of {} bytes of data: more than a chunk may hold", dlen));
-    const std::size_t have = std::min<std::size_t>(dlen, file_.available());
+    const std::size_t have = std::min<std::size_t>(dlen, file().available());
     if (have < dlen) {
       truncated(at, fmt::format("a record of {} bytes (op 0x{:02x})", dlen, op_of(h)));
       if (cut && op_of(h) == kOpChunk) {
-        const std::uint8_t* d = file_.need(have);
+        const std::uint8_t* d = file().need(have);
         data.assign(d, d + have);
-        file_.skip(have);
+        file().skip(have);
         *cut = true;
         return true;
       }
       return false;
     }
-    const std::uint8_t* d = file_.need(dlen);
+    const std::uint8_t* d = file().need(dlen);
     data.assign(d, d + dlen);
-    file_.skip(dlen);
+    file().skip(dlen);
     return true;
   }
 
   void truncated(std::uint64_t at, const std::string& what) {
-    notify(options_, fmt::format("{}: warning: the bag ends at byte offset {} inside {} that starts at byte offset {} "
-                                 "(a recording cut short): read up to the last whole record",
-                                 file_.path(), file_.size(), what, at));
+    notify(options(), fmt::format("{}: warning: the bag ends at byte offset {} inside {} that starts at byte offset {} "
+                                  "(a recording cut short): read up to the last whole record",
+                                  file().path(), file().size(), what, at));
   }
 
   void connection(const Header& h, const std::uint8_t* data, std::size_t n, std::uint64_t at) {
@@ -195,11 +195,11 @@ class RosBag1Stream final : public ChunkFileReader {
   }
 
   void read_index() {
-    file_.seek(index_pos_);
+    file().seek(index_pos_);
     Header h;
     std::vector<std::uint8_t> data;
     while (true) {
-      const std::uint64_t at = file_.offset();
+      const std::uint64_t at = file().offset();
       if (!top_record(h, data)) break;
       const std::uint8_t op = op_of(h);
       if (op == kOpConnection) {
@@ -215,8 +215,8 @@ class RosBag1Stream final : public ChunkFileReader {
   // are taken in. False at the index or the end of the file.
   bool produce(ChunkJob& job) {
     Header h;
-    while (!stopped_ && file_.offset() < index_pos_) {
-      const std::uint64_t at = file_.offset();
+    while (!stopped_ && file().offset() < index_pos_) {
+      const std::uint64_t at = file().offset();
       bool cut = false;
       if (!top_record(h, job.bytes, &cut)) break;
       if (op_of(h) == kOpConnection) {
@@ -245,10 +245,9 @@ class RosBag1Stream final : public ChunkFileReader {
   }
 
   // The next chunk, unpacked and its selected messages decoded on the core that unpacked it.
-  bool next_decoded_job() override {
+  ChunkJob* next_decoded_job() override {
     const ChunkDecoder decoder = [this](ChunkJob& j) { decode_chunk(j); };
-    job_ = queue_.next([this](ChunkJob& j) { return produce(j); }, &decoder);
-    return job_ != nullptr;
+    return queue_.next([this](ChunkJob& j) { return produce(j); }, &decoder);
   }
 
   // The selected messages of an unpacked chunk (on a worker: it reads only what choose() fixed).
@@ -262,7 +261,7 @@ class RosBag1Stream final : public ChunkFileReader {
       const std::size_t start = pos;
       auto bad = [&](const std::string& what) {
         j.decode_error = fmt::format("{}: byte offset {}: in the chunk, at byte {} of its {} uncompressed bytes: {}",
-                                     file_.path(), j.offset, start, c.size(), what);
+                                     file().path(), j.offset, start, c.size(), what);
       };
       if (c.size() - pos < 4) break;
       const std::uint32_t hlen = load_le<std::uint32_t>(c.data() + pos);
@@ -290,7 +289,7 @@ class RosBag1Stream final : public ChunkFileReader {
       m.record_time_ns = fields.time ? (*fields.time & 0xffffffffu) * 1000000000u + (*fields.time >> 32) : kNoTime;
       std::string error;
       if (!decode_ros1_imu(d, dlen, m.m, error)) {
-        j.decode_error = fmt::format("{}: byte offset {} (chunk), byte {} in it (an Imu message): {}", file_.path(),
+        j.decode_error = fmt::format("{}: byte offset {} (chunk), byte {} in it (an Imu message): {}", file().path(),
                                      j.offset, start, error);
         return;
       }
@@ -368,14 +367,14 @@ class RosBag1Stream final : public ChunkFileReader {
       }
       topics[index[c.topic]].messages += counts_.count(id) ? counts_[id] : 0;
     }
-    const std::size_t k = choose_imu_topic(topics, options_.topic, "sensor_msgs/Imu", file_.path(), options_);
+    const std::size_t k = choose_imu_topic(topics, options().topic, "sensor_msgs/Imu", file().path(), options());
     for (const auto& [id, c] : connections_)
       if (c.topic == topics[k].name) {
         if (!c.md5.empty() && c.md5 != kImuMd5)
           throw Error(
               fmt::format("{}: topic {}: sensor_msgs/Imu with MD5 sum {}, expected {} (a different "
                           "definition of the message)",
-                          file_.path(), c.topic, clipped(c.md5), kImuMd5));
+                          file().path(), c.topic, clipped(c.md5), kImuMd5));
         selected_.insert(id);
       }
   }
@@ -385,13 +384,14 @@ class RosBag1Stream final : public ChunkFileReader {
   // A decoded message into the block: the clock chosen at the first, the checks of every one.
   void take(const DecodedImu& d, std::uint64_t at) override {
     auto where = [&] { return fmt::format("byte offset {} (chunk), byte {} in it (an Imu message)", at, d.pos); };
-    clock_.add(sink_, d.m, d.record_time_ns == kNoTime ? -1 : static_cast<std::int64_t>(d.record_time_ns), options_,
+    clock_.add(sink(), d.m, d.record_time_ns == kNoTime ? -1 : static_cast<std::int64_t>(d.record_time_ns), options(),
                where);
   }
 
   void finish() override {
-    if (sink_.total() == 0) throw Error(fmt::format("{}: the topic has no messages in the bag's chunks", file_.path()));
-    notify(options_, fmt::format("{}: read {} Imu messages", file_.path(), sink_.total()));
+    if (sink().total() == 0)
+      throw Error(fmt::format("{}: the topic has no messages in the bag's chunks", file().path()));
+    notify(options(), fmt::format("{}: read {} Imu messages", file().path(), sink().total()));
   }
 };
 

@@ -106,17 +106,17 @@ const TopicInfo* topic_info(std::string_view name) {
 
 class ULogStream final : public FileReader {
  public:
-  ULogStream(const std::string& path, const LogReadOptions& options) : FileReader(path, options) {
-    const std::uint8_t* h = file_.need(16);
+  ULogStream(const std::string& path, const LogReadOptions& read_options) : FileReader(path, read_options) {
+    const std::uint8_t* h = file().need(16);
     if (!h) throw_at_offset(path, 0, "a ULog file of fewer than 16 bytes: expected its header");
-    if (h[7] != 1) notify(options_, fmt::format("{}: ULog version {}, read as version 1", path, h[7]));
-    file_.skip(16);
+    if (h[7] != 1) notify(options(), fmt::format("{}: ULog version {}, read as version 1", path, h[7]));
+    file().skip(16);
     read_definitions();
     // The subscriptions at the start of the data section tell which raw topics are logged.
-    const std::uint64_t data_start = file_.offset();
+    const std::uint64_t data_start = file().offset();
     quiet_ = true;
     std::uint16_t size = 0;
-    while (file_.offset() - data_start < (std::uint64_t(4) << 20)) {
+    while (file().offset() - data_start < (std::uint64_t(4) << 20)) {
       const std::uint8_t* p = message(size);
       if (!p) break;
       if (message_type_ == 'A' && size > 3) {
@@ -125,7 +125,7 @@ class ULogStream final : public FileReader {
       }
     }
     quiet_ = false;
-    file_.seek(data_start);
+    file().seek(data_start);
     choose();
   }
 
@@ -166,22 +166,22 @@ class ULogStream final : public FileReader {
   std::vector<PendingGyro> pending_;
 
   std::string where() const { return fmt::format("byte offset {} ('{}' message)", message_offset_, message_type_); }
-  [[noreturn]] void fail(const std::string& what) const { throw_at_offset(file_.path(), message_offset_, what); }
+  [[noreturn]] void fail(const std::string& what) const { throw_at_offset(file().path(), message_offset_, what); }
 
   // The next message's header and payload; false at the end of the file (a cut-off last message
   // is warned of). Within appended data, a message that would run past the next appended offset
   // is cut off there, as the specification's appended-data flag means.
   const std::uint8_t* message(std::uint16_t& size) {
     while (true) {
-      message_offset_ = file_.offset();
+      message_offset_ = file().offset();
       for (std::uint64_t a : appended_)
         if (a > message_offset_ && a < message_offset_ + 3) {
-          file_.seek(a);
+          file().seek(a);
           message_offset_ = a;
         }
-      const std::uint8_t* h = file_.need(3);
+      const std::uint8_t* h = file().need(3);
       if (!h) {
-        if (file_.available() > 0) truncated("a message header");
+        if (file().available() > 0) truncated("a message header");
         return nullptr;
       }
       size = load_le<std::uint16_t>(h);
@@ -191,15 +191,15 @@ class ULogStream final : public FileReader {
         if (a > message_offset_ + 3 && a < message_offset_ + 3 + size && (next_appended == 0 || a < next_appended))
           next_appended = a;
       if (next_appended) {  // the log was cut here and data appended: go on from the appended part
-        file_.seek(next_appended);
+        file().seek(next_appended);
         continue;
       }
-      const std::uint8_t* p = file_.need(3 + std::size_t(size));
+      const std::uint8_t* p = file().need(3 + std::size_t(size));
       if (!p) {
         truncated(fmt::format("a '{}' message of {} bytes", printable(message_type_), size));
         return nullptr;
       }
-      file_.skip(3 + std::size_t(size));
+      file().skip(3 + std::size_t(size));
       return p + 3;
     }
   }
@@ -210,15 +210,15 @@ class ULogStream final : public FileReader {
 
   void truncated(const std::string& what) {
     if (quiet_) return;
-    notify(options_, fmt::format("{}: warning: the log ends at byte offset {} inside {} (a recording cut short): "
-                                 "read up to the last whole message",
-                                 file_.path(), file_.size(), what));
+    notify(options(), fmt::format("{}: warning: the log ends at byte offset {} inside {} (a recording cut short): "
+                                  "read up to the last whole message",
+                                  file().path(), file().size(), what));
   }
 
   void read_definitions() {
     bool first = true;
     while (true) {
-      const std::uint8_t* h = file_.need(3);
+      const std::uint8_t* h = file().need(3);
       if (!h) break;
       const char type = static_cast<char>(h[2]);
       if (type == 'A' || type == 'D' || type == 'L' || type == 'C' || type == 'S' || type == 'O' || type == 'R') break;
@@ -299,15 +299,15 @@ class ULogStream final : public FileReader {
   }
 
   void choose() {
-    const std::string& path = file_.path();
+    const std::string& path = file().path();
     auto defined = [&](std::string_view t) { return format_text_.count(std::string(t)) > 0; };
     std::string listing;
     for (const TopicInfo& t : kTopics)
       if (defined(t.name))
         listing += fmt::format("{}{} ({})", listing.empty() ? "" : ", ", t.name, t.raw ? "raw" : "processed");
     if (listing.empty()) listing = "none";
-    if (!options_.topic.empty()) {
-      topic_ = options_.topic;
+    if (!options().topic.empty()) {
+      topic_ = options().topic;
       info_ = topic_info(topic_);
       if (!info_)
         throw Error(
@@ -335,7 +335,7 @@ class ULogStream final : public FileReader {
             path, listing));
       topic_ = std::string(info_->name);
     }
-    instance_ = options_.instance < 0 ? 0 : options_.instance;
+    instance_ = options().instance < 0 ? 0 : options().instance;
     format_ = &resolve(topic_);
     const Format& f = *format_;
     auto need_field = [&](std::string_view n, std::size_t count) {
@@ -386,17 +386,16 @@ class ULogStream final : public FileReader {
     } else {
       gyro_[0] = need_field("xyz", 3);
     }
-    sink_ = SampleSink(path, {accel, temp});
-    names_ = StreamColumns{accel, temp}.names();
+    set_columns({accel, temp});
     std::string others;
     for (const TopicInfo& t : kTopics)
       if (defined(t.name) && t.name != topic_)
         others += fmt::format("{}{} ({})", others.empty() ? "" : ", ", t.name, t.raw ? "raw" : "processed");
     notify(
-        options_,
+        options(),
         fmt::format("{}: PX4 ULog: reading {} instance {} ({}){}; time from {}; gx,gy,gz converted from rad/s to "
                     "deg/s{}{}",
-                    path, topic_, instance_, info_->what, options_.topic.empty() ? ", the raw gyro topic" : "", clock_,
+                    path, topic_, instance_, info_->what, options().topic.empty() ? ", the raw gyro topic" : "", clock_,
                     !accel                     ? ""
                     : topic_ == "vehicle_imu"  ? "; ax,ay,az from delta_velocity / delta_velocity_dt"
                     : accel_format_ != nullptr ? fmt::format("; ax,ay,az (m/s^2) from sensor_accel instance {}, its "
@@ -405,9 +404,9 @@ class ULogStream final : public FileReader {
                                                : "; ax,ay,az in m/s^2",
                     others.empty() ? "" : "; also in the log: " + others + " (choose with --topic)"));
     if (!info_->raw)
-      notify(options_, fmt::format("{}: warning: {} is {}: a calibration from it calibrates what PX4's own "
-                                   "calibration left, not the sensor (sensor_gyro is the raw topic)",
-                                   path, topic_, info_->what));
+      notify(options(), fmt::format("{}: warning: {} is {}: a calibration from it calibrates what PX4's own "
+                                    "calibration left, not the sensor (sensor_gyro is the raw topic)",
+                                    path, topic_, info_->what));
   }
 
   // One message; false at the end of the file.
@@ -493,7 +492,7 @@ class ULogStream final : public FileReader {
       for (int s = 0; s < count; ++s) {
         for (int i = 0; i < 3; ++i)
           g[i] = scale * load_le<std::int16_t>(d + gyro_[i]->offset + 2 * static_cast<std::size_t>(s));
-        sink_.add((t_us - (count - 1 - s) * dt_us) / 1e6, g, nullptr, NAN, where);
+        sink().add((t_us - (count - 1 - s) * dt_us) / 1e6, g, nullptr, NAN, where);
       }
       return;
     }
@@ -509,7 +508,7 @@ class ULogStream final : public FileReader {
           pending_.push_back({t_us, {g[0], g[1], g[2]}, temp, message_offset_});
           return;
         }
-        sink_.add(t_us / 1e6, g, last_accel_, temp, where);
+        sink().add(t_us / 1e6, g, last_accel_, temp, where);
         return;
       }
     } else {
@@ -528,7 +527,7 @@ class ULogStream final : public FileReader {
         for (double& v : a) v /= dv_us * 1e-6;
       }
     }
-    sink_.add(t_us / 1e6, g, accel_ ? a : nullptr, temp, where);
+    sink().add(t_us / 1e6, g, accel_ ? a : nullptr, temp, where);
   }
 
   static constexpr std::size_t kMaxPending = 4096;
@@ -542,8 +541,8 @@ class ULogStream final : public FileReader {
     have_accel_ = true;
     for (const PendingGyro& g : pending_) {  // the samples before the first accelerometer sample
       const std::uint64_t at = g.offset;
-      sink_.add(g.t_us / 1e6, g.g, last_accel_, g.temp,
-                [at] { return fmt::format("byte offset {} ('D' message)", at); });
+      sink().add(g.t_us / 1e6, g.g, last_accel_, g.temp,
+                 [at] { return fmt::format("byte offset {} ('D' message)", at); });
     }
     pending_.clear();
   }
@@ -553,18 +552,18 @@ class ULogStream final : public FileReader {
       throw Error(
           fmt::format("{}: sensor_accel instance {} is subscribed but never logged, and its ax,ay,az "
                       "columns cannot be filled",
-                      file_.path(), instance_));
-    const std::string& path = file_.path();
+                      file().path(), instance_));
+    const std::string& path = file().path();
     std::string instances;
     for (const auto& [key, count] : messages_)
       if (key.first == topic_) {
         instances += fmt::format("{}{} ({} messages)", instances.empty() ? "" : ", ", key.second, count);
       }
     if (dropouts_)
-      notify(options_, fmt::format("{}: warning: {} dropouts ('O' messages), {:g} ms in all: the logger lost data "
-                                   "there, and the samples around them are further apart",
-                                   path, dropouts_, dropout_ms_));
-    if (sink_.total() == 0) {
+      notify(options(), fmt::format("{}: warning: {} dropouts ('O' messages), {:g} ms in all: the logger lost data "
+                                    "there, and the samples around them are further apart",
+                                    path, dropouts_, dropout_ms_));
+    if (sink().total() == 0) {
       std::string logged;
       for (const TopicInfo& t : kTopics) {
         std::size_t n = 0;
@@ -580,8 +579,8 @@ class ULogStream final : public FileReader {
                                                 : "; its instances: " + instances + " (choose with --instance)",
                               logged.empty() ? std::string("none") : logged + " (choose with --topic)"));
     }
-    notify(options_, fmt::format("{}: read {} samples of {} instance {}{}", path, sink_.total(), topic_, instance_,
-                                 instances.find(',') != std::string::npos ? "; its instances: " + instances : ""));
+    notify(options(), fmt::format("{}: read {} samples of {} instance {}{}", path, sink().total(), topic_, instance_,
+                                  instances.find(',') != std::string::npos ? "; its instances: " + instances : ""));
   }
 };
 
