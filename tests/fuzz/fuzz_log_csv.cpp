@@ -26,6 +26,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!f) std::abort();
   if (size > 0 && std::fwrite(data, 1, size, f) != size) std::abort();
   std::fclose(f);
+  // Bytes that begin as a binary log's do are read by that format's reader (its own target), not
+  // as CSV: only a CSV file is held to agree with parse_log.
+  if (detect_log_format(path) != LogFormat::csv) {
+    std::remove(path.c_str());
+    return 0;
+  }
   bool stream_ok = false;
   std::size_t rows = 0;
   bool same_values = true;
