@@ -88,6 +88,9 @@ void throw_at_offset(const std::string& path, std::uint64_t offset, const std::s
 }
 
 std::unique_ptr<ImuStream> open_imu_stream(const std::string& path, LogFormat format, const LogReadOptions& options) {
+  if (format != LogFormat::csv && (options.gyro_lsb_per_dps != 0 || options.accel_lsb_per_g != 0))
+    throw_usage(std::string("--lsb-per-dps and --accel-lsb-per-g are for CSV logs in counts: a ") +
+                log_format_name(format) + " log is read in its own units");
   switch (format) {
     case LogFormat::ulog:
       return open_ulog(path, options);
@@ -623,7 +626,6 @@ void fill_imu(const std::uint8_t* d, ImuMessage& m, Load load) {
   for (int i = 0; i < 3; ++i) m.gyro_rad_s[i] = load(d + 8 * (13 + i));
   m.gyro_provided = load(d + 8 * 16) != -1.0;
   for (int i = 0; i < 3; ++i) m.accel_m_s2[i] = load(d + 8 * (25 + i));
-  m.accel_provided = load(d + 8 * 28) != -1.0;
 }
 
 }  // namespace

@@ -45,6 +45,7 @@ std::unique_ptr<ImuStream> open_dataflash(const std::string& path, const LogRead
 std::unique_ptr<ImuStream> open_rosbag1(const std::string& path, const LogReadOptions& options);
 std::unique_ptr<ImuStream> open_rosbag2(const std::string& path, const LogReadOptions& options);  // .db3 or folder
 std::unique_ptr<ImuStream> open_mcap(const std::string& path, const LogReadOptions& options);
+// The reader of `format` (refusing counts' sensitivities, which only a CSV log can take).
 std::unique_ptr<ImuStream> open_imu_stream(const std::string& path, LogFormat format, const LogReadOptions& options);
 
 // Little-endian loads (every format here but big-endian CDR).
@@ -163,8 +164,7 @@ struct ImuMessage {
   std::int64_t stamp_ns = 0;  // header.stamp
   double gyro_rad_s[3] = {0, 0, 0};
   double accel_m_s2[3] = {0, 0, 0};
-  bool gyro_provided = true;   // angular_velocity_covariance[0] != -1
-  bool accel_provided = true;  // linear_acceleration_covariance[0] != -1
+  bool gyro_provided = true;  // angular_velocity_covariance[0] != -1
 };
 // One message of a chunk, decoded where the chunk was unpacked.
 struct DecodedImu {

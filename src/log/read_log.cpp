@@ -95,9 +95,6 @@ namespace {
 
 // A binary log read whole: its stream's blocks, appended.
 RateLog read_binary_log(const std::string& path, LogFormat format, const LogReadOptions& options) {
-  if (options.gyro_lsb_per_dps != 0 || options.accel_lsb_per_g != 0)
-    throw_usage(std::string("--lsb-per-dps and --accel-lsb-per-g are for CSV logs in counts: a ") +
-                log_format_name(format) + " log is read in its own units");
   const std::unique_ptr<ImuStream> stream = open_imu_stream(path, format, options);
   RateLog log;
   log.source = path;
@@ -211,9 +208,6 @@ LogReader::LogReader(const std::string& path, const LogReadOptions& options) : s
   s.path = path;
   s.options = options;
   if (const LogFormat format = detect_log_format(path); format != LogFormat::csv) {
-    if (options.gyro_lsb_per_dps != 0 || options.accel_lsb_per_g != 0)
-      throw_usage(std::string("--lsb-per-dps and --accel-lsb-per-g are for CSV logs in counts: a ") +
-                  log_format_name(format) + " log is read in its own units");
     s.binary = open_imu_stream(path, format, options);
     return;
   }

@@ -31,6 +31,22 @@ std::string file_uri(const std::string& path) {
   return uri + "?immutable=1";
 }
 
+struct CloseDb {
+  void operator()(sqlite3* db) const { sqlite3_close(db); }
+};
+using Db = std::unique_ptr<sqlite3, CloseDb>;
+
+// A connection to the bag's database: read-only, immutable (nothing written beside it), and
+// without sqlite's mutexes (each connection is used by one thread at a time).
+Db open_db(const std::string& path) {
+  sqlite3* raw = nullptr;
+  const int rc = sqlite3_open_v2(file_uri(path).c_str(), &raw,
+                                 SQLITE_OPEN_READONLY | SQLITE_OPEN_URI | SQLITE_OPEN_NOMUTEX, nullptr);
+  Db db(raw);  // closed by its owner, also when this throws
+  if (rc != SQLITE_OK) throw Error(fmt::format("{}: sqlite: {}", path, raw ? sqlite3_errmsg(raw) : "out of memory"));
+  return db;
+}
+
 class Statement {
  public:
   Statement(sqlite3* db, const char* sql, const std::string& path) {
@@ -55,12 +71,7 @@ class SqliteStream final : public ImuStream {
     if (::stat(path.c_str(), &st) != 0) throw_at(path, 0, "cannot open for reading: no such file");
     size_ = static_cast<std::size_t>(st.st_size);
     note_input(path);
-    sqlite3* db = nullptr;
-    const int open_rc = sqlite3_open_v2(file_uri(path).c_str(), &db,
-                                        SQLITE_OPEN_READONLY | SQLITE_OPEN_URI | SQLITE_OPEN_NOMUTEX, nullptr);
-    db_.reset(db);  // closed by its owner, also when this constructor throws
-    if (open_rc != SQLITE_OK)
-      throw Error(fmt::format("{}: sqlite: {}", path, db ? sqlite3_errmsg(db) : "out of memory"));
+    db_ = open_db(path);
     std::vector<TopicChoice> topics;
     std::vector<std::pair<std::int64_t, std::string>> ids;  // id, serialization_format
     {
@@ -145,7 +156,7 @@ class SqliteStream final : public ImuStream {
     std::string error;  // after the rows: the first message that could not be read
   };
   struct Reader {
-    std::unique_ptr<sqlite3, void (*)(sqlite3*)> db{nullptr, [](sqlite3* d) { sqlite3_close(d); }};
+    Db db;
     std::unique_ptr<Statement> query;
   };
   static constexpr std::int64_t kIdsPerJob = 32768;
@@ -169,13 +180,10 @@ class SqliteStream final : public ImuStream {
 
   std::unique_ptr<Reader> open_reader() {
     auto r = std::make_unique<Reader>();
-    sqlite3* db = nullptr;
-    const int rc = sqlite3_open_v2(file_uri(path_).c_str(), &db,
-                                   SQLITE_OPEN_READONLY | SQLITE_OPEN_URI | SQLITE_OPEN_NOMUTEX, nullptr);
-    r->db.reset(db);
-    if (rc != SQLITE_OK) throw Error(fmt::format("{}: sqlite: {}", path_, db ? sqlite3_errmsg(db) : "out of memory"));
+    r->db = open_db(path_);
     r->query = std::make_unique<Statement>(
-        db, "SELECT id, timestamp, data FROM messages WHERE id >= ? AND id < ? AND topic_id = ? ORDER BY id", path_);
+        r->db.get(), "SELECT id, timestamp, data FROM messages WHERE id >= ? AND id < ? AND topic_id = ? ORDER BY id",
+        path_);
     return r;
   }
 
@@ -213,10 +221,7 @@ class SqliteStream final : public ImuStream {
   LogReadOptions options_;
   SampleSink sink_;
   std::vector<std::string> names_;
-  struct Close {
-    void operator()(sqlite3* db) const { sqlite3_close(db); }
-  };
-  std::unique_ptr<sqlite3, Close> db_;
+  Db db_;
   std::int64_t topic_id_ = 0, first_id_ = 0, next_id_ = 1, last_id_ = 0;
   std::vector<std::unique_ptr<Reader>> readers_;  // one connection per job of a batch
   std::vector<Job> jobs_;
