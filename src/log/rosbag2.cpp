@@ -101,19 +101,17 @@ class SqliteStream final : public ImuStream {
       id = sqlite3_column_int64(q.get(), 0);
       return true;
     };
-    if (end_id("SELECT min(id) FROM messages", first_id_) && end_id("SELECT max(id) FROM messages", last_id_)) {
+    if (end_id("SELECT min(id) FROM messages", first_id_) && end_id("SELECT max(id) FROM messages", last_id_))
       next_id_ = first_id_;
-    } else {
-      first_id_ = last_id_ = 0;
-      next_id_ = 1;
-    }
+    else
+      ids_done_ = true;
   }
 
   const std::vector<std::string>& names() const override { return names_; }
   std::size_t bytes_read() const override {
-    if (last_id_ <= first_id_) return done_ ? size_ : 0;
-    const double done =
-        static_cast<double>(std::min(next_id_, last_id_) - first_id_) / static_cast<double>(last_id_ - first_id_);
+    if (ids_done_ || last_id_ <= first_id_) return ids_done_ ? size_ : 0;
+    const double done = (static_cast<double>(next_id_) - static_cast<double>(first_id_)) /
+                        (static_cast<double>(last_id_) - static_cast<double>(first_id_));
     return static_cast<std::size_t>(done * static_cast<double>(size_));
   }
   std::size_t file_size() const override { return size_; }
@@ -133,7 +131,7 @@ class SqliteStream final : public ImuStream {
         row_ = 0;
         continue;
       }
-      if (next_id_ > last_id_) {
+      if (ids_done_) {
         done_ = true;
         if (sink_.total() == 0) throw Error(fmt::format("{}: the topic has no messages in the bag", path_));
         notify(options_, fmt::format("{}: read {} Imu messages", path_, sink_.total()));
@@ -151,7 +149,7 @@ class SqliteStream final : public ImuStream {
     ImuMessage m;
   };
   struct Job {
-    std::int64_t from = 0, to = 0;  // ids [from, to)
+    std::int64_t from = 0, last = 0;  // ids [from, last]
     std::vector<Row> rows;
     std::string error;  // after the rows: the first message that could not be read
   };
@@ -162,14 +160,34 @@ class SqliteStream final : public ImuStream {
   static constexpr std::int64_t kIdsPerJob = 32768;
 
   void run_batch() {
+    // The batch starts at the next id there is, so that sparse ids (a gap of any size) cost one
+    // lookup in the rowid tree, not a walk through empty ranges.
+    if (!next_id_query_)
+      next_id_query_ = std::make_unique<Statement>(db_.get(), "SELECT min(id) FROM messages WHERE id >= ?", path_);
+    sqlite3_stmt* q = next_id_query_->get();
+    sqlite3_reset(q);
+    sqlite3_bind_int64(q, 1, next_id_);
+    jobs_.clear();
+    job_ = row_ = 0;
+    if (sqlite3_step(q) != SQLITE_ROW || sqlite3_column_type(q, 0) == SQLITE_NULL) {
+      ids_done_ = true;
+      return;
+    }
+    next_id_ = sqlite3_column_int64(q, 0);
     const std::size_t count = 2 * std::size_t(thread_count(0));
     jobs_.assign(count, {});
     std::size_t used = 0;
     for (Job& j : jobs_) {
-      if (next_id_ > last_id_) break;
+      if (ids_done_) break;
       j.from = next_id_;
-      j.to = next_id_ + kIdsPerJob;
-      next_id_ = j.to;
+      // Inclusive ends, counted unsigned: ids anywhere in the int64 range, no overflow.
+      const bool reaches_end =
+          static_cast<std::uint64_t>(last_id_) - static_cast<std::uint64_t>(next_id_) < std::uint64_t(kIdsPerJob);
+      j.last = reaches_end ? last_id_ : next_id_ + (kIdsPerJob - 1);
+      if (reaches_end)
+        ids_done_ = true;
+      else
+        next_id_ = j.last + 1;
       ++used;
     }
     jobs_.resize(used);
@@ -182,7 +200,7 @@ class SqliteStream final : public ImuStream {
     auto r = std::make_unique<Reader>();
     r->db = open_db(path_);
     r->query = std::make_unique<Statement>(
-        r->db.get(), "SELECT id, timestamp, data FROM messages WHERE id >= ? AND id < ? AND topic_id = ? ORDER BY id",
+        r->db.get(), "SELECT id, timestamp, data FROM messages WHERE id >= ? AND id <= ? AND topic_id = ? ORDER BY id",
         path_);
     return r;
   }
@@ -191,7 +209,7 @@ class SqliteStream final : public ImuStream {
     sqlite3_stmt* s = r.query->get();
     sqlite3_reset(s);
     sqlite3_bind_int64(s, 1, j.from);
-    sqlite3_bind_int64(s, 2, j.to);
+    sqlite3_bind_int64(s, 2, j.last);
     sqlite3_bind_int64(s, 3, topic);
     int rc;
     while ((rc = sqlite3_step(s)) == SQLITE_ROW) {
@@ -209,7 +227,7 @@ class SqliteStream final : public ImuStream {
     }
     if (rc != SQLITE_DONE)
       j.error =
-          fmt::format("sqlite: {} (reading messages {} to {})", sqlite3_errmsg(sqlite3_db_handle(s)), j.from, j.to - 1);
+          fmt::format("sqlite: {} (reading messages {} to {})", sqlite3_errmsg(sqlite3_db_handle(s)), j.from, j.last);
   }
 
   void add(const Row& r) {
@@ -222,7 +240,9 @@ class SqliteStream final : public ImuStream {
   SampleSink sink_;
   std::vector<std::string> names_;
   Db db_;
-  std::int64_t topic_id_ = 0, first_id_ = 0, next_id_ = 1, last_id_ = 0;
+  std::unique_ptr<Statement> next_id_query_;  // after db_: finalised before it is closed
+  std::int64_t topic_id_ = 0, first_id_ = 0, next_id_ = 0, last_id_ = 0;
+  bool ids_done_ = false;                         // every id range has been handed out
   std::vector<std::unique_ptr<Reader>> readers_;  // one connection per job of a batch
   std::vector<Job> jobs_;
   std::size_t job_ = 0, row_ = 0;

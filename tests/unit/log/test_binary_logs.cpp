@@ -451,6 +451,23 @@ TEST(BinaryLogs, EveryFormatCutAnywhereReadsAPrefix) {
   expect_prefixes(test::ulog_file(s, ulog), "cut.ulg", 13);
 }
 
+TEST(BinaryLogs, Rosbag2SqliteWithSparseIdsIsReadWhole) {
+  const auto s = test::imu_samples(300);
+  const fs::path dir = test::temp_dir("rosbag2-sparse");
+  const std::string db = (dir / "bag_0.db3").string();
+  test::write_rosbag2_db(db, s);
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &h), SQLITE_OK);
+  // Ids spread over the whole positive range, the last at its very end.
+  ASSERT_EQ(sqlite3_exec(h,
+                         "UPDATE messages SET id = id * 17179869184;"
+                         "UPDATE messages SET id = 9223372036854775807 WHERE id = (SELECT max(id) FROM messages);",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(h);
+  expect_samples(read(db).log, s, 300, true);
+}
+
 TEST(BinaryLogs, StreamingGivesTheSameRowsAsTheWholeRead) {
   const auto s = test::imu_samples(80000, 1000);
   test::ULogOptions o;
