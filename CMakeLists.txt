@@ -64,7 +64,7 @@ add_library(gyrocal
   src/sim/device.cpp src/sim/simulate.cpp src/sim/handheld.cpp
   src/segment/plateau.cpp src/segment/segment.cpp src/segment/static_detect.cpp
   src/models/model.cpp src/models/linear.cpp src/models/asymmetric.cpp src/models/polynomial.cpp
-  src/models/table.cpp src/models/network.cpp src/models/train.cpp src/models/nn.cpp src/models/registry.cpp src/models/handheld.cpp
+  src/models/table.cpp src/models/network.cpp src/models/train.cpp src/models/vector_kernels.cpp src/models/predict_kernel.cpp src/models/nn.cpp src/models/registry.cpp src/models/handheld.cpp
   src/evaluate/validate.cpp src/evaluate/compare.cpp src/evaluate/metrics.cpp src/evaluate/turns.cpp src/evaluate/procedures.cpp
   src/deploy/compensate.cpp src/deploy/export.cpp
   src/noise/allan.cpp src/noise/noise_terms.cpp src/noise/allan_report.cpp src/noise/allan_log.cpp
@@ -72,6 +72,10 @@ add_library(gyrocal
   src/paper/reproduce.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/kernels_text.cpp)
 add_library(gyrocal::gyrocal ALIAS gyrocal)
+# The vector kernels give the same bits on every instruction set only if no path fuses a multiply
+# and an add (src/models/vector_kernels.hpp).
+set_source_files_properties(src/models/vector_kernels.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(src/models/predict_kernel.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=fast)
 target_compile_features(gyrocal PUBLIC cxx_std_20)
 target_include_directories(gyrocal PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

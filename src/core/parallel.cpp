@@ -10,7 +10,11 @@
 
 namespace gyrocal {
 
-unsigned thread_count(unsigned asked) { return asked ? asked : std::max(1u, std::thread::hardware_concurrency()); }
+unsigned thread_count(unsigned asked) {
+  // Asked once: the C library reads it from a file each time, which costs more than a small loop.
+  static const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  return asked ? asked : cores;
+}
 
 void parallel_for(std::size_t count, unsigned threads, const std::function<void(std::size_t)>& body) {
   const std::size_t workers = std::min<std::size_t>(thread_count(threads), count);

@@ -114,7 +114,7 @@ Eigen::MatrixXd Network::forward_batch(const Eigen::MatrixXd& X) const {
     const Eigen::Map<const RowMajor> W(theta_.data() + offsets_[l], n_out, n_in);
     const Eigen::Map<const Eigen::VectorXd> b(theta_.data() + offsets_[l] + n_out * n_in, n_out);
     Eigen::MatrixXd Z = (W * A).colwise() + b;
-    if (l + 2 < sizes_.size()) Z = Z.unaryExpr(&activation);
+    if (l + 2 < sizes_.size()) activate(Z.data(), static_cast<std::size_t>(Z.size()));
     A = std::move(Z);
   }
   return A;

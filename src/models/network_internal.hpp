@@ -6,14 +6,16 @@
 #include <cstddef>
 #include <vector>
 
+#include "vector_kernels.hpp"
+
 namespace gyrocal::internal {
 
 using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-// tanh through one exp: 1 - 2 / (1 + e^(2z)), about three times faster than std::tanh here and
-// within 1e-16 of it absolutely (the network needs no more). Every pass uses this one function,
-// so outputs, Jacobians and errors agree exactly.
-inline double activation(double z) { return 1.0 - 2.0 / (1.0 + std::exp(2.0 * z)); }
+// tanh in place, as tanh_array computes it (vector_kernels.hpp: within kTanhMaxError of the
+// correctly rounded value, the same bits on every instruction set). Every pass uses this one
+// function, so outputs, Jacobians and errors agree exactly.
+inline void activate(double* z, std::size_t n) { tanh_array(z, z, n); }
 
 // Per-thread scratch for forward and backward passes: no allocation per sample.
 struct Workspace {
@@ -43,7 +45,7 @@ void jacobian_at(const std::vector<int>& sizes,
     const Eigen::Map<const Eigen::VectorXd> b(theta + offsets[l] + n_out * n_in, n_out);
     w.a[l + 1].noalias() = W * w.a[l];
     w.a[l + 1] += b;
-    if (l + 1 < layers) w.a[l + 1] = w.a[l + 1].unaryExpr(&activation);
+    if (l + 1 < layers) activate(w.a[l + 1].data(), static_cast<std::size_t>(w.a[l + 1].size()));
   }
   const int n_y = sizes.back();
   for (int k = 0; k < n_y; ++k) y[k] = w.a[layers][k];

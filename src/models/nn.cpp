@@ -10,6 +10,8 @@
 #include "gyrocal/core/parallel.hpp"
 #include "gyrocal/core/random.hpp"
 
+#include "vector_kernels.hpp"
+
 namespace gyrocal {
 
 // ---------------------------------------------------------------- settings
@@ -20,6 +22,9 @@ constexpr EnumTable<Division, 2> kDivisions{"division",
                                             {{{Division::random, "random"}, {Division::plateau, "plateau"}}}};
 constexpr EnumTable<TrainingSamples, 2> kSamples{"training samples",
                                                  {{{TrainingSamples::means, "means"}, {TrainingSamples::raw, "raw"}}}};
+
+constexpr EnumTable<RawLoss, 2> kRawLosses{"raw loss",
+                                           {{{RawLoss::statistics, "statistics"}, {RawLoss::exact, "exact"}}}};
 
 using Kind = NnSettingSpec::Kind;
 
@@ -73,6 +78,11 @@ std::vector<NnSettingSpec> make_specs() {
   t.push_back(named_spec(
       "samples", "means (one sample per plateau, as the paper) or raw (every sample, needs --log)", kSamples,
       [](auto& s) -> auto& { return s.samples; }));
+  t.push_back(named_spec(
+      "raw_loss",
+      "With --samples raw: statistics (each plateau's samples of each subset as their count, mean and "
+      "covariance; the per-sample error to the third order of the noise) or exact (every sample in every epoch)",
+      kRawLosses, [](auto& s) -> auto& { return s.raw_loss; }));
   t.push_back(spec<std::size_t>(
       "decimate", "With --samples raw: keep every n-th sample", Kind::integer,
       [](auto& s) -> auto& { return s.decimate; }));
@@ -128,6 +138,7 @@ std::vector<NnSettingSpec> make_specs() {
 
 std::string to_string(Division d) { return std::string(kDivisions.name(d)); }
 std::string to_string(TrainingSamples s) { return std::string(kSamples.name(s)); }
+std::string to_string(RawLoss l) { return std::string(kRawLosses.name(l)); }
 
 const std::vector<NnSettingSpec>& nn_setting_specs() {
   static const std::vector<NnSettingSpec> specs = make_specs();
@@ -216,14 +227,36 @@ NnModel::NnModel(Network net, MinMaxScaling input, MinMaxScaling target)
     : net_(std::move(net)), input_(std::move(input)), target_(std::move(target)) {
   if (net_.sizes().front() != 3 || net_.sizes().back() != 3)
     throw Error("a gyro compensation network has 3 inputs and 3 outputs");
+  if (input_.min.size() != 3 || input_.max.size() != 3 || target_.min.size() != 3 || target_.max.size() != 3)
+    throw Error("a gyro compensation network has scalings of 3 components");
+  if (net_.sizes().size() == 3)
+    folded_ = std::make_shared<const internal::FoldedNetwork>(
+        internal::fold_network(net_.parameters().data(), net_.sizes()[1], input_.min.data(), input_.max.data(),
+                               target_.min.data(), target_.max.data()));
 }
 
 Eigen::Vector3d NnModel::rate_dps(const Eigen::Vector3d& raw_dps) const {
-  return target_.from_unit(net_.forward(input_.to_unit(raw_dps)));
+  if (!folded_) return target_.from_unit(net_.forward(input_.to_unit(raw_dps)));
+  Eigen::Vector3d rate;
+  const double* in[3] = {&raw_dps[0], &raw_dps[1], &raw_dps[2]};
+  double* out[3] = {&rate[0], &rate[1], &rate[2]};
+  internal::predict_folded(*folded_, in, out, 1, internal::best_vector_path());
+  return rate;
 }
 
 void NnModel::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const {
   // Each sample is independent: large batches are split over the cores (same numbers either way).
+  const std::size_t parts = n >= (std::size_t(1) << 16) ? thread_count() : 1;
+  if (folded_) {
+    const internal::VectorPath path = internal::best_vector_path();
+    parallel_for(parts, static_cast<unsigned>(parts), [&](std::size_t k) {
+      const auto [first, last] = chunk_bounds(n, parts, k);
+      const double* x[3] = {in[0] + first, in[1] + first, in[2] + first};
+      double* y[3] = {out[0] + first, out[1] + first, out[2] + first};
+      internal::predict_folded(*folded_, x, y, last - first, path);
+    });
+    return;
+  }
   auto run = [&](std::size_t begin, std::size_t end) {
     constexpr std::size_t chunk = 4096;
     Eigen::MatrixXd X;
@@ -242,7 +275,6 @@ void NnModel::rate_dps_batch(const double* const in[3], double* const out[3], st
       }
     }
   };
-  const std::size_t parts = n >= (std::size_t(1) << 16) ? thread_count() : 1;
   parallel_for(parts, static_cast<unsigned>(parts), [&](std::size_t k) {
     const auto [first, last] = chunk_bounds(n, parts, k);
     run(first, last);
@@ -276,7 +308,10 @@ std::string NnModel::summary() const {
     const EpochRecord& best = training.epochs[static_cast<std::size_t>(training.best_epoch)];
     s += fmt::format("  trained with {} on {} {} ({} train / {} validation / {} test, divided by {})\n",
                      to_string(settings.train.trainer), train_count + val_count + test_count,
-                     settings.samples == TrainingSamples::raw ? "raw samples" : "plateau means", train_count, val_count,
+                     settings.samples == TrainingSamples::means        ? "plateau means"
+                     : settings.raw_loss == RawLoss::statistics ? "raw samples (as per-plateau statistics)"
+                                                                : "raw samples",
+                     train_count, val_count,
                      test_count, to_string(settings.divide));
     s += fmt::format("  stopped after {} epochs: {}; best validation epoch {}\n", training.epochs.back().epoch,
                      training.stop_text(), training.best_epoch);
@@ -413,6 +448,7 @@ NnFit fit_nn(const FitData& data, const NnSettings& s) {
     d.targets.col(static_cast<Eigen::Index>(i)) = out.to_unit(target[i]);
   }
   d.subset = subset;
+  if (s.samples == TrainingSamples::raw && s.raw_loss == RawLoss::statistics) d = summarise_groups(d, plateau_of);
 
   std::vector<int> sizes = {3};
   sizes.insert(sizes.end(), s.hidden.begin(), s.hidden.end());
@@ -432,9 +468,9 @@ NnFit fit_nn(const FitData& data, const NnSettings& s) {
   fit.scaled = std::move(d);
   best->settings = s;
   best->restart_best_val_mse = restart_scores;
-  best->train_count = fit.scaled.count(0);
-  best->val_count = fit.scaled.count(1);
-  best->test_count = fit.scaled.count(2);
+  best->train_count = static_cast<std::size_t>(std::count(fit.subset.begin(), fit.subset.end(), 0));
+  best->val_count = static_cast<std::size_t>(std::count(fit.subset.begin(), fit.subset.end(), 1));
+  best->test_count = static_cast<std::size_t>(std::count(fit.subset.begin(), fit.subset.end(), 2));
   fit.model = std::move(best);
   return fit;
 }

@@ -1,10 +1,12 @@
 // The trainers: Levenberg-Marquardt (trainlm) and gradient descent (traingd, traingdx), with
 // early stopping on the validation subset.
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fmt/format.h>
+#include <map>
 
 #include "gyrocal/core/enum_table.hpp"
 #include "gyrocal/core/error.hpp"
@@ -99,6 +101,63 @@ std::size_t TrainingData::count(int s) const {
   return static_cast<std::size_t>(std::count(subset.begin(), subset.end(), s));
 }
 
+TrainingData summarise_groups(const TrainingData& d, const std::vector<std::size_t>& group) {
+  const Eigen::Index n_in = d.inputs.rows(), n = d.inputs.cols();
+  if (group.size() != static_cast<std::size_t>(n) || d.subset.size() != group.size() ||
+      d.targets.cols() != n || (!d.weight.empty() && d.weight.size() != group.size()))
+    throw Error("training data: inputs, targets, subsets, weights and groups differ in size");
+  auto weight = [&](Eigen::Index i) { return d.weight.empty() ? 1.0 : d.weight[static_cast<std::size_t>(i)]; };
+  // Each (group, subset) pair in the order of its first sample.
+  std::map<std::pair<std::size_t, int>, std::size_t> id;
+  std::vector<std::size_t> of(static_cast<std::size_t>(n));
+  std::vector<Eigen::Index> first;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto [it, added] = id.try_emplace({group[static_cast<std::size_t>(i)], d.subset[static_cast<std::size_t>(i)]},
+                                            first.size());
+    if (added) first.push_back(i);
+    of[static_cast<std::size_t>(i)] = it->second;
+  }
+  const std::size_t groups = first.size();
+  std::vector<double> total(groups, 0.0);
+  std::vector<Eigen::VectorXd> mean(groups, Eigen::VectorXd::Zero(n_in));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const std::size_t g = of[static_cast<std::size_t>(i)];
+    if (d.targets.col(i) != d.targets.col(first[g]))
+      throw Error(fmt::format("training data: samples {} and {} of one group differ in target", first[g] + 1, i + 1));
+    total[g] += weight(i);
+    mean[g] += weight(i) * d.inputs.col(i);
+  }
+  for (std::size_t g = 0; g < groups; ++g) mean[g] /= total[g];
+  // The covariance about the exact mean, in a second pass (no cancellation of large means).
+  std::vector<Eigen::MatrixXd> cov(groups, Eigen::MatrixXd::Zero(n_in, n_in));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const std::size_t g = of[static_cast<std::size_t>(i)];
+    const Eigen::VectorXd delta = d.inputs.col(i) - mean[g];
+    cov[g].selfadjointView<Eigen::Lower>().rankUpdate(delta, weight(i));
+  }
+  TrainingData out;
+  const Eigen::Index points = 2 * n_in * static_cast<Eigen::Index>(groups);
+  out.inputs.resize(n_in, points);
+  out.targets.resize(d.targets.rows(), points);
+  Eigen::Index k = 0;
+  for (std::size_t g = 0; g < groups; ++g) {
+    const Eigen::MatrixXd c = cov[g].selfadjointView<Eigen::Lower>().toDenseMatrix() / total[g];
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c);
+    for (Eigen::Index j = 0; j < n_in; ++j) {
+      const Eigen::VectorXd offset =
+          std::sqrt(static_cast<double>(n_in) * std::max(0.0, eig.eigenvalues()[j])) * eig.eigenvectors().col(j);
+      for (const double sign : {1.0, -1.0}) {
+        out.inputs.col(k) = mean[g] + sign * offset;
+        out.targets.col(k) = d.targets.col(first[g]);
+        out.subset.push_back(d.subset[static_cast<std::size_t>(first[g])]);
+        out.weight.push_back(total[g] / static_cast<double>(2 * n_in));
+        ++k;
+      }
+    }
+  }
+  return out;
+}
+
 namespace {
 
 constexpr std::size_t kChunk = 2048;  // samples per accumulation chunk (fixed: results do not depend on threads)
@@ -107,13 +166,20 @@ struct Normal {
   Eigen::MatrixXd JtJ;  // lower triangle filled
   Eigen::VectorXd Jte;
   double sse = 0;
-  std::size_t values = 0;
+  double values = 0;  // output values counted, each sample by its weight
 };
 
-// The same sums for a network with one hidden layer, from the structure of its Jacobian: the row
-// of output k is [D_k (x) [x;1] | 0 .. [a;1] (in block k) .. 0] with D_k = W2(k,:) .* (1 - a^2),
-// so J^T J is assembled from products of chunk-wide matrices (hidden-hidden, hidden-output,
-// output-output blocks) instead of rank updates with mostly-zero rows.
+double weight_of(const TrainingData& d, std::size_t i) { return d.weight.empty() ? 1.0 : d.weight[i]; }
+
+// The same sums for a network with one hidden layer, from the structure of its Jacobian. The row
+// of output k is [W2(k,i) s_i [x;1] for each hidden unit i | [a;1] in output block k], with
+// s = 1 - a^2. With z = s (x) [x;1] (one entry per hidden weight), the sums over the outputs
+// factor out of the sums over the samples:
+//   hidden-hidden  (W2^T W2)(i,i') * sum w z z^T
+//   hidden-output  W2(k,i)         * sum w z [a;1]^T
+//   output-output  delta(k,k')     * sum w [a;1][a;1]^T
+//   J^T e          sum w z (W2^T e)_i   and   sum w [a;1] e_k
+// so each sample costs one rank update of z (H (I+1) entries), not one per output.
 Normal accumulate_one_hidden(const Network& net,
                              const TrainingData& d,
                              const std::vector<std::size_t>& index,
@@ -133,12 +199,9 @@ Normal accumulate_one_hidden(const Network& net,
   };
   auto output_index = [&](int k, Eigen::Index m) { return m < H ? nh + k * H + m : nh + O * H + k; };
   struct Sums {
-    Eigen::MatrixXd hh, oo;
-    std::vector<Eigen::MatrixXd> ho;
+    Eigen::MatrixXd G, Q, R, go;
     Eigen::VectorXd gh;
-    std::vector<Eigen::VectorXd> go;
-    double sse = 0;
-    std::size_t values = 0;
+    double sse = 0, values = 0;
   };
   const std::size_t chunks = (index.size() + kChunk - 1) / kChunk;
   std::vector<Sums> part(chunks);
@@ -146,53 +209,62 @@ Normal accumulate_one_hidden(const Network& net,
     const std::size_t first = c * kChunk, last = std::min(index.size(), first + kChunk);
     const Eigen::Index M = static_cast<Eigen::Index>(last - first);
     Eigen::MatrixXd X(I + 1, M), T(O, M);
+    Eigen::RowVectorXd r(M);  // square roots of the weights
+    double weight = 0;
     for (Eigen::Index s = 0; s < M; ++s) {
-      const Eigen::Index i = static_cast<Eigen::Index>(index[first + static_cast<std::size_t>(s)]);
-      X.col(s).head(I) = d.inputs.col(i);
+      const std::size_t i = index[first + static_cast<std::size_t>(s)];
+      X.col(s).head(I) = d.inputs.col(static_cast<Eigen::Index>(i));
       X(I, s) = 1.0;
-      T.col(s) = d.targets.col(i);
+      T.col(s) = d.targets.col(static_cast<Eigen::Index>(i));
+      const double w = weight_of(d, i);
+      r[s] = std::sqrt(w);
+      weight += w;
     }
-    Eigen::MatrixXd A(H + 1, M);
-    A.topRows(H) = ((W1 * X.topRows(I)).colwise() + b1).unaryExpr(&activation);
+    Eigen::MatrixXd A(no, M);
+    Eigen::MatrixXd Zh = (W1 * X.topRows(I)).colwise() + b1;
+    activate(Zh.data(), static_cast<std::size_t>(Zh.size()));
+    A.topRows(H) = Zh;
     A.row(H).setOnes();
-    const Eigen::MatrixXd E = ((W2 * A.topRows(H)).colwise() + b2) - T;
+    Eigen::MatrixXd E = ((W2 * A.topRows(H)).colwise() + b2) - T;
     const Eigen::ArrayXXd S = 1.0 - A.topRows(H).array().square();
-    Sums& r = part[c];
-    r.hh = Eigen::MatrixXd::Zero(nh, nh);
-    r.gh = Eigen::VectorXd::Zero(nh);
-    Eigen::MatrixXd Jh(M, nh);
-    for (int k = 0; k < O; ++k) {
-      const Eigen::ArrayXXd Dk = S.colwise() * W2.row(k).transpose().array();  // H x M
-      for (Eigen::Index i = 0; i < H; ++i)
-        for (Eigen::Index j = 0; j <= I; ++j)
-          Jh.col(i * (I + 1) + j) = (Dk.row(i) * X.row(j).array()).transpose().matrix();
-      r.hh.selfadjointView<Eigen::Lower>().rankUpdate(Jh.transpose());
-      r.ho.push_back(Jh.transpose() * A.transpose());
-      r.gh.noalias() += Jh.transpose() * E.row(k).transpose();
-      r.go.push_back(A * E.row(k).transpose());
+    // Weighted: every Jacobian row and residual of sample s carries sqrt(w_s).
+    for (Eigen::Index s = 0; s < M; ++s) {
+      A.col(s) *= r[s];
+      E.col(s) *= r[s];
     }
-    r.oo = A * A.transpose();
-    r.sse = E.squaredNorm();
-    r.values = static_cast<std::size_t>(M * O);
+    Eigen::MatrixXd Z(nh, M);
+    for (Eigen::Index i = 0; i < H; ++i)
+      for (Eigen::Index j = 0; j <= I; ++j)
+        Z.row(i * (I + 1) + j) = (S.row(i) * X.row(j).array() * r.array()).matrix();
+    const Eigen::MatrixXd U = W2.transpose() * E;  // H x M
+    Sums& p = part[c];
+    p.G = Eigen::MatrixXd::Zero(nh, nh);
+    p.G.selfadjointView<Eigen::Lower>().rankUpdate(Z);
+    p.Q.noalias() = Z * A.transpose();
+    p.R.noalias() = A * A.transpose();
+    p.go.noalias() = A * E.transpose();
+    p.gh.resize(nh);
+    for (Eigen::Index i = 0; i < H; ++i)
+      for (Eigen::Index j = 0; j <= I; ++j) p.gh[i * (I + 1) + j] = Z.row(i * (I + 1) + j).dot(U.row(i));
+    p.sse = E.squaredNorm();
+    p.values = weight * O;
   });
   Normal total;
   total.JtJ = Eigen::MatrixXd::Zero(P, P);
   total.Jte = Eigen::VectorXd::Zero(P);
-  Eigen::MatrixXd hh = Eigen::MatrixXd::Zero(nh, nh), oo = Eigen::MatrixXd::Zero(no, no);
-  std::vector<Eigen::MatrixXd> ho(static_cast<std::size_t>(O), Eigen::MatrixXd::Zero(nh, no));
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(nh, nh), Q = Eigen::MatrixXd::Zero(nh, no),
+                  R = Eigen::MatrixXd::Zero(no, no), go = Eigen::MatrixXd::Zero(no, O);
   Eigen::VectorXd gh = Eigen::VectorXd::Zero(nh);
-  std::vector<Eigen::VectorXd> go(static_cast<std::size_t>(O), Eigen::VectorXd::Zero(no));
-  for (const Sums& r : part) {
-    hh += r.hh;
-    oo += r.oo;
-    gh += r.gh;
-    for (std::size_t k = 0; k < static_cast<std::size_t>(O); ++k) {
-      ho[k] += r.ho[k];
-      go[k] += r.go[k];
-    }
-    total.sse += r.sse;
-    total.values += r.values;
+  for (const Sums& p : part) {
+    G += p.G;
+    Q += p.Q;
+    R += p.R;
+    go += p.go;
+    gh += p.gh;
+    total.sse += p.sse;
+    total.values += p.values;
   }
+  const Eigen::MatrixXd V = W2.transpose() * W2;  // H x H
   // Assemble the lower triangle of J^T J and J^T e in the network's parameter order.
   auto put = [&](Eigen::Index a, Eigen::Index b, double v) {
     if (a >= b)
@@ -201,15 +273,14 @@ Normal accumulate_one_hidden(const Network& net,
       total.JtJ(b, a) += v;
   };
   for (Eigen::Index p = 0; p < nh; ++p) {
-    for (Eigen::Index q = 0; q <= p; ++q) put(hidden_index(p), hidden_index(q), hh(p, q));
+    for (Eigen::Index q = 0; q <= p; ++q) put(hidden_index(p), hidden_index(q), V(p / (I + 1), q / (I + 1)) * G(p, q));
     total.Jte[hidden_index(p)] = gh[p];
   }
   for (int k = 0; k < O; ++k)
     for (Eigen::Index m = 0; m < no; ++m) {
-      for (Eigen::Index p = 0; p < nh; ++p)
-        put(output_index(k, m), hidden_index(p), ho[static_cast<std::size_t>(k)](p, m));
-      for (Eigen::Index m2 = 0; m2 <= m; ++m2) put(output_index(k, m), output_index(k, m2), oo(m, m2));
-      total.Jte[output_index(k, m)] = go[static_cast<std::size_t>(k)][m];
+      for (Eigen::Index p = 0; p < nh; ++p) put(output_index(k, m), hidden_index(p), W2(k, p / (I + 1)) * Q(p, m));
+      for (Eigen::Index m2 = 0; m2 <= m; ++m2) put(output_index(k, m), output_index(k, m2), R(m, m2));
+      total.Jte[output_index(k, m)] = go(m, k);
     }
   return total;
 }
@@ -234,6 +305,7 @@ Normal accumulate(const Network& net,
     Eigen::VectorXd e(rows);
     Workspace w(net.sizes());
     std::vector<double> y(static_cast<std::size_t>(n_out));
+    double weight = 0;
     for (std::size_t s = first; s < last; ++s) {
       const std::size_t i = index[s];
       const Eigen::Index r = static_cast<Eigen::Index>((s - first) * static_cast<std::size_t>(n_out));
@@ -241,13 +313,17 @@ Normal accumulate(const Network& net,
                   J.block(r, 0, n_out, P));
       for (int k = 0; k < n_out; ++k)
         e[r + k] = y[static_cast<std::size_t>(k)] - d.targets(k, static_cast<Eigen::Index>(i));
+      const double wi = weight_of(d, i);
+      J.middleRows(r, n_out) *= std::sqrt(wi);
+      e.segment(r, n_out) *= std::sqrt(wi);
+      weight += wi;
     }
     Normal& n = part[c];
     n.JtJ = Eigen::MatrixXd::Zero(P, P);
     n.JtJ.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose());
     n.Jte.noalias() = J.transpose() * e;
     n.sse = e.squaredNorm();
-    n.values = static_cast<std::size_t>(rows);
+    n.values = weight * n_out;
   });
   Normal total;
   total.JtJ = Eigen::MatrixXd::Zero(P, P);
@@ -261,27 +337,32 @@ Normal accumulate(const Network& net,
   return total;
 }
 
+// The weighted SSE over the samples `index`, and the output values it counts (each sample by its
+// weight).
 double sse_of(const Network& net,
               const TrainingData& d,
               const std::vector<std::size_t>& index,
               unsigned threads,
-              std::size_t& values) {
+              double& values) {
   const std::size_t chunks = (index.size() + kChunk - 1) / kChunk;
-  std::vector<double> part(chunks, 0.0);
+  std::vector<double> part(chunks, 0.0), weight(chunks, 0.0);
   const int n_in = net.sizes().front();
   parallel_for(chunks, threads, [&](std::size_t c) {
     const std::size_t first = c * kChunk, last = std::min(index.size(), first + kChunk);
     Eigen::MatrixXd X(n_in, static_cast<Eigen::Index>(last - first));
     Eigen::MatrixXd T(d.targets.rows(), X.cols());
+    Eigen::RowVectorXd w(X.cols());
     for (std::size_t s = first; s < last; ++s) {
       X.col(static_cast<Eigen::Index>(s - first)) = d.inputs.col(static_cast<Eigen::Index>(index[s]));
       T.col(static_cast<Eigen::Index>(s - first)) = d.targets.col(static_cast<Eigen::Index>(index[s]));
+      w[static_cast<Eigen::Index>(s - first)] = weight_of(d, index[s]);
     }
-    part[c] = (net.forward_batch(X) - T).squaredNorm();
+    part[c] = (net.forward_batch(X) - T).colwise().squaredNorm().dot(w);
+    weight[c] = w.sum();
   });
-  double total = 0;
-  for (double p : part) total += p;
-  values = index.size() * static_cast<std::size_t>(net.sizes().back());
+  double total = 0, weights = 0;
+  for (std::size_t c = 0; c < chunks; ++c) total += part[c], weights += weight[c];
+  values = weights * net.sizes().back();
   return total;
 }
 
@@ -294,9 +375,9 @@ std::vector<std::size_t> indices_of(const TrainingData& d, int subset) {
 
 double mse(const Network& net, const TrainingData& d, const std::vector<std::size_t>& index, unsigned threads) {
   if (index.empty()) return 0.0;
-  std::size_t values = 0;
+  double values = 0;
   const double s = sse_of(net, d, index, threads, values);
-  return s / static_cast<double>(values);
+  return s / values;
 }
 
 }  // namespace
@@ -316,8 +397,9 @@ double subset_mse(const Network& net, const TrainingData& data, int subset) {
 
 TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
   o.validate();
-  if (d.inputs.cols() != static_cast<Eigen::Index>(d.subset.size()) || d.targets.cols() != d.inputs.cols())
-    throw Error("training data: inputs, targets and subsets differ in size");
+  if (d.inputs.cols() != static_cast<Eigen::Index>(d.subset.size()) || d.targets.cols() != d.inputs.cols() ||
+      (!d.weight.empty() && d.weight.size() != d.subset.size()))
+    throw Error("training data: inputs, targets, subsets and weights differ in size");
   const std::vector<std::size_t> train_i = indices_of(d, 0), val_i = indices_of(d, 1), test_i = indices_of(d, 2);
   if (train_i.empty()) throw_usage("the training subset is empty: give more samples or a larger training ratio");
   const bool validating = !val_i.empty();
@@ -331,7 +413,7 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
   Eigen::VectorXd momentum_step = Eigen::VectorXd::Zero(P);
 
   Normal normal = accumulate(net, d, train_i, threads);
-  double perf = normal.sse / static_cast<double>(normal.values);
+  double perf = normal.sse / normal.values;
   auto gradient_norm = [&] { return 2.0 * normal.Jte.norm(); };  // of the training SSE
   auto record = [&](int epoch) {
     EpochRecord r;
@@ -361,11 +443,18 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
     bool stepped = false;
     if (o.trainer == Trainer::lm) {
       // Damped Gauss-Newton steps until one lowers the training error (never accept a rise).
-      const Eigen::MatrixXd H = normal.JtJ.selfadjointView<Eigen::Lower>();
+      // (J^T J + mu I) is positive definite for mu > 0: Cholesky, or LDL^T where rounding leaves it
+      // short of that.
+      Eigen::MatrixXd A(P, P);
+      Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(P);
       while (mu <= o.mu_max) {
-        Eigen::MatrixXd A = H;
+        A.triangularView<Eigen::Lower>() = normal.JtJ;
         A.diagonal().array() += mu;
-        const Eigen::VectorXd step = -A.ldlt().solve(normal.Jte);
+        llt.compute(A);
+        const Eigen::VectorXd step =
+            llt.info() == Eigen::Success
+                ? Eigen::VectorXd(-llt.solve(normal.Jte))
+                : Eigen::VectorXd(-A.selfadjointView<Eigen::Lower>().ldlt().solve(normal.Jte));
         net.set_parameters(theta + step);
         const double trial = mse(net, d, train_i, threads);
         if (trial < perf) {
@@ -383,7 +472,7 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
       }
     } else {
       // Gradient of the training MSE: 2 J^T e / values.
-      const Eigen::VectorXd g = 2.0 * normal.Jte / static_cast<double>(normal.values);
+      const Eigen::VectorXd g = 2.0 * normal.Jte / normal.values;
       if (o.trainer == Trainer::gd) {
         theta -= lr * g;
         net.set_parameters(theta);
@@ -403,7 +492,7 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
       }
     }
     normal = accumulate(net, d, train_i, threads);
-    perf = normal.sse / static_cast<double>(normal.values);
+    perf = normal.sse / normal.values;
     const EpochRecord r = record(epoch);
     const double check = validating ? r.val_mse : r.train_mse;
     if (check < best_val) {

@@ -124,12 +124,28 @@ struct TrainSummary {
 };
 
 // Samples in unit scaling, one per column, and their subset: 0 train, 1 validation, 2 test.
+// A sample may carry a weight: it counts as that many samples in every sum (empty: 1 each).
 struct TrainingData {
   Eigen::MatrixXd inputs;   // n_in x N
   Eigen::MatrixXd targets;  // n_out x N
   std::vector<int> subset;
+  std::vector<double> weight;  // N weights > 0, or empty
   std::size_t count(int s) const;
 };
+
+// Samples that share a target, summarised by their sufficient statistics. Each group (the samples
+// of one `group` label and one subset, all with the same target) becomes 2 n_in weighted points,
+// m +- sqrt(n_in) sqrt(lambda_j) v_j, each of weight count / (2 n_in), from the group's count, mean
+// m and covariance (eigenpairs lambda_j, v_j; divided by the count). These points have the
+// group's count, mean and covariance exactly and no third central moment, so every sum over
+// them of a smooth function of the input, such as the squared error or its gradient with respect
+// to the weights, equals the sum over the group's samples up to the third-order term of its
+// Taylor series: with M3 the largest third directional derivative of that function within the
+// group's spread, the two differ by at most M3 / 6 times (sum |x - m|^3 over the samples + the same
+// over the points). The second-order term is training with input noise, that is Tikhonov
+// regularisation (C. M. Bishop, "Training with noise is equivalent to Tikhonov regularization",
+// Neural Computation 7(1), 1995). Groups are in the order of their first sample.
+TrainingData summarise_groups(const TrainingData& samples, const std::vector<std::size_t>& group);
 
 // Trains net in place, starting from its current weights; returns the weights of the best
 // validation epoch in net.

@@ -16,6 +16,10 @@
 
 namespace gyrocal {
 
+namespace internal {
+struct FoldedNetwork;
+}
+
 // How the samples are divided into training, validation and test subsets.
 enum class Division {
   random,   // each sample on its own ("random")
@@ -26,8 +30,17 @@ enum class TrainingSamples {
   means,  // one sample per plateau, its means ("means"; the paper's way)
   raw,    // every sample inside the plateaus ("raw"; needs the log)
 };
+// How raw samples enter the training.
+enum class RawLoss {
+  // Each plateau's samples of each subset as their count, mean and covariance (summarise_groups
+  // in network.hpp): the per-sample error to the third order of the noise, at the cost of
+  // training on 6 points per plateau ("statistics").
+  statistics,
+  exact,  // every sample in every epoch ("exact")
+};
 std::string to_string(Division d);
 std::string to_string(TrainingSamples s);
+std::string to_string(RawLoss l);
 
 struct NnSettings {
   std::vector<int> hidden = {5};
@@ -36,6 +49,7 @@ struct NnSettings {
   int restarts = 1;  // networks trained from seeds seed, seed+1, ...; the best validation wins
   Division divide = Division::random;
   TrainingSamples samples = TrainingSamples::means;
+  RawLoss raw_loss = RawLoss::statistics;
   std::size_t decimate = 1;  // raw samples: every n-th
   double train_ratio = 0.70, val_ratio = 0.15, test_ratio = 0.15;
 
@@ -90,6 +104,9 @@ class NnModel final : public Model {
  private:
   Network net_;
   MinMaxScaling input_, target_;
+  // With one hidden layer: the network and its scalings folded into the vector kernel's form
+  // (src/models/vector_kernels.hpp), which rate_dps and rate_dps_batch both evaluate.
+  std::shared_ptr<const internal::FoldedNetwork> folded_;
 };
 
 // The samples a network was trained on, in deg/s, and their subsets (for the regression plot).
@@ -98,7 +115,9 @@ struct NnFit {
   Eigen::MatrixXd raw_dps;   // 3 x N
   Eigen::MatrixXd true_dps;  // 3 x N
   std::vector<int> subset;   // 0 train, 1 validation, 2 test
-  TrainingData scaled;       // the same samples in unit scaling, as the network was trained on them
+  // What the network was trained on, in unit scaling: the same samples, or with raw samples and
+  // RawLoss::statistics their groups' weighted points.
+  TrainingData scaled;
 };
 
 NnFit fit_nn(const FitData& data, const NnSettings& settings);

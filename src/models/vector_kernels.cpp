@@ -1,0 +1,125 @@
+// Compiled with -ffp-contract=off (CMakeLists.txt): no path may fuse a multiply and an add that
+// another path rounds twice.
+#include "vector_kernels.hpp"
+
+#include "vector_lanes.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cstdint>
+#include <cstring>
+
+namespace gyrocal::internal {
+
+using namespace lanes;
+
+namespace {
+
+// exp(x) = 2^k exp(r), x = k ln 2 + r: ln 2 in two parts, the first with 11 trailing zero bits so
+// that k * kLn2Hi is exact for |k| < 2^11 (W. J. Cody, W. Waite, "Software Manual for the
+// Elementary Functions", 1980).
+constexpr double kLog2e = 1.4426950408889634;
+constexpr double kLn2Hi = 6.93147180369123816490e-01;
+constexpr double kLn2Lo = 1.90821492927058770002e-10;
+constexpr double kRound = 6755399441055744.0;  // 1.5 * 2^52: adding it rounds to an integer in the low bits
+constexpr double kClamp = 20.0;                // tanh(20) = 1 - 8.5e-18, which rounds to 1
+// 1/k! for k = 12 down to 1.
+constexpr double kTaylor[12] = {1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0,
+                                1.0 / 40320.0,     1.0 / 5040.0,     1.0 / 720.0,     1.0 / 120.0,
+                                1.0 / 24.0,        1.0 / 6.0,        1.0 / 2.0,       1.0};
+
+// z becomes tanh(z), lane by lane.
+template <class VD, class VL>
+[[gnu::always_inline]] inline void tanh_lanes(VD& z) {
+  const VL sign = VL{} + static_cast<long long>(std::uint64_t{1} << 63);
+  const VL bits = __builtin_bit_cast(VL, z);
+  VD a = __builtin_bit_cast(VD, bits & ~sign);
+  const VL big = a > kClamp;  // false for NaN, which goes through as NaN
+  a = __builtin_bit_cast(VD, (big & __builtin_bit_cast(VL, VD{} + kClamp)) | (~big & __builtin_bit_cast(VL, a)));
+  const VD x = a * -2.0;
+  VD k = x * kLog2e + kRound;
+  const VL k_bits = __builtin_bit_cast(VL, k);
+  k = k - kRound;
+  const VD r = (x - k * kLn2Hi) - k * kLn2Lo;
+  VD p = VD{} + kTaylor[0];
+  for (int i = 1; i < 12; ++i) p = p * r + kTaylor[i];
+  p = p * r + 1.0;
+  const VD e = p * __builtin_bit_cast(VD, (k_bits + 1023) << 52);  // times 2^k: k is in [-58, 0]
+  const VD t = (1.0 - e) / (1.0 + e);
+  z = __builtin_bit_cast(VD, __builtin_bit_cast(VL, t) | (bits & sign));
+}
+
+template <class VD, class VL>
+[[gnu::always_inline]] inline void tanh_body(const double* in, double* out, std::size_t n) {
+  constexpr std::size_t W = sizeof(VD) / sizeof(double);
+  std::size_t s = 0;
+  VD v;
+  for (; s + W <= n; s += W) {
+    load(v, in + s);
+    tanh_lanes<VD, VL>(v);
+    store(out + s, v);
+  }
+  if (s < n) {
+    double pad[W] = {};
+    std::copy(in + s, in + n, pad);
+    load(v, pad);
+    tanh_lanes<VD, VL>(v);
+    store(pad, v);
+    std::copy(pad, pad + (n - s), out + s);
+  }
+}
+
+void tanh_portable(const double* in, double* out, std::size_t n) { tanh_body<V2d, V2l>(in, out, n); }
+
+#if defined(__x86_64__)
+__attribute__((target("avx2"))) void tanh_avx2(const double* in, double* out, std::size_t n) {
+  tanh_body<V4d, V4l>(in, out, n);
+}
+__attribute__((target("avx512f"))) void tanh_avx512(const double* in, double* out, std::size_t n) {
+  tanh_body<V8d, V8l>(in, out, n);
+}
+#endif
+
+VectorPath detect() {
+#if defined(__x86_64__)
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f")) return VectorPath::avx512;
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return VectorPath::avx2;
+#endif
+  return VectorPath::portable;
+}
+
+}  // namespace
+
+VectorPath best_vector_path() {
+  static const VectorPath path = detect();
+  return path;
+}
+
+bool vector_path_supported(VectorPath path) { return static_cast<int>(path) <= static_cast<int>(best_vector_path()); }
+
+std::string_view vector_path_name(VectorPath path) {
+  switch (path) {
+    case VectorPath::avx512: return "AVX-512";
+    case VectorPath::avx2: return "AVX2";
+    case VectorPath::portable: break;
+  }
+  return "portable (SSE2)";
+}
+
+void tanh_array(const double* in, double* out, std::size_t n, VectorPath path) {
+  if (!vector_path_supported(path)) path = best_vector_path();
+#if defined(__x86_64__)
+  if (path == VectorPath::avx512) return tanh_avx512(in, out, n);
+  if (path == VectorPath::avx2) return tanh_avx2(in, out, n);
+#endif
+  tanh_portable(in, out, n);
+}
+
+double tanh_one(double z) {
+  double t = 0;
+  tanh_array(&z, &t, 1);
+  return t;
+}
+
+}  // namespace gyrocal::internal
