@@ -3,7 +3,7 @@ include(GoogleTest)
 # Unit tests mirror the library's stages (tests/unit/STAGE/test_*.cpp).
 add_executable(gyrocal_tests
   unit/core/test_core.cpp unit/plan/test_series_plan.cpp unit/log/test_log.cpp unit/sim/test_sim.cpp unit/segment/test_segment.cpp
-  unit/models/test_linear.cpp unit/models/test_model_io.cpp unit/models/test_nn.cpp
+  unit/models/test_linear.cpp unit/models/test_model_io.cpp unit/models/test_nn.cpp unit/models/test_raw_statistics.cpp unit/models/test_vector_kernels.cpp
   unit/models/test_asymmetric_polynomial.cpp unit/evaluate/test_compare.cpp unit/evaluate/test_metrics.cpp
   unit/noise/test_allan.cpp unit/deploy/test_compensate.cpp unit/paper/test_reproduce.cpp unit/core/test_files.cpp
   unit/report/test_gnuplot.cpp unit/deploy/test_export.cpp unit/models/test_handheld.cpp unit/sim/test_real_mpu6050.cpp

@@ -107,7 +107,7 @@ void Network::initialise(std::uint64_t seed) {
 
 Eigen::VectorXd Network::forward(const Eigen::VectorXd& x) const { return forward_batch(x); }
 
-Eigen::MatrixXd Network::forward_batch(const Eigen::MatrixXd& X) const {
+Eigen::MatrixXd Network::forward_batch(const Eigen::Ref<const Eigen::MatrixXd>& X) const {
   Eigen::MatrixXd A = X;
   for (std::size_t l = 0; l + 1 < sizes_.size(); ++l) {
     const int n_in = sizes_[l], n_out = sizes_[l + 1];

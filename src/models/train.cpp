@@ -162,14 +162,45 @@ namespace {
 
 constexpr std::size_t kChunk = 2048;  // samples per accumulation chunk (fixed: results do not depend on threads)
 
+// One subset's samples, copied once into contiguous columns so that every pass reads them in order.
+struct Subset {
+  Eigen::MatrixXd X, T;       // inputs and targets, one sample per column
+  Eigen::RowVectorXd w;       // weights (empty: 1 each)
+  double weight = 0;          // their sum (the count when unweighted)
+  Eigen::Index size() const { return X.cols(); }
+  std::size_t chunks() const { return (static_cast<std::size_t>(X.cols()) + kChunk - 1) / kChunk; }
+  // Columns of chunk c: first and count.
+  std::pair<Eigen::Index, Eigen::Index> chunk(std::size_t c) const {
+    const Eigen::Index first = static_cast<Eigen::Index>(c * kChunk);
+    return {first, std::min<Eigen::Index>(static_cast<Eigen::Index>(kChunk), X.cols() - first)};
+  }
+};
+
+// The samples of one subset (-1: all), in their order.
+Subset gather(const TrainingData& d, int subset) {
+  std::vector<Eigen::Index> cols;
+  for (std::size_t i = 0; i < d.subset.size(); ++i)
+    if (subset < 0 || d.subset[i] == subset) cols.push_back(static_cast<Eigen::Index>(i));
+  const Eigen::Index n = static_cast<Eigen::Index>(cols.size());
+  Subset s;
+  s.X.resize(d.inputs.rows(), n);
+  s.T.resize(d.targets.rows(), n);
+  if (!d.weight.empty()) s.w.resize(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    s.X.col(k) = d.inputs.col(cols[static_cast<std::size_t>(k)]);
+    s.T.col(k) = d.targets.col(cols[static_cast<std::size_t>(k)]);
+    if (!d.weight.empty()) s.w[k] = d.weight[static_cast<std::size_t>(cols[static_cast<std::size_t>(k)])];
+  }
+  s.weight = d.weight.empty() ? static_cast<double>(n) : s.w.sum();
+  return s;
+}
+
 struct Normal {
   Eigen::MatrixXd JtJ;  // lower triangle filled
   Eigen::VectorXd Jte;
   double sse = 0;
   double values = 0;  // output values counted, each sample by its weight
 };
-
-double weight_of(const TrainingData& d, std::size_t i) { return d.weight.empty() ? 1.0 : d.weight[i]; }
 
 // The same sums for a network with one hidden layer, from the structure of its Jacobian. The row
 // of output k is [W2(k,i) s_i [x;1] for each hidden unit i | [a;1] in output block k], with
@@ -180,10 +211,7 @@ double weight_of(const TrainingData& d, std::size_t i) { return d.weight.empty()
 //   output-output  delta(k,k')     * sum w [a;1][a;1]^T
 //   J^T e          sum w z (W2^T e)_i   and   sum w [a;1] e_k
 // so each sample costs one rank update of z (H (I+1) entries), not one per output.
-Normal accumulate_one_hidden(const Network& net,
-                             const TrainingData& d,
-                             const std::vector<std::size_t>& index,
-                             unsigned threads) {
+Normal accumulate_one_hidden(const Network& net, const Subset& d, unsigned threads) {
   const int I = net.sizes()[0], H = net.sizes()[1], O = net.sizes()[2];
   const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
   const Eigen::Index nh = H * (I + 1), no = H + 1;
@@ -201,57 +229,51 @@ Normal accumulate_one_hidden(const Network& net,
   struct Sums {
     Eigen::MatrixXd G, Q, R, go;
     Eigen::VectorXd gh;
-    double sse = 0, values = 0;
+    double sse = 0;
   };
-  const std::size_t chunks = (index.size() + kChunk - 1) / kChunk;
-  std::vector<Sums> part(chunks);
-  parallel_for(chunks, threads, [&](std::size_t c) {
-    const std::size_t first = c * kChunk, last = std::min(index.size(), first + kChunk);
-    const Eigen::Index M = static_cast<Eigen::Index>(last - first);
-    Eigen::MatrixXd X(I + 1, M), T(O, M);
-    Eigen::RowVectorXd r(M);  // square roots of the weights
-    double weight = 0;
-    for (Eigen::Index s = 0; s < M; ++s) {
-      const std::size_t i = index[first + static_cast<std::size_t>(s)];
-      X.col(s).head(I) = d.inputs.col(static_cast<Eigen::Index>(i));
-      X(I, s) = 1.0;
-      T.col(s) = d.targets.col(static_cast<Eigen::Index>(i));
-      const double w = weight_of(d, i);
-      r[s] = std::sqrt(w);
-      weight += w;
-    }
-    Eigen::MatrixXd A(no, M);
-    Eigen::MatrixXd Zh = (W1 * X.topRows(I)).colwise() + b1;
-    activate(Zh.data(), static_cast<std::size_t>(Zh.size()));
-    A.topRows(H) = Zh;
-    A.row(H).setOnes();
-    Eigen::MatrixXd E = ((W2 * A.topRows(H)).colwise() + b2) - T;
-    const Eigen::ArrayXXd S = 1.0 - A.topRows(H).array().square();
+  std::vector<Sums> part(d.chunks());
+  // Each chunk is computed sample-major (one row per sample), so that every column operation
+  // below runs over contiguous memory.
+  parallel_for(part.size(), threads, [&](std::size_t c) {
+    const auto [first, M] = d.chunk(c);
+    const Eigen::MatrixXd X = d.X.middleCols(first, M).transpose();  // M x I
+    Eigen::MatrixXd A(M, no);                                         // [a, 1] per sample
+    A.leftCols(H).noalias() = X * W1.transpose();
+    A.leftCols(H).rowwise() += b1.transpose();
+    activate(A.data(), static_cast<std::size_t>(M * H));
+    A.col(H).setOnes();
+    Eigen::MatrixXd E = -d.T.middleCols(first, M).transpose();  // M x O
+    E.noalias() += A.leftCols(H) * W2.transpose();
+    E.rowwise() += b2.transpose();
+    Eigen::ArrayXXd S = 1.0 - A.leftCols(H).array().square();  // M x H
     // Weighted: every Jacobian row and residual of sample s carries sqrt(w_s).
-    for (Eigen::Index s = 0; s < M; ++s) {
-      A.col(s) *= r[s];
-      E.col(s) *= r[s];
+    if (d.w.size() > 0) {
+      const Eigen::ArrayXd r = d.w.segment(first, M).transpose().array().sqrt();
+      A.array().colwise() *= r;
+      E.array().colwise() *= r;
+      S.colwise() *= r;
     }
-    Eigen::MatrixXd Z(nh, M);
-    for (Eigen::Index i = 0; i < H; ++i)
-      for (Eigen::Index j = 0; j <= I; ++j)
-        Z.row(i * (I + 1) + j) = (S.row(i) * X.row(j).array() * r.array()).matrix();
-    const Eigen::MatrixXd U = W2.transpose() * E;  // H x M
+    Eigen::MatrixXd Z(M, nh);
+    for (Eigen::Index i = 0; i < H; ++i) {
+      for (Eigen::Index j = 0; j < I; ++j) Z.col(i * (I + 1) + j) = (S.col(i) * X.col(j).array()).matrix();
+      Z.col(i * (I + 1) + I) = S.col(i).matrix();
+    }
+    const Eigen::MatrixXd U = E * W2;  // M x H
     Sums& p = part[c];
     p.G = Eigen::MatrixXd::Zero(nh, nh);
-    p.G.selfadjointView<Eigen::Lower>().rankUpdate(Z);
-    p.Q.noalias() = Z * A.transpose();
-    p.R.noalias() = A * A.transpose();
-    p.go.noalias() = A * E.transpose();
+    p.G.selfadjointView<Eigen::Lower>().rankUpdate(Z.transpose());
+    p.Q.noalias() = Z.transpose() * A;
+    p.R.noalias() = A.transpose() * A;
+    p.go.noalias() = A.transpose() * E;
     p.gh.resize(nh);
     for (Eigen::Index i = 0; i < H; ++i)
-      for (Eigen::Index j = 0; j <= I; ++j) p.gh[i * (I + 1) + j] = Z.row(i * (I + 1) + j).dot(U.row(i));
+      for (Eigen::Index j = 0; j <= I; ++j) p.gh[i * (I + 1) + j] = Z.col(i * (I + 1) + j).dot(U.col(i));
     p.sse = E.squaredNorm();
-    p.values = weight * O;
   });
   Normal total;
   total.JtJ = Eigen::MatrixXd::Zero(P, P);
   total.Jte = Eigen::VectorXd::Zero(P);
+  total.values = d.weight * O;
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(nh, nh), Q = Eigen::MatrixXd::Zero(nh, no),
                   R = Eigen::MatrixXd::Zero(no, no), go = Eigen::MatrixXd::Zero(no, O);
   Eigen::VectorXd gh = Eigen::VectorXd::Zero(nh);
@@ -262,7 +284,6 @@ Normal accumulate_one_hidden(const Network& net,
     go += p.go;
     gh += p.gh;
     total.sse += p.sse;
-    total.values += p.values;
   }
   const Eigen::MatrixXd V = W2.transpose() * W2;  // H x H
   // Assemble the lower triangle of J^T J and J^T e in the network's parameter order.
@@ -285,105 +306,98 @@ Normal accumulate_one_hidden(const Network& net,
   return total;
 }
 
-// J^T J, J^T e and the SSE over the samples `index`, in unit scaling (e = y - target).
-Normal accumulate(const Network& net,
-                  const TrainingData& d,
-                  const std::vector<std::size_t>& index,
-                  unsigned threads,
-                  bool structured = true) {
-  if (structured && net.sizes().size() == 3) return accumulate_one_hidden(net, d, index, threads);
+// J^T J, J^T e and the SSE over a subset, in unit scaling (e = y - target).
+Normal accumulate(const Network& net, const Subset& d, unsigned threads, bool structured = true) {
+  if (structured && net.sizes().size() == 3) return accumulate_one_hidden(net, d, threads);
   const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
   const int n_out = net.sizes().back();
-  const std::size_t chunks = (index.size() + kChunk - 1) / kChunk;
-  std::vector<Normal> part(chunks);
+  std::vector<Normal> part(d.chunks());
   const double* theta = net.parameters().data();
   const std::vector<std::size_t>& offsets = net.offsets();
-  parallel_for(chunks, threads, [&](std::size_t c) {
-    const std::size_t first = c * kChunk, last = std::min(index.size(), first + kChunk);
-    const Eigen::Index rows = static_cast<Eigen::Index>((last - first) * static_cast<std::size_t>(n_out));
-    Eigen::MatrixXd J(rows, P);
-    Eigen::VectorXd e(rows);
+  parallel_for(part.size(), threads, [&](std::size_t c) {
+    const auto [first, M] = d.chunk(c);
+    Eigen::MatrixXd J(M * n_out, P);
+    Eigen::VectorXd e(M * n_out);
     Workspace w(net.sizes());
     std::vector<double> y(static_cast<std::size_t>(n_out));
-    double weight = 0;
-    for (std::size_t s = first; s < last; ++s) {
-      const std::size_t i = index[s];
-      const Eigen::Index r = static_cast<Eigen::Index>((s - first) * static_cast<std::size_t>(n_out));
-      jacobian_at(net.sizes(), offsets, theta, d.inputs.col(static_cast<Eigen::Index>(i)).data(), w, y.data(),
-                  J.block(r, 0, n_out, P));
-      for (int k = 0; k < n_out; ++k)
-        e[r + k] = y[static_cast<std::size_t>(k)] - d.targets(k, static_cast<Eigen::Index>(i));
-      const double wi = weight_of(d, i);
-      J.middleRows(r, n_out) *= std::sqrt(wi);
-      e.segment(r, n_out) *= std::sqrt(wi);
-      weight += wi;
+    for (Eigen::Index s = 0; s < M; ++s) {
+      const Eigen::Index i = first + s, r = s * n_out;
+      jacobian_at(net.sizes(), offsets, theta, d.X.col(i).data(), w, y.data(), J.block(r, 0, n_out, P));
+      for (int k = 0; k < n_out; ++k) e[r + k] = y[static_cast<std::size_t>(k)] - d.T(k, i);
+      if (d.w.size() > 0) {
+        J.middleRows(r, n_out) *= std::sqrt(d.w[i]);
+        e.segment(r, n_out) *= std::sqrt(d.w[i]);
+      }
     }
     Normal& n = part[c];
     n.JtJ = Eigen::MatrixXd::Zero(P, P);
     n.JtJ.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose());
     n.Jte.noalias() = J.transpose() * e;
     n.sse = e.squaredNorm();
-    n.values = weight * n_out;
   });
   Normal total;
   total.JtJ = Eigen::MatrixXd::Zero(P, P);
   total.Jte = Eigen::VectorXd::Zero(P);
+  total.values = d.weight * n_out;
   for (const Normal& n : part) {
     total.JtJ += n.JtJ;
     total.Jte += n.Jte;
     total.sse += n.sse;
-    total.values += n.values;
   }
   return total;
 }
 
-// The weighted SSE over the samples `index`, and the output values it counts (each sample by its
-// weight).
-double sse_of(const Network& net,
-              const TrainingData& d,
-              const std::vector<std::size_t>& index,
-              unsigned threads,
-              double& values) {
-  const std::size_t chunks = (index.size() + kChunk - 1) / kChunk;
-  std::vector<double> part(chunks, 0.0), weight(chunks, 0.0);
-  const int n_in = net.sizes().front();
-  parallel_for(chunks, threads, [&](std::size_t c) {
-    const std::size_t first = c * kChunk, last = std::min(index.size(), first + kChunk);
-    Eigen::MatrixXd X(n_in, static_cast<Eigen::Index>(last - first));
-    Eigen::MatrixXd T(d.targets.rows(), X.cols());
-    Eigen::RowVectorXd w(X.cols());
-    for (std::size_t s = first; s < last; ++s) {
-      X.col(static_cast<Eigen::Index>(s - first)) = d.inputs.col(static_cast<Eigen::Index>(index[s]));
-      T.col(static_cast<Eigen::Index>(s - first)) = d.targets.col(static_cast<Eigen::Index>(index[s]));
-      w[static_cast<Eigen::Index>(s - first)] = weight_of(d, index[s]);
-    }
-    part[c] = (net.forward_batch(X) - T).colwise().squaredNorm().dot(w);
-    weight[c] = w.sum();
+// Mean squared error over a subset (each sample by its weight), unit scaling; 0 for none.
+double mse(const Network& net, const Subset& d, unsigned threads) {
+  if (d.size() == 0) return 0.0;
+  std::vector<double> part(d.chunks(), 0.0);
+  parallel_for(part.size(), threads, [&](std::size_t c) {
+    const auto [first, M] = d.chunk(c);
+    const Eigen::RowVectorXd e2 = (net.forward_batch(d.X.middleCols(first, M)) - d.T.middleCols(first, M))
+                                      .colwise()
+                                      .squaredNorm();
+    part[c] = d.w.size() > 0 ? e2.dot(d.w.segment(first, M)) : e2.sum();
   });
-  double total = 0, weights = 0;
-  for (std::size_t c = 0; c < chunks; ++c) total += part[c], weights += weight[c];
-  values = weights * net.sizes().back();
-  return total;
+  double total = 0;
+  for (double p : part) total += p;
+  return total / (d.weight * net.sizes().back());
 }
 
-std::vector<std::size_t> indices_of(const TrainingData& d, int subset) {
-  std::vector<std::size_t> out;
-  for (std::size_t i = 0; i < d.subset.size(); ++i)
-    if (subset < 0 || d.subset[i] == subset) out.push_back(i);
-  return out;
-}
-
-double mse(const Network& net, const TrainingData& d, const std::vector<std::size_t>& index, unsigned threads) {
-  if (index.empty()) return 0.0;
-  double values = 0;
-  const double s = sse_of(net, d, index, threads, values);
-  return s / values;
+// x = A^-1 b for A symmetric positive definite, from its lower triangle, by Cholesky in place
+// (right-looking: each column's update runs down contiguous columns). False where A is not
+// positive definite to rounding. For the few dozen weights of a network this is several times
+// faster than a blocked factorisation, whose packing dominates at that size.
+bool cholesky_solve(Eigen::MatrixXd& A, const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+  const Eigen::Index n = A.rows();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double d = A(j, j);
+    if (!(d > 0)) return false;
+    const double l = std::sqrt(d);
+    double* col = A.col(j).data();
+    col[j] = l;
+    for (Eigen::Index i = j + 1; i < n; ++i) col[i] /= l;
+    for (Eigen::Index k = j + 1; k < n; ++k) {
+      double* target = A.col(k).data();
+      const double f = col[k];
+      for (Eigen::Index i = k; i < n; ++i) target[i] -= col[i] * f;
+    }
+  }
+  x = b;
+  for (Eigen::Index j = 0; j < n; ++j) {  // L y = b
+    x[j] /= A(j, j);
+    for (Eigen::Index i = j + 1; i < n; ++i) x[i] -= A(i, j) * x[j];
+  }
+  for (Eigen::Index j = n; j-- > 0;) {  // L^T x = y
+    for (Eigen::Index i = j + 1; i < n; ++i) x[j] -= A(i, j) * x[i];
+    x[j] /= A(j, j);
+  }
+  return true;
 }
 
 }  // namespace
 
 NormalEquations normal_equations(const Network& net, const TrainingData& data, int subset, bool structured) {
-  Normal n = accumulate(net, data, indices_of(data, subset), 0, structured);
+  Normal n = accumulate(net, gather(data, subset), 0, structured);
   NormalEquations out;
   out.JtJ = n.JtJ.selfadjointView<Eigen::Lower>();
   out.Jte = n.Jte;
@@ -392,7 +406,7 @@ NormalEquations normal_equations(const Network& net, const TrainingData& data, i
 }
 
 double subset_mse(const Network& net, const TrainingData& data, int subset) {
-  return mse(net, data, indices_of(data, subset), 0);
+  return mse(net, gather(data, subset), 0);
 }
 
 TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
@@ -400,9 +414,9 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
   if (d.inputs.cols() != static_cast<Eigen::Index>(d.subset.size()) || d.targets.cols() != d.inputs.cols() ||
       (!d.weight.empty() && d.weight.size() != d.subset.size()))
     throw Error("training data: inputs, targets, subsets and weights differ in size");
-  const std::vector<std::size_t> train_i = indices_of(d, 0), val_i = indices_of(d, 1), test_i = indices_of(d, 2);
-  if (train_i.empty()) throw_usage("the training subset is empty: give more samples or a larger training ratio");
-  const bool validating = !val_i.empty();
+  const Subset train_i = gather(d, 0), val_i = gather(d, 1), test_i = gather(d, 2);
+  if (train_i.size() == 0) throw_usage("the training subset is empty: give more samples or a larger training ratio");
+  const bool validating = val_i.size() > 0;
   const unsigned threads = o.threads;
   const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
 
@@ -412,15 +426,15 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
   double mu = o.mu, lr = o.learning_rate;
   Eigen::VectorXd momentum_step = Eigen::VectorXd::Zero(P);
 
-  Normal normal = accumulate(net, d, train_i, threads);
+  Normal normal = accumulate(net, train_i, threads);
   double perf = normal.sse / normal.values;
   auto gradient_norm = [&] { return 2.0 * normal.Jte.norm(); };  // of the training SSE
   auto record = [&](int epoch) {
     EpochRecord r;
     r.epoch = epoch;
     r.train_mse = perf;
-    r.val_mse = mse(net, d, val_i, threads);
-    r.test_mse = mse(net, d, test_i, threads);
+    r.val_mse = mse(net, val_i, threads);
+    r.test_mse = mse(net, test_i, threads);
     r.mu = o.trainer == Trainer::lm ? mu : lr;
     r.gradient = gradient_norm();
     summary.epochs.push_back(r);
@@ -446,17 +460,18 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
       // (J^T J + mu I) is positive definite for mu > 0: Cholesky, or LDL^T where rounding leaves it
       // short of that.
       Eigen::MatrixXd A(P, P);
-      Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(P);
+      Eigen::VectorXd step(P);
       while (mu <= o.mu_max) {
         A.triangularView<Eigen::Lower>() = normal.JtJ;
         A.diagonal().array() += mu;
-        llt.compute(A);
-        const Eigen::VectorXd step =
-            llt.info() == Eigen::Success
-                ? Eigen::VectorXd(-llt.solve(normal.Jte))
-                : Eigen::VectorXd(-A.selfadjointView<Eigen::Lower>().ldlt().solve(normal.Jte));
+        if (!cholesky_solve(A, normal.Jte, step)) {
+          A.triangularView<Eigen::Lower>() = normal.JtJ;
+          A.diagonal().array() += mu;
+          step = A.selfadjointView<Eigen::Lower>().ldlt().solve(normal.Jte);
+        }
+        step = -step;
         net.set_parameters(theta + step);
-        const double trial = mse(net, d, train_i, threads);
+        const double trial = mse(net, train_i, threads);
         if (trial < perf) {
           theta += step;
           mu = std::max(mu * o.mu_dec, 1e-20);
@@ -479,7 +494,7 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
       } else {
         momentum_step = o.momentum * momentum_step - (1.0 - o.momentum) * lr * g;
         net.set_parameters(theta + momentum_step);
-        const double trial = mse(net, d, train_i, threads);
+        const double trial = mse(net, train_i, threads);
         if (trial > perf * o.max_perf_inc) {
           // Too large a rise: discard the step and the momentum, slow down.
           lr *= o.lr_dec;
@@ -491,7 +506,7 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
         }
       }
     }
-    normal = accumulate(net, d, train_i, threads);
+    normal = accumulate(net, train_i, threads);
     perf = normal.sse / normal.values;
     const EpochRecord r = record(epoch);
     const double check = validating ? r.val_mse : r.train_mse;

@@ -61,7 +61,7 @@ class Network {
   // Output for one input (both in unit scaling).
   Eigen::VectorXd forward(const Eigen::VectorXd& x) const;
   // Outputs for the columns of X.
-  Eigen::MatrixXd forward_batch(const Eigen::MatrixXd& X) const;
+  Eigen::MatrixXd forward_batch(const Eigen::Ref<const Eigen::MatrixXd>& X) const;
   // Output y and its Jacobian J (outputs x parameters) at x.
   void jacobian(const Eigen::VectorXd& x, Eigen::VectorXd& y, Eigen::MatrixXd& J) const;
 
