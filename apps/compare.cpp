@@ -19,6 +19,7 @@ void add_compare(CLI::App& app) {
     SegmentFlags seg;
     CompareOptions options;
     int degree = kComparePolyDegree, restarts = kCompareNnRestarts;
+    bool sensed_only = false;
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
@@ -50,6 +51,9 @@ void add_compare(CLI::App& app) {
   cmd->add_option("--restarts", f->restarts, "Network restarts inside each fold (the lowest validation error wins)")
       ->default_val(f->restarts)
       ->check(CLI::PositiveNumber);
+  cmd->add_flag("--sensed-only", f->sensed_only,
+               "Score only the rates the gyro senses: leave out the plateaus below the threshold that gyrocal metrics "
+               "finds on these means, per axis");
   add_segment_flags(cmd, f->seg);
   cmd->callback([f] {
     check_paths({f->means, f->validation_log, f->validation_means, f->seg.plan_path}, {f->json});
@@ -66,6 +70,7 @@ void add_compare(CLI::App& app) {
     else if (!f->validation_means.empty())
       validation = read_means(f->validation_means);
     if (!validation.rows.empty()) options.validation = &validation;
+    if (f->sensed_only) options.sensed_from_dps = sensed_from_metrics(means);
     Progress progress("compare");
     options.progress = progress.callback();
     const Comparison c = compare_models(means, options);

@@ -98,6 +98,9 @@ void add_demo(CLI::App& app) {
     co.progress = compare_progress.callback();
     const Comparison comparison = compare_models(cal_seg.table, co);
     compare_progress.finish();
+    // The same folds scored on the rates the gyro senses (compare --sensed-only).
+    co.sensed_from_dps = sensed_from_metrics(cal_seg.table);
+    const Comparison sensed = rescore(comparison, co);
     write_json_file(path("compare.json"), comparison_to_json(comparison));
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -128,8 +131,9 @@ void add_demo(CLI::App& app) {
         d, f->device, f->seed, f->seed + 1, fmt::format("{:g}", fmt::join(vo.rates_dps, ",")));
     fmt::print(
         "Which model to use: every model type, fitted again without each rate (poly of degree 3, the network\n"
-        "with 5 restarts inside each fold)\n{}",
+        "with 5 restarts inside each fold)\n{}\n",
         comparison_table(comparison));
+    fmt::print("The same, on the rates the gyro senses (gyrocal compare --sensed-only)\n{}", comparison_table(sensed, false));
     info(fmt::format("demo: {:.2f} s", seconds));
   });
 }

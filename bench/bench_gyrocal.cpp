@@ -239,6 +239,27 @@ void BM_NnPredict(benchmark::State& state) {
 }
 BENCHMARK(BM_NnPredict)->Unit(benchmark::kMillisecond);
 
+// The same on one core: batches of 32768 samples (smaller batches are not split over the cores),
+// the columns of the sample log in memory.
+void BM_NnPredictOneCore(benchmark::State& state) {
+  const RatePlan plan = plan_with_hold(20);
+  const auto model = std::move(fit_nn(FitData{segment(sample_log(), &plan).table, nullptr}, NnSettings{}).model);
+  const RateLog& log = sample_log();
+  const std::size_t n = log.rows();
+  std::vector<double> x(n), y(n), z(n);
+  constexpr std::size_t kBatch = 32768;
+  for (auto _ : state) {
+    for (std::size_t first = 0; first < n; first += kBatch) {
+      const double* in[3] = {log.raw_dps(0).data() + first, log.raw_dps(1).data() + first, log.raw_dps(2).data() + first};
+      double* out[3] = {x.data() + first, y.data() + first, z.data() + first};
+      model->rate_dps_batch(in, out, std::min(kBatch, n - first));
+    }
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
+}
+BENCHMARK(BM_NnPredictOneCore)->Unit(benchmark::kMillisecond);
+
 // Leave-one-rate-out cross-validation of all five model types on the 69 plateau means, as the
 // demo runs it (11 folds, the network with 5 restarts per fold, 2000 bootstrap resamples), on
 // all cores or on one.

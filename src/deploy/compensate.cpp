@@ -3,10 +3,13 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <exception>
 #include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/parallel.hpp"
 
 namespace gyrocal {
 
@@ -71,6 +74,50 @@ std::vector<std::string> output_names(const Model& model, std::vector<std::strin
   return names;
 }
 
+// round(v) half away from zero, as std::round, without its library call: exact for |v| < 2^52
+// (v - trunc(v) is exact there), std::round beyond.
+double round_half_away(double v) {
+  if (!(std::abs(v) < 4503599627370496.0)) return std::round(v);
+  double whole = static_cast<double>(static_cast<long long>(v));
+  const double fraction = v - whole;
+  if (fraction >= 0.5)
+    whole += 1.0;
+  else if (fraction <= -0.5)
+    whole -= 1.0;
+  return whole;
+}
+
+// The text of rows [first, last) of a compensated block: the rounded columns rounded, every
+// number as the CSV writer writes it. A non-finite compensated value stops the rows there and is
+// reported by its row.
+struct RowsText {
+  std::string text;
+  std::size_t bad_row = SIZE_MAX;  // in the block
+  std::size_t bad_column = 0;
+  double bad_value = 0;
+};
+
+void format_rows(const RateLog& block, const std::vector<double>& scale, std::size_t first, std::size_t last,
+                 RowsText& out) {
+  const std::size_t ncols = block.columns.size();
+  out.text.clear();
+  out.bad_row = SIZE_MAX;
+  for (std::size_t r = first; r < last; ++r)
+    for (std::size_t c = 0; c < ncols; ++c) {
+      double v = block.columns[c][r];
+      if (scale[c] > 0) {
+        if (!std::isfinite(v)) {
+          out.bad_row = r, out.bad_column = c, out.bad_value = v;
+          return;
+        }
+        v = round_half_away(v * scale[c]) / scale[c];
+        if (v == 0.0) v = 0.0;
+      }
+      append_csv_number(out.text, v);
+      out.text.push_back(c + 1 < ncols ? ',' : '\n');
+    }
+}
+
 }  // namespace
 
 CompensateSummary compensate_file(const Model& model,
@@ -80,47 +127,66 @@ CompensateSummary compensate_file(const Model& model,
   check_outputs({in_path}, {out_path});
   LogReader reader(in_path, options.read);
   AtomicFile file(out_path);
-  std::string text;
   const std::vector<std::string> names = output_names(model, reader.names());
-  append_csv_header(text, names);
-  RateLog block;
+  {
+    std::string header;
+    append_csv_header(header, names);
+    file.write(header);
+  }
   std::array<std::vector<double>, 3> scratch;
   std::vector<unsigned> flags;
   CompensateSummary summary;
   // Compensated columns are rounded: gx, gy, gz to resolution_dps, and ax, ay, az (when the model
-  // corrects them) to 1e-6 m/s^2.
-  std::vector<double> rounding;
+  // corrects them) to 1e-6 m/s^2; scale is the reciprocal of the resolution (0: not rounded).
+  std::vector<double> scale;
   const bool accel = model.accel_correction() != nullptr;
-  for (const std::string& name : names)
-    rounding.push_back(name == "gx" || name == "gy" || name == "gz"              ? options.resolution_dps
-                       : accel && (name == "ax" || name == "ay" || name == "az") ? 1e-6
-                                                                                 : 0.0);
-  while (reader.next(block)) {
-    compensate_columns(model, block, scratch, flags);
-    const std::size_t n = block.rows(), ncols = block.columns.size();
-    for (std::size_t r = 0; r < n; ++r)
-      for (std::size_t c = 0; c < ncols; ++c) {
-        double v = block.columns[c][r];
-        if (rounding[c] > 0) {
-          if (!std::isfinite(v))
-            throw_at(in_path, 0,
-                     fmt::format("data row {}: the model gives a non-finite {} ({}) for this raw output; the "
-                                 "model does not hold there (outside its range, or a damaged model file)",
-                                 summary.rows + r + 1, names[c][0] == 'a' ? "specific force" : "rate", v));
-          const double scale = 1.0 / rounding[c];
-          v = std::round(v * scale) / scale;
-          if (v == 0.0) v = 0.0;
+  for (const std::string& name : names) {
+    const double resolution = name == "gx" || name == "gy" || name == "gz"              ? options.resolution_dps
+                              : accel && (name == "ax" || name == "ay" || name == "az") ? 1e-6
+                                                                                        : 0.0;
+    scale.push_back(resolution > 0 ? 1.0 / resolution : 0.0);
+  }
+  // A pipeline in constant memory: while the current block's rows are formatted in pieces on every
+  // core, one of them reads and parses the next block. The pieces are written in order, so the
+  // file is the same whatever the cores.
+  constexpr std::size_t kPieces = 8;
+  std::vector<RowsText> pieces(kPieces);
+  RateLog current, next;
+  bool have = reader.next(current);
+  while (have) {
+    compensate_columns(model, current, scratch, flags);
+    const std::size_t n = current.rows();
+    bool have_next = false;
+    std::exception_ptr read_error;
+    parallel_for(kPieces + 1, 0, [&](std::size_t task) {
+      if (task == kPieces) {
+        try {  // reported only after this block's own errors, which come first in the file
+          have_next = reader.next(next);
+        } catch (...) {
+          read_error = std::current_exception();
         }
-        append_csv_number(text, v);
-        text.push_back(c + 1 < ncols ? ',' : '\n');
+        return;
       }
-    file.write(text);
-    text.clear();
+      const auto [first, last] = chunk_bounds(n, kPieces, task);
+      format_rows(current, scale, first, last, pieces[task]);
+    });
+    for (const RowsText& piece : pieces)
+      if (piece.bad_row != SIZE_MAX) {
+        const std::string& name = names[piece.bad_column];
+        throw_at(in_path, 0,
+                 fmt::format("data row {}: the model gives a non-finite {} ({}) for this raw output; the "
+                             "model does not hold there (outside its range, or a damaged model file)",
+                             summary.rows + piece.bad_row + 1, name[0] == 'a' ? "specific force" : "rate",
+                             piece.bad_value));
+      }
+    for (const RowsText& piece : pieces) file.write(piece.text);
     summary.rows += n;
+    if (read_error) std::rethrow_exception(read_error);
     if (options.progress && reader.file_size() > 0)
       options.progress(static_cast<double>(reader.bytes_read()) / static_cast<double>(reader.file_size()));
+    std::swap(current, next);
+    have = have_next;
   }
-  file.write(text);
   if (summary.rows == 0) throw_at(in_path, 0, "no data rows after the header");
   file.commit();
   summary.bytes_in = reader.bytes_read();

@@ -14,6 +14,7 @@
 #include "gyrocal/core/parallel.hpp"
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/core/stats.hpp"
+#include "gyrocal/evaluate/metrics.hpp"
 #include "gyrocal/evaluate/validate.hpp"
 #include "gyrocal/models/model.hpp"
 
@@ -79,11 +80,6 @@ BandSummary bootstrap_mean(const std::vector<double>& values,
   return b;
 }
 
-double ModelComparison::score_dps() const {
-  if (!failures.empty()) return std::numeric_limits<double>::infinity();
-  return (low.count ? low.mean_dps : 0.0) + (high.count ? high.mean_dps : 0.0);
-}
-
 std::vector<CompareModel> comparison_models(const std::vector<std::string>& types,
                                             int poly_degree,
                                             int nn_restarts,
@@ -108,6 +104,8 @@ void CompareOptions::validate() const {
     throw_usage(fmt::format("the low band's limit must be a finite number > 0 deg/s, not {:g}", low_band_dps));
   if (bootstrap_resamples > 1000000) throw_usage("--bootstrap: at most 1000000 resamples");
   for (const CompareModel& m : models) find_model_type(m.type);
+  for (double v : sensed_from_dps)
+    if (!(v >= 0) || !std::isfinite(v)) throw_usage(fmt::format("the sensed rates must start at a finite rate >= 0 deg/s, not {:g}", v));
 }
 
 namespace {
@@ -140,7 +138,8 @@ FoldResult run_fold(const ModelType& type,
     std::unique_ptr<Model> model = type.fit(data, settings);
     for (const Plateau* p : held) {
       const Eigen::Vector3d w = model->rate_dps(p->raw_dps);
-      result.errors.push_back({p->axis, p->rate_dps, std::abs(w[p->axis] - p->true_dps[p->axis])});
+      result.errors.push_back({p->axis, p->rate_dps, std::abs(w[p->axis] - p->true_dps[p->axis]),
+                               static_cast<std::size_t>(p - means.rows.data())});
     }
     if (!held_out_dps) result.full = std::move(model);
   } catch (const Error& e) {
@@ -153,15 +152,63 @@ FoldResult run_fold(const ModelType& type,
 
 // Errors split into the low band (|rate| <= low_band_dps) and the high band, each with the group
 // (fold or plateau) it belongs to, for the bootstrap.
+// Rates below the sensed limit of their axis are left out.
 struct Bands {
   std::vector<double> low, high;
   std::vector<std::size_t> low_group, high_group;
-  void add(double rate_dps, double abs_error_dps, std::size_t group, double low_band_dps) {
-    const bool is_low = std::abs(rate_dps) <= low_band_dps;
-    (is_low ? low : high).push_back(abs_error_dps);
+  void add(const HeldOutError& e, std::size_t group, const CompareOptions& o) {
+    if (std::abs(e.rate_dps) < o.sensed_from_dps[static_cast<std::size_t>(e.axis)]) return;
+    const bool is_low = std::abs(e.rate_dps) <= o.low_band_dps;
+    (is_low ? low : high).push_back(e.abs_error_dps);
     (is_low ? low_group : high_group).push_back(group);
   }
 };
+
+// The bands, their intervals and the ranks of every model of c, from its errors, as options say.
+void score(Comparison& c, const CompareOptions& options) {
+  c.low_band_dps = options.low_band_dps;
+  c.confidence = options.confidence;
+  c.sensed_from_dps = options.sensed_from_dps;
+  c.bootstrap_resamples = options.bootstrap_resamples;
+  c.seed = options.seed;
+  const std::size_t R = options.bootstrap_resamples;
+  for (ModelComparison& m : c.models) {
+    Bands cv;
+    for (const HeldOutError& e : m.held_out) {
+      // The fold: the held-out magnitude's place in the list.
+      const auto fold = std::lower_bound(c.held_out_dps.begin(), c.held_out_dps.end(), std::abs(e.rate_dps));
+      cv.add(e, static_cast<std::size_t>(fold - c.held_out_dps.begin()), options);
+    }
+    m.low = bootstrap_mean(cv.low, cv.low_group, R, options.confidence, options.seed);
+    m.high = bootstrap_mean(cv.high, cv.high_group, R, options.confidence, options.seed + 1);
+    if (c.has_validation) {
+      Bands v;
+      for (const HeldOutError& e : m.validated) v.add(e, e.plateau, options);
+      m.validation_low = bootstrap_mean(v.low, v.low_group, R, options.confidence, options.seed + 2);
+      m.validation_high = bootstrap_mean(v.high, v.high_group, R, options.confidence, options.seed + 3);
+    }
+  }
+  // Ranks per band among the models fitted in every fold with errors in that band; the list in
+  // the order of the high band's rank, then the low band's, then as given.
+  auto rank = [&](BandSummary ModelComparison::*band, int ModelComparison::*out) {
+    std::vector<ModelComparison*> ranked;
+    for (ModelComparison& m : c.models) {
+      m.*out = 0;
+      if (m.failures.empty() && (m.*band).count > 0 && std::isfinite((m.*band).mean_dps)) ranked.push_back(&m);
+    }
+    std::stable_sort(ranked.begin(), ranked.end(), [&](const ModelComparison* a, const ModelComparison* b) {
+      return (a->*band).mean_dps < (b->*band).mean_dps;
+    });
+    for (std::size_t k = 0; k < ranked.size(); ++k) ranked[k]->*out = static_cast<int>(k + 1);
+  };
+  rank(&ModelComparison::low, &ModelComparison::low_rank);
+  rank(&ModelComparison::high, &ModelComparison::high_rank);
+  auto key = [](int r) { return r == 0 ? std::numeric_limits<int>::max() : r; };
+  std::stable_sort(c.models.begin(), c.models.end(), [&](const ModelComparison& a, const ModelComparison& b) {
+    if (key(a.high_rank) != key(b.high_rank)) return key(a.high_rank) < key(b.high_rank);
+    return key(a.low_rank) < key(b.low_rank);
+  });
+}
 
 }  // namespace
 
@@ -207,11 +254,10 @@ Comparison compare_models(const PlateauTable& means, const CompareOptions& optio
     }
   });
 
-  // Per model, in index order: the band means with their intervals, resampling whole folds.
+  // Per model, in index order: its errors, then the bands and ranks.
   for (std::size_t m = 0; m < M; ++m) {
     ModelComparison c;
     c.model = names[m];
-    Bands cv;
     for (std::size_t fold = 0; fold <= F; ++fold) {
       const FoldResult& job = jobs[m * (F + 1) + fold];
       if (!job.failure.empty()) c.failures.push_back(job.failure);
@@ -219,36 +265,39 @@ Comparison compare_models(const PlateauTable& means, const CompareOptions& optio
         if (job.full) c.parameters = job.full->parameter_count();
         continue;
       }
-      for (const HeldOutError& e : job.errors) {
-        c.held_out.push_back(e);
-        cv.add(e.rate_dps, e.abs_error_dps, fold, options.low_band_dps);
-      }
+      c.held_out.insert(c.held_out.end(), job.errors.begin(), job.errors.end());
     }
-    c.low = bootstrap_mean(cv.low, cv.low_group, options.bootstrap_resamples, options.confidence, options.seed);
-    c.high = bootstrap_mean(cv.high, cv.high_group, options.bootstrap_resamples, options.confidence, options.seed + 1);
     const std::unique_ptr<Model>& full = jobs[m * (F + 1) + F].full;
-    if (options.validation && full) {
-      Bands v;
+    if (options.validation && full)
       for (const ValidationRow& r : validate(*options.validation, {NamedModel{c.model, full.get()}}))
-        v.add(r.rate_dps, r.abs_error_dps, r.plateau, options.low_band_dps);
-      c.validation_low =
-          bootstrap_mean(v.low, v.low_group, options.bootstrap_resamples, options.confidence, options.seed + 2);
-      c.validation_high =
-          bootstrap_mean(v.high, v.high_group, options.bootstrap_resamples, options.confidence, options.seed + 3);
-    }
+        c.validated.push_back({r.axis, r.rate_dps, r.abs_error_dps, r.plateau});
     out.models.push_back(std::move(c));
   }
-  std::stable_sort(out.models.begin(), out.models.end(),
-                   [](const ModelComparison& a, const ModelComparison& b) { return a.score_dps() < b.score_dps(); });
+  score(out, options);
   // A ranking needs at least one model scored: when every model failed somewhere, it is a failed
   // computation, with the reasons.
   if (std::none_of(out.models.begin(), out.models.end(),
-                   [](const ModelComparison& m) { return std::isfinite(m.score_dps()); })) {
+                   [](const ModelComparison& m) { return m.failures.empty(); })) {
     std::string reasons;
     for (const ModelComparison& m : out.models)
       if (!m.failures.empty()) reasons += "; " + m.model + ": " + m.failures.front();
     throw_at(means.label(), 0, "no model could be fitted in every fold, so there is no ranking" + reasons);
   }
+  return out;
+}
+
+std::array<double, 3> sensed_from_metrics(const PlateauTable& means) {
+  const Metrics m = compute_metrics(means);
+  std::array<double, 3> out = {0, 0, 0};
+  for (std::size_t i = 0; i < 3; ++i)
+    if (std::isfinite(m.axes[i].threshold_dps)) out[i] = m.axes[i].threshold_dps;
+  return out;
+}
+
+Comparison rescore(const Comparison& comparison, const CompareOptions& options) {
+  options.validate();
+  Comparison out = comparison;
+  score(out, options);
   return out;
 }
 
@@ -261,11 +310,12 @@ Json comparison_to_json(const Comparison& c) {
                      {"axis", axis_name(e.axis)},
                      {"rate_dps", e.rate_dps},
                      {"abs_error_dps", e.abs_error_dps}});
-  for (std::size_t rank = 0; rank < c.models.size(); ++rank) {
-    const ModelComparison& m = c.models[rank];
+  auto rank = [](int r) { return r > 0 ? Json(r) : Json(nullptr); };
+  for (const ModelComparison& m : c.models) {
     Json s = {{"model", m.model},
               {"summary", true},
-              {"rank", rank + 1},
+              {"low_band_rank", rank(m.low_rank)},
+              {"high_band_rank", rank(m.high_rank)},
               {"parameters", m.parameters},
               {"low_band_limit_dps", c.low_band_dps},
               {"confidence", c.confidence},
@@ -276,6 +326,8 @@ Json comparison_to_json(const Comparison& c) {
               {"high_band_ci_dps", {number(m.high.ci_low_dps), number(m.high.ci_high_dps)}},
               {"high_band_count", m.high.count},
               {"failures", m.failures}};
+    if (c.sensed_from_dps != std::array<double, 3>{0, 0, 0})
+      s["sensed_from_dps"] = {c.sensed_from_dps[0], c.sensed_from_dps[1], c.sensed_from_dps[2]};
     if (c.has_validation) {
       s["validation_low_band_dps"] = number(m.validation_low.mean_dps);
       s["validation_high_band_dps"] = number(m.validation_high.mean_dps);
@@ -285,7 +337,7 @@ Json comparison_to_json(const Comparison& c) {
   return out;
 }
 
-std::string comparison_table(const Comparison& c) {
+std::string comparison_table(const Comparison& c, bool per_rate) {
   auto band = [](const BandSummary& b) {
     if (b.count == 0) return fmt::format("{:>26}", "-");
     return fmt::format("{:>9.4f} [{:.4f}, {:.4f}]", b.mean_dps, b.ci_low_dps, b.ci_high_dps);
@@ -293,15 +345,22 @@ std::string comparison_table(const Comparison& c) {
   std::string s = fmt::format(
       "Leave-one-rate-out cross-validation: {} rate magnitudes held out in turn ({:g} to {:g} deg/s), each model\n"
       "refitted without them. Mean absolute error on the rotated axis (deg/s) with {:g} % bootstrap intervals;\n"
-      "low band |rate| <= {:g} deg/s, high band above. Ranked by the sum of the two band means.\n",
+      "low band |rate| <= {:g} deg/s, high band above. Ranked in each band by its mean (rank low, high),\n"
+      "listed by the high band.\n",
       c.held_out_dps.size(), c.held_out_dps.front(), c.held_out_dps.back(), 100 * c.confidence, c.low_band_dps);
-  s += fmt::format("  {:>4} {:<16} {:>10} {:>26} {:>26}", "rank", "model", "parameters", "cv low band (deg/s)",
-                   "cv high band (deg/s)");
+  if (c.sensed_from_dps != std::array<double, 3>{0, 0, 0})
+    s += fmt::format(
+        "Sensed rates only: the plateaus below the threshold of their axis (x {:g}, y {:g}, z {:g} deg/s) are left "
+        "out.\n",
+        c.sensed_from_dps[0], c.sensed_from_dps[1], c.sensed_from_dps[2]);
+  s += fmt::format("  {:>4} {:>4} {:<16} {:>10} {:>26} {:>26}", "low", "high", "model", "parameters",
+                   "cv low band (deg/s)", "cv high band (deg/s)");
   if (c.has_validation) s += fmt::format(" {:>14} {:>14}", "val low (deg/s)", "val high (deg/s)");
   s += "\n";
-  for (std::size_t rank = 0; rank < c.models.size(); ++rank) {
-    const ModelComparison& m = c.models[rank];
-    s += fmt::format("  {:>4} {:<16} {:>10} {} {}", rank + 1, m.model, m.parameters, band(m.low), band(m.high));
+  auto rank = [](int r) { return r > 0 ? fmt::format("{:>4}", r) : fmt::format("{:>4}", "-"); };
+  for (const ModelComparison& m : c.models) {
+    s += fmt::format("  {} {} {:<16} {:>10} {} {}", rank(m.low_rank), rank(m.high_rank), m.model, m.parameters,
+                     band(m.low), band(m.high));
     if (c.has_validation) {
       auto v = [](const BandSummary& b) {
         return b.count ? fmt::format("{:>15.4f}", b.mean_dps) : fmt::format("{:>15}", "-");
@@ -311,6 +370,7 @@ std::string comparison_table(const Comparison& c) {
     s += "\n";
     for (const std::string& f : m.failures) s += "       " + m.model + " could not be fitted " + f + "\n";
   }
+  if (!per_rate) return s;
   // Where each model wins: the mean error at each held-out magnitude (both signs, all frames).
   s += "\nMean absolute error at each held-out rate magnitude (deg/s), fitted without it\n";
   s += fmt::format("  {:>9}", "|rate|");

@@ -85,7 +85,10 @@ check "no flags at 40 deg/s" test "$(awk -F, 'NR>1 && $5==40 && $9==1' pcomp.csv
 
 # Cross-validation ranks the models.
 check "compare" "$gyrocal" compare --means means.csv --models linear,poly,table,nn --restarts 2 --json cmp.json --validation-log val.csv
-check "compare ranks" grep -q "rank model" last-out.txt
+check "compare ranks per band" grep -q "low high model" last-out.txt
+check "compare json ranks" grep -q '"high_band_rank": 1' cmp.json
+check "compare sensed only" "$gyrocal" compare --means means.csv --models linear,table --sensed-only --bootstrap 100
+check "compare sensed only says so" grep -q "Sensed rates only: the plateaus below the threshold" last-out.txt
 check "compare per rate" grep -q "at each held-out rate magnitude" last-out.txt
 check "compare json summaries" test "$(grep -c '"summary": true' cmp.json)" -eq 4
 check "compare json validation" grep -q '"validation_high_band_dps"' cmp.json

@@ -112,6 +112,59 @@ TEST(Compare, AModelThatCannotBeFittedInAFoldIsRankedLastWithTheReason) {
   test::expect_error([&] { compare_models(means, o); }, {"few.csv", "two or more"});
 }
 
+TEST(Compare, RanksPerBandAndScoresOnlySensedRatesWhenAsked) {
+  // A gyro blind below 2 deg/s: no model can recover the 1 and 1.6 deg/s plateaus.
+  DeviceProfile d = test::clean_device();
+  for (auto& a : d.gyro.axis) a.threshold_dps = 2.0;
+  const PlateauTable means = simulated_means(d, 40);
+  CompareOptions o;
+  o.models = {{"linear", Json::object(), ""}, {"table", Json::object(), ""}};
+  o.bootstrap_resamples = 200;
+  const Comparison all = compare_models(means, o);
+  for (const ModelComparison& m : all.models) {
+    EXPECT_GE(m.low_rank, 1);
+    EXPECT_GE(m.high_rank, 1);
+  }
+  // Listed by the high band's rank; each band ranked by its own mean.
+  EXPECT_EQ(all.models[0].high_rank, 1);
+  EXPECT_LE(all.models[0].high.mean_dps, all.models[1].high.mean_dps);
+  const ModelComparison& lo_best = all.models[0].low_rank == 1 ? all.models[0] : all.models[1];
+  const ModelComparison& lo_other = all.models[0].low_rank == 1 ? all.models[1] : all.models[0];
+  EXPECT_LE(lo_best.low.mean_dps, lo_other.low.mean_dps);
+  // metrics finds the threshold on each axis; below it the errors are of the order of the rate.
+  const std::array<double, 3> sensed = sensed_from_metrics(means);
+  for (double t : sensed) {
+    EXPECT_GT(t, 1.6);
+    EXPECT_LE(t, 4.0);
+  }
+  o.sensed_from_dps = sensed;
+  const Comparison kept = rescore(all, o);
+  ASSERT_EQ(kept.models.size(), 2u);
+  for (const ModelComparison& m : kept.models) {
+    const ModelComparison& before = find(all, m.model);
+    EXPECT_EQ(m.held_out.size(), before.held_out.size());  // the errors are kept, the bands filtered
+    EXPECT_LT(m.low.count, before.low.count);
+    EXPECT_EQ(m.high.count, before.high.count);
+    EXPECT_LT(m.low.mean_dps, 0.5 * before.low.mean_dps);  // the unsensed rates dominated the low band
+  }
+  // The same as a comparison run with the option from the start.
+  const Comparison direct = compare_models(means, o);
+  for (std::size_t k = 0; k < direct.models.size(); ++k) {
+    EXPECT_EQ(direct.models[k].model, kept.models[k].model);
+    EXPECT_EQ(direct.models[k].low.mean_dps, kept.models[k].low.mean_dps);
+    EXPECT_EQ(direct.models[k].low_rank, kept.models[k].low_rank);
+  }
+  const std::string table = comparison_table(kept);
+  EXPECT_NE(table.find("Sensed rates only"), std::string::npos);
+  const Json j = comparison_to_json(kept);
+  for (const Json& r : j)
+    if (r.contains("summary")) {
+      EXPECT_TRUE(r.contains("low_band_rank") && r.contains("high_band_rank") && r.contains("sensed_from_dps"));
+    }
+  o.sensed_from_dps = {0, -1, 0};
+  test::expect_error([&] { rescore(all, o); }, {"sensed"}, ErrorKind::usage);
+}
+
 TEST(Compare, OneThreadOrManyGiveTheSameComparison) {
   const PlateauTable means = simulated_means(test::clean_device(), 40);
   CompareOptions o;
