@@ -1,6 +1,7 @@
 #include "gyrocal/core/files.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cerrno>
 #include <charconv>
@@ -380,32 +381,75 @@ void append_number(std::string& out, double value) {
   out.append(buffer, result.ptr);
 }
 
-void append_csv_number(std::string& out, double value) {
+namespace {
+
+// "00" to "99": two digits a step.
+constexpr std::array<char, 200> kDigitPairs = [] {
+  std::array<char, 200> t{};
+  for (int i = 0; i < 100; ++i) {
+    t[static_cast<std::size_t>(2 * i)] = static_cast<char>('0' + i / 10);
+    t[static_cast<std::size_t>(2 * i + 1)] = static_cast<char>('0' + i % 10);
+  }
+  return t;
+}();
+
+}  // namespace
+
+char* write_millionths(char* p, long long n) {
+  // Written backwards into text, which ends 24 bytes before its own end, then copied 24 bytes at
+  // once (the longest: 16 digits, the point, the sign).
+  char text[48];
+  char* end = text + 24;
+  char* pos = end;
+  unsigned long long a = n < 0 ? static_cast<unsigned long long>(-n) : static_cast<unsigned long long>(n);
+  unsigned long long whole = a / 1000000;
+  unsigned fraction_digits = static_cast<unsigned>(a % 1000000);
+  if (fraction_digits != 0) {
+    // Six digits, then the trailing zeros cut.
+    for (int k = 0; k < 3; ++k, fraction_digits /= 100) {
+      pos -= 2;
+      std::memcpy(pos, &kDigitPairs[2 * (fraction_digits % 100)], 2);
+    }
+    while (end[-1] == '0') --end;
+    *--pos = '.';
+  }
+  while (whole >= 100) {
+    pos -= 2;
+    std::memcpy(pos, &kDigitPairs[2 * (whole % 100)], 2);
+    whole /= 100;
+  }
+  if (whole >= 10) {
+    pos -= 2;
+    std::memcpy(pos, &kDigitPairs[2 * whole], 2);
+  } else {
+    *--pos = static_cast<char>('0' + whole);
+  }
+  if (n < 0) *--pos = '-';
+  std::memcpy(p, pos, 24);
+  return p + (end - pos);
+}
+
+char* write_csv_number(char* p, double value) {
   // n / 1e6 is the double nearest n millionths, so when it equals value the decimal digits of n
   // (with the point six places in) read back to value exactly.
   if (std::abs(value) < 9e9) {
     const double scaled = value * 1e6;
-    const long long n = std::llround(scaled);
-    if (static_cast<double>(n) / 1e6 == value && !(n == 0 && std::signbit(value))) {
-      char text[32];
-      int pos = sizeof text;
-      unsigned long long a = n < 0 ? static_cast<unsigned long long>(-n) : static_cast<unsigned long long>(n);
-      unsigned long long whole = a / 1000000;
-      unsigned fraction = static_cast<unsigned>(a % 1000000);
-      if (fraction != 0) {
-        int places = 6;
-        while (fraction % 10 == 0) fraction /= 10, --places;
-        for (int i = 0; i < places; ++i, fraction /= 10) text[--pos] = static_cast<char>('0' + fraction % 10);
-        text[--pos] = '.';
-      }
-      do text[--pos] = static_cast<char>('0' + whole % 10);
-      while ((whole /= 10) > 0);
-      if (n < 0) text[--pos] = '-';
-      out.append(text + pos, sizeof text - static_cast<std::size_t>(pos));
-      return;
-    }
+    // The nearest integer, half away from zero: exact below 2^53, as |scaled| < 9e15 is.
+    long long n = static_cast<long long>(scaled);
+    const double fraction = scaled - static_cast<double>(n);
+    if (fraction >= 0.5)
+      ++n;
+    else if (fraction <= -0.5)
+      --n;
+    if (static_cast<double>(n) / 1e6 == value && !(n == 0 && std::signbit(value))) return write_millionths(p, n);
   }
-  append_number(out, value);
+  const auto result = std::to_chars(p, p + kCsvNumberMax, value);
+  return result.ptr;
+}
+
+void append_csv_number(std::string& out, double value) {
+  char text[kCsvNumberMax];
+  out.append(text, write_csv_number(text, value));
 }
 
 void append_rounded(std::string& out, double value, double resolution) {

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <exception>
 #include <fmt/format.h>
+#include <memory>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
@@ -91,31 +92,48 @@ double round_half_away(double v) {
 // number as the CSV writer writes it. A non-finite compensated value stops the rows there and is
 // reported by its row.
 struct RowsText {
-  std::string text;
+  std::unique_ptr<char[]> buffer;  // grown, never cleared: only the text written is read
+  std::size_t capacity = 0, size = 0;
+  std::string_view text() const { return {buffer.get(), size}; }
   std::size_t bad_row = SIZE_MAX;  // in the block
   std::size_t bad_column = 0;
   double bad_value = 0;
 };
 
-void format_rows(const RateLog& block, const std::vector<double>& scale, std::size_t first, std::size_t last,
-                 RowsText& out) {
+void format_rows(
+    const RateLog& block, const std::vector<double>& scale, std::size_t first, std::size_t last, RowsText& out) {
   const std::size_t ncols = block.columns.size();
-  out.text.clear();
   out.bad_row = SIZE_MAX;
+  // Room for the longest text of every number and its separator.
+  const std::size_t room = (last - first) * ncols * (kCsvNumberMax + 1);
+  if (out.capacity < room) {
+    out.buffer.reset(new char[room]);
+    out.capacity = room;
+  }
+  char* const start = out.buffer.get();
+  char* p = start;
   for (std::size_t r = first; r < last; ++r)
     for (std::size_t c = 0; c < ncols; ++c) {
       double v = block.columns[c][r];
       if (scale[c] > 0) {
         if (!std::isfinite(v)) {
           out.bad_row = r, out.bad_column = c, out.bad_value = v;
+          out.size = 0;
           return;
         }
-        v = round_half_away(v * scale[c]) / scale[c];
+        const double steps = round_half_away(v * scale[c]);
+        if (scale[c] == 1e6 && std::abs(steps) < 9e15) {  // already the millionths the text is
+          p = write_millionths(p, static_cast<long long>(steps));
+          *p++ = c + 1 < ncols ? ',' : '\n';
+          continue;
+        }
+        v = steps / scale[c];
         if (v == 0.0) v = 0.0;
       }
-      append_csv_number(out.text, v);
-      out.text.push_back(c + 1 < ncols ? ',' : '\n');
+      p = write_csv_number(p, v);
+      *p++ = c + 1 < ncols ? ',' : '\n';
     }
+  out.size = static_cast<std::size_t>(p - start);
 }
 
 }  // namespace
@@ -159,27 +177,27 @@ CompensateSummary compensate_file(const Model& model,
     bool have_next = false;
     std::exception_ptr read_error;
     parallel_for(kPieces + 1, 0, [&](std::size_t task) {
-      if (task == kPieces) {
-        try {  // reported only after this block's own errors, which come first in the file
+      if (task == 0) {  // the first task taken, so that the other cores format meanwhile
+        try {           // reported only after this block's own errors, which come first in the file
           have_next = reader.next(next);
         } catch (...) {
           read_error = std::current_exception();
         }
         return;
       }
-      const auto [first, last] = chunk_bounds(n, kPieces, task);
-      format_rows(current, scale, first, last, pieces[task]);
+      const auto [first, last] = chunk_bounds(n, kPieces, task - 1);
+      format_rows(current, scale, first, last, pieces[task - 1]);
     });
     for (const RowsText& piece : pieces)
       if (piece.bad_row != SIZE_MAX) {
         const std::string& name = names[piece.bad_column];
-        throw_at(in_path, 0,
-                 fmt::format("data row {}: the model gives a non-finite {} ({}) for this raw output; the "
-                             "model does not hold there (outside its range, or a damaged model file)",
-                             summary.rows + piece.bad_row + 1, name[0] == 'a' ? "specific force" : "rate",
-                             piece.bad_value));
+        throw_at(
+            in_path, 0,
+            fmt::format("data row {}: the model gives a non-finite {} ({}) for this raw output; the "
+                        "model does not hold there (outside its range, or a damaged model file)",
+                        summary.rows + piece.bad_row + 1, name[0] == 'a' ? "specific force" : "rate", piece.bad_value));
       }
-    for (const RowsText& piece : pieces) file.write(piece.text);
+    for (const RowsText& piece : pieces) file.write(piece.text());
     summary.rows += n;
     if (read_error) std::rethrow_exception(read_error);
     if (options.progress && reader.file_size() > 0)

@@ -104,6 +104,11 @@ void append_number(std::string& out, double value);
 // (printed from its integer count of millionths); any other value goes to append_number. Both
 // read back to exactly the same double.
 void append_csv_number(std::string& out, double value);
+// The same text written at p, which must have kCsvNumberMax bytes free; returns its end.
+inline constexpr std::size_t kCsvNumberMax = 32;
+char* write_csv_number(char* p, double value);
+// n millionths as write_csv_number writes n / 1e6 (for |n| < 9e15): "-1.5" for -1500000, "0" for 0.
+char* write_millionths(char* p, long long n);
 // Appends value rounded to a multiple of resolution (for example 1e-6), in shortest form.
 void append_rounded(std::string& out, double value, double resolution);
 
