@@ -1,5 +1,8 @@
 #include <cmath>
+#include <fstream>
+#include <iterator>
 
+#include "gyrocal/core/files.hpp"
 #include "gyrocal/deploy/compensate.hpp"
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/models/nn.hpp"
@@ -56,6 +59,57 @@ TEST(Compensate, FileAndMemoryAgreeForTheNetwork) {
   const Fixture f;
   const NnFit nn = fit_nn(FitData{f.means, nullptr}, NnSettings{});
   expect_file_matches_memory(*nn.model, f.log, "nn");
+}
+
+// The file's text, byte for byte, is the rates rounded half away from zero to the resolution and
+// every number in the writer's shortest form: for rates at exact halves of the resolution, at
+// +-0, beyond the millionths' range, and at a coarser resolution; over enough rows for several
+// blocks and every piece of each.
+TEST(Compensate, TheFileIsTheRoundedRatesInTheWritersForm) {
+  const LinearModel identity(Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity());  // the output is the input, rounded
+  RateLog log;
+  const std::size_t n = 200'000;
+  std::vector<double> t(n), g[3];
+  for (auto& c : g) c.resize(n);
+  const double specials[] = {0.0000005, -0.0000005, 0.0000015, -0.0, 1e-7, -2.5e-6, 123456.7890125, 9.5e9, -1.25e12,
+                             0.1,       1e300,      -3.000001};
+  for (std::size_t r = 0; r < n; ++r) {
+    t[r] = 0.001 * static_cast<double>(r);
+    g[0][r] = specials[r % std::size(specials)];
+    g[1][r] = std::sin(0.001 * static_cast<double>(r)) * 300.0;
+    g[2][r] = static_cast<double>(r % 1000) * 1.0000005;
+  }
+  log.add_column("t", t);
+  log.add_column("gx", g[0]);
+  log.add_column("gy", g[1]);
+  log.add_column("gz", g[2]);
+  log.add_column("temp", std::vector<double>(n, 25.125));
+  const auto dir = test::temp_dir("compensate-bytes");
+  const std::string in = (dir / "in.csv").string();
+  write_log(in, log);
+  const RateLog read = read_log(in);
+  for (double resolution : {1e-6, 1e-3}) {
+    const std::string out = (dir / "out.csv").string();
+    CompensateOptions o;
+    o.resolution_dps = resolution;
+    compensate_file(identity, in, out, o);
+    std::string expected;
+    append_csv_header(expected, read.names);
+    for (std::size_t r = 0; r < n; ++r)
+      for (std::size_t c = 0; c < read.columns.size(); ++c) {
+        double v = read.columns[c][r];
+        if (c >= 1 && c <= 3) {
+          const double scale = 1.0 / resolution;
+          v = std::round(v * scale) / scale;
+          if (v == 0.0) v = 0.0;
+        }
+        append_csv_number(expected, v);
+        expected.push_back(c + 1 < read.columns.size() ? ',' : '\n');
+      }
+    std::ifstream file(out, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(text, expected) << "resolution " << resolution;
+  }
 }
 
 TEST(Compensate, TheOutputIsNeverTheInput) {
