@@ -159,13 +159,20 @@ SegmentResult segment_log_file(const std::string& log_path, const SegmentFlags& 
   const bool with_plan = !f.plan_path.empty();
   if (with_plan) plan = read_plan(f.plan_path);
   LogReadOptions read = log_read_options(f.source, f.lsb_per_dps);
-  Progress progress("read " + log_path);
-  read.progress = progress.callback();
-  RateLog log = read_log(log_path, read);
-  progress.finish();
-  SegmentResult result = segment(log, with_plan ? &plan : nullptr, f.options);
+  SegmentResult result;
+  if (keep) {  // the rows are wanted: read whole
+    Progress progress("read " + log_path);
+    read.progress = progress.callback();
+    *keep = read_log(log_path, read);
+    progress.finish();
+    result = segment(*keep, with_plan ? &plan : nullptr, f.options);
+  } else {  // streamed, in memory that does not grow with the log
+    Progress progress("segment " + log_path);
+    read.progress = progress.callback();
+    result = segment_file(log_path, read, with_plan ? &plan : nullptr, f.options);
+    progress.finish();
+  }
   print_warnings(result.warnings);
-  if (keep) *keep = std::move(log);
   return result;
 }
 

@@ -207,8 +207,10 @@ void add_fit(CLI::App& app) {
     if (!f->means.empty())
       data.means = read_means(f->means);
     else if (!f->log.empty()) {
-      data.means = segment_log_file(f->log, f->seg, &log).table;
-      data.log = &log;
+      // Only the network's raw samples need the log's rows: otherwise it is streamed.
+      const bool rows = nn_settings_read && nn_settings_read->samples == TrainingSamples::raw;
+      data.means = segment_log_file(f->log, f->seg, rows ? &log : nullptr).table;
+      if (rows) data.log = &log;
     }
     std::unique_ptr<Model> model;
     std::vector<std::string> notes;

@@ -143,7 +143,10 @@ CompensateSummary compensate_file(const Model& model,
                                   const std::string& out_path,
                                   const CompensateOptions& options) {
   check_outputs({in_path}, {out_path});
-  LogReader reader(in_path, options.read);
+  // The reader parses on one core: the pipeline below keeps the others formatting.
+  LogReadOptions read = options.read;
+  read.threads = 1;
+  LogReader reader(in_path, read);
   AtomicFile file(out_path);
   const std::vector<std::string> names = output_names(model, reader.names());
   {

@@ -23,23 +23,28 @@ namespace gyrocal {
 
 using namespace internal;  // the parser shared with nothing outside log/
 
-RateLog parse_log(std::string_view text, const std::string& source, const LogReadOptions& options) {
-  RateLog log;
-  log.source = source;
-  std::size_t body = 0, header_line = 0;
-  const Layout layout = parse_header(text, source, log.names, body, header_line);
-  const char* begin = text.data() + body;
-  const char* end = text.data() + text.size();
+namespace {
 
-  unsigned threads = thread_count(options.threads);
+// Parses the whole lines of [begin, end) into out's columns (which it sizes; out holds no rows
+// before), in `threads` parts at line boundaries, each straight into its place. first_line is the
+// file line of begin; last_t carries the previous row's time in and this text's last one out.
+// Returns the lines consumed.
+std::size_t parse_body(const char* begin,
+                       const char* end,
+                       const Layout& layout,
+                       unsigned threads,
+                       const std::string& source,
+                       std::size_t first_line,
+                       double& last_t,
+                       RateLog& out,
+                       const std::function<void(double)>* progress) {
   const std::size_t bytes = static_cast<std::size_t>(end - begin);
-  if (bytes < (std::size_t(4) << 20)) threads = 1;
   std::vector<const char*> cuts{begin};
   for (unsigned k = 1; k < threads; ++k) {
     const char* guess = begin + bytes * k / threads;
     if (guess <= cuts.back()) continue;
     const char* nl = static_cast<const char*>(std::memchr(guess, '\n', static_cast<std::size_t>(end - guess)));
-    if (!nl) break;
+    if (!nl || nl + 1 >= end) break;
     cuts.push_back(nl + 1);
   }
   cuts.push_back(end);
@@ -50,43 +55,58 @@ RateLog parse_log(std::string_view text, const std::string& source, const LogRea
   parallel_for(nparts, static_cast<unsigned>(nparts),
                [&](std::size_t k) { bound[k] = count_lines(cuts[k], cuts[k + 1]); });
   for (std::size_t k = 0; k < nparts; ++k) offset[k + 1] = offset[k] + bound[k];
-  log.columns.assign(layout.ncols, {});
-  for (auto& c : log.columns) sized_column(c, offset[nparts]);
+  out.columns.resize(layout.ncols);
+  for (auto& c : out.columns) sized_column(c, offset[nparts]);
   std::vector<Part> parts(nparts);
-  std::vector<double> first_t(nparts, NAN);
+  std::vector<double> first_t(nparts, NAN), part_last_t(nparts, NAN);
+  part_last_t[0] = last_t;  // the first part checks its first row against the text before it
   parallel_for(nparts, static_cast<unsigned>(nparts), [&](std::size_t k) {
     Part& part = parts[k];
-    for (auto& c : log.columns) part.dest.push_back(c.data() + offset[k]);
+    for (auto& c : out.columns) part.dest.push_back(c.data() + offset[k]);
     part.capacity = bound[k];
-    double last_t = NAN;
     // The first part reports progress for all: the parts are of equal size and run together.
-    parse_lines(cuts[k], cuts[k + 1], layout, 0, part, last_t,
-                k == 0 && options.progress ? &options.progress : nullptr);
+    parse_lines(cuts[k], cuts[k + 1], layout, 0, part, part_last_t[k], k == 0 ? progress : nullptr);
     if (part.rows > 0) first_t[k] = part.dest[static_cast<std::size_t>(layout.t)][0];
   });
-  // Part k starts on the line after the header plus the lines of the parts before it.
-  std::size_t line = header_line + 1;
+  // Part k starts on first_line plus the lines of the parts before it.
+  std::size_t line = first_line;
   std::size_t rows = 0;
-  double last_t = NAN;
   for (std::size_t k = 0; k < nparts; ++k) {
     Part& part = parts[k];
     if (part.error.set) throw_at(source, line + part.error.line, part.error.message);
-    if (!std::isnan(first_t[k]) && !std::isnan(last_t) && !(first_t[k] > last_t)) {
+    if (k > 0 && !std::isnan(first_t[k]) && !std::isnan(last_t) && !(first_t[k] > last_t)) {
       char buf[128];
       std::snprintf(buf, sizeof buf, "time goes back or repeats (t = %.9g s after %.9g s): expected t to increase",
                     first_t[k], last_t);
       throw_at(source, line + part.marks.front().second, buf);
     }
-    for (auto& [r, l] : part.marks) log.line_marks.emplace_back(rows + r, line + l);
+    for (auto& [r, l] : part.marks) out.line_marks.emplace_back(rows + r, line + l);
     // Comment and blank lines leave a gap after a part's rows: close it.
     if (rows != offset[k])
-      for (auto& c : log.columns) std::memmove(c.data() + rows, c.data() + offset[k], part.rows * sizeof(double));
-    if (part.rows) last_t = log.columns[static_cast<std::size_t>(layout.t)][rows + part.rows - 1];
+      for (auto& c : out.columns) std::memmove(c.data() + rows, c.data() + offset[k], part.rows * sizeof(double));
+    if (part.rows) last_t = out.columns[static_cast<std::size_t>(layout.t)][rows + part.rows - 1];
     rows += part.rows;
     line += part.lines;
   }
-  for (auto& c : log.columns) c.resize(rows);
-  if (rows == 0) throw_at(source, 0, "no data rows after the header");
+  for (auto& c : out.columns) c.resize(rows);
+  return line - first_line;
+}
+
+}  // namespace
+
+RateLog parse_log(std::string_view text, const std::string& source, const LogReadOptions& options) {
+  RateLog log;
+  log.source = source;
+  std::size_t body = 0, header_line = 0;
+  const Layout layout = parse_header(text, source, log.names, body, header_line);
+  const char* begin = text.data() + body;
+  const char* end = text.data() + text.size();
+  unsigned threads = thread_count(options.threads);
+  if (static_cast<std::size_t>(end - begin) < (std::size_t(4) << 20)) threads = 1;
+  double last_t = NAN;
+  parse_body(begin, end, layout, threads, source, header_line + 1, last_t, log,
+             options.progress ? &options.progress : nullptr);
+  if (log.rows() == 0) throw_at(source, 0, "no data rows after the header");
   scale_counts(log.columns, layout, options.gyro_lsb_per_dps, options.accel_lsb_per_g);
   return log;
 }
@@ -260,7 +280,9 @@ bool LogReader::next(RateLog& block) {
   block.columns.resize(s.layout.ncols);
   for (auto& c : block.columns) c.clear();
   block.line_marks.clear();
-  constexpr std::size_t chunk = 1 << 20;
+  // 1 MiB of text a core: the cores the options allow parse one block together.
+  const unsigned threads = thread_count(s.options.threads);
+  const std::size_t chunk = (std::size_t{1} << 20) * std::min(threads, 8u);
   while (true) {
     const std::size_t available = s.buffer.size() - s.pos;
     if (available < chunk && !s.eof) s.fill(chunk);
@@ -277,18 +299,7 @@ bool LogReader::next(RateLog& block) {
         stop = nl + 1;
       }
     }
-    const std::size_t bound = count_lines(begin, stop);
-    Part part;
-    for (auto& c : block.columns) {
-      c.resize(bound);
-      part.dest.push_back(c.data());
-    }
-    part.capacity = bound;
-    parse_lines(begin, stop, s.layout, 0, part, s.last_t);
-    if (part.error.set) throw_at(s.path, s.line + part.error.line, part.error.message);
-    for (auto& [r, l] : part.marks) block.line_marks.emplace_back(r, s.line + l);
-    for (auto& c : block.columns) c.resize(part.rows);
-    s.line += part.lines;
+    s.line += parse_body(begin, stop, s.layout, threads, s.path, s.line, s.last_t, block, nullptr);
     s.pos = static_cast<std::size_t>(stop - s.buffer.data());
     const std::size_t n = block.columns[0].size();
     if (n == 0 && s.pos == s.buffer.size() && s.eof) return false;

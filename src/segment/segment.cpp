@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
+#include <memory>
+#include <utility>
 #include <fmt/format.h>
 
 #include "gyrocal/core/axis.hpp"
@@ -17,45 +20,124 @@ std::string describe(std::size_t index, int axis, double rate_dps, double t0, do
                      rate_dps, t0, t1);
 }
 
-// Mean and spread of rows [a, b) of the log, leaving out saturated samples.
-struct Accumulated {
-  Plateau plateau;
-  std::size_t saturated = 0;
+// Where the rows of a log come from, block by block: the log in memory (one block), or a file
+// read in blocks. rewind() starts again at the first row.
+class Blocks {
+ public:
+  virtual ~Blocks() = default;
+  virtual const RateLog* next() = 0;  // nullptr after the last block
+  virtual void rewind() = 0;
+  virtual const std::string& source() const = 0;
+  virtual bool has_true_rate() const = 0;
 };
 
-Accumulated accumulate(const RateLog& log, std::size_t a, std::size_t b, double full_scale_dps) {
-  const auto& t = log.t_s();
-  const std::array<const std::vector<double>*, 3> g = {&log.raw_dps(0), &log.raw_dps(1), &log.raw_dps(2)};
-  std::array<const std::vector<double>*, 3> w = {nullptr, nullptr, nullptr};
-  if (log.has_true_rate()) w = {&log.true_dps(0), &log.true_dps(1), &log.true_dps(2)};
-  const double limit = full_scale_dps * (1 - 1e-9) - 1e-6;
-  std::array<RunningStats, 3> sg{}, sw{};
-  Accumulated out;
-  for (std::size_t r = a; r < b; ++r) {
-    const double x = (*g[0])[r], y = (*g[1])[r], z = (*g[2])[r];
-    if (std::abs(x) >= limit || std::abs(y) >= limit || std::abs(z) >= limit) {
-      ++out.saturated;
-      continue;
+class MemoryBlocks final : public Blocks {
+ public:
+  explicit MemoryBlocks(const RateLog& log) : log_(log) {}
+  const RateLog* next() override { return std::exchange(done_, true) ? nullptr : &log_; }
+  void rewind() override { done_ = false; }
+  const std::string& source() const override { return log_.source; }
+  bool has_true_rate() const override { return log_.has_true_rate(); }
+
+ private:
+  const RateLog& log_;
+  bool done_ = false;
+};
+
+// Progress, when read.progress is set, is over every pass the segmentation makes: `passes` full
+// reads of the file (a pass that stops early, to find the sample rate, is not counted).
+class FileBlocks final : public Blocks {
+ public:
+  FileBlocks(std::string path, LogReadOptions options)
+      : path_(std::move(path)), options_(std::move(options)), reader_(std::make_unique<LogReader>(path_, options_)) {
+    RateLog header;
+    header.names = reader_->names();
+    true_rate_ = header.has_true_rate();
+  }
+  void set_passes(int passes) { passes_ = passes; }
+  const RateLog* next() override {
+    if (!reader_->next(block_)) {
+      done_ = std::min(done_ + 1, passes_);
+      return nullptr;
     }
-    sg[0].add(x);
-    sg[1].add(y);
-    sg[2].add(z);
-    if (w[0])
-      for (int i = 0; i < 3; ++i) sw[static_cast<std::size_t>(i)].add((*w[static_cast<std::size_t>(i)])[r]);
+    if (options_.progress && reader_->file_size() > 0)
+      options_.progress((static_cast<double>(done_) + static_cast<double>(reader_->bytes_read()) /
+                                                          static_cast<double>(reader_->file_size())) /
+                        passes_);
+    return &block_;
   }
-  Plateau& p = out.plateau;
-  p.n = sg[0].n;
-  for (int i = 0; i < 3; ++i) {
-    p.raw_dps[i] = sg[static_cast<std::size_t>(i)].mean;
-    p.raw_sd_dps[i] = sg[static_cast<std::size_t>(i)].sd();
-    p.true_dps[i] = sw[static_cast<std::size_t>(i)].mean;
-  }
-  if (b > a) {
-    p.t_start_s = t[a];
-    p.t_end_s = t[b - 1];
-  }
-  return out;
+  void rewind() override { reader_ = std::make_unique<LogReader>(path_, options_); }
+  const std::string& source() const override { return path_; }
+  bool has_true_rate() const override { return true_rate_; }
+
+ private:
+  std::string path_;
+  LogReadOptions options_;
+  std::unique_ptr<LogReader> reader_;
+  RateLog block_;
+  int passes_ = 1, done_ = 0;
+  bool true_rate_ = false;
+};
+
+// The sample rate from the median interval of the first 2001 rows; throws for fewer than 2 rows.
+double sample_rate_hz(Blocks& blocks) {
+  std::vector<double> t;
+  blocks.rewind();
+  while (t.size() < 2001)
+    if (const RateLog* b = blocks.next()) {
+      const auto& bt = b->t_s();
+      t.insert(t.end(), bt.begin(), bt.begin() + static_cast<long>(std::min(bt.size(), 2001 - t.size())));
+    } else {
+      break;
+    }
+  blocks.rewind();
+  if (t.size() < 2) throw_at(blocks.source(), 0, "the log has fewer than 2 rows");
+  std::vector<double> dt;
+  for (std::size_t r = 1; r < t.size(); ++r) dt.push_back(t[r] - t[r - 1]);
+  const double d = upper_median(dt);
+  if (!(d > 0)) throw_at(blocks.source(), 0, "cannot tell the sample rate from column 't'");
+  return 1.0 / d;
 }
+
+// The mean and spread of one plateau's samples, leaving out saturated ones, added in row order.
+struct Accumulated {
+  std::array<RunningStats, 3> g{}, w{};
+  std::size_t saturated = 0;
+  double first_s = NAN, last_s = NAN;  // first and last sample in the window, saturated or not
+  std::size_t line = 0;                // of the first sample at or after the window's start
+  bool has_line = false;
+
+  void add(double t, const double g3[3], const double* w3, double limit) {
+    if (std::isnan(first_s)) first_s = t;
+    last_s = t;
+    if (std::abs(g3[0]) >= limit || std::abs(g3[1]) >= limit || std::abs(g3[2]) >= limit) {
+      ++saturated;
+      return;
+    }
+    for (std::size_t i = 0; i < 3; ++i) g[i].add(g3[i]);
+    if (w3)
+      for (std::size_t i = 0; i < 3; ++i) w[i].add(w3[i]);
+  }
+  void mark_line(std::size_t l) {
+    if (!has_line) line = l, has_line = true;
+  }
+  Plateau plateau() const {
+    Plateau p;
+    p.n = g[0].n;
+    for (int i = 0; i < 3; ++i) {
+      p.raw_dps[i] = g[static_cast<std::size_t>(i)].mean;
+      p.raw_sd_dps[i] = g[static_cast<std::size_t>(i)].sd();
+      p.true_dps[i] = w[static_cast<std::size_t>(i)].mean;
+    }
+    if (!std::isnan(first_s)) {
+      p.t_start_s = first_s;
+      p.t_end_s = last_s;
+    }
+    return p;
+  }
+};
+
+double saturation_limit(const SegmentOptions& o) { return o.full_scale_dps * (1 - 1e-9) - 1e-6; }
 
 struct Hold {
   int axis;
@@ -63,41 +145,32 @@ struct Hold {
   double begin_s, end_s;  // in log time, before the settle margin
 };
 
-// Turns holds into plateau rows: settle margin, saturation, sample count.
-void collect(const RateLog& log,
+// Turns holds and their windows' sums into plateau rows: saturation, sample count.
+void collect(const std::string& source,
              const std::vector<Hold>& holds,
+             const std::vector<Accumulated>& sums,
              const SegmentOptions& o,
              bool from_plan,
              SegmentResult& result) {
-  const auto& t = log.t_s();
   for (std::size_t k = 0; k < holds.size(); ++k) {
     const Hold& h = holds[k];
+    const Accumulated& acc = sums[k];
     const double t0 = h.begin_s + o.settle_s, t1 = h.end_s - o.settle_s;
-    if (from_plan && t1 > t.back())
-      throw_at(
-          log.source, 0,
-          fmt::format("the log ends at t = {:.2f} s but {} needs data until {:.2f} s: the log is shorter than the plan",
-                      t.back(), describe(k, h.axis, h.rate_dps, t0, t1), t1));
-    const std::size_t a = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), t0) - t.begin());
-    const std::size_t b = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), t1) - t.begin());
-    Accumulated acc = accumulate(log, a, std::max(a, b), o.full_scale_dps);
+    Plateau p = acc.plateau();
     const std::string label = describe(k, h.axis, h.rate_dps, t0, t1);
     if (acc.saturated > 0) {
-      if (acc.plateau.n < o.min_samples) {
+      if (p.n < o.min_samples) {
         result.warnings.push_back(fmt::format("{}: {} of {} samples saturated at +-{:g} deg/s; plateau left out", label,
-                                              acc.saturated, acc.saturated + acc.plateau.n, o.full_scale_dps));
+                                              acc.saturated, acc.saturated + p.n, o.full_scale_dps));
         continue;
       }
       result.warnings.push_back(fmt::format("{}: {} saturated samples (|output| >= {:g} deg/s) left out of the mean",
                                             label, acc.saturated, o.full_scale_dps));
     }
-    if (acc.plateau.n < o.min_samples) {
-      const std::size_t line = a < t.size() ? log.line_of(a) : 0;
-      throw_at(log.source, line,
-               fmt::format("{} has {} samples after dropping {:g} s at each end: expected at least {}", label,
-                           acc.plateau.n, o.settle_s, o.min_samples));
-    }
-    Plateau p = acc.plateau;
+    if (p.n < o.min_samples)
+      throw_at(source, acc.line,
+               fmt::format("{} has {} samples after dropping {:g} s at each end: expected at least {}", label, p.n,
+                           o.settle_s, o.min_samples));
     p.axis = h.axis;
     p.rate_dps = h.rate_dps;
     if (from_plan) {
@@ -108,52 +181,77 @@ void collect(const RateLog& log,
   }
 }
 
-double sample_rate_hz(const RateLog& log) {
-  const auto& t = log.t_s();
-  std::vector<double> dt;
-  for (std::size_t r = 1; r < std::min<std::size_t>(t.size(), 2001); ++r) dt.push_back(t[r] - t[r - 1]);
-  const double d = upper_median(dt);
-  if (!(d > 0)) throw_at(log.source, 0, "cannot tell the sample rate from column 't'");
-  return 1.0 / d;
-}
-
-// Holds from runs of constant true rate.
-std::vector<Hold> holds_from_true_rate(const RateLog& log,
+// Holds from runs of constant true rate, and the sums of their windows, in one pass. A sample is
+// in its run's window when it is settle_s or more after the run's first sample and settle_s or
+// more before its last: it waits in `pending` until a later sample of the run (or the run's end)
+// shows which, so the memory held is settle_s of samples, whatever the log's length.
+std::vector<Hold> holds_from_true_rate(Blocks& blocks,
                                        const RatePlan* plan,
                                        const SegmentOptions& o,
+                                       std::vector<Accumulated>& sums,
                                        SegmentResult& result) {
-  const auto& t = log.t_s();
-  const std::array<const std::vector<double>*, 3> w = {&log.true_dps(0), &log.true_dps(1), &log.true_dps(2)};
-  const std::size_t n = t.size();
-  const double dt = 1.0 / sample_rate_hz(log);
+  const double dt = 1.0 / sample_rate_hz(blocks);
   double min_hold = o.min_hold_s;
   if (plan) {
     double shortest = plan->steps.front().hold_s;
     for (const PlanStep& s : plan->steps) shortest = std::min(shortest, s.hold_s);
     min_hold = std::min(min_hold, 0.5 * shortest);
   }
+  const double limit = saturation_limit(o);
+  struct Pending {
+    double t, g[3], w[3];
+  };
+  std::deque<Pending> pending;
   std::vector<Hold> holds;
-  std::size_t start = 0;
-  for (std::size_t r = 1; r <= n; ++r) {
-    bool same = r < n;
-    for (int i = 0; i < 3 && same; ++i)
-      same = std::abs((*w[static_cast<std::size_t>(i)])[r] - (*w[static_cast<std::size_t>(i)])[start]) <=
-             o.rate_tolerance_dps;
-    if (same) continue;
-    if (t[r - 1] - t[start] + dt >= min_hold) {
+  bool in_run = false;
+  double run_w[3] = {0, 0, 0}, run_begin = 0, run_last = 0;
+  Accumulated acc;
+  auto close_run = [&](std::size_t next_line) {
+    const double t1 = run_last - o.settle_s;
+    for (const Pending& p : pending)
+      if (p.t <= t1) acc.add(p.t, p.g, p.w, limit);
+    pending.clear();
+    if (run_last - run_begin + dt >= min_hold) {
       int axis = 0;
       double largest = 0;
-      for (int i = 0; i < 3; ++i) {
-        const double v = std::abs((*w[static_cast<std::size_t>(i)])[start]);
-        if (v > largest) largest = v, axis = i;
-      }
+      for (int i = 0; i < 3; ++i)
+        if (std::abs(run_w[i]) > largest) largest = std::abs(run_w[i]), axis = i;
       const bool zero = largest <= o.rate_tolerance_dps;
-      holds.push_back({zero ? -1 : axis, zero ? 0.0 : (*w[static_cast<std::size_t>(axis)])[start], t[start], t[r - 1]});
+      acc.mark_line(next_line);  // no sample reached the window: the next one's line
+      holds.push_back({zero ? -1 : axis, zero ? 0.0 : run_w[axis], run_begin, run_last});
+      sums.push_back(acc);
     }
-    start = r;
+    acc = Accumulated{};
+  };
+  while (const RateLog* b = blocks.next()) {
+    const auto& t = b->t_s();
+    const std::vector<double>* g[3] = {&b->raw_dps(0), &b->raw_dps(1), &b->raw_dps(2)};
+    const std::vector<double>* w[3] = {&b->true_dps(0), &b->true_dps(1), &b->true_dps(2)};
+    for (std::size_t r = 0; r < t.size(); ++r) {
+      const double wr[3] = {(*w[0])[r], (*w[1])[r], (*w[2])[r]};
+      bool same = in_run;
+      for (int i = 0; i < 3 && same; ++i) same = std::abs(wr[i] - run_w[i]) <= o.rate_tolerance_dps;
+      if (!same) {
+        if (in_run) close_run(b->line_of(r));
+        in_run = true;
+        std::copy(wr, wr + 3, run_w);
+        run_begin = t[r];
+      }
+      run_last = t[r];
+      if (t[r] >= run_begin + o.settle_s) {
+        acc.mark_line(b->line_of(r));
+        pending.push_back({t[r], {(*g[0])[r], (*g[1])[r], (*g[2])[r]}, {wr[0], wr[1], wr[2]}});
+      }
+      // Samples settle_s or more before this one, of the same run, are in the window.
+      while (!pending.empty() && pending.front().t <= t[r] - o.settle_s) {
+        acc.add(pending.front().t, pending.front().g, pending.front().w, limit);
+        pending.pop_front();
+      }
+    }
   }
+  if (in_run) close_run(0);
   if (holds.empty())
-    throw_at(log.source, 0, fmt::format("no constant-rate run of at least {:g} s in columns wx, wy, wz", min_hold));
+    throw_at(blocks.source(), 0, fmt::format("no constant-rate run of at least {:g} s in columns wx, wy, wz", min_hold));
   if (plan) {
     if (holds.size() == plan->steps.size()) {
       for (std::size_t k = 0; k < holds.size(); ++k) {
@@ -178,6 +276,31 @@ std::vector<Hold> holds_from_true_rate(const RateLog& log,
   return holds;
 }
 
+// The sums of the holds' windows [begin + settle, end - settle], in one pass over the log; the
+// holds are in time order.
+std::vector<Accumulated> sums_of_holds(Blocks& blocks, const std::vector<Hold>& holds, const SegmentOptions& o) {
+  std::vector<Accumulated> sums(holds.size());
+  const double limit = saturation_limit(o);
+  std::size_t k = 0;  // the first hold whose window has not ended
+  blocks.rewind();
+  while (const RateLog* b = blocks.next()) {
+    const auto& t = b->t_s();
+    const std::vector<double>* g[3] = {&b->raw_dps(0), &b->raw_dps(1), &b->raw_dps(2)};
+    for (std::size_t r = 0; r < t.size(); ++r) {
+      for (; k < holds.size() && t[r] > holds[k].end_s - o.settle_s; ++k)
+        sums[k].mark_line(b->line_of(r));  // no sample in the window: the first one after it
+      for (std::size_t j = k; j < holds.size() && t[r] >= holds[j].begin_s + o.settle_s; ++j) {
+        sums[j].mark_line(b->line_of(r));
+        if (t[r] <= holds[j].end_s - o.settle_s) {
+          const double g3[3] = {(*g[0])[r], (*g[1])[r], (*g[2])[r]};
+          sums[j].add(t[r], g3, nullptr, limit);
+        }
+      }
+    }
+  }
+  return sums;
+}
+
 // A rate change: when, on which axis it is largest, and its direction there.
 struct Change {
   double t_s;
@@ -186,24 +309,49 @@ struct Change {
   double size_dps = 0;  // magnitude of the step (planned: the rate)
 };
 
-// Rate changes in the gyro signal: peaks of the difference between the mean output in the half
-// second after and the half second before each instant.
-std::vector<Change> detect_changes(const RateLog& log) {
-  const auto& t = log.t_s();
-  const double fs = sample_rate_hz(log);
+// The gyro signal in means of 0.1 s blocks (all that change detection needs), in one pass: 24
+// bytes per 0.1 s of log.
+struct BlockMeans {
+  std::vector<std::array<double, 3>> mean;
+  std::vector<double> t_s;  // of each block's first sample
+  double begin_s = NAN, end_s = NAN;  // the log's first and last sample
+};
+
+BlockMeans block_means(Blocks& blocks) {
+  const double fs = sample_rate_hz(blocks);
   const std::size_t block = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(0.1 * fs)));
-  const std::size_t nb = t.size() / block;
-  const std::size_t half = 5;  // blocks on each side: 0.5 s
-  if (nb < 2 * half + 2) return {};
-  std::vector<std::array<double, 3>> mean(nb);
-  for (int i = 0; i < 3; ++i) {
-    const auto& g = log.raw_dps(i);
-    for (std::size_t b = 0; b < nb; ++b) {
-      double s = 0;
-      for (std::size_t r = b * block; r < (b + 1) * block; ++r) s += g[r];
-      mean[b][static_cast<std::size_t>(i)] = s / static_cast<double>(block);
+  BlockMeans out;
+  std::array<double, 3> sum = {0, 0, 0};
+  std::size_t count = 0;
+  double first = 0;
+  while (const RateLog* b = blocks.next()) {
+    const auto& t = b->t_s();
+    const std::vector<double>* g[3] = {&b->raw_dps(0), &b->raw_dps(1), &b->raw_dps(2)};
+    if (!t.empty() && std::isnan(out.begin_s)) out.begin_s = t.front();
+    if (!t.empty()) out.end_s = t.back();
+    for (std::size_t r = 0; r < t.size(); ++r) {
+      if (count == 0) first = t[r];
+      for (std::size_t i = 0; i < 3; ++i) sum[i] += (*g[i])[r];
+      if (++count == block) {
+        std::array<double, 3> m;
+        for (std::size_t i = 0; i < 3; ++i) m[i] = sum[i] / static_cast<double>(block);
+        out.mean.push_back(m);
+        out.t_s.push_back(first);
+        sum = {0, 0, 0};
+        count = 0;
+      }
     }
   }
+  return out;
+}
+
+// Rate changes in the gyro signal: peaks of the difference between the mean output in the half
+// second after and the half second before each instant.
+std::vector<Change> detect_changes(const BlockMeans& blocks) {
+  const std::vector<std::array<double, 3>>& mean = blocks.mean;
+  const std::size_t nb = mean.size();
+  const std::size_t half = 5;  // blocks on each side: 0.5 s
+  if (nb < 2 * half + 2) return {};
   // Noise of a block mean from the median absolute successive difference (robust to the steps).
   double noise = 0;
   for (int i = 0; i < 3; ++i) {
@@ -240,12 +388,12 @@ std::vector<Change> detect_changes(const RateLog& log) {
     int axis = 0;
     for (int i = 1; i < 3; ++i)
       if (std::abs(step[b][static_cast<std::size_t>(i)]) > std::abs(step[b][static_cast<std::size_t>(axis)])) axis = i;
-    changes.push_back({t[b * block], axis, step[b][static_cast<std::size_t>(axis)] > 0 ? 1 : -1, score[b]});
+    changes.push_back({blocks.t_s[b], axis, step[b][static_cast<std::size_t>(axis)] > 0 ? 1 : -1, score[b]});
   }
   return changes;
 }
 
-std::vector<Hold> holds_from_plan(const RateLog& log,
+std::vector<Hold> holds_from_plan(Blocks& log,
                                   const RatePlan& plan,
                                   const SegmentOptions& options,
                                   SegmentResult& result) {
@@ -261,11 +409,12 @@ std::vector<Hold> holds_from_plan(const RateLog& log,
     if (ph.kind == PhaseKind::ramp_up) planned.push_back({0.5 * (ph.start_s + ph.end_s), axis, sign, size});
     if (ph.kind == PhaseKind::ramp_down) planned.push_back({0.5 * (ph.start_s + ph.end_s), axis, -sign, size});
   }
-  const std::vector<Change> detected = detect_changes(log);
+  const BlockMeans means = block_means(log);
+  const std::vector<Change> detected = detect_changes(means);
   result.changes_detected = detected.size();
   result.changes_planned = planned.size();
   if (planned.empty() || detected.empty())
-    throw_at(log.source, 0,
+    throw_at(log.source(), 0,
              fmt::format("cannot place the plan in the log: the plan has {} rate changes and the gyro signal shows {}; "
                          "a log without wx,wy,wz needs visible rate changes",
                          planned.size(), detected.size()));
@@ -279,7 +428,7 @@ std::vector<Hold> holds_from_plan(const RateLog& log,
     for (const Change& p : planned)
       if (same_kind(d, p)) offsets.push_back(d.t_s - p.t_s);
   if (offsets.empty())
-    throw_at(log.source, 0,
+    throw_at(log.source(), 0,
              "cannot place the plan in the log: no rate change in the gyro signal has the axis and "
              "direction of a planned one");
   std::sort(offsets.begin(), offsets.end());
@@ -327,7 +476,7 @@ std::vector<Hold> holds_from_plan(const RateLog& log,
   const std::size_t needed = std::min<std::size_t>(3, planned.size());
   if (pairs.size() < needed || std::abs(scale - 1) > 0.01)
     throw_at(
-        log.source, 0,
+        log.source(), 0,
         fmt::format("cannot place the plan in the log: {} of {} planned rate changes match the {} found in the gyro "
                     "signal (clock scale {:.5f}); is this the plan the log was recorded with?",
                     pairs.size(), planned.size(), detected.size(), scale));
@@ -347,7 +496,7 @@ std::vector<Hold> holds_from_plan(const RateLog& log,
   }
   // Planned changes past either end of the log are not counted: a log shorter than its plan is
   // reported as such when the plateaus are placed.
-  const double log_begin_s = log.t_s().front(), log_end_s = log.t_s().back();
+  const double log_begin_s = means.begin_s, log_end_s = means.end_s;
   std::size_t planned_inside = 0;
   for (const Change& p : planned) {
     const double t = offset + scale * p.t_s;
@@ -370,12 +519,21 @@ std::vector<Hold> holds_from_plan(const RateLog& log,
         "signal, and {} of the {} changes of {:g} deg/s or more found there are planned (at least half of each must "
         "match); likely cause: {}",
         pairs.size(), planned_inside, large_explained, large, large_dps, cause);
-    if (!options.accept_plan_mismatch) throw_at(log.source, 0, text + "; --accept-plan-mismatch segments anyway");
+    if (!options.accept_plan_mismatch) throw_at(log.source(), 0, text + "; --accept-plan-mismatch segments anyway");
     result.warnings.push_back(text + "; segmented anyway (--accept-plan-mismatch)");
   }
   for (Hold& h : holds) {
     h.begin_s = offset + scale * h.begin_s;
     h.end_s = offset + scale * h.end_s;
+  }
+  for (std::size_t k = 0; k < holds.size(); ++k) {
+    const Hold& h = holds[k];
+    const double t0 = h.begin_s + options.settle_s, t1 = h.end_s - options.settle_s;
+    if (t1 > log_end_s)
+      throw_at(
+          log.source(), 0,
+          fmt::format("the log ends at t = {:.2f} s but {} needs data until {:.2f} s: the log is shorter than the plan",
+                      log_end_s, describe(k, h.axis, h.rate_dps, t0, t1), t1));
   }
   return holds;
 }
@@ -392,22 +550,46 @@ void SegmentOptions::validate() const {
   if (!(full_scale_dps > 0)) throw_usage("the full scale must be > 0 deg/s");
 }
 
-SegmentResult segment(const RateLog& log, const RatePlan* plan, const SegmentOptions& o) {
+namespace {
+
+SegmentResult segment_blocks(Blocks& blocks, const RatePlan* plan, const SegmentOptions& o) {
   o.validate();
-  if (log.rows() < 2) throw_at(log.source, 0, "the log has fewer than 2 rows");
+  sample_rate_hz(blocks);  // a log of fewer than 2 rows, or without a sample rate, is refused first
   SegmentResult result;
-  result.table.source = log.source;
-  if (log.has_true_rate()) {
+  result.table.source = blocks.source();
+  std::vector<Accumulated> sums;
+  if (blocks.has_true_rate()) {
     result.method = SegmentMethod::true_rate;
-    collect(log, holds_from_true_rate(log, plan, o, result), o, false, result);
+    const std::vector<Hold> holds = holds_from_true_rate(blocks, plan, o, sums, result);
+    collect(blocks.source(), holds, sums, o, false, result);
   } else {
     if (!plan)
-      throw_at(log.source, 0, "the log has no true-rate columns (wx, wy, wz): give the plan it was recorded with");
+      throw_at(blocks.source(), 0,
+               "the log has no true-rate columns (wx, wy, wz): give the plan it was recorded with");
     result.method = SegmentMethod::plan_timing;
-    collect(log, holds_from_plan(log, *plan, o, result), o, true, result);
+    const std::vector<Hold> holds = holds_from_plan(blocks, *plan, o, result);
+    collect(blocks.source(), holds, sums_of_holds(blocks, holds, o), o, true, result);
   }
-  if (result.table.rows.empty()) throw_at(log.source, 0, "no plateau left after segmenting");
+  if (result.table.rows.empty()) throw_at(blocks.source(), 0, "no plateau left after segmenting");
   return result;
+}
+
+}  // namespace
+
+SegmentResult segment(const RateLog& log, const RatePlan* plan, const SegmentOptions& o) {
+  MemoryBlocks blocks(log);
+  return segment_blocks(blocks, plan, o);
+}
+
+SegmentResult segment_file(const std::string& path,
+                           const LogReadOptions& read,
+                           const RatePlan* plan,
+                           const SegmentOptions& o) {
+  o.validate();
+  FileBlocks blocks(path, read);
+  // With true-rate columns one pass; by plan timing two (the block means, then the plateaus).
+  blocks.set_passes(blocks.has_true_rate() ? 1 : 2);
+  return segment_blocks(blocks, plan, o);
 }
 
 }  // namespace gyrocal

@@ -1,4 +1,6 @@
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 
 #include "gyrocal/segment/segment.hpp"
 #include "gyrocal/sim/sim.hpp"
@@ -154,6 +156,68 @@ TEST(Segment, BadInputIsRefusedClearly) {
   other.timing.hold_s = 500;
   const RatePlan wrong = make_rate_list_plan(other);
   test::expect_error([&] { segment(without_true_rate(log), &wrong); }, {"cal.csv", "cannot place the plan"});
+}
+
+void expect_same_tables(const SegmentResult& a, const SegmentResult& b) {
+  ASSERT_EQ(a.table.rows.size(), b.table.rows.size());
+  for (std::size_t k = 0; k < a.table.rows.size(); ++k) {
+    const Plateau& p = a.table.rows[k];
+    const Plateau& q = b.table.rows[k];
+    EXPECT_EQ(p.axis, q.axis) << k;
+    EXPECT_EQ(p.rate_dps, q.rate_dps) << k;
+    EXPECT_EQ(p.n, q.n) << k;
+    EXPECT_EQ(p.raw_dps, q.raw_dps) << k;  // bit for bit: the same sums in the same order
+    EXPECT_EQ(p.raw_sd_dps, q.raw_sd_dps) << k;
+    EXPECT_EQ(p.true_dps, q.true_dps) << k;
+    EXPECT_EQ(p.t_start_s, q.t_start_s) << k;
+    EXPECT_EQ(p.t_end_s, q.t_end_s) << k;
+  }
+  EXPECT_EQ(a.warnings, b.warnings);
+  EXPECT_EQ(a.method, b.method);
+  EXPECT_EQ(a.offset_s, b.offset_s);
+  EXPECT_EQ(a.clock_scale, b.clock_scale);
+}
+
+// Streamed from the file, in blocks of a few MiB, segmentation gives what it gives on the log in
+// memory: with true-rate columns and by plan timing, with saturated samples, and the same errors.
+TEST(Segment, AFileStreamedInBlocksSegmentsAsTheLogInMemory) {
+  SeriesPlanOptions po;
+  po.timing.hold_s = 30;
+  const RatePlan plan = make_series_plan(po);
+  const DeviceProfile d = with_sample_rate(test::clean_device(), 500);  // about a million rows: several blocks
+  const RateLog log = simulate(plan, d);
+  const auto dir = test::temp_dir("segment-stream");
+  const std::string with = (dir / "with.csv").string(), without = (dir / "without.csv").string();
+  write_log(with, log);
+  write_log(without, without_true_rate(log));
+  EXPECT_GT(std::filesystem::file_size(with), std::size_t{8} << 20);
+  SegmentOptions o;
+  o.full_scale_dps = 70;  // the 75 deg/s plateaus saturate: warnings in both
+  for (const std::string& path : {with, without}) {
+    std::vector<double> progress;
+    LogReadOptions read;
+    read.progress = [&](double f) { progress.push_back(f); };
+    const SegmentResult streamed = segment_file(path, read, &plan, o);
+    const SegmentResult whole = segment(read_log(path), &plan, o);
+    expect_same_tables(streamed, whole);
+    EXPECT_FALSE(streamed.warnings.empty());
+    EXPECT_EQ(streamed.table.source, path);
+    ASSERT_FALSE(progress.empty());
+    EXPECT_TRUE(std::is_sorted(progress.begin(), progress.end()));
+    EXPECT_GT(progress.back(), 0.99);
+    EXPECT_LE(progress.back(), 1.0);
+  }
+  EXPECT_EQ(segment_file(without, {}, &plan, o).method, SegmentMethod::plan_timing);
+  // The same errors, naming the file.
+  SegmentOptions many;
+  many.min_samples = 100000;
+  test::expect_error([&] { segment_file(with, {}, nullptr, many); }, {with, "plateau 1", "expected at least 100000"});
+  test::expect_error([&] { segment_file(without, {}, nullptr); }, {without, "no true-rate columns"});
+  RateListPlanOptions longer;
+  longer.rates_dps = {10, 20, 30, 40, 50, 60, 70};
+  longer.timing.hold_s = 2000;
+  const RatePlan too_long = make_rate_list_plan(longer);
+  test::expect_error([&] { segment_file(without, {}, &too_long); }, {without, "cannot place the plan"});
 }
 
 }  // namespace
