@@ -35,6 +35,7 @@ bench: bench-deps build
 
 bench-day: bench-deps build
 	bench/allan_day.sh $(BUILD)
+	bench/segment_day.sh $(BUILD)
 
 # The whole test suite under AddressSanitizer and UndefinedBehaviorSanitizer (clang).
 asan-build: deps

@@ -52,8 +52,8 @@ void add_compare(CLI::App& app) {
       ->default_val(f->restarts)
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--sensed-only", f->sensed_only,
-               "Score only the rates the gyro senses: leave out the plateaus below the threshold that gyrocal metrics "
-               "finds on these means, per axis");
+                "Score only the rates the gyro senses: leave out the plateaus below the threshold that gyrocal metrics "
+                "finds on these means, per axis");
   add_segment_flags(cmd, f->seg);
   cmd->callback([f] {
     check_paths({f->means, f->validation_log, f->validation_means, f->seg.plan_path}, {f->json});

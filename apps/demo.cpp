@@ -133,7 +133,8 @@ void add_demo(CLI::App& app) {
         "Which model to use: every model type, fitted again without each rate (poly of degree 3, the network\n"
         "with 5 restarts inside each fold)\n{}\n",
         comparison_table(comparison));
-    fmt::print("The same, on the rates the gyro senses (gyrocal compare --sensed-only)\n{}", comparison_table(sensed, false));
+    fmt::print("The same, on the rates the gyro senses (gyrocal compare --sensed-only)\n{}",
+               comparison_table(sensed, false));
     info(fmt::format("demo: {:.2f} s", seconds));
   });
 }

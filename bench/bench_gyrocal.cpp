@@ -250,7 +250,8 @@ void BM_NnPredictOneCore(benchmark::State& state) {
   constexpr std::size_t kBatch = 32768;
   for (auto _ : state) {
     for (std::size_t first = 0; first < n; first += kBatch) {
-      const double* in[3] = {log.raw_dps(0).data() + first, log.raw_dps(1).data() + first, log.raw_dps(2).data() + first};
+      const double* in[3] = {log.raw_dps(0).data() + first, log.raw_dps(1).data() + first,
+                             log.raw_dps(2).data() + first};
       double* out[3] = {x.data() + first, y.data() + first, z.data() + first};
       model->rate_dps_batch(in, out, std::min(kBatch, n - first));
     }

@@ -22,6 +22,19 @@ echo "--- pandas (best of 3)"
 /usr/bin/python3 "$(dirname "$0")/pandas_read.py" "$log" 3
 echo "--- compensate the whole log (hyperfine)"
 "$gyrocal" fit --log "$log" --out "$work/linear.json" >/dev/null
-hyperfine --warmup 1 --runs 3 "$gyrocal compensate --model $work/linear.json --in $log --out $work/compensated.csv"
+# The output is removed before each run: replacing a file of the same size would add the kernel's
+# freeing of the old one's pages to every run.
+hyperfine --warmup 1 --runs 5 --prepare "rm -f $work/compensated.csv" \
+  "$gyrocal compensate --model $work/linear.json --in $log --out $work/compensated.csv"
+"$gyrocal" fit --log "$log" --model nn --out "$work/nn.json" --no-plots >/dev/null
+hyperfine --warmup 1 --runs 5 --prepare "rm -f $work/compensated.csv" \
+  "$gyrocal compensate --model $work/nn.json --in $log --out $work/compensated.csv"
+echo "--- segment the whole log, streamed: from the true-rate columns, then by plan timing"
+/usr/bin/time -f "true-rate columns: wall_s %e max_rss_kb %M" \
+  "$gyrocal" segment --log "$log" --plan "$work/long-plan.json" --out "$work/means-rate.csv" >/dev/null
+grep -v '^#' "$log" | cut -d, -f1-4,8- > "$work/no-rate.csv"  # t,gx,gy,gz,temp
+/usr/bin/time -f "plan timing: wall_s %e max_rss_kb %M" \
+  "$gyrocal" segment --log "$work/no-rate.csv" --plan "$work/long-plan.json" --out "$work/means-plan.csv" >/dev/null
+rm -f "$work/no-rate.csv"
 echo "--- gyrocal demo (hyperfine)"
 hyperfine --warmup 1 --runs 5 "$gyrocal demo --out $work/demo --seed 1"

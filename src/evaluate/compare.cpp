@@ -105,7 +105,8 @@ void CompareOptions::validate() const {
   if (bootstrap_resamples > 1000000) throw_usage("--bootstrap: at most 1000000 resamples");
   for (const CompareModel& m : models) find_model_type(m.type);
   for (double v : sensed_from_dps)
-    if (!(v >= 0) || !std::isfinite(v)) throw_usage(fmt::format("the sensed rates must start at a finite rate >= 0 deg/s, not {:g}", v));
+    if (!(v >= 0) || !std::isfinite(v))
+      throw_usage(fmt::format("the sensed rates must start at a finite rate >= 0 deg/s, not {:g}", v));
 }
 
 namespace {
@@ -276,8 +277,7 @@ Comparison compare_models(const PlateauTable& means, const CompareOptions& optio
   score(out, options);
   // A ranking needs at least one model scored: when every model failed somewhere, it is a failed
   // computation, with the reasons.
-  if (std::none_of(out.models.begin(), out.models.end(),
-                   [](const ModelComparison& m) { return m.failures.empty(); })) {
+  if (std::none_of(out.models.begin(), out.models.end(), [](const ModelComparison& m) { return m.failures.empty(); })) {
     std::string reasons;
     for (const ModelComparison& m : out.models)
       if (!m.failures.empty()) reasons += "; " + m.model + ": " + m.failures.front();

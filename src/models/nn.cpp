@@ -308,11 +308,10 @@ std::string NnModel::summary() const {
     const EpochRecord& best = training.epochs[static_cast<std::size_t>(training.best_epoch)];
     s += fmt::format("  trained with {} on {} {} ({} train / {} validation / {} test, divided by {})\n",
                      to_string(settings.train.trainer), train_count + val_count + test_count,
-                     settings.samples == TrainingSamples::means        ? "plateau means"
+                     settings.samples == TrainingSamples::means ? "plateau means"
                      : settings.raw_loss == RawLoss::statistics ? "raw samples (as per-plateau statistics)"
                                                                 : "raw samples",
-                     train_count, val_count,
-                     test_count, to_string(settings.divide));
+                     train_count, val_count, test_count, to_string(settings.divide));
     s += fmt::format("  stopped after {} epochs: {}; best validation epoch {}\n", training.epochs.back().epoch,
                      training.stop_text(), training.best_epoch);
     s += fmt::format("  MSE at the best epoch (scaled targets): train {:.3g}, validation {:.3g}, test {:.3g}\n",

@@ -23,10 +23,9 @@ constexpr double kRound = 6755399441055744.0;  // 1.5 * 2^52
 constexpr double kClamp = 40.0;                // exp(+-40): the logistic unit is 0 or 1 to 4.3e-18
 // exp(r) on |r| <= ln(2)/2: the polynomial of degree 9 through exp at the 10 Chebyshev nodes of
 // that interval, highest power first (relative error 2.0e-14 in exact arithmetic).
-constexpr double kExp[10] = {2.763264113294851e-06, 2.4884459759588766e-05, 0.00019841190646088097,
-                             0.0013888801749631114, 0.008333333367313043,   0.04166666704055213,
-                             0.16666666666615643,   0.4999999999943859,     1.0000000000000013,
-                             1.0000000000000135};
+constexpr double kExp[10] = {
+    2.763264113294851e-06, 2.4884459759588766e-05, 0.00019841190646088097, 0.0013888801749631114, 0.008333333367313043,
+    0.04166666704055213,   0.16666666666615643,    0.4999999999943859,     1.0000000000000013,    1.0000000000000135};
 constexpr int kGroup = 5;  // hidden units per shared division
 
 // g becomes exp(g) for g clamped to [-40, 40] (NaN stays NaN).
@@ -114,9 +113,9 @@ __attribute__((target("avx2,fma"))) void predict_avx2(const FoldedNetwork& f,
   predict_body<V4d, V4l>(f, in, out, n);
 }
 __attribute__((target("avx512f"))) void predict_avx512(const FoldedNetwork& f,
-                                                      const double* const in[3],
-                                                      double* const out[3],
-                                                      std::size_t n) {
+                                                       const double* const in[3],
+                                                       double* const out[3],
+                                                       std::size_t n) {
   predict_body<V8d, V8l>(f, in, out, n);
 }
 #endif
@@ -193,11 +192,8 @@ std::vector<double> predict_error_bound(const FoldedNetwork& f, double max_abs_i
   return bound;
 }
 
-void predict_folded(const FoldedNetwork& f,
-                    const double* const in[3],
-                    double* const out[3],
-                    std::size_t n,
-                    VectorPath path) {
+void predict_folded(
+    const FoldedNetwork& f, const double* const in[3], double* const out[3], std::size_t n, VectorPath path) {
   if (!vector_path_supported(path)) path = best_vector_path();
 #if defined(__x86_64__)
   if (path == VectorPath::avx512) return predict_avx512(f, in, out, n);

@@ -103,8 +103,8 @@ std::size_t TrainingData::count(int s) const {
 
 TrainingData summarise_groups(const TrainingData& d, const std::vector<std::size_t>& group) {
   const Eigen::Index n_in = d.inputs.rows(), n = d.inputs.cols();
-  if (group.size() != static_cast<std::size_t>(n) || d.subset.size() != group.size() ||
-      d.targets.cols() != n || (!d.weight.empty() && d.weight.size() != group.size()))
+  if (group.size() != static_cast<std::size_t>(n) || d.subset.size() != group.size() || d.targets.cols() != n ||
+      (!d.weight.empty() && d.weight.size() != group.size()))
     throw Error("training data: inputs, targets, subsets, weights and groups differ in size");
   auto weight = [&](Eigen::Index i) { return d.weight.empty() ? 1.0 : d.weight[static_cast<std::size_t>(i)]; };
   // Each (group, subset) pair in the order of its first sample.
@@ -112,8 +112,8 @@ TrainingData summarise_groups(const TrainingData& d, const std::vector<std::size
   std::vector<std::size_t> of(static_cast<std::size_t>(n));
   std::vector<Eigen::Index> first;
   for (Eigen::Index i = 0; i < n; ++i) {
-    const auto [it, added] = id.try_emplace({group[static_cast<std::size_t>(i)], d.subset[static_cast<std::size_t>(i)]},
-                                            first.size());
+    const auto [it, added] =
+        id.try_emplace({group[static_cast<std::size_t>(i)], d.subset[static_cast<std::size_t>(i)]}, first.size());
     if (added) first.push_back(i);
     of[static_cast<std::size_t>(i)] = it->second;
   }
@@ -164,9 +164,9 @@ constexpr std::size_t kChunk = 2048;  // samples per accumulation chunk (fixed: 
 
 // One subset's samples, copied once into contiguous columns so that every pass reads them in order.
 struct Subset {
-  Eigen::MatrixXd X, T;       // inputs and targets, one sample per column
-  Eigen::RowVectorXd w;       // weights (empty: 1 each)
-  double weight = 0;          // their sum (the count when unweighted)
+  Eigen::MatrixXd X, T;  // inputs and targets, one sample per column
+  Eigen::RowVectorXd w;  // weights (empty: 1 each)
+  double weight = 0;     // their sum (the count when unweighted)
   Eigen::Index size() const { return X.cols(); }
   std::size_t chunks() const { return (static_cast<std::size_t>(X.cols()) + kChunk - 1) / kChunk; }
   // Columns of chunk c: first and count.
@@ -237,7 +237,7 @@ Normal accumulate_one_hidden(const Network& net, const Subset& d, unsigned threa
   parallel_for(part.size(), threads, [&](std::size_t c) {
     const auto [first, M] = d.chunk(c);
     const Eigen::MatrixXd X = d.X.middleCols(first, M).transpose();  // M x I
-    Eigen::MatrixXd A(M, no);                                         // [a, 1] per sample
+    Eigen::MatrixXd A(M, no);                                        // [a, 1] per sample
     A.leftCols(H).noalias() = X * W1.transpose();
     A.leftCols(H).rowwise() += b1.transpose();
     activate(A.data(), static_cast<std::size_t>(M * H));
@@ -353,9 +353,8 @@ double mse(const Network& net, const Subset& d, unsigned threads) {
   std::vector<double> part(d.chunks(), 0.0);
   parallel_for(part.size(), threads, [&](std::size_t c) {
     const auto [first, M] = d.chunk(c);
-    const Eigen::RowVectorXd e2 = (net.forward_batch(d.X.middleCols(first, M)) - d.T.middleCols(first, M))
-                                      .colwise()
-                                      .squaredNorm();
+    const Eigen::RowVectorXd e2 =
+        (net.forward_batch(d.X.middleCols(first, M)) - d.T.middleCols(first, M)).colwise().squaredNorm();
     part[c] = d.w.size() > 0 ? e2.dot(d.w.segment(first, M)) : e2.sum();
   });
   double total = 0;

@@ -2,12 +2,12 @@
 // another path rounds twice.
 #include "vector_kernels.hpp"
 
-#include "vector_lanes.hpp"
-
 #include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <cstring>
+
+#include "vector_lanes.hpp"
 
 namespace gyrocal::internal {
 
@@ -100,9 +100,12 @@ bool vector_path_supported(VectorPath path) { return static_cast<int>(path) <= s
 
 std::string_view vector_path_name(VectorPath path) {
   switch (path) {
-    case VectorPath::avx512: return "AVX-512";
-    case VectorPath::avx2: return "AVX2";
-    case VectorPath::portable: break;
+    case VectorPath::avx512:
+      return "AVX-512";
+    case VectorPath::avx2:
+      return "AVX2";
+    case VectorPath::portable:
+      break;
   }
   return "portable (SSE2)";
 }

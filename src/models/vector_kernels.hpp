@@ -48,8 +48,12 @@ struct FoldedNetwork {
   std::vector<double> b2;  // 3
 };
 // A 3-H-3 network's weights theta (Network's order) and its scalings, folded.
-FoldedNetwork fold_network(const double* theta, int hidden, const double in_min[3], const double in_max[3],
-                           const double out_min[3], const double out_max[3]);
+FoldedNetwork fold_network(const double* theta,
+                           int hidden,
+                           const double in_min[3],
+                           const double in_max[3],
+                           const double out_min[3],
+                           const double out_max[3]);
 // out[k][s] for in[k][s], k = 0..2, s < n (structure of arrays; out[k] may be in[k]). tanh is
 // 2 / (1 + exp(-2 z)) - 1 with -2 z clamped to [-40, 40], exp by the same reduction as tanh_array
 // and a polynomial of degree 9 (interpolating exp at the 10 Chebyshev nodes of [-ln 2 / 2, ln 2 / 2];
@@ -59,10 +63,7 @@ FoldedNetwork fold_network(const double* theta, int hidden, const double in_min[
 // rounding, summed over the terms).
 inline constexpr double kPredictExpError = 2.1e-14;
 std::vector<double> predict_error_bound(const FoldedNetwork& net, double max_abs_input);
-void predict_folded(const FoldedNetwork& net,
-                    const double* const in[3],
-                    double* const out[3],
-                    std::size_t n,
-                    VectorPath path);
+void predict_folded(
+    const FoldedNetwork& net, const double* const in[3], double* const out[3], std::size_t n, VectorPath path);
 
 }  // namespace gyrocal::internal

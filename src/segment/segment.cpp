@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <fmt/format.h>
 #include <memory>
 #include <utility>
-#include <fmt/format.h>
 
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
@@ -61,8 +61,8 @@ class FileBlocks final : public Blocks {
       return nullptr;
     }
     if (options_.progress && reader_->file_size() > 0)
-      options_.progress((static_cast<double>(done_) + static_cast<double>(reader_->bytes_read()) /
-                                                          static_cast<double>(reader_->file_size())) /
+      options_.progress((static_cast<double>(done_) +
+                         static_cast<double>(reader_->bytes_read()) / static_cast<double>(reader_->file_size())) /
                         passes_);
     return &block_;
   }
@@ -251,7 +251,8 @@ std::vector<Hold> holds_from_true_rate(Blocks& blocks,
   }
   if (in_run) close_run(0);
   if (holds.empty())
-    throw_at(blocks.source(), 0, fmt::format("no constant-rate run of at least {:g} s in columns wx, wy, wz", min_hold));
+    throw_at(blocks.source(), 0,
+             fmt::format("no constant-rate run of at least {:g} s in columns wx, wy, wz", min_hold));
   if (plan) {
     if (holds.size() == plan->steps.size()) {
       for (std::size_t k = 0; k < holds.size(); ++k) {
@@ -309,11 +310,11 @@ struct Change {
   double size_dps = 0;  // magnitude of the step (planned: the rate)
 };
 
-// The gyro signal in means of 0.1 s blocks (all that change detection needs), in one pass: 24
+// The gyro signal in means of 0.1 s blocks (all that change detection needs), in one pass: 32
 // bytes per 0.1 s of log.
 struct BlockMeans {
   std::vector<std::array<double, 3>> mean;
-  std::vector<double> t_s;  // of each block's first sample
+  std::vector<double> t_s;            // of each block's first sample
   double begin_s = NAN, end_s = NAN;  // the log's first and last sample
 };
 
@@ -564,8 +565,7 @@ SegmentResult segment_blocks(Blocks& blocks, const RatePlan* plan, const Segment
     collect(blocks.source(), holds, sums, o, false, result);
   } else {
     if (!plan)
-      throw_at(blocks.source(), 0,
-               "the log has no true-rate columns (wx, wy, wz): give the plan it was recorded with");
+      throw_at(blocks.source(), 0, "the log has no true-rate columns (wx, wy, wz): give the plan it was recorded with");
     result.method = SegmentMethod::plan_timing;
     const std::vector<Hold> holds = holds_from_plan(blocks, *plan, o, result);
     collect(blocks.source(), holds, sums_of_holds(blocks, holds, o), o, true, result);

@@ -78,10 +78,10 @@ struct ModelComparison {
   std::size_t parameters = 0;                   // of the model fitted on all means
   BandSummary low, high;                        // cross-validation
   BandSummary validation_low, validation_high;  // on the validation table (count 0 without one)
-  std::vector<HeldOutError> held_out;     // every held-out plateau, sensed or not
-  std::vector<HeldOutError> validated;    // every validation plateau (the model fitted on all means)
-  std::vector<std::string> failures;      // folds the model could not be fitted in, with the reason
-  int low_rank = 0, high_rank = 0;        // 1 best in the band; 0: not ranked (a failure, or no rate in it)
+  std::vector<HeldOutError> held_out;           // every held-out plateau, sensed or not
+  std::vector<HeldOutError> validated;          // every validation plateau (the model fitted on all means)
+  std::vector<std::string> failures;            // folds the model could not be fitted in, with the reason
+  int low_rank = 0, high_rank = 0;              // 1 best in the band; 0: not ranked (a failure, or no rate in it)
 };
 
 struct Comparison {

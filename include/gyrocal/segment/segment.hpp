@@ -52,7 +52,8 @@ SegmentResult segment(const RateLog& log, const RatePlan* plan, const SegmentOpt
 // The same, the same result, from a log file read in blocks (read_log's formats and options;
 // read.progress is called over the whole work). With true-rate columns it reads the file once and
 // holds settle_s of samples; by plan timing it reads it twice, holding the gyro's 0.1 s means
-// in between (24 bytes per 0.1 s of log: 21 MB for a day).
+// and the change detection's sums on them in between (about 100 bytes per 0.1 s of log: 92 MB at
+// the peak for a day).
 SegmentResult segment_file(const std::string& path,
                            const LogReadOptions& read,
                            const RatePlan* plan,

@@ -71,8 +71,8 @@ TEST(Compensate, TheFileIsTheRoundedRatesInTheWritersForm) {
   const std::size_t n = 200'000;
   std::vector<double> t(n), g[3];
   for (auto& c : g) c.resize(n);
-  const double specials[] = {0.0000005, -0.0000005, 0.0000015, -0.0, 1e-7, -2.5e-6, 123456.7890125, 9.5e9, -1.25e12,
-                             0.1,       1e300,      -3.000001};
+  const double specials[] = {0.0000005,      -0.0000005, 0.0000015, -0.0, 1e-7,  -2.5e-6,
+                             123456.7890125, 9.5e9,      -1.25e12,  0.1,  1e300, -3.000001};
   for (std::size_t r = 0; r < n; ++r) {
     t[r] = 0.001 * static_cast<double>(r);
     g[0][r] = specials[r % std::size(specials)];

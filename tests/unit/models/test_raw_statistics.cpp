@@ -74,7 +74,7 @@ Bound third_order_bound(const Network& net, const Plateaus& p, const TrainingDat
   const Eigen::VectorXd& th = net.parameters();
   const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> W1(th.data(), H, 3);
   const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> W2(th.data() + 4 * H,
-                                                                                                      3, H);
+                                                                                                    3, H);
   const double omega = W1.operatorNorm(), w2 = W2.operatorNorm();
   const double* c = kTanhDerivative;
   const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
@@ -127,7 +127,7 @@ Bound third_order_bound(const Network& net, const Plateaus& p, const TrainingDat
       }
       double phi_b[4], phi_w[4];
       for (int q = 0; q < 4; ++q) phi_b[q] = out * c[q + 1] * std::pow(wh, q), phi_w[q] = c[q] * std::pow(wh, q);
-      add(3 * H + h, phi_b);  // b1(h)
+      add(3 * H + h, phi_b);                                      // b1(h)
       for (int o = 0; o < 3; ++o) add(4 * H + o * H + h, phi_w);  // W2(o, h)
     }
     const double phi_c[4] = {1, 0, 0, 0};
@@ -145,7 +145,8 @@ TEST(RawStatistics, PointsHaveTheGroupsCountMeanAndCovariance) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   double count = 0;
   for (std::size_t i = 0; i < p.plateau.size(); ++i)
-    if (p.plateau[i] == 0 && p.samples.subset[i] == subset) mean += p.samples.inputs.col(static_cast<Eigen::Index>(i)), ++count;
+    if (p.plateau[i] == 0 && p.samples.subset[i] == subset)
+      mean += p.samples.inputs.col(static_cast<Eigen::Index>(i)), ++count;
   mean /= count;
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   for (std::size_t i = 0; i < p.plateau.size(); ++i)

@@ -115,7 +115,8 @@ TEST(VectorKernels, PredictionIsWithinItsBoundOfExactArithmeticOnEveryPath) {
       double worst = 0;
       for (std::size_t s = 0; s < n; ++s) {
         const Eigen::Vector3d ref = reference_rate(m, {x[0][s], x[1][s], x[2][s]});
-        const Eigen::Vector3d exact_double = net.forward(m.input_scaling().to_unit(Eigen::Vector3d(x[0][s], x[1][s], x[2][s])));
+        const Eigen::Vector3d exact_double =
+            net.forward(m.input_scaling().to_unit(Eigen::Vector3d(x[0][s], x[1][s], x[2][s])));
         const Eigen::Vector3d in_double = m.target_scaling().from_unit(exact_double);
         for (int k = 0; k < 3; ++k) {
           EXPECT_LE(std::abs(y[k][s] - ref[k]), bound[k]) << internal::vector_path_name(p) << " sample " << s;
