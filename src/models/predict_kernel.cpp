@@ -16,11 +16,7 @@ using namespace lanes;
 
 namespace {
 
-constexpr double kLog2e = 1.4426950408889634;
-constexpr double kLn2Hi = 6.93147180369123816490e-01;  // ln 2 = kLn2Hi + kLn2Lo (Cody and Waite)
-constexpr double kLn2Lo = 1.90821492927058770002e-10;
-constexpr double kRound = 6755399441055744.0;  // 1.5 * 2^52
-constexpr double kClamp = 40.0;                // exp(+-40): the logistic unit is 0 or 1 to 4.3e-18
+constexpr double kClamp = 40.0;  // exp(+-40): the logistic unit is 0 or 1 to 4.3e-18
 // exp(r) on |r| <= ln(2)/2: the polynomial of degree 9 through exp at the 10 Chebyshev nodes of
 // that interval, highest power first (relative error 2.0e-14 in exact arithmetic).
 constexpr double kExp[10] = {
@@ -34,13 +30,12 @@ template <class VD, class VL>
   const VD lo = VD{} - kClamp, hi = VD{} + kClamp;
   g = hi < g ? hi : g;  // these two selects are min and max that keep a NaN
   g = g < lo ? lo : g;
-  VD k = g * kLog2e + kRound;
-  const VL k_bits = __builtin_bit_cast(VL, k);
-  k = k - kRound;
-  const VD r = (g - k * kLn2Hi) - k * kLn2Lo;
-  VD p = VD{} + kExp[0];
-  for (int i = 1; i < 10; ++i) p = p * r + kExp[i];
-  g = p * __builtin_bit_cast(VD, (k_bits + 1023) << 52);  // 2^k, k in [-58, 58]
+  VD r;
+  VL k_bits;
+  reduce_ln2(g, r, k_bits);  // k is in [-58, 58]
+  g = VD{} + kExp[0];
+  for (int i = 1; i < 10; ++i) g = g * r + kExp[i];
+  times_2k(g, k_bits);
 }
 
 template <class VD, class VL>

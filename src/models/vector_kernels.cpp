@@ -15,14 +15,7 @@ using namespace lanes;
 
 namespace {
 
-// exp(x) = 2^k exp(r), x = k ln 2 + r: ln 2 in two parts, the first with 11 trailing zero bits so
-// that k * kLn2Hi is exact for |k| < 2^11 (W. J. Cody, W. Waite, "Software Manual for the
-// Elementary Functions", 1980).
-constexpr double kLog2e = 1.4426950408889634;
-constexpr double kLn2Hi = 6.93147180369123816490e-01;
-constexpr double kLn2Lo = 1.90821492927058770002e-10;
-constexpr double kRound = 6755399441055744.0;  // 1.5 * 2^52: adding it rounds to an integer in the low bits
-constexpr double kClamp = 20.0;                // tanh(20) = 1 - 8.5e-18, which rounds to 1
+constexpr double kClamp = 20.0;  // tanh(20) = 1 - 8.5e-18, which rounds to 1
 // 1/k! for k = 12 down to 1.
 constexpr double kTaylor[12] = {1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0,
                                 1.0 / 40320.0,     1.0 / 5040.0,     1.0 / 720.0,     1.0 / 120.0,
@@ -36,15 +29,13 @@ template <class VD, class VL>
   VD a = __builtin_bit_cast(VD, bits & ~sign);
   const VL big = a > kClamp;  // false for NaN, which goes through as NaN
   a = __builtin_bit_cast(VD, (big & __builtin_bit_cast(VL, VD{} + kClamp)) | (~big & __builtin_bit_cast(VL, a)));
-  const VD x = a * -2.0;
-  VD k = x * kLog2e + kRound;
-  const VL k_bits = __builtin_bit_cast(VL, k);
-  k = k - kRound;
-  const VD r = (x - k * kLn2Hi) - k * kLn2Lo;
-  VD p = VD{} + kTaylor[0];
-  for (int i = 1; i < 12; ++i) p = p * r + kTaylor[i];
-  p = p * r + 1.0;
-  const VD e = p * __builtin_bit_cast(VD, (k_bits + 1023) << 52);  // times 2^k: k is in [-58, 0]
+  VD r;
+  VL k_bits;
+  reduce_ln2(a * -2.0, r, k_bits);  // k is in [-58, 0]
+  VD e = VD{} + kTaylor[0];
+  for (int i = 1; i < 12; ++i) e = e * r + kTaylor[i];
+  e = e * r + 1.0;
+  times_2k(e, k_bits);
   const VD t = (1.0 - e) / (1.0 + e);
   z = __builtin_bit_cast(VD, __builtin_bit_cast(VL, t) | (bits & sign));
 }

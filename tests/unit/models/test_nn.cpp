@@ -62,50 +62,40 @@ TEST(Network, NormalEquationsAgreeWithTheExplicitJacobian) {
       d.subset.push_back(i % 3);
     }
     const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
-    Eigen::MatrixXd JtJ = Eigen::MatrixXd::Zero(P, P);
-    Eigen::VectorXd Jte = Eigen::VectorXd::Zero(P);
-    double sse = 0;
-    for (int i = 0; i < n; ++i) {
-      if (d.subset[static_cast<std::size_t>(i)] != 0) continue;
-      Eigen::VectorXd y;
-      Eigen::MatrixXd J;
-      net.jacobian(d.inputs.col(i), y, J);
-      const Eigen::VectorXd e = y - d.targets.col(i);
-      JtJ += J.transpose() * J;
-      Jte += J.transpose() * e;
-      sse += e.squaredNorm();
-    }
-    for (bool structured : {true, false}) {
-      const NormalEquations ne = normal_equations(net, d, 0, structured);
-      EXPECT_LT((ne.JtJ - JtJ).cwiseAbs().maxCoeff(), 1e-9 * JtJ.cwiseAbs().maxCoeff()) << structured;
-      EXPECT_LT((ne.Jte - Jte).cwiseAbs().maxCoeff(), 1e-9 * Jte.cwiseAbs().maxCoeff()) << structured;
-      EXPECT_NEAR(ne.sse, sse, 1e-9 * sse);
-    }
-    // Weighted samples count as that many: each sum is the explicit one with w_i per sample.
+    Eigen::MatrixXd JtJ;
+    Eigen::VectorXd Jte;
+    double sse = 0, weight = 0;
+    // The sums from the explicit Jacobian, each sample counted by its weight (1 without weights),
+    // against normal_equations both ways.
+    auto check = [&] {
+      JtJ = Eigen::MatrixXd::Zero(P, P);
+      Jte = Eigen::VectorXd::Zero(P);
+      sse = 0;
+      weight = 0;
+      for (int i = 0; i < n; ++i) {
+        if (d.subset[static_cast<std::size_t>(i)] != 0) continue;
+        Eigen::VectorXd y;
+        Eigen::MatrixXd J;
+        net.jacobian(d.inputs.col(i), y, J);
+        const Eigen::VectorXd e = y - d.targets.col(i);
+        const double w = d.weight.empty() ? 1.0 : d.weight[static_cast<std::size_t>(i)];
+        JtJ += w * J.transpose() * J;
+        Jte += w * J.transpose() * e;
+        sse += w * e.squaredNorm();
+        weight += w;
+      }
+      for (bool structured : {true, false}) {
+        const NormalEquations ne = normal_equations(net, d, 0, structured);
+        EXPECT_LT((ne.JtJ - JtJ).cwiseAbs().maxCoeff(), 1e-9 * JtJ.cwiseAbs().maxCoeff()) << structured;
+        EXPECT_LT((ne.Jte - Jte).cwiseAbs().maxCoeff(), 1e-9 * Jte.cwiseAbs().maxCoeff()) << structured;
+        EXPECT_NEAR(ne.sse, sse, 1e-9 * sse);
+      }
+    };
+    check();
+    // Weighted samples count as that many.
     d.weight.resize(static_cast<std::size_t>(n));
     for (double& w : d.weight) w = 0.1 + 3 * rng.uniform();
-    JtJ.setZero();
-    Jte.setZero();
-    sse = 0;
-    double weight = 0;
-    for (int i = 0; i < n; ++i) {
-      if (d.subset[static_cast<std::size_t>(i)] != 0) continue;
-      Eigen::VectorXd y;
-      Eigen::MatrixXd J;
-      net.jacobian(d.inputs.col(i), y, J);
-      const Eigen::VectorXd e = y - d.targets.col(i);
-      const double w = d.weight[static_cast<std::size_t>(i)];
-      JtJ += w * J.transpose() * J;
-      Jte += w * J.transpose() * e;
-      sse += w * e.squaredNorm();
-      weight += w;
-    }
-    for (bool structured : {true, false}) {
-      const NormalEquations ne = normal_equations(net, d, 0, structured);
-      EXPECT_LT((ne.JtJ - JtJ).cwiseAbs().maxCoeff(), 1e-9 * JtJ.cwiseAbs().maxCoeff()) << structured;
-      EXPECT_LT((ne.Jte - Jte).cwiseAbs().maxCoeff(), 1e-9 * Jte.cwiseAbs().maxCoeff()) << structured;
-      EXPECT_NEAR(ne.sse, sse, 1e-9 * sse);
-    }
+    check();
     EXPECT_NEAR(subset_mse(net, d, 0), sse / (weight * 3), 1e-9 * sse / weight);
   }
 }
