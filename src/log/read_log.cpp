@@ -58,14 +58,16 @@ std::size_t parse_body(const char* begin,
   out.columns.resize(layout.ncols);
   for (auto& c : out.columns) sized_column(c, offset[nparts]);
   std::vector<Part> parts(nparts);
-  std::vector<double> first_t(nparts, NAN), part_last_t(nparts, NAN);
-  part_last_t[0] = last_t;  // the first part checks its first row against the text before it
+  std::vector<double> first_t(nparts, NAN);
   parallel_for(nparts, static_cast<unsigned>(nparts), [&](std::size_t k) {
     Part& part = parts[k];
     for (auto& c : out.columns) part.dest.push_back(c.data() + offset[k]);
     part.capacity = bound[k];
+    // The first part checks its first row against the text before it; each keeps its own last
+    // time on its own stack (written every row, it must share no cache line with another's).
+    double part_last_t = k == 0 ? last_t : NAN;
     // The first part reports progress for all: the parts are of equal size and run together.
-    parse_lines(cuts[k], cuts[k + 1], layout, 0, part, part_last_t[k], k == 0 ? progress : nullptr);
+    parse_lines(cuts[k], cuts[k + 1], layout, 0, part, part_last_t, k == 0 ? progress : nullptr);
     if (part.rows > 0) first_t[k] = part.dest[static_cast<std::size_t>(layout.t)][0];
   });
   // Part k starts on first_line plus the lines of the parts before it.

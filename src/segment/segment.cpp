@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <fmt/format.h>
 #include <memory>
 #include <utility>
@@ -201,16 +200,19 @@ std::vector<Hold> holds_from_true_rate(Blocks& blocks,
   struct Pending {
     double t, g[3], w[3];
   };
-  std::deque<Pending> pending;
+  // A queue in one vector: taken from `head`, compacted when half of it is taken.
+  std::vector<Pending> pending;
+  std::size_t head = 0;
   std::vector<Hold> holds;
   bool in_run = false;
   double run_w[3] = {0, 0, 0}, run_begin = 0, run_last = 0;
   Accumulated acc;
   auto close_run = [&](std::size_t next_line) {
     const double t1 = run_last - o.settle_s;
-    for (const Pending& p : pending)
-      if (p.t <= t1) acc.add(p.t, p.g, p.w, limit);
+    for (std::size_t k = head; k < pending.size(); ++k)
+      if (pending[k].t <= t1) acc.add(pending[k].t, pending[k].g, pending[k].w, limit);
     pending.clear();
+    head = 0;
     if (run_last - run_begin + dt >= min_hold) {
       int axis = 0;
       double largest = 0;
@@ -239,13 +241,16 @@ std::vector<Hold> holds_from_true_rate(Blocks& blocks,
       }
       run_last = t[r];
       if (t[r] >= run_begin + o.settle_s) {
-        acc.mark_line(b->line_of(r));
+        if (!acc.has_line) acc.mark_line(b->line_of(r));
         pending.push_back({t[r], {(*g[0])[r], (*g[1])[r], (*g[2])[r]}, {wr[0], wr[1], wr[2]}});
       }
       // Samples settle_s or more before this one, of the same run, are in the window.
-      while (!pending.empty() && pending.front().t <= t[r] - o.settle_s) {
-        acc.add(pending.front().t, pending.front().g, pending.front().w, limit);
-        pending.pop_front();
+      const double ready = t[r] - o.settle_s;
+      for (; head < pending.size() && pending[head].t <= ready; ++head)
+        acc.add(pending[head].t, pending[head].g, pending[head].w, limit);
+      if (head > 4096 && 2 * head > pending.size()) {
+        pending.erase(pending.begin(), pending.begin() + static_cast<long>(head));
+        head = 0;
       }
     }
   }
@@ -278,26 +283,31 @@ std::vector<Hold> holds_from_true_rate(Blocks& blocks,
 }
 
 // The sums of the holds' windows [begin + settle, end - settle], in one pass over the log; the
-// holds are in time order.
+// holds are in time order. Each block gives each window it overlaps a range of its rows.
 std::vector<Accumulated> sums_of_holds(Blocks& blocks, const std::vector<Hold>& holds, const SegmentOptions& o) {
   std::vector<Accumulated> sums(holds.size());
+  std::vector<double> t0(holds.size()), t1(holds.size());
+  for (std::size_t j = 0; j < holds.size(); ++j) {
+    t0[j] = holds[j].begin_s + o.settle_s;
+    t1[j] = holds[j].end_s - o.settle_s;
+  }
   const double limit = saturation_limit(o);
-  std::size_t k = 0;  // the first hold whose window has not ended
+  std::size_t k = 0;  // the first window that may still get rows
   blocks.rewind();
   while (const RateLog* b = blocks.next()) {
     const auto& t = b->t_s();
+    if (t.empty()) continue;
     const std::vector<double>* g[3] = {&b->raw_dps(0), &b->raw_dps(1), &b->raw_dps(2)};
-    for (std::size_t r = 0; r < t.size(); ++r) {
-      for (; k < holds.size() && t[r] > holds[k].end_s - o.settle_s; ++k)
-        sums[k].mark_line(b->line_of(r));  // no sample in the window: the first one after it
-      for (std::size_t j = k; j < holds.size() && t[r] >= holds[j].begin_s + o.settle_s; ++j) {
-        sums[j].mark_line(b->line_of(r));
-        if (t[r] <= holds[j].end_s - o.settle_s) {
-          const double g3[3] = {(*g[0])[r], (*g[1])[r], (*g[2])[r]};
-          sums[j].add(t[r], g3, nullptr, limit);
-        }
+    for (std::size_t j = k; j < holds.size() && t0[j] <= t.back(); ++j) {
+      const auto first = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), t0[j]) - t.begin());
+      const auto last = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), t1[j]) - t.begin());
+      if (!sums[j].has_line) sums[j].mark_line(b->line_of(first));  // the first row at or after t0
+      for (std::size_t r = first; r < last; ++r) {
+        const double g3[3] = {(*g[0])[r], (*g[1])[r], (*g[2])[r]};
+        sums[j].add(t[r], g3, nullptr, limit);
       }
     }
+    while (k < holds.size() && t1[k] <= t.back()) ++k;
   }
   return sums;
 }
