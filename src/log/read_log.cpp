@@ -301,7 +301,9 @@ bool LogReader::next(RateLog& block) {
         stop = nl + 1;
       }
     }
-    s.line += parse_body(begin, stop, s.layout, threads, s.path, s.line, s.last_t, block, nullptr);
+    // A small block is not worth a second thread.
+    const unsigned parts = static_cast<std::size_t>(stop - begin) < (std::size_t{256} << 10) ? 1 : threads;
+    s.line += parse_body(begin, stop, s.layout, parts, s.path, s.line, s.last_t, block, nullptr);
     s.pos = static_cast<std::size_t>(stop - s.buffer.data());
     const std::size_t n = block.columns[0].size();
     if (n == 0 && s.pos == s.buffer.size() && s.eof) return false;
