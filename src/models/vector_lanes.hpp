@@ -27,18 +27,18 @@ template <class VD>
   std::memcpy(p, &v, sizeof v);
 }
 
-// Each file that includes this compiles these with its own contraction setting: internal
-// linkage keeps the two files' versions apart.
-namespace {
-
 // exp(x) = 2^k exp(r), x = k ln 2 + r, |r| <= ln(2) / 2: ln 2 in two parts, the first with 11
 // trailing zero bits so that k * kLn2Hi is exact for |k| < 2^11 (W. J. Cody, W. Waite, "Software
 // Manual for the Elementary Functions", 1980). k is rounded by adding 1.5 * 2^52, which leaves it
 // in the low bits of the sum.
-constexpr double kLog2e = 1.4426950408889634;
-constexpr double kLn2Hi = 6.93147180369123816490e-01;
-constexpr double kLn2Lo = 1.90821492927058770002e-10;
-constexpr double kRound = 6755399441055744.0;
+inline constexpr double kLog2e = 1.4426950408889634;
+inline constexpr double kLn2Hi = 6.93147180369123816490e-01;
+inline constexpr double kLn2Lo = 1.90821492927058770002e-10;
+inline constexpr double kRound = 6755399441055744.0;
+
+// Each file that includes this compiles these with its own contraction setting: internal
+// linkage keeps the two files' versions apart.
+namespace {
 
 // r for x, and the bits that hold k.
 template <class VD, class VL>
