@@ -429,18 +429,22 @@ char* write_millionths(char* p, long long n) {
   return p + (end - pos);
 }
 
+double round_half_away(double v) {
+  if (!(std::abs(v) < 4503599627370496.0)) return std::round(v);
+  double whole = static_cast<double>(static_cast<long long>(v));
+  const double fraction = v - whole;
+  if (fraction >= 0.5)
+    whole += 1.0;
+  else if (fraction <= -0.5)
+    whole -= 1.0;
+  return whole;
+}
+
 char* write_csv_number(char* p, double value) {
   // n / 1e6 is the double nearest n millionths, so when it equals value the decimal digits of n
   // (with the point six places in) read back to value exactly.
   if (std::abs(value) < 9e9) {
-    const double scaled = value * 1e6;
-    // The nearest integer, half away from zero: exact below 2^53, as |scaled| < 9e15 is.
-    long long n = static_cast<long long>(scaled);
-    const double fraction = scaled - static_cast<double>(n);
-    if (fraction >= 0.5)
-      ++n;
-    else if (fraction <= -0.5)
-      --n;
+    const auto n = static_cast<long long>(round_half_away(value * 1e6));
     if (static_cast<double>(n) / 1e6 == value && !(n == 0 && std::signbit(value))) return write_millionths(p, n);
   }
   const auto result = std::to_chars(p, p + kCsvNumberMax, value);

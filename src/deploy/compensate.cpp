@@ -75,19 +75,6 @@ std::vector<std::string> output_names(const Model& model, std::vector<std::strin
   return names;
 }
 
-// round(v) half away from zero, as std::round, without its library call: exact for |v| < 2^52
-// (v - trunc(v) is exact there), std::round beyond.
-double round_half_away(double v) {
-  if (!(std::abs(v) < 4503599627370496.0)) return std::round(v);
-  double whole = static_cast<double>(static_cast<long long>(v));
-  const double fraction = v - whole;
-  if (fraction >= 0.5)
-    whole += 1.0;
-  else if (fraction <= -0.5)
-    whole -= 1.0;
-  return whole;
-}
-
 // The text of rows [first, last) of a compensated block: the rounded columns rounded, every
 // number as the CSV writer writes it. A non-finite compensated value stops the rows there and is
 // reported by its row.

@@ -110,10 +110,4 @@ void tanh_array(const double* in, double* out, std::size_t n, VectorPath path) {
   tanh_portable(in, out, n);
 }
 
-double tanh_one(double z) {
-  double t = 0;
-  tanh_array(&z, &t, 1);
-  return t;
-}
-
 }  // namespace gyrocal::internal

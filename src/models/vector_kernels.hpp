@@ -35,7 +35,6 @@ std::string_view vector_path_name(VectorPath path);  // "portable (SSE2)", "AVX2
 inline constexpr double kTanhMaxError = 4e-16;
 void tanh_array(const double* in, double* out, std::size_t n, VectorPath path);
 inline void tanh_array(const double* in, double* out, std::size_t n) { tanh_array(in, out, n, best_vector_path()); }
-double tanh_one(double z);  // the same function for one value (the same bits as in an array)
 
 // A network with 3 inputs, one tanh hidden layer of H units and 3 linear outputs, with the input
 // and output scalings folded into its weights and tanh(z) written as 2 / (1 + exp(-2 z)) - 1:

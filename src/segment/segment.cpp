@@ -185,11 +185,12 @@ void collect(const std::string& source,
 // more before its last: it waits in `pending` until a later sample of the run (or the run's end)
 // shows which, so the memory held is settle_s of samples, whatever the log's length.
 std::vector<Hold> holds_from_true_rate(Blocks& blocks,
+                                       double sample_rate_hz,
                                        const RatePlan* plan,
                                        const SegmentOptions& o,
                                        std::vector<Accumulated>& sums,
                                        SegmentResult& result) {
-  const double dt = 1.0 / sample_rate_hz(blocks);
+  const double dt = 1.0 / sample_rate_hz;
   double min_hold = o.min_hold_s;
   if (plan) {
     double shortest = plan->steps.front().hold_s;
@@ -328,9 +329,8 @@ struct BlockMeans {
   double begin_s = NAN, end_s = NAN;  // the log's first and last sample
 };
 
-BlockMeans block_means(Blocks& blocks) {
-  const double fs = sample_rate_hz(blocks);
-  const std::size_t block = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(0.1 * fs)));
+BlockMeans block_means(Blocks& blocks, double sample_rate_hz) {
+  const std::size_t block = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(0.1 * sample_rate_hz)));
   BlockMeans out;
   std::array<double, 3> sum = {0, 0, 0};
   std::size_t count = 0;
@@ -404,10 +404,8 @@ std::vector<Change> detect_changes(const BlockMeans& blocks) {
   return changes;
 }
 
-std::vector<Hold> holds_from_plan(Blocks& log,
-                                  const RatePlan& plan,
-                                  const SegmentOptions& options,
-                                  SegmentResult& result) {
+std::vector<Hold> holds_from_plan(
+    Blocks& log, double sample_rate_hz, const RatePlan& plan, const SegmentOptions& options, SegmentResult& result) {
   std::vector<Hold> holds;
   std::vector<Change> planned;  // nominal changes at the ramp centres
   for (const PlanPhase& ph : plan_timeline(plan)) {
@@ -420,7 +418,7 @@ std::vector<Hold> holds_from_plan(Blocks& log,
     if (ph.kind == PhaseKind::ramp_up) planned.push_back({0.5 * (ph.start_s + ph.end_s), axis, sign, size});
     if (ph.kind == PhaseKind::ramp_down) planned.push_back({0.5 * (ph.start_s + ph.end_s), axis, -sign, size});
   }
-  const BlockMeans means = block_means(log);
+  const BlockMeans means = block_means(log, sample_rate_hz);
   const std::vector<Change> detected = detect_changes(means);
   result.changes_detected = detected.size();
   result.changes_planned = planned.size();
@@ -565,19 +563,21 @@ namespace {
 
 SegmentResult segment_blocks(Blocks& blocks, const RatePlan* plan, const SegmentOptions& o) {
   o.validate();
-  sample_rate_hz(blocks);  // a log of fewer than 2 rows, or without a sample rate, is refused first
+  // Found once, from the first rows (which leaves the blocks at the start): a log of fewer than
+  // 2 rows, or without a sample rate, is refused before anything else.
+  const double fs = sample_rate_hz(blocks);
   SegmentResult result;
   result.table.source = blocks.source();
   std::vector<Accumulated> sums;
   if (blocks.has_true_rate()) {
     result.method = SegmentMethod::true_rate;
-    const std::vector<Hold> holds = holds_from_true_rate(blocks, plan, o, sums, result);
+    const std::vector<Hold> holds = holds_from_true_rate(blocks, fs, plan, o, sums, result);
     collect(blocks.source(), holds, sums, o, false, result);
   } else {
     if (!plan)
       throw_at(blocks.source(), 0, "the log has no true-rate columns (wx, wy, wz): give the plan it was recorded with");
     result.method = SegmentMethod::plan_timing;
-    const std::vector<Hold> holds = holds_from_plan(blocks, *plan, o, result);
+    const std::vector<Hold> holds = holds_from_plan(blocks, fs, *plan, o, result);
     collect(blocks.source(), holds, sums_of_holds(blocks, holds, o), o, true, result);
   }
   if (result.table.rows.empty()) throw_at(blocks.source(), 0, "no plateau left after segmenting");

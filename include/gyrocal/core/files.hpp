@@ -104,6 +104,9 @@ void append_number(std::string& out, double value);
 // (printed from its integer count of millionths); any other value goes to append_number. Both
 // read back to exactly the same double.
 void append_csv_number(std::string& out, double value);
+// round(v) half away from zero, as std::round, without its library call: exact for |v| < 2^52
+// (v - trunc(v) is exact there; beyond, every double is whole), std::round beyond.
+double round_half_away(double v);
 // The same text written at p, which must have kCsvNumberMax bytes free; returns its end.
 inline constexpr std::size_t kCsvNumberMax = 32;
 char* write_csv_number(char* p, double value);

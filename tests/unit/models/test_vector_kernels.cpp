@@ -23,6 +23,13 @@ std::vector<VectorPath> supported_paths() {
   return out;
 }
 
+// One value through the array function (padded to a vector: the same operations as in an array).
+double tanh_one(double z) {
+  double t = 0;
+  internal::tanh_array(&z, &t, 1);
+  return t;
+}
+
 TEST(VectorKernels, TanhIsWithinItsStatedErrorAndTheSameOnEveryPath) {
   const std::size_t n = 2'000'001;  // an odd count: every path ends in a padded tail
   std::vector<double> z(n), ref(n), t(n);
@@ -41,12 +48,12 @@ TEST(VectorKernels, TanhIsWithinItsStatedErrorAndTheSameOnEveryPath) {
   std::vector<double> in_place = z;
   internal::tanh_array(in_place.data(), in_place.data(), n);
   EXPECT_EQ(in_place, ref);
-  EXPECT_EQ(internal::tanh_one(z[12345]), ref[12345]);
-  EXPECT_EQ(internal::tanh_one(0.0), 0.0);
-  EXPECT_EQ(internal::tanh_one(1e300), 1.0);
-  EXPECT_EQ(internal::tanh_one(-1e300), -1.0);
-  EXPECT_EQ(internal::tanh_one(-0.3), -internal::tanh_one(0.3));
-  EXPECT_TRUE(std::isnan(internal::tanh_one(std::numeric_limits<double>::quiet_NaN())));
+  EXPECT_EQ(tanh_one(z[12345]), ref[12345]);
+  EXPECT_EQ(tanh_one(0.0), 0.0);
+  EXPECT_EQ(tanh_one(1e300), 1.0);
+  EXPECT_EQ(tanh_one(-1e300), -1.0);
+  EXPECT_EQ(tanh_one(-0.3), -tanh_one(0.3));
+  EXPECT_TRUE(std::isnan(tanh_one(std::numeric_limits<double>::quiet_NaN())));
 }
 
 // A network of the demo's size and scale: weights of order 1, rates of +-300 deg/s.
