@@ -20,6 +20,7 @@ echo "--- gyrocal (best of 3)"
 "$build/bench/gyrocal_read_bench" "$log" 3
 echo "--- pandas (best of 3)"
 /usr/bin/python3 "$(dirname "$0")/pandas_read.py" "$log" 3
+/usr/bin/time -f "pandas peak memory: max_rss_kb %M" /usr/bin/python3 "$(dirname "$0")/pandas_read.py" "$log" 1 >/dev/null
 echo "--- compensate the whole log (hyperfine)"
 "$gyrocal" fit --log "$log" --out "$work/linear.json" >/dev/null
 # The output is removed before each run: replacing a file of the same size would add the kernel's

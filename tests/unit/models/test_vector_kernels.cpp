@@ -2,6 +2,8 @@
 // path; the folded prediction kernel within its stated bound of exact arithmetic and within
 // 1e-9 deg/s of the network evaluated exactly in double.
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <gtest/gtest.h>
 #include <limits>
 #include <vector>
@@ -38,6 +40,7 @@ TEST(VectorKernels, TanhIsWithinItsStatedErrorAndTheSameOnEveryPath) {
   long double worst = 0;
   for (std::size_t i = 0; i < n; ++i)
     worst = std::max(worst, std::fabs(static_cast<long double>(ref[i]) - std::tanh(static_cast<long double>(z[i]))));
+  std::printf("tanh: largest error %.3Lg against the long double value\n", worst);
   EXPECT_LE(worst, internal::kTanhMaxError);
   EXPECT_GT(worst, 0.0L);  // an approximation, measured
   for (VectorPath p : supported_paths()) {
@@ -131,6 +134,8 @@ TEST(VectorKernels, PredictionIsWithinItsBoundOfExactArithmeticOnEveryPath) {
           worst = std::max(worst, std::abs(y[k][s] - ref[k]));
         }
       }
+      std::printf("%s, %d hidden units: largest error %.3g deg/s, bound %.3g\n",
+                  std::string(internal::vector_path_name(p)).c_str(), hidden, worst, bound[0]);
       EXPECT_GT(worst, 0.0);
     }
   }
