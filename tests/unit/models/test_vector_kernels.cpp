@@ -3,9 +3,9 @@
 // 1e-9 deg/s of the network evaluated exactly in double.
 #include <cmath>
 #include <cstdio>
-#include <string>
 #include <gtest/gtest.h>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "gyrocal/core/random.hpp"
