@@ -18,6 +18,12 @@ namespace {
 
 constexpr std::uint8_t kHead1 = 0xA3, kHead2 = 0x95, kFmtType = 128;
 
+// The FMT record (LogStructure.h, log_Format): the 3-byte head, then type, length, name[4],
+// format[16] and columns[64].
+struct FmtLayout {
+  static constexpr std::size_t kType = 3, kLength = 4, kName = 5, kFormat = 9, kColumns = 25, kBytes = 89;
+};
+
 // Bytes of each format letter (LogStructure.h); 0 for a letter it does not define.
 std::size_t letter_size(char c) {
   switch (c) {
@@ -98,6 +104,10 @@ double letter_value(const std::uint8_t* p, char c) {
   }
 }
 
+// The letters of text columns, and of the numbers the reader takes as values.
+bool text_letter(char c) { return c == 'n' || c == 'N' || c == 'Z'; }
+bool number_letter(char c) { return letter_size(c) != 0 && !text_letter(c) && c != 'a'; }
+
 std::string fixed_text(const std::uint8_t* p, std::size_t n) {
   std::size_t len = 0;
   while (len < n && p[len]) ++len;
@@ -116,6 +126,16 @@ struct MessageFormat {
     for (std::size_t i = 0; i < columns.size(); ++i)
       if (columns[i] == n) return static_cast<int>(i);
     return -1;
+  }
+  // The column named n when its format letter is one `accept` takes, else -1.
+  int column_of(std::string_view n, bool (*accept)(char)) const {
+    const int c = column(n);
+    return c >= 0 && accept(format[static_cast<std::size_t>(c)]) ? c : -1;
+  }
+  // A text column of a record, read at its own letter's size.
+  std::string text(const std::uint8_t* p, int c) const {
+    const std::size_t i = static_cast<std::size_t>(c);
+    return fixed_text(p + offsets[i], letter_size(format[i]));
   }
 };
 
@@ -199,7 +219,7 @@ class DataFlashStream final : public FileReader {
       return true;
     }
     const std::uint8_t type = h[2];
-    std::size_t length = type == kFmtType ? 89 : (formats_[type] ? formats_[type]->length : 0);
+    std::size_t length = type == kFmtType ? FmtLayout::kBytes : (formats_[type] ? formats_[type]->length : 0);
     if (length == 0)
       fail(fmt::format("a record of type {}, which no FMT record before it defines: expected FMT first", type));
     const std::uint8_t* p = file().need(length);
@@ -215,12 +235,10 @@ class DataFlashStream final : public FileReader {
       ++type_counts_[type];
       if (f.role == MessageFormat::Role::unit) {
         const std::size_t id = f.offsets[static_cast<std::size_t>(f.column("Id"))];
-        const std::size_t label = f.offsets[static_cast<std::size_t>(f.column("Label"))];
-        units_[static_cast<char>(p[id])] = fixed_text(p + label, 64);
+        units_[static_cast<char>(p[id])] = f.text(p, f.column("Label"));
       } else if (f.role == MessageFormat::Role::fmtu) {
         const std::size_t ft = f.offsets[static_cast<std::size_t>(f.column("FmtType"))];
-        const std::size_t ids = f.offsets[static_cast<std::size_t>(f.column("UnitIds"))];
-        unit_ids_[p[ft]] = fixed_text(p + ids, 16);
+        unit_ids_[p[ft]] = f.text(p, f.column("UnitIds"));
       } else if (f.role == MessageFormat::Role::gyro) {
         decode(f, type, p);
       }
@@ -231,11 +249,11 @@ class DataFlashStream final : public FileReader {
 
   void define(const std::uint8_t* p) {
     auto f = std::make_unique<MessageFormat>();
-    const std::uint8_t type = p[3];
-    f->length = p[4];
-    f->name = fixed_text(p + 5, 4);
-    f->format = fixed_text(p + 9, 16);
-    const std::string columns = fixed_text(p + 25, 64);
+    const std::uint8_t type = p[FmtLayout::kType];
+    f->length = p[FmtLayout::kLength];
+    f->name = fixed_text(p + FmtLayout::kName, FmtLayout::kFormat - FmtLayout::kName);
+    f->format = fixed_text(p + FmtLayout::kFormat, FmtLayout::kColumns - FmtLayout::kFormat);
+    const std::string columns = fixed_text(p + FmtLayout::kColumns, FmtLayout::kBytes - FmtLayout::kColumns);
     std::size_t start = 0;
     while (start <= columns.size()) {
       std::size_t comma = columns.find(',', start);
@@ -244,7 +262,8 @@ class DataFlashStream final : public FileReader {
       start = comma + 1;
     }
     if (type == kFmtType) {
-      if (f->length != 89) fail(fmt::format("the FMT record defines FMT as {} bytes: expected 89", f->length));
+      if (f->length != FmtLayout::kBytes)
+        fail(fmt::format("the FMT record defines FMT as {} bytes: expected {}", f->length, FmtLayout::kBytes));
       return;
     }
     std::size_t at = 3;
@@ -262,19 +281,30 @@ class DataFlashStream final : public FileReader {
     if (f->columns.size() != f->format.size())
       fail(fmt::format("FMT of {} (type {}): {} columns for {} format letters", clipped(f->name), type,
                        f->columns.size(), f->format.size()));
-    if (f->name == "UNIT" && f->column("Id") >= 0 && f->column("Label") >= 0) f->role = MessageFormat::Role::unit;
-    if (f->name == "FMTU" && f->column("FmtType") >= 0 && f->column("UnitIds") >= 0)
+    // A role is taken only by a definition whose columns have the letters the reader reads them by.
+    auto byte_letter = [](char c) { return c == 'b' || c == 'B'; };
+    if (f->name == "UNIT" && f->column_of("Id", byte_letter) >= 0 && f->column_of("Label", text_letter) >= 0)
+      f->role = MessageFormat::Role::unit;
+    if (f->name == "FMTU" && f->column_of("FmtType", byte_letter) >= 0 && f->column_of("UnitIds", text_letter) >= 0)
       f->role = MessageFormat::Role::fmtu;
     if (f->name == name_ || (name_ == "IMU" && (f->name == "IMU2" || f->name == "IMU3"))) {
       f->role = MessageFormat::Role::gyro;
-      f->time_us = f->column("TimeUS");
-      f->sample_us = f->column("SampleUS");
-      f->instance = f->column("I");
+      const MessageFormat& g = *f;
+      auto number = [&](const std::string& n) {  // -1 when absent; a column that is not a number is refused
+        const int c = g.column(n);
+        if (c >= 0 && !number_letter(g.format[static_cast<std::size_t>(c)]))
+          fail(fmt::format("FMT of {} (type {}): column {} has format letter '{}': expected a number", g.name, type, n,
+                           g.format[static_cast<std::size_t>(c)]));
+        return c;
+      };
+      f->time_us = number("TimeUS");
+      f->sample_us = number("SampleUS");
+      f->instance = number("I");
       for (int i = 0; i < 3; ++i) {
-        f->gyro[i] = f->column(std::string("Gyr") + "XYZ"[i]);
-        f->accel[i] = f->column(std::string("Acc") + "XYZ"[i]);
+        f->gyro[i] = number(std::string("Gyr") + "XYZ"[i]);
+        f->accel[i] = number(std::string("Acc") + "XYZ"[i]);
       }
-      f->temp = f->column("T");
+      f->temp = number("T");
     }
     if (const MessageFormat* old = formats_[type]) {  // a redefinition: the old name keeps its count
       counts_[old->name] += type_counts_[type];

@@ -20,11 +20,29 @@ namespace {
 
 enum class Kind { i8, u8, i16, u16, i32, u32, i64, u64, f32, f64, boolean, character, nested };
 
+double load_value(const std::uint8_t* p, Kind k);
+
 struct Field {
   std::string name;
   Kind kind = Kind::u8;
   std::size_t offset = 0, size = 0, count = 1;  // size of one element
+  // Element i of the field in a message's data, at the field's own element size and type.
+  double value(const std::uint8_t* d, std::size_t i = 0) const { return load_value(d + offset + i * size, kind); }
 };
+
+const char* kind_name(Kind k) {
+  static constexpr const char* names[] = {"int8_t",   "uint8_t", "int16_t",      "uint16_t", "int32_t",
+                                          "uint32_t", "int64_t", "uint64_t",     "float",    "double",
+                                          "bool",     "char",    "a nested type"};
+  return names[static_cast<int>(k)];
+}
+
+// The kinds a bound field may have.
+constexpr std::initializer_list<Kind> kReal = {Kind::f32, Kind::f64};
+constexpr std::initializer_list<Kind> kNumber = {Kind::i8,  Kind::u8,  Kind::i16, Kind::u16, Kind::i32,
+                                                 Kind::u32, Kind::i64, Kind::u64, Kind::f32, Kind::f64};
+constexpr std::initializer_list<Kind> kInt16 = {Kind::i16};
+constexpr std::initializer_list<Kind> kFloat = {Kind::f32};
 
 struct Format {
   std::vector<Field> fields;
@@ -78,11 +96,9 @@ double load_value(const std::uint8_t* p, Kind k) {
   return NAN;
 }
 
-std::uint64_t load_u64(const std::uint8_t* p, const Field& f) {
-  if (f.kind == Kind::u64 || f.kind == Kind::i64) return load_le<std::uint64_t>(p + f.offset);
-  const double v = load_value(p + f.offset, f.kind);  // a timestamp of a float type, in range or 0
-  return v >= 0 && v < 1.8e19 ? static_cast<std::uint64_t>(v) : 0;
-}
+// Timestamps are us since boot: whole numbers below 2^53 us (285 years), which a double holds
+// exactly, so that the sink's time order compares the logged values themselves.
+constexpr double kMaxTimeUs = 9007199254740992.0;
 
 // The topics a gyro can be read from, and what each one is.
 struct TopicInfo {
@@ -132,7 +148,7 @@ class ULogStream final : public FileReader {
  private:
   std::map<std::string, std::string, std::less<>> format_text_;  // name -> "type field;..."
   std::map<std::string, Format, std::less<>> formats_;
-  std::vector<std::string> defined_order_;
+  std::map<std::string, std::uint64_t, std::less<>> format_offset_;  // name -> its 'F' message
   std::array<std::uint64_t, 3> appended_{0, 0, 0};
   std::string topic_;
   const TopicInfo* info_ = nullptr;
@@ -242,7 +258,7 @@ class ULogStream final : public FileReader {
         if (colon == std::string_view::npos || colon == 0)
           fail("a format ('F') message without 'name:': expected \"name:type field;...\"");
         std::string name(text.substr(0, colon));
-        if (!format_text_.count(name)) defined_order_.push_back(name);
+        format_offset_[name] = message_offset_;
         format_text_[name] = std::string(text.substr(colon + 1));
       } else if (type != 'I' && type != 'M' && type != 'P' && type != 'Q') {
         fail(fmt::format("unknown message type '{}' in the definitions: expected B, F, I, M, P or Q", printable(type)));
@@ -257,6 +273,8 @@ class ULogStream final : public FileReader {
     const auto text = format_text_.find(name);
     if (text == format_text_.end())
       fail(fmt::format("format '{}' is used but no 'F' message defines it", clipped(name)));
+    const std::uint64_t used_at = message_offset_;
+    message_offset_ = format_offset_[name];  // errors below name the definition
     Format f;
     std::size_t pos = 0;
     const std::string& s = text->second;
@@ -273,13 +291,20 @@ class ULogStream final : public FileReader {
       Field field;
       field.name = std::string(item.substr(space + 1));
       if (const std::size_t bracket = type.find('['); bracket != std::string_view::npos) {
-        const std::string_view n = type.substr(bracket + 1, type.size() - bracket - 2);
+        // "type[N]", N from 1: an array of N elements.
+        const std::string_view n =
+            type.back() == ']' ? type.substr(bracket + 1, type.size() - bracket - 2) : std::string_view();
         field.count = 0;
         for (char c : n) {
-          if (c < '0' || c > '9' || field.count > 65535)
-            fail(fmt::format("format '{}': bad array size in '{}'", clipped(name), clipped(item)));
+          if (c < '0' || c > '9' || field.count > 65535) {
+            field.count = 0;
+            break;
+          }
           field.count = field.count * 10 + static_cast<std::size_t>(c - '0');
         }
+        if (field.count == 0)
+          fail(fmt::format("format '{}': bad array size in '{}': expected type[N] with N from 1 to 65535",
+                           clipped(name), clipped(item)));
         type = type.substr(0, bracket);
       }
       if (const auto basic = basic_type(type)) {
@@ -295,6 +320,7 @@ class ULogStream final : public FileReader {
       if (!field.name.starts_with("_padding")) f.unpadded = f.size;
       f.fields.push_back(std::move(field));
     }
+    message_offset_ = used_at;
     return formats_.emplace(name, std::move(f)).first->second;
   }
 
@@ -338,53 +364,62 @@ class ULogStream final : public FileReader {
     instance_ = options().instance < 0 ? 0 : options().instance;
     format_ = &resolve(topic_);
     const Format& f = *format_;
-    auto need_field = [&](std::string_view n, std::size_t count) {
-      const Field* field = f.find(n);
-      if (!field || field->count != count || field->kind == Kind::nested)
-        throw Error(fmt::format("{}: format {} has no field {}{}: the topic's layout is not one this reader knows",
-                                path, topic_, n, count > 1 ? fmt::format("[{}]", count) : std::string()));
-      return field;
+    // Each field read is bound once, here: its element type and count checked, so that a message
+    // is read only inside the bytes its format gives the field.
+    auto bind = [&](const Format& fmt_of, std::string_view topic, std::string_view n, std::size_t count,
+                    std::initializer_list<Kind> kinds, bool optional = false) -> const Field* {
+      const Field* field = fmt_of.find(n);
+      if (!field && optional) return nullptr;
+      const bool kind_ok = field && std::find(kinds.begin(), kinds.end(), field->kind) != kinds.end();
+      if (field && kind_ok && field->count == count) return field;
+      std::string wanted;
+      for (Kind k : kinds) wanted += fmt::format("{}{}", wanted.empty() ? "" : " or ", kind_name(k));
+      const std::string dims = count > 1 ? fmt::format("[{}]", count) : std::string();
+      throw_at_offset(
+          path, format_offset_[std::string(topic)],
+          fmt::format("format {}: {}: expected {} {}{}: the topic's layout is not one this reader knows", topic,
+                      field ? fmt::format("field {} is {}{}", n, kind_name(field->kind),
+                                          field->count > 1 ? fmt::format("[{}]", field->count) : std::string())
+                            : fmt::format("no field {}", n),
+                      wanted, n, dims));
     };
     const Field* sample = f.find("timestamp_sample");
     clock_ = "timestamp_sample, the time the sensor was read (us since boot)";
     if (topic_ == "sensor_combined" || !sample) {
-      sample = need_field("timestamp", 1);
+      sample = f.find("timestamp");
       clock_ = topic_ == "sensor_combined" ? "timestamp, the gyro's sample time (us since boot)"
                                            : "timestamp (us since boot; the topic has no timestamp_sample)";
     }
-    t_ = sample;
+    t_ = bind(f, topic_, sample ? sample->name : "timestamp", 1, kNumber);
     bool accel = false, temp = false;
     if (topic_ == "sensor_gyro") {
-      for (int i = 0; i < 3; ++i) gyro_[i] = need_field(std::string(1, "xyz"[i]), 1);
-      temp_ = f.find("temperature");
+      for (int i = 0; i < 3; ++i) gyro_[i] = bind(f, topic_, std::string(1, "xyz"[i]), 1, kReal);
+      temp_ = bind(f, topic_, "temperature", 1, kReal, true);
       temp = temp_ != nullptr;
       if (defined("sensor_accel") && subscribed_instances_.count({"sensor_accel", instance_})) {
         accel_format_ = &resolve("sensor_accel");
-        for (int i = 0; i < 3; ++i) accel_xyz_[i] = accel_format_->find(std::string(1, "xyz"[i]));
-        accel = accel_xyz_[0] && accel_xyz_[1] && accel_xyz_[2];
-        for (const Field* a : accel_xyz_)
-          if (a && (a->kind != Kind::f32 || a->count != 1)) accel = false;
-        if (!accel) accel_format_ = nullptr;
+        for (int i = 0; i < 3; ++i)
+          accel_xyz_[i] = bind(*accel_format_, "sensor_accel", std::string(1, "xyz"[i]), 1, kReal);
+        accel = true;
       }
     } else if (topic_ == "sensor_gyro_fifo") {
-      for (int i = 0; i < 3; ++i) gyro_[i] = need_field(std::string(1, "xyz"[i]), 32);
-      dt_ = need_field("dt", 1);
-      scale_ = need_field("scale", 1);
-      samples_ = need_field("samples", 1);
+      for (int i = 0; i < 3; ++i) gyro_[i] = bind(f, topic_, std::string(1, "xyz"[i]), 32, kInt16);
+      dt_ = bind(f, topic_, "dt", 1, kNumber);
+      scale_ = bind(f, topic_, "scale", 1, kNumber);
+      samples_ = bind(f, topic_, "samples", 1, kNumber);
     } else if (topic_ == "sensor_combined") {
-      gyro_[0] = need_field("gyro_rad", 3);
-      accel_ = f.find("accelerometer_m_s2");
-      accel = accel_ && accel_->count == 3;
-      if (!accel) accel_ = nullptr;
+      gyro_[0] = bind(f, topic_, "gyro_rad", 3, kFloat);
+      accel_ = bind(f, topic_, "accelerometer_m_s2", 3, kFloat, true);
+      accel = accel_ != nullptr;
     } else if (topic_ == "vehicle_imu") {
-      gyro_[0] = need_field("delta_angle", 3);
-      dt_ = need_field("delta_angle_dt", 1);
-      accel_ = f.find("delta_velocity");
-      dv_dt_ = f.find("delta_velocity_dt");
-      accel = accel_ && accel_->count == 3 && dv_dt_;
+      gyro_[0] = bind(f, topic_, "delta_angle", 3, kFloat);
+      dt_ = bind(f, topic_, "delta_angle_dt", 1, kNumber);
+      accel_ = bind(f, topic_, "delta_velocity", 3, kFloat, true);
+      dv_dt_ = accel_ ? bind(f, topic_, "delta_velocity_dt", 1, kNumber, true) : nullptr;
+      accel = accel_ && dv_dt_;
       if (!accel) accel_ = nullptr;
     } else {
-      gyro_[0] = need_field("xyz", 3);
+      gyro_[0] = bind(f, topic_, "xyz", 3, kFloat);
     }
     set_columns({accel, temp});
     std::string others;
@@ -472,32 +507,42 @@ class ULogStream final : public FileReader {
     return true;
   }
 
+  // The message's time in us since boot, refused when it is not one.
+  double time_us(const std::uint8_t* d) const {
+    const double t = t_->value(d);
+    if (!(t >= 0 && t < kMaxTimeUs))
+      fail(fmt::format("{} {} is {}: expected a time in us since boot, from 0 to 2^53", topic_, t_->name,
+                       t_->kind == Kind::i64   ? fmt::format("{}", load_le<std::int64_t>(d + t_->offset))
+                       : t_->kind == Kind::u64 ? fmt::format("{}", load_le<std::uint64_t>(d + t_->offset))
+                                               : fmt::format("{}", t)));
+    return t;
+  }
+
   void decode(const std::uint8_t* d, std::size_t n) {
     const Format& f = *format_;
     if (n < f.unpadded || n > f.size)
       fail(fmt::format("a {} message of {} bytes: expected {} (its format, less trailing padding){}", topic_, n,
                        f.unpadded, f.size != f.unpadded ? fmt::format(" to {}", f.size) : std::string()));
-    const double t_us = static_cast<double>(load_u64(d, *t_));
+    const double t_us = time_us(d);
     double g[3], a[3] = {NAN, NAN, NAN};
-    double temp = temp_ ? load_value(d + temp_->offset, temp_->kind) : NAN;
+    double temp = temp_ ? temp_->value(d) : NAN;
     const auto where = [this] { return this->where(); };
     if (topic_ == "sensor_gyro_fifo") {
-      const double samples = load_value(d + samples_->offset, samples_->kind);
+      const double samples = samples_->value(d);
       const int count = samples >= 1 && samples <= 32 ? static_cast<int>(samples) : 0;
-      const double dt_us = load_value(d + dt_->offset, dt_->kind);
-      const double scale = load_value(d + scale_->offset, scale_->kind);
+      const double dt_us = dt_->value(d);
+      const double scale = scale_->value(d);
       if (count < 1 || count != samples) fail(fmt::format("sensor_gyro_fifo: {} samples, expected 1 to 32", samples));
       if (!(dt_us > 0) || !std::isfinite(dt_us)) fail(fmt::format("sensor_gyro_fifo: dt {} us, expected > 0", dt_us));
       // timestamp_sample is the newest sample's; the others are dt apart before it.
       for (int s = 0; s < count; ++s) {
-        for (int i = 0; i < 3; ++i)
-          g[i] = scale * load_le<std::int16_t>(d + gyro_[i]->offset + 2 * static_cast<std::size_t>(s));
+        for (int i = 0; i < 3; ++i) g[i] = scale * gyro_[i]->value(d, static_cast<std::size_t>(s));
         sink().add((t_us - (count - 1 - s) * dt_us) / 1e6, g, nullptr, NAN, where);
       }
       return;
     }
     if (topic_ == "sensor_gyro") {
-      for (int i = 0; i < 3; ++i) g[i] = load_value(d + gyro_[i]->offset, gyro_[i]->kind);
+      for (int i = 0; i < 3; ++i) g[i] = gyro_[i]->value(d);
       if (accel_format_) {
         if (!have_accel_) {
           if (pending_.size() >= kMaxPending)
@@ -512,17 +557,16 @@ class ULogStream final : public FileReader {
         return;
       }
     } else {
-      for (int i = 0; i < 3; ++i) g[i] = load_value(d + gyro_[0]->offset + 4 * static_cast<std::size_t>(i), Kind::f32);
-      if (gyro_[0]->kind != Kind::f32) fail(fmt::format("{}: expected float gyro fields", topic_));
+      for (int i = 0; i < 3; ++i) g[i] = gyro_[0]->value(d, static_cast<std::size_t>(i));
     }
     if (accel_)
-      for (int i = 0; i < 3; ++i) a[i] = load_value(d + accel_->offset + 4 * static_cast<std::size_t>(i), accel_->kind);
+      for (int i = 0; i < 3; ++i) a[i] = accel_->value(d, static_cast<std::size_t>(i));
     if (topic_ == "vehicle_imu") {
-      const double dt_us = load_value(d + dt_->offset, dt_->kind);
+      const double dt_us = dt_->value(d);
       if (!(dt_us > 0)) fail(fmt::format("vehicle_imu: delta_angle_dt {} us, expected > 0", dt_us));
       for (double& v : g) v /= dt_us * 1e-6;
       if (accel_) {
-        const double dv_us = load_value(d + dv_dt_->offset, dv_dt_->kind);
+        const double dv_us = dv_dt_->value(d);
         if (!(dv_us > 0)) fail(fmt::format("vehicle_imu: delta_velocity_dt {} us, expected > 0", dv_us));
         for (double& v : a) v /= dv_us * 1e-6;
       }
@@ -537,7 +581,7 @@ class ULogStream final : public FileReader {
     if (n < f.unpadded || n > f.size)
       fail(fmt::format("a sensor_accel message of {} bytes: expected {} (its format, less trailing padding)", n,
                        f.unpadded));
-    for (int i = 0; i < 3; ++i) last_accel_[i] = load_value(d + accel_xyz_[i]->offset, Kind::f32);
+    for (int i = 0; i < 3; ++i) last_accel_[i] = accel_xyz_[i]->value(d);
     have_accel_ = true;
     for (const PendingGyro& g : pending_) {  // the samples before the first accelerometer sample
       const std::uint64_t at = g.offset;
