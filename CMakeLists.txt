@@ -66,7 +66,7 @@ add_library(gyrocal
   src/models/model.cpp src/models/linear.cpp src/models/asymmetric.cpp src/models/polynomial.cpp
   src/models/table.cpp src/models/network.cpp src/models/train.cpp src/models/vector_kernels.cpp src/models/predict_kernel.cpp src/models/nn.cpp src/models/registry.cpp src/models/handheld.cpp
   src/evaluate/validate.cpp src/evaluate/compare.cpp src/evaluate/metrics.cpp src/evaluate/turns.cpp src/evaluate/procedures.cpp
-  src/deploy/compensate.cpp src/deploy/export.cpp
+  src/deploy/compensate.cpp src/deploy/export.cpp src/deploy/flight_params.cpp
   src/noise/allan.cpp src/noise/noise_terms.cpp src/noise/allan_report.cpp src/noise/allan_log.cpp
   src/report/gnuplot.cpp src/report/tables.cpp src/report/nn_plots.cpp src/report/allan_plot.cpp
   src/paper/reproduce.cpp

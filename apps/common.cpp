@@ -57,14 +57,14 @@ CLI::Validator whole_number() {
 }
 
 // Standard output is flushed first, so that results and messages sent to one terminal or file
-// never interleave mid-line.
+// never interleave mid-line. A control character that reached a message from a file is escaped.
 void warn(const std::string& message) {
   std::fflush(stdout);
-  std::fprintf(stderr, "gyrocal: warning: %s\n", message.c_str());
+  std::fprintf(stderr, "gyrocal: warning: %s\n", printable(message, true).c_str());
 }
 void info(const std::string& message) {
   std::fflush(stdout);
-  std::fprintf(stderr, "%s\n", message.c_str());
+  std::fprintf(stderr, "%s\n", printable(message, true).c_str());
 }
 
 std::vector<double> parse_number_list(const std::string& text, const std::string& flag) {

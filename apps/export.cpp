@@ -15,12 +15,15 @@ namespace gyrocal::cli {
 void add_export(CLI::App& app) {
   struct Flags {
     std::string model, format = "c", out, prefix = "gyrocal", numeric = "f32", device;
-    double lsb_per_dps = 0, range_dps = 0, max_dropped_dps = 0.1, accel_lsb_per_g = 0;
+    double lsb_per_dps = 0, range_dps = 0, max_dropped_dps = 0, accel_lsb_per_g = 0;
+    double max_dropped_percent = kDefaultMaxDroppedPercent;
     bool allow_partial = false;
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
-      "export", "Write a model for firmware: a self-contained C header, or PX4 / ArduPilot gyro offsets (rad/s)");
+      "export",
+      "Write a model for firmware: a self-contained C header, or PX4 / ArduPilot parameters (gyro offsets in rad/s; "
+      "a hand-held model's accelerometer offsets in m/s^2 and scales)");
   cmd->add_option("--model", f->model, "Model file (JSON)")->required();
   cmd->add_option("--format", f->format, "c (a C99 header), px4 (QGroundControl .params) or ardupilot (.parm)")
       ->capture_default_str();
@@ -38,15 +41,19 @@ void add_export(CLI::App& app) {
                   "Valid raw output, +- deg/s on every axis (default: the model's own range)")
       ->check(positive_finite());
   cmd->add_option("--device", f->device, "px4, ardupilot: the device named in the file's comment");
-  cmd->add_option("--max-dropped-dps", f->max_dropped_dps,
-                  "px4, ardupilot: the largest rate error, deg/s, that dropping all but the offsets may cause for "
-                  "exit 0")
+  cmd->add_option("--max-dropped-percent", f->max_dropped_percent,
+                  "px4, ardupilot: the largest rate error that what the stack cannot hold (scale, misalignment, "
+                  "nonlinearity) may leave, in % of the rate, for exit 0; the same for the accelerometer's forces")
       ->check(positive_finite())
       ->capture_default_str();
+  cmd->add_option("--max-dropped-dps", f->max_dropped_dps,
+                  "px4, ardupilot: also the largest rate error, deg/s, over the range (--range-dps, the model's own, "
+                  "or the full scale of --lsb-per-dps); not checked unless given")
+      ->check(positive_finite());
   cmd->add_flag("--allow-partial", f->allow_partial,
-                "px4, ardupilot: exit 0 even when the dropped part exceeds --max-dropped-dps");
+                "px4, ardupilot: exit 0 even when the dropped part exceeds --max-dropped-percent or --max-dropped-dps");
   cmd->callback([f] {
-    if (f->format != "c" && f->format != "px4" && f->format != "ardupilot")
+    if (f->format != "c" && !kFlightStacks.find(f->format))
       throw_usage("--format '" + f->format + "': expected c, px4 or ardupilot");
     check_paths({f->model}, {f->out});
     ExportOptions o;
@@ -68,8 +75,8 @@ void add_export(CLI::App& app) {
       const std::string accuracy =
           o.numeric == Numeric::q31
               ? fmt::format("{:.3f} output LSB (2^-16 deg/s) at most, tolerance 1", h.accuracy.max_error_lsb)
-              : fmt::format("{:.3g} deg/s at most, tolerance {:g} deg/s", h.accuracy.max_error_dps,
-                            tolerance_dps(o.numeric));
+              : fmt::format("{:.3g} deg/s at most, tolerance {} ({:.0f} % of it used)", h.accuracy.max_error_dps,
+                            tolerance_text(o.numeric), 100 * h.accuracy.tolerance_used);
       fmt::print(summary(), "{}: the {} model in {} C ({}_compensate{}), {} bytes of model data, {} golden vectors\n",
                  f->out, model->type(), to_string(o.numeric), o.prefix, o.numeric == Numeric::q31 ? "_q" : "",
                  h.data_bytes, h.golden_vectors);
@@ -77,24 +84,35 @@ void add_export(CLI::App& app) {
                  accuracy);
       return;
     }
-    const FlightStack stack = f->format == "px4" ? FlightStack::px4 : FlightStack::ardupilot;
+    const FlightStack stack = kFlightStacks.parse(f->format);
     const ParameterFile p = export_parameters(*model, stack, o, f->device);
-    const bool within = p.dropped_max_dps <= f->max_dropped_dps;
-    if (!within && !f->allow_partial) {
-      std::string list;
-      for (const std::string& line : p.dropped) list += "\n  " + line;
+    std::vector<std::string> excess;
+    if (p.dropped_percent > f->max_dropped_percent)
+      excess.push_back(fmt::format("gyro rates off by up to {:.3g} %, more than --max-dropped-percent {:g}",
+                                   p.dropped_percent, f->max_dropped_percent));
+    if (p.accel && p.accel_dropped_percent > f->max_dropped_percent)
+      excess.push_back(fmt::format("accelerometer forces off by up to {:.3g} %, more than --max-dropped-percent {:g}",
+                                   p.accel_dropped_percent, f->max_dropped_percent));
+    if (f->max_dropped_dps > 0 && p.dropped_max_dps > f->max_dropped_dps)
+      excess.push_back(fmt::format("gyro rates off by up to {:.4g} deg/s over {}, more than --max-dropped-dps {:g}",
+                                   p.dropped_max_dps, p.range.source, f->max_dropped_dps));
+    std::string list;
+    for (const std::string& line : p.dropped) list += "\n  " + line;
+    if (!excess.empty() && !f->allow_partial) {
+      std::string why;
+      for (const std::string& e : excess) why += "\n  " + e;
       throw Error(
-          fmt::format("{} holds the gyro offsets only; it cannot hold:{}\nThat is more than --max-dropped-dps "
-                      "{:g} deg/s: nothing written. Give --allow-partial to write the offsets anyway.",
-                      f->format, list, f->max_dropped_dps));
+          fmt::format("{} cannot hold:{}\nThat leaves{}\nNothing written. Give --allow-partial to write the "
+                      "parameters anyway.",
+                      f->format, list, why));
     }
     write_text_file(f->out, p.text);
-    fmt::print(summary(), "{}: {} gyro offsets (rad/s) x {:+.9g} y {:+.9g} z {:+.9g}\n", f->out, f->format,
-               p.offset_rad_s[0], p.offset_rad_s[1], p.offset_rad_s[2]);
-    std::string dropped = fmt::format("{} cannot hold, and this file leaves out:", f->format);
-    for (const std::string& line : p.dropped) dropped += "\n  " + line;
-    warn(dropped + (within ? fmt::format("\n  (within --max-dropped-dps {:g} deg/s)", f->max_dropped_dps)
-                           : "\n  (written anyway: --allow-partial)"));
+    std::string values;
+    for (const StackParameter& q : p.parameters) values += fmt::format(" {} {}", q.name, q.text);
+    fmt::print(summary(), "{}: {} parameters:{}\n", f->out, f->format, values);
+    warn(fmt::format("{} cannot hold, and this file leaves out:{}\n  ({})", f->format, list,
+                     excess.empty() ? fmt::format("within --max-dropped-percent {:g}", f->max_dropped_percent)
+                                    : "written anyway: --allow-partial"));
   });
 }
 

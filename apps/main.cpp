@@ -9,6 +9,7 @@
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/text.hpp"
 #include "gyrocal/core/version.hpp"
 
 #include "common.hpp"
@@ -38,7 +39,7 @@ int main(int argc, char** argv) {
   // Results already printed are flushed first, so that the message comes after them.
   const auto error = [&status](const char* message, int code) {
     std::fflush(stdout);
-    std::fprintf(stderr, "gyrocal: error: %s\n", message);
+    std::fprintf(stderr, "gyrocal: error: %s\n", gyrocal::printable(message, true).c_str());
     status = code;
   };
   try {

@@ -3,10 +3,12 @@
 #include <cstdio>
 #include <unistd.h>
 
+#include "gyrocal/core/text.hpp"
+
 namespace gyrocal::cli {
 
 Progress::Progress(std::string label)
-    : label_(std::move(label)), active_(::isatty(STDERR_FILENO) == 1), start_(std::chrono::steady_clock::now()) {}
+    : label_(printable(label)), active_(::isatty(STDERR_FILENO) == 1), start_(std::chrono::steady_clock::now()) {}
 
 Progress::~Progress() { finish(); }
 

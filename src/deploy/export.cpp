@@ -9,6 +9,7 @@
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/random.hpp"
+#include "gyrocal/core/text.hpp"
 #include "gyrocal/core/units.hpp"
 #include "gyrocal/core/version.hpp"
 #include "gyrocal/models/asymmetric.hpp"
@@ -18,6 +19,8 @@
 #include "gyrocal/models/table.hpp"
 #include "gyrocal/runtime/runtime.hpp"
 
+#include "export_internal.hpp"
+
 namespace gyrocal {
 
 namespace rt = runtime;
@@ -25,28 +28,42 @@ namespace rt = runtime;
 std::string to_string(Numeric n) { return std::string(kNumerics.name(n)); }
 Numeric parse_numeric(const std::string& name) { return kNumerics.parse(name); }
 
-double tolerance_dps(Numeric n) {
+double tolerance_dps(Numeric n, double rate_dps) {
   switch (n) {
     case Numeric::f64:
       return kF64ToleranceDps;
     case Numeric::f32:
-      return kF32ToleranceDps;
+      return kF32ToleranceDps + kF32RelativeTolerance * std::abs(rate_dps);
     case Numeric::q31:
       return kQ31RateLsbDps;
   }
   return 0;
 }
 
+std::string tolerance_text(Numeric n) {
+  switch (n) {
+    case Numeric::f64:
+      return fmt::format("{:g} deg/s", kF64ToleranceDps);
+    case Numeric::f32:
+      return fmt::format("{:g} deg/s + {:.2g} |rate|", kF32ToleranceDps, kF32RelativeTolerance);
+    case Numeric::q31:
+      return "1 output LSB (2^-16 deg/s) for the same counts";
+  }
+  return "";
+}
+
+// Lower case only: the header's macros and include guard are the prefix in upper case, so that two
+// prefixes differing in case alone ("gyro", "Gyro") would collide in one program.
 void check_c_prefix(const std::string& prefix) {
-  const bool ok = !prefix.empty() && prefix.size() <= 24 &&
-                  (std::isalpha(static_cast<unsigned char>(prefix[0])) != 0) &&
-                  std::all_of(prefix.begin(), prefix.end(),
-                              [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_'; });
+  const auto lower = [](char c) { return c >= 'a' && c <= 'z'; };
+  const bool ok =
+      !prefix.empty() && prefix.size() <= 24 && lower(prefix[0]) &&
+      std::all_of(prefix.begin(), prefix.end(), [&](char c) { return lower(c) || (c >= '0' && c <= '9') || c == '_'; });
   if (!ok)
     throw_usage(
-        fmt::format("--prefix '{}': expected a C identifier of 1 to 24 letters, digits and '_', starting with a "
-                    "letter",
-                    prefix));
+        fmt::format("--prefix '{}': expected a C identifier of 1 to 24 lower-case letters, digits and '_', starting "
+                    "with a letter (its macros are the prefix in upper case)",
+                    printable(prefix)));
 }
 
 std::int16_t to_counts(double raw_dps, double lsb_per_dps) {
@@ -727,16 +744,11 @@ constexpr double kDefaultLinearRangeDps = 2000;
 
 }  // namespace
 
-namespace {
-
-// A raw output drawn uniformly from the range.
 Eigen::Vector3d uniform_in(const ExportRange& range, Rng& rng) {
   Eigen::Vector3d x;
   for (int i = 0; i < 3; ++i) x[i] = range.low_dps[i] + (range.high_dps[i] - range.low_dps[i]) * rng.uniform();
   return x;
 }
-
-}  // namespace
 
 ExportRange export_range(const Model& model, const ExportOptions& options) {
   ExportRange r;
@@ -837,31 +849,40 @@ Eigen::Vector3d as_seen(const Eigen::Vector3d& raw, const ExportOptions& o) {
   return x;
 }
 
-// |form - library| of one input (deg/s, or output LSBs for q31); false when the library gives no rate.
+// |form - library| of one input (deg/s, or output LSBs for q31) and that error as a share of its
+// tolerance (infinite when the form gives no finite rate); false when the library gives no rate.
 bool compare_one(const Model& model,
                  const Compensator& form,
                  const ExportOptions& o,
                  const Eigen::Vector3d& raw,
                  double* error,
+                 double* used,
                  bool* flags_differ) {
   const Eigen::Vector3d x = as_seen(raw, o);
   const Reference ref = reference(model, x);
   if (!ref.rate.allFinite()) return false;
   unsigned flags = 0;
-  double e = 0;
+  double e = 0, share = 0;
+  // A non-finite output counts as an infinite error (std::max would pass a NaN over).
+  const auto take = [&](double d, double tolerance) {
+    const double a = std::isfinite(d) ? std::abs(d) : INFINITY;
+    e = std::max(e, a);
+    share = std::max(share, a / tolerance);
+  };
   if (o.numeric == Numeric::q31) {
     const std::int16_t c[3] = {to_counts(raw[0], o.lsb_per_dps), to_counts(raw[1], o.lsb_per_dps),
                                to_counts(raw[2], o.lsb_per_dps)};
     std::int32_t q[3];
     flags = form.evaluate_q(c, q);
-    for (int i = 0; i < 3; ++i) e = std::max(e, std::abs(q[i] - std::ldexp(ref.rate[i], kQ31RateFractionBits)));
+    for (int i = 0; i < 3; ++i) take(q[i] - std::ldexp(ref.rate[i], kQ31RateFractionBits), 1.0);
   } else {
     const double in[3] = {x[0], x[1], x[2]};
     double out[3];
     flags = form.evaluate(in, out);
-    for (int i = 0; i < 3; ++i) e = std::max(e, std::abs(out[i] - ref.rate[i]));
+    for (int i = 0; i < 3; ++i) take(out[i] - ref.rate[i], tolerance_dps(o.numeric, ref.rate[i]));
   }
   *error = e;
+  *used = share;
   *flags_differ = (flags & 7u) != ref.flags || (flags & rt::kOutOfRange) != 0;
   return true;
 }
@@ -876,17 +897,18 @@ ExportAccuracy measure(const Model& model,
   const std::size_t n = golden.size() + o.test_inputs;
   for (std::size_t k = 0; k < n; ++k) {
     const Eigen::Vector3d raw = k < golden.size() ? golden[k] : uniform_in(range, rng);
-    double e = 0;
+    double e = 0, used = 0;
     bool differ = false;
-    if (!compare_one(model, form, o, raw, &e, &differ)) {
+    if (!compare_one(model, form, o, raw, &e, &used, &differ)) {
       ++a.not_evaluable;
       continue;
     }
     ++a.inputs;
     a.flag_differences += differ ? 1 : 0;
     double& worst = o.numeric == Numeric::q31 ? a.max_error_lsb : a.max_error_dps;
-    if (e > worst) {
-      worst = e;
+    worst = std::max(worst, e);
+    if (used > a.tolerance_used) {
+      a.tolerance_used = used;
       a.worst_raw_dps = raw;
     }
   }
@@ -962,11 +984,20 @@ std::string kernel_text(const std::string& prefix, Numeric numeric, const std::s
 // ---------------------------------------------------------------- the header
 
 namespace {
+// A name in a C comment: escaped (no control character, no line of its own), and never its end.
+std::string comment_text(const std::string& name) {
+  std::string s = printable(name);
+  for (std::size_t at = s.find("*/"); at != std::string::npos; at = s.find("*/", at)) s.replace(at, 2, "*\\/");
+  return s;
+}
+}  // namespace
 
-std::string vec3(const Eigen::Vector3d& v, const char* format = "{:+.6g}") {
+std::string vec3(const Eigen::Vector3d& v, const char* format) {
   return fmt::format("({}, {}, {})", fmt::format(fmt::runtime(format), v[0]), fmt::format(fmt::runtime(format), v[1]),
                      fmt::format(fmt::runtime(format), v[2]));
 }
+
+namespace {
 
 // The residual RMS of the models that keep one (and no standard errors).
 const Eigen::Vector3d* residual_rms(const Model& model) {
@@ -1274,7 +1305,10 @@ std::string accel_text(const LinearModel& model, const ExportOptions& o, const s
                   "    if (k > 0u) {{\n      {1} w[3];\n"
                   "      (void){0}_compensate_with_g({0}_g_golden_raw_dps[k - 1u], f, w);\n"
                   "      for (i = 0; i < 3u; ++i) {{\n        const {1} e = w[i] - {0}_g_golden_rate_dps[k - 1u][i];\n"
-                  "        if (!(e <= {2}_TOLERANCE_DPS && e >= -{2}_TOLERANCE_DPS)) bad = 1;\n      }}\n    }}\n",
+                  "        const {1} lim = {2}_TOLERANCE_DPS + {2}_TOLERANCE_PER_DPS * ({0}_g_golden_rate_dps[k - "
+                  "1u][i] < 0 "
+                  "? -{0}_g_golden_rate_dps[k - 1u][i] : {0}_g_golden_rate_dps[k - 1u][i]);\n"
+                  "        if (!(e <= lim && e >= -lim)) bad = 1;\n      }}\n    }}\n",
                   p, real, P)
             : std::string());
   }
@@ -1283,39 +1317,89 @@ std::string accel_text(const LinearModel& model, const ExportOptions& o, const s
 
 }  // namespace
 
-CHeader export_c_header(const Model& model, const ExportOptions& o) {
-  check_c_prefix(o.prefix);
-  const std::unique_ptr<Compensator> form = make_compensator(model, o);
-  CHeader h;
-  h.range = export_range(model, o);
-  const std::vector<Eigen::Vector3d> golden = golden_inputs(model, h.range);
-  h.accuracy = measure(model, *form, o, h.range, golden);
-  h.golden_vectors = golden.size();
-  h.data_bytes = form->data_bytes();
-  const bool q = o.numeric == Numeric::q31;
-  const double tolerance = q ? 1.0 : tolerance_dps(o.numeric);
-  const double error = q ? h.accuracy.max_error_lsb : h.accuracy.max_error_dps;
-  if (!(error <= tolerance))
-    throw Error(
-        fmt::format("the {} form of this {} model differs from the library by {:.3g} {} at raw {} deg/s, above "
-                    "its tolerance of {:g}{}",
-                    to_string(o.numeric), model.type(), error, q ? "output LSB" : "deg/s",
-                    vec3(h.accuracy.worst_raw_dps), tolerance, o.numeric == Numeric::f64 ? "" : ": use --numeric f64"));
-  if (h.accuracy.inputs == 0) throw Error("the model gives no finite rate anywhere in its range");
+namespace {
 
+// The golden vectors as the header stores them (the library's rates in the form's own type), and
+// the header's own self-test run on this host over them: the exact comparison the C code makes.
+struct Goldens {
+  std::string raw_list, rate_list, flag_list;
+  std::size_t n = 0;
+};
+
+Goldens golden_vectors(const Model& model,
+                       const Compensator& form,
+                       const ExportOptions& o,
+                       const std::vector<Eigen::Vector3d>& golden) {
+  Goldens g;
+  g.n = golden.size();
+  const bool q = o.numeric == Numeric::q31;
+  for (std::size_t k = 0; k < golden.size(); ++k) {
+    const Eigen::Vector3d x = as_seen(golden[k], o);
+    const Reference ref = reference(model, x);
+    const char* sep = k ? ",\n    " : "    ";
+    bool passes = true;
+    unsigned flags = 0;
+    if (q) {
+      std::int64_t expected[3];
+      std::int32_t counts[3];
+      std::int16_t c16[3];
+      for (int i = 0; i < 3; ++i) {
+        counts[i] = c16[i] = to_counts(golden[k][i], o.lsb_per_dps);
+        expected[i] = std::llround(std::ldexp(ref.rate[i], kQ31RateFractionBits));
+      }
+      std::int32_t out[3];
+      flags = form.evaluate_q(c16, out);
+      for (int i = 0; i < 3; ++i) passes = passes && std::llabs(out[i] - expected[i]) <= 1;
+      g.raw_list += sep + i32s(counts, 3);
+      g.rate_list += sep + i64s(expected, 3);
+    } else if (o.numeric == Numeric::f32) {
+      const float in[3] = {to_real<float>(x[0]), to_real<float>(x[1]), to_real<float>(x[2])};
+      const float stored[3] = {real_of<float>(ref.rate[0]), real_of<float>(ref.rate[1]), real_of<float>(ref.rate[2])};
+      const double in_d[3] = {in[0], in[1], in[2]};
+      double out[3];
+      flags = form.evaluate(in_d, out);
+      // In float, as the header's self-test computes it.
+      const auto tolerance = static_cast<float>(kF32ToleranceDps), relative = static_cast<float>(kF32RelativeTolerance);
+      for (int i = 0; i < 3; ++i) {
+        const float d = static_cast<float>(out[i]) - stored[i];
+        const float limit = tolerance + relative * (stored[i] < 0 ? -stored[i] : stored[i]);
+        passes = passes && d <= limit && d >= -limit;
+      }
+      g.raw_list += sep + reals(in, 3);
+      g.rate_list += sep + reals(stored, 3);
+    } else {
+      const double in[3] = {x[0], x[1], x[2]};
+      double out[3];
+      flags = form.evaluate(in, out);
+      for (int i = 0; i < 3; ++i) passes = passes && std::abs(out[i] - ref.rate[i]) <= kF64ToleranceDps;
+      g.raw_list += sep + reals(x.data(), 3);
+      g.rate_list += sep + reals(ref.rate.data(), 3);
+    }
+    if (!passes || flags != ref.flags)
+      throw Error(fmt::format(
+          "the {} header's own self-test would fail on this host at golden vector {} (raw {} deg/s){}: nothing "
+          "written{}",
+          to_string(o.numeric), k, vec3(golden[k]), flags != ref.flags ? ", its flags" : ", its rate",
+          o.numeric == Numeric::f64 ? "" : "; use --numeric f64 or a narrower --range-dps"));
+    g.flag_list += (k ? ", " : "") + std::to_string(ref.flags) + "u";
+  }
+  return g;
+}
+
+// The header's first comment: provenance, the input contract, the fit, the accuracy, the cost.
+std::string header_comment(const Model& model, const ExportOptions& o, const CHeader& h) {
+  const bool q = o.numeric == Numeric::q31;
   const std::string& p = o.prefix;
-  std::string P = p;
-  std::transform(P.begin(), P.end(), P.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
   const char* real = o.numeric == Numeric::f64 ? "double" : "float";
   std::string s;
-  // ---- provenance
   s += fmt::format("/* {}: gyro compensation by a {} model, {} form.\n",
-                   o.header_name.empty() ? p + ".h" : o.header_name, model.type(), to_string(o.numeric));
+                   o.header_name.empty() ? p + ".h" : comment_text(o.header_name), model.type(), to_string(o.numeric));
   s += " *\n";
   s += fmt::format(" * Written by gyrocal {} (gyrocal export --format c --numeric {}).\n", kVersion,
                    to_string(o.numeric));
-  s += fmt::format(" * Model file: {} (format {}, type {})\n", o.model_name.empty() ? "(not named)" : o.model_name,
-                   format_tag("model", 1), model.type());
+  s += fmt::format(" * Model file: {} (format {}, type {})\n",
+                   o.model_name.empty() ? "(not named)" : comment_text(o.model_name), format_tag("model", 1),
+                   model.type());
   if (!o.model_sha256.empty()) s += fmt::format(" * SHA-256 of the model file: {}\n", o.model_sha256);
   s += " *\n * Input contract\n";
   if (q) {
@@ -1349,10 +1433,10 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
     s += fmt::format(" *   tolerance: 1 output LSB (2^-16 deg/s) for the same counts; measured maximum {:.3f} LSB\n",
                      h.accuracy.max_error_lsb);
   else
-    s +=
-        fmt::format(" *   tolerance: {:g} deg/s; measured maximum {:.3g} deg/s\n", tolerance, h.accuracy.max_error_dps);
+    s += fmt::format(" *   tolerance: {}; measured maximum {:.3g} deg/s ({:.0f} % of the tolerance at most)\n",
+                     tolerance_text(o.numeric), h.accuracy.max_error_dps, 100 * h.accuracy.tolerance_used);
   s += fmt::format(" *   over {} inputs: the {} golden vectors and uniform draws from the valid range\n",
-                   h.accuracy.inputs, golden.size());
+                   h.accuracy.inputs, h.golden_vectors);
   if (h.accuracy.flag_differences > 0)
     s += fmt::format(" *   flags differ from gyrocal's on {} of them (at the edge of a blind band)\n",
                      h.accuracy.flag_differences);
@@ -1364,8 +1448,8 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
                        o.numeric == Numeric::f64 ? "4e-16" : "2e-7");
   }
   s += fmt::format(" *   self-test: {}_self_test() returns the number of golden vectors outside the tolerance\n", p);
-  s += " *   the tolerances of the three forms: f64 1e-9 deg/s, f32 2e-4 deg/s over the valid range, q31 1 output\n"
-       " *   LSB for the same counts\n";
+  s += fmt::format(" *   the tolerances of the three forms: f64 {}, f32 {} over the valid range, q31 {}\n",
+                   tolerance_text(Numeric::f64), tolerance_text(Numeric::f32), tolerance_text(Numeric::q31));
   s += " *\n * Cost, measured by gyrocal's firmware test for the demo's model of this type (QEMU, instructions\n"
        " * executed per sample; arm-none-eabi-gcc 12.2 -O2; no static RAM; this header's model data: ";
   s += fmt::format("{} bytes)\n", h.data_bytes);
@@ -1374,25 +1458,14 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
       s += fmt::format(" *   {}: {} bytes of code, {} of data, {} of stack at most, {} instructions per sample\n",
                        c.chip, c.code_bytes, c.data_bytes, c.stack_bytes, c.instructions);
   s += " *\n * C99, no heap, no recursion, no variable-length arrays, only <stdint.h>. Compiles as C++.\n */\n";
-  s += fmt::format("#ifndef {0}_H\n#define {0}_H\n\n#include <stdint.h>\n\n", P);
-  s += fmt::format("#define {}_FLAG_OUT_OF_RANGE 8u\n", P);
-  if (q) {
-    s += fmt::format("#define {}_RATE_FRACTION_BITS 16 /* rate_dps = rate / 65536.0 */\n", P);
-    s += fmt::format("#define {}_LSB_PER_DPS {}\n", P, c_double(o.lsb_per_dps));
-  } else {
-    // in the header's own type, so that float code stays in float
-    s += fmt::format("#define {}_TOLERANCE_DPS {}\n", P,
-                     o.numeric == Numeric::f32 ? c_float(static_cast<float>(tolerance)) : c_double(tolerance));
-  }
-  s += "\n/* ---- the kernel (gyrocal's runtime, kernels.inc) ---- */\n\n";
-  s += kernel_text(p, o.numeric, form->section());
-  s += "\n/* ---- the model ---- */\n\n";
-  s += form->c_definitions(p);
-  // ---- the API
-  s += "\n/* ---- the interface ---- */\n\n";
-  const std::string fn = p + "_" + form->kernel();
-  if (q) {
-    s += fmt::format(
+  return s;
+}
+
+// The interface: one sample and a block of samples.
+std::string interface_text(const ExportOptions& o, const std::string& fn) {
+  const std::string& p = o.prefix;
+  if (o.numeric == Numeric::q31)
+    return fmt::format(
         "/* The compensated rate of one sample; returns its flags. rate may not overlap raw_counts. */\n"
         "static inline unsigned {0}_compensate_q(const int16_t raw_counts[3], int32_t rate[3]) {{\n"
         "  return {1}(&{0}_model, raw_counts, rate);\n}}\n\n"
@@ -1405,65 +1478,41 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
         "    const unsigned f = {1}(&{0}_model, raw_counts + 3u * k, rate + 3u * k);\n"
         "    if (flags) flags[k] = (uint8_t)f;\n    all |= f;\n  }}\n  return all;\n}}\n\n",
         p, fn);
-  } else {
-    s += fmt::format(
-        "/* The compensated rate of one sample; returns its flags. rate_dps may be raw_dps. */\n"
-        "static inline unsigned {0}_compensate(const {2} raw_dps[3], {2} rate_dps[3]) {{\n"
-        "  return {1}(&{0}_model, raw_dps, rate_dps);\n}}\n\n"
-        "/* n samples interleaved x, y, z (a FIFO block); flags[k] gets sample k's flags unless flags is 0.\n"
-        " * Returns the flags of all samples or-ed. rate_dps may be raw_dps. */\n"
-        "static inline unsigned {0}_compensate_block(const {2}* raw_dps, {2}* rate_dps, uint32_t n, uint8_t* flags) "
-        "{{\n"
-        "  unsigned all = 0u;\n  uint32_t k;\n"
-        "  for (k = 0; k < n; ++k) {{\n"
-        "    const unsigned f = {1}(&{0}_model, raw_dps + 3u * k, rate_dps + 3u * k);\n"
-        "    if (flags) flags[k] = (uint8_t)f;\n    all |= f;\n  }}\n  return all;\n}}\n\n",
-        p, fn, real);
-  }
-  const auto* linear = dynamic_cast<const LinearModel*>(&model);
-  const bool has_accel = linear && linear->accel_correction();
-  if (has_accel) s += accel_text(*linear, o, P);
-  // ---- golden vectors
-  std::string raw_list, rate_list, flag_list;
-  for (std::size_t k = 0; k < golden.size(); ++k) {
-    const Eigen::Vector3d x = as_seen(golden[k], o);
-    const Reference ref = reference(model, x);
-    const char* sep = k ? ",\n    " : "    ";
-    if (q) {
-      std::int64_t expected[3];
-      std::int32_t counts[3];
-      for (int i = 0; i < 3; ++i) {
-        counts[i] = to_counts(golden[k][i], o.lsb_per_dps);
-        expected[i] = std::llround(std::ldexp(ref.rate[i], kQ31RateFractionBits));
-      }
-      raw_list += sep + i32s(counts, 3);
-      rate_list += sep + i64s(expected, 3);
-    } else if (o.numeric == Numeric::f32) {
-      const float in[3] = {to_real<float>(x[0]), to_real<float>(x[1]), to_real<float>(x[2])};
-      const float out[3] = {real_of<float>(ref.rate[0]), real_of<float>(ref.rate[1]), real_of<float>(ref.rate[2])};
-      raw_list += sep + reals(in, 3);
-      rate_list += sep + reals(out, 3);
-    } else {
-      raw_list += sep + reals(x.data(), 3);
-      rate_list += sep + reals(ref.rate.data(), 3);
-    }
-    flag_list += (k ? ", " : "") + std::to_string(ref.flags) + "u";
-  }
-  const std::size_t n = golden.size();
-  s += fmt::format("/* ---- the self-test: {} golden vectors computed by gyrocal in double ---- */\n\n", n);
+  return fmt::format(
+      "/* The compensated rate of one sample; returns its flags. rate_dps may be raw_dps. */\n"
+      "static inline unsigned {0}_compensate(const {2} raw_dps[3], {2} rate_dps[3]) {{\n"
+      "  return {1}(&{0}_model, raw_dps, rate_dps);\n}}\n\n"
+      "/* n samples interleaved x, y, z (a FIFO block); flags[k] gets sample k's flags unless flags is 0.\n"
+      " * Returns the flags of all samples or-ed. rate_dps may be raw_dps. */\n"
+      "static inline unsigned {0}_compensate_block(const {2}* raw_dps, {2}* rate_dps, uint32_t n, uint8_t* flags) "
+      "{{\n"
+      "  unsigned all = 0u;\n  uint32_t k;\n"
+      "  for (k = 0; k < n; ++k) {{\n"
+      "    const unsigned f = {1}(&{0}_model, raw_dps + 3u * k, rate_dps + 3u * k);\n"
+      "    if (flags) flags[k] = (uint8_t)f;\n    all |= f;\n  }}\n  return all;\n}}\n\n",
+      p, fn, o.numeric == Numeric::f64 ? "double" : "float");
+}
+
+// The golden vectors and the self-test over them.
+std::string self_test_text(const ExportOptions& o, const std::string& P, const Goldens& g, bool has_accel) {
+  const std::string& p = o.prefix;
+  const bool q = o.numeric == Numeric::q31;
+  const char* real = o.numeric == Numeric::f64 ? "double" : "float";
+  std::string s =
+      fmt::format("/* ---- the self-test: {} golden vectors computed by gyrocal in double ---- */\n\n", g.n);
   if (q) {
-    s += fmt::format("static const int16_t {}_golden_counts[{}][3] = {{\n{}}};\n", p, n, raw_list);
-    s += fmt::format("static const int64_t {}_golden_rate[{}][3] = {{\n{}}};\n", p, n, rate_list);
+    s += fmt::format("static const int16_t {}_golden_counts[{}][3] = {{\n{}}};\n", p, g.n, g.raw_list);
+    s += fmt::format("static const int64_t {}_golden_rate[{}][3] = {{\n{}}};\n", p, g.n, g.rate_list);
   } else {
-    s += fmt::format("static const {} {}_golden_raw_dps[{}][3] = {{\n{}}};\n", real, p, n, raw_list);
-    s += fmt::format("static const {} {}_golden_rate_dps[{}][3] = {{\n{}}};\n", real, p, n, rate_list);
+    s += fmt::format("static const {} {}_golden_raw_dps[{}][3] = {{\n{}}};\n", real, p, g.n, g.raw_list);
+    s += fmt::format("static const {} {}_golden_rate_dps[{}][3] = {{\n{}}};\n", real, p, g.n, g.rate_list);
   }
-  s += fmt::format("static const uint8_t {}_golden_flags[{}] = {{{}}};\n\n", p, n, flag_list);
+  s += fmt::format("static const uint8_t {}_golden_flags[{}] = {{{}}};\n\n", p, g.n, g.flag_list);
   s += fmt::format(
       "/* The number of golden vectors whose rate or flags miss the tolerance: 0 when the header works. */\n"
       "static inline int {}_self_test(void) {{\n  int failures = 0;\n  unsigned k, i;\n"
       "  for (k = 0; k < {}u; ++k) {{\n",
-      p, n);
+      p, g.n);
   if (q)
     s += fmt::format(
         "    int32_t rate[3];\n    int bad = {0}_compensate_q({0}_golden_counts[k], rate) != {0}_golden_flags[k];\n"
@@ -1475,110 +1524,73 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
     s += fmt::format(
         "    {1} rate[3];\n    int bad = {0}_compensate({0}_golden_raw_dps[k], rate) != {0}_golden_flags[k];\n"
         "    for (i = 0; i < 3u; ++i) {{\n"
-        "      const {1} d = rate[i] - {0}_golden_rate_dps[k][i];\n"
-        "      if (!(d <= {2}_TOLERANCE_DPS && d >= -{2}_TOLERANCE_DPS)) bad = 1;\n    }}\n",
+        "      const {1} g = {0}_golden_rate_dps[k][i];\n"
+        "      const {1} d = rate[i] - g;\n"
+        "      const {1} limit = {2}_TOLERANCE_DPS + {2}_TOLERANCE_PER_DPS * (g < 0 ? -g : g);\n"
+        "      if (!(d <= limit && d >= -limit)) bad = 1;\n    }}\n",
         p, real, P);
   s += "    failures += bad;\n  }\n";
   if (has_accel) s += fmt::format("  failures += {}_accel_self_test();\n", p);
   s += "  return failures;\n}\n\n";
-  s += fmt::format("#endif /* {}_H */\n", P);
-  h.text = std::move(s);
-  return h;
-}
-
-// ---------------------------------------------------------------- flight-stack parameters
-
-namespace {
-
-// The raw output at zero rate: the bias for models that have one, otherwise found by Newton's
-// method on the model itself.
-Eigen::Vector3d zero_rate_output(const Model& model) {
-  if (const auto* m = dynamic_cast<const LinearModel*>(&model)) return m->bias_dps();
-  if (const auto* m = dynamic_cast<const AsymmetricLinearModel*>(&model)) return m->bias_dps();
-  if (const auto* m = dynamic_cast<const PolynomialModel*>(&model)) return m->bias_dps();
-  if (const auto* m = dynamic_cast<const TableModel*>(&model)) return m->bias_dps();
-  Eigen::Vector3d x = Eigen::Vector3d::Zero();
-  for (int iteration = 0; iteration < 50; ++iteration) {
-    const Eigen::Vector3d f = model.rate_dps(x);
-    Eigen::Matrix3d J;
-    for (int j = 0; j < 3; ++j) {
-      Eigen::Vector3d h = x;
-      h[j] += 1e-4;
-      J.col(j) = (model.rate_dps(h) - f) / 1e-4;
-    }
-    const Eigen::Vector3d step = J.fullPivLu().solve(f);
-    x -= step;
-    if (step.cwiseAbs().maxCoeff() < 1e-10) break;
-  }
-  if (!x.allFinite() || model.rate_dps(x).cwiseAbs().maxCoeff() > 1e-6)
-    throw Error("cannot find the raw output at which the model gives zero rate");
-  return x;
+  return s;
 }
 
 }  // namespace
 
-ParameterFile export_parameters(const Model& model,
-                                FlightStack stack,
-                                const ExportOptions& options,
-                                const std::string& device) {
-  ParameterFile f;
-  const Eigen::Vector3d offset_dps = zero_rate_output(model);
-  f.offset_rad_s = offset_dps * (kPi / 180.0);
-  // What the stack drops: the model against raw - offset over the model's range.
-  const ExportRange range = export_range(model, options);
-  std::vector<Eigen::Vector3d> inputs = golden_inputs(model, range);
-  Rng rng(options.seed, Stream::export_vectors);
-  // 2000 uniform draws (fewer when test_inputs asks for fewer).
-  const std::size_t draws = std::min<std::size_t>(2000, options.test_inputs);
-  for (std::size_t k = 0; k < draws; ++k) inputs.push_back(uniform_in(range, rng));
-  for (const Eigen::Vector3d& raw : inputs) {
-    const Eigen::Vector3d full = model.rate_dps(raw);
-    if (!full.allFinite()) continue;
-    const double e = (full - (raw - offset_dps)).cwiseAbs().maxCoeff();
-    if (e > f.dropped_max_dps) {
-      f.dropped_max_dps = e;
-      f.dropped_worst_raw_dps = raw;
-    }
+CHeader export_c_header(const Model& model, const ExportOptions& o) {
+  check_c_prefix(o.prefix);
+  const std::unique_ptr<Compensator> form = make_compensator(model, o);
+  CHeader h;
+  h.range = export_range(model, o);
+  const std::vector<Eigen::Vector3d> golden = golden_inputs(model, h.range);
+  h.accuracy = measure(model, *form, o, h.range, golden);
+  h.golden_vectors = golden.size();
+  h.data_bytes = form->data_bytes();
+  const bool q = o.numeric == Numeric::q31;
+  if (h.accuracy.inputs == 0) throw Error("the model gives no finite rate anywhere in its range");
+  if (!(h.accuracy.tolerance_used <= 1)) {
+    const double error = q ? h.accuracy.max_error_lsb : h.accuracy.max_error_dps;
+    const std::string at = vec3(h.accuracy.worst_raw_dps);
+    throw Error(fmt::format("the {} form of this {} model {}{}", to_string(o.numeric), model.type(),
+                            std::isfinite(error)
+                                ? fmt::format("differs from the library by {:.3g} {} at raw {} deg/s, above its "
+                                              "tolerance of {}",
+                                              error, q ? "output LSB" : "deg/s", at, tolerance_text(o.numeric))
+                                : fmt::format("gives no finite rate at raw {} deg/s, where the library gives one", at),
+                            o.numeric == Numeric::f64 ? "" : ": use --numeric f64"));
   }
-  const std::string type = model.type();
-  if (const auto* m = dynamic_cast<const LinearModel*>(&model)) {
-    const Eigen::Matrix3d& K = m->K();
-    f.dropped.push_back(
-        fmt::format("scale factors {:.6f} {:.6f} {:.6f} (the stack assumes 1)", K(0, 0), K(1, 1), K(2, 2)));
-    double cross = 0;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c)
-        if (r != c) cross = std::max(cross, std::abs(K(r, c)));
-    f.dropped.push_back(fmt::format("misalignment: cross-axis terms up to {:.6f} (the stack assumes 0)", cross));
-  } else {
-    f.dropped.push_back("scale factors and misalignment (the stack assumes 1 and 0)");
-    f.dropped.push_back("the " + type + " model's nonlinearity" +
-                        (type == "nn"      ? " (the whole network)"
-                         : type == "table" ? " and its blind zone"
-                                           : ""));
-  }
-  f.dropped.push_back(fmt::format("together: up to {:.4g} deg/s of error over the model's range ({}), at raw {} deg/s",
-                                  f.dropped_max_dps, range.source, vec3(f.dropped_worst_raw_dps)));
-  const std::string source = options.model_name.empty() ? "(not named)" : options.model_name;
-  const std::string about = fmt::format("gyro offsets from the gyrocal {} model {}{}; device: {}", type, source,
-                                        options.model_sha256.empty() ? "" : " (SHA-256 " + options.model_sha256 + ")",
-                                        device.empty() ? "not named" : device);
-  const char* axes[] = {"X", "Y", "Z"};
-  if (stack == FlightStack::px4) {
-    f.text = "# QGroundControl parameter file, written by gyrocal " + std::string(kVersion) + "\n";
-    f.text += "# " + about + "\n";
-    f.text += "# Offsets in rad/s, subtracted from the raw gyro by PX4; this file leaves CAL_GYRO0_ID unchanged.\n";
-    f.text += "#\n# Vehicle-Id\tComponent-Id\tName\tValue\tType\n";
-    for (int i = 0; i < 3; ++i)
-      f.text += fmt::format("1\t1\tCAL_GYRO0_{}OFF\t{:.9g}\t9\n", axes[i], static_cast<float>(f.offset_rad_s[i]));
-  } else {
-    f.text = "# ArduPilot parameter file, written by gyrocal " + std::string(kVersion) + "\n";
-    f.text += "# " + about + "\n";
-    f.text += "# Offsets in rad/s, subtracted from the raw gyro by ArduPilot (first IMU).\n";
-    for (int i = 0; i < 3; ++i)
-      f.text += fmt::format("INS_GYROFFS_{},{:.9g}\n", axes[i], static_cast<float>(f.offset_rad_s[i]));
-  }
-  return f;
-}
+  const Goldens goldens = golden_vectors(model, *form, o, golden);
 
+  const std::string& p = o.prefix;
+  std::string P = p;
+  std::transform(P.begin(), P.end(), P.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  std::string s = header_comment(model, o, h);
+  s += fmt::format("#ifndef {0}_H\n#define {0}_H\n\n#include <stdint.h>\n\n", P);
+  s += fmt::format("#define {}_FLAG_OUT_OF_RANGE 8u\n", P);
+  if (q) {
+    s += fmt::format("#define {}_RATE_FRACTION_BITS 16 /* rate_dps = rate / 65536.0 */\n", P);
+    s += fmt::format("#define {}_LSB_PER_DPS {}\n", P, c_double(o.lsb_per_dps));
+  } else if (o.numeric == Numeric::f32) {
+    // in the header's own type, so that float code stays in float
+    s += fmt::format("#define {}_TOLERANCE_DPS {}\n", P, c_float(static_cast<float>(kF32ToleranceDps)));
+    s += fmt::format("#define {}_TOLERANCE_PER_DPS {} /* of the rate: tolerance = TOLERANCE_DPS + this |rate| */\n", P,
+                     c_float(static_cast<float>(kF32RelativeTolerance)));
+  } else {
+    s += fmt::format("#define {}_TOLERANCE_DPS {}\n", P, c_double(kF64ToleranceDps));
+    s += fmt::format("#define {}_TOLERANCE_PER_DPS 0.0 /* f64: the tolerance does not grow with the rate */\n", P);
+  }
+  s += "\n/* ---- the kernel (gyrocal's runtime, kernels.inc) ---- */\n\n";
+  s += kernel_text(p, o.numeric, form->section());
+  s += "\n/* ---- the model ---- */\n\n";
+  s += form->c_definitions(p);
+  s += "\n/* ---- the interface ---- */\n\n";
+  s += interface_text(o, p + "_" + form->kernel());
+  const auto* linear = dynamic_cast<const LinearModel*>(&model);
+  const bool has_accel = linear && linear->accel_correction();
+  if (has_accel) s += accel_text(*linear, o, P);
+  s += self_test_text(o, P, goldens, has_accel);
+  s += fmt::format("#endif /* {}_H */\n", P);
+  h.text = std::move(s);
+  return h;
+}
 }  // namespace gyrocal

@@ -718,13 +718,15 @@ std::size_t choose_imu_topic(const std::vector<TopicChoice>& topics,
                              const std::string& imu_type,
                              const std::string& path,
                              const LogReadOptions& options) {
+  // Names come from the file: escaped before they reach a message.
+  const auto shown = [](const std::string& name) { return clipped(name, 200); };
   std::vector<std::size_t> imu;
   for (std::size_t i = 0; i < topics.size(); ++i)
     if (topics[i].type == imu_type) imu.push_back(i);
   auto listing = [&] {
     std::string s;
     for (std::size_t i : imu)
-      s += fmt::format("{}{}{}", s.empty() ? "" : ", ", topics[i].name,
+      s += fmt::format("{}{}{}", s.empty() ? "" : ", ", shown(topics[i].name),
                        topics[i].messages ? fmt::format(" ({} messages)", topics[i].messages) : std::string());
     return s.empty() ? std::string("none") : s;
   };
@@ -736,14 +738,14 @@ std::size_t choose_imu_topic(const std::vector<TopicChoice>& topics,
       throw Error(fmt::format("{}: --topic {}: no such topic; the {} topics are: {}", path, clipped(wanted), imu_type,
                               listing()));
     if (topics[chosen].type != imu_type)
-      throw Error(fmt::format("{}: --topic {}: the topic is {}, expected {}; the {} topics are: {}", path, wanted,
-                              clipped(topics[chosen].type), imu_type, imu_type, listing()));
+      throw Error(fmt::format("{}: --topic {}: the topic is {}, expected {}; the {} topics are: {}", path,
+                              shown(wanted), clipped(topics[chosen].type), imu_type, imu_type, listing()));
   } else {
     if (imu.empty()) {
       std::string all;
       for (const auto& t : topics) all += fmt::format("{}{} ({})", all.empty() ? "" : ", ", t.name, t.type);
       throw Error(fmt::format("{}: no {} topic in the file; its topics are: {}", path, imu_type,
-                              all.empty() ? std::string("none") : clipped(all, 400)));
+                              all.empty() ? std::string("none") : clipped(all, 400)));  // escaped by clipped
     }
     chosen = imu.front();
     for (std::size_t i : imu)
@@ -754,9 +756,9 @@ std::size_t choose_imu_topic(const std::vector<TopicChoice>& topics,
   }
   std::string others;
   for (std::size_t i : imu)
-    if (i != chosen) others += fmt::format("{}{}", others.empty() ? "" : ", ", topics[i].name);
+    if (i != chosen) others += fmt::format("{}{}", others.empty() ? "" : ", ", shown(topics[i].name));
   const bool raw = topics[chosen].name.find("raw") != std::string::npos;
-  notify(options, fmt::format("{}: reading {} ({}){}{}", path, topics[chosen].name, imu_type,
+  notify(options, fmt::format("{}: reading {} ({}){}{}", path, shown(topics[chosen].name), imu_type,
                               !wanted.empty() ? ""
                               : raw           ? ", the Imu topic whose name says raw"
                                               : ", the first Imu topic",

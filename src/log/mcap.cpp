@@ -338,8 +338,8 @@ class McapStream final : public ChunkFileReader {
     for (const auto& [id, ch] : channels_)
       if (ch.topic == topics[k].name) {
         if (ch.encoding != "cdr")
-          throw Error(fmt::format("{}: topic {}: message encoding '{}', expected cdr", file().path(), ch.topic,
-                                  clipped(ch.encoding)));
+          throw Error(fmt::format("{}: topic {}: message encoding '{}', expected cdr", file().path(),
+                                  clipped(ch.topic, 200), clipped(ch.encoding)));
         selected_.insert(id);
       }
   }

@@ -374,7 +374,7 @@ class RosBag1Stream final : public ChunkFileReader {
           throw Error(
               fmt::format("{}: topic {}: sensor_msgs/Imu with MD5 sum {}, expected {} (a different "
                           "definition of the message)",
-                          file().path(), c.topic, clipped(c.md5), kImuMd5));
+                          file().path(), clipped(c.topic, 200), clipped(c.md5), kImuMd5));
         selected_.insert(id);
       }
   }

@@ -90,8 +90,8 @@ class SqliteStream final : public ImuStream {
     }
     const std::size_t k = choose_imu_topic(topics, options.topic, "sensor_msgs/msg/Imu", path, options);
     if (ids[k].second != "cdr")
-      throw Error(fmt::format("{}: topic {}: serialization_format '{}', expected cdr", path, topics[k].name,
-                              clipped(ids[k].second)));
+      throw Error(fmt::format("{}: topic {}: serialization_format '{}', expected cdr", path,
+                              clipped(topics[k].name, 200), clipped(ids[k].second)));
     topic_id_ = ids[k].first;
     // The ends of the id range, each from the rowid tree (one aggregate at a time: sqlite's min/max
     // optimisation; together they would scan an index).

@@ -68,6 +68,8 @@ Json LinearModel::to_json() const {
                   {"g_sensitivity_sd_dps_per_mps2", gyrocal::to_json(handheld.g_sensitivity_sd)},
                   {"gravity_sd_before_mps2", handheld.gravity_sd_before_mps2},
                   {"gravity_sd_after_mps2", handheld.gravity_sd_after_mps2}};
+  if (doc.contains("fit") && rate_range_dps.maxCoeff() > 0)
+    doc["fit"]["rate_range_dps"] = gyrocal::to_json(rate_range_dps);
   if (accel_) {
     doc["accel"] = {{"bias_mps2", gyrocal::to_json(accel_->bias_mps2)}, {"K", gyrocal::to_json(accel_->K)}};
     if (accel_->has_g_sensitivity)
@@ -145,6 +147,8 @@ std::unique_ptr<Model> LinearModel::read(const Json& doc, const std::string& sou
   } else if (o.has("g_sensitivity_dps_per_mps2")) {
     o.fail("accel", "an accelerometer part beside g_sensitivity_dps_per_mps2 (G acts on the specific force)");
   }
+  if (o.has("fit")) model->rate_range_dps = o.object("fit").vector3_or("rate_range_dps", Eigen::Vector3d::Zero());
+  if (model->rate_range_dps.minCoeff() < 0) o.fail("fit.rate_range_dps", "rates of 0 or more, deg/s");
   if (o.has("fit") && o.object("fit").has("procedure")) {
     const JsonObject f = o.object("fit");
     LinearModel::HandheldStats& h = model->handheld;
@@ -211,6 +215,7 @@ LinearModel fit_linear(const PlateauTable& means) {
   require_invertible(X.bottomRows(3).transpose(), src, "the fitted K");
   LinearModel model(X.row(0).transpose(), X.bottomRows(3).transpose());
   model.plateaus = n;
+  for (const Plateau& p : means.rows) model.rate_range_dps = model.rate_range_dps.cwiseMax(p.true_dps.cwiseAbs());
   model.condition_number = condition;
   for (int i = 0; i < 3; ++i) {
     const double rss = residual.col(i).squaredNorm();

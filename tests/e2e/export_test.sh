@@ -109,6 +109,33 @@ json.dump(m, open('offsets-only.json', 'w'))"
 if "$gyrocal" export --model offsets-only.json --format ardupilot --out ok.parm 2> /dev/null; then pass; else
   fail "an offsets-only model exports to ardupilot with exit 0"; fi
 
+# D28: linear models of gyros reading 5 to 10 % low at +-2000 deg/s (outputs beyond 2048 deg/s, where
+# one float step exceeds 2e-4 deg/s): every header written passes its own self-test.
+python3 - << 'PY'
+import json, random
+random.seed(28)
+for k in range(20):
+    K = [[random.uniform(0.90, 0.95) if r == c else random.uniform(-0.02, 0.02) for c in range(3)] for r in range(3)]
+    b = [random.uniform(-2, 2) for _ in range(3)]
+    json.dump({"format": "gyrocal.model/1", "type": "linear", "bias_dps": b, "K": K}, open(f"low{k}.json", "w"))
+PY
+written=0
+for k in $(seq 0 19); do
+  "$gyrocal" export --model "low$k.json" --out "low$k.h" > /dev/null 2>&1 || continue
+  written=$((written + 1))
+  if gcc -std=c99 "${strict[@]}" -DHEADER="\"low$k.h\"" selftest.c -o selftest 2> cc.txt && [[ $(./selftest) == 0 ]]; then pass; else
+    fail "low$k.h: exported, and its self-test fails on this host"; fi
+done
+[[ $written -ge 15 ]] && pass || fail "only $written of 20 plausible low-reading gyros exported as f32"
+
+# D42: a prefix with capitals would share its macros with the lower-case one: refused.
+"$gyrocal" export --model linear.json --prefix Gyro --out caps.h > /dev/null 2> caps.err && fail "an upper-case prefix exported" || pass
+grep -q "lower-case" caps.err && pass || fail "the prefix refusal says why"
+
+# D27: names cannot start a line of a parameter file.
+"$gyrocal" export --model offsets-only.json --format ardupilot --device $'imu\nARMING_CHECK,0' --out inj.parm > /dev/null 2>&1
+if [[ $(grep -vc '^#' inj.parm) == 3 ]] && ! grep -q '^ARMING' inj.parm; then pass; else fail "--device injected a line"; cat inj.parm; fi
+
 # Refusals: exit 2 for usage, 1 for data; nothing written.
 expect() {  # status, description, command...
   local want=$1 what=$2
@@ -147,6 +174,24 @@ for case in "hand f32" "hand f64" "hand q31" "hand-g f32" "hand-g f64"; do
 done
 sed 's/gyrocal_g_sensitivity\[9\] = {/&0.01f + /' hand-g-f32.h > corrupt.h
 gcc -std=c99 -DHEADER='"corrupt.h"' selftest.c -o selftest && [[ $(./selftest) != 0 ]] && pass || fail "a corrupted G passes the self-test"
+# The accelerometer part to the flight stacks: offsets (m/s^2) and scales, within the default check.
+for stack in px4 ardupilot; do
+  if "$gyrocal" export --model hand.json --format "$stack" --out "hand.$stack" > /dev/null 2> hand.err; then pass; else
+    fail "a hand-held model of the mpu6050 to $stack"; cat hand.err; fi
+done
+if python3 - << 'PY'
+import json
+m = json.load(open('hand.json'))
+rows = {l.split('\t')[2]: float(l.split('\t')[3]) for l in open('hand.px4') if not l.startswith('#')}
+ap = dict((l.split(',')[0], float(l.split(',')[1])) for l in open('hand.ardupilot') if not l.startswith('#'))
+for i, a in enumerate('XYZ'):
+    assert abs(rows[f'CAL_ACC0_{a}OFF'] - m['accel']['bias_mps2'][i]) < 1e-6, a
+    assert abs(rows[f'CAL_ACC0_{a}SCALE'] - 1 / m['accel']['K'][i][i]) < 1e-6, a
+    assert abs(ap[f'INS_ACCSCAL_{a}'] - rows[f'CAL_ACC0_{a}SCALE']) < 1e-7, a
+    assert abs(ap[f'INS_ACCOFFS_{a}'] - rows[f'CAL_ACC0_{a}OFF']) < 1e-7, a
+assert len(rows) == 9 and len(ap) == 9
+PY
+then pass; else fail "the accelerometer's parameters: b_a and 1 / K_a(i, i)"; fi
 expect 2 "q31 with the g-sensitivity" "$gyrocal" export --model hand-g.json --numeric q31 --lsb-per-dps 131 --accel-lsb-per-g 16384 --out q.h
 expect 2 "q31 accelerometer without its counts" "$gyrocal" export --model hand.json --numeric q31 --lsb-per-dps 131 --out q.h
 

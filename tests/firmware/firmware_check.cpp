@@ -115,18 +115,18 @@ int check(const gyrocal::Model& model,
     flag_errors += flags != lib_flags || flags != host_flags;
     for (int i = 0; i < 3; ++i) {
       const double reference = o.numeric == Numeric::q31 ? std::ldexp(lib[i], 16) : lib[i];
-      worst = std::max(worst, std::abs(chip[i] - reference));
+      worst = std::max(worst, std::abs(chip[i] - reference) /
+                                  (o.numeric == Numeric::q31 ? 1.0 : gyrocal::tolerance_dps(o.numeric, reference)));
       worst_host = std::max(worst_host, std::abs(chip[i] - host[i]));
     }
   }
-  const double tolerance = o.numeric == Numeric::q31 ? 1.0 : gyrocal::tolerance_dps(o.numeric);
   const char* unit = o.numeric == Numeric::q31 ? "LSB" : "deg/s";
   std::printf(
-      "%s %s: self-test %u failures; %zu outputs, max |chip - library| %.3g %s (tolerance %g), max |chip - host "
+      "%s %s: self-test %u failures; %zu outputs, max |chip - library| %.3g of the tolerance (%s), max |chip - host "
       "runtime| %.3g %s, %zu flag differences\n",
-      model.type().c_str(), gyrocal::to_string(o.numeric).c_str(), self_test, lines, worst, unit, tolerance, worst_host,
-      unit, flag_errors);
-  return self_test == 0 && worst <= tolerance && flag_errors == 0 && lines == inputs.size() ? 0 : 1;
+      model.type().c_str(), gyrocal::to_string(o.numeric).c_str(), self_test, lines, worst,
+      gyrocal::tolerance_text(o.numeric).c_str(), worst_host, unit, flag_errors);
+  return self_test == 0 && worst <= 1.0 && flag_errors == 0 && lines == inputs.size() ? 0 : 1;
 }
 
 }  // namespace

@@ -18,7 +18,15 @@ std::vector<std::string> split_list(std::string_view text, char separator = ',')
 // rounded; a value too large, nan and inf give nullopt, as does anything else ("+-5", "0x10").
 std::optional<double> parse_finite(std::string_view text);
 
-// The prefix of text of at most max_bytes, with "..." when cut: for quoting input in messages.
+// text with every byte that could act on a terminal or start a line written as an escape: the
+// control characters (\n, \r, \t, and \xHH for the others and DEL), the C1 controls U+0080 to
+// U+009F, and bytes that are not UTF-8 (\xHH). Names from files (topics, columns, a model's file
+// name) go through it before they reach a message, a comment line or a parameter file. With
+// keep_newlines, '\n' stays: for a whole message of several lines on its way to the terminal.
+std::string printable(std::string_view text, bool keep_newlines = false);
+
+// The prefix of text of at most max_bytes, with "..." when cut, and printable: for quoting input in
+// messages.
 std::string clipped(std::string_view text, std::size_t max_bytes = 40);
 
 // text without a UTF-8 byte order mark at its start.

@@ -4,7 +4,8 @@
 // The header carries the kernels of gyrocal/runtime/kernels.inc (the runtime's own code) with
 // its model's numbers, in one numeric form:
 //   f64  double, equal to the library's compensation within kF64ToleranceDps;
-//   f32  float, within kF32ToleranceDps over the model's range;
+//   f32  float, within kF32ToleranceDps plus kF32RelativeTolerance of the rate over the model's
+//        range (above 2048 deg/s one float step is 2.4e-4 deg/s: a fixed 2e-4 cannot be met there);
 //   q31  fixed point from int16 counts to int32 rates in 2^-16 deg/s, within 1 output LSB of the
 //        library's result for the same counts.
 // Each header holds golden vectors computed by the library in double and a self-test; export
@@ -31,10 +32,13 @@ Numeric parse_numeric(const std::string& name);
 
 inline constexpr double kF64ToleranceDps = 1e-9;
 inline constexpr double kF32ToleranceDps = 2e-4;
-inline constexpr int kQ31RateFractionBits = 16;  // q31 rates: int32 in units of 2^-16 deg/s
+inline constexpr double kF32RelativeTolerance = 0x1p-21;  // 4.8e-7: four float steps of the rate
+inline constexpr int kQ31RateFractionBits = 16;           // q31 rates: int32 in units of 2^-16 deg/s
 inline constexpr double kQ31RateLsbDps = 1.0 / 65536.0;
-// The tolerance of a numeric form in deg/s (q31: one output LSB).
-double tolerance_dps(Numeric n);
+// The tolerance of a numeric form in deg/s for an output of rate_dps (q31: one output LSB).
+double tolerance_dps(Numeric n, double rate_dps = 0);
+// "2e-4 deg/s + 4.8e-7 |rate|": the tolerance as the header and the messages state it.
+std::string tolerance_text(Numeric n);
 
 struct ExportOptions {
   std::string prefix = "gyrocal";  // C names: PREFIX_compensate, ...
@@ -84,8 +88,9 @@ std::int16_t to_counts(double raw_dps, double lsb_per_dps);
 // The form's accuracy against the library, on the golden vectors and on test_inputs inputs drawn
 // uniformly from the range.
 struct ExportAccuracy {
-  double max_error_dps = 0;  // f32, f64
-  double max_error_lsb = 0;  // q31: |rate - 2^16 library| at most
+  double max_error_dps = 0;   // f32, f64
+  double max_error_lsb = 0;   // q31: |rate - 2^16 library| at most
+  double tolerance_used = 0;  // the largest error as a share of its tolerance: at most 1 to export
   Eigen::Vector3d worst_raw_dps = Eigen::Vector3d::Zero();
   std::size_t inputs = 0;
   std::size_t flag_differences = 0;  // inputs whose blind flags differ from the library's
@@ -110,15 +115,40 @@ CHeader export_c_header(const Model& model, const ExportOptions& options);
 const std::string& kernel_source();
 std::string kernel_text(const std::string& prefix, Numeric numeric, const std::string& section);
 
-// Parameter files of flight stacks that hold gyro offsets only.
+// Parameter files of the flight stacks, which hold gyro offsets, and accelerometer offsets and
+// per-axis scales (docs/deploying-to-firmware.md).
 enum class FlightStack { px4, ardupilot };
+inline constexpr EnumTable<FlightStack, 2> kFlightStacks{
+    "flight stack", {{{FlightStack::px4, "px4"}, {FlightStack::ardupilot, "ardupilot"}}}};
+std::string to_string(FlightStack stack);
+
+// The default of export's check: the rate error the stack leaves, as a share of the rate, that a
+// good calibration of a gyro within its datasheet passes: the MPU-6050's sensitivity tolerance
+// (+-3 %) and cross-axis sensitivity (+-2 %) together (InvenSense PS-MPU-6000A-00 rev 3.4, 6.1).
+inline constexpr double kDefaultMaxDroppedPercent = 5;
+
+// One parameter as the file holds it: the float the stack keeps, and its text in the file.
+struct StackParameter {
+  std::string name;
+  float value = 0;
+  std::string text;
+};
 struct ParameterFile {
   std::string text;
+  std::vector<StackParameter> parameters;  // in the file's order
   Eigen::Vector3d offset_rad_s = Eigen::Vector3d::Zero();
+  bool accel = false;  // the model's accelerometer part, as offsets and scales
+  Eigen::Vector3d accel_offset_mps2 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_scale = Eigen::Vector3d::Ones();
   std::vector<std::string> dropped;  // what the stack cannot hold, one line each
-  double dropped_max_dps = 0;        // the largest rate error of offsets alone over the range
+  double dropped_percent = 0;        // the gyro rate error the stack leaves, largest share of the rate
+  double accel_dropped_percent = 0;  // the same of the specific force
+  double dropped_max_dps = 0;        // the largest gyro rate error over the range
   Eigen::Vector3d dropped_worst_raw_dps = Eigen::Vector3d::Zero();
+  ExportRange range;
 };
+// Throws Error when a value is no number the stack can hold (not finite, a float overflow, an
+// offset beyond any gyro's full scale, ArduPilot's accelerometer ranges).
 ParameterFile export_parameters(const Model& model,
                                 FlightStack stack,
                                 const ExportOptions& options,

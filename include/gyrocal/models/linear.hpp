@@ -53,6 +53,8 @@ class LinearModel final : public Model {
   } handheld;
 
   // Fit statistics (zero when the model was not fitted here).
+  // The largest rate about each calibrated axis in the data the model was fitted to, deg/s.
+  Eigen::Vector3d rate_range_dps = Eigen::Vector3d::Zero();
   std::size_t plateaus = 0;
   double condition_number = 0;
   Eigen::Vector3d residual_rms_dps = Eigen::Vector3d::Zero();

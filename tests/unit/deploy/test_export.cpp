@@ -82,11 +82,11 @@ TEST(Export, EveryModelTypeInEveryFormMatchesTheLibraryWithinItsTolerance) {
         }
         const Eigen::Vector3d lib = model->rate_dps(seen);
         ASSERT_TRUE(lib.allFinite());
-        worst = std::max(worst, (out - lib).cwiseAbs().maxCoeff());
+        for (int i = 0; i < 3; ++i) worst = std::max(worst, std::abs(out[i] - lib[i]) / tolerance_dps(n, lib[i]));
         EXPECT_EQ(flags, model->reports_blind() ? model->blind_axes(seen) : 0u)
             << model->type() << " " << to_string(n) << " at " << raw.transpose();
       }
-      EXPECT_LE(worst, tolerance_dps(n)) << model->type() << " " << to_string(n);
+      EXPECT_LE(worst, 1.0) << model->type() << " " << to_string(n) << ": the largest share of the tolerance";
       // Not vacuous: f32 and q31 do differ from the library, by rounding.
       if (n != Numeric::f64) {
         EXPECT_GT(worst, 0.0) << model->type() << " " << to_string(n);
@@ -150,16 +150,23 @@ TEST(Export, RefusesWhatItCannotDeliver) {
   ExportOptions o = options(Numeric::q31);
   o.lsb_per_dps = 0;
   EXPECT_THROW(make_compensator(linear, o), Error);
-  // f32 cannot keep 2e-4 deg/s at 5000 deg/s: refused, not written with a wrong promise.
+  // f32 keeps 2e-4 deg/s and four float steps of the rate: up to 5000 deg/s that holds (D28: a fixed
+  // 2e-4 deg/s could not, and the header's own self-test failed above 2048 deg/s).
   ExportOptions wide = options(Numeric::f32);
   wide.lsb_per_dps = 0;
   wide.range_dps = 5000;
-  try {
-    export_c_header(linear, wide);
-    ADD_FAILURE() << "an f32 header beyond its tolerance was written";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("--numeric f64"), std::string::npos) << e.what();
-  }
+  const CHeader w = export_c_header(linear, wide);
+  EXPECT_LE(w.accuracy.tolerance_used, 1.0);
+  EXPECT_GT(w.accuracy.max_error_dps, kF32ToleranceDps) << "not vacuous: beyond the fixed part, inside the relative";
+  // A form that gives no rate at all (D28: a poly whose rate scale a float cannot hold) is refused.
+  const auto& poly = dynamic_cast<const PolynomialModel&>(*models().all[2]);
+  Json tiny = poly.to_json();
+  tiny["rate_scale_dps"] = 1e-300;
+  const std::unique_ptr<Model> nan_form = model_from_json(tiny, "tiny");
+  test::expect_error([&] { export_c_header(*nan_form, options(Numeric::f32)); },
+                     {"gives no finite rate at raw", "use --numeric f64"});
+  // D42: prefixes that differ in case alone would share their macros: upper case is refused.
+  EXPECT_THROW(check_c_prefix("Gyro"), Error);
   for (const char* bad : {"", "1abc", "a-b", "x;y", "abcdefghijklmnopqrstuvwxyz"})
     EXPECT_THROW(check_c_prefix(bad), Error);
   EXPECT_NO_THROW(check_c_prefix("imu_0"));
@@ -170,19 +177,65 @@ TEST(Export, FlightStackFilesHoldTheOffsetsInRadiansPerSecondAndListWhatIsDroppe
   const ExportOptions o = options(Numeric::f32);
   const ParameterFile px4 = export_parameters(linear, FlightStack::px4, o, "bench");
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(px4.offset_rad_s[i], linear.bias_dps()[i] * kPi / 180, 1e-15);
-  EXPECT_NE(px4.text.find(fmt::format("1\t1\tCAL_GYRO0_XOFF\t{:.9g}\t9\n", static_cast<float>(px4.offset_rad_s[0]))),
-            std::string::npos)
-      << px4.text;
+  // One text per value: the float the stack keeps, in the shortest form that reads back to it.
+  ASSERT_EQ(px4.parameters.size(), 3u);
+  EXPECT_EQ(px4.parameters[0].name, "CAL_GYRO0_XOFF");
+  EXPECT_EQ(std::stof(px4.parameters[0].text), static_cast<float>(px4.offset_rad_s[0]));
+  EXPECT_NE(px4.text.find("1\t1\tCAL_GYRO0_XOFF\t" + px4.parameters[0].text + "\t9\n"), std::string::npos) << px4.text;
   EXPECT_NE(px4.text.find("CAL_GYRO0_ZOFF"), std::string::npos);
-  // The paper's K has scale errors of percents: offsets alone are off by degrees per second.
+  // The paper's K has scale errors of 11 to 17 %: offsets alone are off by that share of the rate,
+  // which for a linear model is the largest singular value of K - I.
   EXPECT_GT(px4.dropped_max_dps, 0.5);
+  EXPECT_GT(px4.dropped_percent, 16);
+  EXPECT_LT(px4.dropped_percent, 18);
   const ParameterFile ap = export_parameters(linear, FlightStack::ardupilot, o, "");
-  EXPECT_NE(ap.text.find(fmt::format("INS_GYROFFS_Y,{:.9g}\n", static_cast<float>(ap.offset_rad_s[1]))),
-            std::string::npos)
-      << ap.text;
+  EXPECT_NE(ap.text.find("INS_GYROFFS_Y," + ap.parameters[1].text + "\n"), std::string::npos) << ap.text;
   // A gyro with K = I loses nothing.
   const LinearModel exact(linear.bias_dps(), Eigen::Matrix3d::Identity());
   EXPECT_LT(export_parameters(exact, FlightStack::px4, o, "").dropped_max_dps, 1e-9);
+  EXPECT_LT(export_parameters(exact, FlightStack::px4, o, "").dropped_percent, 1e-9);
+  // D27: a device name or model file name cannot start a line of the file.
+  ExportOptions named = o;
+  named.model_name = "m\n1\t1\tCAL_GYRO0_XOFF\t100\t9\n.json";
+  for (FlightStack stack : {FlightStack::px4, FlightStack::ardupilot}) {
+    const ParameterFile f = export_parameters(exact, stack, named, "imu\nINS_GYROFFS_X,5\r\nARMING_CHECK,0");
+    std::size_t lines = 0;
+    for (std::size_t at = 0; at < f.text.size(); at = f.text.find('\n', at) + 1) {
+      const std::string line = f.text.substr(at, f.text.find('\n', at) - at);
+      if (line.empty() || line[0] == '#') continue;
+      ++lines;
+      EXPECT_EQ(line.find("100"), std::string::npos) << line;
+      EXPECT_EQ(line.find("ARMING"), std::string::npos) << line;
+    }
+    EXPECT_EQ(lines, 3u) << f.text;
+    EXPECT_EQ(f.text.find('\r'), std::string::npos);
+  }
+  // D33: an offset no float or gyro holds is refused, not written as inf.
+  const LinearModel wild(Eigen::Vector3d(1e308, 0, 0), Eigen::Matrix3d::Identity());
+  test::expect_error([&] { export_parameters(wild, FlightStack::px4, o, ""); }, {"x offset would be 1e+308 deg/s"});
+  // A hand-held model's accelerometer part: offsets b_a and scales 1 / K_a(i, i), the stacks'
+  // (raw - offset) * scale; the cross-axis terms are what is dropped.
+  LinearModel hand(linear.bias_dps(), Eigen::Matrix3d::Identity());
+  Eigen::Matrix3d K_a;
+  K_a << 1.02, 0.01, 0, 0, 0.98, 0, 0, 0, 1.0;
+  hand.set_accel(Eigen::Vector3d(0.25, -0.35, 0.5), K_a);
+  const ParameterFile hp = export_parameters(hand, FlightStack::px4, o, "");
+  ASSERT_EQ(hp.parameters.size(), 9u);
+  EXPECT_EQ(hp.parameters[3].name, "CAL_ACC0_XOFF");
+  EXPECT_EQ(hp.parameters[3].value, 0.25f);
+  EXPECT_EQ(hp.parameters[6].name, "CAL_ACC0_XSCALE");
+  EXPECT_FLOAT_EQ(hp.parameters[6].value, static_cast<float>(1 / 1.02));
+  EXPECT_FLOAT_EQ(hp.parameters[7].value, static_cast<float>(1 / 0.98));
+  // (S K_a - I) has the one off-diagonal term 0.01 / 1.02.
+  EXPECT_NEAR(hp.accel_dropped_percent, 100 * 0.01 / 1.02, 1e-9);
+  const Eigen::Vector3d f = (Eigen::Vector3d(1, 2, 3) - Eigen::Vector3d(0.25, -0.35, 0.5)).cwiseProduct(hp.accel_scale);
+  EXPECT_NEAR(f[1], hand.accel_correction()->specific_force_mps2(Eigen::Vector3d(1, 2, 3))[1], 1e-12);
+  const ParameterFile ha = export_parameters(hand, FlightStack::ardupilot, o, "");
+  EXPECT_NE(ha.text.find("\nINS_ACCSCAL_Z,1\n"), std::string::npos) << ha.text;
+  K_a(0, 0) = 0.7;  // a scale ArduPilot does not take
+  hand.set_accel(Eigen::Vector3d::Zero(), K_a);
+  test::expect_error([&] { export_parameters(hand, FlightStack::ardupilot, o, ""); },
+                     {"INS_ACCSCAL_X would be 1.429: ArduPilot takes scales from 0.8 to 1.2"});
   // A network's zero-rate output is found by solving the network.
   const Model& nn = *models().all[4];
   const ParameterFile from_nn = export_parameters(nn, FlightStack::ardupilot, o, "");

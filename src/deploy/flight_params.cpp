@@ -1,0 +1,241 @@
+// The parameter files of PX4 and ArduPilot: what of a model the stacks can hold (gyro offsets;
+// accelerometer offsets and per-axis scales), and what they drop, measured against the model.
+//
+// The stacks' conventions, from their sources:
+// - PX4 (src/lib/sensor_calibration/Gyroscope.hpp, Accelerometer.hpp, Correct()): the gyro is
+//   raw - CAL_GYROn_?OFF (rad/s); the accelerometer (raw - CAL_ACCn_?OFF) * CAL_ACCn_?SCALE (m/s^2),
+//   per axis, in the sensor frame before the board rotation.
+// - ArduPilot (libraries/AP_InertialSensor/AP_InertialSensor_Backend.cpp,
+//   _rotate_and_correct_gyro and _rotate_and_correct_accel): raw - INS_GYROFFS_? (rad/s), and
+//   (raw - INS_ACCOFFS_?) * INS_ACCSCAL_? (m/s^2), in the sensor frame; its parameter table
+//   documents INS_ACCOFFS_? within +-3.5 m/s^2 and INS_ACCSCAL_? within 0.8 to 1.2.
+#include <Eigen/LU>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+
+#include "gyrocal/core/axis.hpp"
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/random.hpp"
+#include "gyrocal/core/text.hpp"
+#include "gyrocal/core/units.hpp"
+#include "gyrocal/core/version.hpp"
+#include "gyrocal/deploy/export.hpp"
+#include "gyrocal/models/asymmetric.hpp"
+#include "gyrocal/models/linear.hpp"
+#include "gyrocal/models/polynomial.hpp"
+#include "gyrocal/models/table.hpp"
+
+#include "export_internal.hpp"
+
+namespace gyrocal {
+
+namespace {
+
+// The widest full scale of common MEMS gyros: an offset beyond it is no gyro's.
+constexpr double kMaxOffsetDps = 2000;
+// ArduPilot's documented ranges of the accelerometer's parameters.
+constexpr double kArduPilotMaxAccelOffsetMps2 = 3.5;
+constexpr double kArduPilotMinAccelScale = 0.8, kArduPilotMaxAccelScale = 1.2;
+
+// The raw output at zero rate: the bias for models that have one, otherwise found by Newton's
+// method on the model itself.
+Eigen::Vector3d zero_rate_output(const Model& model) {
+  if (const auto* m = dynamic_cast<const LinearModel*>(&model)) return m->bias_dps();
+  if (const auto* m = dynamic_cast<const AsymmetricLinearModel*>(&model)) return m->bias_dps();
+  if (const auto* m = dynamic_cast<const PolynomialModel*>(&model)) return m->bias_dps();
+  if (const auto* m = dynamic_cast<const TableModel*>(&model)) return m->bias_dps();
+  Eigen::Vector3d x = Eigen::Vector3d::Zero();
+  for (int iteration = 0; iteration < 50; ++iteration) {
+    const Eigen::Vector3d f = model.rate_dps(x);
+    Eigen::Matrix3d J;
+    for (int j = 0; j < 3; ++j) {
+      Eigen::Vector3d h = x;
+      h[j] += 1e-4;
+      J.col(j) = (model.rate_dps(h) - f) / 1e-4;
+    }
+    const Eigen::Vector3d step = J.fullPivLu().solve(f);
+    x -= step;
+    if (step.cwiseAbs().maxCoeff() < 1e-10) break;
+  }
+  if (!x.allFinite() || model.rate_dps(x).cwiseAbs().maxCoeff() > 1e-6)
+    throw Error("cannot find the raw output at which the model gives zero rate");
+  return x;
+}
+
+// The range the dropped part is measured over: --range-dps, else for a linear model the raw outputs
+// of the rates it was calibrated over, else the model's own or the sensor's (export_range).
+ExportRange stack_range(const Model& model, const ExportOptions& options) {
+  const auto* m = dynamic_cast<const LinearModel*>(&model);
+  if (options.range_dps > 0 || !m || !(m->rate_range_dps.maxCoeff() > 0)) return export_range(model, options);
+  ExportRange r;
+  const Eigen::Vector3d reach = m->K().cwiseAbs() * m->rate_range_dps;
+  r.low_dps = m->bias_dps() - reach;
+  r.high_dps = m->bias_dps() + reach;
+  r.source = fmt::format("the rates it was calibrated over (x +-{:.4g}, y +-{:.4g}, z +-{:.4g} deg/s)",
+                         m->rate_range_dps[0], m->rate_range_dps[1], m->rate_range_dps[2]);
+  return r;
+}
+
+// A value as the file holds it: the float the stack keeps, in the shortest text that reads back
+// to it. A value the float cannot hold is refused.
+StackParameter parameter(const std::string& name, double value, const char* unit) {
+  const auto f = static_cast<float>(value);
+  if (!std::isfinite(value) || !std::isfinite(f))
+    throw Error(fmt::format("{} would be {:g} {}: not a number the stack's float parameter holds", name, value, unit));
+  return {name, f, fmt::format("{}", f)};
+}
+
+// The gyro: what the offsets leave of the model over the range, in deg/s and as a share of the
+// rate. For a linear model the share is exact: the stack gives raw - b = K w for the rate w, off
+// by (K - I) w, at most the largest singular value of K - I times |w|.
+void measure_gyro(const Model& model,
+                  const Eigen::Vector3d& offset_dps,
+                  const ExportOptions& options,
+                  ParameterFile& f) {
+  std::vector<Eigen::Vector3d> inputs = golden_inputs(model, f.range);
+  Rng rng(options.seed, Stream::export_vectors);
+  const std::size_t draws = std::min<std::size_t>(2000, options.test_inputs);
+  for (std::size_t k = 0; k < draws; ++k) inputs.push_back(uniform_in(f.range, rng));
+  const double floor_dps =
+      0.01 * std::max(f.range.high_dps.cwiseAbs().maxCoeff(), f.range.low_dps.cwiseAbs().maxCoeff());
+  double share = 0;
+  for (const Eigen::Vector3d& raw : inputs) {
+    const Eigen::Vector3d full = model.rate_dps(raw);
+    if (!full.allFinite()) continue;
+    const double e = (full - (raw - offset_dps)).norm();
+    if (e > f.dropped_max_dps) {
+      f.dropped_max_dps = e;
+      f.dropped_worst_raw_dps = raw;
+    }
+    if (full.norm() >= floor_dps) share = std::max(share, e / full.norm());
+  }
+  if (const auto* m = dynamic_cast<const LinearModel*>(&model)) {
+    const Eigen::Matrix3d& K = m->K();
+    share = Eigen::JacobiSVD<Eigen::Matrix3d>(K - Eigen::Matrix3d::Identity()).singularValues()[0];
+    f.dropped.push_back(
+        fmt::format("scale factors {:.6f} {:.6f} {:.6f} (the stack assumes 1)", K(0, 0), K(1, 1), K(2, 2)));
+    double cross = 0;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        if (r != c) cross = std::max(cross, std::abs(K(r, c)));
+    f.dropped.push_back(fmt::format("misalignment: cross-axis terms up to {:.6f} (the stack assumes 0)", cross));
+    if (const AccelCorrection* a = m->accel_correction(); a && a->has_g_sensitivity)
+      f.dropped.push_back(fmt::format(
+          "the gyro's g-sensitivity: up to {:.4g} deg/s at 1 g",
+          Eigen::JacobiSVD<Eigen::Matrix3d>(a->g_sensitivity_dps_per_mps2).singularValues()[0] * kStandardGravity));
+  } else {
+    const std::string type = model.type();
+    f.dropped.push_back("scale factors and misalignment (the stack assumes 1 and 0)");
+    f.dropped.push_back("the " + type + " model's nonlinearity" +
+                        (type == "nn"      ? " (the whole network)"
+                         : type == "table" ? " and its blind zone"
+                                           : ""));
+  }
+  f.dropped_percent = 100 * share;
+  f.dropped.push_back(
+      fmt::format("together: gyro rates off by up to {:.3g} % of the rate; up to {:.4g} deg/s over {}, at raw {} deg/s",
+                  f.dropped_percent, f.dropped_max_dps, f.range.source, vec3(f.dropped_worst_raw_dps)));
+}
+
+// The accelerometer part: offsets b_a and per-axis scales 1 / K_a(i, i), so that the stack's
+// (a - b_a) * scale leaves only the cross-axis terms of K_a, off by (S K_a - I) f for the force f.
+void accel_parameters(const AccelCorrection& a, FlightStack stack, ParameterFile& f) {
+  f.accel = true;
+  f.accel_offset_mps2 = a.bias_mps2;
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  for (int i = 0; i < 3; ++i) {
+    f.accel_scale[i] = 1.0 / a.K(i, i);
+    S(i, i) = f.accel_scale[i];
+  }
+  f.accel_dropped_percent =
+      100 * Eigen::JacobiSVD<Eigen::Matrix3d>(S * a.K - Eigen::Matrix3d::Identity()).singularValues()[0];
+  double cross = 0;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      if (r != c) cross = std::max(cross, std::abs(a.K(r, c) / a.K(r, r)));
+  f.dropped.push_back(fmt::format(
+      "the accelerometer's misalignment: cross-axis terms up to {:.6f}, forces off by up to {:.3g} % ({:.3g} m/s^2 "
+      "at 1 g)",
+      cross, f.accel_dropped_percent, f.accel_dropped_percent / 100 * kStandardGravity));
+  if (stack != FlightStack::ardupilot) return;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(a.bias_mps2[i]) > kArduPilotMaxAccelOffsetMps2)
+      throw Error(fmt::format("INS_ACCOFFS_{} would be {:.4g} m/s^2: ArduPilot takes offsets within +-{:g} m/s^2",
+                              "XYZ"[i], a.bias_mps2[i], kArduPilotMaxAccelOffsetMps2));
+    if (!(f.accel_scale[i] >= kArduPilotMinAccelScale && f.accel_scale[i] <= kArduPilotMaxAccelScale))
+      throw Error(fmt::format("INS_ACCSCAL_{} would be {:.4g}: ArduPilot takes scales from {:g} to {:g}", "XYZ"[i],
+                              f.accel_scale[i], kArduPilotMinAccelScale, kArduPilotMaxAccelScale));
+  }
+}
+
+// The file's text: '#' comment lines (escaped: a name from the command line or a file cannot start
+// a line), then one line per parameter.
+std::string file_text(const ParameterFile& f,
+                      FlightStack stack,
+                      const ExportOptions& options,
+                      const std::string& device,
+                      const std::string& type) {
+  const std::string source = options.model_name.empty() ? "(not named)" : printable(options.model_name);
+  const std::string about = fmt::format("{} from the gyrocal {} model {}{}; device: {}",
+                                        f.accel ? "gyro and accelerometer calibration" : "gyro offsets", type, source,
+                                        options.model_sha256.empty() ? "" : " (SHA-256 " + options.model_sha256 + ")",
+                                        device.empty() ? "not named" : printable(device));
+  std::string s;
+  if (stack == FlightStack::px4) {
+    s = "# QGroundControl parameter file, written by gyrocal " + std::string(kVersion) + "\n# " + about + "\n";
+    s += "# Gyro offsets in rad/s, subtracted from the raw gyro by PX4";
+    s += f.accel ? "; accelerometer offsets in m/s^2, subtracted before the scales multiply" : "";
+    s += ". This file leaves the CAL_*_ID parameters unchanged.\n#\n# Vehicle-Id\tComponent-Id\tName\tValue\tType\n";
+    for (const StackParameter& p : f.parameters) s += fmt::format("1\t1\t{}\t{}\t9\n", p.name, p.text);
+  } else {
+    s = "# ArduPilot parameter file, written by gyrocal " + std::string(kVersion) + "\n# " + about + "\n";
+    s += "# Gyro offsets in rad/s, subtracted from the raw gyro by ArduPilot (first IMU)";
+    s += f.accel ? "; accelerometer offsets in m/s^2, subtracted before the scales multiply" : "";
+    s += ".\n";
+    for (const StackParameter& p : f.parameters) s += fmt::format("{},{}\n", p.name, p.text);
+  }
+  return s;
+}
+
+}  // namespace
+
+std::string to_string(FlightStack stack) { return std::string(kFlightStacks.name(stack)); }
+
+ParameterFile export_parameters(const Model& model,
+                                FlightStack stack,
+                                const ExportOptions& options,
+                                const std::string& device) {
+  ParameterFile f;
+  const Eigen::Vector3d offset_dps = zero_rate_output(model);
+  for (int i = 0; i < 3; ++i)
+    if (!(std::abs(offset_dps[i]) <= kMaxOffsetDps))
+      throw Error(
+          fmt::format("the gyro's {} offset would be {:g} deg/s: beyond +-{:g} deg/s, the widest full scale "
+                      "of MEMS gyros, it is no gyro's bias",
+                      axis_name(i), offset_dps[i], kMaxOffsetDps));
+  f.offset_rad_s = offset_dps * (kPi / 180.0);
+  f.range = stack_range(model, options);
+  measure_gyro(model, offset_dps, options, f);
+  const char* xyz[] = {"X", "Y", "Z"};
+  const bool px4 = stack == FlightStack::px4;
+  for (int i = 0; i < 3; ++i)
+    f.parameters.push_back(
+        parameter(px4 ? fmt::format("CAL_GYRO0_{}OFF", xyz[i]) : fmt::format("INS_GYROFFS_{}", xyz[i]),
+                  f.offset_rad_s[i], "rad/s"));
+  if (const AccelCorrection* a = model.accel_correction()) {
+    accel_parameters(*a, stack, f);
+    for (int i = 0; i < 3; ++i)
+      f.parameters.push_back(
+          parameter(px4 ? fmt::format("CAL_ACC0_{}OFF", xyz[i]) : fmt::format("INS_ACCOFFS_{}", xyz[i]),
+                    f.accel_offset_mps2[i], "m/s^2"));
+    for (int i = 0; i < 3; ++i)
+      f.parameters.push_back(parameter(
+          px4 ? fmt::format("CAL_ACC0_{}SCALE", xyz[i]) : fmt::format("INS_ACCSCAL_{}", xyz[i]), f.accel_scale[i], ""));
+  }
+  f.text = file_text(f, stack, options, device, model.type());
+  return f;
+}
+
+}  // namespace gyrocal
