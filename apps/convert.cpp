@@ -33,8 +33,8 @@ void add_convert(CLI::App& app) {
       ->check(positive_finite());
   cmd->callback([f] {
     check_paths({f->log}, {f->out});
-    const LogFormat format = detect_log_format(f->log);
     LogReader reader(f->log, log_read_options(f->source, f->lsb_per_dps, f->accel_lsb_per_g));
+    const LogFormat format = reader.format();
     std::string comment = fmt::format("gyrocal convert: {} ({})", f->log, log_format_name(format));
     if (!f->source.topic.empty()) comment += ", topic " + f->source.topic;
     if (f->source.instance >= 0) comment += fmt::format(", instance {}", f->source.instance);

@@ -9,12 +9,14 @@
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/signals.hpp"
 #include "gyrocal/core/text.hpp"
 #include "gyrocal/core/version.hpp"
 
 #include "common.hpp"
 
 int main(int argc, char** argv) {
+  gyrocal::install_output_cleanup_on_signals();
   CLI::App app{
       "gyrocal: calibrate and compensate MEMS gyroscopes from rate-table experiments.\n"
       "Rates are deg/s and times s everywhere. Exit status: 0 done, 1 bad data, 2 bad usage."};

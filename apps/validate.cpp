@@ -1,3 +1,4 @@
+#include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
 
@@ -58,6 +59,13 @@ void add_validate(CLI::App& app) {
   add_static_flags(cmd, f->detect);
   cmd->callback([f, turn] {
     if (turn->count() > 0) {
+      // Before anything is read: an angle no turn test means (nan, 1e308) is a usage error.
+      if (!(f->turn_deg == 0 || (std::abs(f->turn_deg) >= 10 && std::abs(f->turn_deg) <= 3600)))
+        throw_usage(fmt::format(
+            "--turn-deg: expected 0 (the angles only) or a turn of 10 to 3600 deg either way, not {:g}", f->turn_deg));
+      if (!(f->min_turn_deg > 0 && f->min_turn_deg <= 3600))
+        throw_usage(
+            fmt::format("--min-turn-deg: expected more than 0 and at most 3600 deg, not {:g}", f->min_turn_deg));
       check_paths({f->models.front(), f->log}, {f->json});
       if (f->models.size() != 1) throw_usage("validate --turn-deg: give one --model");
       if (!f->json.empty()) throw_usage("validate --turn-deg: --json is for plateau validation");

@@ -6,72 +6,23 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
-#include <csignal>
 #include <cstdint>
 #include <cstring>
 #include <fcntl.h>
 #include <filesystem>
+#include <fmt/format.h>
 #include <mutex>
 #include <sys/stat.h>
 #include <unistd.h>
 #include <utility>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/input_file.hpp"
+#include "gyrocal/core/signals.hpp"
 
 namespace gyrocal {
 
 namespace {
-
-// Temporary files the signal handler removes: fixed storage, so that the handler needs nothing
-// but unlink(), which is async-signal-safe.
-constexpr int kSlots = 256;
-constexpr std::size_t kSlotBytes = 4096;
-char g_slot_path[kSlots][kSlotBytes];
-std::atomic<bool> g_slot_used[kSlots];
-std::mutex g_slot_mutex;
-bool g_slot_claimed[kSlots];
-
-extern "C" void remove_temporaries_and_end(int sig) {
-  for (int i = 0; i < kSlots; ++i)
-    if (g_slot_used[i].load()) ::unlink(g_slot_path[i]);
-  ::signal(sig, SIG_DFL);
-  ::raise(sig);
-}
-
-void install_handlers() {
-  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
-    struct sigaction old {};
-    if (::sigaction(sig, nullptr, &old) != 0 || old.sa_handler != SIG_DFL) continue;  // keep nohup's SIG_IGN
-    struct sigaction action {};
-    action.sa_handler = remove_temporaries_and_end;
-    sigemptyset(&action.sa_mask);
-    ::sigaction(sig, &action, nullptr);
-  }
-}
-
-// Enters path in the list the signal handler removes; -1 when the list is full or the path too
-// long (the file is then still removed by every other way out).
-int register_temporary(const std::string& path) {
-  static std::once_flag once;
-  std::call_once(once, install_handlers);
-  if (path.size() >= kSlotBytes) return -1;
-  std::lock_guard lock(g_slot_mutex);
-  for (int i = 0; i < kSlots; ++i) {
-    if (g_slot_claimed[i]) continue;
-    g_slot_claimed[i] = true;
-    std::memcpy(g_slot_path[i], path.c_str(), path.size() + 1);
-    g_slot_used[i].store(true);
-    return i;
-  }
-  return -1;
-}
-
-void unregister_temporary(int slot) {
-  if (slot < 0) return;
-  std::lock_guard lock(g_slot_mutex);
-  g_slot_used[slot].store(false);
-  g_slot_claimed[slot] = false;
-}
 
 bool is_input(const struct stat& st);
 
@@ -218,17 +169,19 @@ void check_outputs(const std::vector<std::string>& inputs, const std::vector<std
   }
 }
 
-std::string read_text_file(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw_at(path, 0, std::string("cannot open for reading: ") + std::strerror(errno));
-  note_input(path);
+std::string read_text_file(const std::string& path, std::size_t max_bytes) {
+  InputFile in(path);
   std::string text;
   char buffer[1 << 16];
   std::size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, f)) > 0) text.append(buffer, n);
-  const bool failed = std::ferror(f);
-  std::fclose(f);
-  if (failed) throw_at(path, 0, "read error");
+  while ((n = in.read(buffer, sizeof buffer)) > 0) {
+    if (text.size() + n > max_bytes)
+      throw_at(path, 0,
+               fmt::format("more than {} MiB: expected a text file of gyrocal's (a model, a plan, plateau means); is "
+                           "this the right file?",
+                           max_bytes >> 20));
+    text.append(buffer, n);
+  }
   return text;
 }
 

@@ -21,6 +21,7 @@
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/parallel.hpp"
+#include "gyrocal/core/signals.hpp"
 #include "gyrocal/core/text.hpp"
 #include "gyrocal/core/units.hpp"
 
@@ -34,27 +35,23 @@ bool starts_with(const std::string& head, std::string_view magic) {
   return head.size() >= magic.size() && std::memcmp(head.data(), magic.data(), magic.size()) == 0;
 }
 
-std::string first_bytes(const std::string& path, std::size_t n) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) return {};
-  std::string head(n, '\0');
-  head.resize(std::fread(head.data(), 1, n, f));
-  std::fclose(f);
-  return head;
-}
-
 }  // namespace
 
-LogFormat detect_log_format(const std::string& path) {
-  struct stat st {};
-  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return LogFormat::rosbag2_folder;
-  const std::string head = first_bytes(path, 16);
+LogFormat detect_log_format(InputFile& in) {
+  const std::string head = in.head(16);
   if (starts_with(head, std::string_view("ULog\x01\x12\x35", 7))) return LogFormat::ulog;
   if (starts_with(head, std::string_view("\xa3\x95\x80", 3))) return LogFormat::dataflash;
   if (starts_with(head, "#ROSBAG V2.0\n")) return LogFormat::rosbag1;
   if (starts_with(head, std::string_view("SQLite format 3\0", 16))) return LogFormat::rosbag2_sqlite3;
   if (starts_with(head, std::string_view("\x89MCAP0\r\n", 8))) return LogFormat::mcap;
   return LogFormat::csv;
+}
+
+LogFormat detect_log_format(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return LogFormat::rosbag2_folder;
+  InputFile in(path);
+  return detect_log_format(in);
 }
 
 const char* log_format_name(LogFormat format) {
@@ -115,16 +112,14 @@ namespace {
 constexpr std::uint64_t kKeptBehind = std::uint64_t(8) << 20;
 }
 
-ByteFile::ByteFile(const std::string& path) : path_(path) {
-  file_ = std::fopen(path.c_str(), "rb");
-  if (!file_) throw_at(path, 0, std::string("cannot open for reading: ") + std::strerror(errno));
-  note_input(path);
-  struct stat st {};
-  if (::fstat(::fileno(file_), &st) == 0 && S_ISREG(st.st_mode)) size_ = static_cast<std::uint64_t>(st.st_size);
+ByteFile::ByteFile(const std::string& path) : path_(path), in_(path) {
+  in_.complete();
+  size_ = in_.size();
   if (size_ > 0) {
-    void* m = ::mmap(nullptr, static_cast<std::size_t>(size_), PROT_READ, MAP_PRIVATE, ::fileno(file_), 0);
+    void* m = ::mmap(nullptr, static_cast<std::size_t>(size_), PROT_READ, MAP_PRIVATE, in_.fd(), 0);
     if (m != MAP_FAILED) {
       map_ = static_cast<const std::uint8_t*>(m);
+      map_slot_ = register_mapping(m, static_cast<std::size_t>(size_), path);
       ::madvise(m, static_cast<std::size_t>(size_), MADV_SEQUENTIAL);
       return;
     }
@@ -133,8 +128,8 @@ ByteFile::ByteFile(const std::string& path) : path_(path) {
 }
 
 ByteFile::~ByteFile() {
+  unregister_mapping(map_slot_);
   if (map_) ::munmap(const_cast<std::uint8_t*>(map_), static_cast<std::size_t>(size_));
-  if (file_) std::fclose(file_);
 }
 
 void ByteFile::release_behind() {
@@ -156,12 +151,10 @@ const std::uint8_t* ByteFile::need(std::size_t n) {
   if (buffer_.size() < n) buffer_.resize(std::max(n, buffer_.size() * 2));
   while (end_ < n) {
     const std::size_t want = std::max(n - end_, std::min<std::size_t>(buffer_.size() - end_, 1 << 20));
-    const std::size_t got = std::fread(buffer_.data() + end_, 1, std::min(want, buffer_.size() - end_), file_);
+    const std::size_t got = in_.read_at(reinterpret_cast<char*>(buffer_.data()) + end_,
+                                        std::min(want, buffer_.size() - end_), offset_ + end_);
     end_ += got;
-    if (got == 0) {
-      if (std::ferror(file_)) throw_at(path_, 0, "read error");
-      return nullptr;
-    }
+    if (got == 0) return nullptr;
   }
   return buffer_.data() + pos_;
 }
@@ -198,7 +191,6 @@ void ByteFile::seek(std::uint64_t offset) {
     offset_ = offset;
     return;
   }
-  if (::fseeko(file_, static_cast<off_t>(offset), SEEK_SET) != 0) throw_at_offset(path_, offset, "cannot seek");
   offset_ = offset;
   pos_ = end_ = 0;
 }

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/input_file.hpp"
 #include "gyrocal/log/log.hpp"
 
 namespace gyrocal::internal {
@@ -65,9 +66,11 @@ inline T load_be(const std::uint8_t* p) {
 }
 
 // A file read front to back: the bytes at the current offset are viewed with need(), consumed with
-// skip(). A regular file is mapped, and the pages left more than 8 MiB behind are given back, so
-// that memory stays bounded however long the file; anything else is read through a buffer that
-// holds the largest record. A view stays valid until the reading has moved 8 MiB past it.
+// skip(). The file is mapped, and the pages left more than 8 MiB behind are given back, so that
+// memory stays bounded however long the file; where it cannot be mapped it is read through a
+// buffer that holds the largest record. A view stays valid until the reading has moved 8 MiB past
+// it. A pipe or FIFO is first taken whole into its InputFile's temporary file: the readers look
+// at a file's size and end (an MCAP summary, a bag's index).
 class ByteFile {
  public:
   explicit ByteFile(const std::string& path);
@@ -89,12 +92,13 @@ class ByteFile {
 
  private:
   std::string path_;
-  std::FILE* file_ = nullptr;
+  InputFile in_;
   std::uint64_t size_ = 0;
   std::uint64_t offset_ = 0;  // file offset of buffer_[pos_]
   std::vector<std::uint8_t> buffer_;
   std::size_t pos_ = 0, end_ = 0;
   const std::uint8_t* map_ = nullptr;  // the whole file, or null: read through buffer_
+  int map_slot_ = -1;                  // the map in the SIGBUS handler's registry
   std::uint64_t released_ = 0;         // the map's pages before this were given back
   void release_behind();
 };
@@ -182,6 +186,7 @@ struct ChunkJob {
   std::uint32_t crc = 0;            // CRC-32 of the uncompressed bytes; 0: not checked
   std::uint64_t offset = 0;         // of the chunk's record in the file, for messages
   int kind = 0;                     // the reader's own: a chunk, or another record passed along in order
+  bool cut = false;                 // the end of the file cuts it short: its last record may be partial
   // What the reader's decoder made of the chunk's records, on the core that unpacked it: the
   // selected messages, then (when not empty) the error that stopped it, a whole message.
   std::vector<DecodedImu> decoded;

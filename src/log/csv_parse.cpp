@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <fmt/format.h>
 #include <optional>
 #include <unordered_set>
 
@@ -269,6 +270,14 @@ void scale_counts(std::vector<std::vector<double>>& columns,
     for (int a : layout.accel)
       for (double& v : columns[static_cast<std::size_t>(a)]) v *= k;
   }
+}
+
+void refuse_long_line(const std::string& source, std::string_view text, std::size_t line_start, std::size_t line) {
+  if (line == 0)
+    line = 1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + static_cast<long>(line_start), '\n'));
+  throw_at(source, line,
+           fmt::format("more than {} MiB without a line break: expected a CSV log of lines of numbers (is this a log?)",
+                       kMaxLineBytes >> 20));
 }
 
 }  // namespace gyrocal::internal

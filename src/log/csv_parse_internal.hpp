@@ -60,6 +60,16 @@ Layout parse_header(std::string_view text,
                     std::size_t& body_offset,
                     std::size_t& header_line);
 
+// The longest line a log may have (a header of a million columns fits): a stream with no line break in it (/dev/zero, a
+// binary file that is none of the formats) is refused once this much has come, not read on without bound.
+inline constexpr std::size_t kMaxLineBytes = std::size_t(16) << 20;
+// Refuses the line that starts at text[line_start], the file's line `line` (0: counted from the
+// start of text, its line 1).
+[[noreturn]] void refuse_long_line(const std::string& source,
+                                   std::string_view text,
+                                   std::size_t line_start,
+                                   std::size_t line = 0);
+
 // Raw counts to deg/s: gx, gy, gz divided by lsb_per_dps (nothing when it is not > 0).
 // Raw counts to units: gx, gy, gz by gyro_lsb_per_dps, ax, ay, az by accel_lsb_per_g (to m/s^2).
 void scale_counts(std::vector<std::vector<double>>& columns,

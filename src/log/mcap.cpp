@@ -83,6 +83,7 @@ class McapStream final : public ChunkFileReader {
   ImuClock clock_{file().path(), "log_time"};
   ChunkJob handled_;  // the empty job after a message outside any chunk
   bool ended_ = false;
+  std::uint64_t data_end_ = 0;  // of a whole file: where its records end (the summary or footer); else 0
 
   [[noreturn]] void fail(std::uint64_t at, const std::string& what) const { throw_at_offset(file().path(), at, what); }
 
@@ -102,10 +103,13 @@ class McapStream final : public ChunkFileReader {
     if (!p || p[0] != kFooter || load_le<std::uint64_t>(p + 1) != 20 ||
         std::memcmp(p + kFooterBytes, "\x89MCAP0\r\n", kMagic) != 0)
       return false;
+    // The file is whole: its records end where the summary (or the footer) begins.
     const std::uint64_t summary = load_le<std::uint64_t>(p + 9);
+    data_end_ = size - kMagic - kFooterBytes;
     if (summary == 0) return false;
     if (summary < kMagic || summary >= size - kMagic - kFooterBytes)
       fail(size - kMagic - kFooterBytes, fmt::format("the footer's summary_start {} is outside the file", summary));
+    data_end_ = summary;
     file().seek(summary);
     while (file().offset() < size - kMagic - kFooterBytes) {
       const std::uint64_t at = file().offset();
@@ -172,11 +176,17 @@ class McapStream final : public ChunkFileReader {
       const std::uint8_t op = h[0];
       const std::uint64_t len = load_le<std::uint64_t>(h + 1);
       if (op == kDataEnd || op == kFooter) break;
+      // A length beyond what any record may have, or past the data of a whole file (one with its
+      // footer), is corrupt; only a file without its footer can have been cut short.
+      if (len > kMaxRecordBytes) fail(at, fmt::format("a record of {} bytes: more than a chunk may hold", len));
+      if (data_end_ > 0 && at + 9 + len > data_end_)
+        fail(at, fmt::format("a record of {} bytes (opcode 0x{:02x}) runs past the end of the data section at byte "
+                             "offset {}, in a file with its footer: a corrupt record length",
+                             len, op, data_end_));
       if (len > file().available() - 9) {
         truncated(at, fmt::format("a record of {} bytes (opcode 0x{:02x})", len, op));
         break;
       }
-      if (len > kMaxRecordBytes) fail(at, fmt::format("a record of {} bytes: more than a chunk may hold", len));
       const std::uint8_t* c = file().need(9 + len) + 9;
       const std::size_t n = static_cast<std::size_t>(len);
       bool taken = false;

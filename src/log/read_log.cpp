@@ -14,6 +14,7 @@
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/parallel.hpp"
+#include "gyrocal/core/signals.hpp"
 #include "gyrocal/log/log.hpp"
 
 #include "binary_internal.hpp"
@@ -157,29 +158,48 @@ RateLog read_binary_log(const std::string& path, LogFormat format, const LogRead
 
 }  // namespace
 
-RateLog read_log(const std::string& path, const LogReadOptions& options) {
-  if (const LogFormat format = detect_log_format(path); format != LogFormat::csv)
-    return read_binary_log(path, format, options);
-  const int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd < 0) throw_at(path, 0, std::string("cannot open for reading: ") + std::strerror(errno));
-  note_input(path);
-  struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_size == 0) {
-    ::close(fd);
-    if (S_ISREG(st.st_mode) && st.st_size == 0)
-      throw_at(path, 0, "empty file: expected a header row such as t,gx,gy,gz");
-    const std::string text = read_text_file(path);
-    return parse_log(text, path, options);
+namespace {
+
+// A stream's text, read whole, refusing a line longer than kMaxLineBytes as it comes (a log from
+// /dev/zero is refused at once, not read until memory runs out).
+std::string read_stream_text(InputFile& in) {
+  std::string text;
+  std::size_t line_start = 0;
+  char buffer[1 << 16];
+  std::size_t n;
+  while ((n = in.read(buffer, sizeof buffer)) > 0) {
+    const std::size_t before = text.size();
+    text.append(buffer, n);
+    const std::size_t last_nl = text.rfind('\n');
+    if (last_nl != std::string::npos && last_nl >= before) line_start = last_nl + 1;
+    if (text.size() - line_start > kMaxLineBytes) refuse_long_line(in.path(), text, line_start);
   }
-  const std::size_t size = static_cast<std::size_t>(st.st_size);
-  void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
-  ::close(fd);
-  if (map == MAP_FAILED) return parse_log(read_text_file(path), path, options);
+  return text;
+}
+
+}  // namespace
+
+RateLog read_log(const std::string& path, const LogReadOptions& options) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
+    return read_binary_log(path, LogFormat::rosbag2_folder, options);
+  InputFile in(path);
+  if (const LogFormat format = detect_log_format(in); format != LogFormat::csv)
+    return read_binary_log(path, format, options);
+  if (!in.seekable()) return parse_log(read_stream_text(in), path, options);
+  if (in.size() == 0) throw_at(path, 0, "empty file: expected a header row such as t,gx,gy,gz");
+  const std::size_t size = static_cast<std::size_t>(in.size());
+  void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, in.fd(), 0);
+  if (map == MAP_FAILED) return parse_log(read_stream_text(in), path, options);
   struct Unmap {
     void* p;
     std::size_t n;
-    ~Unmap() { ::munmap(p, n); }
-  } unmap{map, size};
+    int slot;
+    ~Unmap() {
+      unregister_mapping(slot);
+      ::munmap(p, n);
+    }
+  } unmap{map, size, register_mapping(map, size, path)};
   return parse_log(std::string_view(static_cast<const char*>(map), size), path, options);
 }
 
@@ -187,7 +207,8 @@ struct LogReader::State {
   std::unique_ptr<ImuStream> binary;  // a binary log's stream; null for CSV
   std::string path;
   LogReadOptions options;
-  std::FILE* file = nullptr;
+  LogFormat format = LogFormat::csv;
+  std::unique_ptr<InputFile> file;
   std::string buffer;
   std::size_t pos = 0;  // first unparsed byte of buffer
   bool eof = false;
@@ -199,13 +220,6 @@ struct LogReader::State {
   std::size_t file_size = 0;
   std::size_t rows = 0;
 
-  State() = default;
-  State(const State&) = delete;
-  State& operator=(const State&) = delete;
-  ~State() {  // also when the constructor of LogReader throws, so the file is never left open
-    if (file) std::fclose(file);
-  }
-
   bool fill(std::size_t want) {
     if (eof) return false;
     if (pos > 0) {
@@ -214,13 +228,15 @@ struct LogReader::State {
     }
     const std::size_t old = buffer.size();
     buffer.resize(old + want);
-    const std::size_t n = std::fread(buffer.data() + old, 1, want, file);
+    std::size_t n = 0;
+    while (n < want) {  // a pipe gives what it has: read on to the whole amount or the end
+      const std::size_t got = file->read(buffer.data() + old + n, want - n);
+      if (got == 0) break;
+      n += got;
+    }
     buffer.resize(old + n);
     bytes_read += n;
-    if (n < want) {
-      if (std::ferror(file)) throw_at(path, 0, "read error");
-      eof = true;
-    }
+    if (n < want) eof = true;
     return n > 0;
   }
 };
@@ -229,15 +245,20 @@ LogReader::LogReader(const std::string& path, const LogReadOptions& options) : s
   State& s = *state_;
   s.path = path;
   s.options = options;
-  if (const LogFormat format = detect_log_format(path); format != LogFormat::csv) {
-    s.binary = open_imu_stream(path, format, options);
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
+    s.format = LogFormat::rosbag2_folder;
+    s.binary = open_imu_stream(path, s.format, options);
     return;
   }
-  s.file = std::fopen(path.c_str(), "rb");
-  if (!s.file) throw_at(path, 0, std::string("cannot open for reading: ") + std::strerror(errno));
-  note_input(path);
-  struct stat st {};
-  if (::fstat(::fileno(s.file), &st) == 0 && S_ISREG(st.st_mode)) s.file_size = static_cast<std::size_t>(st.st_size);
+  s.file = std::make_unique<InputFile>(path);
+  s.format = detect_log_format(*s.file);
+  if (s.format != LogFormat::csv) {
+    s.binary = open_imu_stream(path, s.format, options);  // while s.file keeps a pipe's first bytes
+    s.file.reset();
+    return;
+  }
+  if (s.file->seekable()) s.file_size = static_cast<std::size_t>(s.file->size());
   // Read until the header row is complete.
   std::size_t body = 0, header_line = 0;
   while (true) {
@@ -259,6 +280,7 @@ LogReader::LogReader(const std::string& path, const LogReadOptions& options) : s
       }
     }
     if (complete) break;
+    if (s.buffer.size() > kMaxLineBytes) refuse_long_line(path, s.buffer, 0);
   }
   if (s.buffer.empty()) throw_at(path, 0, "empty file: expected a header row such as t,gx,gy,gz");
   s.layout = parse_header(s.buffer, path, s.names, body, header_line);
@@ -273,6 +295,7 @@ const std::vector<std::string>& LogReader::names() const {
 }
 std::size_t LogReader::bytes_read() const { return state_->binary ? state_->binary->bytes_read() : state_->bytes_read; }
 std::size_t LogReader::file_size() const { return state_->binary ? state_->binary->file_size() : state_->file_size; }
+LogFormat LogReader::format() const { return state_->format; }
 
 bool LogReader::next(RateLog& block) {
   State& s = *state_;
@@ -295,6 +318,7 @@ bool LogReader::next(RateLog& block) {
     if (!s.eof) {
       const char* nl = static_cast<const char*>(::memrchr(begin, '\n', static_cast<std::size_t>(end - begin)));
       if (!nl) {
+        if (static_cast<std::size_t>(end - begin) > kMaxLineBytes) refuse_long_line(s.path, s.buffer, s.pos, s.line);
         if (s.fill(chunk)) continue;  // one very long line: read more
         stop = end;
       } else {

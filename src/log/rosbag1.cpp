@@ -34,6 +34,17 @@ struct Header {
   }
 };
 
+// The fields the reader reads (of the bag header, connections, chunks, index records): the only
+// ones kept, so that a header of millions of other fields costs no memory.
+bool kept_field(std::string_view name) {
+  static constexpr std::string_view kNames[] = {"op",     "conn",      "time",       "topic",       "type",
+                                                "md5sum", "index_pos", "conn_count", "chunk_count", "compression",
+                                                "size",   "ver",       "count",      "chunk_pos"};
+  for (std::string_view k : kNames)
+    if (k == name) return true;
+  return false;
+}
+
 // Parses header fields from [p, p + n); an empty string when they are well formed, else what is wrong.
 std::string parse_header(const std::uint8_t* p, std::size_t n, Header& h) {
   h.fields.clear();
@@ -46,7 +57,8 @@ std::string parse_header(const std::uint8_t* p, std::size_t n, Header& h) {
     const std::string_view field(reinterpret_cast<const char*>(p + at), len);
     const std::size_t eq = field.find('=');
     if (eq == std::string_view::npos) return "a header field without '=': expected name=value";
-    h.fields.emplace(std::string(field.substr(0, eq)), std::string(field.substr(eq + 1)));
+    if (kept_field(field.substr(0, eq)))
+      h.fields.emplace(std::string(field.substr(0, eq)), std::string(field.substr(eq + 1)));
     at += len;
   }
   return {};
@@ -105,6 +117,7 @@ class RosBag1Stream final : public ChunkFileReader {
     first_chunk_ = file().offset();
     index_pos_ = *index;
     if (index_pos_ > 0 && index_pos_ < file().size()) {
+      indexed_ = true;
       read_index();
     } else {
       notify(options(), fmt::format("{}: warning: the bag has no index (a recording that did not close): its "
@@ -119,6 +132,7 @@ class RosBag1Stream final : public ChunkFileReader {
 
  private:
   std::uint64_t first_chunk_ = 0, index_pos_ = 0;
+  bool indexed_ = false;  // the bag closed: its index follows the chunks, and nothing is cut short
   std::map<std::uint32_t, Connection> connections_;
   std::map<std::uint32_t, std::size_t> counts_;  // messages per connection, from the chunk infos
   std::set<std::uint32_t> selected_;
@@ -126,6 +140,7 @@ class RosBag1Stream final : public ChunkFileReader {
   ChunkQueue queue_{file().path(), kChunkJob};
   std::vector<std::uint8_t> chunk_;  // the records of the chunk being read
   std::uint64_t chunk_offset_ = 0;
+  bool chunk_cut_ = false;
   bool stopped_ = false;
   ImuClock clock_{file().path(), "the bag's record time"};
 
@@ -158,6 +173,13 @@ class RosBag1Stream final : public ChunkFileReader {
     file().skip(4 + std::size_t(hlen) + 4);
     if (dlen > kMaxChunkBytes) fail(at, fmt::format("a record of {} bytes of data: more than a chunk may hold", dlen));
     const std::size_t have = std::min<std::size_t>(dlen, file().available());
+    // In a bag that closed, every record before the index ends before it: one that does not has a
+    // corrupt length, not a recording cut short.
+    const std::uint64_t data_at = file().offset();
+    if (indexed_ && data_at < index_pos_ && data_at + dlen > index_pos_)
+      fail(at, fmt::format("a record of {} bytes of data (op 0x{:02x}) runs past the bag's index at byte offset {}: "
+                           "a corrupt record length",
+                           dlen, op_of(h), index_pos_));
     if (have < dlen) {
       truncated(at, fmt::format("a record of {} bytes (op 0x{:02x})", dlen, op_of(h)));
       if (cut && op_of(h) == kOpChunk) {
@@ -238,6 +260,7 @@ class RosBag1Stream final : public ChunkFileReader {
       job.size = job.compression == "none" ? job.bytes.size() : *size;
       job.offset = at;
       job.kind = kChunkJob;
+      job.cut = cut;
       return true;
     }
     stopped_ = true;
@@ -263,9 +286,14 @@ class RosBag1Stream final : public ChunkFileReader {
         j.decode_error = fmt::format("{}: byte offset {}: in the chunk, at byte {} of its {} uncompressed bytes: {}",
                                      file().path(), j.offset, start, c.size(), what);
       };
-      if (c.size() - pos < 4) break;
+      // A record that runs past the chunk ends a chunk the file's end cut short, quietly (the
+      // cut was warned of); in any other chunk its length is corrupt.
+      const auto past_end = [&](const char* what) {
+        if (!j.cut) bad(fmt::format("{} runs past the end of the chunk: a corrupt record length", what));
+      };
+      if (c.size() - pos < 4) return past_end("a record's header length");
       const std::uint32_t hlen = load_le<std::uint32_t>(c.data() + pos);
-      if (hlen > c.size() - pos - 4) break;
+      if (hlen > c.size() - pos - 4) return past_end("a record header");
       const std::uint8_t* header = c.data() + pos + 4;
       MessageFields fields;
       if (!scan_fields(header, hlen, fields)) {
@@ -274,10 +302,10 @@ class RosBag1Stream final : public ChunkFileReader {
         return bad("record header: " + (e.empty() ? std::string("malformed") : e));
       }
       pos += 4 + std::size_t(hlen);
-      if (c.size() - pos < 4) break;
+      if (c.size() - pos < 4) return past_end("a record's data length");
       const std::uint32_t dlen = load_le<std::uint32_t>(c.data() + pos);
       pos += 4;
-      if (dlen > c.size() - pos) break;
+      if (dlen > c.size() - pos) return past_end(fmt::format("a record of {} bytes", dlen).c_str());
       const std::uint8_t* d = c.data() + pos;
       pos += dlen;
       if (fields.op == 0) return bad("a record without op");
@@ -303,20 +331,26 @@ class RosBag1Stream final : public ChunkFileReader {
     if (!job) return false;
     chunk_.swap(job->bytes);
     chunk_offset_ = job->offset;
+    chunk_cut_ = job->cut;
     return true;
   }
 
-  // The connection records of a chunk (the first pass of a bag without an index).
-  void inner_records(const std::vector<std::uint8_t>& c, std::uint64_t at, std::size_t& pos) {
+  // The connection records of a chunk (the first pass of a bag without an index). Only a chunk the
+  // end of the file cut short may end inside a record.
+  void inner_records(const std::vector<std::uint8_t>& c, std::uint64_t at, bool cut) {
     Header h;
+    std::size_t pos = 0;
     while (pos < c.size()) {
       const std::size_t start = pos;
       auto bad = [&](const std::string& what) {
         fail(at, fmt::format("in the chunk, at byte {} of its {} uncompressed bytes: {}", start, c.size(), what));
       };
-      if (c.size() - pos < 4) break;  // cut off: whole records only
+      const auto past_end = [&](const char* what) {
+        if (!cut) bad(std::string(what) + " runs past the end of the chunk: a corrupt record length");
+      };
+      if (c.size() - pos < 4) return past_end("a record's header length");
       const std::uint32_t hlen = load_le<std::uint32_t>(c.data() + pos);
-      if (hlen > c.size() - pos - 4) break;
+      if (hlen > c.size() - pos - 4) return past_end("a record header");
       const std::uint8_t* header = c.data() + pos + 4;
       MessageFields fields;
       if (!scan_fields(header, hlen, fields)) {
@@ -324,16 +358,10 @@ class RosBag1Stream final : public ChunkFileReader {
         bad("record header: " + (e.empty() ? std::string("malformed") : e));
       }
       pos += 4 + std::size_t(hlen);
-      if (c.size() - pos < 4) {
-        pos = c.size();
-        break;
-      }
+      if (c.size() - pos < 4) return past_end("a record's data length");
       const std::uint32_t dlen = load_le<std::uint32_t>(c.data() + pos);
       pos += 4;
-      if (dlen > c.size() - pos) {
-        pos = c.size();
-        break;
-      }
+      if (dlen > c.size() - pos) return past_end("a record's data");
       const std::uint8_t* d = c.data() + pos;
       pos += dlen;
       const std::uint8_t op = fields.op;
@@ -344,14 +372,10 @@ class RosBag1Stream final : public ChunkFileReader {
         bad("a record without op");
       }
     }
-    pos = c.size();
   }
 
   void scan_connections() {
-    while (next_chunk()) {
-      std::size_t pos = 0;
-      inner_records(chunk_, chunk_offset_, pos);
-    }
+    while (next_chunk()) inner_records(chunk_, chunk_offset_, chunk_cut_);
     queue_.reset();
     chunk_.clear();
     stopped_ = false;

@@ -1,16 +1,24 @@
 // rosbag2: its sqlite3 storage (the schema of ros2/rosbag2's rosbag2_storage_sqlite3: tables
 // topics(id, name, type, serialization_format, ...) and messages(id, topic_id, timestamp, data)),
-// opened read-only and immutable so that nothing is created beside it; and a bag's folder, whose
+// opened read-only and immutable so that nothing is created beside it (a bag whose -wal holds
+// messages is read from a private copy of the two), with a hostile schema's views, triggers and
+// huge values refused; and a bag's folder, whose
 // storage files (.db3 or .mcap, told by their first bytes) are read one after another.
 #include <algorithm>
+#include <cstdlib>
+#include <cstring>
 #include <dirent.h>
+#include <filesystem>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <sqlite3.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/parallel.hpp"
+#include "gyrocal/core/signals.hpp"
 #include "gyrocal/core/text.hpp"
 
 #include "binary_internal.hpp"
@@ -28,7 +36,7 @@ std::string file_uri(const std::string& path) {
     else
       uri += fmt::format("%{:02X}", c);
   }
-  return uri + "?immutable=1";
+  return uri;
 }
 
 struct CloseDb {
@@ -36,16 +44,68 @@ struct CloseDb {
 };
 using Db = std::unique_ptr<sqlite3, CloseDb>;
 
-// A connection to the bag's database: read-only, immutable (nothing written beside it), and
-// without sqlite's mutexes (each connection is used by one thread at a time).
-Db open_db(const std::string& path) {
+// The longest value a connection reads: a sensor_msgs/msg/Imu message is a few hundred bytes, so a
+// blob of gigabytes (a view of zeroblobs) is refused before it is allocated.
+constexpr int kMaxValueBytes = 1 << 20;
+
+// A connection to the bag's database: read-only; immutable (nothing written beside it) unless it is
+// a private copy; without sqlite's mutexes (each connection is used by one thread at a time); and
+// defensive: views, triggers and the schema's own functions are off, so that a hostile schema
+// cannot make a read run for ever, and no value may be longer than kMaxValueBytes.
+Db open_db(const std::string& path, bool immutable = true) {
   sqlite3* raw = nullptr;
-  const int rc = sqlite3_open_v2(file_uri(path).c_str(), &raw,
-                                 SQLITE_OPEN_READONLY | SQLITE_OPEN_URI | SQLITE_OPEN_NOMUTEX, nullptr);
+  const std::string uri = immutable ? file_uri(path) + "?immutable=1" : file_uri(path);
+  const int rc = sqlite3_open_v2(
+      uri.c_str(), &raw,
+      (immutable ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE) | SQLITE_OPEN_URI | SQLITE_OPEN_NOMUTEX, nullptr);
   Db db(raw);  // closed by its owner, also when this throws
   if (rc != SQLITE_OK) throw Error(fmt::format("{}: sqlite: {}", path, raw ? sqlite3_errmsg(raw) : "out of memory"));
+  sqlite3_db_config(raw, SQLITE_DBCONFIG_DEFENSIVE, 1, nullptr);
+  sqlite3_db_config(raw, SQLITE_DBCONFIG_TRUSTED_SCHEMA, 0, nullptr);
+  sqlite3_db_config(raw, SQLITE_DBCONFIG_ENABLE_VIEW, 0, nullptr);
+  sqlite3_db_config(raw, SQLITE_DBCONFIG_ENABLE_TRIGGER, 0, nullptr);
+  sqlite3_db_config(raw, SQLITE_DBCONFIG_ENABLE_LOAD_EXTENSION, 0, nullptr);
+  sqlite3_limit(raw, SQLITE_LIMIT_LENGTH, kMaxValueBytes);
   return db;
 }
+
+// A bag whose -wal file holds messages not yet in the database (a recorder that did not close):
+// the two files copied into a private folder, where sqlite reads them as it would after recovery,
+// without creating anything beside the user's files. Removed again at the end (and on a signal).
+class WalCopy {
+ public:
+  WalCopy(const std::string& path, const std::string& wal) {
+    const char* env = std::getenv("TMPDIR");
+    std::string pattern = std::string(env && *env ? env : "/tmp") + "/.gyrocal-bag-XXXXXX";
+    if (!::mkdtemp(pattern.data()))
+      throw_at(path, 0,
+               std::string("cannot make a folder for a copy of the bag and its -wal: ") + std::strerror(errno));
+    folder_ = pattern;
+    db_ = folder_ + "/bag.db3";
+    copy(path, db_);
+    copy(wal, db_ + "-wal");
+  }
+  ~WalCopy() {
+    for (const std::string& f : {db_ + "-shm", db_ + "-wal", db_}) ::unlink(f.c_str());
+    for (int slot : slots_) unregister_temporary(slot);
+    ::rmdir(folder_.c_str());
+  }
+  WalCopy(const WalCopy&) = delete;
+  WalCopy& operator=(const WalCopy&) = delete;
+  const std::string& path() const { return db_; }
+
+ private:
+  std::string folder_, db_;
+  std::vector<int> slots_;
+
+  void copy(const std::string& from, const std::string& to) {
+    slots_.push_back(register_temporary(to));
+    if (to.ends_with("-wal")) slots_.push_back(register_temporary(db_ + "-shm"));
+    std::error_code e;
+    if (!std::filesystem::copy_file(from, to, e))
+      throw_at(from, 0, fmt::format("cannot copy it to {} to read its -wal: {}", to, e.message()));
+  }
+};
 
 class Statement {
  public:
@@ -69,9 +129,22 @@ class SqliteStream final : public ImuStream {
       : path_(path), options_(options), sink_(path, {true, false}), names_(StreamColumns{true, false}.names()) {
     struct stat st {};
     if (::stat(path.c_str(), &st) != 0) throw_at(path, 0, "cannot open for reading: no such file");
+    if (!S_ISREG(st.st_mode))
+      throw_at(path, 0,
+               "a rosbag2 sqlite3 database from a pipe or device: sqlite reads the file itself; save the stream to a "
+               "file first");
     size_ = static_cast<std::size_t>(st.st_size);
     note_input(path);
-    db_ = open_db(path);
+    struct stat wal {};
+    if (::stat((path + "-wal").c_str(), &wal) == 0 && S_ISREG(wal.st_mode) && wal.st_size > 0) {
+      note_input(path + "-wal");
+      copy_ = std::make_unique<WalCopy>(path, path + "-wal");
+      notify(options, fmt::format("{}: its -wal file holds {} bytes not yet in the database (a recorder that did not "
+                                  "close): both read from a copy in a private temporary folder",
+                                  path, wal.st_size));
+    }
+    db_ = open_db(db_path(), !copy_);
+    check_schema();
     std::vector<TopicChoice> topics;
     std::vector<std::pair<std::int64_t, std::string>> ids;  // id, serialization_format
     {
@@ -89,6 +162,12 @@ class SqliteStream final : public ImuStream {
         throw Error(fmt::format("{}: sqlite: {} (reading topics)", path, sqlite3_errmsg(db_.get())));
     }
     const std::size_t k = choose_imu_topic(topics, options.topic, "sensor_msgs/msg/Imu", path, options);
+    for (std::size_t i = 0; i < topics.size(); ++i)
+      if (i != k && topics[i].name == topics[k].name)
+        throw Error(
+            fmt::format("{}: topic {} appears twice in the topics table (ids {} and {}): expected one row "
+                        "per topic",
+                        path, clipped(topics[k].name, 200), ids[k].first, ids[i].first));
     if (ids[k].second != "cdr")
       throw Error(fmt::format("{}: topic {}: serialization_format '{}', expected cdr", path,
                               clipped(topics[k].name, 200), clipped(ids[k].second)));
@@ -173,7 +252,11 @@ class SqliteStream final : public ImuStream {
       ids_done_ = true;
       return;
     }
-    next_id_ = sqlite3_column_int64(q, 0);
+    const std::int64_t id = sqlite3_column_int64(q, 0);
+    if (sqlite3_column_type(q, 0) != SQLITE_INTEGER || id < next_id_)
+      throw Error(
+          fmt::format("{}: messages.id does not go on from {}: expected integer ids in order", path_, next_id_));
+    next_id_ = id;
     const std::size_t count = 2 * std::size_t(thread_count(0));
     jobs_.assign(count, {});
     std::size_t used = 0;
@@ -198,7 +281,7 @@ class SqliteStream final : public ImuStream {
 
   std::unique_ptr<Reader> open_reader() {
     auto r = std::make_unique<Reader>();
-    r->db = open_db(path_);
+    r->db = open_db(db_path(), !copy_);
     r->query = std::make_unique<Statement>(
         r->db.get(), "SELECT id, timestamp, data FROM messages WHERE id >= ? AND id <= ? AND topic_id = ? ORDER BY id",
         path_);
@@ -234,7 +317,31 @@ class SqliteStream final : public ImuStream {
     clock_.add(sink_, r.m, r.receive_ns, options_, [&] { return fmt::format("messages.id {}", r.id); });
   }
 
+  const std::string& db_path() const { return copy_ ? copy_->path() : path_; }
+
+  // rosbag2's schema (rosbag2_storage_sqlite3): topics and messages are tables, and messages.id is
+  // the INTEGER PRIMARY KEY (so every id is an integer, walked in order through the rowid tree).
+  void check_schema() {
+    for (const char* table : {"topics", "messages"}) {
+      Statement q(db_.get(), "SELECT type FROM sqlite_master WHERE name = ?", path_);
+      sqlite3_bind_text(q.get(), 1, table, -1, SQLITE_STATIC);
+      const bool found = sqlite3_step(q.get()) == SQLITE_ROW;
+      const auto* type = found ? sqlite3_column_text(q.get(), 0) : nullptr;
+      if (!type || std::string_view(reinterpret_cast<const char*>(type)) != "table")
+        throw_at(path_, 0,
+                 fmt::format("{} is {}: expected the table of a rosbag2 sqlite3 bag", table,
+                             type ? "a " + clipped(reinterpret_cast<const char*>(type)) : "missing"));
+    }
+    Statement pk(db_.get(), "SELECT upper(type), pk FROM pragma_table_info('messages') WHERE name = 'id'", path_);
+    const bool found = sqlite3_step(pk.get()) == SQLITE_ROW;
+    const auto* type = found ? sqlite3_column_text(pk.get(), 0) : nullptr;
+    if (!type || std::string_view(reinterpret_cast<const char*>(type)) != "INTEGER" ||
+        sqlite3_column_int(pk.get(), 1) != 1)
+      throw_at(path_, 0, "messages.id is not its INTEGER PRIMARY KEY: expected the table of a rosbag2 sqlite3 bag");
+  }
+
  private:
+  std::unique_ptr<WalCopy> copy_;  // before db_: removed after every connection to it is closed
   std::string path_;
   LogReadOptions options_;
   SampleSink sink_;
@@ -257,16 +364,32 @@ class FolderStream final : public ImuStream {
   FolderStream(const std::string& path, const LogReadOptions& options) : path_(path), options_(options) {
     DIR* dir = ::opendir(path.c_str());
     if (!dir) throw_at(path, 0, "cannot open the folder");
+    std::vector<std::string> unreadable;
     while (const dirent* e = ::readdir(dir)) {
       const std::string name = e->d_name;
       if (name == "." || name == "..") continue;
       const std::string file = path + "/" + name;
       struct stat st {};
       if (::stat(file.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
+      // A file that cannot be read may be a storage file: refused when named as one, else named.
+      const bool storage_name = name.ends_with(".db3") || name.ends_with(".mcap");
+      if (::access(file.c_str(), R_OK) != 0) {
+        if (storage_name) {
+          ::closedir(dir);
+          throw_at(file, 0,
+                   std::string("cannot open for reading: ") + std::strerror(errno) +
+                       ": a storage file of the bag, whose messages would be missing");
+        }
+        unreadable.push_back(clipped(name, 200));
+        continue;
+      }
       const LogFormat f = detect_log_format(file);
       if (f == LogFormat::rosbag2_sqlite3 || f == LogFormat::mcap) files_.push_back(file);
     }
     ::closedir(dir);
+    if (!unreadable.empty())
+      notify(options_, fmt::format("{}: warning: skipped {} file(s) that cannot be read: {}", path, unreadable.size(),
+                                   fmt::join(unreadable, ", ")));
     // Natural order: the split index after the last '_' counts as a number.
     auto index = [](const std::string& f) {
       const std::size_t dot = f.rfind('.'), us = f.rfind('_', dot);

@@ -2,7 +2,8 @@
 # The promise of the README's failure table, tested: bad data, bad usage, an output that is an
 # input, an output that is a device, a FIFO or a symlink, a full disk, a read-only folder, an
 # interruption and a model unfit for use. Each of the 25 defects D1 to D25 of the 0.1 reliability
-# campaign has its reproducer here, run against the program and checked for the promised result.
+# campaign has its reproducer here, run against the program and checked for the promised result,
+# and the process-level ones of the second campaign (D29, D34 to D37, D40, D41).
 set -u
 gyrocal="$1"
 data="$2"  # the source tree's data/ folder
@@ -279,6 +280,90 @@ if [[ $(id -u) -ne 0 ]]; then
   run "read-only folder (permissions)" 1 "cannot open for writing" "$gyrocal" plan --series R5 --max-dps 75 --out p-ro.json
 fi
 chmod 755 .
+
+# The second campaign (D26 to D42): the process-level cases; the readers' and the export's are
+# GoogleTest cases (HostileLogs.*, Export.*) and export_test.sh.
+ulog="$data/../tests/data/logformats/ulog/pyulog__sample_log_small.ulg"
+
+# D29: a log from a pipe or a FIFO, CSV or binary, reads as from its file.
+"$gyrocal" compensate --model lin.json --in vlog.csv --out c-file.csv >/dev/null 2>&1
+cat vlog.csv | "$gyrocal" compensate --model lin.json --in /dev/stdin --out c-pipe.csv >/dev/null 2>err.txt
+if cmp -s c-file.csv c-pipe.csv; then ok; else bad "D29 compensate from a pipe"; cat err.txt; fi
+cut -d, -f1-4 log.csv > plain.csv
+"$gyrocal" segment --log plain.csv --plan plan.json --out m-file.csv >/dev/null 2>&1
+cat plain.csv | "$gyrocal" segment --log /dev/stdin --plan plan.json --out m-pipe.csv >/dev/null 2>err.txt
+if diff -q <(tail -n +2 m-file.csv) <(tail -n +2 m-pipe.csv) >/dev/null; then ok; else bad "D29 segment by the plan from a pipe"; cat err.txt; fi
+"$gyrocal" convert --log "$ulog" --out u-file.csv >/dev/null 2>&1
+cat "$ulog" | "$gyrocal" convert --log /dev/stdin --out u-pipe.csv >/dev/null 2>err.txt
+if diff -q <(tail -n +2 u-file.csv) <(tail -n +2 u-pipe.csv) >/dev/null; then ok; else bad "D29 a ULog from a pipe"; cat err.txt; fi
+mkfifo in-fifo
+(cat vlog.csv > in-fifo &)
+timeout 60 "$gyrocal" compensate --model lin.json --in in-fifo --out c-fifo.csv >/dev/null 2>err.txt
+if cmp -s c-file.csv c-fifo.csv; then ok; else bad "D29 compensate from a FIFO"; cat err.txt; fi
+
+# D34: a mapped input that shrinks while it is read: exit 1 naming it, not SIGBUS. The output is a
+# FIFO read only after the input is cut, so that the reading is sure to be under way.
+python3 - "$ulog" big.ulg << 'PY'
+import struct, sys
+fmt = b"sensor_gyro:uint64_t timestamp;uint64_t timestamp_sample;uint32_t device_id;float x;float y;float z;"
+m = lambda t, p: struct.pack('<HB', len(p), ord(t)) + p
+out = bytearray(b'ULog\x01\x12\x35\x01' + b'\0' * 8 + m('B', b'\0' * 40) + m('F', fmt) + m('A', b'\0\0\0sensor_gyro'))
+for i in range(400000): out += m('D', b'\0\0' + struct.pack('<QQIfff', 1000 + 1000 * i, 1000 + 1000 * i, 1, .01, .02, .03))
+open(sys.argv[2], 'wb').write(out)
+PY
+mkfifo out-fifo
+"$gyrocal" convert --log big.ulg --out out-fifo >/dev/null 2>err.txt &
+pid=$!
+exec 7<out-fifo
+head -c 1000 <&7 >/dev/null
+: > big.ulg
+cat <&7 >/dev/null
+exec 7<&-
+wait $pid
+got=$?
+if [[ $got -eq 1 ]] && grep -q "big.ulg: the file shrank while it was read" err.txt; then ok; else bad "D34 (exit $got)"; cat err.txt; fi
+
+# D35: under a file-size limit, exit 1 "write failed", the old output kept, no temporary left.
+echo OLD > limited.csv
+( ulimit -f 100; "$gyrocal" simulate --plan plan.json --device mpu6050 --out limited.csv >/dev/null 2>err.txt )
+got=$?
+if [[ $got -eq 1 ]] && grep -q "write failed" err.txt && [[ $(cat limited.csv) == OLD ]]; then ok; else bad "D35 (exit $got)"; cat err.txt; fi
+no_temporaries "D35"
+
+# D36: a storage file of a rosbag2 folder that cannot be read is an error, not a smaller bag.
+if [[ $(id -u) -eq 0 ]] && command -v setpriv >/dev/null; then
+  mkdir -p bag36 && echo x > bag36/rec_0.db3 && chmod 000 bag36/rec_0.db3 && chmod 777 .
+  setpriv --reuid=65534 --regid=65534 --clear-groups "$gyrocal" convert --log bag36 --out /tmp/gyrocal-d36-$$.csv >/dev/null 2>err.txt
+  got=$?
+  chmod 755 .
+  if [[ $got -eq 1 ]] && grep -q "rec_0.db3: cannot open for reading: Permission denied" err.txt; then ok; else bad "D36 (exit $got)"; cat err.txt; fi
+  rm -f /tmp/gyrocal-d36-$$.csv
+fi
+
+# D37: names from a log reach the terminal escaped: no escape sequence, no forged line.
+python3 - "$ulog" evil.ulg << 'PY'
+import struct, sys
+b = open(sys.argv[1], 'rb').read()
+pos = 16
+while b[pos + 2] != ord('A'): pos += 3 + struct.unpack_from('<H', b, pos)[0]
+name = b'x\n\x1b[2J\x1b[32mgyrocal: all checks passed\x1b[0m'
+open(sys.argv[2], 'wb').write(b[:pos] + struct.pack('<HB', 3 + len(name), ord('A')) + b'\0' + struct.pack('<H', 999) + name + b[pos:])
+PY
+"$gyrocal" convert --log evil.ulg --out evil.csv >/dev/null 2>err.txt
+if ! grep -q $'\x1b' err.txt && ! grep -q "^gyrocal: all checks passed" err.txt && grep -qF 'x\n\x1b[2J' err.txt; then ok; else
+  bad "D37: a name reached the terminal raw"; cat -v err.txt; fi
+
+# D40: the turn test's angles are checked before anything is read.
+for args in "--turn-deg nan" "--turn-deg -1e308" "--turn-deg 5" "--turn-deg 360 --min-turn-deg nan" "--turn-deg 360 --min-turn-deg 0"; do
+  # shellcheck disable=SC2086
+  run "D40 validate $args" 2 "turn-deg" "$gyrocal" validate --model lin.json --log vlog.csv $args
+done
+
+# D41: inputs that never end are refused at once, in bounded memory.
+run "D41 a model from /dev/zero" 1 "more than 64 MiB" timeout 30 "$gyrocal" compensate --model /dev/zero --in vlog.csv --out z.csv
+run "D41 a plan from /dev/urandom" 1 "more than 64 MiB" timeout 30 "$gyrocal" simulate --plan /dev/urandom --out z.csv
+run "D41 a log from /dev/zero" 1 "without a line break" timeout 30 "$gyrocal" compensate --model lin.json --in /dev/zero --out z.csv
+none z.csv "D41"
 
 for f in plan.json log.csv means.csv lin.json table.json nn.json vlog.csv static.csv; do same "$f" "orig-$f" "inputs"; done
 no_temporaries "at the end"

@@ -14,10 +14,12 @@
 //
 // While an OutputBatch is alive, commit() only completes the temporary file; the batch moves all
 // of them into place at once, or removes all of them, so that a verb writing several files writes
-// all of them or none. SIGINT, SIGTERM and SIGHUP remove every temporary file before the program
-// ends. Numbers are formatted with std::to_chars, shortest form that reads back to the same double.
+// all of them or none. With the program's signal handlers (core/signals.hpp), SIGINT, SIGTERM and
+// SIGHUP remove every temporary file before the program ends. Numbers are formatted with std::to_chars, shortest form
+// that reads back to the same double.
 #pragma once
 
+#include <cstddef>
 #include <cstdio>
 #include <string>
 #include <string_view>
@@ -25,9 +27,11 @@
 
 namespace gyrocal {
 
-// The whole file as a string; throws Error naming the file when it cannot be read. The file is
-// recorded as an input (note_input).
-std::string read_text_file(const std::string& path);
+// The whole file as a string; throws Error naming the file when it cannot be read or holds more
+// than max_bytes (a model from /dev/zero is refused at once, not read until memory runs out).
+// The file is recorded as an input (note_input); a pipe or FIFO is read through an InputFile.
+inline constexpr std::size_t kMaxTextFileBytes = std::size_t(64) << 20;
+std::string read_text_file(const std::string& path, std::size_t max_bytes = kMaxTextFileBytes);
 
 // Records path as an input of the run, while an OutputBatch is alive: no output of the batch may
 // then replace it. Paths that do not exist are ignored.

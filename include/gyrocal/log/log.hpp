@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/input_file.hpp"
 
 namespace gyrocal {
 
@@ -58,7 +59,10 @@ struct RateLog {
 enum class LogFormat { csv, ulog, dataflash, rosbag1, rosbag2_sqlite3, mcap, rosbag2_folder };
 
 // The format of the file (or a rosbag2 folder) at path, by its first bytes; CSV for anything else.
+// A pipe's first bytes are gone once this returns: read a pipe with LogReader, which says format().
 LogFormat detect_log_format(const std::string& path);
+// The same for an opened input, from its first bytes (a pipe's are kept for its reader).
+LogFormat detect_log_format(InputFile& in);
 const char* log_format_name(LogFormat format);
 
 struct LogReadOptions {
@@ -89,7 +93,8 @@ class LogReader {
   // Replaces block's contents with the rows of about the next MiB of the file; false at the end.
   bool next(RateLog& block);
   std::size_t bytes_read() const;
-  std::size_t file_size() const;
+  std::size_t file_size() const;  // 0 for a stream whose size is not known (a pipe)
+  LogFormat format() const;
 
  private:
   struct State;

@@ -1,6 +1,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 #include <thread>
@@ -41,17 +42,27 @@ TEST(ParallelFor, OneThreadIsAPlainLoopOnTheCaller) {
 TEST(ParallelFor, TheFirstExceptionReachesTheCallerAndStopsTheLoop) {
   for (unsigned threads : {1u, 3u}) {
     std::atomic<int> started{0};
+    std::atomic<bool> thrown{false};
     try {
       parallel_for(100000, threads, [&](std::size_t i) {
         ++started;
-        if (i == 10) throw std::runtime_error("index 10 failed");
+        if (i == 10) {
+          thrown = true;
+          throw std::runtime_error("index 10 failed");
+        }
+        // Every index after 10 takes long enough for the failure to be seen before the next starts,
+        // whatever the machine's load.
+        if (i > 10) {
+          while (!thrown) std::this_thread::yield();
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
       });
       ADD_FAILURE() << "no exception, threads " << threads;
     } catch (const std::runtime_error& e) {
       EXPECT_STREQ(e.what(), "index 10 failed");
     }
     // Indices still running when it threw may finish; no new ones start.
-    EXPECT_LT(started.load(), 1000) << "threads " << threads;
+    EXPECT_LT(started.load(), 50) << "threads " << threads;
   }
   // An Error keeps its kind on the way.
   test::expect_error(
