@@ -9,6 +9,20 @@
 
 namespace gyrocal {
 
+std::string to_string(LmStop stop) {
+  switch (stop) {
+    case LmStop::zero_residual:
+      return "a zero residual";
+    case LmStop::no_lower_cost:
+      return "no step lowers the cost";
+    case LmStop::cost_settled:
+      return "the cost no longer falls";
+    case LmStop::iteration_limit:
+      return "the iteration limit";
+  }
+  return "?";
+}
+
 Eigen::MatrixXd numeric_jacobian(const Residuals& r, const Eigen::VectorXd& p, double relative_step) {
   Eigen::MatrixXd J;
   Eigen::VectorXd q = p;
@@ -41,11 +55,10 @@ LmResult levenberg_marquardt(const Residuals& r,
   out.cost = out.initial_cost = out.residuals.squaredNorm();
   double lambda = options.initial_lambda;
   Eigen::MatrixXd J = jac(out.p);
-  out.stop = "the iteration limit";
+  out.stop = LmStop::iteration_limit;
   for (out.iterations = 0; out.iterations < options.max_iterations; ++out.iterations) {
     if (out.cost == 0) {
-      out.converged = true;
-      out.stop = "a zero residual";
+      out.stop = LmStop::zero_residual;
       break;
     }
     // Marquardt's scaling: the damping of each parameter follows its column's norm.
@@ -76,16 +89,14 @@ LmResult levenberg_marquardt(const Residuals& r,
       }
     }
     if (!improved) {
-      out.converged = true;  // no step lowers the cost: a minimum to working precision
-      out.stop = "no step lowers the cost";
+      out.stop = LmStop::no_lower_cost;  // a minimum to working precision
       break;
     }
     const double drop = (out.cost - new_cost) / out.cost;
     out.cost = new_cost;
     J = jac(out.p);
     if (drop < options.relative_tolerance || step.norm() < options.step_tolerance * (out.p.norm() + 1e-300)) {
-      out.converged = true;
-      out.stop = "the cost no longer falls";
+      out.stop = LmStop::cost_settled;
       ++out.iterations;
       break;
     }

@@ -6,19 +6,31 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <map>
+#include <optional>
 
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/lm.hpp"
 #include "gyrocal/core/lsq.hpp"
+#include "gyrocal/core/random.hpp"
 #include "gyrocal/core/rotation.hpp"
+#include "gyrocal/core/text.hpp"
 
 namespace gyrocal {
 
 namespace {
 
 const char* const kAccelNames[] = {"ax", "ay", "az"};
+
+// A scale factor uncertain by more than this (1 sigma, relative) is warned of: a session that
+// improves little on a MEMS gyro's datasheet tolerance (the MPU-6050's +-3 %). A good Ferraris
+// session with poses 2 deg off their faces gives some 0.2 %, a multi-position one 0.02 %.
+constexpr double kScaleWarningFraction = 0.005;
+// The fewest samples an annotated rest may have (H64: thousands of rests of 2 samples each gave a
+// calibration).
+constexpr std::size_t kMinRestSamples = 10;
 
 // Lower-triangular K_a from its 6 free entries (row by row) and back.
 Eigen::Matrix3d lower_from(const Eigen::VectorXd& p, Eigen::Index at) {
@@ -148,11 +160,14 @@ struct Session {
   void scale_warnings() {
     for (int i = 0; i < 3; ++i) {
       const double rel = fit.model.K_sd(i, i) / std::abs(fit.model.K()(i, i));
-      if (rel > 0.002)
-        warn(
-            fmt::format("the gyro's {} scale is uncertain by {:.2f} % (1 sigma): a longer or richer session "
-                        "narrows it",
-                        axis_letter(i), 100 * rel));
+      if (rel > kScaleWarningFraction)
+        warn(o.procedure == ProcedureKind::ferraris
+                 ? fmt::format("the gyro's {} scale is uncertain by {:.2f} % (1 sigma): the poses sit some {:.1f} deg "
+                               "off their faces (the accelerometer's residuals); squarer poses narrow it",
+                               axis_letter(i), 100 * rel, std::sqrt(accel_tilt_var) / kDegToRad)
+                 : fmt::format("the gyro's {} scale is uncertain by {:.2f} % (1 sigma): a longer or richer session "
+                               "narrows it",
+                               axis_letter(i), 100 * rel));
     }
   }
 
@@ -171,11 +186,78 @@ struct Session {
     fit.model = std::move(model);
   }
 
+  // The gyro bias b0 (the mean of `seconds` of rest), its standard error from the noise, and with
+  // the g-sensitivity, b and G fitted over the rests instead; returns G, or null without it.
+  const Eigen::Matrix3d* fit_bias(Eigen::Vector3d& b, Eigen::Matrix3d& G, double seconds);
+  // Throws when a Levenberg-Marquardt stage stopped at its iteration limit, naming the stage.
+  void require_converged(const LmResult& r, const char* stage) const;
+
   void multi_position();
   void ferraris();
+
+  // multi-position's steps
+  struct Motion {
+    std::size_t first, last;
+    std::size_t from_pose, to_pose;
+    std::vector<Eigen::Vector3d> rates;  // unbiased raw rates, rows first .. last - 1
+  };
+  void check_pose_count();
+  LmResult fit_accel_magnitudes();
+  std::vector<Motion> collect_motions(const Eigen::Vector3d& b, const Eigen::Matrix3d* G);
+  void fit_gyro_directions(const std::vector<Motion>& motions,
+                           const LmResult& accel,
+                           const Eigen::Vector3d& b,
+                           const Eigen::Matrix3d* G);
+
+  // ferraris's steps
+  struct Face {
+    std::string name;
+    StaticInterval pose;  // the rests on the face, pooled
+  };
+  struct TurnWindow {
+    int axis;
+    std::size_t first, last;
+    Eigen::Vector3d up;  // raw accelerometer mean of the pose
+  };
+  using Windows = std::array<std::optional<TurnWindow>, 3>;
+  std::vector<Face> pool_faces();
+  void fit_accel_faces(const std::vector<Face>& faces);
+  Windows find_turn_windows(const std::vector<Face>& faces, const Eigen::Vector3d& b, const Eigen::Matrix3d* G);
+  Eigen::Vector3d integral(std::size_t first,
+                           std::size_t last,
+                           const Eigen::Vector3d& b,
+                           const Eigen::Matrix3d* G) const;
+  void fit_K_from_turns(const std::vector<Face>& faces,
+                        const Windows& windows,
+                        const Eigen::Vector3d& b,
+                        const Eigen::Matrix3d* G);
+  Eigen::Matrix3d tilt_spread(const std::vector<Face>& faces,
+                              const Windows& windows,
+                              const Eigen::Matrix3d& V,
+                              const Eigen::Vector3d& theta,
+                              const Eigen::Matrix3d& K) const;
+  double accel_tilt_var = 0;  // ferraris: the poses' tilt off their faces, rad^2, from the accelerometer's fit
 };
 
-void Session::multi_position() {
+const Eigen::Matrix3d* Session::fit_bias(Eigen::Vector3d& b, Eigen::Matrix3d& G, double seconds) {
+  for (int i = 0; i < 3; ++i) fit.model.bias_sd_dps[i] = noise_density(i) / std::sqrt(seconds > 0 ? seconds : 1);
+  G.setZero();
+  if (!o.g_sensitivity) return nullptr;
+  fit_g_sensitivity(b, G);
+  return &G;
+}
+
+void Session::require_converged(const LmResult& r, const char* stage) const {
+  if (!r.converged())
+    throw_at(log.source, 0,
+             fmt::format("the {} fit did not converge ({} after {} iterations): the session does not determine it; "
+                         "check that the poses are static and far apart, and the units of the log",
+                         stage, to_string(r.stop), r.iterations));
+}
+
+// ---- multi-position
+
+void Session::check_pose_count() {
   const std::size_t n = rests.size();
   std::string found;
   for (const StaticInterval& r : rests)
@@ -203,20 +285,21 @@ void Session::multi_position() {
                          n, found));
   for (std::size_t k = 0; k < n; ++k) fit.poses.push_back({names[k], rests[k]});
   check_directions();
+}
 
-  // Stage 1: the accelerometer, from the gravity magnitude of every pose.
+// Stage 1: the accelerometer, from the gravity magnitude of every pose.
+LmResult Session::fit_accel_magnitudes() {
+  const std::size_t n = rests.size();
   const double g0 = o.gravity_mps2;
   std::vector<double> mags;
   for (const StaticInterval& r : rests) mags.push_back(r.accel_mean_mps2.norm());
-  std::vector<double> sorted = mags;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(n / 2), sorted.end());
+  std::nth_element(mags.begin(), mags.begin() + static_cast<long>(n / 2), mags.end());
   Eigen::VectorXd p0(9);
-  const double s0 = sorted[n / 2] / g0;
+  const double s0 = mags[n / 2] / g0;
   p0 << 0, 0, 0, s0, 0, s0, 0, 0, s0;
   const Residuals accel_r = [&](const Eigen::VectorXd& p) {
     const Eigen::Vector3d b = p.head<3>();
-    const Eigen::Matrix3d L = lower_from(p, 3);
-    const Eigen::Matrix3d Li = L.inverse();
+    const Eigen::Matrix3d Li = lower_from(p, 3).inverse();
     Eigen::VectorXd r(static_cast<Eigen::Index>(n));
     for (std::size_t k = 0; k < n; ++k)
       r[static_cast<Eigen::Index>(k)] = (Li * (rests[k].accel_mean_mps2 - b)).norm() - g0;
@@ -229,31 +312,18 @@ void Session::multi_position() {
     throw_at(log.source, 0,
              "the accelerometer fit did not converge to a plausible sensor (scale factors outside 0.5 to 2): "
              "check the units of ax,ay,az (m/s^2) and that the poses are static");
+  require_converged(a, "accelerometer");
   fit.model.set_accel(a.p.head<3>(), L);
-  auto& h = fit.model.handheld;
-  h.accel_bias_sd_mps2 = a.standard_error.head<3>();
-  h.accel_K_sd.setZero();
-  const Eigen::Matrix3d Lsd = lower_from(a.standard_error, 3);
-  h.accel_K_sd = Lsd;
+  fit.model.handheld.accel_bias_sd_mps2 = a.standard_error.head<3>();
+  fit.model.handheld.accel_K_sd = lower_from(a.standard_error, 3);
+  return a;
+}
 
-  // The gyro bias (and G).
-  Eigen::Vector3d b = rest0.gyro_mean_dps;
-  for (int i = 0; i < 3; ++i)
-    fit.model.bias_sd_dps[i] = noise_density(i) / std::sqrt(fit.initial_rest_s > 0 ? fit.initial_rest_s : 1);
-  Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
-  if (o.g_sensitivity) fit_g_sensitivity(b, G);
-  const Eigen::Matrix3d* Gp = o.g_sensitivity ? &G : nullptr;
-
-  // Stage 2: the gyro's K, from the gravity direction carried from pose to pose: from the end of
-  // one to the start of the next.
-  struct MotionData {
-    std::size_t first, last;
-    std::size_t from_pose, to_pose;
-    std::vector<Eigen::Vector3d> rates;  // unbiased raw rates, rows first .. last - 1
-  };
-  std::vector<MotionData> motions;
-  for (std::size_t k = 1; k < n; ++k) {
-    MotionData m{rests[k - 1].last, rests[k].first, k - 1, k, {}};
+// The motions from the end of one pose to the start of the next, those that saturate left out.
+std::vector<Session::Motion> Session::collect_motions(const Eigen::Vector3d& b, const Eigen::Matrix3d* G) {
+  std::vector<Motion> motions;
+  for (std::size_t k = 1; k < rests.size(); ++k) {
+    Motion m{rests[k - 1].last, rests[k].first, k - 1, k, {}};
     if (const int axis = saturated_axis(m.first, m.last); axis >= 0) {
       warn(
           fmt::format("the motion into {} ({:.1f} to {:.1f} s) saturates the gyro (|g{}| reaches {:g} deg/s): left "
@@ -261,7 +331,7 @@ void Session::multi_position() {
                       names[k], log.t_s()[m.first], log.t_s()[m.last], axis_letter(axis), o.full_scale_dps));
       continue;
     }
-    for (std::size_t r = m.first; r < m.last; ++r) m.rates.push_back(unbiased(r, b, Gp));
+    for (std::size_t r = m.first; r < m.last; ++r) m.rates.push_back(unbiased(r, b, G));
     motions.push_back(std::move(m));
   }
   if (motions.size() < 4)
@@ -269,15 +339,22 @@ void Session::multi_position() {
              fmt::format("{} motions between poses are usable: the gyro's 9 parameters need 4 at the least",
                          motions.size()));
   fit.motions_used = motions.size();
+  return motions;
+}
+
+// Stage 2: the gyro's K, from the gravity direction carried from pose to pose.
+void Session::fit_gyro_directions(const std::vector<Motion>& motions,
+                                  const LmResult& a,
+                                  const Eigen::Vector3d& b,
+                                  const Eigen::Matrix3d* G) {
   const std::vector<double>& t = log.t_s();
-  // The poses' gravity directions under an accelerometer calibration.
   const auto directions = [&](const Eigen::Vector3d& ba, const Eigen::Matrix3d& Ka) {
     std::vector<Eigen::Vector3d> u;
     const Eigen::Matrix3d Ki = Ka.inverse();
     for (const StaticInterval& r : rests) u.push_back((Ki * (r.accel_mean_mps2 - ba)).normalized());
     return u;
   };
-  const auto predict = [&](const MotionData& m, const Eigen::Matrix3d& M, const Eigen::Vector3d& from) {
+  const auto predict = [&](const Motion& m, const Eigen::Matrix3d& M, const Eigen::Vector3d& from) {
     const Eigen::Quaterniond q =
         integrate_rates([&](std::size_t r) -> Eigen::Vector3d { return M * m.rates[r - m.first]; }, t, m.first, m.last);
     return Eigen::Vector3d(q.conjugate() * from);  // the first pose's vertical, seen from the second
@@ -302,9 +379,8 @@ void Session::multi_position() {
   m0 << 1, 0, 0, 0, 1, 0, 0, 0, 1;
   const LmResult gr = fit_gyro(u, m0);
   fit.gyro_iterations = gr.iterations;
+  require_converged(gr, "gyro");
   const Eigen::Matrix3d M = to_matrix(gr.p);
-  if (!M.allFinite() || std::abs(M.determinant()) < 1e-6)
-    throw_at(log.source, 0, "the gyro fit found no invertible scale matrix: the motions do not determine it");
   const Eigen::Matrix3d K = M.inverse();
   require_invertible(K, log.source, "the fitted K");
   // K's covariance: the gyro stage's own, plus the accelerometer's uncertainty carried through
@@ -312,6 +388,7 @@ void Session::multi_position() {
   // accelerometer's covariance: linear propagation).
   Eigen::MatrixXd cov_M = gr.covariance;
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(a.covariance);
+  int unconverged = 0;
   for (Eigen::Index j = 0; j < eig.eigenvalues().size(); ++j) {
     const double lambda = eig.eigenvalues()[j];
     if (!(lambda > 0) || !std::isfinite(lambda)) continue;
@@ -320,13 +397,19 @@ void Session::multi_position() {
     for (double sign : {1.0, -1.0}) {
       const Eigen::VectorXd pa = a.p + sign * step;
       const LmResult g2 = fit_gyro(directions(pa.head<3>(), lower_from(pa, 3)), gr.p);
+      unconverged += g2.converged() ? 0 : 1;
       dm += sign * 0.5 * (g2.p - gr.p);
     }
     cov_M += dm * dm.transpose();
   }
-  set_gyro(b, K, inverse_sd(K, cov_M), Gp);
+  if (unconverged > 0)
+    warn(
+        fmt::format("{} of the gyro refits that carry the accelerometer's uncertainty into K did not converge: K's "
+                    "standard errors may be too small",
+                    unconverged));
+  set_gyro(b, K, inverse_sd(K, cov_M), G);
   double ss = 0;
-  for (const MotionData& m : motions) {
+  for (const Motion& m : motions) {
     const Eigen::Vector3d v = predict(m, M, u[m.from_pose]).normalized();
     const double e = std::acos(std::clamp(v.dot(u[m.to_pose]), -1.0, 1.0)) / kDegToRad;
     fit.poses[m.to_pose].direction_error_deg = e;
@@ -340,9 +423,22 @@ void Session::multi_position() {
                     gr.condition_number));
 }
 
-void Session::ferraris() {
-  // The faces: each rest named by the axis that points up.
-  std::map<std::string, std::vector<std::size_t>> faces;
+void Session::multi_position() {
+  check_pose_count();
+  const LmResult a = fit_accel_magnitudes();
+  Eigen::Vector3d b = rests.front().gyro_mean_dps;
+  Eigen::Matrix3d G;
+  const Eigen::Matrix3d* Gp = fit_bias(b, G, fit.initial_rest_s);
+  fit_gyro_directions(collect_motions(b, Gp), a, b, Gp);
+}
+
+// ---- ferraris
+
+// Each rest named by the axis that points up, and the rests of one face pooled, in the order of
+// the face's first rest.
+std::vector<Session::Face> Session::pool_faces() {
+  std::vector<Face> faces;
+  std::map<std::string, std::vector<std::size_t>> rests_of;
   for (std::size_t k = 0; k < rests.size(); ++k) {
     std::string face = names[k];
     if (face.empty() || face.ends_with("_rot")) face = face_name(rests[k].accel_mean_mps2);
@@ -352,86 +448,87 @@ void Session::ferraris() {
       continue;
     }
     names[k] = face;
-    faces[face].push_back(k);
+    if (!rests_of.count(face)) faces.push_back({face, rests[k]});
+    rests_of[face].push_back(k);
   }
   std::string missing;
   for (const char* f : {"x_p", "x_a", "y_p", "y_a", "z_p", "z_a"})
-    if (!faces.count(f)) missing += std::string(missing.empty() ? "" : ", ") + f;
+    if (!rests_of.count(f)) missing += std::string(missing.empty() ? "" : ", ") + f;
   if (!missing.empty())
     warn("no rest on face(s) " + missing +
          ": the accelerometer's bias and scale of those axes rest on fewer poses (see their standard errors)");
-  // The pooled pose of each face.
-  const double g0 = o.gravity_mps2;
-  std::vector<std::pair<std::string, StaticInterval>> pooled;
-  for (const auto& [face, ks] : faces) {
-    StaticInterval p = rests[ks.front()];
+  for (Face& f : faces) {
     Eigen::Vector3d ga = Eigen::Vector3d::Zero(), aa = Eigen::Vector3d::Zero();
     double w = 0;
-    for (std::size_t k : ks) {
+    for (std::size_t k : rests_of[f.name]) {
       const double nk = static_cast<double>(rests[k].samples());
       ga += nk * rests[k].gyro_mean_dps;
       aa += nk * rests[k].accel_mean_mps2;
       w += nk;
     }
-    p.gyro_mean_dps = ga / w;
-    p.accel_mean_mps2 = aa / w;
-    pooled.emplace_back(face, p);
-    fit.poses.push_back({face, p});
+    f.pose.gyro_mean_dps = ga / w;
+    f.pose.accel_mean_mps2 = aa / w;
+    fit.poses.push_back({f.name, f.pose});
   }
-  const Eigen::Index np = static_cast<Eigen::Index>(pooled.size());
-  if (np < 4)
+  if (faces.size() < 4)
     throw_at(log.source, 0,
              fmt::format("rests on {} face(s) found: the six-position calibration needs 4 faces at the least (all 6 "
                          "recommended)",
-                         np));
-  // Accelerometer: a = b + K f, f = +-g along the face's axis.
+                         faces.size()));
+  return faces;
+}
+
+// The accelerometer: a = b + K f, f = +-g along the face's axis, by least squares. Its residuals
+// are the poses' tilt off their faces (and the noise of their means).
+void Session::fit_accel_faces(const std::vector<Face>& faces) {
+  const double g0 = o.gravity_mps2;
+  const Eigen::Index np = static_cast<Eigen::Index>(faces.size());
   Eigen::MatrixXd A(np, 4), Y(np, 3);
+  double samples = 0;
   for (Eigen::Index k = 0; k < np; ++k) {
-    A.row(k) << 1.0, (g0 * face_up(pooled[static_cast<std::size_t>(k)].first)).transpose();
-    Y.row(k) = pooled[static_cast<std::size_t>(k)].second.accel_mean_mps2.transpose();
+    const Face& f = faces[static_cast<std::size_t>(k)];
+    A.row(k) << 1.0, (g0 * face_up(f.name)).transpose();
+    Y.row(k) = f.pose.accel_mean_mps2.transpose();
+    samples += 1.0 / static_cast<double>(std::max<std::size_t>(f.pose.samples(), 1));
   }
   const LsqSolution s = least_squares(A, Y);
   if (!s.full_rank())
     throw_at(log.source, 0, "the faces found do not determine the accelerometer: each axis needs a face up or down");
-  const Eigen::Matrix3d Ka = s.x.bottomRows(3).transpose();
-  fit.model.set_accel(s.x.row(0).transpose(), Ka);
+  fit.model.set_accel(s.x.row(0).transpose(), s.x.bottomRows(3).transpose());
   const Eigen::MatrixXd res = Y - A * s.x;
+  // The harmonic mean of the faces' sample counts: the noise variance of a face's mean is the
+  // sample variance over it.
+  const double samples_per_face = static_cast<double>(np) / samples;
+  double tilt = 0;
   for (int i = 0; i < 3; ++i) {
-    // With 4 poses the fit is exact; the noise of the means then bounds the error.
-    const double var =
-        np > 4 ? res.col(i).squaredNorm() / static_cast<double>(np - 4) : fit.detection.accel_noise_var_mps4[i] / 100.0;
+    // With 4 faces the fit is exact; the noise of the means then bounds the error.
+    const double var = np > 4 ? res.col(i).squaredNorm() / static_cast<double>(np - 4)
+                              : fit.detection.accel_noise_var_mps4[i] / samples_per_face;
+    tilt += var / 3;
     fit.model.handheld.accel_bias_sd_mps2[i] = std::sqrt(var * s.unscaled_covariance(0, 0));
     for (int j = 0; j < 3; ++j)
       fit.model.handheld.accel_K_sd(i, j) = std::sqrt(var * s.unscaled_covariance(j + 1, j + 1));
   }
+  // A pose tilted by d (about each horizontal axis) moves its two horizontal rows by g d and the
+  // vertical one to second order only: the mean over the rows is 2/3 of g^2 d^2.
+  accel_tilt_var = 1.5 * tilt / (g0 * g0);
+}
 
-  // Gyro bias: the mean over all rests (or with G).
-  Eigen::Vector3d b = Eigen::Vector3d::Zero();
-  double total = 0;
-  for (const StaticInterval& r : rests) {
-    b += static_cast<double>(r.samples()) * r.gyro_mean_dps;
-    total += static_cast<double>(r.samples());
-  }
-  b /= total;
-  for (int i = 0; i < 3; ++i)
-    fit.model.bias_sd_dps[i] = noise_density(i) / std::sqrt(total / fit.detection.sample_rate_hz);
-  Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
-  if (o.g_sensitivity) fit_g_sensitivity(b, G);
-  const Eigen::Matrix3d* Gp = o.g_sensitivity ? &G : nullptr;
-
-  // The turns: between two rests on one face, or as annotated.
-  struct TurnWindow {
-    int axis;
-    std::size_t first, last;
-    Eigen::Vector3d up;  // raw accelerometer mean of the pose
-  };
-  std::array<std::optional<TurnWindow>, 3> windows;
+Eigen::Vector3d Session::integral(std::size_t first,
+                                  std::size_t last,
+                                  const Eigen::Vector3d& b,
+                                  const Eigen::Matrix3d* G) const {
   const std::vector<double>& t = log.t_s();
-  const auto integral = [&](std::size_t first, std::size_t last) {
-    Eigen::Vector3d v = Eigen::Vector3d::Zero();
-    for (std::size_t r = first; r < last; ++r) v += unbiased(r, b, Gp) * (t[r + 1] - t[r]);
-    return v;
-  };
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  for (std::size_t r = first; r < last; ++r) v += unbiased(r, b, G) * (t[r + 1] - t[r]);
+  return v;
+}
+
+// The turns: as annotated (x_rot ...), or the largest motion between two rests on one face.
+Session::Windows Session::find_turn_windows(const std::vector<Face>& faces,
+                                            const Eigen::Vector3d& b,
+                                            const Eigen::Matrix3d* G) {
+  Windows windows;
   bool annotated = false;
   for (const auto& [name, rows] : o.parts)
     if (name.ends_with("_rot")) {
@@ -439,27 +536,75 @@ void Session::ferraris() {
       const int axis = name[0] - 'x';
       // The pose turned in: the face of that axis, up (or down).
       Eigen::Vector3d up = Eigen::Vector3d::Unit(axis);
-      for (const auto& [face, p] : pooled)
-        if (face[0] == name[0]) {
-          up = p.accel_mean_mps2;
-          if (face[2] == 'p') break;
+      for (const Face& f : faces)
+        if (f.name[0] == name[0]) {
+          up = f.pose.accel_mean_mps2;
+          if (f.name[2] == 'p') break;
         }
       windows[static_cast<std::size_t>(axis)] = TurnWindow{axis, rows.first, rows.second, up};
     }
-  if (!annotated)
-    for (std::size_t k = 0; k + 1 < rests.size(); ++k) {
-      if (names[k].empty() || names[k] != names[k + 1]) continue;
-      const int axis = names[k][0] - 'x';
-      const Eigen::Vector3d v = integral(rests[k].last, rests[k + 1].first);
-      if (!(std::abs(v[axis]) > 0.5 * std::abs(o.turn_deg))) continue;
-      auto& w = windows[static_cast<std::size_t>(axis)];
-      if (!w || std::abs(v[axis]) > std::abs(integral(w->first, w->last)[axis]))
-        w = TurnWindow{axis, rests[k].last, rests[k + 1].first,
-                       0.5 * (rests[k].accel_mean_mps2 + rests[k + 1].accel_mean_mps2)};
+  if (annotated) return windows;
+  for (std::size_t k = 0; k + 1 < rests.size(); ++k) {
+    if (names[k].empty() || names[k] != names[k + 1]) continue;
+    const int axis = names[k][0] - 'x';
+    const Eigen::Vector3d v = integral(rests[k].last, rests[k + 1].first, b, G);
+    if (!(std::abs(v[axis]) > 0.5 * std::abs(o.turn_deg))) continue;
+    auto& w = windows[static_cast<std::size_t>(axis)];
+    if (!w || std::abs(v[axis]) > std::abs(integral(w->first, w->last, b, G)[axis]))
+      w = TurnWindow{axis, rests[k].last, rests[k + 1].first,
+                     0.5 * (rests[k].accel_mean_mps2 + rests[k + 1].accel_mean_mps2)};
+  }
+  return windows;
+}
+
+// How far K moves when the poses' assumed faces are tilted as much as the accelerometer's fit says
+// they were: the faces' directions drawn at random tilts (the residuals' spread, about each
+// horizontal axis), the accelerometer refitted, the turns' verticals recomputed, K refitted. The
+// RMS of K's change over the draws is its standard error from the tilt: first order for the
+// cross-axis terms, second order (and a bias) for the scale factors, which a linear propagation
+// of K_a's errors would get wrong by an order of magnitude.
+Eigen::Matrix3d Session::tilt_spread(const std::vector<Face>& faces,
+                                     const Windows& windows,
+                                     const Eigen::Matrix3d& V,
+                                     const Eigen::Vector3d& theta,
+                                     const Eigen::Matrix3d& K) const {
+  constexpr int kDraws = 256;
+  const double sigma = std::sqrt(accel_tilt_var);
+  const double g0 = o.gravity_mps2;
+  const Eigen::Index np = static_cast<Eigen::Index>(faces.size());
+  Rng rng(1, Stream::handheld_tilt);
+  Eigen::Matrix3d sum2 = Eigen::Matrix3d::Zero();
+  Eigen::MatrixXd A(np, 4), Y(np, 3);
+  for (Eigen::Index k = 0; k < np; ++k) Y.row(k) = faces[static_cast<std::size_t>(k)].pose.accel_mean_mps2.transpose();
+  for (int draw = 0; draw < kDraws; ++draw) {
+    for (Eigen::Index k = 0; k < np; ++k) {
+      const Eigen::Vector3d up = face_up(faces[static_cast<std::size_t>(k)].name);
+      const int axis = up.cwiseAbs().maxCoeff() == std::abs(up[0]) ? 0 : std::abs(up[1]) > 0.5 ? 1 : 2;
+      Eigen::Vector3d tilted = up;
+      tilted[(axis + 1) % 3] += sigma * rng.normal();
+      tilted[(axis + 2) % 3] += sigma * rng.normal();
+      A.row(k) << 1.0, (g0 * tilted.normalized()).transpose();
     }
-  // K [theta u_x, theta u_y, theta u_z] = [v_x, v_y, v_z]; a missing turn keeps the nominal column.
-  Eigen::Matrix3d U = Eigen::Matrix3d::Identity(), V = Eigen::Matrix3d::Identity();
-  Eigen::Matrix3d Ksd = Eigen::Matrix3d::Zero();
+    const LsqSolution s = least_squares(A, Y);
+    const Eigen::Vector3d ba = s.x.row(0).transpose();
+    const Eigen::Matrix3d Ki = Eigen::Matrix3d(s.x.bottomRows(3).transpose()).inverse();
+    Eigen::Matrix3d U = Eigen::Matrix3d::Identity();
+    for (int i = 0; i < 3; ++i)
+      if (const auto& w = windows[static_cast<std::size_t>(i)]) U.col(i) = theta[i] * (Ki * (w->up - ba)).normalized();
+    const Eigen::Matrix3d d = V * U.inverse() - K;
+    sum2 += d.cwiseProduct(d);
+  }
+  return (sum2 / kDraws).cwiseSqrt();
+}
+
+// K [theta u_x, theta u_y, theta u_z] = [v_x, v_y, v_z]; a missing turn keeps the nominal column.
+void Session::fit_K_from_turns(const std::vector<Face>& faces,
+                               const Windows& windows,
+                               const Eigen::Vector3d& b,
+                               const Eigen::Matrix3d* G) {
+  const std::vector<double>& t = log.t_s();
+  Eigen::Matrix3d U = Eigen::Matrix3d::Identity(), V = Eigen::Matrix3d::Identity(), noise = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d theta = Eigen::Vector3d::Ones();
   std::string no_turn;
   for (int i = 0; i < 3; ++i) {
     const auto& w = windows[static_cast<std::size_t>(i)];
@@ -472,35 +617,30 @@ void Session::ferraris() {
           fmt::format("{}_rot saturates the gyro (|g{}| reaches {:g} deg/s): its K column is too small; turn more "
                       "slowly",
                       axis_letter(i), axis_letter(axis), o.full_scale_dps));
-    const Eigen::Vector3d v = integral(w->first, w->last);
+    const Eigen::Vector3d v = integral(w->first, w->last, b, G);
     const Eigen::Vector3d u = force(w->up).normalized();
     // The direction of the turn is read from the data: either sign is accepted.
-    const double sign = v.dot(u) >= 0 ? 1.0 : -1.0;
-    const double theta = sign * std::abs(o.turn_deg);
-    U.col(i) = theta * u;
+    theta[i] = (v.dot(u) >= 0 ? 1.0 : -1.0) * std::abs(o.turn_deg);
+    U.col(i) = theta[i] * u;
     V.col(i) = v;
-    // The column's error: the gyro's noise and bias error over the turn, and the error of the
-    // pose's vertical u from the accelerometer's (which takes the faces as exact: a tilted pose
-    // shows in its residuals, hence in K_a's standard errors).
+    // The gyro's noise and bias error over the turn.
     const double T = t[w->last] - t[w->first];
-    Eigen::Vector3d u_var = Eigen::Vector3d::Zero();
-    for (int j = 0; j < 3; ++j)
-      for (int k = 0; k < 3; ++k) u_var[j] += std::pow(fit.model.handheld.accel_K_sd(j, k) * u[k] / Ka(j, j), 2);
-    for (int r = 0; r < 3; ++r) {
-      const double noise =
-          std::hypot(noise_density(r) * std::sqrt(T), fit.model.bias_sd_dps[r] * T) / std::abs(o.turn_deg);
-      Ksd(r, i) = std::sqrt(noise * noise + u_var[r]);
-    }
+    for (int r = 0; r < 3; ++r)
+      noise(r, i) = std::hypot(noise_density(r) * std::sqrt(T), fit.model.bias_sd_dps[r] * T) / std::abs(o.turn_deg);
     TurnResult tr;
     tr.name = fmt::format("{}_rot", axis_letter(i));
     tr.axis = i;
     tr.first = w->first;
     tr.last = w->last;
+    tr.start_s = t[w->first];
+    tr.end_s = t[w->last];
+    for (std::size_t r = w->first; r <= w->last; ++r)
+      tr.peak_rate_dps = std::max(tr.peak_rate_dps, std::abs(log.raw_dps(i)[r]));
     tr.raw_angle_deg = v[i];
-    tr.expected_deg = theta;
-    if (o.turn_deg * theta < 0)
+    tr.expected_deg = theta[i];
+    if (o.turn_deg * theta[i] < 0)
       warn(fmt::format("{}: the data turn {} about {}; --turn-deg says {:+g}: the data's direction is used", tr.name,
-                       theta > 0 ? "counter-clockwise (+)" : "clockwise (-)", axis_letter(i), o.turn_deg));
+                       theta[i] > 0 ? "counter-clockwise (+)" : "clockwise (-)", axis_letter(i), o.turn_deg));
     if (std::abs(std::abs(v[i]) - std::abs(o.turn_deg)) > 0.2 * std::abs(o.turn_deg))
       warn(
           fmt::format("{}: the raw gyro integrates to {:.1f} deg, far from the {:g} deg expected: check "
@@ -514,16 +654,27 @@ void Session::ferraris() {
          "across)");
   const Eigen::Matrix3d K = V * U.inverse();
   require_invertible(K, log.source, "the fitted K");
-  set_gyro(b, K, Ksd, Gp);
-  // The turns compensated: the rate along the pose's vertical, integrated.
-  for (TurnResult& tr : fit.turns) {
-    const auto& w = windows[static_cast<std::size_t>(tr.axis)];
-    const Eigen::Vector3d u = force(w->up).normalized();
-    double angle = 0;
-    for (std::size_t r = w->first; r < w->last; ++r)
-      angle += u.dot(fit.model.K_inv() * unbiased(r, b, Gp)) * (t[r + 1] - t[r]);
-    tr.calibrated_angle_deg = angle;
+  const Eigen::Matrix3d tilt = tilt_spread(faces, windows, V, theta, K);
+  Eigen::Matrix3d Ksd = (noise.cwiseProduct(noise) + tilt.cwiseProduct(tilt)).cwiseSqrt();
+  for (int i = 0; i < 3; ++i)
+    if (!windows[static_cast<std::size_t>(i)]) Ksd.col(i).setZero();
+  set_gyro(b, K, Ksd, G);
+}
+
+void Session::ferraris() {
+  const std::vector<Face> faces = pool_faces();
+  fit_accel_faces(faces);
+  // The gyro bias: the mean over all rests (or with G).
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  double total = 0;
+  for (const StaticInterval& r : rests) {
+    b += static_cast<double>(r.samples()) * r.gyro_mean_dps;
+    total += static_cast<double>(r.samples());
   }
+  b /= total;
+  Eigen::Matrix3d G;
+  const Eigen::Matrix3d* Gp = fit_bias(b, G, total / fit.detection.sample_rate_hz);
+  fit_K_from_turns(faces, find_turn_windows(faces, b, Gp), b, Gp);
 }
 
 }  // namespace
@@ -576,6 +727,11 @@ HandheldFit fit_handheld(const RateLog& log, const HandheldFitOptions& o) {
         throw_at(log.source, 0,
                  fmt::format("--parts: {} ends at row {}, but the log has {} data rows (0 to {})", name, rows.second,
                              log.rows(), log.rows() - 1));
+      if (!name.ends_with("_rot") && rows.second - rows.first + 1 < kMinRestSamples)
+        throw_at(log.source, 0,
+                 fmt::format("--parts: the rest {} has {} rows: a rest needs {} samples at the least to average the "
+                             "noise (a second or more is recommended)",
+                             clipped(name), rows.second - rows.first + 1, kMinRestSamples));
       if (!name.ends_with("_rot")) rests.push_back({rows.first, {name, rows}});
     }
     std::sort(rests.begin(), rests.end());
@@ -608,19 +764,25 @@ HandheldFit fit_handheld(const RateLog& log, const HandheldFitOptions& o) {
 }
 
 std::string handheld_report(const HandheldFit& fit) {
-  std::string s = fmt::format("{:<14} {:>9} {:>9} {:>7} {:>14} {:>14} {:>12}\n", "pose", "start_s", "end_s", "samples",
-                              "|a| raw m/s^2", "|f| cal m/s^2",
-                              fit.procedure == ProcedureKind::multi_position ? "dir err deg" : "");
+  const bool mp = fit.procedure == ProcedureKind::multi_position;
+  std::string s = fmt::format("{:<14} {:>9} {:>9} {:>7} {:>14} {:>14}{}\n", "pose", "start_s", "end_s", "samples",
+                              "|a| raw m/s^2", "|f| cal m/s^2", mp ? fmt::format(" {:>12}", "dir err deg") : "");
   for (const PoseResult& p : fit.poses)
-    s += fmt::format("{:<14} {:>9.2f} {:>9.2f} {:>7} {:>14.4f} {:>14.4f} {:>12}\n", p.name, p.interval.start_s,
-                     p.interval.end_s, p.interval.samples(), p.gravity_raw_mps2, p.gravity_cal_mps2,
-                     p.direction_error_deg >= 0 ? fmt::format("{:.3f}", p.direction_error_deg) : "");
+    s += fmt::format(
+        "{:<14} {:>9.2f} {:>9.2f} {:>7} {:>14.4f} {:>14.4f}{}\n", p.name, p.interval.start_s, p.interval.end_s,
+        p.interval.samples(), p.gravity_raw_mps2, p.gravity_cal_mps2,
+        mp ? fmt::format(" {:>12}",
+                         p.direction_error_deg >= 0 ? fmt::format("{:.3f}", p.direction_error_deg) : std::string())
+           : std::string());
   if (!fit.turns.empty()) {
-    s += fmt::format("\n{:<8} {:>9} {:>9} {:>16} {:>20} {:>14}\n", "turn", "start_s", "end_s", "raw angle deg",
-                     "calibrated angle deg", "expected deg");
+    // Each turn fixes its own column of K, so the calibrated angle equals the expected one by
+    // construction: what tells a good turn is the raw angle's distance from it, and its rate.
+    s += fmt::format("\n{:<8} {:>9} {:>9} {:>12} {:>16} {:>16} {:>14} {:>13}\n", "turn", "start_s", "end_s",
+                     "duration_s", "peak rate deg/s", "raw angle deg", "expected deg", "raw error %");
     for (const TurnResult& t : fit.turns)
-      s += fmt::format("{:<8} {:>9} {:>9} {:>16.3f} {:>20.3f} {:>14.1f}\n", t.name, t.first, t.last, t.raw_angle_deg,
-                       t.calibrated_angle_deg, t.expected_deg);
+      s += fmt::format("{:<8} {:>9.2f} {:>9.2f} {:>12.2f} {:>16.1f} {:>16.3f} {:>14.1f} {:>+13.3f}\n", t.name,
+                       t.start_s, t.end_s, t.end_s - t.start_s, t.peak_rate_dps, t.raw_angle_deg, t.expected_deg,
+                       100 * (t.raw_angle_deg - t.expected_deg) / t.expected_deg);
   }
   return s;
 }

@@ -27,6 +27,10 @@ struct LmOptions {
   double difference_step = 1e-6;
 };
 
+// Why the iteration stopped: the first three are convergence, the last is not.
+enum class LmStop { zero_residual, no_lower_cost, cost_settled, iteration_limit };
+std::string to_string(LmStop stop);
+
 struct LmResult {
   Eigen::VectorXd p;
   Eigen::VectorXd residuals;
@@ -36,8 +40,8 @@ struct LmResult {
   double initial_cost = 0;
   double condition_number = 0;  // of J at p (largest over smallest singular value)
   int iterations = 0;
-  bool converged = false;
-  std::string stop;  // why it stopped, for messages
+  LmStop stop = LmStop::iteration_limit;
+  bool converged() const { return stop != LmStop::iteration_limit; }
 };
 
 // Central differences of r at p.

@@ -27,6 +27,7 @@ enum class Stream : std::uint64_t {
   nn_init = 101,         // the network's initial weights (Nguyen-Widrow)
   nn_division = 202,     // the division of samples into training, validation and test
   export_vectors = 303,  // the test inputs of an exported model
+  handheld_tilt = 404,   // a Ferraris fit's draws of its poses' tilt, for K's standard errors
   bootstrap = 0xb0075,   // compare's bootstrap resamples
 };
 

@@ -14,7 +14,9 @@
 //   ferraris  (Ferraris, Grimaldi, Parvis 1995) The accelerometer's b_a and full K_a come by
 //      least squares from the six faces, taken as +-g along each box axis. The gyro bias is the
 //      mean over all rests, and column i of K is the integrated rate of the turn about axis i
-//      divided by the turn angle along the measured gravity direction of its pose.
+//      divided by the turn angle along the measured gravity direction of its pose. K's standard
+//      errors hold the gyro's noise over each turn and the poses' tilt off their faces (the spread
+//      of K over random tilts of the size the accelerometer's residuals show).
 //
 // Every parameter gets a standard error: from the Jacobian at the solution and the residual
 // variance (Levenberg-Marquardt, least squares), or from the gyro's noise over the integration
@@ -63,9 +65,10 @@ struct TurnResult {
   std::string name;  // x_rot ...
   int axis = 0;
   std::size_t first = 0, last = 0;  // rows integrated
+  double start_s = 0, end_s = 0;    // their times
+  double peak_rate_dps = 0;         // the largest raw rate about the axis during the turn
   double raw_angle_deg = 0;         // the raw rate about the axis, bias removed, integrated
-  double calibrated_angle_deg = 0;  // the compensated rate along the pose's vertical, integrated
-  double expected_deg = 0;          // signed
+  double expected_deg = 0;          // signed; the turn fixes K's column, so the calibrated angle is this
 };
 
 struct HandheldFit {

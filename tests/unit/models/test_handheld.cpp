@@ -82,7 +82,7 @@ TEST(LevenbergMarquardt, FitsAnExponentialAndGivesItsStandardErrors) {
     return out;
   };
   const LmResult res = levenberg_marquardt(r, Eigen::Vector2d(1, 0.1));
-  EXPECT_TRUE(res.converged) << res.stop;
+  EXPECT_TRUE(res.converged()) << to_string(res.stop);
   EXPECT_NEAR(res.p[0], 3, 5 * res.standard_error[0]);
   EXPECT_NEAR(res.p[1], 0.7, 5 * res.standard_error[1]);
   EXPECT_GT(res.standard_error[0], 1e-4);
@@ -244,6 +244,40 @@ TEST(Handheld, FerrarisRecoversTheDeviceOverTwentySeedsOnExactFaces) {
   EXPECT_LT(s.worst.Ka_max * kStandardGravity, 3 * kAccelPoseNoiseMps2);
   const Spread tilted = spread_of(ProcedureKind::ferraris, linear_mpu6050(), 2);
   EXPECT_GT(tilted.worst.Ka_max, 10 * s.worst.Ka_max);
+}
+
+// K's standard errors against the seed-to-seed scatter of the Ferraris fit of the hand-held
+// profile (poses 2 deg off their faces, every error source of the device on): the error over the
+// stated standard error has an RMS near 1, for the scale factors (set by the poses' tilt, to
+// second order) and for the cross-axis terms (first order). A propagation of the accelerometer's
+// K_a errors into every entry stated the scale factors 10 times too uncertain (RMS z 0.1 to 0.2),
+// and warned of an uncertain scale on every session; now only sessions whose poses sat far off
+// their faces are warned of (2 of these 20).
+TEST(Handheld, FerrarisStandardErrorsMatchTheScatterOverTwentySeeds) {
+  const DeviceProfile d = load_device("mpu6050-hand");
+  const FrameTruth t = truth_in_frame(d.gyro.bias_dps, d.gyro.scale_misalignment, d.accel.bias_mps2,
+                                      d.accel.scale_misalignment, ProcedureKind::ferraris);
+  double diag_z2 = 0, cross_z2 = 0;
+  int warned = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const HandheldFit f = run(ProcedureKind::ferraris, d, seed);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const double z = (f.model.K()(i, j) - t.gyro_K(i, j)) / f.model.K_sd(i, j);
+        (i == j ? diag_z2 : cross_z2) += z * z;
+      }
+    bool any = false;
+    for (const std::string& w : f.warnings) any = any || w.find("scale is uncertain") != std::string::npos;
+    warned += any ? 1 : 0;
+  }
+  const double diag_z = std::sqrt(diag_z2 / 60), cross_z = std::sqrt(cross_z2 / 120);
+  fmt::print("ferraris, 20 seeds: RMS of error over standard error, scale factors {:.2f}, cross-axis {:.2f}\n", diag_z,
+             cross_z);
+  EXPECT_GT(diag_z, 0.4);
+  EXPECT_LT(diag_z, 2.0);
+  EXPECT_GT(cross_z, 0.5);
+  EXPECT_LT(cross_z, 2.0);
+  EXPECT_LE(warned, 4) << "sessions of 20 warned of an uncertain scale";
 }
 
 TEST(Handheld, FitReportsWhatTheSessionCannotDetermine) {
