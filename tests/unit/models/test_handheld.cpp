@@ -88,6 +88,13 @@ TEST(LevenbergMarquardt, FitsAnExponentialAndGivesItsStandardErrors) {
   EXPECT_GT(res.standard_error[0], 1e-4);
   EXPECT_LT(res.standard_error[0], 0.02);
   EXPECT_LT(res.cost, res.initial_cost / 100);
+  // Stopped by its iteration limit: not converged, and it says why.
+  LmOptions short_run;
+  short_run.max_iterations = 2;
+  const LmResult cut = levenberg_marquardt(r, Eigen::Vector2d(1, 0.1), short_run);
+  EXPECT_FALSE(cut.converged());
+  EXPECT_EQ(cut.stop, LmStop::iteration_limit);
+  EXPECT_EQ(to_string(cut.stop), "the iteration limit");
 }
 
 TEST(Rotation, IntegratesAConstantRateExactly) {
