@@ -19,7 +19,8 @@ namespace {
 void compensate_columns(const Model& model,
                         RateLog& block,
                         std::array<std::vector<double>, 3>& scratch,
-                        std::vector<unsigned>& flags) {
+                        std::vector<unsigned>& flags,
+                        unsigned threads) {
   const std::size_t n = block.rows();
   const bool blind = model.reports_blind();
   if (blind)
@@ -57,12 +58,12 @@ void compensate_columns(const Model& model,
   double* out[3] = {scratch[0].data(), scratch[1].data(), scratch[2].data()};
   if (blind) {
     flags.resize(n);
-    model.rate_dps_batch_flagged(in, out, flags.data(), n);
+    model.rate_dps_batch_flagged(in, out, flags.data(), n, threads);
     double* flag[3] = {block.column("blind_x").data(), block.column("blind_y").data(), block.column("blind_z").data()};
     for (std::size_t r = 0; r < n; ++r)
       for (int i = 0; i < 3; ++i) flag[i][r] = (flags[r] >> i) & 1u;
   } else {
-    model.rate_dps_batch(in, out, n);
+    model.rate_dps_batch(in, out, n, threads);
   }
   for (int i = 0; i < 3; ++i) block.columns[static_cast<std::size_t>(gi[i])].swap(scratch[static_cast<std::size_t>(i)]);
 }
@@ -130,7 +131,8 @@ CompensateSummary compensate_file(const Model& model,
                                   const std::string& out_path,
                                   const CompensateOptions& options) {
   check_outputs({in_path}, {out_path});
-  // The reader parses on one core: the pipeline below keeps the others formatting.
+  // The reader parses on one core: the pipeline below keeps the others (of those allowed) formatting.
+  const unsigned threads = thread_count(options.read.threads);
   LogReadOptions read = options.read;
   read.threads = 1;
   LogReader reader(in_path, read);
@@ -154,19 +156,19 @@ CompensateSummary compensate_file(const Model& model,
                                                                                         : 0.0;
     scale.push_back(resolution > 0 ? 1.0 / resolution : 0.0);
   }
-  // A pipeline in constant memory: while the current block's rows are formatted in pieces on every
-  // core, one of them reads and parses the next block. The pieces are written in order, so the
+  // A pipeline in constant memory: while the current block's rows are formatted in pieces on the
+  // cores allowed, one of them reads and parses the next block. The pieces are written in order, so the
   // file is the same whatever the cores.
   constexpr std::size_t kPieces = 8;
   std::vector<RowsText> pieces(kPieces);
   RateLog current, next;
   bool have = reader.next(current);
   while (have) {
-    compensate_columns(model, current, scratch, flags);
+    compensate_columns(model, current, scratch, flags, threads);
     const std::size_t n = current.rows();
     bool have_next = false;
     std::exception_ptr read_error;
-    parallel_for(kPieces + 1, 0, [&](std::size_t task) {
+    parallel_for(kPieces + 1, threads, [&](std::size_t task) {
       if (task == 0) {  // the first task taken, so that the other cores format meanwhile
         try {           // reported only after this block's own errors, which come first in the file
           have_next = reader.next(next);
@@ -205,7 +207,7 @@ RateLog compensate_log(const Model& model, const RateLog& log) {
   RateLog out = log;
   std::array<std::vector<double>, 3> scratch;
   std::vector<unsigned> flags;
-  compensate_columns(model, out, scratch, flags);
+  compensate_columns(model, out, scratch, flags, 0);
   return out;
 }
 

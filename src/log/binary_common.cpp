@@ -438,9 +438,13 @@ void decompress_zstd(const std::uint8_t* in,
   if (!error.empty() || o.produced != size) corrupt("zstd", error, o.produced, size, path, offset);
 }
 
-void unpack_chunks(std::vector<ChunkJob>& jobs, int chunk_kind, const std::string& path, const ChunkDecoder* decode) {
+void unpack_chunks(std::vector<ChunkJob>& jobs,
+                   int chunk_kind,
+                   const std::string& path,
+                   const ChunkDecoder* decode,
+                   unsigned threads) {
   std::vector<std::exception_ptr> errors(jobs.size());
-  parallel_for(jobs.size(), 0, [&](std::size_t i) {
+  parallel_for(jobs.size(), threads, [&](std::size_t i) {
     ChunkJob& job = jobs[i];
     if (job.kind != chunk_kind) return;
     try {
@@ -475,7 +479,7 @@ ChunkJob* ChunkQueue::next(const Produce& produce, const ChunkDecoder* decode) {
   jobs_.clear();
   pos_ = 0;
   if (ended_) return nullptr;
-  const std::size_t most = 2 * std::size_t(thread_count(0));
+  const std::size_t most = 2 * std::size_t(thread_count(threads_));
   std::size_t bytes = 0;
   while (jobs_.size() < most && bytes < (std::size_t(64) << 20)) {
     ChunkJob job;
@@ -486,7 +490,7 @@ ChunkJob* ChunkQueue::next(const Produce& produce, const ChunkDecoder* decode) {
     bytes += job.kind == chunk_kind_ ? job.size : job.bytes.size();
     jobs_.push_back(std::move(job));
   }
-  unpack_chunks(jobs_, chunk_kind_, path_, decode);
+  unpack_chunks(jobs_, chunk_kind_, path_, decode, threads_);
   if (jobs_.empty()) return nullptr;
   return &jobs_[pos_++];
 }

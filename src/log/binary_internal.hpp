@@ -198,14 +198,17 @@ using ChunkDecoder = std::function<void(ChunkJob&)>;
 void unpack_chunks(std::vector<ChunkJob>& jobs,
                    int chunk_kind,
                    const std::string& path,
-                   const ChunkDecoder* decode = nullptr);
+                   const ChunkDecoder* decode = nullptr,
+                   unsigned threads = 0);
 
-// The reader's jobs, a batch at a time: up to two per core and 64 MiB of uncompressed bytes
-// (at least one) read by `produce`, then unpacked together; handed out in file order.
+// The reader's jobs, a batch at a time: up to two per core (of `threads`, 0: all) and 64 MiB of
+// uncompressed bytes (at least one) read by `produce`, then unpacked together; handed out in file
+// order.
 class ChunkQueue {
  public:
   using Produce = std::function<bool(ChunkJob&)>;
-  ChunkQueue(std::string path, int chunk_kind) : path_(std::move(path)), chunk_kind_(chunk_kind) {}
+  ChunkQueue(std::string path, int chunk_kind, unsigned threads = 0)
+      : path_(std::move(path)), chunk_kind_(chunk_kind), threads_(threads) {}
   // The next job, its chunk unpacked and (with decode) decoded; null at the end.
   ChunkJob* next(const Produce& produce, const ChunkDecoder* decode = nullptr);
   void reset() {
@@ -217,6 +220,7 @@ class ChunkQueue {
  private:
   std::string path_;
   int chunk_kind_;
+  unsigned threads_;
   std::vector<ChunkJob> jobs_;
   std::size_t pos_ = 0;
   bool ended_ = false;

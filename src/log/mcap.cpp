@@ -76,7 +76,7 @@ class McapStream final : public ChunkFileReader {
   std::map<std::uint16_t, Channel> channels_;
   std::map<std::uint16_t, std::size_t> counts_;
   std::set<std::uint16_t> selected_;
-  ChunkQueue queue_{file().path(), chunk_job};
+  ChunkQueue queue_{file().path(), chunk_job, options().threads};
   std::vector<std::uint8_t> chunk_;  // the records of the chunk being read
   std::uint64_t chunk_offset_ = 0;
   std::size_t pending_ = 0;

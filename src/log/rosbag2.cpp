@@ -257,7 +257,7 @@ class SqliteStream final : public ImuStream {
       throw Error(
           fmt::format("{}: messages.id does not go on from {}: expected integer ids in order", path_, next_id_));
     next_id_ = id;
-    const std::size_t count = 2 * std::size_t(thread_count(0));
+    const std::size_t count = 2 * std::size_t(thread_count(options_.threads));
     jobs_.assign(count, {});
     std::size_t used = 0;
     for (Job& j : jobs_) {
@@ -275,7 +275,7 @@ class SqliteStream final : public ImuStream {
     }
     jobs_.resize(used);
     while (readers_.size() < used) readers_.emplace_back(open_reader());
-    parallel_for(used, 0, [&](std::size_t k) { read_job(*readers_[k], jobs_[k], topic_id_); });
+    parallel_for(used, options_.threads, [&](std::size_t k) { read_job(*readers_[k], jobs_[k], topic_id_); });
     job_ = row_ = 0;
   }
 

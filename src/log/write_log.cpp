@@ -26,8 +26,11 @@ void append_csv_rows(std::string& out, const RateLog& log, std::size_t first, st
   }
 }
 
-LogWriter::LogWriter(const std::string& path, std::vector<std::string> names, const std::string& comment)
-    : file_(path), names_(std::move(names)) {
+LogWriter::LogWriter(const std::string& path,
+                     std::vector<std::string> names,
+                     const std::string& comment,
+                     unsigned threads)
+    : file_(path), names_(std::move(names)), threads_(threads) {
   std::string head;
   append_comment(head, comment);
   append_csv_header(head, names_);
@@ -36,10 +39,11 @@ LogWriter::LogWriter(const std::string& path, std::vector<std::string> names, co
 
 void LogWriter::write(const RateLog& log) {
   if (log.names != names_) throw Error("LogWriter: a block's columns differ from the file's");
-  // Format blocks of rows on all cores, write them in order: same bytes whatever the thread count.
+  // Format blocks of rows on the cores allowed, write them in order: the same bytes whatever the
+  // thread count.
   const std::size_t rows = log.rows();
   const std::size_t block = 1 << 15;
-  const unsigned threads = thread_count();
+  const unsigned threads = thread_count(threads_);
   texts_.resize(threads);
   for (std::size_t base = 0; base < rows; base += block * threads) {
     auto format = [&](unsigned k) {
@@ -56,8 +60,8 @@ void LogWriter::write(const RateLog& log) {
 
 void LogWriter::commit() { file_.commit(); }
 
-void write_log(const std::string& path, const RateLog& log, const std::string& comment) {
-  LogWriter writer(path, log.names, comment);
+void write_log(const std::string& path, const RateLog& log, const std::string& comment, unsigned threads) {
+  LogWriter writer(path, log.names, comment, threads);
   writer.write(log);
   writer.commit();
 }

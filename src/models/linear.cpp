@@ -36,7 +36,7 @@ void LinearModel::set_g_sensitivity(const Eigen::Matrix3d& G) {
   accel_->g_sensitivity_dps_per_mps2 = G;
 }
 
-void LinearModel::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const {
+void LinearModel::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned) const {
   const double b0 = bias_dps_[0], b1 = bias_dps_[1], b2 = bias_dps_[2];
   const Eigen::Matrix3d& M = K_inv_;
   for (std::size_t r = 0; r < n; ++r) {

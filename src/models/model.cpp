@@ -11,15 +11,13 @@ namespace gyrocal {
 
 unsigned Model::blind_axes(const Eigen::Vector3d&) const { return 0; }
 
-void Model::rate_dps_batch_flagged(const double* const in[3],
-                                   double* const out[3],
-                                   unsigned* blind,
-                                   std::size_t n) const {
+void Model::rate_dps_batch_flagged(
+    const double* const in[3], double* const out[3], unsigned* blind, std::size_t n, unsigned threads) const {
   for (std::size_t r = 0; r < n; ++r) blind[r] = blind_axes({in[0][r], in[1][r], in[2][r]});
-  rate_dps_batch(in, out, n);
+  rate_dps_batch(in, out, n, threads);
 }
 
-void Model::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const {
+void Model::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned) const {
   for (std::size_t r = 0; r < n; ++r) {
     const Eigen::Vector3d w = rate_dps(Eigen::Vector3d(in[0][r], in[1][r], in[2][r]));
     out[0][r] = w[0];

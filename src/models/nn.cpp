@@ -244,9 +244,10 @@ Eigen::Vector3d NnModel::rate_dps(const Eigen::Vector3d& raw_dps) const {
   return rate;
 }
 
-void NnModel::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const {
-  // Each sample is independent: large batches are split over the cores (same numbers either way).
-  const std::size_t parts = n >= (std::size_t(1) << 16) ? thread_count() : 1;
+void NnModel::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned threads) const {
+  // Each sample is independent: large batches are split over the cores allowed (the same numbers
+  // either way).
+  const std::size_t parts = n >= (std::size_t(1) << 16) ? thread_count(threads) : 1;
   if (folded_) {
     const internal::VectorPath path = internal::best_vector_path();
     parallel_for(parts, static_cast<unsigned>(parts), [&](std::size_t k) {

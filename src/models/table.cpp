@@ -63,10 +63,8 @@ unsigned TableModel::blind_axes(const Eigen::Vector3d& raw) const {
   return flags;
 }
 
-void TableModel::rate_dps_batch_flagged(const double* const in[3],
-                                        double* const out[3],
-                                        unsigned* blind,
-                                        std::size_t n) const {
+void TableModel::rate_dps_batch_flagged(
+    const double* const in[3], double* const out[3], unsigned* blind, std::size_t n, unsigned) const {
   for (std::size_t r = 0; r < n; ++r) {
     blind[r] = 0;
     const Eigen::Vector3d w = solve({in[0][r], in[1][r], in[2][r]}, &blind[r]);

@@ -159,7 +159,7 @@ std::vector<std::size_t> allan_clusters(std::size_t n, const std::string& spacin
   return m;
 }
 
-PhaseSeries::PhaseSeries(double tau0_s) : tau0_s_(tau0_s) {
+PhaseSeries::PhaseSeries(double tau0_s, unsigned threads) : tau0_s_(tau0_s), threads_(threads) {
   if (!(tau0_s > 0) || !std::isfinite(tau0_s)) throw Error("the sample interval must be > 0 s");
   reserve(0);
   size_ = 1;  // x[0] = 0
@@ -216,13 +216,13 @@ void PhaseSeries::append(const double* y, std::size_t n) {
     // A large block on all cores: each chunk's running sum from zero, then the chunks before it
     // added (one rounding more per sample, far below the compensated sum's own error).
     std::vector<Running> local(T);
-    parallel_for(T, 0, [&](std::size_t c) {
+    parallel_for(T, threads_, [&](std::size_t c) {
       const auto [a, b] = chunk_bounds(n, T, c);
       local[c] = prefix_sum(y + a, b - a, offset_, tau0_s_, c == 0 ? Running{sum_, carry_} : Running{}, out + a);
     });
     std::vector<double> base(T, 0.0);
     for (std::size_t c = 1; c < T; ++c) base[c] = base[c - 1] + (local[c - 1].sum + local[c - 1].carry);
-    parallel_for(T - 1, 0, [&](std::size_t k) {
+    parallel_for(T - 1, threads_, [&](std::size_t k) {
       const auto [a, b] = chunk_bounds(n, T, k + 1);
       const double shift = base[k + 1] * tau0_s_;
       for (std::size_t i = a; i < b; ++i) out[i] += shift;

@@ -86,7 +86,7 @@ AllanLog allan_of_log(const std::string& path, const AllanLogOptions& o) {
       }
       first_t = t[0];
       still.per_mean = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(1.0 / dt)));
-      for (std::size_t i = 0; i < names.size(); ++i) series.emplace_back(dt);
+      for (std::size_t i = 0; i < names.size(); ++i) series.emplace_back(dt, o.allan.threads);
       const double expected_rows = static_cast<double>(reader.file_size()) /
                                    (static_cast<double>(reader.bytes_read()) / static_cast<double>(t.size()));
       for (PhaseSeries& s : series) s.reserve(static_cast<std::size_t>(expected_rows));  // grows by remapping

@@ -104,13 +104,17 @@ class LogReader {
 // CSV text: the header line, rows [first, last) in shortest round-trip form, a whole file.
 void append_csv_header(std::string& out, const std::vector<std::string>& names);
 void append_csv_rows(std::string& out, const RateLog& log, std::size_t first, std::size_t last);
-void write_log(const std::string& path, const RateLog& log, const std::string& comment = "");
+void write_log(const std::string& path, const RateLog& log, const std::string& comment = "", unsigned threads = 0);
 
 // Writes a log block by block (same bytes as write_log of the whole): '#' comment lines, the
 // header, then each block's rows. Nothing appears at path until commit().
 class LogWriter {
  public:
-  LogWriter(const std::string& path, std::vector<std::string> names, const std::string& comment = "");
+  // threads: the cores that format rows (0: all); the bytes do not depend on it.
+  LogWriter(const std::string& path,
+            std::vector<std::string> names,
+            const std::string& comment = "",
+            unsigned threads = 0);
   void write(const RateLog& block);  // block.names must be the file's
   void commit();
   std::size_t rows() const { return rows_; }
@@ -119,6 +123,7 @@ class LogWriter {
   AtomicFile file_;
   std::vector<std::string> names_;
   std::vector<std::string> texts_;
+  unsigned threads_;
   std::size_t rows_ = 0;
 };
 

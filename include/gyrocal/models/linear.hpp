@@ -27,7 +27,8 @@ class LinearModel final : public Model {
 
   std::string type() const override { return "linear"; }
   Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override { return K_inv_ * (raw_dps - bias_dps_); }
-  void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const override;
+  using Model::rate_dps_batch;
+  void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned threads) const override;
   std::size_t parameter_count() const override {
     return 12 + (accel_ ? 12 : 0) + (accel_ && accel_->has_g_sensitivity ? 9 : 0);
   }

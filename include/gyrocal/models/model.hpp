@@ -36,8 +36,12 @@ class Model {
   virtual std::string type() const = 0;
   // Compensated rate (deg/s, table axes) of one raw output vector (deg/s, sensor axes).
   virtual Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const = 0;
-  // The same for n samples in columns; out may not alias in.
-  virtual void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const;
+  // The same for n samples in columns; out may not alias in. threads: the cores it may use (0:
+  // all); the result does not depend on it.
+  virtual void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned threads) const;
+  void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const {
+    rate_dps_batch(in, out, n, 0);
+  }
   virtual std::size_t parameter_count() const = 0;
   // Models that know where the gyro does not sense say so: reports_blind() is true, and
   // blind_axes(raw) has bit i set when axis i's rate was reported as 0 because its output lies in
@@ -45,10 +49,8 @@ class Model {
   virtual bool reports_blind() const { return false; }
   virtual unsigned blind_axes(const Eigen::Vector3d& raw_dps) const;
   // rate_dps_batch and blind_axes of every sample at once (blind[r]: the flags of sample r).
-  virtual void rate_dps_batch_flagged(const double* const in[3],
-                                      double* const out[3],
-                                      unsigned* blind,
-                                      std::size_t n) const;
+  virtual void rate_dps_batch_flagged(
+      const double* const in[3], double* const out[3], unsigned* blind, std::size_t n, unsigned threads) const;
   // Models with an accelerometer part (hand-held calibrations) return it: compensate then
   // corrects ax, ay, az as well, and removes the g-sensitivity from gx, gy, gz first.
   virtual const AccelCorrection* accel_correction() const { return nullptr; }

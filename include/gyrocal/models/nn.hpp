@@ -85,7 +85,8 @@ class NnModel final : public Model {
 
   std::string type() const override { return "nn"; }
   Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override;
-  void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const override;
+  using Model::rate_dps_batch;
+  void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned threads) const override;
   std::size_t parameter_count() const override { return net_.parameter_count(); }
   Json to_json() const override;
   std::string summary() const override;

@@ -32,7 +32,8 @@ class TableModel final : public Model {
   void rate_dps_batch_flagged(const double* const in[3],
                               double* const out[3],
                               unsigned* blind,
-                              std::size_t n) const override;  // one solve per sample for both
+                              std::size_t n,
+                              unsigned threads) const override;  // one solve per sample for both
   Json to_json() const override;
   std::string summary() const override;
   // True when the output of axis i lies in that axis' blind band (its rate is reported as 0).

@@ -45,7 +45,8 @@ std::vector<std::size_t> allan_clusters(std::size_t n, const std::string& spacin
 // double per sample.
 class PhaseSeries {
  public:
-  explicit PhaseSeries(double tau0_s = 1.0);
+  // threads: the cores a large block's prefix sum may use (0: all); the result does not depend on it.
+  explicit PhaseSeries(double tau0_s = 1.0, unsigned threads = 0);
   void append(const double* y, std::size_t n);
   double tau0_s() const { return tau0_s_; }
   std::size_t samples() const { return size_ - 1; }
@@ -55,6 +56,7 @@ class PhaseSeries {
 
  private:
   double tau0_s_;
+  unsigned threads_;
   DoubleBuffer data_;
   std::size_t size_ = 0;
   double offset_ = 0, sum_ = 0, carry_ = 0;  // Neumaier-compensated running sum

@@ -1,4 +1,5 @@
 #include <cmath>
+#include <fmt/format.h>
 #include <fstream>
 #include <iterator>
 
@@ -59,6 +60,26 @@ TEST(Compensate, FileAndMemoryAgreeForTheNetwork) {
   const Fixture f;
   const NnFit nn = fit_nn(FitData{f.means, nullptr}, NnSettings{});
   expect_file_matches_memory(*nn.model, f.log, "nn");
+}
+
+// The thread count a caller gives is honoured and changes nothing: one core or all, the same bytes
+// (the network's batch prediction, the formatting pieces and the log writer alike).
+TEST(Compensate, OneThreadGivesTheSameBytesAsAll) {
+  const Fixture f;
+  const NnFit nn = fit_nn(FitData{f.means, nullptr}, NnSettings{});
+  const auto dir = test::temp_dir("compensate-threads");
+  const std::string in = (dir / "in.csv").string();
+  write_log(in, f.log, "", 1);
+  std::string text[2];
+  for (unsigned threads : {0u, 1u}) {
+    CompensateOptions o;
+    o.read.threads = threads;
+    const std::string out = (dir / fmt::format("out{}.csv", threads)).string();
+    compensate_file(*nn.model, in, out, o);
+    text[threads] = read_text_file(out);
+  }
+  EXPECT_EQ(text[0], text[1]);
+  EXPECT_GT(text[0].size(), 1000u);
 }
 
 // The file's text, byte for byte, is the rates rounded half away from zero to the resolution and
