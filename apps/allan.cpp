@@ -16,7 +16,7 @@ namespace gyrocal::cli {
 
 void add_allan(CLI::App& app) {
   struct Flags {
-    std::string log, taus = "octave", json, plot, kalibr;
+    std::string log, taus = "octave", json, plot, kalibr, gaps = "split";
     LogSourceFlags source;
     double lsb_per_dps = 0, confidence = 0.683, rate_hz = 0;
     bool plain = false, modified = false, strict = false;
@@ -38,17 +38,21 @@ void add_allan(CLI::App& app) {
   cmd->add_option("--kalibr", f->kalibr, "Write the noise file camera-IMU calibration tools read (imu.yaml)");
   add_log_source_flags(cmd, f->source);
   cmd->get_option("--topic")->description(
-      "A binary log's gyro stream (see gyrocal convert --help), and the IMU topic named in the noise file "
-      "(default there: /imu0)");
+      "A binary log's gyro stream (see gyrocal convert --help); a ROS bag's topic read is the noise file's rostopic");
   cmd->add_flag("--strict", f->strict,
                 "Refuse to write the noise file when the log shows no random walk (by default it gets an upper "
                 "bound, marked as one)");
   cmd->add_option("--rate-hz", f->rate_hz,
-                  "Take the sample index as the clock at this rate, Hz, for timestamps that jitter (PC time over a "
-                  "serial link); refused when the timestamps' mean rate differs by more than 1 %")
+                  "The sensor's sample rate, Hz: the sample index is the clock at it (default: the median interval; "
+                  "timestamps that jitter about it are the link's); refused when the median interval differs by "
+                  "more than 1 %")
       ->check(positive_finite());
-  auto* plain = cmd->add_flag("--plain", f->plain, "Also the plain (non-overlapping) Allan deviation");
-  auto* modified = cmd->add_flag("--modified", f->modified, "Also the modified Allan deviation");
+  cmd->add_option("--gaps", f->gaps,
+                  "A log with gaps (an interval of more than 1.5 nominal ones: samples lost): split (analyse every "
+                  "unbroken stretch and pool them) or longest (the longest stretch alone)")
+      ->capture_default_str();
+  auto* plain = cmd->add_flag("--plain", f->plain, "Also the plain (non-overlapping) Allan deviation (or --modified)");
+  auto* modified = cmd->add_flag("--modified", f->modified, "Also the modified Allan deviation (or --plain)");
   plain->excludes(modified);
   cmd->add_option("--confidence", f->confidence, "Confidence of the intervals (0.683: 1 sigma)")
       ->default_val(0.683)
@@ -65,6 +69,7 @@ void add_allan(CLI::App& app) {
     if (f->modified) options.extra = AllanKind::modified;
     options.read = log_read_options(f->source, f->lsb_per_dps);
     options.rate_hz = f->rate_hz;
+    options.gaps = kAllanGaps.parse(f->gaps);
     options.validate();  // a bad --taus is a usage error before the log is read
     Progress progress("read " + f->log), compute("allan");
     options.read_progress = progress.callback();
@@ -80,9 +85,7 @@ void add_allan(CLI::App& app) {
     print_warnings(result.warnings);
     std::string yaml;
     std::vector<std::string> yaml_warnings;
-    if (!f->kalibr.empty())
-      yaml = kalibr_imu_yaml(columns, f->source.topic.empty() ? std::string("/imu0") : f->source.topic, f->strict,
-                             &yaml_warnings);
+    if (!f->kalibr.empty()) yaml = kalibr_imu_yaml(columns, result.ros_topic, f->strict, &yaml_warnings);
     print_warnings(yaml_warnings);
     if (!f->json.empty()) write_json_file(f->json, allan_to_json(columns));
     if (!f->kalibr.empty()) write_text_file(f->kalibr, yaml);
@@ -90,9 +93,14 @@ void add_allan(CLI::App& app) {
       const std::string note = write_allan_plot(columns, f->plot);
       if (!note.empty()) warn(note);
     }
-    fmt::print(summary(), "{}: {} samples at {:g} Hz ({:.3g} h), {} taus\n\n{}", f->log, result.rows,
-               1.0 / result.tau0_s, static_cast<double>(result.rows) * result.tau0_s / kSecondsPerHour, result.taus,
-               allan_table(columns));
+    const std::string stretches =
+        result.stretches > 1 ? fmt::format(" in {} unbroken stretches, pooled (--gaps split)", result.stretches)
+        : result.rows < result.rows_read ? fmt::format(" of {} read: the longest unbroken stretch (--gaps {})",
+                                                       result.rows_read, to_string(result.gaps))
+                                         : std::string();
+    fmt::print(summary(), "{}: {} samples{} at {:g} Hz ({:.3g} h), {} taus\n  clock: {}\n\n{}", f->log, result.rows,
+               stretches, 1.0 / result.tau0_s, static_cast<double>(result.rows) * result.tau0_s / kSecondsPerHour,
+               result.taus, result.timing, allan_table(columns));
   });
 }
 

@@ -90,12 +90,23 @@ void add_log_source_flags(CLI::App* cmd, LogSourceFlags& f) {
                   "The instance of a multi-instance ULog topic or DataFlash IMU (default: 0, the first)")
       ->check(CLI::Range(0, 255))
       ->group(group);
+  const std::string window = "Which rows (every log)";
+  cmd->add_option("--start-s", f.start_s,
+                  "Read the log from this many seconds after its first sample (a warm-up or a start gap left out)")
+      ->check(finite_number())
+      ->group(window);
+  cmd->add_option("--end-s", f.end_s, "Read the log up to this many seconds after its first sample")
+      ->check(positive_finite())
+      ->group(window);
 }
 
 LogReadOptions log_read_options(const LogSourceFlags& source, double gyro_lsb_per_dps, double accel_lsb_per_g) {
   LogReadOptions read;
   read.topic = source.topic;
   read.instance = source.instance;
+  read.start_s = source.start_s;
+  read.end_s = source.end_s;
+  read.validate();
   read.gyro_lsb_per_dps = gyro_lsb_per_dps;
   read.accel_lsb_per_g = accel_lsb_per_g;
   read.notice = [](const std::string& message) { info(message); };

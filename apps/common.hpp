@@ -3,6 +3,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <functional>
 #include <string>
@@ -51,6 +52,7 @@ std::vector<double> parse_number_list(const std::string& text, const std::string
 struct LogSourceFlags {
   std::string topic;
   int instance = -1;
+  double start_s = 0, end_s = INFINITY;  // --start-s, --end-s
 };
 void add_log_source_flags(CLI::App* cmd, LogSourceFlags& flags);
 // The options to read a log with: the stream, counts' sensitivities, the readers' notices on stderr.

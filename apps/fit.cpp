@@ -132,7 +132,20 @@ void fit_handheld_verb(const HandheldFlags& h,
   if (!h.parts.empty()) o.parts = read_parts(h.parts, o.procedure);
   const LogReadOptions read = log_read_options(source, lsb_per_dps, h.detect.accel_lsb_per_g);
   const RateLog log = read_log(log_path, read);
-  const HandheldFit fit = fit_handheld(log, o);
+  const StaticDetection detection = detect_static(log, o.detect);
+  HandheldFit fit;
+  try {
+    fit = fit_handheld(log, o, &detection);
+  } catch (const Error& e) {
+    if (h.intervals.empty()) throw;
+    // The intervals are what tells why a fit was refused: written although nothing else is.
+    AtomicFile file(h.intervals);
+    file.write(static_intervals_csv(detection));
+    file.commit_alone();
+    throw Error(
+        fmt::format("{}\n(the {} static intervals found are in {})", e.what(), detection.intervals.size(), h.intervals),
+        e.kind());
+  }
   if (!h.intervals.empty()) {
     AtomicFile file(h.intervals);
     file.write(static_intervals_csv(fit.detection));

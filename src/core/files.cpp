@@ -235,7 +235,11 @@ void AtomicFile::write(std::string_view text) {
     throw_at(path_, 0, std::string("write failed: ") + std::strerror(errno));
 }
 
-void AtomicFile::commit() {
+void AtomicFile::commit() { finish(g_batch != nullptr); }
+
+void AtomicFile::commit_alone() { finish(false); }
+
+void AtomicFile::finish(bool with_batch) {
   if (to_stdout_) {
     if (std::fflush(stdout) != 0 || std::ferror(stdout))
       throw_at("standard output", 0, std::string("write failed: ") + std::strerror(errno));
@@ -249,7 +253,7 @@ void AtomicFile::commit() {
   committed_ = true;
   if (in_place_) return;
   Pending p{path_, staging_, target_, slot_, false};
-  if (g_batch) {
+  if (with_batch) {
     g_batch->pending.push_back(std::move(p));
     return;
   }

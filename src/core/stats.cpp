@@ -43,4 +43,14 @@ Regression regress(const std::vector<double>& t, const std::vector<double>& y) {
   return g;
 }
 
+Regression RunningRegression::result() const {
+  Regression g;
+  g.n = n;
+  if (n < 2) return g;
+  g.slope = stt > 0 ? sty / stt : 0;
+  g.offset = mean_y - g.slope * mean_t;
+  g.r = stt > 0 && syy > 0 ? sty / std::sqrt(stt * syy) : 0;
+  return g;
+}
+
 }  // namespace gyrocal

@@ -1009,7 +1009,19 @@ const Eigen::Vector3d* residual_rms(const Model& model) {
 // The fit's statistics, where the model has them, as comment lines.
 std::vector<std::string> fit_lines(const Model& model) {
   std::vector<std::string> lines;
-  if (const auto* m = dynamic_cast<const LinearModel*>(&model); m && m->plateaus > 0) {
+  if (const auto* m = dynamic_cast<const LinearModel*>(&model); m && !m->handheld.procedure.empty()) {
+    const LinearModel::HandheldStats& h = m->handheld;
+    lines.push_back(
+        fmt::format("fit: a hand-held {} session, {} poses; gravity magnitude SD over the poses {:.5f} m/s^2 "
+                    "raw, {:.5f} calibrated",
+                    h.procedure, h.poses, h.gravity_sd_before_mps2, h.gravity_sd_after_mps2));
+    lines.push_back("standard error of b (deg/s): " + vec3(m->bias_sd_dps, "{:.6f}"));
+    for (int r = 0; r < 3; ++r)
+      lines.push_back(
+          fmt::format("standard error of K row {}: {}", "xyz"[r], vec3(m->K_sd.row(r).transpose(), "{:.6f}")));
+    if (m->accel_correction())
+      lines.push_back("standard error of b_a (m/s^2): " + vec3(h.accel_bias_sd_mps2, "{:.6f}"));
+  } else if (const auto* m = dynamic_cast<const LinearModel*>(&model); m && m->plateaus > 0) {
     lines.push_back(fmt::format("fit: {} plateaus, condition number {:.4g}", m->plateaus, m->condition_number));
     lines.push_back("residual RMS (deg/s) x y z: " + vec3(m->residual_rms_dps, "{:.6f}"));
     lines.push_back("standard error of b (deg/s): " + vec3(m->bias_sd_dps, "{:.6f}"));

@@ -30,6 +30,9 @@ class ImuStream {
   virtual bool next(RateLog& block) = 0;
   virtual std::size_t bytes_read() const = 0;
   virtual std::size_t file_size() const = 0;
+  // The stream read: a ULog topic, a DataFlash message, a bag's topic (a ROS topic name).
+  const std::string& topic() const { return topic_; }
+  bool ros_topic() const { return ros_; }
   // From now on next() appends to the block it is given (a whole read, without copies); false
   // when this stream cannot.
   virtual bool append_rows() {
@@ -39,6 +42,14 @@ class ImuStream {
 
  protected:
   bool append_mode = false;
+  void set_topic(std::string topic, bool ros) {
+    topic_ = std::move(topic);
+    ros_ = ros;
+  }
+
+ private:
+  std::string topic_;
+  bool ros_ = false;
 };
 
 std::unique_ptr<ImuStream> open_ulog(const std::string& path, const LogReadOptions& options);

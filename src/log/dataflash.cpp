@@ -158,6 +158,7 @@ class DataFlashStream final : public FileReader {
                                 read_options.instance));
       instance_ = implied;
     }
+    set_topic(name_, false);
     const bool imu = name_ != "GYR";
     set_columns({imu, imu});
     notify(options(), fmt::format("{}: ArduPilot DataFlash: reading {} instance {}{}; time from {}; gx,gy,gz converted "

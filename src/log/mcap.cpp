@@ -345,6 +345,7 @@ class McapStream final : public ChunkFileReader {
       topics[index[ch.topic]].messages += counts_.count(id) ? counts_[id] : 0;
     }
     const std::size_t k = choose_imu_topic(topics, options().topic, "sensor_msgs/msg/Imu", file().path(), options());
+    set_topic(topics[k].name, true);
     for (const auto& [id, ch] : channels_)
       if (ch.topic == topics[k].name) {
         if (ch.encoding != "cdr")

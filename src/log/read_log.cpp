@@ -9,6 +9,7 @@
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <utility>
 
 #include "gyrocal/core/buffer.hpp"
 #include "gyrocal/core/error.hpp"
@@ -179,7 +180,9 @@ std::string read_stream_text(InputFile& in) {
 
 }  // namespace
 
-RateLog read_log(const std::string& path, const LogReadOptions& options) {
+namespace {
+
+RateLog read_whole(const std::string& path, const LogReadOptions& options) {
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
     return read_binary_log(path, LogFormat::rosbag2_folder, options);
@@ -203,6 +206,22 @@ RateLog read_log(const std::string& path, const LogReadOptions& options) {
   return parse_log(std::string_view(static_cast<const char*>(map), size), path, options);
 }
 
+}  // namespace
+
+RateLog read_log(const std::string& path, const LogReadOptions& options) {
+  options.validate();
+  RateLog log = read_whole(path, options);
+  TimeWindow window(options.start_s, options.end_s);
+  window.keep(log);
+  window.check_kept(path);
+  if (options.notice) {
+    ChannelCheck check;
+    check.add(log);
+    for (const std::string& w : check.warnings(path)) options.notice(w);
+  }
+  return log;
+}
+
 struct LogReader::State {
   std::unique_ptr<ImuStream> binary;  // a binary log's stream; null for CSV
   std::string path;
@@ -219,6 +238,14 @@ struct LogReader::State {
   std::size_t bytes_read = 0;
   std::size_t file_size = 0;
   std::size_t rows = 0;
+  TimeWindow window{0, INFINITY};
+  bool window_done = false;  // every later row is past --end-s
+  ChannelCheck check;
+  bool ended = false;
+  void end() {  // once, at the end: what the check found
+    if (std::exchange(ended, true) || !options.notice) return;
+    for (const std::string& w : check.warnings(path)) options.notice(w);
+  }
 
   bool fill(std::size_t want) {
     if (eof) return false;
@@ -243,8 +270,10 @@ struct LogReader::State {
 
 LogReader::LogReader(const std::string& path, const LogReadOptions& options) : state_(std::make_unique<State>()) {
   State& s = *state_;
+  options.validate();
   s.path = path;
   s.options = options;
+  s.window = TimeWindow(options.start_s, options.end_s);
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
     s.format = LogFormat::rosbag2_folder;
@@ -296,8 +325,29 @@ const std::vector<std::string>& LogReader::names() const {
 std::size_t LogReader::bytes_read() const { return state_->binary ? state_->binary->bytes_read() : state_->bytes_read; }
 std::size_t LogReader::file_size() const { return state_->binary ? state_->binary->file_size() : state_->file_size; }
 LogFormat LogReader::format() const { return state_->format; }
+std::string LogReader::topic() const { return state_->binary ? state_->binary->topic() : std::string(); }
+bool LogReader::ros_topic() const { return state_->binary && state_->binary->ros_topic(); }
 
 bool LogReader::next(RateLog& block) {
+  State& s = *state_;
+  while (!s.window_done) {
+    if (!next_block(block)) {
+      s.window.check_kept(s.path);
+      s.end();
+      return false;
+    }
+    s.window_done = !s.window.keep(block);
+    if (block.rows() > 0) {
+      s.check.add(block);
+      return true;
+    }
+  }
+  s.window.check_kept(s.path);
+  s.end();
+  return false;
+}
+
+bool LogReader::next_block(RateLog& block) {
   State& s = *state_;
   if (s.binary) return s.binary->next(block);
   block.source = s.path;

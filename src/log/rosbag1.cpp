@@ -392,6 +392,7 @@ class RosBag1Stream final : public ChunkFileReader {
       topics[index[c.topic]].messages += counts_.count(id) ? counts_[id] : 0;
     }
     const std::size_t k = choose_imu_topic(topics, options().topic, "sensor_msgs/Imu", file().path(), options());
+    set_topic(topics[k].name, true);
     for (const auto& [id, c] : connections_)
       if (c.topic == topics[k].name) {
         if (!c.md5.empty() && c.md5 != kImuMd5)

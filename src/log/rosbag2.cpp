@@ -162,6 +162,7 @@ class SqliteStream final : public ImuStream {
         throw Error(fmt::format("{}: sqlite: {} (reading topics)", path, sqlite3_errmsg(db_.get())));
     }
     const std::size_t k = choose_imu_topic(topics, options.topic, "sensor_msgs/msg/Imu", path, options);
+    set_topic(topics[k].name, true);
     for (std::size_t i = 0; i < topics.size(); ++i)
       if (i != k && topics[i].name == topics[k].name)
         throw Error(
@@ -444,6 +445,7 @@ class FolderStream final : public ImuStream {
     index_ = k;
     const std::vector<std::string> names = current_ ? current_->names() : std::vector<std::string>{};
     current_ = open_imu_stream(files_[k], detect_log_format(files_[k]), options_);
+    set_topic(current_->topic(), current_->ros_topic());
     if (k == 0) {
       for (const std::string& f : files_) {
         struct stat st {};

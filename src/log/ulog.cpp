@@ -362,6 +362,7 @@ class ULogStream final : public FileReader {
       topic_ = std::string(info_->name);
     }
     instance_ = options().instance < 0 ? 0 : options().instance;
+    set_topic(topic_, false);
     format_ = &resolve(topic_);
     const Format& f = *format_;
     // Each field read is bound once, here: its element type and count checked, so that a message

@@ -677,6 +677,40 @@ void Session::ferraris() {
   fit_K_from_turns(faces, find_turn_windows(faces, b, Gp), b, Gp);
 }
 
+// A log in raw counts read as deg/s and m/s^2 finds no rest and would be told to adjust the
+// detector: told what it is instead. A hand-held session spends most of its time still, so the
+// medians are the rests' values: |a| near g, and each gyro axis near its bias, which no MEMS gyro
+// has beyond +-50 deg/s (the MPU-6050's zero-rate output is within +-20 deg/s, its datasheet 6.1).
+void check_units(const RateLog& log, double gravity_mps2) {
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  if (log.rows() == 0) return;
+  std::vector<double> norm(log.rows());
+  for (std::size_t r = 0; r < log.rows(); ++r)
+    norm[r] = std::hypot(log.column(kAccelNames[0])[r], log.column(kAccelNames[1])[r], log.column(kAccelNames[2])[r]);
+  const double a = median(std::move(norm));
+  if (a > 3 * gravity_mps2)
+    throw_at(log.source, 0,
+             fmt::format("ax,ay,az read {:.6g} at their median |a|, not about {:g} m/s^2: raw counts? give "
+                         "--accel-lsb-per-g (16384 for an MPU-6050 at +-2 g)",
+                         a, gravity_mps2));
+  if (a < 0.3 * gravity_mps2)
+    throw_at(log.source, 0,
+             fmt::format("ax,ay,az read {:.6g} at their median |a|, not about {:g} m/s^2: in g? they are read in m/s^2",
+                         a, gravity_mps2));
+  for (int i = 0; i < 3; ++i) {
+    const double g = median(log.raw_dps(i));
+    if (std::abs(g) > 50)
+      throw_at(
+          log.source, 0,
+          fmt::format("g{} reads {:.6g} at its median, most of a hand-held session at rest: no gyro's bias is that "
+                      "large in deg/s. Raw counts? give --lsb-per-dps (131 for an MPU-6050 at +-250 deg/s)",
+                      axis_letter(i), g));
+  }
+}
+
 }  // namespace
 
 void HandheldFitOptions::validate() const {
@@ -709,16 +743,17 @@ Parts read_parts(const std::string& path, ProcedureKind kind) {
   });
 }
 
-HandheldFit fit_handheld(const RateLog& log, const HandheldFitOptions& o) {
+HandheldFit fit_handheld(const RateLog& log, const HandheldFitOptions& o, const StaticDetection* detection) {
   o.validate();
   for (const char* name : kAccelNames)
     if (!log.has(name))
       throw_at(log.source, 0,
                "the log has no ax,ay,az: a calibration without a rate table needs the accelerometer (m/s^2, or "
                "counts with --accel-lsb-per-g)");
+  check_units(log, o.gravity_mps2);
   HandheldFit fit;
   fit.procedure = o.procedure;
-  fit.detection = detect_static(log, o.detect);
+  fit.detection = detection ? *detection : detect_static(log, o.detect);
   Session s{log, o, fit, {}, {}};
   if (!o.parts.empty()) {
     std::vector<std::pair<std::size_t, std::pair<std::string, std::pair<std::size_t, std::size_t>>>> rests;

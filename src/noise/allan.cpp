@@ -262,15 +262,17 @@ void AllanOptions::validate() const {
   if (!(confidence > 0 && confidence < 1)) throw_usage("the confidence must be between 0 and 1");
 }
 
-std::vector<AllanPoint> allan_deviation(const PhaseSeries& series,
-                                        const std::vector<std::size_t>& clusters,
-                                        const AllanOptions& o) {
-  o.validate();
+namespace {
+
+// The points of one series without their intervals: deviation, terms, noise type and degrees of
+// freedom (alpha -3: too few decimated points to tell, the caller's choice).
+std::vector<AllanPoint> raw_points(const PhaseSeries& series,
+                                   const std::vector<std::size_t>& clusters,
+                                   const AllanOptions& o,
+                                   unsigned threads) {
   const double* x = series.phase();
   const std::size_t N = series.size();  // phase points
-  const unsigned threads = thread_count(o.threads);
   std::vector<AllanPoint> out;
-  std::optional<int> last_alpha;
   std::vector<double> scratch;
   // The overlapping sums of all cluster sizes at once (ascending, each with two or more clusters).
   std::vector<std::size_t> sorted;
@@ -282,46 +284,98 @@ std::vector<AllanPoint> allan_deviation(const PhaseSeries& series,
   if (o.kind == AllanKind::overlapping && !sorted.empty()) sums = overlapping_sums(x, N, sorted, threads);
   for (std::size_t m : clusters) {
     if (m == 0) throw Error("a cluster size must be >= 1");
-    const std::size_t span = o.kind == AllanKind::modified ? 3 * m : 2 * m;
-    if (span + 1 > N) continue;  // fewer than two clusters: no estimate
     AllanPoint p;
     p.m = m;
     p.tau_s = static_cast<double>(m) * series.tau0_s();
+    const std::size_t span = o.kind == AllanKind::modified ? 3 * m : 2 * m;
+    if (span + 1 > N) {  // fewer than two clusters: no estimate from this series
+      out.push_back(p);
+      continue;
+    }
     const double tau2 = p.tau_s * p.tau_s;
     double var = 0;
     if (o.kind == AllanKind::overlapping) {
-      const std::size_t terms = N - 2 * m;
+      p.terms = N - 2 * m;
       var = sums[static_cast<std::size_t>(std::lower_bound(sorted.begin(), sorted.end(), m) - sorted.begin())];
-      p.terms = terms;
-      var /= 2 * tau2 * static_cast<double>(terms);
+      var /= 2 * tau2 * static_cast<double>(p.terms);
     } else if (o.kind == AllanKind::plain) {
-      const std::size_t terms = (N - 1) / m - 1;
-      var = second_difference_sum(x, m, 0, terms * m, m);
-      p.terms = terms;
-      var /= 2 * tau2 * static_cast<double>(terms);
+      p.terms = (N - 1) / m - 1;
+      var = second_difference_sum(x, m, 0, p.terms * m, m);
+      var /= 2 * tau2 * static_cast<double>(p.terms);
     } else {
-      const std::size_t terms = N - 3 * m + 1;
-      const std::size_t chunks = terms < kParallelFrom ? 1 : kChunks;
+      p.terms = N - 3 * m + 1;
+      const std::size_t chunks = p.terms < kParallelFrom ? 1 : kChunks;
       std::vector<double> partial(chunks, 0.0);
       parallel_for(chunks, threads, [&](std::size_t c) {
-        const auto [a, b] = chunk_bounds(terms, chunks, c);
+        const auto [a, b] = chunk_bounds(p.terms, chunks, c);
         partial[c] = modified_sum(x, m, a, b);
       });
       for (double v : partial) var += v;
-      p.terms = terms;
-      var /= 2 * static_cast<double>(m) * static_cast<double>(m) * tau2 * static_cast<double>(terms);
+      var /= 2 * static_cast<double>(m) * static_cast<double>(m) * tau2 * static_cast<double>(p.terms);
     }
     p.dev = std::sqrt(var);
-    // Noise type (the previous tau's when too few points remain), degrees of freedom, interval.
-    if (const auto a = noise_alpha(x, N, m, scratch)) last_alpha = a;
-    p.alpha = last_alpha.value_or(0);
-    p.edf = o.kind == AllanKind::plain ? allan_edf(p.alpha, 1.0, static_cast<double>((N - 1) / m + 1))
-                                       : allan_edf(p.alpha, static_cast<double>(m), static_cast<double>(N));
-    const boost::math::chi_squared chi(p.edf);
-    const double lo = boost::math::quantile(chi, 0.5 * (1 - o.confidence));
-    const double hi = boost::math::quantile(chi, 0.5 * (1 + o.confidence));
-    p.dev_low = std::sqrt(var * p.edf / hi);
-    p.dev_high = std::sqrt(var * p.edf / lo);
+    p.alpha = noise_alpha(x, N, m, scratch).value_or(-3);
+    out.push_back(p);
+  }
+  return out;
+}
+
+double point_edf(const AllanPoint& p, AllanKind kind, std::size_t N) {
+  return kind == AllanKind::plain ? allan_edf(p.alpha, 1.0, static_cast<double>((N - 1) / p.m + 1))
+                                  : allan_edf(p.alpha, static_cast<double>(p.m), static_cast<double>(N));
+}
+
+void set_interval(AllanPoint& p, double confidence) {
+  const boost::math::chi_squared chi(p.edf);
+  const double lo = boost::math::quantile(chi, 0.5 * (1 - confidence));
+  const double hi = boost::math::quantile(chi, 0.5 * (1 + confidence));
+  const double var = p.dev * p.dev;
+  p.dev_low = std::sqrt(var * p.edf / hi);
+  p.dev_high = std::sqrt(var * p.edf / lo);
+}
+
+}  // namespace
+
+std::vector<AllanPoint> allan_deviation(const PhaseSeries& series,
+                                        const std::vector<std::size_t>& clusters,
+                                        const AllanOptions& o) {
+  return allan_deviation(std::vector<const PhaseSeries*>{&series}, clusters, o);
+}
+
+std::vector<AllanPoint> allan_deviation(const std::vector<const PhaseSeries*>& stretches,
+                                        const std::vector<std::size_t>& clusters,
+                                        const AllanOptions& o) {
+  o.validate();
+  const unsigned threads = thread_count(o.threads);
+  std::vector<std::vector<AllanPoint>> each;
+  for (const PhaseSeries* s : stretches) each.push_back(raw_points(*s, clusters, o, threads));
+  std::vector<AllanPoint> out;
+  int last_alpha = 0;
+  for (std::size_t k = 0; k < clusters.size(); ++k) {
+    // The stretches' squared differences pooled; their degrees of freedom added (independent
+    // stretches); the noise type of the stretch with the most terms, or the previous tau's.
+    AllanPoint p;
+    p.m = clusters[k];
+    double sum = 0;
+    std::size_t most = 0;
+    int alpha = -3;
+    for (const std::vector<AllanPoint>& e : each)
+      if (e[k].terms > 0) {
+        p.tau_s = e[k].tau_s;
+        sum += e[k].dev * e[k].dev * static_cast<double>(e[k].terms);
+        p.terms += e[k].terms;
+        if (e[k].terms > most && e[k].alpha != -3) most = e[k].terms, alpha = e[k].alpha;
+      }
+    if (p.terms == 0) continue;
+    p.alpha = alpha != -3 ? (last_alpha = alpha) : last_alpha;
+    p.dev = std::sqrt(sum / static_cast<double>(p.terms));
+    for (std::size_t s = 0; s < each.size(); ++s)
+      if (each[s][k].terms > 0) {
+        AllanPoint q = each[s][k];
+        q.alpha = p.alpha;
+        p.edf += point_edf(q, o.kind, stretches[s]->size());
+      }
+    set_interval(p, o.confidence);
     out.push_back(p);
   }
   return out;

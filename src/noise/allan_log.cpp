@@ -6,13 +6,17 @@
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/log/log.hpp"
+#include "gyrocal/log/timing.hpp"
 #include "gyrocal/noise/allan.hpp"
 
 namespace gyrocal {
 
+std::string to_string(AllanGaps gaps) { return std::string(kAllanGaps.name(gaps)); }
+
 void AllanLogOptions::validate() const {
   allan_clusters(1000, taus);  // a bad spacing throws a usage Error
   allan.validate();
+  read.validate();
   if (rate_hz != 0 && !(rate_hz > 0 && std::isfinite(rate_hz)))
     throw_usage("--rate-hz: the sample rate must be a finite number > 0 Hz");
 }
@@ -61,6 +65,20 @@ struct StaticCheck {
   }
 };
 
+// The stretches of every column, as they stream by: a new one after each gap.
+struct Stretches {
+  std::vector<std::vector<PhaseSeries>> of;  // column -> stretches
+  double dt = 0;
+  unsigned threads = 0;
+  void start(std::size_t columns) {
+    of.resize(columns);
+    for (auto& c : of) c.emplace_back(dt, threads);
+  }
+  void append(const RateLog& block, const std::vector<std::string>& names, std::size_t from, std::size_t to) {
+    for (std::size_t i = 0; i < names.size(); ++i) of[i].back().append(block.column(names[i]).data() + from, to - from);
+  }
+};
+
 }  // namespace
 
 AllanLog allan_of_log(const std::string& path, const AllanLogOptions& o) {
@@ -69,71 +87,86 @@ AllanLog allan_of_log(const std::string& path, const AllanLogOptions& o) {
   std::vector<std::string> names = {"gx", "gy", "gz"};
   for (const char* a : {"ax", "ay", "az"})
     if (std::find(reader.names().begin(), reader.names().end(), a) != reader.names().end()) names.push_back(a);
-  // One pass over the file: each column integrated as it streams by; the time step checked.
-  std::vector<PhaseSeries> series;
+  // One pass over the file: each column integrated as it streams by, into a new stretch after
+  // each gap; the sample index is the clock within a stretch.
+  SampleClock clock(o.rate_hz);
+  Stretches st;
+  st.threads = o.allan.threads;
   RateLog block;
-  double dt = 0, last_t = NAN, first_t = NAN;
   std::size_t rows = 0;
   StaticCheck still;
   while (reader.next(block)) {
     const std::vector<double>& t = block.t_s();
-    if (series.empty()) {
+    const std::vector<std::size_t> breaks = clock.add(t);
+    if (st.of.empty()) {
+      if (!(clock.nominal_s() > 0))
+        throw_at(path, block.line_of(0), "need two or more samples to tell the sample rate");
       if (o.rate_hz > 0) {
-        dt = 1.0 / o.rate_hz;  // the sample index is the clock
-      } else {
-        if (t.size() < 2) throw_at(path, block.line_of(0), "need two or more samples to tell the sample rate");
-        dt = t[1] - t[0];
+        // The rate given must be the samples': their median interval within 1 % of it (a gap or a
+        // dropout does not move a median, as it moves the mean).
+        const double median = median_interval_s(t);
+        if (median > 0 && !(std::abs(median * o.rate_hz - 1) <= 0.01))
+          throw_at(path, 0,
+                   fmt::format("--rate-hz {:g}: the samples come every {:.6g} s at their median ({:.6g} Hz), more "
+                               "than 1 % away; give the rate the sensor samples at",
+                               o.rate_hz, median, 1 / median));
       }
-      first_t = t[0];
-      still.per_mean = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(1.0 / dt)));
-      for (std::size_t i = 0; i < names.size(); ++i) series.emplace_back(dt, o.allan.threads);
-      const double expected_rows = static_cast<double>(reader.file_size()) /
-                                   (static_cast<double>(reader.bytes_read()) / static_cast<double>(t.size()));
-      for (PhaseSeries& s : series) s.reserve(static_cast<std::size_t>(expected_rows));  // grows by remapping
+      st.dt = clock.nominal_s();
+      still.per_mean = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(1.0 / st.dt)));
+      st.start(names.size());
     }
-    for (std::size_t r = 0; r < t.size() && o.rate_hz == 0; ++r) {
-      const double step = r > 0 ? t[r] - t[r - 1] : (std::isnan(last_t) ? dt : t[r] - last_t);
-      if (std::abs(step - dt) > 0.01 * dt)
-        throw_at(path, block.line_of(r),
-                 fmt::format("samples are not evenly spaced: the time step is {:g} s here, {:g} s at the start; "
-                             "an Allan deviation needs an unbroken log at one rate (a log with jittery timestamps, "
-                             "such as PC time over a serial link, can take --rate-hz)",
-                             step, dt));
+    std::size_t from = 0;
+    for (std::size_t b : breaks) {
+      st.append(block, names, from, b);
+      for (auto& c : st.of) c.emplace_back(st.dt, st.threads);
+      from = b;
     }
-    last_t = t.back();
+    st.append(block, names, from, t.size());
     still.add(block);
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      const std::vector<double>& y = block.column(names[i]);
-      series[i].append(y.data(), y.size());
-    }
     rows += t.size();
     if (o.read_progress && reader.file_size() > 0)
       o.read_progress(static_cast<double>(reader.bytes_read()) / static_cast<double>(reader.file_size()));
   }
   if (rows == 0) throw_at(path, 0, "no data rows after the header");
-  if (rows < 3) throw_at(path, 0, fmt::format("an Allan deviation needs 3 or more samples, the log has {}", rows));
   AllanLog out;
-  if (o.rate_hz > 0) {
-    // The timestamps must agree with the rate given, on average, within 1 %.
-    const double mean_rate_hz = static_cast<double>(rows - 1) / (last_t - first_t);
-    if (!(std::abs(mean_rate_hz / o.rate_hz - 1) <= 0.01))
-      throw_at(path, 0,
-               fmt::format("--rate-hz {:g}: the timestamps give a mean rate of {:.6g} Hz over {} samples, which "
-                           "differs by more than 1 %; give the rate the sensor samples at",
-                           o.rate_hz, mean_rate_hz, rows));
-  }
+  if (reader.ros_topic()) out.ros_topic = reader.topic();
   still.warn(path, out.warnings);
-  const std::vector<std::size_t> clusters = allan_clusters(rows, o.taus);
-  out.rows = rows;
-  out.tau0_s = dt;
+  // The stretches kept: every one (split, the default) or the longest; too short ones dropped.
+  std::vector<std::size_t> kept;
+  std::size_t longest = 0;
+  for (std::size_t k = 0; k < st.of[0].size(); ++k)
+    if (st.of[0][k].samples() > st.of[0][longest].samples()) longest = k;
+  for (std::size_t k = 0; k < st.of[0].size(); ++k)
+    if (st.of[0][k].samples() >= 3 && (o.gaps == AllanGaps::split || k == longest)) kept.push_back(k);
+  const std::size_t longest_n = st.of[0][longest].samples();
+  if (longest_n < kMinAllanSamples)
+    throw_at(path, 0,
+             fmt::format("{} samples{}: an Allan deviation needs {} or more in an unbroken stretch (5 octaves of tau; "
+                         "an hour or more shows the bias instability and the random walk)",
+                         longest_n, clock.gaps() ? fmt::format(" in the longest unbroken stretch of {}", rows) : "",
+                         kMinAllanSamples));
+  out.rows = 0;
+  for (std::size_t k : kept) out.rows += st.of[0][k].samples();
+  out.rows_read = rows;
+  out.stretches = kept.size();
+  out.tau0_s = st.dt;
+  out.timing = clock.describe();
+  out.gaps = o.gaps;
+  out.longest_stretch_samples = longest_n;
+  const std::vector<std::size_t> clusters = allan_clusters(longest_n, o.taus);
+  // The noise terms from one grid whatever --taus asks for (10 taus per decade): the same terms
+  // for octave, decade or all, and a fit of a few dozen points however dense the displayed curve.
+  const std::vector<std::size_t> term_clusters = allan_clusters(longest_n, "10");
   out.taus = clusters.size();
   for (std::size_t i = 0; i < names.size(); ++i) {
+    std::vector<const PhaseSeries*> series;
+    for (std::size_t k : kept) series.push_back(&st.of[i][k]);
     AllanColumn c;
     c.name = names[i];
     c.accelerometer = names[i][0] == 'a';
-    c.rate_hz = 1.0 / dt;
-    c.samples = rows;
-    c.adev = allan_deviation(series[i], clusters, o.allan);
+    c.rate_hz = 1.0 / st.dt;
+    c.samples = out.rows;
+    c.adev = allan_deviation(series, clusters, o.allan);
     for (const AllanPoint& p : c.adev)
       if (!std::isfinite(p.dev) || !std::isfinite(p.dev_high))
         throw_at(path, 0,
@@ -143,12 +176,12 @@ AllanLog allan_of_log(const std::string& path, const AllanLogOptions& o) {
     if (o.extra) {
       AllanOptions extra = o.allan;
       extra.kind = *o.extra;
-      c.extra = allan_deviation(series[i], clusters, extra);
+      c.extra = allan_deviation(series, clusters, extra);
       c.extra_kind = extra.kind;
     }
-    c.terms = noise_terms(c.adev);
+    c.terms = noise_terms(clusters == term_clusters ? c.adev : allan_deviation(series, term_clusters, o.allan));
     out.columns.push_back(std::move(c));
-    series[i] = PhaseSeries(dt);  // its memory is no longer needed
+    for (PhaseSeries& p : st.of[i]) p = PhaseSeries(st.dt);  // its memory is no longer needed
     if (o.compute_progress) o.compute_progress(static_cast<double>(i + 1) / static_cast<double>(names.size()));
   }
   return out;

@@ -176,6 +176,12 @@ std::string kalibr_imu_yaml(const std::vector<AllanColumn>& columns,
                             const std::string& topic,
                             bool strict,
                             std::vector<std::string>* warnings) {
+  // Kalibr reads the four noise values of both sensors: a file with the gyro's alone is refused.
+  if (std::none_of(columns.begin(), columns.end(), [](const AllanColumn& c) { return c.accelerometer; }))
+    throw Error(
+        "the noise file of camera-IMU calibration holds the accelerometer's noise density and random walk beside the "
+        "gyro's, and its readers require all four: the log has no ax,ay,az; record the accelerometer with the gyro "
+        "(or keep --json for the gyro's terms)");
   struct Sensor {
     bool accel;
     const char* density_key;
@@ -237,7 +243,9 @@ std::string kalibr_imu_yaml(const std::vector<AllanColumn>& columns,
     s += fmt::format("{}{}: {:.6e}   # {}\n{}: {:.6e}   # {}\n", axes, sensor.density_key, density, sensor.density_unit,
                      sensor.walk_key, walk, sensor.walk_unit);
   }
-  s += fmt::format("rostopic: {}\nupdate_rate: {:g}   # Hz\n", topic, rate_hz);
+  s += topic.empty() ? "rostopic: /imu0   # a placeholder: the log is no ROS bag; the topic your calibration reads\n"
+                     : fmt::format("rostopic: {}\n", topic);
+  s += fmt::format("update_rate: {:g}   # Hz\n", rate_hz);
   return s;
 }
 

@@ -148,10 +148,14 @@ NoiseTerms noise_terms(const std::vector<AllanPoint>& c) {
   b.points = 1;
   if (k + 1 == eligible) {
     b.upper_bound = true;
+    const std::size_t few = c.size() - eligible;
     b.note = fmt::format(
-        "the curve still falls at the longest tau ({:g} s): the bias instability is below this value; "
-        "a longer log shows the minimum",
-        c[k].tau_s);
+        "the curve is lowest at tau {:g} s, the longest tau with 3 or more degrees of freedom{}: the minimum may lie "
+        "beyond, and the bias instability below this value; a longer log shows it",
+        c[k].tau_s,
+        few == 0 ? std::string()
+                 : fmt::format(" (the {} longer tau{} up to {:g} s rest on too few clusters to tell)", few,
+                               few == 1 ? "" : "s", c.back().tau_s));
   } else if (k == s0) {
     b.note = "the curve is lowest at the shortest tau: it rises from there, so the flicker floor is not resolved";
   }

@@ -116,19 +116,27 @@ check "allan json curves" grep -q '"mdev": \[' allan.json
 check "allan json noise density" grep -Eq '"noise_density_dps_rthz": 0\.00[45]' allan.json
 check "allan plot" test -s allan.png
 check "allan names the units" grep -q "deg/s/sqrt(Hz)" last-out.txt
-expect_fail "allan --strict noise file needs the random walk" 1 "too short" "$gyrocal" allan --log static.csv --kalibr imu.yaml --json allan2.json --strict
+awk -F, 'BEGIN {srand(3)} /^#/ {next} $1 == "t" {print $0 ",ax,ay,az"; next} {print $0 "," (0.01 * sin($1) + 0.004 * (rand() - 0.5)) "," (0.004 * (rand() - 0.5) - 0.02) "," (9.81 + 0.004 * (rand() - 0.5))}' static.csv > imu-static.csv
+expect_fail "allan: the noise file needs the accelerometer too" 1 "no ax,ay,az" "$gyrocal" allan --log static.csv --kalibr imu.yaml
+expect_fail "allan --strict noise file needs the random walk" 1 "too short" "$gyrocal" allan --log imu-static.csv --kalibr imu.yaml --json allan2.json --strict
 check "no files after a refused noise file" test ! -e imu.yaml -a ! -e allan2.json
-check "allan noise file with a bound on the random walk" "$gyrocal" allan --log static.csv --kalibr imu.yaml --json allan2.json
+check "allan noise file with a bound on the random walk" "$gyrocal" allan --log imu-static.csv --kalibr imu.yaml --json allan2.json
 check "the bound is warned of" grep -q "upper bound" last-err.txt
 check "the bound is marked in the file" grep -q "upper bound" imu.yaml
-awk -F, '/^#/ {next} $1 == "t" {print $0 ",ax,ay,az"; next} {print $0 "," 0.01 * sin($1) ",-0.02,9.81"}' static.csv > imu-static.csv
+check "a CSV log's noise file says its topic is a placeholder" grep -q "rostopic: /imu0   # a placeholder" imu.yaml
 check "allan with accelerometer" "$gyrocal" allan --log imu-static.csv --taus decade --json allan-imu.json
 check "accelerometer in m/s^2" grep -q '"unit": "m/s^2"' allan-imu.json
 check "accelerometer keys" grep -q '"noise_density_mps2_rthz"' allan-imu.json
 check "accelerometer in the table" grep -q "velocity random walk" last-out.txt
 expect_fail "allan bad taus" 2 "--taus" "$gyrocal" allan --log static.csv --taus weekly
-printf 't,gx,gy,gz\n0,0,0,0\n0.01,0,0,0\n0.02,0,0,0\n0.05,0,0,0\n0.06,0,0,0\n' > gap.csv
-expect_fail "allan refuses a gap" 1 "gap.csv:5: samples are not evenly spaced" "$gyrocal" allan --log gap.csv
+awk -F, '/^#/ {next} NR < 2003 && NR != 1003' static.csv > gap.csv
+check "allan splits a log at its gap" "$gyrocal" allan --log gap.csv
+check "and pools the stretches" grep -q "1999 samples in 2 unbroken stretches" last-out.txt
+check "allan takes the longest stretch" "$gyrocal" allan --log gap.csv --gaps longest
+check "and says so" grep -q "1000 samples of 1999 read: the longest unbroken stretch" last-out.txt
+head -40 static.csv > short.csv
+expect_fail "allan refuses a log too short" 1 "needs 64 or more" "$gyrocal" allan --log short.csv --kalibr imu2.yaml
+check "and writes no noise file" test ! -e imu2.yaml
 expect_fail "static needs hours" 2 "--hours" "$gyrocal" simulate --static --out z.csv
 expect_fail "static with a plan" 2 "excludes" "$gyrocal" simulate --static --hours 1 --plan plan.json --out z.csv
 expect_fail "degree on linear" 2 "--degree applies to --model poly only" "$gyrocal" fit --means means.csv --model linear --degree 3 --out z.json

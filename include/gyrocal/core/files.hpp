@@ -55,6 +55,9 @@ class AtomicFile {
   void write(std::string_view text);
   void put(char c) { write(std::string_view(&c, 1)); }
   void commit();  // flush, close, and move into place (at once, or with the OutputBatch)
+  // The same at once, whatever the batch: for a diagnostic written because the verb fails (the
+  // static intervals a refused hand-held fit found), which the batch would otherwise remove.
+  void commit_alone();
   const std::string& path() const { return path_; }
   // Where the data is until it is in place: the temporary file, or path() when written in place.
   const std::string& staging_path() const { return staging_; }
@@ -68,6 +71,7 @@ class AtomicFile {
   bool to_stdout_ = false;
   bool committed_ = false;
   int slot_ = -1;  // the temporary file's entry in the list the signal handler removes
+  void finish(bool with_batch);
 };
 
 // Writes text to path atomically.

@@ -55,4 +55,21 @@ struct Regression {
 };
 Regression regress(const std::vector<double>& t, const std::vector<double>& y);
 
+// The same, one pair at a time (Welford's co-moments: one pass, no cancellation), for samples too
+// many to keep.
+struct RunningRegression {
+  std::size_t n = 0;
+  double mean_t = 0, mean_y = 0, stt = 0, syy = 0, sty = 0;
+  void add(double t, double y) {
+    ++n;
+    const double dt = t - mean_t, dy = y - mean_y;
+    mean_t += dt / static_cast<double>(n);
+    mean_y += dy / static_cast<double>(n);
+    stt += dt * (t - mean_t);
+    syy += dy * (y - mean_y);
+    sty += dt * (y - mean_y);
+  }
+  Regression result() const;
+};
+
 }  // namespace gyrocal

@@ -20,6 +20,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <functional>
 #include <memory>
@@ -76,6 +77,48 @@ struct LogReadOptions {
   int instance = -1;
   // Binary logs only: what the reader chose and converted, and what it warns of, as it happens.
   std::function<void(const std::string& message)> notice;
+  // The rows to keep, in seconds after the log's first sample: start_s <= t - t0 <= end_s.
+  double start_s = 0;
+  double end_s = INFINITY;
+  // A usage Error naming --start-s or --end-s when the window is no window.
+  void validate() const;
+};
+
+// Channels no sensor gives, gathered block by block: a gyro or accelerometer axis constant on every
+// sample (a stuck channel, a placeholder), beyond any MEMS sensor's range (4000 deg/s, 40 g: the
+// widest ranges made; rad/s read as deg/s gives such values), or sitting at its extreme value on
+// many samples (saturated). The readers pass its warnings to LogReadOptions::notice at the end.
+class ChannelCheck {
+ public:
+  void add(const RateLog& block);
+  std::vector<std::string> warnings(const std::string& source) const;
+  static constexpr double kMaxGyroDps = 4000, kMaxAccelMps2 = 40 * 9.80665;
+
+ private:
+  struct Channel {
+    std::string name;
+    bool accel = false;
+    std::size_t n = 0, at_low = 0, at_high = 0;
+    double low = INFINITY, high = -INFINITY;
+  };
+  std::vector<Channel> channels_;
+};
+
+// The rows of a log between start_s and end_s after its first sample, block by block: keep()
+// drops the others from a block (its line marks kept true) and says when no row can follow.
+class TimeWindow {
+ public:
+  TimeWindow(double start_s, double end_s) : start_s_(start_s), end_s_(end_s) {}
+  bool all() const { return start_s_ <= 0 && end_s_ == INFINITY; }
+  // False once the block's rows have passed end_s: the rest of the log is outside.
+  bool keep(RateLog& block);
+  // Throws when no row was kept, naming the window and the log's span.
+  void check_kept(const std::string& source) const;
+
+ private:
+  double start_s_, end_s_;
+  double t0_ = NAN, last_t_ = NAN;
+  std::size_t kept_ = 0;
 };
 
 RateLog read_log(const std::string& path, const LogReadOptions& options = {});
@@ -95,10 +138,14 @@ class LogReader {
   std::size_t bytes_read() const;
   std::size_t file_size() const;  // 0 for a stream whose size is not known (a pipe)
   LogFormat format() const;
+  // A binary log's stream (a ULog topic, a DataFlash message, a bag's topic); empty for CSV.
+  std::string topic() const;
+  bool ros_topic() const;  // topic() is a ROS topic (a bag's)
 
  private:
   struct State;
   std::unique_ptr<State> state_;
+  bool next_block(RateLog& block);  // the next block as read, before the time window
 };
 
 // CSV text: the header line, rows [first, last) in shortest round-trip form, a whole file.

@@ -84,7 +84,11 @@ struct HandheldFit {
   std::size_t motions_used = 0;       // multi-position: motions between poses in the gyro fit
 };
 
-HandheldFit fit_handheld(const RateLog& log, const HandheldFitOptions& options);
+// detection: the log's static intervals when the caller has found them already (detect_static of
+// options.detect), else found here.
+HandheldFit fit_handheld(const RateLog& log,
+                         const HandheldFitOptions& options,
+                         const StaticDetection* detection = nullptr);
 
 // The poses and turns as text tables for a person.
 std::string handheld_report(const HandheldFit& fit);

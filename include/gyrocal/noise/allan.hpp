@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "gyrocal/core/buffer.hpp"
+#include "gyrocal/core/enum_table.hpp"
 #include "gyrocal/core/json_fwd.hpp"
 #include "gyrocal/log/log.hpp"
 
@@ -81,6 +82,12 @@ struct AllanOptions {
 };
 
 std::vector<AllanPoint> allan_deviation(const PhaseSeries& x,
+                                        const std::vector<std::size_t>& clusters,
+                                        const AllanOptions& options = {});
+// The same over several unbroken stretches of one sensor's log (a log split at its gaps): each
+// tau's squared differences pooled over the stretches long enough for it, and the degrees of
+// freedom added (the stretches are independent).
+std::vector<AllanPoint> allan_deviation(const std::vector<const PhaseSeries*>& stretches,
                                         const std::vector<std::size_t>& clusters,
                                         const AllanOptions& options = {});
 
@@ -143,16 +150,29 @@ struct AllanColumn {
   NoiseTerms terms;
 };
 
+// What an Allan analysis does with a log's gaps (log/timing.hpp): split it there and pool the
+// unbroken stretches, or take the longest stretch alone.
+enum class AllanGaps { split, longest };
+inline constexpr EnumTable<AllanGaps, 2> kAllanGaps{"gap handling",
+                                                    {{{AllanGaps::split, "split"}, {AllanGaps::longest, "longest"}}}};
+std::string to_string(AllanGaps gaps);
+
+// The fewest samples of an unbroken stretch an analysis takes: 5 octaves of tau.
+inline constexpr std::size_t kMinAllanSamples = 64;
+
 // The analysis of a static log file, read once in blocks: gx, gy, gz (and ax, ay, az where the
 // log has them) each integrated to phase as the file streams by, then their curves and terms.
+// The sample index is the clock at the nominal rate (the rate given, or the median interval):
+// timestamps that jitter about it are the link's, not the sensor's. A gap (an interval of more
+// than 1.5 nominal ones) ends an unbroken stretch.
 struct AllanLogOptions {
-  std::string taus = "octave";     // cluster times: allan_clusters' spacing
+  std::string taus = "octave";     // cluster times of the curve shown: allan_clusters' spacing
   AllanOptions allan;              // the overlapping deviation's interval and threads
   std::optional<AllanKind> extra;  // also the plain or the modified deviation
-  LogReadOptions read;             // how the log is read: counts, a binary log's stream
-  // > 0: the sample index is the clock, at this rate (Hz), for logs whose timestamps jitter; the
-  // timestamps' mean rate must agree within 1 %.
+  LogReadOptions read;             // how the log is read: counts, a binary log's stream, --start-s, --end-s
+  // > 0: the nominal rate (Hz); the samples' median interval must agree within 1 %.
   double rate_hz = 0;
+  AllanGaps gaps = AllanGaps::split;
   std::function<void(double fraction_done)> read_progress, compute_progress;
   void validate() const;  // a bad spacing or confidence: a usage Error
 };
@@ -165,12 +185,17 @@ inline constexpr double kStaticRangeLimitDps = 1.0;
 struct AllanLog {
   std::vector<AllanColumn> columns;
   std::vector<std::string> warnings;  // signs that the log is not static
-  std::size_t rows = 0;
-  double tau0_s = 0;     // the sample interval
-  std::size_t taus = 0;  // cluster times per column
+  std::size_t rows = 0;               // the samples analysed
+  std::size_t rows_read = 0;          // the samples read (in the time window)
+  std::size_t stretches = 1;          // the unbroken stretches analysed
+  std::size_t longest_stretch_samples = 0;
+  AllanGaps gaps = AllanGaps::split;
+  std::string timing;     // the clock: nominal rate, gaps, jitter (SampleClock::describe)
+  std::string ros_topic;  // the bag's Imu topic read, when the log is a ROS bag
+  double tau0_s = 0;      // the sample interval
+  std::size_t taus = 0;   // cluster times per column
 };
-// Throws a data Error at the line where the samples stop being evenly spaced (within 1 % of the
-// first interval): an Allan deviation needs an unbroken log at one rate.
+// Throws a data Error when the longest unbroken stretch has fewer than kMinAllanSamples samples.
 AllanLog allan_of_log(const std::string& path, const AllanLogOptions& options = {});
 
 // {"gx": {"unit", "rate_hz", "samples", "tau_s", "adev", "adev_low", "adev_high", "edf",
@@ -181,7 +206,8 @@ std::string allan_table(const std::vector<AllanColumn>& columns);
 // update rate): the largest of the axes, for the sensors the log has. Throws when the log shows
 // no white noise. A log too short to show the random walk gets a conservative value: the upper
 // bound K <= adev_high(tau_max) sqrt(3 / tau_max), marked as a bound in a comment and added to
-// warnings; strict throws instead.
+// warnings; strict throws instead. topic: the log's ROS topic, or empty (then /imu0, marked as a
+// placeholder). A log without the accelerometer is refused: the file's readers need its noise too.
 std::string kalibr_imu_yaml(const std::vector<AllanColumn>& columns,
                             const std::string& topic,
                             bool strict = false,

@@ -115,7 +115,7 @@ TEST(Allan, OneThreadOrManyGiveTheSameBitsOnALongLog) {
   }
 }
 
-TEST(Allan, OfALogFileStreamsItAndRefusesGaps) {
+TEST(Allan, OfALogFileStreamsItAndSplitsItAtGaps) {
   const auto dir = test::temp_dir("allan-log");
   std::string text = "t,gx,gy,gz,ax,ay,az\n";
   Rng rng(7, Stream::user);
@@ -142,21 +142,59 @@ TEST(Allan, OfALogFileStreamsItAndRefusesGaps) {
   ASSERT_EQ(result.columns[0].adev.size(), expected.size());
   for (std::size_t k = 0; k < expected.size(); ++k)
     EXPECT_NEAR(result.columns[0].adev[k].dev, expected[k].dev, 1e-9 * expected[k].dev);
-  // A sample missing at row 3000 (file line 3002) is a gap: refused at its line.
+  // A sample missing at row 3000 (file line 3002) is a gap: the log splits there into stretches of
+  // 3000 and 1999 samples, whose squared differences are pooled (the default), or the longest is
+  // taken alone.
   std::string gap;
   std::size_t line = 0, at = 0;
   while (line < 3001) at = text.find('\n', at) + 1, ++line;
   gap = text.substr(0, at) + text.substr(text.find('\n', at) + 1);
   test::write_file(dir / "gap.csv", gap);
-  test::expect_error([&] { allan_of_log((dir / "gap.csv").string()); },
-                     {"gap.csv:3002:", "not evenly spaced", "0.02 s here, 0.01 s at the start"});
+  const AllanLog split = allan_of_log((dir / "gap.csv").string());
+  EXPECT_EQ(split.stretches, 2u);
+  EXPECT_EQ(split.rows, 4999u);
+  EXPECT_NE(split.timing.find("1 gap"), std::string::npos) << split.timing;
+  PhaseSeries a(0.01), b(0.01);
+  a.append(gx.data(), 3000);
+  b.append(gx.data() + 3001, 1999);
+  const auto one = allan_deviation(a, {1, 4}), two = allan_deviation(b, {1, 4});
+  const auto pooled = [&](std::size_t k) {
+    return std::sqrt((one[k].dev * one[k].dev * static_cast<double>(one[k].terms) +
+                      two[k].dev * two[k].dev * static_cast<double>(two[k].terms)) /
+                     static_cast<double>(one[k].terms + two[k].terms));
+  };
+  // The file holds 6 decimals of each value: the pooled curve within that of the series in memory.
+  EXPECT_NEAR(split.columns[0].adev[0].dev, pooled(0), 1e-6 * pooled(0));
+  EXPECT_NEAR(split.columns[0].adev[2].dev, pooled(1), 1e-6 * pooled(1));
+  EXPECT_EQ(split.columns[0].adev[0].terms, one[0].terms + two[0].terms);
+  EXPECT_GT(split.columns[0].adev[0].edf, one[0].edf);
+  AllanLogOptions longest;
+  longest.gaps = AllanGaps::longest;
+  const AllanLog alone = allan_of_log((dir / "gap.csv").string(), longest);
+  EXPECT_EQ(alone.stretches, 1u);
+  EXPECT_EQ(alone.rows, 3000u);
+  EXPECT_NEAR(alone.columns[0].adev[0].dev, one[0].dev, 1e-6 * one[0].dev);
+  // A log too short for 5 octaves is refused, not analysed (63 samples).
+  std::string short_text = "t,gx,gy,gz\n";
+  for (int r = 0; r < 63; ++r) short_text += std::to_string(0.01 * r) + ",0.1,0,0\n";
+  test::write_file(dir / "short.csv", short_text);
+  test::expect_error([&] { allan_of_log((dir / "short.csv").string()); }, {"63 samples", "needs 64 or more"});
+  // The noise terms come from one grid whatever the curve shown: octave, decade or every tau.
+  AllanLogOptions every;
+  every.taus = "all";
+  const AllanLog all = allan_of_log((dir / "static.csv").string(), every);
+  EXPECT_EQ(all.columns[0].adev.size(), 2499u);
+  EXPECT_EQ(all.columns[0].terms.white.value, result.columns[0].terms.white.value);
+  EXPECT_EQ(all.columns[0].terms.fit_white, result.columns[0].terms.fit_white);
+  EXPECT_EQ(all.columns[0].terms.bias_instability.value, result.columns[0].terms.bias_instability.value);
   AllanLogOptions bad;
   bad.taus = "weekly";
   test::expect_error([&] { allan_of_log((dir / "static.csv").string(), bad); }, {"--taus"}, ErrorKind::usage);
 }
 
-// Jittery timestamps (PC time over a serial link): --rate-hz takes the sample index as the clock,
-// refused when the timestamps' mean rate is more than 1 % away; a rotating log is warned of.
+// Jittery timestamps (PC time over a serial link): the sample index is the clock at the nominal
+// rate, the median interval or --rate-hz, which is refused when the median is more than 1 % away;
+// the jitter is reported. A rotating log is warned of.
 TEST(Allan, RateFromTheSampleIndexAndLogsThatAreNotStatic) {
   const auto dir = test::temp_dir("allan-jitter");
   std::string text = "t,gx,gy,gz\n";
@@ -164,7 +202,11 @@ TEST(Allan, RateFromTheSampleIndexAndLogsThatAreNotStatic) {
   for (int r = 0; r < 4000; ++r)
     text += std::to_string(0.01 * r + 0.003 * rng.uniform()) + "," + std::to_string(0.1 * rng.normal()) + ",0,0\n";
   test::write_file(dir / "jitter.csv", text);
-  test::expect_error([&] { allan_of_log((dir / "jitter.csv").string()); }, {"not evenly spaced", "--rate-hz"});
+  const AllanLog median = allan_of_log((dir / "jitter.csv").string());
+  EXPECT_EQ(median.rows, 4000u);
+  EXPECT_EQ(median.stretches, 1u);
+  EXPECT_NEAR(median.tau0_s, 0.01, 2e-4);
+  EXPECT_NE(median.timing.find("jitter"), std::string::npos);
   AllanLogOptions o;
   o.rate_hz = 100;
   const AllanLog result = allan_of_log((dir / "jitter.csv").string(), o);
@@ -318,13 +360,19 @@ TEST(Allan, ShortLogsSayWhatTheyCannotSupport) {
   EXPECT_FALSE(j["gx"]["notes"].empty());
   const std::string table = allan_table({col});
   EXPECT_EQ(table.find("nan"), std::string::npos);
-  EXPECT_NE(table.find("still falls"), std::string::npos);
+  EXPECT_NE(table.find("the longest tau with 3 or more degrees of freedom"), std::string::npos) << table;
+  // The noise file holds both sensors' noise: a gyro alone is refused, saying why.
+  test::expect_error([&] { kalibr_imu_yaml({col}, "/imu0"); }, {"no ax,ay,az", "accelerometer"});
+  AllanColumn acc = col;
+  acc.name = "ax";
+  acc.accelerometer = true;
+  acc.terms.random_walk.value = 1e-4;
   // Without a random walk: strict refuses; otherwise the upper bound from the longest tau,
   // dev_high sqrt(3 / tau), marked as a bound and warned of.
   col.terms.fit_random_walk = 0;
-  test::expect_error([&] { kalibr_imu_yaml({col}, "/imu0", true); }, {"gx", "too short"});
+  test::expect_error([&] { kalibr_imu_yaml({col, acc}, "/imu0", true); }, {"gx", "too short"});
   std::vector<std::string> warnings;
-  const std::string bounded = kalibr_imu_yaml({col}, "/imu0", false, &warnings);
+  const std::string bounded = kalibr_imu_yaml({col, acc}, "/imu0", false, &warnings);
   const double bound_rad = c.back().dev_high * std::sqrt(3.0 / c.back().tau_s) * kDegToRad;
   EXPECT_NE(bounded.find(fmt::format("gyroscope_random_walk: {:.6e}", bound_rad)), std::string::npos) << bounded;
   EXPECT_NE(bounded.find("upper bound"), std::string::npos);
@@ -332,13 +380,15 @@ TEST(Allan, ShortLogsSayWhatTheyCannotSupport) {
   EXPECT_NE(warnings[0].find("upper bound"), std::string::npos);
   // At the longest tau, the bound's own deviation K sqrt(tau / 3) is the interval's top.
   EXPECT_NEAR(bound_rad / kDegToRad * std::sqrt(c.back().tau_s / 3), c.back().dev_high, 1e-12 * c.back().dev_high);
-  // With it, only the sensors the log has.
+  // With it; the log's ROS topic, or a placeholder said to be one.
   col.terms.random_walk.value = 2e-5;
-  const std::string yaml = kalibr_imu_yaml({col}, "/imu0");
+  const std::string yaml = kalibr_imu_yaml({col, acc}, "/imu/data_raw");
   EXPECT_NE(yaml.find("gyroscope_noise_density:"), std::string::npos);
   EXPECT_NE(yaml.find("gyroscope_random_walk: 3.490659e-07"), std::string::npos);  // 2e-5 deg/s^2/sqrt(Hz) in rad
-  EXPECT_EQ(yaml.find("accelerometer"), std::string::npos);
+  EXPECT_NE(yaml.find("accelerometer_random_walk: 1.000000e-04"), std::string::npos);
+  EXPECT_NE(yaml.find("rostopic: /imu/data_raw\n"), std::string::npos);
   EXPECT_NE(yaml.find("update_rate: 100"), std::string::npos);
+  EXPECT_NE(kalibr_imu_yaml({col, acc}, "").find("rostopic: /imu0   # a placeholder"), std::string::npos);
 }
 
 TEST(Allan, DegreesOfFreedomFollowTheTable) {
