@@ -3,10 +3,12 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <fmt/format.h>
 
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/log/log.hpp"
+#include "gyrocal/log/timing.hpp"
 
 #include "support/helpers.hpp"
 
@@ -251,6 +253,83 @@ TEST(AtomicFile, NothingIsLeftWhenNotCommitted) {
   write_text_file(path, "new\n");
   EXPECT_EQ(read_text_file(path), "new\n");
   test::expect_error([] { AtomicFile f("/nonexistent-dir/out.csv"); }, {"/nonexistent-dir/out.csv", "cannot open"});
+}
+
+// --start-s and --end-s: the rows from and to so many seconds after the first sample, in the whole
+// read and in the stream, with the file lines of the rows kept true.
+TEST(LogWindow, KeepsTheRowsBetweenItsTimesAndTheirLines) {
+  const auto dir = test::temp_dir("window");
+  std::string text = "# a comment\nt,gx,gy,gz\n";
+  for (int r = 0; r < 5000; ++r) {
+    text += fmt::format("{},{},0,0\n", 100 + 0.01 * r, r);
+    if (r == 2500) text += "# a comment in the middle\n";
+  }
+  test::write_file(dir / "log.csv", text);
+  LogReadOptions o;
+  o.start_s = 20;
+  o.end_s = 30.005;
+  const RateLog whole = read_log((dir / "log.csv").string(), o);
+  ASSERT_EQ(whole.rows(), 1001u);
+  EXPECT_DOUBLE_EQ(whole.raw_dps(0).front(), 2000);
+  EXPECT_DOUBLE_EQ(whole.raw_dps(0).back(), 3000);
+  EXPECT_EQ(whole.line_of(0), 2003u);     // row 2000 of the file: two header lines before it
+  EXPECT_EQ(whole.line_of(1000), 3004u);  // after the comment in the middle
+  LogReader reader((dir / "log.csv").string(), o);
+  RateLog block;
+  std::vector<double> streamed;
+  while (reader.next(block)) streamed.insert(streamed.end(), block.raw_dps(0).begin(), block.raw_dps(0).end());
+  EXPECT_EQ(streamed, whole.raw_dps(0));
+  o.start_s = 60;
+  o.end_s = INFINITY;
+  test::expect_error([&] { read_log((dir / "log.csv").string(), o); }, {"no rows from 60 s", "the log spans 49.99 s"});
+  o.start_s = -1;
+  test::expect_error([&] { read_log((dir / "log.csv").string(), o); }, {"--start-s"}, ErrorKind::usage);
+}
+
+// Channels no sensor gives are warned of; a sensor's ordinary output is not.
+TEST(ChannelCheck, WarnsOfConstantImpossibleAndSaturatedChannels) {
+  RateLog log;
+  log.source = "x.csv";
+  log.names = {"t", "gx", "gy", "gz", "ax", "ay", "az"};
+  log.columns.assign(7, {});
+  Rng rng(3, Stream::user);
+  for (int r = 0; r < 2000; ++r) {
+    log.columns[0].push_back(0.01 * r);
+    log.columns[1].push_back(7505.75);                                   // rad/s read as deg/s, constant
+    log.columns[2].push_back(r % 200 < 50 ? 250.0 : 10 * rng.normal());  // saturated on 500 samples
+    log.columns[3].push_back(r == 7 ? -9000.0 : 0.01 * rng.normal());    // one impossible sample
+    log.columns[4].push_back(0.01 * rng.normal());
+    log.columns[5].push_back(0.01 * rng.normal());
+    log.columns[6].push_back(std::round((9.81 + 0.01 * rng.normal()) * 100) / 100);  // quantised, not stuck
+  }
+  ChannelCheck check;
+  check.add(log);
+  const std::vector<std::string> w = check.warnings("x.csv");
+  ASSERT_EQ(w.size(), 3u) << (w.empty() ? "" : w[0]);
+  EXPECT_NE(w[0].find("gx is 7505.75 deg/s on every one of its 2000 samples"), std::string::npos) << w[0];
+  EXPECT_NE(w[1].find("gy sits at 250 deg/s on 500 samples: saturated"), std::string::npos) << w[1];
+  EXPECT_NE(w[2].find("gz reaches 9000 deg/s, beyond any MEMS gyro's range"), std::string::npos) << w[2];
+}
+
+// The sample clock: nominal from the median, gaps of more than 1.5 intervals, jitter about it.
+TEST(SampleClock, FindsGapsAndMeasuresJitterAgainstTheNominalRate) {
+  std::vector<double> t;
+  Rng rng(4, Stream::user);
+  double now = 5;
+  for (int r = 0; r < 1000; ++r) {
+    t.push_back(now);
+    now += (r == 0 ? 0.5 : r == 600 ? 0.03 : 0.01) + 0.001 * (rng.uniform() - 0.5);  // a start gap, a dropout
+  }
+  SampleClock clock;
+  std::vector<std::size_t> breaks = clock.add({t.begin(), t.begin() + 500});
+  const std::vector<std::size_t> more = clock.add({t.begin() + 500, t.end()});
+  EXPECT_NEAR(clock.nominal_s(), 0.01, 1e-3);
+  EXPECT_EQ(breaks, (std::vector<std::size_t>{1}));
+  EXPECT_EQ(more, (std::vector<std::size_t>{101}));
+  EXPECT_EQ(clock.gaps(), 2u);
+  EXPECT_GT(clock.jitter_rms(), 0.01);
+  EXPECT_LT(clock.jitter_max(), 0.06);
+  EXPECT_NE(clock.describe().find("2 gaps"), std::string::npos) << clock.describe();
 }
 
 }  // namespace
