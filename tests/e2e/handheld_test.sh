@@ -92,7 +92,7 @@ awk -F, 'NR==1{print; next} {printf "%s,%.0f,%.0f,%.0f,%.0f,%.0f,%.0f\n", $1, $2
 check "fit from counts" "$gyrocal" fit --procedure multi-position --log counts.csv --lsb-per-dps 131 --accel-lsb-per-g 16384 --out counts.json
 check "counts give the same K_xx" within "$(grep -A2 '"K": \[' counts.json | sed -n 3p | tr -d ' [,')" "$(grep -A2 '"K": \[' real.json | sed -n 3p | tr -d ' [,')" 1e-4
 expect_fail "counts read as m/s^2" 1 "raw counts? give --accel-lsb-per-g" "$gyrocal" fit --procedure multi-position --log counts.csv --lsb-per-dps 131 --out z.json
-expect_fail "counts told as counts" 1 "raw counts? give --lsb-per-dps" "$gyrocal" fit --procedure multi-position --log counts.csv --accel-lsb-per-g 16384 --intervals iv.csv --out z.json
+expect_fail "counts told as counts" 1 "Raw counts? give --lsb-per-dps" "$gyrocal" fit --procedure multi-position --log counts.csv --accel-lsb-per-g 16384 --intervals iv.csv --out z.json
 check "the intervals are written although the fit is refused" test -s iv.csv
 check "and no model" test ! -e z.json
 expect_fail "--accel-lsb-per-g without accelerometer" 2 "no ax,ay,az" "$gyrocal" compensate --model real.json --in gyro-only.csv --accel-lsb-per-g 16384 --out z.csv
