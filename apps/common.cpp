@@ -11,6 +11,7 @@
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/text.hpp"
+#include "gyrocal/sim/device.hpp"
 
 #include "progress.hpp"
 
@@ -54,6 +55,12 @@ CLI::Validator whole_number() {
                    : "expected a whole number from 0 to 18446744073709551615, found '" + clipped(text) + "'";
       },
       "UINT");
+}
+
+std::string device_choices() {
+  std::string s;
+  for (const std::string& name : builtin_device_names()) s += (s.empty() ? "" : ", ") + name;
+  return s;
 }
 
 // Standard output is flushed first, so that results and messages sent to one terminal or file

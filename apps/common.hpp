@@ -44,6 +44,9 @@ CLI::Validator positive_finite();
 CLI::Validator finite_number();
 CLI::Validator whole_number();
 
+// "paper, mpu6050, mpu6050-hand": the built-in device profiles, for a flag's help.
+std::string device_choices();
+
 void warn(const std::string& message);
 void info(const std::string& message);  // to stderr: keeps stdout for the results
 std::vector<double> parse_number_list(const std::string& text, const std::string& flag);

@@ -1,4 +1,5 @@
-// gyrocal: MEMS gyroscope calibration and compensation from rate-table experiments.
+// gyrocal: MEMS gyroscope calibration and compensation, from rate-table experiments or hand-held
+// sessions, on logs of every common logger.
 // Exit status: 0 done, 1 bad data or a failed computation, 2 bad usage.
 #include <cerrno>
 #include <cstdio>
@@ -18,7 +19,11 @@
 int main(int argc, char** argv) {
   gyrocal::install_output_cleanup_on_signals();
   CLI::App app{
-      "gyrocal: calibrate and compensate MEMS gyroscopes from rate-table experiments.\n"
+      "gyrocal: calibrate and compensate MEMS gyroscopes: from rate-table experiments (plan, segment, fit), or\n"
+      "without a table from a hand-held session with the accelerometer (plan --procedure, fit --procedure); noise\n"
+      "by Allan deviation (allan), figures of merit (metrics), models for firmware and flight stacks (export).\n"
+      "Logs: gyrocal's CSV, PX4 ULog, ArduPilot DataFlash, ROS 1 bags, rosbag2 (sqlite3, MCAP), told by their\n"
+      "first bytes (convert writes any of them as CSV).\n"
       "Rates are deg/s and times s everywhere. Exit status: 0 done, 1 bad data, 2 bad usage."};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("gyrocal ") + gyrocal::kVersion);

@@ -31,7 +31,9 @@ void add_plan(CLI::App& app) {
   cmd->add_option("--min-dps", f->min_dps, "Smallest nonzero rate magnitude, deg/s")->default_val(1.0);
   auto* rates = cmd->add_option("--rates", f->rates,
                                 "Comma-separated rates, deg/s, in order (a validation plan), e.g. -1,2,-3,30,-50,70");
-  cmd->add_option("--hold-s", f->hold_s, "Time held at each rate, s")->default_val(120.0);
+  cmd->add_option("--hold-s", f->hold_s,
+                  "Time held at each rate, s (default 120); with --procedure, each pose (default 5 for ferraris, 3 "
+                  "for multi-position)");
   cmd->add_option(
       "--frames", f->frames,
       "Comma-separated frames to rotate: outer (x), middle (y), inner (z); default outer,middle,inner for a "
