@@ -66,6 +66,7 @@ add_library(gyrocal
   src/models/model.cpp src/models/linear.cpp src/models/asymmetric.cpp src/models/polynomial.cpp
   src/models/table.cpp src/models/network.cpp src/models/train.cpp src/models/vector_kernels.cpp src/models/predict_kernel.cpp src/models/nn.cpp src/models/registry.cpp src/models/handheld.cpp
   src/evaluate/validate.cpp src/evaluate/compare.cpp src/evaluate/metrics.cpp src/evaluate/turns.cpp src/evaluate/procedures.cpp
+  src/evaluate/log_stats.cpp
   src/deploy/compensate.cpp src/deploy/export.cpp src/deploy/flight_params.cpp
   src/noise/allan.cpp src/noise/noise_terms.cpp src/noise/allan_report.cpp src/noise/allan_log.cpp
   src/report/gnuplot.cpp src/report/tables.cpp src/report/nn_plots.cpp src/report/allan_plot.cpp
@@ -91,7 +92,7 @@ if(GYROCAL_BUILD_APPS)
   add_executable(gyrocal_cli
     apps/main.cpp apps/common.cpp apps/progress.cpp apps/plan.cpp apps/simulate.cpp apps/segment.cpp apps/fit.cpp
     apps/validate.cpp apps/compensate.cpp apps/demo.cpp apps/reproduce.cpp apps/compare.cpp apps/metrics.cpp apps/allan.cpp
-    apps/export.cpp apps/convert.cpp)
+    apps/export.cpp apps/convert.cpp apps/stats.cpp)
   set_target_properties(gyrocal_cli PROPERTIES OUTPUT_NAME gyrocal)
   target_link_libraries(gyrocal_cli PRIVATE gyrocal fmt::fmt CLI11::CLI11 gyrocal_warnings)
   install(TARGETS gyrocal_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

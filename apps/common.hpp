@@ -31,6 +31,7 @@ void add_metrics(CLI::App& app);
 void add_allan(CLI::App& app);
 void add_export(CLI::App& app);
 void add_convert(CLI::App& app);
+void add_stats(CLI::App& app);
 
 // Before anything is read: refuses, as a usage error, an output that is the same file as an input
 // or another output. When an output is "-" (standard output), the verb's summary goes to standard

@@ -34,7 +34,8 @@ void add_demo(CLI::App& app) {
   cmd->add_option("--seed", f->seed, "Random seed (the validation runs use seed + 1)")
       ->default_val(1)
       ->check(whole_number());
-  cmd->add_option("--device", f->device, "Device profile: " + device_choices() + ", or a profile JSON file")->default_val("paper");
+  cmd->add_option("--device", f->device, "Device profile: " + device_choices() + ", or a profile JSON file")
+      ->default_val("paper");
   cmd->callback([f] {
     namespace fs = std::filesystem;
     const auto start = std::chrono::steady_clock::now();

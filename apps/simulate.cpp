@@ -30,7 +30,8 @@ void add_simulate(CLI::App& app) {
       cmd->add_flag("--static", f->is_static, "No plan: the table at rest for --hours (a log for gyrocal allan)");
   plan->excludes(still);
   auto* hours = cmd->add_option("--hours", f->hours, "With --static: length of the log, h");
-  cmd->add_option("--device", f->device, "Device profile: " + device_choices() + ", or a profile JSON file")->default_val("paper");
+  cmd->add_option("--device", f->device, "Device profile: " + device_choices() + ", or a profile JSON file")
+      ->default_val("paper");
   auto* rate = cmd->add_option(
       "--sample-rate-hz", f->sample_rate_hz,
       "Output rate, Hz, instead of the profile's (a whole fraction of its internal rate, 1000 Hz for the "

@@ -55,7 +55,9 @@ std::string SampleClock::describe() const {
   else
     s += fmt::format("; {} gap{} ({:.4g} s lost, the longest {:.4g} s)", gaps_, gaps_ == 1 ? "" : "s", gap_time_s_,
                      longest_gap_s_);
-  s += fmt::format("; jitter {:.3g} % RMS, {:.3g} % at most", 100 * jitter_rms(), 100 * jitter_max_);
+  // Below a part in 10^6 the jitter is the decimal timestamps' rounding: none.
+  const auto percent = [](double f) { return f < 1e-6 ? 0.0 : 100 * f; };
+  s += fmt::format("; jitter {:.3g} % RMS, {:.3g} % at most", percent(jitter_rms()), percent(jitter_max_));
   return s;
 }
 

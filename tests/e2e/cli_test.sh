@@ -128,6 +128,9 @@ check "allan with accelerometer" "$gyrocal" allan --log imu-static.csv --taus de
 check "accelerometer in m/s^2" grep -q '"unit": "m/s^2"' allan-imu.json
 check "accelerometer keys" grep -q '"noise_density_mps2_rthz"' allan-imu.json
 check "accelerometer in the table" grep -q "velocity random walk" last-out.txt
+check "stats of the static log" "$gyrocal" stats --log static.csv --json stats.json
+check "stats gives the bias and its unit" grep -qE "^gx +-?[0-9.]+ .*deg/s$" last-out.txt
+check "stats json" python3 -c "import json; d = json.load(open('stats.json')); assert d['format'] == 'gyrocal.stats/1' and d['rows'] == 180000 and 'mean_dps' in d['channels']['gx']"
 expect_fail "allan bad taus" 2 "--taus" "$gyrocal" allan --log static.csv --taus weekly
 awk -F, '/^#/ {next} NR < 2003 && NR != 1003' static.csv > gap.csv
 check "allan splits a log at its gap" "$gyrocal" allan --log gap.csv
