@@ -1,7 +1,9 @@
 #include "gyrocal/models/nn.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <fmt/format.h>
+#include <limits>
 #include <numeric>
 
 #include "gyrocal/core/enum_table.hpp"
@@ -380,76 +382,110 @@ std::vector<int> divide_units(std::size_t n, const NnSettings& s, Rng& rng, cons
   return subset;
 }
 
+// The samples the network trains on, as columns (deg/s), and the plateau of each: the plateau
+// means, or every decimate-th raw sample of the log inside a plateau, filled in one pass.
+struct Samples {
+  Eigen::MatrixXd raw, target;  // 3 x N
+  std::vector<std::size_t> plateau_of;
+};
+
+Samples gather_samples(const FitData& data, const NnSettings& s) {
+  const PlateauTable& means = data.means;
+  Samples out;
+  if (s.samples == TrainingSamples::means) {
+    const auto n = static_cast<Eigen::Index>(means.rows.size());
+    out.raw.resize(3, n);
+    out.target.resize(3, n);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      out.raw.col(k) = means.rows[static_cast<std::size_t>(k)].raw_dps;
+      out.target.col(k) = means.rows[static_cast<std::size_t>(k)].true_dps;
+      out.plateau_of.push_back(static_cast<std::size_t>(k));
+    }
+    return out;
+  }
+  if (!data.log) throw_usage("--samples raw needs the log (fit --log), not a plateau-means file");
+  const RateLog& log = *data.log;
+  const auto& t = log.t_s();
+  std::vector<std::pair<std::size_t, std::size_t>> rows(means.rows.size());  // each plateau's [a, b)
+  std::size_t kept = 0, n = 0;
+  for (std::size_t k = 0; k < means.rows.size(); ++k) {
+    const Plateau& p = means.rows[k];
+    if (!std::isfinite(p.t_start_s)) throw Error("plateau " + std::to_string(k + 1) + " has no time span");
+    rows[k] = {static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), p.t_start_s) - t.begin()),
+               static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), p.t_end_s) - t.begin())};
+    const std::size_t count = rows[k].second - std::min(rows[k].first, rows[k].second);
+    // Samples kept + 1 .. kept + count of the running count; those at multiples of decimate stay.
+    n += (kept + count + s.decimate - 1) / s.decimate - (kept + s.decimate - 1) / s.decimate;
+    kept += count;
+  }
+  out.raw.resize(3, static_cast<Eigen::Index>(n));
+  out.target.resize(3, static_cast<Eigen::Index>(n));
+  out.plateau_of.resize(n);
+  Eigen::Index c = 0;
+  kept = 0;
+  for (std::size_t k = 0; k < means.rows.size(); ++k) {
+    for (std::size_t i = rows[k].first; i < rows[k].second; ++i, ++kept) {
+      if (kept % s.decimate != 0) continue;
+      for (int a = 0; a < 3; ++a) out.raw(a, c) = log.raw_dps(a)[i];
+      out.target.col(c) = means.rows[k].true_dps;
+      out.plateau_of[static_cast<std::size_t>(c++)] = k;
+    }
+  }
+  return out;
+}
+
+// Each column of x in unit scaling, as MinMaxScaling::to_unit gives it.
+Eigen::MatrixXd to_unit_columns(const MinMaxScaling& scaling, const Eigen::MatrixXd& x) {
+  Eigen::MatrixXd u(x.rows(), x.cols());
+  for (Eigen::Index i = 0; i < x.cols(); ++i)
+    for (Eigen::Index r = 0; r < x.rows(); ++r) {
+      const double range = scaling.max[r] - scaling.min[r];
+      u(r, i) = range > 0 ? 2.0 * (x(r, i) - scaling.min[r]) / range - 1.0 : 0.0;
+    }
+  return u;
+}
+
+// Min-max scaling from the columns of x in the training subset.
+MinMaxScaling training_scaling(const Eigen::MatrixXd& x, const std::vector<int>& subset) {
+  MinMaxScaling s;
+  s.min = Eigen::VectorXd::Constant(x.rows(), std::numeric_limits<double>::infinity());
+  s.max = -s.min;
+  for (Eigen::Index i = 0; i < x.cols(); ++i) {
+    if (subset[static_cast<std::size_t>(i)] != 0) continue;
+    s.min = s.min.cwiseMin(x.col(i));
+    s.max = s.max.cwiseMax(x.col(i));
+  }
+  return s;
+}
+
 }  // namespace
 
 NnFit fit_nn(const FitData& data, const NnSettings& s) {
   const PlateauTable& means = data.means;
   if (means.rows.empty()) throw Error("no plateaus to train the network on");
-  // Samples (3 x N, deg/s) and the plateau each belongs to.
-  std::vector<Eigen::Vector3d> raw, target;
-  std::vector<std::size_t> plateau_of;
-  if (s.samples == TrainingSamples::means) {
-    for (std::size_t k = 0; k < means.rows.size(); ++k) {
-      raw.push_back(means.rows[k].raw_dps);
-      target.push_back(means.rows[k].true_dps);
-      plateau_of.push_back(k);
-    }
-  } else {
-    if (!data.log) throw_usage("--samples raw needs the log (fit --log), not a plateau-means file");
-    const RateLog& log = *data.log;
-    const auto& t = log.t_s();
-    std::size_t kept = 0;
-    for (std::size_t k = 0; k < means.rows.size(); ++k) {
-      const Plateau& p = means.rows[k];
-      if (!std::isfinite(p.t_start_s)) throw Error("plateau " + std::to_string(k + 1) + " has no time span");
-      const auto a = std::lower_bound(t.begin(), t.end(), p.t_start_s) - t.begin();
-      const auto b = std::upper_bound(t.begin(), t.end(), p.t_end_s) - t.begin();
-      for (auto r = a; r < b; ++r, ++kept) {
-        if (kept % s.decimate != 0) continue;
-        const std::size_t i = static_cast<std::size_t>(r);
-        raw.emplace_back(log.raw_dps(0)[i], log.raw_dps(1)[i], log.raw_dps(2)[i]);
-        target.push_back(p.true_dps);
-        plateau_of.push_back(k);
-      }
-    }
-  }
-  const std::size_t n = raw.size();
+  Samples samples = gather_samples(data, s);
+  const auto n = static_cast<std::size_t>(samples.raw.cols());
   Rng rng(s.seed, Stream::nn_division);
   std::vector<int> subset;
   if (s.divide == Division::plateau) {
     const std::vector<int> by_plateau = divide_units(means.rows.size(), s, rng, means.label());
-    for (std::size_t i = 0; i < n; ++i) subset.push_back(by_plateau[plateau_of[i]]);
+    subset.resize(n);
+    for (std::size_t i = 0; i < n; ++i) subset[i] = by_plateau[samples.plateau_of[i]];
   } else {
     subset = divide_units(n, s, rng, means.label());
   }
-  NnFit fit;
-  fit.raw_dps.resize(3, static_cast<Eigen::Index>(n));
-  fit.true_dps.resize(3, static_cast<Eigen::Index>(n));
-  for (std::size_t i = 0; i < n; ++i) {
-    fit.raw_dps.col(static_cast<Eigen::Index>(i)) = raw[i];
-    fit.true_dps.col(static_cast<Eigen::Index>(i)) = target[i];
-  }
-  fit.subset = subset;
   // Scaling from the training subset's ranges.
-  std::vector<Eigen::Index> train_cols;
-  for (std::size_t i = 0; i < n; ++i)
-    if (subset[i] == 0) train_cols.push_back(static_cast<Eigen::Index>(i));
-  Eigen::MatrixXd train_raw(3, static_cast<Eigen::Index>(train_cols.size())), train_true(3, train_raw.cols());
-  for (std::size_t c = 0; c < train_cols.size(); ++c) {
-    train_raw.col(static_cast<Eigen::Index>(c)) = fit.raw_dps.col(train_cols[c]);
-    train_true.col(static_cast<Eigen::Index>(c)) = fit.true_dps.col(train_cols[c]);
-  }
-  const MinMaxScaling in = MinMaxScaling::fit(train_raw), out = MinMaxScaling::fit(train_true);
+  const MinMaxScaling in = training_scaling(samples.raw, subset), out = training_scaling(samples.target, subset);
   TrainingData d;
-  d.inputs.resize(3, static_cast<Eigen::Index>(n));
-  d.targets.resize(3, static_cast<Eigen::Index>(n));
-  for (std::size_t i = 0; i < n; ++i) {
-    d.inputs.col(static_cast<Eigen::Index>(i)) = in.to_unit(raw[i]);
-    d.targets.col(static_cast<Eigen::Index>(i)) = out.to_unit(target[i]);
-  }
+  d.inputs = to_unit_columns(in, samples.raw);
+  d.targets = to_unit_columns(out, samples.target);
   d.subset = subset;
-  if (s.samples == TrainingSamples::raw && s.raw_loss == RawLoss::statistics) d = summarise_groups(d, plateau_of);
-
+  if (s.samples == TrainingSamples::raw && s.raw_loss == RawLoss::statistics)
+    d = summarise_groups(d, samples.plateau_of);
+  NnFit fit;
+  fit.raw_dps = std::move(samples.raw);
+  fit.true_dps = std::move(samples.target);
+  fit.subset = std::move(subset);
   std::vector<int> sizes = {3};
   sizes.insert(sizes.end(), s.hidden.begin(), s.hidden.end());
   sizes.push_back(3);

@@ -107,15 +107,19 @@ TrainingData summarise_groups(const TrainingData& d, const std::vector<std::size
       (!d.weight.empty() && d.weight.size() != group.size()))
     throw Error("training data: inputs, targets, subsets, weights and groups differ in size");
   auto weight = [&](Eigen::Index i) { return d.weight.empty() ? 1.0 : d.weight[static_cast<std::size_t>(i)]; };
-  // Each (group, subset) pair in the order of its first sample.
+  // Each (group, subset) pair in the order of its first sample; runs of one pair looked up once.
   std::map<std::pair<std::size_t, int>, std::size_t> id;
   std::vector<std::size_t> of(static_cast<std::size_t>(n));
   std::vector<Eigen::Index> first;
   for (Eigen::Index i = 0; i < n; ++i) {
-    const auto [it, added] =
-        id.try_emplace({group[static_cast<std::size_t>(i)], d.subset[static_cast<std::size_t>(i)]}, first.size());
+    const auto u = static_cast<std::size_t>(i);
+    if (i > 0 && group[u] == group[u - 1] && d.subset[u] == d.subset[u - 1]) {
+      of[u] = of[u - 1];
+      continue;
+    }
+    const auto [it, added] = id.try_emplace({group[u], d.subset[u]}, first.size());
     if (added) first.push_back(i);
-    of[static_cast<std::size_t>(i)] = it->second;
+    of[u] = it->second;
   }
   const std::size_t groups = first.size();
   std::vector<double> total(groups, 0.0);
@@ -125,15 +129,18 @@ TrainingData summarise_groups(const TrainingData& d, const std::vector<std::size
     if (d.targets.col(i) != d.targets.col(first[g]))
       throw Error(fmt::format("training data: samples {} and {} of one group differ in target", first[g] + 1, i + 1));
     total[g] += weight(i);
-    mean[g] += weight(i) * d.inputs.col(i);
+    mean[g].noalias() += weight(i) * d.inputs.col(i);
   }
   for (std::size_t g = 0; g < groups; ++g) mean[g] /= total[g];
   // The covariance about the exact mean, in a second pass (no cancellation of large means).
   std::vector<Eigen::MatrixXd> cov(groups, Eigen::MatrixXd::Zero(n_in, n_in));
+  Eigen::VectorXd delta(n_in);
   for (Eigen::Index i = 0; i < n; ++i) {
     const std::size_t g = of[static_cast<std::size_t>(i)];
-    const Eigen::VectorXd delta = d.inputs.col(i) - mean[g];
-    cov[g].selfadjointView<Eigen::Lower>().rankUpdate(delta, weight(i));
+    delta.noalias() = d.inputs.col(i) - mean[g];
+    const double w = weight(i);
+    for (Eigen::Index c = 0; c < n_in; ++c)
+      for (Eigen::Index r = c; r < n_in; ++r) cov[g](r, c) += w * delta[r] * delta[c];
   }
   TrainingData out;
   const Eigen::Index points = 2 * n_in * static_cast<Eigen::Index>(groups);
@@ -202,6 +209,54 @@ struct Normal {
   double values = 0;  // output values counted, each sample by its weight
 };
 
+// Per-thread scratch of one chunk's pass, in buffers that only grow: an epoch on a small subset
+// allocates nothing.
+struct ChunkScratch {
+  std::vector<double> x, a, e, b;
+};
+ChunkScratch& chunk_scratch() {
+  thread_local ChunkScratch s;
+  return s;
+}
+using MatrixView = Eigen::Map<Eigen::MatrixXd>;
+MatrixView view(std::vector<double>& buffer, Eigen::Index rows, Eigen::Index cols) {
+  const auto need = static_cast<std::size_t>(rows * cols);
+  if (buffer.size() < need) buffer.resize(need);
+  return {buffer.data(), rows, cols};
+}
+
+// One chunk's inputs X (M x I), hidden activations A (M x H) and errors E = y - target (M x O),
+// one row per sample (unweighted), in a thread's scratch.
+struct ChunkPass {
+  MatrixView X, A, E;
+};
+
+// A network with one hidden layer's weights, as views of its parameters.
+struct OneHidden {
+  int I, H, O;
+  Eigen::Map<const RowMajor> W1, W2;
+  Eigen::Map<const Eigen::VectorXd> b1, b2;
+  explicit OneHidden(const Network& net)
+      : I(net.sizes()[0]),
+        H(net.sizes()[1]),
+        O(net.sizes()[2]),
+        W1(net.parameters().data(), H, I),
+        W2(net.parameters().data() + H * (I + 1), O, H),
+        b1(net.parameters().data() + H * I, H),
+        b2(net.parameters().data() + H * (I + 1) + O * H, O) {}
+  ChunkPass errors(const Subset& d, Eigen::Index first, Eigen::Index M, ChunkScratch& w) const {
+    ChunkPass c{view(w.x, M, I), view(w.a, M, H), view(w.e, M, O)};
+    c.X = d.X.middleCols(first, M).transpose();
+    c.A.noalias() = c.X.lazyProduct(W1.transpose());
+    c.A.rowwise() += b1.transpose();
+    activate(c.A.data(), static_cast<std::size_t>(M * H));
+    c.E = -d.T.middleCols(first, M).transpose();
+    c.E.noalias() += c.A.lazyProduct(W2.transpose());
+    c.E.rowwise() += b2.transpose();
+    return c;
+  }
+};
+
 // The same sums for a network with one hidden layer, from the structure of its Jacobian. The row
 // of output k is [W2(k,i) s_i [x;1] for each hidden unit i | [a;1] in output block k], with
 // s = 1 - a^2. With z = s (x) [x;1] (one entry per hidden weight), the sums over the outputs
@@ -209,83 +264,55 @@ struct Normal {
 //   hidden-hidden  (W2^T W2)(i,i') * sum w z z^T
 //   hidden-output  W2(k,i)         * sum w z [a;1]^T
 //   output-output  delta(k,k')     * sum w [a;1][a;1]^T
-//   J^T e          sum w z (W2^T e)_i   and   sum w [a;1] e_k
-// so each sample costs one rank update of z (H (I+1) entries), not one per output.
+//   J^T e          sum_k W2(k,i) sum w e_k z   and   sum w [a;1] e_k
+// so each sample costs one rank update of b = [z; a; 1; e] (H (I+1) + H + 1 + O entries), whose
+// sum of outer products holds every sum above and the SSE.
 Normal accumulate_one_hidden(const Network& net, const Subset& d, unsigned threads) {
-  const int I = net.sizes()[0], H = net.sizes()[1], O = net.sizes()[2];
+  const OneHidden n(net);
+  const int I = n.I, H = n.H, O = n.O;
   const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
-  const Eigen::Index nh = H * (I + 1), no = H + 1;
-  const double* theta = net.parameters().data();
-  const Eigen::Map<const RowMajor> W1(theta, H, I);
-  const Eigen::Map<const Eigen::VectorXd> b1(theta + H * I, H);
-  const Eigen::Map<const RowMajor> W2(theta + nh, O, H);
-  const Eigen::Map<const Eigen::VectorXd> b2(theta + nh + O * H, O);
+  const Eigen::Index nh = H * (I + 1), no = H + 1, nb = nh + no + O;
   // Parameter index of hidden (i, j) (j == I: the bias) and of output (k, m) (m == H: the bias).
   auto hidden_index = [&](Eigen::Index c) {
     const Eigen::Index i = c / (I + 1), j = c % (I + 1);
     return j < I ? i * I + j : H * I + i;
   };
   auto output_index = [&](int k, Eigen::Index m) { return m < H ? nh + k * H + m : nh + O * H + k; };
-  struct Sums {
-    Eigen::MatrixXd G, Q, R, go;
-    Eigen::VectorXd gh;
-    double sse = 0;
-  };
-  std::vector<Sums> part(d.chunks());
-  // Each chunk is computed sample-major (one row per sample), so that every column operation
-  // below runs over contiguous memory.
+  std::vector<Eigen::MatrixXd> part(d.chunks());
   parallel_for(part.size(), threads, [&](std::size_t c) {
     const auto [first, M] = d.chunk(c);
-    const Eigen::MatrixXd X = d.X.middleCols(first, M).transpose();  // M x I
-    Eigen::MatrixXd A(M, no);                                        // [a, 1] per sample
-    A.leftCols(H).noalias() = X * W1.transpose();
-    A.leftCols(H).rowwise() += b1.transpose();
-    activate(A.data(), static_cast<std::size_t>(M * H));
-    A.col(H).setOnes();
-    Eigen::MatrixXd E = -d.T.middleCols(first, M).transpose();  // M x O
-    E.noalias() += A.leftCols(H) * W2.transpose();
-    E.rowwise() += b2.transpose();
-    Eigen::ArrayXXd S = 1.0 - A.leftCols(H).array().square();  // M x H
-    // Weighted: every Jacobian row and residual of sample s carries sqrt(w_s).
-    if (d.w.size() > 0) {
-      const Eigen::ArrayXd r = d.w.segment(first, M).transpose().array().sqrt();
-      A.array().colwise() *= r;
-      E.array().colwise() *= r;
-      S.colwise() *= r;
-    }
-    Eigen::MatrixXd Z(M, nh);
+    ChunkScratch& w = chunk_scratch();
+    const ChunkPass pass = n.errors(d, first, M, w);
+    // Rows past the chunk's samples stay zero: gram_lower sums whole groups of kGramLanes rows.
+    const Eigen::Index rows =
+        static_cast<Eigen::Index>((static_cast<std::size_t>(M) + kGramLanes - 1) / kGramLanes * kGramLanes);
+    MatrixView B = view(w.b, rows, nb);
+    B.setZero();
     for (Eigen::Index i = 0; i < H; ++i) {
-      for (Eigen::Index j = 0; j < I; ++j) Z.col(i * (I + 1) + j) = (S.col(i) * X.col(j).array()).matrix();
-      Z.col(i * (I + 1) + I) = S.col(i).matrix();
+      for (Eigen::Index r = 0; r < M; ++r) {
+        const double s = 1.0 - pass.A(r, i) * pass.A(r, i);
+        for (Eigen::Index j = 0; j < I; ++j) B(r, i * (I + 1) + j) = s * pass.X(r, j);
+        B(r, i * (I + 1) + I) = s;
+      }
     }
-    const Eigen::MatrixXd U = E * W2;  // M x H
-    Sums& p = part[c];
-    p.G = Eigen::MatrixXd::Zero(nh, nh);
-    p.G.selfadjointView<Eigen::Lower>().rankUpdate(Z.transpose());
-    p.Q.noalias() = Z.transpose() * A;
-    p.R.noalias() = A.transpose() * A;
-    p.go.noalias() = A.transpose() * E;
-    p.gh.resize(nh);
-    for (Eigen::Index i = 0; i < H; ++i)
-      for (Eigen::Index j = 0; j <= I; ++j) p.gh[i * (I + 1) + j] = Z.col(i * (I + 1) + j).dot(U.col(i));
-    p.sse = E.squaredNorm();
+    B.block(0, nh, M, H) = pass.A;
+    B.block(0, nh + H, M, 1).setOnes();
+    B.block(0, nh + no, M, O) = pass.E;
+    // Weighted: every Jacobian row and residual of sample s carries sqrt(w_s).
+    if (d.w.size() > 0) B.topRows(M).array().colwise() *= d.w.segment(first, M).transpose().array().sqrt();
+    part[c] = Eigen::MatrixXd::Zero(nb, nb);
+    gram_lower(B.data(), static_cast<std::size_t>(rows), static_cast<std::size_t>(nb), static_cast<std::size_t>(rows),
+               part[c].data(), static_cast<std::size_t>(nb));
   });
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(nb, nb);  // lower triangle of sum w b b^T
+  for (const Eigen::MatrixXd& p : part) S += p;
+  const Eigen::Index e0 = nh + no;  // first error row of S
   Normal total;
   total.JtJ = Eigen::MatrixXd::Zero(P, P);
   total.Jte = Eigen::VectorXd::Zero(P);
   total.values = d.weight * O;
-  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(nh, nh), Q = Eigen::MatrixXd::Zero(nh, no),
-                  R = Eigen::MatrixXd::Zero(no, no), go = Eigen::MatrixXd::Zero(no, O);
-  Eigen::VectorXd gh = Eigen::VectorXd::Zero(nh);
-  for (const Sums& p : part) {
-    G += p.G;
-    Q += p.Q;
-    R += p.R;
-    go += p.go;
-    gh += p.gh;
-    total.sse += p.sse;
-  }
-  const Eigen::MatrixXd V = W2.transpose() * W2;  // H x H
+  for (int k = 0; k < O; ++k) total.sse += S(e0 + k, e0 + k);
+  const Eigen::MatrixXd V = n.W2.transpose() * n.W2;  // H x H
   // Assemble the lower triangle of J^T J and J^T e in the network's parameter order.
   auto put = [&](Eigen::Index a, Eigen::Index b, double v) {
     if (a >= b)
@@ -294,14 +321,18 @@ Normal accumulate_one_hidden(const Network& net, const Subset& d, unsigned threa
       total.JtJ(b, a) += v;
   };
   for (Eigen::Index p = 0; p < nh; ++p) {
-    for (Eigen::Index q = 0; q <= p; ++q) put(hidden_index(p), hidden_index(q), V(p / (I + 1), q / (I + 1)) * G(p, q));
-    total.Jte[hidden_index(p)] = gh[p];
+    const Eigen::Index i = p / (I + 1);
+    for (Eigen::Index q = 0; q <= p; ++q) put(hidden_index(p), hidden_index(q), V(i, q / (I + 1)) * S(p, q));
+    double g = 0;
+    for (int k = 0; k < O; ++k) g += n.W2(k, i) * S(e0 + k, p);
+    total.Jte[hidden_index(p)] = g;
   }
   for (int k = 0; k < O; ++k)
     for (Eigen::Index m = 0; m < no; ++m) {
-      for (Eigen::Index p = 0; p < nh; ++p) put(output_index(k, m), hidden_index(p), W2(k, p / (I + 1)) * Q(p, m));
-      for (Eigen::Index m2 = 0; m2 <= m; ++m2) put(output_index(k, m), output_index(k, m2), R(m, m2));
-      total.Jte[output_index(k, m)] = go(m, k);
+      for (Eigen::Index p = 0; p < nh; ++p)
+        put(output_index(k, m), hidden_index(p), n.W2(k, p / (I + 1)) * S(nh + m, p));
+      for (Eigen::Index m2 = 0; m2 <= m; ++m2) put(output_index(k, m), output_index(k, m2), S(nh + m, nh + m2));
+      total.Jte[output_index(k, m)] = S(e0 + k, nh + m);
     }
   return total;
 }
@@ -351,8 +382,15 @@ Normal accumulate(const Network& net, const Subset& d, unsigned threads, bool st
 double mse(const Network& net, const Subset& d, unsigned threads) {
   if (d.size() == 0) return 0.0;
   std::vector<double> part(d.chunks(), 0.0);
+  const bool one_hidden = net.sizes().size() == 3;
   parallel_for(part.size(), threads, [&](std::size_t c) {
     const auto [first, M] = d.chunk(c);
+    if (one_hidden) {
+      const ChunkPass pass = OneHidden(net).errors(d, first, M, chunk_scratch());
+      part[c] =
+          d.w.size() > 0 ? pass.E.rowwise().squaredNorm().dot(d.w.segment(first, M).transpose()) : pass.E.squaredNorm();
+      return;
+    }
     const Eigen::RowVectorXd e2 =
         (net.forward_batch(d.X.middleCols(first, M)) - d.T.middleCols(first, M)).colwise().squaredNorm();
     part[c] = d.w.size() > 0 ? e2.dot(d.w.segment(first, M)) : e2.sum();
@@ -360,37 +398,6 @@ double mse(const Network& net, const Subset& d, unsigned threads) {
   double total = 0;
   for (double p : part) total += p;
   return total / (d.weight * net.sizes().back());
-}
-
-// x = A^-1 b for A symmetric positive definite, from its lower triangle, by Cholesky in place
-// (right-looking: each column's update runs down contiguous columns). False where A is not
-// positive definite to rounding. For the few dozen weights of a network this is several times
-// faster than a blocked factorisation, whose packing dominates at that size.
-bool cholesky_solve(Eigen::MatrixXd& A, const Eigen::VectorXd& b, Eigen::VectorXd& x) {
-  const Eigen::Index n = A.rows();
-  for (Eigen::Index j = 0; j < n; ++j) {
-    const double d = A(j, j);
-    if (!(d > 0)) return false;
-    const double l = std::sqrt(d);
-    double* col = A.col(j).data();
-    col[j] = l;
-    for (Eigen::Index i = j + 1; i < n; ++i) col[i] /= l;
-    for (Eigen::Index k = j + 1; k < n; ++k) {
-      double* target = A.col(k).data();
-      const double f = col[k];
-      for (Eigen::Index i = k; i < n; ++i) target[i] -= col[i] * f;
-    }
-  }
-  x = b;
-  for (Eigen::Index j = 0; j < n; ++j) {  // L y = b
-    x[j] /= A(j, j);
-    for (Eigen::Index i = j + 1; i < n; ++i) x[i] -= A(i, j) * x[j];
-  }
-  for (Eigen::Index j = n; j-- > 0;) {  // L^T x = y
-    for (Eigen::Index i = j + 1; i < n; ++i) x[j] -= A(i, j) * x[i];
-    x[j] /= A(j, j);
-  }
-  return true;
 }
 
 }  // namespace
@@ -463,7 +470,8 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
       while (mu <= o.mu_max) {
         A.triangularView<Eigen::Lower>() = normal.JtJ;
         A.diagonal().array() += mu;
-        if (!cholesky_solve(A, normal.Jte, step)) {
+        if (!cholesky_solve(A.data(), static_cast<std::size_t>(P), static_cast<std::size_t>(P), normal.Jte.data(),
+                            step.data())) {
           A.triangularView<Eigen::Lower>() = normal.JtJ;
           A.diagonal().array() += mu;
           step = A.selfadjointView<Eigen::Lower>().ldlt().solve(normal.Jte);

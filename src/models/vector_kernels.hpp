@@ -1,6 +1,7 @@
-// The network's vector kernels: tanh over an array, and the whole one-hidden-layer network over
-// arrays of samples, each on the widest vector unit the CPU has (AVX-512, AVX2, or the portable
-// path of the baseline instruction set), chosen at run time.
+// The network's vector kernels: tanh over an array, the trainer's sums of outer products and the
+// Cholesky solve of its damped normal equations, and the whole one-hidden-layer network over arrays of samples, each on
+// the widest vector unit the CPU has (AVX-512, AVX2, or the portable path of the baseline instruction set), chosen at
+// run time.
 //
 // tanh_array does the same IEEE operations on each lane in the same order on every path (its file
 // is compiled without contraction into fused multiply-adds), so the paths give the same bits, a
@@ -35,6 +36,28 @@ std::string_view vector_path_name(VectorPath path);  // "portable (SSE2)", "AVX2
 inline constexpr double kTanhMaxError = 4e-16;
 void tanh_array(const double* in, double* out, std::size_t n, VectorPath path);
 inline void tanh_array(const double* in, double* out, std::size_t n) { tanh_array(in, out, n, best_vector_path()); }
+
+// S += B^T B on and below the diagonal, for B of rows x cols (column-major, leading dimension
+// ldb; rows a multiple of kGramLanes) and S of cols x cols (leading dimension lds). Each entry is
+// summed in kGramLanes partial sums, row r into sum r mod kGramLanes in the order of the rows,
+// and those added in a fixed tree, so every path gives the same bits.
+inline constexpr std::size_t kGramLanes = 8;
+void gram_lower(
+    const double* B, std::size_t rows, std::size_t cols, std::size_t ldb, double* S, std::size_t lds, VectorPath path);
+inline void gram_lower(
+    const double* B, std::size_t rows, std::size_t cols, std::size_t ldb, double* S, std::size_t lds) {
+  gram_lower(B, rows, cols, ldb, S, lds, best_vector_path());
+}
+
+// x = A^-1 b for A (n x n, column-major, leading dimension lda) symmetric positive definite, from
+// its lower triangle, by Cholesky in place: L overwrites the lower triangle and L^T the strict
+// upper one, so that both triangular solves run down contiguous columns. Every step is an
+// elementwise update of a column (no reduction is reordered), so every path gives the same bits.
+// False where A is not positive definite to rounding (A is then left part-factored).
+bool cholesky_solve(double* A, std::size_t n, std::size_t lda, const double* b, double* x, VectorPath path);
+inline bool cholesky_solve(double* A, std::size_t n, std::size_t lda, const double* b, double* x) {
+  return cholesky_solve(A, n, lda, b, x, best_vector_path());
+}
 
 // A network with 3 inputs, one tanh hidden layer of H units and 3 linear outputs, with the input
 // and output scalings folded into its weights and tanh(z) written as 2 / (1 + exp(-2 z)) - 1:

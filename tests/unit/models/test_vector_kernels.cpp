@@ -1,6 +1,7 @@
 // The network's vector kernels: tanh against the correctly rounded value, the same bits on every
 // path; the folded prediction kernel within its stated bound of exact arithmetic and within
 // 1e-9 deg/s of the network evaluated exactly in double.
+#include <Eigen/Cholesky>
 #include <cmath>
 #include <cstdio>
 #include <gtest/gtest.h>
@@ -57,6 +58,76 @@ TEST(VectorKernels, TanhIsWithinItsStatedErrorAndTheSameOnEveryPath) {
   EXPECT_EQ(tanh_one(-1e300), -1.0);
   EXPECT_EQ(tanh_one(-0.3), -tanh_one(0.3));
   EXPECT_TRUE(std::isnan(tanh_one(std::numeric_limits<double>::quiet_NaN())));
+}
+
+// The trainer's sums: S += B^T B below the diagonal, against long double sums, the same bits on every
+// path, the strict upper triangle untouched, and added to what S held.
+TEST(VectorKernels, GramSumsAreThoseOfTheColumnsAndTheSameOnEveryPath) {
+  const std::size_t rows = 8 * 37, cols = 39, ldb = rows + 8, lds = cols + 3;  // cols not a multiple of 4
+  Rng rng(7, Stream::user);
+  std::vector<double> B(ldb * cols);
+  for (double& v : B) v = 2 * rng.uniform() - 1;
+  std::vector<double> ref(lds * cols, -5.0);  // the upper triangle must stay -5, the lower gain 1
+  for (std::size_t j = 0; j < cols; ++j)
+    for (std::size_t i = j; i < cols; ++i) ref[j * lds + i] = 1.0;
+  std::vector<double> first;
+  for (VectorPath p : supported_paths()) {
+    std::vector<double> S = ref;
+    internal::gram_lower(B.data(), rows, cols, ldb, S.data(), lds, p);
+    for (std::size_t j = 0; j < cols; ++j)
+      for (std::size_t i = 0; i < cols; ++i) {
+        if (i < j) {
+          EXPECT_EQ(S[j * lds + i], -5.0);
+          continue;
+        }
+        long double sum = 1.0L;
+        for (std::size_t r = 0; r < rows; ++r)
+          sum += static_cast<long double>(B[i * ldb + r]) * static_cast<long double>(B[j * ldb + r]);
+        EXPECT_NEAR(S[j * lds + i], static_cast<double>(sum), 1e-12) << i << "," << j;
+      }
+    if (first.empty())
+      first = S;
+    else
+      EXPECT_EQ(S, first) << internal::vector_path_name(p);
+  }
+}
+
+// The damped normal equations' solve: A x = b for a positive definite A of the trainer's size,
+// the same bits on every path, and a matrix that is not positive definite refused.
+TEST(VectorKernels, CholeskySolvesAPositiveDefiniteSystemTheSameOnEveryPath) {
+  for (const std::size_t n : {1UL, 3UL, 4UL, 38UL, 67UL}) {
+    const std::size_t lda = n + 2;
+    Rng rng(n, Stream::user);
+    Eigen::MatrixXd M = Eigen::MatrixXd::NullaryExpr(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n),
+                                                     [&] { return 2 * rng.uniform() - 1; });
+    const Eigen::MatrixXd Aref = M * M.transpose() + 1e-3 * Eigen::MatrixXd::Identity(M.rows(), M.cols());
+    Eigen::VectorXd b(M.rows());
+    for (Eigen::Index i = 0; i < b.size(); ++i) b[i] = 2 * rng.uniform() - 1;
+    const Eigen::VectorXd xref = Aref.llt().solve(b);
+    std::vector<double> first;
+    for (VectorPath p : supported_paths()) {
+      std::vector<double> A(lda * n, 99.0);  // the upper triangle is not read
+      for (std::size_t j = 0; j < n; ++j)
+        for (std::size_t i = j; i < n; ++i)
+          A[j * lda + i] = Aref(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+      std::vector<double> x(n);
+      ASSERT_TRUE(internal::cholesky_solve(A.data(), n, lda, b.data(), x.data(), p));
+      const Eigen::Map<const Eigen::VectorXd> xv(x.data(), static_cast<Eigen::Index>(n));
+      EXPECT_LE((Aref * xv - b).norm(), 1e-9 * (1 + b.norm())) << "n=" << n;
+      EXPECT_LE((xv - xref).norm(), 1e-6 * (1 + xref.norm())) << "n=" << n;
+      if (first.empty())
+        first = x;
+      else
+        EXPECT_EQ(x, first) << internal::vector_path_name(p) << " n=" << n;
+    }
+  }
+  // Indefinite: diag(1, -1) and a singular one.
+  for (VectorPath p : supported_paths()) {
+    double A[4] = {1, 0, 0, -1}, b[2] = {1, 1}, x[2] = {};
+    EXPECT_FALSE(internal::cholesky_solve(A, 2, 2, b, x, p));
+    double S[4] = {1, 1, 1, 1};
+    EXPECT_FALSE(internal::cholesky_solve(S, 2, 2, b, x, p));
+  }
 }
 
 // A network of the demo's size and scale: weights of order 1, rates of +-300 deg/s.
