@@ -6,9 +6,12 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
+#include <set>
+#include <vector>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/text.hpp"
 
 namespace gyrocal {
 
@@ -21,11 +24,44 @@ std::string without_exception_id(const Json::exception& e) {
   return bracket == std::string::npos ? what : what.substr(bracket + 2);
 }
 
+// A key given twice in one object: the JSON grammar (RFC 8259, section 4) leaves what it means
+// to the reader, and a reader that kept one of the two would take a value the user may not have
+// meant. Refused, naming the key.
+struct RepeatedKey {
+  std::string key;
+};
+
+// Parses text, refusing a key repeated in any one object.
+Json parse_unique_keys(const std::string& text) {
+  std::vector<std::set<std::string>> open;  // the keys seen in each object being read, innermost last
+  return Json::parse(text, [&](int, Json::parse_event_t event, Json& parsed) {
+    switch (event) {
+      case Json::parse_event_t::object_start:
+        open.emplace_back();
+        break;
+      case Json::parse_event_t::object_end:
+        if (!open.empty()) open.pop_back();
+        break;
+      case Json::parse_event_t::key:
+        if (!open.empty() && !open.back().insert(parsed.get<std::string>()).second)
+          throw RepeatedKey{parsed.get<std::string>()};
+        break;
+      default:
+        break;
+    }
+    return true;
+  });
+}
+
 }  // namespace
 
 Json parse_json(const std::string& text, const std::string& source) {
   try {
-    return Json::parse(text);
+    return parse_unique_keys(text);
+  } catch (const RepeatedKey& r) {
+    throw_at(source, 0,
+             fmt::format("invalid JSON: the key \"{}\" appears twice in one object: expected each key once",
+                         clipped(r.key)));
   } catch (const Json::parse_error& e) {
     const std::size_t byte = std::min<std::size_t>(e.byte, text.size());
     const std::size_t line = 1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + byte, '\n'));

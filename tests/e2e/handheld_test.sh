@@ -60,6 +60,9 @@ check "the annotation is used" grep -q "the poses and turns are the --parts anno
 check "annotated K_xx" within "$(grep -A2 '"K": \[' fer-parts.json | sed -n 3p | tr -d ' [,')" 1.015 0.003
 echo '{"x_up": [0, 10]}' > bad-parts.json
 expect_fail "a part with a bad name" 2 "x_p, x_a" "$gyrocal" fit --procedure ferraris --log fer.csv --parts bad-parts.json --out z.json
+# H63 (campaign 2): a key given twice is refused, naming it, not the last one taken.
+sed 's/"z_a"/"z_p"/' parts.json > twice-parts.json
+expect_fail "a part named twice" 1 'the key "z_p" appears twice' "$gyrocal" fit --procedure ferraris --log fer.csv --parts twice-parts.json --out z.json
 echo '{"x_p": [0, 999999]}' > far-parts.json
 expect_fail "a part beyond the log" 1 "ends at row 999999" "$gyrocal" fit --procedure ferraris --log fer.csv --parts far-parts.json --out z.json
 cut -d, -f1-4 mp.csv > gyro-only.csv

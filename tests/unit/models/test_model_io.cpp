@@ -60,6 +60,19 @@ TEST(ModelIo, BadModelFilesAreRefusedClearly) {
                      {"expected \"gyrocal.model/1\""});
   test::expect_error([&] { load("{\n\"format\": \"gyrocal.model/1\",\n\"type\": linear\n}"); },
                      {"m.json:3:", "invalid JSON"});
+  // A key given twice, at the top or nested: neither value is taken.
+  test::expect_error(
+      [&] {
+        load(R"({"format": "gyrocal.model/1", "type": "linear", "bias_dps": [0, 0, 0], "bias_dps": [1, 1, 1],
+                 "K": [[1,0,0],[0,1,0],[0,0,1]]})");
+      },
+      {"m.json", "the key \"bias_dps\" appears twice"});
+  test::expect_error(
+      [&] {
+        load(R"({"format": "gyrocal.model/1", "type": "linear", "bias_dps": [0, 0, 0], "K": [[1,0,0],[0,1,0],[0,0,1]],
+                 "fit": {"rms_dps": 1, "rms_dps": 2}})");
+      },
+      {"the key \"rms_dps\" appears twice"});
   test::expect_error([&] { load_model((dir / "missing.json").string()); }, {"missing.json", "cannot open"});
   test::expect_error([] { find_model_type("cubic"); }, {"unknown model 'cubic'", "linear"}, ErrorKind::usage);
 }
