@@ -73,6 +73,10 @@ void add_allan(CLI::App& app) {
     options.validate();  // a bad --taus is a usage error before the log is read
     Progress progress("read " + f->log), compute("allan");
     options.read_progress = progress.callback();
+    options.warn_now = [&](const std::string& warning) {
+      progress.finish();
+      print_warnings({warning});
+    };
     options.compute_progress = [&](double done) {
       progress.finish();
       compute.update(done);

@@ -157,18 +157,23 @@ CompensateSummary compensate_file(const Model& model,
     scale.push_back(resolution > 0 ? 1.0 / resolution : 0.0);
   }
   // A pipeline in constant memory: while the current block's rows are formatted in pieces on the
-  // cores allowed, one of them reads and parses the next block. The pieces are written in order, so the
-  // file is the same whatever the cores.
+  // cores allowed, one of them reads and parses the next block and another writes the block
+  // before. The pieces are written in order, so the file is the same whatever the cores, and a
+  // block is written only once all of its rows have been formatted without an error.
   constexpr std::size_t kPieces = 8;
-  std::vector<RowsText> pieces(kPieces);
+  std::array<std::vector<RowsText>, 2> pieces{std::vector<RowsText>(kPieces), std::vector<RowsText>(kPieces)};
+  std::size_t side = 0;       // pieces[side]: the current block's; the other: the block before's
+  bool have_written = false;  // the block before is formatted and waits to be written
   RateLog current, next;
   bool have = reader.next(current);
   while (have) {
     compensate_columns(model, current, scratch, flags, threads);
     const std::size_t n = current.rows();
     bool have_next = false;
-    std::exception_ptr read_error;
-    parallel_for(kPieces + 1, threads, [&](std::size_t task) {
+    std::exception_ptr read_error, write_error;
+    std::vector<RowsText>& now = pieces[side];
+    std::vector<RowsText>& before = pieces[1 - side];
+    parallel_for(kPieces + 2, threads, [&](std::size_t task) {
       if (task == 0) {  // the first task taken, so that the other cores format meanwhile
         try {           // reported only after this block's own errors, which come first in the file
           have_next = reader.next(next);
@@ -177,10 +182,20 @@ CompensateSummary compensate_file(const Model& model,
         }
         return;
       }
-      const auto [first, last] = chunk_bounds(n, kPieces, task - 1);
-      format_rows(current, scale, first, last, pieces[task - 1]);
+      if (task == 1) {
+        try {
+          if (have_written)
+            for (const RowsText& piece : before) file.write(piece.text());
+        } catch (...) {
+          write_error = std::current_exception();
+        }
+        return;
+      }
+      const auto [first, last] = chunk_bounds(n, kPieces, task - 2);
+      format_rows(current, scale, first, last, now[task - 2]);
     });
-    for (const RowsText& piece : pieces)
+    if (write_error) std::rethrow_exception(write_error);
+    for (const RowsText& piece : now)
       if (piece.bad_row != SIZE_MAX) {
         const std::string& name = names[piece.bad_column];
         throw_at(
@@ -189,7 +204,8 @@ CompensateSummary compensate_file(const Model& model,
                         "model does not hold there (outside its range, or a damaged model file)",
                         summary.rows + piece.bad_row + 1, name[0] == 'a' ? "specific force" : "rate", piece.bad_value));
       }
-    for (const RowsText& piece : pieces) file.write(piece.text());
+    have_written = true;
+    side = 1 - side;
     summary.rows += n;
     if (read_error) std::rethrow_exception(read_error);
     if (options.progress && reader.file_size() > 0)
@@ -197,6 +213,8 @@ CompensateSummary compensate_file(const Model& model,
     std::swap(current, next);
     have = have_next;
   }
+  if (have_written)
+    for (const RowsText& piece : pieces[1 - side]) file.write(piece.text());
   if (summary.rows == 0) throw_at(in_path, 0, "no data rows after the header");
   file.commit();
   summary.bytes_in = reader.bytes_read();

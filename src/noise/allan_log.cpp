@@ -158,6 +158,16 @@ AllanLog allan_of_log(const std::string& path, const AllanLogOptions& o) {
   // for octave, decade or all, and a fit of a few dozen points however dense the displayed curve.
   const std::vector<std::size_t> term_clusters = allan_clusters(longest_n, "10");
   out.taus = clusters.size();
+  double terms = 0;
+  for (std::size_t m : clusters)
+    if (2 * m < longest_n) terms += static_cast<double>(longest_n - 2 * m);
+  terms *= static_cast<double>(names.size()) * (o.extra ? 2.0 : 1.0);
+  if (terms > o.slow_terms && o.warn_now)
+    o.warn_now(
+        fmt::format("--taus {}: {} taus over up to {} samples of {} columns, {:.2g} squared differences in all: "
+                    "this takes long (the cost grows as taus x samples); a number of taus per decade "
+                    "(--taus 100) draws as smooth a curve and gives the same noise terms",
+                    o.taus, clusters.size(), longest_n, names.size(), terms));
   for (std::size_t i = 0; i < names.size(); ++i) {
     std::vector<const PhaseSeries*> series;
     for (std::size_t k : kept) series.push_back(&st.of[i][k]);

@@ -116,13 +116,24 @@ std::string allan_table(const std::vector<AllanColumn>& columns) {
     for (const AllanPoint& p : c.adev) taus.push_back(p.tau_s);
   std::sort(taus.begin(), taus.end());
   taus.erase(std::unique(taus.begin(), taus.end()), taus.end());
+  // Each column's points by tau (the first of equal taus), so that a row costs a search per column.
+  std::vector<std::vector<std::pair<double, std::size_t>>> by_tau(columns.size());
+  for (std::size_t k = 0; k < columns.size(); ++k) {
+    for (std::size_t i = 0; i < columns[k].adev.size(); ++i) by_tau[k].emplace_back(columns[k].adev[i].tau_s, i);
+    std::stable_sort(by_tau[k].begin(), by_tau[k].end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+  }
   for (double tau : taus) {
     s += fmt::format("  {:>12.6g}", tau);
-    for (const AllanColumn& c : columns) {
-      const auto it = std::find_if(c.adev.begin(), c.adev.end(), [&](const AllanPoint& p) { return p.tau_s == tau; });
-      s += it == c.adev.end()
-               ? fmt::format(" {:>34}", "-")
-               : fmt::format(" {:>34}", fmt::format("{:.4e} [{:.3e}, {:.3e}]", it->dev, it->dev_low, it->dev_high));
+    for (std::size_t k = 0; k < columns.size(); ++k) {
+      const auto it = std::lower_bound(by_tau[k].begin(), by_tau[k].end(), tau,
+                                       [](const auto& a, double t) { return a.first < t; });
+      if (it == by_tau[k].end() || it->first != tau) {
+        s += fmt::format(" {:>34}", "-");
+        continue;
+      }
+      const AllanPoint& p = columns[k].adev[it->second];
+      s += fmt::format(" {:>34}", fmt::format("{:.4e} [{:.3e}, {:.3e}]", p.dev, p.dev_low, p.dev_high));
     }
     s += "\n";
   }

@@ -174,8 +174,14 @@ struct AllanLogOptions {
   double rate_hz = 0;
   AllanGaps gaps = AllanGaps::split;
   std::function<void(double fraction_done)> read_progress, compute_progress;
+  // Told at once, before the deviations are computed, when they will take long: the overlapping
+  // deviation sums a squared second difference per sample at every tau, so its cost grows as
+  // taus x samples; more than slow_terms in all (about a minute on two cores, README) warns.
+  std::function<void(const std::string& warning)> warn_now;
+  double slow_terms = 1e12;
   void validate() const;  // a bad spacing or confidence: a usage Error
 };
+
 // A log is taken as static unless its true-rate columns exceed kStaticTrueRateLimitDps or the
 // one-second means of a gyro axis span more than kStaticRangeLimitDps (a consumer MEMS gyro's
 // bias drifts by far less at rest; a turn by hand or by table moves them by tens of deg/s).

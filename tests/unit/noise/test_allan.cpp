@@ -182,7 +182,18 @@ TEST(Allan, OfALogFileStreamsItAndSplitsItAtGaps) {
   // The noise terms come from one grid whatever the curve shown: octave, decade or every tau.
   AllanLogOptions every;
   every.taus = "all";
+  // A run that will take long is told of before it starts: here above a million squared
+  // differences (2499 taus of 5000 samples: 6.2 million a column), by default above 10^12.
+  std::vector<std::string> told;
+  every.warn_now = [&](const std::string& w) { told.push_back(w); };
+  every.slow_terms = 1e6;
   const AllanLog all = allan_of_log((dir / "static.csv").string(), every);
+  ASSERT_EQ(told.size(), 1u);
+  EXPECT_NE(told[0].find("--taus all: 2499 taus over up to 5000 samples of 6 columns"), std::string::npos) << told[0];
+  EXPECT_NE(told[0].find("taus x samples"), std::string::npos);
+  every.slow_terms = 1e12;
+  (void)allan_of_log((dir / "static.csv").string(), every);
+  EXPECT_EQ(told.size(), 1u);
   EXPECT_EQ(all.columns[0].adev.size(), 2499u);
   EXPECT_EQ(all.columns[0].terms.white.value, result.columns[0].terms.white.value);
   EXPECT_EQ(all.columns[0].terms.fit_white, result.columns[0].terms.fit_white);
