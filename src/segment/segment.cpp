@@ -321,88 +321,150 @@ struct Change {
   double size_dps = 0;  // magnitude of the step (planned: the rate)
 };
 
-// The gyro signal in means of 0.1 s blocks (all that change detection needs), in one pass: 32
-// bytes per 0.1 s of log.
-struct BlockMeans {
-  std::vector<std::array<double, 3>> mean;
-  std::vector<double> t_s;            // of each block's first sample
-  double begin_s = NAN, end_s = NAN;  // the log's first and last sample
+// The median of a non-negative quantity from a histogram in bounded memory: 200 bins per decade
+// from 1e-12 up (values below, and zero, in a bin of their own), so that the median is known to
+// within 0.6 % (half a bin) however long the log.
+class MedianHistogram {
+ public:
+  void add(double v) {
+    ++count_;
+    if (!(v >= kLow)) {
+      ++zero_;
+      return;
+    }
+    const auto bin = static_cast<std::size_t>(std::log10(v / kLow) * kPerDecade);
+    if (bin >= bins_.size()) bins_.resize(bin + 1, 0);
+    ++bins_[bin];
+  }
+  // The value of rank count / 2 (0-based) of the sorted values: the upper median.
+  double upper_median() const {
+    if (count_ == 0) return 0;
+    const std::size_t rank = count_ / 2;
+    if (rank < zero_) return 0;
+    std::size_t seen = zero_;
+    for (std::size_t b = 0; b < bins_.size(); ++b) {
+      seen += bins_[b];
+      if (seen > rank) return kLow * std::pow(10.0, (static_cast<double>(b) + 0.5) / kPerDecade);
+    }
+    return kLow * std::pow(10.0, static_cast<double>(bins_.size()) / kPerDecade);
+  }
+
+ private:
+  static constexpr double kLow = 1e-12, kPerDecade = 200;
+  std::vector<std::size_t> bins_;
+  std::size_t zero_ = 0, count_ = 0;
 };
 
-BlockMeans block_means(Blocks& blocks, double sample_rate_hz) {
-  const std::size_t block = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(0.1 * sample_rate_hz)));
-  BlockMeans out;
-  std::array<double, 3> sum = {0, 0, 0};
-  std::size_t count = 0;
-  double first = 0;
-  while (const RateLog* b = blocks.next()) {
-    const auto& t = b->t_s();
-    const std::vector<double>* g[3] = {&b->raw_dps(0), &b->raw_dps(1), &b->raw_dps(2)};
-    if (!t.empty() && std::isnan(out.begin_s)) out.begin_s = t.front();
-    if (!t.empty()) out.end_s = t.back();
+// Rate changes in the gyro signal, found as the log streams by, in memory bounded by a window of
+// the 0.1 s block means: peaks of the difference between the mean output in the half second
+// after and the half second before each block's start, as large as 10 times the noise of that
+// difference (and 0.3 deg/s at the least). The noise of a block mean is from the median
+// absolute successive difference (robust to the steps), from a histogram.
+class ChangeDetector {
+ public:
+  explicit ChangeDetector(double sample_rate_hz)
+      : block_(std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(0.1 * sample_rate_hz)))) {}
+
+  void add(const RateLog& b) {
+    const auto& t = b.t_s();
+    const std::vector<double>* g[3] = {&b.raw_dps(0), &b.raw_dps(1), &b.raw_dps(2)};
+    if (!t.empty() && std::isnan(begin_s)) begin_s = t.front();
+    if (!t.empty()) end_s = t.back();
     for (std::size_t r = 0; r < t.size(); ++r) {
-      if (count == 0) first = t[r];
-      for (std::size_t i = 0; i < 3; ++i) sum[i] += (*g[i])[r];
-      if (++count == block) {
+      if (count_ == 0) first_ = t[r];
+      for (std::size_t i = 0; i < 3; ++i) sum_[i] += (*g[i])[r];
+      if (++count_ == block_) {
         std::array<double, 3> m;
-        for (std::size_t i = 0; i < 3; ++i) m[i] = sum[i] / static_cast<double>(block);
-        out.mean.push_back(m);
-        out.t_s.push_back(first);
-        sum = {0, 0, 0};
-        count = 0;
+        for (std::size_t i = 0; i < 3; ++i) m[i] = sum_[i] / static_cast<double>(block_);
+        add_mean(first_, m);
+        sum_ = {0, 0, 0};
+        count_ = 0;
       }
     }
   }
-  return out;
-}
 
-// Rate changes in the gyro signal: peaks of the difference between the mean output in the half
-// second after and the half second before each instant.
-std::vector<Change> detect_changes(const BlockMeans& blocks) {
-  const std::vector<std::array<double, 3>>& mean = blocks.mean;
-  const std::size_t nb = mean.size();
-  const std::size_t half = 5;  // blocks on each side: 0.5 s
-  if (nb < 2 * half + 2) return {};
-  // Noise of a block mean from the median absolute successive difference (robust to the steps).
-  double noise = 0;
-  for (int i = 0; i < 3; ++i) {
-    std::vector<double> d;
-    d.reserve(nb);
-    for (std::size_t b = 1; b < nb; ++b)
-      d.push_back(std::abs(mean[b][static_cast<std::size_t>(i)] - mean[b - 1][static_cast<std::size_t>(i)]));
-    noise = std::max(noise, 1.4826 * upper_median(d) / std::sqrt(2.0));
+  // The changes, in time order.
+  std::vector<Change> finish() {
+    if (blocks_ < 2 * kHalf + 2) return {};
+    for (std::size_t p = decided_; p + kHalf <= blocks_; ++p) decide(p);
+    const double threshold = threshold_now();
+    std::vector<Change> out;
+    for (const Change& c : candidates_)
+      if (c.size_dps >= threshold) out.push_back(c);
+    return out;
   }
-  const double window_noise = noise * std::sqrt(2.0 / static_cast<double>(half));
-  const double threshold = std::max(0.3, 10.0 * window_noise);
-  std::vector<std::array<double, 3>> prefix(nb + 1, {0, 0, 0});
-  for (std::size_t b = 0; b < nb; ++b)
-    for (std::size_t i = 0; i < 3; ++i) prefix[b + 1][i] = prefix[b][i] + mean[b][i];
-  std::vector<double> score(nb, 0.0);
-  std::vector<std::array<double, 3>> step(nb, {0, 0, 0});
-  for (std::size_t b = half; b + half <= nb; ++b) {
+
+  double begin_s = NAN, end_s = NAN;  // the log's first and last sample
+
+ private:
+  static constexpr std::size_t kHalf = 5;              // blocks on each side: 0.5 s
+  static constexpr std::size_t kRing = 4 * kHalf + 2;  // blocks kept: enough for a score and its peak test
+  static constexpr std::size_t kMaxCandidates = std::size_t{1} << 16;
+
+  double threshold_now() const {
+    double noise = 0;
+    for (const MedianHistogram& h : noise_) noise = std::max(noise, 1.4826 * h.upper_median() / std::sqrt(2.0));
+    return std::max(kFloorDps, 10.0 * noise * std::sqrt(2.0 / static_cast<double>(kHalf)));
+  }
+
+  void add_mean(double t, const std::array<double, 3>& m) {
+    const std::size_t k = blocks_++;
+    if (k > 0)
+      for (std::size_t i = 0; i < 3; ++i) noise_[i].add(std::abs(m[i] - mean_[(k - 1) % kRing][i]));
+    mean_[k % kRing] = m;
+    t_[k % kRing] = t;
+    score_[k % kRing] = 0;
+    // Block b's score needs the means of b - kHalf .. b + kHalf - 1; its peak test the scores of
+    // b - kHalf .. b + kHalf.
+    if (k + 1 < 2 * kHalf) return;
+    const std::size_t b = k + 1 - kHalf;
     double s2 = 0;
     for (std::size_t i = 0; i < 3; ++i) {
-      const double after = (prefix[b + half][i] - prefix[b][i]) / half;
-      const double before = (prefix[b][i] - prefix[b - half][i]) / half;
-      step[b][i] = after - before;
-      s2 += step[b][i] * step[b][i];
+      double after = 0, before = 0;
+      for (std::size_t j = 0; j < kHalf; ++j) {
+        after += mean_[(b + j) % kRing][i];
+        before += mean_[(b - kHalf + j) % kRing][i];
+      }
+      step_[b % kRing][i] = (after - before) / kHalf;
+      s2 += step_[b % kRing][i] * step_[b % kRing][i];
     }
-    score[b] = std::sqrt(s2);
+    score_[b % kRing] = std::sqrt(s2);
+    if (b >= 2 * kHalf) decide(b - kHalf);
   }
-  std::vector<Change> changes;
-  for (std::size_t b = half; b + half <= nb; ++b) {
-    if (score[b] < threshold) continue;
-    bool peak = true;
-    for (std::size_t c = b - half; c <= std::min(nb - 1, b + half) && peak; ++c)
-      peak = c == b || score[c] < score[b] || (score[c] == score[b] && c > b);
-    if (!peak) continue;
+
+  // Block p (its score known, and those of the kHalf blocks after it that the log has).
+  void decide(std::size_t p) {
+    decided_ = p + 1;
+    if (p < kHalf) return;
+    const double sp = score_[p % kRing];
+    if (sp < kFloorDps) return;
+    const std::size_t scored_to = blocks_ - kHalf;  // the last block scored
+    for (std::size_t c = p - kHalf; c <= std::min(blocks_ - 1, p + kHalf); ++c) {
+      const double sc = c >= kHalf && c <= scored_to ? score_[c % kRing] : 0.0;
+      if (c != p && !(sc < sp || (sc == sp && c > p))) return;
+    }
     int axis = 0;
+    const std::array<double, 3>& st = step_[p % kRing];
     for (int i = 1; i < 3; ++i)
-      if (std::abs(step[b][static_cast<std::size_t>(i)]) > std::abs(step[b][static_cast<std::size_t>(axis)])) axis = i;
-    changes.push_back({blocks.t_s[b], axis, step[b][static_cast<std::size_t>(axis)] > 0 ? 1 : -1, score[b]});
+      if (std::abs(st[static_cast<std::size_t>(i)]) > std::abs(st[static_cast<std::size_t>(axis)])) axis = i;
+    candidates_.push_back({t_[p % kRing], axis, st[static_cast<std::size_t>(axis)] > 0 ? 1 : -1, sp});
+    if (candidates_.size() > kMaxCandidates) {  // a noisy log: the peaks below the noise so far go
+      const double threshold = threshold_now();
+      std::erase_if(candidates_, [&](const Change& c) { return c.size_dps < threshold; });
+    }
   }
-  return changes;
-}
+
+  static constexpr double kFloorDps = 0.3;
+  std::size_t block_;
+  std::array<double, 3> sum_ = {0, 0, 0};
+  std::size_t count_ = 0;
+  double first_ = 0;
+  std::size_t blocks_ = 0, decided_ = 0;
+  std::array<std::array<double, 3>, kRing> mean_{}, step_{};
+  std::array<double, kRing> t_{}, score_{};
+  std::array<MedianHistogram, 3> noise_;
+  std::vector<Change> candidates_;
+};
 
 std::vector<Hold> holds_from_plan(
     Blocks& log, double sample_rate_hz, const RatePlan& plan, const SegmentOptions& options, SegmentResult& result) {
@@ -418,8 +480,9 @@ std::vector<Hold> holds_from_plan(
     if (ph.kind == PhaseKind::ramp_up) planned.push_back({0.5 * (ph.start_s + ph.end_s), axis, sign, size});
     if (ph.kind == PhaseKind::ramp_down) planned.push_back({0.5 * (ph.start_s + ph.end_s), axis, -sign, size});
   }
-  const BlockMeans means = block_means(log, sample_rate_hz);
-  const std::vector<Change> detected = detect_changes(means);
+  ChangeDetector means(sample_rate_hz);
+  while (const RateLog* b = log.next()) means.add(*b);
+  const std::vector<Change> detected = means.finish();
   result.changes_detected = detected.size();
   result.changes_planned = planned.size();
   if (planned.empty() || detected.empty())
