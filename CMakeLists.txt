@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.21)
-project(gyrocal VERSION 0.1.0 DESCRIPTION "MEMS gyroscope calibration and compensation" LANGUAGES CXX)
+project(gyrocal VERSION 0.3.0 DESCRIPTION "MEMS gyroscope calibration and compensation" LANGUAGES CXX)
 
 option(GYROCAL_WERROR "Treat compiler warnings as errors" OFF)
 option(GYROCAL_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})

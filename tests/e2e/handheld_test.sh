@@ -63,6 +63,14 @@ expect_fail "a part with a bad name" 2 "x_p, x_a" "$gyrocal" fit --procedure fer
 # H63 (campaign 2): a key given twice is refused, naming it, not the last one taken.
 sed 's/"z_a"/"z_p"/' parts.json > twice-parts.json
 expect_fail "a part named twice" 1 'the key "z_p" appears twice' "$gyrocal" fit --procedure ferraris --log fer.csv --parts twice-parts.json --out z.json
+# H64 (campaign 2): a rest too short to average the noise is refused, not fitted with warnings.
+python3 - parts.json short-parts.json <<'PY'
+import json, sys
+parts = json.load(open(sys.argv[1]))
+parts["z_p"] = [parts["z_p"][0], parts["z_p"][0] + 1]
+json.dump(parts, open(sys.argv[2], "w"))
+PY
+expect_fail "a rest of 2 rows" 1 "has 2 rows: a rest needs 10 samples" "$gyrocal" fit --procedure ferraris --log fer.csv --parts short-parts.json --out z.json
 echo '{"x_p": [0, 999999]}' > far-parts.json
 expect_fail "a part beyond the log" 1 "ends at row 999999" "$gyrocal" fit --procedure ferraris --log fer.csv --parts far-parts.json --out z.json
 cut -d, -f1-4 mp.csv > gyro-only.csv
