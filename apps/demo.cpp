@@ -78,7 +78,7 @@ void add_demo(CLI::App& app) {
     // The paper's network on the same plateau means, with the paper tool's defaults.
     NnSettings nn_settings;
     nn_settings.seed = f->seed;
-    NnFit nn = fit_nn(FitData{cal_seg.table, nullptr}, nn_settings);
+    NnFit nn = fit_nn(FitData{cal_seg.table, nullptr, {}}, nn_settings);
     save_model(path("nn.json"), *nn.model);
     const PlotResult plots = write_nn_plots(nn, path("nn"));
     if (!plots.note.empty()) warn(plots.note);

@@ -220,10 +220,23 @@ void add_fit(CLI::App& app) {
     if (!f->means.empty())
       data.means = read_means(f->means);
     else if (!f->log.empty()) {
-      // Only the network's raw samples need the log's rows: otherwise it is streamed.
-      const bool rows = nn_settings_read && nn_settings_read->samples == TrainingSamples::raw;
+      // Only the network's raw samples need the log's rows, and only with the exact loss, a
+      // random division or decimation in memory: otherwise the log is streamed, and read again for
+      // the per-plateau statistics and the plots.
+      const NnSettings* nn = nn_settings_read ? &*nn_settings_read : nullptr;
+      const bool raw = nn && nn->samples == TrainingSamples::raw;
+      const bool rows =
+          raw && (nn->raw_loss != RawLoss::statistics || nn->divide != Division::plateau || nn->decimate != 1);
       data.means = segment_log_file(f->log, f->seg, rows ? &log : nullptr).table;
       if (rows) data.log = &log;
+      if (raw && !rows) {
+        const LogReadOptions read = log_read_options(f->seg.source, f->seg.lsb_per_dps);
+        data.replay_log = [path = f->log, read](const std::function<void(const RateLog&)>& visit) {
+          LogReader reader(path, read);
+          RateLog block;
+          while (reader.next(block)) visit(block);
+        };
+      }
     }
     std::unique_ptr<Model> model;
     std::vector<std::string> notes;

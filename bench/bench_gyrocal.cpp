@@ -132,7 +132,7 @@ const std::vector<std::unique_ptr<Model>>& all_models() {
     v.push_back(std::make_unique<AsymmetricLinearModel>(fit_linear_asym(means)));
     v.push_back(std::make_unique<PolynomialModel>(fit_poly(means)));
     v.push_back(std::make_unique<TableModel>(fit_table(means)));
-    v.push_back(std::move(fit_nn(FitData{means, nullptr}, NnSettings{}).model));
+    v.push_back(std::move(fit_nn(FitData{means, nullptr, {}}, NnSettings{}).model));
     return v;
   }();
   return models;
@@ -224,7 +224,7 @@ void BM_FitNnMeans(benchmark::State& state) {
   const PlateauTable means = segment(sample_log(), &plan).table;
   int epochs = 0;
   for (auto _ : state) {
-    const NnFit fit = fit_nn(FitData{means, nullptr}, NnSettings{});
+    const NnFit fit = fit_nn(FitData{means, nullptr, {}}, NnSettings{});
     epochs = fit.model->training.epochs.back().epoch;
     benchmark::DoNotOptimize(fit.model->network().parameters().data());
   }
@@ -235,7 +235,7 @@ BENCHMARK(BM_FitNnMeans)->Unit(benchmark::kMillisecond);
 // Compensation through the 3-5-3 network, batch path.
 void BM_NnPredict(benchmark::State& state) {
   const RatePlan plan = plan_with_hold(20);
-  batch_throughput(state, *fit_nn(FitData{segment(sample_log(), &plan).table, nullptr}, NnSettings{}).model);
+  batch_throughput(state, *fit_nn(FitData{segment(sample_log(), &plan).table, nullptr, {}}, NnSettings{}).model);
 }
 BENCHMARK(BM_NnPredict)->Unit(benchmark::kMillisecond);
 
@@ -243,7 +243,7 @@ BENCHMARK(BM_NnPredict)->Unit(benchmark::kMillisecond);
 // the columns of the sample log in memory.
 void BM_NnPredictOneCore(benchmark::State& state) {
   const RatePlan plan = plan_with_hold(20);
-  const auto model = std::move(fit_nn(FitData{segment(sample_log(), &plan).table, nullptr}, NnSettings{}).model);
+  const auto model = std::move(fit_nn(FitData{segment(sample_log(), &plan).table, nullptr, {}}, NnSettings{}).model);
   const RateLog& log = sample_log();
   const std::size_t n = log.rows();
   std::vector<double> x(n), y(n), z(n);
@@ -319,7 +319,7 @@ void BM_DemoPipeline(benchmark::State& state) {
     const RateLog val = simulate(vplan, device, SimOptions(2));
     const PlateauTable means = segment(cal, &plan).table;
     const LinearModel linear = fit_linear(means);
-    const NnFit nn = fit_nn(FitData{means, nullptr}, NnSettings{});
+    const NnFit nn = fit_nn(FitData{means, nullptr, {}}, NnSettings{});
     benchmark::DoNotOptimize(
         validate(segment(val, &vplan).table, {{"linear", &linear}, {"nn", nn.model.get()}}).size());
   }

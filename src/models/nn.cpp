@@ -460,9 +460,180 @@ MinMaxScaling training_scaling(const Eigen::MatrixXd& x, const std::vector<int>&
 
 }  // namespace
 
+namespace {
+
+// The rows of each plateau's time span in the blocks of a log (its times increasing), in the
+// plateaus' order of time.
+class PlateauSpans {
+ public:
+  explicit PlateauSpans(const PlateauTable& means) : means_(means) {
+    for (std::size_t k = 0; k < means.rows.size(); ++k) {
+      if (!std::isfinite(means.rows[k].t_start_s))
+        throw Error("plateau " + std::to_string(k + 1) + " has no time span");
+      order_.push_back(k);
+    }
+    std::stable_sort(order_.begin(), order_.end(),
+                     [&](std::size_t a, std::size_t b) { return means.rows[a].t_start_s < means.rows[b].t_start_s; });
+  }
+  // visit(plateau, first, last): rows [first, last) of the block lie in that plateau's span.
+  template <class Visit>
+  void rows_of(const RateLog& block, Visit&& visit) {
+    const std::vector<double>& t = block.t_s();
+    if (t.empty()) return;
+    while (next_ < order_.size() && means_.rows[order_[next_]].t_end_s < t.front()) ++next_;
+    for (std::size_t j = next_; j < order_.size() && means_.rows[order_[j]].t_start_s <= t.back(); ++j) {
+      const Plateau& p = means_.rows[order_[j]];
+      const auto first = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), p.t_start_s) - t.begin());
+      const auto last = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), p.t_end_s) - t.begin());
+      if (first < last) visit(order_[j], first, last);
+    }
+  }
+
+ private:
+  const PlateauTable& means_;
+  std::vector<std::size_t> order_;
+  std::size_t next_ = 0;
+};
+
+// One plateau's samples, streamed: count, mean and scatter (Welford's update), extremes; deg/s.
+struct PlateauMoments {
+  std::size_t n = 0;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d low = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d high = -low;
+  void add(const Eigen::Vector3d& x) {
+    ++n;
+    const Eigen::Vector3d d = x - mean;
+    mean += d / static_cast<double>(n);
+    scatter.noalias() += d * (x - mean).transpose();
+    low = low.cwiseMin(x);
+    high = high.cwiseMax(x);
+  }
+};
+
+Eigen::Vector3d unit_of(const MinMaxScaling& scaling, const Eigen::Vector3d& x) {
+  Eigen::Vector3d u;
+  for (int r = 0; r < 3; ++r) {
+    const double range = scaling.max[r] - scaling.min[r];
+    u[r] = range > 0 ? 2.0 * (x[r] - scaling.min[r]) / range - 1.0 : 0.0;
+  }
+  return u;
+}
+
+// The best of the restarts on d, with the fit's counts.
+void train_restarts(
+    NnFit& fit, TrainingData d, const MinMaxScaling& in, const MinMaxScaling& out, const NnSettings& s) {
+  std::vector<int> sizes = {3};
+  sizes.insert(sizes.end(), s.hidden.begin(), s.hidden.end());
+  sizes.push_back(3);
+  std::unique_ptr<NnModel> best;
+  std::vector<double> restart_scores;
+  for (int r = 0; r < s.restarts; ++r) {
+    Network net(sizes);
+    net.initialise(s.seed + static_cast<std::uint64_t>(r));
+    TrainSummary summary = train(net, d, s.train);
+    restart_scores.push_back(summary.best_val_mse);
+    if (!best || summary.best_val_mse < best->training.best_val_mse) {
+      best = std::make_unique<NnModel>(std::move(net), in, out);
+      best->training = std::move(summary);
+    }
+  }
+  fit.scaled = std::move(d);
+  best->settings = s;
+  best->restart_best_val_mse = restart_scores;
+  fit.model = std::move(best);
+}
+
+// The network on raw samples as per-plateau statistics, the log read in blocks: one pass for each
+// plateau's moments, in memory that does not grow with the log. The same groups as summarise_groups
+// makes of the samples in memory, to rounding.
+NnFit fit_nn_streamed(const FitData& data, const NnSettings& s) {
+  const PlateauTable& means = data.means;
+  std::vector<PlateauMoments> moments(means.rows.size());
+  {
+    PlateauSpans spans(means);
+    data.replay_log([&](const RateLog& b) {
+      spans.rows_of(b, [&](std::size_t k, std::size_t first, std::size_t last) {
+        for (std::size_t r = first; r < last; ++r)
+          moments[k].add(Eigen::Vector3d(b.raw_dps(0)[r], b.raw_dps(1)[r], b.raw_dps(2)[r]));
+      });
+    });
+  }
+  Rng rng(s.seed, Stream::nn_division);
+  const std::vector<int> by_plateau = divide_units(means.rows.size(), s, rng, means.label());
+  MinMaxScaling in, out;
+  in.min = Eigen::VectorXd::Constant(3, std::numeric_limits<double>::infinity());
+  in.max = -in.min;
+  out.min = in.min;
+  out.max = in.max;
+  for (std::size_t k = 0; k < means.rows.size(); ++k) {
+    if (by_plateau[k] != 0 || moments[k].n == 0) continue;
+    in.min = in.min.cwiseMin(moments[k].low);
+    in.max = in.max.cwiseMax(moments[k].high);
+    out.min = out.min.cwiseMin(means.rows[k].true_dps);
+    out.max = out.max.cwiseMax(means.rows[k].true_dps);
+  }
+  std::vector<GroupStatistics> groups;
+  NnFit fit;
+  std::size_t counts[3] = {0, 0, 0};
+  for (std::size_t k = 0; k < means.rows.size(); ++k) {
+    const PlateauMoments& m = moments[k];
+    if (m.n == 0) continue;
+    Eigen::Vector3d scale;
+    for (int r = 0; r < 3; ++r) {
+      const double range = in.max[r] - in.min[r];
+      scale[r] = range > 0 ? 2.0 / range : 0.0;
+    }
+    GroupStatistics g;
+    g.total = static_cast<double>(m.n);
+    g.mean = unit_of(in, m.mean);
+    g.scatter = scale.asDiagonal() * m.scatter * scale.asDiagonal();
+    g.target = unit_of(out, means.rows[k].true_dps);
+    g.subset = by_plateau[k];
+    groups.push_back(std::move(g));
+    counts[by_plateau[k]] += m.n;
+  }
+  if (groups.empty()) throw_at(means.label(), 0, "no samples of the log fall in the plateaus' time spans");
+  train_restarts(fit, group_points(groups), in, out, s);
+  fit.model->train_count = counts[0];
+  fit.model->val_count = counts[1];
+  fit.model->test_count = counts[2];
+  // The plot's samples: the log read again, block by block.
+  fit.replay = [replay = data.replay_log, means, by_plateau](const SampleVisitor& visit) {
+    PlateauSpans spans(means);
+    Eigen::MatrixXd raw, target;
+    std::vector<int> subset;
+    replay([&](const RateLog& b) {
+      std::size_t n = 0;
+      spans.rows_of(b, [&](std::size_t, std::size_t first, std::size_t last) { n += last - first; });
+      if (n == 0) return;
+      raw.resize(3, static_cast<Eigen::Index>(n));
+      target.resize(3, static_cast<Eigen::Index>(n));
+      subset.clear();
+      Eigen::Index c = 0;
+      PlateauSpans again(means);
+      again.rows_of(b, [&](std::size_t k, std::size_t first, std::size_t last) {
+        for (std::size_t r = first; r < last; ++r, ++c) {
+          for (int a = 0; a < 3; ++a) raw(a, c) = b.raw_dps(a)[r];
+          target.col(c) = means.rows[k].true_dps;
+          subset.push_back(by_plateau[k]);
+        }
+      });
+      visit(raw, target, subset);
+    });
+  };
+  return fit;
+}
+
+}  // namespace
+
 NnFit fit_nn(const FitData& data, const NnSettings& s) {
   const PlateauTable& means = data.means;
   if (means.rows.empty()) throw Error("no plateaus to train the network on");
+  if (!data.log && data.replay_log && s.samples == TrainingSamples::raw && s.raw_loss == RawLoss::statistics &&
+      s.divide == Division::plateau && s.decimate == 1)
+    return fit_nn_streamed(data, s);
   Samples samples = gather_samples(data, s);
   const auto n = static_cast<std::size_t>(samples.raw.cols());
   Rng rng(s.seed, Stream::nn_division);
@@ -486,29 +657,16 @@ NnFit fit_nn(const FitData& data, const NnSettings& s) {
   fit.raw_dps = std::move(samples.raw);
   fit.true_dps = std::move(samples.target);
   fit.subset = std::move(subset);
-  std::vector<int> sizes = {3};
-  sizes.insert(sizes.end(), s.hidden.begin(), s.hidden.end());
-  sizes.push_back(3);
-  std::unique_ptr<NnModel> best;
-  std::vector<double> restart_scores;
-  for (int r = 0; r < s.restarts; ++r) {
-    Network net(sizes);
-    net.initialise(s.seed + static_cast<std::uint64_t>(r));
-    TrainSummary summary = train(net, d, s.train);
-    restart_scores.push_back(summary.best_val_mse);
-    if (!best || summary.best_val_mse < best->training.best_val_mse) {
-      best = std::make_unique<NnModel>(std::move(net), in, out);
-      best->training = std::move(summary);
-    }
-  }
-  fit.scaled = std::move(d);
-  best->settings = s;
-  best->restart_best_val_mse = restart_scores;
-  best->train_count = static_cast<std::size_t>(std::count(fit.subset.begin(), fit.subset.end(), 0));
-  best->val_count = static_cast<std::size_t>(std::count(fit.subset.begin(), fit.subset.end(), 1));
-  best->test_count = static_cast<std::size_t>(std::count(fit.subset.begin(), fit.subset.end(), 2));
-  fit.model = std::move(best);
+  train_restarts(fit, std::move(d), in, out, s);
+  fit.model->train_count = static_cast<std::size_t>(std::count(fit.subset.begin(), fit.subset.end(), 0));
+  fit.model->val_count = static_cast<std::size_t>(std::count(fit.subset.begin(), fit.subset.end(), 1));
+  fit.model->test_count = static_cast<std::size_t>(std::count(fit.subset.begin(), fit.subset.end(), 2));
   return fit;
+}
+
+void for_each_sample_block(const NnFit& fit, const SampleVisitor& visit) {
+  if (fit.raw_dps.cols() == 0 && fit.replay) return fit.replay(visit);
+  visit(fit.raw_dps, fit.true_dps, fit.subset);
 }
 
 ModelType nn_model_type() {

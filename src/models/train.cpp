@@ -142,22 +142,36 @@ TrainingData summarise_groups(const TrainingData& d, const std::vector<std::size
     for (Eigen::Index c = 0; c < n_in; ++c)
       for (Eigen::Index r = c; r < n_in; ++r) cov[g](r, c) += w * delta[r] * delta[c];
   }
-  TrainingData out;
-  const Eigen::Index points = 2 * n_in * static_cast<Eigen::Index>(groups);
-  out.inputs.resize(n_in, points);
-  out.targets.resize(d.targets.rows(), points);
-  Eigen::Index k = 0;
+  std::vector<GroupStatistics> stats(groups);
   for (std::size_t g = 0; g < groups; ++g) {
-    const Eigen::MatrixXd c = cov[g].selfadjointView<Eigen::Lower>().toDenseMatrix() / total[g];
+    stats[g].total = total[g];
+    stats[g].mean = std::move(mean[g]);
+    stats[g].scatter = std::move(cov[g]);
+    stats[g].target = d.targets.col(first[g]);
+    stats[g].subset = d.subset[static_cast<std::size_t>(first[g])];
+  }
+  return group_points(stats);
+}
+
+TrainingData group_points(const std::vector<GroupStatistics>& groups) {
+  TrainingData out;
+  if (groups.empty()) return out;
+  const Eigen::Index n_in = groups.front().mean.size();
+  const Eigen::Index points = 2 * n_in * static_cast<Eigen::Index>(groups.size());
+  out.inputs.resize(n_in, points);
+  out.targets.resize(groups.front().target.size(), points);
+  Eigen::Index k = 0;
+  for (const GroupStatistics& g : groups) {
+    const Eigen::MatrixXd c = g.scatter.selfadjointView<Eigen::Lower>().toDenseMatrix() / g.total;
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c);
     for (Eigen::Index j = 0; j < n_in; ++j) {
       const Eigen::VectorXd offset =
           std::sqrt(static_cast<double>(n_in) * std::max(0.0, eig.eigenvalues()[j])) * eig.eigenvectors().col(j);
       for (const double sign : {1.0, -1.0}) {
-        out.inputs.col(k) = mean[g] + sign * offset;
-        out.targets.col(k) = d.targets.col(first[g]);
-        out.subset.push_back(d.subset[static_cast<std::size_t>(first[g])]);
-        out.weight.push_back(total[g] / static_cast<double>(2 * n_in));
+        out.inputs.col(k) = g.mean + sign * offset;
+        out.targets.col(k) = g.target;
+        out.subset.push_back(g.subset);
+        out.weight.push_back(g.total / static_cast<double>(2 * n_in));
         ++k;
       }
     }

@@ -193,7 +193,7 @@ Reproduction reproduce(const PaperTables& t, const ReproduceOptions& o) {
   for (int s = 0; s < o.seeds; ++s) {
     NnSettings settings;
     settings.seed = o.seed + static_cast<std::uint64_t>(s);
-    const NnFit fit = fit_nn(FitData{means, nullptr}, settings);
+    const NnFit fit = fit_nn(FitData{means, nullptr, {}}, settings);
     for (std::size_t g = 0; g < t.validation.size(); ++g) {
       const double w = fit.model->rate_dps(r.raw_used_dps[g])[0];
       x[g].push_back(w);

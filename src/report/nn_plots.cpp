@@ -23,14 +23,15 @@ struct Bin {
 };
 using BinKey = std::tuple<int, int, long long>;  // subset (3: all), component, target bin
 
-// Every output of the network through the batch path at once, 3 x n.
-Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> outputs_of(const NnFit& fit) {
-  const std::size_t n = static_cast<std::size_t>(fit.raw_dps.cols());
-  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> raw = fit.raw_dps;
+// Every output of the network for raw (3 x n) through the batch path at once, 3 x n.
+Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> outputs_of(const NnModel& model,
+                                                                                  const Eigen::MatrixXd& raw_dps) {
+  const std::size_t n = static_cast<std::size_t>(raw_dps.cols());
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> raw = raw_dps;
   const double* in[3] = {raw.row(0).data(), raw.row(1).data(), raw.row(2).data()};
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> out(3, static_cast<Eigen::Index>(n));
   double* o[3] = {out.row(0).data(), out.row(1).data(), out.row(2).data()};
-  fit.model->rate_dps_batch(in, o, n);
+  model.rate_dps_batch(in, o, n);
   return out;
 }
 
@@ -40,27 +41,30 @@ PlotResult write_nn_plots(const NnFit& fit, const std::string& base) {
   PlotResult result;
   const NnModel& model = *fit.model;
   const char* names[] = {"Training", "Validation", "Test", "All"};
-  const std::size_t n = static_cast<std::size_t>(fit.raw_dps.cols());
-  const auto outputs = outputs_of(fit);
   // R and the regression line from every sample; the points drawn from their bins.
   RunningRegression lines[4];
   std::map<BinKey, Bin> bins;
-  for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) {
-      const double target = fit.true_dps(k, static_cast<Eigen::Index>(i));
-      const double out = outputs(k, static_cast<Eigen::Index>(i));
-      const int s = fit.subset[i];
-      const auto key = static_cast<long long>(std::llround(target / kTargetBinDps));
-      for (int subset : {s, 3}) {
-        lines[subset].add(target, out);
-        Bin& b = bins[{subset, k, key}];
-        b.target.add(target);
-        b.output.add(out);
-        b.residual.add(out - target);
-        b.low = std::min(b.low, out);
-        b.high = std::max(b.high, out);
-      }
-    }
+  for_each_sample_block(
+      fit, [&](const Eigen::MatrixXd& raw_dps, const Eigen::MatrixXd& true_dps, const std::vector<int>& subset) {
+        const std::size_t n = static_cast<std::size_t>(raw_dps.cols());
+        const auto outputs = outputs_of(model, raw_dps);
+        for (std::size_t i = 0; i < n; ++i)
+          for (int k = 0; k < 3; ++k) {
+            const double target = true_dps(k, static_cast<Eigen::Index>(i));
+            const double out = outputs(k, static_cast<Eigen::Index>(i));
+            const int s = subset[i];
+            const auto key = static_cast<long long>(std::llround(target / kTargetBinDps));
+            for (int set : {s, 3}) {
+              lines[set].add(target, out);
+              Bin& b = bins[{set, k, key}];
+              b.target.add(target);
+              b.output.add(out);
+              b.residual.add(out - target);
+              b.low = std::min(b.low, out);
+              b.high = std::max(b.high, out);
+            }
+          }
+      });
   std::string reg =
       "# subset component target_dps output_mean_dps output_min_dps output_max_dps samples residual_mean_dps "
       "residual_sd_dps\n# subset 0 training, 1 validation, 2 test, 3 all; component 0, 1, 2: x, y, z; one row per "

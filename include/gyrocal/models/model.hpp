@@ -66,11 +66,16 @@ Eigen::Vector3d compensated_rate_dps(const Model& model,
                                      const Eigen::Vector3d& raw_dps,
                                      const Eigen::Vector3d* accel_mps2);
 
+// Calls visit with each block of a log's rows in order, reading the log again on every call.
+using LogReplay = std::function<void(const std::function<void(const RateLog& block)>& visit)>;
+
 // What a model is fitted to: the plateau means, and the log they came from when there is one
-// (for models that train on every raw sample inside the plateaus).
+// (for models that train on every raw sample inside the plateaus): in memory, or to be read again
+// in blocks (the network on raw samples as per-plateau statistics streams it).
 struct FitData {
   PlateauTable means;
   const RateLog* log = nullptr;
+  LogReplay replay_log;
 };
 
 struct ModelType {

@@ -147,6 +147,18 @@ struct TrainingData {
 // Neural Computation 7(1), 1995). Groups are in the order of their first sample.
 TrainingData summarise_groups(const TrainingData& samples, const std::vector<std::size_t>& group);
 
+// One group's sufficient statistics, in unit scaling: its total weight, mean, the lower triangle
+// of sum w (x - mean)(x - mean)^T, its target and subset.
+struct GroupStatistics {
+  double total = 0;
+  Eigen::VectorXd mean;
+  Eigen::MatrixXd scatter;
+  Eigen::VectorXd target;
+  int subset = 0;
+};
+// The 2 n_in weighted points of each group, as summarise_groups makes them (the groups in order).
+TrainingData group_points(const std::vector<GroupStatistics>& groups);
+
 // Trains net in place, starting from its current weights; returns the weights of the best
 // validation epoch in net.
 TrainSummary train(Network& net, const TrainingData& data, const TrainOptions& options);

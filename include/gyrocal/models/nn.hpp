@@ -110,16 +110,26 @@ class NnModel final : public Model {
   std::shared_ptr<const internal::FoldedNetwork> folded_;
 };
 
+// Samples in deg/s, one per column: raw (3 x m), their targets (3 x m) and subsets.
+using SampleVisitor = std::function<void(
+    const Eigen::MatrixXd& raw_dps, const Eigen::MatrixXd& true_dps, const std::vector<int>& subset)>;
+
 // The samples a network was trained on, in deg/s, and their subsets (for the regression plot).
 struct NnFit {
   std::unique_ptr<NnModel> model;
-  Eigen::MatrixXd raw_dps;   // 3 x N
+  Eigen::MatrixXd raw_dps;   // 3 x N; empty when the samples were streamed from the log
   Eigen::MatrixXd true_dps;  // 3 x N
   std::vector<int> subset;   // 0 train, 1 validation, 2 test
   // What the network was trained on, in unit scaling: the same samples, or with raw samples and
   // RawLoss::statistics their groups' weighted points.
   TrainingData scaled;
+  // A streamed fit's samples, read from the log again (for_each_sample_block calls it).
+  std::function<void(const SampleVisitor&)> replay;
 };
+
+// Every sample of a fit, in blocks: raw_dps, true_dps and subset at once, or a streamed fit's
+// block by block from its log.
+void for_each_sample_block(const NnFit& fit, const SampleVisitor& visit);
 
 NnFit fit_nn(const FitData& data, const NnSettings& settings);
 

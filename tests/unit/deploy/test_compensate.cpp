@@ -58,7 +58,7 @@ TEST(Compensate, FileAndMemoryAgreeForTheLinearModel) {
 
 TEST(Compensate, FileAndMemoryAgreeForTheNetwork) {
   const Fixture f;
-  const NnFit nn = fit_nn(FitData{f.means, nullptr}, NnSettings{});
+  const NnFit nn = fit_nn(FitData{f.means, nullptr, {}}, NnSettings{});
   expect_file_matches_memory(*nn.model, f.log, "nn");
 }
 
@@ -66,7 +66,7 @@ TEST(Compensate, FileAndMemoryAgreeForTheNetwork) {
 // (the network's batch prediction, the formatting pieces and the log writer alike).
 TEST(Compensate, OneThreadGivesTheSameBytesAsAll) {
   const Fixture f;
-  const NnFit nn = fit_nn(FitData{f.means, nullptr}, NnSettings{});
+  const NnFit nn = fit_nn(FitData{f.means, nullptr, {}}, NnSettings{});
   const auto dir = test::temp_dir("compensate-threads");
   const std::string in = (dir / "in.csv").string();
   write_log(in, f.log, "", 1);

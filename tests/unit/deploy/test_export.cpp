@@ -29,7 +29,7 @@ struct Models {
     v.push_back(std::make_unique<AsymmetricLinearModel>(fit_linear_asym(means)));
     v.push_back(std::make_unique<PolynomialModel>(fit_poly(means, 5)));
     v.push_back(std::make_unique<TableModel>(fit_table(means)));
-    v.push_back(std::move(fit_nn(FitData{means, nullptr}, NnSettings{}).model));
+    v.push_back(std::move(fit_nn(FitData{means, nullptr, {}}, NnSettings{}).model));
     return v;
   }();
 };

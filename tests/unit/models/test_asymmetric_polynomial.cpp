@@ -60,8 +60,8 @@ TEST(LinearVariants, FilesReadBackExactlyAndBadInputIsRefused) {
   const PlateauTable means = simulated_means(load_device("mpu6050"), 75);
   const auto dir = test::temp_dir("variants");
   for (const char* name : {"linear-asym", "poly"}) {
-    const auto model =
-        find_model_type(name).fit(FitData{means, nullptr}, name == std::string("poly") ? Json{{"degree", 5}} : Json());
+    const auto model = find_model_type(name).fit(FitData{means, nullptr, {}},
+                                                 name == std::string("poly") ? Json{{"degree", 5}} : Json());
     const std::string path = (dir / (std::string(name) + ".json")).string();
     save_model(path, *model);
     const auto back = load_model(path);

@@ -119,7 +119,7 @@ PlateauTable cubic_means(int points) {
 TEST(Network, LearnsASmoothNonlinearMap) {
   NnSettings s;
   s.restarts = 3;
-  const NnFit fit = fit_nn(FitData{cubic_means(81), nullptr}, s);
+  const NnFit fit = fit_nn(FitData{cubic_means(81), nullptr, {}}, s);
   // Checked between the training points, where the network never saw a sample. A straight line
   // misses this curve by up to 3 deg/s; the network must be within 0.05 deg/s (0.06 % of the range).
   double worst = 0;
@@ -132,7 +132,7 @@ TEST(Network, LearnsASmoothNonlinearMap) {
 }
 
 TEST(Network, LevenbergMarquardtNeverRaisesTheTrainingError) {
-  const NnFit fit = fit_nn(FitData{cubic_means(41), nullptr}, NnSettings{});
+  const NnFit fit = fit_nn(FitData{cubic_means(41), nullptr, {}}, NnSettings{});
   const auto& epochs = fit.model->training.epochs;
   ASSERT_GT(epochs.size(), 3u);
   for (std::size_t k = 1; k < epochs.size(); ++k) EXPECT_LE(epochs[k].train_mse, epochs[k - 1].train_mse) << k;
@@ -145,7 +145,7 @@ TEST(Network, EarlyStoppingReturnsTheBestValidationEpoch) {
   for (Plateau& p : t.rows) p.raw_dps[0] += 0.8 * rng.normal();
   NnSettings s;
   s.hidden = {12};
-  const NnFit fit = fit_nn(FitData{t, nullptr}, s);
+  const NnFit fit = fit_nn(FitData{t, nullptr, {}}, s);
   const TrainSummary& tr = fit.model->training;
   EXPECT_EQ(tr.stop_reason, StopReason::validation);
   EXPECT_EQ(tr.stop_text(), "validation error did not improve for 6 epochs");
@@ -159,6 +159,62 @@ TEST(Network, EarlyStoppingReturnsTheBestValidationEpoch) {
   EXPECT_GT(subset_mse(fit.model->network(), fit.scaled, 1), 0.0);
 }
 
+// The network on raw samples as per-plateau statistics, the log streamed in blocks (read once for
+// the statistics, again for the plot's samples), against the same fit with the log in memory: the
+// same groups to rounding, so the same network to far below the noise, the same counts, and the
+// same samples replayed.
+TEST(Network, RawStatisticsFromAStreamedLogMatchTheLogInMemory) {
+  SeriesPlanOptions po;
+  po.timing.hold_s = 6;
+  const RatePlan plan = make_series_plan(po);
+  const RateLog log = simulate(plan, load_device("paper"));
+  const SegmentResult seg = segment(log, &plan);
+  NnSettings s;
+  s.samples = TrainingSamples::raw;
+  s.divide = Division::plateau;
+  s.train.max_epochs = 40;
+  const NnFit memory = fit_nn(FitData{seg.table, &log, {}}, s);
+  int passes = 0;
+  const LogReplay replay = [&](const std::function<void(const RateLog&)>& visit) {
+    ++passes;
+    RateLog shell = log;
+    for (auto& c : shell.columns) c.clear();
+    for (std::size_t first = 0; first < log.rows(); first += 997) {  // blocks that cut the plateaus
+      RateLog block = shell;
+      const std::size_t last = std::min(log.rows(), first + 997);
+      for (std::size_t j = 0; j < log.columns.size(); ++j)
+        block.columns[j].assign(log.columns[j].begin() + static_cast<std::ptrdiff_t>(first),
+                                log.columns[j].begin() + static_cast<std::ptrdiff_t>(last));
+      visit(block);
+    }
+  };
+  const NnFit streamed = fit_nn(FitData{seg.table, nullptr, replay}, s);
+  EXPECT_EQ(passes, 1);
+  EXPECT_EQ(streamed.raw_dps.cols(), 0);  // nothing held
+  ASSERT_EQ(streamed.scaled.inputs.cols(), memory.scaled.inputs.cols());
+  EXPECT_LT((streamed.scaled.inputs - memory.scaled.inputs).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(streamed.scaled.subset, memory.scaled.subset);
+  EXPECT_EQ(streamed.model->train_count, memory.model->train_count);
+  EXPECT_EQ(streamed.model->val_count, memory.model->val_count);
+  EXPECT_EQ(streamed.model->test_count, memory.model->test_count);
+  EXPECT_EQ(streamed.model->training.epochs.size(), memory.model->training.epochs.size());
+  EXPECT_LT((streamed.model->network().parameters() - memory.model->network().parameters()).cwiseAbs().maxCoeff(),
+            1e-6);
+  // The plot's samples: every one, in the log's order, with its target and subset.
+  Eigen::Index n = 0;
+  bool same = true;
+  for_each_sample_block(streamed,
+                        [&](const Eigen::MatrixXd& raw, const Eigen::MatrixXd& target, const std::vector<int>& subset) {
+                          for (Eigen::Index i = 0; i < raw.cols(); ++i, ++n)
+                            same = same && n < memory.raw_dps.cols() && raw.col(i) == memory.raw_dps.col(n) &&
+                                   target.col(i) == memory.true_dps.col(n) &&
+                                   subset[static_cast<std::size_t>(i)] == memory.subset[static_cast<std::size_t>(n)];
+                        });
+  EXPECT_EQ(passes, 2);
+  EXPECT_EQ(n, memory.raw_dps.cols());
+  EXPECT_TRUE(same);
+}
+
 TEST(Network, SameSeedSameWeightsWhateverTheThreads) {
   SeriesPlanOptions po;
   po.timing.hold_s = 6;
@@ -170,13 +226,13 @@ TEST(Network, SameSeedSameWeightsWhateverTheThreads) {
   s.divide = Division::plateau;
   s.train.max_epochs = 15;
   s.train.threads = 1;
-  const NnFit a = fit_nn(FitData{seg.table, &log}, s);
+  const NnFit a = fit_nn(FitData{seg.table, &log, {}}, s);
   s.train.threads = 2;
-  const NnFit b = fit_nn(FitData{seg.table, &log}, s);
+  const NnFit b = fit_nn(FitData{seg.table, &log, {}}, s);
   EXPECT_GT(a.raw_dps.cols(), 10000);  // several accumulation chunks
   EXPECT_EQ(a.model->network().parameters(), b.model->network().parameters());
   s.seed = 2;
-  const NnFit c = fit_nn(FitData{seg.table, &log}, s);
+  const NnFit c = fit_nn(FitData{seg.table, &log, {}}, s);
   EXPECT_NE(a.model->network().parameters(), c.model->network().parameters());
   // Whole plateaus are held out: all samples of one true rate vector share one subset.
   std::map<std::tuple<double, double, double>, std::set<int>> subsets;
@@ -193,7 +249,7 @@ TEST(Network, SameSeedSameWeightsWhateverTheThreads) {
 TEST(Network, ModelFileReadsBackExactly) {
   NnSettings s;
   s.restarts = 2;
-  const NnFit fit = fit_nn(FitData{cubic_means(31), nullptr}, s);
+  const NnFit fit = fit_nn(FitData{cubic_means(31), nullptr, {}}, s);
   const auto dir = test::temp_dir("nnmodel");
   const std::string path = (dir / "nn.json").string();
   save_model(path, *fit.model);
@@ -215,7 +271,7 @@ TEST(Network, ModelFileReadsBackExactly) {
 }
 
 TEST(Network, BadSettingsAreRefusedClearly) {
-  const FitData data{cubic_means(69), nullptr};
+  const FitData data{cubic_means(69), nullptr, {}};
   test::expect_error(
       [&] {
         fit_nn(data, NnSettings::from_json({{"hidden", {0}}}));
@@ -240,7 +296,7 @@ TEST(Network, BadSettingsAreRefusedClearly) {
       {"needs the log"}, ErrorKind::usage);
   test::expect_error(
       [&] {
-        fit_nn(FitData{cubic_means(2), nullptr}, NnSettings{});
+        fit_nn(FitData{cubic_means(2), nullptr, {}}, NnSettings{});
       },
       {"cubic", "subset is empty", "too few plateaus"}, ErrorKind::data);
 }
@@ -248,7 +304,7 @@ TEST(Network, BadSettingsAreRefusedClearly) {
 TEST(Network, GradientDescentTrainersLowerTheError) {
   for (const char* trainer : {"gd", "gdx"}) {
     NnSettings s = NnSettings::from_json({{"trainer", trainer}, {"epochs", 300}, {"max_fail", 1000}});
-    const NnFit fit = fit_nn(FitData{cubic_means(41), nullptr}, s);
+    const NnFit fit = fit_nn(FitData{cubic_means(41), nullptr, {}}, s);
     const auto& e = fit.model->training.epochs;
     EXPECT_LT(e[static_cast<std::size_t>(fit.model->training.best_epoch)].train_mse, 0.5 * e.front().train_mse)
         << trainer;
