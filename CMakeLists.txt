@@ -62,7 +62,7 @@ add_library(gyrocal
   src/log/rate_log.cpp src/log/timing.cpp src/log/csv_parse.cpp src/log/read_log.cpp src/log/write_log.cpp
   src/log/binary_common.cpp src/log/ulog.cpp src/log/dataflash.cpp src/log/rosbag1.cpp src/log/rosbag2.cpp src/log/mcap.cpp
   src/sim/device.cpp src/sim/simulate.cpp src/sim/handheld.cpp
-  src/segment/plateau.cpp src/segment/segment.cpp src/segment/static_detect.cpp
+  src/segment/plan_alignment.cpp src/segment/plateau.cpp src/segment/segment.cpp src/segment/static_detect.cpp
   src/models/model.cpp src/models/linear.cpp src/models/asymmetric.cpp src/models/polynomial.cpp
   src/models/table.cpp src/models/network.cpp src/models/train.cpp src/models/vector_kernels.cpp src/models/predict_kernel.cpp src/models/nn.cpp src/models/registry.cpp src/models/handheld.cpp
   src/evaluate/validate.cpp src/evaluate/compare.cpp src/evaluate/metrics.cpp src/evaluate/turns.cpp src/evaluate/procedures.cpp

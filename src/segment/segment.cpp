@@ -9,6 +9,9 @@
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/stats.hpp"
+#include "gyrocal/log/timing.hpp"
+
+#include "plan_alignment.hpp"
 
 namespace gyrocal {
 
@@ -91,9 +94,7 @@ double sample_rate_hz(Blocks& blocks) {
     }
   blocks.rewind();
   if (t.size() < 2) throw_at(blocks.source(), 0, "the log has fewer than 2 rows");
-  std::vector<double> dt;
-  for (std::size_t r = 1; r < t.size(); ++r) dt.push_back(t[r] - t[r - 1]);
-  const double d = upper_median(dt);
+  const double d = median_interval_s(t);  // the one estimator of the log stage, as static detection and allan
   if (!(d > 0)) throw_at(blocks.source(), 0, "cannot tell the sample rate from column 't'");
   return 1.0 / d;
 }
@@ -138,11 +139,7 @@ struct Accumulated {
 
 double saturation_limit(const SegmentOptions& o) { return o.full_scale_dps * (1 - 1e-9) - 1e-6; }
 
-struct Hold {
-  int axis;
-  double rate_dps;
-  double begin_s, end_s;  // in log time, before the settle margin
-};
+using internal::Hold;
 
 // Turns holds and their windows' sums into plateau rows: saturation, sample count.
 void collect(const std::string& source,
@@ -313,299 +310,21 @@ std::vector<Accumulated> sums_of_holds(Blocks& blocks, const std::vector<Hold>& 
   return sums;
 }
 
-// A rate change: when, on which axis it is largest, and its direction there.
-struct Change {
-  double t_s;
-  int axis;
-  int sign;
-  double size_dps = 0;  // magnitude of the step (planned: the rate)
-};
-
-// The median of a non-negative quantity from a histogram in bounded memory: 200 bins per decade
-// from 1e-12 up (values below, and zero, in a bin of their own), so that the median is known to
-// within 0.6 % (half a bin) however long the log.
-class MedianHistogram {
- public:
-  void add(double v) {
-    ++count_;
-    if (!(v >= kLow)) {
-      ++zero_;
-      return;
-    }
-    const auto bin = static_cast<std::size_t>(std::log10(v / kLow) * kPerDecade);
-    if (bin >= bins_.size()) bins_.resize(bin + 1, 0);
-    ++bins_[bin];
-  }
-  // The value of rank count / 2 (0-based) of the sorted values: the upper median.
-  double upper_median() const {
-    if (count_ == 0) return 0;
-    const std::size_t rank = count_ / 2;
-    if (rank < zero_) return 0;
-    std::size_t seen = zero_;
-    for (std::size_t b = 0; b < bins_.size(); ++b) {
-      seen += bins_[b];
-      if (seen > rank) return kLow * std::pow(10.0, (static_cast<double>(b) + 0.5) / kPerDecade);
-    }
-    return kLow * std::pow(10.0, static_cast<double>(bins_.size()) / kPerDecade);
-  }
-
- private:
-  static constexpr double kLow = 1e-12, kPerDecade = 200;
-  std::vector<std::size_t> bins_;
-  std::size_t zero_ = 0, count_ = 0;
-};
-
-// Rate changes in the gyro signal, found as the log streams by, in memory bounded by a window of
-// the 0.1 s block means: peaks of the difference between the mean output in the half second
-// after and the half second before each block's start, as large as 10 times the noise of that
-// difference (and 0.3 deg/s at the least). The noise of a block mean is from the median
-// absolute successive difference (robust to the steps), from a histogram.
-class ChangeDetector {
- public:
-  explicit ChangeDetector(double sample_rate_hz)
-      : block_(std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(0.1 * sample_rate_hz)))) {}
-
-  void add(const RateLog& b) {
-    const auto& t = b.t_s();
-    const std::vector<double>* g[3] = {&b.raw_dps(0), &b.raw_dps(1), &b.raw_dps(2)};
-    if (!t.empty() && std::isnan(begin_s)) begin_s = t.front();
-    if (!t.empty()) end_s = t.back();
-    for (std::size_t r = 0; r < t.size(); ++r) {
-      if (count_ == 0) first_ = t[r];
-      for (std::size_t i = 0; i < 3; ++i) sum_[i] += (*g[i])[r];
-      if (++count_ == block_) {
-        std::array<double, 3> m;
-        for (std::size_t i = 0; i < 3; ++i) m[i] = sum_[i] / static_cast<double>(block_);
-        add_mean(first_, m);
-        sum_ = {0, 0, 0};
-        count_ = 0;
-      }
-    }
-  }
-
-  // The changes, in time order.
-  std::vector<Change> finish() {
-    if (blocks_ < 2 * kHalf + 2) return {};
-    for (std::size_t p = decided_; p + kHalf <= blocks_; ++p) decide(p);
-    const double threshold = threshold_now();
-    std::vector<Change> out;
-    for (const Change& c : candidates_)
-      if (c.size_dps >= threshold) out.push_back(c);
-    return out;
-  }
-
-  double begin_s = NAN, end_s = NAN;  // the log's first and last sample
-
- private:
-  static constexpr std::size_t kHalf = 5;              // blocks on each side: 0.5 s
-  static constexpr std::size_t kRing = 4 * kHalf + 2;  // blocks kept: enough for a score and its peak test
-  static constexpr std::size_t kMaxCandidates = std::size_t{1} << 16;
-
-  double threshold_now() const {
-    double noise = 0;
-    for (const MedianHistogram& h : noise_) noise = std::max(noise, 1.4826 * h.upper_median() / std::sqrt(2.0));
-    return std::max(kFloorDps, 10.0 * noise * std::sqrt(2.0 / static_cast<double>(kHalf)));
-  }
-
-  void add_mean(double t, const std::array<double, 3>& m) {
-    const std::size_t k = blocks_++;
-    if (k > 0)
-      for (std::size_t i = 0; i < 3; ++i) noise_[i].add(std::abs(m[i] - mean_[(k - 1) % kRing][i]));
-    mean_[k % kRing] = m;
-    t_[k % kRing] = t;
-    score_[k % kRing] = 0;
-    // Block b's score needs the means of b - kHalf .. b + kHalf - 1; its peak test the scores of
-    // b - kHalf .. b + kHalf.
-    if (k + 1 < 2 * kHalf) return;
-    const std::size_t b = k + 1 - kHalf;
-    double s2 = 0;
-    for (std::size_t i = 0; i < 3; ++i) {
-      double after = 0, before = 0;
-      for (std::size_t j = 0; j < kHalf; ++j) {
-        after += mean_[(b + j) % kRing][i];
-        before += mean_[(b - kHalf + j) % kRing][i];
-      }
-      step_[b % kRing][i] = (after - before) / kHalf;
-      s2 += step_[b % kRing][i] * step_[b % kRing][i];
-    }
-    score_[b % kRing] = std::sqrt(s2);
-    if (b >= 2 * kHalf) decide(b - kHalf);
-  }
-
-  // Block p (its score known, and those of the kHalf blocks after it that the log has).
-  void decide(std::size_t p) {
-    decided_ = p + 1;
-    if (p < kHalf) return;
-    const double sp = score_[p % kRing];
-    if (sp < kFloorDps) return;
-    const std::size_t scored_to = blocks_ - kHalf;  // the last block scored
-    for (std::size_t c = p - kHalf; c <= std::min(blocks_ - 1, p + kHalf); ++c) {
-      const double sc = c >= kHalf && c <= scored_to ? score_[c % kRing] : 0.0;
-      if (c != p && !(sc < sp || (sc == sp && c > p))) return;
-    }
-    int axis = 0;
-    const std::array<double, 3>& st = step_[p % kRing];
-    for (int i = 1; i < 3; ++i)
-      if (std::abs(st[static_cast<std::size_t>(i)]) > std::abs(st[static_cast<std::size_t>(axis)])) axis = i;
-    candidates_.push_back({t_[p % kRing], axis, st[static_cast<std::size_t>(axis)] > 0 ? 1 : -1, sp});
-    if (candidates_.size() > kMaxCandidates) {  // a noisy log: the peaks below the noise so far go
-      const double threshold = threshold_now();
-      std::erase_if(candidates_, [&](const Change& c) { return c.size_dps < threshold; });
-    }
-  }
-
-  static constexpr double kFloorDps = 0.3;
-  std::size_t block_;
-  std::array<double, 3> sum_ = {0, 0, 0};
-  std::size_t count_ = 0;
-  double first_ = 0;
-  std::size_t blocks_ = 0, decided_ = 0;
-  std::array<std::array<double, 3>, kRing> mean_{}, step_{};
-  std::array<double, kRing> t_{}, score_{};
-  std::array<MedianHistogram, 3> noise_;
-  std::vector<Change> candidates_;
-};
-
+// The plan placed in the log by the rate changes of one pass over it; refused where the log ends
+// before a hold's window.
 std::vector<Hold> holds_from_plan(
     Blocks& log, double sample_rate_hz, const RatePlan& plan, const SegmentOptions& options, SegmentResult& result) {
-  std::vector<Hold> holds;
-  std::vector<Change> planned;  // nominal changes at the ramp centres
-  for (const PlanPhase& ph : plan_timeline(plan)) {
-    const PlanStep& s = plan.steps[ph.step];
-    const int axis = axis_index(s.frame);
-    const int sign = s.rate_dps > 0 ? 1 : -1;
-    if (ph.kind == PhaseKind::hold) holds.push_back({axis, s.rate_dps, ph.start_s, ph.end_s});
-    if (s.rate_dps == 0) continue;
-    const double size = std::abs(s.rate_dps);
-    if (ph.kind == PhaseKind::ramp_up) planned.push_back({0.5 * (ph.start_s + ph.end_s), axis, sign, size});
-    if (ph.kind == PhaseKind::ramp_down) planned.push_back({0.5 * (ph.start_s + ph.end_s), axis, -sign, size});
-  }
-  ChangeDetector means(sample_rate_hz);
-  while (const RateLog* b = log.next()) means.add(*b);
-  const std::vector<Change> detected = means.finish();
-  result.changes_detected = detected.size();
-  result.changes_planned = planned.size();
-  if (planned.empty() || detected.empty())
-    throw_at(log.source(), 0,
-             fmt::format("cannot place the plan in the log: the plan has {} rate changes and the gyro signal shows {}; "
-                         "a log without wx,wy,wz needs visible rate changes",
-                         planned.size(), detected.size()));
-  // Vote: the offset that lines up the most planned changes with detected ones of the same axis
-  // and direction, within 1 s. Axis and direction keep a shift by one step or one frame (whose
-  // timing repeats) from scoring.
-  auto same_kind = [](const Change& a, const Change& b) { return a.axis == b.axis && a.sign == b.sign; };
-  std::vector<double> offsets;
-  offsets.reserve(planned.size() * detected.size() / 3);
-  for (const Change& d : detected)
-    for (const Change& p : planned)
-      if (same_kind(d, p)) offsets.push_back(d.t_s - p.t_s);
-  if (offsets.empty())
-    throw_at(log.source(), 0,
-             "cannot place the plan in the log: no rate change in the gyro signal has the axis and "
-             "direction of a planned one");
-  std::sort(offsets.begin(), offsets.end());
-  std::size_t best = 0, best_lo = 0, lo = 0;
-  for (std::size_t hi = 0; hi < offsets.size(); ++hi) {
-    while (offsets[hi] - offsets[lo] > 1.0) ++lo;
-    if (hi - lo + 1 > best) best = hi - lo + 1, best_lo = lo;
-  }
-  std::vector<double> window(offsets.begin() + static_cast<long>(best_lo),
-                             offsets.begin() + static_cast<long>(best_lo + best));
-  const double offset0 = upper_median(window);
-  // Match each planned change to the nearest detected one of its kind and fit log = offset + scale * plan.
-  std::vector<std::pair<double, double>> pairs;
-  std::vector<bool> explained(detected.size(), false);  // detected changes matched to a planned one
-  for (const Change& p : planned) {
-    const double expect = offset0 + p.t_s;
-    auto nearest = detected.end();
-    for (auto it = std::lower_bound(detected.begin(), detected.end(), expect - 1.0,
-                                    [](const Change&c, double v) { return c.t_s < v; });
-         it != detected.end() && it->t_s <= expect + 1.0; ++it)
-      if (same_kind(*it, p) &&
-          (nearest == detected.end() || std::abs(it->t_s - expect) < std::abs(nearest->t_s - expect)))
-        nearest = it;
-    if (nearest == detected.end()) continue;
-    pairs.emplace_back(p.t_s, nearest->t_s);
-    explained[static_cast<std::size_t>(nearest - detected.begin())] = true;
-  }
-  double offset = offset0, scale = 1.0;
-  if (pairs.size() >= 3 && pairs.back().first - pairs.front().first > 10.0) {
-    double mp = 0, md = 0;
-    for (auto& [p, d] : pairs) mp += p, md += d;
-    mp /= static_cast<double>(pairs.size());
-    md /= static_cast<double>(pairs.size());
-    double spp = 0, spd = 0;
-    for (auto& [p, d] : pairs) spp += (p - mp) * (p - mp), spd += (p - mp) * (d - md);
-    scale = spd / spp;
-    offset = md - scale * mp;
-  }
-  double ss = 0;
-  for (auto& [p, d] : pairs) ss += (d - offset - scale * p) * (d - offset - scale * p);
-  result.changes_matched = pairs.size();
-  result.alignment_rms_s = pairs.empty() ? 0 : std::sqrt(ss / static_cast<double>(pairs.size()));
-  result.offset_s = offset;
-  result.clock_scale = scale;
-  const std::size_t needed = std::min<std::size_t>(3, planned.size());
-  if (pairs.size() < needed || std::abs(scale - 1) > 0.01)
-    throw_at(
-        log.source(), 0,
-        fmt::format("cannot place the plan in the log: {} of {} planned rate changes match the {} found in the gyro "
-                    "signal (clock scale {:.5f}); is this the plan the log was recorded with?",
-                    pairs.size(), planned.size(), detected.size(), scale));
-  // The plan must explain the log: at least half of the planned rate changes found, and at least
-  // half of the large rate changes found (as large as the median planned one or larger) explained
-  // by the plan. Blind or erratic low rates leave some planned changes unseen and a wandering
-  // low-rate gain adds small ones, but a wrong plan, a wrong log or a clock that runs at another
-  // rate fails one of the two by far.
-  std::vector<double> sizes;
-  for (const Change& p : planned) sizes.push_back(p.size_dps);
-  const double large_dps = 0.5 * upper_median(sizes);
-  std::size_t large = 0, large_explained = 0;
-  for (std::size_t k = 0; k < detected.size(); ++k) {
-    if (detected[k].size_dps < large_dps) continue;
-    ++large;
-    large_explained += explained[k];
-  }
-  // Planned changes past either end of the log are not counted: a log shorter than its plan is
-  // reported as such when the plateaus are placed.
-  const double log_begin_s = means.begin_s, log_end_s = means.end_s;
-  std::size_t planned_inside = 0;
-  for (const Change& p : planned) {
-    const double t = offset + scale * p.t_s;
-    if (t >= log_begin_s && t <= log_end_s) ++planned_inside;
-  }
-  const bool few_planned = pairs.size() * 2 < planned_inside;
-  const bool few_explained = large_explained * 2 < large;
-  if (few_planned || few_explained) {
-    const double plan_span = planned.back().t_s - planned.front().t_s;
-    const double log_span = detected.back().t_s - detected.front().t_s;
-    const std::string cause =
-        plan_span > 0 && std::abs(log_span / plan_span - 1) > 0.05
-            ? fmt::format(
-                  "the log's rate changes span {:.1f} s and the plan's {:.1f} s (ratio {:.3f}): a clock scale "
-                  "of the log's time column, a different plan or a different log",
-                  log_span, plan_span, log_span / plan_span)
-            : "a different plan or a different log";
-    const std::string text = fmt::format(
-        "the plan explains too few of the log's rate changes: {} of {} planned changes match one found in the gyro "
-        "signal, and {} of the {} changes of {:g} deg/s or more found there are planned (at least half of each must "
-        "match); likely cause: {}",
-        pairs.size(), planned_inside, large_explained, large, large_dps, cause);
-    if (!options.accept_plan_mismatch) throw_at(log.source(), 0, text + "; --accept-plan-mismatch segments anyway");
-    result.warnings.push_back(text + "; segmented anyway (--accept-plan-mismatch)");
-  }
-  for (Hold& h : holds) {
-    h.begin_s = offset + scale * h.begin_s;
-    h.end_s = offset + scale * h.end_s;
-  }
+  internal::ChangeDetector detector(sample_rate_hz);
+  while (const RateLog* b = log.next()) detector.add(*b);
+  std::vector<Hold> holds = internal::align_plan(plan, detector, options, log.source(), result);
   for (std::size_t k = 0; k < holds.size(); ++k) {
     const Hold& h = holds[k];
     const double t0 = h.begin_s + options.settle_s, t1 = h.end_s - options.settle_s;
-    if (t1 > log_end_s)
+    if (t1 > detector.end_s)
       throw_at(
           log.source(), 0,
           fmt::format("the log ends at t = {:.2f} s but {} needs data until {:.2f} s: the log is shorter than the plan",
-                      log_end_s, describe(k, h.axis, h.rate_dps, t0, t1), t1));
+                      detector.end_s, describe(k, h.axis, h.rate_dps, t0, t1), t1));
   }
   return holds;
 }

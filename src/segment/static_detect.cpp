@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/log/timing.hpp"
 
 namespace gyrocal {
 
@@ -31,10 +32,10 @@ struct Moments {
   }
 };
 
+// From the median interval, which a gap or a dropout does not move (a mean over the span would).
 double sample_rate(const RateLog& log) {
-  const std::vector<double>& t = log.t_s();
-  if (t.size() < 2) return 0;
-  return static_cast<double>(t.size() - 1) / (t.back() - t.front());
+  const double dt = median_interval_s(log.t_s());
+  return dt > 0 ? 1.0 / dt : 0;
 }
 
 }  // namespace
