@@ -55,7 +55,7 @@ configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/includ
 # The library by stage, in pipeline order (docs/architecture.md); each folder of src/ mirrors the
 # one of include/gyrocal/ and may include only the stages before it (tests/check_layering.sh).
 add_library(gyrocal
-  src/core/error.cpp src/core/files.cpp src/core/signals.cpp src/core/input_file.cpp src/core/buffer.cpp src/core/json.cpp src/core/random.cpp
+  src/core/error.cpp src/core/files.cpp src/core/number_text.cpp src/core/signals.cpp src/core/input_file.cpp src/core/buffer.cpp src/core/json.cpp src/core/random.cpp
   src/core/stats.cpp src/core/lsq.cpp src/core/parallel.cpp src/core/text.cpp src/core/csv_table.cpp src/core/text_table.cpp
   src/core/builtin_data.cpp src/core/sha256.cpp src/core/lm.cpp
   src/plan/series.cpp src/plan/plan.cpp src/plan/procedure.cpp

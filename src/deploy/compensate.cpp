@@ -10,6 +10,7 @@
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/number_text.hpp"
 #include "gyrocal/core/parallel.hpp"
 
 namespace gyrocal {

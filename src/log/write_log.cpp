@@ -3,6 +3,7 @@
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/number_text.hpp"
 #include "gyrocal/core/parallel.hpp"
 #include "gyrocal/log/log.hpp"
 

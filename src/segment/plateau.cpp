@@ -4,6 +4,7 @@
 #include "gyrocal/core/csv_table.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/number_text.hpp"
 
 namespace gyrocal {
 

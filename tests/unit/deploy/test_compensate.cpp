@@ -4,6 +4,7 @@
 #include <iterator>
 
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/number_text.hpp"
 #include "gyrocal/deploy/compensate.hpp"
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/models/nn.hpp"

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/number_text.hpp"
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/log/log.hpp"
 #include "gyrocal/log/timing.hpp"
