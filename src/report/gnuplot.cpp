@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <pthread.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -49,21 +50,31 @@ Run run_gnuplot(const std::string& folder, const std::string& script) {
     ::_exit(127);
   }
   ::close(pipe_fds[0]);
-  // gnuplot ending early must not end this program with SIGPIPE.
-  struct sigaction ignore {
-  }, old{};
-  ignore.sa_handler = SIG_IGN;
-  sigemptyset(&ignore.sa_mask);
-  ::sigaction(SIGPIPE, &ignore, &old);
+  // gnuplot ending early must not end this program with SIGPIPE: the signal is blocked in this
+  // thread while it writes, and one its writes raised is taken before it is unblocked. No
+  // disposition of the process changes (another thread's SIGPIPE is its own).
+  sigset_t pipe_signal, old_mask, pending;
+  sigemptyset(&pipe_signal);
+  sigaddset(&pipe_signal, SIGPIPE);
+  ::pthread_sigmask(SIG_BLOCK, &pipe_signal, &old_mask);
+  sigpending(&pending);
+  const bool already_pending = sigismember(&pending, SIGPIPE) == 1;
   std::size_t done = 0;
+  bool broken = false;
   while (done < script.size()) {
     const ssize_t n = ::write(pipe_fds[1], script.data() + done, script.size() - done);
     if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && errno == EPIPE) broken = true;
     if (n <= 0) break;
     done += static_cast<std::size_t>(n);
   }
   ::close(pipe_fds[1]);
-  ::sigaction(SIGPIPE, &old, nullptr);
+  if (broken && !already_pending) {
+    const timespec now{0, 0};
+    while (::sigtimedwait(&pipe_signal, nullptr, &now) < 0 && errno == EINTR) {
+    }
+  }
+  ::pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }

@@ -1,5 +1,8 @@
 // No text of the user's reaches gnuplot's command line as itself.
+#include <csignal>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/report/gnuplot.hpp"
@@ -51,6 +54,39 @@ TEST(Gnuplot, APlotOfAHostileNameIsMadeAndRunsNothing) {
   EXPECT_FALSE(fs::exists("INJECTED"));
   EXPECT_FALSE(fs::exists(d / "INJECTED"));
   for (const auto& e : fs::directory_iterator(d)) EXPECT_FALSE(e.path().filename().string().starts_with(".gyrocal-"));
+  fs::remove_all(d);
+}
+
+// A gnuplot that ends before reading its script: the writes fail with EPIPE, the program goes on,
+// and neither the process's SIGPIPE disposition nor a pending SIGPIPE is left behind.
+TEST(Gnuplot, AGnuplotThatEndsEarlyDoesNotEndTheProgram) {
+  namespace fs = std::filesystem;
+  const fs::path d = fs::temp_directory_path() / "gyrocal-test-gnuplot-early";
+  fs::remove_all(d);
+  fs::create_directories(d / "bin");
+  {
+    std::ofstream fake(d / "bin" / "gnuplot");
+    fake << "#!/bin/sh\nexit 0\n";
+  }
+  fs::permissions(d / "bin" / "gnuplot", fs::perms::owner_all);
+  const char* old_path = std::getenv("PATH");
+  const std::string saved = old_path ? old_path : "";
+  ::setenv("PATH", ((d / "bin").string() + ":" + saved).c_str(), 1);
+  GnuplotFiles files;
+  files.data = {{(d / "p.dat").string(), "1 1\n"}};
+  files.pngs = {(d / "p.png").string()};
+  files.script_path = (d / "p.gp").string();
+  const std::string note = plot_with_gnuplot(files, [&](const PlotFileName&) {
+    return std::string(8 << 20, '#') + "\n";  // far more than a pipe holds
+  });
+  ::setenv("PATH", saved.c_str(), 1);
+  EXPECT_FALSE(note.empty());  // no PNG: said so
+  struct sigaction now {};
+  ASSERT_EQ(::sigaction(SIGPIPE, nullptr, &now), 0);
+  EXPECT_EQ(now.sa_handler, SIG_DFL);
+  sigset_t pending;
+  sigpending(&pending);
+  EXPECT_EQ(sigismember(&pending, SIGPIPE), 0);
   fs::remove_all(d);
 }
 
