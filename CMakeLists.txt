@@ -86,6 +86,14 @@ target_link_libraries(gyrocal PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json 
   PRIVATE fmt::fmt $<BUILD_INTERFACE:Boost::headers> $<BUILD_INTERFACE:gyrocal_warnings> sqlite3 bz2 lz4 zstd)
 target_include_directories(gyrocal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 set_target_properties(gyrocal PROPERTIES EXPORT_NAME gyrocal)
+# The compensation runtime alone (gyrocal/runtime/runtime.hpp): header-only, the standard library
+# only, for a program that compensates with an exported model and needs none of the library.
+add_library(gyrocal_runtime INTERFACE)
+add_library(gyrocal::runtime ALIAS gyrocal_runtime)
+target_compile_features(gyrocal_runtime INTERFACE cxx_std_17)
+target_include_directories(gyrocal_runtime INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(gyrocal_runtime PROPERTIES EXPORT_NAME runtime)
 
 if(GYROCAL_BUILD_APPS)
   find_package(CLI11 REQUIRED)
@@ -98,7 +106,7 @@ if(GYROCAL_BUILD_APPS)
   install(TARGETS gyrocal_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 
-install(TARGETS gyrocal EXPORT gyrocalTargets
+install(TARGETS gyrocal gyrocal_runtime EXPORT gyrocalTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/gyrocal ${CMAKE_CURRENT_BINARY_DIR}/generated/include/gyrocal
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

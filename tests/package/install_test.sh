@@ -11,4 +11,5 @@ cmake -S "$source_dir/tests/package/consumer" -B "$prefix/build" -G Ninja -DCMAK
   -DCMAKE_PREFIX_PATH="$prefix/install" >/dev/null
 cmake --build "$prefix/build" >/dev/null
 "$prefix/build/consumer"
+"$prefix/build/runtime_consumer"
 test -x "$prefix/install/bin/gyrocal"
