@@ -100,7 +100,8 @@ if(GYROCAL_BUILD_APPS)
   add_executable(gyrocal_cli
     apps/main.cpp apps/common.cpp apps/progress.cpp apps/plan.cpp apps/simulate.cpp apps/segment.cpp apps/fit.cpp
     apps/validate.cpp apps/compensate.cpp apps/demo.cpp apps/reproduce.cpp apps/compare.cpp apps/metrics.cpp apps/allan.cpp
-    apps/export.cpp apps/convert.cpp apps/stats.cpp)
+    apps/export.cpp apps/convert.cpp apps/stats.cpp
+    apps/compare_procedures.cpp)
   set_target_properties(gyrocal_cli PROPERTIES OUTPUT_NAME gyrocal)
   target_link_libraries(gyrocal_cli PRIVATE gyrocal fmt::fmt CLI11::CLI11 gyrocal_warnings)
   install(TARGETS gyrocal_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -5,7 +5,6 @@
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/text.hpp"
-#include "gyrocal/evaluate/procedures.hpp"
 #include "gyrocal/models/model.hpp"
 
 #include "common.hpp"
@@ -78,39 +77,6 @@ void add_compare(CLI::App& app) {
     if (!f->json.empty()) write_json_file(f->json, comparison_to_json(c));
     fmt::print(summary(), "{}: {} plateaus; poly of degree {}, the network with {} restarts inside each fold\n\n{}",
                f->means, means.rows.size(), f->degree, f->restarts, comparison_table(c));
-  });
-}
-
-}  // namespace gyrocal::cli
-
-namespace gyrocal::cli {
-
-void add_compare_procedures(CLI::App& app) {
-  struct Flags {
-    std::string device = "mpu6050";
-    ProcedureComparisonOptions options;
-  };
-  auto f = std::make_shared<Flags>();
-  CLI::App* cmd = app.add_subcommand(
-      "compare-procedures",
-      "Calibrate one simulated device by rate table, Ferraris and multi-position over many seeds: which recovers "
-      "which parameter");
-  cmd->add_option("--device", f->device, "Device profile with an accelerometer: mpu6050 or a profile JSON file")
-      ->default_val("mpu6050");
-  cmd->add_option("--seeds", f->options.seeds, "Seeds (sessions of each kind)")->default_val(20)->check(whole_number());
-  cmd->add_option("--pose-error-deg", f->options.pose_error_deg, "Hand-held poses' tilt off the planned ones, deg")
-      ->default_val(f->options.pose_error_deg);
-  cmd->add_option("--hold-s", f->options.hold_s, "The rate table's hold at each rate, s")->default_val(30.0);
-  cmd->callback([f] {
-    check_paths({f->device}, {});
-    DeviceProfile device = load_device(f->device);
-    // One bias and one K to compare with: the temperature rise would move both during the long rate-table run.
-    device.gyro.temp_rise_c = 0;
-    Progress progress("compare-procedures");
-    f->options.progress = progress.callback();
-    const ProcedureComparison c = compare_procedures(device, f->options);
-    progress.finish();
-    fmt::print(summary(), "{}", procedure_comparison_table(c));
   });
 }
 

@@ -1,0 +1,42 @@
+// gyrocal compare-procedures: one simulated device calibrated by rate table, Ferraris and
+// multi-position over many seeds, and which recovers which parameter.
+#include <fmt/format.h>
+
+#include "gyrocal/evaluate/procedures.hpp"
+#include "gyrocal/sim/sim.hpp"
+
+#include "common.hpp"
+#include "progress.hpp"
+
+namespace gyrocal::cli {
+
+void add_compare_procedures(CLI::App& app) {
+  struct Flags {
+    std::string device = "mpu6050";
+    ProcedureComparisonOptions options;
+  };
+  auto f = std::make_shared<Flags>();
+  CLI::App* cmd = app.add_subcommand(
+      "compare-procedures",
+      "Calibrate one simulated device by rate table, Ferraris and multi-position over many seeds: which recovers "
+      "which parameter");
+  cmd->add_option("--device", f->device, "Device profile with an accelerometer: mpu6050 or a profile JSON file")
+      ->default_val("mpu6050");
+  cmd->add_option("--seeds", f->options.seeds, "Seeds (sessions of each kind)")->default_val(20)->check(whole_number());
+  cmd->add_option("--pose-error-deg", f->options.pose_error_deg, "Hand-held poses' tilt off the planned ones, deg")
+      ->default_val(f->options.pose_error_deg);
+  cmd->add_option("--hold-s", f->options.hold_s, "The rate table's hold at each rate, s")->default_val(30.0);
+  cmd->callback([f] {
+    check_paths({f->device}, {});
+    DeviceProfile device = load_device(f->device);
+    // One bias and one K to compare with: the temperature rise would move both during the long rate-table run.
+    device.gyro.temp_rise_c = 0;
+    Progress progress("compare-procedures");
+    f->options.progress = progress.callback();
+    const ProcedureComparison c = compare_procedures(device, f->options);
+    progress.finish();
+    fmt::print(summary(), "{}", procedure_comparison_table(c));
+  });
+}
+
+}  // namespace gyrocal::cli
