@@ -39,10 +39,22 @@ Eigen::MatrixXd numeric_jacobian(const Residuals& r, const Eigen::VectorXd& p, d
   return J;
 }
 
+void LmOptions::validate() const {
+  if (max_iterations < 1) throw Error("Levenberg-Marquardt: max_iterations must be 1 or more");
+  if (!(relative_tolerance >= 0 && std::isfinite(relative_tolerance)) ||
+      !(step_tolerance >= 0 && std::isfinite(step_tolerance)))
+    throw Error("Levenberg-Marquardt: the tolerances must be finite and >= 0");
+  if (!(initial_lambda > 0 && std::isfinite(initial_lambda)))
+    throw Error("Levenberg-Marquardt: initial_lambda must be finite and > 0");
+  if (!(difference_step > 0 && difference_step < 1))
+    throw Error("Levenberg-Marquardt: difference_step must be between 0 and 1 (relative)");
+}
+
 LmResult levenberg_marquardt(const Residuals& r,
                              const Eigen::VectorXd& p0,
                              const LmOptions& options,
                              const Jacobian& jacobian) {
+  options.validate();
   const auto jac = [&](const Eigen::VectorXd& p) {
     return jacobian ? jacobian(p) : numeric_jacobian(r, p, options.difference_step);
   };

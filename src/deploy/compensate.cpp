@@ -127,10 +127,18 @@ void format_rows(
 
 }  // namespace
 
+void CompensateOptions::validate() const {
+  read.validate();
+  if (!(resolution_dps > 0 && resolution_dps <= 1))
+    throw_usage(fmt::format("compensate: the rates' resolution must be more than 0 and at most 1 deg/s, not {:g}",
+                            resolution_dps));
+}
+
 CompensateSummary compensate_file(const Model& model,
                                   const std::string& in_path,
                                   const std::string& out_path,
                                   const CompensateOptions& options) {
+  options.validate();
   check_outputs({in_path}, {out_path});
   // The reader parses on one core: the pipeline below keeps the others (of those allowed) formatting.
   const unsigned threads = thread_count(options.read.threads);

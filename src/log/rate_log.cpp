@@ -1,5 +1,6 @@
 // RateLog: columns by name, and the file lines of its rows.
 #include <algorithm>
+#include <cmath>
 #include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
@@ -43,6 +44,12 @@ std::size_t RateLog::line_of(std::size_t row) const {
 }
 
 void LogReadOptions::validate() const {
+  if (!(gyro_lsb_per_dps >= 0 && std::isfinite(gyro_lsb_per_dps)))
+    throw_usage(
+        fmt::format("--lsb-per-dps: expected the gyro's sensitivity, > 0 LSB/(deg/s), not {:g}", gyro_lsb_per_dps));
+  if (!(accel_lsb_per_g >= 0 && std::isfinite(accel_lsb_per_g)))
+    throw_usage(fmt::format("--accel-lsb-per-g: expected the accelerometer's sensitivity, > 0 LSB/g, not {:g}",
+                            accel_lsb_per_g));
   if (!(start_s >= 0 && std::isfinite(start_s)))
     throw_usage(fmt::format("--start-s: expected 0 or more seconds after the first sample, not {:g}", start_s));
   if (!(end_s > start_s))

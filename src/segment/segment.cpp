@@ -336,9 +336,12 @@ std::string to_string(SegmentMethod method) {
 }
 
 void SegmentOptions::validate() const {
-  if (!(settle_s >= 0)) throw_usage("the settle margin must be >= 0 s");
+  if (!(settle_s >= 0 && std::isfinite(settle_s))) throw_usage("the settle margin must be >= 0 s");
+  if (!(min_hold_s >= 0 && std::isfinite(min_hold_s))) throw_usage("the shortest plateau must be >= 0 s");
+  if (!(rate_tolerance_dps > 0 && std::isfinite(rate_tolerance_dps)))
+    throw_usage("the true-rate tolerance must be > 0 deg/s");
   if (min_samples < 2) throw_usage("a plateau needs at least 2 samples");
-  if (!(full_scale_dps > 0)) throw_usage("the full scale must be > 0 deg/s");
+  if (!(full_scale_dps > 0 && std::isfinite(full_scale_dps))) throw_usage("the full scale must be > 0 deg/s");
 }
 
 namespace {

@@ -25,6 +25,7 @@ struct LmOptions {
   double initial_lambda = 1e-3;
   // Central-difference step of parameter j: max(|p_j|, 1) * this, when no Jacobian is given.
   double difference_step = 1e-6;
+  void validate() const;  // an Error naming the first setting out of range
 };
 
 // Why the iteration stopped: the first three are convergence, the last is not.

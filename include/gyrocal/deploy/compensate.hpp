@@ -18,6 +18,7 @@ struct CompensateOptions {
   LogReadOptions read;
   double resolution_dps = 1e-6;
   std::function<void(double fraction_done)> progress;
+  void validate() const;  // a usage Error naming the first setting out of range
 };
 
 struct CompensateSummary {

@@ -80,7 +80,8 @@ struct LogReadOptions {
   // The rows to keep, in seconds after the log's first sample: start_s <= t - t0 <= end_s.
   double start_s = 0;
   double end_s = INFINITY;
-  // A usage Error naming --start-s or --end-s when the window is no window.
+  // A usage Error naming the flag: a sensitivity that is negative or not finite, or a window that
+  // is no window.
   void validate() const;
 };
 

@@ -52,6 +52,21 @@ void expect_file_matches_memory(const Model& model, const RateLog& log, const st
   }
 }
 
+// The options are checked before anything is read or written.
+TEST(Compensate, SettingsOutOfRangeAreUsageErrors) {
+  CompensateOptions o;
+  o.resolution_dps = 0;
+  test::expect_error([&] { o.validate(); }, {"resolution must be more than 0"}, ErrorKind::usage);
+  o.resolution_dps = 1e-6;
+  o.read.gyro_lsb_per_dps = -131;
+  test::expect_error([&] { o.validate(); }, {"--lsb-per-dps", "-131"}, ErrorKind::usage);
+  o.read.gyro_lsb_per_dps = 131;
+  o.read.accel_lsb_per_g = NAN;
+  test::expect_error([&] { o.validate(); }, {"--accel-lsb-per-g"}, ErrorKind::usage);
+  o.read.accel_lsb_per_g = 16384;
+  EXPECT_NO_THROW(o.validate());
+}
+
 TEST(Compensate, FileAndMemoryAgreeForTheLinearModel) {
   const Fixture f;
   expect_file_matches_memory(fit_linear(f.means), f.log, "linear");

@@ -67,6 +67,20 @@ HandheldFit run(ProcedureKind kind, const DeviceProfile& d, std::uint64_t seed, 
   return fit_handheld(log, fo);
 }
 
+TEST(LevenbergMarquardt, SettingsOutOfRangeAreRefused) {
+  const Residuals r = [](const Eigen::VectorXd& p) { return Eigen::VectorXd(p.array() - 1.0); };
+  const auto bad = [&](auto change, const char* text) {
+    LmOptions o;
+    change(o);
+    test::expect_error([&] { levenberg_marquardt(r, Eigen::VectorXd::Zero(2), o); }, {text});
+  };
+  bad([](LmOptions& o) { o.max_iterations = 0; }, "max_iterations");
+  bad([](LmOptions& o) { o.relative_tolerance = NAN; }, "tolerances");
+  bad([](LmOptions& o) { o.initial_lambda = 0; }, "initial_lambda");
+  bad([](LmOptions& o) { o.difference_step = 2; }, "difference_step");
+  EXPECT_NEAR(levenberg_marquardt(r, Eigen::VectorXd::Zero(2)).p[0], 1.0, 1e-9);
+}
+
 TEST(LevenbergMarquardt, FitsAnExponentialAndGivesItsStandardErrors) {
   // y = 3 exp(-0.7 x) + noise of 0.01: the parameters within a few standard errors.
   Rng rng(5, Stream::user);

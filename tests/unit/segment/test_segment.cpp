@@ -25,6 +25,22 @@ RateLog without_true_rate(RateLog log) {
   return log;
 }
 
+// Every setting is checked before a log is read, naming what is wrong.
+TEST(Segment, SettingsOutOfRangeAreUsageErrors) {
+  const auto bad = [](auto change, const char* text) {
+    SegmentOptions o;
+    change(o);
+    test::expect_error([&] { o.validate(); }, {text}, ErrorKind::usage);
+  };
+  bad([](SegmentOptions& o) { o.min_hold_s = NAN; }, "shortest plateau");
+  bad([](SegmentOptions& o) { o.min_hold_s = -1; }, "shortest plateau");
+  bad([](SegmentOptions& o) { o.rate_tolerance_dps = 0; }, "true-rate tolerance");
+  bad([](SegmentOptions& o) { o.settle_s = INFINITY; }, "settle margin");
+  bad([](SegmentOptions& o) { o.full_scale_dps = INFINITY; }, "full scale");
+  SegmentOptions good;
+  EXPECT_NO_THROW(good.validate());
+}
+
 TEST(Segment, TrueRateColumnsGiveOnePlateauPerStep) {
   const RatePlan plan = short_series_plan();
   const DeviceProfile d = test::clean_device();
