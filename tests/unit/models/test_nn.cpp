@@ -159,19 +159,34 @@ TEST(Network, EarlyStoppingReturnsTheBestValidationEpoch) {
   EXPECT_GT(subset_mse(fit.model->network(), fit.scaled, 1), 0.0);
 }
 
+// A short simulated rate-table run, segmented, and the settings of a raw fit divided by plateau.
+struct RawRun {
+  RatePlan plan;
+  RateLog log;
+  SegmentResult seg;
+  NnSettings settings;
+};
+RawRun raw_run() {
+  RawRun r;
+  SeriesPlanOptions po;
+  po.timing.hold_s = 6;
+  r.plan = make_series_plan(po);
+  r.log = simulate(r.plan, load_device("paper"));
+  r.seg = segment(r.log, &r.plan);
+  r.settings.samples = TrainingSamples::raw;
+  r.settings.divide = Division::plateau;
+  return r;
+}
+
 // The network on raw samples as per-plateau statistics, the log streamed in blocks (read once for
 // the statistics, again for the plot's samples), against the same fit with the log in memory: the
 // same groups to rounding, so the same network to far below the noise, the same counts, and the
 // same samples replayed.
 TEST(Network, RawStatisticsFromAStreamedLogMatchTheLogInMemory) {
-  SeriesPlanOptions po;
-  po.timing.hold_s = 6;
-  const RatePlan plan = make_series_plan(po);
-  const RateLog log = simulate(plan, load_device("paper"));
-  const SegmentResult seg = segment(log, &plan);
-  NnSettings s;
-  s.samples = TrainingSamples::raw;
-  s.divide = Division::plateau;
+  const RawRun run = raw_run();
+  const RateLog& log = run.log;
+  const SegmentResult& seg = run.seg;
+  NnSettings s = run.settings;
   s.train.max_epochs = 40;
   const NnFit memory = fit_nn(FitData{seg.table, &log, {}}, s);
   int passes = 0;
@@ -216,14 +231,10 @@ TEST(Network, RawStatisticsFromAStreamedLogMatchTheLogInMemory) {
 }
 
 TEST(Network, SameSeedSameWeightsWhateverTheThreads) {
-  SeriesPlanOptions po;
-  po.timing.hold_s = 6;
-  const RatePlan plan = make_series_plan(po);
-  const RateLog log = simulate(plan, load_device("paper"));
-  const SegmentResult seg = segment(log, &plan);
-  NnSettings s;
-  s.samples = TrainingSamples::raw;
-  s.divide = Division::plateau;
+  const RawRun run = raw_run();
+  const RateLog& log = run.log;
+  const SegmentResult& seg = run.seg;
+  NnSettings s = run.settings;
   s.train.max_epochs = 15;
   s.train.threads = 1;
   const NnFit a = fit_nn(FitData{seg.table, &log, {}}, s);
