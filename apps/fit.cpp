@@ -6,6 +6,7 @@
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
+#include "gyrocal/core/input_file.hpp"
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/evaluate/validate.hpp"
 #include "gyrocal/models/handheld.hpp"
@@ -227,11 +228,14 @@ void add_fit(CLI::App& app) {
       const bool raw = nn && nn->samples == TrainingSamples::raw;
       const bool rows =
           raw && (nn->raw_loss != RawLoss::statistics || nn->divide != Division::plateau || nn->decimate != 1);
+      // Held open while the log is read again: a pipe's bytes stay readable for every pass.
+      std::shared_ptr<InputFile> held;
+      if (raw && !rows) held = std::make_shared<InputFile>(f->log);
       data.means = segment_log_file(f->log, f->seg, rows ? &log : nullptr).table;
       if (rows) data.log = &log;
-      if (raw && !rows) {
+      if (held) {
         const LogReadOptions read = log_read_options(f->seg.source, f->seg.lsb_per_dps);
-        data.replay_log = [path = f->log, read](const std::function<void(const RateLog&)>& visit) {
+        data.replay_log = [path = f->log, read, held](const std::function<void(const RateLog&)>& visit) {
           LogReader reader(path, read);
           RateLog block;
           while (reader.next(block)) visit(block);

@@ -296,6 +296,12 @@ if diff -q <(tail -n +2 m-file.csv) <(tail -n +2 m-pipe.csv) >/dev/null; then ok
 "$gyrocal" convert --log "$ulog" --out u-file.csv >/dev/null 2>&1
 cat "$ulog" | "$gyrocal" convert --log /dev/stdin --out u-pipe.csv >/dev/null 2>err.txt
 if diff -q <(tail -n +2 u-file.csv) <(tail -n +2 u-pipe.csv) >/dev/null; then ok; else bad "D29 a ULog from a pipe"; cat err.txt; fi
+# The network on raw samples, streamed: the log read three times (segments, statistics, plots),
+# from a pipe as from its file.
+"$gyrocal" fit --log log.csv --model nn --samples raw --divide plateau --epochs 20 --out nn-file.json >/dev/null 2>&1
+cat log.csv | "$gyrocal" fit --log /dev/stdin --model nn --samples raw --divide plateau --epochs 20 \
+  --out nn-pipe.json >/dev/null 2>err.txt
+if cmp -s nn-file.json nn-pipe.json && [[ -s nn-pipe-regression.dat ]]; then ok; else bad "D29 a streamed raw fit from a pipe"; cat err.txt; fi
 mkfifo in-fifo
 (cat vlog.csv > in-fifo &)
 timeout 60 "$gyrocal" compensate --model lin.json --in in-fifo --out c-fifo.csv >/dev/null 2>err.txt
