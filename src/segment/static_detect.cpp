@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/number_text.hpp"
 #include "gyrocal/log/timing.hpp"
 
 namespace gyrocal {
@@ -160,11 +161,21 @@ std::string static_intervals_csv(const StaticDetection& d) {
   std::string s =
       "first_row,last_row,start_s,end_s,gx_mean_dps,gy_mean_dps,gz_mean_dps,gx_sd_dps,gy_sd_dps,gz_sd_dps,"
       "ax_mean_mps2,ay_mean_mps2,az_mean_mps2,accel_norm_mps2\n";
-  for (const StaticInterval& iv : d.intervals)
-    s += fmt::format("{},{},{:.4f},{:.4f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}\n",
-                     iv.first, iv.last, iv.start_s, iv.end_s, iv.gyro_mean_dps[0], iv.gyro_mean_dps[1],
-                     iv.gyro_mean_dps[2], iv.gyro_sd_dps[0], iv.gyro_sd_dps[1], iv.gyro_sd_dps[2],
-                     iv.accel_mean_mps2[0], iv.accel_mean_mps2[1], iv.accel_mean_mps2[2], iv.accel_mean_mps2.norm());
+  // Times to 0.1 ms and rates and forces to 1e-6 of their unit, in the one number form of gyrocal's
+  // text files (no trailing zeros; reads back to the rounded value).
+  const auto put = [&s](double v, double resolution, char end) {
+    append_rounded(s, v, resolution);
+    s += end;
+  };
+  for (const StaticInterval& iv : d.intervals) {
+    s += fmt::format("{},{},", iv.first, iv.last);
+    put(iv.start_s, 1e-4, ',');
+    put(iv.end_s, 1e-4, ',');
+    for (int i = 0; i < 3; ++i) put(iv.gyro_mean_dps[i], 1e-6, ',');
+    for (int i = 0; i < 3; ++i) put(iv.gyro_sd_dps[i], 1e-6, ',');
+    for (int i = 0; i < 3; ++i) put(iv.accel_mean_mps2[i], 1e-6, ',');
+    put(iv.accel_mean_mps2.norm(), 1e-6, '\n');
+  }
   return s;
 }
 
