@@ -87,6 +87,14 @@ Quat pose_orientation(const Eigen::Vector3d& up, double yaw_rad, double tilt_sd_
 
 }  // namespace
 
+void HandheldOptions::validate() const {
+  if (!(pose_error_deg >= 0 && pose_error_deg <= 30)) throw_usage("--pose-error-deg: expected 0 to 30 deg");
+  if (!(wobble_deg >= 0 && wobble_deg <= 30)) throw_usage("--wobble-deg: expected 0 to 30 deg");
+  if (!(rate_variation >= 0 && rate_variation < 0.9)) throw_usage("--rate-variation: expected 0 up to 0.9");
+  if (!(gravity_mps2 > 9.7 && gravity_mps2 < 9.9))
+    throw_usage(fmt::format("the simulated gravity must be Earth's, 9.7 to 9.9 m/s^2, not {:g}", gravity_mps2));
+}
+
 RateLog simulate_handheld(const Procedure& proc, const DeviceProfile& device, const HandheldOptions& options) {
   const GyroSpec& g = device.gyro;
   const AccelSpec& a = device.accel;
@@ -95,11 +103,7 @@ RateLog simulate_handheld(const Procedure& proc, const DeviceProfile& device, co
                             device.name));
   if (proc.steps.empty() || proc.steps.front().kind != StepKind::rest)
     throw_usage("the procedure must start with a rest");
-  if (!(options.pose_error_deg >= 0 && options.pose_error_deg <= 30))
-    throw_usage("--pose-error-deg: expected 0 to 30 deg");
-  if (!(options.wobble_deg >= 0 && options.wobble_deg <= 30)) throw_usage("--wobble-deg: expected 0 to 30 deg");
-  if (!(options.rate_variation >= 0 && options.rate_variation < 0.9))
-    throw_usage("--rate-variation: expected 0 up to 0.9");
+  options.validate();
 
   const double fs = g.sample_rate_hz;
   const std::size_t per_output = static_cast<std::size_t>(std::llround(g.internal_rate_hz / fs));

@@ -110,7 +110,12 @@ class BlockSink {
 
 }  // namespace
 
+void SimOptions::validate() const {
+  if (block_rows < 1) throw_usage("the simulation's blocks must hold 1 row or more");
+}
+
 RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOptions& options) {
+  options.validate();
   const GyroSpec& g = device.gyro;
   const TableSpec& tb = device.table;
   if (plan.steps.empty()) throw_usage("the plan has no steps");

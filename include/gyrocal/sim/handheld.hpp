@@ -32,6 +32,7 @@ struct HandheldOptions {
   double wobble_deg = 1;        // the hand's wobble during moves and turns
   double rate_variation = 0.2;  // the rate profile is warped by up to this fraction
   double gravity_mps2 = 9.80665;
+  void validate() const;  // a usage Error naming the first setting out of range
 };
 
 RateLog simulate_handheld(const Procedure& procedure, const DeviceProfile& device, const HandheldOptions& options = {});

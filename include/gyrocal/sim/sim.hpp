@@ -27,6 +27,7 @@ struct SimOptions {
   // simulate() returns an empty log: memory stays constant however long the plan.
   std::function<void(const RateLog& block)> sink;
   std::size_t block_rows = 1 << 16;
+  void validate() const;  // a usage Error for blocks of no rows
 };
 
 RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOptions& options = SimOptions());

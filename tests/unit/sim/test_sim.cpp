@@ -4,6 +4,7 @@
 #include "gyrocal/paper/reproduce.hpp"
 #include "gyrocal/segment/plateau.hpp"
 #include "gyrocal/segment/segment.hpp"
+#include "gyrocal/sim/handheld.hpp"
 #include "gyrocal/sim/sim.hpp"
 
 #include "support/helpers.hpp"
@@ -17,6 +18,23 @@ RatePlan one_step(Frame frame, double rate_dps, double hold_s) {
   o.frames = {frame};
   o.timing.hold_s = hold_s;
   return make_rate_list_plan(o);
+}
+
+// The simulators' settings are checked before anything is simulated.
+TEST(Sim, SettingsOutOfRangeAreUsageErrors) {
+  SimOptions o;
+  o.block_rows = 0;
+  test::expect_error([&] { o.validate(); }, {"1 row or more"}, ErrorKind::usage);
+  const auto bad = [](auto change, const char* text) {
+    HandheldOptions h;
+    change(h);
+    test::expect_error([&] { h.validate(); }, {text}, ErrorKind::usage);
+  };
+  bad([](HandheldOptions& h) { h.pose_error_deg = NAN; }, "--pose-error-deg");
+  bad([](HandheldOptions& h) { h.wobble_deg = 31; }, "--wobble-deg");
+  bad([](HandheldOptions& h) { h.rate_variation = 0.9; }, "--rate-variation");
+  bad([](HandheldOptions& h) { h.gravity_mps2 = 1.62; }, "gravity must be Earth's");
+  EXPECT_NO_THROW(HandheldOptions{}.validate());
 }
 
 TEST(Sim, SameSeedSameLogOtherSeedOtherLog) {
