@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <limits>
 #include <set>
+#include <utility>
 #include <vector>
 
 #include "gyrocal/core/error.hpp"
@@ -43,8 +44,10 @@ Json parse_unique_keys(const std::string& text) {
         if (!open.empty()) open.pop_back();
         break;
       case Json::parse_event_t::key:
-        if (!open.empty() && !open.back().insert(parsed.get<std::string>()).second)
-          throw RepeatedKey{parsed.get<std::string>()};
+        if (!open.empty()) {
+          std::string key = parsed.get<std::string>();
+          if (!open.back().insert(key).second) throw RepeatedKey{std::move(key)};
+        }
         break;
       default:
         break;

@@ -1,6 +1,7 @@
 #include "gyrocal/models/nn.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
@@ -577,14 +578,14 @@ NnFit fit_nn_streamed(const FitData& data, const NnSettings& s) {
   std::vector<GroupStatistics> groups;
   NnFit fit;
   std::size_t counts[3] = {0, 0, 0};
+  Eigen::Vector3d scale;  // d(unit)/d(deg/s) of each input axis
+  for (int r = 0; r < 3; ++r) {
+    const double range = in.max[r] - in.min[r];
+    scale[r] = range > 0 ? 2.0 / range : 0.0;
+  }
   for (std::size_t k = 0; k < means.rows.size(); ++k) {
     const PlateauMoments& m = moments[k];
     if (m.n == 0) continue;
-    Eigen::Vector3d scale;
-    for (int r = 0; r < 3; ++r) {
-      const double range = in.max[r] - in.min[r];
-      scale[r] = range > 0 ? 2.0 / range : 0.0;
-    }
     GroupStatistics g;
     g.total = static_cast<double>(m.n);
     g.mean = unit_of(in, m.mean);
@@ -604,22 +605,25 @@ NnFit fit_nn_streamed(const FitData& data, const NnSettings& s) {
     PlateauSpans spans(means);
     Eigen::MatrixXd raw, target;
     std::vector<int> subset;
+    std::vector<std::array<std::size_t, 3>> found;  // plateau, first row, last row of one block
     replay([&](const RateLog& b) {
+      found.clear();
       std::size_t n = 0;
-      spans.rows_of(b, [&](std::size_t, std::size_t first, std::size_t last) { n += last - first; });
+      spans.rows_of(b, [&](std::size_t k, std::size_t first, std::size_t last) {
+        found.push_back({k, first, last});
+        n += last - first;
+      });
       if (n == 0) return;
       raw.resize(3, static_cast<Eigen::Index>(n));
       target.resize(3, static_cast<Eigen::Index>(n));
       subset.clear();
       Eigen::Index c = 0;
-      PlateauSpans again(means);
-      again.rows_of(b, [&](std::size_t k, std::size_t first, std::size_t last) {
+      for (const auto& [k, first, last] : found)
         for (std::size_t r = first; r < last; ++r, ++c) {
           for (int a = 0; a < 3; ++a) raw(a, c) = b.raw_dps(a)[r];
           target.col(c) = means.rows[k].true_dps;
           subset.push_back(by_plateau[k]);
         }
-      });
       visit(raw, target, subset);
     });
   };
