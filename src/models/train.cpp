@@ -240,9 +240,19 @@ MatrixView view(std::vector<double>& buffer, Eigen::Index rows, Eigen::Index col
 }
 
 // One chunk's inputs X (M x I), hidden activations A (M x H) and errors E = y - target (M x O),
-// one row per sample (unweighted), in a thread's scratch.
+// one row per sample (unweighted).
 struct ChunkPass {
   MatrixView X, A, E;
+};
+
+// The hidden activations and errors of every chunk of the training subset at the parameters of
+// the last trial, so that an accepted trial's forward pass is not repeated by the accumulation
+// that follows it (the same operations on the same values: the same bits). Kept only for subsets
+// of at most kKeptSamples samples, so that it never costs more than a few megabytes.
+constexpr Eigen::Index kKeptSamples = Eigen::Index{1} << 16;
+struct KeptPass {
+  std::vector<std::vector<double>> a, e;  // per chunk: M x H and M x O
+  bool valid = false;
 };
 
 // A network with one hidden layer's weights, as views of its parameters.
@@ -258,8 +268,14 @@ struct OneHidden {
         W2(net.parameters().data() + H * (I + 1), O, H),
         b1(net.parameters().data() + H * I, H),
         b2(net.parameters().data() + H * (I + 1) + O * H, O) {}
-  ChunkPass errors(const Subset& d, Eigen::Index first, Eigen::Index M, ChunkScratch& w) const {
-    ChunkPass c{view(w.x, M, I), view(w.a, M, H), view(w.e, M, O)};
+  // The pass of chunk (first, M) into the given buffers.
+  ChunkPass errors(const Subset& d,
+                   Eigen::Index first,
+                   Eigen::Index M,
+                   std::vector<double>& x,
+                   std::vector<double>& a,
+                   std::vector<double>& e) const {
+    ChunkPass c{view(x, M, I), view(a, M, H), view(e, M, O)};
     c.X = d.X.middleCols(first, M).transpose();
     c.A.noalias() = c.X.lazyProduct(W1.transpose());
     c.A.rowwise() += b1.transpose();
@@ -269,7 +285,60 @@ struct OneHidden {
     c.E.rowwise() += b2.transpose();
     return c;
   }
+  ChunkPass errors(const Subset& d, Eigen::Index first, Eigen::Index M, ChunkScratch& w) const {
+    return errors(d, first, M, w.x, w.a, w.e);
+  }
+  // Chunk c's pass as `kept` holds it, with its inputs in the thread's scratch.
+  ChunkPass kept(const Subset& d, Eigen::Index first, Eigen::Index M, ChunkScratch& w, KeptPass& k, std::size_t c) const {
+    ChunkPass p{view(w.x, M, I), view(k.a[c], M, H), view(k.e[c], M, O)};
+    p.X = d.X.middleCols(first, M).transpose();
+    return p;
+  }
 };
+
+// Where each entry of the sums of accumulate_one_hidden goes in the network's parameters: hidden
+// weight (i, j) (j == I: the bias) and output weight (k, m) (m == H: the bias). Made once per
+// shape.
+struct OneHiddenLayout {
+  int I = -1, H = -1, O = -1;
+  std::vector<Eigen::Index> hidden, unit;  // per hidden entry p: its parameter and its unit i
+  std::vector<Eigen::Index> output;        // per (k, m), k * (H + 1) + m: its parameter
+  void make(int I_, int H_, int O_) {
+    if (I_ == I && H_ == H && O_ == O) return;
+    I = I_, H = H_, O = O_;
+    const Eigen::Index nh = H * (I + 1);
+    hidden.resize(static_cast<std::size_t>(nh));
+    unit.resize(static_cast<std::size_t>(nh));
+    for (Eigen::Index c = 0; c < nh; ++c) {
+      const Eigen::Index i = c / (I + 1), j = c % (I + 1);
+      hidden[static_cast<std::size_t>(c)] = j < I ? i * I + j : H * I + i;
+      unit[static_cast<std::size_t>(c)] = i;
+    }
+    output.resize(static_cast<std::size_t>(O * (H + 1)));
+    for (int k = 0; k < O; ++k)
+      for (Eigen::Index m = 0; m <= H; ++m)
+        output[static_cast<std::size_t>(k * (H + 1) + m)] = m < H ? nh + k * H + m : nh + O * H + k;
+  }
+};
+
+// The accumulation's buffers, kept by the thread that trains: an epoch allocates nothing.
+struct AccumulateWork {
+  OneHiddenLayout layout;
+  std::vector<Eigen::MatrixXd> part;  // per chunk: lower triangle of sum w b b^T
+  Eigen::MatrixXd S, V;
+};
+AccumulateWork& accumulate_work() {
+  thread_local AccumulateWork w;
+  return w;
+}
+
+// Sizes `n` to P x P and P and zeroes it.
+void reset(Normal& n, Eigen::Index P) {
+  n.JtJ.setZero(P, P);
+  n.Jte.setZero(P);
+  n.sse = 0;
+  n.values = 0;
+}
 
 // The same sums for a network with one hidden layer, from the structure of its Jacobian. The row
 // of output k is [W2(k,i) s_i [x;1] for each hidden unit i | [a;1] in output block k], with
@@ -280,28 +349,27 @@ struct OneHidden {
 //   output-output  delta(k,k')     * sum w [a;1][a;1]^T
 //   J^T e          sum_k W2(k,i) sum w e_k z   and   sum w [a;1] e_k
 // so each sample costs one rank update of b = [z; a; 1; e] (H (I+1) + H + 1 + O entries), whose
-// sum of outer products holds every sum above and the SSE.
-Normal accumulate_one_hidden(const Network& net, const Subset& d, unsigned threads) {
+// sum of outer products holds every sum above and the SSE. `kept`, when valid, holds this
+// network's forward pass over d.
+void accumulate_one_hidden(const Network& net, const Subset& d, unsigned threads, KeptPass* kept, Normal& total) {
   const OneHidden n(net);
   const int I = n.I, H = n.H, O = n.O;
   const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
   const Eigen::Index nh = H * (I + 1), no = H + 1, nb = nh + no + O;
-  // Parameter index of hidden (i, j) (j == I: the bias) and of output (k, m) (m == H: the bias).
-  auto hidden_index = [&](Eigen::Index c) {
-    const Eigen::Index i = c / (I + 1), j = c % (I + 1);
-    return j < I ? i * I + j : H * I + i;
-  };
-  auto output_index = [&](int k, Eigen::Index m) { return m < H ? nh + k * H + m : nh + O * H + k; };
-  std::vector<Eigen::MatrixXd> part(d.chunks());
-  parallel_for(part.size(), threads, [&](std::size_t c) {
+  AccumulateWork& work = accumulate_work();
+  work.layout.make(I, H, O);
+  const OneHiddenLayout& at = work.layout;
+  work.part.resize(d.chunks());
+  const bool reuse = kept != nullptr && kept->valid;
+  parallel_for(work.part.size(), threads, [&](std::size_t c) {
     const auto [first, M] = d.chunk(c);
     ChunkScratch& w = chunk_scratch();
-    const ChunkPass pass = n.errors(d, first, M, w);
+    const ChunkPass pass = reuse ? n.kept(d, first, M, w, *kept, c) : n.errors(d, first, M, w);
     // Rows past the chunk's samples stay zero: gram_lower sums whole groups of kGramLanes rows.
     const Eigen::Index rows =
         static_cast<Eigen::Index>((static_cast<std::size_t>(M) + kGramLanes - 1) / kGramLanes * kGramLanes);
     MatrixView B = view(w.b, rows, nb);
-    B.setZero();
+    B.bottomRows(rows - M).setZero();
     for (Eigen::Index i = 0; i < H; ++i) {
       for (Eigen::Index r = 0; r < M; ++r) {
         const double s = 1.0 - pass.A(r, i) * pass.A(r, i);
@@ -314,46 +382,53 @@ Normal accumulate_one_hidden(const Network& net, const Subset& d, unsigned threa
     B.block(0, nh + no, M, O) = pass.E;
     // Weighted: every Jacobian row and residual of sample s carries sqrt(w_s).
     if (d.w.size() > 0) B.topRows(M).array().colwise() *= d.w.segment(first, M).transpose().array().sqrt();
-    part[c] = Eigen::MatrixXd::Zero(nb, nb);
+    work.part[c].setZero(nb, nb);
     gram_lower(B.data(), static_cast<std::size_t>(rows), static_cast<std::size_t>(nb), static_cast<std::size_t>(rows),
-               part[c].data(), static_cast<std::size_t>(nb));
+               work.part[c].data(), static_cast<std::size_t>(nb));
   });
-  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(nb, nb);  // lower triangle of sum w b b^T
-  for (const Eigen::MatrixXd& p : part) S += p;
+  Eigen::MatrixXd& S = work.S;  // lower triangle of sum w b b^T
+  S.setZero(nb, nb);
+  for (const Eigen::MatrixXd& p : work.part) S += p;
   const Eigen::Index e0 = nh + no;  // first error row of S
-  Normal total;
-  total.JtJ = Eigen::MatrixXd::Zero(P, P);
-  total.Jte = Eigen::VectorXd::Zero(P);
+  reset(total, P);
   total.values = d.weight * O;
   for (int k = 0; k < O; ++k) total.sse += S(e0 + k, e0 + k);
-  const Eigen::MatrixXd V = n.W2.transpose() * n.W2;  // H x H
-  // Assemble the lower triangle of J^T J and J^T e in the network's parameter order.
-  auto put = [&](Eigen::Index a, Eigen::Index b, double v) {
-    if (a >= b)
-      total.JtJ(a, b) += v;
-    else
-      total.JtJ(b, a) += v;
-  };
+  work.V.noalias() = n.W2.transpose() * n.W2;  // H x H
+  const Eigen::MatrixXd& V = work.V;
+  // Assemble the lower triangle of J^T J and J^T e in the network's parameter order. Every output
+  // weight comes after every hidden one, and within output k the bias after the weights.
   for (Eigen::Index p = 0; p < nh; ++p) {
-    const Eigen::Index i = p / (I + 1);
-    for (Eigen::Index q = 0; q <= p; ++q) put(hidden_index(p), hidden_index(q), V(i, q / (I + 1)) * S(p, q));
+    const std::size_t up = static_cast<std::size_t>(p);
+    const Eigen::Index a = at.hidden[up], i = at.unit[up];
+    for (Eigen::Index q = 0; q <= p; ++q) {
+      const std::size_t uq = static_cast<std::size_t>(q);
+      const Eigen::Index b = at.hidden[uq];
+      const double v = V(i, at.unit[uq]) * S(p, q);
+      if (a >= b)
+        total.JtJ(a, b) += v;
+      else
+        total.JtJ(b, a) += v;
+    }
     double g = 0;
     for (int k = 0; k < O; ++k) g += n.W2(k, i) * S(e0 + k, p);
-    total.Jte[hidden_index(p)] = g;
+    total.Jte[a] = g;
   }
   for (int k = 0; k < O; ++k)
     for (Eigen::Index m = 0; m < no; ++m) {
+      const Eigen::Index a = at.output[static_cast<std::size_t>(k * no + m)];
       for (Eigen::Index p = 0; p < nh; ++p)
-        put(output_index(k, m), hidden_index(p), n.W2(k, p / (I + 1)) * S(nh + m, p));
-      for (Eigen::Index m2 = 0; m2 <= m; ++m2) put(output_index(k, m), output_index(k, m2), S(nh + m, nh + m2));
-      total.Jte[output_index(k, m)] = S(e0 + k, nh + m);
+        total.JtJ(a, at.hidden[static_cast<std::size_t>(p)]) += n.W2(k, at.unit[static_cast<std::size_t>(p)]) * S(nh + m, p);
+      for (Eigen::Index m2 = 0; m2 <= m; ++m2)
+        total.JtJ(a, at.output[static_cast<std::size_t>(k * no + m2)]) += S(nh + m, nh + m2);
+      total.Jte[a] = S(e0 + k, nh + m);
     }
-  return total;
 }
 
 // J^T J, J^T e and the SSE over a subset, in unit scaling (e = y - target).
-Normal accumulate(const Network& net, const Subset& d, unsigned threads, bool structured = true) {
-  if (structured && net.sizes().size() == 3) return accumulate_one_hidden(net, d, threads);
+// `kept`, when valid, holds the network's forward pass over d (one hidden layer only).
+void accumulate(
+    const Network& net, const Subset& d, unsigned threads, Normal& total, KeptPass* kept = nullptr, bool structured = true) {
+  if (structured && net.sizes().size() == 3) return accumulate_one_hidden(net, d, threads, kept, total);
   const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
   const int n_out = net.sizes().back();
   std::vector<Normal> part(d.chunks());
@@ -380,27 +455,34 @@ Normal accumulate(const Network& net, const Subset& d, unsigned threads, bool st
     n.Jte.noalias() = J.transpose() * e;
     n.sse = e.squaredNorm();
   });
-  Normal total;
-  total.JtJ = Eigen::MatrixXd::Zero(P, P);
-  total.Jte = Eigen::VectorXd::Zero(P);
+  reset(total, P);
   total.values = d.weight * n_out;
   for (const Normal& n : part) {
     total.JtJ += n.JtJ;
     total.Jte += n.Jte;
     total.sse += n.sse;
   }
-  return total;
 }
 
-// Mean squared error over a subset (each sample by its weight), unit scaling; 0 for none.
-double mse(const Network& net, const Subset& d, unsigned threads) {
+// Mean squared error over a subset (each sample by its weight), unit scaling; 0 for none. With
+// `keep`, a network with one hidden layer leaves its pass there (valid) when d is small enough.
+double mse(const Network& net, const Subset& d, unsigned threads, KeptPass* keep = nullptr) {
   if (d.size() == 0) return 0.0;
   std::vector<double> part(d.chunks(), 0.0);
   const bool one_hidden = net.sizes().size() == 3;
+  if (keep != nullptr) {
+    keep->valid = one_hidden && d.size() <= kKeptSamples;
+    if (keep->valid) {
+      keep->a.resize(d.chunks());
+      keep->e.resize(d.chunks());
+    }
+  }
   parallel_for(part.size(), threads, [&](std::size_t c) {
     const auto [first, M] = d.chunk(c);
     if (one_hidden) {
-      const ChunkPass pass = OneHidden(net).errors(d, first, M, chunk_scratch());
+      ChunkScratch& w = chunk_scratch();
+      const ChunkPass pass = keep != nullptr && keep->valid ? OneHidden(net).errors(d, first, M, w.x, keep->a[c], keep->e[c])
+                                                           : OneHidden(net).errors(d, first, M, w);
       part[c] =
           d.w.size() > 0 ? pass.E.rowwise().squaredNorm().dot(d.w.segment(first, M).transpose()) : pass.E.squaredNorm();
       return;
@@ -417,7 +499,8 @@ double mse(const Network& net, const Subset& d, unsigned threads) {
 }  // namespace
 
 NormalEquations normal_equations(const Network& net, const TrainingData& data, int subset, bool structured) {
-  Normal n = accumulate(net, gather(data, subset), 0, structured);
+  Normal n;
+  accumulate(net, gather(data, subset), 0, n, nullptr, structured);
   NormalEquations out;
   out.JtJ = n.JtJ.selfadjointView<Eigen::Lower>();
   out.Jte = n.Jte;
@@ -446,7 +529,11 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
   double mu = o.mu, lr = o.learning_rate;
   Eigen::VectorXd momentum_step = Eigen::VectorXd::Zero(P);
 
-  Normal normal = accumulate(net, train_i, threads);
+  Normal normal;
+  accumulate(net, train_i, threads, normal);
+  KeptPass kept;  // the accepted trial's forward pass over train_i
+  Eigen::MatrixXd A(P, P);
+  Eigen::VectorXd step(P), trial_theta(P);
   double perf = normal.sse / normal.values;
   auto gradient_norm = [&] { return 2.0 * normal.Jte.norm(); };  // of the training SSE
   auto record = [&](int epoch) {
@@ -475,12 +562,11 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
       break;
     }
     bool stepped = false;
+    kept.valid = false;
     if (o.trainer == Trainer::lm) {
       // Damped Gauss-Newton steps until one lowers the training error (never accept a rise).
       // (J^T J + mu I) is positive definite for mu > 0: Cholesky, or LDL^T where rounding leaves it
       // short of that.
-      Eigen::MatrixXd A(P, P);
-      Eigen::VectorXd step(P);
       while (mu <= o.mu_max) {
         A.triangularView<Eigen::Lower>() = normal.JtJ;
         A.diagonal().array() += mu;
@@ -491,8 +577,9 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
           step = A.selfadjointView<Eigen::Lower>().ldlt().solve(normal.Jte);
         }
         step = -step;
-        net.set_parameters(theta + step);
-        const double trial = mse(net, train_i, threads);
+        trial_theta = theta + step;
+        net.set_parameters(trial_theta);
+        const double trial = mse(net, train_i, threads, &kept);
         if (trial < perf) {
           theta += step;
           mu = std::max(mu * o.mu_dec, 1e-20);
@@ -515,19 +602,20 @@ TrainSummary train(Network& net, const TrainingData& d, const TrainOptions& o) {
       } else {
         momentum_step = o.momentum * momentum_step - (1.0 - o.momentum) * lr * g;
         net.set_parameters(theta + momentum_step);
-        const double trial = mse(net, train_i, threads);
+        const double trial = mse(net, train_i, threads, &kept);
         if (trial > perf * o.max_perf_inc) {
           // Too large a rise: discard the step and the momentum, slow down.
           lr *= o.lr_dec;
           momentum_step.setZero();
           net.set_parameters(theta);
+          kept.valid = false;
         } else {
           if (trial < perf) lr *= o.lr_inc;
           theta += momentum_step;
         }
       }
     }
-    normal = accumulate(net, train_i, threads);
+    accumulate(net, train_i, threads, normal, &kept);
     perf = normal.sse / normal.values;
     const EpochRecord r = record(epoch);
     const double check = validating ? r.val_mse : r.train_mse;
