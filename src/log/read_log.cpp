@@ -6,6 +6,9 @@
 #include <cstdint>
 #include <cstring>
 #include <fcntl.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -345,6 +348,94 @@ bool LogReader::next(RateLog& block) {
   s.window.check_kept(s.path);
   s.end();
   return false;
+}
+
+namespace {
+
+// The newlines of [p, stop), which ends with one, or SIZE_MAX where a line of it is not a row as
+// parse_lines reads one (it starts blank, with a space, a tab or '#'). Sixteen bytes a step.
+std::size_t plain_row_count(const char* p, const char* stop) {
+  auto odd_start = [](unsigned char c) { return c == ' ' || c == '\t' || c == '#' || c == '\r' || c == '\n'; };
+  constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+  const std::size_t n = static_cast<std::size_t>(stop - p);
+  if (n == 0) return 0;
+  if (odd_start(static_cast<unsigned char>(p[0]))) return kNone;
+  std::size_t lines = 0, i = 0;
+#if defined(__SSE2__)
+  const __m128i nl = _mm_set1_epi8('\n'), sp = _mm_set1_epi8(' '), tab = _mm_set1_epi8('\t'),
+                hash = _mm_set1_epi8('#'), cr = _mm_set1_epi8('\r');
+  unsigned odd = 0;
+  for (; i + 17 <= n; i += 16) {  // bytes i .. i + 15 and the ones after them
+    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + i));
+    const __m128i w = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + i + 1));
+    const __m128i starts = _mm_or_si128(
+        _mm_or_si128(_mm_cmpeq_epi8(w, nl), _mm_cmpeq_epi8(w, sp)),
+        _mm_or_si128(_mm_or_si128(_mm_cmpeq_epi8(w, tab), _mm_cmpeq_epi8(w, hash)), _mm_cmpeq_epi8(w, cr)));
+    const auto at = static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(v, nl)));
+    odd |= at & static_cast<unsigned>(_mm_movemask_epi8(starts));
+    lines += static_cast<std::size_t>(__builtin_popcount(at));
+  }
+  if (odd != 0) return kNone;
+#endif
+  for (; i < n; ++i) {
+    if (p[i] != '\n') continue;
+    ++lines;
+    if (i + 1 < n && odd_start(static_cast<unsigned char>(p[i + 1]))) return kNone;
+  }
+  return lines;
+}
+
+}  // namespace
+
+bool LogReader::skip_rows(std::size_t n, std::size_t& skipped) {
+  State& s = *state_;
+  skipped = 0;
+  if (s.binary || !s.window.all()) return false;
+  constexpr std::size_t kRead = std::size_t{1} << 20, kPiece = std::size_t{1} << 16;
+  while (skipped < n) {
+    const char* p = s.buffer.data() + s.pos;
+    const char* end = s.buffer.data() + s.buffer.size();
+    const char* last_nl =
+        p < end ? static_cast<const char*>(::memrchr(p, '\n', static_cast<std::size_t>(end - p))) : nullptr;
+    if (!last_nl && !s.eof) {  // no whole line in the buffer: read more
+      if (static_cast<std::size_t>(end - p) > kMaxLineBytes) refuse_long_line(s.path, s.buffer, s.pos, s.line);
+      s.fill(kRead);
+      continue;
+    }
+    if (p == end) break;  // the end of the file
+    // The buffer's whole lines (and, at the end of the file, its last one), in pieces of about
+    // 64 KiB: a piece whose lines are all rows and all to be skipped goes at once (its rows are
+    // its newlines), any other line by line.
+    const char* stop = s.eof ? end : last_nl + 1;
+    while (p < stop && skipped < n) {
+      const char* cut = p + std::min<std::size_t>(kPiece, static_cast<std::size_t>(stop - p));
+      if (cut < stop) {
+        const char* nl = static_cast<const char*>(std::memchr(cut, '\n', static_cast<std::size_t>(stop - cut)));
+        cut = nl ? nl + 1 : stop;
+      }
+      if (cut[-1] == '\n') {
+        const std::size_t lines = plain_row_count(p, cut);
+        if (lines <= n - skipped) {
+          skipped += lines;
+          s.line += lines;
+          p = cut;
+          continue;
+        }
+      }
+      while (p < cut && skipped < n) {
+        const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(cut - p)));
+        const char* line_end = nl ? nl : cut;
+        const char* q = p;
+        while (q < line_end && (*q == ' ' || *q == '\t')) ++q;
+        if (!(q == line_end || *q == '\r' || *q == '#')) ++skipped;  // a row as parse_lines reads one
+        ++s.line;
+        p = nl ? nl + 1 : cut;
+      }
+    }
+    s.pos = static_cast<std::size_t>(p - s.buffer.data());
+  }
+  s.rows += skipped;
+  return true;
 }
 
 bool LogReader::next_block(RateLog& block) {

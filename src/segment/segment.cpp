@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <functional>
 #include <memory>
 #include <utility>
 
@@ -26,9 +27,15 @@ std::string describe(std::size_t index, int axis, double rate_dps, double t0, do
 // read in blocks. rewind() starts again at the first row.
 class Blocks {
  public:
+  // f(block, r0, r1): rows [r0, r1) of a block.
+  using RowsFn = std::function<void(const RateLog&, std::size_t, std::size_t)>;
   virtual ~Blocks() = default;
   virtual const RateLog* next() = 0;  // nullptr after the last block
   virtual void rewind() = 0;
+  // Rows [first, first + count) of the log (counted from its first row), given to f in order;
+  // fewer where the log ends. After rewind(), each call asks for rows after those of the one
+  // before; the rows between are passed over without being read where the source allows.
+  virtual void visit_rows(std::size_t first, std::size_t count, const RowsFn& f) = 0;
   virtual const std::string& source() const = 0;
   virtual bool has_true_rate() const = 0;
 };
@@ -38,6 +45,10 @@ class MemoryBlocks final : public Blocks {
   explicit MemoryBlocks(const RateLog& log) : log_(log) {}
   const RateLog* next() override { return std::exchange(done_, true) ? nullptr : &log_; }
   void rewind() override { done_ = false; }
+  void visit_rows(std::size_t first, std::size_t count, const RowsFn& f) override {
+    const std::size_t rows = log_.rows();
+    if (first < rows) f(log_, first, std::min(rows, first + count));
+  }
   const std::string& source() const override { return log_.source; }
   bool has_true_rate() const override { return log_.has_true_rate(); }
 
@@ -60,15 +71,47 @@ class FileBlocks final : public Blocks {
   const RateLog* next() override {
     if (!reader_->next(block_)) {
       done_ = std::min(done_ + 1, passes_);
+      noticed_ = true;  // the reader that reached the end has passed on its warnings
+      have_ = false;
       return nullptr;
     }
     if (options_.progress && reader_->file_size() > 0)
       options_.progress((static_cast<double>(done_) +
                          static_cast<double>(reader_->bytes_read()) / static_cast<double>(reader_->file_size())) /
                         passes_);
+    first_row_ = end_row_;
+    end_row_ += block_.rows();
+    have_ = true;
     return &block_;
   }
-  void rewind() override { reader_ = std::make_unique<LogReader>(path_, options_); }
+  void rewind() override {
+    // Every reader checks the rows it reads; only the first to read them all says what it found.
+    LogReadOptions o = options_;
+    if (o.notice)
+      o.notice = [this, notice = options_.notice](const std::string& w) {
+        if (!noticed_) notice(w);
+      };
+    reader_.reset();  // its buffers go before the next reader's come
+    reader_ = std::make_unique<LogReader>(path_, o);
+    first_row_ = end_row_ = 0;
+    have_ = false;
+  }
+  void visit_rows(std::size_t first, std::size_t count, const RowsFn& f) override {
+    const std::size_t last = first + count;
+    while (true) {
+      if (have_ && first < end_row_ && last > first_row_) {
+        f(block_, std::max(first, first_row_) - first_row_, std::min(last, end_row_) - first_row_);
+        if (last <= end_row_) return;
+      }
+      std::size_t skipped = 0;
+      if (first > end_row_ && reader_->skip_rows(first - end_row_, skipped)) {
+        end_row_ += skipped;
+        have_ = false;
+        if (end_row_ < first) return;  // the log ends before
+      }
+      if (!next()) return;
+    }
+  }
   const std::string& source() const override { return path_; }
   bool has_true_rate() const override { return true_rate_; }
 
@@ -77,8 +120,11 @@ class FileBlocks final : public Blocks {
   LogReadOptions options_;
   std::unique_ptr<LogReader> reader_;
   RateLog block_;
+  std::size_t first_row_ = 0, end_row_ = 0;  // of block_ in the log, when have_
+  bool have_ = false;
   int passes_ = 1, done_ = 0;
   bool true_rate_ = false;
+  bool noticed_ = false;
 };
 
 // The sample rate from the median interval of the first 2001 rows; throws for fewer than 2 rows.
@@ -280,42 +326,175 @@ std::vector<Hold> holds_from_true_rate(Blocks& blocks,
   return holds;
 }
 
-// The sums of the holds' windows [begin + settle, end - settle], in one pass over the log; the
-// holds are in time order. Each block gives each window it overlaps a range of its rows.
-std::vector<Accumulated> sums_of_holds(Blocks& blocks, const std::vector<Hold>& holds, const SegmentOptions& o) {
-  std::vector<Accumulated> sums(holds.size());
-  std::vector<double> t0(holds.size()), t1(holds.size());
-  for (std::size_t j = 0; j < holds.size(); ++j) {
-    t0[j] = holds[j].begin_s + o.settle_s;
-    t1[j] = holds[j].end_s - o.settle_s;
-  }
-  const double limit = saturation_limit(o);
-  std::size_t k = 0;  // the first window that may still get rows
-  blocks.rewind();
-  while (const RateLog* b = blocks.next()) {
-    const auto& t = b->t_s();
-    if (t.empty()) continue;
-    const std::vector<double>* g[3] = {&b->raw_dps(0), &b->raw_dps(1), &b->raw_dps(2)};
-    for (std::size_t j = k; j < holds.size() && t0[j] <= t.back(); ++j) {
-      const auto first = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), t0[j]) - t.begin());
-      const auto last = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), t1[j]) - t.begin());
-      if (!sums[j].has_line) sums[j].mark_line(b->line_of(first));  // the first row at or after t0
-      for (std::size_t r = first; r < last; ++r) {
-        const double g3[3] = {(*g[0])[r], (*g[1])[r], (*g[2])[r]};
-        sums[j].add(t[r], g3, nullptr, limit);
+// The log's sums in blocks of `rows_per_block` consecutive rows from its first, kept as the log
+// streams by: a window's sums are those of the blocks it holds
+// whole and of the samples of the one or two blocks its edges cut, which alone a second pass
+// reads. Each block sums its unsaturated samples about its first one, so that no division is
+// made per sample and no large mean cancels.
+class BlockSums {
+ public:
+  struct Block {
+    double first_t = 0, last_t = 0;
+    std::size_t line = 0;       // of the first row
+    std::size_t saturated = 0;  // samples at or beyond the limit, left out of g
+    std::array<RunningStats, 3> g{};
+  };
+
+  BlockSums(double sample_rate_hz, double limit)
+      : rows_(std::max(kMinRows, static_cast<std::size_t>(std::lround(kBlockS * sample_rate_hz)))),
+        limit_(limit) {}
+
+  void add(const RateLog& b) {
+    const auto& t = b.t_s();
+    const double* g[3] = {b.raw_dps(0).data(), b.raw_dps(1).data(), b.raw_dps(2).data()};
+    for (std::size_t r = 0; r < t.size(); ++r) {
+      if (count_ == 0) {
+        blocks_.push_back({t[r], t[r], b.line_of(r), 0, {}});
+        ref_ = {g[0][r], g[1][r], g[2][r]};
+        n_ = 0;
+        s1_ = s2_ = {0, 0, 0};
       }
+      blocks_.back().last_t = t[r];
+      if (std::abs(g[0][r]) >= limit_ || std::abs(g[1][r]) >= limit_ || std::abs(g[2][r]) >= limit_) {
+        ++blocks_.back().saturated;
+      } else {
+        ++n_;
+        for (std::size_t i = 0; i < 3; ++i) {
+          const double d = g[i][r] - ref_[i];
+          s1_[i] += d;
+          s2_[i] += d * d;
+        }
+      }
+      if (++count_ == rows_) close();
     }
-    while (k < holds.size() && t1[k] <= t.back()) ++k;
+  }
+  void finish() {
+    if (count_ > 0) close();
+  }
+  std::size_t rows_per_block() const { return rows_; }
+  const std::vector<Block>& blocks() const { return blocks_; }
+
+ private:
+  // A block is a second of log, or 1024 rows where that is longer: at most about 100 bytes a
+  // second (9 MB a day), and a cut block is quick to read again.
+  static constexpr double kBlockS = 1.0;
+  static constexpr std::size_t kMinRows = 1024;
+  void close() {
+    Block& b = blocks_.back();
+    for (std::size_t i = 0; i < 3; ++i) {
+      RunningStats& st = b.g[i];
+      st.n = n_;
+      if (n_ == 0) continue;
+      const double n = static_cast<double>(n_), m = s1_[i] / n;
+      st.mean = ref_[i] + m;
+      st.m2 = std::max(0.0, s2_[i] - s1_[i] * m);
+    }
+    count_ = 0;
+  }
+  std::size_t rows_;
+  double limit_;
+  std::vector<Block> blocks_;
+  std::size_t count_ = 0, n_ = 0;
+  std::array<double, 3> ref_{}, s1_{}, s2_{};
+};
+
+// The sums of the holds' windows [begin + settle, end - settle] from the log's block sums: the
+// blocks a window holds whole are merged; the samples of the blocks its edges cut come from one
+// more pass, which reads only those blocks' rows (the holds are in time order). Each window
+// takes, in row order, its first cut block's samples, its whole blocks, its last cut block's.
+std::vector<Accumulated> sums_of_holds(Blocks& log,
+                                       const BlockSums& block_sums,
+                                       const std::vector<Hold>& holds,
+                                       const SegmentOptions& o) {
+  const std::vector<BlockSums::Block>& blocks = block_sums.blocks();
+  const std::size_t nb = blocks.size(), per = block_sums.rows_per_block();
+  const double limit = saturation_limit(o);
+  struct Window {
+    double t0, t1;
+    std::size_t whole0, whole1;  // blocks [whole0, whole1) lie in the window whole
+    Accumulated head, tail;      // the samples of the cut blocks before and after them
+  };
+  std::vector<Window> w(holds.size());
+  std::vector<std::size_t> cut;  // the blocks an edge cuts, ascending
+  for (std::size_t j = 0; j < holds.size(); ++j) {
+    Window& x = w[j];
+    x.t0 = holds[j].begin_s + o.settle_s;
+    x.t1 = holds[j].end_s - o.settle_s;
+    x.whole0 = static_cast<std::size_t>(
+        std::partition_point(blocks.begin(), blocks.end(), [&](const auto& b) { return b.first_t < x.t0; }) -
+        blocks.begin());
+    x.whole1 = static_cast<std::size_t>(
+        std::partition_point(blocks.begin(), blocks.end(), [&](const auto& b) { return b.last_t <= x.t1; }) -
+        blocks.begin());
+    if (x.whole0 > 0 && blocks[x.whole0 - 1].last_t >= x.t0) cut.push_back(x.whole0 - 1);
+    if (x.whole1 < nb && blocks[x.whole1].first_t <= x.t1) cut.push_back(x.whole1);
+  }
+  std::sort(cut.begin(), cut.end());
+  cut.erase(std::unique(cut.begin(), cut.end()), cut.end());
+  // The cut blocks' samples, to the windows that hold them: before the whole blocks or after.
+  log.rewind();
+  std::size_t first_window = 0;
+  for (const std::size_t c : cut) {
+    while (first_window < w.size() && w[first_window].t1 < blocks[c].first_t) ++first_window;
+    log.visit_rows(c * per, per, [&](const RateLog& b, std::size_t r0, std::size_t r1) {
+      const auto& t = b.t_s();
+      const std::vector<double>* g[3] = {&b.raw_dps(0), &b.raw_dps(1), &b.raw_dps(2)};
+      for (std::size_t j = first_window; j < w.size() && w[j].t0 <= blocks[c].last_t; ++j) {
+        Window& x = w[j];
+        if (c >= x.whole0 && c < x.whole1) continue;  // a block a window holds whole is merged below
+        Accumulated& acc = c < x.whole0 ? x.head : x.tail;
+        for (std::size_t r = r0; r < r1; ++r) {
+          if (t[r] < x.t0) continue;
+          acc.mark_line(b.line_of(r));  // the first row at or after t0
+          if (t[r] > x.t1) break;
+          const double g3[3] = {(*g[0])[r], (*g[1])[r], (*g[2])[r]};
+          acc.add(t[r], g3, nullptr, limit);
+        }
+      }
+    });
+  }
+  std::vector<Accumulated> sums(holds.size());
+  for (std::size_t j = 0; j < holds.size(); ++j) {
+    const Window& x = w[j];
+    Accumulated& acc = sums[j];
+    acc = x.head;
+    for (std::size_t k = x.whole0; k < x.whole1; ++k) {
+      const BlockSums::Block& b = blocks[k];
+      if (std::isnan(acc.first_s)) acc.first_s = b.first_t;
+      acc.last_s = b.last_t;
+      acc.mark_line(b.line);
+      acc.saturated += b.saturated;
+      for (std::size_t i = 0; i < 3; ++i) acc.g[i].merge(b.g[i]);
+    }
+    const Accumulated& tail = x.tail;
+    if (!std::isnan(tail.first_s)) {
+      if (std::isnan(acc.first_s)) acc.first_s = tail.first_s;
+      acc.last_s = tail.last_s;
+    }
+    if (tail.has_line) acc.mark_line(tail.line);
+    acc.saturated += tail.saturated;
+    for (std::size_t i = 0; i < 3; ++i) acc.g[i].merge(tail.g[i]);
+    // No row in the window: the line of the first row after its start, as a whole block gives it.
+    if (!acc.has_line && x.whole0 < nb) acc.mark_line(blocks[x.whole0].line);
   }
   return sums;
 }
 
 // The plan placed in the log by the rate changes of one pass over it; refused where the log ends
 // before a hold's window.
-std::vector<Hold> holds_from_plan(
-    Blocks& log, double sample_rate_hz, const RatePlan& plan, const SegmentOptions& options, SegmentResult& result) {
+// block_sums: the log's, from the same pass.
+std::vector<Hold> holds_from_plan(Blocks& log,
+                                  double sample_rate_hz,
+                                  const RatePlan& plan,
+                                  const SegmentOptions& options,
+                                  BlockSums& block_sums,
+                                  SegmentResult& result) {
   internal::ChangeDetector detector(sample_rate_hz);
-  while (const RateLog* b = log.next()) detector.add(*b);
+  while (const RateLog* b = log.next()) {
+    detector.add(*b);
+    block_sums.add(*b);
+  }
+  block_sums.finish();
   std::vector<Hold> holds = internal::align_plan(plan, detector, options, log.source(), result);
   for (std::size_t k = 0; k < holds.size(); ++k) {
     const Hold& h = holds[k];
@@ -362,8 +541,9 @@ SegmentResult segment_blocks(Blocks& blocks, const RatePlan* plan, const Segment
     if (!plan)
       throw_at(blocks.source(), 0, "the log has no true-rate columns (wx, wy, wz): give the plan it was recorded with");
     result.method = SegmentMethod::plan_timing;
-    const std::vector<Hold> holds = holds_from_plan(blocks, fs, *plan, o, result);
-    collect(blocks.source(), holds, sums_of_holds(blocks, holds, o), o, true, result);
+    BlockSums block_sums(fs, saturation_limit(o));
+    const std::vector<Hold> holds = holds_from_plan(blocks, fs, *plan, o, block_sums, result);
+    collect(blocks.source(), holds, sums_of_holds(blocks, block_sums, holds, o), o, true, result);
   }
   if (result.table.rows.empty()) throw_at(blocks.source(), 0, "no plateau left after segmenting");
   return result;

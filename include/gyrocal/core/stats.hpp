@@ -19,6 +19,20 @@ struct RunningStats {
     mean += d / static_cast<double>(n);
     m2 += d * (x - mean);
   }
+  // The statistics of both sets of values together (Chan, Golub and LeVeque, 1979: the pairwise
+  // update of the mean and the sum of squared deviations).
+  void merge(const RunningStats& o) {
+    if (o.n == 0) return;
+    if (n == 0) {
+      *this = o;
+      return;
+    }
+    const double na = static_cast<double>(n), nb = static_cast<double>(o.n), total = na + nb;
+    const double d = o.mean - mean;
+    mean += d * (nb / total);
+    m2 += o.m2 + d * d * (na * nb / total);
+    n += o.n;
+  }
   double variance() const { return n > 1 ? m2 / static_cast<double>(n - 1) : 0.0; }
   double sd() const { return std::sqrt(variance()); }
 };

@@ -136,6 +136,11 @@ class LogReader {
   const std::vector<std::string>& names() const;
   // Replaces block's contents with the rows of about the next MiB of the file; false at the end.
   bool next(RateLog& block);
+  // Passes over the next n rows without reading their numbers where that is quicker than reading
+  // them (a CSV log read without a time window): true, and `skipped` says how many (fewer at the
+  // end of the file). Elsewhere false, with nothing done: read the rows with next() instead.
+  // Rows skipped are not seen by the checks whose warnings reach LogReadOptions::notice.
+  bool skip_rows(std::size_t n, std::size_t& skipped);
   std::size_t bytes_read() const;
   std::size_t file_size() const;  // 0 for a stream whose size is not known (a pipe)
   LogFormat format() const;

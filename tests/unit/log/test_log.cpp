@@ -152,6 +152,60 @@ TEST(Log, StreamingReaderMatchesTheWholeFileRead) {
   EXPECT_EQ(columns, whole.columns);
 }
 
+// Rows skipped without being read leave the reader where reading them would: at the same row,
+// with its line number, past comments, blank lines, indented rows and CRLF endings, within a
+// buffer and across its refills; a log read with a time window is not skipped.
+TEST(Log, SkippedRowsLeaveTheReaderWhereReadingThemWould) {
+  const auto dir = test::temp_dir("skip");
+  const auto path = (dir / "log.csv").string();
+  std::string text = "# a comment\nt,gx,gy,gz\n";
+  std::vector<std::size_t> line_of_row;
+  std::size_t line = 3;
+  for (int r = 0; r < 200000; ++r) {
+    if (r % 9000 == 17) text += "# a comment\n", ++line;
+    if (r % 13000 == 5) text += "\n", ++line;
+    if (r % 11000 == 3) text += "   \r\n", ++line;
+    text += fmt::format("{}{},{},0,0{}", r % 7000 == 1 ? "  " : "", 0.01 * r, r, r % 7000 == 1 ? "\r\n" : "\n");
+    line_of_row.push_back(line++);
+  }
+  test::write_file(path, text);
+  for (const std::size_t first : {std::size_t{0}, std::size_t{1}, std::size_t{17}, std::size_t{9017},
+                                  std::size_t{65537}, std::size_t{150003}, std::size_t{199999}}) {
+    LogReader reader(path);
+    std::size_t skipped = 0;
+    ASSERT_TRUE(reader.skip_rows(first, skipped));
+    EXPECT_EQ(skipped, first);
+    RateLog block;
+    ASSERT_TRUE(reader.next(block)) << first;
+    EXPECT_EQ(block.raw_dps(0).front(), static_cast<double>(first));
+    EXPECT_EQ(block.line_of(0), line_of_row[first]) << first;
+  }
+  {  // skips in turn, with reads between them, and past the end
+    LogReader reader(path);
+    RateLog block;
+    std::size_t skipped = 0, at = 0;
+    ASSERT_TRUE(reader.skip_rows(1000, skipped));
+    at += skipped;
+    ASSERT_TRUE(reader.next(block));
+    EXPECT_EQ(block.raw_dps(0).front(), static_cast<double>(at));
+    at += block.rows();
+    ASSERT_TRUE(reader.skip_rows(30000, skipped));
+    at += skipped;
+    ASSERT_TRUE(reader.next(block));
+    EXPECT_EQ(block.raw_dps(0).front(), static_cast<double>(at));
+    at += block.rows();
+    ASSERT_TRUE(reader.skip_rows(1000000, skipped));
+    EXPECT_EQ(at + skipped, 200000u);
+    EXPECT_FALSE(reader.next(block));
+  }
+  LogReadOptions windowed;
+  windowed.start_s = 10;
+  LogReader reader(path, windowed);
+  std::size_t skipped = 0;
+  EXPECT_FALSE(reader.skip_rows(10, skipped));
+  EXPECT_EQ(skipped, 0u);
+}
+
 TEST(Log, NumbersReadExactlyAsFromChars) {
   // Decimal forms a log may hold, each checked bit for bit against std::from_chars.
   std::vector<std::string> fields;

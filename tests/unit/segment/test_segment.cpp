@@ -194,6 +194,49 @@ void expect_same_tables(const SegmentResult& a, const SegmentResult& b) {
   EXPECT_EQ(a.clock_scale, b.clock_scale);
 }
 
+// By plan timing the plateaus' sums come from the log's block sums and the samples of the blocks
+// the windows' edges cut: they are the sums of the windows' samples, counted exactly, to
+// rounding, with the saturated samples left out, in memory and streamed from a file.
+TEST(Segment, PlanTimingSumsAreThoseOfTheWindowsSamples) {
+  SeriesPlanOptions po;
+  po.timing.hold_s = 7.3;  // windows that start and end inside the 1024-row blocks, at 500 Hz
+  const RatePlan plan = make_series_plan(po);
+  const RateLog log = without_true_rate(simulate(plan, with_sample_rate(test::clean_device(), 500)));
+  const auto dir = test::temp_dir("segment-sums");
+  const std::string path = (dir / "log.csv").string();
+  write_log(path, log);
+  SegmentOptions o;
+  o.full_scale_dps = 70;  // the 75 deg/s plateaus saturate
+  for (const SegmentResult& r : {segment(log, &plan, o), segment_file(path, {}, &plan, o)}) {
+    ASSERT_EQ(r.method, SegmentMethod::plan_timing);
+    ASSERT_GT(r.table.rows.size(), 20u);
+    const auto& t = log.t_s();
+    for (const Plateau& p : r.table.rows) {
+      long double sum[3] = {0, 0, 0};
+      std::size_t n = 0;
+      std::vector<std::size_t> rows;
+      for (std::size_t k = 0; k < t.size(); ++k) {
+        if (t[k] < p.t_start_s || t[k] > p.t_end_s) continue;
+        const double g[3] = {log.raw_dps(0)[k], log.raw_dps(1)[k], log.raw_dps(2)[k]};
+        const double limit = o.full_scale_dps * (1 - 1e-9) - 1e-6;
+        if (std::abs(g[0]) >= limit || std::abs(g[1]) >= limit || std::abs(g[2]) >= limit) continue;
+        rows.push_back(k);
+        for (int i = 0; i < 3; ++i) sum[i] += g[i];
+        ++n;
+      }
+      ASSERT_EQ(p.n, n);
+      for (int i = 0; i < 3; ++i) {
+        const long double mean = sum[i] / static_cast<long double>(n);
+        long double ss = 0;
+        for (const std::size_t k : rows) ss += (log.raw_dps(i)[k] - mean) * (log.raw_dps(i)[k] - mean);
+        const double sd = static_cast<double>(std::sqrt(ss / static_cast<long double>(n - 1)));
+        EXPECT_NEAR(p.raw_dps[i], static_cast<double>(mean), 1e-13 * (1 + std::abs(static_cast<double>(mean))));
+        EXPECT_NEAR(p.raw_sd_dps[i], sd, 1e-9 * sd);
+      }
+    }
+  }
+}
+
 // Streamed from the file, in blocks of a few MiB, segmentation gives what it gives on the log in
 // memory: with true-rate columns and by plan timing, with saturated samples, and the same errors.
 TEST(Segment, AFileStreamedInBlocksSegmentsAsTheLogInMemory) {
