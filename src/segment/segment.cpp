@@ -91,7 +91,7 @@ class FileBlocks final : public Blocks {
       o.notice = [this, notice = options_.notice](const std::string& w) {
         if (!noticed_) notice(w);
       };
-    reader_.reset();  // its buffers go before the next reader's come
+    // Made before the last one goes: a pipe's bytes are kept while a reader of it is open.
     reader_ = std::make_unique<LogReader>(path_, o);
     first_row_ = end_row_ = 0;
     have_ = false;
@@ -347,25 +347,40 @@ class BlockSums {
   void add(const RateLog& b) {
     const auto& t = b.t_s();
     const double* g[3] = {b.raw_dps(0).data(), b.raw_dps(1).data(), b.raw_dps(2).data()};
-    for (std::size_t r = 0; r < t.size(); ++r) {
+    const std::size_t rows = t.size();
+    for (std::size_t r = 0; r < rows;) {
       if (count_ == 0) {
         blocks_.push_back({t[r], t[r], b.line_of(r), 0, {}});
         ref_ = {g[0][r], g[1][r], g[2][r]};
         n_ = 0;
         s1_ = s2_ = {0, 0, 0};
       }
-      blocks_.back().last_t = t[r];
-      if (std::abs(g[0][r]) >= limit_ || std::abs(g[1][r]) >= limit_ || std::abs(g[2][r]) >= limit_) {
-        ++blocks_.back().saturated;
-      } else {
-        ++n_;
+      // The rows of this block that this part of the log holds, summed in registers.
+      const std::size_t end = r + std::min(rows - r, rows_ - count_);
+      double s1[3] = {s1_[0], s1_[1], s1_[2]}, s2[3] = {s2_[0], s2_[1], s2_[2]};
+      const double ref[3] = {ref_[0], ref_[1], ref_[2]};
+      std::size_t n = n_, saturated = 0;
+      for (std::size_t k = r; k < end; ++k) {
+        const double x = g[0][k], y = g[1][k], z = g[2][k];
+        if (std::abs(x) >= limit_ || std::abs(y) >= limit_ || std::abs(z) >= limit_) {
+          ++saturated;
+          continue;
+        }
+        ++n;
+        const double d[3] = {x - ref[0], y - ref[1], z - ref[2]};
         for (std::size_t i = 0; i < 3; ++i) {
-          const double d = g[i][r] - ref_[i];
-          s1_[i] += d;
-          s2_[i] += d * d;
+          s1[i] += d[i];
+          s2[i] += d[i] * d[i];
         }
       }
-      if (++count_ == rows_) close();
+      s1_ = {s1[0], s1[1], s1[2]};
+      s2_ = {s2[0], s2[1], s2[2]};
+      n_ = n;
+      blocks_.back().saturated += saturated;
+      blocks_.back().last_t = t[end - 1];
+      count_ += end - r;
+      r = end;
+      if (count_ == rows_) close();
     }
   }
   void finish() {

@@ -1,5 +1,6 @@
 // The log CSV reader: the whole-file parser (parallel, in memory) and the streaming reader (in
-// blocks from a file), which must agree on what they accept and on every value.
+// blocks from a file), which must agree on what they accept and on every value; and rows skipped
+// unread, after which the streaming reader must give the row and line that reading gives.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -48,6 +49,23 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (rows == 0) throw Error("no rows");  // the whole-file parser refuses an empty body too
     stream_ok = true;
   });
+  if (whole_ok && stream_ok && whole.rows() > 0) {
+    // Skip to a row chosen by the input's size; the next row read must be that row, and a log
+    // read whole is not refused after a skip.
+    const std::size_t first = size % whole.rows();
+    try {
+      LogReader reader(path);
+      std::size_t skipped = 0;
+      if (!reader.skip_rows(first, skipped) || skipped != first) std::abort();
+      RateLog block;
+      if (!reader.next(block) || block.rows() == 0) std::abort();
+      for (std::size_t c = 0; c < block.columns.size() && c < whole.columns.size(); ++c)
+        if (block.columns[c][0] != whole.columns[c][first]) std::abort();
+      if (block.line_of(0) != whole.line_of(first)) std::abort();
+    } catch (...) {
+      std::abort();
+    }
+  }
   std::remove(path.c_str());
   if (whole_ok != stream_ok) std::abort();
   if (whole_ok && (rows != whole.rows() || !same_values)) std::abort();
