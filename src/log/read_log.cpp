@@ -241,6 +241,7 @@ struct LogReader::State {
   std::size_t bytes_read = 0;
   std::size_t file_size = 0;
   std::size_t rows = 0;
+  std::size_t block_bytes = 0;  // of text a block reads (0: 1 MiB a core)
   TimeWindow window{0, INFINITY};
   bool window_done = false;  // every later row is past --end-s
   ChannelCheck check;
@@ -387,6 +388,32 @@ std::size_t plain_row_count(const char* p, const char* stop) {
 
 }  // namespace
 
+void LogReader::set_block_bytes(std::size_t bytes) { state_->block_bytes = bytes; }
+
+bool LogReader::mark(Mark& m) const {
+  const State& s = *state_;
+  if (s.binary || !s.window.all()) return false;
+  m.offset = s.bytes_read - (s.buffer.size() - s.pos);  // the file is read from its start, in order
+  m.line = s.line;
+  m.rows = s.rows;
+  m.last_t = s.last_t;
+  return true;
+}
+
+bool LogReader::seek(const Mark& m) {
+  State& s = *state_;
+  if (s.binary || !s.window.all()) return false;
+  s.file->seek(m.offset);
+  s.buffer.clear();
+  s.pos = 0;
+  s.eof = false;
+  s.bytes_read = static_cast<std::size_t>(m.offset);
+  s.line = m.line;
+  s.rows = m.rows;
+  s.last_t = m.last_t;
+  return true;
+}
+
 bool LogReader::skip_rows(std::size_t n, std::size_t& skipped) {
   State& s = *state_;
   skipped = 0;
@@ -448,7 +475,7 @@ bool LogReader::next_block(RateLog& block) {
   block.line_marks.clear();
   // 1 MiB of text a core: the cores the options allow parse one block together.
   const unsigned threads = thread_count(s.options.threads);
-  const std::size_t chunk = (std::size_t{1} << 20) * std::min(threads, 8u);
+  const std::size_t chunk = s.block_bytes > 0 ? s.block_bytes : (std::size_t{1} << 20) * std::min(threads, 8u);
   while (true) {
     const std::size_t available = s.buffer.size() - s.pos;
     if (available < chunk && !s.eof) s.fill(chunk);

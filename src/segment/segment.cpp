@@ -9,6 +9,7 @@
 
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/parallel.hpp"
 #include "gyrocal/core/stats.hpp"
 #include "gyrocal/log/timing.hpp"
 
@@ -38,6 +39,7 @@ class Blocks {
   virtual void visit_rows(std::size_t first, std::size_t count, const RowsFn& f) = 0;
   virtual const std::string& source() const = 0;
   virtual bool has_true_rate() const = 0;
+  virtual unsigned threads() const = 0;  // the cores a pass may use (0: all)
 };
 
 class MemoryBlocks final : public Blocks {
@@ -51,6 +53,7 @@ class MemoryBlocks final : public Blocks {
   }
   const std::string& source() const override { return log_.source; }
   bool has_true_rate() const override { return log_.has_true_rate(); }
+  unsigned threads() const override { return 0; }
 
  private:
   const RateLog& log_;
@@ -82,6 +85,8 @@ class FileBlocks final : public Blocks {
     first_row_ = end_row_;
     end_row_ += block_.rows();
     have_ = true;
+    LogReader::Mark m;
+    if ((marks_.empty() || marks_.back().first < end_row_) && reader_->mark(m)) marks_.emplace_back(end_row_, m);
     return &block_;
   }
   void rewind() override {
@@ -97,11 +102,19 @@ class FileBlocks final : public Blocks {
     have_ = false;
   }
   void visit_rows(std::size_t first, std::size_t count, const RowsFn& f) override {
+    reader_->set_block_bytes(kVisitBytes);
     const std::size_t last = first + count;
     while (true) {
       if (have_ && first < end_row_ && last > first_row_) {
         f(block_, std::max(first, first_row_) - first_row_, std::min(last, end_row_) - first_row_);
         if (last <= end_row_) return;
+      }
+      // From the last place a block began before `first`, where the reader is behind it.
+      const auto after = std::upper_bound(marks_.begin(), marks_.end(), first,
+                                          [](std::size_t row, const auto& m) { return row < m.first; });
+      if (after != marks_.begin() && std::prev(after)->first > end_row_ && reader_->seek(std::prev(after)->second)) {
+        end_row_ = std::prev(after)->first;
+        have_ = false;
       }
       std::size_t skipped = 0;
       if (first > end_row_ && reader_->skip_rows(first - end_row_, skipped)) {
@@ -114,12 +127,15 @@ class FileBlocks final : public Blocks {
   }
   const std::string& source() const override { return path_; }
   bool has_true_rate() const override { return true_rate_; }
+  unsigned threads() const override { return options_.threads; }
 
  private:
+  static constexpr std::size_t kVisitBytes = std::size_t{64} << 10;  // blocks of a few rows' visits
   std::string path_;
   LogReadOptions options_;
   std::unique_ptr<LogReader> reader_;
   RateLog block_;
+  std::vector<std::pair<std::size_t, LogReader::Mark>> marks_;  // where the blocks read so far ended
   std::size_t first_row_ = 0, end_row_ = 0;  // of block_ in the log, when have_
   bool have_ = false;
   int passes_ = 1, done_ = 0;
@@ -505,10 +521,9 @@ std::vector<Hold> holds_from_plan(Blocks& log,
                                   BlockSums& block_sums,
                                   SegmentResult& result) {
   internal::ChangeDetector detector(sample_rate_hz);
-  while (const RateLog* b = log.next()) {
-    detector.add(*b);
-    block_sums.add(*b);
-  }
+  // The two take each block together, on two cores where there are (each adds in row order).
+  while (const RateLog* b = log.next())
+    parallel_for(2, log.threads(), [&](std::size_t k) { k == 0 ? detector.add(*b) : block_sums.add(*b); });
   block_sums.finish();
   std::vector<Hold> holds = internal::align_plan(plan, detector, options, log.source(), result);
   for (std::size_t k = 0; k < holds.size(); ++k) {

@@ -1,6 +1,7 @@
 // The log CSV reader: the whole-file parser (parallel, in memory) and the streaming reader (in
 // blocks from a file), which must agree on what they accept and on every value; and rows skipped
-// unread, after which the streaming reader must give the row and line that reading gives.
+// unread and a reader started at another's mark, after which the streaming reader must give the
+// row and line that reading gives.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -62,6 +63,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       for (std::size_t c = 0; c < block.columns.size() && c < whole.columns.size(); ++c)
         if (block.columns[c][0] != whole.columns[c][first]) std::abort();
       if (block.line_of(0) != whole.line_of(first)) std::abort();
+      // A second reader started at the first's mark, in blocks of a few bytes, reads on from there.
+      LogReader::Mark m;
+      const std::size_t at = first + block.rows();
+      if (!reader.mark(m)) std::abort();
+      if (at < whole.rows()) {
+        LogReader second(path);
+        second.set_block_bytes(64);
+        if (!second.seek(m) || !second.next(block) || block.rows() == 0) std::abort();
+        for (std::size_t c = 0; c < block.columns.size() && c < whole.columns.size(); ++c)
+          if (block.columns[c][0] != whole.columns[c][at]) std::abort();
+        if (block.line_of(0) != whole.line_of(at)) std::abort();
+      }
     } catch (...) {
       std::abort();
     }

@@ -42,6 +42,9 @@ class InputFile {
   std::size_t read(char* buffer, std::size_t n);
   // Up to n bytes at offset (of a seekable input; of a stream, from what has been kept or read).
   std::size_t read_at(char* buffer, std::size_t n, std::uint64_t offset);
+  // The next read() starts at offset (of a stream: one it has kept, or the bytes up to it are
+  // read and kept first).
+  void seek(std::uint64_t offset) { pos_ = offset; }
   // A stream's remaining bytes taken into its temporary file, which then stands in for it
   // (seekable); nothing for a regular file.
   void complete();

@@ -141,6 +141,19 @@ class LogReader {
   // end of the file). Elsewhere false, with nothing done: read the rows with next() instead.
   // Rows skipped are not seen by the checks whose warnings reach LogReadOptions::notice.
   bool skip_rows(std::size_t n, std::size_t& skipped);
+  // The text a CSV block holds from now on, in bytes (a row longer is read whole; 0: 1 MiB a core,
+  // the default): a reader that wants a few rows here and there parses no more than it needs.
+  void set_block_bytes(std::size_t bytes);
+  // Where the next row of a CSV log begins, for a reader of the same file to start there: false
+  // for a binary log or one read with a time window. seek() starts this reader at a mark of
+  // another (rows counted from there on as that reader counted them).
+  struct Mark {
+    std::uint64_t offset = 0;
+    std::size_t line = 0, rows = 0;
+    double last_t = NAN;
+  };
+  bool mark(Mark& m) const;
+  bool seek(const Mark& m);
   std::size_t bytes_read() const;
   std::size_t file_size() const;  // 0 for a stream whose size is not known (a pipe)
   LogFormat format() const;

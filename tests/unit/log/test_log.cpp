@@ -154,7 +154,9 @@ TEST(Log, StreamingReaderMatchesTheWholeFileRead) {
 
 // Rows skipped without being read leave the reader where reading them would: at the same row,
 // with its line number, past comments, blank lines, indented rows and CRLF endings, within a
-// buffer and across its refills; a log read with a time window is not skipped.
+// buffer and across its refills. A second reader started at a mark of the first reads on from
+// there, in blocks as small as it asks. A log read with a time window is neither skipped nor
+// marked.
 TEST(Log, SkippedRowsLeaveTheReaderWhereReadingThemWould) {
   const auto dir = test::temp_dir("skip");
   const auto path = (dir / "log.csv").string();
@@ -198,12 +200,45 @@ TEST(Log, SkippedRowsLeaveTheReaderWhereReadingThemWould) {
     EXPECT_EQ(at + skipped, 200000u);
     EXPECT_FALSE(reader.next(block));
   }
+  {  // a second reader started where the first's blocks ended, in small blocks, then skipping
+    LogReader first(path);
+    first.set_block_bytes(std::size_t{256} << 10);
+    RateLog block;
+    std::vector<std::pair<std::size_t, LogReader::Mark>> marks;
+    std::size_t rows = 0;
+    while (first.next(block)) {
+      rows += block.rows();
+      LogReader::Mark m;
+      ASSERT_TRUE(first.mark(m));
+      marks.emplace_back(rows, m);
+    }
+    ASSERT_GT(marks.size(), 10u);
+    for (std::size_t k = marks.size() - 1; k-- > 0;) {  // backwards too: a mark is a place, not a step
+      LogReader second(path);
+      second.set_block_bytes(4096);
+      ASSERT_TRUE(second.seek(marks[k].second));
+      ASSERT_TRUE(second.next(block));
+      EXPECT_LT(block.rows(), 500u);  // 4 KiB of rows of 11 bytes or more, where 2 MiB is the default
+      EXPECT_EQ(block.raw_dps(0).front(), static_cast<double>(marks[k].first));
+      EXPECT_EQ(block.line_of(0), line_of_row[marks[k].first]);
+      const std::size_t next_row = marks[k].first + block.rows() + 777;
+      std::size_t skipped = 0;
+      ASSERT_TRUE(second.skip_rows(777, skipped));
+      ASSERT_EQ(skipped, 777u);
+      ASSERT_TRUE(second.next(block));
+      EXPECT_EQ(block.raw_dps(0).front(), static_cast<double>(next_row));
+      EXPECT_EQ(block.line_of(0), line_of_row[next_row]);
+    }
+  }
   LogReadOptions windowed;
   windowed.start_s = 10;
   LogReader reader(path, windowed);
   std::size_t skipped = 0;
   EXPECT_FALSE(reader.skip_rows(10, skipped));
   EXPECT_EQ(skipped, 0u);
+  LogReader::Mark m;
+  EXPECT_FALSE(reader.mark(m));
+  EXPECT_FALSE(reader.seek(m));
 }
 
 TEST(Log, NumbersReadExactlyAsFromChars) {
