@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fmt/format.h>
 
+#include "gyrocal/core/enum_table.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/json.hpp"
@@ -11,6 +12,14 @@
 #include "common.hpp"
 
 namespace gyrocal::cli {
+
+namespace {
+
+enum class ExportFormat { c, px4, ardupilot };
+constexpr EnumTable<ExportFormat, 3> kExportFormats{
+    "--format", {{{ExportFormat::c, "c"}, {ExportFormat::px4, "px4"}, {ExportFormat::ardupilot, "ardupilot"}}}};
+
+}  // namespace
 
 void add_export(CLI::App& app) {
   struct Flags {
@@ -53,8 +62,7 @@ void add_export(CLI::App& app) {
   cmd->add_flag("--allow-partial", f->allow_partial,
                 "px4, ardupilot: exit 0 even when the dropped part exceeds --max-dropped-percent or --max-dropped-dps");
   cmd->callback([f] {
-    if (f->format != "c" && !kFlightStacks.find(f->format))
-      throw_usage("--format '" + f->format + "': expected c, px4 or ardupilot");
+    const ExportFormat format = kExportFormats.parse(f->format);
     check_paths({f->model}, {f->out});
     ExportOptions o;
     o.prefix = f->prefix;
@@ -62,14 +70,14 @@ void add_export(CLI::App& app) {
     o.lsb_per_dps = f->lsb_per_dps;
     o.accel_lsb_per_g = f->accel_lsb_per_g;
     o.range_dps = f->range_dps;
-    if (f->format == "c") check_c_prefix(o.prefix);
+    if (format == ExportFormat::c) check_c_prefix(o.prefix);
     // The model is parsed from the very bytes that are hashed.
     const std::string text = read_text_file(f->model);
     o.model_name = std::filesystem::path(f->model).filename().string();
     o.model_sha256 = sha256_hex(text);
     if (f->out != "-") o.header_name = std::filesystem::path(f->out).filename().string();
     const std::unique_ptr<Model> model = model_from_json(parse_json(text, f->model), f->model);
-    if (f->format == "c") {
+    if (format == ExportFormat::c) {
       const CHeader h = export_c_header(*model, o);
       write_text_file(f->out, h.text);
       const std::string accuracy =
@@ -84,7 +92,7 @@ void add_export(CLI::App& app) {
                  accuracy);
       return;
     }
-    const FlightStack stack = kFlightStacks.parse(f->format);
+    const FlightStack stack = format == ExportFormat::px4 ? FlightStack::px4 : FlightStack::ardupilot;
     const ParameterFile p = export_parameters(*model, stack, o, f->device);
     std::vector<std::string> excess;
     if (p.dropped_percent > f->max_dropped_percent)

@@ -66,11 +66,18 @@ void check_c_prefix(const std::string& prefix) {
                     printable(prefix)));
 }
 
-std::int16_t to_counts(double raw_dps, double lsb_per_dps) {
-  const double c = std::round(raw_dps * lsb_per_dps);
+namespace {
+
+// A count as an int16 sensor register gives it: rounded, held to [-32768, 32767]; NaN gives 0.
+std::int16_t saturate_int16(double counts) {
+  const double c = std::round(counts);
   if (std::isnan(c)) return 0;
   return static_cast<std::int16_t>(std::clamp(c, -32768.0, 32767.0));
 }
+
+}  // namespace
+
+std::int16_t to_counts(double raw_dps, double lsb_per_dps) { return saturate_int16(raw_dps * lsb_per_dps); }
 
 namespace {
 
@@ -1134,7 +1141,7 @@ rt::q31::q_linear_model q_accel_model(const AccelCorrection& a, double lsb_per_g
 }
 
 std::int16_t accel_counts(double a_mps2, double lsb_per_g) {
-  return static_cast<std::int16_t>(std::clamp(std::round(a_mps2 / kStandardGravity * lsb_per_g), -32767.0, 32767.0));
+  return saturate_int16(a_mps2 / kStandardGravity * lsb_per_g);
 }
 
 // The accelerometer inputs as the form sees them: m/s^2, or with q31 the int16 counts at

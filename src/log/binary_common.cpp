@@ -18,12 +18,15 @@
 #include <zstd.h>
 
 #include "gyrocal/core/axis.hpp"
+#include "gyrocal/core/enum_table.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/parallel.hpp"
 #include "gyrocal/core/signals.hpp"
 #include "gyrocal/core/text.hpp"
 #include "gyrocal/core/units.hpp"
+
+#include "gyrocal/log/timing.hpp"
 
 #include "binary_internal.hpp"
 
@@ -54,25 +57,20 @@ LogFormat detect_log_format(const std::string& path) {
   return detect_log_format(in);
 }
 
-const char* log_format_name(LogFormat format) {
-  switch (format) {
-    case LogFormat::csv:
-      return "CSV";
-    case LogFormat::ulog:
-      return "PX4 ULog";
-    case LogFormat::dataflash:
-      return "ArduPilot DataFlash";
-    case LogFormat::rosbag1:
-      return "ROS 1 bag";
-    case LogFormat::rosbag2_sqlite3:
-      return "rosbag2 sqlite3";
-    case LogFormat::mcap:
-      return "MCAP";
-    case LogFormat::rosbag2_folder:
-      return "rosbag2 folder";
-  }
-  return "?";
-}
+namespace {
+
+constexpr EnumTable<LogFormat, 7> kLogFormats{"log format",
+                                              {{{LogFormat::csv, "CSV"},
+                                                {LogFormat::ulog, "PX4 ULog"},
+                                                {LogFormat::dataflash, "ArduPilot DataFlash"},
+                                                {LogFormat::rosbag1, "ROS 1 bag"},
+                                                {LogFormat::rosbag2_sqlite3, "rosbag2 sqlite3"},
+                                                {LogFormat::mcap, "MCAP"},
+                                                {LogFormat::rosbag2_folder, "rosbag2 folder"}}}};
+
+}  // namespace
+
+const char* log_format_name(LogFormat format) { return kLogFormats.name(format).data(); }
 
 namespace internal {
 
@@ -228,11 +226,7 @@ void SampleSink::add(double t_s,
                      const std::function<std::string()>& where) {
   auto refuse = [&](const std::string& what) { throw Error(fmt::format("{}: {}: {}", path_, where(), what)); };
   if (!std::isfinite(t_s)) refuse("the time is not a finite number");
-  if (!(t_s > last_t_))
-    refuse(
-        fmt::format("time goes back or repeats (t = {:.9f} s after {:.9f} s): expected the sensor's time to "
-                    "increase",
-                    t_s, last_t_));
+  if (!(t_s > last_t_)) refuse(time_goes_back(t_s, last_t_, "the sensor's time"));
   constexpr double kDegPerRad = 180.0 / kPi;
   auto& c = block_->columns;
   c[0].push_back(t_s);
@@ -439,14 +433,13 @@ void decompress_zstd(const std::uint8_t* in,
 }
 
 void unpack_chunks(std::vector<ChunkJob>& jobs,
-                   int chunk_kind,
                    const std::string& path,
                    const ChunkDecoder* decode,
                    unsigned threads) {
   std::vector<std::exception_ptr> errors(jobs.size());
   parallel_for(jobs.size(), threads, [&](std::size_t i) {
     ChunkJob& job = jobs[i];
-    if (job.kind != chunk_kind) return;
+    if (job.kind != JobKind::chunk) return;
     try {
       std::vector<std::uint8_t> out;
       if (job.compression == "bz2")
@@ -487,10 +480,10 @@ ChunkJob* ChunkQueue::next(const Produce& produce, const ChunkDecoder* decode) {
       ended_ = true;
       break;
     }
-    bytes += job.kind == chunk_kind_ ? job.size : job.bytes.size();
+    bytes += job.kind == JobKind::chunk ? job.size : job.bytes.size();
     jobs_.push_back(std::move(job));
   }
-  unpack_chunks(jobs_, chunk_kind_, path_, decode, threads_);
+  unpack_chunks(jobs_, path_, decode, threads_);
   if (jobs_.empty()) return nullptr;
   return &jobs_[pos_++];
 }

@@ -188,6 +188,10 @@ struct DecodedImu {
   std::size_t pos = 0;               // of its record in the uncompressed chunk
 };
 
+// What a job holds: a chunk of records to unpack, or one record (outside the chunks) that the
+// reader wants handed back in its place in the file.
+enum class JobKind { record, chunk };
+
 // A chunk of a bag or MCAP file, read from the file in order and unpacked (decompressed and its
 // CRC checked) apart from it, so that several chunks unpack on several cores at once.
 struct ChunkJob {
@@ -196,18 +200,17 @@ struct ChunkJob {
   std::size_t size = 0;             // uncompressed
   std::uint32_t crc = 0;            // CRC-32 of the uncompressed bytes; 0: not checked
   std::uint64_t offset = 0;         // of the chunk's record in the file, for messages
-  int kind = 0;                     // the reader's own: a chunk, or another record passed along in order
+  JobKind kind = JobKind::record;   // a chunk, or another record passed along in order
   bool cut = false;                 // the end of the file cuts it short: its last record may be partial
   // What the reader's decoder made of the chunk's records, on the core that unpacked it: the
   // selected messages, then (when not empty) the error that stopped it, a whole message.
   std::vector<DecodedImu> decoded;
   std::string decode_error;
 };
-// Unpacks the jobs on all cores (those of kind `chunk_kind` only); when several fail, the error
-// of the first in file order is thrown.
+// Unpacks the jobs on all cores (the chunks only); when several fail, the error of the first in
+// file order is thrown.
 using ChunkDecoder = std::function<void(ChunkJob&)>;
 void unpack_chunks(std::vector<ChunkJob>& jobs,
-                   int chunk_kind,
                    const std::string& path,
                    const ChunkDecoder* decode = nullptr,
                    unsigned threads = 0);
@@ -218,8 +221,7 @@ void unpack_chunks(std::vector<ChunkJob>& jobs,
 class ChunkQueue {
  public:
   using Produce = std::function<bool(ChunkJob&)>;
-  ChunkQueue(std::string path, int chunk_kind, unsigned threads = 0)
-      : path_(std::move(path)), chunk_kind_(chunk_kind), threads_(threads) {}
+  explicit ChunkQueue(std::string path, unsigned threads = 0) : path_(std::move(path)), threads_(threads) {}
   // The next job, its chunk unpacked and (with decode) decoded; null at the end.
   ChunkJob* next(const Produce& produce, const ChunkDecoder* decode = nullptr);
   void reset() {
@@ -230,7 +232,6 @@ class ChunkQueue {
 
  private:
   std::string path_;
-  int chunk_kind_;
   unsigned threads_;
   std::vector<ChunkJob> jobs_;
   std::size_t pos_ = 0;

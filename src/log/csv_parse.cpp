@@ -9,6 +9,7 @@
 #include <unordered_set>
 
 #include "gyrocal/core/buffer.hpp"
+#include "gyrocal/log/timing.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/text.hpp"
 #include "gyrocal/core/units.hpp"
@@ -169,10 +170,7 @@ void parse_lines(const char* p,
     }
     const double t = dest[layout.t][row];
     if (!std::isnan(last_t) && !(t > last_t)) {
-      char buf[128];
-      std::snprintf(buf, sizeof buf, "time goes back or repeats (t = %.9g s after %.9g s): expected t to increase", t,
-                    last_t);
-      fail(buf);
+      fail(time_goes_back(t, last_t));
       part.rows = row;
       return;
     }

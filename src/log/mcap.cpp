@@ -76,7 +76,7 @@ class McapStream final : public ChunkFileReader {
   std::map<std::uint16_t, Channel> channels_;
   std::map<std::uint16_t, std::size_t> counts_;
   std::set<std::uint16_t> selected_;
-  ChunkQueue queue_{file().path(), chunk_job, options().threads};
+  ChunkQueue queue_{file().path(), options().threads};
   std::vector<std::uint8_t> chunk_;  // the records of the chunk being read
   std::uint64_t chunk_offset_ = 0;
   std::size_t pending_ = 0;
@@ -161,8 +161,6 @@ class McapStream final : public ChunkFileReader {
     if (!r.ok) fail(at, "a Statistics record cut short");
   }
 
-  enum JobKind { chunk_job = 1, message_job = 2 };
-
   // The next chunk, or (decode) message outside a chunk, from the file; definitions on the way
   // (when not decoding) are taken in. False at DataEnd or the end of the file.
   bool produce(ChunkJob& job, bool decode) {
@@ -207,11 +205,11 @@ class McapStream final : public ChunkFileReader {
           fail(at, fmt::format("an uncompressed chunk of {} bytes that says it holds {}", records, size));
         job.bytes.assign(c + r.at, c + r.at + records);
         job.size = static_cast<std::size_t>(size);
-        job.kind = chunk_job;
+        job.kind = JobKind::chunk;
         taken = true;
       } else if (op == kMessage && decode) {
         job.bytes.assign(c, c + n);
-        job.kind = message_job;
+        job.kind = JobKind::record;  // a message outside the chunks
         taken = true;
       } else if (!decode) {
         definition(op, c, n, at);
@@ -293,7 +291,7 @@ class McapStream final : public ChunkFileReader {
   ChunkJob* next_decoded_job() override {
     const ChunkDecoder decoder = [this](ChunkJob& j) { decode_chunk(j); };
     ChunkJob* job = queue_.next([&](ChunkJob& j) { return produce(j, true); }, &decoder);
-    if (job && job->kind == message_job) {
+    if (job && job->kind == JobKind::record) {
       message(job->bytes.data(), job->bytes.size(), job->offset);
       return &handled_;
     }

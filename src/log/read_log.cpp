@@ -20,6 +20,7 @@
 #include "gyrocal/core/parallel.hpp"
 #include "gyrocal/core/signals.hpp"
 #include "gyrocal/log/log.hpp"
+#include "gyrocal/log/timing.hpp"
 
 #include "binary_internal.hpp"
 #include "csv_parse_internal.hpp"
@@ -82,10 +83,7 @@ std::size_t parse_body(const char* begin,
     Part& part = parts[k];
     if (part.error.set) throw_at(source, line + part.error.line, part.error.message);
     if (k > 0 && !std::isnan(first_t[k]) && !std::isnan(last_t) && !(first_t[k] > last_t)) {
-      char buf[128];
-      std::snprintf(buf, sizeof buf, "time goes back or repeats (t = %.9g s after %.9g s): expected t to increase",
-                    first_t[k], last_t);
-      throw_at(source, line + part.marks.front().second, buf);
+      throw_at(source, line + part.marks.front().second, time_goes_back(first_t[k], last_t));
     }
     for (auto& [r, l] : part.marks) out.line_marks.emplace_back(rows + r, line + l);
     // Comment and blank lines leave a gap after a part's rows: close it.

@@ -136,8 +136,7 @@ class RosBag1Stream final : public ChunkFileReader {
   std::map<std::uint32_t, Connection> connections_;
   std::map<std::uint32_t, std::size_t> counts_;  // messages per connection, from the chunk infos
   std::set<std::uint32_t> selected_;
-  static constexpr int kChunkJob = 1;
-  ChunkQueue queue_{file().path(), kChunkJob, options().threads};
+  ChunkQueue queue_{file().path(), options().threads};
   std::vector<std::uint8_t> chunk_;  // the records of the chunk being read
   std::uint64_t chunk_offset_ = 0;
   bool chunk_cut_ = false;
@@ -259,7 +258,7 @@ class RosBag1Stream final : public ChunkFileReader {
       }
       job.size = job.compression == "none" ? job.bytes.size() : *size;
       job.offset = at;
-      job.kind = kChunkJob;
+      job.kind = JobKind::chunk;
       job.cut = cut;
       return true;
     }

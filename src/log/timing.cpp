@@ -6,6 +6,11 @@
 
 namespace gyrocal {
 
+std::string time_goes_back(double t_s, double previous_s, std::string_view clock) {
+  return fmt::format("time goes back or repeats (t = {:.9g} s after {:.9g} s): expected {} to increase", t_s,
+                     previous_s, clock);
+}
+
 double median_interval_s(const std::vector<double>& t) {
   if (t.size() < 2) return 0;
   const std::size_t n = std::min<std::size_t>(t.size() - 1, 10000);

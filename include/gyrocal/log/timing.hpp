@@ -11,6 +11,7 @@
 
 #include <cstddef>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace gyrocal {
@@ -50,5 +51,9 @@ class SampleClock {
 
 // The median of the first (up to) 10000 intervals of t, in s; 0 when t has fewer than 2 samples.
 double median_interval_s(const std::vector<double>& t);
+
+// The one refusal of a time that does not increase, for every reader: "time goes back or repeats
+// (t = 1.5 s after 2 s): expected <clock> to increase", the times to 9 significant digits.
+std::string time_goes_back(double t_s, double previous_s, std::string_view clock = "t");
 
 }  // namespace gyrocal
