@@ -1016,12 +1016,12 @@ const Eigen::Vector3d* residual_rms(const Model& model) {
 // The fit's statistics, where the model has them, as comment lines.
 std::vector<std::string> fit_lines(const Model& model) {
   std::vector<std::string> lines;
-  if (const auto* m = dynamic_cast<const LinearModel*>(&model); m && !m->handheld.procedure.empty()) {
+  if (const auto* m = dynamic_cast<const LinearModel*>(&model); m && m->handheld.procedure) {
     const LinearModel::HandheldStats& h = m->handheld;
     lines.push_back(
         fmt::format("fit: a hand-held {} session, {} poses; gravity magnitude SD over the poses {:.5f} m/s^2 "
                     "raw, {:.5f} calibrated",
-                    h.procedure, h.poses, h.gravity_sd_before_mps2, h.gravity_sd_after_mps2));
+                    to_string(*h.procedure), h.poses, h.gravity_sd_before_mps2, h.gravity_sd_after_mps2));
     lines.push_back("standard error of b (deg/s): " + vec3(m->bias_sd_dps, "{:.6f}"));
     for (int r = 0; r < 3; ++r)
       lines.push_back(

@@ -791,7 +791,7 @@ HandheldFit fit_handheld(const RateLog& log, const HandheldFitOptions& o, const 
     s.multi_position();
   else
     s.ferraris();
-  fit.model.handheld.procedure = to_string(o.procedure);
+  fit.model.handheld.procedure = o.procedure;
   fit.model.handheld.poses = fit.poses.size();
   s.gravity_spread();
   s.scale_warnings();

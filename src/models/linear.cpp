@@ -58,8 +58,8 @@ Json LinearModel::to_json() const {
                   {"residual_rms_dps", gyrocal::to_json(residual_rms_dps)},
                   {"bias_sd_dps", gyrocal::to_json(bias_sd_dps)},
                   {"K_sd", gyrocal::to_json(K_sd)}};
-  if (!handheld.procedure.empty())
-    doc["fit"] = {{"procedure", handheld.procedure},
+  if (handheld.procedure)
+    doc["fit"] = {{"procedure", to_string(*handheld.procedure)},
                   {"poses", handheld.poses},
                   {"bias_sd_dps", gyrocal::to_json(bias_sd_dps)},
                   {"K_sd", gyrocal::to_json(K_sd)},
@@ -79,7 +79,7 @@ Json LinearModel::to_json() const {
 }
 
 std::string LinearModel::summary() const {
-  const bool hand = !handheld.procedure.empty();
+  const bool hand = handheld.procedure.has_value();
   std::string s = accel_ && accel_->has_g_sensitivity
                       ? "linear model: output = b + K w + G f   (compensation w = K^-1 (output - b - G f))\n"
                   : hand ? "linear model: output = b + K w   (w: rate in the calibrated frame; w = K^-1 (output - b))\n"
@@ -128,7 +128,8 @@ std::string LinearModel::summary() const {
     s += fmt::format(
         "  {} procedure, {} poses; gravity magnitude SD over the poses {:.5f} m/s^2 raw, {:.5f} m/s^2 "
         "calibrated\n",
-        handheld.procedure, handheld.poses, handheld.gravity_sd_before_mps2, handheld.gravity_sd_after_mps2);
+        to_string(*handheld.procedure), handheld.poses, handheld.gravity_sd_before_mps2,
+        handheld.gravity_sd_after_mps2);
   return s;
 }
 
@@ -152,7 +153,8 @@ std::unique_ptr<Model> LinearModel::read(const Json& doc, const std::string& sou
   if (o.has("fit") && o.object("fit").has("procedure")) {
     const JsonObject f = o.object("fit");
     LinearModel::HandheldStats& h = model->handheld;
-    h.procedure = f.string("procedure");
+    h.procedure = find_procedure(f.string("procedure"));
+    if (!h.procedure) f.fail("procedure", "\"ferraris\" or \"multi-position\"");
     h.poses = f.count("poses", 1000000);
     model->bias_sd_dps = f.vector3("bias_sd_dps");
     model->K_sd = f.matrix3("K_sd");

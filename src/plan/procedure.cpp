@@ -74,6 +74,7 @@ std::string direction_words(const Eigen::Vector3d& up) {
 }  // namespace
 
 ProcedureKind parse_procedure(const std::string& name) { return kKinds.parse(name); }
+std::optional<ProcedureKind> find_procedure(const std::string& name) { return kKinds.find(name); }
 std::string to_string(ProcedureKind kind) { return std::string(kKinds.name(kind)); }
 
 double Procedure::duration_s() const {

@@ -18,6 +18,7 @@
 #include <optional>
 
 #include "gyrocal/models/model.hpp"
+#include "gyrocal/plan/procedure.hpp"
 
 namespace gyrocal {
 
@@ -43,9 +44,9 @@ class LinearModel final : public Model {
   void set_accel(const Eigen::Vector3d& bias_mps2, const Eigen::Matrix3d& K_a);
   void set_g_sensitivity(const Eigen::Matrix3d& G_dps_per_mps2);
 
-  // Statistics of a hand-held fit (procedure empty when the model was not fitted to one).
+  // Statistics of a hand-held fit (no procedure when the model was not fitted to one).
   struct HandheldStats {
-    std::string procedure;
+    std::optional<ProcedureKind> procedure;
     std::size_t poses = 0;
     Eigen::Vector3d accel_bias_sd_mps2 = Eigen::Vector3d::Zero();
     Eigen::Matrix3d accel_K_sd = Eigen::Matrix3d::Zero();

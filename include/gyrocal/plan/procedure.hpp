@@ -16,6 +16,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,7 @@ namespace gyrocal {
 
 enum class ProcedureKind { ferraris, multi_position };
 ProcedureKind parse_procedure(const std::string& name);  // "ferraris", "multi-position"; throws a usage Error
+std::optional<ProcedureKind> find_procedure(const std::string& name);  // nullopt for any other name
 std::string to_string(ProcedureKind kind);
 
 enum class StepKind { rest, move, turn };

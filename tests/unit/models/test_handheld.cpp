@@ -378,6 +378,11 @@ TEST(Handheld, CompensateCorrectsTheAccelerometerAndTheModelRoundTrips) {
   const HandheldFit& fit = session.fit;
   const auto back = model_from_json(fit.model.to_json(), "round trip");
   EXPECT_EQ(back->to_json(), fit.model.to_json());
+  ASSERT_TRUE(fit.model.handheld.procedure.has_value());
+  // A procedure the program does not know is refused, naming the field, never read as another.
+  Json doc = fit.model.to_json();
+  doc["fit"]["procedure"] = "multiposition";
+  test::expect_error([&] { model_from_json(doc, "m.json"); }, {"m.json", "fit.procedure", "multi-position"});
   ASSERT_NE(back->accel_correction(), nullptr);
   EXPECT_TRUE(back->accel_correction()->has_g_sensitivity);
   // The simulated device has no g-sensitivity: G comes out near zero.
