@@ -25,7 +25,6 @@
 #include "gyrocal/core/signals.hpp"
 #include "gyrocal/core/text.hpp"
 #include "gyrocal/core/units.hpp"
-
 #include "gyrocal/log/timing.hpp"
 
 #include "binary_internal.hpp"
@@ -432,10 +431,7 @@ void decompress_zstd(const std::uint8_t* in,
   if (!error.empty() || o.produced != size) corrupt("zstd", error, o.produced, size, path, offset);
 }
 
-void unpack_chunks(std::vector<ChunkJob>& jobs,
-                   const std::string& path,
-                   const ChunkDecoder* decode,
-                   unsigned threads) {
+void unpack_chunks(std::vector<ChunkJob>& jobs, const std::string& path, const ChunkDecoder* decode, unsigned threads) {
   std::vector<std::exception_ptr> errors(jobs.size());
   parallel_for(jobs.size(), threads, [&](std::size_t i) {
     ChunkJob& job = jobs[i];

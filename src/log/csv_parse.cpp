@@ -9,10 +9,10 @@
 #include <unordered_set>
 
 #include "gyrocal/core/buffer.hpp"
-#include "gyrocal/log/timing.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/text.hpp"
 #include "gyrocal/core/units.hpp"
+#include "gyrocal/log/timing.hpp"
 
 #include "csv_parse_internal.hpp"
 

@@ -361,8 +361,8 @@ std::size_t plain_row_count(const char* p, const char* stop) {
   if (odd_start(static_cast<unsigned char>(p[0]))) return kNone;
   std::size_t lines = 0, i = 0;
 #if defined(__SSE2__)
-  const __m128i nl = _mm_set1_epi8('\n'), sp = _mm_set1_epi8(' '), tab = _mm_set1_epi8('\t'),
-                hash = _mm_set1_epi8('#'), cr = _mm_set1_epi8('\r');
+  const __m128i nl = _mm_set1_epi8('\n'), sp = _mm_set1_epi8(' '), tab = _mm_set1_epi8('\t'), hash = _mm_set1_epi8('#'),
+                cr = _mm_set1_epi8('\r');
   unsigned odd = 0;
   for (; i + 17 <= n; i += 16) {  // bytes i .. i + 15 and the ones after them
     const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + i));

@@ -289,7 +289,8 @@ struct OneHidden {
     return errors(d, first, M, w.x, w.a, w.e);
   }
   // Chunk c's pass as `kept` holds it, with its inputs in the thread's scratch.
-  ChunkPass kept(const Subset& d, Eigen::Index first, Eigen::Index M, ChunkScratch& w, KeptPass& k, std::size_t c) const {
+  ChunkPass kept(
+      const Subset& d, Eigen::Index first, Eigen::Index M, ChunkScratch& w, KeptPass& k, std::size_t c) const {
     ChunkPass p{view(w.x, M, I), view(k.a[c], M, H), view(k.e[c], M, O)};
     p.X = d.X.middleCols(first, M).transpose();
     return p;
@@ -417,7 +418,8 @@ void accumulate_one_hidden(const Network& net, const Subset& d, unsigned threads
     for (Eigen::Index m = 0; m < no; ++m) {
       const Eigen::Index a = at.output[static_cast<std::size_t>(k * no + m)];
       for (Eigen::Index p = 0; p < nh; ++p)
-        total.JtJ(a, at.hidden[static_cast<std::size_t>(p)]) += n.W2(k, at.unit[static_cast<std::size_t>(p)]) * S(nh + m, p);
+        total.JtJ(a, at.hidden[static_cast<std::size_t>(p)]) +=
+            n.W2(k, at.unit[static_cast<std::size_t>(p)]) * S(nh + m, p);
       for (Eigen::Index m2 = 0; m2 <= m; ++m2)
         total.JtJ(a, at.output[static_cast<std::size_t>(k * no + m2)]) += S(nh + m, nh + m2);
       total.Jte[a] = S(e0 + k, nh + m);
@@ -426,8 +428,12 @@ void accumulate_one_hidden(const Network& net, const Subset& d, unsigned threads
 
 // J^T J, J^T e and the SSE over a subset, in unit scaling (e = y - target).
 // `kept`, when valid, holds the network's forward pass over d (one hidden layer only).
-void accumulate(
-    const Network& net, const Subset& d, unsigned threads, Normal& total, KeptPass* kept = nullptr, bool structured = true) {
+void accumulate(const Network& net,
+                const Subset& d,
+                unsigned threads,
+                Normal& total,
+                KeptPass* kept = nullptr,
+                bool structured = true) {
   if (structured && net.sizes().size() == 3) return accumulate_one_hidden(net, d, threads, kept, total);
   const Eigen::Index P = static_cast<Eigen::Index>(net.parameter_count());
   const int n_out = net.sizes().back();
@@ -481,8 +487,9 @@ double mse(const Network& net, const Subset& d, unsigned threads, KeptPass* keep
     const auto [first, M] = d.chunk(c);
     if (one_hidden) {
       ChunkScratch& w = chunk_scratch();
-      const ChunkPass pass = keep != nullptr && keep->valid ? OneHidden(net).errors(d, first, M, w.x, keep->a[c], keep->e[c])
-                                                           : OneHidden(net).errors(d, first, M, w);
+      const ChunkPass pass = keep != nullptr && keep->valid
+                                 ? OneHidden(net).errors(d, first, M, w.x, keep->a[c], keep->e[c])
+                                 : OneHidden(net).errors(d, first, M, w);
       part[c] =
           d.w.size() > 0 ? pass.E.rowwise().squaredNorm().dot(d.w.segment(first, M).transpose()) : pass.E.squaredNorm();
       return;

@@ -136,7 +136,7 @@ class FileBlocks final : public Blocks {
   std::unique_ptr<LogReader> reader_;
   RateLog block_;
   std::vector<std::pair<std::size_t, LogReader::Mark>> marks_;  // where the blocks read so far ended
-  std::size_t first_row_ = 0, end_row_ = 0;  // of block_ in the log, when have_
+  std::size_t first_row_ = 0, end_row_ = 0;                     // of block_ in the log, when have_
   bool have_ = false;
   int passes_ = 1, done_ = 0;
   bool true_rate_ = false;
@@ -357,8 +357,7 @@ class BlockSums {
   };
 
   BlockSums(double sample_rate_hz, double limit)
-      : rows_(std::max(kMinRows, static_cast<std::size_t>(std::lround(kBlockS * sample_rate_hz)))),
-        limit_(limit) {}
+      : rows_(std::max(kMinRows, static_cast<std::size_t>(std::lround(kBlockS * sample_rate_hz)))), limit_(limit) {}
 
   void add(const RateLog& b) {
     const auto& t = b.t_s();
