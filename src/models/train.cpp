@@ -304,9 +304,9 @@ struct OneHiddenLayout {
   int I = -1, H = -1, O = -1;
   std::vector<Eigen::Index> hidden, unit;  // per hidden entry p: its parameter and its unit i
   std::vector<Eigen::Index> output;        // per (k, m), k * (H + 1) + m: its parameter
-  void make(int I_, int H_, int O_) {
-    if (I_ == I && H_ == H && O_ == O) return;
-    I = I_, H = H_, O = O_;
+  void make(int inputs, int hidden_units, int outputs) {
+    if (inputs == I && hidden_units == H && outputs == O) return;
+    I = inputs, H = hidden_units, O = outputs;
     const Eigen::Index nh = H * (I + 1);
     hidden.resize(static_cast<std::size_t>(nh));
     unit.resize(static_cast<std::size_t>(nh));
