@@ -29,12 +29,12 @@ void add_reproduce(CLI::App& app) {
   cmd->add_option("--seeds", f->seeds, "Networks trained on Table 1 (at least 20 for a fair median)")->default_val(25);
   cmd->add_option("--tables", f->tables, "Folder with the paper's CSV tables (default: the built-in transcription)");
   cmd->callback([f] {
-    if (f->seeds < 1 || f->seeds > 10000) throw_usage("--seeds must be from 1 to 10000");
-    const auto start = std::chrono::steady_clock::now();
-    const PaperTables tables = f->tables.empty() ? paper_tables() : read_paper_tables(f->tables);
     ReproduceOptions o;
     o.seed = f->seed;
     o.seeds = f->seeds;
+    o.validate();  // before the tables are read
+    const auto start = std::chrono::steady_clock::now();
+    const PaperTables tables = f->tables.empty() ? paper_tables() : read_paper_tables(f->tables);
     const Reproduction r = reproduce(tables, o);
     fmt::print(summary(), "{}", reproduction_text(r));
     if (!f->out.empty()) {

@@ -1,6 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
-# Unit tests mirror the library's stages (tests/unit/STAGE/test_*.cpp).
+# Unit tests are laid out by the library's stages (tests/unit/STAGE/test_*.cpp); models/test_handheld.cpp
+# still holds the tests of every stage of the hand-held path (procedure, simulation, detection, fit).
 add_executable(gyrocal_tests
   unit/core/test_core.cpp unit/plan/test_series_plan.cpp unit/log/test_log.cpp unit/sim/test_sim.cpp unit/segment/test_segment.cpp
   unit/models/test_linear.cpp unit/models/test_model_io.cpp unit/models/test_nn.cpp unit/models/test_raw_statistics.cpp unit/models/test_vector_kernels.cpp

@@ -54,6 +54,17 @@ std::string tolerance_text(Numeric n) {
 
 // Lower case only: the header's macros and include guard are the prefix in upper case, so that two
 // prefixes differing in case alone ("gyro", "Gyro") would collide in one program.
+void ExportOptions::validate() const {
+  auto non_negative = [](double v, const char* flag, const char* unit) {
+    if (!(v >= 0 && std::isfinite(v))) throw_usage(fmt::format("{} must be >= 0 {} and finite", flag, unit));
+  };
+  non_negative(lsb_per_dps, "--lsb-per-dps", "LSB/(deg/s)");
+  non_negative(accel_lsb_per_g, "--accel-lsb-per-g", "LSB/g");
+  non_negative(range_dps, "--range-dps", "deg/s");
+  if (test_inputs < 1 || test_inputs > kMaxTestInputs)
+    throw_usage(fmt::format("the accuracy measurement needs 1 to {} test inputs", kMaxTestInputs));
+}
+
 void check_c_prefix(const std::string& prefix) {
   const auto lower = [](char c) { return c >= 'a' && c <= 'z'; };
   const bool ok =
@@ -1581,6 +1592,7 @@ std::string self_test_text(const ExportOptions& o, const std::string& P, const G
 }  // namespace
 
 CHeader export_c_header(const Model& model, const ExportOptions& o) {
+  o.validate();
   check_c_prefix(o.prefix);
   const std::unique_ptr<Compensator> form = make_compensator(model, o);
   CHeader h;

@@ -207,6 +207,7 @@ ParameterFile export_parameters(const Model& model,
                                 FlightStack stack,
                                 const ExportOptions& options,
                                 const std::string& device) {
+  options.validate();
   ParameterFile f;
   const Eigen::Vector3d offset_dps = zero_rate_output(model);
   for (int i = 0; i < 3; ++i)

@@ -116,7 +116,12 @@ LineFit fit_line(const PaperTables& t, int axis, const std::vector<bool>& keep) 
   return fit;
 }
 
+void ReproduceOptions::validate() const {
+  if (seeds < 1 || seeds > kMaxSeeds) throw_usage(fmt::format("--seeds must be from 1 to {}", kMaxSeeds));
+}
+
 Reproduction reproduce(const PaperTables& t, const ReproduceOptions& o) {
+  o.validate();
   Reproduction r;
   r.tables = t;
   const std::size_t n = t.rate_dps.size();

@@ -1,6 +1,7 @@
 // A table of text cells, laid out for a terminal (columns padded to their widest cell, right-
 // aligned unless marked left, two spaces before the first and one between columns) or as a
-// Markdown table, from the same cells. Every report table is built as one of these.
+// Markdown table, from the same cells. The report stage's tables and the paper's reproduction are
+// built as these; other printed tables still lay out their own columns.
 #pragma once
 
 #include <cstddef>

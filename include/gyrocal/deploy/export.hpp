@@ -51,6 +51,11 @@ struct ExportOptions {
   std::string header_name;          // the header's file name, for its first line (default PREFIX.h)
   std::size_t test_inputs = 20000;  // inputs of the accuracy measurement (parameter files: up to 2000 of them)
   std::uint64_t seed = 1;
+  static constexpr std::size_t kMaxTestInputs = 10000000;
+  // Throws a usage Error naming the setting: the sensitivities and the range >= 0 and finite,
+  // 1 to kMaxTestInputs test inputs. (The prefix is checked where a C header is made, and what
+  // a numeric form needs of a model where the model is known.)
+  void validate() const;
 };
 
 // Throws a usage Error unless prefix is a C identifier that leaves room for gyrocal's suffixes.

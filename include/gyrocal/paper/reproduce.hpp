@@ -68,8 +68,10 @@ struct Reproduction {
 
 struct ReproduceOptions {
   std::uint64_t seed = 1;  // first network seed and the simulation's seed
-  int seeds = 25;          // networks trained
+  int seeds = 25;          // networks trained, 1 to kMaxSeeds
   bool simulate = true;
+  static constexpr int kMaxSeeds = 10000;
+  void validate() const;  // throws a usage Error naming the setting
 };
 
 Reproduction reproduce(const PaperTables& tables, const ReproduceOptions& options = {});

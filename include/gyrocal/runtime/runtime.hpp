@@ -1,7 +1,8 @@
 // The compensation runtime: header-only, standard library only (<cstdint>), no heap, no
 // exceptions, no Eigen. It evaluates every model type in double (f64), float (f32) and fixed point
 // (q31), with the kernels of kernels.inc, the same text that `gyrocal export --format c` writes
-// into a firmware header, so that compensation has one definition on the host and on the chip.
+// into a firmware header: the host runs the chip's code. (The library's models still evaluate
+// their inverses in their own code; the golden vectors of every header hold the two together.)
 //
 //   gyrocal::runtime::f64::linear_model m = {...};
 //   unsigned flags = gyrocal::runtime::f64::linear(&m, raw_dps, rate_dps);

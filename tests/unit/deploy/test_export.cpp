@@ -48,6 +48,22 @@ ExportOptions options(Numeric n) {
 
 // The runtime (the exported header's own code) against the library, on the golden vectors and on
 // uniform draws over the model's range: the tolerance of each form, and the same blind flags.
+// Every setting is checked before a model is looked at, naming the flag and its unit.
+TEST(Export, SettingsOutOfRangeAreUsageErrors) {
+  const auto bad = [](auto change, std::initializer_list<std::string> texts) {
+    ExportOptions o;
+    change(o);
+    test::expect_error([&] { o.validate(); }, texts, ErrorKind::usage);
+    const LinearModel m(Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity());
+    test::expect_error([&] { export_c_header(m, o); }, texts, ErrorKind::usage);
+  };
+  bad([](ExportOptions& o) { o.lsb_per_dps = -131; }, {"--lsb-per-dps", "LSB/(deg/s)"});
+  bad([](ExportOptions& o) { o.accel_lsb_per_g = NAN; }, {"--accel-lsb-per-g", "LSB/g"});
+  bad([](ExportOptions& o) { o.range_dps = INFINITY; }, {"--range-dps", "deg/s"});
+  bad([](ExportOptions& o) { o.test_inputs = 0; }, {"test inputs"});
+  EXPECT_NO_THROW(ExportOptions{}.validate());
+}
+
 TEST(Export, EveryModelTypeInEveryFormMatchesTheLibraryWithinItsTolerance) {
   for (const auto& model : models().all)
     for (Numeric n : {Numeric::f64, Numeric::f32, Numeric::q31}) {

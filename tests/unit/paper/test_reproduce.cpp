@@ -32,6 +32,15 @@ class Reproduce : public ::testing::Test {
 
 // Found by fuzzing: a group number beyond int was converted with undefined behaviour; and the
 // tables take only finite numbers (D13).
+TEST(ReproduceTables, SettingsOutOfRangeAreUsageErrors) {
+  for (const int seeds : {0, -1, ReproduceOptions::kMaxSeeds + 1}) {
+    ReproduceOptions o;
+    o.seeds = seeds;
+    test::expect_error([&] { o.validate(); }, {"--seeds", "1 to 10000"}, ErrorKind::usage);
+  }
+  EXPECT_NO_THROW(ReproduceOptions{}.validate());
+}
+
 TEST(ReproduceTables, BadNumbersAreRefusedWithTheirFile) {
   const std::string table1 = "rate_dps,x_dps,y_dps,z_dps\n-1,-1.1,0,0\n1,1.1,0,0\n";
   const std::string k = "a,b,c\n1,0,0\n0,1,0\n0,0,1\n";
