@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <cstring>
 
+#include "gyrocal/core/enum_table.hpp"
+
 #include "vector_lanes.hpp"
 
 namespace gyrocal::internal {
@@ -229,17 +231,15 @@ VectorPath best_vector_path() {
 
 bool vector_path_supported(VectorPath path) { return static_cast<int>(path) <= static_cast<int>(best_vector_path()); }
 
-std::string_view vector_path_name(VectorPath path) {
-  switch (path) {
-    case VectorPath::avx512:
-      return "AVX-512";
-    case VectorPath::avx2:
-      return "AVX2";
-    case VectorPath::portable:
-      break;
-  }
-  return "portable (SSE2)";
-}
+namespace {
+
+constexpr EnumTable<VectorPath, 3> kVectorPaths{
+    "vector path",
+    {{{VectorPath::portable, "portable (SSE2)"}, {VectorPath::avx2, "AVX2"}, {VectorPath::avx512, "AVX-512"}}}};
+
+}  // namespace
+
+std::string_view vector_path_name(VectorPath path) { return kVectorPaths.name(path); }
 
 void tanh_array(const double* in, double* out, std::size_t n, VectorPath path) {
   if (!vector_path_supported(path)) path = best_vector_path();

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "gyrocal/core/axis.hpp"
+#include "gyrocal/core/enum_table.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/parallel.hpp"
 #include "gyrocal/core/stats.hpp"
@@ -539,9 +540,16 @@ std::vector<Hold> holds_from_plan(Blocks& log,
 
 }  // namespace
 
-std::string to_string(SegmentMethod method) {
-  return method == SegmentMethod::true_rate ? "true-rate columns" : "plan timing matched to the gyro signal";
-}
+namespace {
+
+constexpr EnumTable<SegmentMethod, 2> kSegmentMethods{
+    "segmentation method",
+    {{{SegmentMethod::true_rate, "true-rate columns"},
+      {SegmentMethod::plan_timing, "plan timing matched to the gyro signal"}}}};
+
+}  // namespace
+
+std::string to_string(SegmentMethod method) { return std::string(kSegmentMethods.name(method)); }
 
 void SegmentOptions::validate() const {
   if (!(settle_s >= 0 && std::isfinite(settle_s))) throw_usage("the settle margin must be >= 0 s");
