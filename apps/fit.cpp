@@ -86,8 +86,7 @@ Json nn_settings(const NnFlags& f) {
 // fit --procedure: a hand-held session.
 struct HandheldFlags {
   std::string procedure, parts, intervals;
-  double turn_deg = 360, gravity_mps2 = kStandardGravity;
-  bool g_sensitivity = false;
+  HandheldFitOptions options;  // --turn-deg, --gravity-mps2 and --g-sensitivity, with its defaults
   StaticFlags detect;
 };
 
@@ -97,20 +96,20 @@ void add_handheld_flags(CLI::App* cmd, HandheldFlags& f) {
                   "Calibrate from a hand-held session instead of plateaus: ferraris (six poses and three turns) or "
                   "multi-position; the log needs ax,ay,az")
       ->group(group);
-  cmd->add_option("--turn-deg", f.turn_deg,
+  cmd->add_option("--turn-deg", f.options.turn_deg,
                   "ferraris: each turn's angle, deg (+ counter-clockwise seen from above; the direction is read from "
                   "the data)")
-      ->default_val(360.0)
+      ->capture_default_str()
       ->group(group);
   cmd->add_option(
          "--parts", f.parts,
          "Hand annotation instead of the detector: JSON {\"x_p\": [first_row, last_row], ..., \"x_rot\": [...]}, "
          "data rows from 0")
       ->group(group);
-  cmd->add_flag("--g-sensitivity", f.g_sensitivity, "Also fit the gyro's g-sensitivity G, deg/s per m/s^2")
+  cmd->add_flag("--g-sensitivity", f.options.g_sensitivity, "Also fit the gyro's g-sensitivity G, deg/s per m/s^2")
       ->group(group);
-  cmd->add_option("--gravity-mps2", f.gravity_mps2, "Local gravity, m/s^2")
-      ->default_val(kStandardGravity)
+  cmd->add_option("--gravity-mps2", f.options.gravity_mps2, "Local gravity, m/s^2")
+      ->capture_default_str()
       ->group(group);
   cmd->add_option("--intervals", f.intervals, "Write the static intervals found (CSV, for a plot)")->group(group);
   add_static_flags(cmd, f.detect);
@@ -122,11 +121,8 @@ void fit_handheld_verb(const HandheldFlags& h,
                        double lsb_per_dps,
                        double full_scale_dps,
                        const std::string& out) {
-  HandheldFitOptions o;
+  HandheldFitOptions o = h.options;
   o.procedure = parse_procedure(h.procedure);
-  o.turn_deg = h.turn_deg;
-  o.gravity_mps2 = h.gravity_mps2;
-  o.g_sensitivity = h.g_sensitivity;
   o.full_scale_dps = full_scale_dps;
   o.detect = h.detect.options;
   o.validate();
@@ -202,7 +198,7 @@ void add_fit(CLI::App& app) {
       fit_handheld_verb(f->hand, f->log, f->seg.source, f->seg.lsb_per_dps, f->seg.options.full_scale_dps, f->out);
       return;
     }
-    if (!f->hand.parts.empty() || !f->hand.intervals.empty() || f->hand.g_sensitivity)
+    if (!f->hand.parts.empty() || !f->hand.intervals.empty() || f->hand.options.g_sensitivity)
       throw_usage("fit: --parts, --intervals and --g-sensitivity go with --procedure");
     const ModelType& type = find_model_type(f->model);
     Json settings = nn_settings(f->nn);

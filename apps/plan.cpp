@@ -18,8 +18,7 @@ void add_plan(CLI::App& app) {
            resolution_max_step_dps = 1.0;
     bool threshold_test = false;
     std::string procedure;
-    double turn_deg = 360, initial_rest_s = 50, move_s = 2, turn_s = 4;
-    std::size_t poses = 36;
+    ProcedureOptions hand;  // --turn-deg, --poses, --initial-rest-s, --move-s, --turn-s, with their defaults
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
@@ -68,33 +67,30 @@ void add_plan(CLI::App& app) {
                   "Write a hand-held procedure and print the operator's instructions: ferraris (six poses and three "
                   "turns) or multi-position")
       ->group(hand);
-  cmd->add_option("--turn-deg", f->turn_deg,
+  cmd->add_option("--turn-deg", f->hand.turn_deg,
                   "ferraris: each turn, deg, signed: + is counter-clockwise seen from above (right-hand rule about "
                   "the axis pointing up)")
-      ->default_val(360.0)
+      ->capture_default_str()
       ->group(hand);
-  cmd->add_option("--poses", f->poses, "multi-position: poses after the initial rest (12 at least recommended)")
-      ->default_val(36)
+  cmd->add_option("--poses", f->hand.poses, "multi-position: poses after the initial rest (12 at least recommended)")
+      ->capture_default_str()
       ->group(hand);
-  cmd->add_option("--initial-rest-s", f->initial_rest_s, "multi-position: the first rest, s (for the gyro bias)")
-      ->default_val(50.0)
+  cmd->add_option("--initial-rest-s", f->hand.initial_rest_s, "multi-position: the first rest, s (for the gyro bias)")
+      ->capture_default_str()
       ->group(hand);
-  cmd->add_option("--move-s", f->move_s, "Each motion by hand between poses, s")->default_val(2.0)->group(hand);
-  cmd->add_option("--turn-s", f->turn_s, "ferraris: each turn, s")->default_val(4.0)->group(hand);
+  cmd->add_option("--move-s", f->hand.move_s, "Each motion by hand between poses, s")
+      ->capture_default_str()
+      ->group(hand);
+  cmd->add_option("--turn-s", f->hand.turn_s, "ferraris: each turn, s")->capture_default_str()->group(hand);
   auto* hold = cmd->get_option("--hold-s");
   cmd->callback([f, rates, resolution, hold] {
     check_paths({}, {f->out});
     if (!f->procedure.empty()) {
       if (rates->count() > 0 || f->max_dps > 0)
         throw_usage("plan --procedure: a hand-held procedure has no rates; leave out --rates and --max-dps");
-      ProcedureOptions o;
+      ProcedureOptions o = f->hand;
       o.kind = parse_procedure(f->procedure);
-      o.turn_deg = f->turn_deg;
       o.hold_s = hold->count() > 0 ? f->hold_s : 0;
-      o.initial_rest_s = f->initial_rest_s;
-      o.poses = f->poses;
-      o.move_s = f->move_s;
-      o.turn_s = f->turn_s;
       const Procedure p = make_procedure(o);
       write_procedure(f->out, p);
       fmt::print(summary(), "{}: {} procedure, {} steps, {} rests, {:.0f} s\n\n{}", f->out, to_string(p.kind),
