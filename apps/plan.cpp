@@ -12,11 +12,10 @@ namespace gyrocal::cli {
 void add_plan(CLI::App& app) {
   struct Flags {
     std::string series = "R5";
-    double max_dps = 0, min_dps = 1.0, hold_s = 120.0, warmup_s = 300.0, accel_dps2 = 100.0, rest_s = 5.0;
+    double max_dps = 0;       // required for a series: the library's default is not taken
+    PlanTiming timing;        // --hold-s (also a procedure's pose), --warmup-s, --accel-dps2, --rest-s
+    SeriesPlanOptions tests;  // --min-dps and the metrics tests' flags, with their defaults
     std::string frames, rates, out;
-    double zero_hold_s = 0, threshold_min_dps = 0.01, resolution_base_dps = 0, resolution_min_step_dps = 0.001,
-           resolution_max_step_dps = 1.0;
-    bool threshold_test = false;
     std::string procedure;
     ProcedureOptions hand;  // --turn-deg, --poses, --initial-rest-s, --move-s, --turn-s, with their defaults
   };
@@ -27,40 +26,41 @@ void add_plan(CLI::App& app) {
       "frame by frame), or a list of validation rates");
   cmd->add_option("--series", f->series, "Preferred-number series: R5, R10, R20 or R40")->default_val("R5");
   cmd->add_option("--max-dps", f->max_dps, "Largest rate magnitude, deg/s (the series is capped by it)");
-  cmd->add_option("--min-dps", f->min_dps, "Smallest nonzero rate magnitude, deg/s")->default_val(1.0);
+  cmd->add_option("--min-dps", f->tests.min_dps, "Smallest nonzero rate magnitude, deg/s")->capture_default_str();
   auto* rates = cmd->add_option("--rates", f->rates,
                                 "Comma-separated rates, deg/s, in order (a validation plan), e.g. -1,2,-3,30,-50,70");
-  cmd->add_option("--hold-s", f->hold_s,
+  cmd->add_option("--hold-s", f->timing.hold_s,
                   "Time held at each rate, s (default 120); with --procedure, each pose (default 5 for ferraris, 3 "
                   "for multi-position)");
   cmd->add_option(
       "--frames", f->frames,
       "Comma-separated frames to rotate: outer (x), middle (y), inner (z); default outer,middle,inner for a "
       "series and outer for --rates");
-  cmd->add_option("--warmup-s", f->warmup_s, "Warm-up before the first step, not logged, s")->default_val(300.0);
-  cmd->add_option("--accel-dps2", f->accel_dps2, "Table acceleration for every rate change, deg/s^2")
-      ->default_val(100.0);
-  cmd->add_option("--rest-s", f->rest_s, "Stop at zero rate between steps, s")->default_val(5.0);
+  cmd->add_option("--warmup-s", f->timing.warmup_s, "Warm-up before the first step, not logged, s")
+      ->capture_default_str();
+  cmd->add_option("--accel-dps2", f->timing.accel_dps2, "Table acceleration for every rate change, deg/s^2")
+      ->capture_default_str();
+  cmd->add_option("--rest-s", f->timing.rest_s, "Stop at zero rate between steps, s")->capture_default_str();
   cmd->add_option("--out", f->out, "Plan file to write (JSON)")->required();
   const std::string tests = "Tests for gyrocal metrics (series plans)";
-  cmd->add_option("--zero-hold-s", f->zero_hold_s,
+  cmd->add_option("--zero-hold-s", f->tests.zero_hold_s,
                   "Hold of each frame's first zero-rate step, s (bias stability needs >= 200 s for 100 s averages)")
       ->group(tests);
-  cmd->add_flag("--threshold-test", f->threshold_test,
+  cmd->add_flag("--threshold-test", f->tests.threshold_test,
                 "Add the series values below --min-dps as +v, -v, 0 after the first zero step (threshold)")
       ->group(tests);
-  cmd->add_option("--threshold-min-dps", f->threshold_min_dps, "Smallest rate of the threshold test, deg/s")
-      ->default_val(0.01)
+  cmd->add_option("--threshold-min-dps", f->tests.threshold_min_dps, "Smallest rate of the threshold test, deg/s")
+      ->capture_default_str()
       ->group(tests);
-  auto* resolution = cmd->add_option("--resolution-test", f->resolution_base_dps,
+  auto* resolution = cmd->add_option("--resolution-test", f->tests.resolution_base_dps,
                                      "Add base, base+d, base, ... at this base rate, deg/s, for the series values d "
                                      "from --resolution-min-step-dps to --resolution-max-step-dps (resolution)")
                          ->group(tests);
-  cmd->add_option("--resolution-min-step-dps", f->resolution_min_step_dps, "Smallest increment, deg/s")
-      ->default_val(0.001)
+  cmd->add_option("--resolution-min-step-dps", f->tests.resolution_min_step_dps, "Smallest increment, deg/s")
+      ->capture_default_str()
       ->group(tests);
-  cmd->add_option("--resolution-max-step-dps", f->resolution_max_step_dps, "Largest increment, deg/s")
-      ->default_val(1.0)
+  cmd->add_option("--resolution-max-step-dps", f->tests.resolution_max_step_dps, "Largest increment, deg/s")
+      ->capture_default_str()
       ->group(tests);
   const std::string hand = "Without a rate table (--procedure)";
   cmd->add_option("--procedure", f->procedure,
@@ -90,39 +90,32 @@ void add_plan(CLI::App& app) {
         throw_usage("plan --procedure: a hand-held procedure has no rates; leave out --rates and --max-dps");
       ProcedureOptions o = f->hand;
       o.kind = parse_procedure(f->procedure);
-      o.hold_s = hold->count() > 0 ? f->hold_s : 0;
+      o.hold_s = hold->count() > 0 ? f->timing.hold_s : 0;
       const Procedure p = make_procedure(o);
       write_procedure(f->out, p);
       fmt::print(summary(), "{}: {} procedure, {} steps, {} rests, {:.0f} s\n\n{}", f->out, to_string(p.kind),
                  p.steps.size(), p.poses(), p.duration_s(), procedure_instructions(p));
       return;
     }
-    const PlanTiming timing{f->hold_s, f->warmup_s, f->accel_dps2, f->rest_s};
+    const PlanTiming timing = f->timing;  // a rate list holds as long as a series: 120 s unless given
     RatePlan plan;
     if (rates->count() > 0) {
       RateListPlanOptions o;
       o.rates_dps = parse_number_list(f->rates, "--rates");
       o.frames = parse_frames(f->frames.empty() ? "outer" : f->frames);
       o.timing = timing;
-      if (f->threshold_test || resolution->count() > 0 || f->zero_hold_s > 0)
+      if (f->tests.threshold_test || resolution->count() > 0 || f->tests.zero_hold_s > 0)
         throw_usage("plan: --threshold-test, --resolution-test and --zero-hold-s extend series plans, not --rates");
       plan = make_rate_list_plan(o);
     } else {
       if (!(f->max_dps > 0)) throw_usage("plan: give --max-dps (the largest rate, deg/s) or --rates");
-      SeriesPlanOptions o;
+      SeriesPlanOptions o = f->tests;
       o.series = parse_series(f->series);
-      o.min_dps = f->min_dps;
       o.max_dps = f->max_dps;
       o.frames = parse_frames(f->frames.empty() ? "outer,middle,inner" : f->frames);
       o.timing = timing;
-      o.zero_hold_s = f->zero_hold_s;
-      o.threshold_test = f->threshold_test;
-      o.threshold_min_dps = f->threshold_min_dps;
-      if (resolution->count() > 0 && f->resolution_base_dps == 0)
+      if (resolution->count() > 0 && o.resolution_base_dps == 0)
         throw_usage("plan: --resolution-test needs a nonzero base rate, deg/s");
-      o.resolution_base_dps = f->resolution_base_dps;
-      o.resolution_min_step_dps = f->resolution_min_step_dps;
-      o.resolution_max_step_dps = f->resolution_max_step_dps;
       plan = make_series_plan(o);
     }
     write_plan(f->out, plan);
