@@ -28,9 +28,7 @@ void add_compare_procedures(CLI::App& app) {
   cmd->add_option("--hold-s", f->options.hold_s, "The rate table's hold at each rate, s")->default_val(30.0);
   cmd->callback([f] {
     check_paths({f->device}, {});
-    DeviceProfile device = load_device(f->device);
-    // One bias and one K to compare with: the temperature rise would move both during the long rate-table run.
-    device.gyro.temp_rise_c = 0;
+    const DeviceProfile device = load_device(f->device);
     Progress progress("compare-procedures");
     f->options.progress = progress.callback();
     const ProcedureComparison c = compare_procedures(device, f->options);

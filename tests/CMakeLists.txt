@@ -8,7 +8,7 @@ add_executable(gyrocal_tests
   unit/models/test_asymmetric_polynomial.cpp unit/evaluate/test_compare.cpp unit/evaluate/test_metrics.cpp
   unit/noise/test_allan.cpp unit/deploy/test_compensate.cpp unit/paper/test_reproduce.cpp unit/core/test_files.cpp
   unit/report/test_gnuplot.cpp unit/deploy/test_export.cpp unit/models/test_handheld.cpp unit/sim/test_real_mpu6050.cpp
-  unit/log/test_binary_logs.cpp unit/log/test_hostile_logs.cpp unit/evaluate/test_log_stats.cpp unit/evaluate/test_turns.cpp)
+  unit/log/test_binary_logs.cpp unit/log/test_hostile_logs.cpp unit/evaluate/test_log_stats.cpp unit/evaluate/test_turns.cpp unit/evaluate/test_procedures.cpp)
 target_link_libraries(gyrocal_tests PRIVATE gyrocal GTest::gtest_main fmt::fmt gyrocal_warnings sqlite3 bz2 lz4 zstd)
 target_compile_definitions(gyrocal_tests PRIVATE GYROCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # src/ for the private headers a test reaches into (the binary readers' CRC-32)

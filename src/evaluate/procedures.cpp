@@ -74,10 +74,14 @@ void ProcedureComparisonOptions::validate() const {
   if (!(hold_s >= 5 && hold_s <= 3600)) throw_usage("--hold-s: expected 5 to 3600 s");
 }
 
-ProcedureComparison compare_procedures(const DeviceProfile& device, const ProcedureComparisonOptions& o) {
+ProcedureComparison compare_procedures(const DeviceProfile& profile, const ProcedureComparisonOptions& o) {
   o.validate();
-  if (!device.accel.present)
-    throw_usage(fmt::format("device '{}' has no accelerometer: the hand-held procedures need one", device.name));
+  if (!profile.accel.present)
+    throw_usage(fmt::format("device '{}' has no accelerometer: the hand-held procedures need one", profile.name));
+  // One bias and one K to compare with: the warm-up's temperature rise would move both during
+  // the long rate-table run, so the device is compared without it.
+  DeviceProfile device = profile;
+  device.gyro.temp_rise_c = 0;
   ProcedureComparison c;
   c.device = device.name;
   c.seeds = o.seeds;

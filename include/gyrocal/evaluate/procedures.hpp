@@ -6,7 +6,8 @@
 // multi-position session (models/handheld.hpp), each with the defaults a user gets from plan.
 // Each result is compared with the device's truth in the frame that calibration defines
 // (truth_in_frame; the rate table's is the table's, K = S R_mount). The errors are pooled over
-// seeds and axes as RMS values per parameter group.
+// seeds and axes as RMS values per parameter group. The device is taken without its warm-up's
+// temperature rise, which would move the bias and K it is compared with during the long rate-table run.
 #pragma once
 
 #include <cstdint>
