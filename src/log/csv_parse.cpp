@@ -116,9 +116,8 @@ void parse_lines(const char* p,
     return e;
   };
   while (p < end) {
-    const char* q = p;
-    while (q < end && is_space(*q)) ++q;
-    if (q == end || *q == '\n' || *q == '\r' || *q == '#') {  // blank or comment line
+    const char* q = line_text(p, end);
+    if (!is_row_text(q, end)) {  // blank or comment line
       const char* nl = static_cast<const char*>(std::memchr(q, '\n', static_cast<std::size_t>(end - q)));
       ++line;
       p = nl ? nl + 1 : end;

@@ -63,6 +63,14 @@ Layout parse_header(std::string_view text,
 // The longest line a log may have (a header of a million columns fits): a stream with no line break in it (/dev/zero, a
 // binary file that is none of the formats) is refused once this much has come, not read on without bound.
 inline constexpr std::size_t kMaxLineBytes = std::size_t(16) << 20;
+
+// Where a line's text starts: past its leading spaces and tabs (at most to end).
+inline const char* line_text(const char* p, const char* end) {
+  while (p < end && (*p == ' ' || *p == '\t')) ++p;
+  return p;
+}
+// Whether the line whose text starts at q (line_text) is a row: not blank, not a comment.
+inline bool is_row_text(const char* q, const char* end) { return !(q == end || *q == '\n' || *q == '\r' || *q == '#'); }
 // Refuses the line that starts at text[line_start], the file's line `line` (0: counted from the
 // start of text, its line 1).
 [[noreturn]] void refuse_long_line(const std::string& source,

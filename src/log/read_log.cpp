@@ -242,6 +242,8 @@ struct LogReader::State {
   std::size_t block_bytes = 0;  // of text a block reads (0: 1 MiB a core)
   TimeWindow window{0, INFINITY};
   bool window_done = false;  // every later row is past --end-s
+  // Rows can be passed over unread and a reader started at a mark: CSV read without a window.
+  bool plain_csv() const { return !binary && window.all(); }
   ChannelCheck check;
   bool ended = false;
   void end() {  // once, at the end: what the check found
@@ -390,7 +392,7 @@ void LogReader::set_block_bytes(std::size_t bytes) { state_->block_bytes = bytes
 
 bool LogReader::mark(Mark& m) const {
   const State& s = *state_;
-  if (s.binary || !s.window.all()) return false;
+  if (!s.plain_csv()) return false;
   m.offset = s.bytes_read - (s.buffer.size() - s.pos);  // the file is read from its start, in order
   m.line = s.line;
   m.rows = s.rows;
@@ -400,7 +402,7 @@ bool LogReader::mark(Mark& m) const {
 
 bool LogReader::seek(const Mark& m) {
   State& s = *state_;
-  if (s.binary || !s.window.all()) return false;
+  if (!s.plain_csv()) return false;
   s.file->seek(m.offset);
   s.buffer.clear();
   s.pos = 0;
@@ -415,7 +417,7 @@ bool LogReader::seek(const Mark& m) {
 bool LogReader::skip_rows(std::size_t n, std::size_t& skipped) {
   State& s = *state_;
   skipped = 0;
-  if (s.binary || !s.window.all()) return false;
+  if (!s.plain_csv()) return false;
   constexpr std::size_t kRead = std::size_t{1} << 20, kPiece = std::size_t{1} << 16;
   while (skipped < n) {
     const char* p = s.buffer.data() + s.pos;
@@ -450,9 +452,7 @@ bool LogReader::skip_rows(std::size_t n, std::size_t& skipped) {
       while (p < cut && skipped < n) {
         const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(cut - p)));
         const char* line_end = nl ? nl : cut;
-        const char* q = p;
-        while (q < line_end && (*q == ' ' || *q == '\t')) ++q;
-        if (!(q == line_end || *q == '\r' || *q == '#')) ++skipped;  // a row as parse_lines reads one
+        if (is_row_text(line_text(p, line_end), line_end)) ++skipped;  // a row as parse_lines reads one
         ++s.line;
         p = nl ? nl + 1 : cut;
       }

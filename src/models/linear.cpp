@@ -154,7 +154,7 @@ std::unique_ptr<Model> LinearModel::read(const Json& doc, const std::string& sou
     const JsonObject f = o.object("fit");
     LinearModel::HandheldStats& h = model->handheld;
     h.procedure = find_procedure(f.string("procedure"));
-    if (!h.procedure) f.fail("procedure", "\"ferraris\" or \"multi-position\"");
+    if (!h.procedure) f.fail("procedure", procedure_names());
     h.poses = f.count("poses", 1000000);
     model->bias_sd_dps = f.vector3("bias_sd_dps");
     model->K_sd = f.matrix3("K_sd");

@@ -75,6 +75,7 @@ std::string direction_words(const Eigen::Vector3d& up) {
 
 ProcedureKind parse_procedure(const std::string& name) { return kKinds.parse(name); }
 std::optional<ProcedureKind> find_procedure(const std::string& name) { return kKinds.find(name); }
+std::string procedure_names() { return kKinds.expected(); }
 std::string to_string(ProcedureKind kind) { return std::string(kKinds.name(kind)); }
 
 double Procedure::duration_s() const {

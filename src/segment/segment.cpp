@@ -163,6 +163,11 @@ double sample_rate_hz(Blocks& blocks) {
 }
 
 // The mean and spread of one plateau's samples, leaving out saturated ones, added in row order.
+// A sample at or beyond the limit on any axis: saturated, left out of the means.
+bool saturated_sample(double x, double y, double z, double limit) {
+  return std::abs(x) >= limit || std::abs(y) >= limit || std::abs(z) >= limit;
+}
+
 struct Accumulated {
   std::array<RunningStats, 3> g{}, w{};
   std::size_t saturated = 0;
@@ -173,13 +178,26 @@ struct Accumulated {
   void add(double t, const double g3[3], const double* w3, double limit) {
     if (std::isnan(first_s)) first_s = t;
     last_s = t;
-    if (std::abs(g3[0]) >= limit || std::abs(g3[1]) >= limit || std::abs(g3[2]) >= limit) {
+    if (saturated_sample(g3[0], g3[1], g3[2], limit)) {
       ++saturated;
       return;
     }
     for (std::size_t i = 0; i < 3; ++i) g[i].add(g3[i]);
     if (w3)
       for (std::size_t i = 0; i < 3; ++i) w[i].add(w3[i]);
+  }
+  // The samples of a later stretch of the window, after this one's.
+  void append(const Accumulated& later) {
+    if (!std::isnan(later.first_s)) {
+      if (std::isnan(first_s)) first_s = later.first_s;
+      last_s = later.last_s;
+    }
+    if (later.has_line) mark_line(later.line);
+    saturated += later.saturated;
+    for (std::size_t i = 0; i < 3; ++i) {
+      g[i].merge(later.g[i]);
+      w[i].merge(later.w[i]);
+    }
   }
   void mark_line(std::size_t l) {
     if (!has_line) line = l, has_line = true;
@@ -355,6 +373,16 @@ class BlockSums {
     std::size_t line = 0;       // of the first row
     std::size_t saturated = 0;  // samples at or beyond the limit, left out of g
     std::array<RunningStats, 3> g{};
+    // The block as the sums of a stretch of a window that holds it whole.
+    Accumulated sums() const {
+      Accumulated a;
+      a.g = g;
+      a.saturated = saturated;
+      a.first_s = first_t;
+      a.last_s = last_t;
+      a.mark_line(line);
+      return a;
+    }
   };
 
   BlockSums(double sample_rate_hz, double limit)
@@ -378,7 +406,7 @@ class BlockSums {
       std::size_t n = n_, saturated = 0;
       for (std::size_t k = r; k < end; ++k) {
         const double x = g[0][k], y = g[1][k], z = g[2][k];
-        if (std::abs(x) >= limit_ || std::abs(y) >= limit_ || std::abs(z) >= limit_) {
+        if (saturated_sample(x, y, z, limit_)) {
           ++saturated;
           continue;
         }
@@ -489,22 +517,8 @@ std::vector<Accumulated> sums_of_holds(Blocks& log,
     const Window& x = w[j];
     Accumulated& acc = sums[j];
     acc = x.head;
-    for (std::size_t k = x.whole0; k < x.whole1; ++k) {
-      const BlockSums::Block& b = blocks[k];
-      if (std::isnan(acc.first_s)) acc.first_s = b.first_t;
-      acc.last_s = b.last_t;
-      acc.mark_line(b.line);
-      acc.saturated += b.saturated;
-      for (std::size_t i = 0; i < 3; ++i) acc.g[i].merge(b.g[i]);
-    }
-    const Accumulated& tail = x.tail;
-    if (!std::isnan(tail.first_s)) {
-      if (std::isnan(acc.first_s)) acc.first_s = tail.first_s;
-      acc.last_s = tail.last_s;
-    }
-    if (tail.has_line) acc.mark_line(tail.line);
-    acc.saturated += tail.saturated;
-    for (std::size_t i = 0; i < 3; ++i) acc.g[i].merge(tail.g[i]);
+    for (std::size_t k = x.whole0; k < x.whole1; ++k) acc.append(blocks[k].sums());
+    acc.append(x.tail);
     // No row in the window: the line of the first row after its start, as a whole block gives it.
     if (!acc.has_line && x.whole0 < nb) acc.mark_line(blocks[x.whole0].line);
   }

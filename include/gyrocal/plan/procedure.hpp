@@ -27,6 +27,7 @@ namespace gyrocal {
 enum class ProcedureKind { ferraris, multi_position };
 ProcedureKind parse_procedure(const std::string& name);  // "ferraris", "multi-position"; throws a usage Error
 std::optional<ProcedureKind> find_procedure(const std::string& name);  // nullopt for any other name
+std::string procedure_names();                                         // "ferraris or multi-position"
 std::string to_string(ProcedureKind kind);
 
 enum class StepKind { rest, move, turn };
