@@ -37,7 +37,7 @@ target_compile_options(gyrocal_warnings INTERFACE -Wall -Wextra -Wpedantic -Wmis
 # Built-in data (device profiles, the source paper's tables) is compiled into the library so the
 # program works from any folder.
 set(GYROCAL_BUILTIN_DATA devices/paper.json devices/mpu6050.json devices/mpu6050-hand.json paper/table1_outer_frame_means.csv
-    paper/scale_matrix_published.csv paper/validation.csv)
+    paper/scale_matrix_published.csv paper/validation.csv firmware_costs.csv)
 set(builtin_entries "")
 foreach(name IN LISTS GYROCAL_BUILTIN_DATA)
   file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/${name} text)
@@ -67,7 +67,9 @@ add_library(gyrocal
   src/models/table.cpp src/models/network.cpp src/models/train.cpp src/models/vector_kernels.cpp src/models/predict_kernel.cpp src/models/nn.cpp src/models/registry.cpp src/models/handheld.cpp
   src/evaluate/validate.cpp src/evaluate/compare.cpp src/evaluate/metrics.cpp src/evaluate/turns.cpp src/evaluate/procedures.cpp
   src/evaluate/log_stats.cpp
-  src/deploy/compensate.cpp src/deploy/export.cpp src/deploy/flight_params.cpp
+  src/deploy/compensate.cpp src/deploy/export.cpp src/deploy/export_types.cpp src/deploy/forms.cpp
+  src/deploy/form_linear.cpp src/deploy/form_asym.cpp src/deploy/form_poly.cpp src/deploy/form_table.cpp src/deploy/form_nn.cpp
+  src/deploy/golden.cpp src/deploy/c_header.cpp src/deploy/accel_part.cpp src/deploy/chip_costs.cpp src/deploy/flight_params.cpp
   src/noise/allan.cpp src/noise/noise_terms.cpp src/noise/allan_report.cpp src/noise/allan_log.cpp
   src/report/gnuplot.cpp src/report/tables.cpp src/report/nn_plots.cpp src/report/allan_plot.cpp
   src/paper/reproduce.cpp

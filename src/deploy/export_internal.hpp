@@ -2,16 +2,69 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/deploy/export.hpp"
 
 namespace gyrocal {
 
+class LinearModel;
+
 // A raw output drawn uniformly from the range.
 Eigen::Vector3d uniform_in(const ExportRange& range, Rng& rng);
 // "(+1.5, -2, +0.25)": a vector in one number format.
 std::string vec3(const Eigen::Vector3d& v, const char* format = "{:+.6g}");
+
+// A count as an int16 sensor register gives it: rounded, held to [-32768, 32767]; NaN gives 0.
+std::int16_t saturate_int16(double counts);
+
+// The library's rate and flags for one raw input.
+struct Reference {
+  Eigen::Vector3d rate;
+  unsigned flags;
+};
+Reference reference(const Model& model, const Eigen::Vector3d& raw);
+// The input a form actually sees: float-rounded for f32, counts for q31 (as deg/s).
+Eigen::Vector3d as_seen(const Eigen::Vector3d& raw, const ExportOptions& options);
+
+// The form's accuracy against the library over the golden vectors and options.test_inputs
+// uniform draws from the range (golden.cpp).
+ExportAccuracy measure(const Model& model,
+                       const Compensator& form,
+                       const ExportOptions& options,
+                       const ExportRange& range,
+                       const std::vector<Eigen::Vector3d>& golden);
+
+// The golden vectors as the header stores them (the library's rates in the form's own type), with
+// the header's own self-test run on this host over them: the exact comparison the C code makes.
+// Throws Error, writing nothing, when that self-test would fail.
+struct Goldens {
+  std::string raw_list, rate_list, flag_list;
+  std::size_t n = 0;
+};
+Goldens golden_vectors(const Model& model,
+                       const Compensator& form,
+                       const ExportOptions& options,
+                       const std::vector<Eigen::Vector3d>& golden);
+
+// The header's fit line of a model that keeps its residual RMS and no standard errors.
+std::vector<std::string> residual_rms_lines(const Eigen::Vector3d& residual_rms_dps);
+
+// The accelerometer part of a header (accel_part.cpp): its data, its functions, its golden
+// vectors and self-test, after measuring the form against the library; refused above its
+// tolerance. upper: the prefix in capitals.
+std::string accel_part_text(const LinearModel& model, const ExportOptions& options, const std::string& upper);
+
+// The cost of one model type's form on one chip, as tests/firmware/run.sh measured it for the
+// demo's model of that type: data/firmware_costs.csv, compiled in (chip_costs.cpp).
+struct ChipCost {
+  std::string chip;  // "Cortex-M4F", "Cortex-M0"
+  int code_bytes = 0, data_bytes = 0, stack_bytes = 0, instructions_per_sample = 0;
+};
+// The rows of model_type in that numeric form, in the file's order (none for a type not measured).
+std::vector<ChipCost> chip_costs(const std::string& model_type, Numeric numeric);
 
 }  // namespace gyrocal

@@ -22,12 +22,9 @@
 #include "gyrocal/core/units.hpp"
 #include "gyrocal/core/version.hpp"
 #include "gyrocal/deploy/export.hpp"
-#include "gyrocal/models/asymmetric.hpp"
-#include "gyrocal/models/linear.hpp"
-#include "gyrocal/models/polynomial.hpp"
-#include "gyrocal/models/table.hpp"
 
 #include "export_internal.hpp"
+#include "export_types.hpp"
 
 namespace gyrocal {
 
@@ -42,10 +39,7 @@ constexpr double kArduPilotMinAccelScale = 0.8, kArduPilotMaxAccelScale = 1.2;
 // The raw output at zero rate: the bias for models that have one, otherwise found by Newton's
 // method on the model itself.
 Eigen::Vector3d zero_rate_output(const Model& model) {
-  if (const auto* m = dynamic_cast<const LinearModel*>(&model)) return m->bias_dps();
-  if (const auto* m = dynamic_cast<const AsymmetricLinearModel*>(&model)) return m->bias_dps();
-  if (const auto* m = dynamic_cast<const PolynomialModel*>(&model)) return m->bias_dps();
-  if (const auto* m = dynamic_cast<const TableModel*>(&model)) return m->bias_dps();
+  if (const ExportType& type = export_type_of(model); type.zero_rate_output) return type.zero_rate_output(model);
   Eigen::Vector3d x = Eigen::Vector3d::Zero();
   for (int iteration = 0; iteration < 50; ++iteration) {
     const Eigen::Vector3d f = model.rate_dps(x);
@@ -64,18 +58,11 @@ Eigen::Vector3d zero_rate_output(const Model& model) {
   return x;
 }
 
-// The range the dropped part is measured over: --range-dps, else for a linear model the raw outputs
-// of the rates it was calibrated over, else the model's own or the sensor's (export_range).
+// The range the dropped part is measured over: --range-dps, else the model's own for the stacks
+// (a linear model: the raw outputs of the rates it was calibrated over), else export_range.
 ExportRange stack_range(const Model& model, const ExportOptions& options) {
-  const auto* m = dynamic_cast<const LinearModel*>(&model);
-  if (options.range_dps > 0 || !m || !(m->rate_range_dps.maxCoeff() > 0)) return export_range(model, options);
-  ExportRange r;
-  const Eigen::Vector3d reach = m->K().cwiseAbs() * m->rate_range_dps;
-  r.low_dps = m->bias_dps() - reach;
-  r.high_dps = m->bias_dps() + reach;
-  r.source = fmt::format("the rates it was calibrated over (x +-{:.4g}, y +-{:.4g}, z +-{:.4g} deg/s)",
-                         m->rate_range_dps[0], m->rate_range_dps[1], m->rate_range_dps[2]);
-  return r;
+  const ExportType& type = export_type_of(model);
+  return type.stack_range ? type.stack_range(model, options) : export_range(model, options);
 }
 
 // A value as the file holds it: the float the stack keeps, in the shortest text that reads back
@@ -88,8 +75,7 @@ StackParameter parameter(const std::string& name, double value, const char* unit
 }
 
 // The gyro: what the offsets leave of the model over the range, in deg/s and as a share of the
-// rate. For a linear model the share is exact: the stack gives raw - b = K w for the rate w, off
-// by (K - I) w, at most the largest singular value of K - I times |w|.
+// rate; the share is the model's exact one where its export entry knows it (a linear model's).
 void measure_gyro(const Model& model,
                   const Eigen::Vector3d& offset_dps,
                   const ExportOptions& options,
@@ -111,27 +97,12 @@ void measure_gyro(const Model& model,
     }
     if (full.norm() >= floor_dps) share = std::max(share, e / full.norm());
   }
-  if (const auto* m = dynamic_cast<const LinearModel*>(&model)) {
-    const Eigen::Matrix3d& K = m->K();
-    share = Eigen::JacobiSVD<Eigen::Matrix3d>(K - Eigen::Matrix3d::Identity()).singularValues()[0];
-    f.dropped.push_back(
-        fmt::format("scale factors {:.6f} {:.6f} {:.6f} (the stack assumes 1)", K(0, 0), K(1, 1), K(2, 2)));
-    double cross = 0;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c)
-        if (r != c) cross = std::max(cross, std::abs(K(r, c)));
-    f.dropped.push_back(fmt::format("misalignment: cross-axis terms up to {:.6f} (the stack assumes 0)", cross));
-    if (const AccelCorrection* a = m->accel_correction(); a && a->has_g_sensitivity)
-      f.dropped.push_back(fmt::format(
-          "the gyro's g-sensitivity: up to {:.4g} deg/s at 1 g",
-          Eigen::JacobiSVD<Eigen::Matrix3d>(a->g_sensitivity_dps_per_mps2).singularValues()[0] * kStandardGravity));
+  const ExportType& type = export_type_of(model);
+  if (type.stack_dropped) {
+    share = type.stack_dropped(model, f.dropped);
   } else {
-    const std::string type = model.type();
     f.dropped.push_back("scale factors and misalignment (the stack assumes 1 and 0)");
-    f.dropped.push_back("the " + type + " model's nonlinearity" +
-                        (type == "nn"      ? " (the whole network)"
-                         : type == "table" ? " and its blind zone"
-                                           : ""));
+    f.dropped.push_back("the " + type.model + " model's nonlinearity" + type.nonlinearity_note);
   }
   f.dropped_percent = 100 * share;
   f.dropped.push_back(

@@ -6,13 +6,22 @@
 # the chip printed with the library's compensation, within each form's tolerance. Then the cost of
 # every form: flash and stack bytes, and instructions executed per sample (QEMU single-stepped,
 # one translation block per instruction, counted from its exec log).
-#   tests/firmware/run.sh GYROCAL FIRMWARE_CHECK WORK_DIR
-# Writes WORK_DIR/cost.md, the table of the README.
+#   tests/firmware/run.sh [--update] GYROCAL FIRMWARE_CHECK WORK_DIR
+# Writes WORK_DIR/cost.md, the table of the README. The costs every header states are
+# data/firmware_costs.csv: a measurement more than 10 % away from its row fails, and with
+# --update the file is written anew from the measurements instead (when nothing else failed).
 set -euo pipefail
+update=0
+if [[ ${1:-} == --update ]]; then
+  update=1
+  shift
+fi
 gyrocal=$1
 check=$2
 work=$3
 here=$(cd "$(dirname "$0")" && pwd)
+costs_file=$here/../../data/firmware_costs.csv
+[[ -f $costs_file ]] || { echo "run.sh: no $costs_file" >&2; exit 1; }
 for tool in arm-none-eabi-gcc arm-none-eabi-nm arm-none-eabi-size qemu-system-arm; do
   command -v "$tool" > /dev/null || { echo "run.sh: $tool is missing: scripts/install-deps installs it" >&2; exit 1; }
 done
@@ -59,6 +68,7 @@ pool_bytes() {
 failures=0
 echo "| model | chip | form | code bytes | data bytes (model and constants) | libgcc helpers bytes | stack bytes at most | instructions per sample |" > cost.md
 echo "| --- | --- | --- | --- | --- | --- | --- | --- |" >> cost.md
+: > costs.csv  # the measurements, in the rows of data/firmware_costs.csv
 run() {  # model chip numeric
   local model=$1 chip=$2 numeric=$3 name="$1-$2-$3"
   local -a arch machine_flags
@@ -104,22 +114,25 @@ run() {  # model chip numeric
   stack=$(awk '$1 ~ /compensate_one|gyrocal_/ { s += $2 } END { print s + 0 }' "$name/bench.elf-main.su")
   local per_sample=$(((c1 - c0) / n))
   echo "| $model | $chip | $numeric | $code | $data | $helpers | ${stack:-?} | $per_sample |" >> cost.md
-  # The header states the cost of its type (kChipCosts in src/deploy/export.cpp): it must be this.
+  # The cost the headers state (data/firmware_costs.csv): the measurement must be within 10 % of it.
   local label stated
   label=$([[ $chip == m4f ]] && echo Cortex-M4F || echo Cortex-M0)
-  stated=$(sed -n "s/^ \*   $label: \([0-9]*\) bytes of code, \([0-9]*\) of data, \([0-9]*\) of stack at most, \([0-9]*\) instructions per sample$/\1 \2 \3 \4/p" \
-    "$name/gyrocal.h")
+  local measured=("$code" "$data" "${stack:-0}" "$per_sample")
+  echo "$model,$label,$numeric,${measured[0]},${measured[1]},${measured[2]},${measured[3]}" >> costs.csv
+  stated=$(awk -F, -v m="$model" -v c="$label" -v n="$numeric" '$1 == m && $2 == c && $3 == n { print $4, $5, $6, $7 }' \
+    "$costs_file")
+  ((update)) && return
   if [[ -z $stated ]]; then
-    echo "FAIL $name: the header states no cost for $label"
+    echo "FAIL $name: data/firmware_costs.csv has no row for $model on $label in $numeric (run.sh --update)"
     failures=$((failures + 1))
   else
     local -a s
     read -r -a s <<< "$stated"
-    local measured=("$code" "$data" "${stack:-0}" "$per_sample") k
+    local k
     for k in 0 1 2 3; do
       if (((measured[k] - s[k]) * 10 > s[k] || (s[k] - measured[k]) * 10 > s[k])); then
-        echo "FAIL $name: the header states $stated (code, data, stack, instructions); measured ${measured[*]}:" \
-          "update kChipCosts in src/deploy/export.cpp"
+        echo "FAIL $name: data/firmware_costs.csv states $stated (code, data, stack, instructions); measured" \
+          "${measured[*]}: run tests/firmware/run.sh --update and rebuild"
         failures=$((failures + 1))
         break
       fi
@@ -135,5 +148,11 @@ cat cost.md
 if ((failures > 0)); then
   echo "firmware: $failures failed"
   exit 1
+fi
+if ((update)); then
+  # the file's comment lines and header kept, the rows replaced; written beside it, then renamed
+  { grep -E '^(#|model,)' "$costs_file"; cat costs.csv; } > "$costs_file.new"
+  mv "$costs_file.new" "$costs_file"
+  echo "firmware: wrote $(wc -l < costs.csv) rows to data/firmware_costs.csv; rebuild to put them in the headers"
 fi
 echo "firmware: every model type in every form matched the library on Cortex-M4F and Cortex-M0"

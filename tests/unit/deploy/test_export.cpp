@@ -2,6 +2,8 @@
 #include <fmt/format.h>
 #include <regex>
 
+#include "gyrocal/core/builtin_data.hpp"
+#include "gyrocal/core/csv_table.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/core/sha256.hpp"
@@ -159,6 +161,30 @@ TEST(Export, TheHeaderCarriesItsProvenanceKernelAndSelfTest) {
   EXPECT_FALSE(std::regex_search(h.text.substr(code), std::regex(R"(\bdouble\s+[A-Za-z_*])"))) << h.text;
   EXPECT_GE(h.golden_vectors, 32u);
   EXPECT_EQ(h.text.find("#include", h.text.find("#include") + 1), std::string::npos);  // one include only
+}
+
+// The costs the headers state are data/firmware_costs.csv (written by tests/firmware/run.sh
+// --update): every model type has a row for each chip that runs each form (f64 on Cortex-M4F only),
+// and its header states each of them.
+TEST(Export, EveryHeaderStatesItsTypesMeasuredChipCosts) {
+  const CsvTable costs = parse_csv_table(builtin_data("firmware_costs.csv"), "firmware_costs.csv");
+  const std::size_t model = costs.column("model"), chip = costs.column("chip"), numeric = costs.column("numeric");
+  const std::size_t code = costs.column("code_bytes"), data = costs.column("data_bytes"),
+                    stack = costs.column("stack_bytes"), instructions = costs.column("instructions_per_sample");
+  for (const auto& m : models().all)
+    for (Numeric n : {Numeric::f32, Numeric::f64, Numeric::q31}) {
+      const CHeader h = export_c_header(*m, options(n));
+      int rows = 0;
+      for (const CsvTable::Row& r : costs.rows) {
+        if (r.fields[model] != m->type() || r.fields[numeric] != to_string(n)) continue;
+        ++rows;
+        const std::string line =
+            fmt::format(" *   {}: {} bytes of code, {} of data, {} of stack at most, {} instructions per sample\n",
+                        r.fields[chip], r.fields[code], r.fields[data], r.fields[stack], r.fields[instructions]);
+        EXPECT_NE(h.text.find(line), std::string::npos) << m->type() << " " << to_string(n) << ": " << line;
+      }
+      EXPECT_EQ(rows, n == Numeric::f64 ? 1 : 2) << m->type() << " " << to_string(n);
+    }
 }
 
 TEST(Export, RefusesWhatItCannotDeliver) {
