@@ -6,9 +6,12 @@
 #   tests/behaviour_unchanged.sh [BASE_REV] [PROGRAM]
 #
 # BASE_REV defaults to HEAD^ (the previous commit); PROGRAM to build/release/gyrocal of this work
-# tree. BASE_PROGRAM=path skips the build and uses a program already built from BASE_REV. Compared: `gyrocal demo --out D --seed N` for seeds 1, 2 and 3 (every file and the printed
-# report), `gyrocal reproduce --out D`, `gyrocal allan --json` of a simulated static log, and
-# metrics, compensate and plan on the first demo's files.
+# tree. BASE_PROGRAM=path skips the build and uses a program already built from BASE_REV.
+# Compared: `gyrocal demo --out D --seed N` for seeds 1, 2 and 3 (every file and the printed
+# report), `gyrocal reproduce --out D`, `gyrocal allan --json` of a simulated static log, metrics,
+# compensate and plan on the first demo's files, `export` of every model type in every numeric
+# form and for both flight stacks, and hand-held sessions of both procedures fitted and exported
+# (C headers apart from their provenance lines: the version and the model file's SHA-256).
 # Exit 0 when everything is identical, 1 when anything differs (each difference is shown).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -49,6 +52,29 @@ run_all() {  # run_all PROGRAM OUT: every command in OUT, with paths relative to
     "$g" simulate --static --hours 0.5 --device mpu6050 --seed 7 --out static.csv >/dev/null 2>&1
     "$g" allan --log static.csv --json allan.json >allan.stdout 2>allan.stderr
     rm static.csv  # compared through the allan results; the samples need not stay
+    # export: every model type in every numeric form, and the flight stacks' files
+    cp demo1/linear.json linear.json
+    cp demo1/nn.json nn.json
+    for type in linear-asym poly table; do "$g" fit --means demo1/means.csv --model "$type" --out "$type.json" >/dev/null 2>&1; done
+    for type in linear linear-asym poly table nn; do
+      for numeric in f32 f64 q31; do
+        "$g" export --model "$type.json" --format c --numeric "$numeric" --lsb-per-dps 131 --out "$type-$numeric.h" \
+          >"export-$type-$numeric.stdout" 2>&1
+      done
+      for stack in px4 ardupilot; do
+        "$g" export --model "$type.json" --format "$stack" --allow-partial --out "$type.$stack" >"export-$type-$stack.stdout" 2>&1
+      done
+    done
+    # hand-held: both procedures simulated, fitted and exported with the accelerometer part
+    for procedure in ferraris multi-position; do
+      "$g" plan --procedure "$procedure" --out "$procedure-plan.json" >/dev/null 2>&1
+      "$g" simulate --plan "$procedure-plan.json" --device mpu6050-hand --seed 3 --out "$procedure.csv" >/dev/null 2>&1
+      "$g" fit --procedure "$procedure" --log "$procedure.csv" --out "$procedure.json" >"fit-$procedure.stdout" 2>&1
+      "$g" export --model "$procedure.json" --format c --numeric f32 --out "$procedure-f32.h" >/dev/null 2>&1
+      "$g" export --model "$procedure.json" --format c --numeric q31 --lsb-per-dps 131 --accel-lsb-per-g 16384 \
+        --out "$procedure-q31.h" >/dev/null 2>&1
+      rm "$procedure.csv"
+    done
   )
 }
 
@@ -62,6 +88,10 @@ while IFS= read -r -d '' file; do
   if [[ ! -f $other ]]; then echo "missing in the new run: $rel"; status=1; continue; fi
   if cmp -s "$file" "$other"; then continue; fi
   case $rel in
+    *.h)  # the provenance lines name the program's version and the model file's hash
+      if ! diff <(grep -vE '^ \* (Written by gyrocal|SHA-256 of)' "$file") <(grep -vE '^ \* (Written by gyrocal|SHA-256 of)' "$other") >/dev/null; then
+        echo "differs: $rel"; diff "$file" "$other" | head -20; status=1
+      fi ;;
     *.stdout | *.stderr)
       if ! diff <(timeless "$file") <(timeless "$other") >/dev/null; then
         echo "differs: $rel"; diff <(timeless "$file") <(timeless "$other") | head -20; status=1

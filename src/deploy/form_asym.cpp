@@ -29,9 +29,9 @@ class AsymForm final : public RealCompensator<R, typename Rt<R>::AsymModelData> 
   std::string c_definitions(const std::string& p) const override {
     std::string octants = "{";
     for (unsigned s = 0; s < 8; ++s) octants += (s ? ", " : "") + reals(this->model_data.octant_inv[s], 9);
-    return model_init(
-        p, "asym_model",
-        "{" + reals(this->model_data.bias_dps, 3) + ", " + reals(this->model_data.mean_inv, 9) + ", " + octants + "}}");
+    return model_init(p, "asym_model",
+                      fmt::format("{{{}, {}, {}}}}}", reals(this->model_data.bias_dps, 3),
+                                  reals(this->model_data.mean_inv, 9), octants));
   }
   std::string kernel() const override { return "asym"; }
   std::string section() const override { return "linear-asym"; }
@@ -55,7 +55,7 @@ class QAsymForm final : public FixedCompensator<rt::q31::q_asym_model> {
   std::string c_definitions(const std::string& p) const override {
     std::string octants = "{";
     for (unsigned s = 0; s < 8; ++s) octants += (s ? ", " : "") + affine_init(model_data.octant[s]);
-    return model_init(p, "q_asym_model", "{" + affine_init(model_data.mean) + ", " + octants + "}}");
+    return model_init(p, "q_asym_model", fmt::format("{{{}, {}}}}}", affine_init(model_data.mean), octants));
   }
   std::string kernel() const override { return "q_asym"; }
   std::string section() const override { return "fixed-linear-asym"; }
@@ -65,7 +65,7 @@ class QAsymForm final : public FixedCompensator<rt::q31::q_asym_model> {
 }  // namespace
 
 ExportType linear_asym_export_type() {
-  return {.model = "linear-asym",
+  return {.model = AsymmetricLinearModel::kType,
           .make = make_form<AsymForm, QAsymForm, AsymmetricLinearModel>,
           .fit_lines = [](const Model& m) { return residual_rms_lines(model_as<AsymmetricLinearModel>(m).residual_rms_dps); },
           .zero_rate_output = [](const Model& m) { return model_as<AsymmetricLinearModel>(m).bias_dps(); }};

@@ -114,7 +114,7 @@ double stack_dropped(const Model& model, std::vector<std::string>& lines) {
 }  // namespace
 
 ExportType linear_export_type() {
-  return {.model = "linear",
+  return {.model = LinearModel::kType,
           .make = make_form<LinearForm, QLinearForm, LinearModel>,
           .fit_lines = fit_lines,
           .zero_rate_output = [](const Model& m) { return model_as<LinearModel>(m).bias_dps(); },

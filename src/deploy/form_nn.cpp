@@ -193,7 +193,7 @@ std::vector<std::string> accuracy_notes(Numeric numeric) {
 }  // namespace
 
 ExportType nn_export_type() {
-  return {.model = "nn",
+  return {.model = NnModel::kType,
           .make = make_form<NnForm, QNnForm, NnModel>,
           .calibrated_range = calibrated_range,
           .fit_lines = fit_lines,

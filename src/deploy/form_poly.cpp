@@ -111,7 +111,7 @@ ExportRange calibrated_range(const Model& model) {
 }  // namespace
 
 ExportType poly_export_type() {
-  return {.model = "poly",
+  return {.model = PolynomialModel::kType,
           .make = make_form<PolyForm, QPolyForm, PolynomialModel>,
           .calibrated_range = calibrated_range,
           .fit_lines = [](const Model& m) { return residual_rms_lines(model_as<PolynomialModel>(m).residual_rms_dps); },

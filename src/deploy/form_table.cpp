@@ -177,7 +177,7 @@ void more_golden_inputs(const Model& model, std::vector<Eigen::Vector3d>& v) {
 }  // namespace
 
 ExportType table_export_type() {
-  return {.model = "table",
+  return {.model = TableModel::kType,
           .make = make_form<TableForm, QTableForm, TableModel>,
           .calibrated_range = calibrated_range,
           .more_golden_inputs = more_golden_inputs,

@@ -47,7 +47,7 @@ Json AsymmetricLinearModel::to_json() const {
   Eigen::Matrix3d cross = K_;
   for (int i = 0; i < 3; ++i) cross(i, i) = 0;
   return {{"format", format_tag("model", 1)},
-          {"type", "linear-asym"},
+          {"type", kType},
           {"bias_dps", gyrocal::to_json(bias_dps_)},
           {"K_cross", gyrocal::to_json(cross)},
           {"scale_pos", gyrocal::to_json(scale_pos_)},
@@ -83,7 +83,7 @@ std::unique_ptr<Model> AsymmetricLinearModel::read(const Json& doc, const std::s
 }
 
 AsymmetricLinearModel fit_linear_asym(const PlateauTable& means) {
-  internal::require_both_signs(means, "linear-asym");
+  internal::require_both_signs(means, AsymmetricLinearModel::kType);
   const Eigen::Index n = static_cast<Eigen::Index>(means.rows.size());
   Eigen::Vector3d b, sp, sn, rms;
   Eigen::Matrix3d K = Eigen::Matrix3d::Zero();
@@ -115,7 +115,7 @@ AsymmetricLinearModel fit_linear_asym(const PlateauTable& means) {
 
 ModelType linear_asym_model_type() {
   return plain_model_type<AsymmetricLinearModel>(
-      "linear-asym",
+      AsymmetricLinearModel::kType,
       "bias, cross-axis terms and separate scale factors for positive and negative rates (15 parameters)",
       fit_linear_asym);
 }

@@ -49,7 +49,7 @@ void LinearModel::rate_dps_batch(const double* const in[3], double* const out[3]
 
 Json LinearModel::to_json() const {
   Json doc = {{"format", format_tag("model", 1)},
-              {"type", "linear"},
+              {"type", kType},
               {"bias_dps", gyrocal::to_json(bias_dps_)},
               {"K", gyrocal::to_json(K_)}};
   if (plateaus > 0)
@@ -231,7 +231,7 @@ LinearModel fit_linear(const PlateauTable& means) {
 
 ModelType linear_model_type() {
   return plain_model_type<LinearModel>(
-      "linear", "bias + full 3x3 scale/misalignment matrix by least squares (12 parameters)", fit_linear);
+      LinearModel::kType, "bias + full 3x3 scale/misalignment matrix by least squares (12 parameters)", fit_linear);
 }
 
 }  // namespace gyrocal

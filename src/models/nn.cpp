@@ -287,7 +287,7 @@ void NnModel::rate_dps_batch(const double* const in[3], double* const out[3], st
 
 Json NnModel::to_json() const {
   Json doc = {{"format", format_tag("model", 1)},
-              {"type", "nn"},
+              {"type", kType},
               {"layers", net_.to_json()},
               {"input_scaling_dps", input_.to_json()},
               {"target_scaling_dps", target_.to_json()}};
@@ -674,7 +674,7 @@ void for_each_sample_block(const NnFit& fit, const SampleVisitor& visit) {
 }
 
 ModelType nn_model_type() {
-  return {"nn", "the paper's back-propagation network: 3 inputs, tanh hidden layer(s) (--hidden 5), 3 linear outputs",
+  return {NnModel::kType, "the paper's back-propagation network: 3 inputs, tanh hidden layer(s) (--hidden 5), 3 linear outputs",
           [](const FitData& data, const Json& settings) -> std::unique_ptr<Model> {
             return std::move(fit_nn(data, NnSettings::from_json(settings)).model);
           },

@@ -61,7 +61,7 @@ Eigen::Vector3d PolynomialModel::rate_dps(const Eigen::Vector3d& raw) const {
 
 Json PolynomialModel::to_json() const {
   return {{"format", format_tag("model", 1)},
-          {"type", "poly"},
+          {"type", kType},
           {"degree", degree()},
           {"bias_dps", gyrocal::to_json(bias_dps_)},
           {"K", gyrocal::to_json(K_)},
@@ -100,7 +100,7 @@ std::unique_ptr<Model> PolynomialModel::read(const Json& doc, const std::string&
 
 PolynomialModel fit_poly(const PlateauTable& means, int degree) {
   if (degree < 3 || degree % 2 == 0 || degree > 15) throw_usage("--degree: expected an odd degree from 3 to 15");
-  internal::require_both_signs(means, "poly");
+  internal::require_both_signs(means, PolynomialModel::kType);
   const Eigen::Index n = static_cast<Eigen::Index>(means.rows.size());
   const int terms = (degree - 1) / 2;
   double scale = 0;
@@ -136,7 +136,7 @@ PolynomialModel fit_poly(const PlateauTable& means, int degree) {
 }
 
 ModelType poly_model_type() {
-  return {"poly", "bias, K and odd polynomial terms of each axis' rate (--degree 3: 15 parameters)",
+  return {PolynomialModel::kType, "bias, K and odd polynomial terms of each axis' rate (--degree 3: 15 parameters)",
           [](const FitData& data, const Json& settings) -> std::unique_ptr<Model> {
             int degree = 3;
             if (settings.is_object())

@@ -100,7 +100,7 @@ Json TableModel::to_json() const {
                     {"blind_high_dps", a.blind_high_dps},
                     {"blind_band_dps", a.blind_band_dps}});
   return {{"format", format_tag("model", 1)},
-          {"type", "table"},
+          {"type", kType},
           {"bias_dps", gyrocal::to_json(bias_dps_)},
           {"K", gyrocal::to_json(K_)},
           {"axes", axes}};
@@ -235,7 +235,7 @@ TableModel fit_table(const PlateauTable& means) {
 
 ModelType table_model_type() {
   return plain_model_type<TableModel>(
-      "table", "per-axis monotone piecewise-linear inverse of the calibration curve, blind zone mapped to 0",
+      TableModel::kType, "per-axis monotone piecewise-linear inverse of the calibration curve, blind zone mapped to 0",
       fit_table);
 }
 

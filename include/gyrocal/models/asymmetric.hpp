@@ -17,7 +17,8 @@ class AsymmetricLinearModel final : public Model {
                         const Eigen::Matrix3d& K,
                         const Eigen::Vector3d& scale_pos,
                         const Eigen::Vector3d& scale_neg);
-  std::string type() const override { return "linear-asym"; }
+  static constexpr const char* kType = "linear-asym";  // its name in files and flags
+  std::string type() const override { return kType; }
   Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override;
   std::size_t parameter_count() const override { return 15; }
   Json to_json() const override;

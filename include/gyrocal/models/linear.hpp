@@ -26,7 +26,8 @@ class LinearModel final : public Model {
  public:
   LinearModel(const Eigen::Vector3d& bias_dps, const Eigen::Matrix3d& K);
 
-  std::string type() const override { return "linear"; }
+  static constexpr const char* kType = "linear";  // its name in files and flags
+  std::string type() const override { return kType; }
   Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override { return K_inv_ * (raw_dps - bias_dps_); }
   using Model::rate_dps_batch;
   void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned threads) const override;

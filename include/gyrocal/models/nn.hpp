@@ -83,7 +83,8 @@ class NnModel final : public Model {
  public:
   NnModel(Network net, MinMaxScaling input, MinMaxScaling target);
 
-  std::string type() const override { return "nn"; }
+  static constexpr const char* kType = "nn";  // its name in files and flags
+  std::string type() const override { return kType; }
   Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override;
   using Model::rate_dps_batch;
   void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned threads) const override;

@@ -18,7 +18,8 @@ class PolynomialModel final : public Model {
                   const Eigen::Matrix3d& K,
                   double rate_scale_dps,
                   const Eigen::MatrixXd& coefficients_dps);
-  std::string type() const override { return "poly"; }
+  static constexpr const char* kType = "poly";  // its name in files and flags
+  std::string type() const override { return kType; }
   Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override;
   std::size_t parameter_count() const override { return 12 + static_cast<std::size_t>(coefficients_.size()); }
   Json to_json() const override;

@@ -24,7 +24,8 @@ struct AxisTable {
 class TableModel final : public Model {
  public:
   TableModel(const Eigen::Vector3d& bias_dps, const Eigen::Matrix3d& K, std::array<AxisTable, 3> axes);
-  std::string type() const override { return "table"; }
+  static constexpr const char* kType = "table";  // its name in files and flags
+  std::string type() const override { return kType; }
   Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override;
   std::size_t parameter_count() const override;
   bool reports_blind() const override;

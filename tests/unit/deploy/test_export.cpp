@@ -163,6 +163,18 @@ TEST(Export, TheHeaderCarriesItsProvenanceKernelAndSelfTest) {
   EXPECT_EQ(h.text.find("#include", h.text.find("#include") + 1), std::string::npos);  // one include only
 }
 
+// The export registry knows every model type of the model registry: each, fitted with its default
+// settings, is exported (f64) and measured.
+TEST(Export, EveryRegisteredModelTypeHasACForm) {
+  const PlateauTable& means = models().means;
+  for (const ModelType& type : model_types()) {
+    const std::unique_ptr<Model> m = type.fit(FitData{means, nullptr, {}}, Json::object());
+    const CHeader h = export_c_header(*m, options(Numeric::f64));
+    EXPECT_LE(h.accuracy.tolerance_used, 1.0) << type.name;
+    EXPECT_NE(h.text.find("a " + type.name + " model"), std::string::npos) << type.name;
+  }
+}
+
 // The costs the headers state are data/firmware_costs.csv (written by tests/firmware/run.sh
 // --update): every model type has a row for each chip that runs each form (f64 on Cortex-M4F only),
 // and its header states each of them.
