@@ -65,6 +65,7 @@ add_library(gyrocal
   src/segment/plan_alignment.cpp src/segment/plateau.cpp src/segment/segment.cpp src/segment/static_detect.cpp
   src/models/model.cpp src/models/linear.cpp src/models/asymmetric.cpp src/models/polynomial.cpp
   src/models/table.cpp src/models/network.cpp src/models/train.cpp src/models/vector_kernels.cpp src/models/predict_kernel.cpp src/models/nn.cpp src/models/registry.cpp src/models/handheld.cpp
+  src/models/handheld_session.cpp src/models/multi_position.cpp src/models/ferraris.cpp
   src/evaluate/validate.cpp src/evaluate/compare.cpp src/evaluate/metrics.cpp src/evaluate/turns.cpp src/evaluate/procedures.cpp
   src/evaluate/log_stats.cpp
   src/deploy/compensate.cpp src/deploy/export.cpp src/deploy/export_types.cpp src/deploy/forms.cpp

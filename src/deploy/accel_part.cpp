@@ -33,7 +33,7 @@ Eigen::Vector3d accel_form(const AccelCorrection& a, const Eigen::Vector3d& raw)
 template <class R>
 std::string accel_init(const AccelCorrection& a) {
   const typename Rt<R>::LinearModelData m = accel_data<R>(a);
-  return "{" + reals(m.bias_dps, 3) + ", " + reals(m.k_inv_minus_identity, 9) + "}";
+  return fmt::format("{{{}, {}}}", reals(m.bias_dps, 3), reals(m.k_inv_minus_identity, 9));
 }
 
 template <class R>

@@ -22,9 +22,9 @@ class LinearForm final : public RealCompensator<R, typename Rt<R>::LinearModelDa
     put9(this->model_data.k_inv_minus_identity, model.K_inv() - Eigen::Matrix3d::Identity());
   }
   std::string c_definitions(const std::string& p) const override {
-    return model_init(
-        p, "linear_model",
-        "{" + reals(this->model_data.bias_dps, 3) + ", " + reals(this->model_data.k_inv_minus_identity, 9) + "}");
+    return model_init(p, "linear_model",
+                      fmt::format("{{{}, {}}}", reals(this->model_data.bias_dps, 3),
+                                  reals(this->model_data.k_inv_minus_identity, 9)));
   }
   std::string kernel() const override { return "linear"; }
   std::string section() const override { return "linear"; }
@@ -40,7 +40,7 @@ class QLinearForm final : public FixedCompensator<rt::q31::q_linear_model> {
     return rt::q31::q_linear(&model_data, c, out);
   }
   std::string c_definitions(const std::string& p) const override {
-    return model_init(p, "q_linear_model", "{" + affine_init(model_data.map) + "}");
+    return model_init(p, "q_linear_model", fmt::format("{{{}}}", affine_init(model_data.map)));
   }
   std::string kernel() const override { return "q_linear"; }
   std::string section() const override { return "fixed-linear"; }

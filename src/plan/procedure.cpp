@@ -42,7 +42,7 @@ ProcedureStep move(double s) {
 ProcedureStep turn(int axis, double angle_deg, double s) {
   ProcedureStep step;
   step.kind = StepKind::turn;
-  step.name = fmt::format("{}_rot", axis_letter(axis));
+  step.name = turn_name(axis);
   step.axis = axis;
   step.up = Eigen::Vector3d::Unit(axis);
   step.angle_deg = angle_deg;
@@ -142,17 +142,42 @@ Procedure make_procedure(const ProcedureOptions& o) {
   return p;
 }
 
-std::string face_name(const Eigen::Vector3d& up, double max_tilt_deg) {
+std::string Face::name() const { return fmt::format("{}_{}", axis_letter(axis), sign > 0 ? 'p' : 'a'); }
+
+std::optional<Face> Face::parse(std::string_view name) {
+  if (name.size() == 3 && name[1] == '_' && (name[2] == 'p' || name[2] == 'a') && name[0] >= 'x' && name[0] <= 'z')
+    return Face{name[0] - 'x', name[2] == 'p' ? 1 : -1};
+  return std::nullopt;
+}
+
+const std::array<Face, 6>& Face::all() {
+  static const std::array<Face, 6> faces = {
+      Face{0, 1}, Face{0, -1}, Face{1, 1}, Face{1, -1}, Face{2, 1}, Face{2, -1}};
+  return faces;
+}
+
+std::string turn_name(int axis) { return fmt::format("{}_rot", axis_letter(axis)); }
+
+std::optional<int> turn_axis(std::string_view name) {
+  if (name.size() == 5 && name.substr(1) == "_rot" && name[0] >= 'x' && name[0] <= 'z') return name[0] - 'x';
+  return std::nullopt;
+}
+
+std::optional<Face> face_of(const Eigen::Vector3d& up, double max_tilt_deg) {
   const Eigen::Vector3d u = up.normalized();
   Eigen::Index i = 0;
   u.cwiseAbs().maxCoeff(&i);
-  if (std::acos(std::min(1.0, std::abs(u[i]))) > max_tilt_deg * kDegToRad) return "";
-  return fmt::format("{}_{}", axis_letter(static_cast<int>(i)), u[i] > 0 ? 'p' : 'a');
+  if (std::acos(std::min(1.0, std::abs(u[i]))) > max_tilt_deg * kDegToRad) return std::nullopt;
+  return Face{static_cast<int>(i), u[i] > 0 ? 1 : -1};
+}
+
+std::string face_name(const Eigen::Vector3d& up, double max_tilt_deg) {
+  const std::optional<Face> f = face_of(up, max_tilt_deg);
+  return f ? f->name() : std::string();
 }
 
 Eigen::Vector3d face_up(const std::string& name) {
-  if (name.size() == 3 && name[1] == '_' && (name[2] == 'p' || name[2] == 'a') && name[0] >= 'x' && name[0] <= 'z')
-    return (name[2] == 'p' ? 1.0 : -1.0) * Eigen::Vector3d::Unit(name[0] - 'x');
+  if (const std::optional<Face> f = Face::parse(name)) return f->up();
   throw_usage("'" + name + "' is not a face: expected x_p, x_a, y_p, y_a, z_p or z_a (axis up, axis down)");
 }
 

@@ -42,6 +42,35 @@ using Parts = std::vector<std::pair<std::string, std::pair<std::size_t, std::siz
 // (multi-position poses, none ending in _rot).
 Parts read_parts(const std::string& path, ProcedureKind kind);
 
+// What the hand-held fit judges a session by: each limit is a property of a sound session of a
+// MEMS IMU, not of one device. The defaults are the tested ones; a change is for study.
+struct HandheldLimits {
+  // A gyro scale factor uncertain by more than this share (1 sigma) is warned of: a session that
+  // improves little on a MEMS gyro's datasheet tolerance (the MPU-6050's +-3 %). A good Ferraris
+  // session with poses 2 deg off their faces gives some 0.2 %, a multi-position one 0.02 %.
+  double scale_warning_fraction = 0.005;
+  // The fewest samples an annotated rest may have (thousands of rests of 2 samples each would
+  // otherwise give a calibration).
+  std::size_t min_rest_samples = 10;
+  // A rest's |a| as a multiple of gravity: outside, the log is not in m/s^2.
+  double min_gravity_fraction = 0.3, max_gravity_fraction = 3;
+  // The accelerometer's fitted scale factors a real sensor can have.
+  double min_accel_scale = 0.5, max_accel_scale = 2;
+  // An axis "points up" in a pose when its share of gravity is above this (within 60 deg).
+  double up_cosine = 0.5;
+  // The largest condition number of the g-sensitivity's least squares, and of the multi-position
+  // gyro fit before its poses are warned of as not turning about every axis.
+  double g_fit_max_condition = 1e8;
+  double gyro_fit_warn_condition = 1e4;
+  // Ferraris: a motion between rests on one face counts as that face's turn when it integrates to
+  // more than this share of --turn-deg, and is warned of when it is off --turn-deg by more than
+  // turn_warning_fraction of it.
+  double turn_found_fraction = 0.5;
+  double turn_warning_fraction = 0.2;
+  // Throws a usage Error naming the limit that is out of its range.
+  void validate() const;
+};
+
 struct HandheldFitOptions {
   ProcedureKind procedure = ProcedureKind::multi_position;
   double turn_deg = 360;  // ferraris: the turns' angle; the sign found in the data is used
@@ -50,6 +79,7 @@ struct HandheldFitOptions {
   double full_scale_dps = 250;  // a motion with a gyro sample at or beyond this is saturated and left out
   StaticOptions detect;
   Parts parts;  // ferraris or multi-position: the hand annotation; empty: automatic
+  HandheldLimits limits;
   void validate() const;
 };
 

@@ -16,8 +16,10 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "gyrocal/core/json_fwd.hpp"
@@ -75,6 +77,25 @@ Procedure make_procedure(const ProcedureOptions& options);
 // What the operator does, step by step, with the sign convention (text for a person).
 std::string procedure_instructions(const Procedure& procedure);
 
+// A face of the IMU: the axis that points up and its sign. Its name is the axis and p (+, up) or
+// a (-, "against", down): x_p, x_a, y_p, y_a, z_p, z_a.
+struct Face {
+  int axis = 0;  // 0, 1, 2: x, y, z
+  int sign = 1;  // +1: the axis points up; -1: down
+  Eigen::Vector3d up() const { return static_cast<double>(sign) * Eigen::Vector3d::Unit(axis); }
+  std::string name() const;
+  // The face of a name; none for anything but the six names.
+  static std::optional<Face> parse(std::string_view name);
+  // The six faces in the order x_p, x_a, y_p, y_a, z_p, z_a.
+  static const std::array<Face, 6>& all();
+  friend bool operator==(const Face&, const Face&) = default;
+};
+// A turn's name (x_rot, y_rot, z_rot) and the axis of one; none for any other name.
+std::string turn_name(int axis);
+std::optional<int> turn_axis(std::string_view name);
+
+// The face of an up direction, or none when it is more than max_tilt_deg from every face.
+std::optional<Face> face_of(const Eigen::Vector3d& up, double max_tilt_deg = 30);
 // The pose name of an up direction near a face (x_p ... z_a), or "" when it is more than
 // max_tilt_deg from every face.
 std::string face_name(const Eigen::Vector3d& up, double max_tilt_deg = 30);

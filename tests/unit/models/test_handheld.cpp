@@ -336,6 +336,45 @@ TEST(Handheld, FitReportsWhatTheSessionCannotDetermine) {
   test::expect_error([&] { fit_handheld(gyro_only, fo); }, {"ax,ay,az"});
 }
 
+// The limits a session is judged by are the fit's options: each is refused out of its range, and
+// each is used (a scale warning at a stricter share; a turn that must be nearer --turn-deg).
+TEST(Handheld, LimitsAreCheckedAndUsed) {
+  const auto refused = [](auto change, const char* name) {
+    HandheldFitOptions o;
+    change(o.limits);
+    test::expect_error([&] { o.validate(); }, {name}, ErrorKind::usage);
+  };
+  refused([](HandheldLimits& l) { l.scale_warning_fraction = 0; }, "scale_warning_fraction");
+  refused([](HandheldLimits& l) { l.up_cosine = 1; }, "up_cosine");
+  refused([](HandheldLimits& l) { l.turn_found_fraction = -0.5; }, "turn_found_fraction");
+  refused([](HandheldLimits& l) { l.turn_warning_fraction = 2; }, "turn_warning_fraction");
+  refused([](HandheldLimits& l) { l.min_rest_samples = 1; }, "min_rest_samples");
+  refused([](HandheldLimits& l) { l.max_gravity_fraction = 0.9; }, "max_gravity_fraction");
+  refused([](HandheldLimits& l) { l.min_accel_scale = 1.5; }, "min_accel_scale");
+  refused([](HandheldLimits& l) { l.g_fit_max_condition = 0.5; }, "g_fit_max_condition");
+
+  ProcedureOptions po;
+  po.kind = ProcedureKind::ferraris;
+  const RateLog log = simulate_handheld(make_procedure(po), linear_mpu6050(), HandheldOptions{});
+  HandheldFitOptions fo;
+  fo.procedure = ProcedureKind::ferraris;
+  const auto warnings = [&](const HandheldFitOptions& o) {
+    std::string all;
+    for (const std::string& w : fit_handheld(log, o).warnings) all += w + "\n";
+    return all;
+  };
+  const std::string plain = warnings(fo);
+  EXPECT_EQ(plain.find("scale is uncertain"), std::string::npos) << plain;
+  HandheldFitOptions strict = fo;
+  strict.limits.scale_warning_fraction = 1e-9;
+  EXPECT_NE(warnings(strict).find("scale is uncertain"), std::string::npos);
+  HandheldFitOptions near = fo;
+  near.turn_deg = 330;  // the session turns 360 deg: 8 % off
+  EXPECT_EQ(warnings(near).find("far from the 330 deg expected"), std::string::npos);
+  near.limits.turn_warning_fraction = 0.05;
+  EXPECT_NE(warnings(near).find("far from the 330 deg expected"), std::string::npos);
+}
+
 // A 36-pose multi-position session of d (seed 1), fitted with the g-sensitivity.
 struct Session {
   RateLog log;
