@@ -13,6 +13,7 @@
 #include "gyrocal/models/model.hpp"
 #include "gyrocal/models/nn.hpp"
 #include "gyrocal/report/nn_plots.hpp"
+#include "gyrocal/report/tables.hpp"
 
 #include "common.hpp"
 

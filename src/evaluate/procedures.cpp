@@ -1,5 +1,7 @@
 #include "gyrocal/evaluate/procedures.hpp"
 
+#include <Eigen/QR>
+
 #include <cmath>
 #include <fmt/format.h>
 
@@ -12,6 +14,29 @@
 #include "gyrocal/sim/sim.hpp"
 
 namespace gyrocal {
+
+FrameTruth truth_in_frame(const Eigen::Vector3d& gyro_bias_dps,
+                          const Eigen::Matrix3d& gyro_S,
+                          const Eigen::Vector3d& accel_bias_mps2,
+                          const Eigen::Matrix3d& accel_S,
+                          ProcedureKind procedure) {
+  FrameTruth t{gyro_bias_dps, gyro_S, accel_bias_mps2, accel_S};
+  if (procedure == ProcedureKind::multi_position) {
+    // accel_S = L Q: the QR factorisation of accel_S^T = Q^T L^T, signs fixed so that diag(L) > 0.
+    const Eigen::HouseholderQR<Eigen::Matrix3d> qr(accel_S.transpose());
+    Eigen::Matrix3d Qt = qr.householderQ();
+    Eigen::Matrix3d R = qr.matrixQR().triangularView<Eigen::Upper>();
+    for (int i = 0; i < 3; ++i)
+      if (R(i, i) < 0) {
+        R.row(i) *= -1;
+        Qt.col(i) *= -1;
+      }
+    t.accel_K = R.transpose();
+    t.gyro_K = gyro_S * Qt;  // S_g Q^T, Q = Qt^T
+  }
+  return t;
+}
+
 
 namespace {
 

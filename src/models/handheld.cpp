@@ -1,21 +1,14 @@
+// The hand-held fit's entry point: the options, the annotation file, the rests (detected or
+// annotated) checked, then the procedure's steps (multi_position.cpp, ferraris.cpp).
 #include "gyrocal/models/handheld.hpp"
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/LU>
-#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
-#include <map>
-#include <optional>
 
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
-#include "gyrocal/core/lm.hpp"
-#include "gyrocal/core/lsq.hpp"
-#include "gyrocal/core/random.hpp"
-#include "gyrocal/core/rotation.hpp"
 #include "gyrocal/core/text.hpp"
 
 #include "handheld_session_internal.hpp"
@@ -165,52 +158,6 @@ HandheldFit fit_handheld(const RateLog& log, const HandheldFitOptions& o, const 
   s.gravity_spread();
   s.scale_warnings();
   return fit;
-}
-
-std::string handheld_report(const HandheldFit& fit) {
-  const bool mp = fit.procedure == ProcedureKind::multi_position;
-  std::string s = fmt::format("{:<14} {:>9} {:>9} {:>7} {:>14} {:>14}{}\n", "pose", "start_s", "end_s", "samples",
-                              "|a| raw m/s^2", "|f| cal m/s^2", mp ? fmt::format(" {:>12}", "dir err deg") : "");
-  for (const PoseResult& p : fit.poses)
-    s += fmt::format(
-        "{:<14} {:>9.2f} {:>9.2f} {:>7} {:>14.4f} {:>14.4f}{}\n", p.name, p.interval.start_s, p.interval.end_s,
-        p.interval.samples(), p.gravity_raw_mps2, p.gravity_cal_mps2,
-        mp ? fmt::format(" {:>12}",
-                         p.direction_error_deg >= 0 ? fmt::format("{:.3f}", p.direction_error_deg) : std::string())
-           : std::string());
-  if (!fit.turns.empty()) {
-    // Each turn fixes its own column of K, so the calibrated angle equals the expected one by
-    // construction: what tells a good turn is the raw angle's distance from it, and its rate.
-    s += fmt::format("\n{:<8} {:>9} {:>9} {:>12} {:>16} {:>16} {:>14} {:>13}\n", "turn", "start_s", "end_s",
-                     "duration_s", "peak rate deg/s", "raw angle deg", "expected deg", "raw error %");
-    for (const TurnResult& t : fit.turns)
-      s += fmt::format("{:<8} {:>9.2f} {:>9.2f} {:>12.2f} {:>16.1f} {:>16.3f} {:>14.1f} {:>+13.3f}\n", t.name,
-                       t.start_s, t.end_s, t.end_s - t.start_s, t.peak_rate_dps, t.raw_angle_deg, t.expected_deg,
-                       100 * (t.raw_angle_deg - t.expected_deg) / t.expected_deg);
-  }
-  return s;
-}
-
-FrameTruth truth_in_frame(const Eigen::Vector3d& gyro_bias_dps,
-                          const Eigen::Matrix3d& gyro_S,
-                          const Eigen::Vector3d& accel_bias_mps2,
-                          const Eigen::Matrix3d& accel_S,
-                          ProcedureKind procedure) {
-  FrameTruth t{gyro_bias_dps, gyro_S, accel_bias_mps2, accel_S};
-  if (procedure == ProcedureKind::multi_position) {
-    // accel_S = L Q: the QR factorisation of accel_S^T = Q^T L^T, signs fixed so that diag(L) > 0.
-    const Eigen::HouseholderQR<Eigen::Matrix3d> qr(accel_S.transpose());
-    Eigen::Matrix3d Qt = qr.householderQ();
-    Eigen::Matrix3d R = qr.matrixQR().triangularView<Eigen::Upper>();
-    for (int i = 0; i < 3; ++i)
-      if (R(i, i) < 0) {
-        R.row(i) *= -1;
-        Qt.col(i) *= -1;
-      }
-    t.accel_K = R.transpose();
-    t.gyro_K = gyro_S * Qt;  // S_g Q^T, Q = Qt^T
-  }
-  return t;
 }
 
 }  // namespace gyrocal

@@ -67,4 +67,28 @@ std::string means_table(const PlateauTable& plateaus, int axis) {
   return t.text();
 }
 
+std::string handheld_report(const HandheldFit& fit) {
+  const bool mp = fit.procedure == ProcedureKind::multi_position;
+  std::string s = fmt::format("{:<14} {:>9} {:>9} {:>7} {:>14} {:>14}{}\n", "pose", "start_s", "end_s", "samples",
+                              "|a| raw m/s^2", "|f| cal m/s^2", mp ? fmt::format(" {:>12}", "dir err deg") : "");
+  for (const PoseResult& p : fit.poses)
+    s += fmt::format(
+        "{:<14} {:>9.2f} {:>9.2f} {:>7} {:>14.4f} {:>14.4f}{}\n", p.name, p.interval.start_s, p.interval.end_s,
+        p.interval.samples(), p.gravity_raw_mps2, p.gravity_cal_mps2,
+        mp ? fmt::format(" {:>12}",
+                         p.direction_error_deg >= 0 ? fmt::format("{:.3f}", p.direction_error_deg) : std::string())
+           : std::string());
+  if (!fit.turns.empty()) {
+    // Each turn fixes its own column of K, so the calibrated angle equals the expected one by
+    // construction: what tells a good turn is the raw angle's distance from it, and its rate.
+    s += fmt::format("\n{:<8} {:>9} {:>9} {:>12} {:>16} {:>16} {:>14} {:>13}\n", "turn", "start_s", "end_s",
+                     "duration_s", "peak rate deg/s", "raw angle deg", "expected deg", "raw error %");
+    for (const TurnResult& t : fit.turns)
+      s += fmt::format("{:<8} {:>9.2f} {:>9.2f} {:>12.2f} {:>16.1f} {:>16.3f} {:>14.1f} {:>+13.3f}\n", t.name,
+                       t.start_s, t.end_s, t.end_s - t.start_s, t.peak_rate_dps, t.raw_angle_deg, t.expected_deg,
+                       100 * (t.raw_angle_deg - t.expected_deg) / t.expected_deg);
+  }
+  return s;
+}
+
 }  // namespace gyrocal

@@ -4,6 +4,7 @@
 #include "gyrocal/log/log.hpp"
 #include "gyrocal/models/handheld.hpp"
 #include "gyrocal/models/linear.hpp"
+#include "gyrocal/report/tables.hpp"
 
 #include "fuzz_support.hpp"
 

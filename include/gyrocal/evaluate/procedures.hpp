@@ -10,11 +10,13 @@
 // temperature rise, which would move the bias and K it is compared with during the long rate-table run.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "gyrocal/plan/procedure.hpp"
 #include "gyrocal/sim/device.hpp"
 
 namespace gyrocal {
@@ -46,5 +48,20 @@ struct ProcedureComparison {
 
 ProcedureComparison compare_procedures(const DeviceProfile& device, const ProcedureComparisonOptions& options);
 std::string procedure_comparison_table(const ProcedureComparison& c);  // Markdown
+
+// The true parameters of a simulated device in the frame a procedure calibrates in: the box's
+// (ferraris: the sensor axes themselves) or the accelerometer's (multi-position: K_a lower
+// triangular, so K_a = L Q with Q a rotation, and the gyro's K seen in that frame is S_g Q^T).
+struct FrameTruth {
+  Eigen::Vector3d gyro_bias_dps;
+  Eigen::Matrix3d gyro_K;
+  Eigen::Vector3d accel_bias_mps2;
+  Eigen::Matrix3d accel_K;
+};
+FrameTruth truth_in_frame(const Eigen::Vector3d& gyro_bias_dps,
+                          const Eigen::Matrix3d& gyro_S,
+                          const Eigen::Vector3d& accel_bias_mps2,
+                          const Eigen::Matrix3d& accel_S,
+                          ProcedureKind procedure);
 
 }  // namespace gyrocal

@@ -120,22 +120,4 @@ HandheldFit fit_handheld(const RateLog& log,
                          const HandheldFitOptions& options,
                          const StaticDetection* detection = nullptr);
 
-// The poses and turns as text tables for a person.
-std::string handheld_report(const HandheldFit& fit);
-
-// The true parameters of a simulated device in the frame a procedure calibrates in: the box's
-// (ferraris: the sensor axes themselves) or the accelerometer's (multi-position: K_a lower
-// triangular, so K_a = L Q with Q a rotation, and the gyro's K seen in that frame is S_g Q^T).
-struct FrameTruth {
-  Eigen::Vector3d gyro_bias_dps;
-  Eigen::Matrix3d gyro_K;
-  Eigen::Vector3d accel_bias_mps2;
-  Eigen::Matrix3d accel_K;
-};
-FrameTruth truth_in_frame(const Eigen::Vector3d& gyro_bias_dps,
-                          const Eigen::Matrix3d& gyro_S,
-                          const Eigen::Vector3d& accel_bias_mps2,
-                          const Eigen::Matrix3d& accel_S,
-                          ProcedureKind procedure);
-
 }  // namespace gyrocal

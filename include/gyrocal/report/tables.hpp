@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "gyrocal/evaluate/validate.hpp"
+#include "gyrocal/models/handheld.hpp"
 #include "gyrocal/segment/plateau.hpp"
 
 namespace gyrocal {
@@ -22,5 +23,8 @@ std::string validation_tables(const PlateauTable& plateaus,
 
 // band_errors() as a table, with the ratios of the first model's errors to each other's.
 std::string band_table(const std::vector<BandError>& bands, double low_band_dps = 5.0);
+
+// The poses and turns of a hand-held fit as text tables for a person.
+std::string handheld_report(const HandheldFit& fit);
 
 }  // namespace gyrocal

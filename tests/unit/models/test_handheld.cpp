@@ -11,6 +11,7 @@
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/core/rotation.hpp"
 #include "gyrocal/deploy/compensate.hpp"
+#include "gyrocal/evaluate/procedures.hpp"
 #include "gyrocal/models/handheld.hpp"
 #include "gyrocal/sim/handheld.hpp"
 
