@@ -100,7 +100,7 @@ struct Rt<double> {
   static unsigned run(const PolyModelData* m, const double* in, double* out) { return rt::f64::poly(m, in, out); }
   static unsigned run(const TableModelData* m, const double* in, double* out) { return rt::f64::table(m, in, out); }
   static unsigned run(const NnModelData* m, const double* in, double* out) { return rt::f64::nn(m, in, out); }
-  static constexpr double kTolerance = 1e-12;
+  static constexpr double kTolerance = rt::f64::poly_tolerance;
 };
 template <>
 struct Rt<float> {
@@ -114,7 +114,7 @@ struct Rt<float> {
   static unsigned run(const PolyModelData* m, const float* in, float* out) { return rt::f32::poly(m, in, out); }
   static unsigned run(const TableModelData* m, const float* in, float* out) { return rt::f32::table(m, in, out); }
   static unsigned run(const NnModelData* m, const float* in, float* out) { return rt::f32::nn(m, in, out); }
-  static constexpr float kTolerance = 4e-6F;
+  static constexpr float kTolerance = rt::f32::poly_tolerance;
 };
 
 // ---------------------------------------------------------------- the two kinds of form

@@ -20,6 +20,18 @@ AsymmetricLinearModel::AsymmetricLinearModel(const Eigen::Vector3d& b,
                                              const Eigen::Vector3d& sn)
     : bias_dps_(b), K_(K), scale_pos_(sp), scale_neg_(sn) {
   for (int i = 0; i < 3; ++i) K_(i, i) = 0.5 * (sp[i] + sn[i]);
+  const auto put = [](double out[9], const Eigen::Matrix3d& M) {
+    const Eigen::Matrix3d E = M.fullPivLu().inverse() - Eigen::Matrix3d::Identity();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) out[3 * r + c] = E(r, c);
+  };
+  for (int i = 0; i < 3; ++i) kernel_.bias_dps[i] = b[i];
+  put(kernel_.mean_inv, K_);
+  for (unsigned s = 0; s < 8; ++s) {
+    Eigen::Matrix3d M = K_;
+    for (int i = 0; i < 3; ++i) M(i, i) = (s >> i) & 1u ? sp[i] : sn[i];
+    put(kernel_.octant_inv[s], M);
+  }
 }
 
 Eigen::Vector3d AsymmetricLinearModel::output_dps(const Eigen::Vector3d& w) const {
@@ -29,17 +41,10 @@ Eigen::Vector3d AsymmetricLinearModel::output_dps(const Eigen::Vector3d& w) cons
 }
 
 Eigen::Vector3d AsymmetricLinearModel::rate_dps(const Eigen::Vector3d& raw) const {
-  // The model is linear once the signs of w are known: start from the mean scale factors, then
-  // use the signs of the estimate until they stop changing (two passes in practice).
-  Eigen::Vector3d w = K_.fullPivLu().solve(raw - bias_dps_);
-  for (int pass = 0; pass < 4; ++pass) {
-    Eigen::Matrix3d M = K_;
-    for (int i = 0; i < 3; ++i) M(i, i) = w[i] >= 0 ? scale_pos_[i] : scale_neg_[i];
-    const Eigen::Vector3d next = M.fullPivLu().solve(raw - bias_dps_);
-    const bool same = ((next.array() >= 0) == (w.array() >= 0)).all();
-    w = next;
-    if (same) break;
-  }
+  // The model is linear once the signs of w are known: from the mean scale factors, the inverse
+  // of the octant of the estimate until its signs stop changing (two passes in practice).
+  Eigen::Vector3d w;
+  runtime::f64::asym(&kernel_, raw.data(), w.data());
   return w;
 }
 

@@ -14,6 +14,10 @@ LinearModel::LinearModel(const Eigen::Vector3d& bias_dps, const Eigen::Matrix3d&
   Eigen::FullPivLU<Eigen::Matrix3d> lu(K_);
   if (!lu.isInvertible()) throw Error("the scale-factor matrix K is singular and cannot be inverted for compensation");
   K_inv_ = lu.inverse();
+  for (int i = 0; i < 3; ++i) {
+    kernel_.bias_dps[i] = bias_dps_[i];
+    for (int j = 0; j < 3; ++j) kernel_.k_inv_minus_identity[3 * i + j] = K_inv_(i, j) - (i == j ? 1.0 : 0.0);
+  }
 }
 
 void LinearModel::set_accel(const Eigen::Vector3d& bias_mps2, const Eigen::Matrix3d& K_a) {
@@ -37,13 +41,13 @@ void LinearModel::set_g_sensitivity(const Eigen::Matrix3d& G) {
 }
 
 void LinearModel::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned) const {
-  const double b0 = bias_dps_[0], b1 = bias_dps_[1], b2 = bias_dps_[2];
-  const Eigen::Matrix3d& M = K_inv_;
   for (std::size_t r = 0; r < n; ++r) {
-    const double x = in[0][r] - b0, y = in[1][r] - b1, z = in[2][r] - b2;
-    out[0][r] = M(0, 0) * x + M(0, 1) * y + M(0, 2) * z;
-    out[1][r] = M(1, 0) * x + M(1, 1) * y + M(1, 2) * z;
-    out[2][r] = M(2, 0) * x + M(2, 1) * y + M(2, 2) * z;
+    const double raw[3] = {in[0][r], in[1][r], in[2][r]};
+    double w[3];
+    runtime::f64::linear(&kernel_, raw, w);
+    out[0][r] = w[0];
+    out[1][r] = w[1];
+    out[2][r] = w[2];
   }
 }
 

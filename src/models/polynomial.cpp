@@ -7,12 +7,18 @@
 #include "gyrocal/core/axis.hpp"
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
+#include "gyrocal/runtime/runtime.hpp"
 
 #include "fit_internal.hpp"
 
 namespace gyrocal {
 
 // ---------------------------------------------------------------- poly
+
+struct PolynomialModel::Kernel {
+  std::vector<double> coefficients_dps;  // row-major: axis, then term
+  runtime::f64::poly_model m{};
+};
 
 PolynomialModel::PolynomialModel(const Eigen::Vector3d& b,
                                  const Eigen::Matrix3d& K,
@@ -23,6 +29,20 @@ PolynomialModel::PolynomialModel(const Eigen::Vector3d& b,
   if (!lu.isInvertible()) throw Error("the scale-factor matrix K is singular");
   K_inv_ = lu.inverse();
   if (!(rate_scale_dps_ > 0)) throw Error("the polynomial's rate scale must be > 0 deg/s");
+  auto k = std::make_shared<Kernel>();
+  for (int i = 0; i < 3; ++i) {
+    k->m.bias_dps[i] = bias_dps_[i];
+    for (int j = 0; j < 3; ++j) {
+      k->m.k[3 * i + j] = K_(i, j);
+      k->m.k_inv[3 * i + j] = K_inv_(i, j);
+    }
+    for (Eigen::Index t = 0; t < coefficients_.cols(); ++t) k->coefficients_dps.push_back(coefficients_(i, t));
+  }
+  k->m.rate_scale_dps = rate_scale_dps_;
+  k->m.tolerance = runtime::f64::poly_tolerance;
+  k->m.terms = static_cast<unsigned>(coefficients_.cols());
+  k->m.coefficients_dps = k->coefficients_dps.data();
+  kernel_ = std::move(k);
 }
 
 Eigen::Vector3d PolynomialModel::output_dps(const Eigen::Vector3d& w) const {
@@ -36,27 +56,9 @@ Eigen::Vector3d PolynomialModel::output_dps(const Eigen::Vector3d& w) const {
 }
 
 Eigen::Vector3d PolynomialModel::rate_dps(const Eigen::Vector3d& raw) const {
-  // Newton's method from the linear inverse; the odd terms are small against K near the
-  // calibrated range, so it converges in a few steps.
-  // A raw output the model cannot invert (beyond a turning point of the polynomial, far outside the
-  // calibrated range) gives NaN, which compensate and validate refuse.
-  Eigen::Vector3d w = K_inv_ * (raw - bias_dps_);
-  for (int iteration = 0; iteration < 50; ++iteration) {
-    Eigen::Matrix3d J = K_;
-    for (int i = 0; i < 3; ++i) {
-      const double u = w[i] / rate_scale_dps_;
-      double d = 0, power = u * u;  // d/dw of c u^k is c k u^(k-1) / W
-      for (Eigen::Index m = 0; m < coefficients_.cols(); ++m, power *= u * u)
-        d += coefficients_(i, m) * static_cast<double>(2 * m + 3) * power / rate_scale_dps_;
-      J(i, i) += d;
-    }
-    const Eigen::Vector3d step = J.fullPivLu().solve(output_dps(w) - raw);
-    w -= step;
-    if (step.cwiseAbs().maxCoeff() < 1e-12 * (1 + w.cwiseAbs().maxCoeff())) return w;
-  }
-  // Not converged to the last bits: accept what reproduces the raw output to 1e-9 deg/s.
-  if (w.allFinite() && (output_dps(w) - raw).cwiseAbs().maxCoeff() <= 1e-9 * (1 + raw.cwiseAbs().maxCoeff())) return w;
-  return Eigen::Vector3d::Constant(NAN);
+  Eigen::Vector3d w;
+  if (runtime::f64::poly(&kernel_->m, raw.data(), w.data()) & runtime::kOutOfRange) return Eigen::Vector3d::Constant(NAN);
+  return w;
 }
 
 Json PolynomialModel::to_json() const {

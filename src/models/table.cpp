@@ -10,8 +10,14 @@
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/stats.hpp"
 #include "gyrocal/models/linear.hpp"
+#include "gyrocal/runtime/runtime.hpp"
 
 namespace gyrocal {
+
+struct TableModel::Kernel {
+  std::array<std::vector<double>, 3> output, rate;
+  runtime::f64::table_model m{};
+};
 
 TableModel::TableModel(const Eigen::Vector3d& b, const Eigen::Matrix3d& K, std::array<AxisTable, 3> axes)
     : bias_dps_(b), K_(K), axes_(std::move(axes)) {
@@ -23,21 +29,35 @@ TableModel::TableModel(const Eigen::Vector3d& b, const Eigen::Matrix3d& K, std::
       if (!(a.output_dps[k] > a.output_dps[k - 1]) || !(a.rate_dps[k] >= a.rate_dps[k - 1]))
         throw Error("a calibration table must increase in output and never decrease in rate");
   }
+  auto k = std::make_shared<Kernel>();
+  for (int i = 0; i < 3; ++i) {
+    const AxisTable& a = axes_[static_cast<std::size_t>(i)];
+    k->m.bias_dps[i] = bias_dps_[i];
+    for (int j = 0; j < 3; ++j) {
+      k->m.k[3 * i + j] = K_(i, j);
+      k->m.k_inv[3 * i + j] = K_inv_(i, j);
+    }
+    k->output[static_cast<std::size_t>(i)] = a.output_dps;
+    k->rate[static_cast<std::size_t>(i)] = a.rate_dps;
+    k->m.output_dps[i] = k->output[static_cast<std::size_t>(i)].data();
+    k->m.rate_dps[i] = k->rate[static_cast<std::size_t>(i)].data();
+    k->m.knots[i] = static_cast<unsigned>(a.output_dps.size());
+    // The blind band: from the first zero-rate knot to the last of its run.
+    const auto first = std::find(a.rate_dps.begin(), a.rate_dps.end(), 0.0);
+    if (a.blind_band_dps > 0 && first != a.rate_dps.end()) {
+      const auto last = std::find_if(first, a.rate_dps.end(), [](double r) { return r != 0.0; }) - 1;
+      k->m.has_blind[i] = 1u;
+      k->m.blind_low_output_dps[i] = a.output_dps[static_cast<std::size_t>(first - a.rate_dps.begin())];
+      k->m.blind_high_output_dps[i] = a.output_dps[static_cast<std::size_t>(last - a.rate_dps.begin())];
+    }
+  }
+  kernel_ = std::move(k);
 }
 
 std::size_t TableModel::parameter_count() const {
   std::size_t n = 12;
   for (const AxisTable& a : axes_) n += 2 * a.output_dps.size();
   return n;
-}
-
-double TableModel::invert(int i, double y) const {
-  const AxisTable& a = axes_[static_cast<std::size_t>(i)];
-  const auto& o = a.output_dps;
-  const auto& r = a.rate_dps;
-  std::size_t k = static_cast<std::size_t>(std::upper_bound(o.begin(), o.end(), y) - o.begin());
-  k = std::clamp<std::size_t>(k, 1, o.size() - 1);  // the end segments extend beyond the table
-  return r[k - 1] + (r[k] - r[k - 1]) * (y - o[k - 1]) / (o[k] - o[k - 1]);
 }
 
 bool TableModel::blind(int i, double y) const {
@@ -73,21 +93,12 @@ void TableModel::rate_dps_batch_flagged(
 }
 
 Eigen::Vector3d TableModel::solve(const Eigen::Vector3d& raw, unsigned* blind_flags) const {
-  // The cross-axis terms need the other axes' rates: start from the linear inverse, then take
-  // each axis through its table with the others' contributions removed (a few passes converge,
-  // the cross terms being percent-level).
-  Eigen::Vector3d w = K_inv_ * (raw - bias_dps_);
-  for (int pass = 0; pass < 4; ++pass) {
-    Eigen::Vector3d next;
-    for (int i = 0; i < 3; ++i) {
-      double y = raw[i];
-      for (int j = 0; j < 3; ++j)
-        if (j != i) y -= K_(i, j) * w[j];
-      next[i] = invert(i, y);
-      if (blind_flags && pass == 3 && blind(i, y)) *blind_flags |= 1u << i;
-    }
-    w = next;
-  }
+  // The cross-axis terms need the other axes' rates: from the linear inverse, each axis through
+  // its table with the others' contributions removed, four passes (the cross terms being
+  // percent-level); the blind flags are those of the last pass.
+  Eigen::Vector3d w;
+  const unsigned flags = runtime::f64::table(&kernel_->m, raw.data(), w.data());
+  if (blind_flags) *blind_flags |= flags & (runtime::kBlindX | runtime::kBlindY | runtime::kBlindZ);
   return w;
 }
 

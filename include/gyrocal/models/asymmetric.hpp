@@ -8,6 +8,7 @@
 #pragma once
 
 #include "gyrocal/models/model.hpp"
+#include "gyrocal/runtime/runtime.hpp"
 
 namespace gyrocal {
 
@@ -19,6 +20,7 @@ class AsymmetricLinearModel final : public Model {
                         const Eigen::Vector3d& scale_neg);
   static constexpr const char* kType = "linear-asym";  // its name in files and flags
   std::string type() const override { return kType; }
+  // By the runtime's kernel (runtime::f64::asym), the code every exported header carries.
   Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override;
   std::size_t parameter_count() const override { return 15; }
   Json to_json() const override;
@@ -37,6 +39,7 @@ class AsymmetricLinearModel final : public Model {
   Eigen::Vector3d bias_dps_;
   Eigen::Matrix3d K_;  // off-diagonal cross-axis terms; the diagonal is unused
   Eigen::Vector3d scale_pos_, scale_neg_;
+  runtime::f64::asym_model kernel_{};  // b, and the inverses minus I of the mean and of each octant
 };
 
 AsymmetricLinearModel fit_linear_asym(const PlateauTable& means);

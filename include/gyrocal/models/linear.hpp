@@ -19,6 +19,7 @@
 
 #include "gyrocal/models/model.hpp"
 #include "gyrocal/plan/procedure.hpp"
+#include "gyrocal/runtime/runtime.hpp"
 
 namespace gyrocal {
 
@@ -28,7 +29,12 @@ class LinearModel final : public Model {
 
   static constexpr const char* kType = "linear";  // its name in files and flags
   std::string type() const override { return kType; }
-  Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override { return K_inv_ * (raw_dps - bias_dps_); }
+  // By the runtime's kernel (runtime::f64::linear), the code every exported header carries.
+  Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override {
+    Eigen::Vector3d w;
+    runtime::f64::linear(&kernel_, raw_dps.data(), w.data());
+    return w;
+  }
   using Model::rate_dps_batch;
   void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned threads) const override;
   std::size_t parameter_count() const override {
@@ -70,6 +76,7 @@ class LinearModel final : public Model {
   Eigen::Vector3d bias_dps_;
   Eigen::Matrix3d K_;
   Eigen::Matrix3d K_inv_;
+  runtime::f64::linear_model kernel_{};  // b and K^-1 - I
   std::optional<AccelCorrection> accel_;
 };
 

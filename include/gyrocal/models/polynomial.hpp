@@ -4,8 +4,13 @@
 //   poly  output_i = b_i + sum_j K_ij w_j + sum_{k = 3, 5, .., degree} c_ik (w_i / W)^k
 //
 // Fitted per output axis by least squares through the SVD of its design matrix; compensates by
-// Newton's method from the linear inverse.
+// Newton's method from the linear inverse, in the runtime's kernel (runtime::f64::poly). A raw
+// output where Newton's method does not converge (beyond a turning point of the polynomial, far
+// outside the calibrated range) is the kernel's flag kOutOfRange, and NaN here, which compensate
+// and validate refuse.
 #pragma once
+
+#include <memory>
 
 #include "gyrocal/models/model.hpp"
 
@@ -39,6 +44,8 @@ class PolynomialModel final : public Model {
   Eigen::Matrix3d K_, K_inv_;
   double rate_scale_dps_;
   Eigen::MatrixXd coefficients_;  // 3 x (degree - 1) / 2
+  struct Kernel;  // the runtime's poly structure and the coefficients it points to, shared by copies
+  std::shared_ptr<const Kernel> kernel_;
 };
 
 PolynomialModel fit_poly(const PlateauTable& means, int degree = 3);

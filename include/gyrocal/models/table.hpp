@@ -10,6 +10,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 
 #include "gyrocal/models/model.hpp"
 
@@ -26,6 +27,7 @@ class TableModel final : public Model {
   TableModel(const Eigen::Vector3d& bias_dps, const Eigen::Matrix3d& K, std::array<AxisTable, 3> axes);
   static constexpr const char* kType = "table";  // its name in files and flags
   std::string type() const override { return kType; }
+  // By the runtime's kernel (runtime::f64::table), the code every exported header carries.
   Eigen::Vector3d rate_dps(const Eigen::Vector3d& raw_dps) const override;
   std::size_t parameter_count() const override;
   bool reports_blind() const override;
@@ -46,12 +48,13 @@ class TableModel final : public Model {
   static std::unique_ptr<Model> read(const Json& doc, const std::string& source);
 
  private:
-  double invert(int axis, double output_dps) const;
   // The rates, and in *blind the axes whose corrected output lies in the blind band.
   Eigen::Vector3d solve(const Eigen::Vector3d& raw_dps, unsigned* blind) const;
   Eigen::Vector3d bias_dps_;
   Eigen::Matrix3d K_, K_inv_;
   std::array<AxisTable, 3> axes_;
+  struct Kernel;  // the runtime's table structure and the knots it points to, shared by copies
+  std::shared_ptr<const Kernel> kernel_;
 };
 
 TableModel fit_table(const PlateauTable& means);

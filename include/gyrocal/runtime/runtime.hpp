@@ -24,6 +24,8 @@ inline constexpr unsigned kOutOfRange = 8u;  // not evaluable here; the rate is 
 #define GR_C(value) static_cast<GR_REAL>(value)
 
 namespace f64 {
+// Newton's method of poly stops when its step is below this share of (1 + |w|).
+inline constexpr double poly_tolerance = 1e-12;
 #define GR_REAL double
 #define GR_EXP_TERMS 13
 #include "gyrocal/runtime/kernels.inc"  // IWYU pragma: keep
@@ -32,6 +34,7 @@ namespace f64 {
 }  // namespace f64
 
 namespace f32 {
+inline constexpr float poly_tolerance = 4e-6F;
 #define GR_REAL float
 #define GR_EXP_TERMS 7
 #include "gyrocal/runtime/kernels.inc"  // IWYU pragma: keep

@@ -212,13 +212,16 @@ TEST(Export, RefusesWhatItCannotDeliver) {
   const CHeader w = export_c_header(linear, wide);
   EXPECT_LE(w.accuracy.tolerance_used, 1.0);
   EXPECT_GT(w.accuracy.max_error_dps, kF32ToleranceDps) << "not vacuous: beyond the fixed part, inside the relative";
-  // A form that gives no rate at all (D28: a poly whose rate scale a float cannot hold) is refused.
+  // A model that gives no rate at all is refused in every form (D28: a poly whose rate scale no
+  // float holds). Its Newton iteration cannot converge, in the library as in the kernel: the
+  // kernel flags the input, the library gives NaN.
   const auto& poly = dynamic_cast<const PolynomialModel&>(*models().all[2]);
   Json tiny = poly.to_json();
   tiny["rate_scale_dps"] = 1e-300;
   const std::unique_ptr<Model> nan_form = model_from_json(tiny, "tiny");
-  test::expect_error([&] { export_c_header(*nan_form, options(Numeric::f32)); },
-                     {"gives no finite rate at raw", "use --numeric f64"});
+  EXPECT_TRUE(nan_form->rate_dps(poly.bias_dps() + Eigen::Vector3d(10, -5, 2)).array().isNaN().all());
+  for (Numeric n : {Numeric::f32, Numeric::f64})
+    test::expect_error([&] { export_c_header(*nan_form, options(n)); }, {"gives no finite rate anywhere"});
   // D42: prefixes that differ in case alone would share their macros: upper case is refused.
   EXPECT_THROW(check_c_prefix("Gyro"), Error);
   for (const char* bad : {"", "1abc", "a-b", "x;y", "abcdefghijklmnopqrstuvwxyz"})
