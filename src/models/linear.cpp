@@ -41,13 +41,21 @@ void LinearModel::set_g_sensitivity(const Eigen::Matrix3d& G) {
 }
 
 void LinearModel::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned) const {
+  const double* const x = in[0];
+  const double* const y = in[1];
+  const double* const z = in[2];
+  double* const wx = out[0];
+  double* const wy = out[1];
+  double* const wz = out[2];
+  // out may not alias in (Model::rate_dps_batch): the loop vectorizes
+#pragma GCC ivdep
   for (std::size_t r = 0; r < n; ++r) {
-    const double raw[3] = {in[0][r], in[1][r], in[2][r]};
+    const double raw[3] = {x[r], y[r], z[r]};
     double w[3];
     runtime::f64::linear(&kernel_, raw, w);
-    out[0][r] = w[0];
-    out[1][r] = w[1];
-    out[2][r] = w[2];
+    wx[r] = w[0];
+    wy[r] = w[1];
+    wz[r] = w[2];
   }
 }
 

@@ -1,8 +1,10 @@
 // The compensation runtime: header-only, standard library only (<cstdint>), no heap, no
 // exceptions, no Eigen. It evaluates every model type in double (f64), float (f32) and fixed point
 // (q31), with the kernels of kernels.inc, the same text that `gyrocal export --format c` writes
-// into a firmware header: the host runs the chip's code. (The library's models still evaluate
-// their inverses in their own code; the golden vectors of every header hold the two together.)
+// into a firmware header: the host runs the chip's code. The library's linear, linear-asym, poly
+// and table models compensate through these f64 kernels, so the host's compensation and the
+// chip's are one definition; the network evaluates by its own vector kernels
+// (src/models/vector_kernels.hpp), held to the nn kernel by the golden vectors of its headers.
 //
 //   gyrocal::runtime::f64::linear_model m = {...};
 //   unsigned flags = gyrocal::runtime::f64::linear(&m, raw_dps, rate_dps);
