@@ -268,5 +268,4 @@ std::string accel_part_text(const LinearModel& model, const ExportOptions& o, co
   return s + accel_self_test_text(model, o, P, golden);
 }
 
-
 }  // namespace gyrocal

@@ -87,7 +87,6 @@ std::string comment_text(const std::string& name) {
   return s;
 }
 
-
 // The header's first comment: provenance, the input contract, the fit, the accuracy, the cost.
 std::string header_comment(const Model& model, const ExportOptions& o, const CHeader& h) {
   const bool q = o.numeric == Numeric::q31;
@@ -154,8 +153,8 @@ std::string header_comment(const Model& model, const ExportOptions& o, const CHe
        " * executed per sample; arm-none-eabi-gcc 12.2 -O2; no static RAM; this header's model data: ";
   s += fmt::format("{} bytes)\n", h.data_bytes);
   for (const ChipCost& c : chip_costs(model.type(), o.numeric))
-    s += fmt::format(" *   {}: {} bytes of code, {} of data, {} of stack at most, {} instructions per sample\n",
-                     c.chip, c.code_bytes, c.data_bytes, c.stack_bytes, c.instructions_per_sample);
+    s += fmt::format(" *   {}: {} bytes of code, {} of data, {} of stack at most, {} instructions per sample\n", c.chip,
+                     c.code_bytes, c.data_bytes, c.stack_bytes, c.instructions_per_sample);
   s += " *\n * C99, no heap, no recursion, no variable-length arrays, only <stdint.h>. Compiles as C++.\n */\n";
   return s;
 }

@@ -21,9 +21,10 @@ const ExportType& export_type_of(const Model& model) {
 }
 
 std::vector<std::string> residual_rms_lines(const Eigen::Vector3d& rms) {
-  return {fmt::format("fit residual RMS (deg/s) x y z: ({:.6f}, {:.6f}, {:.6f}); the model file holds no "
-                      "standard errors",
-                      rms[0], rms[1], rms[2])};
+  return {
+      fmt::format("fit residual RMS (deg/s) x y z: ({:.6f}, {:.6f}, {:.6f}); the model file holds no "
+                  "standard errors",
+                  rms[0], rms[1], rms[2])};
 }
 
 }  // namespace gyrocal

@@ -67,7 +67,8 @@ class QAsymForm final : public FixedCompensator<rt::q31::q_asym_model> {
 ExportType linear_asym_export_type() {
   return {.model = AsymmetricLinearModel::kType,
           .make = make_form<AsymForm, QAsymForm, AsymmetricLinearModel>,
-          .fit_lines = [](const Model& m) { return residual_rms_lines(model_as<AsymmetricLinearModel>(m).residual_rms_dps); },
+          .fit_lines =
+              [](const Model& m) { return residual_rms_lines(model_as<AsymmetricLinearModel>(m).residual_rms_dps); },
           .zero_rate_output = [](const Model& m) { return model_as<AsymmetricLinearModel>(m).bias_dps(); }};
 }
 

@@ -50,8 +50,7 @@ class QLinearForm final : public FixedCompensator<rt::q31::q_linear_model> {
 void standard_error_lines(const LinearModel& m, std::vector<std::string>& lines) {
   lines.push_back("standard error of b (deg/s): " + vec3(m.bias_sd_dps, "{:.6f}"));
   for (int r = 0; r < 3; ++r)
-    lines.push_back(
-        fmt::format("standard error of K row {}: {}", "xyz"[r], vec3(m.K_sd.row(r).transpose(), "{:.6f}")));
+    lines.push_back(fmt::format("standard error of K row {}: {}", "xyz"[r], vec3(m.K_sd.row(r).transpose(), "{:.6f}")));
 }
 
 std::vector<std::string> fit_lines(const Model& model) {
@@ -64,8 +63,7 @@ std::vector<std::string> fit_lines(const Model& model) {
                     "raw, {:.5f} calibrated",
                     to_string(*h.procedure), h.poses, h.gravity_sd_before_mps2, h.gravity_sd_after_mps2));
     standard_error_lines(m, lines);
-    if (m.accel_correction())
-      lines.push_back("standard error of b_a (m/s^2): " + vec3(h.accel_bias_sd_mps2, "{:.6f}"));
+    if (m.accel_correction()) lines.push_back("standard error of b_a (m/s^2): " + vec3(h.accel_bias_sd_mps2, "{:.6f}"));
   } else if (m.plateaus > 0) {
     lines.push_back(fmt::format("fit: {} plateaus, condition number {:.4g}", m.plateaus, m.condition_number));
     lines.push_back("residual RMS (deg/s) x y z: " + vec3(m.residual_rms_dps, "{:.6f}"));

@@ -74,7 +74,6 @@ class TableForm final : public RealCompensator<R, typename Rt<R>::TableModelData
   std::vector<R> output_[3], rate_[3];
 };
 
-
 // What the q31 table holds, so that its 64-bit interpolation cannot overflow: knots within the
 // int32 output's range, and segments no steeper than this (a gyro's are near 1).
 constexpr double kQ31LargestRateDps = 32768;

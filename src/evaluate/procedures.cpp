@@ -1,7 +1,6 @@
 #include "gyrocal/evaluate/procedures.hpp"
 
 #include <Eigen/QR>
-
 #include <cmath>
 #include <fmt/format.h>
 
@@ -36,7 +35,6 @@ FrameTruth truth_in_frame(const Eigen::Vector3d& gyro_bias_dps,
   }
   return t;
 }
-
 
 namespace {
 

@@ -68,15 +68,18 @@ void HandheldFitOptions::validate() const {
 
 void HandheldLimits::validate() const {
   const auto share = [](double v, const char* name) {
-    if (!(v > 0 && v < 1)) throw_usage(fmt::format("hand-held limit {}: expected a share above 0 and below 1, not {:g}", name, v));
+    if (!(v > 0 && v < 1))
+      throw_usage(fmt::format("hand-held limit {}: expected a share above 0 and below 1, not {:g}", name, v));
   };
   share(scale_warning_fraction, "scale_warning_fraction");
   share(up_cosine, "up_cosine");
   share(turn_found_fraction, "turn_found_fraction");
   share(turn_warning_fraction, "turn_warning_fraction");
   if (min_rest_samples < 2) throw_usage("hand-held limit min_rest_samples: expected 2 samples or more");
-  if (!(min_gravity_fraction > 0 && min_gravity_fraction < 1 && max_gravity_fraction > 1 && std::isfinite(max_gravity_fraction)))
-    throw_usage("hand-held limits min_gravity_fraction and max_gravity_fraction: expected 0 < min < 1 < max (multiples of g)");
+  if (!(min_gravity_fraction > 0 && min_gravity_fraction < 1 && max_gravity_fraction > 1 &&
+        std::isfinite(max_gravity_fraction)))
+    throw_usage(
+        "hand-held limits min_gravity_fraction and max_gravity_fraction: expected 0 < min < 1 < max (multiples of g)");
   if (!(min_accel_scale > 0 && min_accel_scale < 1 && max_accel_scale > 1 && std::isfinite(max_accel_scale)))
     throw_usage("hand-held limits min_accel_scale and max_accel_scale: expected 0 < min < 1 < max");
   if (!(g_fit_max_condition > 1 && gyro_fit_warn_condition > 1))

@@ -22,7 +22,6 @@ namespace gyrocal::internal {
 
 inline constexpr const char* kAccelNames[] = {"ax", "ay", "az"};
 
-
 // Lower-triangular K_a from its 6 free entries (row by row).
 Eigen::Matrix3d lower_from(const Eigen::VectorXd& p, Eigen::Index at);
 // The sample standard deviation (n - 1); 0 for fewer than two values.

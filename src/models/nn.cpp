@@ -674,7 +674,8 @@ void for_each_sample_block(const NnFit& fit, const SampleVisitor& visit) {
 }
 
 ModelType nn_model_type() {
-  return {NnModel::kType, "the paper's back-propagation network: 3 inputs, tanh hidden layer(s) (--hidden 5), 3 linear outputs",
+  return {NnModel::kType,
+          "the paper's back-propagation network: 3 inputs, tanh hidden layer(s) (--hidden 5), 3 linear outputs",
           [](const FitData& data, const Json& settings) -> std::unique_ptr<Model> {
             return std::move(fit_nn(data, NnSettings::from_json(settings)).model);
           },

@@ -57,7 +57,8 @@ Eigen::Vector3d PolynomialModel::output_dps(const Eigen::Vector3d& w) const {
 
 Eigen::Vector3d PolynomialModel::rate_dps(const Eigen::Vector3d& raw) const {
   Eigen::Vector3d w;
-  if (runtime::f64::poly(&kernel_->m, raw.data(), w.data()) & runtime::kOutOfRange) return Eigen::Vector3d::Constant(NAN);
+  if (runtime::f64::poly(&kernel_->m, raw.data(), w.data()) & runtime::kOutOfRange)
+    return Eigen::Vector3d::Constant(NAN);
   return w;
 }
 

@@ -151,8 +151,7 @@ std::optional<Face> Face::parse(std::string_view name) {
 }
 
 const std::array<Face, 6>& Face::all() {
-  static const std::array<Face, 6> faces = {
-      Face{0, 1}, Face{0, -1}, Face{1, 1}, Face{1, -1}, Face{2, 1}, Face{2, -1}};
+  static const std::array<Face, 6> faces = {Face{0, 1}, Face{0, -1}, Face{1, 1}, Face{1, -1}, Face{2, 1}, Face{2, -1}};
   return faces;
 }
 

@@ -44,7 +44,7 @@ class PolynomialModel final : public Model {
   Eigen::Matrix3d K_, K_inv_;
   double rate_scale_dps_;
   Eigen::MatrixXd coefficients_;  // 3 x (degree - 1) / 2
-  struct Kernel;  // the runtime's poly structure and the coefficients it points to, shared by copies
+  struct Kernel;                  // the runtime's poly structure and the coefficients it points to, shared by copies
   std::shared_ptr<const Kernel> kernel_;
 };
 

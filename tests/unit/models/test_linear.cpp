@@ -51,7 +51,7 @@ TEST(Linear, CompensationInvertsTheModel) {
   const LinearModel m(b, K);
   const Eigen::Vector3d w(12.5, -3.25, 70);
   EXPECT_LT((m.rate_dps(b + K * w) - w).norm(), 1e-12);
-  // The batch path gives the same numbers as the single-sample path.
+  // The batch path gives the same bits as the single-sample path (both the runtime kernel).
   std::vector<double> x = {1, 2, 3}, y = {-4, 5, 0}, z = {0.5, 0, -9};
   std::vector<double> ox(3), oy(3), oz(3);
   const double* in[3] = {x.data(), y.data(), z.data()};
@@ -59,9 +59,9 @@ TEST(Linear, CompensationInvertsTheModel) {
   m.rate_dps_batch(in, out, 3);
   for (std::size_t r = 0; r < 3; ++r) {
     const Eigen::Vector3d e = m.rate_dps(Eigen::Vector3d(x[r], y[r], z[r]));
-    EXPECT_DOUBLE_EQ(ox[r], e[0]);
-    EXPECT_DOUBLE_EQ(oy[r], e[1]);
-    EXPECT_DOUBLE_EQ(oz[r], e[2]);
+    EXPECT_EQ(ox[r], e[0]);
+    EXPECT_EQ(oy[r], e[1]);
+    EXPECT_EQ(oz[r], e[2]);
   }
 }
 
