@@ -19,7 +19,7 @@ base=${1:-HEAD^}
 new=${2:-$here/build/release/gyrocal}
 [[ -x $new ]] || { echo "behaviour_unchanged: no program at $new (build first)" >&2; exit 2; }
 work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+trap '[[ -n ${KEEP:-} ]] || rm -rf "$work"' EXIT
 
 if [[ -n ${BASE_PROGRAM:-} ]]; then
   old=$BASE_PROGRAM  # a program already built from BASE_REV
@@ -90,13 +90,13 @@ while IFS= read -r -d '' file; do
   case $rel in
     *.h)  # the provenance lines name the program's version and the model file's hash
       if ! diff <(grep -vE '^ \* (Written by gyrocal|SHA-256 of)' "$file") <(grep -vE '^ \* (Written by gyrocal|SHA-256 of)' "$other") >/dev/null; then
-        echo "differs: $rel"; diff "$file" "$other" | head -20; status=1
+        echo "differs: $rel"; diff "$file" "$other" | head -20 || true; status=1
       fi ;;
     *.stdout | *.stderr)
       if ! diff <(timeless "$file") <(timeless "$other") >/dev/null; then
-        echo "differs: $rel"; diff <(timeless "$file") <(timeless "$other") | head -20; status=1
+        echo "differs: $rel"; diff <(timeless "$file") <(timeless "$other") | head -20 || true; status=1
       fi ;;
-    *) echo "differs: $rel"; cmp "$file" "$other" | head -2; status=1 ;;
+    *) echo "differs: $rel"; cmp "$file" "$other" | head -2 || true; status=1 ;;
   esac
 done < <(find "$work/old" -type f -print0 | sort -z)
 while IFS= read -r -d '' file; do

@@ -72,8 +72,12 @@ std::string kernel_text(const std::string& prefix, Numeric numeric, const std::s
     const bool f = numeric == Numeric::f32;
     text = replace_calls(text, "GR_C", [f](const std::string& v) { return f ? v + "f" : v; });
     text = replace_all(text, "GR_REAL", f ? "float" : "double");
-    text = replace_all(text, "GR_EXP_TERMS", f ? "7" : "13");
+    text = replace_all(text, "GR_EXP_TERMS", std::to_string(f ? rt::f32::exp_terms : rt::f64::exp_terms));
   }
+  std::string upper = prefix;
+  std::transform(upper.begin(), upper.end(), upper.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  text = replace_all(text, "GR_OUT_OF_RANGE", upper + "_FLAG_OUT_OF_RANGE");
   return replace_calls(text, "GR_FN", [&prefix](const std::string& v) { return prefix + "_" + v; });
 }
 
@@ -265,7 +269,7 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
   std::transform(P.begin(), P.end(), P.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
   std::string s = header_comment(model, o, h);
   s += fmt::format("#ifndef {0}_H\n#define {0}_H\n\n#include <stdint.h>\n\n", P);
-  s += fmt::format("#define {}_FLAG_OUT_OF_RANGE 8u\n", P);
+  s += fmt::format("#define {}_FLAG_OUT_OF_RANGE {}u\n", P, rt::kOutOfRange);
   if (q) {
     s += fmt::format("#define {}_RATE_FRACTION_BITS 16 /* rate_dps = rate / 65536.0 */\n", P);
     s += fmt::format("#define {}_LSB_PER_DPS {}\n", P, c_double(o.lsb_per_dps));

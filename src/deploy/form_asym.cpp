@@ -62,6 +62,13 @@ class QAsymForm final : public FixedCompensator<rt::q31::q_asym_model> {
   std::size_t data_bytes() const override { return sizeof(model_data); }
 };
 
+template <class M>
+constexpr bool kAsymOrder = in_order({offsetof(M, bias_dps), offsetof(M, mean_inv), offsetof(M, octant_inv)});
+static_assert(kAsymOrder<rt::f64::asym_model> && kAsymOrder<rt::f32::asym_model>,
+              "AsymForm::c_definitions writes the fields of asym_model in another order");
+static_assert(in_order({offsetof(rt::q31::q_asym_model, mean), offsetof(rt::q31::q_asym_model, octant)}),
+              "QAsymForm::c_definitions writes the fields of q_asym_model in another order");
+
 }  // namespace
 
 ExportType linear_asym_export_type() {

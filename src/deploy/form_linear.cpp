@@ -109,6 +109,11 @@ double stack_dropped(const Model& model, std::vector<std::string>& lines) {
   return share;
 }
 
+template <class M>
+constexpr bool kLinearOrder = in_order({offsetof(M, bias_dps), offsetof(M, k_inv_minus_identity)});
+static_assert(kLinearOrder<rt::f64::linear_model> && kLinearOrder<rt::f32::linear_model>,
+              "LinearForm::c_definitions writes the fields of linear_model in another order");
+
 }  // namespace
 
 ExportType linear_export_type() {

@@ -185,10 +185,30 @@ std::vector<std::string> fit_lines(const Model& model) {
 
 // The tanh's error, as gyrocal's tests measure it (tests/unit/deploy/test_export.cpp).
 std::vector<std::string> accuracy_notes(Numeric numeric) {
-  if (numeric == Numeric::q31) return {"tanh: fixed point, error below 2e-9 (measured by gyrocal's tests)"};
+  // "2e-7", not "2e-07"
+  const auto text = [](double v) {
+    std::string s = fmt::format("{:g}", v);
+    if (const std::size_t at = s.find("e-0"); at != std::string::npos) s.erase(at + 2, 1);
+    return s;
+  };
+  if (numeric == Numeric::q31)
+    return {fmt::format("tanh: fixed point, error below {} (measured by gyrocal's tests)", text(kTanhMaxErrorQ31))};
   return {fmt::format("tanh: this header's own, maximum error {} (measured by gyrocal's tests)",
-                      numeric == Numeric::f64 ? "4e-16" : "2e-7")};
+                      text(numeric == Numeric::f64 ? kTanhMaxErrorF64 : kTanhMaxErrorF32))};
 }
+
+template <class M>
+constexpr bool kNnOrder =
+    in_order({offsetof(M, layers), offsetof(M, sizes), offsetof(M, parameters), offsetof(M, input_min_dps),
+              offsetof(M, input_range_dps), offsetof(M, target_min_dps), offsetof(M, target_half_dps)});
+static_assert(kNnOrder<rt::f64::nn_model> && kNnOrder<rt::f32::nn_model>,
+              "NnForm::c_definitions writes the fields of nn_model in another order");
+using QNn = rt::q31::q_nn_model;
+static_assert(in_order({offsetof(QNn, layers), offsetof(QNn, sizes), offsetof(QNn, weights), offsetof(QNn, biases),
+                        offsetof(QNn, shift), offsetof(QNn, input_gain), offsetof(QNn, input_offset),
+                        offsetof(QNn, input_shift), offsetof(QNn, target_min), offsetof(QNn, target_half),
+                        offsetof(QNn, target_shift)}),
+              "QNnForm::c_definitions writes the fields of q_nn_model in another order");
 
 }  // namespace
 

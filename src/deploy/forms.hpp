@@ -5,6 +5,8 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <initializer_list>
 #include <cstdint>
 #include <fmt/format.h>
 #include <limits>
@@ -47,6 +49,20 @@ std::string uints(const unsigned* v, std::size_t n);
 template <class R>
 const char* c_type() {
   return std::is_same_v<R, double> ? "double" : "float";
+}
+
+// True when the offsets increase. The forms write each structure's C initialiser by position;
+// each form file asserts that its structure's fields have the order it writes them in, so that a
+// field moved in kernels.inc breaks the build instead of swapping two numbers in every header.
+constexpr bool in_order(std::initializer_list<std::size_t> offsets) {
+  std::size_t last = 0;
+  bool first = true;
+  for (std::size_t o : offsets) {
+    if (!first && !(o > last)) return false;
+    last = o;
+    first = false;
+  }
+  return true;
 }
 
 // "static const PREFIX_TYPE PREFIX_model = INIT;"
@@ -163,5 +179,8 @@ std::int32_t round_to_i32(double v, const std::string& what);
 // largest shift that keeps every coefficient below 2^30.
 rt::q31::q_affine make_affine(const Eigen::Matrix3d& per_count, const Eigen::Vector3d& offset, int frac);
 std::string affine_init(const rt::q31::q_affine& m);
+static_assert(in_order({offsetof(rt::q31::q_affine, a), offsetof(rt::q31::q_affine, offset),
+                        offsetof(rt::q31::q_affine, shift)}),
+              "affine_init writes the fields of q_affine in another order");
 
 }  // namespace gyrocal

@@ -82,7 +82,7 @@ bool compare_one(const Model& model,
   }
   *error = e;
   *used = share;
-  *flags_differ = (flags & 7u) != ref.flags || (flags & rt::kOutOfRange) != 0;
+  *flags_differ = (flags & (rt::kBlindX | rt::kBlindY | rt::kBlindZ)) != ref.flags || (flags & rt::kOutOfRange) != 0;
   return true;
 }
 

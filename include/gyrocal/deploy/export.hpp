@@ -35,6 +35,9 @@ inline constexpr double kF32ToleranceDps = 2e-4;
 inline constexpr double kF32RelativeTolerance = 0x1p-21;  // 4.8e-7: four float steps of the rate
 inline constexpr int kQ31RateFractionBits = 16;           // q31 rates: int32 in units of 2^-16 deg/s
 inline constexpr double kQ31RateLsbDps = 1.0 / 65536.0;
+// The largest error of the network kernel's tanh in each form, as gyrocal's tests measure it
+// (tests/unit/deploy/test_export.cpp) and every network's header states it.
+inline constexpr double kTanhMaxErrorF64 = 4e-16, kTanhMaxErrorF32 = 2e-7, kTanhMaxErrorQ31 = 2e-9;
 // The tolerance of a numeric form in deg/s for an output of rate_dps (q31: one output LSB).
 double tolerance_dps(Numeric n, double rate_dps = 0);
 // "2e-4 deg/s + 4.8e-7 |rate|": the tolerance as the header and the messages state it.

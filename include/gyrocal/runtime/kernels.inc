@@ -9,6 +9,7 @@
  *   GR_FN(name)   a name of this numeric form: NAME_name in a header, name in a runtime namespace
  *   GR_C(value)   a constant of type GR_REAL (2.0f for float), so that float code stays in float
  *   GR_EXP_TERMS  the degree of the exponential's polynomial: 13 for double, 7 for float
+ *   GR_OUT_OF_RANGE  the flag of an input this form cannot evaluate (bit 3, 8)
  * Sections start with a line "gyrocal-kernel: NAME" in a comment; the exporter copies the common
  * and real sections and the model type's, or for --numeric q31 the common, fixed and fixed-TYPE
  * sections.
@@ -199,7 +200,7 @@ static inline unsigned GR_FN(poly)(const GR_FN(poly_model) * m, const GR_REAL ra
   }
   /* Not converged: the output lies beyond where the polynomial can be inverted. */
   GR_FN(apply3)(m->k_inv, d, rate_dps);
-  return 8u;
+  return GR_OUT_OF_RANGE;
 }
 
 /* gyrocal-kernel: table */
@@ -428,7 +429,7 @@ static inline unsigned GR_FN(q_poly)(const GR_FN(q_poly_model) * m, const int16_
   }
 out_of_range:
   for (i = 0; i < 3u; ++i) rate[i] = GR_FN(q_saturate)(GR_FN(q_shift)(lin[i], 8u));
-  return 8u;
+  return GR_OUT_OF_RANGE;
 }
 
 /* gyrocal-kernel: fixed-table */
@@ -553,7 +554,7 @@ static inline unsigned GR_FN(q_nn)(const GR_FN(q_nn_model) * m, const int16_t ra
     a[i] = GR_FN(q_shift)((int64_t)raw_counts[i] * m->input_gain[i], m->input_shift) - m->input_offset[i];
     if (a[i] > two || a[i] < -two) {
       a[i] = a[i] > 0 ? two : -two;
-      flags = 8u;
+      flags = GR_OUT_OF_RANGE;
     }
   }
   n_in = 3u;
@@ -574,7 +575,7 @@ static inline unsigned GR_FN(q_nn)(const GR_FN(q_nn_model) * m, const int16_t ra
     int64_t y1 = GR_FN(q_shift)(a[i] + ((int64_t)1 << 32), 4u); /* (y + 1) in Q28 */
     if (y1 > ((int64_t)1 << 32) || y1 < -((int64_t)1 << 32)) { /* |y + 1| > 16: far outside the targets */
       y1 = y1 > 0 ? (int64_t)1 << 32 : -((int64_t)1 << 32);
-      flags = 8u;
+      flags = GR_OUT_OF_RANGE;
     }
     rate[i] = GR_FN(q_saturate)(GR_FN(q_shift)(m->target_min[i] + y1 * m->target_half[i], m->target_shift));
   }

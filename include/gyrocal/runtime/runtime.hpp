@@ -24,12 +24,14 @@ inline constexpr unsigned kOutOfRange = 8u;  // not evaluable here; the rate is 
 // NOLINTBEGIN: the kernels are C99 text shared with the exported headers
 #define GR_FN(name) name
 #define GR_C(value) static_cast<GR_REAL>(value)
+#define GR_OUT_OF_RANGE kOutOfRange
 
 namespace f64 {
 // Newton's method of poly stops when its step is below this share of (1 + |w|).
 inline constexpr double poly_tolerance = 1e-12;
 #define GR_REAL double
 #define GR_EXP_TERMS 13
+inline constexpr int exp_terms = GR_EXP_TERMS;  // the degree of tanh's exponential polynomial
 #include "gyrocal/runtime/kernels.inc"  // IWYU pragma: keep
 #undef GR_REAL
 #undef GR_EXP_TERMS
@@ -39,6 +41,7 @@ namespace f32 {
 inline constexpr float poly_tolerance = 4e-6F;
 #define GR_REAL float
 #define GR_EXP_TERMS 7
+inline constexpr int exp_terms = GR_EXP_TERMS;
 #include "gyrocal/runtime/kernels.inc"  // IWYU pragma: keep
 #undef GR_REAL
 #undef GR_EXP_TERMS
@@ -46,6 +49,7 @@ inline constexpr float poly_tolerance = 4e-6F;
 
 #undef GR_FN
 #undef GR_C
+#undef GR_OUT_OF_RANGE
 // NOLINTEND
 
 // The fixed-point kernels are included with both real types (they do not use GR_REAL); q31 names

@@ -136,9 +136,9 @@ TEST(Export, TheKernelsTanhMeetsItsStatedError) {
     eq = std::max(eq, static_cast<double>(
                           std::abs(std::ldexp(static_cast<long double>(runtime::q31::q_tanh(z)), -31) - exact_q)));
   }
-  EXPECT_LE(e64, 4e-16);
-  EXPECT_LE(e32, 2e-7);
-  EXPECT_LE(eq, 2e-9);
+  EXPECT_LE(e64, kTanhMaxErrorF64);
+  EXPECT_LE(e32, kTanhMaxErrorF32);
+  EXPECT_LE(eq, kTanhMaxErrorQ31);
   EXPECT_GT(e32, 0.0);
 }
 
