@@ -47,8 +47,13 @@ endforeach()
 configure_file(cmake/builtin_data.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp @ONLY)
 # The compensation kernels' text, for the C headers that export writes (one definition with the
 # runtime, which includes the same file).
-file(READ ${CMAKE_CURRENT_SOURCE_DIR}/include/gyrocal/runtime/kernels.inc GYROCAL_KERNELS)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS include/gyrocal/runtime/kernels.inc)
+# Three files, one text: the floating-point sections, the common one and the fixed-point ones.
+set(GYROCAL_KERNELS "")
+foreach(part kernels.inc kernels_common.inc kernels_fixed.inc)
+  file(READ ${CMAKE_CURRENT_SOURCE_DIR}/include/gyrocal/runtime/${part} text)
+  string(APPEND GYROCAL_KERNELS "${text}")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS include/gyrocal/runtime/${part})
+endforeach()
 configure_file(cmake/kernels_text.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/kernels_text.cpp @ONLY)
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/include/gyrocal/core/version.hpp @ONLY)
 

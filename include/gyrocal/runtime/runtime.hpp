@@ -1,6 +1,7 @@
 // The compensation runtime: header-only, standard library only (<cstdint>), no heap, no
 // exceptions, no Eigen. It evaluates every model type in double (f64), float (f32) and fixed point
-// (q31), with the kernels of kernels.inc, the same text that `gyrocal export --format c` writes
+// (q31), with the kernels of kernels.inc (floating point), kernels_fixed.inc (q31) and
+// kernels_common.inc, the same text that `gyrocal export --format c` writes
 // into a firmware header: the host runs the chip's code. The library's linear, linear-asym, poly
 // and table models compensate through these f64 kernels, so the host's compensation and the
 // chip's are one definition; the network evaluates by its own vector kernels
@@ -32,7 +33,8 @@ inline constexpr double poly_tolerance = 1e-12;
 #define GR_REAL double
 #define GR_EXP_TERMS 13
 inline constexpr int exp_terms = GR_EXP_TERMS;  // the degree of tanh's exponential polynomial
-#include "gyrocal/runtime/kernels.inc"  // IWYU pragma: keep
+#include "gyrocal/runtime/kernels_common.inc"  // IWYU pragma: keep
+#include "gyrocal/runtime/kernels.inc"         // IWYU pragma: keep
 #undef GR_REAL
 #undef GR_EXP_TERMS
 }  // namespace f64
@@ -42,18 +44,22 @@ inline constexpr float poly_tolerance = 4e-6F;
 #define GR_REAL float
 #define GR_EXP_TERMS 7
 inline constexpr int exp_terms = GR_EXP_TERMS;
-#include "gyrocal/runtime/kernels.inc"  // IWYU pragma: keep
+#include "gyrocal/runtime/kernels_common.inc"  // IWYU pragma: keep
+#include "gyrocal/runtime/kernels.inc"         // IWYU pragma: keep
 #undef GR_REAL
 #undef GR_EXP_TERMS
 }  // namespace f32
+
+// The fixed-point kernels (int16 counts in, int32 rates in 2^-16 deg/s out), once.
+namespace q31 {
+#include "gyrocal/runtime/kernels_common.inc"  // IWYU pragma: keep
+#include "gyrocal/runtime/kernels_fixed.inc"   // IWYU pragma: keep
+}  // namespace q31
 
 #undef GR_FN
 #undef GR_C
 #undef GR_OUT_OF_RANGE
 // NOLINTEND
 
-// The fixed-point kernels are included with both real types (they do not use GR_REAL); q31 names
-// them once.
-namespace q31 = f64;
 
 }  // namespace gyrocal::runtime
