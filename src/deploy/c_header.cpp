@@ -283,7 +283,7 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
     s += fmt::format("#define {}_TOLERANCE_PER_DPS 0.0 /* f64: the tolerance does not grow with the rate */\n", P);
   }
   s += "\n/* ---- the kernel (gyrocal's runtime, kernels.inc) ---- */\n\n";
-  s += kernel_text(p, o.numeric, form->section());
+  s += kernel_text(p, o.numeric, form->kernel());
   s += "\n/* ---- the model ---- */\n\n";
   s += form->c_definitions(p);
   s += "\n/* ---- the interface ---- */\n\n";

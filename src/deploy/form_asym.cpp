@@ -34,7 +34,6 @@ class AsymForm final : public RealCompensator<R, typename Rt<R>::AsymModelData> 
                                   reals(this->model_data.mean_inv, 9), octants));
   }
   std::string kernel() const override { return "asym"; }
-  std::string section() const override { return "linear-asym"; }
   std::size_t data_bytes() const override { return sizeof(this->model_data); }
 };
 
@@ -58,7 +57,6 @@ class QAsymForm final : public FixedCompensator<rt::q31::q_asym_model> {
     return model_init(p, "q_asym_model", fmt::format("{{{}, {}}}}}", affine_init(model_data.mean), octants));
   }
   std::string kernel() const override { return "q_asym"; }
-  std::string section() const override { return "fixed-linear-asym"; }
   std::size_t data_bytes() const override { return sizeof(model_data); }
 };
 

@@ -27,7 +27,6 @@ class LinearForm final : public RealCompensator<R, typename Rt<R>::LinearModelDa
                                   reals(this->model_data.k_inv_minus_identity, 9)));
   }
   std::string kernel() const override { return "linear"; }
-  std::string section() const override { return "linear"; }
   std::size_t data_bytes() const override { return sizeof(this->model_data); }
 };
 
@@ -43,7 +42,6 @@ class QLinearForm final : public FixedCompensator<rt::q31::q_linear_model> {
     return model_init(p, "q_linear_model", fmt::format("{{{}}}", affine_init(model_data.map)));
   }
   std::string kernel() const override { return "q_linear"; }
-  std::string section() const override { return "fixed-linear"; }
   std::size_t data_bytes() const override { return sizeof(model_data); }
 };
 

@@ -1,5 +1,5 @@
 // The export of the network model: its layers with tanh (the kernel's own, or fixed point), the
-// input and target scalings folded in (kernels.inc, sections nn and fixed-nn).
+// input and target scalings folded in (kernel sections nn and q_nn).
 #include "gyrocal/models/nn.hpp"
 
 #include "export_internal.hpp"
@@ -52,7 +52,6 @@ class NnForm final : public RealCompensator<R, typename Rt<R>::NnModelData> {
                                       reals(m.target_min_dps, 3), reals(m.target_half_dps, 3)));
   }
   std::string kernel() const override { return "nn"; }
-  std::string section() const override { return "nn"; }
   std::size_t data_bytes() const override {
     return sizeof(this->model_data) + sizes_.size() * sizeof(std::uint16_t) + parameters_.size() * sizeof(R);
   }
@@ -147,7 +146,6 @@ class QNnForm final : public FixedCompensator<rt::q31::q_nn_model> {
                                model_data.target_shift));
   }
   std::string kernel() const override { return "q_nn"; }
-  std::string section() const override { return "fixed-nn"; }
   std::size_t data_bytes() const override {
     return sizeof(model_data) + sizes_.size() * 2 + weights_.size() * 4 + biases_.size() * 8 + shift_.size();
   }

@@ -35,7 +35,6 @@ class PolyForm final : public RealCompensator<R, typename Rt<R>::PolyModelData> 
                                reals(m.k_inv, 9), c_real(m.rate_scale_dps), c_real(m.tolerance), m.terms, p));
   }
   std::string kernel() const override { return "poly"; }
-  std::string section() const override { return "poly"; }
   std::size_t data_bytes() const override { return sizeof(this->model_data) + coefficients_.size() * sizeof(R); }
 
  private:
@@ -83,7 +82,6 @@ class QPolyForm final : public FixedCompensator<rt::q31::q_poly_model> {
                                       model_data.terms, p));
   }
   std::string kernel() const override { return "q_poly"; }
-  std::string section() const override { return "fixed-poly"; }
   std::size_t data_bytes() const override { return sizeof(model_data) + coefficients_.size() * sizeof(std::int64_t); }
 
  private:

@@ -63,7 +63,6 @@ class TableForm final : public RealCompensator<R, typename Rt<R>::TableModelData
                                       reals(m.blind_high_output_dps, 3)));
   }
   std::string kernel() const override { return "table"; }
-  std::string section() const override { return "table"; }
   std::size_t data_bytes() const override {
     std::size_t n = sizeof(this->model_data);
     for (int i = 0; i < 3; ++i) n += (output_[i].size() + rate_[i].size()) * sizeof(R);
@@ -138,7 +137,6 @@ class QTableForm final : public FixedCompensator<rt::q31::q_table_model> {
                                i64s(model_data.blind_low_output, 3), i64s(model_data.blind_high_output, 3)));
   }
   std::string kernel() const override { return "q_table"; }
-  std::string section() const override { return "fixed-table"; }
   std::size_t data_bytes() const override {
     std::size_t n = sizeof(model_data);
     for (int i = 0; i < 3; ++i) n += (output_[i].size() + rate_[i].size()) * sizeof(std::int64_t);

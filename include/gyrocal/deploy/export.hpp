@@ -81,8 +81,8 @@ class Compensator {
   virtual unsigned evaluate_q(const std::int16_t raw_counts[3], std::int32_t rate[3]) const = 0;
   // The C definitions of the model's data: arrays, then "static const TYPE PREFIX_model = {...};".
   virtual std::string c_definitions(const std::string& prefix) const = 0;
-  virtual std::string kernel() const = 0;      // the kernel's name without prefix: "linear", "q_nn"
-  virtual std::string section() const = 0;     // the model's section of kernels.inc: "linear", "fixed-nn"
+  // The kernel's name without prefix, which is also its section of the kernel text: "linear", "q_nn".
+  virtual std::string kernel() const = 0;
   virtual std::size_t data_bytes() const = 0;  // bytes of the model's data in the header
 };
 
@@ -121,7 +121,7 @@ CHeader export_c_header(const Model& model, const ExportOptions& options);
 
 // The kernels' text as kernels.inc holds it, and one form's sections with the names filled in.
 const std::string& kernel_source();
-std::string kernel_text(const std::string& prefix, Numeric numeric, const std::string& section);
+std::string kernel_text(const std::string& prefix, Numeric numeric, const std::string& kernel);
 
 // Parameter files of the flight stacks, which hold gyro offsets, and accelerometer offsets and
 // per-axis scales (docs/deploying-to-firmware.md).

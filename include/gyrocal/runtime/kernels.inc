@@ -10,11 +10,12 @@
  *   GR_C(value)   a constant of type GR_REAL (2.0f for float), so that float code stays in float
  *   GR_EXP_TERMS  the degree of the exponential's polynomial: 13 for double, 7 for float
  *   GR_OUT_OF_RANGE  the flag of an input this form cannot evaluate (bit 3, 8)
- * Sections start with a line "gyrocal-kernel: NAME" in a comment; the exporter copies the common
- * and real sections and the model type's, or for --numeric q31 the common, fixed and fixed-TYPE
- * sections. This file holds the floating-point sections, compiled by the runtime for double and
- * for float; kernels_common.inc the section both share, and kernels_fixed.inc the fixed-point
- * ones, compiled once (runtime::q31).
+ * Sections start with a line "gyrocal-kernel: NAME" in a comment, NAME the kernel's own name; the
+ * exporter copies the common and real sections and the model type's kernel (linear, asym, poly,
+ * table, nn), or for --numeric q31 the common, fixed and q_KERNEL sections. This file holds the
+ * floating-point sections, compiled by the runtime for double and for float; kernels_common.inc
+ * the section both share, and kernels_fixed.inc the fixed-point ones, compiled once
+ * (runtime::q31).
  *
  * Rates are deg/s. Every function takes the raw output on the sensor axes (x, y, z), writes the
  * compensated rate, and returns flags: bit i (GR blind bit) when axis i lay in the model's blind
@@ -98,7 +99,7 @@ static inline void GR_FN(remove_g)(const GR_REAL g_sensitivity[9], const GR_REAL
                   g_sensitivity[3u * i + 2u] * force_mps2[2];
 }
 
-/* gyrocal-kernel: linear-asym */
+/* gyrocal-kernel: asym */
 
 typedef struct {
   GR_REAL bias_dps[3];

@@ -35,7 +35,7 @@ static inline void GR_FN(q_apply)(const GR_FN(q_affine) * m, const int16_t c[3],
   }
 }
 
-/* gyrocal-kernel: fixed-linear */
+/* gyrocal-kernel: q_linear */
 
 typedef struct {
   GR_FN(q_affine) map; /* counts -> rate in 2^-16 deg/s */
@@ -50,7 +50,7 @@ static inline unsigned GR_FN(q_linear)(const GR_FN(q_linear_model) * m, const in
   return 0u;
 }
 
-/* gyrocal-kernel: fixed-linear-asym */
+/* gyrocal-kernel: q_asym */
 
 typedef struct {
   GR_FN(q_affine) mean;      /* counts -> rate in 2^-16 deg/s, mean scale factors */
@@ -79,7 +79,7 @@ static inline unsigned GR_FN(q_asym)(const GR_FN(q_asym_model) * m, const int16_
   return 0u;
 }
 
-/* gyrocal-kernel: fixed-poly */
+/* gyrocal-kernel: q_poly */
 
 /* Internally rates are Q40.24 (2^-24 deg/s) and u = w / W is Q30. The odd terms are summed by
  * Horner's rule in u^2, so no power is ever formed on its own; the model is solved by the chord
@@ -133,7 +133,7 @@ out_of_range:
   return GR_OUT_OF_RANGE;
 }
 
-/* gyrocal-kernel: fixed-table */
+/* gyrocal-kernel: q_table */
 
 /* Knots: outputs and rates in Q24 deg/s (int64). Cross-axis terms in Q30, applied to rates in Q16. */
 typedef struct {
@@ -201,7 +201,7 @@ static inline unsigned GR_FN(q_table)(const GR_FN(q_table_model) * m, const int1
   return blind;
 }
 
-/* gyrocal-kernel: fixed-nn */
+/* gyrocal-kernel: q_nn */
 
 /* Activations are Q31 in int64 (|a| <= 1 after tanh; the scaled inputs are clamped to +-2, beyond
  * which the output is flagged), pre-activations Q32, weights int32 with a shift per layer. tanh
