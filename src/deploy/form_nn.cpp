@@ -196,9 +196,9 @@ std::vector<std::string> accuracy_notes(Numeric numeric) {
 }
 
 template <class M>
-constexpr bool kNnOrder =
-    in_order({offsetof(M, layers), offsetof(M, sizes), offsetof(M, parameters), offsetof(M, input_min_dps),
-              offsetof(M, input_range_dps), offsetof(M, target_min_dps), offsetof(M, target_half_dps)});
+constexpr bool kNnOrder = in_order({offsetof(M, layers), offsetof(M, sizes), offsetof(M, parameters),
+                                    offsetof(M, input_min_dps), offsetof(M, input_range_dps),
+                                    offsetof(M, target_min_dps), offsetof(M, target_half_dps)});
 static_assert(kNnOrder<rt::f64::nn_model> && kNnOrder<rt::f32::nn_model>,
               "NnForm::c_definitions writes the fields of nn_model in another order");
 using QNn = rt::q31::q_nn_model;

@@ -107,9 +107,9 @@ ExportRange calibrated_range(const Model& model) {
 }
 
 template <class M>
-constexpr bool kPolyOrder =
-    in_order({offsetof(M, bias_dps), offsetof(M, k), offsetof(M, k_inv), offsetof(M, rate_scale_dps),
-              offsetof(M, tolerance), offsetof(M, terms), offsetof(M, coefficients_dps)});
+constexpr bool kPolyOrder = in_order({offsetof(M, bias_dps), offsetof(M, k), offsetof(M, k_inv),
+                                      offsetof(M, rate_scale_dps), offsetof(M, tolerance), offsetof(M, terms),
+                                      offsetof(M, coefficients_dps)});
 static_assert(kPolyOrder<rt::f64::poly_model> && kPolyOrder<rt::f32::poly_model>,
               "PolyForm::c_definitions writes the fields of poly_model in another order");
 using QPoly = rt::q31::q_poly_model;

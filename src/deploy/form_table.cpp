@@ -172,10 +172,10 @@ void more_golden_inputs(const Model& model, std::vector<Eigen::Vector3d>& v) {
 }
 
 template <class M>
-constexpr bool kTableOrder =
-    in_order({offsetof(M, bias_dps), offsetof(M, k), offsetof(M, k_inv), offsetof(M, output_dps),
-              offsetof(M, rate_dps), offsetof(M, knots), offsetof(M, has_blind), offsetof(M, blind_low_output_dps),
-              offsetof(M, blind_high_output_dps)});
+constexpr bool kTableOrder = in_order({offsetof(M, bias_dps), offsetof(M, k), offsetof(M, k_inv),
+                                       offsetof(M, output_dps), offsetof(M, rate_dps), offsetof(M, knots),
+                                       offsetof(M, has_blind), offsetof(M, blind_low_output_dps),
+                                       offsetof(M, blind_high_output_dps)});
 static_assert(kTableOrder<rt::f64::table_model> && kTableOrder<rt::f32::table_model>,
               "TableForm::c_definitions writes the fields of table_model in another order");
 using QTable = rt::q31::q_table_model;

@@ -33,8 +33,8 @@ inline constexpr double poly_tolerance = 1e-12;
 #define GR_REAL double
 #define GR_EXP_TERMS 13
 inline constexpr int exp_terms = GR_EXP_TERMS;  // the degree of tanh's exponential polynomial
-#include "gyrocal/runtime/kernels_common.inc"  // IWYU pragma: keep
-#include "gyrocal/runtime/kernels.inc"         // IWYU pragma: keep
+#include "gyrocal/runtime/kernels.inc"          // IWYU pragma: keep
+#include "gyrocal/runtime/kernels_common.inc"   // IWYU pragma: keep
 #undef GR_REAL
 #undef GR_EXP_TERMS
 }  // namespace f64
@@ -44,8 +44,8 @@ inline constexpr float poly_tolerance = 4e-6F;
 #define GR_REAL float
 #define GR_EXP_TERMS 7
 inline constexpr int exp_terms = GR_EXP_TERMS;
-#include "gyrocal/runtime/kernels_common.inc"  // IWYU pragma: keep
 #include "gyrocal/runtime/kernels.inc"         // IWYU pragma: keep
+#include "gyrocal/runtime/kernels_common.inc"  // IWYU pragma: keep
 #undef GR_REAL
 #undef GR_EXP_TERMS
 }  // namespace f32
@@ -60,6 +60,5 @@ namespace q31 {
 #undef GR_C
 #undef GR_OUT_OF_RANGE
 // NOLINTEND
-
 
 }  // namespace gyrocal::runtime
