@@ -33,8 +33,11 @@ inline constexpr double poly_tolerance = 1e-12;
 #define GR_REAL double
 #define GR_EXP_TERMS 13
 inline constexpr int exp_terms = GR_EXP_TERMS;  // the degree of tanh's exponential polynomial
-#include "gyrocal/runtime/kernels.inc"          // IWYU pragma: keep
-#include "gyrocal/runtime/kernels_common.inc"   // IWYU pragma: keep
+// The common section first: the kernels use its constants.
+// clang-format off
+#include "gyrocal/runtime/kernels_common.inc"  // IWYU pragma: keep
+#include "gyrocal/runtime/kernels.inc"         // IWYU pragma: keep
+// clang-format on
 #undef GR_REAL
 #undef GR_EXP_TERMS
 }  // namespace f64
@@ -44,16 +47,21 @@ inline constexpr float poly_tolerance = 4e-6F;
 #define GR_REAL float
 #define GR_EXP_TERMS 7
 inline constexpr int exp_terms = GR_EXP_TERMS;
-#include "gyrocal/runtime/kernels.inc"         // IWYU pragma: keep
+// The common section first: the kernels use its constants.
+// clang-format off
 #include "gyrocal/runtime/kernels_common.inc"  // IWYU pragma: keep
+#include "gyrocal/runtime/kernels.inc"         // IWYU pragma: keep
+// clang-format on
 #undef GR_REAL
 #undef GR_EXP_TERMS
 }  // namespace f32
 
 // The fixed-point kernels (int16 counts in, int32 rates in 2^-16 deg/s out), once.
 namespace q31 {
+// clang-format off
 #include "gyrocal/runtime/kernels_common.inc"  // IWYU pragma: keep
 #include "gyrocal/runtime/kernels_fixed.inc"   // IWYU pragma: keep
+// clang-format on
 }  // namespace q31
 
 #undef GR_FN
