@@ -1,3 +1,4 @@
+#include <cctype>
 #include <cmath>
 #include <fmt/format.h>
 #include <regex>
@@ -120,6 +121,83 @@ TEST(Export, GoldenVectorsCoverTheBlindZone) {
   unsigned blind = 0;
   for (const Eigen::Vector3d& x : v) blind |= table.blind_axes(x);
   EXPECT_EQ(blind, 7u);  // every axis' blind band has a vector in it
+}
+
+// C tokens of a text: identifiers and numbers whole, every other character alone; comments and
+// blanks dropped.
+std::vector<std::string> c_tokens(const std::string& text) {
+  std::vector<std::string> tokens;
+  std::size_t i = 0;
+  const auto word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.'; };
+  while (i < text.size()) {
+    if (text.compare(i, 2, "/*") == 0) {
+      i = text.find("*/", i + 2) + 2;
+    } else if (std::isspace(static_cast<unsigned char>(text[i]))) {
+      ++i;
+    } else if (word(text[i])) {
+      std::size_t j = i;
+      while (j < text.size() && word(text[j])) ++j;
+      tokens.push_back(text.substr(i, j - i));
+      i = j;
+    } else {
+      tokens.emplace_back(1, text[i++]);
+    }
+  }
+  return tokens;
+}
+
+// The tokens of kernels.inc's sections with its markers expanded as the C preprocessor expands
+// the runtime's macros: GR_FN(x) -> p_x, GR_C(v) -> v (with f for float), GR_REAL, GR_EXP_TERMS
+// and GR_OUT_OF_RANGE by their values. An independent reading of what kernel_text writes.
+std::vector<std::string> expanded(const std::vector<std::string>& in, Numeric n) {
+  const bool f32 = n == Numeric::f32;
+  std::vector<std::string> out;
+  for (std::size_t k = 0; k < in.size(); ++k) {
+    const std::string& t = in[k];
+    if ((t == "GR_FN" || t == "GR_C") && k + 1 < in.size() && in[k + 1] == "(") {
+      std::size_t close = k + 2;  // the matching parenthesis
+      for (int depth = 1; depth > 0; ++close) depth += in[close] == "(" ? 1 : in[close] == ")" ? -1 : 0;
+      std::vector<std::string> arg(in.begin() + static_cast<long>(k) + 2, in.begin() + static_cast<long>(close) - 1);
+      if (t == "GR_FN") {
+        out.push_back("p_" + arg.at(0));
+      } else {
+        if (f32) arg.back() += "f";
+        out.insert(out.end(), arg.begin(), arg.end());
+      }
+      k = close - 1;
+    } else if (t == "GR_REAL") {
+      out.emplace_back(f32 ? "float" : "double");
+    } else if (t == "GR_EXP_TERMS") {
+      out.push_back(std::to_string(f32 ? runtime::f32::exp_terms : runtime::f64::exp_terms));
+    } else if (t == "GR_OUT_OF_RANGE") {
+      out.emplace_back("P_FLAG_OUT_OF_RANGE");
+    } else {
+      out.push_back(t);
+    }
+  }
+  return out;
+}
+
+std::string source_section(const std::string& name) {
+  const std::string& src = kernel_source();
+  const std::size_t at = src.find("/* gyrocal-kernel: " + name + " */\n");
+  EXPECT_NE(at, std::string::npos) << name;
+  const std::size_t end = src.find("/* gyrocal-kernel: ", at + 1);
+  return src.substr(at, end == std::string::npos ? std::string::npos : end - at);
+}
+
+TEST(Export, KernelTextIsTheKernelsWithTheirMarkersExpanded) {
+  for (const auto& m : models().all)
+    for (Numeric n : {Numeric::f32, Numeric::f64, Numeric::q31}) {
+      ExportOptions o = options(n);
+      const std::string kernel = make_compensator(*m, o)->kernel();
+      const std::string base = n == Numeric::q31 ? "fixed" : "real";
+      const std::vector<std::string> want =
+          expanded(c_tokens(source_section("common") + source_section(base) + source_section(kernel)), n);
+      const std::vector<std::string> got = c_tokens(kernel_text("p", n, kernel));
+      EXPECT_EQ(got, want) << m->type() << " " << to_string(n);
+      EXPECT_GT(got.size(), 100u);
+    }
 }
 
 // The kernels' own tanh: the errors the headers state.
