@@ -48,7 +48,11 @@ void LinearModel::rate_dps_batch(const double* const in[3], double* const out[3]
   double* const wy = out[1];
   double* const wz = out[2];
   // out may not alias in (Model::rate_dps_batch): the loop vectorizes
+#if defined(__clang__)
+#pragma clang loop vectorize(assume_safety)
+#elif defined(__GNUC__)
 #pragma GCC ivdep
+#endif
   for (std::size_t r = 0; r < n; ++r) {
     const double raw[3] = {x[r], y[r], z[r]};
     double w[3];
