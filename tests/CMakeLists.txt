@@ -1,13 +1,13 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
-# Unit tests are laid out by the library's stages (tests/unit/STAGE/test_*.cpp); models/test_handheld.cpp
-# still holds the tests of every stage of the hand-held path (procedure, simulation, detection, fit).
+# Unit tests are laid out by the library's stages (tests/unit/STAGE/test_*.cpp).
 add_executable(gyrocal_tests
   unit/core/test_core.cpp unit/plan/test_series_plan.cpp unit/log/test_log.cpp unit/sim/test_sim.cpp unit/segment/test_segment.cpp
   unit/models/test_linear.cpp unit/models/test_model_io.cpp unit/models/test_nn.cpp unit/models/test_raw_statistics.cpp unit/models/test_vector_kernels.cpp
   unit/models/test_asymmetric_polynomial.cpp unit/evaluate/test_compare.cpp unit/evaluate/test_metrics.cpp
   unit/noise/test_allan.cpp unit/deploy/test_compensate.cpp unit/paper/test_reproduce.cpp unit/core/test_files.cpp
-  unit/report/test_gnuplot.cpp unit/deploy/test_export.cpp unit/models/test_handheld.cpp unit/sim/test_real_mpu6050.cpp
+  unit/report/test_gnuplot.cpp unit/deploy/test_export.cpp unit/models/test_handheld.cpp unit/core/test_lm_rotation.cpp unit/plan/test_procedure.cpp
+  unit/sim/test_handheld_sim.cpp unit/segment/test_static_detect.cpp unit/sim/test_real_mpu6050.cpp
   unit/log/test_binary_logs.cpp unit/log/test_hostile_logs.cpp unit/evaluate/test_log_stats.cpp unit/evaluate/test_turns.cpp unit/evaluate/test_procedures.cpp)
 target_link_libraries(gyrocal_tests PRIVATE gyrocal GTest::gtest_main fmt::fmt gyrocal_warnings sqlite3 bz2 lz4 zstd)
 target_compile_definitions(gyrocal_tests PRIVATE GYROCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
