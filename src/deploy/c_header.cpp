@@ -55,6 +55,12 @@ std::string replace_calls(const std::string& text, const std::string& name, F re
   return out + text.substr(pos);
 }
 
+// The prefix of the header's macros and include guard.
+std::string upper_case(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  return s;
+}
+
 std::string replace_all(std::string text, const std::string& from, const std::string& to) {
   for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
     text.replace(at, from.size(), to);
@@ -74,10 +80,7 @@ std::string kernel_text(const std::string& prefix, Numeric numeric, const std::s
     text = replace_all(text, "GR_REAL", f ? "float" : "double");
     text = replace_all(text, "GR_EXP_TERMS", std::to_string(f ? rt::f32::exp_terms : rt::f64::exp_terms));
   }
-  std::string upper = prefix;
-  std::transform(upper.begin(), upper.end(), upper.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
-  text = replace_all(text, "GR_OUT_OF_RANGE", upper + "_FLAG_OUT_OF_RANGE");
+  text = replace_all(text, "GR_OUT_OF_RANGE", upper_case(prefix) + "_FLAG_OUT_OF_RANGE");
   return replace_calls(text, "GR_FN", [&prefix](const std::string& v) { return prefix + "_" + v; });
 }
 
@@ -265,8 +268,7 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
   const Goldens goldens = golden_vectors(model, *form, o, golden);
 
   const std::string& p = o.prefix;
-  std::string P = p;
-  std::transform(P.begin(), P.end(), P.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  const std::string P = upper_case(p);
   std::string s = header_comment(model, o, h);
   s += fmt::format("#ifndef {0}_H\n#define {0}_H\n\n#include <stdint.h>\n\n", P);
   s += fmt::format("#define {}_FLAG_OUT_OF_RANGE {}u\n", P, rt::kOutOfRange);

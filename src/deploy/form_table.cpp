@@ -10,17 +10,6 @@ namespace gyrocal {
 
 namespace {
 
-// The outputs of axis a's blind band: from the first zero-rate knot to the last of its run.
-bool blind_band(const AxisTable& a, double* low, double* high) {
-  if (a.blind_band_dps <= 0) return false;
-  const auto first = std::find(a.rate_dps.begin(), a.rate_dps.end(), 0.0);
-  if (first == a.rate_dps.end()) return false;
-  const auto last = std::find_if(first, a.rate_dps.end(), [](double r) { return r != 0.0; }) - 1;
-  *low = a.output_dps[static_cast<std::size_t>(first - a.rate_dps.begin())];
-  *high = a.output_dps[static_cast<std::size_t>(last - a.rate_dps.begin())];
-  return true;
-}
-
 template <class R>
 class TableForm final : public RealCompensator<R, typename Rt<R>::TableModelData> {
  public:
@@ -40,7 +29,7 @@ class TableForm final : public RealCompensator<R, typename Rt<R>::TableModelData
       m.rate_dps[i] = rate_[i].data();
       m.knots[i] = static_cast<unsigned>(output_[i].size());
       double lo = 0, hi = 0;
-      m.has_blind[i] = blind_band(a, &lo, &hi) ? 1u : 0u;
+      m.has_blind[i] = blind_band_outputs(a, &lo, &hi) ? 1u : 0u;
       m.blind_low_output_dps[i] = real_of<R>(lo);
       m.blind_high_output_dps[i] = real_of<R>(hi);
     }
@@ -111,7 +100,7 @@ class QTableForm final : public FixedCompensator<rt::q31::q_table_model> {
       model_data.rate[i] = rate_[i].data();
       model_data.knots[i] = static_cast<unsigned>(output_[i].size());
       double lo = 0, hi = 0;
-      model_data.has_blind[i] = blind_band(a, &lo, &hi) ? 1u : 0u;
+      model_data.has_blind[i] = blind_band_outputs(a, &lo, &hi) ? 1u : 0u;
       model_data.blind_low_output[i] = round_to_i64(std::ldexp(lo, kInternalFractionBits), "a blind band");
       model_data.blind_high_output[i] = round_to_i64(std::ldexp(hi, kInternalFractionBits), "a blind band");
     }
@@ -164,7 +153,7 @@ void more_golden_inputs(const Model& model, std::vector<Eigen::Vector3d>& v) {
   const auto& t = model_as<TableModel>(model);
   for (int i = 0; i < 3; ++i) {
     double lo = 0, hi = 0;
-    if (!blind_band(t.axis(i), &lo, &hi)) continue;
+    if (!blind_band_outputs(t.axis(i), &lo, &hi)) continue;
     Eigen::Vector3d x = t.bias_dps();
     x[i] = 0.5 * (lo + hi);
     v.push_back(x);

@@ -42,14 +42,7 @@ TableModel::TableModel(const Eigen::Vector3d& b, const Eigen::Matrix3d& K, std::
     k->m.output_dps[i] = k->output[static_cast<std::size_t>(i)].data();
     k->m.rate_dps[i] = k->rate[static_cast<std::size_t>(i)].data();
     k->m.knots[i] = static_cast<unsigned>(a.output_dps.size());
-    // The blind band: from the first zero-rate knot to the last of its run.
-    const auto first = std::find(a.rate_dps.begin(), a.rate_dps.end(), 0.0);
-    if (a.blind_band_dps > 0 && first != a.rate_dps.end()) {
-      const auto last = std::find_if(first, a.rate_dps.end(), [](double r) { return r != 0.0; }) - 1;
-      k->m.has_blind[i] = 1u;
-      k->m.blind_low_output_dps[i] = a.output_dps[static_cast<std::size_t>(first - a.rate_dps.begin())];
-      k->m.blind_high_output_dps[i] = a.output_dps[static_cast<std::size_t>(last - a.rate_dps.begin())];
-    }
+    k->m.has_blind[i] = blind_band_outputs(a, &k->m.blind_low_output_dps[i], &k->m.blind_high_output_dps[i]) ? 1u : 0u;
   }
   kernel_ = std::move(k);
 }
@@ -60,15 +53,19 @@ std::size_t TableModel::parameter_count() const {
   return n;
 }
 
-bool TableModel::blind(int i, double y) const {
-  // The blind band is the segment between the two zero-rate knots the fit split the zero knot into.
-  const AxisTable& a = axes_[static_cast<std::size_t>(i)];
+bool blind_band_outputs(const AxisTable& a, double* low, double* high) {
   if (a.blind_band_dps <= 0) return false;
   const auto first = std::find(a.rate_dps.begin(), a.rate_dps.end(), 0.0);
   if (first == a.rate_dps.end()) return false;
   const auto last = std::find_if(first, a.rate_dps.end(), [](double r) { return r != 0.0; }) - 1;
-  return y >= a.output_dps[static_cast<std::size_t>(first - a.rate_dps.begin())] &&
-         y <= a.output_dps[static_cast<std::size_t>(last - a.rate_dps.begin())];
+  *low = a.output_dps[static_cast<std::size_t>(first - a.rate_dps.begin())];
+  *high = a.output_dps[static_cast<std::size_t>(last - a.rate_dps.begin())];
+  return true;
+}
+
+bool TableModel::blind(int i, double y) const {
+  const auto& m = kernel_->m;
+  return m.has_blind[i] != 0u && y >= m.blind_low_output_dps[i] && y <= m.blind_high_output_dps[i];
 }
 
 bool TableModel::reports_blind() const {

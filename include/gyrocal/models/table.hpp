@@ -22,6 +22,10 @@ struct AxisTable {
   double blind_band_dps = 0;                     // outputs within this of the zero-rate output map to 0
 };
 
+// The outputs of an axis's blind band, from its first zero-rate knot to the last of their run (the
+// fit splits the zero knot in two); false when the axis has none.
+bool blind_band_outputs(const AxisTable& axis, double* low_dps, double* high_dps);
+
 class TableModel final : public Model {
  public:
   TableModel(const Eigen::Vector3d& bias_dps, const Eigen::Matrix3d& K, std::array<AxisTable, 3> axes);
