@@ -65,7 +65,8 @@ add_library(gyrocal
   src/core/builtin_data.cpp src/core/sha256.cpp src/core/lm.cpp
   src/plan/series.cpp src/plan/plan.cpp src/plan/procedure.cpp
   src/log/rate_log.cpp src/log/timing.cpp src/log/csv_parse.cpp src/log/read_log.cpp src/log/write_log.cpp
-  src/log/binary_common.cpp src/log/ulog.cpp src/log/dataflash.cpp src/log/rosbag1.cpp src/log/rosbag2.cpp src/log/mcap.cpp
+  src/log/log_format.cpp src/log/byte_file.cpp src/log/sample_sink.cpp src/log/decompress.cpp src/log/chunk_queue.cpp
+  src/log/crc32.cpp src/log/ros_imu.cpp src/log/ulog.cpp src/log/dataflash.cpp src/log/rosbag1.cpp src/log/rosbag2.cpp src/log/mcap.cpp
   src/sim/device.cpp src/sim/simulate.cpp src/sim/handheld.cpp
   src/segment/plan_alignment.cpp src/segment/plateau.cpp src/segment/segment.cpp src/segment/static_detect.cpp
   src/models/model.cpp src/models/linear.cpp src/models/asymmetric.cpp src/models/polynomial.cpp

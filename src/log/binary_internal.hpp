@@ -10,6 +10,8 @@
 #include <cstring>
 #include <functional>
 #include <memory>
+#include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -152,27 +154,67 @@ class SampleSink {
 // "file: byte offset N: message".
 [[noreturn]] void throw_at_offset(const std::string& path, std::uint64_t offset, const std::string& message);
 
-// Decompressors: the whole of `in` into exactly `size` bytes, or an Error naming `where`.
+// Where a reader is in a file, for its messages: "path: byte offset N: ...".
+struct Where {
+  std::string_view path;
+  std::uint64_t offset = 0;
+  [[noreturn]] void fail(const std::string& message) const;
+};
+
+// A chunk's compression, as the formats name it (ROS 1 bags: none, bz2, lz4; MCAP: "", lz4, zstd).
+enum class Compression { none, bz2, lz4, zstd };
+// The compression `name` names (both "" and "none" are none), or nullopt for a name none of them is.
+std::optional<Compression> compression_named(std::string_view name);
+// The whole of `in` decompressed into exactly `size` bytes in `out`, or an Error naming `where`.
 // Compressed blocks claiming more than kMaxChunkBytes are refused before anything is allocated.
+// With Compression::none, `out` is a copy of `in`, which must hold `size` bytes.
 inline constexpr std::size_t kMaxChunkBytes = std::size_t(512) << 20;
-void decompress_bz2(const std::uint8_t* in,
-                    std::size_t n,
-                    std::vector<std::uint8_t>& out,
-                    std::size_t size,
-                    const std::string& path,
-                    std::uint64_t offset);
-void decompress_lz4_frame(const std::uint8_t* in,
-                          std::size_t n,
-                          std::vector<std::uint8_t>& out,
-                          std::size_t size,
-                          const std::string& path,
-                          std::uint64_t offset);
-void decompress_zstd(const std::uint8_t* in,
-                     std::size_t n,
-                     std::vector<std::uint8_t>& out,
-                     std::size_t size,
-                     const std::string& path,
-                     std::uint64_t offset);
+void decompress(Compression compression,
+                std::span<const std::uint8_t> in,
+                std::size_t size,
+                std::vector<std::uint8_t>& out,
+                const Where& where);
+
+// Bounds-checked reads, little-endian, from a record's bytes. A read past the end gives 0 (or an
+// empty view) and clears ok(); every later read does the same, so a record is read whole and
+// checked once at the end.
+class ByteCursor {
+ public:
+  ByteCursor(const std::uint8_t* p, std::size_t n) : p_(p), n_(n) {}
+  template <typename T>
+  T get() {
+    if (n_ - at_ < sizeof(T)) return stop(T{});
+    const T v = load_le<T>(p_ + at_);
+    at_ += sizeof(T);
+    return v;
+  }
+  std::uint8_t u8() { return get<std::uint8_t>(); }
+  std::uint16_t u16() { return get<std::uint16_t>(); }
+  std::uint32_t u32() { return get<std::uint32_t>(); }
+  std::uint64_t u64() { return get<std::uint64_t>(); }
+  std::string_view bytes(std::size_t len) {
+    if (n_ - at_ < len) return stop(std::string_view{});
+    const std::string_view v(reinterpret_cast<const char*>(p_ + at_), len);
+    at_ += len;
+    return v;
+  }
+  std::string_view string() { return bytes(u32()); }  // a uint32 length, then the bytes
+  bool ok() const { return ok_; }
+  std::size_t offset() const { return at_; }  // of the next read, from the start
+  std::size_t left() const { return n_ - at_; }
+  const std::uint8_t* here() const { return p_ + at_; }
+
+ private:
+  const std::uint8_t* p_;
+  std::size_t n_, at_ = 0;
+  bool ok_ = true;
+  template <typename T>
+  T stop(T v) {
+    ok_ = false;
+    at_ = n_;
+    return v;
+  }
+};
 
 // A sensor_msgs/Imu message, decoded.
 struct ImuMessage {
@@ -196,7 +238,7 @@ enum class JobKind { record, chunk };
 // CRC checked) apart from it, so that several chunks unpack on several cores at once.
 struct ChunkJob {
   std::vector<std::uint8_t> bytes;  // as read; after unpack_chunks, the uncompressed records
-  std::string compression;          // "" or "none", "bz2", "lz4", "zstd"
+  Compression compression = Compression::none;
   std::size_t size = 0;             // uncompressed
   std::uint32_t crc = 0;            // CRC-32 of the uncompressed bytes; 0: not checked
   std::uint64_t offset = 0;         // of the chunk's record in the file, for messages
@@ -238,15 +280,22 @@ class ChunkQueue {
   bool ended_ = false;
 };
 
-// What the readers of one file share: the file, the sink, the columns, and next() as a loop of
-// step() (one record or sample; false at the end) until the block is full, then finish().
-class FileReader : public ImuStream {
+// The words a reader's messages use: what the file is to its user ("log", "bag", "file"), what
+// it is made of ("message", "record"), and where a topic's messages were looked for.
+struct ReaderWords {
+  const char* container = "file";
+  const char* unit = "record";
+  const char* searched = "the file";
+};
+
+// What every sample reader shares: the sink, the columns, next() as a loop of step() (one record
+// or sample; false at the end) until the block is full, then finish(); and the one wording of its
+// errors, of a file cut short and of the end.
+class SinkStream : public ImuStream {
  public:
-  FileReader(const std::string& path, const LogReadOptions& options, StreamColumns columns = {})
-      : file_(path), options_(options), sink_(path, columns), names_(columns.names()) {}
+  SinkStream(const std::string& path, const LogReadOptions& options, StreamColumns columns, ReaderWords words)
+      : path_(path), options_(options), sink_(path, columns), names_(columns.names()), words_(words) {}
   const std::vector<std::string>& names() const override { return names_; }
-  std::size_t bytes_read() const override { return file_.bytes_read(); }
-  std::size_t file_size() const override { return static_cast<std::size_t>(file_.size()); }
   bool next(RateLog& block) override {
     if (done_) return false;
     sink_.begin(block, names_, append_mode);
@@ -261,23 +310,49 @@ class FileReader : public ImuStream {
 
  protected:
   virtual bool step() = 0;
-  virtual void finish() = 0;
-  ByteFile& file() { return file_; }
-  const ByteFile& file() const { return file_; }
+  // At the end: no sample is an error ("the topic has no messages in ..."), else "read N Imu
+  // messages" is said.
+  virtual void finish();
+  // "path: byte offset `at`: what".
+  [[noreturn]] void fail(std::uint64_t at, const std::string& what) const { Where{path_, at}.fail(what); }
+  // The warning of a file that ends inside `what` (which starts at byte offset `at`, when given):
+  // what was read up to there is kept.
+  void warn_cut(std::uint64_t file_size, std::optional<std::uint64_t> at, const std::string& what) const;
+  const std::string& path() const { return path_; }
   const LogReadOptions& options() const { return options_; }
   SampleSink& sink() { return sink_; }
   // The columns, once the stream is chosen (before the first next()).
   void set_columns(StreamColumns columns) {
-    sink_ = SampleSink(file_.path(), columns);
+    sink_ = SampleSink(path_, columns);
     names_ = columns.names();
   }
 
  private:
-  ByteFile file_;
+  std::string path_;
   LogReadOptions options_;
   SampleSink sink_;
   std::vector<std::string> names_;
+  ReaderWords words_;
   bool done_ = false;
+};
+
+// A sample reader of one file read front to back through a ByteFile.
+class FileReader : public SinkStream {
+ public:
+  FileReader(const std::string& path, const LogReadOptions& options, StreamColumns columns, ReaderWords words)
+      : SinkStream(path, options, columns, words), file_(path) {}
+  std::size_t bytes_read() const override { return file_.bytes_read(); }
+  std::size_t file_size() const override { return static_cast<std::size_t>(file_.size()); }
+
+ protected:
+  ByteFile& file() { return file_; }
+  const ByteFile& file() const { return file_; }
+  void warn_cut(std::optional<std::uint64_t> at, const std::string& what) const {
+    SinkStream::warn_cut(file_.size(), at, what);
+  }
+
+ private:
+  ByteFile file_;
 };
 
 // A reader of chunks whose messages are decoded where the chunks are unpacked (ROS 1 bags, MCAP):

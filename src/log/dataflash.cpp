@@ -141,7 +141,7 @@ struct MessageFormat {
 
 class DataFlashStream final : public FileReader {
  public:
-  DataFlashStream(const std::string& path, const LogReadOptions& read_options) : FileReader(path, read_options) {
+  DataFlashStream(const std::string& path, const LogReadOptions& read_options) : FileReader(path, read_options, {}, {"log", "record", "the log"}) {
     name_ = read_options.topic.empty() ? "IMU" : read_options.topic;
     if (name_ != "IMU" && name_ != "IMU2" && name_ != "IMU3" && name_ != "GYR")
       throw Error(
@@ -187,7 +187,7 @@ class DataFlashStream final : public FileReader {
   std::uint64_t skipped_ = 0, first_skip_ = 0;
   bool units_checked_ = false;
 
-  [[noreturn]] void fail(const std::string& what) const { throw_at_offset(file().path(), record_offset_, what); }
+  [[noreturn]] void fail(const std::string& what) const { FileReader::fail(record_offset_, what); }
 
   // Finds the next record head of a known type from the current offset, counting what it skips.
   bool resync() {
@@ -324,7 +324,7 @@ class DataFlashStream final : public FileReader {
     const auto ids = unit_ids_.find(type);
     if (ids == unit_ids_.end()) {
       notify(options(), fmt::format("{}: the log has no FMTU units for {}: rad/s and m/s^2 as ArduPilot documents them",
-                                    file().path(), f.name));
+                                    path(), f.name));
       return;
     }
     const std::size_t g = static_cast<std::size_t>(gyro);
@@ -364,16 +364,12 @@ class DataFlashStream final : public FileReader {
     sink().add(value(f, p, t) / 1e6, g, a, temp, [&] { return fmt::format("byte offset {} ({} record)", at, name); });
   }
 
-  void truncated(const std::string& what) {
-    notify(options(), fmt::format("{}: warning: the log ends at byte offset {} inside {} (a recording cut short): "
-                                  "read up to the last whole record",
-                                  file().path(), file().size(), what));
-  }
+  void truncated(const std::string& what) const { warn_cut(std::nullopt, what); }
 
   void finish() override {
     for (std::size_t type = 0; type < 256; ++type)
       if (formats_[type] && type_counts_[type]) counts_[formats_[type]->name] += type_counts_[type];
-    const std::string& path = file().path();
+    const std::string& path = SinkStream::path();
     if (skipped_)
       notify(options(), fmt::format("{}: warning: skipped {} bytes that are not records, the first at byte offset {} "
                                     "(a corrupt or erased stretch of the log)",

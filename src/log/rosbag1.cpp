@@ -92,6 +92,53 @@ bool scan_fields(const std::uint8_t* p, std::size_t n, MessageFields& m) {
   return true;
 }
 
+// One record of an unpacked chunk: the three fields a message is read by, its header and its data.
+struct ChunkRecord {
+  MessageFields fields;
+  const std::uint8_t* header = nullptr;
+  std::uint32_t header_bytes = 0;
+  const std::uint8_t* data = nullptr;
+  std::uint32_t data_bytes = 0;
+  std::size_t start = 0;  // its first byte in the chunk
+};
+
+// The records of an unpacked chunk, in order: visit(record) for each. A visit that returns an
+// error (what is wrong with the record) stops the walk. A record that runs past the end of a chunk
+// the file's end cut short (`cut`) ends it quietly (the cut was warned of); in any other chunk its
+// length is corrupt. The error that stopped it, as "in the chunk, at byte N of its M uncompressed
+// bytes: what", or empty. Both passes walk chunks with it.
+template <typename Visit>
+std::string for_each_record(const std::vector<std::uint8_t>& c, bool cut, Visit&& visit) {
+  ByteCursor r(c.data(), c.size());
+  while (r.left() > 0) {
+    ChunkRecord k;
+    k.start = r.offset();
+    auto bad = [&](const std::string& what) {
+      return fmt::format("in the chunk, at byte {} of its {} uncompressed bytes: {}", k.start, c.size(), what);
+    };
+    const auto past_end = [&](const std::string& what) {
+      return cut ? std::string() : bad(what + " runs past the end of the chunk: a corrupt record length");
+    };
+    k.header_bytes = r.u32();
+    if (!r.ok()) return past_end("a record's header length");
+    k.header = r.here();
+    if (r.bytes(k.header_bytes).size() != k.header_bytes) return past_end("a record header");
+    if (!scan_fields(k.header, k.header_bytes, k.fields)) {
+      Header h;
+      const std::string e = parse_header(k.header, k.header_bytes, h);
+      return bad("record header: " + (e.empty() ? std::string("malformed") : e));
+    }
+    k.data_bytes = r.u32();
+    if (!r.ok()) return past_end("a record's data length");
+    k.data = r.here();
+    if (r.bytes(k.data_bytes).size() != k.data_bytes)
+      return past_end(fmt::format("a record of {} bytes", k.data_bytes));
+    if (k.fields.op == 0) return bad("a record without op");
+    if (const std::string e = visit(k); !e.empty()) return bad(e);
+  }
+  return {};
+}
+
 template <typename T>
 std::optional<T> field_value(const Header& h, std::string_view name) {
   const auto v = h.get(name);
@@ -106,7 +153,7 @@ struct Connection {
 class RosBag1Stream final : public ChunkFileReader {
  public:
   RosBag1Stream(const std::string& path, const LogReadOptions& read_options)
-      : ChunkFileReader(path, read_options, {true, false}) {
+      : ChunkFileReader(path, read_options, {true, false}, {"bag", "record", "the bag's chunks"}) {
     file().skip(kMagicBytes);
     Header h;
     std::vector<std::uint8_t> data;
@@ -136,14 +183,9 @@ class RosBag1Stream final : public ChunkFileReader {
   std::map<std::uint32_t, Connection> connections_;
   std::map<std::uint32_t, std::size_t> counts_;  // messages per connection, from the chunk infos
   std::set<std::uint32_t> selected_;
-  ChunkQueue queue_{file().path(), options().threads};
-  std::vector<std::uint8_t> chunk_;  // the records of the chunk being read
-  std::uint64_t chunk_offset_ = 0;
-  bool chunk_cut_ = false;
+  ChunkQueue queue_{path(), options().threads};
   bool stopped_ = false;
-  ImuClock clock_{file().path(), "the bag's record time"};
-
-  [[noreturn]] void fail(std::uint64_t at, const std::string& what) const { throw_at_offset(file().path(), at, what); }
+  ImuClock clock_{path(), "the bag's record time"};
 
   static std::uint8_t op_of(const Header& h) {
     const auto op = h.get("op");
@@ -157,14 +199,14 @@ class RosBag1Stream final : public ChunkFileReader {
     if (cut) *cut = false;
     const std::uint8_t* p = file().need(4);
     if (!p) {
-      if (file().available()) truncated(at, "a record's header length");
+      if (file().available()) warn_cut(at, "a record's header length");
       return false;
     }
     const std::uint32_t hlen = load_le<std::uint32_t>(p);
     if (hlen > kMaxHeaderBytes) fail(at, fmt::format("a record header of {} bytes: expected a few hundred", hlen));
     p = file().need(4 + std::size_t(hlen) + 4);
     if (!p) {
-      truncated(at, "a record header");
+      warn_cut(at, "a record header");
       return false;
     }
     if (const std::string e = parse_header(p + 4, hlen, h); !e.empty()) fail(at, "record header: " + e);
@@ -180,7 +222,7 @@ class RosBag1Stream final : public ChunkFileReader {
                            "a corrupt record length",
                            dlen, op_of(h), index_pos_));
     if (have < dlen) {
-      truncated(at, fmt::format("a record of {} bytes (op 0x{:02x})", dlen, op_of(h)));
+      warn_cut(at, fmt::format("a record of {} bytes (op 0x{:02x})", dlen, op_of(h)));
       if (cut && op_of(h) == kOpChunk) {
         const std::uint8_t* d = file().need(have);
         data.assign(d, d + have);
@@ -194,12 +236,6 @@ class RosBag1Stream final : public ChunkFileReader {
     data.assign(d, d + dlen);
     file().skip(dlen);
     return true;
-  }
-
-  void truncated(std::uint64_t at, const std::string& what) {
-    notify(options(), fmt::format("{}: warning: the bag ends at byte offset {} inside {} that starts at byte offset {} "
-                                  "(a recording cut short): read up to the last whole record",
-                                  file().path(), file().size(), what, at));
   }
 
   void connection(const Header& h, const std::uint8_t* data, std::size_t n, std::uint64_t at) {
@@ -232,6 +268,15 @@ class RosBag1Stream final : public ChunkFileReader {
     }
   }
 
+  // A ROS 1 bag's chunks name none, bz2 or lz4.
+  Compression chunk_compression(const Header& h, std::uint64_t at) const {
+    const std::string_view name = h.get("compression").value_or("");
+    const std::optional<Compression> kind = name.empty() ? std::nullopt : compression_named(name);
+    if (!kind || *kind == Compression::zstd)
+      fail(at, fmt::format("chunk compression '{}': expected none, bz2 or lz4", clipped(std::string(name))));
+    return *kind;
+  }
+
   // The next chunk from the file, as read (unpacked by the queue); connection records on the way
   // are taken in. False at the index or the end of the file.
   bool produce(ChunkJob& job) {
@@ -245,18 +290,17 @@ class RosBag1Stream final : public ChunkFileReader {
         continue;
       }
       if (op_of(h) != kOpChunk) continue;
-      job.compression = std::string(h.get("compression").value_or(""));
       const auto size = field_value<std::uint32_t>(h, "size");
       if (!size) fail(at, "a chunk record without its size field");
-      if (job.compression != "none" && job.compression != "bz2" && job.compression != "lz4")
-        fail(at, fmt::format("chunk compression '{}': expected none, bz2 or lz4", clipped(job.compression)));
-      if (job.compression == "none" && !cut && job.bytes.size() != *size)
+      job.compression = chunk_compression(h, at);
+      const bool plain = job.compression == Compression::none;
+      if (plain && !cut && job.bytes.size() != *size)
         fail(at, fmt::format("an uncompressed chunk of {} bytes that says it holds {}", job.bytes.size(), *size));
       if (cut) {
-        stopped_ = true;                       // nothing after it
-        if (job.compression != "none") break;  // a compressed chunk cut short cannot be read
+        stopped_ = true;      // nothing after it
+        if (!plain) break;  // a compressed chunk cut short cannot be read
       }
-      job.size = job.compression == "none" ? job.bytes.size() : *size;
+      job.size = plain ? job.bytes.size() : *size;
       job.offset = at;
       job.kind = JobKind::chunk;
       job.cut = cut;
@@ -273,110 +317,44 @@ class RosBag1Stream final : public ChunkFileReader {
   }
 
   // The selected messages of an unpacked chunk (on a worker: it reads only what choose() fixed).
-  // A record that cannot be read ends it with its message; a record cut off by the end of the file
-  // ends it quietly.
+  // A record that cannot be read ends it with its message.
   void decode_chunk(ChunkJob& j) const {
-    const std::vector<std::uint8_t>& c = j.bytes;
-    std::size_t pos = 0;
-    j.decoded.reserve(c.size() / 320 + 1);  // a sensor_msgs/Imu record is over 320 bytes
-    while (pos < c.size()) {
-      const std::size_t start = pos;
-      auto bad = [&](const std::string& what) {
-        j.decode_error = fmt::format("{}: byte offset {}: in the chunk, at byte {} of its {} uncompressed bytes: {}",
-                                     file().path(), j.offset, start, c.size(), what);
-      };
-      // A record that runs past the chunk ends a chunk the file's end cut short, quietly (the
-      // cut was warned of); in any other chunk its length is corrupt.
-      const auto past_end = [&](const char* what) {
-        if (!j.cut) bad(fmt::format("{} runs past the end of the chunk: a corrupt record length", what));
-      };
-      if (c.size() - pos < 4) return past_end("a record's header length");
-      const std::uint32_t hlen = load_le<std::uint32_t>(c.data() + pos);
-      if (hlen > c.size() - pos - 4) return past_end("a record header");
-      const std::uint8_t* header = c.data() + pos + 4;
-      MessageFields fields;
-      if (!scan_fields(header, hlen, fields)) {
-        Header h;
-        const std::string e = parse_header(header, hlen, h);
-        return bad("record header: " + (e.empty() ? std::string("malformed") : e));
-      }
-      pos += 4 + std::size_t(hlen);
-      if (c.size() - pos < 4) return past_end("a record's data length");
-      const std::uint32_t dlen = load_le<std::uint32_t>(c.data() + pos);
-      pos += 4;
-      if (dlen > c.size() - pos) return past_end(fmt::format("a record of {} bytes", dlen).c_str());
-      const std::uint8_t* d = c.data() + pos;
-      pos += dlen;
-      if (fields.op == 0) return bad("a record without op");
-      if (fields.op != kOpMessage) continue;
-      if (!fields.conn) return bad("a message record without conn");
-      if (!selected_.count(*fields.conn)) continue;
+    j.decoded.reserve(j.bytes.size() / 320 + 1);  // a sensor_msgs/Imu record is over 320 bytes
+    const std::string e = for_each_record(j.bytes, j.cut, [&](const ChunkRecord& k) {
+      if (k.fields.op != kOpMessage) return std::string();
+      if (!k.fields.conn) return std::string("a message record without conn");
+      if (!selected_.count(*k.fields.conn)) return std::string();
       DecodedImu m;
-      m.pos = start;
-      m.record_time_ns = fields.time ? (*fields.time & 0xffffffffu) * 1000000000u + (*fields.time >> 32) : kNoTime;
+      m.pos = k.start;
+      const std::optional<std::uint64_t>& time = k.fields.time;
+      m.record_time_ns = time ? (*time & 0xffffffffu) * 1000000000u + (*time >> 32) : kNoTime;
       std::string error;
-      if (!decode_ros1_imu(d, dlen, m.m, error)) {
-        j.decode_error = fmt::format("{}: byte offset {} (chunk), byte {} in it (an Imu message): {}", file().path(),
-                                     j.offset, start, error);
-        return;
-      }
+      if (!decode_ros1_imu(k.data, k.data_bytes, m.m, error)) return "an Imu message: " + error;
       j.decoded.push_back(m);
+      return std::string();
+    });
+    if (!e.empty()) {
+      j.decode_error = fmt::format("{}: byte offset {}: {}", path(), j.offset, e);
+      return;
     }
     j.bytes = {};  // the samples are all that is needed now
   }
 
-  bool next_chunk() {
-    ChunkJob* job = queue_.next([this](ChunkJob& j) { return produce(j); });
-    if (!job) return false;
-    chunk_.swap(job->bytes);
-    chunk_offset_ = job->offset;
-    chunk_cut_ = job->cut;
-    return true;
-  }
-
-  // The connection records of a chunk (the first pass of a bag without an index). Only a chunk the
-  // end of the file cut short may end inside a record.
-  void inner_records(const std::vector<std::uint8_t>& c, std::uint64_t at, bool cut) {
-    Header h;
-    std::size_t pos = 0;
-    while (pos < c.size()) {
-      const std::size_t start = pos;
-      auto bad = [&](const std::string& what) {
-        fail(at, fmt::format("in the chunk, at byte {} of its {} uncompressed bytes: {}", start, c.size(), what));
-      };
-      const auto past_end = [&](const char* what) {
-        if (!cut) bad(std::string(what) + " runs past the end of the chunk: a corrupt record length");
-      };
-      if (c.size() - pos < 4) return past_end("a record's header length");
-      const std::uint32_t hlen = load_le<std::uint32_t>(c.data() + pos);
-      if (hlen > c.size() - pos - 4) return past_end("a record header");
-      const std::uint8_t* header = c.data() + pos + 4;
-      MessageFields fields;
-      if (!scan_fields(header, hlen, fields)) {
-        const std::string e = parse_header(header, hlen, h);
-        bad("record header: " + (e.empty() ? std::string("malformed") : e));
-      }
-      pos += 4 + std::size_t(hlen);
-      if (c.size() - pos < 4) return past_end("a record's data length");
-      const std::uint32_t dlen = load_le<std::uint32_t>(c.data() + pos);
-      pos += 4;
-      if (dlen > c.size() - pos) return past_end("a record's data");
-      const std::uint8_t* d = c.data() + pos;
-      pos += dlen;
-      const std::uint8_t op = fields.op;
-      if (op == kOpConnection) {
-        if (const std::string e = parse_header(header, hlen, h); !e.empty()) bad("record header: " + e);
-        connection(h, d, dlen, at);
-      } else if (op == 0) {
-        bad("a record without op");
-      }
-    }
-  }
-
+  // The first pass of a bag without an index: the connection records of its chunks.
   void scan_connections() {
-    while (next_chunk()) inner_records(chunk_, chunk_offset_, chunk_cut_);
+    while (ChunkJob* job = queue_.next([this](ChunkJob& j) { return produce(j); })) {
+      const std::uint64_t at = job->offset;
+      const std::string e = for_each_record(job->bytes, job->cut, [&](const ChunkRecord& k) {
+        if (k.fields.op != kOpConnection) return std::string();
+        Header h;
+        if (const std::string why = parse_header(k.header, k.header_bytes, h); !why.empty())
+          return "record header: " + why;
+        connection(h, k.data, k.data_bytes, at);
+        return std::string();
+      });
+      if (!e.empty()) fail(at, e);
+    }
     queue_.reset();
-    chunk_.clear();
     stopped_ = false;
   }
 
@@ -390,7 +368,7 @@ class RosBag1Stream final : public ChunkFileReader {
       }
       topics[index[c.topic]].messages += counts_.count(id) ? counts_[id] : 0;
     }
-    const std::size_t k = choose_imu_topic(topics, options().topic, "sensor_msgs/Imu", file().path(), options());
+    const std::size_t k = choose_imu_topic(topics, options().topic, "sensor_msgs/Imu", path(), options());
     set_topic(topics[k].name, true);
     for (const auto& [id, c] : connections_)
       if (c.topic == topics[k].name) {
@@ -398,7 +376,7 @@ class RosBag1Stream final : public ChunkFileReader {
           throw Error(
               fmt::format("{}: topic {}: sensor_msgs/Imu with MD5 sum {}, expected {} (a different "
                           "definition of the message)",
-                          file().path(), clipped(c.topic, 200), clipped(c.md5), kImuMd5));
+                          path(), clipped(c.topic, 200), clipped(c.md5), kImuMd5));
         selected_.insert(id);
       }
   }
@@ -410,12 +388,6 @@ class RosBag1Stream final : public ChunkFileReader {
     auto where = [&] { return fmt::format("byte offset {} (chunk), byte {} in it (an Imu message)", at, d.pos); };
     clock_.add(sink(), d.m, d.record_time_ns == kNoTime ? -1 : static_cast<std::int64_t>(d.record_time_ns), options(),
                where);
-  }
-
-  void finish() override {
-    if (sink().total() == 0)
-      throw Error(fmt::format("{}: the topic has no messages in the bag's chunks", file().path()));
-    notify(options(), fmt::format("{}: read {} Imu messages", file().path(), sink().total()));
   }
 };
 

@@ -123,10 +123,10 @@ class Statement {
   sqlite3_stmt* stmt_ = nullptr;
 };
 
-class SqliteStream final : public ImuStream {
+class SqliteStream final : public SinkStream {
  public:
   SqliteStream(const std::string& path, const LogReadOptions& options)
-      : path_(path), options_(options), sink_(path, {true, false}), names_(StreamColumns{true, false}.names()) {
+      : SinkStream(path, options, {true, false}, {"bag", "record", "the bag"}) {
     struct stat st {};
     if (::stat(path.c_str(), &st) != 0) throw_at(path, 0, "cannot open for reading: no such file");
     if (!S_ISREG(st.st_mode))
@@ -187,7 +187,6 @@ class SqliteStream final : public ImuStream {
       ids_done_ = true;
   }
 
-  const std::vector<std::string>& names() const override { return names_; }
   std::size_t bytes_read() const override {
     if (ids_done_ || last_id_ <= first_id_) return ids_done_ ? size_ : 0;
     const double done = (static_cast<double>(next_id_) - static_cast<double>(first_id_)) /
@@ -196,33 +195,26 @@ class SqliteStream final : public ImuStream {
   }
   std::size_t file_size() const override { return size_; }
 
-  bool next(RateLog& block) override {
-    if (done_) return false;
-    sink_.begin(block, names_, append_mode);
-    while (!sink_.full()) {
+ private:
+  // One message into the block, or the next batch of id ranges read; false after the last.
+  bool step() override {
+    while (true) {
       if (job_ < jobs_.size()) {
         Job& j = jobs_[job_];
         if (row_ < j.rows.size()) {
           add(j.rows[row_++]);
-          continue;
+          return true;
         }
-        if (!j.error.empty()) throw Error(fmt::format("{}: {}", path_, j.error));
+        if (!j.error.empty()) throw Error(fmt::format("{}: {}", path(), j.error));
         ++job_;
         row_ = 0;
         continue;
       }
-      if (ids_done_) {
-        done_ = true;
-        if (sink_.total() == 0) throw Error(fmt::format("{}: the topic has no messages in the bag", path_));
-        notify(options_, fmt::format("{}: read {} Imu messages", path_, sink_.total()));
-        break;
-      }
+      if (ids_done_) return false;
       run_batch();
     }
-    return sink_.rows() > 0;
   }
 
- private:
   // The messages of a range of ids, read and decoded on its own connection.
   struct Row {
     std::int64_t id = 0, receive_ns = 0;
@@ -243,7 +235,7 @@ class SqliteStream final : public ImuStream {
     // The batch starts at the next id there is, so that sparse ids (a gap of any size) cost one
     // lookup in the rowid tree, not a walk through empty ranges.
     if (!next_id_query_)
-      next_id_query_ = std::make_unique<Statement>(db_.get(), "SELECT min(id) FROM messages WHERE id >= ?", path_);
+      next_id_query_ = std::make_unique<Statement>(db_.get(), "SELECT min(id) FROM messages WHERE id >= ?", path());
     sqlite3_stmt* q = next_id_query_->get();
     sqlite3_reset(q);
     sqlite3_bind_int64(q, 1, next_id_);
@@ -256,9 +248,9 @@ class SqliteStream final : public ImuStream {
     const std::int64_t id = sqlite3_column_int64(q, 0);
     if (sqlite3_column_type(q, 0) != SQLITE_INTEGER || id < next_id_)
       throw Error(
-          fmt::format("{}: messages.id does not go on from {}: expected integer ids in order", path_, next_id_));
+          fmt::format("{}: messages.id does not go on from {}: expected integer ids in order", path(), next_id_));
     next_id_ = id;
-    const std::size_t count = 2 * std::size_t(thread_count(options_.threads));
+    const std::size_t count = 2 * std::size_t(thread_count(options().threads));
     jobs_.assign(count, {});
     std::size_t used = 0;
     for (Job& j : jobs_) {
@@ -276,7 +268,7 @@ class SqliteStream final : public ImuStream {
     }
     jobs_.resize(used);
     while (readers_.size() < used) readers_.emplace_back(open_reader());
-    parallel_for(used, options_.threads, [&](std::size_t k) { read_job(*readers_[k], jobs_[k], topic_id_); });
+    parallel_for(used, options().threads, [&](std::size_t k) { read_job(*readers_[k], jobs_[k], topic_id_); });
     job_ = row_ = 0;
   }
 
@@ -285,7 +277,7 @@ class SqliteStream final : public ImuStream {
     r->db = open_db(db_path(), !copy_);
     r->query = std::make_unique<Statement>(
         r->db.get(), "SELECT id, timestamp, data FROM messages WHERE id >= ? AND id <= ? AND topic_id = ? ORDER BY id",
-        path_);
+        path());
     return r;
   }
 
@@ -315,38 +307,34 @@ class SqliteStream final : public ImuStream {
   }
 
   void add(const Row& r) {
-    clock_.add(sink_, r.m, r.receive_ns, options_, [&] { return fmt::format("messages.id {}", r.id); });
+    clock_.add(sink(), r.m, r.receive_ns, options(), [&] { return fmt::format("messages.id {}", r.id); });
   }
 
-  const std::string& db_path() const { return copy_ ? copy_->path() : path_; }
+  const std::string& db_path() const { return copy_ ? copy_->path() : path(); }
 
   // rosbag2's schema (rosbag2_storage_sqlite3): topics and messages are tables, and messages.id is
   // the INTEGER PRIMARY KEY (so every id is an integer, walked in order through the rowid tree).
   void check_schema() {
     for (const char* table : {"topics", "messages"}) {
-      Statement q(db_.get(), "SELECT type FROM sqlite_master WHERE name = ?", path_);
+      Statement q(db_.get(), "SELECT type FROM sqlite_master WHERE name = ?", path());
       sqlite3_bind_text(q.get(), 1, table, -1, SQLITE_STATIC);
       const bool found = sqlite3_step(q.get()) == SQLITE_ROW;
       const auto* type = found ? sqlite3_column_text(q.get(), 0) : nullptr;
       if (!type || std::string_view(reinterpret_cast<const char*>(type)) != "table")
-        throw_at(path_, 0,
+        throw_at(path(), 0,
                  fmt::format("{} is {}: expected the table of a rosbag2 sqlite3 bag", table,
                              type ? "a " + clipped(reinterpret_cast<const char*>(type)) : "missing"));
     }
-    Statement pk(db_.get(), "SELECT upper(type), pk FROM pragma_table_info('messages') WHERE name = 'id'", path_);
+    Statement pk(db_.get(), "SELECT upper(type), pk FROM pragma_table_info('messages') WHERE name = 'id'", path());
     const bool found = sqlite3_step(pk.get()) == SQLITE_ROW;
     const auto* type = found ? sqlite3_column_text(pk.get(), 0) : nullptr;
     if (!type || std::string_view(reinterpret_cast<const char*>(type)) != "INTEGER" ||
         sqlite3_column_int(pk.get(), 1) != 1)
-      throw_at(path_, 0, "messages.id is not its INTEGER PRIMARY KEY: expected the table of a rosbag2 sqlite3 bag");
+      throw_at(path(), 0, "messages.id is not its INTEGER PRIMARY KEY: expected the table of a rosbag2 sqlite3 bag");
   }
 
  private:
   std::unique_ptr<WalCopy> copy_;  // before db_: removed after every connection to it is closed
-  std::string path_;
-  LogReadOptions options_;
-  SampleSink sink_;
-  std::vector<std::string> names_;
   Db db_;
   std::unique_ptr<Statement> next_id_query_;  // after db_: finalised before it is closed
   std::int64_t topic_id_ = 0, first_id_ = 0, next_id_ = 0, last_id_ = 0;
@@ -355,8 +343,7 @@ class SqliteStream final : public ImuStream {
   std::vector<Job> jobs_;
   std::size_t job_ = 0, row_ = 0;
   std::size_t size_ = 0;
-  ImuClock clock_{path_, "the bag's timestamp"};
-  bool done_ = false;
+  ImuClock clock_{path(), "the bag's timestamp"};
 };
 
 // A bag's folder: its storage files in the order of their split index (name_0, name_1, ...).

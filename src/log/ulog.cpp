@@ -122,7 +122,7 @@ const TopicInfo* topic_info(std::string_view name) {
 
 class ULogStream final : public FileReader {
  public:
-  ULogStream(const std::string& path, const LogReadOptions& read_options) : FileReader(path, read_options) {
+  ULogStream(const std::string& path, const LogReadOptions& read_options) : FileReader(path, read_options, {}, {"log", "message", "the log"}) {
     const std::uint8_t* h = file().need(16);
     if (!h) throw_at_offset(path, 0, "a ULog file of fewer than 16 bytes: expected its header");
     if (h[7] != 1) notify(options(), fmt::format("{}: ULog version {}, read as version 1", path, h[7]));
@@ -182,7 +182,7 @@ class ULogStream final : public FileReader {
   std::vector<PendingGyro> pending_;
 
   std::string where() const { return fmt::format("byte offset {} ('{}' message)", message_offset_, message_type_); }
-  [[noreturn]] void fail(const std::string& what) const { throw_at_offset(file().path(), message_offset_, what); }
+  [[noreturn]] void fail(const std::string& what) const { FileReader::fail(message_offset_, what); }
 
   // The next message's header and payload; false at the end of the file (a cut-off last message
   // is warned of). Within appended data, a message that would run past the next appended offset
@@ -224,11 +224,8 @@ class ULogStream final : public FileReader {
     return (c >= 0x20 && c < 0x7f) ? std::string(1, c) : fmt::format("\\x{:02x}", static_cast<unsigned char>(c));
   }
 
-  void truncated(const std::string& what) {
-    if (quiet_) return;
-    notify(options(), fmt::format("{}: warning: the log ends at byte offset {} inside {} (a recording cut short): "
-                                  "read up to the last whole message",
-                                  file().path(), file().size(), what));
+  void truncated(const std::string& what) const {
+    if (!quiet_) warn_cut(std::nullopt, what);
   }
 
   void read_definitions() {
@@ -325,7 +322,7 @@ class ULogStream final : public FileReader {
   }
 
   void choose() {
-    const std::string& path = file().path();
+    const std::string& path = SinkStream::path();
     auto defined = [&](std::string_view t) { return format_text_.count(std::string(t)) > 0; };
     std::string listing;
     for (const TopicInfo& t : kTopics)
@@ -597,8 +594,8 @@ class ULogStream final : public FileReader {
       throw Error(
           fmt::format("{}: sensor_accel instance {} is subscribed but never logged, and its ax,ay,az "
                       "columns cannot be filled",
-                      file().path(), instance_));
-    const std::string& path = file().path();
+                      path(), instance_));
+    const std::string& path = SinkStream::path();
     std::string instances;
     for (const auto& [key, count] : messages_)
       if (key.first == topic_) {

@@ -499,6 +499,83 @@ TEST(BinaryLogs, Crc32IsTheBytewiseDefinitionAtEveryLengthAndAlignment) {
           << n << " bytes at " << offset;
 }
 
+TEST(BinaryLogs, TheByteCursorStopsAtTheEndAndSaysSo) {
+  const std::uint8_t bytes[] = {1, 0, 2, 0, 0, 0, 3, 0, 0, 0, 'a', 'b', 'c', 9};
+  internal::ByteCursor r(bytes, sizeof bytes);
+  EXPECT_EQ(r.u16(), 1u);
+  EXPECT_EQ(r.u32(), 2u);
+  EXPECT_EQ(r.string(), "abc");
+  EXPECT_TRUE(r.ok());
+  EXPECT_EQ(r.offset(), 13u);
+  EXPECT_EQ(r.left(), 1u);
+  EXPECT_EQ(r.u16(), 0u);  // one byte left: past the end
+  EXPECT_FALSE(r.ok());
+  EXPECT_EQ(r.left(), 0u);
+  EXPECT_EQ(r.u8(), 0u);  // and stays there
+  EXPECT_FALSE(r.ok());
+  internal::ByteCursor s(bytes, sizeof bytes);
+  s.u16();
+  EXPECT_EQ(s.bytes(100), "");  // a length past the end
+  EXPECT_FALSE(s.ok());
+}
+
+TEST(BinaryLogs, OneDecompressorForEveryFormatsNames) {
+  using internal::Compression;
+  EXPECT_EQ(internal::compression_named(""), Compression::none);
+  EXPECT_EQ(internal::compression_named("none"), Compression::none);
+  EXPECT_EQ(internal::compression_named("bz2"), Compression::bz2);
+  EXPECT_EQ(internal::compression_named("lz4"), Compression::lz4);
+  EXPECT_EQ(internal::compression_named("zstd"), Compression::zstd);
+  EXPECT_FALSE(internal::compression_named("gzip").has_value());
+  const std::vector<std::uint8_t> junk(64, 0x5a);
+  std::vector<std::uint8_t> out;
+  const internal::Where where{"x.bag", 77};
+  internal::decompress(Compression::none, junk, junk.size(), out, where);
+  EXPECT_EQ(out, junk);
+  test::expect_error([&] { internal::decompress(Compression::none, junk, 65, out, where); },
+                     {"x.bag: byte offset 77: an uncompressed chunk of 64 bytes that says it holds 65"});
+  for (const Compression c : {Compression::bz2, Compression::lz4, Compression::zstd})
+    test::expect_error([&] { internal::decompress(c, junk, 1000, out, where); }, {"x.bag: byte offset 77: corrupt "});
+  test::expect_error([&] { internal::decompress(Compression::zstd, junk, std::size_t(1) << 40, out, where); },
+                     {"byte offset 77", "more than the 512 MiB a chunk may hold"});
+  // Each format takes the names its specification gives, and no other.
+  const auto s = test::imu_samples(50);
+  test::BagOptions bag;
+  bag.compression = "zstd";
+  test::expect_error([&] { read(write_temp("z.bag", test::rosbag1_file(s, bag))); },
+                     {"chunk compression 'zstd': expected none, bz2 or lz4"});
+  test::McapOptions mcap;
+  for (const char* name : {"bz2", "none"}) {
+    mcap.compression = name;
+    test::expect_error([&] { read(write_temp("b.mcap", test::mcap_file(s, mcap))); },
+                       {fmt::format("chunk compression '{}': expected none, lz4 or zstd", name)});
+  }
+}
+
+TEST(BinaryLogs, BothPassesOfABagReadItsChunksRecordsAlike) {
+  // A bag without its index is read twice (its connections, then its messages): a corrupt record
+  // inside a chunk is refused in the same words by either pass.
+  const auto s = test::imu_samples(100);
+  test::BagOptions o;
+  o.compression = "none";
+  for (const bool index : {true, false}) {
+    o.index = index;
+    std::string bag = test::rosbag1_file(s, o);
+    // The first record in the first chunk: its header length made too large for the chunk.
+    const std::size_t chunk = bag.find("compression=none");
+    const std::size_t data = chunk + std::strlen("compression=none") + 13 /* the size field */ + 4 /* data length */;
+    std::uint32_t hlen = 0;
+    std::memcpy(&hlen, bag.data() + data, 4);
+    ASSERT_GT(hlen, 0u);
+    ASSERT_LT(hlen, 1000u) << "the chunk's first record starts at " << data;
+    const std::uint32_t wrong = 0x7fffffffu;
+    std::memcpy(bag.data() + data, &wrong, 4);
+    SCOPED_TRACE(index ? "indexed" : "unindexed");
+    test::expect_error([&] { read(write_temp("c.bag", bag)); },
+                       {"in the chunk, at byte 0 of its", "a record header runs past the end of the chunk"});
+  }
+}
+
 TEST(BinaryLogs, FormatsAreToldByTheirBytesNotTheirNames) {
   const auto s = test::imu_samples(20);
   EXPECT_EQ(detect_log_format(write_temp("looks.csv", test::ulog_file(s))), LogFormat::ulog);
