@@ -64,7 +64,7 @@ add_library(gyrocal
   src/core/stats.cpp src/core/lsq.cpp src/core/parallel.cpp src/core/text.cpp src/core/csv_table.cpp src/core/text_table.cpp
   src/core/builtin_data.cpp src/core/sha256.cpp src/core/lm.cpp
   src/plan/series.cpp src/plan/plan.cpp src/plan/procedure.cpp
-  src/log/rate_log.cpp src/log/timing.cpp src/log/csv_parse.cpp src/log/read_log.cpp src/log/write_log.cpp
+  src/log/rate_log.cpp src/log/timing.cpp src/log/csv_parse.cpp src/log/csv_stream.cpp src/log/read_log.cpp src/log/write_log.cpp
   src/log/log_format.cpp src/log/byte_file.cpp src/log/sample_sink.cpp src/log/decompress.cpp src/log/chunk_queue.cpp
   src/log/crc32.cpp src/log/ros_imu.cpp src/log/ulog.cpp src/log/dataflash.cpp src/log/rosbag1.cpp src/log/rosbag2.cpp src/log/mcap.cpp
   src/sim/device.cpp src/sim/simulate.cpp src/sim/handheld.cpp

@@ -20,47 +20,9 @@
 #include "gyrocal/core/input_file.hpp"
 #include "gyrocal/log/log.hpp"
 
+#include "imu_stream.hpp"
+
 namespace gyrocal::internal {
-
-// One reader of one binary format: the columns it yields, then blocks of rows until the end.
-class ImuStream {
- public:
-  virtual ~ImuStream() = default;
-  virtual const std::vector<std::string>& names() const = 0;
-  // The next rows into block (in place of its rows, or after them once append_rows() was called);
-  // false at the end.
-  virtual bool next(RateLog& block) = 0;
-  virtual std::size_t bytes_read() const = 0;
-  virtual std::size_t file_size() const = 0;
-  // The stream read: a ULog topic, a DataFlash message, a bag's topic (a ROS topic name).
-  const std::string& topic() const { return topic_; }
-  bool ros_topic() const { return ros_; }
-  // From now on next() appends to the block it is given (a whole read, without copies); false
-  // when this stream cannot.
-  virtual bool append_rows() {
-    append_mode = true;
-    return true;
-  }
-
- protected:
-  bool append_mode = false;
-  void set_topic(std::string topic, bool ros) {
-    topic_ = std::move(topic);
-    ros_ = ros;
-  }
-
- private:
-  std::string topic_;
-  bool ros_ = false;
-};
-
-std::unique_ptr<ImuStream> open_ulog(const std::string& path, const LogReadOptions& options);
-std::unique_ptr<ImuStream> open_dataflash(const std::string& path, const LogReadOptions& options);
-std::unique_ptr<ImuStream> open_rosbag1(const std::string& path, const LogReadOptions& options);
-std::unique_ptr<ImuStream> open_rosbag2(const std::string& path, const LogReadOptions& options);  // .db3 or folder
-std::unique_ptr<ImuStream> open_mcap(const std::string& path, const LogReadOptions& options);
-// The reader of `format` (refusing counts' sensitivities, which only a CSV log can take).
-std::unique_ptr<ImuStream> open_imu_stream(const std::string& path, LogFormat format, const LogReadOptions& options);
 
 // Little-endian loads (every format here but big-endian CDR).
 template <typename T>
@@ -239,11 +201,11 @@ enum class JobKind { record, chunk };
 struct ChunkJob {
   std::vector<std::uint8_t> bytes;  // as read; after unpack_chunks, the uncompressed records
   Compression compression = Compression::none;
-  std::size_t size = 0;             // uncompressed
-  std::uint32_t crc = 0;            // CRC-32 of the uncompressed bytes; 0: not checked
-  std::uint64_t offset = 0;         // of the chunk's record in the file, for messages
-  JobKind kind = JobKind::record;   // a chunk, or another record passed along in order
-  bool cut = false;                 // the end of the file cuts it short: its last record may be partial
+  std::size_t size = 0;            // uncompressed
+  std::uint32_t crc = 0;           // CRC-32 of the uncompressed bytes; 0: not checked
+  std::uint64_t offset = 0;        // of the chunk's record in the file, for messages
+  JobKind kind = JobKind::record;  // a chunk, or another record passed along in order
+  bool cut = false;                // the end of the file cuts it short: its last record may be partial
   // What the reader's decoder made of the chunk's records, on the core that unpacked it: the
   // selected messages, then (when not empty) the error that stopped it, a whole message.
   std::vector<DecodedImu> decoded;

@@ -24,7 +24,8 @@ void unpack_chunks(std::vector<ChunkJob>& jobs, const std::string& path, const C
       if (job.crc != 0) {
         const std::uint32_t crc = crc32(out.data(), out.size());
         if (crc != job.crc)
-          where.fail(fmt::format("a corrupt chunk: its records' CRC-32 is {:08x}, the chunk says {:08x}", crc, job.crc));
+          where.fail(
+              fmt::format("a corrupt chunk: its records' CRC-32 is {:08x}, the chunk says {:08x}", crc, job.crc));
       }
       job.bytes.swap(out);
       if (decode) (*decode)(job);

@@ -10,6 +10,8 @@
 #include <utility>
 #include <vector>
 
+#include "gyrocal/log/log.hpp"
+
 namespace gyrocal::internal {
 
 struct Layout {
@@ -78,7 +80,20 @@ inline bool is_row_text(const char* q, const char* end) { return !(q == end || *
                                    std::size_t line_start,
                                    std::size_t line = 0);
 
-// Raw counts to deg/s: gx, gy, gz divided by lsb_per_dps (nothing when it is not > 0).
+// Parses the whole lines of [begin, end) into out's columns (which it sizes; out holds no rows
+// before), in `threads` parts at line boundaries, each straight into its place. first_line is the
+// file line of begin; last_t carries the previous row's time in and this text's last one out.
+// Returns the lines consumed.
+std::size_t parse_body(const char* begin,
+                       const char* end,
+                       const Layout& layout,
+                       unsigned threads,
+                       const std::string& source,
+                       std::size_t first_line,
+                       double& last_t,
+                       RateLog& out,
+                       const std::function<void(double)>* progress);
+
 // Raw counts to units: gx, gy, gz by gyro_lsb_per_dps, ax, ay, az by accel_lsb_per_g (to m/s^2).
 void scale_counts(std::vector<std::vector<double>>& columns,
                   const Layout& layout,

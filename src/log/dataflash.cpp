@@ -141,7 +141,8 @@ struct MessageFormat {
 
 class DataFlashStream final : public FileReader {
  public:
-  DataFlashStream(const std::string& path, const LogReadOptions& read_options) : FileReader(path, read_options, {}, {"log", "record", "the log"}) {
+  DataFlashStream(const std::string& path, const LogReadOptions& read_options)
+      : FileReader(path, read_options, {}, {"log", "record", "the log"}) {
     name_ = read_options.topic.empty() ? "IMU" : read_options.topic;
     if (name_ != "IMU" && name_ != "IMU2" && name_ != "IMU3" && name_ != "GYR")
       throw Error(

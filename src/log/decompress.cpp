@@ -13,9 +13,10 @@ namespace gyrocal::internal {
 namespace {
 void check_size(std::size_t size, const Where& where) {
   if (size > kMaxChunkBytes)
-    where.fail(fmt::format("a compressed chunk claims {} bytes uncompressed, more than the {} MiB a chunk may "
-                                "hold: a corrupt chunk",
-                           size, kMaxChunkBytes >> 20));
+    where.fail(
+        fmt::format("a compressed chunk claims {} bytes uncompressed, more than the {} MiB a chunk may "
+                    "hold: a corrupt chunk",
+                    size, kMaxChunkBytes >> 20));
 }
 
 // The output buffer of a decompression: it grows with what comes out, up to the size the chunk
@@ -47,16 +48,14 @@ struct Output {
   }
 };
 
-[[noreturn]] void corrupt(const char* kind,
-                          const std::string& what,
-                          std::size_t produced,
-                          std::size_t size,
-                          const Where& where) {
+[[noreturn]] void corrupt(
+    const char* kind, const std::string& what, std::size_t produced, std::size_t size, const Where& where) {
   where.fail(fmt::format("corrupt {} chunk ({}{} bytes out, of the {} it should hold): expected a whole {} stream",
                          kind, what.empty() ? "" : what + ", ", produced, size, kind));
 }
 
-void decompress_bz2(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size, const Where& where) {
+void decompress_bz2(
+    const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size, const Where& where) {
   if (n > 0xffffffffu) where.fail("a bz2 chunk over 4 GiB: expected a chunk of a few MiB");
   Output o(out, size, n);
   bz_stream z{};
@@ -88,15 +87,14 @@ void decompress_bz2(const std::uint8_t* in, std::size_t n, std::vector<std::uint
     }
   }
   BZ2_bzDecompressEnd(&z);
-  if (rc != BZ_STREAM_END || !error.empty() || o.produced != size)
-    corrupt("bz2", error, o.produced, size, where);
+  if (rc != BZ_STREAM_END || !error.empty() || o.produced != size) corrupt("bz2", error, o.produced, size, where);
 }
 
-void decompress_lz4_frame(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size, const Where& where) {
+void decompress_lz4_frame(
+    const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size, const Where& where) {
   Output o(out, size, n);
   LZ4F_dctx* ctx = nullptr;
-  if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION)))
-    where.fail("cannot start an lz4 decompressor");
+  if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION))) where.fail("cannot start an lz4 decompressor");
   std::size_t consumed = 0, rc = 1;
   std::string error;
   while (rc != 0) {
@@ -122,7 +120,8 @@ void decompress_lz4_frame(const std::uint8_t* in, std::size_t n, std::vector<std
   if (!error.empty() || o.produced != size) corrupt("lz4", error, o.produced, size, where);
 }
 
-void decompress_zstd(const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size, const Where& where) {
+void decompress_zstd(
+    const std::uint8_t* in, std::size_t n, std::vector<std::uint8_t>& out, std::size_t size, const Where& where) {
   // A frame that states its size must state the chunk's: checked before anything is allocated.
   const unsigned long long stated = ZSTD_getFrameContentSize(in, n);
   if (stated != ZSTD_CONTENTSIZE_UNKNOWN && stated != ZSTD_CONTENTSIZE_ERROR && stated != size)

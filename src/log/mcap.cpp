@@ -207,8 +207,8 @@ class McapStream final : public ChunkFileReader {
         ByteCursor r(c, n);
         const std::string profile(r.string()), library(r.string());
         if (r.ok() && profile != "ros2")
-          notify(options(), fmt::format("{}: MCAP profile '{}' (written by {}): read as ros2, CDR messages",
-                                        path(), clipped(profile), clipped(library)));
+          notify(options(), fmt::format("{}: MCAP profile '{}' (written by {}): read as ros2, CDR messages", path(),
+                                        clipped(profile), clipped(library)));
       }
       file().skip(9 + len);
       if (taken) {
@@ -297,8 +297,8 @@ class McapStream final : public ChunkFileReader {
     for (const auto& [id, ch] : channels_)
       if (ch.topic == topics[k].name) {
         if (ch.encoding != "cdr")
-          throw Error(fmt::format("{}: topic {}: message encoding '{}', expected cdr", path(),
-                                  clipped(ch.topic, 200), clipped(ch.encoding)));
+          throw Error(fmt::format("{}: topic {}: message encoding '{}', expected cdr", path(), clipped(ch.topic, 200),
+                                  clipped(ch.encoding)));
         selected_.insert(id);
       }
   }
@@ -315,8 +315,7 @@ class McapStream final : public ChunkFileReader {
     if (!selected_.count(channel)) return;
     ImuMessage m;
     std::string error;
-    if (!decode_cdr_imu(r.here(), r.left(), m, error))
-      throw Error(fmt::format("{}: {}: {}", path(), where(), error));
+    if (!decode_cdr_imu(r.here(), r.left(), m, error)) throw Error(fmt::format("{}: {}: {}", path(), where(), error));
     take(m, log_time, where);
   }
 

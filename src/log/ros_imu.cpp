@@ -160,5 +160,4 @@ std::size_t choose_imu_topic(const std::vector<TopicChoice>& topics,
   return chosen;
 }
 
-
 }  // namespace gyrocal::internal

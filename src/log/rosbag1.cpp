@@ -297,7 +297,7 @@ class RosBag1Stream final : public ChunkFileReader {
       if (plain && !cut && job.bytes.size() != *size)
         fail(at, fmt::format("an uncompressed chunk of {} bytes that says it holds {}", job.bytes.size(), *size));
       if (cut) {
-        stopped_ = true;      // nothing after it
+        stopped_ = true;    // nothing after it
         if (!plain) break;  // a compressed chunk cut short cannot be read
       }
       job.size = plain ? job.bytes.size() : *size;

@@ -100,18 +100,27 @@ double load_value(const std::uint8_t* p, Kind k) {
 // exactly, so that the sink's time order compares the logged values themselves.
 constexpr double kMaxTimeUs = 9007199254740992.0;
 
-// The topics a gyro can be read from, and what each one is.
+// The topics a gyro can be read from: how each is laid out (its fields are bound by layout, once,
+// when the topic is chosen; a message is decoded by it), whether it is the sensor's own output,
+// and what it is.
+enum class GyroLayout {
+  sample,      // sensor_gyro: x, y, z and temperature; sensor_accel beside it
+  fifo,        // sensor_gyro_fifo: int16 x[32], y[32], z[32] with scale, dt and samples
+  vector,      // sensor_combined, vehicle_angular_velocity: a float[3] of rad/s
+  delta_angle  // vehicle_imu: delta_angle over delta_angle_dt
+};
 struct TopicInfo {
   std::string_view name;
+  GyroLayout layout;
   bool raw;
   std::string_view what;
 };
 constexpr TopicInfo kTopics[] = {
-    {"sensor_gyro", true, "the sensor's output in the FRD board frame, before PX4's calibration"},
-    {"sensor_gyro_fifo", true, "the sensor's FIFO at its full rate, before PX4's calibration"},
-    {"sensor_combined", false, "calibrated and averaged by PX4"},
-    {"vehicle_imu", false, "calibrated and integrated by PX4 (delta angles)"},
-    {"vehicle_angular_velocity", false, "calibrated, bias-corrected and filtered by PX4"},
+    {"sensor_gyro", GyroLayout::sample, true, "the sensor's output in the FRD board frame, before PX4's calibration"},
+    {"sensor_gyro_fifo", GyroLayout::fifo, true, "the sensor's FIFO at its full rate, before PX4's calibration"},
+    {"sensor_combined", GyroLayout::vector, false, "calibrated and averaged by PX4"},
+    {"vehicle_imu", GyroLayout::delta_angle, false, "calibrated and integrated by PX4 (delta angles)"},
+    {"vehicle_angular_velocity", GyroLayout::vector, false, "calibrated, bias-corrected and filtered by PX4"},
 };
 
 const TopicInfo* topic_info(std::string_view name) {
@@ -122,7 +131,8 @@ const TopicInfo* topic_info(std::string_view name) {
 
 class ULogStream final : public FileReader {
  public:
-  ULogStream(const std::string& path, const LogReadOptions& read_options) : FileReader(path, read_options, {}, {"log", "message", "the log"}) {
+  ULogStream(const std::string& path, const LogReadOptions& read_options)
+      : FileReader(path, read_options, {}, {"log", "message", "the log"}) {
     const std::uint8_t* h = file().need(16);
     if (!h) throw_at_offset(path, 0, "a ULog file of fewer than 16 bytes: expected its header");
     if (h[7] != 1) notify(options(), fmt::format("{}: ULog version {}, read as version 1", path, h[7]));
@@ -390,34 +400,41 @@ class ULogStream final : public FileReader {
     }
     t_ = bind(f, topic_, sample ? sample->name : "timestamp", 1, kNumber);
     bool accel = false, temp = false;
-    if (topic_ == "sensor_gyro") {
-      for (int i = 0; i < 3; ++i) gyro_[i] = bind(f, topic_, std::string(1, "xyz"[i]), 1, kReal);
-      temp_ = bind(f, topic_, "temperature", 1, kReal, true);
-      temp = temp_ != nullptr;
-      if (defined("sensor_accel") && subscribed_instances_.count({"sensor_accel", instance_})) {
-        accel_format_ = &resolve("sensor_accel");
-        for (int i = 0; i < 3; ++i)
-          accel_xyz_[i] = bind(*accel_format_, "sensor_accel", std::string(1, "xyz"[i]), 1, kReal);
-        accel = true;
-      }
-    } else if (topic_ == "sensor_gyro_fifo") {
-      for (int i = 0; i < 3; ++i) gyro_[i] = bind(f, topic_, std::string(1, "xyz"[i]), 32, kInt16);
-      dt_ = bind(f, topic_, "dt", 1, kNumber);
-      scale_ = bind(f, topic_, "scale", 1, kNumber);
-      samples_ = bind(f, topic_, "samples", 1, kNumber);
-    } else if (topic_ == "sensor_combined") {
-      gyro_[0] = bind(f, topic_, "gyro_rad", 3, kFloat);
-      accel_ = bind(f, topic_, "accelerometer_m_s2", 3, kFloat, true);
-      accel = accel_ != nullptr;
-    } else if (topic_ == "vehicle_imu") {
-      gyro_[0] = bind(f, topic_, "delta_angle", 3, kFloat);
-      dt_ = bind(f, topic_, "delta_angle_dt", 1, kNumber);
-      accel_ = bind(f, topic_, "delta_velocity", 3, kFloat, true);
-      dv_dt_ = accel_ ? bind(f, topic_, "delta_velocity_dt", 1, kNumber, true) : nullptr;
-      accel = accel_ && dv_dt_;
-      if (!accel) accel_ = nullptr;
-    } else {
-      gyro_[0] = bind(f, topic_, "xyz", 3, kFloat);
+    switch (info_->layout) {
+      case GyroLayout::sample:
+        for (int i = 0; i < 3; ++i) gyro_[i] = bind(f, topic_, std::string(1, "xyz"[i]), 1, kReal);
+        temp_ = bind(f, topic_, "temperature", 1, kReal, true);
+        temp = temp_ != nullptr;
+        if (defined("sensor_accel") && subscribed_instances_.count({"sensor_accel", instance_})) {
+          accel_format_ = &resolve("sensor_accel");
+          for (int i = 0; i < 3; ++i)
+            accel_xyz_[i] = bind(*accel_format_, "sensor_accel", std::string(1, "xyz"[i]), 1, kReal);
+          accel = true;
+        }
+        break;
+      case GyroLayout::fifo:
+        for (int i = 0; i < 3; ++i) gyro_[i] = bind(f, topic_, std::string(1, "xyz"[i]), 32, kInt16);
+        dt_ = bind(f, topic_, "dt", 1, kNumber);
+        scale_ = bind(f, topic_, "scale", 1, kNumber);
+        samples_ = bind(f, topic_, "samples", 1, kNumber);
+        break;
+      case GyroLayout::vector:
+        if (info_->name == "sensor_combined") {
+          gyro_[0] = bind(f, topic_, "gyro_rad", 3, kFloat);
+          accel_ = bind(f, topic_, "accelerometer_m_s2", 3, kFloat, true);
+          accel = accel_ != nullptr;
+        } else {
+          gyro_[0] = bind(f, topic_, "xyz", 3, kFloat);
+        }
+        break;
+      case GyroLayout::delta_angle:
+        gyro_[0] = bind(f, topic_, "delta_angle", 3, kFloat);
+        dt_ = bind(f, topic_, "delta_angle_dt", 1, kNumber);
+        accel_ = bind(f, topic_, "delta_velocity", 3, kFloat, true);
+        dv_dt_ = accel_ ? bind(f, topic_, "delta_velocity_dt", 1, kNumber, true) : nullptr;
+        accel = accel_ && dv_dt_;
+        if (!accel) accel_ = nullptr;
+        break;
     }
     set_columns({accel, temp});
     std::string others;
@@ -429,8 +446,8 @@ class ULogStream final : public FileReader {
         fmt::format("{}: PX4 ULog: reading {} instance {} ({}){}; time from {}; gx,gy,gz converted from rad/s to "
                     "deg/s{}{}",
                     path, topic_, instance_, info_->what, options().topic.empty() ? ", the raw gyro topic" : "", clock_,
-                    !accel                     ? ""
-                    : topic_ == "vehicle_imu"  ? "; ax,ay,az from delta_velocity / delta_velocity_dt"
+                    !accel                                     ? ""
+                    : info_->layout == GyroLayout::delta_angle ? "; ax,ay,az from delta_velocity / delta_velocity_dt"
                     : accel_format_ != nullptr ? fmt::format("; ax,ay,az (m/s^2) from sensor_accel instance {}, its "
                                                              "latest sample at each gyro sample",
                                                              instance_)
@@ -525,7 +542,7 @@ class ULogStream final : public FileReader {
     double g[3], a[3] = {NAN, NAN, NAN};
     double temp = temp_ ? temp_->value(d) : NAN;
     const auto where = [this] { return this->where(); };
-    if (topic_ == "sensor_gyro_fifo") {
+    if (info_->layout == GyroLayout::fifo) {
       const double samples = samples_->value(d);
       const int count = samples >= 1 && samples <= 32 ? static_cast<int>(samples) : 0;
       const double dt_us = dt_->value(d);
@@ -539,7 +556,7 @@ class ULogStream final : public FileReader {
       }
       return;
     }
-    if (topic_ == "sensor_gyro") {
+    if (info_->layout == GyroLayout::sample) {
       for (int i = 0; i < 3; ++i) g[i] = gyro_[i]->value(d);
       if (accel_format_) {
         if (!have_accel_) {
@@ -559,7 +576,7 @@ class ULogStream final : public FileReader {
     }
     if (accel_)
       for (int i = 0; i < 3; ++i) a[i] = accel_->value(d, static_cast<std::size_t>(i));
-    if (topic_ == "vehicle_imu") {
+    if (info_->layout == GyroLayout::delta_angle) {
       const double dt_us = dt_->value(d);
       if (!(dt_us > 0)) fail(fmt::format("vehicle_imu: delta_angle_dt {} us, expected > 0", dt_us));
       for (double& v : g) v /= dt_us * 1e-6;

@@ -164,7 +164,6 @@ class LogReader {
  private:
   struct State;
   std::unique_ptr<State> state_;
-  bool next_block(RateLog& block);  // the next block as read, before the time window
 };
 
 // CSV text: the header line, rows [first, last) in shortest round-trip form, a whole file.
