@@ -16,9 +16,10 @@ namespace gyrocal::cli {
 
 void add_allan(CLI::App& app) {
   struct Flags {
-    std::string log, taus = "octave", json, plot, kalibr, gaps = "split";
+    std::string log, json, plot, kalibr, gaps{kAllanGaps.name(AllanLogOptions{}.gaps)};
     LogSourceFlags source;
-    double lsb_per_dps = 0, confidence = 0.683, rate_hz = 0;
+    double lsb_per_dps = 0;
+    AllanLogOptions options;  // --taus, --confidence and --rate-hz, with their defaults
     bool plain = false, modified = false, strict = false;
   };
   auto f = std::make_shared<Flags>();
@@ -30,8 +31,8 @@ void add_allan(CLI::App& app) {
                   "Static log: CSV with t and gx,gy,gz in deg/s (ax,ay,az in m/s^2 optional), or a ULog, DataFlash "
                   "or ROS bag")
       ->required();
-  cmd->add_option("--taus", f->taus, "Cluster times: octave, decade, all, or a number of taus per decade")
-      ->default_val("octave");
+  cmd->add_option("--taus", f->options.taus, "Cluster times: octave, decade, all, or a number of taus per decade")
+      ->capture_default_str();
   cmd->add_option("--json", f->json, "Write the curves and noise terms as JSON, keyed by column (gx, gy, gz, ...)");
   cmd->add_option("--plot", f->plot,
                   "Write the log-log plot with intervals and the fitted model (PNG, through gnuplot)");
@@ -42,7 +43,7 @@ void add_allan(CLI::App& app) {
   cmd->add_flag("--strict", f->strict,
                 "Refuse to write the noise file when the log shows no random walk (by default it gets an upper "
                 "bound, marked as one)");
-  cmd->add_option("--rate-hz", f->rate_hz,
+  cmd->add_option("--rate-hz", f->options.rate_hz,
                   "The sensor's sample rate, Hz: the sample index is the clock at it (default: the median interval; "
                   "timestamps that jitter about it are the link's); refused when the median interval differs by "
                   "more than 1 %")
@@ -54,21 +55,18 @@ void add_allan(CLI::App& app) {
   auto* plain = cmd->add_flag("--plain", f->plain, "Also the plain (non-overlapping) Allan deviation (or --modified)");
   auto* modified = cmd->add_flag("--modified", f->modified, "Also the modified Allan deviation (or --plain)");
   plain->excludes(modified);
-  cmd->add_option("--confidence", f->confidence, "Confidence of the intervals (0.683: 1 sigma)")
-      ->default_val(0.683)
+  cmd->add_option("--confidence", f->options.allan.confidence, "Confidence of the intervals (0.683: 1 sigma)")
+      ->capture_default_str()
       ->check(CLI::Range(0.5, 0.999));
   cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)")
       ->check(positive_finite());
   cmd->callback([f] {
     check_paths({f->log}, {f->json, f->kalibr, f->plot});
     if (f->plot == "-") throw_usage("--plot: a plot is written to a PNG file, not to standard output");
-    AllanLogOptions options;
-    options.taus = f->taus;
-    options.allan.confidence = f->confidence;
+    AllanLogOptions options = f->options;
     if (f->plain) options.extra = AllanKind::plain;
     if (f->modified) options.extra = AllanKind::modified;
     options.read = log_read_options(f->source, f->lsb_per_dps);
-    options.rate_hz = f->rate_hz;
     options.gaps = kAllanGaps.parse(f->gaps);
     options.validate();  // a bad --taus is a usage error before the log is read
     Progress progress("read " + f->log), compute("allan");

@@ -21,11 +21,13 @@ void add_compare_procedures(CLI::App& app) {
       "Calibrate one simulated device by rate table, Ferraris and multi-position over many seeds: which recovers "
       "which parameter");
   cmd->add_option("--device", f->device, "Device profile with an accelerometer: mpu6050 or a profile JSON file")
-      ->default_val("mpu6050");
-  cmd->add_option("--seeds", f->options.seeds, "Seeds (sessions of each kind)")->default_val(20)->check(whole_number());
+      ->capture_default_str();
+  cmd->add_option("--seeds", f->options.seeds, "Seeds (sessions of each kind)")
+      ->capture_default_str()
+      ->check(whole_number());
   cmd->add_option("--pose-error-deg", f->options.pose_error_deg, "Hand-held poses' tilt off the planned ones, deg")
-      ->default_val(f->options.pose_error_deg);
-  cmd->add_option("--hold-s", f->options.hold_s, "The rate table's hold at each rate, s")->default_val(30.0);
+      ->capture_default_str();
+  cmd->add_option("--hold-s", f->options.hold_s, "The rate table's hold at each rate, s")->capture_default_str();
   cmd->callback([f] {
     check_paths({f->device}, {});
     const DeviceProfile device = load_device(f->device);

@@ -23,8 +23,9 @@ constexpr EnumTable<ExportFormat, 3> kExportFormats{
 
 void add_export(CLI::App& app) {
   struct Flags {
-    std::string model, format = "c", out, prefix = "gyrocal", numeric = "f32", device;
-    double lsb_per_dps = 0, range_dps = 0, max_dropped_dps = 0, accel_lsb_per_g = 0;
+    std::string model, format = "c", out, numeric{to_string(ExportOptions{}.numeric)}, device;
+    ExportOptions options;  // --prefix, --lsb-per-dps, --accel-lsb-per-g and --range-dps, with their defaults
+    double max_dropped_dps = 0;
     double max_dropped_percent = kDefaultMaxDroppedPercent;
     bool allow_partial = false;
   };
@@ -37,16 +38,17 @@ void add_export(CLI::App& app) {
   cmd->add_option("--format", f->format, "c (a C99 header), px4 (QGroundControl .params) or ardupilot (.parm)")
       ->capture_default_str();
   cmd->add_option("--out", f->out, "File to write (NAME.h for c)")->required();
-  cmd->add_option("--prefix", f->prefix, "C names: PREFIX_compensate, PREFIX_self_test, ...")->capture_default_str();
+  cmd->add_option("--prefix", f->options.prefix, "C names: PREFIX_compensate, PREFIX_self_test, ...")
+      ->capture_default_str();
   cmd->add_option("--numeric", f->numeric,
                   "f32 (float), f64 (double) or q31 (int16 counts to int32 rates in 2^-16 deg/s; needs --lsb-per-dps)")
       ->capture_default_str();
-  cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "The gyro's sensitivity, LSB/(deg/s): the counts of q31")
+  cmd->add_option("--lsb-per-dps", f->options.lsb_per_dps, "The gyro's sensitivity, LSB/(deg/s): the counts of q31")
       ->check(positive_finite());
-  cmd->add_option("--accel-lsb-per-g", f->accel_lsb_per_g,
+  cmd->add_option("--accel-lsb-per-g", f->options.accel_lsb_per_g,
                   "The accelerometer's sensitivity, LSB/g: the counts of q31 for a model with an accelerometer part")
       ->check(positive_finite());
-  cmd->add_option("--range-dps", f->range_dps,
+  cmd->add_option("--range-dps", f->options.range_dps,
                   "Valid raw output, +- deg/s on every axis (default: the model's own range)")
       ->check(positive_finite());
   cmd->add_option("--device", f->device, "px4, ardupilot: the device named in the file's comment");
@@ -64,12 +66,8 @@ void add_export(CLI::App& app) {
   cmd->callback([f] {
     const ExportFormat format = kExportFormats.parse(f->format);
     check_paths({f->model}, {f->out});
-    ExportOptions o;
-    o.prefix = f->prefix;
+    ExportOptions o = f->options;
     o.numeric = parse_numeric(f->numeric);
-    o.lsb_per_dps = f->lsb_per_dps;
-    o.accel_lsb_per_g = f->accel_lsb_per_g;
-    o.range_dps = f->range_dps;
     if (format == ExportFormat::c) check_c_prefix(o.prefix);
     // The model is parsed from the very bytes that are hashed.
     const std::string text = read_text_file(f->model);

@@ -13,7 +13,8 @@ void add_metrics(CLI::App& app) {
   struct Flags {
     std::string means, log, json;
     LogSourceFlags source;
-    double lsb_per_dps = 0, criterion = 0.5, resolution_base_dps = 0, resolution_max_step_dps = 1.0;
+    double lsb_per_dps = 0, resolution_base_dps = 0;
+    MetricsOptions options;  // --criterion and --resolution-max-step-dps, with their defaults
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
@@ -27,17 +28,17 @@ void add_metrics(CLI::App& app) {
   cmd->add_option("--lsb-per-dps", f->lsb_per_dps,
                   "Read the log's gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)")
       ->check(positive_finite());
-  cmd->add_option("--criterion", f->criterion,
+  cmd->add_option("--criterion", f->options.criterion,
                   "Fraction of the expected output that counts as sensed, for threshold and resolution")
-      ->default_val(0.5)
+      ->capture_default_str()
       ->check(CLI::Range(0.01, 0.99));
   auto* base =
       cmd->add_option("--resolution-base-dps", f->resolution_base_dps,
                       "Base rate of the resolution test, deg/s (default: the rate repeated most, if 3 times or more)")
           ->check(finite_number());
-  cmd->add_option("--resolution-max-step-dps", f->resolution_max_step_dps,
+  cmd->add_option("--resolution-max-step-dps", f->options.resolution_max_step_dps,
                   "Increments above the base up to this are resolution steps, deg/s")
-      ->default_val(1.0)
+      ->capture_default_str()
       ->check(positive_finite());
   cmd->callback([f, base] {
     check_paths({f->means, f->log}, {f->json});
@@ -50,10 +51,8 @@ void add_metrics(CLI::App& app) {
       log = read_log(f->log, read);
       progress.finish();
     }
-    MetricsOptions o;
-    o.criterion = f->criterion;
+    MetricsOptions o = f->options;
     if (base->count() > 0) o.resolution_base_dps = f->resolution_base_dps;
-    o.resolution_max_step_dps = f->resolution_max_step_dps;
     const Metrics m = compute_metrics(means, f->log.empty() ? nullptr : &log, o);
     if (!f->json.empty()) write_json_file(f->json, metrics_to_json(m));
     fmt::print(summary(), "{}: {} plateaus\n\n{}", f->means, means.rows.size(), metrics_table(m));

@@ -97,7 +97,7 @@ void add_plan(CLI::App& app) {
                  p.steps.size(), p.poses(), p.duration_s(), procedure_instructions(p));
       return;
     }
-    const PlanTiming timing = f->timing;  // a rate list holds as long as a series: 120 s unless given
+    const PlanTiming timing = f->timing;  // both kinds of plan: PlanTiming's defaults unless given
     RatePlan plan;
     if (rates->count() > 0) {
       RateListPlanOptions o;

@@ -10,8 +10,9 @@
 # Compared: `gyrocal demo --out D --seed N` for seeds 1, 2 and 3 (every file and the printed
 # report), `gyrocal reproduce --out D`, `gyrocal allan --json` of a simulated static log, metrics,
 # compensate and plan on the first demo's files, `export` of every model type in every numeric
-# form and for both flight stacks, and hand-held sessions of both procedures fitted and exported
-# (C headers apart from their provenance lines: the version and the model file's SHA-256).
+# form and for both flight stacks, hand-held sessions of both procedures fitted and exported
+# (C headers apart from their provenance lines: the version and the model file's SHA-256), and
+# the readers: every real log of ../shared (GYROCAL_SHARED=folder) converted to CSV.
 # Exit 0 when everything is identical, 1 when anything differs (each difference is shown).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -75,6 +76,23 @@ run_all() {  # run_all PROGRAM OUT: every command in OUT, with paths relative to
         --out "$procedure-q31.h" >/dev/null 2>&1
       rm "$procedure.csv"
     done
+    # the readers: every real log of the shared folder (when it is there; ULogs by each gyro topic)
+    # converted to CSV, the demo's CSV streamed with a time window and from a pipe, and stats
+    local shared=${GYROCAL_SHARED:-$here/../shared} k=0 log topic
+    if [[ -d $shared/logformats ]]; then
+      while IFS= read -r -d '' log; do
+        for topic in "" sensor_gyro sensor_gyro_fifo sensor_combined vehicle_imu vehicle_angular_velocity; do
+          [[ -z $topic || $log == *.ulg ]] || continue
+          k=$((k + 1))
+          "$g" convert --log "$log" ${topic:+--topic "$topic"} --out "log$k.csv" >"convert$k.stdout" 2>&1 \
+            || echo "exit status $?" >>"convert$k.stdout"
+        done
+      done < <(find "$shared/logformats" "$shared/realdata" -type f \( -name '*.ulg' -o -name '*.BIN' -o -name '*.bag' \
+        -o -name '*.db3' -o -name '*.mcap' -o -name '*.csv' \) -print0 | sort -z)
+    fi
+    "$g" convert --log demo1/validation.csv --start-s 10 --end-s 60 --out window.csv >window.stdout 2>&1
+    "$g" convert --log /dev/stdin --out piped.csv <demo1/validation.csv >piped.stdout 2>&1
+    "$g" stats --log demo1/calibration.csv >stats.stdout 2>&1
   )
 }
 

@@ -19,8 +19,8 @@
 #include "gyrocal/log/log.hpp"
 #include "gyrocal/log/timing.hpp"
 
-#include "imu_stream.hpp"
 #include "csv_parse_internal.hpp"
+#include "imu_stream.hpp"
 
 namespace gyrocal {
 

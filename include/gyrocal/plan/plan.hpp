@@ -86,7 +86,7 @@ RatePlan make_series_plan(const SeriesPlanOptions& options);
 struct RateListPlanOptions {
   std::vector<double> rates_dps;
   std::vector<Frame> frames = {Frame::outer};
-  PlanTiming timing{30.0};
+  PlanTiming timing;      // a rate list holds as long as a series' rates: 120 s unless set
   void validate() const;  // throws a usage Error naming the first setting out of range
 };
 
