@@ -47,9 +47,12 @@ void LinearModel::rate_dps_batch(const double* const in[3], double* const out[3]
   double* const wx = out[0];
   double* const wy = out[1];
   double* const wz = out[2];
-  // out may not alias in (Model::rate_dps_batch): the loop vectorizes
+  // out may not alias in (Model::rate_dps_batch): the loop vectorizes (not under AddressSanitizer,
+  // whose checks of every access keep clang from it)
 #if defined(__clang__)
+#if !__has_feature(address_sanitizer)
 #pragma clang loop vectorize(assume_safety)
+#endif
 #elif defined(__GNUC__)
 #pragma GCC ivdep
 #endif

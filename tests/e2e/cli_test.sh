@@ -12,11 +12,11 @@ source "$harness"
 
 # The paper's plan and a validation plan.
 check "plan R5" "$gyrocal" plan --series R5 --max-dps 75 --hold-s 20 --out plan.json
-check "plan has 23 points per frame" test "$(grep -c '"frame": "outer"' plan.json)" -eq 23
-check "plan has 69 steps" test "$(grep -c '"frame"' plan.json)" -eq 69
+check_json "plan has 23 points per frame" plan.json "all(sum(s['frame'] == f for s in d['steps']) == 23 for f in ('outer', 'middle', 'inner'))"
+check_json "plan has 69 steps of 20 s" plan.json "len(d['steps']) == 69 and all(s['hold_s'] == 20 for s in d['steps'])"
 check "plan prints the rates" grep -q "rates (deg/s) per frame: 0 1 -1 1.6 -1.6 2.5 -2.5 4 -4 6.3 -6.3 10 -10 16 -16 25 -25 40 -40 63 -63 75 -75" last-out.txt
 check "validation plan" "$gyrocal" plan --rates -1,2,-3,30,-50,70 --hold-s 30 --frames outer --out vplan.json
-check "validation plan steps" test "$(grep -c '"frame": "outer"' vplan.json)" -eq 6
+check_json "validation plan steps" vplan.json "[(s['frame'], s['rate_dps']) for s in d['steps']] == [('outer', r) for r in (-1, 2, -3, 30, -50, 70)]"
 
 # Simulate, twice with one seed: the same bytes.
 check "simulate" "$gyrocal" simulate --plan plan.json --device mpu6050 --seed 5 --out cal.csv
@@ -38,13 +38,14 @@ check "fit prints K and the condition number" grep -q "condition number" last-ou
 check "fit from a log" "$gyrocal" fit --log blind.csv --plan plan.json --model linear --out linear2.json
 check "validate" "$gyrocal" validate --model linear.json --model linear2.json --log val.csv --json results.json
 check "validate prints Table 4" grep -q "Table 4: absolute error" last-out.txt
-check "results have 12 records" test "$(grep -c '"abs_error_dps"' results.json)" -eq 12
-for key in model axis rate_dps raw_dps compensated_dps; do check "results key $key" grep -q "\"$key\"" results.json; done
+check_json "results have 12 records" results.json "len(d) == 12 and all(len(r['raw_dps']) == len(r['compensated_dps']) == 3 for r in d)"
+check_json "results of both models, each rate once" results.json "sorted((r['model'], r['rate_dps']) for r in d) == sorted((m, r) for m in ('linear', 'linear2') for r in (-1, 2, -3, 30, -50, 70))"
+check_json "abs_error_dps is the error of the compensated axis" results.json "all(math.isclose(r['abs_error_dps'], abs(r['compensated_dps']['xyz'.index(r['axis'])] - r['rate_dps'])) for r in d)"
 check "compensate" "$gyrocal" compensate --model linear.json --in val.csv --out comp.csv
 check "compensated log keeps the rows" test "$(wc -l < comp.csv)" -eq "$(($(wc -l < val.csv) - 1))"
 check "compensated log keeps the columns" test "$(head -1 comp.csv)" = "t,gx,gy,gz,wx,wy,wz,temp"
 # At +70 deg/s the compensated x is within 0.1 deg/s of the table.
-check "compensation is right" awk -F, 'NR > 1 && $5 == 70 { n++; s += $2 } END { m = s / n; exit !(m > 69.9 && m < 70.1) }' comp.csv
+check_csv "compensation is right" comp.csv "abs(sum(r['gx'] for r in rows if r['wx'] == 70) / sum(r['wx'] == 70 for r in rows) - 70) < 0.1"
 
 # The neural network: fit on means and on raw samples, plots, validate and compensate.
 check "fit nn" "$gyrocal" fit --means means.csv --model nn --restarts 2 --out nn.json
@@ -57,9 +58,9 @@ check "fit nn on raw samples" "$gyrocal" fit --log cal.csv --model nn --samples 
 check "no plots when asked" test ! -e nn-raw-regression.png
 check "validate both" "$gyrocal" validate --model linear.json --model nn.json --log val.csv --json both.json
 check "band summary" grep -q "linear / nn: low band" last-out.txt
-check "results for both models" test "$(grep -c '"model": "nn"' both.json)" -eq 6
+check_json "results for both models" both.json "sum(r['model'] == 'nn' for r in d) == 6 and sum(r['model'] == 'linear' for r in d) == 6"
 check "compensate with nn" "$gyrocal" compensate --model nn.json --in val.csv --out comp-nn.csv
-check "nn compensation is right" awk -F, 'NR > 1 && $5 == 70 { n++; s += $2 } END { m = s / n; exit !(m > 69.8 && m < 70.2) }' comp-nn.csv
+check_csv "nn compensation is right" comp-nn.csv "abs(sum(r['gx'] for r in rows if r['wx'] == 70) / sum(r['wx'] == 70 for r in rows) - 70) < 0.2"
 expect_fail "zero hidden units" 2 "1 to 1000 units" "$gyrocal" fit --means means.csv --model nn --hidden 0 --out z.json
 expect_fail "raw samples need a log" 2 "needs the log" "$gyrocal" fit --means means.csv --model nn --samples raw --out z.json
 expect_fail "network flags on linear" 2 "apply to --model nn only" "$gyrocal" fit --means means.csv --model linear --hidden 5 --out z.json
@@ -80,18 +81,18 @@ check "fit table with a blind zone" "$gyrocal" fit --means pmeans.csv --model ta
 check "table reports the blind zone" grep -q "blind from" last-out.txt
 check "compensate flags blind samples" "$gyrocal" compensate --model ptable.json --in pcal.csv --out pcomp.csv
 check "blind columns" grep -q "^t,gx,gy,gz,wx,wy,wz,temp,blind_x,blind_y,blind_z$" pcomp.csv
-check "blind samples flagged at 1 deg/s, rate 0" test "$(awk -F, 'NR>1 && $5==1 && $9==1 && $2==0' pcomp.csv | wc -l)" -gt 100
-check "no flags at 40 deg/s" test "$(awk -F, 'NR>1 && $5==40 && $9==1' pcomp.csv | wc -l)" -eq 0
+check_csv "blind samples flagged at 1 deg/s, rate 0" pcomp.csv "sum(r['wx'] == 1 and r['blind_x'] == 1 and r['gx'] == 0 for r in rows) > 100"
+check_csv "no flags at 40 deg/s" pcomp.csv "not any(r['wx'] == 40 and r['blind_x'] == 1 for r in rows)"
 
 # Cross-validation ranks the models.
 check "compare" "$gyrocal" compare --means means.csv --models linear,poly,table,nn --restarts 2 --json cmp.json --validation-log val.csv
 check "compare ranks per band" grep -q "low high model" last-out.txt
-check "compare json ranks" grep -q '"high_band_rank": 1' cmp.json
+check_json "compare json ranks" cmp.json "sorted(r['high_band_rank'] for r in d if r.get('summary')) == [1, 2, 3, 4]"
 check "compare sensed only" "$gyrocal" compare --means means.csv --models linear,table --sensed-only --bootstrap 100
 check "compare sensed only says so" grep -q "Sensed rates only: the plateaus below the threshold" last-out.txt
 check "compare per rate" grep -q "at each held-out rate magnitude" last-out.txt
-check "compare json summaries" test "$(grep -c '"summary": true' cmp.json)" -eq 4
-check "compare json validation" grep -q '"validation_high_band_dps"' cmp.json
+check_json "compare json summaries" cmp.json "sorted(r['model'] for r in d if r.get('summary')) == ['linear', 'nn', 'poly', 'table']"
+check_json "compare json validation" cmp.json "all(r['validation_high_band_dps'] > 0 for r in d if r.get('summary'))"
 expect_fail "compare unknown model" 2 "unknown model 'lin'" "$gyrocal" compare --means means.csv --models lin
 expect_fail "compare no means" 1 "nope.csv" "$gyrocal" compare --means nope.csv
 # Figures of merit, with the threshold and resolution tests in the plan.
@@ -101,9 +102,9 @@ check "plan lists the resolution test" grep -q " 10 10.001 10 10.0013 10 " last-
 check "simulate the tests" "$gyrocal" simulate --plan tplan.json --device paper --seed 2 --out tlog.csv
 check "segment the tests" "$gyrocal" segment --log tlog.csv --plan tplan.json --out tmeans.csv
 check "metrics" "$gyrocal" metrics --means tmeans.csv --log tlog.csv --json metrics.json
-check "metrics threshold of the paper device" grep -q '"threshold_dps": 2.5,' metrics.json
+check_json "metrics threshold of the paper device" metrics.json "d['x']['threshold_dps'] == 2.5"
 check "metrics blind zone reported" grep -q "x axis does not sense" last-out.txt
-check "metrics resolution" grep -q '"resolution_steps": 21' metrics.json
+check_json "metrics resolution" metrics.json "d['x']['resolution_steps'] == 21 and d['x']['resolution_base_dps'] == 10"
 check "metrics 100 s stability" grep -q "bias stability, 100 s (deg/h) *[0-9]" last-out.txt
 expect_fail "metrics bad criterion" 2 "--criterion" "$gyrocal" metrics --means tmeans.csv --criterion 2
 expect_fail "threshold test with a list" 2 "extend series plans" "$gyrocal" plan --rates 1,2 --threshold-test --out z.json
@@ -111,9 +112,9 @@ expect_fail "threshold test with a list" 2 "extend series plans" "$gyrocal" plan
 check "simulate static" "$gyrocal" simulate --static --hours 0.5 --device mpu6050 --seed 4 --out static.csv
 check "static log length" test "$(grep -vc '^#' static.csv)" -eq 180001
 check "allan" "$gyrocal" allan --log static.csv --json allan.json --plot allan.png --modified
-check "allan json per axis" test "$(grep -c '^  "g[xyz]": {' allan.json)" -eq 3
-check "allan json curves" grep -q '"mdev": \[' allan.json
-check "allan json noise density" grep -Eq '"noise_density_dps_rthz": 0\.00[45]' allan.json
+check_json "allan json per axis" allan.json "sorted(d) == ['gx', 'gy', 'gz']"
+check_json "allan json curves" allan.json "all(len(d[a]['mdev']) == len(d[a]['modified_tau_s']) > 5 for a in d)"
+check_json "allan json noise density" allan.json "all(0.004 <= d[a]['noise_density_dps_rthz'] < 0.006 for a in d)"
 check "allan plot" test -s allan.png
 check "allan names the units" grep -q "deg/s/sqrt(Hz)" last-out.txt
 awk -F, 'BEGIN {srand(3)} /^#/ {next} $1 == "t" {print $0 ",ax,ay,az"; next} {print $0 "," (0.01 * sin($1) + 0.004 * (rand() - 0.5)) "," (0.004 * (rand() - 0.5) - 0.02) "," (9.81 + 0.004 * (rand() - 0.5))}' static.csv > imu-static.csv
@@ -125,12 +126,12 @@ check "the bound is warned of" grep -q "upper bound" last-err.txt
 check "the bound is marked in the file" grep -q "upper bound" imu.yaml
 check "a CSV log's noise file says its topic is a placeholder" grep -q "rostopic: /imu0   # a placeholder" imu.yaml
 check "allan with accelerometer" "$gyrocal" allan --log imu-static.csv --taus decade --json allan-imu.json
-check "accelerometer in m/s^2" grep -q '"unit": "m/s^2"' allan-imu.json
-check "accelerometer keys" grep -q '"noise_density_mps2_rthz"' allan-imu.json
+check_json "accelerometer in m/s^2" allan-imu.json "[d[a]['unit'] for a in ('ax', 'ay', 'az')] == ['m/s^2'] * 3 and d['gx']['unit'] == 'deg/s'"
+check_json "accelerometer keys" allan-imu.json "all(d[a]['noise_density_mps2_rthz'] > 0 for a in ('ax', 'ay', 'az'))"
 check "accelerometer in the table" grep -q "velocity random walk" last-out.txt
 check "stats of the static log" "$gyrocal" stats --log static.csv --json stats.json
 check "stats gives the bias and its unit" grep -qE "^gx +-?[0-9.]+ .*deg/s$" last-out.txt
-check "stats json" python3 -c "import json; d = json.load(open('stats.json')); assert d['format'] == 'gyrocal.stats/1' and d['rows'] == 180000 and 'mean_dps' in d['channels']['gx']"
+check_json "stats json" stats.json "d['format'] == 'gyrocal.stats/1' and d['rows'] == 180000 and 'mean_dps' in d['channels']['gx']"
 expect_fail "allan bad taus" 2 "--taus" "$gyrocal" allan --log static.csv --taus weekly
 awk -F, '/^#/ {next} NR < 2003 && NR != 1003' static.csv > gap.csv
 check "allan splits a log at its gap" "$gyrocal" allan --log gap.csv

@@ -16,13 +16,13 @@ within() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN{d=a-b; if (d<0) d=-d; exit !
 
 # The procedures and their instructions.
 check "plan ferraris" "$gyrocal" plan --procedure ferraris --out fer.json
-check "ferraris: three turns" test "$(grep -c '"kind": "turn"' fer.json)" -eq 3
+check_json "ferraris: three turns of +360 deg about z, x, y" fer.json "[(s['axis'], s['angle_deg']) for s in d['steps'] if s['kind'] == 'turn'] == [('z', 360), ('x', 360), ('y', 360)]"
 check "ferraris: the sign convention is printed" grep -q "counter-clockwise seen from above" last-out.txt
 check "ferraris: faces named" grep -q "x_a: rest 5 s with the -x axis pointing up" last-out.txt
 check "plan clockwise turns" "$gyrocal" plan --procedure ferraris --turn-deg -360 --out fer-cw.json
 check "clockwise instructions" grep -q "turn it 360 deg clockwise" last-out.txt
 check "plan multi-position" "$gyrocal" plan --procedure multi-position --poses 36 --out mp.json
-check "multi-position: 37 rests" test "$(grep -c '"kind": "rest"' mp.json)" -eq 37
+check_json "multi-position: 37 rests" mp.json "sum(s['kind'] == 'rest' for s in d['steps']) == 37"
 expect_fail "unknown procedure" 2 "ferraris" "$gyrocal" plan --procedure tumble --out x.json
 expect_fail "turn too small" 2 "--turn-deg" "$gyrocal" plan --procedure ferraris --turn-deg 5 --out x.json
 check "no plan written on failure" test ! -e x.json
@@ -42,8 +42,8 @@ check "fit ferraris" "$gyrocal" fit --procedure ferraris --log fer.csv --out fer
 check "9 rests found" grep -q "fer.csv: 9 static intervals found" last-out.txt
 check "three turns reported" test "$(grep -cE '^[xyz]_rot ' last-out.txt)" -eq 3
 check "intervals written" test "$(wc -l < fer-iv.csv)" -eq 10
-check "model has the accelerometer" grep -q '"accel"' fer-model.json
-check "ferraris K_xx" within "$(grep -A2 '"K": \[' fer-model.json | sed -n 3p | tr -d ' [,')" 1.015 0.003
+check_json "model has the accelerometer" fer-model.json "len(d['accel']['K']) == 3 and len(d['accel']['bias_mps2']) == 3"
+check_json "ferraris K_xx" fer-model.json "abs(d['K'][0][0] - 1.015) <= 0.003"
 check "fit clockwise, --turn-deg left at +360" "$gyrocal" fit --procedure ferraris --log fer-cw.csv --out fer-cw-model.json
 check "the direction is read from the data" grep -q "the data's direction is used" last-err.txt
 check "fit multi-position" "$gyrocal" fit --procedure multi-position --log mp.csv --out mp-model.json
@@ -57,7 +57,7 @@ awk -F, 'NR > 1 { f[NR-1] = $1; l[NR-1] = $2 } END {
   printf "\"x_a\": [%d, %d], \"y_p\": [%d, %d], \"y_rot\": [%d, %d], \"y_a\": [%d, %d]}\n", f[6], l[6], f[7], l[7], l[7], f[8], f[9], l[9] }' fer-iv.csv > parts.json
 check "fit with --parts" "$gyrocal" fit --procedure ferraris --log fer.csv --parts parts.json --out fer-parts.json
 check "the annotation is used" grep -q "the poses and turns are the --parts annotation" last-out.txt
-check "annotated K_xx" within "$(grep -A2 '"K": \[' fer-parts.json | sed -n 3p | tr -d ' [,')" 1.015 0.003
+check_json "annotated K_xx" fer-parts.json "abs(d['K'][0][0] - 1.015) <= 0.003"
 echo '{"x_up": [0, 10]}' > bad-parts.json
 expect_fail "a part with a bad name" 2 "x_p, x_a" "$gyrocal" fit --procedure ferraris --log fer.csv --parts bad-parts.json --out z.json
 # H63 (campaign 2): a key given twice is refused, naming it, not the last one taken.
@@ -95,13 +95,13 @@ check "raw gyro far from 90 deg" awk -v r="$raw_deg" 'BEGIN{exit !(r < 70)}'
 check "calibrated gyro within 4 deg of 90" within "$cal_deg" 90 4
 check "the rests' gravity, raw and calibrated" grep -qE "^ +0.00 +14.72 +8.955. +9.82" last-out.txt
 check "compensate a real static log" "$gyrocal" compensate --model real.json --in "$real/static_test_100s.csv" --out comp.csv
-check "compensated gravity magnitude near g" awk -F, 'NR>1{n++; s+=sqrt($5^2+$6^2+$7^2)} END{m=s/n; exit !(m>9.78 && m<9.84)}' comp.csv
-check "compensated gyro near zero at rest" awk -F, 'NR>1{n++; s+=$2} END{m=s/n; exit !(m>-0.05 && m<0.05)}' comp.csv
+check_csv "compensated gravity magnitude near g" comp.csv "9.78 < sum(math.hypot(r['ax'], r['ay'], r['az']) for r in rows) / len(rows) < 9.84"
+check_csv "compensated gyro near zero at rest" comp.csv "abs(sum(r['gx'] for r in rows) / len(rows)) < 0.05"
 
 # Raw counts: the same session as the source wrote it (counts / 131, counts / 16384 g).
 awk -F, 'NR==1{print; next} {printf "%s,%.0f,%.0f,%.0f,%.0f,%.0f,%.0f\n", $1, $2*131, $3*131, $4*131, $5*16384/9.80665, $6*16384/9.80665, $7*16384/9.80665}' session.csv > counts.csv
 check "fit from counts" "$gyrocal" fit --procedure multi-position --log counts.csv --lsb-per-dps 131 --accel-lsb-per-g 16384 --out counts.json
-check "counts give the same K_xx" within "$(grep -A2 '"K": \[' counts.json | sed -n 3p | tr -d ' [,')" "$(grep -A2 '"K": \[' real.json | sed -n 3p | tr -d ' [,')" 1e-4
+check_json "counts give the same K" counts.json "all(abs(a - b) <= 1e-4 for ra, rb in zip(d['K'], $(json_value real.json "d['K']")) for a, b in zip(ra, rb))"
 expect_fail "counts read as m/s^2" 1 "raw counts? give --accel-lsb-per-g" "$gyrocal" fit --procedure multi-position --log counts.csv --lsb-per-dps 131 --out z.json
 expect_fail "counts told as counts" 1 "Raw counts? give --lsb-per-dps" "$gyrocal" fit --procedure multi-position --log counts.csv --accel-lsb-per-g 16384 --intervals iv.csv --out z.json
 check "the intervals are written although the fit is refused" test -s iv.csv

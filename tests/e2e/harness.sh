@@ -2,6 +2,11 @@
 # and moved into their work folder. Counts passed and failed; each script prints the totals.
 #   check NAME COMMAND...                 the command must succeed
 #   expect_fail NAME STATUS TEXT COMMAND... the command must exit STATUS with TEXT on stderr
+#   check_json NAME FILE CONDITION        CONDITION, a python3 expression of d (FILE's JSON, parsed)
+#                                         and of the modules json and math, must be true
+#   json_value FILE EXPRESSION            prints the expression of d (FILE's JSON), for other checks
+#   check_csv NAME FILE CONDITION         CONDITION, a python3 expression of rows (FILE's rows after
+#                                         its header and comments, each a dict of floats by column)
 # The program's last output stays in last-out.txt and last-err.txt for the checks after it.
 passed=0
 failed=0
@@ -21,4 +26,26 @@ expect_fail() {
   keep "$1"
   if [[ $got -eq $status ]] && grep -qF -- "$text" err.txt; then passed=$((passed + 1)); else
     failed=$((failed + 1)); echo "FAIL: $name (exit $got, expected $status and '$text')"; cat err.txt; fi
+}
+
+# Files read by a parser, not by grep: a check of a value fails on the value, not on its layout.
+json_value() {
+  python3 -c 'import json, math, sys; d = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$1" "$2"
+}
+check_json() {
+  local name=$1 file=$2 condition=$3
+  check "$name" python3 -c '
+import json, math, sys
+d = json.load(open(sys.argv[1]))
+if not eval(sys.argv[2]):
+    sys.exit("not true of " + sys.argv[1] + ": " + sys.argv[2])' "$file" "$condition"
+}
+check_csv() {
+  local name=$1 file=$2 condition=$3
+  check "$name" python3 -c '
+import csv, math, sys
+lines = [l for l in open(sys.argv[1]) if not l.startswith("#")]
+rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(lines)]
+if not eval(sys.argv[2]):
+    sys.exit("not true of " + sys.argv[1] + ": " + sys.argv[2])' "$file" "$condition"
 }

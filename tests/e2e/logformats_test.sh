@@ -49,7 +49,7 @@ check "a cut-off ULog" "$gyrocal" convert --log cut.ulg --topic sensor_combined 
 check "warned of the cut" grep -q "the log ends at byte offset 500000" last-err.txt
 check "read up to the cut" test "$(grep -vc '^#' cut.csv)" -gt 100
 check "allan of a ULog" "$gyrocal" allan --log "$ulg" --topic sensor_combined --json allan.json
-check "allan gives the three axes" grep -q '"gz"' allan.json
+check_json "allan gives the three axes" allan.json "all(d[a]['unit'] == 'deg/s' and d[a]['samples'] > 0 for a in ('gx', 'gy', 'gz'))"
 check "the ULog's start gap is split off" grep -q "1 gap" last-out.txt
 # compensate: a model from the simulator, applied to the real log's raw topic.
 check "plan" "$gyrocal" plan --series R5 --max-dps 75 --hold-s 12 --warmup-s 0 --out plan.json
