@@ -55,6 +55,11 @@ foreach(part kernels.inc kernels_common.inc kernels_fixed.inc)
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS include/gyrocal/runtime/${part})
 endforeach()
 configure_file(cmake/kernels_text.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/kernels_text.cpp @ONLY)
+# The C header's template and the C of its parts that do not depend on the model.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/src/deploy/c_header.h.in GYROCAL_C_HEADER)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/src/deploy/c_header_parts.h.in GYROCAL_C_PARTS)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS src/deploy/c_header.h.in src/deploy/c_header_parts.h.in)
+configure_file(cmake/c_header_text.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/c_header_text.cpp @ONLY)
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/include/gyrocal/core/version.hpp @ONLY)
 
 # The library by stage, in pipeline order (docs/architecture.md); each folder of src/ mirrors the
@@ -80,7 +85,8 @@ add_library(gyrocal
   src/noise/allan.cpp src/noise/noise_terms.cpp src/noise/allan_report.cpp src/noise/allan_log.cpp
   src/report/gnuplot.cpp src/report/tables.cpp src/report/nn_plots.cpp src/report/allan_plot.cpp
   src/paper/reproduce.cpp
-  ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/kernels_text.cpp)
+  ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/kernels_text.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/generated/c_header_text.cpp)
 add_library(gyrocal::gyrocal ALIAS gyrocal)
 # The vector kernels give the same bits on every instruction set only if no path fuses a multiply
 # and an add (src/models/vector_kernels.hpp).

@@ -72,7 +72,6 @@ struct AccelInputs {
 // The accelerometer part's golden vectors and self-test (and the g-sensitivity's, when removed).
 std::string accel_self_test_text(const LinearModel& model,
                                  const ExportOptions& o,
-                                 const std::string& P,
                                  const std::vector<Eigen::Vector3d>& golden) {
   const AccelCorrection& a = *model.accel_correction();
   const std::string& p = o.prefix;
@@ -108,66 +107,41 @@ std::string accel_self_test_text(const LinearModel& model,
     }
   }
   const std::size_t n = golden.size();
+  const CPartNames names{p, o.numeric, "", n};
   if (q) {
     s += fmt::format("static const int16_t {}_accel_golden_counts[{}][3] = {{\n{}}};\n", p, n, raw_list);
     s += fmt::format("static const int64_t {}_accel_golden_force[{}][3] = {{\n{}}};\n\n", p, n, out_list);
-    s += fmt::format(
-        "static inline int {0}_accel_self_test(void) {{\n  int failures = 0;\n  unsigned k, i;\n"
-        "  for (k = 0; k < {1}u; ++k) {{\n    int32_t f[3];\n    int bad = 0;\n"
-        "    {0}_accel_compensate_q({0}_accel_golden_counts[k], f);\n"
-        "    for (i = 0; i < 3u; ++i) {{\n      const int64_t d = (int64_t)f[i] - {0}_accel_golden_force[k][i];\n"
-        "      if (d > 1 || d < -1) bad = 1;\n    }}\n    failures += bad;\n  }}\n  return failures;\n}}\n\n",
-        p, n);
-  } else {
-    if (a.has_g_sensitivity) {
-      // The g-sensitivity's vectors: a raw gyro output beside each face's accelerometer vector.
-      std::string g_raw, g_rate;
-      for (std::size_t k = 1; k < n; ++k) {
-        const Eigen::Vector3d w(30.0 * static_cast<double>(k), -20.0, 10.0 * static_cast<double>(k % 3));
-        const Eigen::Vector3d raw = model.bias_dps() + model.K() * w;
-        const bool f64 = o.numeric == Numeric::f64;
-        const Eigen::Vector3d ax =
-            f64 ? seen(golden[k]) : Eigen::Vector3d(seen(golden[k]).cast<float>().cast<double>());
-        const Eigen::Vector3d rx = f64 ? raw : Eigen::Vector3d(raw.cast<float>().cast<double>());
-        const Eigen::Vector3d expected = compensated_rate_dps(model, rx, &ax);
-        const char* sep = k > 1 ? ",\n    " : "    ";
-        if (f64) {
-          g_raw += sep + reals(rx.data(), 3);
-          g_rate += sep + reals(expected.data(), 3);
-        } else {
-          const float in[3] = {to_real<float>(rx[0]), to_real<float>(rx[1]), to_real<float>(rx[2])};
-          const float out[3] = {real_of<float>(expected[0]), real_of<float>(expected[1]), real_of<float>(expected[2])};
-          g_raw += sep + reals(in, 3);
-          g_rate += sep + reals(out, 3);
-        }
-      }
-      s += fmt::format("static const {} {}_g_golden_raw_dps[{}][3] = {{\n{}}};\n", real, p, n - 1, g_raw);
-      s += fmt::format("static const {} {}_g_golden_rate_dps[{}][3] = {{\n{}}};\n\n", real, p, n - 1, g_rate);
-    }
-    s += fmt::format("static const {} {}_accel_golden_mps2[{}][3] = {{\n{}}};\n", real, p, n, raw_list);
-    s += fmt::format("static const {} {}_accel_golden_force_mps2[{}][3] = {{\n{}}};\n\n", real, p, n, out_list);
-    s += fmt::format(
-        "static inline int {0}_accel_self_test(void) {{\n  int failures = 0;\n  unsigned k, i;\n"
-        "  for (k = 0; k < {1}u; ++k) {{\n    {2} f[3];\n    int bad = 0;\n"
-        "    {0}_accel_compensate({0}_accel_golden_mps2[k], f);\n"
-        "    for (i = 0; i < 3u; ++i) {{\n      const {2} d = f[i] - {0}_accel_golden_force_mps2[k][i];\n"
-        "      if (!(d <= {3}_ACCEL_TOLERANCE_MPS2 && d >= -{3}_ACCEL_TOLERANCE_MPS2)) bad = 1;\n    }}\n"
-        "{4}"
-        "    failures += bad;\n  }}\n  return failures;\n}}\n\n",
-        p, n, real, P,
-        a.has_g_sensitivity
-            ? fmt::format(
-                  "    if (k > 0u) {{\n      {1} w[3];\n"
-                  "      (void){0}_compensate_with_g({0}_g_golden_raw_dps[k - 1u], f, w);\n"
-                  "      for (i = 0; i < 3u; ++i) {{\n        const {1} e = w[i] - {0}_g_golden_rate_dps[k - 1u][i];\n"
-                  "        const {1} lim = {2}_TOLERANCE_DPS + {2}_TOLERANCE_PER_DPS * ({0}_g_golden_rate_dps[k - "
-                  "1u][i] < 0 "
-                  "? -{0}_g_golden_rate_dps[k - 1u][i] : {0}_g_golden_rate_dps[k - 1u][i]);\n"
-                  "        if (!(e <= lim && e >= -lim)) bad = 1;\n      }}\n    }}\n",
-                  p, real, P)
-            : std::string());
+    return s + c_part("accel-self-test-fixed", names) + c_part("accel-self-test-end", names);
   }
-  return s;
+  if (a.has_g_sensitivity) {
+    // The g-sensitivity's vectors: a raw gyro output beside each face's accelerometer vector.
+    std::string g_raw, g_rate;
+    for (std::size_t k = 1; k < n; ++k) {
+      const Eigen::Vector3d w(30.0 * static_cast<double>(k), -20.0, 10.0 * static_cast<double>(k % 3));
+      const Eigen::Vector3d raw = model.bias_dps() + model.K() * w;
+      const bool f64 = o.numeric == Numeric::f64;
+      const Eigen::Vector3d ax = f64 ? seen(golden[k]) : Eigen::Vector3d(seen(golden[k]).cast<float>().cast<double>());
+      const Eigen::Vector3d rx = f64 ? raw : Eigen::Vector3d(raw.cast<float>().cast<double>());
+      const Eigen::Vector3d expected = compensated_rate_dps(model, rx, &ax);
+      const char* sep = k > 1 ? ",\n    " : "    ";
+      if (f64) {
+        g_raw += sep + reals(rx.data(), 3);
+        g_rate += sep + reals(expected.data(), 3);
+      } else {
+        const float in[3] = {to_real<float>(rx[0]), to_real<float>(rx[1]), to_real<float>(rx[2])};
+        const float out[3] = {real_of<float>(expected[0]), real_of<float>(expected[1]), real_of<float>(expected[2])};
+        g_raw += sep + reals(in, 3);
+        g_rate += sep + reals(out, 3);
+      }
+    }
+    s += fmt::format("static const {} {}_g_golden_raw_dps[{}][3] = {{\n{}}};\n", real, p, n - 1, g_raw);
+    s += fmt::format("static const {} {}_g_golden_rate_dps[{}][3] = {{\n{}}};\n\n", real, p, n - 1, g_rate);
+  }
+  s += fmt::format("static const {} {}_accel_golden_mps2[{}][3] = {{\n{}}};\n", real, p, n, raw_list);
+  s += fmt::format("static const {} {}_accel_golden_force_mps2[{}][3] = {{\n{}}};\n\n", real, p, n, out_list);
+  s += c_part("accel-self-test-real", names);
+  if (a.has_g_sensitivity) s += c_part("accel-self-test-g", names);
+  return s + c_part("accel-self-test-end", names);
 }
 
 }  // namespace
@@ -224,6 +198,7 @@ std::string accel_part_text(const LinearModel& model, const ExportOptions& o, co
         "the {} form of the accelerometer part differs from the library by {:.3g} {}, above its tolerance of {:g}",
         to_string(o.numeric), worst, unit, tolerance));
 
+  const CPartNames names{p, o.numeric, "", golden.size()};
   std::string s = "\n/* ---- the accelerometer part (hand-held calibration): f = K_a^-1 (a - b_a) ---- */\n\n";
   s += fmt::format(
       "/* Against gyrocal's double precision over {} inputs within +-{:.4g} m/s^2: at most {:.3g} {} (tolerance "
@@ -232,12 +207,7 @@ std::string accel_part_text(const LinearModel& model, const ExportOptions& o, co
   if (q) {
     s += fmt::format("#define {}_ACCEL_LSB_PER_G {}\n", P, c_double(o.accel_lsb_per_g));
     s += fmt::format("static const {0}_q_linear_model {0}_accel_model = {{{1}}};\n\n", p, affine_init(qm.map));
-    s += fmt::format(
-        "/* The specific force of one sample: int16 counts at {1}_ACCEL_LSB_PER_G in, int32 in units of\n"
-        " * 2^-16 m/s^2 (Q16.16) out, on the calibrated axes. force may not overlap accel_counts. */\n"
-        "static inline void {0}_accel_compensate_q(const int16_t accel_counts[3], int32_t force[3]) {{\n"
-        "  (void){0}_q_linear(&{0}_accel_model, accel_counts, force);\n}}\n\n",
-        p, P);
+    s += c_part("accel-fixed", names);
   } else {
     const bool f64 = o.numeric == Numeric::f64;
     s += fmt::format("#define {}_ACCEL_TOLERANCE_MPS2 {}\n", P,
@@ -246,26 +216,15 @@ std::string accel_part_text(const LinearModel& model, const ExportOptions& o, co
         "/* b_a (m/s^2) and K_a^-1 - I, in the kernel's linear structure */\n"
         "static const {0}_linear_model {0}_accel_model = {1};\n\n",
         p, f64 ? accel_init<double>(a) : accel_init<float>(a));
-    s += fmt::format(
-        "/* The specific force of one sample, m/s^2 on the calibrated axes. force_mps2 may be accel_mps2. */\n"
-        "static inline void {0}_accel_compensate(const {1} accel_mps2[3], {1} force_mps2[3]) {{\n"
-        "  (void){0}_linear(&{0}_accel_model, accel_mps2, force_mps2);\n}}\n\n",
-        p, real);
+    s += c_part("accel-real", names);
     if (a.has_g_sensitivity) {
       s += fmt::format(
           "/* The gyro's g-sensitivity G, deg/s per m/s^2, row-major */\nstatic const {} {}_g_sensitivity[9] = {};\n\n",
           real, p, f64 ? g_init<double>(a) : g_init<float>(a));
-      s += fmt::format(
-          "/* The compensated rate of one sample with the gyro's g-sensitivity removed first; force_mps2 is the\n"
-          " * same sample's {0}_accel_compensate output. Returns the flags of {0}_compensate. */\n"
-          "static inline unsigned {0}_compensate_with_g(const {1} raw_dps[3], const {1} force_mps2[3], {1} "
-          "rate_dps[3]) {{\n"
-          "  {1} d[3];\n  d[0] = raw_dps[0];\n  d[1] = raw_dps[1];\n  d[2] = raw_dps[2];\n"
-          "  {0}_remove_g({0}_g_sensitivity, force_mps2, d);\n  return {0}_compensate(d, rate_dps);\n}}\n\n",
-          p, real);
+      s += c_part("compensate-with-g", names);
     }
   }
-  return s + accel_self_test_text(model, o, P, golden);
+  return s + accel_self_test_text(model, o, golden);
 }
 
 }  // namespace gyrocal

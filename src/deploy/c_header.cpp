@@ -3,6 +3,7 @@
 // input contract, the fit, the accuracy measured and the cost on the chips.
 #include <algorithm>
 #include <cctype>
+#include <map>
 
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/text.hpp"
@@ -17,8 +18,10 @@ namespace gyrocal {
 // ---------------------------------------------------------------- kernel text
 
 namespace internal {
-extern const char* const kKernelSource;  // kernels.inc, compiled in (generated/kernels_text.cpp)
-}
+extern const char* const kKernelSource;     // kernels.inc, compiled in (generated/kernels_text.cpp)
+extern const char* const kCHeaderTemplate;  // c_header.h.in (generated/c_header_text.cpp)
+extern const char* const kCHeaderParts;     // c_header_parts.h.in
+}  // namespace internal
 
 const std::string& kernel_source() {
   static const std::string text = internal::kKernelSource;
@@ -27,15 +30,17 @@ const std::string& kernel_source() {
 
 namespace {
 
-// The text of one section, from its marker line to the next one.
-std::string section_text(const std::string& name) {
-  const std::string& src = kernel_source();
-  const std::string marker = "/* gyrocal-kernel: " + name + " */";
-  const std::size_t at = src.find(marker + "\n");
-  if (at == std::string::npos) throw Error("internal: kernels.inc has no section " + name);
-  const std::size_t end = src.find("/* gyrocal-kernel: ", at + marker.size());
-  return src.substr(at, end == std::string::npos ? std::string::npos : end - at);
+// The text of one section of src: from its marker line ("/* KIND: NAME */", which it keeps when
+// asked) to the next marker of the kind.
+std::string section_of(const std::string& src, const char* kind, const std::string& name, bool keep_marker) {
+  const std::string marker = fmt::format("/* {}: {} */\n", kind, name);
+  const std::size_t at = src.find(marker);
+  if (at == std::string::npos) throw Error(fmt::format("internal: no section {} ({})", name, kind));
+  const std::size_t from = keep_marker ? at : at + marker.size();
+  const std::size_t end = src.find(fmt::format("/* {}: ", kind), at + marker.size());
+  return src.substr(from, end == std::string::npos ? std::string::npos : end - from);
 }
+std::string section_text(const std::string& name) { return section_of(kernel_source(), "gyrocal-kernel", name, true); }
 
 // Replaces NAME(arg) by replace(arg) throughout text.
 template <class F>
@@ -84,6 +89,52 @@ std::string kernel_text(const std::string& prefix, Numeric numeric, const std::s
   return replace_calls(text, "GR_FN", [&prefix](const std::string& v) { return prefix + "_" + v; });
 }
 
+// ---------------------------------------------------------------- the template and the parts
+
+std::string render(const std::string& text, const std::map<std::string, std::string>& holes) {
+  std::string out;
+  std::map<std::string, bool> used;
+  std::size_t pos = 0;
+  while (true) {
+    const std::size_t at = text.find("{{", pos);
+    if (at == std::string::npos) break;
+    const std::size_t close = text.find("}}", at);
+    if (close == std::string::npos) throw Error("internal: an unclosed {{ in the header's template");
+    const std::string name = text.substr(at + 2, close - at - 2);
+    const auto hole = holes.find(name);
+    if (hole == holes.end()) throw Error("internal: the header's template has a hole no value fills: " + name);
+    used[name] = true;
+    const bool line = (at == 0 || text[at - 1] == '\n') && text.compare(close + 2, 1, "\n") == 0;
+    const std::string& value = hole->second;
+    if (line && !value.empty() && value.back() != '\n')
+      throw Error("internal: the header's line " + name + " does not end its line");
+    out.append(text, pos, at - pos);
+    out += value;
+    pos = close + 2 + (line ? 1 : 0);  // a line hole takes its newline with it
+  }
+  for (const auto& [name, value] : holes)
+    if (!used.count(name)) throw Error("internal: the header's template has no hole " + name);
+  return out + text.substr(pos);
+}
+
+std::string render_c_header(const std::map<std::string, std::string>& holes) {
+  return render(internal::kCHeaderTemplate, holes);
+}
+
+std::string c_part(const std::string& section, const CPartNames& names) {
+  static const std::string parts = internal::kCHeaderParts;
+  std::string text = section_of(parts, "gyrocal-part", section, false);
+  const std::string& p = names.prefix;
+  text = replace_calls(text, "GR_FN", [&p](const std::string& v) { return p + "_" + v; });
+  text = replace_calls(text, "GR_MACRO", [&p](const std::string& v) { return upper_case(p) + "_" + v; });
+  text = replace_all(text, "GR_REAL", names.numeric == Numeric::f64 ? "double" : "float");
+  if (!names.kernel.empty()) text = replace_all(text, "GR_KERNEL", p + "_" + names.kernel);
+  text = replace_all(text, "GR_VECTORS", fmt::format("{}u", names.vectors));
+  if (text.find("GR_") != std::string::npos)
+    throw Error("internal: a marker left in the header's part " + section + ": " + text.substr(text.find("GR_"), 20));
+  return text;
+}
+
 // ---------------------------------------------------------------- the header
 
 namespace {
@@ -94,149 +145,108 @@ std::string comment_text(const std::string& name) {
   return s;
 }
 
-// The header's first comment: provenance, the input contract, the fit, the accuracy, the cost.
-std::string header_comment(const Model& model, const ExportOptions& o, const CHeader& h) {
+// The holes of the header's first comment: provenance, the input contract, the fit, the
+// accuracy, the cost.
+void comment_holes(const Model& model,
+                   const ExportOptions& o,
+                   const CHeader& h,
+                   std::map<std::string, std::string>& m) {
   const bool q = o.numeric == Numeric::q31;
   const std::string& p = o.prefix;
   const char* real = o.numeric == Numeric::f64 ? "double" : "float";
-  std::string s;
-  s += fmt::format("/* {}: gyro compensation by a {} model, {} form.\n",
-                   o.header_name.empty() ? p + ".h" : comment_text(o.header_name), model.type(), to_string(o.numeric));
-  s += " *\n";
-  s += fmt::format(" * Written by gyrocal {} (gyrocal export --format c --numeric {}).\n", kVersion,
-                   to_string(o.numeric));
-  s += fmt::format(" * Model file: {} (format {}, type {})\n",
-                   o.model_name.empty() ? "(not named)" : comment_text(o.model_name), format_tag("model", 1),
-                   model.type());
-  if (!o.model_sha256.empty()) s += fmt::format(" * SHA-256 of the model file: {}\n", o.model_sha256);
-  s += " *\n * Input contract\n";
+  m["file"] = o.header_name.empty() ? p + ".h" : comment_text(o.header_name);
+  m["type"] = model.type();
+  m["numeric"] = to_string(o.numeric);
+  m["version"] = kVersion;
+  m["model_file"] = o.model_name.empty() ? "(not named)" : comment_text(o.model_name);
+  m["model_format"] = format_tag("model", 1);
+  m["sha256"] = o.model_sha256.empty() ? "" : fmt::format(" * SHA-256 of the model file: {}\n", o.model_sha256);
+  std::string& contract = m["contract"];
   if (q) {
-    s += fmt::format(" *   raw_counts: int16 counts of the gyro on its own axes x, y, z, at {:g} LSB/(deg/s)\n",
-                     o.lsb_per_dps);
-    s += " *   rate: int32 in units of 2^-16 deg/s (Q16.16: q31 with a full scale of 32768 deg/s), on the\n"
-         " *   calibrated axes x, y, z; rounded to nearest, saturated to +-(2^31 - 1)\n";
+    contract += fmt::format(" *   raw_counts: int16 counts of the gyro on its own axes x, y, z, at {:g} LSB/(deg/s)\n",
+                            o.lsb_per_dps);
+    contract +=
+        " *   rate: int32 in units of 2^-16 deg/s (Q16.16: q31 with a full scale of 32768 deg/s), on the\n"
+        " *   calibrated axes x, y, z; rounded to nearest, saturated to +-(2^31 - 1)\n";
   } else {
-    s += fmt::format(" *   raw_dps: {} deg/s, the gyro's output on its own axes x, y, z", real);
-    s += o.lsb_per_dps > 0 ? fmt::format(" (counts / {:g} LSB/(deg/s))\n", o.lsb_per_dps) : "\n";
-    s += fmt::format(" *   rate_dps: {} deg/s on the calibrated axes x, y, z\n", real);
+    contract += fmt::format(" *   raw_dps: {} deg/s, the gyro's output on its own axes x, y, z", real);
+    contract += o.lsb_per_dps > 0 ? fmt::format(" (counts / {:g} LSB/(deg/s))\n", o.lsb_per_dps) : "\n";
+    contract += fmt::format(" *   rate_dps: {} deg/s on the calibrated axes x, y, z\n", real);
   }
-  s += fmt::format(" *   valid raw outputs (deg/s): x {:+.6g} to {:+.6g}, y {:+.6g} to {:+.6g}, z {:+.6g} to {:+.6g}\n",
-                   h.range.low_dps[0], h.range.high_dps[0], h.range.low_dps[1], h.range.high_dps[1], h.range.low_dps[2],
-                   h.range.high_dps[2]);
-  s += fmt::format(" *   ({})\n", h.range.source);
-  s += " *   flags returned: bit i (1, 2, 4) when axis i lay in the blind zone and was mapped to 0;\n"
-       " *   bit 3 (8) when the input is outside what this form evaluates (the rate is then the linear inverse)\n";
+  m["range"] = fmt::format("x {:+.6g} to {:+.6g}, y {:+.6g} to {:+.6g}, z {:+.6g} to {:+.6g}", h.range.low_dps[0],
+                           h.range.high_dps[0], h.range.low_dps[1], h.range.high_dps[1], h.range.low_dps[2],
+                           h.range.high_dps[2]);
+  m["range_source"] = h.range.source;
+  std::string& accel = m["accel_contract"];
   if (const AccelCorrection* ac = model.accel_correction()) {
-    s += " *   accel_mps2: the accelerometer on its own axes, m/s^2";
-    s += q ? fmt::format(" (int16 counts at {:g} LSB/g; force out in 2^-16 m/s^2)\n", o.accel_lsb_per_g) : "\n";
-    s += fmt::format(" *   {}_accel_compensate gives the specific force on the calibrated axes", p);
-    s += ac->has_g_sensitivity
-             ? fmt::format("; {}_compensate_with_g removes\n *   the gyro's g-sensitivity with it\n", p)
-             : std::string("\n");
+    accel += " *   accel_mps2: the accelerometer on its own axes, m/s^2";
+    accel += q ? fmt::format(" (int16 counts at {:g} LSB/g; force out in 2^-16 m/s^2)\n", o.accel_lsb_per_g) : "\n";
+    accel += fmt::format(" *   {}_accel_compensate gives the specific force on the calibrated axes", p);
+    accel += ac->has_g_sensitivity
+                 ? fmt::format("; {}_compensate_with_g removes\n *   the gyro's g-sensitivity with it\n", p)
+                 : std::string("\n");
   }
-  s += " *\n * The fit\n";
   const ExportType& type = export_type_of(model);
   std::vector<std::string> fit = type.fit_lines ? type.fit_lines(model) : std::vector<std::string>{};
   if (fit.empty()) fit.emplace_back("the model file holds no fit statistics");
-  for (const std::string& line : fit) s += " *   " + line + "\n";
-  s += " *\n * Accuracy against gyrocal's double-precision compensation\n";
+  for (const std::string& line : fit) m["fit"] += " *   " + line + "\n";
+  std::string& accuracy = m["accuracy"];
   if (q)
-    s += fmt::format(" *   tolerance: 1 output LSB (2^-16 deg/s) for the same counts; measured maximum {:.3f} LSB\n",
-                     h.accuracy.max_error_lsb);
+    accuracy +=
+        fmt::format(" *   tolerance: 1 output LSB (2^-16 deg/s) for the same counts; measured maximum {:.3f} LSB\n",
+                    h.accuracy.max_error_lsb);
   else
-    s += fmt::format(" *   tolerance: {}; measured maximum {:.3g} deg/s ({:.0f} % of the tolerance at most)\n",
-                     tolerance_text(o.numeric), h.accuracy.max_error_dps, 100 * h.accuracy.tolerance_used);
-  s += fmt::format(" *   over {} inputs: the {} golden vectors and uniform draws from the valid range\n",
-                   h.accuracy.inputs, h.golden_vectors);
+    accuracy += fmt::format(" *   tolerance: {}; measured maximum {:.3g} deg/s ({:.0f} % of the tolerance at most)\n",
+                            tolerance_text(o.numeric), h.accuracy.max_error_dps, 100 * h.accuracy.tolerance_used);
+  accuracy += fmt::format(" *   over {} inputs: the {} golden vectors and uniform draws from the valid range\n",
+                          h.accuracy.inputs, h.golden_vectors);
   if (h.accuracy.flag_differences > 0)
-    s += fmt::format(" *   flags differ from gyrocal's on {} of them (at the edge of a blind band)\n",
-                     h.accuracy.flag_differences);
+    accuracy += fmt::format(" *   flags differ from gyrocal's on {} of them (at the edge of a blind band)\n",
+                            h.accuracy.flag_differences);
   if (type.accuracy_notes)
-    for (const std::string& line : type.accuracy_notes(o.numeric)) s += " *   " + line + "\n";
-  s += fmt::format(" *   self-test: {}_self_test() returns the number of golden vectors outside the tolerance\n", p);
-  s += fmt::format(" *   the tolerances of the three forms: f64 {}, f32 {} over the valid range, q31 {}\n",
-                   tolerance_text(Numeric::f64), tolerance_text(Numeric::f32), tolerance_text(Numeric::q31));
-  s += " *\n * Cost, measured by gyrocal's firmware test for the demo's model of this type (QEMU, instructions\n"
-       " * executed per sample; arm-none-eabi-gcc 12.2 -O2; no static RAM; this header's model data: ";
-  s += fmt::format("{} bytes)\n", h.data_bytes);
+    for (const std::string& line : type.accuracy_notes(o.numeric)) accuracy += " *   " + line + "\n";
+  m["prefix"] = p;
+  m["tolerance_f64"] = tolerance_text(Numeric::f64);
+  m["tolerance_f32"] = tolerance_text(Numeric::f32);
+  m["tolerance_q31"] = tolerance_text(Numeric::q31);
+  m["data_bytes"] = std::to_string(h.data_bytes);
+  std::string& cost = m["cost"];
   for (const ChipCost& c : chip_costs(model.type(), o.numeric))
-    s += fmt::format(" *   {}: {} bytes of code, {} of data, {} of stack at most, {} instructions per sample\n", c.chip,
-                     c.code_bytes, c.data_bytes, c.stack_bytes, c.instructions_per_sample);
-  s += " *\n * C99, no heap, no recursion, no variable-length arrays, only <stdint.h>. Compiles as C++.\n */\n";
+    cost += fmt::format(" *   {}: {} bytes of code, {} of data, {} of stack at most, {} instructions per sample\n",
+                        c.chip, c.code_bytes, c.data_bytes, c.stack_bytes, c.instructions_per_sample);
+}
+
+// The numeric form's constants, after the flag's.
+std::string constants_text(const ExportOptions& o, const std::string& P) {
+  std::string s;
+  if (o.numeric == Numeric::q31) {
+    s += fmt::format("#define {}_RATE_FRACTION_BITS 16 /* rate_dps = rate / 65536.0 */\n", P);
+    s += fmt::format("#define {}_LSB_PER_DPS {}\n", P, c_double(o.lsb_per_dps));
+  } else if (o.numeric == Numeric::f32) {
+    // in the header's own type, so that float code stays in float
+    s += fmt::format("#define {}_TOLERANCE_DPS {}\n", P, c_float(static_cast<float>(kF32ToleranceDps)));
+    s += fmt::format("#define {}_TOLERANCE_PER_DPS {} /* of the rate: tolerance = TOLERANCE_DPS + this |rate| */\n", P,
+                     c_float(static_cast<float>(kF32RelativeTolerance)));
+  } else {
+    s += fmt::format("#define {}_TOLERANCE_DPS {}\n", P, c_double(kF64ToleranceDps));
+    s += fmt::format("#define {}_TOLERANCE_PER_DPS 0.0 /* f64: the tolerance does not grow with the rate */\n", P);
+  }
   return s;
 }
 
-// The interface: one sample and a block of samples.
-std::string interface_text(const ExportOptions& o, const std::string& fn) {
+// The golden vectors, in the form's own types.
+std::string golden_text(const ExportOptions& o, const Goldens& g) {
   const std::string& p = o.prefix;
-  if (o.numeric == Numeric::q31)
-    return fmt::format(
-        "/* The compensated rate of one sample; returns its flags. rate may not overlap raw_counts. */\n"
-        "static inline unsigned {0}_compensate_q(const int16_t raw_counts[3], int32_t rate[3]) {{\n"
-        "  return {1}(&{0}_model, raw_counts, rate);\n}}\n\n"
-        "/* n samples interleaved x, y, z (a FIFO block); flags[k] gets sample k's flags unless flags is 0.\n"
-        " * Returns the flags of all samples or-ed. */\n"
-        "static inline unsigned {0}_compensate_q_block(const int16_t* raw_counts, int32_t* rate, uint32_t n, uint8_t* "
-        "flags) {{\n"
-        "  unsigned all = 0u;\n  uint32_t k;\n"
-        "  for (k = 0; k < n; ++k) {{\n"
-        "    const unsigned f = {1}(&{0}_model, raw_counts + 3u * k, rate + 3u * k);\n"
-        "    if (flags) flags[k] = (uint8_t)f;\n    all |= f;\n  }}\n  return all;\n}}\n\n",
-        p, fn);
-  return fmt::format(
-      "/* The compensated rate of one sample; returns its flags. rate_dps may be raw_dps. */\n"
-      "static inline unsigned {0}_compensate(const {2} raw_dps[3], {2} rate_dps[3]) {{\n"
-      "  return {1}(&{0}_model, raw_dps, rate_dps);\n}}\n\n"
-      "/* n samples interleaved x, y, z (a FIFO block); flags[k] gets sample k's flags unless flags is 0.\n"
-      " * Returns the flags of all samples or-ed. rate_dps may be raw_dps. */\n"
-      "static inline unsigned {0}_compensate_block(const {2}* raw_dps, {2}* rate_dps, uint32_t n, uint8_t* flags) "
-      "{{\n"
-      "  unsigned all = 0u;\n  uint32_t k;\n"
-      "  for (k = 0; k < n; ++k) {{\n"
-      "    const unsigned f = {1}(&{0}_model, raw_dps + 3u * k, rate_dps + 3u * k);\n"
-      "    if (flags) flags[k] = (uint8_t)f;\n    all |= f;\n  }}\n  return all;\n}}\n\n",
-      p, fn, o.numeric == Numeric::f64 ? "double" : "float");
-}
-
-// The golden vectors and the self-test over them.
-std::string self_test_text(const ExportOptions& o, const std::string& P, const Goldens& g, bool has_accel) {
-  const std::string& p = o.prefix;
-  const bool q = o.numeric == Numeric::q31;
-  const char* real = o.numeric == Numeric::f64 ? "double" : "float";
-  std::string s =
-      fmt::format("/* ---- the self-test: {} golden vectors computed by gyrocal in double ---- */\n\n", g.n);
-  if (q) {
+  std::string s;
+  if (o.numeric == Numeric::q31) {
     s += fmt::format("static const int16_t {}_golden_counts[{}][3] = {{\n{}}};\n", p, g.n, g.raw_list);
     s += fmt::format("static const int64_t {}_golden_rate[{}][3] = {{\n{}}};\n", p, g.n, g.rate_list);
   } else {
+    const char* real = o.numeric == Numeric::f64 ? "double" : "float";
     s += fmt::format("static const {} {}_golden_raw_dps[{}][3] = {{\n{}}};\n", real, p, g.n, g.raw_list);
     s += fmt::format("static const {} {}_golden_rate_dps[{}][3] = {{\n{}}};\n", real, p, g.n, g.rate_list);
   }
   s += fmt::format("static const uint8_t {}_golden_flags[{}] = {{{}}};\n\n", p, g.n, g.flag_list);
-  s += fmt::format(
-      "/* The number of golden vectors whose rate or flags miss the tolerance: 0 when the header works. */\n"
-      "static inline int {}_self_test(void) {{\n  int failures = 0;\n  unsigned k, i;\n"
-      "  for (k = 0; k < {}u; ++k) {{\n",
-      p, g.n);
-  if (q)
-    s += fmt::format(
-        "    int32_t rate[3];\n    int bad = {0}_compensate_q({0}_golden_counts[k], rate) != {0}_golden_flags[k];\n"
-        "    for (i = 0; i < 3u; ++i) {{\n"
-        "      const int64_t d = (int64_t)rate[i] - {0}_golden_rate[k][i];\n"
-        "      if (d > 1 || d < -1) bad = 1;\n    }}\n",
-        p);
-  else
-    s += fmt::format(
-        "    {1} rate[3];\n    int bad = {0}_compensate({0}_golden_raw_dps[k], rate) != {0}_golden_flags[k];\n"
-        "    for (i = 0; i < 3u; ++i) {{\n"
-        "      const {1} g = {0}_golden_rate_dps[k][i];\n"
-        "      const {1} d = rate[i] - g;\n"
-        "      const {1} limit = {2}_TOLERANCE_DPS + {2}_TOLERANCE_PER_DPS * (g < 0 ? -g : g);\n"
-        "      if (!(d <= limit && d >= -limit)) bad = 1;\n    }}\n",
-        p, real, P);
-  s += "    failures += bad;\n  }\n";
-  if (has_accel) s += fmt::format("  failures += {}_accel_self_test();\n", p);
-  s += "  return failures;\n}\n\n";
   return s;
 }
 
@@ -269,34 +279,26 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
 
   const std::string& p = o.prefix;
   const std::string P = upper_case(p);
-  std::string s = header_comment(model, o, h);
-  s += fmt::format("#ifndef {0}_H\n#define {0}_H\n\n#include <stdint.h>\n\n", P);
-  s += fmt::format("#define {}_FLAG_OUT_OF_RANGE {}u\n", P, rt::kOutOfRange);
-  if (q) {
-    s += fmt::format("#define {}_RATE_FRACTION_BITS 16 /* rate_dps = rate / 65536.0 */\n", P);
-    s += fmt::format("#define {}_LSB_PER_DPS {}\n", P, c_double(o.lsb_per_dps));
-  } else if (o.numeric == Numeric::f32) {
-    // in the header's own type, so that float code stays in float
-    s += fmt::format("#define {}_TOLERANCE_DPS {}\n", P, c_float(static_cast<float>(kF32ToleranceDps)));
-    s += fmt::format("#define {}_TOLERANCE_PER_DPS {} /* of the rate: tolerance = TOLERANCE_DPS + this |rate| */\n", P,
-                     c_float(static_cast<float>(kF32RelativeTolerance)));
-  } else {
-    s += fmt::format("#define {}_TOLERANCE_DPS {}\n", P, c_double(kF64ToleranceDps));
-    s += fmt::format("#define {}_TOLERANCE_PER_DPS 0.0 /* f64: the tolerance does not grow with the rate */\n", P);
-  }
-  s += "\n/* ---- the kernel (gyrocal's runtime, kernels.inc) ---- */\n\n";
-  s += kernel_text(p, o.numeric, form->kernel());
-  s += "\n/* ---- the model ---- */\n\n";
-  s += form->c_definitions(p);
-  s += "\n/* ---- the interface ---- */\n\n";
-  s += interface_text(o, p + "_" + form->kernel());
+  std::map<std::string, std::string> holes;
+  comment_holes(model, o, h, holes);
+  holes["GUARD"] = P;
+  holes["out_of_range"] = std::to_string(rt::kOutOfRange);
+  holes["constants"] = constants_text(o, P);
+  holes["kernel"] = kernel_text(p, o.numeric, form->kernel());
+  holes["model"] = form->c_definitions(p);
+  const CPartNames names{p, o.numeric, form->kernel(), goldens.n};
+  holes["interface"] = c_part(q ? "api-fixed" : "api-real", names);
   const ExportType& type = export_type_of(model);
   const std::string parts = type.more_parts ? type.more_parts(model, o, P) : std::string();
   const bool has_accel = model.accel_correction() != nullptr;
   if (has_accel && parts.empty()) throw Error("internal: the " + model.type() + " export holds no accelerometer part");
-  s += parts;
-  s += self_test_text(o, P, goldens, has_accel);
-  s += fmt::format("#endif /* {}_H */\n", P);
+  holes["accel_part"] = parts;
+  holes["vectors"] = std::to_string(goldens.n);
+  holes["golden"] = golden_text(o, goldens);
+  holes["self_test"] = c_part(q ? "self-test-fixed" : "self-test-real", names) +
+                       (has_accel ? c_part("self-test-with-accel", names) : std::string()) +
+                       c_part("self-test-end", names);
+  std::string s = render_c_header(holes);
   h.text = std::move(s);
   return h;
 }

@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -57,6 +58,24 @@ std::vector<std::string> residual_rms_lines(const Eigen::Vector3d& residual_rms_
 // vectors and self-test, after measuring the form against the library; refused above its
 // tolerance. upper: the prefix in capitals.
 std::string accel_part_text(const LinearModel& model, const ExportOptions& options, const std::string& upper);
+
+// The header's template (src/deploy/c_header.h.in) with its holes {{name}} filled: a hole alone
+// on its line takes whole lines (its text empty or ending in a newline) in place of that line,
+// any other takes its text in place. An unknown hole, a value no hole takes, or a line hole's
+// text that does not end its line is an internal Error.
+std::string render(const std::string& text, const std::map<std::string, std::string>& holes);
+std::string render_c_header(const std::map<std::string, std::string>& holes);
+
+// One section of the C that does not depend on the model (src/deploy/c_header_parts.h.in), its
+// markers filled: GR_FN(x) and GR_MACRO(x) by the prefix, GR_REAL by the form's type, GR_KERNEL
+// by the model's kernel, GR_VECTORS by the number of golden vectors.
+struct CPartNames {
+  std::string prefix;
+  Numeric numeric = Numeric::f32;
+  std::string kernel;       // the kernel's section name (linear, q_table, ...); empty where unused
+  std::size_t vectors = 0;  // the golden vectors of the self-test the section belongs to
+};
+std::string c_part(const std::string& section, const CPartNames& names);
 
 // The cost of one model type's form on one chip, as tests/firmware/run.sh measured it for the
 // demo's model of that type: data/firmware_costs.csv, compiled in (chip_costs.cpp).

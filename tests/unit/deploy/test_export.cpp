@@ -17,6 +17,7 @@
 #include "gyrocal/models/table.hpp"
 #include "gyrocal/runtime/runtime.hpp"
 
+#include "deploy/export_internal.hpp"
 #include "support/helpers.hpp"
 
 namespace gyrocal {
@@ -243,6 +244,45 @@ TEST(Export, TheHeaderCarriesItsProvenanceKernelAndSelfTest) {
 
 // The export registry knows every model type of the model registry: each, fitted with its default
 // settings, is exported (f64) and measured.
+TEST(Export, TheHeaderTemplateIsFilledWholeOrRefused) {
+  // A line hole takes whole lines in place of its line (none when empty); an inline hole its text.
+  EXPECT_EQ(render("a {{x}} b\n{{lines}}\nend\n", {{"x", "1"}, {"lines", "l1\nl2\n"}}), "a 1 b\nl1\nl2\nend\n");
+  EXPECT_EQ(render("a\n{{lines}}\nend\n", {{"lines", ""}}), "a\nend\n");
+  EXPECT_EQ(render("{{x}}{{x}}", {{"x", "{{y}}"}}), "{{y}}{{y}}");  // a value is not read for holes
+  test::expect_error([] { render("a {{x}}", {}); }, {"a hole no value fills: x"});
+  test::expect_error([] { render("a {{x}}", {{"x", "1"}, {"y", "2"}}); }, {"no hole y"});
+  test::expect_error([] { render("a\n{{lines}}\nb", {{"lines", "no newline"}}); }, {"does not end its line"});
+  test::expect_error([] { render("a {{x", {{"x", "1"}}); }, {"unclosed"});
+  // The template's holes are exactly those export_c_header fills: every form renders.
+  const LinearModel linear(Eigen::Vector3d(0.5, -0.2, 0.1), Eigen::Matrix3d::Identity() * 1.01);
+  for (const Numeric n : {Numeric::f32, Numeric::f64, Numeric::q31}) {
+    ExportOptions o;
+    o.numeric = n;
+    o.lsb_per_dps = 131;
+    const std::string text = export_c_header(linear, o).text;
+    EXPECT_FALSE(std::regex_search(text, std::regex("\\{\\{[A-Za-z_0-9]+\\}\\}")));  // no hole left
+    EXPECT_EQ(text.find("GR_"), std::string::npos);
+    EXPECT_NE(text.find("#endif /* GYROCAL_H */\n"), std::string::npos);
+  }
+}
+
+TEST(Export, TheHeadersPartsHaveTheirMarkersFilled) {
+  const CPartNames names{"imu0", Numeric::f64, "poly", 12};
+  const std::string api = c_part("api-real", names);
+  EXPECT_NE(api.find("static inline unsigned imu0_compensate(const double raw_dps[3], double rate_dps[3]) {\n"
+                     "  return imu0_poly(&imu0_model, raw_dps, rate_dps);\n}"),
+            std::string::npos)
+      << api;
+  const std::string test = c_part("self-test-real", names);
+  EXPECT_NE(test.find("for (k = 0; k < 12u; ++k)"), std::string::npos);
+  EXPECT_NE(test.find("IMU0_TOLERANCE_DPS + IMU0_TOLERANCE_PER_DPS"), std::string::npos);
+  EXPECT_EQ(test.find("GR_"), std::string::npos);
+  // A section that needs the kernel's name, asked for without it, is refused, not written half-made.
+  test::expect_error([] { c_part("api-fixed", CPartNames{"imu0", Numeric::q31, "", 3}); },
+                     {"a marker left in the header's part api-fixed: GR_KERNEL"});
+  test::expect_error([] { c_part("no-such-part", CPartNames{}); }, {"no section no-such-part"});
+}
+
 TEST(Export, EveryRegisteredModelTypeHasACForm) {
   const PlateauTable& means = models().means;
   for (const ModelType& type : model_types()) {
