@@ -278,8 +278,11 @@ TEST(Export, TheHeadersPartsHaveTheirMarkersFilled) {
   EXPECT_NE(test.find("IMU0_TOLERANCE_DPS + IMU0_TOLERANCE_PER_DPS"), std::string::npos);
   EXPECT_EQ(test.find("GR_"), std::string::npos);
   // A section that needs the kernel's name, asked for without it, is refused, not written half-made.
-  test::expect_error([] { c_part("api-fixed", CPartNames{"imu0", Numeric::q31, "", 3}); },
-                     {"a marker left in the header's part api-fixed: GR_KERNEL"});
+  test::expect_error(
+      [] {
+        c_part("api-fixed", CPartNames{"imu0", Numeric::q31, "", 3});
+      },
+      {"a marker left in the header's part api-fixed: GR_KERNEL"});
   test::expect_error([] { c_part("no-such-part", CPartNames{}); }, {"no section no-such-part"});
 }
 
