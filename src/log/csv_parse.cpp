@@ -10,7 +10,6 @@
 
 #include "gyrocal/core/buffer.hpp"
 #include "gyrocal/core/error.hpp"
-#include "gyrocal/core/parallel.hpp"
 #include "gyrocal/core/text.hpp"
 #include "gyrocal/core/units.hpp"
 #include "gyrocal/log/timing.hpp"
@@ -276,68 +275,6 @@ void refuse_long_line(const std::string& source, std::string_view text, std::siz
   throw_at(source, line,
            fmt::format("more than {} MiB without a line break: expected a CSV log of lines of numbers (is this a log?)",
                        kMaxLineBytes >> 20));
-}
-
-std::size_t parse_body(const char* begin,
-                       const char* end,
-                       const Layout& layout,
-                       unsigned threads,
-                       const std::string& source,
-                       std::size_t first_line,
-                       double& last_t,
-                       RateLog& out,
-                       const std::function<void(double)>* progress) {
-  const std::size_t bytes = static_cast<std::size_t>(end - begin);
-  std::vector<const char*> cuts{begin};
-  for (unsigned k = 1; k < threads; ++k) {
-    const char* guess = begin + bytes * k / threads;
-    if (guess <= cuts.back()) continue;
-    const char* nl = static_cast<const char*>(std::memchr(guess, '\n', static_cast<std::size_t>(end - guess)));
-    if (!nl || nl + 1 >= end) break;
-    cuts.push_back(nl + 1);
-  }
-  cuts.push_back(end);
-  const std::size_t nparts = cuts.size() - 1;
-  // First the lines of each part, so that every part parses straight into its place in the
-  // columns: one allocation, no copies.
-  std::vector<std::size_t> bound(nparts), offset(nparts + 1, 0);
-  parallel_for(nparts, static_cast<unsigned>(nparts),
-               [&](std::size_t k) { bound[k] = count_lines(cuts[k], cuts[k + 1]); });
-  for (std::size_t k = 0; k < nparts; ++k) offset[k + 1] = offset[k] + bound[k];
-  out.columns.resize(layout.ncols);
-  for (auto& c : out.columns) sized_column(c, offset[nparts]);
-  std::vector<Part> parts(nparts);
-  std::vector<double> first_t(nparts, NAN);
-  parallel_for(nparts, static_cast<unsigned>(nparts), [&](std::size_t k) {
-    Part& part = parts[k];
-    for (auto& c : out.columns) part.dest.push_back(c.data() + offset[k]);
-    part.capacity = bound[k];
-    // The first part checks its first row against the text before it; each keeps its own last
-    // time on its own stack (written every row, it must share no cache line with another's).
-    double part_last_t = k == 0 ? last_t : NAN;
-    // The first part reports progress for all: the parts are of equal size and run together.
-    parse_lines(cuts[k], cuts[k + 1], layout, 0, part, part_last_t, k == 0 ? progress : nullptr);
-    if (part.rows > 0) first_t[k] = part.dest[static_cast<std::size_t>(layout.t)][0];
-  });
-  // Part k starts on first_line plus the lines of the parts before it.
-  std::size_t line = first_line;
-  std::size_t rows = 0;
-  for (std::size_t k = 0; k < nparts; ++k) {
-    Part& part = parts[k];
-    if (part.error.set) throw_at(source, line + part.error.line, part.error.message);
-    if (k > 0 && !std::isnan(first_t[k]) && !std::isnan(last_t) && !(first_t[k] > last_t)) {
-      throw_at(source, line + part.marks.front().second, time_goes_back(first_t[k], last_t));
-    }
-    for (auto& [r, l] : part.marks) out.line_marks.emplace_back(rows + r, line + l);
-    // Comment and blank lines leave a gap after a part's rows: close it.
-    if (rows != offset[k])
-      for (auto& c : out.columns) std::memmove(c.data() + rows, c.data() + offset[k], part.rows * sizeof(double));
-    if (part.rows) last_t = out.columns[static_cast<std::size_t>(layout.t)][rows + part.rows - 1];
-    rows += part.rows;
-    line += part.lines;
-  }
-  for (auto& c : out.columns) c.resize(rows);
-  return line - first_line;
 }
 
 }  // namespace gyrocal::internal
