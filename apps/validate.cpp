@@ -46,7 +46,8 @@ void add_validate(CLI::App& app) {
   cmd->add_option("--model", f->models, "Model file (JSON); repeat for several")->required();
   cmd->add_option("--log", f->log, "Validation log (CSV, ULog, DataFlash or a ROS bag)")->required();
   cmd->add_option("--json", f->json,
-                  "Write the results as JSON records: model, axis, rate_dps, raw_dps, compensated_dps, abs_error_dps");
+                  "Write the results as JSON records: model, axis, rate_dps, raw_dps, compensated_dps, abs_error_dps "
+                  "(with --turn-deg: the turns and rests, gyrocal.turns/1)");
   add_segment_flags(cmd, f->seg);
   auto* turn =
       cmd->add_option("--turn-deg", f->turn_deg,
@@ -68,7 +69,6 @@ void add_validate(CLI::App& app) {
             fmt::format("--min-turn-deg: expected more than 0 and at most 3600 deg, not {:g}", f->min_turn_deg));
       check_paths({f->models.front(), f->log}, {f->json});
       if (f->models.size() != 1) throw_usage("validate --turn-deg: give one --model");
-      if (!f->json.empty()) throw_usage("validate --turn-deg: --json is for plateau validation");
       const auto model = load_model(f->models.front());
       const LogReadOptions read = log_read_options(f->seg.source, f->seg.lsb_per_dps, f->detect.accel_lsb_per_g);
       const RateLog log = read_log(f->log, read);
@@ -78,6 +78,7 @@ void add_validate(CLI::App& app) {
                  fmt::format("no turn of {:g} deg or more between two rests: a turn test needs a rest before and after "
                              "the turn",
                              f->min_turn_deg));
+      if (!f->json.empty()) write_json_file(f->json, turns_to_json(turns, f->turn_deg));
       fmt::print(summary(), "{}: {} turn(s) between rests, model {}\n\n{}", f->log, turns.turns.size(),
                  f->models.front(), turns_table(turns, f->turn_deg));
       return;

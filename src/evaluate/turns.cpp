@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/core/rotation.hpp"
 #include "gyrocal/core/units.hpp"
 
@@ -74,6 +75,10 @@ TurnTest check_turns(const RateLog& log, const Model& model, const StaticOptions
   return test;
 }
 
+double judged_angle_deg(const TurnAngles& a, double expected_deg) {
+  return std::abs(expected_deg) > 180 || a.unwrapped_deg > 180 ? a.unwrapped_deg : a.rotation_deg;
+}
+
 std::string turns_table(const TurnTest& test, double expected_deg) {
   const std::vector<TurnCheck>& turns = test.turns;
   std::string s;
@@ -81,7 +86,7 @@ std::string turns_table(const TurnTest& test, double expected_deg) {
   s += fmt::format("{:>9} {:>9}  {:>22}  {:>22}  {:>22}  {:>17}\n", "start_s", "end_s", "raw deg",
                    "rest bias removed deg", "compensated deg", "gravity moved deg");
   auto cell = [&](const TurnAngles& a) {
-    const double v = std::abs(expected_deg) > 180 || a.unwrapped_deg > 180 ? a.unwrapped_deg : a.rotation_deg;
+    const double v = judged_angle_deg(a, expected_deg);
     return cmp ? fmt::format("{:9.3f} ({:+8.3f})", v, v - std::abs(expected_deg)) : fmt::format("{:9.3f}", v);
   };
   for (const TurnCheck& c : turns)
@@ -97,6 +102,38 @@ std::string turns_table(const TurnTest& test, double expected_deg) {
       s += fmt::format("{:>11.2f} {:>9.2f}  {:>14.4f}  {:>14.4f}\n", r.start_s, r.end_s, r.raw_mps2, r.calibrated_mps2);
   }
   return s;
+}
+
+Json turns_to_json(const TurnTest& test, double expected_deg) {
+  const bool cmp = expected_deg != 0;
+  auto angles = [&](const TurnAngles& a) {
+    const double v = judged_angle_deg(a, expected_deg);
+    Json j = {{"angle_deg", v},
+              {"rotation_deg", a.rotation_deg},
+              {"unwrapped_deg", a.unwrapped_deg},
+              {"axis", to_json(a.axis)}};
+    if (cmp) j["error_deg"] = v - std::abs(expected_deg);
+    return j;
+  };
+  Json turns = Json::array();
+  for (const TurnCheck& c : test.turns)
+    turns.push_back({{"first_row", c.first},
+                     {"last_row", c.last},
+                     {"start_s", c.start_s},
+                     {"end_s", c.end_s},
+                     {"raw", angles(c.raw)},
+                     {"rest_bias_removed", angles(c.rest_bias_removed)},
+                     {"compensated", angles(c.compensated)},
+                     {"gravity_moved_deg", c.gravity_moved_deg >= 0 ? Json(c.gravity_moved_deg) : Json(nullptr)}});
+  Json rests = Json::array();
+  for (const RestGravity& r : test.rests)
+    rests.push_back({{"start_s", r.start_s},
+                     {"end_s", r.end_s},
+                     {"gravity_raw_mps2", r.raw_mps2},
+                     {"gravity_calibrated_mps2", r.calibrated_mps2}});
+  Json doc = {{"format", format_tag("turns", 1)}, {"turns", turns}, {"rests", rests}};
+  doc["expected_deg"] = cmp ? Json(std::abs(expected_deg)) : Json(nullptr);
+  return doc;
 }
 
 }  // namespace gyrocal

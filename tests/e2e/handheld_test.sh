@@ -88,12 +88,12 @@ check "saturated motions are left out" grep -q "saturates the gyro" last-err.txt
 check "the short session's scale uncertainty is shown" grep -q "scale is uncertain by" last-err.txt
 before=$(grep "gravity magnitude SD" last-out.txt | sed 's/.*poses \([0-9.]*\) m.s.2 raw, \([0-9.]*\) m.s.2 calibrated/\1 \2/')
 check "gravity tighter after calibration" awk -v b="${before% *}" -v a="${before#* }" 'BEGIN{exit !(a < b / 100)}'
-check "turn test" "$gyrocal" validate --model real.json --log "$real/rot_90deg_x.csv" --turn-deg 90
-raw_deg=$(grep -E '^ +[0-9.]+ +[0-9.]+ +[0-9.]+ \(' last-out.txt | awk '{print $3}')
-cal_deg=$(grep -E '^ +[0-9.]+ +[0-9.]+ +[0-9.]+ \(' last-out.txt | awk '{print $9}')
-check "raw gyro far from 90 deg" awk -v r="$raw_deg" 'BEGIN{exit !(r < 70)}'
-check "calibrated gyro within 4 deg of 90" within "$cal_deg" 90 4
-check "the rests' gravity, raw and calibrated" grep -qE "^ +0.00 +14.72 +8.955. +9.82" last-out.txt
+check "turn test" "$gyrocal" validate --model real.json --log "$real/rot_90deg_x.csv" --turn-deg 90 --json turns.json
+check_json "one turn, judged against 90 deg" turns.json "d['format'] == 'gyrocal.turns/1' and d['expected_deg'] == 90 and len(d['turns']) == 1"
+check_json "raw gyro far from 90 deg" turns.json "d['turns'][0]['raw']['angle_deg'] < 70"
+check_json "calibrated gyro within 4 deg of 90" turns.json "abs(d['turns'][0]['compensated']['error_deg']) <= 4"
+check "the table says the same" grep -qF "$(json_value turns.json "'%.3f' % d['turns'][0]['compensated']['angle_deg']")" last-out.txt
+check_json "the rests' gravity, raw and calibrated" turns.json "(r := d['rests'][0])['start_s'] < 0.005 and abs(r['end_s'] - 14.72) < 0.005 and 8.9549 <= r['gravity_raw_mps2'] < 8.9560 and 9.8195 <= r['gravity_calibrated_mps2'] < 9.83"
 check "compensate a real static log" "$gyrocal" compensate --model real.json --in "$real/static_test_100s.csv" --out comp.csv
 check_csv "compensated gravity magnitude near g" comp.csv "9.78 < sum(math.hypot(r['ax'], r['ay'], r['az']) for r in rows) / len(rows) < 9.84"
 check_csv "compensated gyro near zero at rest" comp.csv "abs(sum(r['gx'] for r in rows) / len(rows)) < 0.05"

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "gyrocal/core/json_fwd.hpp"
 #include "gyrocal/log/log.hpp"
 #include "gyrocal/models/model.hpp"
 #include "gyrocal/segment/static_detect.hpp"
@@ -51,7 +52,16 @@ TurnTest check_turns(const RateLog& log,
                      const StaticOptions& options = {},
                      double min_angle_deg = 10);
 
+// The angle a turn is judged by: its unwrapped integral when it or the expected angle is over
+// 180 deg, else the rotation's angle.
+double judged_angle_deg(const TurnAngles& angles, double expected_deg);
+
 // Text tables of the turns against expected_deg (0: no comparison) and of the rests' gravity.
 std::string turns_table(const TurnTest& test, double expected_deg);
+// The same as JSON ("format": "gyrocal.turns/1"): per turn its rows, times, and for the raw,
+// rest-bias-removed and compensated rates the judged angle, the rotation's angle, the unwrapped
+// angle, the axis and (with expected_deg) the error, deg; the gravity moved (null without an
+// accelerometer); and every rest's gravity, m/s^2.
+Json turns_to_json(const TurnTest& test, double expected_deg);
 
 }  // namespace gyrocal

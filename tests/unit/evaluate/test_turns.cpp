@@ -4,6 +4,7 @@
 // rest detection or the gravity check shows.
 #include <cmath>
 
+#include "gyrocal/core/json.hpp"
 #include "gyrocal/evaluate/turns.hpp"
 #include "gyrocal/models/linear.hpp"
 
@@ -52,6 +53,33 @@ TEST(Turns, AModelsBiasAndScaleReachTheCompensatedAngleOnly) {
   EXPECT_EQ(biased.turns[0].raw.rotation_deg, plain.turns[0].raw.rotation_deg);
   EXPECT_NEAR(biased.turns[0].compensated.rotation_deg, plain.turns[0].rest_bias_removed.rotation_deg, 2.0);
   EXPECT_NEAR(scaled.turns[0].compensated.rotation_deg, biased.turns[0].compensated.rotation_deg / 1.1, 0.5);
+}
+
+TEST(Turns, TheJsonHoldsWhatTheTableShows) {
+  const LinearModel identity(Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity());
+  const TurnTest t = check_turns(real_turn(), identity);
+  const Json j = turns_to_json(t, -90);  // a turn either way is judged by its size
+  EXPECT_EQ(j["format"], "gyrocal.turns/1");
+  EXPECT_EQ(j["expected_deg"], 90.0);
+  ASSERT_EQ(j["turns"].size(), 1u);
+  const Json& c = j["turns"][0];
+  EXPECT_EQ(c["first_row"], t.turns[0].first);
+  EXPECT_EQ(c["start_s"], t.turns[0].start_s);
+  EXPECT_EQ(c["raw"]["angle_deg"], t.turns[0].raw.rotation_deg);  // under 180 deg: the rotation's angle
+  EXPECT_EQ(c["rest_bias_removed"]["error_deg"], t.turns[0].rest_bias_removed.rotation_deg - 90);
+  EXPECT_EQ(c["compensated"]["axis"].size(), 3u);
+  EXPECT_EQ(c["gravity_moved_deg"], t.turns[0].gravity_moved_deg);
+  ASSERT_EQ(j["rests"].size(), 2u);
+  EXPECT_EQ(j["rests"][1]["gravity_raw_mps2"], t.rests[1].raw_mps2);
+  // Without an expected angle no error is given; a turn over 180 deg is judged by its unwrapped angle.
+  const Json plain = turns_to_json(t, 0);
+  EXPECT_TRUE(plain["expected_deg"].is_null());
+  EXPECT_FALSE(plain["turns"][0]["raw"].contains("error_deg"));
+  TurnAngles big;
+  big.rotation_deg = 10;
+  big.unwrapped_deg = 370;
+  EXPECT_EQ(judged_angle_deg(big, 0), 370);
+  EXPECT_EQ(judged_angle_deg(t.turns[0].raw, 360), t.turns[0].raw.unwrapped_deg);
 }
 
 TEST(Turns, ATurnBelowTheSmallestAngleIsNone) {
