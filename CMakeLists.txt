@@ -36,7 +36,7 @@ target_compile_options(gyrocal_warnings INTERFACE -Wall -Wextra -Wpedantic -Wmis
 
 # Built-in data (device profiles, the source paper's tables) is compiled into the library so the
 # program works from any folder.
-set(GYROCAL_BUILTIN_DATA devices/paper.json devices/mpu6050.json devices/mpu6050-hand.json paper/table1_outer_frame_means.csv
+set(GYROCAL_BUILTIN_DATA devices/paper.json devices/mpu6050.json devices/mpu6050-hand.json devices/bmi088.json paper/table1_outer_frame_means.csv
     paper/scale_matrix_published.csv paper/validation.csv firmware_costs.csv)
 set(builtin_entries "")
 foreach(name IN LISTS GYROCAL_BUILTIN_DATA)

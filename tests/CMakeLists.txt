@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 # Unit tests are laid out by the library's stages (tests/unit/STAGE/test_*.cpp).
 add_executable(gyrocal_tests
-  unit/core/test_core.cpp unit/plan/test_series_plan.cpp unit/log/test_log.cpp unit/sim/test_sim.cpp unit/segment/test_segment.cpp
+  unit/core/test_core.cpp unit/plan/test_series_plan.cpp unit/log/test_log.cpp unit/sim/test_sim.cpp unit/sim/test_thermal_sim.cpp unit/segment/test_segment.cpp
   unit/models/test_linear.cpp unit/models/test_model_io.cpp unit/models/test_nn.cpp unit/models/test_raw_statistics.cpp unit/models/test_vector_kernels.cpp
   unit/models/test_asymmetric_polynomial.cpp unit/evaluate/test_compare.cpp unit/evaluate/test_metrics.cpp
   unit/noise/test_allan.cpp unit/deploy/test_compensate.cpp unit/paper/test_reproduce.cpp unit/core/test_files.cpp

@@ -123,6 +123,12 @@ DeviceProfile profile_from_json(const Json& doc, const std::string& source) {
     if (!(s.temp_time_constant_s > 0)) t.fail("time_constant_s", "a number > 0");
     s.bias_tempco_dps_per_c = t.vector3_or("bias_tempco_dps_per_c", Eigen::Vector3d::Zero());
     s.scale_tempco_ppm_per_c = t.vector3_or("scale_tempco_ppm_per_c", Eigen::Vector3d::Zero());
+    s.bias_curve_dps = t.vector3_or("bias_curve_dps", Eigen::Vector3d::Zero());
+    s.bias_curve_width_c = t.non_negative_or("bias_curve_width_c", 30);
+    if (!(s.bias_curve_width_c >= 1)) t.fail("bias_curve_width_c", "a number >= 1");
+    s.mems_lag_s = t.non_negative_or("mems_lag_s", 0);
+    s.temp_sensor_offset_c = t.number_or("sensor_offset_c", 0);
+    s.temp_sensor_lsb_per_c = t.non_negative_or("sensor_lsb_per_c", 0);
   }
   if (g.has("g_sensitivity_dps_per_mps2")) s.g_sensitivity_dps_per_mps2 = g.matrix3("g_sensitivity_dps_per_mps2");
   if (top.has("accel")) {
@@ -194,6 +200,15 @@ Json to_json(const DeviceProfile& p) {
               {"time_constant_s", s.temp_time_constant_s},
               {"bias_tempco_dps_per_c", to_json(s.bias_tempco_dps_per_c)},
               {"scale_tempco_ppm_per_c", to_json(s.scale_tempco_ppm_per_c)}}}};
+  // The thermal model's further terms, when the profile has them (older profiles read unchanged).
+  Json& temp = g["temperature"];
+  if (!s.bias_curve_dps.isZero()) {
+    temp["bias_curve_dps"] = to_json(s.bias_curve_dps);
+    temp["bias_curve_width_c"] = s.bias_curve_width_c;
+  }
+  if (s.mems_lag_s > 0) temp["mems_lag_s"] = s.mems_lag_s;
+  if (s.temp_sensor_offset_c != 0) temp["sensor_offset_c"] = s.temp_sensor_offset_c;
+  if (s.temp_sensor_lsb_per_c > 0) temp["sensor_lsb_per_c"] = s.temp_sensor_lsb_per_c;
   if (!s.g_sensitivity_dps_per_mps2.isZero()) g["g_sensitivity_dps_per_mps2"] = to_json(s.g_sensitivity_dps_per_mps2);
   const char* table_keys[] = {"scale_table_x", "scale_table_y", "scale_table_z"};
   for (int i = 0; i < 3; ++i) {

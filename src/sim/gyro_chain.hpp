@@ -167,6 +167,26 @@ inline double output_sample(double y, double full_scale_dps, double q_step) {
   return value == 0.0 ? 0.0 : value;
 }
 
+// The die's temperature s after power-on (GyroSpec's warm-up).
+inline double die_temp_c(const GyroSpec& g, double s) {
+  return g.temp_start_c + g.temp_rise_c * (1.0 - std::exp(-s / g.temp_time_constant_s));
+}
+// The MEMS element's: the die's through a first-order lag of g.mems_lag_s, both at start_c at
+// power-on. For the warm-up's exponential (time constant a) through a lag b the response is
+// exact: rise (1 - (a e^(-s/a) - b e^(-s/b)) / (a - b)), and (1 - (1 + s/a) e^(-s/a)) when a = b.
+inline double mems_temp_c(const GyroSpec& g, double s) {
+  const double a = g.temp_time_constant_s, b = g.mems_lag_s;
+  if (!(b > 0)) return die_temp_c(g, s);
+  const double fraction = std::abs(a - b) < 1e-9 * a ? 1.0 - (1.0 + s / a) * std::exp(-s / a)
+                                                     : 1.0 - (a * std::exp(-s / a) - b * std::exp(-s / b)) / (a - b);
+  return g.temp_start_c + g.temp_rise_c * fraction;
+}
+// What the temperature sensor reports for a die temperature: its offset added, in its steps.
+inline double reported_temp_c(const GyroSpec& g, double die_c) {
+  const double t = die_c + g.temp_sensor_offset_c;
+  return g.temp_sensor_lsb_per_c > 0 ? std::round(t * g.temp_sensor_lsb_per_c) / g.temp_sensor_lsb_per_c : t;
+}
+
 // One gyro, three axes, stepped at the internal rate: begin_output() at the first internal
 // sample of every output sample, then internal() for each internal sample.
 class GyroChain {
@@ -180,10 +200,12 @@ class GyroChain {
   void begin_output(std::size_t out) {
     const double t_out = static_cast<double>(out) / g_.sample_rate_hz;
     const Eigen::Vector3d drift = noise_.advance_slow(out);
-    temp_c_ = g_.temp_start_c + g_.temp_rise_c * (1.0 - std::exp(-(t_out + warmup_s_) / g_.temp_time_constant_s));
-    const double delta_temp_c = temp_c_ - g_.temp_start_c;
+    const double die_c = die_temp_c(g_, t_out + warmup_s_);
+    const double delta_temp_c = mems_temp_c(g_, t_out + warmup_s_) - g_.temp_start_c;
     bias_slow_ = g_.bias_dps + g_.bias_tempco_dps_per_c * delta_temp_c + drift;
+    if (!g_.bias_curve_dps.isZero()) bias_slow_ += g_.bias_curve_dps * std::expm1(delta_temp_c / g_.bias_curve_width_c);
     scale_temp_ = Eigen::Vector3d::Ones() + g_.scale_tempco_ppm_per_c * (1e-6 * delta_temp_c);
+    temp_c_ = reported_temp_c(g_, die_c);
   }
   // One internal sample: u is the sensor-frame input rate, extra_dps is added to the output
   // before the noise and the filter (g-sensitivity); returns the filtered output, deg/s.
@@ -202,7 +224,7 @@ class GyroChain {
   }
   // What the chip reports for a filtered value.
   double output(double y) const { return output_sample(y, g_.full_scale_dps, q_step_); }
-  double temp_c() const { return temp_c_; }
+  double temp_c() const { return temp_c_; }  // as the temperature sensor reports it
 
  private:
   const GyroSpec& g_;

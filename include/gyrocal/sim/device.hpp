@@ -8,6 +8,7 @@
 //                 threshold_band_dps that wanders with band_gain_sd), c: rate-dependent scale
 //                 table, n: 1 + nl2 |u|/FS + nl3 (u/FS)^2, a: 1 +- asymmetry/2 for u >< 0
 //   y        = b(T) + (I + tempco (T - T0)) S v + white + bias instability + rate random walk
+//              (b(T) and T: GyroSpec's temperature fields)
 //   output   = saturate(quantise(lowpass(y))), sampled every internal/output samples
 //
 // S is the 3x3 scale-factor and cross-axis matrix; the linear part of the whole chain is
@@ -57,12 +58,23 @@ struct GyroSpec {
   double internal_rate_hz = 1000;  // the chip's own rate: output samples are every k-th internal one, unfiltered
                                    // beyond lowpass_hz, so noise between sample_rate_hz / 2 and lowpass_hz aliases
   double sample_rate_hz = 100;
-  // Temperature: T(t) = start_c + rise_c (1 - exp(-(t + warm-up) / time_constant_s)).
+  // Temperature. The die warms up from power-on (t + warm-up = 0, where the MEMS element is at
+  // the die's temperature): T_die = start_c + rise_c (1 - exp(-(t + warm-up) / time_constant_s)).
+  // The MEMS element follows the die through a first-order lag of mems_lag_s (0: none), which
+  // makes bias against the reported temperature loop between heating and cooling. With
+  // dT = T_mems - start_c, the bias is b + bias_tempco dT + bias_curve expm1(dT / bias_curve_width_c),
+  // a smooth curve no polynomial fits exactly, and the scale (1 + scale_tempco 1e-6 dT). The
+  // temperature sensor reports T_die + sensor_offset_c, in steps of 1 / sensor_lsb_per_c (0: none).
   double temp_start_c = 25;
   double temp_rise_c = 0;
   double temp_time_constant_s = 600;
   Eigen::Vector3d bias_tempco_dps_per_c = Eigen::Vector3d::Zero();
   Eigen::Vector3d scale_tempco_ppm_per_c = Eigen::Vector3d::Zero();
+  Eigen::Vector3d bias_curve_dps = Eigen::Vector3d::Zero();
+  double bias_curve_width_c = 30;
+  double mems_lag_s = 0;
+  double temp_sensor_offset_c = 0;
+  double temp_sensor_lsb_per_c = 0;
   // g-sensitivity G: output += G f, f the specific force on the sensor axes (hand-held sessions).
   Eigen::Matrix3d g_sensitivity_dps_per_mps2 = Eigen::Matrix3d::Zero();
 };
