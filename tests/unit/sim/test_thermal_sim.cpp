@@ -53,14 +53,15 @@ TEST(ThermalSim, TheBiasFollowsTheMemsTemperatureThroughItsLag) {
       const double k4 = (die(s + h) - (mems + h * k3)) / g.mems_lag_s;
       mems += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
     }
-    const double dT = mems - g.temp_start_c;
+    const double rise_c = mems - g.temp_start_c;
     for (int i = 0; i < 3; ++i) {
-      const double bias = g.bias_dps[i] + g.bias_tempco_dps_per_c[i] * dT + g.bias_curve_dps[i] * std::expm1(dT / 30.0);
+      const double bias =
+          g.bias_dps[i] + g.bias_tempco_dps_per_c[i] * rise_c + g.bias_curve_dps[i] * std::expm1(rise_c / 30.0);
       EXPECT_NEAR(log.raw_dps(i)[k], bias, 2e-6) << "axis " << i << " at " << t[k] << " s";
       // Without the lag the bias would follow the die: at the start of the warm-up that differs.
-      const double die_dT = die(t[k]) - g.temp_start_c;
+      const double die_rise_c = die(t[k]) - g.temp_start_c;
       const double no_lag =
-          g.bias_dps[i] + g.bias_tempco_dps_per_c[i] * die_dT + g.bias_curve_dps[i] * std::expm1(die_dT / 30.0);
+          g.bias_dps[i] + g.bias_tempco_dps_per_c[i] * die_rise_c + g.bias_curve_dps[i] * std::expm1(die_rise_c / 30.0);
       largest_lag_effect = std::max(largest_lag_effect, std::abs(no_lag - bias));
     }
     // The sensor reports the die's temperature, in its steps of 0.125 deg C.
