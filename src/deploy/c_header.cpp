@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <map>
+#include <set>
 
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/text.hpp"
@@ -93,7 +94,7 @@ std::string kernel_text(const std::string& prefix, Numeric numeric, const std::s
 
 std::string render(const std::string& text, const std::map<std::string, std::string>& holes) {
   std::string out;
-  std::map<std::string, bool> used;
+  std::set<std::string> used;
   std::size_t pos = 0;
   while (true) {
     const std::size_t at = text.find("{{", pos);
@@ -103,7 +104,7 @@ std::string render(const std::string& text, const std::map<std::string, std::str
     const std::string name = text.substr(at + 2, close - at - 2);
     const auto hole = holes.find(name);
     if (hole == holes.end()) throw Error("internal: the header's template has a hole no value fills: " + name);
-    used[name] = true;
+    used.insert(name);
     const bool line = (at == 0 || text[at - 1] == '\n') && text.compare(close + 2, 1, "\n") == 0;
     const std::string& value = hole->second;
     if (line && !value.empty() && value.back() != '\n')

@@ -277,10 +277,8 @@ class SinkStream : public ImuStream {
   virtual void finish();
   // "path: byte offset `at`: what".
   [[noreturn]] void fail(std::uint64_t at, const std::string& what) const { Where{path_, at}.fail(what); }
-  // The warning of a file that ends inside `what` (which starts at byte offset `at`, when given):
-  // what was read up to there is kept.
-  void warn_cut(std::uint64_t file_size, std::optional<std::uint64_t> at, const std::string& what) const;
   const std::string& path() const { return path_; }
+  const ReaderWords& words() const { return words_; }
   const LogReadOptions& options() const { return options_; }
   SampleSink& sink() { return sink_; }
   // The columns, once the stream is chosen (before the first next()).
@@ -309,9 +307,9 @@ class FileReader : public SinkStream {
  protected:
   ByteFile& file() { return file_; }
   const ByteFile& file() const { return file_; }
-  void warn_cut(std::optional<std::uint64_t> at, const std::string& what) const {
-    SinkStream::warn_cut(file_.size(), at, what);
-  }
+  // The warning of a file that ends inside `what` (which starts at byte offset `at`, when given):
+  // what was read up to there is kept.
+  void warn_cut(std::optional<std::uint64_t> at, const std::string& what) const;
 
  private:
   ByteFile file_;

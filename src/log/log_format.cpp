@@ -84,9 +84,7 @@ std::unique_ptr<ImuStream> open_imu_stream(const std::string& path, LogFormat fo
   return nullptr;
 }
 
-void Where::fail(const std::string& message) const {
-  throw Error(fmt::format("{}: byte offset {}: {}", path, offset, message));
-}
+void Where::fail(const std::string& message) const { throw_at_offset(std::string(path), offset, message); }
 
 }  // namespace internal
 }  // namespace gyrocal

@@ -27,21 +27,37 @@ constexpr std::size_t kMaxRecordBytes = kMaxChunkBytes;
 // uncompressed bytes: what", or empty at the chunk's end. Both passes walk chunks with it.
 template <typename Visit>
 std::string for_each_record(const std::vector<std::uint8_t>& c, Visit&& visit) {
-  std::size_t pos = 0;
-  while (pos < c.size()) {
-    const std::size_t start = pos;
+  ByteCursor r(c.data(), c.size());
+  while (r.left() > 0) {
+    const std::size_t start = r.offset();
     auto bad = [&](const std::string& what) {
       return fmt::format("in the chunk, at byte {} of its {} uncompressed bytes: {}", start, c.size(), what);
     };
-    if (c.size() - pos < 9) return bad("a record header cut short");
-    const std::uint8_t op = c[pos];
-    const std::uint64_t len = load_le<std::uint64_t>(c.data() + pos + 1);
-    if (len > c.size() - pos - 9) return bad(fmt::format("a record of {} bytes runs past the chunk", len));
+    const std::uint8_t op = r.u8();
+    const std::uint64_t len = r.u64();
+    if (!r.ok()) return bad("a record header cut short");
+    if (len > r.left()) return bad(fmt::format("a record of {} bytes runs past the chunk", len));
+    const std::uint8_t* content = r.here();
     const std::size_t n = static_cast<std::size_t>(len);
-    pos += 9 + n;
-    if (const std::string e = visit(op, c.data() + start + 9, n, start); !e.empty()) return bad(e);
+    r.bytes(n);
+    if (const std::string e = visit(op, content, n, start); !e.empty()) return bad(e);
   }
   return {};
+}
+
+// A Message record's head (channel_id, sequence, log_time, publish_time), the cursor left at its
+// data; the cursor's ok() says whether the head was whole.
+struct MessageHead {
+  std::uint16_t channel = 0;
+  std::uint64_t log_time = 0;
+};
+MessageHead message_head(ByteCursor& r) {
+  MessageHead h;
+  h.channel = r.u16();
+  r.u32();
+  h.log_time = r.u64();
+  r.u64();
+  return h;
 }
 
 struct Channel {
@@ -228,14 +244,12 @@ class McapStream final : public ChunkFileReader {
         for_each_record(j.bytes, [&](std::uint8_t op, const std::uint8_t* r, std::size_t n, std::size_t start) {
           if (op != kMessage) return std::string();
           ByteCursor m(r, n);
-          const auto channel = m.u16();
-          m.u32();
-          DecodedImu d;
-          d.record_time_ns = m.u64();
-          m.u64();
-          d.pos = start;
+          const MessageHead head = message_head(m);
           if (!m.ok()) return std::string("a Message record cut short");
-          if (!selected_.count(channel)) return std::string();
+          if (!selected_.count(head.channel)) return std::string();
+          DecodedImu d;
+          d.record_time_ns = head.log_time;
+          d.pos = start;
           std::string why;
           if (!decode_cdr_imu(m.here(), m.left(), d.m, why)) return "a Message record: " + why;
           j.decoded.push_back(d);
@@ -306,17 +320,14 @@ class McapStream final : public ChunkFileReader {
   // A Message record outside any chunk.
   void message(const std::uint8_t* c, std::size_t n, std::uint64_t at) {
     ByteCursor r(c, n);
-    const auto channel = r.u16();
-    r.u32();
-    const std::uint64_t log_time = r.u64();
-    r.u64();
+    const MessageHead head = message_head(r);
     auto where = [&] { return fmt::format("byte offset {} (a Message record)", at); };
     if (!r.ok()) throw Error(fmt::format("{}: {}: cut short", path(), where()));
-    if (!selected_.count(channel)) return;
+    if (!selected_.count(head.channel)) return;
     ImuMessage m;
     std::string error;
     if (!decode_cdr_imu(r.here(), r.left(), m, error)) throw Error(fmt::format("{}: {}: {}", path(), where(), error));
-    take(m, log_time, where);
+    take(m, head.log_time, where);
   }
 
   // A decoded message into the block: the clock chosen at the first, the checks of every one.

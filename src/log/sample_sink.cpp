@@ -74,12 +74,11 @@ void SinkStream::finish() {
   notify(options_, fmt::format("{}: read {} Imu messages", path_, sink_.total()));
 }
 
-void SinkStream::warn_cut(std::uint64_t file_size, std::optional<std::uint64_t> at, const std::string& what) const {
-  notify(options_,
-         fmt::format("{}: warning: the {} ends at byte offset {} inside {}{} (a recording cut short): read up "
-                     "to the last whole {}",
-                     path_, words_.container, file_size, what,
-                     at ? fmt::format(" that starts at byte offset {}", *at) : std::string(), words_.unit));
+void FileReader::warn_cut(std::optional<std::uint64_t> at, const std::string& what) const {
+  notify(options(), fmt::format("{}: warning: the {} ends at byte offset {} inside {}{} (a recording cut short): read "
+                                "up to the last whole {}",
+                                path(), words().container, file_.size(), what,
+                                at ? fmt::format(" that starts at byte offset {}", *at) : std::string(), words().unit));
 }
 
 }  // namespace gyrocal::internal

@@ -171,12 +171,13 @@ inline double output_sample(double y, double full_scale_dps, double q_step) {
 inline double die_temp_c(const GyroSpec& g, double s) {
   return g.temp_start_c + g.temp_rise_c * (1.0 - std::exp(-s / g.temp_time_constant_s));
 }
-// The MEMS element's: the die's through a first-order lag of g.mems_lag_s, both at start_c at
-// power-on. For the warm-up's exponential (time constant a) through a lag b the response is
-// exact: rise (1 - (a e^(-s/a) - b e^(-s/b)) / (a - b)), and (1 - (1 + s/a) e^(-s/a)) when a = b.
-inline double mems_temp_c(const GyroSpec& g, double s) {
+// The MEMS element's, s after power-on with the die at die_c: the die's through a first-order
+// lag of g.mems_lag_s (die_c itself without one), both at start_c at power-on. For the warm-up's
+// exponential (time constant a) through a lag b the response is exact:
+// rise (1 - (a e^(-s/a) - b e^(-s/b)) / (a - b)), and (1 - (1 + s/a) e^(-s/a)) when a = b.
+inline double mems_temp_c(const GyroSpec& g, double s, double die_c) {
   const double a = g.temp_time_constant_s, b = g.mems_lag_s;
-  if (!(b > 0)) return die_temp_c(g, s);
+  if (!(b > 0)) return die_c;
   const double fraction = std::abs(a - b) < 1e-9 * a ? 1.0 - (1.0 + s / a) * std::exp(-s / a)
                                                      : 1.0 - (a * std::exp(-s / a) - b * std::exp(-s / b)) / (a - b);
   return g.temp_start_c + g.temp_rise_c * fraction;
@@ -201,7 +202,7 @@ class GyroChain {
     const double t_out = static_cast<double>(out) / g_.sample_rate_hz;
     const Eigen::Vector3d drift = noise_.advance_slow(out);
     const double die_c = die_temp_c(g_, t_out + warmup_s_);
-    const double delta_temp_c = mems_temp_c(g_, t_out + warmup_s_) - g_.temp_start_c;
+    const double delta_temp_c = mems_temp_c(g_, t_out + warmup_s_, die_c) - g_.temp_start_c;
     bias_slow_ = g_.bias_dps + g_.bias_tempco_dps_per_c * delta_temp_c + drift;
     if (!g_.bias_curve_dps.isZero()) bias_slow_ += g_.bias_curve_dps * std::expm1(delta_temp_c / g_.bias_curve_width_c);
     scale_temp_ = Eigen::Vector3d::Ones() + g_.scale_tempco_ppm_per_c * (1e-6 * delta_temp_c);
