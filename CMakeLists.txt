@@ -68,7 +68,7 @@ add_library(gyrocal
   src/core/error.cpp src/core/files.cpp src/core/number_text.cpp src/core/signals.cpp src/core/input_file.cpp src/core/buffer.cpp src/core/json.cpp src/core/random.cpp
   src/core/stats.cpp src/core/lsq.cpp src/core/parallel.cpp src/core/text.cpp src/core/csv_table.cpp src/core/text_table.cpp
   src/core/builtin_data.cpp src/core/sha256.cpp src/core/lm.cpp
-  src/plan/series.cpp src/plan/plan.cpp src/plan/procedure.cpp
+  src/plan/series.cpp src/plan/plan.cpp src/plan/procedure.cpp src/plan/thermal_plan.cpp
   src/log/rate_log.cpp src/log/timing.cpp src/log/csv_parse.cpp src/log/csv_stream.cpp src/log/read_log.cpp src/log/write_log.cpp
   src/log/log_format.cpp src/log/byte_file.cpp src/log/sample_sink.cpp src/log/decompress.cpp src/log/chunk_queue.cpp
   src/log/crc32.cpp src/log/ros_imu.cpp src/log/ulog.cpp src/log/dataflash.cpp src/log/rosbag1.cpp src/log/rosbag2.cpp src/log/mcap.cpp
@@ -76,14 +76,14 @@ add_library(gyrocal
   src/segment/plan_alignment.cpp src/segment/plateau.cpp src/segment/segment.cpp src/segment/static_detect.cpp
   src/models/model.cpp src/models/linear.cpp src/models/asymmetric.cpp src/models/polynomial.cpp
   src/models/table.cpp src/models/network.cpp src/models/train.cpp src/models/vector_kernels.cpp src/models/predict_kernel.cpp src/models/nn.cpp src/models/registry.cpp src/models/handheld.cpp
-  src/models/handheld_session.cpp src/models/multi_position.cpp src/models/ferraris.cpp
+  src/models/handheld_session.cpp src/models/multi_position.cpp src/models/ferraris.cpp src/models/thermal.cpp src/models/thermal_fit.cpp
   src/evaluate/validate.cpp src/evaluate/compare.cpp src/evaluate/metrics.cpp src/evaluate/turns.cpp src/evaluate/procedures.cpp
-  src/evaluate/log_stats.cpp
+  src/evaluate/log_stats.cpp src/evaluate/thermal_check.cpp
   src/deploy/compensate.cpp src/deploy/export.cpp src/deploy/export_types.cpp src/deploy/forms.cpp
   src/deploy/form_linear.cpp src/deploy/form_asym.cpp src/deploy/form_poly.cpp src/deploy/form_table.cpp src/deploy/form_nn.cpp
-  src/deploy/golden.cpp src/deploy/c_header.cpp src/deploy/accel_part.cpp src/deploy/chip_costs.cpp src/deploy/flight_params.cpp
+  src/deploy/golden.cpp src/deploy/c_header.cpp src/deploy/accel_part.cpp src/deploy/chip_costs.cpp src/deploy/flight_params.cpp src/deploy/thermal_params.cpp
   src/noise/allan.cpp src/noise/noise_terms.cpp src/noise/allan_report.cpp src/noise/allan_log.cpp
-  src/report/gnuplot.cpp src/report/tables.cpp src/report/nn_plots.cpp src/report/allan_plot.cpp
+  src/report/gnuplot.cpp src/report/tables.cpp src/report/nn_plots.cpp src/report/allan_plot.cpp src/report/thermal_plot.cpp
   src/paper/reproduce.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/kernels_text.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/c_header_text.cpp)

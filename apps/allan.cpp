@@ -43,11 +43,11 @@ void add_allan(CLI::App& app) {
   cmd->add_flag("--strict", f->strict,
                 "Refuse to write the noise file when the log shows no random walk (by default it gets an upper "
                 "bound, marked as one)");
-  cmd->add_option("--rate-hz", f->options.rate_hz,
-                  "The sensor's sample rate, Hz: the sample index is the clock at it (default: the median interval; "
-                  "timestamps that jitter about it are the link's); refused when the median interval differs by "
-                  "more than 1 %")
-      ->check(positive_finite());
+  cmd->get_option("--rate-hz")
+      ->description(
+          "The sensor's sample rate, Hz: the sample index is the clock at it (default: the median interval; "
+          "timestamps that jitter about it are the link's); refused when the median interval differs by more than "
+          "1 %. A CSV without a t column gets its times from it");
   cmd->add_option("--gaps", f->gaps,
                   "A log with gaps (an interval of more than 1.5 nominal ones: samples lost): split (analyse every "
                   "unbroken stretch and pool them) or longest (the longest stretch alone)")
@@ -67,6 +67,7 @@ void add_allan(CLI::App& app) {
     if (f->plain) options.extra = AllanKind::plain;
     if (f->modified) options.extra = AllanKind::modified;
     options.read = log_read_options(f->source, f->lsb_per_dps);
+    options.rate_hz = f->source.rate_hz;
     options.gaps = kAllanGaps.parse(f->gaps);
     options.validate();  // a bad --taus is a usage error before the log is read
     Progress progress("read " + f->log), compute("allan");

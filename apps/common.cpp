@@ -11,6 +11,7 @@
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/text.hpp"
+#include "gyrocal/core/units.hpp"
 #include "gyrocal/sim/device.hpp"
 
 #include "progress.hpp"
@@ -105,6 +106,23 @@ void add_log_source_flags(CLI::App* cmd, LogSourceFlags& f) {
   cmd->add_option("--end-s", f.end_s, "Read the log up to this many seconds after its first sample")
       ->check(positive_finite())
       ->group(window);
+  const std::string capture = "CSV without a header or a time column (serial captures)";
+  cmd->add_option("--columns", f.columns,
+                  "The CSV has no header row: its columns in order, e.g. temp,ax,ay,az,gx,gy,gz (t, gx, gy, gz, wx, "
+                  "wy, wz, ax, ay, az, temp are read; other names are carried along)")
+      ->group(capture);
+  cmd->add_option("--rate-hz", f.rate_hz, "The CSV has no t column: its rows are this many Hz apart, from t = 0 s")
+      ->check(positive_finite())
+      ->group(capture);
+  cmd->add_option("--gyro-unit", f.gyro_unit, "The unit of gx, gy, gz in a CSV: deg/s (default) or rad/s")
+      ->group(capture);
+  cmd->add_option("--temp-lsb-per-c", f.temp_lsb_per_c,
+                  "temp is the sensor's raw count: deg C = count / this + --temp-offset-c (MPU-6050: 340 and 36.53)")
+      ->check(positive_finite())
+      ->group(capture);
+  cmd->add_option("--temp-offset-c", f.temp_offset_c, "The temperature at count 0, deg C (with --temp-lsb-per-c)")
+      ->check(finite_number())
+      ->group(capture);
 }
 
 LogReadOptions log_read_options(const LogSourceFlags& source, double gyro_lsb_per_dps, double accel_lsb_per_g) {
@@ -113,9 +131,17 @@ LogReadOptions log_read_options(const LogSourceFlags& source, double gyro_lsb_pe
   read.instance = source.instance;
   read.start_s = source.start_s;
   read.end_s = source.end_s;
-  read.validate();
+  if (!source.columns.empty()) read.columns = split_list(source.columns);
+  read.rate_hz = source.rate_hz;
+  if (source.gyro_unit == "rad/s")
+    read.gyro_dps_per_unit = 180.0 / kPi;
+  else if (!source.gyro_unit.empty() && source.gyro_unit != "deg/s")
+    throw_usage("--gyro-unit: expected deg/s or rad/s, not '" + source.gyro_unit + "'");
+  read.temp_lsb_per_c = source.temp_lsb_per_c;
+  read.temp_offset_c = source.temp_offset_c;
   read.gyro_lsb_per_dps = gyro_lsb_per_dps;
   read.accel_lsb_per_g = accel_lsb_per_g;
+  read.validate();
   read.notice = [](const std::string& message) { info(message); };
   return read;
 }

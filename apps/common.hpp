@@ -57,6 +57,8 @@ struct LogSourceFlags {
   std::string topic;
   int instance = -1;
   double start_s = 0, end_s = INFINITY;  // --start-s, --end-s
+  std::string columns, gyro_unit;        // --columns, --gyro-unit
+  double rate_hz = 0, temp_lsb_per_c = 0, temp_offset_c = 0;
 };
 void add_log_source_flags(CLI::App* cmd, LogSourceFlags& flags);
 // The options to read a log with: the stream, counts' sensitivities, the readers' notices on stderr.

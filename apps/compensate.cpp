@@ -35,6 +35,7 @@ void add_compensate(CLI::App& app) {
     options.progress = progress.callback();
     const CompensateSummary s = compensate_file(*model, f->in, f->out, options);
     progress.finish();
+    print_warnings(s.warnings);
     fmt::print(summary(), "{}: {} rows compensated with the {} model {}\n", f->out, s.rows, model->type(), f->model);
   });
 }

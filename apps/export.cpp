@@ -52,6 +52,8 @@ void add_export(CLI::App& app) {
                   "Valid raw output, +- deg/s on every axis (default: the model's own range)")
       ->check(positive_finite());
   cmd->add_option("--device", f->device, "px4, ardupilot: the device named in the file's comment");
+  cmd->add_option("--device-id", f->options.device_id,
+                  "px4, a thermal model: the gyro's device id (its CAL_GYRO0_ID), written as TC_G0_ID");
   cmd->add_option("--max-dropped-percent", f->max_dropped_percent,
                   "px4, ardupilot: the largest rate error that what the stack cannot hold (scale, misalignment, "
                   "nonlinearity) may leave, in % of the rate, for exit 0; the same for the accelerometer's forces")

@@ -12,6 +12,7 @@
 #include "gyrocal/models/handheld.hpp"
 #include "gyrocal/models/model.hpp"
 #include "gyrocal/models/nn.hpp"
+#include "gyrocal/models/thermal_fit.hpp"
 #include "gyrocal/report/nn_plots.hpp"
 #include "gyrocal/report/tables.hpp"
 
@@ -166,6 +167,69 @@ void fit_handheld_verb(const HandheldFlags& h,
                fit.gyro_direction_rms_deg, fit.motions_used);
 }
 
+// fit --thermal: the bias against temperature from a static session.
+struct ThermalFlags {
+  bool thermal = false;
+  std::string base;
+  ThermalFitOptions options;  // --bin-c, --min-span-c with their defaults
+  std::string hysteresis = "auto";
+  std::string weights = "temperature";
+};
+
+void add_thermal_flags(CLI::App* cmd, ThermalFlags& f) {
+  const std::string group = "Temperature (--thermal)";
+  cmd->add_flag("--thermal", f.thermal,
+                "Fit the bias against the log's temp column from a static thermal session (plan --thermal); "
+                "--degree 0-6 or auto (default 3)")
+      ->group(group);
+  cmd->add_option("--base", f.base,
+                  "A model (JSON) to put the thermal part in front of: its bias, taken at one temperature, is "
+                  "replaced by the thermal curve")
+      ->group(group);
+  cmd->add_option("--bin-c", f.options.bin_c, "Width of the temperature bins, each counted once, deg C")
+      ->capture_default_str()
+      ->group(group);
+  cmd->add_option("--min-span-c", f.options.min_span_c, "Least span of temperatures accepted, deg C")
+      ->capture_default_str()
+      ->group(group);
+  cmd->add_option("--hysteresis", f.hysteresis,
+                  "The temperature's lag behind the sensor: auto (kept when it lowers the held-out error by 10 %), "
+                  "lag (always), off")
+      ->capture_default_str()
+      ->group(group);
+  cmd->add_option("--weights", f.weights,
+                  "temperature: each temperature bin counts once (default); time: every second counts once, as a "
+                  "fit to all the samples does (for comparison)")
+      ->capture_default_str()
+      ->group(group);
+}
+
+void fit_thermal_verb(const ThermalFlags& t, const std::string& degree, const std::string& log_path,
+                      const LogSourceFlags& source, double lsb_per_dps, const std::string& out) {
+  ThermalFitOptions o = t.options;
+  o.hysteresis = parse_hysteresis(t.hysteresis);
+  if (t.weights != "temperature" && t.weights != "time")
+    throw_usage("fit --thermal: --weights takes temperature or time, not '" + t.weights + "'");
+  o.equal_temperature_weights = t.weights == "temperature";
+  if (degree == "auto") {
+    o.degree = -1;
+  } else if (!degree.empty()) {
+    const std::vector<double> d = parse_number_list(degree, "--degree");
+    if (d.size() != 1 || d[0] != std::floor(d[0])) throw_usage("fit --thermal: --degree takes 0 to 6 or auto");
+    o.degree = static_cast<int>(d[0]);
+  }
+  o.validate();
+  std::unique_ptr<Model> base = t.base.empty() ? nullptr : load_model(t.base);
+  if (base && base->thermal_correction())
+    throw_usage("fit --thermal: the --base model has a thermal part already; give the model without it");
+  const ThermalSeries series = read_thermal_series(log_path, log_read_options(source, lsb_per_dps));
+  ThermalFit fit = fit_thermal(series, o, std::move(base));
+  save_model(out, *fit.model);
+  print_warnings(fit.report.warnings);
+  fmt::print(summary(), "{}: {}\n{}: thermal model, {} parameters\n{}", log_path, fit.report.text(), out,
+             fit.model->parameter_count(), fit.model->summary());
+}
+
 }  // namespace
 
 void add_fit(CLI::App& app) {
@@ -173,8 +237,9 @@ void add_fit(CLI::App& app) {
     std::string means, log, model = "linear", out;
     SegmentFlags seg;
     NnFlags nn;
-    int degree = 3;
+    std::string degree;
     HandheldFlags hand;
+    ThermalFlags thermal;
   };
   auto f = std::make_shared<Flags>();
   std::string models;
@@ -189,10 +254,22 @@ void add_fit(CLI::App& app) {
   add_segment_flags(cmd, f->seg);
   add_nn_flags(cmd, f->nn);
   add_handheld_flags(cmd, f->hand);
-  auto* degree = cmd->add_option("--degree", f->degree, "Odd degree of the polynomial terms (--model poly; default 3)")
+  auto* degree = cmd->add_option("--degree", f->degree,
+                                 "Odd degree of the polynomial terms (--model poly; default 3); with --thermal, the "
+                                 "thermal polynomial's (0 to 6, or auto)")
                      ->group("Polynomial (--model poly)");
-  cmd->callback([f, degree] {
-    check_paths({f->means, f->log, f->seg.plan_path, f->hand.parts}, {f->out, f->hand.intervals});
+  add_thermal_flags(cmd, f->thermal);
+  auto* model_flag = cmd->get_option("--model");
+  cmd->callback([f, degree, model_flag] {
+    check_paths({f->means, f->log, f->seg.plan_path, f->hand.parts, f->thermal.base}, {f->out, f->hand.intervals});
+    if (f->thermal.thermal) {
+      if (f->log.empty()) throw_usage("fit --thermal: give --log, the thermal session's log");
+      if (!f->hand.procedure.empty() || model_flag->count() > 0)
+        throw_usage("fit --thermal: the thermal fit takes no --procedure or --model; give the other model as --base");
+      fit_thermal_verb(f->thermal, f->degree, f->log, f->seg.source, f->seg.lsb_per_dps, f->out);
+      return;
+    }
+    if (!f->thermal.base.empty()) throw_usage("fit: --base goes with --thermal");
     if (!f->hand.procedure.empty()) {
       if (f->log.empty()) throw_usage("fit --procedure: give --log, the hand-held session's log");
       if (f->model != "linear") throw_usage("fit --procedure: the hand-held calibration fits --model linear only");
@@ -206,8 +283,10 @@ void add_fit(CLI::App& app) {
     if (type.name != "nn" && !settings.empty())
       throw_usage("fit: the network's flags (" + settings.begin().key() + " ...) apply to --model nn only");
     if (degree->count() > 0) {
-      if (type.name != "poly") throw_usage("fit: --degree applies to --model poly only");
-      settings["degree"] = f->degree;
+      if (type.name != "poly") throw_usage("fit: --degree applies to --model poly (and --thermal) only");
+      const std::vector<double> d = parse_number_list(f->degree, "--degree");
+      if (d.size() != 1 || d[0] != std::floor(d[0])) throw_usage("fit: --degree takes one whole number");
+      settings["degree"] = static_cast<long long>(d[0]);
     }
     // Bad network settings are usage errors before any file is read.
     const std::optional<NnSettings> nn_settings_read =

@@ -18,6 +18,9 @@ void add_plan(CLI::App& app) {
     std::string frames, rates, out;
     std::string procedure;
     ProcedureOptions hand;  // --turn-deg, --poses, --initial-rest-s, --move-s, --turn-s, with their defaults
+    bool thermal = false;
+    ThermalPlanOptions chamber;  // --from-c, --to-c, --ramp-c-per-min, --soak-min, --cycle
+    std::string temperatures;
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
@@ -82,12 +85,47 @@ void add_plan(CLI::App& app) {
       ->capture_default_str()
       ->group(hand);
   cmd->add_option("--turn-s", f->hand.turn_s, "ferraris: each turn, s")->capture_default_str()->group(hand);
+  const std::string thermal = "Temperature";
+  cmd->add_flag("--thermal", f->thermal,
+                "Write a static thermal session and print its instructions: the board at rest while a chamber (or "
+                "its own warm-up) sweeps the temperature")
+      ->group(thermal);
+  cmd->add_option("--from-c", f->chamber.from_c, "--thermal: the cold soak's temperature, deg C")
+      ->capture_default_str()
+      ->group(thermal);
+  cmd->add_option("--to-c", f->chamber.to_c, "--thermal: the hot end, deg C (PX4 advises 24 C of rise at least)")
+      ->capture_default_str()
+      ->group(thermal);
+  cmd->add_option("--ramp-c-per-min", f->chamber.ramp_c_per_min, "The chamber's ramp, deg C/min")
+      ->capture_default_str()
+      ->group(thermal);
+  cmd->add_option("--soak-min", f->chamber.soak_min, "Each soak, min")->capture_default_str()->group(thermal);
+  cmd->add_flag("--cycle", f->chamber.cycle, "--thermal: heat, then cool back (shows the hysteresis)")->group(thermal);
+  auto* temperatures =
+      cmd->add_option("--temperatures", f->temperatures,
+                      "Run the rate plan once at each of these soak temperatures, deg C, e.g. 0,20,40,60 (for the "
+                      "scale and cross-axis against temperature)")
+          ->group(thermal);
   auto* hold = cmd->get_option("--hold-s");
-  cmd->callback([f, rates, resolution, hold] {
+  auto* warmup = cmd->get_option("--warmup-s");
+  cmd->callback([f, rates, resolution, hold, warmup, temperatures] {
     check_paths({}, {f->out});
+    if (f->thermal) {
+      if (rates->count() > 0 || f->max_dps > 0 || !f->procedure.empty() || temperatures->count() > 0)
+        throw_usage("plan --thermal: a static thermal session has no rates, procedure or --temperatures");
+      ThermalPlanOptions o = f->chamber;
+      if (warmup->count() > 0) o.warmup_s = f->timing.warmup_s;
+      const RatePlan plan = make_thermal_plan(o);
+      write_plan(f->out, plan);
+      fmt::print(summary(), "{}: thermal plan, {:.0f} s ({:.1f} h) of logging after a {:g} s warm-up\n\n{}", f->out,
+                 plan.duration_s(), plan.duration_s() / 3600, plan.warmup_s, thermal_instructions(plan));
+      return;
+    }
     if (!f->procedure.empty()) {
-      if (rates->count() > 0 || f->max_dps > 0)
-        throw_usage("plan --procedure: a hand-held procedure has no rates; leave out --rates and --max-dps");
+      if (rates->count() > 0 || f->max_dps > 0 || temperatures->count() > 0)
+        throw_usage(
+            "plan --procedure: a hand-held procedure has no rates or soaks; leave out --rates, --max-dps and "
+            "--temperatures");
       ProcedureOptions o = f->hand;
       o.kind = parse_procedure(f->procedure);
       o.hold_s = hold->count() > 0 ? f->timing.hold_s : 0;
@@ -118,6 +156,9 @@ void add_plan(CLI::App& app) {
         throw_usage("plan: --resolution-test needs a nonzero base rate, deg/s");
       plan = make_series_plan(o);
     }
+    if (temperatures->count() > 0)
+      plan = with_soaks(plan, parse_number_list(f->temperatures, "--temperatures"), f->chamber.ramp_c_per_min,
+                        f->chamber.soak_min);
     write_plan(f->out, plan);
     std::string list;
     const Frame first = plan.steps.front().frame;
@@ -126,6 +167,7 @@ void add_plan(CLI::App& app) {
     fmt::print(summary(), "{}: {} plan, {} steps, {:.0f} s of logging after a {:g} s warm-up\n", f->out,
                to_string(plan.kind), plan.steps.size(), plan.duration_s(), plan.warmup_s);
     fmt::print(summary(), "rates (deg/s) per frame: {}\n", list);
+    if (!plan.ambient.empty()) fmt::print(summary(), "\n{}", thermal_instructions(plan));
   });
 }
 

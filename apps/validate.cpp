@@ -3,7 +3,9 @@
 #include <fmt/format.h>
 
 #include "gyrocal/core/json.hpp"
+#include "gyrocal/evaluate/thermal_check.hpp"
 #include "gyrocal/evaluate/turns.hpp"
+#include "gyrocal/report/thermal_plot.hpp"
 #include "gyrocal/report/tables.hpp"
 
 #include "common.hpp"
@@ -30,6 +32,24 @@ LoadedModels load_models(const std::vector<std::string>& paths) {
   return models;
 }
 
+void validate_thermal(const std::string& model_path, const std::string& log_path, const LogReadOptions& read,
+                      const std::string& json, const std::string& plot) {
+  check_paths({model_path, log_path}, {json, plot});
+  const auto model = load_model(model_path);
+  if (model->thermal_correction() == nullptr)
+    throw_usage("validate --thermal: " + model_path + " has no thermal part (fit one with fit --thermal)");
+  const ThermalSeries series = read_thermal_series(log_path, read);
+  const ThermalCheck check = check_thermal(series, *model);
+  print_warnings(check.warnings);
+  if (!plot.empty()) {
+    const std::string why = write_thermal_plot(series, dynamic_cast<const ThermalModel&>(*model), plot);
+    if (!why.empty()) warn(why);
+  }
+  if (!json.empty()) write_json_file(json, thermal_check_to_json(check));
+  fmt::print(summary(), "{}: thermal model {} on this session\n\n{}", log_path, model_path, thermal_check_table(check));
+  if (!plot.empty()) fmt::print(summary(), "plot: {}\n", plot);
+}
+
 }  // namespace
 
 void add_validate(CLI::App& app) {
@@ -39,6 +59,8 @@ void add_validate(CLI::App& app) {
     SegmentFlags seg;
     StaticFlags detect;
     double turn_deg = 0, min_turn_deg = 10;
+    bool thermal = false;
+    std::string plot;
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
@@ -58,7 +80,23 @@ void add_validate(CLI::App& app) {
       ->default_val(10.0)
       ->group("Turn test (no rate table)");
   add_static_flags(cmd, f->detect);
+  const std::string thermal = "Temperature (--thermal)";
+  cmd->add_flag("--thermal", f->thermal,
+                "A thermal model on a static thermal session it was not fitted to: the bias drift per axis before and "
+                "after (with --json: gyrocal.thermal-check/1)")
+      ->group(thermal);
+  cmd->add_option("--plot", f->plot,
+                  "--thermal: the bias against temperature with the model's curve, heating and cooling apart (PNG)")
+      ->group(thermal);
   cmd->callback([f, turn] {
+    if (f->thermal) {
+      if (turn->count() > 0) throw_usage("validate: --thermal and --turn-deg are two tests; give one");
+      if (f->models.size() != 1) throw_usage("validate --thermal: give one --model");
+      validate_thermal(f->models.front(), f->log, log_read_options(f->seg.source, f->seg.lsb_per_dps), f->json,
+                       f->plot);
+      return;
+    }
+    if (!f->plot.empty()) throw_usage("validate: --plot goes with --thermal");
     if (turn->count() > 0) {
       // Before anything is read: an angle no turn test means (nan, 1e308) is a usage error.
       if (!(f->turn_deg == 0 || (std::abs(f->turn_deg) >= 10 && std::abs(f->turn_deg) <= 3600)))

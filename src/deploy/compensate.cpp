@@ -12,17 +12,34 @@
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/number_text.hpp"
 #include "gyrocal/core/parallel.hpp"
+#include "gyrocal/models/thermal.hpp"
 
 namespace gyrocal {
 
 namespace {
 
+// The thermal part: its offset at each row's temperature removed from gx, gy, gz in place.
+void remove_thermal(const ThermalCorrection& c, RateLog& block, ThermalState& state) {
+  if (!block.has("temp"))
+    throw Error(fmt::format("{}: the model has a thermal part, which needs the gyro's temperature: the log has no temp "
+                            "column (deg C)",
+                            block.source));
+  double* g[3] = {block.column("gx").data(), block.column("gy").data(), block.column("gz").data()};
+  const std::vector<double>& temp = block.column("temp");
+  for (std::size_t r = 0; r < block.rows(); ++r)
+    if (!std::isfinite(temp[r]))
+      throw_at(block.source, block.line_of(r), fmt::format("temp is {}: the thermal model needs a temperature", temp[r]));
+  remove_thermal_offset(c, block.has("t") ? block.t_s().data() : nullptr, temp.data(), g, block.rows(), state);
+}
+
 void compensate_columns(const Model& model,
                         RateLog& block,
                         std::array<std::vector<double>, 3>& scratch,
                         std::vector<unsigned>& flags,
-                        unsigned threads) {
+                        unsigned threads,
+                        ThermalState& thermal) {
   const std::size_t n = block.rows();
+  if (const ThermalCorrection* c = model.thermal_correction()) remove_thermal(*c, block, thermal);
   const bool blind = model.reports_blind();
   if (blind)
     for (const char* name : {"blind_x", "blind_y", "blind_z"})
@@ -145,6 +162,10 @@ CompensateSummary compensate_file(const Model& model,
   LogReadOptions read = options.read;
   read.threads = 1;
   LogReader reader(in_path, read);
+  if (model.thermal_correction() != nullptr &&
+      std::find(reader.names().begin(), reader.names().end(), "temp") == reader.names().end())
+    throw_at(in_path, 0,
+             "the model has a thermal part, which needs the gyro's temperature: the log has no temp column (deg C)");
   AtomicFile file(out_path);
   const std::vector<std::string> names = output_names(model, reader.names());
   {
@@ -174,9 +195,10 @@ CompensateSummary compensate_file(const Model& model,
   std::size_t side = 0;       // pieces[side]: the current block's; the other: the block before's
   bool have_written = false;  // the block before is formatted and waits to be written
   RateLog current, next;
+  ThermalState thermal;
   bool have = reader.next(current);
   while (have) {
-    compensate_columns(model, current, scratch, flags, threads);
+    compensate_columns(model, current, scratch, flags, threads, thermal);
     const std::size_t n = current.rows();
     bool have_next = false;
     std::exception_ptr read_error, write_error;
@@ -227,6 +249,8 @@ CompensateSummary compensate_file(const Model& model,
   if (summary.rows == 0) throw_at(in_path, 0, "no data rows after the header");
   file.commit();
   summary.bytes_in = reader.bytes_read();
+  if (const ThermalCorrection* c = model.thermal_correction())
+    if (std::string w = thermal.clamp_warning(*c, in_path); !w.empty()) summary.warnings.push_back(std::move(w));
   return summary;
 }
 
@@ -234,7 +258,8 @@ RateLog compensate_log(const Model& model, const RateLog& log) {
   RateLog out = log;
   std::array<std::vector<double>, 3> scratch;
   std::vector<unsigned> flags;
-  compensate_columns(model, out, scratch, flags, 0);
+  ThermalState thermal;
+  compensate_columns(model, out, scratch, flags, 0, thermal);
   return out;
 }
 

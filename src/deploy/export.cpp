@@ -55,6 +55,8 @@ void ExportOptions::validate() const {
   non_negative(range_dps, "--range-dps", "deg/s");
   if (test_inputs < 1 || test_inputs > kMaxTestInputs)
     throw_usage(fmt::format("the accuracy measurement needs 1 to {} test inputs", kMaxTestInputs));
+  if (device_id != -1 && !(device_id >= 0 && device_id <= 4294967295LL))
+    throw_usage("--device-id must be a device id from 0 to 4294967295");
 }
 
 void check_c_prefix(const std::string& prefix) {

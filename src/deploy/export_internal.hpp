@@ -14,6 +14,12 @@ namespace gyrocal {
 
 class LinearModel;
 
+struct ThermalCorrection;
+// A thermal model's curve as the stack's parameters, appended to f.parameters, with what the
+// stack cannot hold added to f.dropped (thermal_params.cpp).
+void thermal_parameters(const ThermalCorrection& tc, FlightStack stack, const ExportOptions& options,
+                        ParameterFile& f);
+
 // A raw output drawn uniformly from the range.
 Eigen::Vector3d uniform_in(const ExportRange& range, Rng& rng);
 // "(+1.5, -2, +0.25)": a vector in one number format.

@@ -22,6 +22,7 @@
 #include "gyrocal/core/units.hpp"
 #include "gyrocal/core/version.hpp"
 #include "gyrocal/deploy/export.hpp"
+#include "gyrocal/models/thermal.hpp"
 
 #include "export_internal.hpp"
 #include "export_types.hpp"
@@ -158,13 +159,22 @@ std::string file_text(const ParameterFile& f,
     s = "# QGroundControl parameter file, written by gyrocal " + std::string(kVersion) + "\n# " + about + "\n";
     s += "# Gyro offsets in rad/s, subtracted from the raw gyro by PX4";
     s += f.accel ? "; accelerometer offsets in m/s^2, subtracted before the scales multiply" : "";
-    s += ". This file leaves the CAL_*_ID parameters unchanged.\n#\n# Vehicle-Id\tComponent-Id\tName\tValue\tType\n";
-    for (const StackParameter& p : f.parameters) s += fmt::format("1\t1\t{}\t{}\t9\n", p.name, p.text);
+    s += ". This file leaves the CAL_*_ID parameters unchanged.\n";
+    if (f.thermal)
+      s += "# Thermal offsets TC_G0_X0..X3 in rad/s per deg C^k about TC_G0_TREF, subtracted with the temperature held "
+           "to [TMIN, TMAX]; CAL_GYRO0_?OFF are 0 so that the bias is not taken out twice.\n";
+    s += "#\n# Vehicle-Id\tComponent-Id\tName\tValue\tType\n";
+    for (const StackParameter& p : f.parameters)
+      s += fmt::format("1\t1\t{}\t{}\t{}\n", p.name, p.text, p.integer ? 6 : 9);
   } else {
     s = "# ArduPilot parameter file, written by gyrocal " + std::string(kVersion) + "\n# " + about + "\n";
     s += "# Gyro offsets in rad/s, subtracted from the raw gyro by ArduPilot (first IMU)";
     s += f.accel ? "; accelerometer offsets in m/s^2, subtracted before the scales multiply" : "";
     s += ".\n";
+    if (f.thermal)
+      s += "# Thermal curve INS_TCAL1_GYR1..3 in 1e-6 rad/s per deg C^k about the middle of TMIN and TMAX, without a "
+           "constant: that is INS_GYROFFS_?, taken at INS_GYR1_CALTEMP. A gyro calibration at boot replaces both, "
+           "consistently.\n";
     for (const StackParameter& p : f.parameters) s += fmt::format("{},{}\n", p.name, p.text);
   }
   return s;
@@ -174,12 +184,22 @@ std::string file_text(const ParameterFile& f,
 
 std::string to_string(FlightStack stack) { return std::string(kFlightStacks.name(stack)); }
 
-ParameterFile export_parameters(const Model& model,
+ParameterFile export_parameters(const Model& whole,
                                 FlightStack stack,
                                 const ExportOptions& options,
                                 const std::string& device) {
   options.validate();
   ParameterFile f;
+  // A thermal model: its curve as the stack's thermal parameters, and the base model (when there
+  // is one) as the stack's offsets and scales, measured as any model is.
+  const ThermalCorrection* thermal = whole.thermal_correction();
+  const Model* base = thermal != nullptr ? dynamic_cast<const ThermalModel&>(whole).base() : &whole;
+  if (base == nullptr) {
+    thermal_parameters(*thermal, stack, options, f);
+    f.text = file_text(f, stack, options, device, whole.type());
+    return f;
+  }
+  const Model& model = *base;
   const Eigen::Vector3d offset_dps = zero_rate_output(model);
   for (int i = 0; i < 3; ++i)
     if (!(std::abs(offset_dps[i]) <= kMaxOffsetDps))
@@ -192,10 +212,13 @@ ParameterFile export_parameters(const Model& model,
   measure_gyro(model, offset_dps, options, f);
   const char* xyz[] = {"X", "Y", "Z"};
   const bool px4 = stack == FlightStack::px4;
-  for (int i = 0; i < 3; ++i)
-    f.parameters.push_back(
-        parameter(px4 ? fmt::format("CAL_GYRO0_{}OFF", xyz[i]) : fmt::format("INS_GYROFFS_{}", xyz[i]),
-                  f.offset_rad_s[i], "rad/s"));
+  if (thermal != nullptr)
+    thermal_parameters(*thermal, stack, options, f);
+  else
+    for (int i = 0; i < 3; ++i)
+      f.parameters.push_back(
+          parameter(px4 ? fmt::format("CAL_GYRO0_{}OFF", xyz[i]) : fmt::format("INS_GYROFFS_{}", xyz[i]),
+                    f.offset_rad_s[i], "rad/s"));
   if (const AccelCorrection* a = model.accel_correction()) {
     accel_parameters(*a, stack, f);
     for (int i = 0; i < 3; ++i)
@@ -206,7 +229,7 @@ ParameterFile export_parameters(const Model& model,
       f.parameters.push_back(parameter(
           px4 ? fmt::format("CAL_ACC0_{}SCALE", xyz[i]) : fmt::format("INS_ACCSCAL_{}", xyz[i]), f.accel_scale[i], ""));
   }
-  f.text = file_text(f, stack, options, device, model.type());
+  f.text = file_text(f, stack, options, device, whole.type());
   return f;
 }
 

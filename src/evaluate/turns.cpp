@@ -8,6 +8,7 @@
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/rotation.hpp"
 #include "gyrocal/core/units.hpp"
+#include "gyrocal/models/thermal.hpp"
 
 namespace gyrocal {
 
@@ -40,6 +41,19 @@ TurnTest check_turns(const RateLog& log, const Model& model, const StaticOptions
   auto raw = [&](std::size_t k) -> Eigen::Vector3d {
     return {log.raw_dps(0)[k], log.raw_dps(1)[k], log.raw_dps(2)[k]};
   };
+  // A thermal model's offset is removed, sample by sample, from what the model compensates.
+  std::array<std::vector<double>, 3> warm;
+  if (const ThermalCorrection* tc = model.thermal_correction()) {
+    if (!log.has("temp"))
+      throw_at(log.source, 0, "the model has a thermal part, which needs the gyro's temperature: the log has no temp");
+    for (int i = 0; i < 3; ++i) warm[static_cast<std::size_t>(i)] = log.raw_dps(i);
+    double* g[3] = {warm[0].data(), warm[1].data(), warm[2].data()};
+    ThermalState state;
+    remove_thermal_offset(*tc, t.data(), log.column("temp").data(), g, log.rows(), state);
+  }
+  auto model_in = [&](std::size_t k) -> Eigen::Vector3d {
+    return warm[0].empty() ? raw(k) : Eigen::Vector3d(warm[0][k], warm[1][k], warm[2][k]);
+  };
   TurnTest test;
   std::vector<TurnCheck>& out = test.turns;
   if (d.has_accel)
@@ -60,9 +74,9 @@ TurnTest check_turns(const RateLog& log, const Model& model, const StaticOptions
     c.raw = angles_of(raw, t, c.first, c.last);
     c.compensated = angles_of(
         [&](std::size_t k) {
-          if (!accel) return compensated_rate_dps(model, raw(k), nullptr);
+          if (!accel) return compensated_rate_dps(model, model_in(k), nullptr);
           const Eigen::Vector3d f(log.column("ax")[k], log.column("ay")[k], log.column("az")[k]);
-          return compensated_rate_dps(model, raw(k), &f);
+          return compensated_rate_dps(model, model_in(k), &f);
         },
         t, c.first, c.last);
     if (d.has_accel) {

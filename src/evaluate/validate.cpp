@@ -14,6 +14,12 @@ namespace gyrocal {
 std::vector<ValidationRow> validate(const PlateauTable& plateaus, const std::vector<NamedModel>& models) {
   std::vector<ValidationRow> rows;
   for (const NamedModel& m : models)
+    if (m.model->thermal_correction() != nullptr)
+      throw_at(plateaus.label(), 0,
+               fmt::format("the model '{}' has a thermal part, and the plateau means carry no temperature: validate it "
+                           "with validate --thermal on a thermal session (or --turn-deg)",
+                           m.name));
+  for (const NamedModel& m : models)
     for (std::size_t k = 0; k < plateaus.rows.size(); ++k) {
       const Plateau& p = plateaus.rows[k];
       ValidationRow r;

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -167,13 +168,15 @@ void parse_lines(const char* p,
       dest[c][row] = v;
       f = after + 1;
     }
-    const double t = dest[layout.t][row];
-    if (!std::isnan(last_t) && !(t > last_t)) {
-      fail(time_goes_back(t, last_t));
-      part.rows = row;
-      return;
+    if (layout.t >= 0) {
+      const double t = dest[layout.t][row];
+      if (!std::isnan(last_t) && !(t > last_t)) {
+        fail(time_goes_back(t, last_t));
+        part.rows = row;
+        return;
+      }
+      last_t = t;
     }
-    last_t = t;
     last_row_line = line;
     ++row;
     if (progress && (row & 0xffff) == 0)
@@ -185,8 +188,66 @@ void parse_lines(const char* p,
   part.rows = row;
 }
 
+namespace {
+
+// Where t, gx, gy, gz (and ax, ay, az, temp) are among the names; a missing one refused.
+Layout make_layout(std::vector<std::string>& names, const std::string& source, std::size_t line,
+                   const LogReadOptions& options, std::string_view shown) {
+  Layout layout;
+  layout.ncols = names.size();
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const int k = static_cast<int>(i);
+    const std::string& n = names[i];
+    if (n == "t") layout.t = k;
+    if (n == "gx" || n == "gy" || n == "gz") layout.gyro[static_cast<std::size_t>(n[1] - 'x')] = k;
+    if (n == "ax" || n == "ay" || n == "az") layout.accel[static_cast<std::size_t>(n[1] - 'x')] = k;
+    if (n == "temp") layout.temp = k;
+  }
+  std::string missing;
+  if (layout.t < 0 && options.rate_hz == 0) missing += " t";
+  if (layout.gyro[0] < 0) missing += " gx";
+  if (layout.gyro[1] < 0) missing += " gy";
+  if (layout.gyro[2] < 0) missing += " gz";
+  if (!missing.empty())
+    throw_at(source, line,
+             "header: missing column(s)" + missing + ": a log needs t (s, or --rate-hz) and gx,gy,gz (deg/s), found '" +
+                 clipped(shown, 80) + "'");
+  if (options.temp_lsb_per_c > 0 && layout.temp < 0)
+    throw_usage("--temp-lsb-per-c: the log has no temp column to read as counts");
+  for (std::size_t i = 0; i < names.size(); ++i) layout.header_text += (i ? "," : "") + names[i];
+  layout.names = names;
+  if (layout.t < 0) {
+    layout.time_from_rate = true;
+    names.push_back("t");
+  }
+  return layout;
+}
+
+// The names of one header line.
+std::vector<std::string> header_names(std::string_view l, const std::string& source, std::size_t line) {
+  std::vector<std::string> names;
+  std::unordered_set<std::string> seen;  // linear in the number of columns
+  std::size_t start = 0;
+  while (true) {
+    std::size_t comma = l.find(',', start);
+    std::string_view name = l.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+    const std::size_t b = name.find_first_not_of(" \t\"");
+    const std::size_t e = name.find_last_not_of(" \t\"");
+    std::string n = b == std::string_view::npos ? std::string() : std::string(name.substr(b, e - b + 1));
+    if (n.empty()) throw_at(source, line, "header: column " + std::to_string(names.size() + 1) + " has no name");
+    if (!seen.insert(n).second) throw_at(source, line, "header: column '" + clipped(n) + "' appears twice");
+    names.push_back(std::move(n));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return names;
+}
+
+}  // namespace
+
 Layout parse_header(std::string_view text,
                     const std::string& source,
+                    const LogReadOptions& options,
                     std::vector<std::string>& names,
                     std::size_t& body_offset,
                     std::size_t& header_line) {
@@ -200,43 +261,26 @@ Layout parse_header(std::string_view text,
     if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
     std::size_t first = l.find_first_not_of(" \t");
     if (first != std::string_view::npos && l[first] != '#') {
-      Layout layout;
-      std::unordered_set<std::string> seen;  // linear in the number of columns
-      std::size_t start = 0;
-      while (true) {
-        std::size_t comma = l.find(',', start);
-        std::string_view name =
-            l.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
-        const std::size_t b = name.find_first_not_of(" \t\"");
-        const std::size_t e = name.find_last_not_of(" \t\"");
-        std::string n = b == std::string_view::npos ? std::string() : std::string(name.substr(b, e - b + 1));
-        if (n.empty()) throw_at(source, line, "header: column " + std::to_string(names.size() + 1) + " has no name");
-        if (!seen.insert(n).second) throw_at(source, line, "header: column '" + clipped(n) + "' appears twice");
-        names.push_back(std::move(n));
-        if (comma == std::string_view::npos) break;
-        start = comma + 1;
+      if (!options.columns.empty()) {
+        // The first row is data: a header where numbers should be is a file read wrongly.
+        const char c = l[first];
+        if (!(std::isdigit(static_cast<unsigned char>(c)) || c == '-' || c == '+' || c == '.'))
+          throw_at(source, line,
+                   "the first row is '" + clipped(l, 40) +
+                       "', not numbers: the file has a header row of its own; leave out --columns");
+        names = options.columns;
+        const Layout layout = make_layout(names, source, line, options, "--columns");
+        body_offset = pos;
+        header_line = line - 1;
+        return layout;
       }
-      layout.ncols = names.size();
-      for (std::size_t i = 0; i < names.size(); ++i) {
-        if (names[i] == "t") layout.t = static_cast<int>(i);
-        if (names[i] == "gx") layout.gyro[0] = static_cast<int>(i);
-        if (names[i] == "gy") layout.gyro[1] = static_cast<int>(i);
-        if (names[i] == "gz") layout.gyro[2] = static_cast<int>(i);
-        if (names[i] == "ax") layout.accel[0] = static_cast<int>(i);
-        if (names[i] == "ay") layout.accel[1] = static_cast<int>(i);
-        if (names[i] == "az") layout.accel[2] = static_cast<int>(i);
-      }
-      std::string missing;
-      if (layout.t < 0) missing += " t";
-      if (layout.gyro[0] < 0) missing += " gx";
-      if (layout.gyro[1] < 0) missing += " gy";
-      if (layout.gyro[2] < 0) missing += " gz";
-      if (!missing.empty())
+      if (const char c = l[first]; std::isdigit(static_cast<unsigned char>(c)) || c == '-' || c == '+')
         throw_at(source, line,
-                 "header: missing column(s)" + missing + ": a log needs t (s) and gx,gy,gz (deg/s), found '" +
-                     clipped(l, 80) + "'");
-      for (std::size_t i = 0; i < names.size(); ++i) layout.header_text += (i ? "," : "") + names[i];
-      layout.names = names;
+                 "the first row is '" + clipped(l, 40) +
+                     "', numbers where the header should be: name the columns of a file without a header row with "
+                     "--columns (and give --rate-hz when it has no t column)");
+      names = header_names(l, source, line);
+      const Layout layout = make_layout(names, source, line, options, l);
       body_offset = eol < text.size() ? eol + 1 : text.size();
       header_line = line;
       return layout;
@@ -247,10 +291,10 @@ Layout parse_header(std::string_view text,
   throw_at(source, 0, "no header row: expected a line such as t,gx,gy,gz,wx,wy,wz");
 }
 
-void scale_counts(std::vector<std::vector<double>>& columns,
-                  const Layout& layout,
-                  double lsb_per_dps,
-                  double accel_lsb_per_g) {
+void scale_columns(RateLog& block, const Layout& layout, const LogReadOptions& o, std::size_t first_row) {
+  std::vector<std::vector<double>>& columns = block.columns;
+  const double lsb_per_dps = o.gyro_lsb_per_dps;
+  const double accel_lsb_per_g = o.accel_lsb_per_g;
   if (lsb_per_dps != 0) {  // not given: gx,gy,gz are deg/s
     if (!(lsb_per_dps > 0) || !std::isfinite(lsb_per_dps))
       throw_usage("--lsb-per-dps: the sensitivity must be a finite number > 0 LSB/(deg/s)");
@@ -258,6 +302,9 @@ void scale_counts(std::vector<std::vector<double>>& columns,
     for (int g : layout.gyro)
       for (double& v : columns[static_cast<std::size_t>(g)]) v *= k;
   }
+  if (o.gyro_dps_per_unit > 0)
+    for (int g : layout.gyro)
+      for (double& v : columns[static_cast<std::size_t>(g)]) v *= o.gyro_dps_per_unit;
   if (accel_lsb_per_g != 0) {  // not given: ax,ay,az are m/s^2
     if (!(accel_lsb_per_g > 0) || !std::isfinite(accel_lsb_per_g))
       throw_usage("--accel-lsb-per-g: the sensitivity must be a finite number > 0 LSB/g");
@@ -266,6 +313,15 @@ void scale_counts(std::vector<std::vector<double>>& columns,
     const double k = kStandardGravity / accel_lsb_per_g;
     for (int a : layout.accel)
       for (double& v : columns[static_cast<std::size_t>(a)]) v *= k;
+  }
+  if (o.temp_lsb_per_c > 0)
+    for (double& v : columns[static_cast<std::size_t>(layout.temp)]) v = v / o.temp_lsb_per_c + o.temp_offset_c;
+  if (layout.time_from_rate) {
+    const std::size_t n = columns.empty() ? 0 : columns.front().size();
+    columns.resize(layout.ncols + 1);
+    std::vector<double>& t = columns.back();
+    t.resize(n);
+    for (std::size_t r = 0; r < n; ++r) t[r] = static_cast<double>(first_row + r) / o.rate_hz;
   }
 }
 

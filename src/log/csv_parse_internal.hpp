@@ -19,6 +19,8 @@ struct Layout {
   int t = -1;
   std::array<int, 3> gyro = {-1, -1, -1};
   std::array<int, 3> accel = {-1, -1, -1};  // ax, ay, az when present
+  int temp = -1;
+  bool time_from_rate = false;  // no t column: t is appended after the parsed ones, from the row
   std::string header_text;                  // for "expected N fields (t,gx,...)"
   std::vector<std::string> names;
 };
@@ -55,9 +57,12 @@ void parse_lines(const char* p,
                  double& last_t,
                  const std::function<void(double)>* progress = nullptr);
 
-// The header row (after comments and blank lines): the columns and where t, gx, gy, gz are.
+// The header row (after comments and blank lines), or options.columns for a file without one:
+// the columns and where t, gx, gy, gz are. names gets the log's names (t last when it comes from
+// options.rate_hz); body_offset and header_line where the rows start (header_line: the line before).
 Layout parse_header(std::string_view text,
                     const std::string& source,
+                    const LogReadOptions& options,
                     std::vector<std::string>& names,
                     std::size_t& body_offset,
                     std::size_t& header_line);
@@ -94,10 +99,9 @@ std::size_t parse_body(const char* begin,
                        RateLog& out,
                        const std::function<void(double)>* progress);
 
-// Raw counts to units: gx, gy, gz by gyro_lsb_per_dps, ax, ay, az by accel_lsb_per_g (to m/s^2).
-void scale_counts(std::vector<std::vector<double>>& columns,
-                  const Layout& layout,
-                  double gyro_lsb_per_dps,
-                  double accel_lsb_per_g);
+// Raw counts and other units to gyrocal's: gx, gy, gz by gyro_lsb_per_dps or gyro_dps_per_unit,
+// ax, ay, az by accel_lsb_per_g (to m/s^2), temp by temp_lsb_per_c and temp_offset_c. Then, for a
+// log without t, the t column appended: (first_row + r) / rate_hz.
+void scale_columns(RateLog& block, const Layout& layout, const LogReadOptions& options, std::size_t first_row);
 
 }  // namespace gyrocal::internal

@@ -80,7 +80,7 @@ class CsvStream final : public ImuStream {
       if (buffer_.size() > kMaxLineBytes) refuse_long_line(path_, buffer_, 0);
     }
     if (buffer_.empty()) throw_at(path_, 0, "empty file: expected a header row such as t,gx,gy,gz");
-    layout_ = parse_header(buffer_, path_, names_, body, header_line);
+    layout_ = parse_header(buffer_, path_, options_, names_, body, header_line);
     pos_ = body;
     line_ = header_line + 1;
   }
@@ -124,8 +124,8 @@ class CsvStream final : public ImuStream {
       const std::size_t n = block.columns[0].size();
       if (n == 0 && pos_ == buffer_.size() && eof_) return false;
       if (n == 0) continue;  // only comments in this chunk
+      scale_columns(block, layout_, options_, rows_);
       rows_ += n;
-      scale_counts(block.columns, layout_, options_.gyro_lsb_per_dps, options_.accel_lsb_per_g);
       return true;
     }
   }

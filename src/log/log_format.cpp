@@ -66,6 +66,11 @@ std::unique_ptr<ImuStream> open_imu_stream(const std::string& path, LogFormat fo
   if (format != LogFormat::csv && (options.gyro_lsb_per_dps != 0 || options.accel_lsb_per_g != 0))
     throw_usage(std::string("--lsb-per-dps and --accel-lsb-per-g are for CSV logs in counts: a ") +
                 log_format_name(format) + " log is read in its own units");
+  // (--rate-hz is not among them: a log with times keeps its own, and allan checks them against it.)
+  if (format != LogFormat::csv &&
+      (!options.columns.empty() || options.gyro_dps_per_unit > 0 || options.temp_lsb_per_c > 0))
+    throw_usage(std::string("--columns, --gyro-unit and --temp-lsb-per-c are for CSV logs: a ") +
+                log_format_name(format) + " log names its fields and units itself");
   switch (format) {
     case LogFormat::ulog:
       return open_ulog(path, options);

@@ -54,6 +54,28 @@ void LogReadOptions::validate() const {
     throw_usage(fmt::format("--start-s: expected 0 or more seconds after the first sample, not {:g}", start_s));
   if (!(end_s > start_s))
     throw_usage(fmt::format("--end-s: expected more seconds than --start-s ({:g}), not {:g}", start_s, end_s));
+  if (!(rate_hz >= 0 && rate_hz <= 1e6))
+    throw_usage(fmt::format("--rate-hz: expected the log's sample rate, more than 0 and at most 1e6 Hz, not {:g}",
+                            rate_hz));
+  if (!(gyro_dps_per_unit >= 0 && std::isfinite(gyro_dps_per_unit)))
+    throw_usage("the gyro's unit must scale by a finite number > 0 deg/s per unit");
+  if (gyro_dps_per_unit != 0 && gyro_lsb_per_dps != 0)
+    throw_usage("--gyro-unit and --lsb-per-dps both say what gx, gy, gz are in; give one");
+  if (!(temp_lsb_per_c >= 0 && std::isfinite(temp_lsb_per_c)))
+    throw_usage(fmt::format("--temp-lsb-per-c: expected the temperature sensor's counts per deg C, > 0, not {:g}",
+                            temp_lsb_per_c));
+  if (!std::isfinite(temp_offset_c) || (temp_offset_c != 0 && temp_lsb_per_c == 0))
+    throw_usage("--temp-offset-c goes with --temp-lsb-per-c (temp read as counts), as a finite number of deg C");
+  if (columns.empty()) return;  // a header row's names are checked when it is read
+  std::vector<std::string> seen;
+  for (const std::string& c : columns) {
+    if (c.empty()) throw_usage("--columns: a column has no name");
+    if (std::find(seen.begin(), seen.end(), c) != seen.end()) throw_usage("--columns: '" + c + "' is named twice");
+    seen.push_back(c);
+  }
+  const auto has = [&](const char* n) { return std::find(seen.begin(), seen.end(), n) != seen.end(); };
+  if (!has("gx") || !has("gy") || !has("gz")) throw_usage("--columns: name the gyro's columns gx, gy and gz");
+  if (!has("t") && rate_hz == 0) throw_usage("--columns: name a t column (s), or give --rate-hz");
 }
 
 void ChannelCheck::add(const RateLog& block) {

@@ -69,7 +69,7 @@ std::size_t parse_body(const char* begin,
     double part_last_t = k == 0 ? last_t : NAN;
     // The first part reports progress for all: the parts are of equal size and run together.
     parse_lines(cuts[k], cuts[k + 1], layout, 0, part, part_last_t, k == 0 ? progress : nullptr);
-    if (part.rows > 0) first_t[k] = part.dest[static_cast<std::size_t>(layout.t)][0];
+    if (part.rows > 0 && layout.t >= 0) first_t[k] = part.dest[static_cast<std::size_t>(layout.t)][0];
   });
   // Part k starts on first_line plus the lines of the parts before it.
   std::size_t line = first_line;
@@ -84,7 +84,7 @@ std::size_t parse_body(const char* begin,
     // Comment and blank lines leave a gap after a part's rows: close it.
     if (rows != offset[k])
       for (auto& c : out.columns) std::memmove(c.data() + rows, c.data() + offset[k], part.rows * sizeof(double));
-    if (part.rows) last_t = out.columns[static_cast<std::size_t>(layout.t)][rows + part.rows - 1];
+    if (part.rows && layout.t >= 0) last_t = out.columns[static_cast<std::size_t>(layout.t)][rows + part.rows - 1];
     rows += part.rows;
     line += part.lines;
   }
@@ -98,7 +98,7 @@ RateLog parse_log(std::string_view text, const std::string& source, const LogRea
   RateLog log;
   log.source = source;
   std::size_t body = 0, header_line = 0;
-  const Layout layout = parse_header(text, source, log.names, body, header_line);
+  const Layout layout = parse_header(text, source, options, log.names, body, header_line);
   const char* begin = text.data() + body;
   const char* end = text.data() + text.size();
   unsigned threads = thread_count(options.threads);
@@ -107,7 +107,7 @@ RateLog parse_log(std::string_view text, const std::string& source, const LogRea
   parse_body(begin, end, layout, threads, source, header_line + 1, last_t, log,
              options.progress ? &options.progress : nullptr);
   if (log.rows() == 0) throw_at(source, 0, "no data rows after the header");
-  scale_counts(log.columns, layout, options.gyro_lsb_per_dps, options.accel_lsb_per_g);
+  scale_columns(log, layout, options, 0);
   return log;
 }
 

@@ -8,6 +8,7 @@
 #include "gyrocal/models/nn.hpp"
 #include "gyrocal/models/polynomial.hpp"
 #include "gyrocal/models/table.hpp"
+#include "gyrocal/models/thermal.hpp"
 
 namespace gyrocal {
 
@@ -30,10 +31,14 @@ std::unique_ptr<Model> model_from_json(const Json& doc, const std::string& sourc
   check_format(doc, "model", 1, source);
   const JsonObject o(doc, source);
   const std::string type = o.string("type");
+  // A thermal model is fitted from a thermal session (fit --thermal), not from plateau means, so it
+  // is read here and is not among the types fitted by name.
+  if (type == ThermalModel::kType) return with_json_errors(source, [&] { return ThermalModel::read(doc, source); });
   for (const ModelType& t : model_types())
     if (t.name == type) return with_json_errors(source, [&] { return t.read(doc, source); });
   std::string known;
   for (const ModelType& t : model_types()) known += (known.empty() ? "" : ", ") + t.name;
+  known += std::string(", ") + ThermalModel::kType;
   throw_at(source, 0, "\"type\": unknown model type '" + type + "', expected one of " + known);
 }
 

@@ -1,5 +1,6 @@
 #include "gyrocal/plan/plan.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 
@@ -21,9 +22,11 @@ constexpr EnumTable<Frame, 6> kFrames{"frame",
                                         {Frame::outer, "x"},
                                         {Frame::middle, "y"},
                                         {Frame::inner, "z"}}}};
-constexpr EnumTable<PlanKind, 3> kPlanKinds{
-    "plan kind",
-    {{{PlanKind::calibration, "calibration"}, {PlanKind::validation, "validation"}, {PlanKind::still, "static"}}}};
+constexpr EnumTable<PlanKind, 4> kPlanKinds{"plan kind",
+                                            {{{PlanKind::calibration, "calibration"},
+                                              {PlanKind::validation, "validation"},
+                                              {PlanKind::still, "static"},
+                                              {PlanKind::thermal, "thermal"}}}};
 
 }  // namespace
 
@@ -66,6 +69,16 @@ std::vector<PlanPhase> plan_timeline(const RatePlan& plan) {
     add(PhaseKind::rest, plan.rest_s, 0.0, 0.0);
   }
   return phases;
+}
+
+double RatePlan::ambient_c(double t_s) const {
+  if (t_s <= ambient.front().t_s) return ambient.front().temp_c;
+  if (t_s >= ambient.back().t_s) return ambient.back().temp_c;
+  const auto it = std::upper_bound(ambient.begin(), ambient.end(), t_s,
+                                   [](double t, const AmbientPoint& p) { return t < p.t_s; });
+  const AmbientPoint& hi = *it;
+  const AmbientPoint& lo = *(it - 1);
+  return lo.temp_c + (hi.temp_c - lo.temp_c) * (t_s - lo.t_s) / (hi.t_s - lo.t_s);
 }
 
 double RatePlan::duration_s() const {
@@ -201,6 +214,11 @@ Json to_json(const RatePlan& plan) {
   Json doc = {{"format", format_tag("plan", 1)}, {"kind", to_string(plan.kind)}, {"warmup_s", plan.warmup_s},
               {"accel_dps2", plan.accel_dps2},   {"rest_s", plan.rest_s},        {"steps", steps}};
   if (!plan.series.empty()) doc["series"] = plan.series;
+  if (!plan.ambient.empty()) {
+    Json ambient = Json::array();
+    for (const AmbientPoint& p : plan.ambient) ambient.push_back({{"t_s", p.t_s}, {"temp_c", p.temp_c}});
+    doc["ambient"] = ambient;
+  }
   return doc;
 }
 
@@ -230,6 +248,21 @@ RatePlan plan_from_json(const Json& doc, const std::string& source) {
     step.hold_s = s.positive("hold_s");
     if (step.hold_s > kMaxPlanSeconds) s.fail("hold_s", fmt::format("a hold of at most {:g} s", kMaxPlanSeconds));
     plan.steps.push_back(step);
+  }
+  if (o.has("ambient")) {
+    const Json& ambient = o.array("ambient");
+    for (std::size_t i = 0; i < ambient.size(); ++i) {
+      JsonObject a(ambient[i], source, "ambient[" + std::to_string(i) + "]");
+      AmbientPoint p{a.number("t_s"), a.number("temp_c")};
+      if (!(p.t_s >= 0)) a.fail("t_s", "a time >= 0 s");
+      if (!(p.t_s <= kMaxPlanSeconds)) a.fail("t_s", fmt::format("a time of at most {:g} s", kMaxPlanSeconds));
+      if (!(p.temp_c >= kMinAmbientC && p.temp_c <= kMaxAmbientC))
+        a.fail("temp_c", fmt::format("a temperature from {:g} to {:g} deg C", kMinAmbientC, kMaxAmbientC));
+      if (!plan.ambient.empty() && !(p.t_s >= plan.ambient.back().t_s))
+        a.fail("t_s", "a time no earlier than the point before's");
+      plan.ambient.push_back(p);
+    }
+    if (plan.ambient.empty()) o.fail("ambient", "at least one point (or no \"ambient\" at all)");
   }
   if (plan.warmup_s > kMaxPlanSeconds) o.fail("warmup_s", fmt::format("a warm-up of at most {:g} s", kMaxPlanSeconds));
   if (plan.rest_s > kMaxPlanSeconds) o.fail("rest_s", fmt::format("a rest of at most {:g} s", kMaxPlanSeconds));

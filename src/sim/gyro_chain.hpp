@@ -12,6 +12,7 @@
 
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/core/units.hpp"
+#include "gyrocal/plan/plan.hpp"
 #include "gyrocal/sim/device.hpp"
 
 namespace gyrocal::sim_internal {
@@ -190,19 +191,43 @@ inline double reported_temp_c(const GyroSpec& g, double die_c) {
 
 // One gyro, three axes, stepped at the internal rate: begin_output() at the first internal
 // sample of every output sample, then internal() for each internal sample.
+//
+// In a chamber (a plan with an ambient schedule) the board follows the air through a first-order
+// lag of temp_time_constant_s, the die is the board plus its self-heating rise, and the MEMS
+// element follows the die through mems_lag_s. Both lags are states stepped at the output rate
+// (exactly, for an input held over the step), from the chamber's first temperature at power-on:
+// the board has soaked there and the warm-up holds it.
 class GyroChain {
  public:
-  GyroChain(const GyroSpec& g, std::uint64_t seed, double warmup_s)
-      : g_(g), noise_(g, seed), warmup_s_(warmup_s), q_step_(g.lsb_per_dps > 0 ? 1.0 / g.lsb_per_dps : 0.0) {
+  GyroChain(const GyroSpec& g, std::uint64_t seed, double warmup_s, const RatePlan* chamber = nullptr)
+      : g_(g),
+        noise_(g, seed),
+        warmup_s_(warmup_s),
+        q_step_(g.lsb_per_dps > 0 ? 1.0 / g.lsb_per_dps : 0.0),
+        chamber_(chamber != nullptr && !chamber->ambient.empty() ? chamber : nullptr) {
     if (g.lowpass_hz > 0)
       for (auto& f : lpf_) f = Biquad(g.lowpass_hz, g.internal_rate_hz);
+    if (chamber_ != nullptr) {
+      board_c_ = mems_board_c_ = chamber_->ambient_c(0.0);
+      const double dt = 1.0 / g.sample_rate_hz;
+      board_step_ = -std::expm1(-dt / g.temp_time_constant_s);
+      mems_step_ = g.mems_lag_s > 0 ? -std::expm1(-dt / g.mems_lag_s) : 1.0;
+    }
   }
-  // Slow terms (drift, temperature) advance at the output rate.
+  // Slow terms (drift, temperature) advance at the output rate, one output sample after another.
   void begin_output(std::size_t out) {
     const double t_out = static_cast<double>(out) / g_.sample_rate_hz;
     const Eigen::Vector3d drift = noise_.advance_slow(out);
-    const double die_c = die_temp_c(g_, t_out + warmup_s_);
-    const double delta_temp_c = mems_temp_c(g_, t_out + warmup_s_, die_c) - g_.temp_start_c;
+    double die_c = die_temp_c(g_, t_out + warmup_s_);
+    double mems_c = mems_temp_c(g_, t_out + warmup_s_, die_c);
+    if (chamber_ != nullptr) {
+      // The self-heating parts above are relative to start_c; the chamber moves the board under them.
+      board_c_ += board_step_ * (chamber_->ambient_c(t_out) - board_c_);
+      mems_board_c_ += mems_step_ * (board_c_ - mems_board_c_);
+      die_c += board_c_ - g_.temp_start_c;
+      mems_c += mems_board_c_ - g_.temp_start_c;
+    }
+    const double delta_temp_c = mems_c - g_.temp_start_c;
     bias_slow_ = g_.bias_dps + g_.bias_tempco_dps_per_c * delta_temp_c + drift;
     if (!g_.bias_curve_dps.isZero()) bias_slow_ += g_.bias_curve_dps * std::expm1(delta_temp_c / g_.bias_curve_width_c);
     scale_temp_ = Eigen::Vector3d::Ones() + g_.scale_tempco_ppm_per_c * (1e-6 * delta_temp_c);
@@ -232,6 +257,9 @@ class GyroChain {
   NoiseSources noise_;
   double warmup_s_;
   double q_step_;
+  const RatePlan* chamber_;
+  double board_c_ = 0, mems_board_c_ = 0;  // the chamber's part of the board's and the MEMS element's temperatures
+  double board_step_ = 0, mems_step_ = 0;
   std::array<Biquad, 3> lpf_{};
   Eigen::Vector3d bias_slow_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d scale_temp_ = Eigen::Vector3d::Ones();

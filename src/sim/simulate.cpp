@@ -137,7 +137,7 @@ RateLog simulate(const RatePlan& plan, const DeviceProfile& device, const SimOpt
   const std::array<double*, 3> col_w = {sink.column(4), sink.column(5), sink.column(6)};
   double* const col_temp = sink.column(7);
 
-  sim_internal::GyroChain gyro(g, options.seed, plan.warmup_s);
+  sim_internal::GyroChain gyro(g, options.seed, plan.warmup_s, &plan);
   Rng table_rng(options.seed, Stream::sim_table);
   TableAttitude table(device);
 

@@ -143,7 +143,7 @@ expect_fail "allan refuses a log too short" 1 "needs 64 or more" "$gyrocal" alla
 check "and writes no noise file" test ! -e imu2.yaml
 expect_fail "static needs hours" 2 "--hours" "$gyrocal" simulate --static --out z.csv
 expect_fail "static with a plan" 2 "excludes" "$gyrocal" simulate --static --hours 1 --plan plan.json --out z.csv
-expect_fail "degree on linear" 2 "--degree applies to --model poly only" "$gyrocal" fit --means means.csv --model linear --degree 3 --out z.json
+expect_fail "degree on linear" 2 "--degree applies to --model poly (and --thermal) only" "$gyrocal" fit --means means.csv --model linear --degree 3 --out z.json
 expect_fail "even degree" 2 "odd degree" "$gyrocal" fit --means means.csv --model poly --degree 4 --out z.json
 
 # The paper recomputed from its own tables.

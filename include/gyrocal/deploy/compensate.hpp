@@ -4,10 +4,14 @@
 // compensated rates (deg/s, written to 1e-6 deg/s); other columns are copied value for value.
 // A model that reports its blind zone (table) adds the columns blind_x, blind_y, blind_z: 1 where
 // that axis' output lay in the blind zone and its rate was reported as 0, else 0.
+// A thermal model (models/thermal.hpp) takes each row's temp column (and t, for its lag): a log
+// without temp is refused, and rows outside the model's range are compensated at its ends and
+// counted in a warning.
 #pragma once
 
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "gyrocal/log/log.hpp"
 #include "gyrocal/models/model.hpp"
@@ -24,6 +28,7 @@ struct CompensateOptions {
 struct CompensateSummary {
   std::size_t rows = 0;
   std::size_t bytes_in = 0;
+  std::vector<std::string> warnings;  // a thermal model's samples outside its range
 };
 
 CompensateSummary compensate_file(const Model& model,

@@ -54,6 +54,7 @@ struct ExportOptions {
   std::string header_name;          // the header's file name, for its first line (default PREFIX.h)
   std::size_t test_inputs = 20000;  // inputs of the accuracy measurement (parameter files: up to 2000 of them)
   std::uint64_t seed = 1;
+  long long device_id = -1;  // PX4 thermal parameters: the gyro's CAL_GYRO0_ID (0 to 2^32 - 1), -1 when not given
   static constexpr std::size_t kMaxTestInputs = 10000000;
   // Throws a usage Error naming the setting: the sensitivities and the range >= 0 and finite,
   // 1 to kMaxTestInputs test inputs. (The prefix is checked where a C header is made, and what
@@ -140,12 +141,14 @@ struct StackParameter {
   std::string name;
   float value = 0;
   std::string text;
+  bool integer = false;  // an INT32 parameter (PX4's type 6), else a float (type 9)
 };
 struct ParameterFile {
   std::string text;
   std::vector<StackParameter> parameters;  // in the file's order
   Eigen::Vector3d offset_rad_s = Eigen::Vector3d::Zero();
   bool accel = false;  // the model's accelerometer part, as offsets and scales
+  bool thermal = false;  // a thermal model's curve, as TC_G* (PX4) or INS_TCAL1_* (ArduPilot)
   Eigen::Vector3d accel_offset_mps2 = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_scale = Eigen::Vector3d::Ones();
   std::vector<std::string> dropped;  // what the stack cannot hold, one line each

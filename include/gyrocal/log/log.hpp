@@ -80,8 +80,19 @@ struct LogReadOptions {
   // The rows to keep, in seconds after the log's first sample: start_s <= t - t0 <= end_s.
   double start_s = 0;
   double end_s = INFINITY;
-  // A usage Error naming the flag: a sensitivity that is negative or not finite, or a window that
-  // is no window.
+  // CSV without a header row (a serial capture): the names of its columns in order, in place of the
+  // header; the first line that is not a comment is data. Unknown names are carried along.
+  std::vector<std::string> columns;
+  // The sensor's sample rate: a CSV without a t column gets t = row / rate_hz, from 0 (0: the log
+  // must have t). A log with t keeps its own times (allan checks them against it).
+  double rate_hz = 0;
+  // CSV units: gx, gy, gz in deg/s times this (180/pi for rad/s; 0: deg/s as they are), and temp
+  // as raw counts, temp / temp_lsb_per_c + temp_offset_c (0: deg C as it is).
+  double gyro_dps_per_unit = 0;
+  double temp_lsb_per_c = 0;
+  double temp_offset_c = 0;
+  // A usage Error naming the flag: a sensitivity that is negative or not finite, a window that
+  // is no window, columns named twice or without gx, gy, gz (and t, unless rate_hz is given).
   void validate() const;
 };
 

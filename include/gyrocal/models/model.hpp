@@ -30,6 +30,8 @@ struct AccelCorrection {
   Eigen::Vector3d specific_force_mps2(const Eigen::Vector3d& a) const { return K_inv * (a - bias_mps2); }
 };
 
+struct ThermalCorrection;  // models/thermal.hpp
+
 class Model {
  public:
   virtual ~Model() = default;
@@ -54,6 +56,9 @@ class Model {
   // Models with an accelerometer part (hand-held calibrations) return it: compensate then
   // corrects ax, ay, az as well, and removes the g-sensitivity from gx, gy, gz first.
   virtual const AccelCorrection* accel_correction() const { return nullptr; }
+  // Models with a thermal part (models/thermal.hpp) return it: compensation then removes its
+  // offset at each sample's temperature before rate_dps, and refuses a log without temperature.
+  virtual const ThermalCorrection* thermal_correction() const { return nullptr; }
   // The whole model, with "format" and "type".
   virtual Json to_json() const = 0;
   // A few lines for a person: the parameters and how well they fit.

@@ -34,10 +34,19 @@ struct PlanStep {
   double hold_s = 0;    // time at the commanded rate, s (ramps not included)
 };
 
-// What a plan is for: "calibration" (a series), "validation" (a rate list) or "static" (the table
-// at rest, a log for the noise analysis).
-enum class PlanKind { calibration, validation, still };
+// What a plan is for: "calibration" (a series), "validation" (a rate list), "static" (the table
+// at rest, a log for the noise analysis) or "thermal" (at rest while the temperature is swept).
+enum class PlanKind { calibration, validation, still, thermal };
 std::string to_string(PlanKind kind);
+
+// A point of a thermal chamber's schedule: the air temperature at a log time. Between points the
+// chamber ramps linearly; before the first and after the last it holds.
+struct AmbientPoint {
+  double t_s = 0;
+  double temp_c = 0;
+};
+// The widest chamber range a plan may ask for, deg C (beyond every MEMS gyro's rating).
+inline constexpr double kMinAmbientC = -100, kMaxAmbientC = 200;
 
 struct RatePlan {
   PlanKind kind = PlanKind::calibration;
@@ -46,9 +55,13 @@ struct RatePlan {
   double accel_dps2 = 100;  // table angular acceleration for every rate change, deg/s^2
   double rest_s = 5;        // stop at zero rate between steps, s
   std::vector<PlanStep> steps;
+  // The chamber's schedule, in log time (the warm-up at the first point's temperature); empty
+  // when the plan runs at room temperature and the device warms up by itself.
+  std::vector<AmbientPoint> ambient;
   std::string source;  // the file it was read from ("" for a plan made here), for messages
 
-  double duration_s() const;  // logged time: steps, ramps and rests, warm-up excluded (plan_timeline)
+  double duration_s() const;
+  double ambient_c(double t_s) const;  // the chamber at log time t_s (ambient must not be empty)  // logged time: steps, ramps and rests, warm-up excluded (plan_timeline)
 };
 
 // How long each step holds and how the table moves between steps.
@@ -95,6 +108,28 @@ RatePlan make_rate_list_plan(const RateListPlanOptions& options);
 
 // The table at rest for duration_s: one zero-rate step with no rest (a log for gyrocal allan).
 RatePlan make_static_plan(double duration_s);
+
+// A static thermal session (plan --thermal): the table at rest in a chamber that soaks at from_c,
+// ramps to to_c at ramp_c_per_min, soaks there, and with cycle ramps back to from_c and soaks
+// again. A self-heating warm-up on the bench is the same plan with the chamber left out.
+struct ThermalPlanOptions {
+  double from_c = -10;
+  double to_c = 60;
+  double ramp_c_per_min = 1;
+  double soak_min = 30;
+  bool cycle = false;
+  double warmup_s = 300;  // at from_c, not logged
+  void validate() const;  // a usage Error naming the flag out of range
+};
+RatePlan make_thermal_plan(const ThermalPlanOptions& options);
+
+// The plan run once at each of temps_c in turn (plan --temperatures): before each run the chamber
+// ramps there at ramp_c_per_min while the table rests, and soaks soak_min more. The rest before a
+// run is a zero-rate step of its own, so each soak's plateaus stand apart.
+RatePlan with_soaks(const RatePlan& plan, const std::vector<double>& temps_c, double ramp_c_per_min, double soak_min);
+
+// What a person does to run a thermal plan: where the board goes, what to log, for how long.
+std::string thermal_instructions(const RatePlan& plan);
 
 Json to_json(const RatePlan& plan);
 RatePlan plan_from_json(const Json& doc, const std::string& source);

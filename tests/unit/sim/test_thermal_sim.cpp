@@ -102,9 +102,12 @@ TEST(ThermalSim, ProfilesReadAndWriteTheirThermalTerms) {
   EXPECT_EQ(again.gyro.mems_lag_s, b.gyro.mems_lag_s);
   EXPECT_EQ(again.gyro.temp_sensor_lsb_per_c, b.gyro.temp_sensor_lsb_per_c);
   // A profile without the new terms is written as before.
-  const Json old = to_json(load_device("mpu6050"));
+  const Json old = to_json(load_device("paper"));
   EXPECT_FALSE(old["gyro"]["temperature"].contains("mems_lag_s"));
   EXPECT_FALSE(old["gyro"]["temperature"].contains("bias_curve_dps"));
+  // The MPU-6050's temperature sensor, from its datasheet: 340 LSB per deg C.
+  EXPECT_EQ(load_device("mpu6050").gyro.temp_sensor_lsb_per_c, 340);
+  EXPECT_EQ(load_device("mpu6050-hand").gyro.temp_sensor_lsb_per_c, 340);
   // Out of range: refused, naming the field.
   const auto refused = [&](const char* key, double value, const char* text) {
     Json bad = doc;

@@ -1,0 +1,201 @@
+#include "gyrocal/models/thermal.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+
+#include "gyrocal/core/error.hpp"
+#include "gyrocal/core/json.hpp"
+#include "gyrocal/plan/plan.hpp"
+
+namespace gyrocal {
+
+Eigen::Vector3d ThermalCorrection::bias_dps(double temp_c) const {
+  const double x = std::clamp(temp_c, tmin_c, tmax_c) - tref_c;
+  Eigen::Vector3d p = coefficients_dps.col(coefficients_dps.cols() - 1);
+  for (Eigen::Index k = coefficients_dps.cols() - 2; k >= 0; --k) p = p * x + coefficients_dps.col(k);
+  return p;
+}
+
+double lag_step(double dt_s, double lag_s) {
+  const double x = dt_s / lag_s;
+  // 1 - e^-x by its series where that is exact to the last bit (x < 1e-3: the next term is below 1e-13 x).
+  return x < 1e-3 ? x * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x / 24.0))) : -std::expm1(-x);
+}
+
+std::string ThermalState::clamp_warning(const ThermalCorrection& c, const std::string& source) const {
+  if (below + above == 0) return "";
+  return fmt::format(
+      "{}: {} samples below the thermal model's range ({:g} deg C) and {} above it ({:g} deg C) were compensated at "
+      "the range's end: the model does not know the gyro there",
+      source, below, c.tmin_c, above, c.tmax_c);
+}
+
+void remove_thermal_offset(const ThermalCorrection& c,
+                           const double* t_s,
+                           const double* temp_c,
+                           double* const g[3],
+                           std::size_t n,
+                           ThermalState& state) {
+  const Eigen::Index cols = c.coefficients_dps.cols();
+  double coef[3][8];
+  for (int i = 0; i < 3; ++i)
+    for (Eigen::Index k = 0; k < cols; ++k) coef[i][k] = c.coefficients_dps(i, k) - (k == 0 ? c.zero_dps[i] : 0.0);
+  const bool lag = c.lag_s > 0;
+  double lagged = state.lagged_c, last_t = state.last_t_s, step = 0, step_dt = -1;
+  if (!state.started && n > 0) {
+    lagged = temp_c[0];
+    last_t = t_s != nullptr ? t_s[0] : 0.0;
+    state.started = true;
+  }
+  std::size_t below = 0, above = 0;
+  for (std::size_t r = 0; r < n; ++r) {
+    double temp = temp_c[r];
+    if (lag) {
+      const double dt = t_s[r] - last_t;
+      if (dt != step_dt) step_dt = dt, step = lag_step(dt, c.lag_s);  // a steady log computes it once
+      lagged += step * (temp - lagged);
+      last_t = t_s[r];
+      temp = lagged;
+    }
+    below += temp < c.tmin_c;
+    above += temp > c.tmax_c;
+    const double x = std::clamp(temp, c.tmin_c, c.tmax_c) - c.tref_c;
+    for (int i = 0; i < 3; ++i) {
+      double p = coef[i][cols - 1];
+      for (Eigen::Index k = cols - 2; k >= 0; --k) p = p * x + coef[i][k];
+      g[i][r] -= p;
+    }
+  }
+  state.lagged_c = lagged;
+  state.last_t_s = last_t;
+  state.below += below;
+  state.above += above;
+}
+
+ThermalModel::ThermalModel(ThermalCorrection correction, std::unique_ptr<Model> base)
+    : c_(std::move(correction)), base_(std::move(base)) {}
+
+Eigen::Vector3d ThermalModel::rate_dps(const Eigen::Vector3d& raw_dps) const {
+  return base_ ? base_->rate_dps(raw_dps) : raw_dps;
+}
+
+void ThermalModel::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned threads) const {
+  if (base_) return base_->rate_dps_batch(in, out, n, threads);
+  for (int i = 0; i < 3; ++i) std::copy(in[i], in[i] + n, out[i]);
+}
+
+unsigned ThermalModel::blind_axes(const Eigen::Vector3d& raw_dps) const {
+  return base_ ? base_->blind_axes(raw_dps) : 0u;
+}
+
+void ThermalModel::rate_dps_batch_flagged(
+    const double* const in[3], double* const out[3], unsigned* blind, std::size_t n, unsigned threads) const {
+  if (base_) return base_->rate_dps_batch_flagged(in, out, blind, n, threads);
+  std::fill(blind, blind + n, 0u);
+  rate_dps_batch(in, out, n, threads);
+}
+
+std::size_t ThermalModel::parameter_count() const {
+  return static_cast<std::size_t>(3 * c_.coefficients_dps.cols()) + (c_.lag_s > 0 ? 1 : 0) +
+         (base_ ? base_->parameter_count() : 0);
+}
+
+Json ThermalModel::to_json() const {
+  Json t = {{"tref_c", c_.tref_c},
+            {"tmin_c", c_.tmin_c},
+            {"tmax_c", c_.tmax_c},
+            {"lag_s", c_.lag_s},
+            {"degree", c_.degree()},
+            {"coefficients_dps", gyrocal::to_json(c_.coefficients_dps)},
+            {"standard_errors_dps", gyrocal::to_json(c_.standard_errors_dps)}};
+  Json doc = {{"format", format_tag("model", 1)}, {"type", kType}, {"thermal", t}};
+  if (base_) {
+    doc["thermal"]["zero_dps"] = gyrocal::to_json(c_.zero_dps);
+    doc["base"] = base_->to_json();
+  }
+  if (!fit_record.empty()) doc["fit"] = fit_record;
+  return doc;
+}
+
+std::string ThermalModel::summary() const {
+  std::string out = fmt::format(
+      "thermal bias, degree {}, about {:g} deg C, for {:g} to {:g} deg C{}\n", c_.degree(), c_.tref_c, c_.tmin_c,
+      c_.tmax_c, c_.lag_s > 0 ? fmt::format(", the temperature through a {:.4g} s lag", c_.lag_s) : "");
+  const char* axes = "xyz";
+  for (int i = 0; i < 3; ++i) {
+    out += fmt::format("  {}:", axes[i]);
+    for (Eigen::Index k = 0; k < c_.coefficients_dps.cols(); ++k)
+      out += fmt::format(" {:+.6g} (+-{:.2g}) deg/s/C^{}", c_.coefficients_dps(i, k), c_.standard_errors_dps(i, k), k);
+    out += "\n";
+  }
+  if (base_) out += "in front of a " + base_->type() + " model:\n" + base_->summary();
+  return out;
+}
+
+std::unique_ptr<Model> ThermalModel::read(const Json& doc, const std::string& source) {
+  const JsonObject o(doc, source);
+  const JsonObject t = o.object("thermal");
+  ThermalCorrection c;
+  const auto temperature = [&](const char* key) {
+    const double v = t.number(key);
+    if (!(v >= kMinAmbientC && v <= kMaxAmbientC))
+      t.fail(key, fmt::format("a temperature from {:g} to {:g} deg C", kMinAmbientC, kMaxAmbientC));
+    return v;
+  };
+  c.tref_c = temperature("tref_c");
+  c.tmin_c = temperature("tmin_c");
+  c.tmax_c = temperature("tmax_c");
+  if (!(c.tmin_c < c.tmax_c)) t.fail("tmax_c", "a temperature above tmin_c");
+  c.lag_s = t.non_negative_or("lag_s", 0);
+  if (!(c.lag_s <= 1e5)) t.fail("lag_s", "a lag from 0 to 1e5 s");
+  const auto degree = static_cast<Eigen::Index>(t.integer_in("degree", 0, 6));
+  c.coefficients_dps = t.matrix("coefficients_dps", 3, degree + 1);
+  c.standard_errors_dps = t.has("standard_errors_dps") ? t.matrix("standard_errors_dps", 3, degree + 1)
+                                                       : Eigen::MatrixXd::Zero(3, degree + 1);
+  std::unique_ptr<Model> base;
+  if (o.has("base")) {
+    const Json& b = doc.at("base");
+    if (b.is_object() && b.contains("type") && b["type"] == kType)
+      o.fail("base", "a model without a thermal part of its own");
+    base = model_from_json(b, source + " (its \"base\")");
+    c.zero_dps = t.vector3("zero_dps");
+  } else if (t.has("zero_dps") && !t.vector3("zero_dps").isZero()) {
+    t.fail("zero_dps", "no zero-rate output without a \"base\" model");
+  }
+  // The polynomial must give finite offsets over its range (huge coefficients overflow).
+  for (int k = 0; k <= 16; ++k)
+    if (!c.bias_dps(c.tmin_c + (c.tmax_c - c.tmin_c) * k / 16.0).allFinite())
+      t.fail("coefficients_dps", "coefficients whose bias is finite over [tmin_c, tmax_c]");
+  auto model = std::make_unique<ThermalModel>(std::move(c), std::move(base));
+  if (o.has("fit")) model->fit_record = doc.at("fit");
+  return model;
+}
+
+Eigen::Vector3d zero_rate_raw_dps(const Model& model) {
+  // Newton's method from 0 with a numerical Jacobian (models are smooth where they are used; the
+  // blind zone of a table model is flat at 0, where any point of it is a zero of the rate).
+  Eigen::Vector3d x = Eigen::Vector3d::Zero();
+  for (int iteration = 0; iteration < 50; ++iteration) {
+    const Eigen::Vector3d f = model.rate_dps(x);
+    if (!f.allFinite()) break;
+    if (f.norm() < 1e-12) return x;
+    Eigen::Matrix3d J;
+    for (int j = 0; j < 3; ++j) {
+      Eigen::Vector3d h = x;
+      h[j] += 1e-3;
+      J.col(j) = (model.rate_dps(h) - f) / 1e-3;
+    }
+    const Eigen::FullPivLU<Eigen::Matrix3d> lu(J);
+    if (!lu.isInvertible()) break;
+    const Eigen::Vector3d step = lu.solve(f);
+    x -= step;
+    if (step.norm() < 1e-12) return x;
+  }
+  if (model.rate_dps(x).norm() < 1e-9) return x;
+  throw Error("the base model has no raw output it maps to zero rate that Newton's method finds: it cannot carry a "
+              "thermal part");
+}
+
+}  // namespace gyrocal
