@@ -81,7 +81,7 @@ add_library(gyrocal
   src/evaluate/log_stats.cpp src/evaluate/thermal_check.cpp
   src/deploy/compensate.cpp src/deploy/export.cpp src/deploy/export_types.cpp src/deploy/forms.cpp
   src/deploy/form_linear.cpp src/deploy/form_asym.cpp src/deploy/form_poly.cpp src/deploy/form_table.cpp src/deploy/form_nn.cpp
-  src/deploy/golden.cpp src/deploy/c_header.cpp src/deploy/accel_part.cpp src/deploy/chip_costs.cpp src/deploy/flight_params.cpp src/deploy/thermal_params.cpp
+  src/deploy/golden.cpp src/deploy/c_header.cpp src/deploy/accel_part.cpp src/deploy/chip_costs.cpp src/deploy/flight_params.cpp src/deploy/thermal_params.cpp src/deploy/thermal_part.cpp
   src/noise/allan.cpp src/noise/noise_terms.cpp src/noise/allan_report.cpp src/noise/allan_log.cpp
   src/report/gnuplot.cpp src/report/tables.cpp src/report/nn_plots.cpp src/report/allan_plot.cpp src/report/thermal_plot.cpp
   src/paper/reproduce.cpp

@@ -2,6 +2,8 @@
 // compensation. Run with `make bench`; the README lists the numbers measured on the project's
 // 2-core machine.
 #include <benchmark/benchmark.h>
+#include <array>
+#include <cmath>
 #include <filesystem>
 
 #include "gyrocal/core/files.hpp"
@@ -18,6 +20,7 @@
 #include "gyrocal/models/nn.hpp"
 #include "gyrocal/models/polynomial.hpp"
 #include "gyrocal/models/table.hpp"
+#include "gyrocal/models/thermal_fit.hpp"
 #include "gyrocal/noise/allan.hpp"
 #include "gyrocal/paper/reproduce.hpp"
 #include "gyrocal/segment/segment.hpp"
@@ -121,6 +124,61 @@ void BM_CompensateBatch(benchmark::State& state) {
   batch_throughput(state, fit_linear(segment(sample_log(), &plan).table));
 }
 BENCHMARK(BM_CompensateBatch)->Unit(benchmark::kMicrosecond);
+
+// The thermal part in front of a linear model, in memory: its offset at each sample's temperature
+// removed in place (arg 1: through a 90 s lag), then the linear model's batch. Samples per second.
+void BM_CompensateThermal(benchmark::State& state) {
+  const RatePlan plan = plan_with_hold(20);
+  const LinearModel base = fit_linear(segment(sample_log(), &plan).table);
+  ThermalCorrection c;
+  c.tref_c = 25, c.tmin_c = -10, c.tmax_c = 60, c.lag_s = state.range(0) == 1 ? 90 : 0;
+  c.coefficients_dps.resize(3, 4);
+  c.coefficients_dps << 0.4, 0.02, 1e-4, 2e-6, -0.2, -0.015, 5e-5, -1e-6, 0.1, 0.01, -2e-5, 3e-7;
+  c.zero_dps = base.bias_dps();
+  const RateLog& log = sample_log();
+  const std::size_t n = log.rows();
+  std::vector<double> temp(n);
+  for (std::size_t r = 0; r < n; ++r) temp[r] = -10 + 70.0 * static_cast<double>(r) / static_cast<double>(n);
+  std::array<std::vector<double>, 3> g = {log.raw_dps(0), log.raw_dps(1), log.raw_dps(2)};
+  std::vector<double> x(n), y(n), z(n);
+  double* gp[3] = {g[0].data(), g[1].data(), g[2].data()};
+  const double* in[3] = {g[0].data(), g[1].data(), g[2].data()};
+  double* out[3] = {x.data(), y.data(), z.data()};
+  for (auto _ : state) {
+    ThermalState st;
+    remove_thermal_offset(c, log.t_s().data(), temp.data(), gp, n, st);
+    base.rate_dps_batch(in, out, n);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
+}
+BENCHMARK(BM_CompensateThermal)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// The thermal fit of a day's session at 100 Hz (86 400 one-second means, a cycle with a lag and
+// noise), the lag searched for (hysteresis auto) and the degree chosen by held-out bands (arg 1).
+void BM_FitThermalDay(benchmark::State& state) {
+  ThermalSeries s;
+  s.source = "day";
+  Rng rng(1, Stream::sim_white);
+  double lagged = -10;
+  for (int k = 0; k < 86400; ++k) {
+    const double phase = static_cast<double>(k) / 86400.0;
+    const double temp = -10 + 70 * (phase < 0.5 ? 2 * phase : 2 - 2 * phase);
+    lagged += (temp - lagged) * (1 - std::exp(-1.0 / 90));
+    s.t_s.push_back(k);
+    s.temp_c.push_back(temp);
+    for (int i = 0; i < 3; ++i)
+      s.raw_dps[static_cast<std::size_t>(i)].push_back(0.02 * (i + 1) * lagged + 0.0005 * rng.normal());
+    s.samples.push_back(100);
+    s.min_temp_c = std::min(s.min_temp_c, temp);
+    s.max_temp_c = std::max(s.max_temp_c, temp);
+  }
+  s.total_samples = 8640000;
+  ThermalFitOptions o;
+  o.degree = state.range(0) == 1 ? -1 : 3;
+  for (auto _ : state) benchmark::DoNotOptimize(fit_thermal(s, o, nullptr).model->correction().lag_s);
+}
+BENCHMARK(BM_FitThermalDay)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // The five model types fitted to the sample log's plateaus.
 const std::vector<std::unique_ptr<Model>>& all_models() {

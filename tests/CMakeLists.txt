@@ -8,7 +8,8 @@ add_executable(gyrocal_tests
   unit/noise/test_allan.cpp unit/deploy/test_compensate.cpp unit/paper/test_reproduce.cpp unit/core/test_files.cpp
   unit/report/test_gnuplot.cpp unit/deploy/test_export.cpp unit/models/test_handheld.cpp unit/core/test_lm_rotation.cpp unit/plan/test_procedure.cpp
   unit/sim/test_handheld_sim.cpp unit/segment/test_static_detect.cpp unit/sim/test_real_mpu6050.cpp
-  unit/log/test_binary_logs.cpp unit/log/test_hostile_logs.cpp unit/evaluate/test_log_stats.cpp unit/evaluate/test_turns.cpp unit/evaluate/test_procedures.cpp)
+  unit/log/test_binary_logs.cpp unit/log/test_hostile_logs.cpp unit/evaluate/test_log_stats.cpp unit/evaluate/test_turns.cpp unit/evaluate/test_procedures.cpp
+  unit/models/test_thermal.cpp unit/plan/test_thermal_plan.cpp)
 target_link_libraries(gyrocal_tests PRIVATE gyrocal GTest::gtest_main fmt::fmt gyrocal_warnings sqlite3 bz2 lz4 zstd)
 target_compile_definitions(gyrocal_tests PRIVATE GYROCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # src/ for the private headers a test reaches into (the binary readers' CRC-32)
@@ -28,6 +29,10 @@ if(GYROCAL_BUILD_APPS)
   add_test(NAME logformats_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/logformats_test.sh $<TARGET_FILE:gyrocal_cli>
            ${CMAKE_CURRENT_SOURCE_DIR}/data/logformats ${PROJECT_SOURCE_DIR}/../shared/logformats)
   set_tests_properties(logformats_end_to_end PROPERTIES TIMEOUT 300)
+  # Temperature end to end: a simulated chamber cycle, the fit, compensation, the stacks' parameters.
+  add_test(NAME thermal_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/thermal_test.sh $<TARGET_FILE:gyrocal_cli>
+           ${CMAKE_CURRENT_SOURCE_DIR}/data/mpu6050-hand)
+  set_tests_properties(thermal_end_to_end PROPERTIES TIMEOUT 600)
   # Every model type as a C header: compiled by gcc, clang, g++ and clang++, self-tested here.
   add_test(NAME export_headers COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/export_test.sh $<TARGET_FILE:gyrocal_cli>
            ${CMAKE_CURRENT_BINARY_DIR}/export_headers)

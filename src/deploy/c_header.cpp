@@ -9,6 +9,8 @@
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/text.hpp"
 #include "gyrocal/core/version.hpp"
+#include "gyrocal/models/linear.hpp"
+#include "gyrocal/models/thermal.hpp"
 
 #include "export_internal.hpp"
 #include "export_types.hpp"
@@ -251,11 +253,48 @@ std::string golden_text(const ExportOptions& o, const Goldens& g) {
   return s;
 }
 
+// The thermal part's lines of the header's first comment: its contract, its fit.
+void thermal_holes(const ThermalModel& m, const ExportOptions& o, std::map<std::string, std::string>& holes) {
+  const ThermalCorrection& c = m.correction();
+  const std::string& p = o.prefix;
+  holes["type"] = m.base() ? fmt::format("thermal (in front of a {})", m.base()->type()) : std::string("thermal");
+  std::string& t = holes["thermal_contract"];
+  t += fmt::format(" *   temp_c: deg C, the gyro's temperature sensor; {}_compensate_t removes the bias at it (held\n", p);
+  t += fmt::format(" *   to {:g}..{:g} C) before {}_compensate", c.tmin_c, c.tmax_c, p);
+  t += c.lag_s > 0 ? fmt::format(
+                         ";\n *   the model takes the temperature through a {:.4g} s lag: pass {}_thermal_lag_update's\n",
+                         c.lag_s, p)
+                   : std::string("\n");
+  std::string& fit = holes["fit"];
+  fit += fmt::format(" *   thermal: degree {} about {:g} C over {:g} to {:g} C{}\n", c.degree(), c.tref_c, c.tmin_c,
+                     c.tmax_c, c.lag_s > 0 ? fmt::format(", lag {:.4g} s", c.lag_s) : "");
+  if (m.fit_record.contains("residual_drift_peak_to_peak_dps") && m.fit_record.contains("raw_drift_peak_to_peak_dps"))
+    fit += " *   thermal: the session's bias drift, max - min of 10 s means (deg/s), raw " +
+           vec3(JsonObject(m.fit_record, "").vector3("raw_drift_peak_to_peak_dps"), "{:.4f}") + ", compensated " +
+           vec3(JsonObject(m.fit_record, "").vector3("residual_drift_peak_to_peak_dps"), "{:.4f}") + "\n";
+  std::string costs;
+  for (const ChipCost& k : chip_costs(ThermalModel::kType, o.numeric))
+    costs += fmt::format(" *   {} with the thermal part (compensate_t): {} bytes of code, {} of data, {} of stack at most, "
+                         "{} instructions per sample\n",
+                         k.chip, k.code_bytes, k.data_bytes, k.stack_bytes, k.instructions_per_sample);
+  holes["cost"] += costs;
+}
+
 }  // namespace
 
-CHeader export_c_header(const Model& model, const ExportOptions& o) {
+CHeader export_c_header(const Model& whole, const ExportOptions& o) {
   o.validate();
   check_c_prefix(o.prefix);
+  // A thermal model: its base (an identity when it stands alone) is the header's model, its curve
+  // the thermal part.
+  const ThermalCorrection* tc = whole.thermal_correction();
+  const auto* thermal = tc != nullptr ? dynamic_cast<const ThermalModel*>(&whole) : nullptr;
+  if (tc != nullptr && o.numeric == Numeric::q31)
+    throw_usage(
+        "export --numeric q31 of a thermal model is not made: the offset would be taken from whole counts; use "
+        "--numeric f32 or f64");
+  const LinearModel identity(Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity());
+  const Model& model = thermal == nullptr ? whole : thermal->base() != nullptr ? *thermal->base() : identity;
   const std::unique_ptr<Compensator> form = make_compensator(model, o);
   CHeader h;
   h.range = export_range(model, o);
@@ -296,8 +335,12 @@ CHeader export_c_header(const Model& model, const ExportOptions& o) {
   holes["accel_part"] = parts;
   holes["vectors"] = std::to_string(goldens.n);
   holes["golden"] = golden_text(o, goldens);
+  holes["thermal_contract"] = "";
+  holes["thermal_part"] = thermal != nullptr ? thermal_part_text(*tc, model, *form, o, P) : std::string();
+  if (thermal != nullptr) thermal_holes(*thermal, o, holes);
   holes["self_test"] = c_part(q ? "self-test-fixed" : "self-test-real", names) +
                        (has_accel ? c_part("self-test-with-accel", names) : std::string()) +
+                       (thermal != nullptr ? c_part("self-test-with-thermal", names) : std::string()) +
                        c_part("self-test-end", names);
   std::string s = render_c_header(holes);
   h.text = std::move(s);

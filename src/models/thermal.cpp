@@ -32,44 +32,84 @@ std::string ThermalState::clamp_warning(const ThermalCorrection& c, const std::s
       source, below, c.tmin_c, above, c.tmax_c);
 }
 
+namespace {
+
+// g_i -= p_i(x) for every sample and the three axes, p_i of C coefficients (Horner): one pass
+// over x, a loop the compiler vectorises.
+template <int C>
+void subtract_poly(const double (&coef)[3][8], const double* x, double* const g[3], std::size_t n) {
+  double* __restrict g0 = g[0];
+  double* __restrict g1 = g[1];
+  double* __restrict g2 = g[2];
+  for (std::size_t r = 0; r < n; ++r) {
+    const double v = x[r];
+    double p0 = coef[0][C - 1], p1 = coef[1][C - 1], p2 = coef[2][C - 1];
+    for (int k = C - 2; k >= 0; --k) {
+      p0 = p0 * v + coef[0][k];
+      p1 = p1 * v + coef[1][k];
+      p2 = p2 * v + coef[2][k];
+    }
+    g0[r] -= p0;
+    g1[r] -= p1;
+    g2[r] -= p2;
+  }
+}
+
+void subtract_poly_any(const double (&coef)[3][8], int cols, const double* x, double* const g[3], std::size_t n) {
+  switch (cols) {
+    case 1: return subtract_poly<1>(coef, x, g, n);
+    case 2: return subtract_poly<2>(coef, x, g, n);
+    case 3: return subtract_poly<3>(coef, x, g, n);
+    case 4: return subtract_poly<4>(coef, x, g, n);
+    case 5: return subtract_poly<5>(coef, x, g, n);
+    case 6: return subtract_poly<6>(coef, x, g, n);
+    default: return subtract_poly<7>(coef, x, g, n);
+  }
+}
+
+}  // namespace
+
 void remove_thermal_offset(const ThermalCorrection& c,
                            const double* t_s,
                            const double* temp_c,
                            double* const g[3],
                            std::size_t n,
                            ThermalState& state) {
-  const Eigen::Index cols = c.coefficients_dps.cols();
+  if (n == 0) return;
+  const int cols = static_cast<int>(c.coefficients_dps.cols());
   double coef[3][8];
   for (int i = 0; i < 3; ++i)
-    for (Eigen::Index k = 0; k < cols; ++k) coef[i][k] = c.coefficients_dps(i, k) - (k == 0 ? c.zero_dps[i] : 0.0);
-  const bool lag = c.lag_s > 0;
-  double lagged = state.lagged_c, last_t = state.last_t_s, step = 0, step_dt = -1;
-  if (!state.started && n > 0) {
-    lagged = temp_c[0];
-    last_t = t_s != nullptr ? t_s[0] : 0.0;
+    for (int k = 0; k < cols; ++k) coef[i][k] = c.coefficients_dps(i, k) - (k == 0 ? c.zero_dps[i] : 0.0);
+  if (!state.started) {
+    state.lagged_c = temp_c[0];
+    state.last_t_s = t_s != nullptr ? t_s[0] : 0.0;
     state.started = true;
+  }
+  // First the temperature each sample is compensated at, clamped and about tref; then the
+  // polynomial, axis by axis.
+  std::vector<double>& x = state.scratch;
+  if (x.size() < n) x.resize(n);
+  if (c.lag_s > 0) {
+    double lagged = state.lagged_c, last_t = state.last_t_s, step = 0, step_dt = -1;
+    for (std::size_t r = 0; r < n; ++r) {
+      const double dt = t_s[r] - last_t;
+      if (dt != step_dt) step_dt = dt, step = lag_step(dt, c.lag_s);  // a steady log computes it once
+      lagged += step * (temp_c[r] - lagged);
+      last_t = t_s[r];
+      x[r] = lagged;
+    }
+    state.lagged_c = lagged;
+    state.last_t_s = last_t;
+  } else {
+    std::copy(temp_c, temp_c + n, x.begin());
   }
   std::size_t below = 0, above = 0;
   for (std::size_t r = 0; r < n; ++r) {
-    double temp = temp_c[r];
-    if (lag) {
-      const double dt = t_s[r] - last_t;
-      if (dt != step_dt) step_dt = dt, step = lag_step(dt, c.lag_s);  // a steady log computes it once
-      lagged += step * (temp - lagged);
-      last_t = t_s[r];
-      temp = lagged;
-    }
-    below += temp < c.tmin_c;
-    above += temp > c.tmax_c;
-    const double x = std::clamp(temp, c.tmin_c, c.tmax_c) - c.tref_c;
-    for (int i = 0; i < 3; ++i) {
-      double p = coef[i][cols - 1];
-      for (Eigen::Index k = cols - 2; k >= 0; --k) p = p * x + coef[i][k];
-      g[i][r] -= p;
-    }
+    below += x[r] < c.tmin_c;
+    above += x[r] > c.tmax_c;
+    x[r] = std::clamp(x[r], c.tmin_c, c.tmax_c) - c.tref_c;
   }
-  state.lagged_c = lagged;
-  state.last_t_s = last_t;
+  subtract_poly_any(coef, cols, x.data(), g, n);
   state.below += below;
   state.above += above;
 }

@@ -92,9 +92,14 @@ void check_interval(double interval_s) {
   if (!(interval_s > 0 && interval_s <= 3600)) throw_usage("the thermal series' interval must be from 0 to 3600 s");
 }
 
+// A bin's means: of the temperature, of the raw output, and of the powers of the scaled
+// temperature x = (T - tref) / half, which make a polynomial's fit to bin means exact (the mean of
+// a curve over a bin is not its value at the bin's mean temperature).
+constexpr int kMaxPower = 6;
 struct Bin {
   double weight = 0, temp_c = 0;  // weight: samples
   std::array<double, 3> raw_dps{};
+  std::array<double, kMaxPower + 1> x_power{};
   std::size_t points = 0;
 };
 
@@ -103,7 +108,7 @@ struct Binned {
   std::vector<std::size_t> of;     // bin of each mean
 };
 
-Binned make_bins(const ThermalSeries& s, const std::vector<double>& temps, double bin_c) {
+Binned make_bins(const ThermalSeries& s, const std::vector<double>& temps, double bin_c, double tref, double half) {
   const double lo = *std::min_element(temps.begin(), temps.end());
   std::map<long long, std::size_t> slot;
   std::vector<long long> key(temps.size());
@@ -122,11 +127,15 @@ Binned make_bins(const ThermalSeries& s, const std::vector<double>& temps, doubl
     bin.weight += w;
     bin.temp_c += w * temps[k];
     for (std::size_t i = 0; i < 3; ++i) bin.raw_dps[i] += w * s.raw_dps[i][k];
+    const double x = (temps[k] - tref) / half;
+    double xk = 1;
+    for (double& m : bin.x_power) m += w * xk, xk *= x;
     ++bin.points;
   }
   for (Bin& bin : b.bins) {
     bin.temp_c /= bin.weight;
     for (double& g : bin.raw_dps) g /= bin.weight;
+    for (double& m : bin.x_power) m /= bin.weight;
   }
   return b;
 }
@@ -153,7 +162,7 @@ struct PolyFit {
 
 // Least squares of the bins' means (those with use[j]) on powers of (T - tref) / half, half the
 // range, for conditioning; coefficients scaled back to deg C.
-PolyFit fit_poly(const std::vector<Bin>& bins, const std::vector<bool>& use, int degree, double tref, double half,
+PolyFit fit_poly(const std::vector<Bin>& bins, const std::vector<bool>& use, int degree, double half,
                  bool equal_weights) {
   std::vector<std::size_t> rows;
   for (std::size_t j = 0; j < bins.size(); ++j)
@@ -165,9 +174,7 @@ PolyFit fit_poly(const std::vector<Bin>& bins, const std::vector<bool>& use, int
   for (Eigen::Index r = 0; r < A.rows(); ++r) {
     const Bin& b = bins[rows[static_cast<std::size_t>(r)]];
     const double w = equal_weights ? 1.0 : std::sqrt(b.weight);
-    const double x = (b.temp_c - tref) / half;
-    double xk = 1;
-    for (Eigen::Index k = 0; k < p; ++k, xk *= x) A(r, k) = w * xk;
+    for (Eigen::Index k = 0; k < p; ++k) A(r, k) = w * b.x_power[static_cast<std::size_t>(k)];
     for (Eigen::Index i = 0; i < 3; ++i) Y(r, i) = w * b.raw_dps[static_cast<std::size_t>(i)];
   }
   const LsqSolution sol = least_squares(A, Y, LsqMethod::svd, 1e-12);
@@ -210,7 +217,7 @@ double heldout_rms(const ThermalSeries& s, const std::vector<double>& temps, con
   for (int f = 0; f < o.folds; ++f) {
     std::vector<bool> use(b.bins.size());
     for (std::size_t j = 0; j < b.bins.size(); ++j) use[j] = fold[j] != f;
-    const PolyFit fit = fit_poly(b.bins, use, degree, tref, half, o.equal_temperature_weights);
+    const PolyFit fit = fit_poly(b.bins, use, degree, half, o.equal_temperature_weights);
     if (!fit.ok) return INFINITY;
     for (std::size_t k = 0; k < temps.size(); ++k) {
       const std::size_t j = b.of[k];
@@ -239,10 +246,11 @@ Candidate candidate(const ThermalSeries& s, double lag_s, double bin_c) {
   Candidate c;
   c.lag_s = lag_s;
   c.temps = lagged_temperatures(s, lag_s);
-  c.binned = make_bins(s, c.temps, bin_c);
-  const double lo = c.binned.bins.front().temp_c, hi = c.binned.bins.back().temp_c;
+  const double lo = *std::min_element(c.temps.begin(), c.temps.end());
+  const double hi = *std::max_element(c.temps.begin(), c.temps.end());
   c.tref = 0.5 * (lo + hi);
   c.half = std::max(0.5 * (hi - lo), 1e-6);
+  c.binned = make_bins(s, c.temps, bin_c, c.tref, c.half);
   return c;
 }
 
@@ -354,12 +362,12 @@ ThermalFit fit_thermal(const ThermalSeries& s, const ThermalFitOptions& o, std::
   rep.means = s.size();
   if (s.size() < 2) throw_at(s.source, 0, "the log is too short for a thermal fit: it needs minutes of samples");
   Candidate c = candidate(s, 0.0, o.bin_c);
-  rep.span_c = c.binned.bins.back().temp_c - c.binned.bins.front().temp_c;
+  rep.span_c = s.max_temp_c - s.min_temp_c;
   if (rep.span_c < o.min_span_c)
     throw_at(s.source, 0,
              fmt::format("the log's temperatures span {:.2f} deg C (from {:.2f} to {:.2f}); a thermal fit needs at "
                          "least {:g} deg C, or the model would extrapolate its bias (--min-span-c sets the least span)",
-                         rep.span_c, c.binned.bins.front().temp_c, c.binned.bins.back().temp_c, o.min_span_c));
+                         rep.span_c, s.min_temp_c, s.max_temp_c, o.min_span_c));
   if (!(rep.span_c > 0)) throw_at(s.source, 0, "every sample of the log has the same temperature: no thermal fit");
   rep.distinct_temperatures = distinct_temperatures(c.binned.bins, o.bin_c);
   // The degree the data allow: one less than the distinct temperatures.
@@ -398,16 +406,16 @@ ThermalFit fit_thermal(const ThermalSeries& s, const ThermalFitOptions& o, std::
   }
   rep.degree = degree;
   rep.bins = c.binned.bins.size();
-  const PolyFit fit = fit_poly(c.binned.bins, std::vector<bool>(c.binned.bins.size(), true), degree, c.tref, c.half,
+  const PolyFit fit = fit_poly(c.binned.bins, std::vector<bool>(c.binned.bins.size(), true), degree, c.half,
                                o.equal_temperature_weights);
   if (!fit.ok)
     throw_at(s.source, 0, fmt::format("the thermal fit of degree {} is not determined by the log's {} temperature bins",
                                       degree, c.binned.bins.size()));
   ThermalCorrection corr;
   corr.tref_c = c.tref;
-  // The range is the temperatures the samples saw, half a bin beyond the outer bins' means at most.
-  corr.tmin_c = std::min(s.min_temp_c, c.binned.bins.front().temp_c);
-  corr.tmax_c = std::max(s.max_temp_c, c.binned.bins.back().temp_c);
+  // The range is the temperatures the samples saw (a lag keeps within them).
+  corr.tmin_c = std::min(s.min_temp_c, *std::min_element(c.temps.begin(), c.temps.end()));
+  corr.tmax_c = std::max(s.max_temp_c, *std::max_element(c.temps.begin(), c.temps.end()));
   corr.lag_s = rep.lag_kept ? c.lag_s : 0.0;
   corr.coefficients_dps = fit.coefficients;
   corr.standard_errors_dps = fit.standard_errors;

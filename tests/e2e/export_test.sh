@@ -62,6 +62,50 @@ for model in linear linear-asym poly table nn; do
   done
 done
 
+# A thermal model in front of the linear one: gyrocal_compensate_t, its lag and its thermal golden
+# vectors, in f32 and f64; no q31 form.
+"$gyrocal" plan --thermal --cycle --from-c 0 --to-c 40 --ramp-c-per-min 4 --soak-min 2 --warmup-s 0 --out thermal-plan.json > /dev/null
+"$gyrocal" simulate --plan thermal-plan.json --device mpu6050 --sample-rate-hz 10 --out thermal-session.csv > /dev/null
+"$gyrocal" fit --thermal --log thermal-session.csv --base linear.json --hysteresis lag --out thermal.json > /dev/null
+"$gyrocal" fit --thermal --log thermal-session.csv --hysteresis off --out thermal-alone.json > /dev/null
+for model in thermal thermal-alone; do
+  for numeric in f32 f64; do
+    header="$model-$numeric.h"
+    if "$gyrocal" export --model "$model.json" --numeric "$numeric" --out "$header" > "$header.txt"; then pass; else
+      fail "export $model $numeric"; continue; fi
+    compile_and_self_test "$header" "$model $numeric" "gcc -std=c99" "clang -std=c99" "g++ -x c++ -std=c++17" \
+      "clang++ -x c++ -std=c++20"
+    if grep -q "gyrocal_compensate_t(const" "$header" && grep -q "gyrocal_thermal_lag_update" "$header"; then pass; else
+      fail "$header has no compensate_t or lag"; fi
+  done
+done
+if "$gyrocal" export --model thermal.json --numeric q31 --lsb-per-dps 131 --out tq.h 2> err.txt; then
+  fail "q31 of a thermal model was written"; elif grep -q "not made" err.txt && [[ ! -e tq.h ]]; then pass; else
+  fail "q31 of a thermal model: the refusal"; fi
+# compensate_t through the lag on the host against gyrocal compensate of the same samples, 0.1 s
+# apart: the same rates to 2e-5 deg/s (both written to 1e-6)
+cat > thermal_host.c << 'C'
+#include "thermal-f64.h"
+#include <stdio.h>
+int main(void) {
+  double t, gx, gy, gz, temp, w[3];
+  gyrocal_thermal_lag lag;
+  int first = 1;
+  while (scanf("%lf,%lf,%lf,%lf,%lf", &t, &gx, &gy, &gz, &temp) == 5) {
+    const double raw[3] = {gx, gy, gz};
+    if (first) gyrocal_thermal_lag_start(&lag, temp, 0.1), first = 0;
+    (void)gyrocal_compensate_t(raw, gyrocal_thermal_lag_update(&lag, temp), w);
+    printf("%.6f,%.6f,%.6f\n", w[0], w[1], w[2]);
+  }
+  return 0;
+}
+C
+awk 'BEGIN { print "t,gx,gy,gz,temp"; for (k = 0; k < 3000; ++k) printf "%.1f,%.3f,%.3f,%.3f,%.3f\n", k / 10, 1 + k % 7, -2, 0.5, -5 + k / 50 }' > few.csv
+if gcc -std=c99 "${strict[@]}" thermal_host.c -o thermal_host && "$gyrocal" compensate --model thermal.json --in few.csv --out few-comp.csv > /dev/null 2>&1 &&
+    tail -n +2 few.csv | ./thermal_host > few-c.csv && tail -n +2 few-comp.csv | cut -d, -f2-4 | paste -d, - few-c.csv |
+  awk -F, '{ for (i = 1; i <= 3; ++i) { d = $i - $(i + 3); if (d < 0) d = -d; if (d > m) m = d } } END { exit !(NR == 3000 && m <= 2e-5) }'; then pass; else
+  fail "compensate_t of the f64 header is gyrocal compensate's"; fi
+
 # A prefix names everything: two headers in one program.
 "$gyrocal" export --model linear.json --prefix gyro_a --out a.h > /dev/null
 "$gyrocal" export --model nn.json --prefix gyro_b --out b.h > /dev/null

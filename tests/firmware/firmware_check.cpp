@@ -16,28 +16,54 @@
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/random.hpp"
 #include "gyrocal/deploy/export.hpp"
+#include "gyrocal/models/linear.hpp"
+#include "gyrocal/models/thermal.hpp"
 
 namespace {
 
 using gyrocal::Numeric;
 
-std::vector<Eigen::Vector3d> test_inputs(const gyrocal::Model& model, const gyrocal::ExportOptions& o, std::size_t n) {
-  const gyrocal::ExportRange range = gyrocal::export_range(model, o);
+// The model a header compensates with: a thermal model's base (an identity when it has none).
+const gyrocal::Model& header_model(const gyrocal::Model& model) {
+  static const gyrocal::LinearModel identity(Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity());
+  if (model.thermal_correction() == nullptr) return model;
+  const gyrocal::Model* base = dynamic_cast<const gyrocal::ThermalModel&>(model).base();
+  return base != nullptr ? *base : identity;
+}
+
+struct TestInput {
+  Eigen::Vector3d raw;
+  double temp_c = 0;  // a thermal model's: from 5 C below its range to 5 C above
+};
+
+std::vector<TestInput> test_inputs(const gyrocal::Model& model, const gyrocal::ExportOptions& o, std::size_t n) {
+  const gyrocal::ExportRange range = gyrocal::export_range(header_model(model), o);
+  const gyrocal::ThermalCorrection* tc = model.thermal_correction();
   gyrocal::Rng rng(7, gyrocal::Stream::user);
-  std::vector<Eigen::Vector3d> v;
+  std::vector<TestInput> v;
   for (std::size_t k = 0; k < n; ++k) {
-    Eigen::Vector3d x;
-    for (int i = 0; i < 3; ++i) x[i] = range.low_dps[i] + (range.high_dps[i] - range.low_dps[i]) * rng.uniform();
+    TestInput x;
+    for (int i = 0; i < 3; ++i) x.raw[i] = range.low_dps[i] + (range.high_dps[i] - range.low_dps[i]) * rng.uniform();
+    if (tc != nullptr) x.temp_c = tc->tmin_c - 5 + (tc->tmax_c - tc->tmin_c + 10) * rng.uniform();
     v.push_back(x);
   }
   return v;
 }
 
-int write_inputs(const std::vector<Eigen::Vector3d>& inputs, const gyrocal::ExportOptions& o, const char* path) {
+int write_inputs(const gyrocal::Model& model, const std::vector<TestInput>& inputs, const gyrocal::ExportOptions& o,
+                 const char* path) {
   std::string s = fmt::format("#define TEST_INPUTS {}u\n", inputs.size());
   const char* type = o.numeric == Numeric::q31 ? "int16_t" : o.numeric == Numeric::f64 ? "double" : "float";
+  if (model.thermal_correction() != nullptr) {
+    s += fmt::format("#define TEST_THERMAL 1\nstatic const {} test_temps_c[{}] = {{", type, inputs.size());
+    for (std::size_t k = 0; k < inputs.size(); ++k)
+      s += (k ? ", " : "") + (o.numeric == Numeric::f32 ? fmt::format("{:.9g}f", static_cast<float>(inputs[k].temp_c))
+                                                        : fmt::format("{:.17g}", inputs[k].temp_c));
+    s += "};\n";
+  }
   s += fmt::format("static const {} test_inputs[{}][3] = {{\n", type, inputs.size());
-  for (const Eigen::Vector3d& x : inputs) {
+  for (const TestInput& input : inputs) {
+    const Eigen::Vector3d& x = input.raw;
     s += "  {";
     for (int i = 0; i < 3; ++i) {
       if (o.numeric == Numeric::q31)
@@ -54,10 +80,12 @@ int write_inputs(const std::vector<Eigen::Vector3d>& inputs, const gyrocal::Expo
   return 0;
 }
 
-int check(const gyrocal::Model& model,
-          const std::vector<Eigen::Vector3d>& inputs,
+int check(const gyrocal::Model& whole,
+          const std::vector<TestInput>& inputs,
           const gyrocal::ExportOptions& o,
           const char* path) {
+  const gyrocal::Model& model = header_model(whole);
+  const gyrocal::ThermalCorrection* tc = whole.thermal_correction();
   std::ifstream in(path);
   std::string word;
   unsigned self_test = 1;
@@ -65,10 +93,11 @@ int check(const gyrocal::Model& model,
     std::fprintf(stderr, "%s: no self-test line\n", path);
     return 1;
   }
-  const auto form = gyrocal::make_compensator(model, o);
+  const auto form = gyrocal::make_compensator(model, o);  // the header's model
   double worst = 0, worst_host = 0;
   std::size_t flag_errors = 0, lines = 0;
-  for (const Eigen::Vector3d& raw : inputs) {
+  for (const TestInput& input : inputs) {
+    const Eigen::Vector3d& raw = input.raw;
     double chip[3];
     for (int i = 0; i < 3; ++i) {
       if (o.numeric == Numeric::f64) {
@@ -94,8 +123,10 @@ int check(const gyrocal::Model& model,
       return 1;
     }
     ++lines;
-    // The library at the input the chip saw; the host runtime on the same input.
+    // The library at the input the chip saw (less a thermal model's offset at the temperature it
+    // saw); the host runtime on the same input.
     Eigen::Vector3d seen = raw;
+    const double temp_seen = o.numeric == Numeric::f32 ? static_cast<float>(input.temp_c) : input.temp_c;
     double host[3];
     unsigned host_flags = 0;
     if (o.numeric == Numeric::q31) {
@@ -107,6 +138,7 @@ int check(const gyrocal::Model& model,
     } else {
       if (o.numeric == Numeric::f32)
         for (int i = 0; i < 3; ++i) seen[i] = static_cast<float>(raw[i]);
+      if (tc != nullptr) seen -= tc->offset_dps(temp_seen);
       const double x[3] = {seen[0], seen[1], seen[2]};
       host_flags = form->evaluate(x, host);
     }
@@ -124,7 +156,7 @@ int check(const gyrocal::Model& model,
   std::printf(
       "%s %s: self-test %u failures; %zu outputs, max |chip - library| %.3g of the tolerance (%s), max |chip - host "
       "runtime| %.3g %s, %zu flag differences\n",
-      model.type().c_str(), gyrocal::to_string(o.numeric).c_str(), self_test, lines, worst,
+      whole.type().c_str(), gyrocal::to_string(o.numeric).c_str(), self_test, lines, worst,
       gyrocal::tolerance_text(o.numeric).c_str(), worst_host, unit, flag_errors);
   return self_test == 0 && worst <= 1.0 && flag_errors == 0 && lines == inputs.size() ? 0 : 1;
 }
@@ -142,7 +174,7 @@ int main(int argc, char** argv) {
     o.numeric = gyrocal::parse_numeric(argv[3]);
     o.lsb_per_dps = std::stod(argv[4]);
     const auto inputs = test_inputs(*model, o, std::stoul(argv[5]));
-    if (std::strcmp(argv[1], "inputs") == 0) return write_inputs(inputs, o, argv[6]);
+    if (std::strcmp(argv[1], "inputs") == 0) return write_inputs(*model, inputs, o, argv[6]);
     return check(*model, inputs, o, argv[6]);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "firmware_check: %s\n", e.what());

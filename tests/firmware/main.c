@@ -26,9 +26,19 @@ typedef REAL input_t;
 typedef REAL output_t;
 #define COMPENSATE gyrocal_compensate
 #endif
-/* Not inlined: its size and its instructions are the cost of compensation. */
+/* Not inlined: its size and its instructions are the cost of compensation (for a thermal model,
+ * with its offset at the sample's temperature: gyrocal_compensate_t). */
+#if defined(TEST_THERMAL)
+__attribute__((noinline)) unsigned compensate_one(const input_t* in, REAL temp_c, output_t* out);
+__attribute__((noinline)) unsigned compensate_one(const input_t* in, REAL temp_c, output_t* out) {
+  return gyrocal_compensate_t(in, temp_c, out);
+}
+#define TEMP(k) , test_temps_c[k]
+#else
 __attribute__((noinline)) unsigned compensate_one(const input_t* in, output_t* out);
 __attribute__((noinline)) unsigned compensate_one(const input_t* in, output_t* out) { return COMPENSATE(in, out); }
+#define TEMP(k)
+#endif
 
 #if defined(BENCH)
 volatile unsigned sink;
@@ -36,7 +46,7 @@ volatile unsigned samples = BENCH; /* volatile: the loop is the same code for ev
 int main(void) {
   unsigned k;
   output_t out[3];
-  for (k = 0; k < samples; ++k) sink = compensate_one(test_inputs[k % TEST_INPUTS], out);
+  for (k = 0; k < samples; ++k) sink = compensate_one(test_inputs[k % TEST_INPUTS] TEMP(k % TEST_INPUTS), out);
   return 0;
 }
 #else
@@ -52,7 +62,7 @@ int main(void) {
   target_print(line);
   for (k = 0; k < TEST_INPUTS; ++k) {
     output_t out[3];
-    const unsigned flags = compensate_one(test_inputs[k], out);
+    const unsigned flags = compensate_one(test_inputs[k] TEMP(k), out);
     p = line;
     for (i = 0; i < 3u; ++i) {
 #if defined(FIXED)

@@ -34,6 +34,10 @@ cd "$work"
 cp demo/linear.json linear.json
 cp demo/nn.json nn.json
 for type in linear-asym poly table; do "$gyrocal" fit --means demo/means.csv --model "$type" --out "$type.json" > /dev/null; done
+# A thermal model in front of the linear one, from a short simulated chamber cycle of the mpu6050.
+"$gyrocal" plan --thermal --cycle --from-c 0 --to-c 40 --ramp-c-per-min 4 --soak-min 2 --warmup-s 0 --out thermal-plan.json > /dev/null
+"$gyrocal" simulate --plan thermal-plan.json --device mpu6050 --sample-rate-hz 10 --out thermal-session.csv > /dev/null
+"$gyrocal" fit --thermal --log thermal-session.csv --base linear.json --hysteresis lag --out thermal.json > /dev/null
 
 lsb=131  # the MPU-6050 at +-250 deg/s
 inputs=64
@@ -144,6 +148,9 @@ for model in linear linear-asym poly table nn; do
   for numeric in f32 f64 q31; do run "$model" m4f "$numeric"; done
   for numeric in f32 q31; do run "$model" m0 "$numeric"; done
 done
+# A thermal model has no q31 form (its offset would be taken from whole counts).
+for numeric in f32 f64; do run thermal m4f "$numeric"; done
+run thermal m0 f32
 cat cost.md
 if ((failures > 0)); then
   echo "firmware: $failures failed"

@@ -35,10 +35,23 @@ trap 'rm -rf "$tmp"' EXIT
   "$gyrocal" plan --procedure multi-position --poses 10 --initial-rest-s 5 --hold-s 1 --move-s 0.5 --out short.json >/dev/null
   "$gyrocal" simulate --plan short.json --device mpu6050 --sample-rate-hz 20 --out short.csv >/dev/null
   "$gyrocal" simulate --plan ferraris.json --device mpu6050 --sample-rate-hz 10 --out ferraris.csv >/dev/null
+  "$gyrocal" plan --thermal --cycle --from-c 0 --to-c 30 --ramp-c-per-min 5 --soak-min 2 --warmup-s 0 --out thermal-plan.json >/dev/null
+  "$gyrocal" simulate --plan thermal-plan.json --device mpu6050 --sample-rate-hz 10 --out thermal.csv >/dev/null
+  "$gyrocal" fit --thermal --log thermal.csv --out thermal.json >/dev/null
+  "$gyrocal" fit --thermal --log thermal.csv --hysteresis off --degree 1 --base linear.json --out thermal-base.json >/dev/null
 )
 mkdir -p "$seeds/fuzz_log_csv" "$seeds/fuzz_means_csv" "$seeds/fuzz_plan_json" "$seeds/fuzz_model_json" \
   "$seeds/fuzz_device_json" "$seeds/fuzz_paper_tables" "$seeds/fuzz_export" "$seeds/fuzz_procedure_json" \
-  "$seeds/fuzz_handheld_log"
+  "$seeds/fuzz_handheld_log" "$seeds/fuzz_thermal_model" "$seeds/fuzz_capture_csv"
+cp "$tmp"/thermal.json "$tmp"/thermal-base.json "$seeds/fuzz_thermal_model/"
+cp "$tmp"/thermal.json "$seeds/fuzz_model_json/"
+cp "$tmp"/thermal-plan.json "$seeds/fuzz_plan_json/"
+head -c 6000 "$tmp/thermal.csv" | sed '$d' > "$seeds/fuzz_log_csv/thermal.csv"
+# Captures, each behind the byte that picks its layout (fuzz_capture_csv.cpp).
+printf '\000-3400,0,0,16384,131,-262,0\n-3060,0,0,16384,0,0,131\n# gap\n-3000,1,1,1,1,1,1\n' > "$seeds/fuzz_capture_csv/temp-first"
+printf '\0011,2,3,-3400\n4,5,6,-3399\n' > "$seeds/fuzz_capture_csv/counts"
+printf '\0020,131,0,0,7\n0.01,0,131,0,8\n' > "$seeds/fuzz_capture_csv/with-t"
+printf '\003gx,gy,gz,temp\n0.1,0.2,0.3,25\n0.1,0.2,0.3,25.5\n' > "$seeds/fuzz_capture_csv/header-no-t"
 cp "$tmp"/ferraris.json "$tmp"/multi.json "$tmp"/short.json "$seeds/fuzz_procedure_json/"
 head -c 16000 "$tmp/short.csv" | sed '$d' > "$seeds/fuzz_handheld_log/multi.csv"
 head -c 16000 "$tmp/ferraris.csv" | sed '$d' > "$seeds/fuzz_handheld_log/ferraris.csv"
@@ -68,7 +81,7 @@ head -c 16384 "$src/tests/data/logformats/ulog/pyulog__sample_log_small.ulg" > "
 status=0
 printf '%-22s %12s %10s %10s %8s %s\n' target executions coverage features corpus result
 for target in fuzz_log_csv fuzz_means_csv fuzz_plan_json fuzz_model_json fuzz_device_json fuzz_paper_tables \
-  fuzz_export fuzz_procedure_json fuzz_handheld_log fuzz_ulog fuzz_dataflash fuzz_rosbag1 fuzz_rosbag2_sqlite3 \
+  fuzz_export fuzz_procedure_json fuzz_handheld_log fuzz_thermal_model fuzz_capture_csv fuzz_ulog fuzz_dataflash fuzz_rosbag1 fuzz_rosbag2_sqlite3 \
   fuzz_mcap; do
   mkdir -p "$work/corpus/$target"
   log="$work/$target.log"

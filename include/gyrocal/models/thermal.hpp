@@ -41,6 +41,7 @@ struct ThermalState {
   bool started = false;
   double lagged_c = 0, last_t_s = 0;
   std::size_t below = 0, above = 0;  // samples under tmin and over tmax
+  std::vector<double> scratch;       // the block's temperatures, reused
   // The warning for samples outside [tmin, tmax] (empty when none were).
   std::string clamp_warning(const ThermalCorrection& c, const std::string& source) const;
 };

@@ -8,6 +8,7 @@
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/number_text.hpp"
 #include "gyrocal/core/random.hpp"
+#include "gyrocal/core/units.hpp"
 #include "gyrocal/log/log.hpp"
 #include "gyrocal/log/timing.hpp"
 
@@ -420,6 +421,69 @@ TEST(SampleClock, FindsGapsAndMeasuresJitterAgainstTheNominalRate) {
   EXPECT_GT(clock.jitter_rms(), 0.01);
   EXPECT_LT(clock.jitter_max(), 0.06);
   EXPECT_NE(clock.describe().find("2 gaps"), std::string::npos) << clock.describe();
+}
+
+
+// A serial capture: the temperature first, no header, no time column, raw counts.
+TEST(Log, ACaptureWithoutHeaderOrTimeIsReadByItsColumnsAndRate) {
+  LogReadOptions o;
+  o.columns = {"temp", "ax", "ay", "az", "gx", "gy", "gz"};
+  o.rate_hz = 200;
+  o.gyro_lsb_per_dps = 131;
+  o.temp_lsb_per_c = 340;
+  o.temp_offset_c = 36.53;
+  o.validate();
+  const RateLog log = parse_log("# capture\n-3400,0,0,16384,131,-262,0\n-3060,0,0,16384,0,0,131\n", "cap.csv", o);
+  EXPECT_EQ(log.names.back(), "t");
+  EXPECT_EQ(log.t_s()[1], 1.0 / 200);
+  EXPECT_DOUBLE_EQ(log.column("temp")[0], -10 + 36.53);
+  EXPECT_DOUBLE_EQ(log.raw_dps(1)[0], -2.0);
+  EXPECT_EQ(log.line_of(1), 3u);
+  // Streamed in blocks of a few rows, the times run on from block to block.
+  const auto path = test::temp_dir("capture") / "cap.csv";
+  std::string text;
+  for (int k = 0; k < 30000; ++k) text += std::to_string(100 + k % 7) + ",1,2,3\n";
+  test::write_file(path, text);
+  LogReadOptions s;
+  s.columns = {"temp", "gx", "gy", "gz"};
+  s.rate_hz = 100;
+  LogReader reader(path.string(), s);
+  reader.set_block_bytes(256);
+  RateLog block;
+  std::size_t rows = 0, blocks = 0;
+  while (reader.next(block)) {
+    for (std::size_t r = 0; r < block.rows(); ++r) EXPECT_DOUBLE_EQ(block.t_s()[r], static_cast<double>(rows + r) / 100);
+    rows += block.rows();
+    ++blocks;
+  }
+  EXPECT_EQ(rows, 30000u);
+  EXPECT_GT(blocks, 2u);
+  // rad/s read as deg/s.
+  LogReadOptions r;
+  r.gyro_dps_per_unit = 180 / kPi;
+  EXPECT_NEAR(parse_log("t,gx,gy,gz\n0,1,0,0\n", "r.csv", r).raw_dps(0)[0], 57.29577951308232, 1e-12);
+}
+
+TEST(Log, ACaptureReadWronglyIsRefusedWithTheFlagThatFixesIt) {
+  LogReadOptions o;
+  o.columns = {"t", "gx", "gy", "gz"};
+  test::expect_error([&] { parse_log("t,gx,gy,gz\n0,1,2,3\n", "h.csv", o); }, {"h.csv:1:", "header row of its own"});
+  test::expect_error([] { parse_log("0,1,2,3\n", "n.csv"); }, {"n.csv:1:", "--columns"});
+  LogReadOptions bad;
+  bad.columns = {"temp", "gx", "gy"};
+  const ErrorKind usage = ErrorKind::usage;
+  test::expect_error([&] { bad.validate(); }, {"--columns", "gx, gy and gz"}, usage);
+  bad.columns = {"gx", "gy", "gz"};
+  test::expect_error([&] { bad.validate(); }, {"--rate-hz"}, usage);
+  bad.columns = {"gx", "gx", "gy", "gz"};
+  test::expect_error([&] { bad.validate(); }, {"named twice"}, usage);
+  LogReadOptions t;
+  t.temp_lsb_per_c = 340;
+  test::expect_error([&] { parse_log("t,gx,gy,gz\n0,1,2,3\n", "t.csv", t); }, {"--temp-lsb-per-c", "no temp column"},
+                     usage);
+  t.temp_offset_c = 5;
+  t.temp_lsb_per_c = 0;
+  test::expect_error([&] { t.validate(); }, {"--temp-offset-c"}, usage);
 }
 
 }  // namespace

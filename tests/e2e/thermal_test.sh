@@ -1,0 +1,91 @@
+#!/usr/bin/env bash
+# End-to-end test of temperature: plan --thermal, a simulated chamber cycle, fit --thermal (alone
+# and in front of a rate-table model), validate --thermal on a second seed, compensate with the
+# temp column, the PX4 and ArduPilot thermal parameters, a serial capture read by --columns and
+# --rate-hz; and every refusal, which leaves no output behind.
+set -u
+harness="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/harness.sh"
+gyrocal="$1"
+real="$2"
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+cd "$dir"
+# shellcheck source=harness.sh
+source "$harness"
+
+# The session and its instructions.
+check "plan a cycle" "$gyrocal" plan --thermal --cycle --from-c -10 --to-c 40 --ramp-c-per-min 2 --soak-min 10 --out cycle.json
+check_json "the chamber's schedule" cycle.json "d['kind'] == 'thermal' and [p['temp_c'] for p in d['ambient']] == [-10, -10, 40, 40, -10, -10]"
+check "the instructions name the soak" grep -q "soak unpowered at -10 deg C" last-out.txt
+check "simulate seed 1" "$gyrocal" simulate --plan cycle.json --device mpu6050 --seed 1 --out c1.csv
+check "simulate seed 2" "$gyrocal" simulate --plan cycle.json --device mpu6050 --seed 2 --out c2.csv
+
+# The fit, with the lag and without.
+check "fit --thermal" "$gyrocal" fit --thermal --log c1.csv --out t.json
+check "the fit prints its drift" grep -q "compensated: max - min" last-out.txt
+check_json "a cubic with the lag kept" t.json "d['type'] == 'thermal' and d['thermal']['degree'] == 3 and d['fit']['hysteresis']['kept'] and 60 < d['thermal']['lag_s'] < 120"
+check_json "standard errors for every coefficient" t.json "all(len(r) == 4 and all(e > 0 for e in r) for r in d['thermal']['standard_errors_dps'])"
+check "fit without the lag" "$gyrocal" fit --thermal --log c1.csv --hysteresis off --out t-off.json
+check "fit --degree auto" "$gyrocal" fit --thermal --log c1.csv --degree auto --hysteresis off --out t-auto.json
+check_json "auto: the held-out error of each degree" t-auto.json "len(d['fit']['degree_heldout']) == 6 and 1 <= d['thermal']['degree'] <= 5"
+
+# On the second seed: the residual drift falls, and falls further with the lag.
+check "validate --thermal" "$gyrocal" validate --thermal --model t.json --log c2.csv --json check.json --plot bias.png
+check_json "the drift falls 20 times on x" check.json "d['raw_drift_peak_to_peak_dps'][0] > 20 * d['residual_drift_peak_to_peak_dps'][0]"
+check "validate without the lag" "$gyrocal" validate --thermal --model t-off.json --log c2.csv --json check-off.json
+check "the lag pays off on x" python3 -c "
+import json
+a, b = json.load(open('check.json')), json.load(open('check-off.json'))
+assert 2 * a['residual_drift_rms_dps'][0] < b['residual_drift_rms_dps'][0], (a, b)"
+check "the plot's data" test -s bias.dat -a -s bias-model.dat
+
+# Compensation with the temp column, streamed.
+check "compensate" "$gyrocal" compensate --model t.json --in c2.csv --out c2-comp.csv
+check_csv "compensated: the bias is gone" c2-comp.csv "abs(sum(r['gx'] for r in rows) / len(rows)) < 0.02 and len(rows) == 480000"
+
+# In front of a rate-table model: its bias replaced by the curve.
+check "a rate plan" "$gyrocal" plan --max-dps 30 --hold-s 10 --out rp.json
+check "a rate-table session" "$gyrocal" simulate --plan rp.json --device mpu6050 --out cal.csv
+check "a rate-table model" "$gyrocal" fit --log cal.csv --out linear.json
+check "fit --thermal --base" "$gyrocal" fit --thermal --log c1.csv --base linear.json --out tb.json
+check_json "the base is kept" tb.json "d['base']['type'] == 'linear' and len(d['thermal']['zero_dps']) == 3"
+check "compensate with the base" "$gyrocal" compensate --model tb.json --in c2.csv --out c2-base.csv
+
+# The flight stacks.
+check "export px4" "$gyrocal" export --model t.json --format px4 --device-id 2293768 --out t.params
+check "px4: TC_G0 and no CAL offset" python3 -c "
+rows = [l.split('\t') for l in open('t.params') if not l.startswith('#')]
+p = {r[2]: (float(r[3]), r[4].strip()) for r in rows}
+assert p['TC_G_ENABLE'] == (1, '6') and p['TC_G0_ID'] == (2293768, '6') and p['CAL_GYRO0_XOFF'][0] == 0
+assert all('TC_G0_X%d_%d' % (k, i) in p for k in range(4) for i in range(3))"
+check "px4: the lag is reported" grep -q "lag (hysteresis)" last-err.txt
+check "export ardupilot" "$gyrocal" export --model t.json --format ardupilot --out t.parm
+check "ardupilot: INS_TCAL1" python3 -c "
+p = dict(l.strip().split(',') for l in open('t.parm') if not l.startswith('#'))
+assert p['INS_TCAL1_ENABLE'] == '1' and 'INS_GYR1_CALTEMP' in p and 'INS_TCAL1_GYR3_Z' in p"
+expect_fail "px4 needs the device id" 2 "--device-id" "$gyrocal" export --model t.json --format px4 --out x.params
+check "nothing written" test ! -e x.params
+
+# A serial capture: temperature first, no header, no time, counts.
+awk -F, 'NR > 2 && NR < 200000 {printf "%d,%d,%d,%d\n", ($8 - 36.53) * 340, $2 * 131, $3 * 131, $4 * 131}' c1.csv > serial.csv
+check "fit a capture" "$gyrocal" fit --thermal --log serial.csv --columns temp,gx,gy,gz --rate-hz 100 --lsb-per-dps 131 --temp-lsb-per-c 340 --temp-offset-c 36.53 --hysteresis off --min-span-c 5 --out ts.json
+check_json "the capture's range in deg C" ts.json "-10 < d['thermal']['tmin_c'] < 0 and d['fit']['samples'] == 199997"
+expect_fail "a capture without --columns" 1 "--columns" "$gyrocal" fit --thermal --log serial.csv --out x.json
+expect_fail "--columns on a file with a header" 1 "header row of its own" "$gyrocal" fit --thermal --log c1.csv --columns t,gx,gy,gz,wx,wy,wz,temp --out x.json
+
+# The refusals.
+expect_fail "no temp column" 1 "no temp column" "$gyrocal" fit --thermal --log "$real/static_tinit_449s.csv" --out x.json
+expect_fail "a span too narrow" 1 "--min-span-c" "$gyrocal" fit --thermal --log c1.csv --end-s 500 --out x.json
+expect_fail "a rate-table log" 1 "static session" "$gyrocal" fit --thermal --log cal.csv --out x.json
+expect_fail "compensate without temp" 1 "no temp column" "$gyrocal" compensate --model t.json --in "$real/static_tinit_449s.csv" --out x.csv
+expect_fail "plateaus carry no temperature" 1 "validate --thermal" "$gyrocal" validate --model t.json --log cal.csv
+expect_fail "validate --thermal of a plain model" 2 "no thermal part" "$gyrocal" validate --thermal --model linear.json --log c2.csv
+expect_fail "bad degree" 2 "--degree" "$gyrocal" fit --thermal --log c1.csv --degree 9 --out x.json
+expect_fail "bad hysteresis" 2 "hysteresis" "$gyrocal" fit --thermal --log c1.csv --hysteresis maybe --out x.json
+expect_fail "a base with a thermal part" 2 "thermal part already" "$gyrocal" fit --thermal --log c1.csv --base t.json --out x.json
+expect_fail "plan: no sweep" 2 "1 deg C apart" "$gyrocal" plan --thermal --from-c 20 --to-c 20 --out x.json
+expect_fail "plan: --thermal with rates" 2 "no rates" "$gyrocal" plan --thermal --max-dps 10 --out x.json
+check "no output of any refusal" test ! -e x.json -a ! -e x.csv
+
+echo "$passed passed, $failed failed"
+[[ $failed -eq 0 ]]
