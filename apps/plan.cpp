@@ -9,6 +9,52 @@
 
 namespace gyrocal::cli {
 
+namespace {
+
+// plan --thermal and --temperatures.
+struct ThermalPlanFlags {
+  bool thermal = false;
+  ThermalPlanOptions chamber;  // --from-c, --to-c, --ramp-c-per-min, --soak-min, --cycle
+  std::string temperatures;
+  CLI::Option* temperatures_option = nullptr;
+};
+
+void add_thermal_plan_flags(CLI::App* cmd, ThermalPlanFlags& f) {
+  const std::string thermal = "Temperature";
+  cmd->add_flag("--thermal", f.thermal,
+                "Write a static thermal session and print its instructions: the board at rest while a chamber (or "
+                "its own warm-up) sweeps the temperature")
+      ->group(thermal);
+  cmd->add_option("--from-c", f.chamber.from_c, "--thermal: the cold soak's temperature, deg C")
+      ->capture_default_str()
+      ->group(thermal);
+  cmd->add_option("--to-c", f.chamber.to_c, "--thermal: the hot end, deg C (PX4 advises 24 C of rise at least)")
+      ->capture_default_str()
+      ->group(thermal);
+  cmd->add_option("--ramp-c-per-min", f.chamber.ramp_c_per_min, "The chamber's ramp, deg C/min")
+      ->capture_default_str()
+      ->group(thermal);
+  cmd->add_option("--soak-min", f.chamber.soak_min, "Each soak, min")->capture_default_str()->group(thermal);
+  cmd->add_flag("--cycle", f.chamber.cycle, "--thermal: heat, then cool back (shows the hysteresis)")->group(thermal);
+  f.temperatures_option =
+      cmd->add_option("--temperatures", f.temperatures,
+                      "Run the rate plan once at each of these soak temperatures, deg C, e.g. 0,20,40,60 (for the "
+                      "scale and cross-axis against temperature)")
+          ->group(thermal);
+}
+
+// plan --thermal: the session written and its instructions printed.
+void write_thermal_plan(const ThermalPlanFlags& f, bool warmup_given, double warmup_s, const std::string& out) {
+  ThermalPlanOptions o = f.chamber;
+  if (warmup_given) o.warmup_s = warmup_s;
+  const RatePlan plan = make_thermal_plan(o);
+  write_plan(out, plan);
+  fmt::print(summary(), "{}: thermal plan, {:.0f} s ({:.1f} h) of logging after a {:g} s warm-up\n\n{}", out,
+             plan.duration_s(), plan.duration_s() / 3600, plan.warmup_s, thermal_instructions(plan));
+}
+
+}  // namespace
+
 void add_plan(CLI::App& app) {
   struct Flags {
     std::string series = "R5";
@@ -18,9 +64,7 @@ void add_plan(CLI::App& app) {
     std::string frames, rates, out;
     std::string procedure;
     ProcedureOptions hand;  // --turn-deg, --poses, --initial-rest-s, --move-s, --turn-s, with their defaults
-    bool thermal = false;
-    ThermalPlanOptions chamber;  // --from-c, --to-c, --ramp-c-per-min, --soak-min, --cycle
-    std::string temperatures;
+    ThermalPlanFlags heat;
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
@@ -85,44 +129,20 @@ void add_plan(CLI::App& app) {
       ->capture_default_str()
       ->group(hand);
   cmd->add_option("--turn-s", f->hand.turn_s, "ferraris: each turn, s")->capture_default_str()->group(hand);
-  const std::string thermal = "Temperature";
-  cmd->add_flag("--thermal", f->thermal,
-                "Write a static thermal session and print its instructions: the board at rest while a chamber (or "
-                "its own warm-up) sweeps the temperature")
-      ->group(thermal);
-  cmd->add_option("--from-c", f->chamber.from_c, "--thermal: the cold soak's temperature, deg C")
-      ->capture_default_str()
-      ->group(thermal);
-  cmd->add_option("--to-c", f->chamber.to_c, "--thermal: the hot end, deg C (PX4 advises 24 C of rise at least)")
-      ->capture_default_str()
-      ->group(thermal);
-  cmd->add_option("--ramp-c-per-min", f->chamber.ramp_c_per_min, "The chamber's ramp, deg C/min")
-      ->capture_default_str()
-      ->group(thermal);
-  cmd->add_option("--soak-min", f->chamber.soak_min, "Each soak, min")->capture_default_str()->group(thermal);
-  cmd->add_flag("--cycle", f->chamber.cycle, "--thermal: heat, then cool back (shows the hysteresis)")->group(thermal);
-  auto* temperatures =
-      cmd->add_option("--temperatures", f->temperatures,
-                      "Run the rate plan once at each of these soak temperatures, deg C, e.g. 0,20,40,60 (for the "
-                      "scale and cross-axis against temperature)")
-          ->group(thermal);
+  add_thermal_plan_flags(cmd, f->heat);
   auto* hold = cmd->get_option("--hold-s");
   auto* warmup = cmd->get_option("--warmup-s");
-  cmd->callback([f, rates, resolution, hold, warmup, temperatures] {
+  cmd->callback([f, rates, resolution, hold, warmup] {
     check_paths({}, {f->out});
-    if (f->thermal) {
-      if (rates->count() > 0 || f->max_dps > 0 || !f->procedure.empty() || temperatures->count() > 0)
+    const bool soaks = f->heat.temperatures_option->count() > 0;
+    if (f->heat.thermal) {
+      if (rates->count() > 0 || f->max_dps > 0 || !f->procedure.empty() || soaks)
         throw_usage("plan --thermal: a static thermal session has no rates, procedure or --temperatures");
-      ThermalPlanOptions o = f->chamber;
-      if (warmup->count() > 0) o.warmup_s = f->timing.warmup_s;
-      const RatePlan plan = make_thermal_plan(o);
-      write_plan(f->out, plan);
-      fmt::print(summary(), "{}: thermal plan, {:.0f} s ({:.1f} h) of logging after a {:g} s warm-up\n\n{}", f->out,
-                 plan.duration_s(), plan.duration_s() / 3600, plan.warmup_s, thermal_instructions(plan));
+      write_thermal_plan(f->heat, warmup->count() > 0, f->timing.warmup_s, f->out);
       return;
     }
     if (!f->procedure.empty()) {
-      if (rates->count() > 0 || f->max_dps > 0 || temperatures->count() > 0)
+      if (rates->count() > 0 || f->max_dps > 0 || soaks)
         throw_usage(
             "plan --procedure: a hand-held procedure has no rates or soaks; leave out --rates, --max-dps and "
             "--temperatures");
@@ -156,9 +176,9 @@ void add_plan(CLI::App& app) {
         throw_usage("plan: --resolution-test needs a nonzero base rate, deg/s");
       plan = make_series_plan(o);
     }
-    if (temperatures->count() > 0)
-      plan = with_soaks(plan, parse_number_list(f->temperatures, "--temperatures"), f->chamber.ramp_c_per_min,
-                        f->chamber.soak_min);
+    if (soaks)
+      plan = with_soaks(plan, parse_number_list(f->heat.temperatures, "--temperatures"), f->heat.chamber.ramp_c_per_min,
+                        f->heat.chamber.soak_min);
     write_plan(f->out, plan);
     std::string list;
     const Frame first = plan.steps.front().frame;

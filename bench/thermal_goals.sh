@@ -8,6 +8,7 @@
 #   bench/thermal_goals.sh BUILD [WORK]
 set -euo pipefail
 g="$(cd "$1" && pwd)/gyrocal"
+src=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 work=${2:-$(mktemp -d)}
 mkdir -p "$work"
 cd "$work"
@@ -39,7 +40,6 @@ print("\nlag found: %.1f s (the profile's MEMS lag: 90 s); degree %d" % (lag["th
 PY
 # The floor: the same device and length at one temperature (no rise, no chamber), read through a
 # thermal model that removes nothing.
-src=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 python3 - "$src/data/devices/mpu6050.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))

@@ -31,7 +31,7 @@ if(GYROCAL_BUILD_APPS)
   set_tests_properties(logformats_end_to_end PROPERTIES TIMEOUT 300)
   # Temperature end to end: a simulated chamber cycle, the fit, compensation, the stacks' parameters.
   add_test(NAME thermal_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/thermal_test.sh $<TARGET_FILE:gyrocal_cli>
-           ${CMAKE_CURRENT_SOURCE_DIR}/data/mpu6050-hand)
+           ${CMAKE_CURRENT_SOURCE_DIR}/data/mpu6050-hand ${CMAKE_CURRENT_SOURCE_DIR}/data/logformats)
   set_tests_properties(thermal_end_to_end PROPERTIES TIMEOUT 600)
   # Every model type as a C header: compiled by gcc, clang, g++ and clang++, self-tested here.
   add_test(NAME export_headers COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/export_test.sh $<TARGET_FILE:gyrocal_cli>

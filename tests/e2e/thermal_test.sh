@@ -7,6 +7,7 @@ set -u
 harness="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/harness.sh"
 gyrocal="$1"
 real="$2"
+logs="$3"
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 cd "$dir"
@@ -42,6 +43,28 @@ check "the plot's data" test -s bias.dat -a -s bias-model.dat
 # Compensation with the temp column, streamed.
 check "compensate" "$gyrocal" compensate --model t.json --in c2.csv --out c2-comp.csv
 check_csv "compensated: the bias is gone" c2-comp.csv "abs(sum(r['gx'] for r in rows) / len(rows)) < 0.02 and len(rows) == 480000"
+
+# Real logs: PX4's sensor_gyro carries the gyro's temperature (about 40 C in these),
+# which the model takes row by row: compensated = raw - p(T).
+for f in "$logs/ulog/pyulog__sample_log_small.ulg"; do
+  name=$(basename "$f")
+  check "compensate $name" "$gyrocal" compensate --model t-off.json --in "$f" --out "$name.csv"
+  check "convert $name" "$gyrocal" convert --log "$f" --out "$name-raw.csv"
+  check "$name: the bias at each row's temperature removed" python3 -c "
+import csv, json, sys
+m = json.load(open('t-off.json'))['thermal']
+rows = lambda p: list(csv.DictReader(l for l in open(p) if not l.startswith('#')))
+comp, raw = rows('$name.csv'), rows('$name-raw.csv')
+assert len(comp) == len(raw) > 5
+for c, r in zip(comp, raw):
+    x = min(max(float(r['temp']), m['tmin_c']), m['tmax_c']) - m['tref_c']
+    for i, g in enumerate(('gx', 'gy', 'gz')):
+        p = sum(k * x ** j for j, k in enumerate(m['coefficients_dps'][i]))
+        assert abs(float(c[g]) - (float(r[g]) - p)) < 2e-6, (g, c[g], r[g], p)"
+done
+
+# sensor_combined carries no temperature: a thermal model refuses it.
+expect_fail "a ULog stream without temperature" 1 "no temp column" "$gyrocal" compensate --model t-off.json --in "$logs/ulog/pyulog__sample_appended_multiple.ulg" --topic sensor_combined --out x.csv
 
 # In front of a rate-table model: its bias replaced by the curve.
 check "a rate plan" "$gyrocal" plan --max-dps 30 --hold-s 10 --out rp.json
