@@ -170,6 +170,7 @@ void fit_handheld_verb(const HandheldFlags& h,
 // fit --thermal: the bias against temperature from a static session.
 struct ThermalFlags {
   bool thermal = false;
+  bool soaks = false;
   std::string base;
   ThermalFitOptions options;  // --bin-c, --min-span-c with their defaults
   std::string hysteresis = "auto";
@@ -181,6 +182,10 @@ void add_thermal_flags(CLI::App* cmd, ThermalFlags& f) {
   cmd->add_flag("--thermal", f.thermal,
                 "Fit the bias against the log's temp column from a static thermal session (plan --thermal); "
                 "--degree 0-6 or auto (default 3)")
+      ->group(group);
+  cmd->add_flag("--soaks", f.soaks,
+                "--thermal from rate-table runs at several soak temperatures (plan --temperatures): a linear model "
+                "at each soak, then its bias and K as polynomials of the temperature (--degree; default auto)")
       ->group(group);
   cmd->add_option("--base", f.base,
                   "A model (JSON) to put the thermal part in front of: its bias, taken at one temperature, is "
@@ -205,7 +210,9 @@ void add_thermal_flags(CLI::App* cmd, ThermalFlags& f) {
 }
 
 void fit_thermal_verb(const ThermalFlags& t, const std::string& degree, const std::string& log_path,
-                      const LogSourceFlags& source, double lsb_per_dps, const std::string& out) {
+                      const SegmentFlags& seg, const std::string& out) {
+  const LogSourceFlags& source = seg.source;
+  const double lsb_per_dps = seg.lsb_per_dps;
   ThermalFitOptions o = t.options;
   o.hysteresis = parse_hysteresis(t.hysteresis);
   if (t.weights != "temperature" && t.weights != "time")
@@ -217,6 +224,19 @@ void fit_thermal_verb(const ThermalFlags& t, const std::string& degree, const st
     const std::vector<double> d = parse_number_list(degree, "--degree");
     if (d.size() != 1 || d[0] != std::floor(d[0])) throw_usage("fit --thermal: --degree takes 0 to 6 or auto");
     o.degree = static_cast<int>(d[0]);
+  }
+  if (t.soaks) {
+    if (degree.empty()) o.degree = -1;
+    o.validate();
+    if (!t.base.empty()) throw_usage("fit --thermal --soaks: the soaks' fit is a model of its own; leave out --base");
+    const PlateauTable means = segment_log_file(log_path, seg).table;
+    const auto temps = plateau_temperatures(log_path, log_read_options(source, lsb_per_dps), means);
+    ThermalFit fit = fit_thermal_soaks(means, temps, o);
+    save_model(out, *fit.model);
+    print_warnings(fit.report.warnings);
+    fmt::print(summary(), "{}: {}\n{}: thermal model with a scale part, {} parameters\n{}", log_path, fit.report.text(),
+               out, fit.model->parameter_count(), fit.model->summary());
+    return;
   }
   o.validate();
   std::unique_ptr<Model> base = t.base.empty() ? nullptr : load_model(t.base);
@@ -266,7 +286,7 @@ void add_fit(CLI::App& app) {
       if (f->log.empty()) throw_usage("fit --thermal: give --log, the thermal session's log");
       if (!f->hand.procedure.empty() || model_flag->count() > 0)
         throw_usage("fit --thermal: the thermal fit takes no --procedure or --model; give the other model as --base");
-      fit_thermal_verb(f->thermal, f->degree, f->log, f->seg.source, f->seg.lsb_per_dps, f->out);
+      fit_thermal_verb(f->thermal, f->degree, f->log, f->seg, f->out);
       return;
     }
     if (!f->thermal.base.empty()) throw_usage("fit: --base goes with --thermal");

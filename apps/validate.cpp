@@ -128,7 +128,15 @@ void add_validate(CLI::App& app) {
     const LoadedModels loaded = load_models(f->models);
     const std::vector<NamedModel>& models = loaded.named;
     const SegmentResult seg = segment_log_file(f->log, f->seg);
-    const std::vector<ValidationRow> rows = validate(seg.table, models);
+    // A thermal model takes each plateau's temperature, from the log's temp column.
+    std::vector<double> temps;
+    bool thermal = false;
+    for (const NamedModel& m : models) thermal |= m.model->thermal_correction() != nullptr;
+    if (thermal)
+      for (const PlateauTemperature& p :
+           plateau_temperatures(f->log, log_read_options(f->seg.source, f->seg.lsb_per_dps), seg.table))
+        temps.push_back(p.mean_c);
+    const std::vector<ValidationRow> rows = validate(seg.table, models, thermal ? &temps : nullptr);
     if (!f->json.empty()) write_json_file(f->json, validation_to_json(rows));
     fmt::print(summary(), "{}: {} validation plateaus from {}\n\n{}\n{}", f->log, seg.table.rows.size(),
                to_string(seg.method), validation_tables(seg.table, models, rows), band_table(band_errors(rows)));

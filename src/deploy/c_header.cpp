@@ -289,6 +289,10 @@ CHeader export_c_header(const Model& whole, const ExportOptions& o) {
   // the thermal part.
   const ThermalCorrection* tc = whole.thermal_correction();
   const auto* thermal = tc != nullptr ? dynamic_cast<const ThermalModel*>(&whole) : nullptr;
+  if (tc != nullptr && tc->has_scale())
+    throw_usage(
+        "export --format c of a thermal model with a scale part (fit --thermal --soaks) is not made: its K(T) has no "
+        "kernel yet; export --format px4 or ardupilot take its bias curve");
   if (tc != nullptr && o.numeric == Numeric::q31)
     throw_usage(
         "export --numeric q31 of a thermal model is not made: the offset would be taken from whole counts; use "

@@ -10,7 +10,9 @@
 //   is raw - [p(T - Tmid) - p(CALTEMP - Tmid)] - INS_GYROFFS (rad/s), p(x) = (G1 + G2 x + G3 x^2) x
 //   1e-6 with G1..G3 the INS_TCALn_GYR1..3 vectors, both temperatures clamped to [TMIN, TMAX],
 //   Tmid = (TMIN + TMAX) / 2; no correction at all when Tmid <= 0.
+#include <Eigen/LU>
 #include <Eigen/QR>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
@@ -79,6 +81,21 @@ void thermal_parameters(const ThermalCorrection& tc, FlightStack stack, const Ex
   const char* xyz[] = {"X", "Y", "Z"};
   const double rad = kPi / 180.0;
   f.thermal = true;
+  if (tc.has_scale()) {
+    // K(T): the stack assumes K = I; the rate is off by K(T)^-1 - I of it at worst.
+    double worst = 0, at = tc.tmin_c;
+    for (int k = 0; k <= 64; ++k) {
+      const double t = tc.tmin_c + (tc.tmax_c - tc.tmin_c) * k / 64.0;
+      const double e = Eigen::JacobiSVD<Eigen::Matrix3d>(tc.K(t).inverse() - Eigen::Matrix3d::Identity())
+                           .singularValues()[0];
+      if (e > worst) worst = e, at = t;
+    }
+    f.dropped.push_back(fmt::format(
+        "the scale and cross-axis part K(T) (the stack assumes 1 and 0): rates off by up to {:.3g} % of the rate (at "
+        "{:.1f} deg C)",
+        100 * worst, at));
+    f.dropped_percent = std::max(f.dropped_percent, 100 * worst);
+  }
   if (tc.lag_s > 0) {
     const double cost = max_slope(tc) * tc.lag_s / 60.0;
     f.dropped.push_back(fmt::format(

@@ -8,16 +8,20 @@
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/stats.hpp"
+#include "gyrocal/models/thermal.hpp"
 
 namespace gyrocal {
 
-std::vector<ValidationRow> validate(const PlateauTable& plateaus, const std::vector<NamedModel>& models) {
+std::vector<ValidationRow> validate(const PlateauTable& plateaus,
+                                   const std::vector<NamedModel>& models,
+                                   const std::vector<double>* temps_c) {
   std::vector<ValidationRow> rows;
   for (const NamedModel& m : models)
-    if (m.model->thermal_correction() != nullptr)
+    if (m.model->thermal_correction() != nullptr && temps_c == nullptr)
       throw_at(plateaus.label(), 0,
                fmt::format("the model '{}' has a thermal part, and the plateau means carry no temperature: validate it "
-                           "with validate --thermal on a thermal session (or --turn-deg)",
+                           "on the log (validate --log, whose temp column gives each plateau's), with validate "
+                           "--thermal on a thermal session, or with --turn-deg",
                            m.name));
   for (const NamedModel& m : models)
     for (std::size_t k = 0; k < plateaus.rows.size(); ++k) {
@@ -29,7 +33,8 @@ std::vector<ValidationRow> validate(const PlateauTable& plateaus, const std::vec
       r.rate_dps = p.rate_dps;
       r.raw_dps = p.raw_dps;
       r.true_dps = p.true_dps;
-      r.compensated_dps = m.model->rate_dps(p.raw_dps);
+      r.compensated_dps = temps_c != nullptr ? rate_at_temperature_dps(*m.model, p.raw_dps, (*temps_c)[k])
+                                             : m.model->rate_dps(p.raw_dps);
       if (!r.compensated_dps.allFinite())
         throw_at(
             plateaus.label(), 0,

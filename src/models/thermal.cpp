@@ -18,6 +18,18 @@ Eigen::Vector3d ThermalCorrection::bias_dps(double temp_c) const {
   return p;
 }
 
+Eigen::Matrix3d ThermalCorrection::K(double temp_c) const {
+  if (!has_scale()) return Eigen::Matrix3d::Identity();
+  const double x = std::clamp(temp_c, tmin_c, tmax_c) - tref_c;
+  Eigen::Matrix3d k;
+  for (int e = 0; e < 9; ++e) {
+    double p = scale_coefficients(e, scale_coefficients.cols() - 1);
+    for (Eigen::Index c = scale_coefficients.cols() - 2; c >= 0; --c) p = p * x + scale_coefficients(e, c);
+    k(e / 3, e % 3) = p;
+  }
+  return k;
+}
+
 double lag_step(double dt_s, double lag_s) {
   const double x = dt_s / lag_s;
   // 1 - e^-x by its series where that is exact to the last bit (x < 1e-3: the next term is below 1e-13 x).
@@ -110,8 +122,24 @@ void remove_thermal_offset(const ThermalCorrection& c,
     x[r] = std::clamp(x[r], c.tmin_c, c.tmax_c) - c.tref_c;
   }
   subtract_poly_any(coef, cols, x.data(), g, n);
+  if (c.has_scale())  // rate = K(T)^-1 (raw - p(T)), K at each sample's (clamped) temperature
+    for (std::size_t r = 0; r < n; ++r) {
+      const Eigen::Vector3d v = c.K(x[r] + c.tref_c).partialPivLu().solve(Eigen::Vector3d(g[0][r], g[1][r], g[2][r]));
+      for (int i = 0; i < 3; ++i) g[i][r] = v[i];
+    }
   state.below += below;
   state.above += above;
+}
+
+Eigen::Vector3d rate_at_temperature_dps(const Model& model, const Eigen::Vector3d& raw_dps, double temp_c) {
+  const ThermalCorrection* c = model.thermal_correction();
+  if (c == nullptr) return model.rate_dps(raw_dps);
+  const double t[1] = {0};
+  double g[3][1] = {{raw_dps[0]}, {raw_dps[1]}, {raw_dps[2]}};
+  double* gp[3] = {g[0], g[1], g[2]};
+  ThermalState state;
+  remove_thermal_offset(*c, t, &temp_c, gp, 1, state);  // one sample: the lag starts at it
+  return model.rate_dps(Eigen::Vector3d(g[0][0], g[1][0], g[2][0]));
 }
 
 ThermalModel::ThermalModel(ThermalCorrection correction, std::unique_ptr<Model> base)
@@ -138,7 +166,8 @@ void ThermalModel::rate_dps_batch_flagged(
 }
 
 std::size_t ThermalModel::parameter_count() const {
-  return static_cast<std::size_t>(3 * c_.coefficients_dps.cols()) + (c_.lag_s > 0 ? 1 : 0) +
+  return static_cast<std::size_t>(3 * c_.coefficients_dps.cols() + c_.scale_coefficients.size()) +
+         (c_.lag_s > 0 ? 1 : 0) +
          (base_ ? base_->parameter_count() : 0);
 }
 
@@ -155,6 +184,7 @@ Json ThermalModel::to_json() const {
     doc["thermal"]["zero_dps"] = gyrocal::to_json(c_.zero_dps);
     doc["base"] = base_->to_json();
   }
+  if (c_.has_scale()) doc["thermal"]["scale_coefficients"] = gyrocal::to_json(c_.scale_coefficients);
   if (!fit_record.empty()) doc["fit"] = fit_record;
   return doc;
 }
@@ -168,6 +198,14 @@ std::string ThermalModel::summary() const {
     out += fmt::format("  {}:", axes[i]);
     for (Eigen::Index k = 0; k < c_.coefficients_dps.cols(); ++k)
       out += fmt::format(" {:+.6g} (+-{:.2g}) deg/s/C^{}", c_.coefficients_dps(i, k), c_.standard_errors_dps(i, k), k);
+    out += "\n";
+  }
+  if (c_.has_scale()) {
+    const Eigen::Matrix3d k = c_.K(c_.tref_c);
+    out += fmt::format("  scale part: K at {:g} deg C diagonal {:.6f} {:.6f} {:.6f}; per deg C (ppm):", c_.tref_c, k(0, 0),
+                       k(1, 1), k(2, 2));
+    for (int i = 0; i < 3; ++i)
+      out += fmt::format(" {:+.1f}", c_.scale_coefficients.cols() > 1 ? 1e6 * c_.scale_coefficients(4 * i, 1) / k(i, i) : 0.0);
     out += "\n";
   }
   if (base_) out += "in front of a " + base_->type() + " model:\n" + base_->summary();
@@ -194,6 +232,13 @@ std::unique_ptr<Model> ThermalModel::read(const Json& doc, const std::string& so
   c.coefficients_dps = t.matrix("coefficients_dps", 3, degree + 1);
   c.standard_errors_dps = t.has("standard_errors_dps") ? t.matrix("standard_errors_dps", 3, degree + 1)
                                                        : Eigen::MatrixXd::Zero(3, degree + 1);
+  if (t.has("scale_coefficients")) {
+    c.scale_coefficients = t.matrix("scale_coefficients", 9, degree + 1);
+    if (o.has("base")) t.fail("scale_coefficients", "no scale part in front of a \"base\" model");
+    for (int k = 0; k <= 16; ++k)
+      require_invertible(c.K(c.tmin_c + (c.tmax_c - c.tmin_c) * k / 16.0), source,
+                         fmt::format("thermal scale part at {:g} deg C", c.tmin_c + (c.tmax_c - c.tmin_c) * k / 16.0));
+  }
   std::unique_ptr<Model> base;
   if (o.has("base")) {
     const Json& b = doc.at("base");

@@ -1,5 +1,6 @@
 #include "gyrocal/models/thermal_fit.hpp"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
@@ -9,6 +10,7 @@
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/lsq.hpp"
+#include "gyrocal/models/linear.hpp"
 #include "gyrocal/plan/plan.hpp"
 
 namespace gyrocal {
@@ -84,7 +86,7 @@ void check_static(const RateLog& block, const std::string& source) {
       if (block.true_dps(i)[r] != 0.0)
         throw_at(source, block.line_of(r),
                  fmt::format("the table turns here (w{} = {:g} deg/s): a thermal fit takes a static session, the "
-                             "board at rest while the temperature moves",
+                             "board at rest while the temperature moves (rate-table runs at several soaks: --soaks)",
                              "xyz"[i], block.true_dps(i)[r]));
 }
 
@@ -453,6 +455,17 @@ Json ThermalFitReport::to_json() const {
 }
 
 std::string ThermalFitReport::text() const {
+  if (!soaks.empty()) {
+    std::string out = fmt::format("thermal fit of {} rate-table soaks, {} plateaus over {:.2f} deg C; degree {}\n",
+                                  soaks.size(), means, span_c, degree);
+    out += "  soak deg C  plateaus  bias x, y, z (deg/s)            K diagonal x, y, z\n";
+    for (const Soak& s : soaks)
+      out += fmt::format("  {:10.2f}  {:8}  {:+9.5f} {:+9.5f} {:+9.5f}  {:.6f} {:.6f} {:.6f}\n", s.temp_c, s.plateaus,
+                         s.bias_dps[0], s.bias_dps[1], s.bias_dps[2], s.K(0, 0), s.K(1, 1), s.K(2, 2));
+    for (const auto& [d, e] : degree_heldout_dps)
+      out += fmt::format("  degree {}: each soak's plateaus predicted from the others, RMS {:.5f} deg/s\n", d, e);
+    return out;
+  }
   std::string out = fmt::format(
       "thermal fit: {} samples, {} one-second means in {} bins of temperature over {:.2f} deg C ({} distinct); "
       "degree {}\n",
@@ -469,6 +482,199 @@ std::string ThermalFitReport::text() const {
   out += "  compensated: max - min " + axis_list(compensated.peak_to_peak_dps, "{:.5f}") + "; RMS " +
          axis_list(compensated.rms_dps, "{:.5f}") + "\n";
   return out;
+}
+
+}  // namespace gyrocal
+
+// ---------------------------------------------------------------- soaks
+
+namespace gyrocal {
+
+namespace {
+
+// The 12 parameters of a soak's linear model: b, then K by rows.
+Eigen::Matrix<double, 12, 1> parameters_of(const Soak& s) {
+  Eigen::Matrix<double, 12, 1> p;
+  p.head<3>() = s.bias_dps;
+  for (int e = 0; e < 9; ++e) p[3 + e] = s.K(e / 3, e % 3);
+  return p;
+}
+
+// Each parameter as a polynomial of degree d in (T - tref) over the soaks used: 12 x (d + 1).
+Eigen::MatrixXd soak_polynomials(const std::vector<Soak>& soaks, const std::vector<bool>& use, int d, double tref) {
+  std::vector<std::size_t> rows;
+  for (std::size_t k = 0; k < soaks.size(); ++k)
+    if (use[k]) rows.push_back(k);
+  Eigen::MatrixXd A(static_cast<Eigen::Index>(rows.size()), d + 1), Y(A.rows(), 12);
+  for (Eigen::Index r = 0; r < A.rows(); ++r) {
+    const Soak& s = soaks[rows[static_cast<std::size_t>(r)]];
+    for (int k = 0; k <= d; ++k) A(r, k) = std::pow(s.temp_c - tref, k);
+    Y.row(r) = parameters_of(s).transpose();
+  }
+  return least_squares(A, Y, LsqMethod::svd, 1e-12).x.transpose();
+}
+
+double eval_row(const Eigen::MatrixXd& c, Eigen::Index row, double x) {
+  double p = c(row, c.cols() - 1);
+  for (Eigen::Index k = c.cols() - 2; k >= 0; --k) p = p * x + c(row, k);
+  return p;
+}
+
+// The RMS rate error (deg/s, all axes) of each soak's plateaus compensated by the polynomials of
+// degree d fitted to the other soaks.
+double soak_heldout(const PlateauTable& means, const std::vector<double>& temps, const std::vector<int>& soak_of,
+                    const std::vector<Soak>& soaks, int d, double tref) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t s = 0; s < soaks.size(); ++s) {
+    std::vector<bool> use(soaks.size(), true);
+    use[s] = false;
+    const Eigen::MatrixXd c = soak_polynomials(soaks, use, d, tref);
+    for (std::size_t k = 0; k < means.rows.size(); ++k) {
+      if (soak_of[k] != static_cast<int>(s)) continue;
+      const double x = temps[k] - tref;
+      Eigen::Vector3d b;
+      Eigen::Matrix3d K;
+      for (int i = 0; i < 3; ++i) b[i] = eval_row(c, i, x);
+      for (int e = 0; e < 9; ++e) K(e / 3, e % 3) = eval_row(c, 3 + e, x);
+      const Eigen::Vector3d e = K.partialPivLu().solve(means.rows[k].raw_dps - b) - means.rows[k].true_dps;
+      sum += e.squaredNorm() / 3;
+      ++n;
+    }
+  }
+  return n > 0 ? std::sqrt(sum / static_cast<double>(n)) : INFINITY;
+}
+
+}  // namespace
+
+std::vector<PlateauTemperature> plateau_temperatures(const std::string& path, const LogReadOptions& options,
+                                                     const PlateauTable& means) {
+  std::vector<double> sum(means.rows.size(), 0), count(means.rows.size(), 0);
+  std::vector<PlateauTemperature> out(means.rows.size(), {0, INFINITY, -INFINITY});
+  for (const Plateau& p : means.rows)
+    if (std::isnan(p.t_start_s)) throw_at(path, 0, "a plateau without its time span: its temperature is unknown");
+  LogReader reader(path, options);
+  check_thermal_columns(reader.names(), path);
+  RateLog block;
+  while (reader.next(block)) {
+    const std::vector<double>& t = block.t_s();
+    const std::vector<double>& temp = block.column("temp");
+    for (std::size_t k = 0; k < means.rows.size(); ++k) {
+      const Plateau& p = means.rows[k];
+      if (t.empty() || t.back() < p.t_start_s || t.front() > p.t_end_s) continue;
+      for (std::size_t r = 0; r < t.size(); ++r)
+        if (t[r] >= p.t_start_s && t[r] <= p.t_end_s) {
+          sum[k] += temp[r], ++count[k];
+          out[k].min_c = std::min(out[k].min_c, temp[r]);
+          out[k].max_c = std::max(out[k].max_c, temp[r]);
+        }
+    }
+  }
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    if (count[k] == 0) throw_at(path, 0, fmt::format("plateau {} has no samples with a temperature", k + 1));
+    out[k].mean_c = sum[k] / count[k];
+  }
+  return out;
+}
+
+ThermalFit fit_thermal_soaks(const PlateauTable& all, const std::vector<PlateauTemperature>& spans,
+                             const ThermalFitOptions& o) {
+  o.validate();
+  if (spans.size() != all.rows.size()) throw Error("internal: a temperature for every plateau is needed");
+  ThermalFitReport rep;
+  // The isothermal plateaus: a plateau whose temperature moved more than 2 deg C is left out.
+  PlateauTable means;
+  means.source = all.source;
+  std::vector<double> temps;
+  for (std::size_t k = 0; k < all.rows.size(); ++k)
+    if (spans[k].max_c - spans[k].min_c <= 2.0) means.rows.push_back(all.rows[k]), temps.push_back(spans[k].mean_c);
+  if (means.rows.size() < all.rows.size())
+    rep.warnings.push_back(fmt::format("{} of {} plateaus left out: their temperature moved more than 2 deg C (the "
+                                       "rests while the chamber ramps)",
+                                       all.rows.size() - means.rows.size(), all.rows.size()));
+  if (means.rows.empty()) throw_at(all.label(), 0, "no plateau held one temperature: no soak to fit");
+  // The soaks: plateaus sorted by temperature, a new soak at a gap of 3 deg C or more.
+  std::vector<std::size_t> order(temps.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return temps[a] < temps[b]; });
+  std::vector<int> soak_of(temps.size(), 0);
+  std::vector<std::vector<std::size_t>> members(1);
+  for (std::size_t j = 0; j < order.size(); ++j) {
+    if (j > 0 && temps[order[j]] - temps[order[j - 1]] >= 3.0) members.emplace_back();
+    members.back().push_back(order[j]);
+    soak_of[order[j]] = static_cast<int>(members.size() - 1);
+  }
+  if (members.size() < 2)
+    throw_at(means.label(), 0,
+             fmt::format("the plateaus' temperatures ({:.2f} to {:.2f} deg C) make one soak: K(T) needs runs at two "
+                         "temperatures or more, 3 deg C apart (plan --temperatures)",
+                         temps[order.front()], temps[order.back()]));
+  for (const auto& m : members) {
+    PlateauTable t;
+    t.source = means.source;
+    Soak s;
+    for (std::size_t k : m) t.rows.push_back(means.rows[k]), s.temp_c += temps[k];
+    s.temp_c /= static_cast<double>(m.size());
+    s.plateaus = m.size();
+    try {
+      const LinearModel fit = fit_linear(t);
+      s.bias_dps = fit.bias_dps();
+      s.K = fit.K();
+    } catch (const Error& e) {
+      throw Error(fmt::format("the soak at {:.1f} deg C ({} plateaus): {}", s.temp_c, m.size(), e.what()), e.kind());
+    }
+    rep.soaks.push_back(s);
+  }
+  const int n = static_cast<int>(rep.soaks.size());
+  rep.distinct_temperatures = rep.soaks.size();
+  rep.bins = rep.soaks.size();
+  rep.means = means.rows.size();
+  rep.span_c = temps[order.back()] - temps[order.front()];
+  const double tref = 0.5 * (rep.soaks.front().temp_c + rep.soaks.back().temp_c);
+  int degree = o.degree;
+  if (degree < 0) {
+    // Each soak predicted from the others: the lowest degree within 5 % of the least error.
+    double best = INFINITY;
+    for (int d = 0; d <= std::min(3, n - 2); ++d) {
+      rep.degree_heldout_dps.push_back({d, soak_heldout(means, temps, soak_of, rep.soaks, d, tref)});
+      best = std::min(best, rep.degree_heldout_dps.back().second);
+    }
+    degree = n >= 2 ? 1 : 0;
+    for (const auto& [d, e] : rep.degree_heldout_dps)
+      if (e <= 1.05 * best) {
+        degree = d;
+        break;
+      }
+  } else if (degree > n - 1) {
+    rep.warnings.push_back(fmt::format(
+        "{} soaks determine a polynomial of degree {} at most: fitted at degree {} instead of {}", n, n - 1, n - 1, degree));
+    degree = n - 1;
+  }
+  rep.degree = degree;
+  if (degree >= 1 && n >= 3) rep.soak_heldout_rate_dps = soak_heldout(means, temps, soak_of, rep.soaks, degree, tref);
+  const Eigen::MatrixXd c = soak_polynomials(rep.soaks, std::vector<bool>(rep.soaks.size(), true), degree, tref);
+  ThermalCorrection corr;
+  corr.tref_c = tref;
+  corr.tmin_c = temps[order.front()];
+  corr.tmax_c = temps[order.back()];
+  corr.coefficients_dps = c.topRows(3);
+  corr.standard_errors_dps = Eigen::MatrixXd::Zero(3, degree + 1);
+  corr.scale_coefficients = c.bottomRows(9);
+  auto model = std::make_unique<ThermalModel>(std::move(corr), nullptr);
+  Json soaks = Json::array();
+  for (const Soak& s : rep.soaks)
+    soaks.push_back({{"temp_c", s.temp_c}, {"plateaus", s.plateaus}, {"bias_dps", to_json(s.bias_dps)}, {"K", to_json(s.K)}});
+  model->fit_record = {{"soaks", soaks}, {"degree", degree}, {"span_c", rep.span_c}};
+  if (rep.soak_heldout_rate_dps > 0) model->fit_record["soak_heldout_rate_rms_dps"] = rep.soak_heldout_rate_dps;
+  if (!rep.degree_heldout_dps.empty()) {
+    Json d = Json::array();
+    for (const auto& [k, e] : rep.degree_heldout_dps) d.push_back({{"degree", k}, {"heldout_rate_rms_dps", e}});
+    model->fit_record["degree_heldout"] = d;
+  }
+  if (!rep.warnings.empty()) model->fit_record["warnings"] = rep.warnings;
+  // The model must read back: K(T) invertible over its range.
+  model_from_json(model->to_json(), means.label());
+  return {std::move(model), std::move(rep)};
 }
 
 }  // namespace gyrocal

@@ -74,6 +74,25 @@ check "fit --thermal --base" "$gyrocal" fit --thermal --log c1.csv --base linear
 check_json "the base is kept" tb.json "d['base']['type'] == 'linear' and len(d['thermal']['zero_dps']) == 3"
 check "compensate with the base" "$gyrocal" compensate --model tb.json --in c2.csv --out c2-base.csv
 
+# Rate-table runs at several soaks: K(T) and b(T).
+check "plan soaks" "$gyrocal" plan --series R5 --max-dps 40 --hold-s 20 --temperatures 0,30,60 --soak-min 30 --out soaks.json
+check_json "the soaks' schedule" soaks.json "[p['temp_c'] for p in d['ambient']] == [0, 0, 30, 30, 60]"
+check "simulate the soaks" "$gyrocal" simulate --plan soaks.json --device mpu6050 --out soaks.csv
+check "simulate them again" "$gyrocal" simulate --plan soaks.json --device mpu6050 --seed 2 --out soaks2.csv
+check "fit --thermal --soaks" "$gyrocal" fit --thermal --soaks --log soaks.csv --out k.json
+check_json "the scale tempcos within 50 ppm/C" k.json "all(abs(1e6 * d['thermal']['scale_coefficients'][4 * i][1] / d['thermal']['scale_coefficients'][4 * i][0] - t) < 50 for i, t in enumerate((50, -40, 30)))"
+check "a plain fit of the soaks" "$gyrocal" fit --log soaks.csv --out k-plain.json
+check "validate both on the second seed" "$gyrocal" validate --model k.json --model k-plain.json --log soaks2.csv --json k-results.json
+check "K(T) beats one K on every band" python3 -c "
+import json
+r = json.load(open('k-results.json'))
+err = lambda m: sum(x['abs_error_dps'] for x in r if x['model'] == m) / sum(1 for x in r if x['model'] == m)
+assert 5 * err('k') < err('k-plain'), (err('k'), err('k-plain'))"
+expect_fail "one soak is no K(T)" 1 "one soak" "$gyrocal" fit --thermal --soaks --log cal.csv --out x.json
+expect_fail "K(T) has no C form yet" 2 "scale part" "$gyrocal" export --model k.json --out x.h
+check "K(T) to PX4: the bias curve, K(T) said" "$gyrocal" export --model k.json --format px4 --device-id 7 --allow-partial --out k.params
+check "the cost of K(T) on stderr" grep -q "K(T)" last-err.txt
+
 # The flight stacks.
 check "export px4" "$gyrocal" export --model t.json --format px4 --device-id 2293768 --out t.params
 check "px4: TC_G0 and no CAL offset" python3 -c "
@@ -101,7 +120,7 @@ expect_fail "no temp column" 1 "no temp column" "$gyrocal" fit --thermal --log "
 expect_fail "a span too narrow" 1 "--min-span-c" "$gyrocal" fit --thermal --log c1.csv --end-s 500 --out x.json
 expect_fail "a rate-table log" 1 "static session" "$gyrocal" fit --thermal --log cal.csv --out x.json
 expect_fail "compensate without temp" 1 "no temp column" "$gyrocal" compensate --model t.json --in "$real/static_tinit_449s.csv" --out x.csv
-expect_fail "plateaus carry no temperature" 1 "validate --thermal" "$gyrocal" validate --model t.json --log cal.csv
+check "plateau validation at each plateau's temperature" "$gyrocal" validate --model t.json --model linear.json --log cal.csv
 expect_fail "validate --thermal of a plain model" 2 "no thermal part" "$gyrocal" validate --thermal --model linear.json --log c2.csv
 expect_fail "bad degree" 2 "--degree" "$gyrocal" fit --thermal --log c1.csv --degree 9 --out x.json
 expect_fail "bad hysteresis" 2 "hysteresis" "$gyrocal" fit --thermal --log c1.csv --hysteresis maybe --out x.json

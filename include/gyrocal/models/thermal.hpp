@@ -9,7 +9,9 @@
 //
 // Alone, the model is rate = raw - p(T). In front of a base model (fit --thermal --base) it is
 // rate = base(raw - p(T) + z), z the raw output the base maps to zero rate (its bias, for a
-// linear base): the base's own bias, taken at one temperature, is replaced by p(T).
+// linear base): the base's own bias, taken at one temperature, is replaced by p(T). Fitted to
+// rate-table runs at several soaks (fit --thermal --soaks) it also has a scale part, each entry
+// of the linear model's K a polynomial of T like the bias: rate = K(T)^-1 (raw - p(T)), no base.
 #pragma once
 
 #include <Eigen/Core>
@@ -27,6 +29,10 @@ struct ThermalCorrection {
   Eigen::MatrixXd coefficients_dps = Eigen::MatrixXd::Zero(3, 1);  // row per axis, column k: (T - tref)^k
   Eigen::MatrixXd standard_errors_dps = Eigen::MatrixXd::Zero(3, 1);
   Eigen::Vector3d zero_dps = Eigen::Vector3d::Zero();  // z: added back for a base model
+  // The scale part (empty without one): row 3 i + j holds K(i, j)'s coefficients, as the bias's.
+  Eigen::MatrixXd scale_coefficients;
+  bool has_scale() const { return scale_coefficients.size() > 0; }
+  Eigen::Matrix3d K(double temp_c) const;  // clamped; the identity without a scale part
 
   int degree() const { return static_cast<int>(coefficients_dps.cols()) - 1; }
   // p(T) at a temperature already lagged (clamped here): the bias the model removes.
@@ -46,14 +52,18 @@ struct ThermalState {
   std::string clamp_warning(const ThermalCorrection& c, const std::string& source) const;
 };
 
-// Removes the thermal offset from gx, gy, gz of n samples in place: temp_c from the log, t_s its
-// times (used by the lag only).
+// Removes the thermal offset from gx, gy, gz of n samples in place (and with a scale part applies
+// K(T)^-1): temp_c from the log, t_s its times (used by the lag only).
 void remove_thermal_offset(const ThermalCorrection& c,
                            const double* t_s,
                            const double* temp_c,
                            double* const g[3],
                            std::size_t n,
                            ThermalState& state);
+
+// The compensated rate of one raw output held at one temperature (a plateau's mean): the thermal
+// part applied without its lag (a held temperature is its own lagged value), then the model.
+Eigen::Vector3d rate_at_temperature_dps(const Model& model, const Eigen::Vector3d& raw_dps, double temp_c);
 
 // A lag's factor for a step of dt_s: 1 - exp(-dt / lag), computed without exp for small steps.
 double lag_step(double dt_s, double lag_s);

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "gyrocal/log/log.hpp"
+#include "gyrocal/segment/plateau.hpp"
 #include "gyrocal/models/thermal.hpp"
 
 namespace gyrocal {
@@ -60,6 +61,14 @@ struct DriftStats {
   Eigen::Vector3d rms_dps = Eigen::Vector3d::Zero();
 };
 
+// One soak of a rate-table run at several temperatures: the linear model fitted to its plateaus.
+struct Soak {
+  double temp_c = 0;  // its plateaus' mean temperature
+  std::size_t plateaus = 0;
+  Eigen::Vector3d bias_dps = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
+};
+
 struct ThermalFitReport {
   std::size_t samples = 0, means = 0, bins = 0, distinct_temperatures = 0;
   double span_c = 0;
@@ -69,7 +78,9 @@ struct ThermalFitReport {
   double heldout_no_lag_dps = 0, heldout_lag_dps = 0, best_lag_s = 0;  // hysteresis (not off)
   bool lag_kept = false;
   bool hysteresis_tried = false;
-  DriftStats raw, compensated;  // on the session fitted
+  DriftStats raw, compensated;  // on the session fitted (a static session)
+  std::vector<Soak> soaks;      // rate-table runs at several soaks
+  double soak_heldout_rate_dps = 0;  // RMS rate error of each soak's plateaus, predicted from the others
   Json to_json() const;
   std::string text() const;  // for a person
 };
@@ -81,6 +92,24 @@ struct ThermalFit {
 
 // base may be null. The model carries the report in its "fit" record.
 ThermalFit fit_thermal(const ThermalSeries& series, const ThermalFitOptions& options, std::unique_ptr<Model> base);
+
+// From rate-table runs at several soak temperatures (plan --temperatures): the plateaus fall in
+// soaks by their temperatures (a gap of 3 deg C or more between soaks), a linear model is fitted
+// to each soak, and each of its 12 parameters becomes a polynomial of the temperature: the bias
+// p(T) and the scale part K(T). The degree is options.degree (-1, the default here: the one with
+// the least held-out error when each soak in turn is predicted from the others), at most one less
+// than the soaks. temps: each plateau's temperatures (plateau_temperatures); a plateau whose
+// temperature moved by more than 2 deg C (a zero-rate step while the chamber ramps) is left out.
+struct PlateauTemperature {
+  double mean_c = 0, min_c = 0, max_c = 0;
+};
+ThermalFit fit_thermal_soaks(const PlateauTable& means, const std::vector<PlateauTemperature>& temps,
+                             const ThermalFitOptions& o);
+
+// The temp of each plateau's samples (from t_start_s to t_end_s), reading the log again; refused
+// for a log without temp or a plateau without a time span.
+std::vector<PlateauTemperature> plateau_temperatures(const std::string& path, const LogReadOptions& options,
+                                                     const PlateauTable& means);
 
 // The drift of raw (correction null) or compensated output over a series: base applied after the
 // offset when given (the compensated rate), else the raw output less the offset.

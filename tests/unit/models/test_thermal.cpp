@@ -15,6 +15,7 @@
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/models/thermal_fit.hpp"
 #include "gyrocal/plan/plan.hpp"
+#include "gyrocal/segment/segment.hpp"
 #include "gyrocal/sim/device.hpp"
 #include "gyrocal/sim/sim.hpp"
 
@@ -368,6 +369,59 @@ TEST(ThermalCheck, ADifferentSessionShowsTheDriftBeforeAndAfter) {
   ASSERT_EQ(check.warnings.size(), 1u);
   const LinearModel plain(Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity());
   test::expect_error([&] { check_thermal(synthetic(ramp(0, 40, 100), bias), plain); }, {"no thermal part"},
+                     ErrorKind::usage);
+}
+
+
+TEST(ThermalSoaks, RecoverTheScaleTempcoFromFourSoaks) {
+  DeviceProfile d = linear_device(0);
+  d.table.rate_noise_dps = 0;
+  d.gyro.lsb_per_dps = 0;  // no quantisation: the fit's own error, not the output's steps
+  SeriesPlanOptions s;
+  s.max_dps = 40;
+  s.timing.hold_s = 20;
+  s.timing.warmup_s = 0;
+  const RatePlan plan = with_soaks(make_series_plan(s), {0, 20, 40, 60}, 2, 30);  // 30 min: the board settles
+  const auto path = test::temp_dir("soaks") / "soaks.csv";
+  write_log(path.string(), simulate(plan, d));
+  const PlateauTable means = segment_file(path.string(), LogReadOptions{}, nullptr).table;
+  const std::vector<PlateauTemperature> temps = plateau_temperatures(path.string(), {}, means);
+  ThermalFitOptions o;
+  o.degree = -1;
+  const ThermalFit fit = fit_thermal_soaks(means, temps, o);
+  ASSERT_EQ(fit.report.soaks.size(), 4u);
+  const ThermalCorrection& c = fit.model->correction();
+  ASSERT_TRUE(c.has_scale());
+  const Eigen::Vector3d ppm = d.gyro.scale_tempco_ppm_per_c;
+  const Eigen::Matrix3d k = c.K(c.tref_c);
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_GE(c.scale_coefficients.cols(), 2);
+    EXPECT_NEAR(1e6 * c.scale_coefficients(4 * i, 1) / k(i, i), ppm[i], 5.0) << i;  // the goal: within 50 ppm/C
+    EXPECT_NEAR(c.coefficients_dps(i, 1), d.gyro.bias_tempco_dps_per_c[i], 1e-4) << i;
+  }
+  // The zero-rate rests while the chamber ramps are left out, and said so.
+  ASSERT_FALSE(fit.report.warnings.empty());
+  EXPECT_NE(fit.report.warnings[0].find("moved more than 2 deg C"), std::string::npos);
+  // Compensation at a plateau's temperature: K(T)^-1 (raw - p(T)).
+  const Plateau& p = means.rows[means.rows.size() / 2];
+  const double t = temps[means.rows.size() / 2].mean_c;
+  const Eigen::Vector3d want = c.K(t).inverse() * (p.raw_dps - c.bias_dps(t));
+  EXPECT_LT((rate_at_temperature_dps(*fit.model, p.raw_dps, t) - want).norm(), 1e-12);
+  // A degree the soaks cannot determine is lowered.
+  o.degree = 5;
+  const ThermalFit capped = fit_thermal_soaks(means, temps, o);
+  EXPECT_EQ(capped.model->correction().degree(), 3);
+  // One soak: refused.
+  std::vector<PlateauTemperature> one(temps.size(), PlateauTemperature{25, 25, 25});
+  test::expect_error([&] { fit_thermal_soaks(means, one, o); }, {"one soak", "plan --temperatures"});
+  // The flight stacks take the bias curve and say what K(T) costs; C is refused.
+  ExportOptions e;
+  e.device_id = 1;
+  const ParameterFile px4 = export_parameters(*fit.model, FlightStack::px4, e, "");
+  bool said = false;
+  for (const std::string& line : px4.dropped) said |= line.find("K(T)") != std::string::npos;
+  EXPECT_TRUE(said);
+  test::expect_error([&] { export_c_header(*fit.model, ExportOptions{}); }, {"scale part", "not made"},
                      ErrorKind::usage);
 }
 
