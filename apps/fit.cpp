@@ -209,8 +209,11 @@ void add_thermal_flags(CLI::App* cmd, ThermalFlags& f) {
       ->group(group);
 }
 
-void fit_thermal_verb(const ThermalFlags& t, const std::string& degree, const std::string& log_path,
-                      const SegmentFlags& seg, const std::string& out) {
+void fit_thermal_verb(const ThermalFlags& t,
+                      const std::string& degree,
+                      const std::string& log_path,
+                      const SegmentFlags& seg,
+                      const std::string& out) {
   const LogSourceFlags& source = seg.source;
   const double lsb_per_dps = seg.lsb_per_dps;
   ThermalFitOptions o = t.options;

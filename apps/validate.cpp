@@ -5,8 +5,8 @@
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/evaluate/thermal_check.hpp"
 #include "gyrocal/evaluate/turns.hpp"
-#include "gyrocal/report/thermal_plot.hpp"
 #include "gyrocal/report/tables.hpp"
+#include "gyrocal/report/thermal_plot.hpp"
 
 #include "common.hpp"
 
@@ -32,8 +32,11 @@ LoadedModels load_models(const std::vector<std::string>& paths) {
   return models;
 }
 
-void validate_thermal(const std::string& model_path, const std::string& log_path, const LogReadOptions& read,
-                      const std::string& json, const std::string& plot) {
+void validate_thermal(const std::string& model_path,
+                      const std::string& log_path,
+                      const LogReadOptions& read,
+                      const std::string& json,
+                      const std::string& plot) {
   check_paths({model_path, log_path}, {json, plot});
   const auto model = load_model(model_path);
   if (model->thermal_correction() == nullptr)

@@ -1,8 +1,8 @@
 // Throughput of gyrocal's stages: simulation, log parsing and writing, segmentation, fitting,
 // compensation. Run with `make bench`; the README lists the numbers measured on the project's
 // 2-core machine.
-#include <benchmark/benchmark.h>
 #include <array>
+#include <benchmark/benchmark.h>
 #include <cmath>
 #include <filesystem>
 

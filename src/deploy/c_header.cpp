@@ -259,12 +259,14 @@ void thermal_holes(const ThermalModel& m, const ExportOptions& o, std::map<std::
   const std::string& p = o.prefix;
   holes["type"] = m.base() ? fmt::format("thermal (in front of a {})", m.base()->type()) : std::string("thermal");
   std::string& t = holes["thermal_contract"];
-  t += fmt::format(" *   temp_c: deg C, the gyro's temperature sensor; {}_compensate_t removes the bias at it (held\n", p);
+  t += fmt::format(" *   temp_c: deg C, the gyro's temperature sensor; {}_compensate_t removes the bias at it (held\n",
+                   p);
   t += fmt::format(" *   to {:g}..{:g} C) before {}_compensate", c.tmin_c, c.tmax_c, p);
-  t += c.lag_s > 0 ? fmt::format(
-                         ";\n *   the model takes the temperature through a {:.4g} s lag: pass {}_thermal_lag_update's\n",
-                         c.lag_s, p)
-                   : std::string("\n");
+  t += c.lag_s > 0
+           ? fmt::format(
+                 ";\n *   the model takes the temperature through a {:.4g} s lag: pass {}_thermal_lag_update's\n",
+                 c.lag_s, p)
+           : std::string("\n");
   std::string& fit = holes["fit"];
   fit += fmt::format(" *   thermal: degree {} about {:g} C over {:g} to {:g} C{}\n", c.degree(), c.tref_c, c.tmin_c,
                      c.tmax_c, c.lag_s > 0 ? fmt::format(", lag {:.4g} s", c.lag_s) : "");
@@ -274,9 +276,10 @@ void thermal_holes(const ThermalModel& m, const ExportOptions& o, std::map<std::
            vec3(JsonObject(m.fit_record, "").vector3("residual_drift_peak_to_peak_dps"), "{:.4f}") + "\n";
   std::string costs;
   for (const ChipCost& k : chip_costs(ThermalModel::kType, o.numeric))
-    costs += fmt::format(" *   {} with the thermal part (compensate_t): {} bytes of code, {} of data, {} of stack at most, "
-                         "{} instructions per sample\n",
-                         k.chip, k.code_bytes, k.data_bytes, k.stack_bytes, k.instructions_per_sample);
+    costs += fmt::format(
+        " *   {} with the thermal part (compensate_t): {} bytes of code, {} of data, {} of stack at most, "
+        "{} instructions per sample\n",
+        k.chip, k.code_bytes, k.data_bytes, k.stack_bytes, k.instructions_per_sample);
   holes["cost"] += costs;
 }
 

@@ -21,14 +21,16 @@ namespace {
 // The thermal part: its offset at each row's temperature removed from gx, gy, gz in place.
 void remove_thermal(const ThermalCorrection& c, RateLog& block, ThermalState& state) {
   if (!block.has("temp"))
-    throw Error(fmt::format("{}: the model has a thermal part, which needs the gyro's temperature: the log has no temp "
-                            "column (deg C)",
-                            block.source));
+    throw Error(
+        fmt::format("{}: the model has a thermal part, which needs the gyro's temperature: the log has no temp "
+                    "column (deg C)",
+                    block.source));
   double* g[3] = {block.column("gx").data(), block.column("gy").data(), block.column("gz").data()};
   const std::vector<double>& temp = block.column("temp");
   for (std::size_t r = 0; r < block.rows(); ++r)
     if (!std::isfinite(temp[r]))
-      throw_at(block.source, block.line_of(r), fmt::format("temp is {}: the thermal model needs a temperature", temp[r]));
+      throw_at(block.source, block.line_of(r),
+               fmt::format("temp is {}: the thermal model needs a temperature", temp[r]));
   remove_thermal_offset(c, block.has("t") ? block.t_s().data() : nullptr, temp.data(), g, block.rows(), state);
 }
 

@@ -17,14 +17,16 @@ class LinearModel;
 struct ThermalCorrection;
 // A thermal model's curve as the stack's parameters, appended to f.parameters, with what the
 // stack cannot hold added to f.dropped (thermal_params.cpp).
-void thermal_parameters(const ThermalCorrection& tc, FlightStack stack, const ExportOptions& options,
-                        ParameterFile& f);
+void thermal_parameters(const ThermalCorrection& tc, FlightStack stack, const ExportOptions& options, ParameterFile& f);
 
 // The thermal part of a C header (thermal_part.cpp): upper is the prefix in capitals. Refuses q31
 // (a usage Error) and a form that misses its tolerance on the thermal golden vectors.
 class Compensator;
-std::string thermal_part_text(const ThermalCorrection& tc, const Model& base, const Compensator& form,
-                              const ExportOptions& o, const std::string& upper);
+std::string thermal_part_text(const ThermalCorrection& tc,
+                              const Model& base,
+                              const Compensator& form,
+                              const ExportOptions& o,
+                              const std::string& upper);
 
 // A raw output drawn uniformly from the range.
 Eigen::Vector3d uniform_in(const ExportRange& range, Rng& rng);

@@ -76,7 +76,9 @@ StackParameter integer(const std::string& name, long long value) {
 
 }  // namespace
 
-void thermal_parameters(const ThermalCorrection& tc, FlightStack stack, const ExportOptions& options,
+void thermal_parameters(const ThermalCorrection& tc,
+                        FlightStack stack,
+                        const ExportOptions& options,
                         ParameterFile& f) {
   const char* xyz[] = {"X", "Y", "Z"};
   const double rad = kPi / 180.0;
@@ -86,8 +88,8 @@ void thermal_parameters(const ThermalCorrection& tc, FlightStack stack, const Ex
     double worst = 0, at = tc.tmin_c;
     for (int k = 0; k <= 64; ++k) {
       const double t = tc.tmin_c + (tc.tmax_c - tc.tmin_c) * k / 64.0;
-      const double e = Eigen::JacobiSVD<Eigen::Matrix3d>(tc.K(t).inverse() - Eigen::Matrix3d::Identity())
-                           .singularValues()[0];
+      const double e =
+          Eigen::JacobiSVD<Eigen::Matrix3d>(tc.K(t).inverse() - Eigen::Matrix3d::Identity()).singularValues()[0];
       if (e > worst) worst = e, at = t;
     }
     f.dropped.push_back(fmt::format(
@@ -99,8 +101,8 @@ void thermal_parameters(const ThermalCorrection& tc, FlightStack stack, const Ex
   if (tc.lag_s > 0) {
     const double cost = max_slope(tc) * tc.lag_s / 60.0;
     f.dropped.push_back(fmt::format(
-        "the temperature's {:.4g} s lag (hysteresis): at a ramp of 1 deg C/min it is worth up to {:.4g} deg/s", tc.lag_s,
-        cost));
+        "the temperature's {:.4g} s lag (hysteresis): at a ramp of 1 deg C/min it is worth up to {:.4g} deg/s",
+        tc.lag_s, cost));
     f.dropped_max_dps = std::max(f.dropped_max_dps, cost);
   }
   if (stack == FlightStack::px4) {
@@ -111,8 +113,9 @@ void thermal_parameters(const ThermalCorrection& tc, FlightStack stack, const Ex
     const Cubic q = cubic_about(tc, tc.tref_c);
     f.dropped_max_dps = std::max(f.dropped_max_dps, q.error_dps);
     if (q.error_dps > 0)
-      f.dropped.push_back(fmt::format("the degree-{} curve, held as a cubic: up to {:.4g} deg/s off over {:g} to {:g} C",
-                                      tc.degree(), q.error_dps, tc.tmin_c, tc.tmax_c));
+      f.dropped.push_back(
+          fmt::format("the degree-{} curve, held as a cubic: up to {:.4g} deg/s off over {:g} to {:g} C", tc.degree(),
+                      q.error_dps, tc.tmin_c, tc.tmax_c));
     f.dropped.push_back(fmt::format(
         "per-sample evaluation: PX4 moves its thermal offset when the temperature has moved more than 1 deg C, up to "
         "{:.4g} deg/s behind the curve",
@@ -139,8 +142,8 @@ void thermal_parameters(const ThermalCorrection& tc, FlightStack stack, const Ex
         "model's is {:g} deg C ({:g} to {:g})",
         tmid, tc.tmin_c, tc.tmax_c));
   if (tc.tmin_c < -70 || tc.tmax_c > 80)
-    f.dropped.push_back(fmt::format(
-        "TMIN {:g} and TMAX {:g} deg C: ArduPilot documents -70 to 80 deg C for them", tc.tmin_c, tc.tmax_c));
+    f.dropped.push_back(fmt::format("TMIN {:g} and TMAX {:g} deg C: ArduPilot documents -70 to 80 deg C for them",
+                                    tc.tmin_c, tc.tmax_c));
   const Cubic q = cubic_about(tc, tmid);
   f.dropped_max_dps = std::max(f.dropped_max_dps, q.error_dps);
   if (q.error_dps > 0)

@@ -43,8 +43,8 @@ template <class R>
 R lag_as_header(double lag_s) {
   R x = lag_s > 0 ? static_cast<R>(kLagDtS) / static_cast<R>(lag_s) : static_cast<R>(1e30);
   const auto series = [](R v) {  // 1 - e^-v, less its last term's error
-    return v * (1 - v * (static_cast<R>(0.5) -
-                         v * (static_cast<R>(1.0 / 6) - v * (static_cast<R>(1.0 / 24) - v * static_cast<R>(1.0 / 120)))));
+    return v * (1 - v * (static_cast<R>(0.5) - v * (static_cast<R>(1.0 / 6) -
+                                                    v * (static_cast<R>(1.0 / 24) - v * static_cast<R>(1.0 / 120)))));
   };
   R step = 0;
   if (x > static_cast<R>(1e6)) {
@@ -83,8 +83,11 @@ std::string real_text(double v) {
 }
 
 template <class R>
-std::string part_text(const ThermalCorrection& tc, const Model& base, const Compensator& form,
-                      const ExportOptions& o, const std::string& P) {
+std::string part_text(const ThermalCorrection& tc,
+                      const Model& base,
+                      const Compensator& form,
+                      const ExportOptions& o,
+                      const std::string& P) {
   const std::string& p = o.prefix;
   const int d = tc.degree();
   std::string s = "/* ---- the thermal part: the bias against temperature (gyrocal fit --thermal) ---- */\n\n";
@@ -114,8 +117,8 @@ std::string part_text(const ThermalCorrection& tc, const Model& base, const Comp
     const Eigen::Vector3d stored(static_cast<double>(raw_r[0]), static_cast<double>(raw_r[1]),
                                  static_cast<double>(raw_r[2]));
     // The temperature as the header stores it, and the library's rate there.
-    const auto temp = static_cast<double>(
-        static_cast<R>(tc.tmin_c - 5 + (tc.tmax_c - tc.tmin_c + 10) * k / (kThermalVectors - 1.0)));
+    const auto temp =
+        static_cast<double>(static_cast<R>(tc.tmin_c - 5 + (tc.tmax_c - tc.tmin_c + 10) * k / (kThermalVectors - 1.0)));
     const Reference ref = reference(base, stored - tc.offset_dps(temp));
     // What the header computes: its offset in its own type, then the form.
     R off[3];
@@ -125,8 +128,8 @@ std::string part_text(const ThermalCorrection& tc, const Model& base, const Comp
     const unsigned flags = form.evaluate(in, out);
     for (int i = 0; i < 3; ++i) {
       const double g = static_cast<double>(static_cast<R>(ref.rate[i]));
-      const double limit = o.numeric == Numeric::f64 ? kF64ToleranceDps
-                                                     : kF32ToleranceDps + kF32RelativeTolerance * std::abs(g);
+      const double limit =
+          o.numeric == Numeric::f64 ? kF64ToleranceDps : kF32ToleranceDps + kF32RelativeTolerance * std::abs(g);
       if (!(std::abs(out[i] - g) <= limit)) ++misses;
     }
     if (flags != ref.flags) ++misses;
@@ -140,10 +143,11 @@ std::string part_text(const ThermalCorrection& tc, const Model& base, const Comp
   const double lag_tolerance = o.numeric == Numeric::f64 ? 1e-9 : 1e-4;
   if (!(std::abs(static_cast<double>(lag_as_header<R>(tc.lag_s)) - lag_ref) <= lag_tolerance)) ++misses;
   if (misses > 0)
-    throw Error(fmt::format("the {} form of this thermal model misses its tolerance on {} of its {} thermal golden "
-                            "values: nothing written{}",
-                            to_string(o.numeric), misses, 3 * kThermalVectors + 1,
-                            o.numeric == Numeric::f32 ? " (use --numeric f64)" : ""));
+    throw Error(
+        fmt::format("the {} form of this thermal model misses its tolerance on {} of its {} thermal golden "
+                    "values: nothing written{}",
+                    to_string(o.numeric), misses, 3 * kThermalVectors + 1,
+                    o.numeric == Numeric::f32 ? " (use --numeric f64)" : ""));
   s += fmt::format("\nstatic const {} {}_thermal_golden_raw_dps[{}][3] = {{\n{}}};\n", c_type<R>(), p, kThermalVectors,
                    raw_list);
   s += fmt::format("static const {} {}_thermal_golden_temp_c[{}] = {{{}}};\n", c_type<R>(), p, kThermalVectors,
@@ -164,8 +168,11 @@ std::string part_text(const ThermalCorrection& tc, const Model& base, const Comp
 
 }  // namespace
 
-std::string thermal_part_text(const ThermalCorrection& tc, const Model& base, const Compensator& form,
-                              const ExportOptions& o, const std::string& upper) {
+std::string thermal_part_text(const ThermalCorrection& tc,
+                              const Model& base,
+                              const Compensator& form,
+                              const ExportOptions& o,
+                              const std::string& upper) {
   if (o.numeric == Numeric::q31)
     throw_usage(
         "export --numeric q31 of a thermal model is not made: the offset would be taken from whole counts; use "

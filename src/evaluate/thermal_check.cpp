@@ -35,8 +35,8 @@ std::string thermal_check_table(const ThermalCheck& c) {
                    "reduction", "raw RMS", "comp. RMS");
   for (int i = 0; i < 3; ++i) {
     const double r = c.raw.peak_to_peak_dps[i], p = c.compensated.peak_to_peak_dps[i];
-    s += fmt::format("{:>4}  {:>16.5f}  {:>16.5f}  {:>9.1f}x  {:>12.5f}  {:>12.5f}\n", "xyz"[i], r, p, p > 0 ? r / p : 0,
-                     c.raw.rms_dps[i], c.compensated.rms_dps[i]);
+    s += fmt::format("{:>4}  {:>16.5f}  {:>16.5f}  {:>9.1f}x  {:>12.5f}  {:>12.5f}\n", "xyz"[i], r, p,
+                     p > 0 ? r / p : 0, c.raw.rms_dps[i], c.compensated.rms_dps[i]);
   }
   return s;
 }

@@ -13,8 +13,8 @@
 namespace gyrocal {
 
 std::vector<ValidationRow> validate(const PlateauTable& plateaus,
-                                   const std::vector<NamedModel>& models,
-                                   const std::vector<double>* temps_c) {
+                                    const std::vector<NamedModel>& models,
+                                    const std::vector<double>* temps_c) {
   std::vector<ValidationRow> rows;
   for (const NamedModel& m : models)
     if (m.model->thermal_correction() != nullptr && temps_c == nullptr)

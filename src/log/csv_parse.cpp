@@ -191,8 +191,11 @@ void parse_lines(const char* p,
 namespace {
 
 // Where t, gx, gy, gz (and ax, ay, az, temp) are among the names; a missing one refused.
-Layout make_layout(std::vector<std::string>& names, const std::string& source, std::size_t line,
-                   const LogReadOptions& options, std::string_view shown) {
+Layout make_layout(std::vector<std::string>& names,
+                   const std::string& source,
+                   std::size_t line,
+                   const LogReadOptions& options,
+                   std::string_view shown) {
   Layout layout;
   layout.ncols = names.size();
   for (std::size_t i = 0; i < names.size(); ++i) {

@@ -21,7 +21,7 @@ struct Layout {
   std::array<int, 3> accel = {-1, -1, -1};  // ax, ay, az when present
   int temp = -1;
   bool time_from_rate = false;  // no t column: t is appended after the parsed ones, from the row
-  std::string header_text;                  // for "expected N fields (t,gx,...)"
+  std::string header_text;      // for "expected N fields (t,gx,...)"
   std::vector<std::string> names;
 };
 

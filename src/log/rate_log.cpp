@@ -55,8 +55,8 @@ void LogReadOptions::validate() const {
   if (!(end_s > start_s))
     throw_usage(fmt::format("--end-s: expected more seconds than --start-s ({:g}), not {:g}", start_s, end_s));
   if (!(rate_hz >= 0 && rate_hz <= 1e6))
-    throw_usage(fmt::format("--rate-hz: expected the log's sample rate, more than 0 and at most 1e6 Hz, not {:g}",
-                            rate_hz));
+    throw_usage(
+        fmt::format("--rate-hz: expected the log's sample rate, more than 0 and at most 1e6 Hz, not {:g}", rate_hz));
   if (!(gyro_dps_per_unit >= 0 && std::isfinite(gyro_dps_per_unit)))
     throw_usage("the gyro's unit must scale by a finite number > 0 deg/s per unit");
   if (gyro_dps_per_unit != 0 && gyro_lsb_per_dps != 0)

@@ -69,13 +69,20 @@ void subtract_poly(const double (&coef)[3][8], const double* x, double* const g[
 
 void subtract_poly_any(const double (&coef)[3][8], int cols, const double* x, double* const g[3], std::size_t n) {
   switch (cols) {
-    case 1: return subtract_poly<1>(coef, x, g, n);
-    case 2: return subtract_poly<2>(coef, x, g, n);
-    case 3: return subtract_poly<3>(coef, x, g, n);
-    case 4: return subtract_poly<4>(coef, x, g, n);
-    case 5: return subtract_poly<5>(coef, x, g, n);
-    case 6: return subtract_poly<6>(coef, x, g, n);
-    default: return subtract_poly<7>(coef, x, g, n);
+    case 1:
+      return subtract_poly<1>(coef, x, g, n);
+    case 2:
+      return subtract_poly<2>(coef, x, g, n);
+    case 3:
+      return subtract_poly<3>(coef, x, g, n);
+    case 4:
+      return subtract_poly<4>(coef, x, g, n);
+    case 5:
+      return subtract_poly<5>(coef, x, g, n);
+    case 6:
+      return subtract_poly<6>(coef, x, g, n);
+    default:
+      return subtract_poly<7>(coef, x, g, n);
   }
 }
 
@@ -149,7 +156,10 @@ Eigen::Vector3d ThermalModel::rate_dps(const Eigen::Vector3d& raw_dps) const {
   return base_ ? base_->rate_dps(raw_dps) : raw_dps;
 }
 
-void ThermalModel::rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned threads) const {
+void ThermalModel::rate_dps_batch(const double* const in[3],
+                                  double* const out[3],
+                                  std::size_t n,
+                                  unsigned threads) const {
   if (base_) return base_->rate_dps_batch(in, out, n, threads);
   for (int i = 0; i < 3; ++i) std::copy(in[i], in[i] + n, out[i]);
 }
@@ -167,8 +177,7 @@ void ThermalModel::rate_dps_batch_flagged(
 
 std::size_t ThermalModel::parameter_count() const {
   return static_cast<std::size_t>(3 * c_.coefficients_dps.cols() + c_.scale_coefficients.size()) +
-         (c_.lag_s > 0 ? 1 : 0) +
-         (base_ ? base_->parameter_count() : 0);
+         (c_.lag_s > 0 ? 1 : 0) + (base_ ? base_->parameter_count() : 0);
 }
 
 Json ThermalModel::to_json() const {
@@ -190,22 +199,25 @@ Json ThermalModel::to_json() const {
 }
 
 std::string ThermalModel::summary() const {
-  std::string out = fmt::format(
-      "thermal bias, degree {}, about {:g} deg C, for {:g} to {:g} deg C{}\n", c_.degree(), c_.tref_c, c_.tmin_c,
-      c_.tmax_c, c_.lag_s > 0 ? fmt::format(", the temperature through a {:.4g} s lag", c_.lag_s) : "");
+  std::string out = fmt::format("thermal bias, degree {}, about {:g} deg C, for {:g} to {:g} deg C{}\n", c_.degree(),
+                                c_.tref_c, c_.tmin_c, c_.tmax_c,
+                                c_.lag_s > 0 ? fmt::format(", the temperature through a {:.4g} s lag", c_.lag_s) : "");
   const char* axes = "xyz";
   for (int i = 0; i < 3; ++i) {
     out += fmt::format("  {}:", axes[i]);
     for (Eigen::Index k = 0; k < c_.coefficients_dps.cols(); ++k)
-      out += fmt::format(" {:+.6g} (+-{:.2g}) deg/s/C^{}", c_.coefficients_dps(i, k), c_.standard_errors_dps(i, k), k);
+      out += c_.standard_errors_dps(i, k) > 0 ? fmt::format(" {:+.6g} (+-{:.2g}) deg/s/C^{}", c_.coefficients_dps(i, k),
+                                                            c_.standard_errors_dps(i, k), k)
+                                              : fmt::format(" {:+.6g} deg/s/C^{}", c_.coefficients_dps(i, k), k);
     out += "\n";
   }
   if (c_.has_scale()) {
     const Eigen::Matrix3d k = c_.K(c_.tref_c);
-    out += fmt::format("  scale part: K at {:g} deg C diagonal {:.6f} {:.6f} {:.6f}; per deg C (ppm):", c_.tref_c, k(0, 0),
-                       k(1, 1), k(2, 2));
+    out += fmt::format("  scale part: K at {:g} deg C diagonal {:.6f} {:.6f} {:.6f}; per deg C (ppm):", c_.tref_c,
+                       k(0, 0), k(1, 1), k(2, 2));
     for (int i = 0; i < 3; ++i)
-      out += fmt::format(" {:+.1f}", c_.scale_coefficients.cols() > 1 ? 1e6 * c_.scale_coefficients(4 * i, 1) / k(i, i) : 0.0);
+      out += fmt::format(" {:+.1f}",
+                         c_.scale_coefficients.cols() > 1 ? 1e6 * c_.scale_coefficients(4 * i, 1) / k(i, i) : 0.0);
     out += "\n";
   }
   if (base_) out += "in front of a " + base_->type() + " model:\n" + base_->summary();
@@ -279,8 +291,9 @@ Eigen::Vector3d zero_rate_raw_dps(const Model& model) {
     if (step.norm() < 1e-12) return x;
   }
   if (model.rate_dps(x).norm() < 1e-9) return x;
-  throw Error("the base model has no raw output it maps to zero rate that Newton's method finds: it cannot carry a "
-              "thermal part");
+  throw Error(
+      "the base model has no raw output it maps to zero rate that Newton's method finds: it cannot carry a "
+      "thermal part");
 }
 
 }  // namespace gyrocal

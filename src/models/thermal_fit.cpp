@@ -106,8 +106,8 @@ struct Bin {
 };
 
 struct Binned {
-  std::vector<Bin> bins;           // occupied only, by temperature
-  std::vector<std::size_t> of;     // bin of each mean
+  std::vector<Bin> bins;        // occupied only, by temperature
+  std::vector<std::size_t> of;  // bin of each mean
 };
 
 Binned make_bins(const ThermalSeries& s, const std::vector<double>& temps, double bin_c, double tref, double half) {
@@ -164,8 +164,8 @@ struct PolyFit {
 
 // Least squares of the bins' means (those with use[j]) on powers of (T - tref) / half, half the
 // range, for conditioning; coefficients scaled back to deg C.
-PolyFit fit_poly(const std::vector<Bin>& bins, const std::vector<bool>& use, int degree, double half,
-                 bool equal_weights) {
+PolyFit fit_poly(
+    const std::vector<Bin>& bins, const std::vector<bool>& use, int degree, double half, bool equal_weights) {
   std::vector<std::size_t> rows;
   for (std::size_t j = 0; j < bins.size(); ++j)
     if (use[j]) rows.push_back(j);
@@ -205,8 +205,13 @@ double eval_axis(const Eigen::MatrixXd& c, int axis, double x) {
 
 // Held-out RMS error (deg/s, all axes) over the means: the bins fall in 4 x folds bands of equal
 // temperature width, band j left out with fold j mod folds; each bin counts alike.
-double heldout_rms(const ThermalSeries& s, const std::vector<double>& temps, const Binned& b, int degree,
-                   const ThermalFitOptions& o, double tref, double half) {
+double heldout_rms(const ThermalSeries& s,
+                   const std::vector<double>& temps,
+                   const Binned& b,
+                   int degree,
+                   const ThermalFitOptions& o,
+                   double tref,
+                   double half) {
   const double lo = b.bins.front().temp_c, hi = b.bins.back().temp_c;
   const int bands = 4 * o.folds;
   std::vector<int> fold(b.bins.size());
@@ -377,9 +382,10 @@ ThermalFit fit_thermal(const ThermalSeries& s, const ThermalFitOptions& o, std::
   auto warn = [&](std::string w) { rep.warnings.push_back(std::move(w)); };
   int degree = o.degree < 0 ? std::min(3, allowed) : o.degree;
   if (o.degree > allowed) {
-    warn(fmt::format("the log covers {} distinct temperatures (by 2 deg C), which determine a polynomial of degree "
-                     "{} at most: fitted at degree {} instead of {}",
-                     rep.distinct_temperatures, allowed, allowed, o.degree));
+    warn(
+        fmt::format("the log covers {} distinct temperatures (by 2 deg C), which determine a polynomial of degree "
+                    "{} at most: fitted at degree {} instead of {}",
+                    rep.distinct_temperatures, allowed, allowed, o.degree));
     degree = allowed;
   }
   if (o.hysteresis != Hysteresis::off && allowed >= 1) {
@@ -411,8 +417,9 @@ ThermalFit fit_thermal(const ThermalSeries& s, const ThermalFitOptions& o, std::
   const PolyFit fit = fit_poly(c.binned.bins, std::vector<bool>(c.binned.bins.size(), true), degree, c.half,
                                o.equal_temperature_weights);
   if (!fit.ok)
-    throw_at(s.source, 0, fmt::format("the thermal fit of degree {} is not determined by the log's {} temperature bins",
-                                      degree, c.binned.bins.size()));
+    throw_at(s.source, 0,
+             fmt::format("the thermal fit of degree {} is not determined by the log's {} temperature bins", degree,
+                         c.binned.bins.size()));
   ThermalCorrection corr;
   corr.tref_c = c.tref;
   // The range is the temperatures the samples saw (a lag keeps within them).
@@ -522,8 +529,12 @@ double eval_row(const Eigen::MatrixXd& c, Eigen::Index row, double x) {
 
 // The RMS rate error (deg/s, all axes) of each soak's plateaus compensated by the polynomials of
 // degree d fitted to the other soaks.
-double soak_heldout(const PlateauTable& means, const std::vector<double>& temps, const std::vector<int>& soak_of,
-                    const std::vector<Soak>& soaks, int d, double tref) {
+double soak_heldout(const PlateauTable& means,
+                    const std::vector<double>& temps,
+                    const std::vector<int>& soak_of,
+                    const std::vector<Soak>& soaks,
+                    int d,
+                    double tref) {
   double sum = 0;
   std::size_t n = 0;
   for (std::size_t s = 0; s < soaks.size(); ++s) {
@@ -547,7 +558,8 @@ double soak_heldout(const PlateauTable& means, const std::vector<double>& temps,
 
 }  // namespace
 
-std::vector<PlateauTemperature> plateau_temperatures(const std::string& path, const LogReadOptions& options,
+std::vector<PlateauTemperature> plateau_temperatures(const std::string& path,
+                                                     const LogReadOptions& options,
                                                      const PlateauTable& means) {
   std::vector<double> sum(means.rows.size(), 0), count(means.rows.size(), 0);
   std::vector<PlateauTemperature> out(means.rows.size(), {0, INFINITY, -INFINITY});
@@ -577,7 +589,8 @@ std::vector<PlateauTemperature> plateau_temperatures(const std::string& path, co
   return out;
 }
 
-ThermalFit fit_thermal_soaks(const PlateauTable& all, const std::vector<PlateauTemperature>& spans,
+ThermalFit fit_thermal_soaks(const PlateauTable& all,
+                             const std::vector<PlateauTemperature>& spans,
                              const ThermalFitOptions& o) {
   o.validate();
   if (spans.size() != all.rows.size()) throw Error("internal: a temperature for every plateau is needed");
@@ -589,9 +602,10 @@ ThermalFit fit_thermal_soaks(const PlateauTable& all, const std::vector<PlateauT
   for (std::size_t k = 0; k < all.rows.size(); ++k)
     if (spans[k].max_c - spans[k].min_c <= 2.0) means.rows.push_back(all.rows[k]), temps.push_back(spans[k].mean_c);
   if (means.rows.size() < all.rows.size())
-    rep.warnings.push_back(fmt::format("{} of {} plateaus left out: their temperature moved more than 2 deg C (the "
-                                       "rests while the chamber ramps)",
-                                       all.rows.size() - means.rows.size(), all.rows.size()));
+    rep.warnings.push_back(
+        fmt::format("{} of {} plateaus left out: their temperature moved more than 2 deg C (the "
+                    "rests while the chamber ramps)",
+                    all.rows.size() - means.rows.size(), all.rows.size()));
   if (means.rows.empty()) throw_at(all.label(), 0, "no plateau held one temperature: no soak to fit");
   // The soaks: plateaus sorted by temperature, a new soak at a gap of 3 deg C or more.
   std::vector<std::size_t> order(temps.size());
@@ -632,7 +646,10 @@ ThermalFit fit_thermal_soaks(const PlateauTable& all, const std::vector<PlateauT
   rep.span_c = temps[order.back()] - temps[order.front()];
   const double tref = 0.5 * (rep.soaks.front().temp_c + rep.soaks.back().temp_c);
   int degree = o.degree;
-  if (degree < 0) {
+  if (degree < 0 && n == 2) {
+    degree = 1;
+    rep.warnings.push_back("two soaks: a line through them, which no held-out soak can check (three or more can)");
+  } else if (degree < 0) {
     // Each soak predicted from the others: the lowest degree within 5 % of the least error.
     double best = INFINITY;
     for (int d = 0; d <= std::min(3, n - 2); ++d) {
@@ -646,8 +663,9 @@ ThermalFit fit_thermal_soaks(const PlateauTable& all, const std::vector<PlateauT
         break;
       }
   } else if (degree > n - 1) {
-    rep.warnings.push_back(fmt::format(
-        "{} soaks determine a polynomial of degree {} at most: fitted at degree {} instead of {}", n, n - 1, n - 1, degree));
+    rep.warnings.push_back(
+        fmt::format("{} soaks determine a polynomial of degree {} at most: fitted at degree {} instead of {}", n, n - 1,
+                    n - 1, degree));
     degree = n - 1;
   }
   rep.degree = degree;
@@ -663,7 +681,8 @@ ThermalFit fit_thermal_soaks(const PlateauTable& all, const std::vector<PlateauT
   auto model = std::make_unique<ThermalModel>(std::move(corr), nullptr);
   Json soaks = Json::array();
   for (const Soak& s : rep.soaks)
-    soaks.push_back({{"temp_c", s.temp_c}, {"plateaus", s.plateaus}, {"bias_dps", to_json(s.bias_dps)}, {"K", to_json(s.K)}});
+    soaks.push_back(
+        {{"temp_c", s.temp_c}, {"plateaus", s.plateaus}, {"bias_dps", to_json(s.bias_dps)}, {"K", to_json(s.K)}});
   model->fit_record = {{"soaks", soaks}, {"degree", degree}, {"span_c", rep.span_c}};
   if (rep.soak_heldout_rate_dps > 0) model->fit_record["soak_heldout_rate_rms_dps"] = rep.soak_heldout_rate_dps;
   if (!rep.degree_heldout_dps.empty()) {

@@ -74,8 +74,8 @@ std::vector<PlanPhase> plan_timeline(const RatePlan& plan) {
 double RatePlan::ambient_c(double t_s) const {
   if (t_s <= ambient.front().t_s) return ambient.front().temp_c;
   if (t_s >= ambient.back().t_s) return ambient.back().temp_c;
-  const auto it = std::upper_bound(ambient.begin(), ambient.end(), t_s,
-                                   [](double t, const AmbientPoint& p) { return t < p.t_s; });
+  const auto it =
+      std::upper_bound(ambient.begin(), ambient.end(), t_s, [](double t, const AmbientPoint& p) { return t < p.t_s; });
   const AmbientPoint& hi = *it;
   const AmbientPoint& lo = *(it - 1);
   return lo.temp_c + (hi.temp_c - lo.temp_c) * (t_s - lo.t_s) / (hi.t_s - lo.t_s);

@@ -12,8 +12,8 @@ namespace {
 
 void check_chamber_c(double c, const char* flag) {
   if (!(c >= kMinAmbientC && c <= kMaxAmbientC))
-    throw_usage(fmt::format("plan: {} must be a temperature from {:g} to {:g} deg C", flag, kMinAmbientC,
-                            kMaxAmbientC));
+    throw_usage(
+        fmt::format("plan: {} must be a temperature from {:g} to {:g} deg C", flag, kMinAmbientC, kMaxAmbientC));
 }
 
 void check_ramp(double ramp_c_per_min, double soak_min) {
@@ -64,14 +64,13 @@ RatePlan make_thermal_plan(const ThermalPlanOptions& o) {
     if (soak > 0) point(t, o.from_c);
   }
   if (!(t <= kMaxPlanSeconds))
-    throw_usage(fmt::format("plan --thermal: the session would last {:.4g} s; at most {:g} s (a year)", t,
-                            kMaxPlanSeconds));
+    throw_usage(
+        fmt::format("plan --thermal: the session would last {:.4g} s; at most {:g} s (a year)", t, kMaxPlanSeconds));
   plan.steps.push_back({Frame::outer, 0.0, t});
   return plan;
 }
 
-RatePlan with_soaks(const RatePlan& base, const std::vector<double>& temps_c, double ramp_c_per_min,
-                    double soak_min) {
+RatePlan with_soaks(const RatePlan& base, const std::vector<double>& temps_c, double ramp_c_per_min, double soak_min) {
   if (temps_c.empty()) throw_usage("plan: --temperatures lists no temperature");
   for (double c : temps_c) check_chamber_c(c, "every temperature of --temperatures");
   check_ramp(ramp_c_per_min, soak_min);

@@ -40,7 +40,8 @@ std::string curve_points(const ThermalModel& m) {
   const ThermalCorrection& c = m.correction();
   Eigen::Vector3d band = Eigen::Vector3d::Zero();
   if (m.fit_record.contains("residual_drift_rms_dps") && m.fit_record["residual_drift_rms_dps"].is_array())
-    for (int i = 0; i < 3; ++i) band[i] = 2.0 * m.fit_record["residual_drift_rms_dps"][static_cast<std::size_t>(i)].get<double>();
+    for (int i = 0; i < 3; ++i)
+      band[i] = 2.0 * m.fit_record["residual_drift_rms_dps"][static_cast<std::size_t>(i)].get<double>();
   std::string out;
   for (int k = 0; k <= 200; ++k) {
     const double t = c.tmin_c + (c.tmax_c - c.tmin_c) * k / 200.0;

@@ -50,7 +50,9 @@ std::vector<TestInput> test_inputs(const gyrocal::Model& model, const gyrocal::E
   return v;
 }
 
-int write_inputs(const gyrocal::Model& model, const std::vector<TestInput>& inputs, const gyrocal::ExportOptions& o,
+int write_inputs(const gyrocal::Model& model,
+                 const std::vector<TestInput>& inputs,
+                 const gyrocal::ExportOptions& o,
                  const char* path) {
   std::string s = fmt::format("#define TEST_INPUTS {}u\n", inputs.size());
   const char* type = o.numeric == Numeric::q31 ? "int16_t" : o.numeric == Numeric::f64 ? "double" : "float";

@@ -16,10 +16,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size < 1) return 0;
   LogReadOptions o;
   switch (data[0] % 4) {
-    case 0: o.columns = {"temp", "ax", "ay", "az", "gx", "gy", "gz"}, o.rate_hz = 100; break;
-    case 1: o.columns = {"gx", "gy", "gz", "temp"}, o.rate_hz = 1000, o.temp_lsb_per_c = 340, o.temp_offset_c = 36.53; break;
-    case 2: o.columns = {"t", "gx", "gy", "gz", "extra"}, o.gyro_lsb_per_dps = 131; break;
-    default: o.rate_hz = 50, o.gyro_dps_per_unit = 57.29577951308232; break;  // a header without t
+    case 0:
+      o.columns = {"temp", "ax", "ay", "az", "gx", "gy", "gz"}, o.rate_hz = 100;
+      break;
+    case 1:
+      o.columns = {"gx", "gy", "gz", "temp"}, o.rate_hz = 1000, o.temp_lsb_per_c = 340, o.temp_offset_c = 36.53;
+      break;
+    case 2:
+      o.columns = {"t", "gx", "gy", "gz", "extra"}, o.gyro_lsb_per_dps = 131;
+      break;
+    default:
+      o.rate_hz = 50, o.gyro_dps_per_unit = 57.29577951308232;
+      break;  // a header without t
   }
   o.threads = 1 + data[0] % 3;
   const std::string_view text = fuzz::text_of(data + 1, size - 1);

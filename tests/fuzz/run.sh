@@ -39,13 +39,16 @@ trap 'rm -rf "$tmp"' EXIT
   "$gyrocal" simulate --plan thermal-plan.json --device mpu6050 --sample-rate-hz 10 --out thermal.csv >/dev/null
   "$gyrocal" fit --thermal --log thermal.csv --out thermal.json >/dev/null
   "$gyrocal" fit --thermal --log thermal.csv --hysteresis off --degree 1 --base linear.json --out thermal-base.json >/dev/null
+  "$gyrocal" plan --series R5 --max-dps 10 --hold-s 20 --warmup-s 0 --temperatures 0,30 --ramp-c-per-min 10 --soak-min 30 --out soaks-plan.json >/dev/null
+  "$gyrocal" simulate --plan soaks-plan.json --device mpu6050 --sample-rate-hz 10 --out soaks.csv >/dev/null
+  "$gyrocal" fit --thermal --soaks --log soaks.csv --out thermal-soaks.json >/dev/null 2>&1
 )
 mkdir -p "$seeds/fuzz_log_csv" "$seeds/fuzz_means_csv" "$seeds/fuzz_plan_json" "$seeds/fuzz_model_json" \
   "$seeds/fuzz_device_json" "$seeds/fuzz_paper_tables" "$seeds/fuzz_export" "$seeds/fuzz_procedure_json" \
   "$seeds/fuzz_handheld_log" "$seeds/fuzz_thermal_model" "$seeds/fuzz_capture_csv"
-cp "$tmp"/thermal.json "$tmp"/thermal-base.json "$seeds/fuzz_thermal_model/"
+cp "$tmp"/thermal.json "$tmp"/thermal-base.json "$tmp"/thermal-soaks.json "$seeds/fuzz_thermal_model/"
 cp "$tmp"/thermal.json "$seeds/fuzz_model_json/"
-cp "$tmp"/thermal-plan.json "$seeds/fuzz_plan_json/"
+cp "$tmp"/thermal-plan.json "$tmp"/soaks-plan.json "$seeds/fuzz_plan_json/"
 head -c 6000 "$tmp/thermal.csv" | sed '$d' > "$seeds/fuzz_log_csv/thermal.csv"
 # Captures, each behind the byte that picks its layout (fuzz_capture_csv.cpp).
 printf '\000-3400,0,0,16384,131,-262,0\n-3060,0,0,16384,0,0,131\n# gap\n-3000,1,1,1,1,1,1\n' > "$seeds/fuzz_capture_csv/temp-first"

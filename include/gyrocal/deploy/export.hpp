@@ -147,7 +147,7 @@ struct ParameterFile {
   std::string text;
   std::vector<StackParameter> parameters;  // in the file's order
   Eigen::Vector3d offset_rad_s = Eigen::Vector3d::Zero();
-  bool accel = false;  // the model's accelerometer part, as offsets and scales
+  bool accel = false;    // the model's accelerometer part, as offsets and scales
   bool thermal = false;  // a thermal model's curve, as TC_G* (PX4) or INS_TCAL1_* (ArduPilot)
   Eigen::Vector3d accel_offset_mps2 = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_scale = Eigen::Vector3d::Ones();

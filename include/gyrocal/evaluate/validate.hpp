@@ -32,8 +32,8 @@ struct ValidationRow {
 // temps_c: each plateau's mean temperature, for models with a thermal part (which are refused
 // without it).
 std::vector<ValidationRow> validate(const PlateauTable& plateaus,
-                                   const std::vector<NamedModel>& models,
-                                   const std::vector<double>* temps_c = nullptr);
+                                    const std::vector<NamedModel>& models,
+                                    const std::vector<double>* temps_c = nullptr);
 
 // Flat array of records: model, axis, rate_dps, raw_dps[3], compensated_dps[3], abs_error_dps.
 Json validation_to_json(const std::vector<ValidationRow>& rows);

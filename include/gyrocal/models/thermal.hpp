@@ -25,7 +25,7 @@ namespace gyrocal {
 
 struct ThermalCorrection {
   double tref_c = 25, tmin_c = 25, tmax_c = 25;
-  double lag_s = 0;                                               // 0: the temp column as it is
+  double lag_s = 0;                                                // 0: the temp column as it is
   Eigen::MatrixXd coefficients_dps = Eigen::MatrixXd::Zero(3, 1);  // row per axis, column k: (T - tref)^k
   Eigen::MatrixXd standard_errors_dps = Eigen::MatrixXd::Zero(3, 1);
   Eigen::Vector3d zero_dps = Eigen::Vector3d::Zero();  // z: added back for a base model
@@ -83,11 +83,8 @@ class ThermalModel final : public Model {
   void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned threads) const override;
   bool reports_blind() const override { return base_ && base_->reports_blind(); }
   unsigned blind_axes(const Eigen::Vector3d& raw_dps) const override;
-  void rate_dps_batch_flagged(const double* const in[3],
-                              double* const out[3],
-                              unsigned* blind,
-                              std::size_t n,
-                              unsigned threads) const override;
+  void rate_dps_batch_flagged(
+      const double* const in[3], double* const out[3], unsigned* blind, std::size_t n, unsigned threads) const override;
   const AccelCorrection* accel_correction() const override { return base_ ? base_->accel_correction() : nullptr; }
   const ThermalCorrection* thermal_correction() const override { return &c_; }
   std::size_t parameter_count() const override;

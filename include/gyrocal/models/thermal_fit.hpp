@@ -21,16 +21,16 @@
 #include <vector>
 
 #include "gyrocal/log/log.hpp"
-#include "gyrocal/segment/plateau.hpp"
 #include "gyrocal/models/thermal.hpp"
+#include "gyrocal/segment/plateau.hpp"
 
 namespace gyrocal {
 
 struct ThermalSeries {
   std::string source;
-  std::vector<double> t_s, temp_c;            // of each mean
+  std::vector<double> t_s, temp_c;             // of each mean
   std::array<std::vector<double>, 3> raw_dps;  // gx, gy, gz means
-  std::vector<double> samples;                // samples in each mean
+  std::vector<double> samples;                 // samples in each mean
   std::size_t total_samples = 0;
   double min_temp_c = INFINITY, max_temp_c = -INFINITY;  // of the samples (a lag keeps within them)
   std::size_t size() const { return t_s.size(); }
@@ -47,8 +47,8 @@ Hysteresis parse_hysteresis(const std::string& name);  // off, lag, auto
 struct ThermalFitOptions {
   int degree = 3;  // -1: chosen by held-out error, from 0 to max_degree
   int max_degree = 5;
-  double bin_c = 1;         // temperature bin width
-  double min_span_c = 10;   // narrower logs are refused
+  double bin_c = 1;        // temperature bin width
+  double min_span_c = 10;  // narrower logs are refused
   Hysteresis hysteresis = Hysteresis::automatic;
   bool equal_temperature_weights = true;  // false: every mean alike, i.e. weighted by time (for comparison)
   int folds = 5;
@@ -73,13 +73,13 @@ struct ThermalFitReport {
   std::size_t samples = 0, means = 0, bins = 0, distinct_temperatures = 0;
   double span_c = 0;
   int degree = 0;
-  std::vector<std::string> warnings;          // also passed to the caller as they arise
-  std::vector<std::pair<int, double>> degree_heldout_dps;  // --degree auto: held-out RMS by degree
+  std::vector<std::string> warnings;                                   // also passed to the caller as they arise
+  std::vector<std::pair<int, double>> degree_heldout_dps;              // --degree auto: held-out RMS by degree
   double heldout_no_lag_dps = 0, heldout_lag_dps = 0, best_lag_s = 0;  // hysteresis (not off)
   bool lag_kept = false;
   bool hysteresis_tried = false;
-  DriftStats raw, compensated;  // on the session fitted (a static session)
-  std::vector<Soak> soaks;      // rate-table runs at several soaks
+  DriftStats raw, compensated;       // on the session fitted (a static session)
+  std::vector<Soak> soaks;           // rate-table runs at several soaks
   double soak_heldout_rate_dps = 0;  // RMS rate error of each soak's plateaus, predicted from the others
   Json to_json() const;
   std::string text() const;  // for a person
@@ -103,12 +103,14 @@ ThermalFit fit_thermal(const ThermalSeries& series, const ThermalFitOptions& opt
 struct PlateauTemperature {
   double mean_c = 0, min_c = 0, max_c = 0;
 };
-ThermalFit fit_thermal_soaks(const PlateauTable& means, const std::vector<PlateauTemperature>& temps,
+ThermalFit fit_thermal_soaks(const PlateauTable& means,
+                             const std::vector<PlateauTemperature>& temps,
                              const ThermalFitOptions& o);
 
 // The temp of each plateau's samples (from t_start_s to t_end_s), reading the log again; refused
 // for a log without temp or a plateau without a time span.
-std::vector<PlateauTemperature> plateau_temperatures(const std::string& path, const LogReadOptions& options,
+std::vector<PlateauTemperature> plateau_temperatures(const std::string& path,
+                                                     const LogReadOptions& options,
                                                      const PlateauTable& means);
 
 // The drift of raw (correction null) or compensated output over a series: base applied after the

@@ -61,7 +61,8 @@ struct RatePlan {
   std::string source;  // the file it was read from ("" for a plan made here), for messages
 
   double duration_s() const;
-  double ambient_c(double t_s) const;  // the chamber at log time t_s (ambient must not be empty)  // logged time: steps, ramps and rests, warm-up excluded (plan_timeline)
+  double ambient_c(double t_s) const;  // the chamber at log time t_s (ambient must not be empty)  // logged time:
+                                       // steps, ramps and rests, warm-up excluded (plan_timeline)
 };
 
 // How long each step holds and how the table moves between steps.

@@ -423,7 +423,6 @@ TEST(SampleClock, FindsGapsAndMeasuresJitterAgainstTheNominalRate) {
   EXPECT_NE(clock.describe().find("2 gaps"), std::string::npos) << clock.describe();
 }
 
-
 // A serial capture: the temperature first, no header, no time column, raw counts.
 TEST(Log, ACaptureWithoutHeaderOrTimeIsReadByItsColumnsAndRate) {
   LogReadOptions o;
@@ -452,7 +451,8 @@ TEST(Log, ACaptureWithoutHeaderOrTimeIsReadByItsColumnsAndRate) {
   RateLog block;
   std::size_t rows = 0, blocks = 0;
   while (reader.next(block)) {
-    for (std::size_t r = 0; r < block.rows(); ++r) EXPECT_DOUBLE_EQ(block.t_s()[r], static_cast<double>(rows + r) / 100);
+    for (std::size_t r = 0; r < block.rows(); ++r)
+      EXPECT_DOUBLE_EQ(block.t_s()[r], static_cast<double>(rows + r) / 100);
     rows += block.rows();
     ++blocks;
   }

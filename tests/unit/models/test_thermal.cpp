@@ -142,8 +142,7 @@ TEST(ThermalFit, RecoversTheLinearTempcoOfASimulatedRampWithinTwoPercent) {
   const RateLog log = simulate(make_thermal_plan(p), linear_device(0));
   const ThermalFit fit = fit_thermal(thermal_series(log), options(1), nullptr);
   const Eigen::Vector3d truth = load_device("mpu6050").gyro.bias_tempco_dps_per_c;
-  for (int i = 0; i < 3; ++i)
-    EXPECT_NEAR(fit.model->correction().coefficients_dps(i, 1) / truth[i], 1.0, 0.02) << i;
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(fit.model->correction().coefficients_dps(i, 1) / truth[i], 1.0, 0.02) << i;
 }
 
 TEST(ThermalFit, TheLagOfACycleIsFoundAndPaysOff) {
@@ -193,8 +192,8 @@ ThermalModel sample_model(double lag_s, std::unique_ptr<Model> base = nullptr) {
 }
 
 TEST(ThermalModel, ReadsBackWhatItWritesAndRefusesDamage) {
-  const ThermalModel m = sample_model(30, std::make_unique<LinearModel>(Eigen::Vector3d(0.4, -0.2, 0.1),
-                                                                        Eigen::Matrix3d::Identity() * 1.01));
+  const ThermalModel m = sample_model(
+      30, std::make_unique<LinearModel>(Eigen::Vector3d(0.4, -0.2, 0.1), Eigen::Matrix3d::Identity() * 1.01));
   const Json doc = m.to_json();
   const auto back = model_from_json(doc, "t.json");
   ASSERT_NE(back->thermal_correction(), nullptr);
@@ -371,7 +370,6 @@ TEST(ThermalCheck, ADifferentSessionShowsTheDriftBeforeAndAfter) {
   test::expect_error([&] { check_thermal(synthetic(ramp(0, 40, 100), bias), plain); }, {"no thermal part"},
                      ErrorKind::usage);
 }
-
 
 TEST(ThermalSoaks, RecoverTheScaleTempcoFromFourSoaks) {
   DeviceProfile d = linear_device(0);

@@ -40,7 +40,9 @@ TEST(ThermalPlan, ACycleSoaksRampsAndComesBack) {
 }
 
 TEST(ThermalPlan, RefusesWhatNoChamberDoes) {
-  const auto refused = [](ThermalPlanOptions o, const char* flag) { test::expect_error([&] { make_thermal_plan(o); }, {flag}, ErrorKind::usage); };
+  const auto refused = [](ThermalPlanOptions o, const char* flag) {
+    test::expect_error([&] { make_thermal_plan(o); }, {flag}, ErrorKind::usage);
+  };
   ThermalPlanOptions o;
   o.to_c = o.from_c + 0.5;
   refused(o, "at least 1 deg C apart");
@@ -72,7 +74,7 @@ TEST(ThermalPlan, SoaksComeBeforeEachRunOfTheRatePlan) {
   const RatePlan base = make_series_plan(s);
   const RatePlan p = with_soaks(base, {0, 20, 40}, 2, 20);
   ASSERT_EQ(p.steps.size(), 3 * (base.steps.size() + 1));
-  EXPECT_EQ(p.steps[0].hold_s, 1200);                   // the first soak: the board is there already
+  EXPECT_EQ(p.steps[0].hold_s, 1200);                      // the first soak: the board is there already
   EXPECT_EQ(p.steps[base.steps.size() + 1].hold_s, 1800);  // 10 min of ramp, then the soak
   const std::vector<PlanPhase> phases = plan_timeline(p);
   for (std::size_t k = 0; k < 3; ++k) {
