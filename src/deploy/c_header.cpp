@@ -343,7 +343,7 @@ CHeader export_c_header(const Model& whole, const ExportOptions& o) {
   holes["vectors"] = std::to_string(goldens.n);
   holes["golden"] = golden_text(o, goldens);
   holes["thermal_contract"] = "";
-  holes["thermal_part"] = thermal != nullptr ? thermal_part_text(*tc, model, *form, o, P) : std::string();
+  holes["thermal_part"] = thermal != nullptr ? thermal_part_text(*tc, model, *form, golden, o, P) : std::string();
   if (thermal != nullptr) thermal_holes(*thermal, o, holes);
   holes["self_test"] = c_part(q ? "self-test-fixed" : "self-test-real", names) +
                        (has_accel ? c_part("self-test-with-accel", names) : std::string()) +

@@ -14,17 +14,23 @@ namespace gyrocal {
 
 class LinearModel;
 
+// A value as a parameter file holds it: the float the stack keeps, in the shortest text that
+// reads back to it. A value the float cannot hold is refused (flight_params.cpp).
+StackParameter float_parameter(const std::string& name, double value, const char* unit);
+
 struct ThermalCorrection;
 // A thermal model's curve as the stack's parameters, appended to f.parameters, with what the
 // stack cannot hold added to f.dropped (thermal_params.cpp).
 void thermal_parameters(const ThermalCorrection& tc, FlightStack stack, const ExportOptions& options, ParameterFile& f);
 
-// The thermal part of a C header (thermal_part.cpp): upper is the prefix in capitals. Refuses q31
-// (a usage Error) and a form that misses its tolerance on the thermal golden vectors.
+// The thermal part of a C header in f32 or f64 (thermal_part.cpp): golden, the base's golden raw
+// inputs, taken at temperatures across the range; upper, the prefix in capitals. Refuses a form
+// that misses its tolerance on the thermal golden vectors.
 class Compensator;
 std::string thermal_part_text(const ThermalCorrection& tc,
                               const Model& base,
                               const Compensator& form,
+                              const std::vector<Eigen::Vector3d>& golden,
                               const ExportOptions& o,
                               const std::string& upper);
 

@@ -41,22 +41,8 @@ constexpr double kArduPilotMinAccelScale = 0.8, kArduPilotMaxAccelScale = 1.2;
 // method on the model itself.
 Eigen::Vector3d zero_rate_output(const Model& model) {
   if (const ExportType& type = export_type_of(model); type.zero_rate_output) return type.zero_rate_output(model);
-  Eigen::Vector3d x = Eigen::Vector3d::Zero();
-  for (int iteration = 0; iteration < 50; ++iteration) {
-    const Eigen::Vector3d f = model.rate_dps(x);
-    Eigen::Matrix3d J;
-    for (int j = 0; j < 3; ++j) {
-      Eigen::Vector3d h = x;
-      h[j] += 1e-4;
-      J.col(j) = (model.rate_dps(h) - f) / 1e-4;
-    }
-    const Eigen::Vector3d step = J.fullPivLu().solve(f);
-    x -= step;
-    if (step.cwiseAbs().maxCoeff() < 1e-10) break;
-  }
-  if (!x.allFinite() || model.rate_dps(x).cwiseAbs().maxCoeff() > 1e-6)
-    throw Error("cannot find the raw output at which the model gives zero rate");
-  return x;
+  if (const std::optional<Eigen::Vector3d> x = solve_zero_rate_dps(model)) return *x;
+  throw Error("cannot find the raw output at which the model gives zero rate");
 }
 
 // The range the dropped part is measured over: --range-dps, else the model's own for the stacks
@@ -64,15 +50,6 @@ Eigen::Vector3d zero_rate_output(const Model& model) {
 ExportRange stack_range(const Model& model, const ExportOptions& options) {
   const ExportType& type = export_type_of(model);
   return type.stack_range ? type.stack_range(model, options) : export_range(model, options);
-}
-
-// A value as the file holds it: the float the stack keeps, in the shortest text that reads back
-// to it. A value the float cannot hold is refused.
-StackParameter parameter(const std::string& name, double value, const char* unit) {
-  const auto f = static_cast<float>(value);
-  if (!std::isfinite(value) || !std::isfinite(f))
-    throw Error(fmt::format("{} would be {:g} {}: not a number the stack's float parameter holds", name, value, unit));
-  return {name, f, fmt::format("{}", f)};
 }
 
 // The gyro: what the offsets leave of the model over the range, in deg/s and as a share of the
@@ -182,6 +159,13 @@ std::string file_text(const ParameterFile& f,
 
 }  // namespace
 
+StackParameter float_parameter(const std::string& name, double value, const char* unit) {
+  const auto f = static_cast<float>(value);
+  if (!std::isfinite(value) || !std::isfinite(f))
+    throw Error(fmt::format("{} would be {:g} {}: not a number the stack's float parameter holds", name, value, unit));
+  return {name, f, fmt::format("{}", f), false};
+}
+
 std::string to_string(FlightStack stack) { return std::string(kFlightStacks.name(stack)); }
 
 ParameterFile export_parameters(const Model& whole,
@@ -217,16 +201,16 @@ ParameterFile export_parameters(const Model& whole,
   else
     for (int i = 0; i < 3; ++i)
       f.parameters.push_back(
-          parameter(px4 ? fmt::format("CAL_GYRO0_{}OFF", xyz[i]) : fmt::format("INS_GYROFFS_{}", xyz[i]),
-                    f.offset_rad_s[i], "rad/s"));
+          float_parameter(px4 ? fmt::format("CAL_GYRO0_{}OFF", xyz[i]) : fmt::format("INS_GYROFFS_{}", xyz[i]),
+                          f.offset_rad_s[i], "rad/s"));
   if (const AccelCorrection* a = model.accel_correction()) {
     accel_parameters(*a, stack, f);
     for (int i = 0; i < 3; ++i)
       f.parameters.push_back(
-          parameter(px4 ? fmt::format("CAL_ACC0_{}OFF", xyz[i]) : fmt::format("INS_ACCOFFS_{}", xyz[i]),
-                    f.accel_offset_mps2[i], "m/s^2"));
+          float_parameter(px4 ? fmt::format("CAL_ACC0_{}OFF", xyz[i]) : fmt::format("INS_ACCOFFS_{}", xyz[i]),
+                          f.accel_offset_mps2[i], "m/s^2"));
     for (int i = 0; i < 3; ++i)
-      f.parameters.push_back(parameter(
+      f.parameters.push_back(float_parameter(
           px4 ? fmt::format("CAL_ACC0_{}SCALE", xyz[i]) : fmt::format("INS_ACCSCAL_{}", xyz[i]), f.accel_scale[i], ""));
   }
   f.text = file_text(f, stack, options, device, whole.type());

@@ -63,13 +63,6 @@ double max_slope(const ThermalCorrection& tc) {
   return s;
 }
 
-StackParameter real(const std::string& name, double value, const char* unit) {
-  const auto f = static_cast<float>(value);
-  if (!std::isfinite(value) || !std::isfinite(f))
-    throw Error(fmt::format("{} would be {:g} {}: not a number the stack's float parameter holds", name, value, unit));
-  return {name, f, fmt::format("{}", f), false};
-}
-
 StackParameter integer(const std::string& name, long long value) {
   return {name, static_cast<float>(value), std::to_string(value), true};
 }
@@ -121,17 +114,18 @@ void thermal_parameters(const ThermalCorrection& tc,
         "{:.4g} deg/s behind the curve",
         max_slope(tc) * 1.0));
     // The thermal offsets replace CAL_GYRO0's: zero, or the bias is taken out twice.
-    for (int i = 0; i < 3; ++i) f.parameters.push_back(real(fmt::format("CAL_GYRO0_{}OFF", xyz[i]), 0.0, "rad/s"));
+    for (int i = 0; i < 3; ++i)
+      f.parameters.push_back(float_parameter(fmt::format("CAL_GYRO0_{}OFF", xyz[i]), 0.0, "rad/s"));
     f.parameters.push_back(integer("TC_G_ENABLE", 1));
     // PX4 keeps device ids as uint32 in an INT32 parameter: the same 32 bits.
     f.parameters.push_back(
         integer("TC_G0_ID", static_cast<std::int32_t>(static_cast<std::uint32_t>(options.device_id))));
-    f.parameters.push_back(real("TC_G0_TREF", tc.tref_c, "deg C"));
-    f.parameters.push_back(real("TC_G0_TMIN", tc.tmin_c, "deg C"));
-    f.parameters.push_back(real("TC_G0_TMAX", tc.tmax_c, "deg C"));
+    f.parameters.push_back(float_parameter("TC_G0_TREF", tc.tref_c, "deg C"));
+    f.parameters.push_back(float_parameter("TC_G0_TMIN", tc.tmin_c, "deg C"));
+    f.parameters.push_back(float_parameter("TC_G0_TMAX", tc.tmax_c, "deg C"));
     for (int k = 0; k < 4; ++k)
       for (int i = 0; i < 3; ++i)
-        f.parameters.push_back(real(fmt::format("TC_G0_X{}_{}", k, i), q.c(i, k) * rad, "rad/s"));
+        f.parameters.push_back(float_parameter(fmt::format("TC_G0_X{}_{}", k, i), q.c(i, k) * rad, "rad/s"));
     f.offset_rad_s.setZero();
     return;
   }
@@ -152,14 +146,16 @@ void thermal_parameters(const ThermalCorrection& tc,
   // The whole bias is the stack's to remove (a base model's own offset, z, is what its K part is
   // measured against): the offset at Tmid, taken there (CALTEMP), and the curve less its constant.
   const Eigen::Vector3d offset = q.c.col(0) * rad;
-  for (int i = 0; i < 3; ++i) f.parameters.push_back(real(fmt::format("INS_GYROFFS_{}", xyz[i]), offset[i], "rad/s"));
-  f.parameters.push_back(real("INS_GYR1_CALTEMP", tmid, "deg C"));
+  for (int i = 0; i < 3; ++i)
+    f.parameters.push_back(float_parameter(fmt::format("INS_GYROFFS_{}", xyz[i]), offset[i], "rad/s"));
+  f.parameters.push_back(float_parameter("INS_GYR1_CALTEMP", tmid, "deg C"));
   f.parameters.push_back(integer("INS_TCAL1_ENABLE", 1));
-  f.parameters.push_back(real("INS_TCAL1_TMIN", tc.tmin_c, "deg C"));
-  f.parameters.push_back(real("INS_TCAL1_TMAX", tc.tmax_c, "deg C"));
+  f.parameters.push_back(float_parameter("INS_TCAL1_TMIN", tc.tmin_c, "deg C"));
+  f.parameters.push_back(float_parameter("INS_TCAL1_TMAX", tc.tmax_c, "deg C"));
   for (int k = 1; k <= 3; ++k)
     for (int i = 0; i < 3; ++i)
-      f.parameters.push_back(real(fmt::format("INS_TCAL1_GYR{}_{}", k, xyz[i]), q.c(i, k) * rad * 1e6, "1e-6 rad/s"));
+      f.parameters.push_back(
+          float_parameter(fmt::format("INS_TCAL1_GYR{}_{}", k, xyz[i]), q.c(i, k) * rad * 1e6, "1e-6 rad/s"));
   f.offset_rad_s = offset;
 }
 

@@ -86,6 +86,7 @@ template <class R>
 std::string part_text(const ThermalCorrection& tc,
                       const Model& base,
                       const Compensator& form,
+                      const std::vector<Eigen::Vector3d>& raws,
                       const ExportOptions& o,
                       const std::string& P) {
   const std::string& p = o.prefix;
@@ -108,7 +109,6 @@ std::string part_text(const ThermalCorrection& tc,
   const CPartNames names{p, o.numeric, "", static_cast<std::size_t>(kThermalVectors)};
   s += c_part("thermal-real", names);
   // The golden vectors: the base's raw inputs at temperatures from below the range to above it.
-  const std::vector<Eigen::Vector3d> raws = golden_inputs(base, export_range(base, o));
   std::string raw_list, temp_list, rate_list, flag_list;
   int misses = 0;
   for (int k = 0; k < kThermalVectors; ++k) {
@@ -171,14 +171,11 @@ std::string part_text(const ThermalCorrection& tc,
 std::string thermal_part_text(const ThermalCorrection& tc,
                               const Model& base,
                               const Compensator& form,
+                              const std::vector<Eigen::Vector3d>& golden,
                               const ExportOptions& o,
                               const std::string& upper) {
-  if (o.numeric == Numeric::q31)
-    throw_usage(
-        "export --numeric q31 of a thermal model is not made: the offset would be taken from whole counts; use "
-        "--numeric f32 or f64");
-  return o.numeric == Numeric::f64 ? part_text<double>(tc, base, form, o, upper)
-                                   : part_text<float>(tc, base, form, o, upper);
+  return o.numeric == Numeric::f64 ? part_text<double>(tc, base, form, golden, o, upper)
+                                   : part_text<float>(tc, base, form, golden, o, upper);
 }
 
 }  // namespace gyrocal

@@ -1,5 +1,6 @@
 #include "gyrocal/models/model.hpp"
 
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <cmath>
 #include <fmt/format.h>
@@ -24,6 +25,24 @@ void Model::rate_dps_batch(const double* const in[3], double* const out[3], std:
     out[1][r] = w[1];
     out[2][r] = w[2];
   }
+}
+
+std::optional<Eigen::Vector3d> solve_zero_rate_dps(const Model& model) {
+  Eigen::Vector3d x = Eigen::Vector3d::Zero();
+  for (int iteration = 0; iteration < 50; ++iteration) {
+    const Eigen::Vector3d f = model.rate_dps(x);
+    Eigen::Matrix3d J;
+    for (int j = 0; j < 3; ++j) {
+      Eigen::Vector3d h = x;
+      h[j] += 1e-4;
+      J.col(j) = (model.rate_dps(h) - f) / 1e-4;
+    }
+    const Eigen::Vector3d step = J.fullPivLu().solve(f);
+    x -= step;
+    if (step.cwiseAbs().maxCoeff() < 1e-10) break;
+  }
+  if (!x.allFinite() || model.rate_dps(x).cwiseAbs().maxCoeff() > 1e-6) return std::nullopt;
+  return x;
 }
 
 void require_invertible(const Eigen::Matrix3d& K, const std::string& source, const std::string& what) {

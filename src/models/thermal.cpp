@@ -271,26 +271,7 @@ std::unique_ptr<Model> ThermalModel::read(const Json& doc, const std::string& so
 }
 
 Eigen::Vector3d zero_rate_raw_dps(const Model& model) {
-  // Newton's method from 0 with a numerical Jacobian (models are smooth where they are used; the
-  // blind zone of a table model is flat at 0, where any point of it is a zero of the rate).
-  Eigen::Vector3d x = Eigen::Vector3d::Zero();
-  for (int iteration = 0; iteration < 50; ++iteration) {
-    const Eigen::Vector3d f = model.rate_dps(x);
-    if (!f.allFinite()) break;
-    if (f.norm() < 1e-12) return x;
-    Eigen::Matrix3d J;
-    for (int j = 0; j < 3; ++j) {
-      Eigen::Vector3d h = x;
-      h[j] += 1e-3;
-      J.col(j) = (model.rate_dps(h) - f) / 1e-3;
-    }
-    const Eigen::FullPivLU<Eigen::Matrix3d> lu(J);
-    if (!lu.isInvertible()) break;
-    const Eigen::Vector3d step = lu.solve(f);
-    x -= step;
-    if (step.norm() < 1e-12) return x;
-  }
-  if (model.rate_dps(x).norm() < 1e-9) return x;
+  if (const std::optional<Eigen::Vector3d> x = solve_zero_rate_dps(model)) return *x;
   throw Error(
       "the base model has no raw output it maps to zero rate that Newton's method finds: it cannot carry a "
       "thermal part");

@@ -25,11 +25,7 @@
 // NOLINTNEXTLINE(readability-identifier-naming): the entry point libFuzzer calls
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace gyrocal;
-  static const std::string path = "/tmp/gyrocal-fuzz-binary-" + std::to_string(::getpid()) + ".log";
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) std::abort();
-  if (size > 0 && std::fwrite(data, 1, size, f) != size) std::abort();
-  std::fclose(f);
+  const std::string& path = fuzz::input_file("binary", fuzz::text_of(data, size));
   for (const char* topic : {"", GYROCAL_FUZZ_SECOND_TOPIC}) {
     LogReadOptions options;
     options.topic = topic;

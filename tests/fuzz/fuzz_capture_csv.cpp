@@ -37,11 +37,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     whole = parse_log(text, "capture.csv", o);
     whole_ok = true;
   });
-  static const std::string path = "/tmp/gyrocal-fuzz-capture-" + std::to_string(::getpid()) + ".csv";
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) std::abort();
-  if (!text.empty() && std::fwrite(text.data(), 1, text.size(), f) != text.size()) std::abort();
-  std::fclose(f);
+  const std::string& path = fuzz::input_file("capture", text);
   if (detect_log_format(path) != LogFormat::csv) {
     std::remove(path.c_str());
     return 0;

@@ -23,11 +23,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     whole_ok = true;
   });
   // The same bytes through the streaming reader.
-  static const std::string path = "/tmp/gyrocal-fuzz-log-" + std::to_string(::getpid()) + ".csv";
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) std::abort();
-  if (size > 0 && std::fwrite(data, 1, size, f) != size) std::abort();
-  std::fclose(f);
+  const std::string& path = fuzz::input_file("log", text);
   // Bytes that begin as a binary log's do are read by that format's reader (its own target), not
   // as CSV: only a CSV file is held to agree with parse_log.
   if (detect_log_format(path) != LogFormat::csv) {

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -70,6 +71,11 @@ class Model {
 Eigen::Vector3d compensated_rate_dps(const Model& model,
                                      const Eigen::Vector3d& raw_dps,
                                      const Eigen::Vector3d* accel_mps2);
+
+// The raw output a model maps to zero rate (its bias for a linear model), by Newton's method on
+// the model's own evaluation from 0 with a numerical Jacobian; nothing when it does not converge
+// to a rate within 1e-6 deg/s of zero.
+std::optional<Eigen::Vector3d> solve_zero_rate_dps(const Model& model);
 
 // Calls visit with each block of a log's rows in order, reading the log again on every call.
 using LogReplay = std::function<void(const std::function<void(const RateLog& block)>& visit)>;
