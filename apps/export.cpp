@@ -90,6 +90,12 @@ void add_export(CLI::App& app) {
                  h.data_bytes, h.golden_vectors);
       fmt::print(summary(), "  against the library on {} inputs over {}: {}\n", h.accuracy.inputs, h.range.source,
                  accuracy);
+      if (h.thermal_vectors > 0)
+        fmt::print(
+            summary(),
+            "  the thermal part ({}_compensate_t{}): {} more golden vectors across the range, {:.3g} {} at most\n",
+            o.prefix, o.numeric == Numeric::q31 ? "_q" : "", h.thermal_vectors, h.thermal_max_error,
+            o.numeric == Numeric::q31 ? "output LSB" : "deg/s");
       return;
     }
     const FlightStack stack = format == ExportFormat::px4 ? FlightStack::px4 : FlightStack::ardupilot;

@@ -77,18 +77,21 @@ std::string replace_all(std::string text, const std::string& from, const std::st
 
 }  // namespace
 
-std::string kernel_text(const std::string& prefix, Numeric numeric, const std::string& section) {
-  std::string text = section_text("common");
-  if (numeric == Numeric::q31) {
-    text += section_text("fixed") + section_text(section);
-  } else {
-    text += section_text("real") + section_text(section);
+std::string kernel_text(const std::string& prefix, Numeric numeric, const std::string& kernel) {
+  return kernel_text(prefix, numeric, std::vector<std::string>{kernel});
+}
+
+std::string kernel_text(const std::string& prefix, Numeric numeric, const std::vector<std::string>& kernels) {
+  std::string text = section_text("common") + section_text(numeric == Numeric::q31 ? "fixed" : "real");
+  for (const std::string& k : kernels) text += section_text(k);
+  if (numeric != Numeric::q31) {
     const bool f = numeric == Numeric::f32;
     text = replace_calls(text, "GR_C", [f](const std::string& v) { return f ? v + "f" : v; });
     text = replace_all(text, "GR_REAL", f ? "float" : "double");
     text = replace_all(text, "GR_EXP_TERMS", std::to_string(f ? rt::f32::exp_terms : rt::f64::exp_terms));
   }
   text = replace_all(text, "GR_OUT_OF_RANGE", upper_case(prefix) + "_FLAG_OUT_OF_RANGE");
+  text = replace_all(text, "GR_NULL", "0");
   return replace_calls(text, "GR_FN", [&prefix](const std::string& v) { return prefix + "_" + v; });
 }
 
@@ -253,33 +256,44 @@ std::string golden_text(const ExportOptions& o, const Goldens& g) {
   return s;
 }
 
-// The thermal part's lines of the header's first comment: its contract, its fit.
-void thermal_holes(const ThermalModel& m, const ExportOptions& o, std::map<std::string, std::string>& holes) {
+// The thermal part's lines of the header's first comment: its contract, its fit, its accuracy.
+void thermal_holes(const ThermalModel& m,
+                   const ExportOptions& o,
+                   const CHeader& h,
+                   std::map<std::string, std::string>& holes) {
   const ThermalCorrection& c = m.correction();
   const std::string& p = o.prefix;
+  const bool q = o.numeric == Numeric::q31;
   holes["type"] = m.base() ? fmt::format("thermal (in front of a {})", m.base()->type()) : std::string("thermal");
   std::string& t = holes["thermal_contract"];
-  t += fmt::format(" *   temp_c: deg C, the gyro's temperature sensor; {}_compensate_t removes the bias at it (held\n",
-                   p);
-  t += fmt::format(" *   to {:g}..{:g} C) before {}_compensate", c.tmin_c, c.tmax_c, p);
+  t +=
+      q ? fmt::format(" *   temp: int32 in 2^-16 deg C (Q16.16), the gyro's temperature sensor; {}_compensate_t_q\n", p)
+        : fmt::format(" *   temp_c: deg C, the gyro's temperature sensor; {}_compensate_t\n", p);
+  t += fmt::format(" *   removes the bias at it (held to {:g}..{:g} C) ", c.tmin_c, c.tmax_c);
+  t += c.has_scale() ? "and applies K(T)^-1" : fmt::format("before {}_compensate{}", p, q ? "_q" : "");
   t += c.lag_s > 0
            ? fmt::format(
-                 ";\n *   the model takes the temperature through a {:.4g} s lag: pass {}_thermal_lag_update's\n",
-                 c.lag_s, p)
+                 ";\n *   the model takes the temperature through a {:.4g} s lag: pass {}_thermal_lag_update{}'s\n",
+                 c.lag_s, p, q ? "_q" : "")
            : std::string("\n");
   std::string& fit = holes["fit"];
-  fit += fmt::format(" *   thermal: degree {} about {:g} C over {:g} to {:g} C{}\n", c.degree(), c.tref_c, c.tmin_c,
-                     c.tmax_c, c.lag_s > 0 ? fmt::format(", lag {:.4g} s", c.lag_s) : "");
+  fit += fmt::format(" *   thermal: degree {} about {:g} C over {:g} to {:g} C{}{}\n", c.degree(), c.tref_c, c.tmin_c,
+                     c.tmax_c, c.lag_s > 0 ? fmt::format(", lag {:.4g} s", c.lag_s) : "",
+                     c.has_scale() ? fmt::format(", K(T) of degree {}", c.scale_coefficients.cols() - 1) : "");
   if (m.fit_record.contains("residual_drift_peak_to_peak_dps") && m.fit_record.contains("raw_drift_peak_to_peak_dps"))
     fit += " *   thermal: the session's bias drift, max - min of 10 s means (deg/s), raw " +
            vec3(JsonObject(m.fit_record, "").vector3("raw_drift_peak_to_peak_dps"), "{:.4f}") + ", compensated " +
            vec3(JsonObject(m.fit_record, "").vector3("residual_drift_peak_to_peak_dps"), "{:.4f}") + "\n";
+  holes["accuracy"] +=
+      fmt::format(" *   the thermal part: {} more golden vectors from {:g} to {:g} C, measured maximum {:.3g} {}\n",
+                  h.thermal_vectors, c.tmin_c - 5, c.tmax_c + 5, h.thermal_max_error, q ? "LSB" : "deg/s");
   std::string costs;
-  for (const ChipCost& k : chip_costs(ThermalModel::kType, o.numeric))
+  // data/firmware_costs.csv names a thermal model with a scale part thermal-scale
+  for (const ChipCost& k : chip_costs(c.has_scale() ? "thermal-scale" : ThermalModel::kType, o.numeric))
     costs += fmt::format(
-        " *   {} with the thermal part (compensate_t): {} bytes of code, {} of data, {} of stack at most, "
+        " *   {} with the thermal part (compensate_t{}): {} bytes of code, {} of data, {} of stack at most, "
         "{} instructions per sample\n",
-        k.chip, k.code_bytes, k.data_bytes, k.stack_bytes, k.instructions_per_sample);
+        k.chip, q ? "_q" : "", k.code_bytes, k.data_bytes, k.stack_bytes, k.instructions_per_sample);
   holes["cost"] += costs;
 }
 
@@ -292,14 +306,6 @@ CHeader export_c_header(const Model& whole, const ExportOptions& o) {
   // the thermal part.
   const ThermalCorrection* tc = whole.thermal_correction();
   const auto* thermal = tc != nullptr ? dynamic_cast<const ThermalModel*>(&whole) : nullptr;
-  if (tc != nullptr && tc->has_scale())
-    throw_usage(
-        "export --format c of a thermal model with a scale part (fit --thermal --soaks) is not made: its K(T) has no "
-        "kernel yet; export --format px4 or ardupilot take its bias curve");
-  if (tc != nullptr && o.numeric == Numeric::q31)
-    throw_usage(
-        "export --numeric q31 of a thermal model is not made: the offset would be taken from whole counts; use "
-        "--numeric f32 or f64");
   const LinearModel identity(Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity());
   const Model& model = thermal == nullptr ? whole : thermal->base() != nullptr ? *thermal->base() : identity;
   const std::unique_ptr<Compensator> form = make_compensator(model, o);
@@ -331,7 +337,9 @@ CHeader export_c_header(const Model& whole, const ExportOptions& o) {
   holes["GUARD"] = P;
   holes["out_of_range"] = std::to_string(rt::kOutOfRange);
   holes["constants"] = constants_text(o, P);
-  holes["kernel"] = kernel_text(p, o.numeric, form->kernel());
+  holes["kernel"] = kernel_text(p, o.numeric,
+                                thermal != nullptr && q ? std::vector<std::string>{form->kernel(), "q_thermal"}
+                                                        : std::vector<std::string>{form->kernel()});
   holes["model"] = form->c_definitions(p);
   const CPartNames names{p, o.numeric, form->kernel(), goldens.n};
   holes["interface"] = c_part(q ? "api-fixed" : "api-real", names);
@@ -343,8 +351,14 @@ CHeader export_c_header(const Model& whole, const ExportOptions& o) {
   holes["vectors"] = std::to_string(goldens.n);
   holes["golden"] = golden_text(o, goldens);
   holes["thermal_contract"] = "";
-  holes["thermal_part"] = thermal != nullptr ? thermal_part_text(*tc, model, *form, golden, o, P) : std::string();
-  if (thermal != nullptr) thermal_holes(*thermal, o, holes);
+  holes["thermal_part"] = "";
+  if (thermal != nullptr) {
+    const ThermalPart part = thermal_part_text(whole, model, *form, golden, o, P);
+    holes["thermal_part"] = part.text;
+    h.thermal_vectors = part.vectors;
+    h.thermal_max_error = part.max_error;
+    thermal_holes(*thermal, o, h, holes);
+  }
   holes["self_test"] = c_part(q ? "self-test-fixed" : "self-test-real", names) +
                        (has_accel ? c_part("self-test-with-accel", names) : std::string()) +
                        (thermal != nullptr ? c_part("self-test-with-thermal", names) : std::string()) +

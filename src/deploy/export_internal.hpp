@@ -23,11 +23,18 @@ struct ThermalCorrection;
 // stack cannot hold added to f.dropped (thermal_params.cpp).
 void thermal_parameters(const ThermalCorrection& tc, FlightStack stack, const ExportOptions& options, ParameterFile& f);
 
-// The thermal part of a C header in f32 or f64 (thermal_part.cpp): golden, the base's golden raw
-// inputs, taken at temperatures across the range; upper, the prefix in capitals. Refuses a form
-// that misses its tolerance on the thermal golden vectors.
+// The thermal part of the C header of a thermal model, whole, in any numeric form
+// (thermal_part.cpp): base and form, the header's model and its form (an identity for a thermal
+// model alone or with a scale part); golden, the base's golden raw inputs, taken at temperatures
+// across the range; upper, the prefix in capitals. Refuses a form that misses its tolerance on the
+// thermal golden vectors, or whose fixed point cannot hold the model.
 class Compensator;
-std::string thermal_part_text(const ThermalCorrection& tc,
+struct ThermalPart {
+  std::string text;
+  std::size_t vectors = 0;
+  double max_error = 0;  // over its golden vectors: deg/s, or output LSB for q31
+};
+ThermalPart thermal_part_text(const Model& whole,
                               const Model& base,
                               const Compensator& form,
                               const std::vector<Eigen::Vector3d>& golden,

@@ -48,9 +48,6 @@ class QAsymForm final : public FixedCompensator<rt::q31::q_asym_model> {
       model_data.octant[s] = make_affine(inv / lsb, inv * b, kQ31RateFractionBits);
     }
   }
-  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override {
-    return rt::q31::q_asym(&model_data, c, out);
-  }
   std::string c_definitions(const std::string& p) const override {
     std::string octants = "{";
     for (unsigned s = 0; s < 8; ++s) octants += (s ? ", " : "") + affine_init(model_data.octant[s]);

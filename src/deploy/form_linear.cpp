@@ -35,9 +35,6 @@ class QLinearForm final : public FixedCompensator<rt::q31::q_linear_model> {
   QLinearForm(const LinearModel& model, double lsb) {
     model_data.map = make_affine(model.K_inv() / lsb, model.K_inv() * model.bias_dps(), kQ31RateFractionBits);
   }
-  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override {
-    return rt::q31::q_linear(&model_data, c, out);
-  }
   std::string c_definitions(const std::string& p) const override {
     return model_init(p, "q_linear_model", fmt::format("{{{}}}", affine_init(model_data.map)));
   }

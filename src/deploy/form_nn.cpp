@@ -124,9 +124,6 @@ class QNnForm final : public FixedCompensator<rt::q31::q_nn_model> {
       model_data.target_half[i] = round_to_i32(std::ldexp(0.5 * (out.max[i] - out.min[i]), ts - 12), "a target range");
     }
   }
-  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override {
-    return rt::q31::q_nn(&model_data, c, out);
-  }
   std::string c_definitions(const std::string& p) const override {
     std::string s =
         fmt::format("static const uint16_t {}_sizes[{}] = {};\n", p, sizes_.size(),

@@ -70,9 +70,6 @@ class QPolyForm final : public FixedCompensator<rt::q31::q_poly_model> {
     }
     model_data.coefficients = coefficients_.data();
   }
-  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override {
-    return rt::q31::q_poly(&model_data, c, out);
-  }
   std::string c_definitions(const std::string& p) const override {
     std::string s = fmt::format("static const int64_t {}_coefficients[{}] = {};\n", p, coefficients_.size(),
                                 i64s(coefficients_.data(), coefficients_.size()));

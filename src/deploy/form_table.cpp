@@ -105,9 +105,6 @@ class QTableForm final : public FixedCompensator<rt::q31::q_table_model> {
       model_data.blind_high_output[i] = round_to_i64(std::ldexp(hi, kInternalFractionBits), "a blind band");
     }
   }
-  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override {
-    return rt::q31::q_table(&model_data, c, out);
-  }
   std::string c_definitions(const std::string& p) const override {
     std::string s;
     const char* axes[] = {"x", "y", "z"};

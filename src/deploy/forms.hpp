@@ -149,10 +149,30 @@ class RealCompensator : public Compensator {
   unsigned evaluate_q(const std::int16_t*, std::int32_t*) const override {
     throw Error("internal: a floating-point form has no fixed-point evaluation");
   }
+  unsigned evaluate_q_less(const std::int16_t*, const std::int64_t*, std::int32_t*) const override {
+    throw Error("internal: a floating-point form has no fixed-point evaluation");
+  }
 
  protected:
   M model_data{};  // the runtime structure of the model
 };
+
+// The runtime's fixed-point kernels by model structure: the kernel, and the kernel of the counts
+// less an offset (the thermal part's).
+#define GYROCAL_Q_KERNEL(name)                                                                         \
+  inline unsigned q_run(const rt::q31::name##_model* m, const std::int16_t* c, std::int32_t* out) {    \
+    return rt::q31::name(m, c, out);                                                                   \
+  }                                                                                                    \
+  inline unsigned q_less(const rt::q31::name##_model* m, const std::int16_t* c, const std::int64_t* o, \
+                         std::int32_t* out) {                                                          \
+    return rt::q31::name##_less(m, c, o, out);                                                         \
+  }
+GYROCAL_Q_KERNEL(q_linear)
+GYROCAL_Q_KERNEL(q_asym)
+GYROCAL_Q_KERNEL(q_poly)
+GYROCAL_Q_KERNEL(q_table)
+GYROCAL_Q_KERNEL(q_nn)
+#undef GYROCAL_Q_KERNEL
 
 // A fixed-point (q31) form: M is the runtime's model structure.
 template <class M>
@@ -160,6 +180,10 @@ class FixedCompensator : public Compensator {
  public:
   unsigned evaluate(const double*, double*) const override {
     throw Error("internal: the q31 form evaluates counts (evaluate_q)");
+  }
+  unsigned evaluate_q(const std::int16_t* c, std::int32_t* out) const override { return q_run(&model_data, c, out); }
+  unsigned evaluate_q_less(const std::int16_t* c, const std::int64_t* o, std::int32_t* out) const override {
+    return q_less(&model_data, c, o, out);
   }
 
  protected:

@@ -62,26 +62,48 @@ for model in linear linear-asym poly table nn; do
   done
 done
 
-# A thermal model in front of the linear one: gyrocal_compensate_t, its lag and its thermal golden
-# vectors, in f32 and f64; no q31 form.
+# A thermal model in front of each model type, alone, and with a scale part (K(T) from rate-table
+# runs at three soaks): gyrocal_compensate_t (compensate_t_q in q31), its lag and its thermal golden
+# vectors, in every numeric form.
 "$gyrocal" plan --thermal --cycle --from-c 0 --to-c 40 --ramp-c-per-min 4 --soak-min 2 --warmup-s 0 --out thermal-plan.json > /dev/null
 "$gyrocal" simulate --plan thermal-plan.json --device mpu6050 --sample-rate-hz 10 --out thermal-session.csv > /dev/null
 "$gyrocal" fit --thermal --log thermal-session.csv --base linear.json --hysteresis lag --out thermal.json > /dev/null
 "$gyrocal" fit --thermal --log thermal-session.csv --hysteresis off --out thermal-alone.json > /dev/null
-for model in thermal thermal-alone; do
-  for numeric in f32 f64; do
+"$gyrocal" plan --series R5 --max-dps 40 --hold-s 20 --temperatures 0,30,60 --soak-min 30 --out soaks.json > /dev/null
+"$gyrocal" simulate --plan soaks.json --device mpu6050 --out soaks.csv > /dev/null
+"$gyrocal" fit --thermal --soaks --log soaks.csv --out thermal-scale.json > /dev/null 2>&1
+thermal_models=(thermal thermal-alone thermal-scale)
+for base in linear-asym poly table nn; do
+  "$gyrocal" fit --thermal --log thermal-session.csv --base "$base.json" --out "thermal-$base.json" > /dev/null
+  thermal_models+=("thermal-$base")
+done
+for model in "${thermal_models[@]}"; do
+  for numeric in f32 f64 q31; do
     header="$model-$numeric.h"
-    if "$gyrocal" export --model "$model.json" --numeric "$numeric" --out "$header" > "$header.txt"; then pass; else
+    if "$gyrocal" export --model "$model.json" --numeric "$numeric" --lsb-per-dps 131 --out "$header" > "$header.txt"; then pass; else
       fail "export $model $numeric"; continue; fi
     compile_and_self_test "$header" "$model $numeric" "gcc -std=c99" "clang -std=c99" "g++ -x c++ -std=c++17" \
       "clang++ -x c++ -std=c++20"
-    if grep -q "gyrocal_compensate_t(const" "$header" && grep -q "gyrocal_thermal_lag_update" "$header"; then pass; else
-      fail "$header has no compensate_t or lag"; fi
+    suffix=$([[ $numeric == q31 ]] && echo _q)
+    if grep -q "gyrocal_compensate_t$suffix(const" "$header" && grep -q "gyrocal_thermal_lag_update$suffix" "$header"; then pass; else
+      fail "$header has no compensate_t$suffix or lag"; fi
   done
 done
-if "$gyrocal" export --model thermal.json --numeric q31 --lsb-per-dps 131 --out tq.h 2> err.txt; then
-  fail "q31 of a thermal model was written"; elif grep -q "not made" err.txt && [[ ! -e tq.h ]]; then pass; else
-  fail "q31 of a thermal model: the refusal"; fi
+# The self-test sees a thermal golden rate one step off: 2 LSB in q31, 0.01 deg/s in f32.
+for header in thermal-q31.h thermal-scale-f32.h; do
+  python3 - "$header" << 'PY'
+import re, sys
+h = sys.argv[1]
+s = open(h).read()
+q = 'q31' in h
+at = s.index('_thermal_golden_rate' + ('' if q else '_dps') + '[')
+m = re.compile(r'INT64_C\((-?\d+)\)' if q else r'(-?\d+\.\d+(?:e[+-]?\d+)?)').search(s, at)
+v = str(int(m.group(1)) + 2) if q else repr(float(m.group(1)) + 0.01)
+open('bad-' + h, 'w').write(s[:m.start(1)] + v + s[m.end(1):])
+PY
+  if gcc -std=c99 -DHEADER="\"bad-$header\"" selftest.c -o selftest 2> cc.txt && [[ $(./selftest) == 1 ]]; then pass; else
+    fail "the thermal self-test of $header misses a wrong golden rate"; fi
+done
 # compensate_t through the lag on the host against gyrocal compensate of the same samples, 0.1 s
 # apart: the same rates to 2e-5 deg/s (both written to 1e-6)
 cat > thermal_host.c << 'C'
@@ -105,6 +127,33 @@ if gcc -std=c99 "${strict[@]}" thermal_host.c -o thermal_host && "$gyrocal" comp
     tail -n +2 few.csv | ./thermal_host > few-c.csv && tail -n +2 few-comp.csv | cut -d, -f2-4 | paste -d, - few-c.csv |
   awk -F, '{ for (i = 1; i <= 3; ++i) { d = $i - $(i + 3); if (d < 0) d = -d; if (d > m) m = d } } END { exit !(NR == 3000 && m <= 2e-5) }'; then pass; else
   fail "compensate_t of the f64 header is gyrocal compensate's"; fi
+
+# The same in q31: counts and the temperature in 2^-16 deg C through compensate_t_q and the fixed-point
+# lag, against gyrocal compensate of the counts / 131: within 2 output LSB (3.1e-5 deg/s).
+cat > thermal_host_q.c << 'C'
+#include "thermal-q31.h"
+#include <math.h>
+#include <stdio.h>
+int main(void) {
+  double t, gx, gy, gz, temp;
+  gyrocal_q_thermal_lag lag;
+  int first = 1;
+  while (scanf("%lf,%lf,%lf,%lf,%lf", &t, &gx, &gy, &gz, &temp) == 5) {
+    const int16_t c[3] = {(int16_t)lround(gx * 131), (int16_t)lround(gy * 131), (int16_t)lround(gz * 131)};
+    const int32_t tq = (int32_t)lround(temp * 65536);
+    int32_t w[3];
+    if (first) gyrocal_thermal_lag_start_q(&lag, tq, 100000u), first = 0;
+    (void)gyrocal_compensate_t_q(c, gyrocal_thermal_lag_update_q(&lag, tq), w);
+    printf("%.8f,%.8f,%.8f\n", w[0] / 65536.0, w[1] / 65536.0, w[2] / 65536.0);
+  }
+  return 0;
+}
+C
+awk 'BEGIN { print "t,gx,gy,gz,temp"; for (k = 0; k < 3000; ++k) printf "%.1f,%.12f,%.12f,%.12f,%.8f\n", k / 10, (131 + 131 * (k % 7) + k % 5) / 131, -262 / 131, 66 / 131, -5 + k / 64 }' > few-q.csv
+if gcc -std=c99 thermal_host_q.c -o thermal_host_q -lm && "$gyrocal" compensate --model thermal.json --in few-q.csv --out few-q-comp.csv > /dev/null 2>&1 &&
+    tail -n +2 few-q.csv | ./thermal_host_q > few-q-c.csv && tail -n +2 few-q-comp.csv | cut -d, -f2-4 | paste -d, - few-q-c.csv |
+  awk -F, '{ for (i = 1; i <= 3; ++i) { d = $i - $(i + 3); if (d < 0) d = -d; if (d > m) m = d } } END { exit !(NR == 3000 && m <= 3.1e-5) }'; then pass; else
+  fail "compensate_t_q of the q31 header is gyrocal compensate's"; fi
 
 # A prefix names everything: two headers in one program.
 "$gyrocal" export --model linear.json --prefix gyro_a --out a.h > /dev/null

@@ -89,7 +89,11 @@ r = json.load(open('k-results.json'))
 err = lambda m: sum(x['abs_error_dps'] for x in r if x['model'] == m) / sum(1 for x in r if x['model'] == m)
 assert 5 * err('k') < err('k-plain'), (err('k'), err('k-plain'))"
 expect_fail "one soak is no K(T)" 1 "one soak" "$gyrocal" fit --thermal --soaks --log cal.csv --out x.json
-expect_fail "K(T) has no C form yet" 2 "scale part" "$gyrocal" export --model k.json --out x.h
+check "K(T) to C" "$gyrocal" export --model k.json --out k.h
+check "K(T) to C in q31" "$gyrocal" export --model k.json --numeric q31 --lsb-per-dps 131 --out kq.h
+check "K(T)'s solve in the header" grep -q "gyrocal_thermal_scale_coef" k.h
+check "K(T)'s chord method in the q31 header" grep -q "gyrocal_q_thermal_scale(&gyrocal_thermal" kq.h
+expect_fail "q31 K(T) beyond 2047 deg/s" 1 "2047 deg/s" "$gyrocal" export --model k.json --numeric q31 --lsb-per-dps 8.2 --out x.h
 check "K(T) to PX4: the bias curve, K(T) said" "$gyrocal" export --model k.json --format px4 --device-id 7 --allow-partial --out k.params
 check "the cost of K(T) on stderr" grep -q "K(T)" last-err.txt
 

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <fmt/format.h>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -50,6 +51,8 @@ std::vector<TestInput> test_inputs(const gyrocal::Model& model, const gyrocal::E
   return v;
 }
 
+std::int32_t temp_q16(double temp_c) { return static_cast<std::int32_t>(std::lround(std::ldexp(temp_c, 16))); }
+
 int write_inputs(const gyrocal::Model& model,
                  const std::vector<TestInput>& inputs,
                  const gyrocal::ExportOptions& o,
@@ -57,10 +60,13 @@ int write_inputs(const gyrocal::Model& model,
   std::string s = fmt::format("#define TEST_INPUTS {}u\n", inputs.size());
   const char* type = o.numeric == Numeric::q31 ? "int16_t" : o.numeric == Numeric::f64 ? "double" : "float";
   if (model.thermal_correction() != nullptr) {
-    s += fmt::format("#define TEST_THERMAL 1\nstatic const {} test_temps_c[{}] = {{", type, inputs.size());
+    // q31: the temperature in 2^-16 deg C
+    s += fmt::format("#define TEST_THERMAL 1\nstatic const {} test_temps_c[{}] = {{",
+                     o.numeric == Numeric::q31 ? "int32_t" : type, inputs.size());
     for (std::size_t k = 0; k < inputs.size(); ++k)
-      s += (k ? ", " : "") + (o.numeric == Numeric::f32 ? fmt::format("{:.9g}f", static_cast<float>(inputs[k].temp_c))
-                                                        : fmt::format("{:.17g}", inputs[k].temp_c));
+      s += (k ? ", " : "") + (o.numeric == Numeric::q31   ? std::to_string(temp_q16(inputs[k].temp_c))
+                              : o.numeric == Numeric::f32 ? fmt::format("{:.9g}f", static_cast<float>(inputs[k].temp_c))
+                                                          : fmt::format("{:.17g}", inputs[k].temp_c));
     s += "};\n";
   }
   s += fmt::format("static const {} test_inputs[{}][3] = {{\n", type, inputs.size());
@@ -96,6 +102,8 @@ int check(const gyrocal::Model& whole,
     return 1;
   }
   const auto form = gyrocal::make_compensator(model, o);  // the header's model
+  std::unique_ptr<gyrocal::ThermalHeader> thermal;
+  if (tc != nullptr) thermal = std::make_unique<gyrocal::ThermalHeader>(whole, o);
   double worst = 0, worst_host = 0;
   std::size_t flag_errors = 0, lines = 0;
   for (const TestInput& input : inputs) {
@@ -128,24 +136,30 @@ int check(const gyrocal::Model& whole,
     // The library at the input the chip saw (less a thermal model's offset at the temperature it
     // saw); the host runtime on the same input.
     Eigen::Vector3d seen = raw;
-    const double temp_seen = o.numeric == Numeric::f32 ? static_cast<float>(input.temp_c) : input.temp_c;
+    const double temp_seen = o.numeric == Numeric::f32   ? static_cast<float>(input.temp_c)
+                             : o.numeric == Numeric::q31 ? std::ldexp(temp_q16(input.temp_c), -16)
+                                                         : input.temp_c;
     double host[3];
     unsigned host_flags = 0;
     if (o.numeric == Numeric::q31) {
       std::int16_t c[3];
       std::int32_t q[3];
       for (int i = 0; i < 3; ++i) c[i] = gyrocal::to_counts(raw[i], o.lsb_per_dps), seen[i] = c[i] / o.lsb_per_dps;
-      host_flags = form->evaluate_q(c, q);
+      host_flags = thermal ? thermal->evaluate_q(c, temp_q16(input.temp_c), q) : form->evaluate_q(c, q);
       for (int i = 0; i < 3; ++i) host[i] = q[i];
     } else {
       if (o.numeric == Numeric::f32)
         for (int i = 0; i < 3; ++i) seen[i] = static_cast<float>(raw[i]);
-      if (tc != nullptr) seen -= tc->offset_dps(temp_seen);
       const double x[3] = {seen[0], seen[1], seen[2]};
-      host_flags = form->evaluate(x, host);
+      host_flags = thermal ? thermal->evaluate(x, temp_seen, host) : form->evaluate(x, host);
     }
-    const Eigen::Vector3d lib = model.rate_dps(seen);
-    const unsigned lib_flags = model.reports_blind() ? model.blind_axes(seen) : 0u;
+    // A thermal model: the whole model's rate at the temperature, the base's flags there (none
+    // with a scale part).
+    const Eigen::Vector3d at_base = tc != nullptr ? Eigen::Vector3d(seen - tc->offset_dps(temp_seen)) : seen;
+    const Eigen::Vector3d lib =
+        tc != nullptr ? gyrocal::rate_at_temperature_dps(whole, seen, temp_seen) : model.rate_dps(seen);
+    const unsigned lib_flags =
+        model.reports_blind() && (tc == nullptr || !tc->has_scale()) ? model.blind_axes(at_base) : 0u;
     flag_errors += flags != lib_flags || flags != host_flags;
     for (int i = 0; i < 3; ++i) {
       const double reference = o.numeric == Numeric::q31 ? std::ldexp(lib[i], 16) : lib[i];

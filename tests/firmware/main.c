@@ -20,18 +20,22 @@ static char* put_hex(char* p, uint32_t v) {
 #if defined(FIXED)
 typedef int16_t input_t;
 typedef int32_t output_t;
+typedef int32_t temp_t; /* 2^-16 deg C */
 #define COMPENSATE gyrocal_compensate_q
+#define COMPENSATE_T gyrocal_compensate_t_q
 #else
 typedef REAL input_t;
 typedef REAL output_t;
+typedef REAL temp_t;
 #define COMPENSATE gyrocal_compensate
+#define COMPENSATE_T gyrocal_compensate_t
 #endif
 /* Not inlined: its size and its instructions are the cost of compensation (for a thermal model,
- * with its offset at the sample's temperature: gyrocal_compensate_t). */
+ * with its offset at the sample's temperature: gyrocal_compensate_t, or _t_q). */
 #if defined(TEST_THERMAL)
-__attribute__((noinline)) unsigned compensate_one(const input_t* in, REAL temp_c, output_t* out);
-__attribute__((noinline)) unsigned compensate_one(const input_t* in, REAL temp_c, output_t* out) {
-  return gyrocal_compensate_t(in, temp_c, out);
+__attribute__((noinline)) unsigned compensate_one(const input_t* in, temp_t temp, output_t* out);
+__attribute__((noinline)) unsigned compensate_one(const input_t* in, temp_t temp, output_t* out) {
+  return COMPENSATE_T(in, temp, out);
 }
 #define TEMP(k) , test_temps_c[k]
 #else

@@ -38,6 +38,10 @@ for type in linear-asym poly table; do "$gyrocal" fit --means demo/means.csv --m
 "$gyrocal" plan --thermal --cycle --from-c 0 --to-c 40 --ramp-c-per-min 4 --soak-min 2 --warmup-s 0 --out thermal-plan.json > /dev/null
 "$gyrocal" simulate --plan thermal-plan.json --device mpu6050 --sample-rate-hz 10 --out thermal-session.csv > /dev/null
 "$gyrocal" fit --thermal --log thermal-session.csv --base linear.json --hysteresis lag --out thermal.json > /dev/null
+# K(T) and b(T) from rate-table runs at three soaks.
+"$gyrocal" plan --series R5 --max-dps 40 --hold-s 20 --temperatures 0,30,60 --soak-min 30 --out soaks.json > /dev/null
+"$gyrocal" simulate --plan soaks.json --device mpu6050 --out soaks.csv > /dev/null
+"$gyrocal" fit --thermal --soaks --log soaks.csv --out thermal-scale.json > /dev/null 2>&1
 
 lsb=131  # the MPU-6050 at +-250 deg/s
 inputs=64
@@ -148,9 +152,11 @@ for model in linear linear-asym poly table nn; do
   for numeric in f32 f64 q31; do run "$model" m4f "$numeric"; done
   for numeric in f32 q31; do run "$model" m0 "$numeric"; done
 done
-# A thermal model has no q31 form (its offset would be taken from whole counts).
-for numeric in f32 f64; do run thermal m4f "$numeric"; done
-run thermal m0 f32
+# A thermal model in front of the linear one, in every form; K(T) (thermal-scale) in f32 and q31.
+for numeric in f32 f64 q31; do run thermal m4f "$numeric"; done
+for numeric in f32 q31; do run thermal m0 "$numeric"; done
+for numeric in f32 f64 q31; do run thermal-scale m4f "$numeric"; done
+for numeric in f32 q31; do run thermal-scale m0 "$numeric"; done
 cat cost.md
 if ((failures > 0)); then
   echo "firmware: $failures failed"

@@ -47,6 +47,7 @@ mkdir -p "$seeds/fuzz_log_csv" "$seeds/fuzz_means_csv" "$seeds/fuzz_plan_json" "
   "$seeds/fuzz_device_json" "$seeds/fuzz_paper_tables" "$seeds/fuzz_export" "$seeds/fuzz_procedure_json" \
   "$seeds/fuzz_handheld_log" "$seeds/fuzz_thermal_model" "$seeds/fuzz_capture_csv"
 cp "$tmp"/thermal.json "$tmp"/thermal-base.json "$tmp"/thermal-soaks.json "$seeds/fuzz_thermal_model/"
+cp "$tmp"/thermal.json "$tmp"/thermal-base.json "$tmp"/thermal-soaks.json "$seeds/fuzz_export/"
 cp "$tmp"/thermal.json "$seeds/fuzz_model_json/"
 cp "$tmp"/thermal-plan.json "$tmp"/soaks-plan.json "$seeds/fuzz_plan_json/"
 head -c 6000 "$tmp/thermal.csv" | sed '$d' > "$seeds/fuzz_log_csv/thermal.csv"

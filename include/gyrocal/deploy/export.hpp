@@ -80,6 +80,11 @@ class Compensator {
   virtual unsigned evaluate(const double raw_dps[3], double rate_dps[3]) const = 0;
   // q31: raw counts in, rates in 2^-16 deg/s out.
   virtual unsigned evaluate_q(const std::int16_t raw_counts[3], std::int32_t rate[3]) const = 0;
+  // q31: the same for the counts less o, o in 2^-16 counts (a thermal part's offset), by the
+  // kernel's own _less function on a copy of the model's data.
+  virtual unsigned evaluate_q_less(const std::int16_t raw_counts[3],
+                                   const std::int64_t o[3],
+                                   std::int32_t rate[3]) const = 0;
   // The C definitions of the model's data: arrays, then "static const TYPE PREFIX_model = {...};".
   virtual std::string c_definitions(const std::string& prefix) const = 0;
   // The kernel's name without prefix, which is also its section of the kernel text: "linear", "q_nn".
@@ -116,13 +121,40 @@ struct CHeader {
   ExportRange range;
   std::size_t golden_vectors = 0;
   std::size_t data_bytes = 0;
+  // A thermal model's part: its golden vectors across the temperature range, and the largest
+  // error on them (deg/s, or output LSB for q31).
+  std::size_t thermal_vectors = 0;
+  double thermal_max_error = 0;
 };
 // Throws Error when the form misses its tolerance on any input.
 CHeader export_c_header(const Model& model, const ExportOptions& options);
 
-// The kernels' text as kernels.inc holds it, and one form's sections with the names filled in.
+// What the C header of a thermal model computes for one sample, run on this host in the form's
+// own arithmetic (the firmware test's host side): the thermal part's offset, then the base's form
+// on what is left, or K(T)'s solve for a model with a scale part.
+class ThermalHeader {
+ public:
+  ThermalHeader(const Model& thermal_model, const ExportOptions& options);
+  ~ThermalHeader();
+  ThermalHeader(const ThermalHeader&) = delete;
+  ThermalHeader& operator=(const ThermalHeader&) = delete;
+  // f32 and f64: compensate_t of raw in deg/s at temp_c (each rounded to float first for f32).
+  unsigned evaluate(const double raw_dps[3], double temp_c, double rate_dps[3]) const;
+  // q31: compensate_t_q of counts at temp in 2^-16 deg C, rates in 2^-16 deg/s.
+  unsigned evaluate_q(const std::int16_t raw_counts[3], std::int32_t temp, std::int32_t rate[3]) const;
+  const Model& base() const;  // the header's model: the base, or an identity
+
+ private:
+  struct Data;
+  std::unique_ptr<Data> d_;
+  ExportOptions o_;
+};
+
+// The kernels' text as kernels.inc holds it, and one form's sections with the names filled in: the
+// common and numeric sections, then each kernel's (a thermal q31 header adds q_thermal).
 const std::string& kernel_source();
 std::string kernel_text(const std::string& prefix, Numeric numeric, const std::string& kernel);
+std::string kernel_text(const std::string& prefix, Numeric numeric, const std::vector<std::string>& kernels);
 
 // Parameter files of the flight stacks, which hold gyro offsets, and accelerometer offsets and
 // per-axis scales (docs/deploying-to-firmware.md).

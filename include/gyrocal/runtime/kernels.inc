@@ -4,15 +4,17 @@
  *
  * The text is C99 and C++ at once: static inline functions, static const data, no heap, no
  * recursion, no variable-length arrays, nothing from the C library but <stdint.h>. Its names are
- * written with four markers, which the C++ runtime defines as macros and the exporter replaces:
+ * written with markers, which the C++ runtime defines as macros and the exporter replaces:
  *   GR_REAL       the floating-point type (float or double)
  *   GR_FN(name)   a name of this numeric form: NAME_name in a header, name in a runtime namespace
  *   GR_C(value)   a constant of type GR_REAL (2.0f for float), so that float code stays in float
  *   GR_EXP_TERMS  the degree of the exponential's polynomial: 13 for double, 7 for float
  *   GR_OUT_OF_RANGE  the flag of an input this form cannot evaluate (bit 3, 8)
+ *   GR_NULL       a null pointer (0 in C, nullptr in the runtime)
  * Sections start with a line "gyrocal-kernel: NAME" in a comment, NAME the kernel's own name; the
  * exporter copies the common and real sections and the model type's kernel (linear, asym, poly,
- * table, nn), or for --numeric q31 the common, fixed and q_KERNEL sections. This file holds the
+ * table, nn), or for --numeric q31 the common, fixed and q_KERNEL sections (and q_thermal for a
+ * thermal model). This file holds the
  * floating-point sections, compiled by the runtime for double and for float; kernels_common.inc
  * the section both share, and kernels_fixed.inc the fixed-point ones, compiled once
  * (runtime::q31).

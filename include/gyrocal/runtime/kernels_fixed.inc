@@ -27,13 +27,25 @@ typedef struct {
   unsigned shift;
 } GR_FN(q_affine);
 
-static inline void GR_FN(q_apply)(const GR_FN(q_affine) * m, const int16_t c[3], int64_t out[3]) {
+/* The same map of the counts less o, o in 2^-16 counts (a thermal offset; none when o is GR_NULL):
+ * A (c - o) = A c - A o. |a| < 2^30 and |o| < 2^30 (16384 counts) keep each product below 2^60. */
+static inline void GR_FN(q_apply_less)(const GR_FN(q_affine) * m, const int16_t c[3], const int64_t* o, int64_t out[3]) {
   unsigned i;
   for (i = 0; i < 3u; ++i) {
-    const int64_t s = (int64_t)m->a[3u * i] * c[0] + (int64_t)m->a[3u * i + 1u] * c[1] + (int64_t)m->a[3u * i + 2u] * c[2];
+    int64_t s = (int64_t)m->a[3u * i] * c[0] + (int64_t)m->a[3u * i + 1u] * c[1] + (int64_t)m->a[3u * i + 2u] * c[2];
+    if (o)
+      s -= GR_FN(q_shift)((int64_t)m->a[3u * i] * o[0] + (int64_t)m->a[3u * i + 1u] * o[1] + (int64_t)m->a[3u * i + 2u] * o[2],
+                          16u);
     out[i] = GR_FN(q_shift)(s - m->offset[i], m->shift);
   }
 }
+
+static inline void GR_FN(q_apply)(const GR_FN(q_affine) * m, const int16_t c[3], int64_t out[3]) {
+  GR_FN(q_apply_less)(m, c, GR_NULL, out);
+}
+
+/* Each kernel K has its K_less(m, raw_counts, o, rate): the model of the counts less o (2^-16
+ * counts, the thermal part's offset), o taken inside the model's first maps; K is K_less with no o. */
 
 /* gyrocal-kernel: q_linear */
 
@@ -41,13 +53,18 @@ typedef struct {
   GR_FN(q_affine) map; /* counts -> rate in 2^-16 deg/s */
 } GR_FN(q_linear_model);
 
-static inline unsigned GR_FN(q_linear)(const GR_FN(q_linear_model) * m, const int16_t raw_counts[3], int32_t rate[3]) {
+static inline unsigned GR_FN(q_linear_less)(const GR_FN(q_linear_model) * m, const int16_t raw_counts[3], const int64_t* o,
+                                            int32_t rate[3]) {
   int64_t w[3];
-  GR_FN(q_apply)(&m->map, raw_counts, w);
+  GR_FN(q_apply_less)(&m->map, raw_counts, o, w);
   rate[0] = GR_FN(q_saturate)(w[0]);
   rate[1] = GR_FN(q_saturate)(w[1]);
   rate[2] = GR_FN(q_saturate)(w[2]);
   return 0u;
+}
+
+static inline unsigned GR_FN(q_linear)(const GR_FN(q_linear_model) * m, const int16_t raw_counts[3], int32_t rate[3]) {
+  return GR_FN(q_linear_less)(m, raw_counts, GR_NULL, rate);
 }
 
 /* gyrocal-kernel: q_asym */
@@ -61,14 +78,15 @@ static inline unsigned GR_FN(q_signs)(const int64_t w[3]) {
   return (w[0] >= 0 ? 1u : 0u) | (w[1] >= 0 ? 2u : 0u) | (w[2] >= 0 ? 4u : 0u);
 }
 
-static inline unsigned GR_FN(q_asym)(const GR_FN(q_asym_model) * m, const int16_t raw_counts[3], int32_t rate[3]) {
+static inline unsigned GR_FN(q_asym_less)(const GR_FN(q_asym_model) * m, const int16_t raw_counts[3], const int64_t* o,
+                                          int32_t rate[3]) {
   int64_t w[3];
   unsigned s, pass;
-  GR_FN(q_apply)(&m->mean, raw_counts, w);
+  GR_FN(q_apply_less)(&m->mean, raw_counts, o, w);
   s = GR_FN(q_signs)(w);
   for (pass = 0; pass < 4u; ++pass) {
     unsigned next;
-    GR_FN(q_apply)(&m->octant[s], raw_counts, w);
+    GR_FN(q_apply_less)(&m->octant[s], raw_counts, o, w);
     next = GR_FN(q_signs)(w);
     if (next == s) break;
     s = next;
@@ -77,6 +95,10 @@ static inline unsigned GR_FN(q_asym)(const GR_FN(q_asym_model) * m, const int16_
   rate[1] = GR_FN(q_saturate)(w[1]);
   rate[2] = GR_FN(q_saturate)(w[2]);
   return 0u;
+}
+
+static inline unsigned GR_FN(q_asym)(const GR_FN(q_asym_model) * m, const int16_t raw_counts[3], int32_t rate[3]) {
+  return GR_FN(q_asym_less)(m, raw_counts, GR_NULL, rate);
 }
 
 /* gyrocal-kernel: q_poly */
@@ -95,10 +117,11 @@ typedef struct {
   const int64_t* coefficients; /* 3 x terms, Q24 deg/s */
 } GR_FN(q_poly_model);
 
-static inline unsigned GR_FN(q_poly)(const GR_FN(q_poly_model) * m, const int16_t raw_counts[3], int32_t rate[3]) {
+static inline unsigned GR_FN(q_poly_less)(const GR_FN(q_poly_model) * m, const int16_t raw_counts[3], const int64_t* o,
+                                          int32_t rate[3]) {
   int64_t lin[3], w[3];
   unsigned iteration, i;
-  GR_FN(q_apply)(&m->linear, raw_counts, lin);
+  GR_FN(q_apply_less)(&m->linear, raw_counts, o, lin);
   for (i = 0; i < 3u; ++i) w[i] = lin[i];
   for (iteration = 0; iteration < 60u; ++iteration) {
     int64_t p[3], next[3], change = 0;
@@ -131,6 +154,10 @@ static inline unsigned GR_FN(q_poly)(const GR_FN(q_poly_model) * m, const int16_
 out_of_range:
   for (i = 0; i < 3u; ++i) rate[i] = GR_FN(q_saturate)(GR_FN(q_shift)(lin[i], 8u));
   return GR_OUT_OF_RANGE;
+}
+
+static inline unsigned GR_FN(q_poly)(const GR_FN(q_poly_model) * m, const int16_t raw_counts[3], int32_t rate[3]) {
+  return GR_FN(q_poly_less)(m, raw_counts, GR_NULL, rate);
 }
 
 /* gyrocal-kernel: q_table */
@@ -180,11 +207,12 @@ static inline int64_t GR_FN(q_table_invert)(const GR_FN(q_table_model) * m, unsi
   }
 }
 
-static inline unsigned GR_FN(q_table)(const GR_FN(q_table_model) * m, const int16_t raw_counts[3], int32_t rate[3]) {
+static inline unsigned GR_FN(q_table_less)(const GR_FN(q_table_model) * m, const int16_t raw_counts[3], const int64_t* o,
+                                           int32_t rate[3]) {
   int64_t raw[3], w[3], next[3];
   unsigned pass, i, blind = 0u;
-  GR_FN(q_apply)(&m->raw, raw_counts, raw);
-  GR_FN(q_apply)(&m->linear, raw_counts, w);
+  GR_FN(q_apply_less)(&m->raw, raw_counts, o, raw);
+  GR_FN(q_apply_less)(&m->linear, raw_counts, o, w);
   for (pass = 0; pass < 4u; ++pass) {
     for (i = 0; i < 3u; ++i) {
       int64_t y = raw[i];
@@ -199,6 +227,10 @@ static inline unsigned GR_FN(q_table)(const GR_FN(q_table_model) * m, const int1
   }
   for (i = 0; i < 3u; ++i) rate[i] = GR_FN(q_saturate)(GR_FN(q_shift)(w[i], 8u));
   return blind;
+}
+
+static inline unsigned GR_FN(q_table)(const GR_FN(q_table_model) * m, const int16_t raw_counts[3], int32_t rate[3]) {
+  return GR_FN(q_table_less)(m, raw_counts, GR_NULL, rate);
 }
 
 /* gyrocal-kernel: q_nn */
@@ -245,7 +277,8 @@ static inline int64_t GR_FN(q_tanh)(int64_t z) {
   }
 }
 
-static inline unsigned GR_FN(q_nn)(const GR_FN(q_nn_model) * m, const int16_t raw_counts[3], int32_t rate[3]) {
+static inline unsigned GR_FN(q_nn_less)(const GR_FN(q_nn_model) * m, const int16_t raw_counts[3], const int64_t* o,
+                                        int32_t rate[3]) {
   int64_t a[GR_FN(nn_max_units)], z[GR_FN(nn_max_units)];
   const int32_t* p = m->weights;
   const int64_t* b = m->biases;
@@ -253,6 +286,7 @@ static inline unsigned GR_FN(q_nn)(const GR_FN(q_nn_model) * m, const int16_t ra
   const int64_t two = (int64_t)2 << 31;
   for (i = 0; i < 3u; ++i) {
     a[i] = GR_FN(q_shift)((int64_t)raw_counts[i] * m->input_gain[i], m->input_shift) - m->input_offset[i];
+    if (o) a[i] -= GR_FN(q_shift)(o[i] * m->input_gain[i], m->input_shift + 16u);
     if (a[i] > two || a[i] < -two) {
       a[i] = a[i] > 0 ? two : -two;
       flags = GR_OUT_OF_RANGE;
@@ -281,4 +315,135 @@ static inline unsigned GR_FN(q_nn)(const GR_FN(q_nn_model) * m, const int16_t ra
     rate[i] = GR_FN(q_saturate)(GR_FN(q_shift)(m->target_min[i] + y1 * m->target_half[i], m->target_shift));
   }
   return flags;
+}
+
+static inline unsigned GR_FN(q_nn)(const GR_FN(q_nn_model) * m, const int16_t raw_counts[3], int32_t rate[3]) {
+  return GR_FN(q_nn_less)(m, raw_counts, GR_NULL, rate);
+}
+
+/* gyrocal-kernel: q_thermal */
+
+/* The thermal part in fixed point. Temperatures are int32 in 2^-16 deg C (Q16.16), held to
+ * tmin..tmax; u = (T - tref) / 2^u_bits is Q24 with |u| <= 1 over the range. The offset removed
+ * from the counts is per axis sum_k coef[k] u^k, coef in 2^-20 counts; the exporter checks that no
+ * partial sum can reach 2^14 counts. With a scale part (scale_terms > 0) the model is
+ * K(T)^-1 (raw - p(T)) and has no base: K(T)'s entries are polynomials in u like the offset's, in
+ * Q30, and the rate is solved by the chord method with K(tref)^-1, K(T) being close to it. */
+typedef struct {
+  int32_t tmin, tmax, tref; /* 2^-16 deg C */
+  unsigned u_bits;
+  unsigned terms;
+  const int64_t* coef; /* 3 x terms */
+  unsigned scale_terms;
+  const int64_t* scale_coef; /* 9 x scale_terms, K(i, j) at 3 i + j; 0 without a scale part */
+  int32_t k_ref_inv[9];      /* K(tref)^-1 in Q28 */
+  GR_FN(q_affine) raw;       /* counts -> the raw output in 2^-20 deg/s: a diagonal map */
+  int64_t w_limit;           /* the largest rate the scale part solves for, 2^-20 deg/s */
+  int64_t lag_us;            /* the lag's time constant, microseconds; 0 without one */
+} GR_FN(q_thermal_model);
+
+static inline int64_t GR_FN(q_thermal_u)(const GR_FN(q_thermal_model) * m, int32_t temp) {
+  const int64_t t = temp < m->tmin ? m->tmin : temp > m->tmax ? m->tmax : temp;
+  const int64_t x = (t - m->tref) * 256; /* Q24 deg C */
+  return m->u_bits == 0u ? x : GR_FN(q_shift)(x, m->u_bits);
+}
+
+/* sum_k c[k] u^k by Horner's rule, u in Q24, in the units of c. */
+static inline int64_t GR_FN(q_thermal_poly)(const int64_t* c, unsigned terms, int64_t u) {
+  int64_t acc = c[terms - 1u];
+  unsigned k;
+  for (k = terms - 1u; k > 0u; --k) acc = c[k - 1u] + GR_FN(q_shift)(acc * u, 24u);
+  return acc;
+}
+
+/* The offset at temperature temp, in 2^-16 counts: what is taken from the counts. */
+static inline void GR_FN(q_thermal_offset)(const GR_FN(q_thermal_model) * m, int32_t temp, int64_t o[3]) {
+  const int64_t u = GR_FN(q_thermal_u)(m, temp);
+  unsigned i;
+  for (i = 0; i < 3u; ++i) o[i] = GR_FN(q_shift)(GR_FN(q_thermal_poly)(m->coef + i * m->terms, m->terms, u), 4u);
+}
+
+/* The model with a scale part: rate = K(T)^-1 (raw - p(T)), in 2^-16 deg/s. */
+static inline unsigned GR_FN(q_thermal_scale)(const GR_FN(q_thermal_model) * m, const int16_t raw_counts[3], int32_t temp,
+                                              int32_t rate[3]) {
+  int64_t o[3], d[3], w[3], k[9];
+  const int64_t u = GR_FN(q_thermal_u)(m, temp);
+  unsigned i, iteration;
+  GR_FN(q_thermal_offset)(m, temp, o);
+  GR_FN(q_apply_less)(&m->raw, raw_counts, o, d); /* raw - p(T), 2^-20 deg/s */
+  for (i = 0; i < 9u; ++i) k[i] = GR_FN(q_thermal_poly)(m->scale_coef + i * m->scale_terms, m->scale_terms, u);
+  for (i = 0; i < 3u; ++i)
+    w[i] = GR_FN(q_shift)((int64_t)m->k_ref_inv[3u * i] * d[0] + (int64_t)m->k_ref_inv[3u * i + 1u] * d[1] +
+                              (int64_t)m->k_ref_inv[3u * i + 2u] * d[2],
+                          28u);
+  for (iteration = 0; iteration < 40u; ++iteration) {
+    int64_t r[3], change = 0;
+    for (i = 0; i < 3u; ++i) {
+      if (w[i] > m->w_limit || w[i] < -m->w_limit) goto out_of_range;
+      r[i] = d[i] - GR_FN(q_shift)(k[3u * i] * w[0] + k[3u * i + 1u] * w[1] + k[3u * i + 2u] * w[2], 30u);
+    }
+    for (i = 0; i < 3u; ++i) {
+      int64_t delta = GR_FN(q_shift)((int64_t)m->k_ref_inv[3u * i] * r[0] + (int64_t)m->k_ref_inv[3u * i + 1u] * r[1] +
+                                         (int64_t)m->k_ref_inv[3u * i + 2u] * r[2],
+                                     28u);
+      w[i] += delta;
+      if (delta < 0) delta = -delta;
+      if (delta > change) change = delta;
+    }
+    if (change <= 1) {
+      for (i = 0; i < 3u; ++i) rate[i] = GR_FN(q_saturate)(GR_FN(q_shift)(w[i], 4u));
+      return 0u;
+    }
+  }
+out_of_range:
+  for (i = 0; i < 3u; ++i) rate[i] = GR_FN(q_saturate)(GR_FN(q_shift)(d[i], 4u));
+  return GR_OUT_OF_RANGE;
+}
+
+/* The temperature through the model's lag, one sample after another: lagged in 2^-48 deg C, step
+ * = 1 - e^(-dt / lag) in Q32. Start it at the first sample's temperature with the samples'
+ * interval, dt_us microseconds. */
+typedef struct {
+  int64_t lagged;
+  int64_t step;
+} GR_FN(q_thermal_lag);
+
+static inline int32_t GR_FN(q_thermal_hold)(int32_t temp) { /* +-8192 deg C: lagged stays below 2^62 */
+  const int32_t limit = (int32_t)1 << 29;
+  return temp > limit ? limit : temp < -limit ? -limit : temp;
+}
+
+static inline void GR_FN(q_thermal_lag_start)(const GR_FN(q_thermal_model) * m, GR_FN(q_thermal_lag) * s, int32_t temp,
+                                              uint32_t dt_us) {
+  const int64_t one = (int64_t)1 << 32;
+  s->lagged = (int64_t)GR_FN(q_thermal_hold)(temp) * 4294967296; /* 2^32: Q16 -> Q48 */
+  s->step = one;
+  if (m->lag_us > 0) {
+    uint64_t x = ((uint64_t)dt_us << 32) / (uint64_t)m->lag_us; /* dt / lag in Q32 */
+    unsigned n = 0;
+    if (x <= (uint64_t)40 << 32) {
+      int64_t t, series;
+      uint64_t e;
+      while (x > ((uint64_t)1 << 28)) x = (x + 1u) >> 1, ++n; /* to 1/16 or less */
+      /* 1 - e^-x = x (1 - x (1/2 - x (1/6 - x (1/24 - x / 120)))) */
+      t = one / 120;
+      t = one / 24 - GR_FN(q_shift)((int64_t)x * t, 32u);
+      t = one / 6 - GR_FN(q_shift)((int64_t)x * t, 32u);
+      t = one / 2 - GR_FN(q_shift)((int64_t)x * t, 32u);
+      t = one - GR_FN(q_shift)((int64_t)x * t, 32u);
+      series = GR_FN(q_shift)((int64_t)x * t, 32u);
+      e = (uint64_t)(one - series); /* e^-x, below 2^32 */
+      while (n-- > 0u) e = (e * e + ((uint64_t)1 << 31)) >> 32;
+      s->step = one - (int64_t)e;
+    }
+  }
+}
+
+/* The lagged temperature after one more sample at temp, 2^-16 deg C. */
+static inline int32_t GR_FN(q_thermal_lag_update)(GR_FN(q_thermal_lag) * s, int32_t temp) {
+  int64_t diff = (int64_t)GR_FN(q_thermal_hold)(temp) * 128 - GR_FN(q_shift)(s->lagged, 25u); /* Q23 */
+  if (diff > (int64_t)2147483647) diff = (int64_t)2147483647;
+  if (diff < -(int64_t)2147483647) diff = -(int64_t)2147483647;
+  s->lagged += GR_FN(q_shift)(s->step * diff, 7u);
+  return (int32_t)GR_FN(q_shift)(s->lagged, 32u);
 }

@@ -26,6 +26,7 @@ inline constexpr unsigned kOutOfRange = 8u;  // not evaluable here; the rate is 
 #define GR_FN(name) name
 #define GR_C(value) static_cast<GR_REAL>(value)
 #define GR_OUT_OF_RANGE kOutOfRange
+#define GR_NULL nullptr  // the exported C has 0
 
 namespace f64 {
 // Newton's method of poly stops when its step is below this share of (1 + |w|).
@@ -67,6 +68,7 @@ namespace q31 {
 #undef GR_FN
 #undef GR_C
 #undef GR_OUT_OF_RANGE
+#undef GR_NULL
 // NOLINTEND
 
 }  // namespace gyrocal::runtime

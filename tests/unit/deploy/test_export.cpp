@@ -15,6 +15,7 @@
 #include "gyrocal/models/nn.hpp"
 #include "gyrocal/models/polynomial.hpp"
 #include "gyrocal/models/table.hpp"
+#include "gyrocal/models/thermal.hpp"
 #include "gyrocal/runtime/runtime.hpp"
 
 #include "deploy/export_internal.hpp"
@@ -148,8 +149,8 @@ std::vector<std::string> c_tokens(const std::string& text) {
 }
 
 // The tokens of kernels.inc's sections with its markers expanded as the C preprocessor expands
-// the runtime's macros: GR_FN(x) -> p_x, GR_C(v) -> v (with f for float), GR_REAL, GR_EXP_TERMS
-// and GR_OUT_OF_RANGE by their values. An independent reading of what kernel_text writes.
+// the runtime's macros: GR_FN(x) -> p_x, GR_C(v) -> v (with f for float), GR_REAL, GR_EXP_TERMS,
+// GR_OUT_OF_RANGE and GR_NULL by their values. An independent reading of what kernel_text writes.
 std::vector<std::string> expanded(const std::vector<std::string>& in, Numeric n) {
   const bool f32 = n == Numeric::f32;
   std::vector<std::string> out;
@@ -172,6 +173,8 @@ std::vector<std::string> expanded(const std::vector<std::string>& in, Numeric n)
       out.push_back(std::to_string(f32 ? runtime::f32::exp_terms : runtime::f64::exp_terms));
     } else if (t == "GR_OUT_OF_RANGE") {
       out.emplace_back("P_FLAG_OUT_OF_RANGE");
+    } else if (t == "GR_NULL") {
+      out.emplace_back("0");
     } else {
       out.push_back(t);
     }
@@ -219,6 +222,116 @@ TEST(Export, TheKernelsTanhMeetsItsStatedError) {
   EXPECT_LE(e32, kTanhMaxErrorF32);
   EXPECT_LE(eq, kTanhMaxErrorQ31);
   EXPECT_GT(e32, 0.0);
+}
+
+// Every q31 kernel's _less form: counts less a whole number of counts, n 2^16 in 2^-16 counts, is
+// the kernel at the counts less n (the same integer sums), and less a fraction of a count lies
+// between its neighbours' rates within an LSB.
+TEST(Export, EveryFixedPointKernelTakesCountsLessAnOffset) {
+  Rng rng(3, Stream::user);
+  for (const auto& m : models().all) {
+    const auto form = make_compensator(*m, options(Numeric::q31));
+    int checked = 0;
+    for (int k = 0; k < 300; ++k) {
+      std::int16_t c[3], shifted[3];
+      std::int64_t less[3];
+      for (int i = 0; i < 3; ++i) {
+        const auto n = static_cast<int>(std::lround(40 * rng.uniform() - 20));
+        c[i] = static_cast<std::int16_t>(std::lround(2000 * rng.uniform() - 1000));
+        shifted[i] = static_cast<std::int16_t>(c[i] - n);
+        less[i] = std::int64_t{n} * 65536;
+      }
+      std::int32_t a[3], b[3];
+      const unsigned fa = form->evaluate_q_less(c, less, a), fb = form->evaluate_q(shifted, b);
+      EXPECT_EQ(fa, fb) << m->type();
+      for (int i = 0; i < 3; ++i) EXPECT_NEAR(a[i], b[i], m->type() == "nn" ? 1 : 0) << m->type() << " " << k;
+      ++checked;
+    }
+    EXPECT_EQ(checked, 300);
+  }
+}
+
+// The fixed-point lag against the library's lag_step in double, for steps from far below 1/16 of
+// the lag (its series alone) to beyond it (the series of a halved step, squared).
+TEST(Export, TheFixedPointLagFollowsTheLibrarysLag) {
+  for (const double lag_s : {0.05, 0.5, 3.0, 90.0, 3600.0})
+    for (const double dt_s : {0.001, 0.01, 0.1, 1.0}) {
+      runtime::q31::q_thermal_model m{};
+      m.lag_us = std::llround(lag_s * 1e6);
+      runtime::q31::q_thermal_lag s{};
+      const auto q16 = [](double c) { return static_cast<std::int32_t>(std::lround(c * 65536)); };
+      runtime::q31::q_thermal_lag_start(&m, &s, q16(-20), static_cast<std::uint32_t>(std::lround(dt_s * 1e6)));
+      const double step = lag_step(dt_s, lag_s);
+      double lagged = -20, worst = 0;
+      for (int k = 0; k < 2000; ++k) {
+        const double to = k < 1000 ? 70 : 10;
+        lagged += step * (to - lagged);
+        const std::int32_t got = runtime::q31::q_thermal_lag_update(&s, q16(to));
+        worst = std::max(worst, std::abs(got / 65536.0 - lagged));
+      }
+      EXPECT_LE(worst, 3.0 / 65536) << lag_s << " s lag, " << dt_s << " s steps";
+    }
+}
+
+// A thermal cubic in front of every model type, and alone: what the header computes on this host
+// (ThermalHeader, the kernels the header carries) against the library at the temperature, in
+// every form, over the raw range and from 10 C below the range to 10 C above it.
+TEST(Export, ThermalHeadersMatchTheLibraryInEveryFormInFrontOfEveryType) {
+  ThermalCorrection c;
+  c.tref_c = 25;
+  c.tmin_c = -10;
+  c.tmax_c = 60;
+  c.coefficients_dps.resize(3, 4);
+  c.coefficients_dps << 0.8, 0.021, -3e-4, 2e-6, -1.1, -0.015, 1e-4, -1e-6, 0.3, 0.009, 2e-4, 3e-6;
+  c.standard_errors_dps = Eigen::MatrixXd::Zero(3, 4);
+  std::vector<std::unique_ptr<Model>> thermal;
+  thermal.push_back(std::make_unique<ThermalModel>(c, nullptr));
+  for (const auto& m : models().all) {
+    ThermalCorrection with_base = c;
+    with_base.zero_dps = zero_rate_raw_dps(*m);
+    thermal.push_back(std::make_unique<ThermalModel>(with_base, model_from_json(m->to_json(), "test")));
+  }
+  Rng rng(5, Stream::user);
+  for (const auto& t : thermal) {
+    const auto& tm = dynamic_cast<const ThermalModel&>(*t);
+    const std::string base = tm.base() != nullptr ? tm.base()->type() : "none";
+    for (Numeric n : {Numeric::f32, Numeric::f64, Numeric::q31}) {
+      const ThermalHeader header(*t, options(n));
+      const ExportRange range = export_range(header.base(), options(n));
+      double worst = 0;
+      for (int k = 0; k < 400; ++k) {
+        Eigen::Vector3d raw = 0.5 * (range.low_dps + range.high_dps);
+        for (int i = 0; i < 3; ++i) raw[i] += 0.6 * (range.high_dps[i] - range.low_dps[i]) * (rng.uniform() - 0.5);
+        double temp_c = -20 + 90 * rng.uniform();
+        double got[3];
+        if (n == Numeric::q31) {
+          std::int16_t counts[3];
+          for (int i = 0; i < 3; ++i) raw[i] = (counts[i] = to_counts(raw[i], 131)) / 131.0;
+          const auto temp = static_cast<std::int32_t>(std::lround(temp_c * 65536));
+          temp_c = temp / 65536.0;
+          std::int32_t q[3];
+          (void)header.evaluate_q(counts, temp, q);
+          for (int i = 0; i < 3; ++i) got[i] = q[i] / 65536.0;
+        } else {
+          if (n == Numeric::f32) {
+            for (int i = 0; i < 3; ++i) raw[i] = static_cast<float>(raw[i]);
+            temp_c = static_cast<float>(temp_c);
+          }
+          const double in[3] = {raw[0], raw[1], raw[2]};
+          (void)header.evaluate(in, temp_c, got);
+        }
+        const Eigen::Vector3d want = rate_at_temperature_dps(*t, raw, temp_c);
+        for (int i = 0; i < 3; ++i) {
+          const double tolerance = n == Numeric::q31 ? 1.0 / 65536 : tolerance_dps(n, want[i]);
+          worst = std::max(worst, std::abs(got[i] - want[i]) / tolerance);
+        }
+      }
+      EXPECT_LE(worst, 1.0) << base << " " << to_string(n);
+      if (n == Numeric::q31) {
+        EXPECT_GT(worst, 0.0) << base;  // the comparison sees rounding
+      }
+    }
+  }
 }
 
 TEST(Export, TheHeaderCarriesItsProvenanceKernelAndSelfTest) {

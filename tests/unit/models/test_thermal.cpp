@@ -412,15 +412,31 @@ TEST(ThermalSoaks, RecoverTheScaleTempcoFromFourSoaks) {
   // One soak: refused.
   std::vector<PlateauTemperature> one(temps.size(), PlateauTemperature{25, 25, 25});
   test::expect_error([&] { fit_thermal_soaks(means, one, o); }, {"one soak", "plan --temperatures"});
-  // The flight stacks take the bias curve and say what K(T) costs; C is refused.
+  // The flight stacks take the bias curve and say what K(T) costs; C holds K(T) in every form.
   ExportOptions e;
   e.device_id = 1;
   const ParameterFile px4 = export_parameters(*fit.model, FlightStack::px4, e, "");
   bool said = false;
   for (const std::string& line : px4.dropped) said |= line.find("K(T)") != std::string::npos;
   EXPECT_TRUE(said);
-  test::expect_error([&] { export_c_header(*fit.model, ExportOptions{}); }, {"scale part", "not made"},
-                     ErrorKind::usage);
+  for (Numeric n : {Numeric::f32, Numeric::f64, Numeric::q31}) {
+    ExportOptions c_options;
+    c_options.numeric = n;
+    c_options.lsb_per_dps = 131;
+    const CHeader h = export_c_header(*fit.model, c_options);
+    EXPECT_NE(h.text.find("_thermal_scale_coef"), std::string::npos) << to_string(n);
+    EXPECT_EQ(h.thermal_vectors, 24u);
+    EXPECT_LE(h.thermal_max_error, n == Numeric::q31   ? 1.0
+                                   : n == Numeric::f64 ? kF64ToleranceDps
+                                                       : 1e-4)
+        << to_string(n);
+  }
+  // q31's scale part solves for rates to 2047 deg/s: a gyro whose int16 full scale is beyond that
+  // is refused.
+  ExportOptions wide;
+  wide.numeric = Numeric::q31;
+  wide.lsb_per_dps = 8.2;
+  test::expect_error([&] { export_c_header(*fit.model, wide); }, {"2047 deg/s", "f32"});
 }
 
 }  // namespace
