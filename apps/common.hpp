@@ -32,6 +32,7 @@ void add_allan(CLI::App& app);
 void add_export(CLI::App& app);
 void add_convert(CLI::App& app);
 void add_stats(CLI::App& app);
+void add_record(CLI::App& app);
 
 // Before anything is read: refuses, as a usage error, an output that is the same file as an input
 // or another output. When an output is "-" (standard output), the verb's summary goes to standard

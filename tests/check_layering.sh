@@ -24,6 +24,7 @@ declare -A allowed=(
   [deploy]="core plan log segment models runtime deploy"
   [report]="core plan log segment models evaluate noise report"
   [paper]="core plan log sim segment models evaluate noise report paper"
+  [acquire]="core acquire"
   [runtime]=""
 )
 # Standard C headers runtime/ may use besides the C++ ones (which have no extension).

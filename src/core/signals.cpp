@@ -122,4 +122,31 @@ void unregister_mapping(int slot) {
   g_map_claimed[slot] = false;
 }
 
+namespace {
+volatile std::sig_atomic_t stop_signal = 0;
+struct sigaction stop_previous[3];
+constexpr int kStopSignals[3] = {SIGINT, SIGTERM, SIGHUP};
+void record_stop(int sig) {
+  if (stop_signal == 0) stop_signal = sig;
+}
+}  // namespace
+
+SignalStop::SignalStop() {
+  stop_signal = 0;
+  for (int k = 0; k < 3; ++k) {
+    ::sigaction(kStopSignals[k], nullptr, &stop_previous[k]);
+    if (stop_previous[k].sa_handler == SIG_IGN) continue;  // nohup's choice stays
+    struct sigaction action {};
+    action.sa_handler = record_stop;  // no SA_RESTART: a blocked poll returns EINTR
+    sigemptyset(&action.sa_mask);
+    ::sigaction(kStopSignals[k], &action, nullptr);
+  }
+}
+
+SignalStop::~SignalStop() {
+  for (int k = 0; k < 3; ++k) ::sigaction(kStopSignals[k], &stop_previous[k], nullptr);
+}
+
+int SignalStop::signal() const { return static_cast<int>(stop_signal); }
+
 }  // namespace gyrocal

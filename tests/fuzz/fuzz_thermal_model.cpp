@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <cstdlib>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
@@ -33,7 +34,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     remove_thermal_offset(*c, t + 3, temp + 3, rest, 3, state);
     for (const auto& axis : g)
       for (double v : axis)
-        if (!std::isfinite(v)) throw Error("unreachable: a thermal model read gives a non-finite offset");
+        if (!std::isfinite(v)) std::abort();  // a crash for libFuzzer: an accepted model gives finite offsets
     (void)state.clamp_warning(*c, "fuzz");
     model_from_json(model->to_json(), "fuzz-model.json");  // must not throw: what was read writes back
     for (Numeric n : {Numeric::f32, Numeric::f64, Numeric::q31})

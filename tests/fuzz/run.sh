@@ -45,7 +45,7 @@ trap 'rm -rf "$tmp"' EXIT
 )
 mkdir -p "$seeds/fuzz_log_csv" "$seeds/fuzz_means_csv" "$seeds/fuzz_plan_json" "$seeds/fuzz_model_json" \
   "$seeds/fuzz_device_json" "$seeds/fuzz_paper_tables" "$seeds/fuzz_export" "$seeds/fuzz_procedure_json" \
-  "$seeds/fuzz_handheld_log" "$seeds/fuzz_thermal_model" "$seeds/fuzz_capture_csv"
+  "$seeds/fuzz_handheld_log" "$seeds/fuzz_thermal_model" "$seeds/fuzz_capture_csv" "$seeds/fuzz_serial_lines" "$seeds/fuzz_iio_scan"
 cp "$tmp"/thermal.json "$tmp"/thermal-base.json "$tmp"/thermal-soaks.json "$seeds/fuzz_thermal_model/"
 cp "$tmp"/thermal.json "$tmp"/thermal-base.json "$tmp"/thermal-soaks.json "$seeds/fuzz_export/"
 cp "$tmp"/thermal.json "$seeds/fuzz_model_json/"
@@ -65,6 +65,14 @@ head -c 6000 "$tmp/blind.csv" | sed '$d' > "$seeds/fuzz_log_csv/compensated.csv"
 printf 't,gx,gy,gz\r\n# a comment\r\n0,1,2,3\r\n\r\n0.01, 1.5e-3 ,+2,-3\r\n' > "$seeds/fuzz_log_csv/crlf.csv"
 printf '\xef\xbb\xbft,gz,gy,gx,ax,ay,az\n0,1,2,3,0,0,9.8\n0.01,1,2,3,0,0,9.8' > "$seeds/fuzz_log_csv/bom.csv"
 cp "$tmp/means.csv" "$seeds/fuzz_means_csv/"
+# One capture of each serial line format (docs/recording.md), with a banner and a corrupt line.
+printf 'booting\n# gyrocal-stream/1 sensor=MPU-6050 lsb_per_dps=131 lsb_per_g=16384 odr_hz=1000 temp_lsb_per_c=340 temp_offset_c=36.53\n4294967000,7,131,-655,0,8192,0,-8192,340\n704,8,0,0,0,0,0,0,0\n704,9,1,x\n' > "$seeds/fuzz_serial_lines/gyrocal.txt"
+printf 'MPU6050 connection successful\na/g:\t-1638\t0\t16384\t131\t-262\t13\r\na/g:\t1\t2\n' > "$seeds/fuzz_serial_lines/i2cdevlib.txt"
+printf 'Fs: 100\nGetting raw data...\n-1638,0,16384,131,-262,13\n1,2,3\n' > "$seeds/fuzz_serial_lines/tomisuarez.txt"
+printf 'MPU6050 Found!\nAccelX:0.10,AccelY:-0.20,AccelZ:9.81, GyroX:0.01,GyroY:-0.02,GyroZ:0.00, Temp:24.5\n' > "$seeds/fuzz_serial_lines/adafruit.txt"
+printf 'Scaled. Acc (mg) [  00012.50,  -00500.00,  01000.00 ], Gyr (DPS) [  00001.50,  -00002.00,  00000.25 ], Tmp (C) [  00025.75 ]\n' > "$seeds/fuzz_serial_lines/sparkfun.txt"
+printf 't,gx,gy,gz,temp\n0.01,1.5,-2,0.25,30.5\n0.02,1.5\n' > "$seeds/fuzz_serial_lines/csv.txt"
+printf 'le:s16/16>>0\nle:s16/16>>0\nbe:s12/16>>4\nle:s64/64>>0\n\001\002\003\004\005\006\000\000\001\002\003\004\005\006\007\010' > "$seeds/fuzz_iio_scan/mpu.txt"
 cp "$tmp"/plan.json "$tmp"/rates.json "$tmp"/tests.json "$seeds/fuzz_plan_json/"
 for m in linear linear-asym poly table nn; do
   cp "$tmp/$m.json" "$seeds/fuzz_model_json/"
@@ -85,7 +93,7 @@ head -c 16384 "$src/tests/data/logformats/ulog/pyulog__sample_log_small.ulg" > "
 status=0
 printf '%-22s %12s %10s %10s %8s %s\n' target executions coverage features corpus result
 for target in fuzz_log_csv fuzz_means_csv fuzz_plan_json fuzz_model_json fuzz_device_json fuzz_paper_tables \
-  fuzz_export fuzz_procedure_json fuzz_handheld_log fuzz_thermal_model fuzz_capture_csv fuzz_ulog fuzz_dataflash fuzz_rosbag1 fuzz_rosbag2_sqlite3 \
+  fuzz_export fuzz_procedure_json fuzz_handheld_log fuzz_thermal_model fuzz_capture_csv fuzz_serial_lines fuzz_iio_scan fuzz_ulog fuzz_dataflash fuzz_rosbag1 fuzz_rosbag2_sqlite3 \
   fuzz_mcap; do
   mkdir -p "$work/corpus/$target"
   log="$work/$target.log"

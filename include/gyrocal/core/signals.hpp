@@ -20,6 +20,18 @@ namespace gyrocal {
 //   the writer reports as any write error.
 void install_output_cleanup_on_signals();
 
+// While it lives, SIGINT, SIGTERM and SIGHUP do not end the program: they are recorded, for a loop
+// that keeps what it has (gyrocal record) to end cleanly; the handlers before it come back after.
+// A signal the process ignores stays ignored. One at a time.
+class SignalStop {
+ public:
+  SignalStop();
+  ~SignalStop();
+  SignalStop(const SignalStop&) = delete;
+  SignalStop& operator=(const SignalStop&) = delete;
+  int signal() const;  // the first signal received, 0 before one
+};
+
 // A temporary output file the handlers remove; -1 when the registry is full or the path too long
 // (the file is then still removed by every other way out).
 int register_temporary(const std::string& path);
