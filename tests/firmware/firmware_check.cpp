@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
 #include <memory>
@@ -88,7 +89,9 @@ int write_inputs(const gyrocal::Model& model,
   return 0;
 }
 
+// name: the model file's name without .json, which tells apart two models of one type.
 int check(const gyrocal::Model& whole,
+          const std::string& name,
           const std::vector<TestInput>& inputs,
           const gyrocal::ExportOptions& o,
           const char* path) {
@@ -172,7 +175,7 @@ int check(const gyrocal::Model& whole,
   std::printf(
       "%s %s: self-test %u failures; %zu outputs, max |chip - library| %.3g of the tolerance (%s), max |chip - host "
       "runtime| %.3g %s, %zu flag differences\n",
-      whole.type().c_str(), gyrocal::to_string(o.numeric).c_str(), self_test, lines, worst,
+      name.c_str(), gyrocal::to_string(o.numeric).c_str(), self_test, lines, worst,
       gyrocal::tolerance_text(o.numeric).c_str(), worst_host, unit, flag_errors);
   return self_test == 0 && worst <= 1.0 && flag_errors == 0 && lines == inputs.size() ? 0 : 1;
 }
@@ -191,7 +194,7 @@ int main(int argc, char** argv) {
     o.lsb_per_dps = std::stod(argv[4]);
     const auto inputs = test_inputs(*model, o, std::stoul(argv[5]));
     if (std::strcmp(argv[1], "inputs") == 0) return write_inputs(*model, inputs, o, argv[6]);
-    return check(*model, inputs, o, argv[6]);
+    return check(*model, std::filesystem::path(argv[2]).stem().string(), inputs, o, argv[6]);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "firmware_check: %s\n", e.what());
     return 1;
