@@ -107,16 +107,18 @@ void LineOptions::validate() const {
 LineParser::LineParser(LineOptions options) : o_(std::move(options)), format_(o_.format) {
   o_.validate();
   columns_ = o_.columns;
-  if (format_ == StreamFormat::i2cdevlib || format_ == StreamFormat::tomisuarez)
-    need_counts_scales(std::string(kStreamFormats.name(format_)).c_str());
+  if (format_ == StreamFormat::i2cdevlib || format_ == StreamFormat::tomisuarez) need_counts_scales(format_);
 }
 
-void LineParser::need_counts_scales(const char* what) const {
-  if (!(o_.lsb_per_dps > 0) || !(o_.accel_lsb_per_g > 0))
-    throw_usage(
-        fmt::format("the {} lines are raw counts: give --lsb-per-dps and --accel-lsb-per-g (131 and 16384 "
-                    "for an MPU-6050 at +-250 deg/s and +-2 g)",
-                    what));
+// The scales a format in counts needs; the check every counts line makes, its message built only
+// when it fails.
+void LineParser::need_counts_scales(StreamFormat f) const {
+  if (o_.lsb_per_dps > 0 && o_.accel_lsb_per_g > 0) return;
+  const std::string what = f == StreamFormat::gyrocal ? "gyrocal stream" : std::string(kStreamFormats.name(f));
+  throw_usage(
+      fmt::format("the {} lines are raw counts: give --lsb-per-dps and --accel-lsb-per-g (131 and 16384 "
+                  "for an MPU-6050 at +-250 deg/s and +-2 g)",
+                  what));
 }
 
 void LineParser::banner(std::string_view line) {
@@ -144,8 +146,7 @@ LineKind LineParser::parse(std::string_view line, LiveSample& out) {
       banner(line);
       return LineKind::banner;
     }
-    if (f == StreamFormat::i2cdevlib || f == StreamFormat::tomisuarez)
-      need_counts_scales(std::string(kStreamFormats.name(f)).c_str());
+    if (f == StreamFormat::i2cdevlib || f == StreamFormat::tomisuarez) need_counts_scales(f);
     format_ = f;
   }
   out = LiveSample{};
@@ -261,7 +262,7 @@ LineKind LineParser::gyrocal_header(std::string_view line) {
     }
     if (key == "odr_hz" && *v > 0) declared_rate_hz_ = *v;
   }
-  need_counts_scales("gyrocal stream");
+  need_counts_scales(StreamFormat::gyrocal);
   return LineKind::header;
 }
 
@@ -281,7 +282,7 @@ LineKind LineParser::counts_line(std::string_view line, char separator, bool tag
     out.seq = static_cast<std::int64_t>(number(t[1], ok));
     at = 2;
   }
-  need_counts_scales(tagged ? "gyrocal stream" : std::string(kStreamFormats.name(format_)).c_str());
+  need_counts_scales(format_);
   const double g = kStandardGravity / o_.accel_lsb_per_g;
   if (tagged) {
     for (int i = 0; i < 3; ++i) out.gyro_dps[i] = number(t[at + static_cast<std::size_t>(i)], ok) / o_.lsb_per_dps;

@@ -132,10 +132,8 @@ std::string real_text(double v) {
 // the base's flags.
 Reference thermal_reference(const Model& whole, const Model& base, const Eigen::Vector3d& raw, double temp_c) {
   const ThermalCorrection& tc = *whole.thermal_correction();
-  Reference r = reference(base, raw - tc.offset_dps(temp_c));
-  if (tc.has_scale()) r.flags = 0;
-  r.rate = rate_at_temperature_dps(whole, raw, temp_c);
-  return r;
+  const bool blind = !tc.has_scale() && base.reports_blind();
+  return {rate_at_temperature_dps(whole, raw, temp_c), blind ? base.blind_axes(raw - tc.offset_dps(temp_c)) : 0u};
 }
 
 // The golden temperatures: from 5 C below the range to 5 C above it.

@@ -81,7 +81,7 @@ class LineParser {
   LineKind csv_line(std::string_view line, LiveSample& out);
   LineKind gyrocal_header(std::string_view line);
   LineKind counts_line(std::string_view line, char separator, bool tagged, LiveSample& out);
-  void need_counts_scales(const char* what) const;
+  void need_counts_scales(StreamFormat f) const;
   void banner(std::string_view line);
 
   LineOptions o_;
