@@ -52,6 +52,40 @@ if(NOT GYROCAL_SANITIZE)
   set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 300)
 endif()
 
+# gyrocal's Arduino sketch (firmware/arduino/gyrocal_stream) built by arduino-mk for an Uno, run on
+# simavr's ATmega328P with an MPU-6050 of tests/avr/mpu6050_board.cpp serving the simulator's
+# samples over I2C, its UART on a pty read by gyrocal record, and calibrated (tests/avr/stream_test.sh).
+if(GYROCAL_BUILD_APPS AND NOT GYROCAL_SANITIZE)
+  find_program(GYROCAL_AVR_GCC avr-gcc)
+  find_file(GYROCAL_ARDUINO_MK Arduino.mk PATHS /usr/share/arduino NO_DEFAULT_PATH)
+  find_path(GYROCAL_SIMAVR_INCLUDE simavr/sim_avr.h)
+  find_library(GYROCAL_SIMAVR_LIB simavr)
+  if(GYROCAL_AVR_GCC AND GYROCAL_ARDUINO_MK AND GYROCAL_SIMAVR_INCLUDE AND GYROCAL_SIMAVR_LIB)
+    set(sketch ${PROJECT_SOURCE_DIR}/firmware/arduino/gyrocal_stream)
+    set(sketch_build ${CMAKE_CURRENT_BINARY_DIR}/arduino)
+    # Two builds: the sketch as shipped, and one asked for more than its serial link carries.
+    add_custom_command(
+      OUTPUT ${sketch_build}/default/gyrocal_stream.elf ${sketch_build}/overrun/gyrocal_stream.elf
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/avr/build_sketch.sh ${sketch} ${sketch_build}/default
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/avr/build_sketch.sh ${sketch} ${sketch_build}/overrun GYROCAL_ODR_HZ=1000
+              GYROCAL_BAUD=115200
+      DEPENDS ${sketch}/gyrocal_stream.ino ${sketch}/Makefile ${CMAKE_CURRENT_SOURCE_DIR}/avr/build_sketch.sh
+      COMMENT "Building the Arduino sketch gyrocal_stream (arduino-mk)")
+    add_custom_target(gyrocal_stream_sketch ALL DEPENDS ${sketch_build}/default/gyrocal_stream.elf)
+    add_executable(mpu6050_board avr/mpu6050_board.cpp)
+    target_include_directories(mpu6050_board SYSTEM PRIVATE ${GYROCAL_SIMAVR_INCLUDE})
+    target_link_libraries(mpu6050_board PRIVATE ${GYROCAL_SIMAVR_LIB} util gyrocal_warnings)
+    add_test(NAME arduino_stream
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/avr/stream_test.sh $<TARGET_FILE:gyrocal_cli>
+                     $<TARGET_FILE:mpu6050_board> ${sketch_build})
+    set_tests_properties(arduino_stream PROPERTIES TIMEOUT 900)
+  else()
+    message(WARNING "avr-gcc, arduino-mk or simavr missing (scripts/install-deps installs them): "
+                    "the test arduino_stream fails")
+    add_test(NAME arduino_stream COMMAND sh -c "echo 'arduino_stream: avr-gcc, arduino-mk and simavr are needed: scripts/install-deps' >&2; exit 1")
+  endif()
+endif()
+
 # The stages' dependency rule (docs/architecture.md), and the check's own refusals.
 add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME layering_check_refuses COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_layering_test.sh)
