@@ -86,6 +86,7 @@ add_library(gyrocal
   src/report/gnuplot.cpp src/report/tables.cpp src/report/nn_plots.cpp src/report/allan_plot.cpp src/report/thermal_plot.cpp
   src/paper/reproduce.cpp
   src/acquire/lines.cpp src/acquire/record.cpp src/acquire/iio.cpp
+  src/guide/guide.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/kernels_text.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/c_header_text.cpp)
 add_library(gyrocal::gyrocal ALIAS gyrocal)
@@ -116,7 +117,7 @@ if(GYROCAL_BUILD_APPS)
   add_executable(gyrocal_cli
     apps/main.cpp apps/common.cpp apps/progress.cpp apps/plan.cpp apps/simulate.cpp apps/segment.cpp apps/fit.cpp
     apps/validate.cpp apps/compensate.cpp apps/demo.cpp apps/reproduce.cpp apps/compare.cpp apps/metrics.cpp apps/allan.cpp
-    apps/export.cpp apps/convert.cpp apps/stats.cpp apps/record.cpp
+    apps/export.cpp apps/convert.cpp apps/stats.cpp apps/record.cpp apps/guide.cpp
     apps/compare_procedures.cpp)
   set_target_properties(gyrocal_cli PROPERTIES OUTPUT_NAME gyrocal)
   target_link_libraries(gyrocal_cli PRIVATE gyrocal fmt::fmt CLI11::CLI11 gyrocal_warnings)

@@ -167,7 +167,7 @@ void add_segment_flags(CLI::App* cmd, SegmentFlags& f) {
       ->check(positive_finite());
 }
 
-void add_static_flags(CLI::App* cmd, StaticFlags& f) {
+void add_static_flags(CLI::App* cmd, StaticFlags& f, bool counts_flag) {
   const std::string group = "Static intervals (hand-held sessions)";
   StaticOptions& o = f.options;
   cmd->add_option("--static-window-s", o.window_s, "Window of the detector's variance, s")
@@ -188,6 +188,7 @@ void add_static_flags(CLI::App* cmd, StaticFlags& f) {
   cmd->add_option("--static-edge-s", o.edge_s, "Dropped at each end of a static interval, s")
       ->default_val(o.edge_s)
       ->group(group);
+  if (!counts_flag) return;
   cmd->add_option("--accel-lsb-per-g", f.accel_lsb_per_g,
                   "Read ax,ay,az as raw counts with this sensitivity, LSB/g (16384 for an MPU-6050 at +-2 g)")
       ->check(positive_finite())

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "gyrocal/acquire/record.hpp"
 #include "gyrocal/log/log.hpp"
 #include "gyrocal/plan/plan.hpp"
 #include "gyrocal/segment/segment.hpp"
@@ -33,6 +34,7 @@ void add_export(CLI::App& app);
 void add_convert(CLI::App& app);
 void add_stats(CLI::App& app);
 void add_record(CLI::App& app);
+void add_guide(CLI::App& app);
 
 // Before anything is read: refuses, as a usage error, an output that is the same file as an input
 // or another output. When an output is "-" (standard output), the verb's summary goes to standard
@@ -83,6 +85,19 @@ struct StaticFlags {
   StaticOptions options;
   double accel_lsb_per_g = 0;
 };
-void add_static_flags(CLI::App* cmd, StaticFlags& flags);
+// counts_flag: with --accel-lsb-per-g (a verb that reads a log; guide's device flags have their own).
+void add_static_flags(CLI::App* cmd, StaticFlags& flags, bool counts_flag = true);
+
+// The device a verb records from (record, guide): --port or --iio, and how its lines read.
+struct DeviceFlags {
+  std::string port, iio, iio_node, format = "auto", columns;
+  RecordOptions o;
+  // Checks the flags and fills o; returns the device's path (the port, or the IIO node).
+  const std::string& prepare(const std::string& verb);
+  RecordSummary record(const std::string& out) const;
+};
+void add_device_flags(CLI::App* cmd, DeviceFlags& flags);
+// What a recording received, how it ended; throws when the log could not be written on.
+void print_record_summary(const std::string& out_path, const RecordSummary& summary);
 
 }  // namespace gyrocal::cli

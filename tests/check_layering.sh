@@ -25,6 +25,7 @@ declare -A allowed=(
   [report]="core plan log segment models evaluate noise report"
   [paper]="core plan log sim segment models evaluate noise report paper"
   [acquire]="core acquire"
+  [guide]="core plan log segment runtime models acquire guide"
   [runtime]=""
 )
 # Standard C headers runtime/ may use besides the C++ ones (which have no extension).

@@ -221,6 +221,18 @@ struct Loop {
     for (const std::string& d : parser.declarations()) declared += (declared.empty() ? "" : " ") + d;
     if (!declared.empty()) append_comment(header, "declared: " + declared);
     log.start(header, s.has_accel, std::isfinite(s.temp_c));
+    if (o.observer) o.observer->start(parser.declarations());
+  }
+
+  // The observer's end, if it asks for one.
+  bool observer_stops() {
+    if (!o.observer) return false;
+    const std::string why = o.observer->stop();
+    if (why.empty()) return false;
+    sum.partial = !o.observer->complete();
+    sum.end = why;
+    done = true;
+    return true;
   }
 
   void sample(const LiveSample& s) {
@@ -246,6 +258,10 @@ struct Loop {
     sum.span_s = t;
     ++sum.samples;
     log.add(t, s);
+    if (o.observer) {
+      o.observer->sample(t, s);
+      (void)observer_stops();
+    }
   }
 
   void line(std::string_view text) {
@@ -311,6 +327,10 @@ RecordSummary run(int fd,
         // a read-only FIFO takes nothing: said in the summary's end if nothing comes
       }
       sent = true;
+    }
+    if (o.observer) {
+      o.observer->idle();
+      if (loop.observer_stops()) break;
     }
     pollfd p{fd, POLLIN, 0};
     const int ready = ::poll(&p, 1, 100);

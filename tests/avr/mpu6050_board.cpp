@@ -17,18 +17,10 @@
 //   The AVR runs as fast as the host can, not in real time; a full pty holds it back.
 // - When the samples are used up, the master is closed (the device is gone) and the program ends,
 //   printing what it served on standard error.
-#include <simavr/avr_ioport.h>
-#include <simavr/avr_twi.h>
-#include <simavr/avr_uart.h>
-#include <simavr/sim_avr.h>
-#include <simavr/sim_elf.h>
-#include <simavr/sim_irq.h>
-#include <simavr/sim_time.h>
-
 #include <array>
 #include <cerrno>
-#include <cstdarg>
 #include <cmath>
+#include <cstdarg>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -36,6 +28,13 @@
 #include <fstream>
 #include <poll.h>
 #include <pty.h>
+#include <simavr/avr_ioport.h>
+#include <simavr/avr_twi.h>
+#include <simavr/avr_uart.h>
+#include <simavr/sim_avr.h>
+#include <simavr/sim_elf.h>
+#include <simavr/sim_irq.h>
+#include <simavr/sim_time.h>
 #include <sstream>
 #include <string>
 #include <termios.h>

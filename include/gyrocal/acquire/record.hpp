@@ -12,13 +12,29 @@
 
 namespace gyrocal {
 
+// Told of a recording as it goes (gyrocal guide): every call comes from the recording's thread.
+class RecordObserver {
+ public:
+  virtual ~RecordObserver() = default;
+  // The device's declarations (its header, "Fs: N"), at the first sample.
+  virtual void start(const std::vector<std::string>& declarations) = 0;
+  // Each sample, once written to the log's buffer (t_s: the log's t).
+  virtual void sample(double t_s, const LiveSample& sample) = 0;
+  // About every 100 ms of the host's time, and after each batch of bytes.
+  virtual void idle() {}
+  // Non-empty: end the recording now, for this reason; complete() says whether it is complete.
+  virtual std::string stop() const { return {}; }
+  virtual bool complete() const { return true; }
+};
+
 struct RecordOptions {
   LineOptions lines;
-  int baud = 115200;     // set on a terminal device; ignored on a FIFO or a file
-  double seconds = 0;    // the length to record, by the samples' time; 0: until stopped
-  double rate_hz = 0;    // the declared rate, for lines that carry no time
-  std::string send;      // written once to the port after its first line or 2 s of silence
-  double flush_s = 1.0;  // the longest the received samples wait in memory
+  int baud = 115200;                   // set on a terminal device; ignored on a FIFO or a file
+  double seconds = 0;                  // the length to record, by the samples' time; 0: until stopped
+  double rate_hz = 0;                  // the declared rate, for lines that carry no time
+  std::string send;                    // written once to the port after its first line or 2 s of silence
+  double flush_s = 1.0;                // the longest the received samples wait in memory
+  RecordObserver* observer = nullptr;  // told of every sample; may end the recording
   void validate() const;
 };
 
