@@ -70,6 +70,19 @@ for i in range(3):
         assert abs(a["K"][i][j] - b["K"][i][j]) < 0.1 * sd, f"K[{i}][{j}]: {a['K'][i][j]} vs {b['K'][i][j]}"
 PY
 
+# The same chain walked through by gyrocal guide, which fits the session at its end.
+start_board "$elf_default" simulated.csv guide
+check "guide the sketch on simavr" "$gyrocal" guide --procedure ferraris --port "$port" --baud 500000 --out guided.csv
+check "every step accepted, none asked again" bash -c "! grep -q warning: last-out.txt && grep -q 'the last step' last-out.txt"
+check "the guide's calibration is the file's" python3 - guided-model.json simulated.json << 'PY'
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:])
+for i in range(3):
+    assert abs(a["bias_dps"][i] - b["bias_dps"][i]) < 2 * b["fit"]["bias_sd_dps"][i], f"b[{i}]"
+    for j in range(3):
+        assert abs(a["K"][i][j] - b["K"][i][j]) < 0.2 * b["fit"]["K_sd"][i][j], f"K[{i}][{j}]"
+PY
+
 # 1 kHz of 45-character lines over 115200 baud (11520 characters/s): the sketch skips the samples
 # it cannot send, and record counts them from the sequence numbers.
 start_board "$elf_overrun" simulated.csv overrun

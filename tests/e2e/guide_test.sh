@@ -19,13 +19,6 @@ trap 'kill "${devices[@]}" 2> /dev/null; tmux -L "$tmux_socket" kill-server 2> /
 cd "$dir"
 # shellcheck source=harness.sh
 source "$harness"
-
-# starts the device on a pty with the given lines and options; sets port
-start_device() {
-  exec {feed}< <(exec python3 "$device" "$@")
-  devices+=($!)
-  read -r -u "$feed" port
-}
 # compares two models: b within B standard errors, K within K standard errors (of the second's fit)
 same_model() {
   python3 - "$@" << 'PY'

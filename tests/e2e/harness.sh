@@ -7,6 +7,8 @@
 #   json_value FILE EXPRESSION            prints the expression of d (FILE's JSON), for other checks
 #   check_csv NAME FILE CONDITION         CONDITION, a python3 expression of rows (FILE's rows after
 #                                         its header and comments, each a dict of floats by column)
+#   start_device ARGS...                  starts tests/support/serial_device.py ($device) with ARGS on
+#                                         a pty, its pid added to the array devices; sets port
 # The program's last output stays in last-out.txt and last-err.txt for the checks after it.
 passed=0
 failed=0
@@ -48,4 +50,10 @@ lines = [l for l in open(sys.argv[1]) if not l.startswith("#")]
 rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(lines)]
 if not eval(sys.argv[2]):
     sys.exit("not true of " + sys.argv[1] + ": " + sys.argv[2])' "$file" "$condition"
+}
+
+start_device() {
+  exec {feed}< <(exec python3 "$device" "$@")
+  devices+=($!)
+  read -r -u "$feed" port
 }

@@ -16,13 +16,6 @@ cd "$dir"
 # shellcheck source=harness.sh
 source "$harness"
 
-# starts the device on a pty with the given lines and options; sets port
-start_device() {
-  exec {feed}< <(exec python3 "$device" "$@")
-  devices+=($!)
-  read -r -u "$feed" port
-}
-
 # gyrocal's own stream: a banner, the header, 400 samples at 200 Hz with 3 lost and one corrupt line.
 python3 - > stream.txt << 'PY'
 print("gyrocal_stream 1.0 starting")
