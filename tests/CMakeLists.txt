@@ -33,10 +33,10 @@ if(GYROCAL_BUILD_APPS)
   # gyrocal record from devices on pseudo-terminals and a FIFO.
   add_test(NAME record_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/record_test.sh $<TARGET_FILE:gyrocal_cli>
            ${CMAKE_CURRENT_SOURCE_DIR}/data/mpu6050-hand)
-  set_tests_properties(record_end_to_end PROPERTIES TIMEOUT 300)
+  set_tests_properties(record_end_to_end PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
   # gyrocal guide: simulated sessions on a pty, plain and on a terminal (tmux).
   add_test(NAME guide_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/guide_test.sh $<TARGET_FILE:gyrocal_cli>)
-  set_tests_properties(guide_end_to_end PROPERTIES TIMEOUT 600)
+  set_tests_properties(guide_end_to_end PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
   # Temperature end to end: a simulated chamber cycle, the fit, compensation, the stacks' parameters.
   add_test(NAME thermal_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/thermal_test.sh $<TARGET_FILE:gyrocal_cli>
            ${CMAKE_CURRENT_SOURCE_DIR}/data/mpu6050-hand ${CMAKE_CURRENT_SOURCE_DIR}/data/logformats)
@@ -81,7 +81,7 @@ if(GYROCAL_BUILD_APPS AND NOT GYROCAL_SANITIZE)
     add_test(NAME arduino_stream
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/avr/stream_test.sh $<TARGET_FILE:gyrocal_cli>
                      $<TARGET_FILE:mpu6050_board> ${sketch_build})
-    set_tests_properties(arduino_stream PROPERTIES TIMEOUT 900)
+    set_tests_properties(arduino_stream PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77)
   else()
     message(WARNING "avr-gcc, arduino-mk or simavr missing (scripts/install-deps installs them): "
                     "the test arduino_stream fails")

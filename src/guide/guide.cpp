@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <iterator>
 #include <utility>
 
 #include "gyrocal/core/error.hpp"
@@ -320,7 +321,10 @@ void GuideSession::add_untimed(double t_s, const LiveSample& s) {
     moving_ = moved;
     if (!moved) last_mean_dps_ = mean;
     view_.still = !moved;
-    if (std::isfinite(s.temp_c)) temp_history_.emplace_back(t_s, s.temp_c);
+    if (std::isfinite(s.temp_c)) {
+      temp_history_.emplace_back(t_s, s.temp_c);
+      while (temp_history_.size() > 2 && temp_history_[1].first < t_s - 61) temp_history_.erase(temp_history_.begin());
+    }
     block_ = {};
   }
   const double length_s = o_.minutes * 60;
@@ -328,8 +332,10 @@ void GuideSession::add_untimed(double t_s, const LiveSample& s) {
   view_.progress_text = length_s > 0 ? fmt::format("{:.1f} of {:g} min", t_s / 60, o_.minutes)
                                      : fmt::format("{:.1f} min (q ends it)", t_s / 60);
   if (o_.mode == GuideMode::thermal && !temp_history_.empty()) {
-    const auto& [t0, c0] =
-        *std::find_if(temp_history_.begin(), temp_history_.end(), [&](const auto& p) { return p.first >= t_s - 61; });
+    auto from =
+        std::find_if(temp_history_.begin(), temp_history_.end(), [&](const auto& p) { return p.first >= t_s - 61; });
+    if (from == temp_history_.end()) from = std::prev(from);  // the time jumped: the latest
+    const auto& [t0, c0] = *from;
     const double rate = t_s - t0 > 10 ? (s.temp_c - c0) / (t_s - t0) * 60 : 0;
     view_.tally = fmt::format("temperature {:.2f} C, span {:.2f} to {:.2f} C, {:+.2f} C/min", s.temp_c, temp_min_c_,
                               temp_max_c_, rate);

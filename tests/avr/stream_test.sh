@@ -18,6 +18,7 @@ trap 'kill "${boards[@]}" 2> /dev/null; rm -rf "$dir"' EXIT
 cd "$dir"
 # shellcheck source=../e2e/harness.sh
 source "$harness"
+need_pty arduino_stream
 
 # starts the board with a sketch and samples; sets port
 start_board() {

@@ -19,6 +19,7 @@ trap 'kill "${devices[@]}" 2> /dev/null; tmux -L "$tmux_socket" kill-server 2> /
 cd "$dir"
 # shellcheck source=harness.sh
 source "$harness"
+need_pty guide_end_to_end
 # compares two models: b within B standard errors, K within K standard errors (of the second's fit)
 same_model() {
   python3 - "$@" << 'PY'

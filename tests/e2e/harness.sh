@@ -7,6 +7,8 @@
 #   json_value FILE EXPRESSION            prints the expression of d (FILE's JSON), for other checks
 #   check_csv NAME FILE CONDITION         CONDITION, a python3 expression of rows (FILE's rows after
 #                                         its header and comments, each a dict of floats by column)
+#   need_pty NAME                         exits 77 (ctest's skip) when this machine opens no pseudo-
+#                                         terminal (a chroot without /dev/pts), saying so
 #   start_device ARGS...                  starts tests/support/serial_device.py ($device) with ARGS on
 #                                         a pty, its pid added to the array devices; sets port
 # The program's last output stays in last-out.txt and last-err.txt for the checks after it.
@@ -56,4 +58,11 @@ start_device() {
   exec {feed}< <(exec python3 "$device" "$@")
   devices+=($!)
   read -r -u "$feed" port
+}
+
+need_pty() {
+  if ! python3 -c 'import os, pty; m, s = pty.openpty(); os.close(m); os.close(s)' 2> /dev/null; then
+    echo "$1: skipped: this machine opens no pseudo-terminal (is /dev/pts mounted?)"
+    exit 77
+  fi
 }

@@ -15,6 +15,7 @@ trap 'kill "${devices[@]}" 2> /dev/null; rm -rf "$dir"' EXIT
 cd "$dir"
 # shellcheck source=harness.sh
 source "$harness"
+need_pty record_end_to_end
 
 # gyrocal's own stream: a banner, the header, 400 samples at 200 Hz with 3 lost and one corrupt line.
 python3 - > stream.txt << 'PY'

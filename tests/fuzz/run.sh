@@ -45,7 +45,8 @@ trap 'rm -rf "$tmp"' EXIT
 )
 mkdir -p "$seeds/fuzz_log_csv" "$seeds/fuzz_means_csv" "$seeds/fuzz_plan_json" "$seeds/fuzz_model_json" \
   "$seeds/fuzz_device_json" "$seeds/fuzz_paper_tables" "$seeds/fuzz_export" "$seeds/fuzz_procedure_json" \
-  "$seeds/fuzz_handheld_log" "$seeds/fuzz_thermal_model" "$seeds/fuzz_capture_csv" "$seeds/fuzz_serial_lines" "$seeds/fuzz_iio_scan"
+  "$seeds/fuzz_handheld_log" "$seeds/fuzz_thermal_model" "$seeds/fuzz_capture_csv" "$seeds/fuzz_serial_lines" "$seeds/fuzz_iio_scan" \
+  "$seeds/fuzz_guide_session"
 cp "$tmp"/thermal.json "$tmp"/thermal-base.json "$tmp"/thermal-soaks.json "$seeds/fuzz_thermal_model/"
 cp "$tmp"/thermal.json "$tmp"/thermal-base.json "$tmp"/thermal-soaks.json "$seeds/fuzz_export/"
 cp "$tmp"/thermal.json "$seeds/fuzz_model_json/"
@@ -72,6 +73,11 @@ printf 'Fs: 100\nGetting raw data...\n-1638,0,16384,131,-262,13\n1,2,3\n' > "$se
 printf 'MPU6050 Found!\nAccelX:0.10,AccelY:-0.20,AccelZ:9.81, GyroX:0.01,GyroY:-0.02,GyroZ:0.00, Temp:24.5\n' > "$seeds/fuzz_serial_lines/adafruit.txt"
 printf 'Scaled. Acc (mg) [  00012.50,  -00500.00,  01000.00 ], Gyr (DPS) [  00001.50,  -00002.00,  00000.25 ], Tmp (C) [  00025.75 ]\n' > "$seeds/fuzz_serial_lines/sparkfun.txt"
 printf 't,gx,gy,gz,temp\n0.01,1.5,-2,0.25,30.5\n0.02,1.5\n' > "$seeds/fuzz_serial_lines/csv.txt"
+# a Ferraris session at 10 Hz and a short multi-position one at 20 Hz as the sketch's stream
+for session in ferraris short; do
+  python3 "$src/tests/support/stream_lines.py" "$tmp/$session.csv" > "$tmp/$session.lines"
+  head -c 16384 "$tmp/$session.lines" > "$seeds/fuzz_guide_session/$session.txt"
+done
 printf 'le:s16/16>>0\nle:s16/16>>0\nbe:s12/16>>4\nle:s64/64>>0\n\001\002\003\004\005\006\000\000\001\002\003\004\005\006\007\010' > "$seeds/fuzz_iio_scan/mpu.txt"
 cp "$tmp"/plan.json "$tmp"/rates.json "$tmp"/tests.json "$seeds/fuzz_plan_json/"
 for m in linear linear-asym poly table nn; do
@@ -93,7 +99,7 @@ head -c 16384 "$src/tests/data/logformats/ulog/pyulog__sample_log_small.ulg" > "
 status=0
 printf '%-22s %12s %10s %10s %8s %s\n' target executions coverage features corpus result
 for target in fuzz_log_csv fuzz_means_csv fuzz_plan_json fuzz_model_json fuzz_device_json fuzz_paper_tables \
-  fuzz_export fuzz_procedure_json fuzz_handheld_log fuzz_thermal_model fuzz_capture_csv fuzz_serial_lines fuzz_iio_scan fuzz_ulog fuzz_dataflash fuzz_rosbag1 fuzz_rosbag2_sqlite3 \
+  fuzz_export fuzz_procedure_json fuzz_handheld_log fuzz_thermal_model fuzz_capture_csv fuzz_serial_lines fuzz_iio_scan fuzz_guide_session fuzz_ulog fuzz_dataflash fuzz_rosbag1 fuzz_rosbag2_sqlite3 \
   fuzz_mcap; do
   mkdir -p "$work/corpus/$target"
   log="$work/$target.log"
