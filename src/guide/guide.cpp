@@ -17,6 +17,9 @@ namespace {
 
 constexpr const char* kAxes = "xyz";
 
+// A share for a progress bar: 0 to 1, and 0 for what is not a number (a time that went back).
+double fraction(double x) { return x > 0 ? std::min(1.0, x) : 0.0; }
+
 // "+x up (x_p)", "-z up (z_a)"; a multi-position pose by its number.
 std::string describe_pose(const ProcedureStep& step) {
   if (step.name == "initial_rest") return fmt::format("the initial rest, {:g} s in any orientation", step.duration_s);
@@ -274,14 +277,14 @@ void GuideSession::update_view_procedure() {
   if (current_ && current_->first >= judged_) {
     const double still_s = current_->end_s - current_->start_s;
     view_.instruction = "HOLD STILL: " + describe_pose(step);
-    view_.progress = std::min(1.0, still_s / needed_s(next_));
+    view_.progress = fraction(still_s / needed_s(next_));
     view_.progress_text = fmt::format("{:.1f} of {:.1f} s still", still_s, needed_s(next_));
   } else if (turning) {
     const ProcedureStep& turn = steps[next_ - 1];
     const double angle =
         turn_angle_deg(static_cast<std::size_t>(turn.axis), accepted_.back().interval, log_.rows() - 1);
     view_.instruction = "TURN: " + describe_turn(turn);
-    view_.progress = std::min(1.0, std::abs(angle) / std::abs(turn.angle_deg));
+    view_.progress = fraction(std::abs(angle) / std::abs(turn.angle_deg));
     view_.progress_text = fmt::format("{:.0f} of {:g} deg", std::abs(angle), std::abs(turn.angle_deg));
   } else if (accepted_.empty()) {
     view_.instruction = "PUT IT DOWN: " + describe_pose(step) + ", and hold still";
@@ -328,7 +331,7 @@ void GuideSession::add_untimed(double t_s, const LiveSample& s) {
     block_ = {};
   }
   const double length_s = o_.minutes * 60;
-  view_.progress = length_s > 0 ? std::min(1.0, t_s / length_s) : 0;
+  view_.progress = length_s > 0 ? fraction(t_s / length_s) : 0;
   view_.progress_text = length_s > 0 ? fmt::format("{:.1f} of {:g} min", t_s / 60, o_.minutes)
                                      : fmt::format("{:.1f} min (q ends it)", t_s / 60);
   if (o_.mode == GuideMode::thermal && !temp_history_.empty()) {
@@ -369,8 +372,11 @@ Parts GuideSession::parts() const {
     const bool after_turn = a.step >= 1 && steps[a.step - 1].kind == StepKind::turn;
     const std::pair<std::size_t, std::size_t> rows = final_bounds(a.interval);
     if (after_turn && k > 0) {
+      // The rows between the rests; none when the final detection has joined the two rests (a
+      // "turn" too small to part them), which leaves the turn out for the fit to name.
       const std::pair<std::size_t, std::size_t> before = final_bounds(accepted_[k - 1].interval);
-      parts.emplace_back(steps[a.step - 1].name, std::make_pair(before.second + 1, rows.first - 1));
+      if (before.second + 2 < rows.first)
+        parts.emplace_back(steps[a.step - 1].name, std::make_pair(before.second + 1, rows.first - 1));
     }
     if (ferraris && std::any_of(parts.begin(), parts.end(), [&](const auto& p) { return p.first == name; })) continue;
     parts.emplace_back(name, rows);

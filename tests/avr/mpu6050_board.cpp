@@ -2,7 +2,10 @@
 // the sketch's ELF runs on simavr's ATmega328P at 16 MHz, and this program is the rest of the
 // board.
 //
-//   mpu6050_board SKETCH_ELF SAMPLES_CSV
+//   mpu6050_board SKETCH_ELF SAMPLES_CSV [mpu9250]
+//
+// With mpu9250 the chip answers as an MPU-9250 does (RM-MPU-9250A-00 rev 1.6): WHO_AM_I 0x71 and
+// the temperature as (T - 21) * 333.87; its gyro and accelerometer registers are the MPU-6050's.
 //
 // - The MPU-6050 answers at 0x68 with the registers the sketch uses (RM-MPU-6000A-00 rev 4.2):
 //   WHO_AM_I, PWR_MGMT_1 (reset, sleep), SMPLRT_DIV, CONFIG (DLPF_CFG: the internal rate is 8 kHz
@@ -102,12 +105,13 @@ struct Board {
   int master = -1;
   std::string tx;
   std::size_t served = 0, lines = 0;
+  bool mpu9250 = false;
   bool ticking = false, done = false;
 
   void reset_registers() {
     reg.fill(0);
     reg[kPwrMgmt1] = 0x40;  // asleep after power-up
-    reg[kWhoAmI] = kAddress;
+    reg[kWhoAmI] = mpu9250 ? 0x71 : kAddress;
   }
   bool asleep() const { return (reg[kPwrMgmt1] & 0x40) != 0; }
   double odr_hz() const {
@@ -131,7 +135,7 @@ struct Board {
       v[i] = counts(r.a[i] / kGravity, lsb_per_g);
       v[4 + i] = counts(r.g[i], lsb_per_dps);
     }
-    v[3] = counts(r.temp - 36.53, 340);
+    v[3] = mpu9250 ? counts(r.temp - 21, 333.87) : counts(r.temp - 36.53, 340);
     for (std::size_t i = 0; i < 7; ++i) {
       reg[kAccelXoutH + 2 * i] = static_cast<std::uint8_t>(v[i] >> 8);
       reg[kAccelXoutH + 2 * i + 1] = static_cast<std::uint8_t>(v[i] & 0xFF);
@@ -282,11 +286,12 @@ void host_input(Board& b, avr_irq_t* uart_in) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::fprintf(stderr, "usage: mpu6050_board SKETCH_ELF SAMPLES_CSV\n");
+  if (argc < 3 || argc > 4 || (argc == 4 && std::strcmp(argv[3], "mpu9250") != 0)) {
+    std::fprintf(stderr, "usage: mpu6050_board SKETCH_ELF SAMPLES_CSV [mpu9250]\n");
     return 2;
   }
   Board b;
+  b.mpu9250 = argc == 4;
   b.rows = read_samples(argv[2]);
   b.file_rate_hz = static_cast<double>(b.rows.size() - 1) / (b.rows.back().t - b.rows.front().t);
   avr_global_logger_set(to_stderr);

@@ -20,9 +20,9 @@ cd "$dir"
 source "$harness"
 need_pty arduino_stream
 
-# starts the board with a sketch and samples; sets port
+# starts the board with a sketch, samples, a name for its account and its chip options; sets port
 start_board() {
-  exec {feed}< <(exec "$board" "$1" "$2" 2> "board-$3.txt")
+  exec {feed}< <(exec "$board" "$1" "$2" "${@:4}" 2> "board-$3.txt")
   boards+=($!)
   read -r -u "$feed" port
 }
@@ -83,6 +83,13 @@ for i in range(3):
     for j in range(3):
         assert abs(a["K"][i][j] - b["K"][i][j]) < 0.2 * b["fit"]["K_sd"][i][j], f"K[{i}][{j}]"
 PY
+
+# The same sketch on an MPU-9250: told by WHO_AM_I, its DLPF's bandwidth and temperature formula.
+start_board "$elf_default" simulated.csv mpu9250 mpu9250
+check "record the sketch on an MPU-9250" "$gyrocal" record --port "$port" --baud 500000 --out mpu9250.csv --seconds 5
+check "the header names the MPU-9250 and its temperature" \
+  grep -q "^# declared: sensor=MPU-9250 who_am_i=0x71 .* dlpf_hz=184 .* temp_lsb_per_c=333.87 temp_offset_c=21" mpu9250.csv
+check_csv "its temperature decoded by its formula" mpu9250.csv "abs(rows[0]['temp'] - 26.5) < 0.01 and len(rows) > 990"
 
 # 1 kHz of 45-character lines over 115200 baud (11520 characters/s): the sketch skips the samples
 # it cannot send, and record counts them from the sequence numbers.
