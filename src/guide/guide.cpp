@@ -116,6 +116,12 @@ void GuideSession::add(double t_s, const LiveSample& s) {
     add_untimed(t_s, s);
     return;
   }
+  const double peak = s.gyro_dps.cwiseAbs().maxCoeff();
+  if (peak >= o_.saturated_fraction * full_scale_dps_ && !saturated_now_) {
+    saturated_now_ = true;  // said once a motion; the step is asked again when the next rest is judged
+    say(t_s, true,
+        fmt::format("saturated now: {:.0f} deg/s, at the gyro's full scale; finish the motion more slowly", peak));
+  }
   if (t_s >= next_detect_s_) {
     next_detect_s_ = t_s + o_.detect_every_s;
     detect();
@@ -142,6 +148,7 @@ void GuideSession::detect() {
     judge(interval, ongoing);
   }
   view_.still = current_.has_value();
+  if (view_.still) saturated_now_ = false;
 }
 
 void GuideSession::judge(const StaticInterval& interval, bool ongoing) {

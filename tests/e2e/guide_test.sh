@@ -65,6 +65,7 @@ check "simulate the hostile session" "$gyrocal" simulate --plan hostile.json --d
 python3 "$lines" hostile.csv > hostile.lines
 start_device hostile.lines 0.0005
 check "guide it" "$gyrocal" guide --procedure ferraris --port "$port" --out hostile-guided.csv
+check "the saturation is said at once, in the turn" grep -Eq "^\[ +[56]\.[0-9] s\] warning: saturated now: 250 deg/s" last-out.txt
 check "the saturated turn is asked again" grep -q "warning: the motion reached 250 deg/s, the gyro's full scale of 250 deg/s (the stream's fs_dps): the fit would leave it out; turn again" last-out.txt
 check "the short rest is asked again" grep -q "warning: the rest lasted 1.[0-9] s; 4.0 s are needed: hold -z up (z_a) again" last-out.txt
 check "the wrong face is named" grep -q "warning: this is y_p up; the step is z_a" last-out.txt

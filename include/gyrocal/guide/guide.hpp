@@ -9,7 +9,8 @@
 // step's hold less the detector's window and edges (needed_s()). The session asks a step again,
 // with a warning, when:
 //   - a rest ends before it counted (too short);
-//   - a motion into it reached the gyro's full scale (saturated: the fit would leave it out);
+//   - a motion into it reached the gyro's full scale (saturated: the fit would leave it out), said
+//     at the first saturated sample and again, with the step, at the next rest;
 //   - Ferraris: the pose is another face than the step's, or a turn's angle is off the
 //     procedure's by more than 20 % (the fit's own warning limit).
 // The static and thermal sessions (for allan and fit --thermal) have no steps: a length, the
@@ -104,7 +105,7 @@ class GuideSession {
   std::size_t judged_ = 0;    // intervals starting before this row are judged
   double next_detect_s_ = 0;  // the samples' time of the next detection
   double full_scale_dps_ = 250;
-  bool declared_scale_ = false, finished_ = false, redone_ = false, moving_ = false;
+  bool declared_scale_ = false, finished_ = false, redone_ = false, moving_ = false, saturated_now_ = false;
   std::optional<StaticInterval> current_;  // the rest going on, if the latest samples are still
   // static and thermal sessions: the motion check by 1 s blocks
   struct Block {
