@@ -84,6 +84,7 @@ add_library(gyrocal
   src/deploy/golden.cpp src/deploy/c_header.cpp src/deploy/accel_part.cpp src/deploy/chip_costs.cpp src/deploy/flight_params.cpp src/deploy/thermal_params.cpp src/deploy/thermal_part.cpp
   src/noise/allan.cpp src/noise/noise_terms.cpp src/noise/allan_report.cpp src/noise/allan_log.cpp
   src/report/gnuplot.cpp src/report/tables.cpp src/report/nn_plots.cpp src/report/allan_plot.cpp src/report/thermal_plot.cpp
+  src/report/svg.cpp src/report/html.cpp src/report/calibration_report.cpp
   src/paper/reproduce.cpp
   src/acquire/lines.cpp src/acquire/record.cpp src/acquire/iio.cpp
   src/guide/guide.cpp
@@ -117,7 +118,7 @@ if(GYROCAL_BUILD_APPS)
   add_executable(gyrocal_cli
     apps/main.cpp apps/common.cpp apps/progress.cpp apps/plan.cpp apps/simulate.cpp apps/segment.cpp apps/fit.cpp
     apps/validate.cpp apps/compensate.cpp apps/demo.cpp apps/reproduce.cpp apps/compare.cpp apps/metrics.cpp apps/allan.cpp
-    apps/export.cpp apps/convert.cpp apps/stats.cpp apps/record.cpp apps/guide.cpp
+    apps/export.cpp apps/convert.cpp apps/stats.cpp apps/record.cpp apps/guide.cpp apps/report.cpp
     apps/compare_procedures.cpp)
   set_target_properties(gyrocal_cli PROPERTIES OUTPUT_NAME gyrocal)
   target_link_libraries(gyrocal_cli PRIVATE gyrocal fmt::fmt CLI11::CLI11 gyrocal_warnings)

@@ -16,7 +16,7 @@ namespace gyrocal::cli {
 
 void add_allan(CLI::App& app) {
   struct Flags {
-    std::string log, json, plot, kalibr, gaps{kAllanGaps.name(AllanLogOptions{}.gaps)};
+    std::string log, json, plot, kalibr, report, gaps{kAllanGaps.name(AllanLogOptions{}.gaps)};
     LogSourceFlags source;
     double lsb_per_dps = 0;
     AllanLogOptions options;  // --taus, --confidence and --rate-hz, with their defaults
@@ -34,6 +34,7 @@ void add_allan(CLI::App& app) {
   cmd->add_option("--taus", f->options.taus, "Cluster times: octave, decade, all, or a number of taus per decade")
       ->capture_default_str();
   cmd->add_option("--json", f->json, "Write the curves and noise terms as JSON, keyed by column (gx, gy, gz, ...)");
+  cmd->add_option("--report", f->report, "Write the HTML report: the curves, the fitted terms, the IEEE 952 table");
   cmd->add_option("--plot", f->plot,
                   "Write the log-log plot with intervals and the fitted model (PNG, through gnuplot)");
   cmd->add_option("--kalibr", f->kalibr, "Write the noise file camera-IMU calibration tools read (imu.yaml)");
@@ -61,7 +62,7 @@ void add_allan(CLI::App& app) {
   cmd->add_option("--lsb-per-dps", f->lsb_per_dps, "Read gx,gy,gz as raw counts with this sensitivity, LSB/(deg/s)")
       ->check(positive_finite());
   cmd->callback([f] {
-    check_paths({f->log}, {f->json, f->kalibr, f->plot});
+    check_paths({f->log}, {f->json, f->kalibr, f->plot, f->report});
     if (f->plot == "-") throw_usage("--plot: a plot is written to a PNG file, not to standard output");
     AllanLogOptions options = f->options;
     if (f->plain) options.extra = AllanKind::plain;
@@ -91,6 +92,14 @@ void add_allan(CLI::App& app) {
     if (!f->kalibr.empty()) yaml = kalibr_imu_yaml(columns, result.ros_topic, f->strict, &yaml_warnings);
     print_warnings(yaml_warnings);
     if (!f->json.empty()) write_json_file(f->json, allan_to_json(columns));
+    if (!f->report.empty()) {
+      const Json allan = allan_to_json(columns);
+      ReportInput in;
+      in.title = "gyrocal Allan deviation report";
+      in.allan = &allan;
+      in.warnings = result.warnings;
+      write_report(f->report, in, {f->log});
+    }
     if (!f->kalibr.empty()) write_text_file(f->kalibr, yaml);
     if (!f->plot.empty()) {
       const std::string note = write_allan_plot(columns, f->plot);

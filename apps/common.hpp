@@ -12,6 +12,7 @@
 #include "gyrocal/acquire/record.hpp"
 #include "gyrocal/log/log.hpp"
 #include "gyrocal/plan/plan.hpp"
+#include "gyrocal/report/calibration_report.hpp"
 #include "gyrocal/segment/segment.hpp"
 #include "gyrocal/segment/static_detect.hpp"
 
@@ -35,6 +36,7 @@ void add_convert(CLI::App& app);
 void add_stats(CLI::App& app);
 void add_record(CLI::App& app);
 void add_guide(CLI::App& app);
+void add_report(CLI::App& app);
 
 // Before anything is read: refuses, as a usage error, an output that is the same file as an input
 // or another output. When an output is "-" (standard output), the verb's summary goes to standard
@@ -99,5 +101,10 @@ struct DeviceFlags {
 void add_device_flags(CLI::App* cmd, DeviceFlags& flags);
 // What a recording received, how it ended; throws when the log could not be written on.
 void print_record_summary(const std::string& out_path, const RecordSummary& summary);
+
+// The command line, kept by main for the reports' provenance.
+void set_command_line(int argc, char** argv);
+// Writes the HTML report of input (its command line and the SHA-256 of input_paths filled in).
+void write_report(const std::string& path, ReportInput& input, const std::vector<std::string>& input_paths);
 
 }  // namespace gyrocal::cli

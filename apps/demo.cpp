@@ -102,7 +102,18 @@ void add_demo(CLI::App& app) {
     // The same folds scored on the rates the gyro senses (compare --sensed-only).
     co.sensed_from_dps = sensed_from_metrics(cal_seg.table);
     const Comparison sensed = rescore(comparison, co);
-    write_json_file(path("compare.json"), comparison_to_json(comparison));
+    const Json compare_json = comparison_to_json(comparison);
+    write_json_file(path("compare.json"), compare_json);
+    // 7. One page of it all.
+    const Json validation_json = validation_to_json(rows);
+    ReportInput report;
+    report.title =
+        fmt::format("gyrocal demo: the rate-table experiment on the '{}' device, seed {}", device.name, f->seed);
+    report.models = {{"linear.json", linear.to_json()}, {"nn.json", nn.model->to_json()}};
+    report.means = &cal_seg.table;
+    report.validation = &validation_json;
+    report.compare = &compare_json;
+    write_report(path("report.html"), report, {});
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     fmt::print("gyrocal demo: the source paper's rate-table experiment on the '{}' device, seed {}\n", device.name,

@@ -22,6 +22,24 @@ namespace gyrocal::cli {
 
 namespace {
 
+// fit --report: the page of the model just written, with what it was fitted on.
+void fit_report(const std::string& report,
+                const std::string& out,
+                const Model& model,
+                const PlateauTable* means,
+                const RateLog* log,
+                const std::string& input,
+                const std::vector<std::string>& warnings) {
+  if (report.empty()) return;
+  ReportInput in;
+  in.models.emplace_back(out, model.to_json());
+  in.means = means;
+  in.log = log;
+  in.log_name = input;
+  in.warnings = warnings;
+  write_report(report, in, {input});
+}
+
 // The network's flags, one for each setting of nn_setting_specs(), passed on only when given.
 struct NnFlags {
   std::vector<std::string> values;  // in the order of nn_setting_specs()
@@ -122,7 +140,8 @@ void fit_handheld_verb(const HandheldFlags& h,
                        const LogSourceFlags& source,
                        double lsb_per_dps,
                        double full_scale_dps,
-                       const std::string& out) {
+                       const std::string& out,
+                       const std::string& report) {
   HandheldFitOptions o = h.options;
   o.procedure = parse_procedure(h.procedure);
   o.full_scale_dps = full_scale_dps;
@@ -152,6 +171,7 @@ void fit_handheld_verb(const HandheldFlags& h,
   }
   save_model(out, fit.model);
   print_warnings(fit.warnings);
+  fit_report(report, out, fit.model, nullptr, &log, log_path, fit.warnings);
   const StaticDetection& d = fit.detection;
   fmt::print(summary(),
              "{}: {} static intervals found (reference noise SD gyro {:.4f} {:.4f} {:.4f} deg/s, accel {:.4f} {:.4f} "
@@ -213,7 +233,8 @@ void fit_thermal_verb(const ThermalFlags& t,
                       const std::string& degree,
                       const std::string& log_path,
                       const SegmentFlags& seg,
-                      const std::string& out) {
+                      const std::string& out,
+                      const std::string& report) {
   const LogSourceFlags& source = seg.source;
   const double lsb_per_dps = seg.lsb_per_dps;
   ThermalFitOptions o = t.options;
@@ -237,6 +258,7 @@ void fit_thermal_verb(const ThermalFlags& t,
     ThermalFit fit = fit_thermal_soaks(means, temps, o);
     save_model(out, *fit.model);
     print_warnings(fit.report.warnings);
+    fit_report(report, out, *fit.model, &means, nullptr, log_path, fit.report.warnings);
     fmt::print(summary(), "{}: {}\n{}: thermal model with a scale part, {} parameters\n{}", log_path, fit.report.text(),
                out, fit.model->parameter_count(), fit.model->summary());
     return;
@@ -249,6 +271,10 @@ void fit_thermal_verb(const ThermalFlags& t,
   ThermalFit fit = fit_thermal(series, o, std::move(base));
   save_model(out, *fit.model);
   print_warnings(fit.report.warnings);
+  if (!report.empty()) {  // the page shows the log's one-second means against the curve
+    const RateLog log = read_log(log_path, log_read_options(source, lsb_per_dps));
+    fit_report(report, out, *fit.model, nullptr, &log, log_path, fit.report.warnings);
+  }
   fmt::print(summary(), "{}: {}\n{}: thermal model, {} parameters\n{}", log_path, fit.report.text(), out,
              fit.model->parameter_count(), fit.model->summary());
 }
@@ -257,7 +283,7 @@ void fit_thermal_verb(const ThermalFlags& t,
 
 void add_fit(CLI::App& app) {
   struct Flags {
-    std::string means, log, model = "linear", out;
+    std::string means, log, model = "linear", out, report;
     SegmentFlags seg;
     NnFlags nn;
     std::string degree;
@@ -274,6 +300,7 @@ void add_fit(CLI::App& app) {
   means->excludes(log);
   cmd->add_option("--model", f->model, "Model to fit:" + models)->default_val("linear");
   cmd->add_option("--out", f->out, "Model file to write (JSON)")->required();
+  cmd->add_option("--report", f->report, "Also write the HTML report of the fit (as gyrocal report)");
   add_segment_flags(cmd, f->seg);
   add_nn_flags(cmd, f->nn);
   add_handheld_flags(cmd, f->hand);
@@ -284,19 +311,21 @@ void add_fit(CLI::App& app) {
   add_thermal_flags(cmd, f->thermal);
   auto* model_flag = cmd->get_option("--model");
   cmd->callback([f, degree, model_flag] {
-    check_paths({f->means, f->log, f->seg.plan_path, f->hand.parts, f->thermal.base}, {f->out, f->hand.intervals});
+    check_paths({f->means, f->log, f->seg.plan_path, f->hand.parts, f->thermal.base},
+                {f->out, f->hand.intervals, f->report});
     if (f->thermal.thermal) {
       if (f->log.empty()) throw_usage("fit --thermal: give --log, the thermal session's log");
       if (!f->hand.procedure.empty() || model_flag->count() > 0)
         throw_usage("fit --thermal: the thermal fit takes no --procedure or --model; give the other model as --base");
-      fit_thermal_verb(f->thermal, f->degree, f->log, f->seg, f->out);
+      fit_thermal_verb(f->thermal, f->degree, f->log, f->seg, f->out, f->report);
       return;
     }
     if (!f->thermal.base.empty()) throw_usage("fit: --base goes with --thermal");
     if (!f->hand.procedure.empty()) {
       if (f->log.empty()) throw_usage("fit --procedure: give --log, the hand-held session's log");
       if (f->model != "linear") throw_usage("fit --procedure: the hand-held calibration fits --model linear only");
-      fit_handheld_verb(f->hand, f->log, f->seg.source, f->seg.lsb_per_dps, f->seg.options.full_scale_dps, f->out);
+      fit_handheld_verb(f->hand, f->log, f->seg.source, f->seg.lsb_per_dps, f->seg.options.full_scale_dps, f->out,
+                        f->report);
       return;
     }
     if (!f->hand.parts.empty() || !f->hand.intervals.empty() || f->hand.options.g_sensitivity)
@@ -359,7 +388,9 @@ void add_fit(CLI::App& app) {
       model = type.fit(data, settings);
       save_model(f->out, *model);
     }
-    print_warnings(plausibility_warnings(*model, data.means));
+    const std::vector<std::string> plausibility = plausibility_warnings(*model, data.means);
+    print_warnings(plausibility);
+    fit_report(f->report, f->out, *model, &data.means, nullptr, f->means.empty() ? f->log : f->means, plausibility);
     fmt::print(summary(), "{}: {} model from {} plateaus, {} parameters\n{}", f->out, model->type(),
                data.means.rows.size(), model->parameter_count(), model->summary());
     for (const std::string& n : notes) fmt::print(summary(), "{}\n", n);

@@ -18,6 +18,7 @@
 
 int main(int argc, char** argv) {
   gyrocal::install_output_cleanup_on_signals();
+  gyrocal::cli::set_command_line(argc, argv);
   CLI::App app{
       "gyrocal: calibrate and compensate MEMS gyroscopes: from rate-table experiments (plan, segment, fit), or\n"
       "without a table from a hand-held session with the accelerometer (plan --procedure, fit --procedure); noise\n"
@@ -42,6 +43,7 @@ int main(int argc, char** argv) {
   gyrocal::cli::add_stats(app);
   gyrocal::cli::add_record(app);
   gyrocal::cli::add_guide(app);
+  gyrocal::cli::add_report(app);
   gyrocal::cli::add_demo(app);
   gyrocal::cli::add_reproduce(app);
   // Every file a verb writes moves into place when the verb has finished: all of them or none.

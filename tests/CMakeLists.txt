@@ -6,7 +6,7 @@ add_executable(gyrocal_tests
   unit/models/test_linear.cpp unit/models/test_model_io.cpp unit/models/test_nn.cpp unit/models/test_raw_statistics.cpp unit/models/test_vector_kernels.cpp
   unit/models/test_asymmetric_polynomial.cpp unit/evaluate/test_compare.cpp unit/evaluate/test_metrics.cpp
   unit/noise/test_allan.cpp unit/deploy/test_compensate.cpp unit/paper/test_reproduce.cpp unit/core/test_files.cpp
-  unit/acquire/test_lines.cpp unit/guide/test_guide.cpp
+  unit/acquire/test_lines.cpp unit/guide/test_guide.cpp unit/report/test_svg_html.cpp
   unit/report/test_gnuplot.cpp unit/deploy/test_export.cpp unit/models/test_handheld.cpp unit/core/test_lm_rotation.cpp unit/plan/test_procedure.cpp
   unit/sim/test_handheld_sim.cpp unit/segment/test_static_detect.cpp unit/sim/test_real_mpu6050.cpp
   unit/log/test_binary_logs.cpp unit/log/test_hostile_logs.cpp unit/evaluate/test_log_stats.cpp unit/evaluate/test_turns.cpp unit/evaluate/test_procedures.cpp
@@ -34,6 +34,9 @@ if(GYROCAL_BUILD_APPS)
   add_test(NAME record_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/record_test.sh $<TARGET_FILE:gyrocal_cli>
            ${CMAKE_CURRENT_SOURCE_DIR}/data/mpu6050-hand)
   set_tests_properties(record_end_to_end PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+  # gyrocal report's pages in Chromium (headless).
+  add_test(NAME report_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/report_test.sh $<TARGET_FILE:gyrocal_cli>)
+  set_tests_properties(report_end_to_end PROPERTIES TIMEOUT 600)
   # gyrocal guide: simulated sessions on a pty, plain and on a terminal (tmux).
   add_test(NAME guide_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/guide_test.sh $<TARGET_FILE:gyrocal_cli>)
   set_tests_properties(guide_end_to_end PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
