@@ -7,6 +7,7 @@
 #include "gyrocal/core/files.hpp"
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/evaluate/compare.hpp"
+#include "gyrocal/evaluate/metrics.hpp"
 #include "gyrocal/evaluate/validate.hpp"
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/paper/reproduce.hpp"
@@ -111,8 +112,12 @@ void add_demo(CLI::App& app) {
         fmt::format("gyrocal demo: the rate-table experiment on the '{}' device, seed {}", device.name, f->seed);
     report.models = {{"linear.json", linear.to_json()}, {"nn.json", nn.model->to_json()}};
     report.means = &cal_seg.table;
+    report.log = &cal;
+    report.log_name = "calibration.csv";
     report.validation = &validation_json;
     report.compare = &compare_json;
+    const Json metrics_json = metrics_to_json(compute_metrics(cal_seg.table));
+    report.metrics = &metrics_json;
     write_report(path("report.html"), report, {});
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 

@@ -29,9 +29,11 @@ void fit_report(const std::string& report,
                 const PlateauTable* means,
                 const RateLog* log,
                 const std::string& input,
-                const std::vector<std::string>& warnings) {
+                const std::vector<std::string>& warnings,
+                const std::string& text = "") {
   if (report.empty()) return;
   ReportInput in;
+  if (!text.empty()) in.texts.emplace_back("What gyrocal fit printed:", text);
   in.models.emplace_back(out, model.to_json());
   in.means = means;
   in.log = log;
@@ -171,7 +173,7 @@ void fit_handheld_verb(const HandheldFlags& h,
   }
   save_model(out, fit.model);
   print_warnings(fit.warnings);
-  fit_report(report, out, fit.model, nullptr, &log, log_path, fit.warnings);
+  fit_report(report, out, fit.model, nullptr, &log, log_path, fit.warnings, handheld_report(fit));
   const StaticDetection& d = fit.detection;
   fmt::print(summary(),
              "{}: {} static intervals found (reference noise SD gyro {:.4f} {:.4f} {:.4f} deg/s, accel {:.4f} {:.4f} "

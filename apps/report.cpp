@@ -65,7 +65,7 @@ void write_report(const std::string& path, ReportInput& input, const std::vector
 void add_report(CLI::App& app) {
   struct Flags {
     std::vector<std::string> models;
-    std::string means, log, validation, compare, allan, out, title = "gyrocal calibration report";
+    std::string means, log, validation, compare, allan, metrics, out, title = "gyrocal calibration report";
     LogSourceFlags source;
   };
   auto f = std::make_shared<Flags>();
@@ -79,19 +79,20 @@ void add_report(CLI::App& app) {
   cmd->add_option("--validation", f->validation, "validate --json output");
   cmd->add_option("--compare", f->compare, "compare --json output");
   cmd->add_option("--allan", f->allan, "allan --json output");
+  cmd->add_option("--metrics", f->metrics, "metrics --json output (the figures of merit)");
   cmd->add_option("--title", f->title, "The page's title");
   cmd->add_option("--out", f->out, "The page to write (HTML)")->required();
   add_log_source_flags(cmd, f->source);
   cmd->callback([f] {
     std::vector<std::string> inputs = f->models;
-    inputs.insert(inputs.end(), {f->means, f->log, f->validation, f->compare, f->allan});
+    inputs.insert(inputs.end(), {f->means, f->log, f->validation, f->compare, f->allan, f->metrics});
     check_paths(inputs, {f->out});
     ReportInput in;
     in.title = f->title;
     for (const std::string& m : f->models) in.models.emplace_back(m, read_json_file(m));
     PlateauTable means;
     RateLog log;
-    Json validation, compare, allan;
+    Json validation, compare, allan, metrics;
     if (!f->means.empty()) in.means = &(means = read_means(f->means));
     if (!f->log.empty()) {
       log = read_log(f->log, log_read_options(f->source));
@@ -101,6 +102,7 @@ void add_report(CLI::App& app) {
     if (!f->validation.empty()) in.validation = &(validation = read_json_file(f->validation));
     if (!f->compare.empty()) in.compare = &(compare = read_json_file(f->compare));
     if (!f->allan.empty()) in.allan = &(allan = read_json_file(f->allan));
+    if (!f->metrics.empty()) in.metrics = &(metrics = read_json_file(f->metrics));
     write_report(f->out, in, inputs);
     fmt::print(summary(), "{}: the report of {}\n", printable(f->out), f->models.front());
   });

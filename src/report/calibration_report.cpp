@@ -24,6 +24,18 @@ namespace {
 
 constexpr const char* kAxes = "xyz";
 
+// A member of an input's JSON of the type the page needs, or the fallback: the page reads files
+// of any shape, and a key of another type is left out, not a failure.
+std::string str_of(const Json& o, const char* key, const std::string& fallback) {
+  return o.is_object() && o.contains(key) && o[key].is_string() ? o[key].get<std::string>() : fallback;
+}
+double num_of(const Json& o, const char* key, double fallback) {
+  return o.is_object() && o.contains(key) && o[key].is_number() ? o[key].get<double>() : fallback;
+}
+bool bool_of(const Json& o, const char* key) {
+  return o.is_object() && o.contains(key) && o[key].is_boolean() && o[key].get<bool>();
+}
+
 // The unit a key's suffix names (gyrocal's naming: bias_dps, bias_sd_mps2, lag_s, tmin_c).
 std::string unit_of(const std::string& key) {
   static const std::vector<std::pair<std::string, std::string>> kUnits{{"_dps_per_mps2", "deg/s per m/s^2"},
@@ -106,7 +118,7 @@ struct ParameterRows {
 };
 
 void parameters_section(HtmlReport& r, const std::string& name, const Json& model, int index) {
-  r.section(fmt::format("parameters-{}", index), fmt::format("Parameters: {} ({})", name, model.value("type", "?")));
+  r.section(fmt::format("parameters-{}", index), fmt::format("Parameters: {} ({})", name, str_of(model, "type", "?")));
   ParameterRows rows;
   rows.table.caption =
       fmt::format("{}: every parameter, with its standard error (1 sigma) where the fit gave one", name);
@@ -138,7 +150,7 @@ void summary_section(HtmlReport& r, const ReportInput& in) {
   HtmlTable t{"What this calibration is made of", {"item", "value"}, {}, "summary"};
   for (const auto& [name, model] : in.models)
     t.rows.push_back(
-        {text_cell("model " + name), text_cell(model.value("type", "?") + ", " + model.value("format", "?"))});
+        {text_cell("model " + name), text_cell(str_of(model, "type", "?") + ", " + str_of(model, "format", "?"))});
   if (in.log != nullptr && in.log->rows() > 1) {
     const std::vector<double>& time = in.log->t_s();
     const double span = time.back() - time.front();
@@ -211,9 +223,9 @@ void validation_section(HtmlReport& r, const Json& rows) {
   std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> by_model;
   for (const Json& row : rows) {
     if (!row.is_object() || !row.contains("abs_error_dps") || !row["abs_error_dps"].is_number()) continue;
-    const std::string model = row.value("model", "?"), axis = row.value("axis", "?");
+    const std::string model = str_of(row, "model", "?"), axis = str_of(row, "axis", "?");
     const int i = axis == "y" ? 1 : axis == "z" ? 2 : 0;
-    const double rate = row.value("rate_dps", 0.0);
+    const double rate = num_of(row, "rate_dps", 0.0);
     const auto at = [&](const char* key) {
       return row.contains(key) && row[key].is_array() && row[key].size() == 3 ? number_cell(row[key][i].get<double>())
                                                                               : text_cell("");
@@ -239,7 +251,8 @@ void compare_section(HtmlReport& r, const Json& rows) {
     return row.contains(key) && row[key].is_number() ? number_cell(row[key].get<double>(), 4) : text_cell("");
   };
   const auto ci = [](const Json& row, const char* key) {
-    return row.contains(key) && row[key].is_array() && row[key].size() == 2 && row[key][0].is_number()
+    return row.contains(key) && row[key].is_array() && row[key].size() == 2 && row[key][0].is_number() &&
+                   row[key][1].is_number()
                ? text_cell(fmt::format("[{:.4g}, {:.4g}]", row[key][0].get<double>(), row[key][1].get<double>()))
                : text_cell("");
   };
@@ -253,14 +266,14 @@ void compare_section(HtmlReport& r, const Json& rows) {
   std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> per_rate;
   for (const Json& row : rows) {
     if (!row.is_object()) continue;
-    if (row.value("summary", false)) {
-      t.rows.push_back({text_cell(row.value("model", "?")), num(row, "parameters"), num(row, "low_band_rank"),
+    if (bool_of(row, "summary")) {
+      t.rows.push_back({text_cell(str_of(row, "model", "?")), num(row, "parameters"), num(row, "low_band_rank"),
                         num(row, "low_band_dps"), ci(row, "low_band_ci_dps"), num(row, "high_band_rank"),
                         num(row, "high_band_dps"), ci(row, "high_band_ci_dps"), num(row, "validation_low_band_dps"),
                         num(row, "validation_high_band_dps")});
     } else if (row.contains("abs_error_dps") && row["abs_error_dps"].is_number()) {
-      auto& xy = per_rate[row.value("model", "?")];
-      xy.first.push_back(std::abs(row.value("rate_dps", 0.0)));
+      auto& xy = per_rate[str_of(row, "model", "?")];
+      xy.first.push_back(std::abs(num_of(row, "rate_dps", 0.0)));
       xy.second.push_back(row["abs_error_dps"].get<double>());
     }
   }
@@ -271,6 +284,88 @@ void compare_section(HtmlReport& r, const Json& rows) {
   int k = 0;
   for (const auto& [model, xy] : per_rate) plot.points(model, xy.first, xy.second, k++);
   r.plot(plot, "Figure: the cross-validation error of every model at every held-out rate");
+}
+
+void metrics_section(HtmlReport& r, const Json& metrics) {
+  if (!metrics.is_object()) return;
+  std::vector<std::string> axes, keys;
+  std::set<std::string> seen;
+  for (const auto& [axis, m] : metrics.items()) {
+    if (!m.is_object()) continue;
+    axes.push_back(axis);
+    for (const auto& [key, v] : m.items())
+      if ((v.is_number() || v.is_null()) && seen.insert(key).second) keys.push_back(key);
+  }
+  if (axes.empty()) return;
+  r.section("metrics", "Figures of merit");
+  HtmlTable t{
+      "Per axis, from the plateau means (metrics --json; IEEE Std 952 and 1431 rate-test data reduction); "
+      "blank: not determined",
+      {"figure"},
+      {},
+      "metrics"};
+  t.header.insert(t.header.end(), axes.begin(), axes.end());
+  for (const std::string& key : keys) {
+    std::vector<HtmlCell> row{text_cell(key)};
+    for (const std::string& axis : axes) {
+      const Json& m = metrics[axis];
+      row.push_back(m.contains(key) && m[key].is_number() ? number_cell(m[key].get<double>()) : text_cell(""));
+    }
+    t.rows.push_back(std::move(row));
+  }
+  r.table(t);
+  if (metrics.contains("notes") && metrics["notes"].is_array())
+    for (const Json& n : metrics["notes"])
+      if (n.is_string()) r.paragraph(n.get<std::string>());
+}
+
+// A network's training (its performance per epoch, as nntool plots it) and, with the means, its
+// regression: the compensated rate against the table's on every plateau, with R per axis.
+void network_section(
+    HtmlReport& r, const std::string& name, const Json& json, const Model& model, const PlateauTable* means) {
+  if (str_of(json, "type", "") != "nn") return;
+  r.section("network-" + name, "Network: " + name);
+  if (json.contains("training") && json["training"].contains("epochs") && json["training"]["epochs"].is_array()) {
+    std::vector<double> epoch, train, val, test;
+    for (const Json& e : json["training"]["epochs"]) {
+      if (!e.is_object()) continue;
+      epoch.push_back(num_of(e, "epoch", 0.0) + 1);
+      train.push_back(num_of(e, "train_mse", NAN));
+      val.push_back(num_of(e, "val_mse", NAN));
+      test.push_back(num_of(e, "test_mse", NAN));
+    }
+    svg::Plot p(name + ": performance", "The mean squared error on the training, validation and test sets per epoch",
+                {"epoch"}, {"mean squared error (scaled)", svg::Scale::log10});
+    p.line("train", epoch, train, 0);
+    p.line("validation", epoch, val, 1);
+    p.line("test", epoch, test, 2);
+    r.plot(p, fmt::format("Figure: the training of {}; the best validation epoch is {}", name,
+                          num_of(json["training"], "best_epoch", -1)));
+  }
+  if (means == nullptr || means->rows.empty()) return;
+  svg::Plot p(name + ": regression", "The compensated rate against the table's rate on every plateau, per axis",
+              {"table rate (deg/s)"}, {"compensated rate (deg/s)"});
+  HtmlTable t{name + ": the regression's R per axis", {"axis", "R", "plateaus"}, {}, "regression-" + name};
+  for (int axis = 0; axis < 3; ++axis) {
+    std::vector<double> x, y;
+    for (const Plateau& pl : means->rows)
+      if (pl.axis == axis) {
+        x.push_back(pl.true_dps[axis]);
+        y.push_back(model.rate_dps(pl.raw_dps)[axis]);
+      }
+    double mx = 0, my = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) mx += x[i], my += y[i];
+    mx /= static_cast<double>(std::max<std::size_t>(x.size(), 1));
+    my /= static_cast<double>(std::max<std::size_t>(y.size(), 1));
+    double sxy = 0, sxx = 0, syy = 0;
+    for (std::size_t i = 0; i < x.size(); ++i)
+      sxy += (x[i] - mx) * (y[i] - my), sxx += (x[i] - mx) * (x[i] - mx), syy += (y[i] - my) * (y[i] - my);
+    p.points(fmt::format("{} axis", kAxes[axis]), x, y, axis);
+    t.rows.push_back({text_cell(std::string(1, kAxes[axis])), number_cell(sxy / std::sqrt(sxx * syy), 8),
+                      number_cell(static_cast<double>(x.size()))});
+  }
+  r.plot(p, "Figure: the network's regression on the plateau means (a perfect fit lies on the diagonal)");
+  r.table(t);
 }
 
 void handheld_section(HtmlReport& r, const ReportInput& in, const Model* model) {
@@ -319,9 +414,11 @@ void allan_section(HtmlReport& r, const Json& allan) {
   std::vector<std::string> keys;
   std::set<std::string> seen;
   int k = 0;
-  for (const auto& [axis, a] : allan.items()) {
+  for (const auto& item : allan.items()) {
+    const std::string& axis = item.key();
+    const Json& a = item.value();  // a name, not a binding: the lambdas below take it
     if (!a.is_object() || !a.contains("tau_s") || !a.contains("adev")) continue;
-    const std::string unit = a.value("unit", "");
+    const std::string unit = str_of(a, "unit", "");
     svg::Plot plot(fmt::format("{}: Allan deviation", axis),
                    "The overlapping Allan deviation with its interval, and the noise terms fitted to it",
                    {"tau (s)", svg::Scale::log10}, {fmt::format("Allan deviation ({})", unit), svg::Scale::log10});
@@ -414,7 +511,7 @@ void provenance_section(HtmlReport& r, const ReportInput& in) {
   HtmlTable t{"Where this page came from", {"item", "value"}, {}, "provenance"};
   t.rows.push_back({text_cell("gyrocal version"), text_cell(kVersion)});
   for (const auto& [name, model] : in.models)
-    t.rows.push_back({text_cell("model format of " + name), text_cell(model.value("format", "?"))});
+    t.rows.push_back({text_cell("model format of " + name), text_cell(str_of(model, "format", "?"))});
   for (const auto& [path, hash] : in.input_files) t.rows.push_back({text_cell("SHA-256 of " + path), text_cell(hash)});
   r.table(t);
   if (!in.command_line.empty()) r.code(in.command_line);
@@ -447,6 +544,9 @@ std::string calibration_report(const ReportInput& in, const std::string& generat
   if (in.means != nullptr && !in.means->rows.empty()) rate_table_section(r, in);
   if (in.validation != nullptr) validation_section(r, *in.validation);
   if (in.compare != nullptr) compare_section(r, *in.compare);
+  if (in.metrics != nullptr) metrics_section(r, *in.metrics);
+  for (std::size_t k = 0; k < models.size(); ++k)
+    if (models[k]) network_section(r, in.models[k].first, in.models[k].second, *models[k], in.means);
   const Model* handheld = nullptr;
   for (std::size_t k = 0; k < models.size(); ++k)
     if (models[k] && models[k]->accel_correction()) handheld = models[k].get();
@@ -455,6 +555,13 @@ std::string calibration_report(const ReportInput& in, const std::string& generat
   for (std::size_t k = 0; k < models.size(); ++k)
     if (models[k]) thermal_section(r, in, in.models[k].first, *models[k]);
   if (in.allan != nullptr) allan_section(r, *in.allan);
+  if (!in.texts.empty()) {
+    r.section("fit-output", "Fit output");
+    for (const auto& [title, text] : in.texts) {
+      r.paragraph(title);
+      r.code(text);
+    }
+  }
   provenance_section(r, in);
   return r.render(generated);
 }

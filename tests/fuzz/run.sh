@@ -37,6 +37,9 @@ trap 'rm -rf "$tmp"' EXIT
   "$gyrocal" simulate --plan ferraris.json --device mpu6050 --sample-rate-hz 10 --out ferraris.csv >/dev/null
   "$gyrocal" plan --thermal --cycle --from-c 0 --to-c 30 --ramp-c-per-min 5 --soak-min 2 --warmup-s 0 --out thermal-plan.json >/dev/null
   "$gyrocal" simulate --plan thermal-plan.json --device mpu6050 --sample-rate-hz 10 --out thermal.csv >/dev/null
+  "$gyrocal" allan --log static.csv --json allan.json >/dev/null 2>&1
+  "$gyrocal" metrics --means means.csv --json metrics.json >/dev/null 2>&1
+  "$gyrocal" validate --model linear.json --log log.csv --plan plan.json --json validation.json >/dev/null 2>&1 || true
   "$gyrocal" fit --thermal --log thermal.csv --out thermal.json >/dev/null
   "$gyrocal" fit --thermal --log thermal.csv --hysteresis off --degree 1 --base linear.json --out thermal-base.json >/dev/null
   "$gyrocal" plan --series R5 --max-dps 10 --hold-s 20 --warmup-s 0 --temperatures 0,30 --ramp-c-per-min 10 --soak-min 30 --out soaks-plan.json >/dev/null
@@ -46,7 +49,10 @@ trap 'rm -rf "$tmp"' EXIT
 mkdir -p "$seeds/fuzz_log_csv" "$seeds/fuzz_means_csv" "$seeds/fuzz_plan_json" "$seeds/fuzz_model_json" \
   "$seeds/fuzz_device_json" "$seeds/fuzz_paper_tables" "$seeds/fuzz_export" "$seeds/fuzz_procedure_json" \
   "$seeds/fuzz_handheld_log" "$seeds/fuzz_thermal_model" "$seeds/fuzz_capture_csv" "$seeds/fuzz_serial_lines" "$seeds/fuzz_iio_scan" \
-  "$seeds/fuzz_guide_session"
+  "$seeds/fuzz_guide_session" "$seeds/fuzz_report_inputs"
+for seed in linear.json nn.json thermal.json allan.json metrics.json validation.json; do
+  [[ -f "$tmp/$seed" ]] && head -c 16384 "$tmp/$seed" > "$seeds/fuzz_report_inputs/$seed"
+done
 cp "$tmp"/thermal.json "$tmp"/thermal-base.json "$tmp"/thermal-soaks.json "$seeds/fuzz_thermal_model/"
 cp "$tmp"/thermal.json "$tmp"/thermal-base.json "$tmp"/thermal-soaks.json "$seeds/fuzz_export/"
 cp "$tmp"/thermal.json "$seeds/fuzz_model_json/"
@@ -99,7 +105,7 @@ head -c 16384 "$src/tests/data/logformats/ulog/pyulog__sample_log_small.ulg" > "
 status=0
 printf '%-22s %12s %10s %10s %8s %s\n' target executions coverage features corpus result
 for target in fuzz_log_csv fuzz_means_csv fuzz_plan_json fuzz_model_json fuzz_device_json fuzz_paper_tables \
-  fuzz_export fuzz_procedure_json fuzz_handheld_log fuzz_thermal_model fuzz_capture_csv fuzz_serial_lines fuzz_iio_scan fuzz_guide_session fuzz_ulog fuzz_dataflash fuzz_rosbag1 fuzz_rosbag2_sqlite3 \
+  fuzz_export fuzz_procedure_json fuzz_handheld_log fuzz_thermal_model fuzz_capture_csv fuzz_serial_lines fuzz_iio_scan fuzz_guide_session fuzz_report_inputs fuzz_ulog fuzz_dataflash fuzz_rosbag1 fuzz_rosbag2_sqlite3 \
   fuzz_mcap; do
   mkdir -p "$work/corpus/$target"
   log="$work/$target.log"

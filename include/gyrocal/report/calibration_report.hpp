@@ -7,9 +7,12 @@
 //   Rate table  the plateau means and each model's residual per plateau, with error bars;
 //   Validation  the error per validation rate and model (validate --json);
 //   Comparison  the cross-validation ranking (compare --json);
+//   Figures of merit  per axis (metrics --json: IEEE Std 952 / 1431 rate-test data reduction);
+//   Network     a network's training performance per epoch and its regression on the means;
 //   Hand-held   the session with its rests shaded, each pose's gravity before and after, the turns;
 //   Allan       the Allan deviation per axis with its interval and the fitted IEEE 952 terms;
 //   Thermal     the bias against temperature, the fit and the log's one-second means;
+//   Fit output  the tables the fit printed (a hand-held fit's poses and turns), as text;
 //   Provenance  gyrocal's version, the command line, each input's SHA-256, the model format.
 // Each section appears when its input is given.
 #pragma once
@@ -33,9 +36,11 @@ struct ReportInput {
   const Json* validation = nullptr;  // validate --json
   const Json* compare = nullptr;     // compare --json
   const Json* allan = nullptr;       // allan --json
+  const Json* metrics = nullptr;     // metrics --json
   std::string command_line;
   std::vector<std::pair<std::string, std::string>> input_files;  // (path, SHA-256 hex)
   std::vector<std::string> warnings;                             // the run's own
+  std::vector<std::pair<std::string, std::string>> texts;        // (title, the fit's own tables as text)
 };
 
 // The page. generated: its one line that may differ between runs of the same inputs (the time).
