@@ -20,7 +20,7 @@ if [[ -z $browser ]]; then
   echo "report_end_to_end: no Chromium (scripts/install-deps installs chromium-headless-shell)"
   exit 1
 fi
-chrome() { "$browser" --no-sandbox --disable-gpu --hide-scrollbars --enable-logging=stderr "$@"; }
+chrome() { "$browser" --no-sandbox --disable-gpu --disable-dev-shm-usage --hide-scrollbars --enable-logging=stderr "$@"; }
 
 # renders PAGE: its DOM (NAME.dom), console (NAME.err), network log (NAME.net.json), a screenshot
 # (NAME.png), and each figure alone (NAME-figN.png)
