@@ -2,6 +2,7 @@
 #include "gyrocal/report/calibration_report.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
@@ -472,38 +473,78 @@ void allan_section(HtmlReport& r, const Json& allan) {
   r.table(t);
 }
 
-void thermal_section(HtmlReport& r, const ReportInput& in, const std::string& name, const Model& model) {
+void thermal_section(
+    HtmlReport& r, const ReportInput& in, const std::string& name, const Json& json, const Model& model) {
   const ThermalCorrection* tc = model.thermal_correction();
   if (!tc) return;
   r.section("thermal", "Thermal: bias against temperature");
-  svg::Plot plot(name + ": bias against temperature",
-                 "The thermal model's bias p(T) per axis over its fitted span, and the log's one-second means",
-                 {"temperature (deg C)"}, {"bias (deg/s)"});
+  // the log's one-second means of temperature and rate
+  std::vector<double> mt;
+  std::array<std::vector<double>, 3> mg;
   if (in.log != nullptr && in.log->has("temp") && in.log->rows() > 1) {
     const RateLog& log = *in.log;
     const std::vector<double>& t = log.t_s();
-    for (int i = 0; i < 3; ++i) {
-      std::vector<double> mt, mg;
-      std::size_t from = 0;
-      for (std::size_t row = 1; row <= log.rows(); ++row)
-        if (row == log.rows() || t[row] - t[from] >= 1) {
-          double st = 0, sg = 0;
-          for (std::size_t k = from; k < row; ++k) st += log.column("temp")[k], sg += log.raw_dps(i)[k];
-          mt.push_back(st / static_cast<double>(row - from));
-          mg.push_back(sg / static_cast<double>(row - from));
-          from = row;
+    const std::vector<double>& temp = log.column("temp");
+    std::size_t from = 0;
+    for (std::size_t row = 1; row <= log.rows(); ++row)
+      if (row == log.rows() || t[row] - t[from] >= 1) {
+        const auto n = static_cast<double>(row - from);
+        double st = 0;
+        for (std::size_t k = from; k < row; ++k) st += temp[k];
+        mt.push_back(st / n);
+        for (int i = 0; i < 3; ++i) {
+          double sg = 0;
+          for (std::size_t k = from; k < row; ++k) sg += log.raw_dps(i)[k];
+          mg[static_cast<std::size_t>(i)].push_back(sg / n);
         }
-      plot.points(fmt::format("one-second means g{}", kAxes[i]), mt, mg, 4 + i);  // under the curves
-    }
+        from = row;
+      }
   }
+  svg::Plot plot(name + ": bias against temperature",
+                 "The thermal model's bias p(T) per axis over its fitted span, a band of the fit's residual RMS about "
+                 "it, and the log's one-second means",
+                 {"temperature (deg C)"}, {"bias (deg/s)"});
+  for (int i = 0; i < 3; ++i)
+    if (!mt.empty())
+      plot.points(fmt::format("one-second means g{}", kAxes[i]), mt, mg[static_cast<std::size_t>(i)], 4 + i);
   std::vector<double> temps;
   for (int k = 0; k <= 100; ++k) temps.push_back(tc->tmin_c + (tc->tmax_c - tc->tmin_c) * k / 100.0);
+  const Json fit = json.contains("fit") ? json["fit"] : Json();
   for (int i = 0; i < 3; ++i) {
-    std::vector<double> b;
-    for (double t : temps) b.push_back(tc->bias_dps(t)[i]);
+    std::vector<double> b, lo, hi;
+    double rms = 0;
+    if (fit.is_object() && fit.contains("residual_drift_rms_dps") && fit["residual_drift_rms_dps"].is_array() &&
+        fit["residual_drift_rms_dps"].size() == 3 && fit["residual_drift_rms_dps"][i].is_number())
+      rms = fit["residual_drift_rms_dps"][i].get<double>();
+    for (double t : temps) {
+      b.push_back(tc->bias_dps(t)[i]);
+      lo.push_back(b.back() - rms);
+      hi.push_back(b.back() + rms);
+    }
+    if (rms > 0) plot.band(fmt::format("p(T) {} +- residual RMS", kAxes[i]), temps, lo, hi, i);
     plot.line(fmt::format("p(T) {}", kAxes[i]), temps, b, i);
   }
   r.plot(plot, "Figure: the bias the thermal model removes at each temperature");
+  if (mt.empty()) return;
+  // raw against compensated: each axis' one-second means less their first, before and after p(T)
+  svg::Plot after(name + ": raw against compensated",
+                  "Each axis' one-second means less the first, raw (points) and with p(T) at the logged temperature "
+                  "removed (lines)",
+                  {"temperature (deg C)"}, {"change of the bias (deg/s)"});
+  for (int i = 0; i < 3; ++i) {
+    const std::vector<double>& g = mg[static_cast<std::size_t>(i)];
+    std::vector<double> raw, comp;
+    for (std::size_t k = 0; k < g.size(); ++k) {
+      raw.push_back(g[k] - g.front());
+      comp.push_back(g[k] - tc->offset_dps(mt[k])[i] - (g.front() - tc->offset_dps(mt.front())[i]));
+    }
+    after.points(fmt::format("raw g{}", kAxes[i]), mt, raw, 4 + i);
+    after.line(fmt::format("compensated g{}", kAxes[i]), mt, comp, i);
+  }
+  r.plot(after, fmt::format("Figure: the drift left after the thermal model{}",
+                            tc->lag_s > 0 ? " (p(T) at the logged temperature: the "
+                                            "model's lag is left out here)"
+                                          : ""));
 }
 
 void provenance_section(HtmlReport& r, const ReportInput& in) {
@@ -553,7 +594,7 @@ std::string calibration_report(const ReportInput& in, const std::string& generat
   if (in.log != nullptr && (handheld != nullptr || (in.means == nullptr && in.log->has("ax"))))
     handheld_section(r, in, handheld);
   for (std::size_t k = 0; k < models.size(); ++k)
-    if (models[k]) thermal_section(r, in, in.models[k].first, *models[k]);
+    if (models[k]) thermal_section(r, in, in.models[k].first, in.models[k].second, *models[k]);
   if (in.allan != nullptr) allan_section(r, *in.allan);
   if (!in.texts.empty()) {
     r.section("fit-output", "Fit output");

@@ -161,7 +161,7 @@ PY
 check "plan a ramp" "$gyrocal" plan --thermal --from-c 0 --to-c 40 --ramp-c-per-min 4 --soak-min 2 --out ramp.json
 check "simulate it" "$gyrocal" simulate --plan ramp.json --device mpu6050 --sample-rate-hz 10 --out ramp.csv
 check "fit --thermal with --report" "$gyrocal" fit --thermal --log ramp.csv --out thermal.json --report thermal.html
-check_page thermal.html thermal 1
+check_page thermal.html thermal 2
 check "the thermal coefficients and their standard errors" python3 - << 'PY'
 import json, sys
 sys.path.insert(0, ".")
