@@ -214,35 +214,65 @@ void rate_table_section(HtmlReport& r, const ReportInput& in) {
   }
 }
 
+// Tables 2 to 4 of the source paper's layout: per axis, each validation rate's raw output and every
+// model's compensated output and error (validate --json).
 void validation_section(HtmlReport& r, const Json& rows) {
   if (!rows.is_array() || rows.empty()) return;
-  r.section("validation", "Validation: error per rate and model");
-  HtmlTable t{"Each validation rate: the raw and compensated output and the error (validate --json)",
-              {"model", "axis", "rate (deg/s)", "raw (deg/s)", "compensated (deg/s)", "error (deg/s)"},
-              {},
-              "validation"};
+  struct Entry {
+    double raw = NAN;
+    std::map<std::string, std::pair<double, double>> models;  // compensated, error
+  };
+  std::array<std::map<double, Entry>, 3> by_axis;
+  std::vector<std::string> models;
   std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> by_model;
   for (const Json& row : rows) {
     if (!row.is_object() || !row.contains("abs_error_dps") || !row["abs_error_dps"].is_number()) continue;
-    const std::string model = str_of(row, "model", "?"), axis = str_of(row, "axis", "?");
-    const int i = axis == "y" ? 1 : axis == "z" ? 2 : 0;
-    const double rate = num_of(row, "rate_dps", 0.0);
+    const std::string model = str_of(row, "model", "?"), axis = str_of(row, "axis", "x");
+    const std::size_t i = axis == "y" ? 1 : axis == "z" ? 2 : 0;
+    const double rate = num_of(row, "rate_dps", 0.0), error = row["abs_error_dps"].get<double>();
     const auto at = [&](const char* key) {
-      return row.contains(key) && row[key].is_array() && row[key].size() == 3 ? number_cell(row[key][i].get<double>())
-                                                                              : text_cell("");
+      return row.contains(key) && row[key].is_array() && row[key].size() == 3 && row[key][i].is_number()
+                 ? row[key][i].get<double>()
+                 : NAN;
     };
-    t.rows.push_back({text_cell(model), text_cell(axis), number_cell(rate), at("raw_dps"), at("compensated_dps"),
-                      number_cell(row["abs_error_dps"].get<double>())});
+    Entry& e = by_axis[i][rate];
+    e.raw = at("raw_dps");
+    e.models[model] = {at("compensated_dps"), error};
+    if (std::find(models.begin(), models.end(), model) == models.end()) models.push_back(model);
     by_model[model].first.push_back(rate);
-    by_model[model].second.push_back(row["abs_error_dps"].get<double>());
+    by_model[model].second.push_back(error);
   }
+  if (models.empty()) return;
+  r.section("validation", "Validation: error per rate and model");
   svg::Plot plot("Validation error per rate",
                  "The compensated rate's absolute error at each validation rate, per model", {"rate (deg/s)"},
                  {"absolute error (deg/s)"});
   int k = 0;
   for (const auto& [model, xy] : by_model) plot.points(model, xy.first, xy.second, k++);
   r.plot(plot, "Figure: the validation error of every model at every rate");
-  r.table(t);
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (by_axis[i].empty()) continue;
+    HtmlTable t{fmt::format("Table {}: validation about {}, the raw output and each model's compensated output and "
+                            "absolute error",
+                            2 + i, kAxes[i]),
+                {"rate (deg/s)", "raw (deg/s)"},
+                {},
+                fmt::format("validation-{}", kAxes[i])};
+    for (const std::string& m : models) {
+      t.header.push_back(m + " (deg/s)");
+      t.header.push_back(m + " error (deg/s)");
+    }
+    for (const auto& [rate, e] : by_axis[i]) {
+      std::vector<HtmlCell> row{number_cell(rate), number_cell(e.raw)};
+      for (const std::string& m : models) {
+        const auto it = e.models.find(m);
+        row.push_back(it == e.models.end() ? text_cell("") : number_cell(it->second.first));
+        row.push_back(it == e.models.end() ? text_cell("") : number_cell(it->second.second));
+      }
+      t.rows.push_back(std::move(row));
+    }
+    r.table(t);
+  }
 }
 
 void compare_section(HtmlReport& r, const Json& rows) {

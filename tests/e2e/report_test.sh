@@ -116,6 +116,20 @@ assert len(t) == len(rows)
 for r in rows:
     assert t[r["model"]][0] == r["parameters"] and t[r["model"]][2] == r["low_band_dps"] and t[r["model"]][5] == r["high_band_dps"]
 PY
+check "the demo's Table 2 is results.json's" python3 - << 'PY'
+import json, sys
+sys.path.insert(0, ".")
+from table import table
+rows = json.load(open("demo/results.json"))
+t = table("demo/report.html", "validation-x")
+models = list(dict.fromkeys(r["model"] for r in rows))
+for r in rows:
+    if r["axis"] != "x":
+        continue
+    cells = t[f"{r['rate_dps']:.6g}"]
+    k = models.index(r["model"])
+    assert cells[0] == r["raw_dps"][0] and cells[1 + 2 * k] == r["compensated_dps"][0] and cells[2 + 2 * k] == r["abs_error_dps"]
+PY
 check "the same inputs give the same page but its time line" bash -c "
 mkdir -p a b && (cd a && SOURCE_DATE_EPOCH=0 '$gyrocal' report --model ../demo/linear.json --means ../demo/means.csv --out r.html) &&
 (cd b && SOURCE_DATE_EPOCH=86400 '$gyrocal' report --model ../demo/linear.json --means ../demo/means.csv --out r.html) &&
