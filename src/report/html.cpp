@@ -27,6 +27,8 @@ constexpr const char* kStyle =
     "font:12px system-ui,'DejaVu Sans',sans-serif}svg .g{stroke:#e3e3e3}svg .f{fill:none;stroke:#555}"
     "svg .pt{font-weight:600;font-size:13px}pre{background:#f6f6f6;padding:.5rem;overflow-x:auto;font-size:.85rem}"
     ".w{background:#fff4e0;border-left:4px solid #D55E00;padding:.3rem .6rem;margin:.4rem 0}.gen{color:#555}"
+    "@media (max-width:600px){body{font-size:14px;padding:0 .5rem 2rem}nav ol{columns:1}th,td{padding:.1rem .3rem;"
+    "font-size:.85rem}}"
     "@media print{body{max-width:none;font-size:10pt}nav{display:none}figure,tr{break-inside:avoid}"
     "h2{break-after:avoid}a{color:inherit}}"
     "@page{margin:15mm}";
