@@ -30,9 +30,11 @@ void fit_report(const std::string& report,
                 const RateLog* log,
                 const std::string& input,
                 const std::vector<std::string>& warnings,
-                const std::string& text = "") {
+                const std::string& text = "",
+                const ThermalSeries* thermal = nullptr) {
   if (report.empty()) return;
   ReportInput in;
+  in.thermal = thermal;
   if (!text.empty()) in.texts.emplace_back("What gyrocal fit printed:", text);
   in.models.emplace_back(out, model.to_json());
   in.means = means;
@@ -273,10 +275,8 @@ void fit_thermal_verb(const ThermalFlags& t,
   ThermalFit fit = fit_thermal(series, o, std::move(base));
   save_model(out, *fit.model);
   print_warnings(fit.report.warnings);
-  if (!report.empty()) {  // the page shows the log's one-second means against the curve
-    const RateLog log = read_log(log_path, log_read_options(source, lsb_per_dps));
-    fit_report(report, out, *fit.model, nullptr, &log, log_path, fit.report.warnings);
-  }
+  // the page shows the fit's own one-second means against the curve
+  fit_report(report, out, *fit.model, nullptr, nullptr, log_path, fit.report.warnings, "", &series);
   fmt::print(summary(), "{}: {}\n{}: thermal model, {} parameters\n{}", log_path, fit.report.text(), out,
              fit.model->parameter_count(), fit.model->summary());
 }

@@ -164,6 +164,14 @@ void summary_section(HtmlReport& r, const ReportInput& in) {
       t.rows.push_back({text_cell("temperature span (deg C)"), text_cell(fmt::format("{:.2f} to {:.2f}", *lo, *hi))});
     }
   }
+  if (in.log == nullptr && in.thermal != nullptr && in.thermal->size() > 1) {
+    const ThermalSeries& s = *in.thermal;
+    t.rows.push_back({text_cell("log"), text_cell(in.log_name)});
+    t.rows.push_back({text_cell("samples"), number_cell(static_cast<double>(s.total_samples))});
+    t.rows.push_back({text_cell("duration (s)"), number_cell(s.t_s.back() - s.t_s.front())});
+    t.rows.push_back({text_cell("temperature span (deg C)"),
+                      text_cell(fmt::format("{:.2f} to {:.2f}", s.min_temp_c, s.max_temp_c))});
+  }
   if (in.means != nullptr)
     t.rows.push_back({text_cell("plateaus"), number_cell(static_cast<double>(in.means->rows.size()))});
   r.table(t);
@@ -508,28 +516,20 @@ void thermal_section(
   const ThermalCorrection* tc = model.thermal_correction();
   if (!tc) return;
   r.section("thermal", "Thermal: bias against temperature");
-  // the log's one-second means of temperature and rate
-  std::vector<double> mt;
-  std::array<std::vector<double>, 3> mg;
-  if (in.log != nullptr && in.log->has("temp") && in.log->rows() > 1) {
-    const RateLog& log = *in.log;
-    const std::vector<double>& t = log.t_s();
-    const std::vector<double>& temp = log.column("temp");
-    std::size_t from = 0;
-    for (std::size_t row = 1; row <= log.rows(); ++row)
-      if (row == log.rows() || t[row] - t[from] >= 1) {
-        const auto n = static_cast<double>(row - from);
-        double st = 0;
-        for (std::size_t k = from; k < row; ++k) st += temp[k];
-        mt.push_back(st / n);
-        for (int i = 0; i < 3; ++i) {
-          double sg = 0;
-          for (std::size_t k = from; k < row; ++k) sg += log.raw_dps(i)[k];
-          mg[static_cast<std::size_t>(i)].push_back(sg / n);
-        }
-        from = row;
-      }
+  // the session's one-second means (the thermal fit's own reduction of the log)
+  ThermalSeries own;
+  const ThermalSeries* series = in.thermal;
+  if (series == nullptr && in.log != nullptr && in.log->has("temp") && in.log->rows() > 1) {
+    try {
+      own = thermal_series(*in.log);
+      series = &own;
+    } catch (const Error&) {
+      // a log that turns has no means to show: the curve alone
+    }
   }
+  static const ThermalSeries kNone;
+  const std::vector<double>& mt = (series ? *series : kNone).temp_c;
+  const std::array<std::vector<double>, 3>& mg = (series ? *series : kNone).raw_dps;
   svg::Plot plot(name + ": bias against temperature",
                  "The thermal model's bias p(T) per axis over its fitted span, a band of the fit's residual RMS about "
                  "it, and the log's one-second means",

@@ -104,9 +104,11 @@ void HtmlReport::plot(const svg::Plot& plot, const std::string& caption, int wid
 }
 
 std::string HtmlReport::render(const std::string& generated) const {
-  Sha256 h;
-  h.update(kStyle);
-  const std::string style_hash = base64(h.digest());
+  static const std::string style_hash = [] {  // of a constant: computed once
+    Sha256 h;
+    h.update(kStyle);
+    return base64(h.digest());
+  }();
   std::string o = "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n";
   o += fmt::format(
       "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; style-src 'sha256-{}'; "

@@ -23,6 +23,7 @@
 
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/log/log.hpp"
+#include "gyrocal/models/thermal_fit.hpp"
 #include "gyrocal/segment/plateau.hpp"
 
 namespace gyrocal {
@@ -32,6 +33,8 @@ struct ReportInput {
   std::vector<std::pair<std::string, Json>> models;  // (file name, the model's JSON)
   const PlateauTable* means = nullptr;
   const RateLog* log = nullptr;
+  const ThermalSeries* thermal = nullptr;  // a thermal session's one-second means, when the caller has them
+
   std::string log_name;
   const Json* validation = nullptr;  // validate --json
   const Json* compare = nullptr;     // compare --json
