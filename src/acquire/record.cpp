@@ -374,10 +374,14 @@ RecordSummary run(int fd,
     sum.end +=
         fmt::format(" (the log holds the first {} of the {} samples received)", loop.log.samples_kept(), sum.samples);
   if (sum.samples == 0)
-    throw Error(fmt::format(
-        "{}: no sample arrived before {} ({} banner lines, {} corrupt{}); nothing written", printable(port), sum.end,
-        sum.banner_lines, sum.corrupt_lines,
-        sum.unnamed_lines > 0 ? fmt::format(", {} lines of numbers without --columns", sum.unnamed_lines) : ""));
+    throw Error(fmt::format("{}: no sample arrived before {} ({} banner lines, {} corrupt{}); nothing written",
+                            printable(port), sum.end, sum.banner_lines, sum.corrupt_lines,
+                            sum.unnamed_lines > 0
+                                ? fmt::format(", {} lines of numbers without --columns: a device that printed its "
+                                              "header before the port was opened prints it again if asked, as "
+                                              "gyrocal's sketch does on --send h",
+                                              sum.unnamed_lines)
+                                : ""));
   sum.source = source;
   return sum;
 }

@@ -170,6 +170,7 @@ printf 'hello\n1,2,3,4,5,6,7\n' > banner.txt
 start_device banner.txt
 expect_fail "only banners" 1 "no sample arrived" "$gyrocal" record --port "$port" --out banner.csv
 check "the lines of numbers without names are said" grep -q "1 lines of numbers without --columns" last-err.txt
+check "and how to ask gyrocal's sketch for its header again" grep -q "on --send h" last-err.txt
 check "no log without a sample" test ! -e banner.csv
 expect_fail "an unknown format" 2 "line format" "$gyrocal" record --port "$port" --format nmea --out x.csv
 expect_fail "an unknown baud rate" 2 "--baud" "$gyrocal" record --port "$port" --baud 12345 --out x.csv

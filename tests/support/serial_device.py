@@ -13,8 +13,23 @@ import os
 import pty
 import select
 import sys
+import termios
 import time
 import tty
+
+
+def wait_for_host(slave, limit_s=120.0):
+    """Returns once the host has opened and set up the port: gyrocal sets VMIN to 0 and then
+    discards what waited in the port, so a line written before that would be lost, as it is
+    from a real device that starts before the host (a loaded machine can take seconds)."""
+    end = time.monotonic() + limit_s
+    def vmin():
+        v = termios.tcgetattr(slave)[6][termios.VMIN]
+        return v if isinstance(v, int) else ord(v)
+
+    while vmin() != 0 and time.monotonic() < end:
+        time.sleep(0.02)
+    time.sleep(0.3)  # the host's flush follows its setup
 
 
 def main():
@@ -29,7 +44,7 @@ def main():
     master, slave = pty.openpty()
     tty.setraw(slave)
     print(os.ttyname(slave), flush=True)
-    time.sleep(0.3)  # the host opens the port
+    wait_for_host(slave)
     waited = not wait_for_key
     start = time.monotonic()
     for i, line in enumerate(lines):
