@@ -20,9 +20,14 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # header-only: Boost.Math's chi-squared quantiles
-# The binary log readers' libraries (Debian's libsqlite3-dev, libbz2-dev, liblz4-dev, libzstd-dev),
+# The binary log readers' libraries (Debian's libsqlite3-dev, libbz2-dev, liblz4-dev, libzstd-dev)
+# and the results database's PostgreSQL client (libpq-dev),
 # linked by name so that the installed package's consumers link them the same way.
-foreach(lib IN ITEMS sqlite3 bz2 lz4 zstd)
+find_path(GYROCAL_PQ_INCLUDE libpq-fe.h PATH_SUFFIXES postgresql)
+if(NOT GYROCAL_PQ_INCLUDE)
+  message(FATAL_ERROR "libpq-fe.h not found: run scripts/install-deps")
+endif()
+foreach(lib IN ITEMS sqlite3 bz2 lz4 zstd pq)
   find_library(GYROCAL_LIB_${lib} NAMES ${lib})
   if(NOT GYROCAL_LIB_${lib})
     message(FATAL_ERROR "lib${lib} not found: run scripts/install-deps")
@@ -88,6 +93,7 @@ add_library(gyrocal
   src/paper/reproduce.cpp
   src/acquire/lines.cpp src/acquire/record.cpp src/acquire/iio.cpp
   src/guide/guide.cpp
+  src/batch/spec.cpp src/batch/unit.cpp src/batch/results_db.cpp src/batch/results_pg.cpp src/batch/batch.cpp src/batch/yield_report.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_data.cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/kernels_text.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/c_header_text.cpp)
 add_library(gyrocal::gyrocal ALIAS gyrocal)
@@ -101,8 +107,8 @@ target_include_directories(gyrocal PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(gyrocal PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE fmt::fmt $<BUILD_INTERFACE:Boost::headers> $<BUILD_INTERFACE:gyrocal_warnings> sqlite3 bz2 lz4 zstd)
-target_include_directories(gyrocal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  PRIVATE fmt::fmt $<BUILD_INTERFACE:Boost::headers> $<BUILD_INTERFACE:gyrocal_warnings> sqlite3 bz2 lz4 zstd pq)
+target_include_directories(gyrocal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${GYROCAL_PQ_INCLUDE})
 set_target_properties(gyrocal PROPERTIES EXPORT_NAME gyrocal)
 # The compensation runtime alone (gyrocal/runtime/runtime.hpp): header-only, the standard library
 # only, for a program that compensates with an exported model and needs none of the library.
@@ -118,7 +124,7 @@ if(GYROCAL_BUILD_APPS)
   add_executable(gyrocal_cli
     apps/main.cpp apps/common.cpp apps/progress.cpp apps/plan.cpp apps/simulate.cpp apps/segment.cpp apps/fit.cpp
     apps/validate.cpp apps/compensate.cpp apps/demo.cpp apps/reproduce.cpp apps/compare.cpp apps/metrics.cpp apps/allan.cpp
-    apps/export.cpp apps/convert.cpp apps/stats.cpp apps/record.cpp apps/guide.cpp apps/report.cpp
+    apps/export.cpp apps/convert.cpp apps/stats.cpp apps/record.cpp apps/guide.cpp apps/report.cpp apps/batch.cpp
     apps/compare_procedures.cpp)
   set_target_properties(gyrocal_cli PROPERTIES OUTPUT_NAME gyrocal)
   target_link_libraries(gyrocal_cli PRIVATE gyrocal fmt::fmt CLI11::CLI11 gyrocal_warnings)

@@ -37,6 +37,7 @@ void add_stats(CLI::App& app);
 void add_record(CLI::App& app);
 void add_guide(CLI::App& app);
 void add_report(CLI::App& app);
+void add_batch(CLI::App& app);
 
 // Before anything is read: refuses, as a usage error, an output that is the same file as an input
 // or another output. When an output is "-" (standard output), the verb's summary goes to standard
@@ -104,6 +105,9 @@ void print_record_summary(const std::string& out_path, const RecordSummary& summ
 
 // The command line, kept by main for the reports' provenance.
 void set_command_line(int argc, char** argv);
+// The one line of a page that may differ between runs: "Written TIME by gyrocal VERSION."
+// (SOURCE_DATE_EPOCH fixes the time).
+std::string generated_line();
 // Writes the HTML report of input (its command line and the SHA-256 of input_paths filled in).
 void write_report(const std::string& path, ReportInput& input, const std::vector<std::string>& input_paths);
 

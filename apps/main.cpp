@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
   gyrocal::cli::add_record(app);
   gyrocal::cli::add_guide(app);
   gyrocal::cli::add_report(app);
+  gyrocal::cli::add_batch(app);
   gyrocal::cli::add_demo(app);
   gyrocal::cli::add_reproduce(app);
   // Every file a verb writes moves into place when the verb has finished: all of them or none.

@@ -24,6 +24,8 @@ std::string& stored_command_line() {
   return line;
 }
 
+}  // namespace
+
 // The page's one line that changes between runs: when it was written (SOURCE_DATE_EPOCH, the
 // reproducible-builds convention, fixes it).
 std::string generated_line() {
@@ -36,8 +38,6 @@ std::string generated_line() {
   std::strftime(text, sizeof text, "%Y-%m-%d %H:%M:%S UTC", &utc);
   return fmt::format("Written {} by gyrocal {}.", text, kVersion);
 }
-
-}  // namespace
 
 void set_command_line(int argc, char** argv) {
   std::string line = "gyrocal";

@@ -6,7 +6,7 @@ add_executable(gyrocal_tests
   unit/models/test_linear.cpp unit/models/test_model_io.cpp unit/models/test_nn.cpp unit/models/test_raw_statistics.cpp unit/models/test_vector_kernels.cpp
   unit/models/test_asymmetric_polynomial.cpp unit/evaluate/test_compare.cpp unit/evaluate/test_metrics.cpp
   unit/noise/test_allan.cpp unit/deploy/test_compensate.cpp unit/paper/test_reproduce.cpp unit/core/test_files.cpp
-  unit/acquire/test_lines.cpp unit/guide/test_guide.cpp unit/report/test_svg_html.cpp
+  unit/acquire/test_lines.cpp unit/guide/test_guide.cpp unit/report/test_svg_html.cpp unit/batch/test_batch.cpp
   unit/report/test_gnuplot.cpp unit/deploy/test_export.cpp unit/models/test_handheld.cpp unit/core/test_lm_rotation.cpp unit/plan/test_procedure.cpp
   unit/sim/test_handheld_sim.cpp unit/segment/test_static_detect.cpp unit/sim/test_real_mpu6050.cpp
   unit/log/test_binary_logs.cpp unit/log/test_hostile_logs.cpp unit/evaluate/test_log_stats.cpp unit/evaluate/test_turns.cpp unit/evaluate/test_procedures.cpp
@@ -44,6 +44,10 @@ if(GYROCAL_BUILD_APPS)
   add_test(NAME thermal_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/thermal_test.sh $<TARGET_FILE:gyrocal_cli>
            ${CMAKE_CURRENT_SOURCE_DIR}/data/mpu6050-hand ${CMAKE_CURRENT_SOURCE_DIR}/data/logformats)
   set_tests_properties(thermal_end_to_end PROPERTIES TIMEOUT 600)
+  # gyrocal batch: a simulated line and a real recording, SQLite and a PostgreSQL server of its own.
+  add_test(NAME batch_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/batch_test.sh $<TARGET_FILE:gyrocal_cli>
+           ${CMAKE_CURRENT_SOURCE_DIR}/data/mpu6050-hand)
+  set_tests_properties(batch_end_to_end PROPERTIES TIMEOUT 900)
   # Every model type as a C header: compiled by gcc, clang, g++ and clang++, self-tested here.
   add_test(NAME export_headers COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/export_test.sh $<TARGET_FILE:gyrocal_cli>
            ${CMAKE_CURRENT_BINARY_DIR}/export_headers)

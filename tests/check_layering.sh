@@ -26,6 +26,7 @@ declare -A allowed=(
   [paper]="core plan log sim segment models evaluate noise report paper"
   [acquire]="core acquire"
   [guide]="core plan log segment runtime models acquire guide"
+  [batch]="core plan log segment runtime models evaluate deploy noise report batch"
   [runtime]=""
 )
 # Standard C headers runtime/ may use besides the C++ ones (which have no extension).

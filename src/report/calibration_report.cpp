@@ -146,6 +146,22 @@ void parameters_section(HtmlReport& r, const std::string& name, const Json& mode
   }
 }
 
+// A production line's verdict: each limit's value, bounds and margin (gyrocal batch).
+void verdict_table(HtmlReport& r, const Json& v) {
+  const bool pass = bool_of(v, "pass");
+  r.paragraph(pass ? "Verdict: PASS, every limit met." : "Verdict: FAIL. " + str_of(v, "reason", ""));
+  HtmlTable t{"The limits of the line's spec", {"figure", "value", "min", "max", "margin", "verdict"}, {}, "verdict"};
+  const auto bound = [](double b) { return std::isfinite(b) ? number_cell(b) : text_cell("none"); };
+  if (v.contains("limits") && v["limits"].is_array())
+    for (const Json& l : v["limits"]) {
+      const std::string unit = str_of(l, "unit", "");
+      t.rows.push_back({text_cell(str_of(l, "figure", "?") + " (" + unit + ")"), number_cell(num_of(l, "value", NAN)),
+                        bound(num_of(l, "min", -INFINITY)), bound(num_of(l, "max", INFINITY)),
+                        number_cell(num_of(l, "margin", NAN)), text_cell(bool_of(l, "pass") ? "pass" : "FAIL")});
+    }
+  r.table(t);
+}
+
 void summary_section(HtmlReport& r, const ReportInput& in) {
   r.section("summary", "Summary");
   HtmlTable t{"What this calibration is made of", {"item", "value"}, {}, "summary"};
@@ -175,6 +191,7 @@ void summary_section(HtmlReport& r, const ReportInput& in) {
   if (in.means != nullptr)
     t.rows.push_back({text_cell("plateaus"), number_cell(static_cast<double>(in.means->rows.size()))});
   r.table(t);
+  if (in.verdict != nullptr) verdict_table(r, *in.verdict);
   for (const std::string& w : in.warnings) r.warning(w);
 }
 

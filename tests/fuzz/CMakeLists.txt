@@ -3,7 +3,7 @@
 # tests/fuzz/run.sh makes their seed corpora from the project's own files and runs each for a while.
 set(GYROCAL_FUZZ_TARGETS fuzz_log_csv fuzz_means_csv fuzz_plan_json fuzz_model_json fuzz_device_json
     fuzz_paper_tables fuzz_export fuzz_procedure_json fuzz_handheld_log fuzz_thermal_model fuzz_capture_csv
-    fuzz_serial_lines fuzz_iio_scan fuzz_guide_session fuzz_report_inputs)
+    fuzz_serial_lines fuzz_iio_scan fuzz_guide_session fuzz_report_inputs fuzz_batch_spec)
 foreach(target IN LISTS GYROCAL_FUZZ_TARGETS)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE gyrocal gyrocal_warnings)

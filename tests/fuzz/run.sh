@@ -49,7 +49,8 @@ trap 'rm -rf "$tmp"' EXIT
 mkdir -p "$seeds/fuzz_log_csv" "$seeds/fuzz_means_csv" "$seeds/fuzz_plan_json" "$seeds/fuzz_model_json" \
   "$seeds/fuzz_device_json" "$seeds/fuzz_paper_tables" "$seeds/fuzz_export" "$seeds/fuzz_procedure_json" \
   "$seeds/fuzz_handheld_log" "$seeds/fuzz_thermal_model" "$seeds/fuzz_capture_csv" "$seeds/fuzz_serial_lines" "$seeds/fuzz_iio_scan" \
-  "$seeds/fuzz_guide_session" "$seeds/fuzz_report_inputs"
+  "$seeds/fuzz_guide_session" "$seeds/fuzz_report_inputs" "$seeds/fuzz_batch_spec"
+cp "$src"/tests/data/batch/*.json "$seeds/fuzz_batch_spec/"
 for seed in linear.json nn.json thermal.json allan.json metrics.json validation.json; do
   [[ -f "$tmp/$seed" ]] && head -c 16384 "$tmp/$seed" > "$seeds/fuzz_report_inputs/$seed"
 done
@@ -105,7 +106,7 @@ head -c 16384 "$src/tests/data/logformats/ulog/pyulog__sample_log_small.ulg" > "
 status=0
 printf '%-22s %12s %10s %10s %8s %s\n' target executions coverage features corpus result
 for target in fuzz_log_csv fuzz_means_csv fuzz_plan_json fuzz_model_json fuzz_device_json fuzz_paper_tables \
-  fuzz_export fuzz_procedure_json fuzz_handheld_log fuzz_thermal_model fuzz_capture_csv fuzz_serial_lines fuzz_iio_scan fuzz_guide_session fuzz_report_inputs fuzz_ulog fuzz_dataflash fuzz_rosbag1 fuzz_rosbag2_sqlite3 \
+  fuzz_export fuzz_procedure_json fuzz_handheld_log fuzz_thermal_model fuzz_capture_csv fuzz_serial_lines fuzz_iio_scan fuzz_guide_session fuzz_report_inputs fuzz_batch_spec fuzz_ulog fuzz_dataflash fuzz_rosbag1 fuzz_rosbag2_sqlite3 \
   fuzz_mcap; do
   mkdir -p "$work/corpus/$target"
   log="$work/$target.log"

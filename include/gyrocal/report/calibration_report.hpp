@@ -40,6 +40,9 @@ struct ReportInput {
   const Json* compare = nullptr;     // compare --json
   const Json* allan = nullptr;       // allan --json
   const Json* metrics = nullptr;     // metrics --json
+  // A production line's verdict (gyrocal batch): {"pass", "reason", "limits": [{"figure", "unit",
+  // "value", "min", "max", "margin", "pass"}]}, shown in the summary.
+  const Json* verdict = nullptr;
   std::string command_line;
   std::vector<std::pair<std::string, std::string>> input_files;  // (path, SHA-256 hex)
   std::vector<std::string> warnings;                             // the run's own
