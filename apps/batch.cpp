@@ -1,10 +1,10 @@
 // gyrocal batch: a production line's units calibrated by one spec into a results database
 // (batch/batch.hpp), and gyrocal batch report, the line's yield page (batch/yield_report.hpp).
-#include <fmt/format.h>
+#include "gyrocal/batch/batch.hpp"
 
+#include <fmt/format.h>
 #include <thread>
 
-#include "gyrocal/batch/batch.hpp"
 #include "gyrocal/batch/results_db.hpp"
 #include "gyrocal/batch/spec.hpp"
 #include "gyrocal/batch/yield_report.hpp"
@@ -54,10 +54,17 @@ void run_batch_verb(const BatchFlags& f) {
              "{:.1f} s, {:.3f} s a unit on {} jobs\n",
              printable(f.db), s.logs, s.in_shard, f.shard, s.calibrated, s.passed, s.failed, s.already, s.skipped,
              s.seconds, s.calibrated ? s.unit_seconds / static_cast<double>(s.calibrated) : 0.0, f.jobs);
+  if (s.calibrated > 0) {
+    const double n = static_cast<double>(s.calibrated);
+    fmt::print(out,
+               "  a unit: read {:.3f} s, fit and figures {:.3f} s, outputs {:.3f} s, folder and database {:.3f} s\n",
+               s.read_s / n, s.fit_s / n, s.outputs_s / n, s.write_s / n);
+  }
   if (s.stopped)
-    throw Error(fmt::format("stopped by signal {} after {} of {} units; what was committed stays: run the same command "
-                            "again to do the rest",
-                            s.signal, s.calibrated + s.skipped, s.in_shard));
+    throw Error(
+        fmt::format("stopped by signal {} after {} of {} units; what was committed stays: run the same command "
+                    "again to do the rest",
+                    s.signal, s.calibrated + s.skipped, s.in_shard));
 }
 
 }  // namespace
@@ -72,10 +79,12 @@ void add_batch(CLI::App& app) {
   cmd->add_option("--logs", f->logs,
                   "The logs: files or quoted glob patterns ('station3/*.ulg'); give it again for more");
   cmd->add_option("--db", f->db, "The results database: a SQLite file (created when missing) or postgresql://HOST/DB");
-  cmd->add_option("--out-dir", f->out_dir, "Where each unit's files go: OUT_DIR/SERIAL/INPUT12/ (none: the database only)");
+  cmd->add_option("--out-dir", f->out_dir,
+                  "Where each unit's files go: OUT_DIR/SERIAL/INPUT12/ (none: the database only)");
   cmd->add_option("--jobs", f->jobs, "Units calibrated at once (0: every core)")->capture_default_str();
-  cmd->add_option("--shard", f->shard,
-                  "i/n: only share i of n of the logs (by a hash of the file name), for a scheduler that fans a batch out")
+  cmd->add_option(
+         "--shard", f->shard,
+         "i/n: only share i of n of the logs (by a hash of the file name), for a scheduler that fans a batch out")
       ->capture_default_str();
   cmd->add_option("--station", f->station, "The station's name in each run (default: the host name)");
   cmd->add_flag("--quiet", f->quiet, "No line per unit, only the totals");
@@ -105,8 +114,8 @@ void add_batch(CLI::App& app) {
     file.commit();
     fmt::print(summary(), "{}: {} units, {} runs, first-pass yield {:.2f} %, {} failing, {} near a limit\n",
                printable(r->out), y.units, y.runs,
-               y.runs ? 100.0 * static_cast<double>(y.passed_runs) / static_cast<double>(y.runs) : 0.0,
-               y.failing_units, y.near_units);
+               y.runs ? 100.0 * static_cast<double>(y.passed_runs) / static_cast<double>(y.runs) : 0.0, y.failing_units,
+               y.near_units);
   });
   cmd->callback([f, rep] {
     if (rep->parsed()) return;

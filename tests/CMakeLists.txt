@@ -45,8 +45,14 @@ if(GYROCAL_BUILD_APPS)
            ${CMAKE_CURRENT_SOURCE_DIR}/data/mpu6050-hand ${CMAKE_CURRENT_SOURCE_DIR}/data/logformats)
   set_tests_properties(thermal_end_to_end PROPERTIES TIMEOUT 600)
   # gyrocal batch: a simulated line and a real recording, SQLite and a PostgreSQL server of its own.
+  # (10 units in a sanitizer build, whose fits are some ten times slower: the same checks)
+  if(GYROCAL_SANITIZE)
+    set(batch_units 10)
+  else()
+    set(batch_units 30)
+  endif()
   add_test(NAME batch_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/batch_test.sh $<TARGET_FILE:gyrocal_cli>
-           ${CMAKE_CURRENT_SOURCE_DIR}/data/mpu6050-hand)
+           ${CMAKE_CURRENT_SOURCE_DIR}/data/mpu6050-hand ${batch_units})
   set_tests_properties(batch_end_to_end PROPERTIES TIMEOUT 900)
   # Every model type as a C header: compiled by gcc, clang, g++ and clang++, self-tested here.
   add_test(NAME export_headers COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/export_test.sh $<TARGET_FILE:gyrocal_cli>

@@ -1,19 +1,18 @@
 // The production line's batch (batch/batch.hpp).
 #include "gyrocal/batch/batch.hpp"
 
-#include <fcntl.h>
-#include <fmt/format.h>
-#include <glob.h>
-#include <signal.h>
-#include <unistd.h>
-
 #include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <fcntl.h>
 #include <filesystem>
+#include <fmt/format.h>
+#include <glob.h>
 #include <mutex>
 #include <set>
+#include <signal.h>
+#include <unistd.h>
 
 #include "gyrocal/batch/results_db.hpp"
 #include "gyrocal/core/error.hpp"
@@ -50,7 +49,8 @@ void write_synced(const fs::path& path, const std::string& text) {
     at += static_cast<std::size_t>(n);
   }
   const bool synced = ::fsync(fd) == 0;
-  if (::close(fd) != 0 || !synced) throw Error(fmt::format("{}: cannot write: {}", path.string(), std::strerror(errno)));
+  if (::close(fd) != 0 || !synced)
+    throw Error(fmt::format("{}: cannot write: {}", path.string(), std::strerror(errno)));
 }
 
 void sync_folder(const fs::path& dir) {
@@ -106,8 +106,8 @@ Json unit_record(const BatchSpec& spec, const UnitResult& u, const std::string& 
 }
 
 // Writes the unit's folder whole, by one rename; returns it, with each output's (kind, path).
-std::string write_unit_folder(const fs::path& out_dir, const fs::path& staging, const UnitResult& u,
-                              const std::string& record, RunRecord& run) {
+std::string write_unit_folder(
+    const fs::path& out_dir, const fs::path& staging, const UnitResult& u, const std::string& record, RunRecord& run) {
   const fs::path final_dir = out_dir / u.serial / u.input_sha256.substr(0, 12);
   fs::create_directories(staging);
   for (const UnitOutput& o : u.outputs) write_synced(staging / o.file_name, o.text);
@@ -218,6 +218,7 @@ BatchSummary run_batch(const BatchSpec& spec, const BatchOptions& o) {
     RunRecord run{&u, sum.station, begun, finished, "", {}};
     const std::string record = unit_record(spec, u, sum.station, finished).dump(2) + "\n";
     const std::lock_guard g(lock);
+    const auto write_start = std::chrono::steady_clock::now();
     if (!o.out_dir.empty() && !u.serial.empty()) {
       const fs::path staging = staging_root / fmt::format("{}-{}-{}", host, ::getpid(), staged++);
       run.out_dir = write_unit_folder(out_dir, staging, u, record, run);
@@ -225,9 +226,16 @@ BatchSummary run_batch(const BatchSpec& spec, const BatchOptions& o) {
     const bool added = db.add_run(spec, run);
     ++sum.calibrated;
     sum.unit_seconds += u.seconds;
-    if (!added) ++sum.already;
-    else if (u.pass) ++sum.passed;
-    else ++sum.failed;
+    sum.read_s += u.read_s;
+    sum.fit_s += u.fit_s;
+    sum.outputs_s += u.outputs_s;
+    sum.write_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
+    if (!added)
+      ++sum.already;
+    else if (u.pass)
+      ++sum.passed;
+    else
+      ++sum.failed;
     if (o.on_unit) o.on_unit(u, added);
   });
   sum.signal = stop.signal();

@@ -1,13 +1,12 @@
 // The results database: its schema, and the SQLite connection (batch/results_db.hpp).
 #include "gyrocal/batch/results_db.hpp"
 
-#include <fmt/format.h>
-#include <sqlite3.h>
-
 #include <charconv>
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <fmt/format.h>
+#include <sqlite3.h>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/sha256.hpp"
@@ -39,9 +38,14 @@ class SqliteConnection final : public SqlConnection {
     sqlite3_busy_timeout(db_, 120000);
     // Write-ahead logging: readers do not block the writer, and a commit is one append; FULL makes
     // each commit durable on the disk before the next unit starts.
-    query("PRAGMA journal_mode=WAL", {});
-    query("PRAGMA synchronous=FULL", {});
-    query("PRAGMA foreign_keys=ON", {});
+    try {
+      query("PRAGMA journal_mode=WAL", {});
+      query("PRAGMA synchronous=FULL", {});
+      query("PRAGMA foreign_keys=ON", {});
+    } catch (...) {  // a file that is no database: refused, the connection closed
+      sqlite3_close(db_);
+      throw;
+    }
   }
   ~SqliteConnection() override { sqlite3_close(db_); }
   SqliteConnection(const SqliteConnection&) = delete;
@@ -187,14 +191,15 @@ void ResultsDb::prepare(const BatchSpec& spec) {
       throw Error(fmt::format("the results database holds schema {}, not {}: give another --db",
                               rows[0][0].value_or("?"), kResultsSchema));
     }
-    db_->query("INSERT INTO specs (spec_sha256, name, text, first_used_utc) VALUES ($1, $2, $3, $4) "
-               "ON CONFLICT (spec_sha256) DO NOTHING",
-               {text(spec.sha256), text(spec.name), text(spec.text), text(utc_now())});
+    db_->query(
+        "INSERT INTO specs (spec_sha256, name, text, first_used_utc) VALUES ($1, $2, $3, $4) "
+        "ON CONFLICT (spec_sha256) DO NOTHING",
+        {text(spec.sha256), text(spec.name), text(spec.text), text(utc_now())});
     for (const LimitSpec& l : spec.limits)
-      db_->query("INSERT INTO limits (spec_sha256, figure, unit, min_value, max_value) VALUES ($1, $2, $3, $4, $5) "
-                 "ON CONFLICT (spec_sha256, figure) DO NOTHING",
-                 {text(spec.sha256), text(l.figure), text(find_figure(l.figure)->unit), sql_number(l.min),
-                  sql_number(l.max)});
+      db_->query(
+          "INSERT INTO limits (spec_sha256, figure, unit, min_value, max_value) VALUES ($1, $2, $3, $4, $5) "
+          "ON CONFLICT (spec_sha256, figure) DO NOTHING",
+          {text(spec.sha256), text(l.figure), text(find_figure(l.figure)->unit), sql_number(l.min), sql_number(l.max)});
     db_->unlock_schema();
   } catch (...) {
     db_->rollback();
@@ -221,9 +226,9 @@ bool ResultsDb::add_run(const BatchSpec& spec, const RunRecord& run) {
         "gyrocal_version, verdict, reason, out_dir, model_json) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, "
         "$12, $13) ON CONFLICT (spec_sha256, input_sha256) DO NOTHING RETURNING run_id",
         {u.serial.empty() ? SqlValue() : text(u.serial), text(spec.sha256), text(u.input_sha256), text(u.log_path),
-         text(run.station), text(run.started_utc), text(run.finished_utc), sql_number(u.seconds),
-         text(kVersion), text(u.pass ? "pass" : "fail"), text(u.reason),
-         run.out_dir.empty() ? SqlValue() : text(run.out_dir), u.model.is_null() ? SqlValue() : text(u.model.dump())});
+         text(run.station), text(run.started_utc), text(run.finished_utc), sql_number(u.seconds), text(kVersion),
+         text(u.pass ? "pass" : "fail"), text(u.reason), run.out_dir.empty() ? SqlValue() : text(run.out_dir),
+         u.model.is_null() ? SqlValue() : text(u.model.dump())});
     if (id.empty() || !id[0][0]) {
       db_->rollback();
       return false;
@@ -233,15 +238,16 @@ bool ResultsDb::add_run(const BatchSpec& spec, const RunRecord& run) {
     for (const UnitParameter& p : u.parameters) {
       v.insert(v.end(), {run_id, p.name, sql_number(p.value),
                          p.standard_error ? sql_number(*p.standard_error) : SqlValue(), p.unit});
-      if (v.size() >= 5 * 200) insert_rows(*db_, "INSERT INTO parameters (run_id, name, value, standard_error, unit)", 5, v), v.clear();
+      if (v.size() >= 5 * 200)
+        insert_rows(*db_, "INSERT INTO parameters (run_id, name, value, standard_error, unit)", 5, v), v.clear();
     }
     insert_rows(*db_, "INSERT INTO parameters (run_id, name, value, standard_error, unit)", 5, v);
     v.clear();
     for (const LimitVerdict& d : u.verdicts)
-      v.insert(v.end(), {run_id, d.figure, sql_number(d.value),
-                         d.standard_error ? sql_number(*d.standard_error) : SqlValue(), d.unit, sql_number(d.min),
-                         sql_number(d.max), sql_number(d.margin), d.margin_sigma ? sql_number(*d.margin_sigma) : SqlValue(),
-                         text(d.pass ? "1" : "0")});
+      v.insert(v.end(),
+               {run_id, d.figure, sql_number(d.value), d.standard_error ? sql_number(*d.standard_error) : SqlValue(),
+                d.unit, sql_number(d.min), sql_number(d.max), sql_number(d.margin),
+                d.margin_sigma ? sql_number(*d.margin_sigma) : SqlValue(), text(d.pass ? "1" : "0")});
     insert_rows(*db_,
                 "INSERT INTO verdicts (run_id, figure, value, standard_error, unit, min_value, max_value, margin, "
                 "margin_sigma, pass)",

@@ -1,7 +1,6 @@
 // The results database on PostgreSQL, through libpq (batch/results_db.hpp).
 #include <fmt/format.h>
 #include <libpq-fe.h>
-
 #include <memory>
 
 #include "gyrocal/batch/results_db.hpp"
@@ -51,9 +50,10 @@ class PgConnection final : public SqlConnection {
     for (int r = 0; r < PQntuples(res.get()); ++r) {
       SqlRow row;
       for (int c = 0; c < PQnfields(res.get()); ++c)
-        row.push_back(PQgetisnull(res.get(), r, c) ? std::nullopt
-                                                   : SqlValue(std::string(PQgetvalue(res.get(), r, c),
-                                                                          static_cast<std::size_t>(PQgetlength(res.get(), r, c)))));
+        row.push_back(PQgetisnull(res.get(), r, c)
+                          ? std::nullopt
+                          : SqlValue(std::string(PQgetvalue(res.get(), r, c),
+                                                 static_cast<std::size_t>(PQgetlength(res.get(), r, c)))));
       rows.push_back(std::move(row));
     }
     return rows;

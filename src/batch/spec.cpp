@@ -1,11 +1,10 @@
 // The production line's spec (gyrocal.batch/1): reading and checking it.
 #include "gyrocal/batch/spec.hpp"
 
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fmt/format.h>
 #include <regex>
 #include <set>
 
@@ -25,14 +24,15 @@ std::vector<LineProcedure> procs(std::initializer_list<LineProcedure> list) { re
 void check_keys(const JsonObject& o, const std::set<std::string>& known) {
   for (const auto& item : o.raw().items())
     if (!known.contains(item.key()))
-      throw Error(fmt::format("{}: {}: unknown key (known: {})", o.source(), o.where(item.key()), fmt::join(known, ", ")),
-                  ErrorKind::usage);
+      throw Error(
+          fmt::format("{}: {}: unknown key (known: {})", o.source(), o.where(item.key()), fmt::join(known, ", ")),
+          ErrorKind::usage);
 }
 
 LineProcedure parse_procedure_name(const JsonObject& o) {
   const std::string name = o.string("procedure");
-  for (LineProcedure p : {LineProcedure::multi_position, LineProcedure::ferraris, LineProcedure::rate_table,
-                          LineProcedure::thermal})
+  for (LineProcedure p :
+       {LineProcedure::multi_position, LineProcedure::ferraris, LineProcedure::rate_table, LineProcedure::thermal})
     if (name == to_string(p)) return p;
   o.fail("procedure", "multi-position, ferraris, rate-table or thermal");
 }
@@ -59,7 +59,8 @@ SerialSource parse_serial(const JsonObject& o) {
   } else {
     o.fail("from", "file-name (with pattern), header (with key) or column (with column)");
   }
-  if (s.pattern.empty() || s.pattern.size() > 200) o.fail(from == "file-name" ? "pattern" : "key", "1 to 200 characters");
+  if (s.pattern.empty() || s.pattern.size() > 200)
+    o.fail(from == "file-name" ? "pattern" : "key", "1 to 200 characters");
   return s;
 }
 
@@ -108,8 +109,9 @@ void parse_outputs(const JsonObject& o, BatchSpec& s) {
   s.write_report = flag("report", false);
   if (s.c_header) check_c_prefix(s.c_prefix);
   if (s.write_px4 && s.procedure == LineProcedure::thermal)
-    o.fail("px4", "false: PX4's thermal parameters name the gyro's device id, which differs per board (use gyrocal "
-                  "export --device-id on the unit's model)");
+    o.fail("px4",
+           "false: PX4's thermal parameters name the gyro's device id, which differs per board (use gyrocal "
+           "export --device-id on the unit's model)");
   if (s.c_header == Numeric::q31 && s.lsb_per_dps <= 0)
     o.fail("c_header", "f32 or f64, or q31 with the log's lsb_per_dps (the counts q31 takes)");
 }
@@ -118,10 +120,14 @@ void parse_outputs(const JsonObject& o, BatchSpec& s) {
 
 std::string to_string(LineProcedure p) {
   switch (p) {
-    case LineProcedure::multi_position: return "multi-position";
-    case LineProcedure::ferraris: return "ferraris";
-    case LineProcedure::rate_table: return "rate-table";
-    case LineProcedure::thermal: return "thermal";
+    case LineProcedure::multi_position:
+      return "multi-position";
+    case LineProcedure::ferraris:
+      return "ferraris";
+    case LineProcedure::rate_table:
+      return "rate-table";
+    case LineProcedure::thermal:
+      return "thermal";
   }
   return "?";
 }
@@ -175,7 +181,9 @@ const FigureInfo* find_figure(std::string_view name) {
   return nullptr;
 }
 
-BatchSpec parse_batch_spec(const std::string& text, const std::string& source, const std::string& base_dir,
+BatchSpec parse_batch_spec(const std::string& text,
+                           const std::string& source,
+                           const std::string& base_dir,
                            bool load_plan) {
   const Json doc = parse_json(text, source);
   return with_json_errors(source, [&] {

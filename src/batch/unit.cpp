@@ -1,12 +1,11 @@
 // One unit of a production line, calibrated in memory (batch/unit.hpp).
 #include "gyrocal/batch/unit.hpp"
 
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fmt/format.h>
 #include <fstream>
 #include <regex>
 
@@ -46,7 +45,8 @@ struct Figures {
 std::optional<double> finite_or_none(double v) { return std::isfinite(v) && v > 0 ? std::optional(v) : std::nullopt; }
 
 // The largest |v_i| and its standard error.
-void largest_abs(Figures& f, const std::string& name, const Eigen::Vector3d& v, const Eigen::Vector3d& sd, double scale) {
+void largest_abs(
+    Figures& f, const std::string& name, const Eigen::Vector3d& v, const Eigen::Vector3d& sd, double scale) {
   Eigen::Index i = 0;
   v.cwiseAbs().maxCoeff(&i);
   f.set(name, std::abs(v[i]) * scale, finite_or_none(sd[i] * scale));
@@ -66,8 +66,8 @@ void matrix_figures(Figures& f, const std::string& prefix, const Eigen::Matrix3d
 
 void linear_parameters(std::vector<UnitParameter>& out, const LinearModel& m) {
   for (int i = 0; i < 3; ++i)
-    out.push_back({fmt::format("gyro_bias_{}_dps", kAxes[i]), m.bias_dps()[i], finite_or_none(m.bias_sd_dps[i]),
-                   "deg/s"});
+    out.push_back(
+        {fmt::format("gyro_bias_{}_dps", kAxes[i]), m.bias_dps()[i], finite_or_none(m.bias_sd_dps[i]), "deg/s"});
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       out.push_back({fmt::format("gyro_K_{}{}", kAxes[i], kAxes[j]), m.K()(i, j), finite_or_none(m.K_sd(i, j)), "1"});
@@ -92,8 +92,8 @@ void linear_figures(Figures& f, const LinearModel& m) {
 }
 
 // N and B of each gyro axis over rows [first, last], by the overlapping Allan deviation.
-void noise_figures(Figures& f, std::vector<UnitParameter>& params, const RateLog& log, std::size_t first,
-                   std::size_t last) {
+void noise_figures(
+    Figures& f, std::vector<UnitParameter>& params, const RateLog& log, std::size_t first, std::size_t last) {
   const std::size_t n = last >= first ? last - first + 1 : 0;
   if (n < 64) {
     for (const char* name : {"gyro_noise_density_dps_per_rthz", "gyro_bias_instability_dps"})
@@ -125,10 +125,14 @@ void noise_figures(Figures& f, std::vector<UnitParameter>& params, const RateLog
       why_b = terms.bias_instability.note;
     }
   }
-  if (why_n.empty()) f.set("gyro_noise_density_dps_per_rthz", worst_n);
-  else f.missing.emplace_back("gyro_noise_density_dps_per_rthz", why_n);
-  if (why_b.empty()) f.set("gyro_bias_instability_dps", worst_b);
-  else f.missing.emplace_back("gyro_bias_instability_dps", why_b);
+  if (why_n.empty())
+    f.set("gyro_noise_density_dps_per_rthz", worst_n);
+  else
+    f.missing.emplace_back("gyro_noise_density_dps_per_rthz", why_n);
+  if (why_b.empty())
+    f.set("gyro_bias_instability_dps", worst_b);
+  else
+    f.missing.emplace_back("gyro_bias_instability_dps", why_b);
 }
 
 // The rows of the spec's static window, or none.
@@ -137,7 +141,8 @@ std::optional<std::pair<std::size_t, std::size_t>> static_window(const BatchSpec
   const std::vector<double>& t = log.t_s();
   const auto lo = std::lower_bound(t.begin(), t.end(), t.front() + spec.static_start_s);
   const auto hi = std::upper_bound(t.begin(), t.end(), t.front() + spec.static_end_s);
-  if (hi - lo < 2) throw Error(fmt::format("the static part {} to {} s holds no samples", spec.static_start_s, spec.static_end_s));
+  if (hi - lo < 2)
+    throw Error(fmt::format("the static part {} to {} s holds no samples", spec.static_start_s, spec.static_end_s));
   return std::make_pair(static_cast<std::size_t>(lo - t.begin()), static_cast<std::size_t>(hi - t.begin()) - 1);
 }
 
@@ -229,8 +234,8 @@ void make_outputs(const BatchSpec& spec, UnitResult& r, const Fitted& fitted, co
   const auto params = [&](FlightStack stack, const char* ext) {
     ParameterFile p = export_parameters(model, stack, eo, r.serial);
     if (!p.dropped.empty())
-      r.warnings.push_back(fmt::format("{}: the stack leaves a rate error of up to {:.3g} % of the rate", to_string(stack),
-                                       p.dropped_percent));
+      r.warnings.push_back(fmt::format("{}: the stack leaves a rate error of up to {:.3g} % of the rate",
+                                       to_string(stack), p.dropped_percent));
     r.outputs.push_back({r.serial + ext, to_string(stack), p.text});
   };
   if (spec.write_px4) params(FlightStack::px4, ".params");
@@ -247,8 +252,13 @@ void make_outputs(const BatchSpec& spec, UnitResult& r, const Fitted& fitted, co
     in.input_files = {{r.log_path, r.input_sha256}};
     Json verdict = {{"pass", r.pass}, {"reason", r.reason}, {"limits", Json::array()}};
     for (const LimitVerdict& v : r.verdicts)
-      verdict["limits"].push_back({{"figure", v.figure}, {"unit", v.unit}, {"value", v.value}, {"min", v.min},
-                                   {"max", v.max}, {"margin", v.margin}, {"pass", v.pass}});
+      verdict["limits"].push_back({{"figure", v.figure},
+                                   {"unit", v.unit},
+                                   {"value", v.value},
+                                   {"min", v.min},
+                                   {"max", v.max},
+                                   {"margin", v.margin},
+                                   {"pass", v.pass}});
     in.verdict = &verdict;
     in.command_line = "gyrocal batch (spec " + spec.sha256.substr(0, 12) + ")";
     r.outputs.push_back({r.serial + "-report.html", "report", calibration_report(in, "")});
@@ -269,8 +279,9 @@ void judge_all(const BatchSpec& spec, const Figures& f, UnitResult& r) {
     r.verdicts.push_back(judge(l, v->first, v->second));
     const LimitVerdict& d = r.verdicts.back();
     if (!d.pass)
-      failed.push_back(d.value > d.max ? fmt::format("{} {:.6g} {} above its max {:.6g}", d.figure, d.value, d.unit, d.max)
-                                       : fmt::format("{} {:.6g} {} below its min {:.6g}", d.figure, d.value, d.unit, d.min));
+      failed.push_back(d.value > d.max
+                           ? fmt::format("{} {:.6g} {} above its max {:.6g}", d.figure, d.value, d.unit, d.max)
+                           : fmt::format("{} {:.6g} {} below its min {:.6g}", d.figure, d.value, d.unit, d.min));
   }
   for (const auto& [name, value] : f.values) {
     const FigureInfo* info = find_figure(name);
@@ -382,14 +393,20 @@ UnitResult calibrate_unit(const BatchSpec& spec, const std::string& log_path, co
       r.serial = fmt::format("{}", static_cast<long long>(c.front()));
     }
     if (!valid_serial(r.serial))
-      throw Error(fmt::format("the serial '{}' cannot name a file (letters, digits, '.', '_', '-'; 1 to 64)", r.serial));
+      throw Error(
+          fmt::format("the serial '{}' cannot name a file (letters, digits, '.', '_', '-'; 1 to 64)", r.serial));
+    const auto read_done = std::chrono::steady_clock::now();
+    r.read_s = std::chrono::duration<double>(read_done - started).count();
     Figures f;
     Fitted fitted = spec.procedure == LineProcedure::rate_table ? calibrate_rate_table(spec, log, r, f)
                     : spec.procedure == LineProcedure::thermal  ? calibrate_thermal(spec, log, r, f)
                                                                 : calibrate_handheld(spec, log, r, f);
     r.model = fitted.model->to_json();
     judge_all(spec, f, r);
+    const auto fit_done = std::chrono::steady_clock::now();
+    r.fit_s = std::chrono::duration<double>(fit_done - read_done).count();
     make_outputs(spec, r, fitted, log);
+    r.outputs_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - fit_done).count();
   } catch (const std::exception& e) {
     r.pass = false;
     r.reason = e.what();

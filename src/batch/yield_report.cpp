@@ -1,11 +1,10 @@
 // The yield report (batch/yield_report.hpp).
 #include "gyrocal/batch/yield_report.hpp"
 
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <cmath>
 #include <ctime>
+#include <fmt/format.h>
 #include <map>
 
 #include "gyrocal/core/error.hpp"
@@ -53,7 +52,9 @@ std::string chosen_spec(SqlConnection& db, const YieldReportOptions& o) {
   return *rows[0][0];
 }
 
-void totals_section(HtmlReport& r, const std::vector<Run>& runs, const std::map<std::string, std::size_t>& newest,
+void totals_section(HtmlReport& r,
+                    const std::vector<Run>& runs,
+                    const std::map<std::string, std::size_t>& newest,
                     YieldReport& y) {
   r.section("yield", "Yield");
   y.runs = runs.size();
@@ -63,10 +64,12 @@ void totals_section(HtmlReport& r, const std::vector<Run>& runs, const std::map<
   HtmlTable t{"The line's totals", {"item", "value"}, {}, "totals"};
   t.rows.push_back({text_cell("units"), number_cell(static_cast<double>(y.units))});
   t.rows.push_back({text_cell("runs"), number_cell(static_cast<double>(y.runs))});
-  t.rows.push_back({text_cell("first-pass yield (% of runs)"),
-                    number_cell(y.runs ? 100.0 * static_cast<double>(y.passed_runs) / static_cast<double>(y.runs) : NAN, 4)});
-  t.rows.push_back({text_cell("final yield (% of units, newest run)"),
-                    number_cell(y.units ? 100.0 * static_cast<double>(y.passing_units) / static_cast<double>(y.units) : NAN, 4)});
+  t.rows.push_back(
+      {text_cell("first-pass yield (% of runs)"),
+       number_cell(y.runs ? 100.0 * static_cast<double>(y.passed_runs) / static_cast<double>(y.runs) : NAN, 4)});
+  t.rows.push_back(
+      {text_cell("final yield (% of units, newest run)"),
+       number_cell(y.units ? 100.0 * static_cast<double>(y.passing_units) / static_cast<double>(y.units) : NAN, 4)});
   t.rows.push_back({text_cell("failing units"), number_cell(static_cast<double>(y.failing_units))});
   r.table(t);
   // yield by hour of the runs' end
@@ -87,14 +90,17 @@ void totals_section(HtmlReport& r, const std::vector<Run>& runs, const std::map<
   svg::Axis ya("first-pass yield (%)");
   ya.min = 0;
   ya.max = 100;
-  svg::Plot p("Yield over time", "The share of runs that passed in each hour since the first run", {"time since the first run (h)"}, ya);
+  svg::Plot p("Yield over time", "The share of runs that passed in each hour since the first run",
+              {"time since the first run (h)"}, ya);
   p.points("runs that passed, per hour", x, yv, 0);
   if (x.size() > 1) p.line("yield per hour", x, yv, 0);
   r.plot(p, fmt::format("Yield per hour of the runs' end ({} hours; the first run {})", bins.size(),
                         runs.empty() ? "-" : runs.front().finished));
 }
 
-void histogram(HtmlReport& r, const Limit& l, const std::vector<Run>& runs,
+void histogram(HtmlReport& r,
+               const Limit& l,
+               const std::vector<Run>& runs,
                const std::map<std::string, std::size_t>& newest_run_of) {
   std::vector<double> v;
   std::map<std::size_t, bool> newest;
@@ -110,7 +116,8 @@ void histogram(HtmlReport& r, const Limit& l, const std::vector<Run>& runs,
   const double pad = 0.05 * (hi - lo);  // a bound at the range's end stays in sight
   lo -= pad;
   hi += pad;
-  const std::size_t bins = std::clamp<std::size_t>(static_cast<std::size_t>(std::sqrt(static_cast<double>(v.size()))) + 1, 5, 60);
+  const std::size_t bins =
+      std::clamp<std::size_t>(static_cast<std::size_t>(std::sqrt(static_cast<double>(v.size()))) + 1, 5, 60);
   const double w = (hi - lo) / static_cast<double>(bins);
   std::vector<double> count(bins, 0);
   for (double x : v) count[std::min(bins - 1, static_cast<std::size_t>((x - lo) / w))] += 1;
@@ -147,9 +154,10 @@ void control_chart(HtmlReport& r, const Limit& l) {
   std::size_t outside = 0;
   for (double a : v) outside += (a > ucl || a < lcl) ? 1 : 0;
   const double first = x.front(), last = x.back();
-  svg::Plot p(fmt::format("{}: control chart", l.figure),
-              fmt::format("Each run's {} in run order, the mean and the 3-sigma lines of an individuals chart", l.figure),
-              {"run (in order)"}, {fmt::format("{} ({})", l.figure, l.unit)});
+  svg::Plot p(
+      fmt::format("{}: control chart", l.figure),
+      fmt::format("Each run's {} in run order, the mean and the 3-sigma lines of an individuals chart", l.figure),
+      {"run (in order)"}, {fmt::format("{} ({})", l.figure, l.unit)});
   p.points("runs", x, v, 0);
   p.line(fmt::format("mean {:.6g}", mean), {first, last}, {mean, mean}, 1);
   p.line(fmt::format("mean + 3 sigma ({:.6g})", ucl), {first, last}, {ucl, ucl}, 2);
@@ -170,11 +178,16 @@ YieldReport yield_report(SqlConnection& db, const YieldReportOptions& o, const s
   const std::vector<SqlValue> params = every ? std::vector<SqlValue>{} : std::vector<SqlValue>{spec};
   std::vector<Run> runs;
   std::map<std::string, std::size_t> index_of, newest;
-  for (const SqlRow& row : db.query("SELECT run_id, serial, finished_utc, verdict, reason, log_path FROM runs" + where +
-                                        " ORDER BY run_id",
-                                    params)) {
-    Run run{row[0].value_or(""), row[1].value_or(""), row[2].value_or(""), row[4].value_or(""), row[5].value_or(""),
-            row[3] == std::string("pass"), NAN};
+  for (const SqlRow& row :
+       db.query("SELECT run_id, serial, finished_utc, verdict, reason, log_path FROM runs" + where + " ORDER BY run_id",
+                params)) {
+    Run run{row[0].value_or(""),
+            row[1].value_or(""),
+            row[2].value_or(""),
+            row[4].value_or(""),
+            row[5].value_or(""),
+            row[3] == std::string("pass"),
+            NAN};
     run.t = epoch_s(run.finished);
     index_of[run.id] = runs.size();
     if (!run.serial.empty()) newest[run.serial] = runs.size();
@@ -187,17 +200,22 @@ YieldReport yield_report(SqlConnection& db, const YieldReportOptions& o, const s
   }
   std::vector<Limit> limits;
   std::map<std::string, std::size_t> limit_of;
-  for (const SqlRow& row : db.query("SELECT figure, unit, min_value, max_value FROM limits" + where + " ORDER BY figure", params)) {
+  for (const SqlRow& row :
+       db.query("SELECT figure, unit, min_value, max_value FROM limits" + where + " ORDER BY figure", params)) {
     if (limit_of.contains(row[0].value_or(""))) continue;
     limit_of[row[0].value_or("")] = limits.size();
-    limits.push_back({row[0].value_or(""), row[1].value_or(""), row[2] ? number(row[2]) : -INFINITY,
-                      row[3] ? number(row[3]) : INFINITY, {}});
+    limits.push_back({row[0].value_or(""),
+                      row[1].value_or(""),
+                      row[2] ? number(row[2]) : -INFINITY,
+                      row[3] ? number(row[3]) : INFINITY,
+                      {}});
   }
   const std::string vwhere = every ? "" : " WHERE r.spec_sha256 = $1";
-  for (const SqlRow& row : db.query("SELECT v.run_id, v.figure, v.value, v.standard_error, v.margin, v.margin_sigma, "
-                                    "v.pass, v.min_value, v.max_value FROM verdicts v JOIN runs r ON r.run_id = v.run_id" +
-                                        vwhere + " ORDER BY v.run_id",
-                                    params)) {
+  for (const SqlRow& row :
+       db.query("SELECT v.run_id, v.figure, v.value, v.standard_error, v.margin, v.margin_sigma, "
+                "v.pass, v.min_value, v.max_value FROM verdicts v JOIN runs r ON r.run_id = v.run_id" +
+                    vwhere + " ORDER BY v.run_id",
+                params)) {
     const auto run = index_of.find(row[0].value_or(""));
     const auto lim = limit_of.find(row[1].value_or(""));
     if (run == index_of.end() || lim == limit_of.end()) continue;
@@ -217,17 +235,22 @@ YieldReport yield_report(SqlConnection& db, const YieldReportOptions& o, const s
   HtmlTable fail{"Each failing unit's newest run and its reason", {"serial", "run", "log", "reason"}, {}, "failing"};
   for (const auto& [serial, k] : newest)
     if (!runs[k].pass && fail.rows.size() < o.max_listed)
-      fail.rows.push_back({text_cell(serial), text_cell(runs[k].id), text_cell(runs[k].log), text_cell(runs[k].reason)});
+      fail.rows.push_back(
+          {text_cell(serial), text_cell(runs[k].id), text_cell(runs[k].log), text_cell(runs[k].reason)});
   for (const Run& run : runs)  // a log without a serial
     if (run.serial.empty() && !run.pass && fail.rows.size() < o.max_listed)
       fail.rows.push_back({text_cell("(none)"), text_cell(run.id), text_cell(run.log), text_cell(run.reason)});
-  if (fail.rows.empty()) r.paragraph("No unit fails.");
-  else r.table(fail);
+  if (fail.rows.empty())
+    r.paragraph("No unit fails.");
+  else
+    r.table(fail);
   r.section("near", "Units near a limit");
-  r.paragraph(fmt::format("Passing units within {:g} standard errors of a bound (or within {:g} % of the bound where the "
-                          "figure has no standard error).",
-                          o.near_sigma, 100 * o.near_fraction));
-  HtmlTable near{"Passing units near a limit", {"serial", "figure", "value", "bound", "margin", "margin (sigma)"}, {}, "near"};
+  r.paragraph(
+      fmt::format("Passing units within {:g} standard errors of a bound (or within {:g} % of the bound where the "
+                  "figure has no standard error).",
+                  o.near_sigma, 100 * o.near_fraction));
+  HtmlTable near{
+      "Passing units near a limit", {"serial", "figure", "value", "bound", "margin", "margin (sigma)"}, {}, "near"};
   std::map<std::string, bool> near_units;
   std::map<std::size_t, bool> newest_runs;
   for (const auto& [s, k] : newest) newest_runs[k] = true;
@@ -243,8 +266,10 @@ YieldReport yield_report(SqlConnection& db, const YieldReportOptions& o, const s
                              number_cell(v.value), number_cell(bound), number_cell(v.margin), number_cell(v.sigma, 3)});
     }
   y.near_units = near_units.size();
-  if (near.rows.empty()) r.paragraph("No passing unit is near a limit.");
-  else r.table(near);
+  if (near.rows.empty())
+    r.paragraph("No passing unit is near a limit.");
+  else
+    r.table(near);
   y.html = r.render(generated);
   return y;
 }

@@ -4,12 +4,15 @@
 # started here; the confusion table against the simulator's truth; reruns that skip what is done,
 # a changed log that gives a new run, a batch killed by SIGKILL and rerun, two batches at once on
 # one database, shards fanned out by GNU parallel, and the yield page.
-#   tests/e2e/batch_test.sh GYROCAL REAL_DATA_DIR
+#   tests/e2e/batch_test.sh GYROCAL REAL_DATA_DIR [UNITS]   (UNITS: a multiple of 5, 30 by default)
 set -u
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 harness="$here/harness.sh"
 gyrocal="$1"
 real="$2"
+n=${3:-30}                       # simulated units, every 5th defective
+d=$((n / 5)) logs=$((n + 2))     # + the real recording and a broken log
+pass=$((n - d + 1)) fail=$((d + 1))
 dir=$(mktemp -d)
 pg=""
 trap '[[ -n $pg ]] && "$here/../support/pg_server.sh" stop "$pg"; rm -rf "$dir"' EXIT
@@ -18,7 +21,7 @@ cd "$dir"
 source "$harness"
 
 check "plan the multi-position session" "$gyrocal" plan --procedure multi-position --out mp.json
-check "simulate a line of 30 units" python3 "$here/../support/line_units.py" "$gyrocal" mp.json logs 30 --defect-every 5
+check "simulate a line of $n units" python3 "$here/../support/line_units.py" "$gyrocal" mp.json logs "$n" --defect-every 5
 # the real recording, its serial in a comment at the top
 { echo "# serial: REAL0001"; cat "$real/multipos_calibration.csv"; } > logs/unit-REAL0001.csv
 printf 't,gx,gy,gz\n0,1,2\n' > logs/unit-BAD0001.csv   # a broken log
@@ -41,11 +44,12 @@ cat > line.json << 'JSON'
 }
 JSON
 check "a batch into SQLite on 2 jobs" "$gyrocal" batch --spec line.json --logs 'logs/unit-*.csv' --db line.sqlite --out-dir units --jobs 2
-check "the totals" grep -q "32 logs, 32 in shard 1/1; 32 calibrated (25 pass, 7 fail, 0 already there)" last-out.txt
+check "the totals" grep -q "$logs logs, $logs in shard 1/1; $logs calibrated ($pass pass, $fail fail, 0 already there)" last-out.txt
 check "the broken log fails with its reason, the batch goes on" grep -q "BAD0001: FAIL: .*unit-BAD0001.csv" last-out.txt
 check "the real recording passes, its serial from the file name" grep -q "^REAL0001: pass" last-out.txt
-check "the confusion table: every defect caught, no good unit failed" python3 - << 'PY'
-import csv, sqlite3
+check "the confusion table: every defect caught, no good unit failed" python3 - "$n" << 'PY'
+import csv, sqlite3, sys
+n = int(sys.argv[1])
 truth = {r["serial"]: r["defect"] == "1" for r in csv.DictReader(open("logs/truth.csv"))}
 db = sqlite3.connect("line.sqlite")
 got = dict(db.execute("SELECT serial, verdict FROM runs WHERE serial LIKE 'U%'"))
@@ -53,14 +57,14 @@ table = {(d, v): 0 for d in (True, False) for v in ("pass", "fail")}
 for s, d in truth.items():
     table[(d, got[s])] += 1
 print("defective: %d failed, %d passed; good: %d failed, %d passed" % (table[(True, "fail")], table[(True, "pass")], table[(False, "fail")], table[(False, "pass")]))
-assert table == {(True, "fail"): 6, (True, "pass"): 0, (False, "fail"): 0, (False, "pass"): 24}, table
+assert table == {(True, "fail"): n // 5, (True, "pass"): 0, (False, "fail"): 0, (False, "pass"): n - n // 5}, table
 reasons = [r for (r,) in db.execute("SELECT reason FROM runs WHERE serial LIKE 'U%' AND verdict = 'fail'")]
 assert all(r.startswith("gyro_scale_error_percent 6.") for r in reasons), reasons
 PY
-check "every unit's folder is whole: model, header, PX4, ArduPilot, report, record" python3 - << 'PY'
-import glob, json, os
+check "every unit's folder is whole: model, header, PX4, ArduPilot, report, record" python3 - "$logs" << 'PY'
+import glob, json, os, sys
 dirs = glob.glob("units/*/*/")
-assert len(dirs) == 32, len(dirs)
+assert len(dirs) == int(sys.argv[1]), len(dirs)
 assert os.listdir(glob.glob("units/BAD0001/*/")[0]) == ["unit.json"]  # a broken log: its record alone
 for d in dirs:
     serial = d.split("/")[1]
@@ -95,10 +99,10 @@ check "the unit's page shows the verdict" bash -c "grep -q 'data-table=\"verdict
 
 # Rerun: nothing to do. A changed log: a new run and a new folder, the old kept.
 check "a rerun skips every unit" "$gyrocal" batch --spec line.json --logs 'logs/unit-*.csv' --db line.sqlite --out-dir units --jobs 2
-check "32 skipped as done" grep -q "0 calibrated .* 32 skipped as done" last-out.txt
+check "$logs skipped as done" grep -q "0 calibrated .* $logs skipped as done" last-out.txt
 echo "# retested" >> logs/unit-U00003.csv
 check "a changed log" "$gyrocal" batch --spec line.json --logs 'logs/unit-*.csv' --db line.sqlite --out-dir units
-check "is one new run" grep -q "1 calibrated (1 pass, 0 fail, 0 already there), 31 skipped" last-out.txt
+check "is one new run" grep -q "1 calibrated (1 pass, 0 fail, 0 already there), $((logs - 1)) skipped" last-out.txt
 check "beside the old one, in a folder of its own" python3 -c "
 import glob, sqlite3
 db = sqlite3.connect('line.sqlite')
@@ -106,24 +110,27 @@ assert db.execute(\"SELECT count(*) FROM runs WHERE serial = 'U00003'\").fetchon
 assert len(glob.glob('units/U00003/*/U00003-model.json')) == 2"
 
 # SIGKILL in the middle, then the rerun does only what is missing; each unit once, none half-written.
-mkdir killed
+mkdir killed killed-logs
+ls logs/unit-U*.csv | head -n $((n - 1)) | xargs -I{} cp {} killed-logs/
+k=$((n - 1))
 check "a batch killed by SIGKILL" bash -c "
-'$gyrocal' batch --spec line.json --logs 'logs/unit-U000[0-2]*.csv' --db killed.sqlite --out-dir killed --jobs 2 > kill-err.txt 2>&1 &
+'$gyrocal' batch --spec line.json --logs 'killed-logs/*.csv' --db killed.sqlite --out-dir killed --jobs 2 > kill-err.txt 2>&1 &
 pid=\$!
 for _ in \$(seq 600); do n=\$(grep -c ': pass\|: FAIL' kill-err.txt); [[ \$n -ge 4 ]] && break; sleep 0.05; done
 kill -KILL \$pid; wait \$pid; [[ \$? -eq 137 ]]"
 check "it had done part of the line" python3 -c "
 import sqlite3; n = sqlite3.connect('killed.sqlite').execute('SELECT count(*) FROM runs').fetchone()[0]
-assert 4 <= n < 29, n"
-check "the rerun finishes it" "$gyrocal" batch --spec line.json --logs 'logs/unit-U000[0-2]*.csv' --db killed.sqlite --out-dir killed --jobs 2
-check "every unit once, every folder whole, no staging left" python3 - << 'PY'
-import glob, os, sqlite3
+assert 4 <= n < $k, n"
+check "the rerun finishes it" "$gyrocal" batch --spec line.json --logs 'killed-logs/*.csv' --db killed.sqlite --out-dir killed --jobs 2
+check "every unit once, every folder whole, no staging left" python3 - "$k" << 'PY'
+import glob, os, sqlite3, sys
+k = int(sys.argv[1])
 db = sqlite3.connect("killed.sqlite")
-assert db.execute("SELECT count(*), count(DISTINCT serial) FROM runs").fetchone() == (29, 29)
+assert db.execute("SELECT count(*), count(DISTINCT serial) FROM runs").fetchone() == (k, k)
 assert db.execute("PRAGMA integrity_check").fetchone() == ("ok",)
 for d in glob.glob("killed/*/*/"):
     assert len(os.listdir(d)) == 6, d
-assert len(glob.glob("killed/*/*/")) == 29
+assert len(glob.glob("killed/*/*/")) == k
 assert os.listdir("killed/.gyrocal-staging") == []
 PY
 
@@ -134,7 +141,7 @@ check "two batches at once on SQLite" bash -c "
 wait \$a && wait \$b"
 check "each unit once" python3 -c "
 import sqlite3; db = sqlite3.connect('two.sqlite')
-assert db.execute('SELECT count(*), count(DISTINCT serial) FROM runs').fetchone() == (30, 30)"
+assert db.execute('SELECT count(*), count(DISTINCT serial) FROM runs').fetchone() == ($n, $n)"
 
 # Shards: GNU parallel runs the four shares; together they are the line, each unit once.
 if command -v parallel > /dev/null; then
@@ -142,7 +149,7 @@ if command -v parallel > /dev/null; then
     --db shards.sqlite --out-dir shards --shard {}/4 --quiet ::: 1 2 3 4
   check "the shards are the whole line, each unit once" python3 -c "
 import sqlite3; db = sqlite3.connect('shards.sqlite')
-assert db.execute('SELECT count(*), count(DISTINCT input_sha256) FROM runs').fetchone() == (32, 32)"
+assert db.execute('SELECT count(*), count(DISTINCT input_sha256) FROM runs').fetchone() == ($logs, $logs)"
 else
   check "GNU parallel (scripts/install-deps installs parallel)" false
 fi
@@ -161,26 +168,27 @@ wait \$a && wait \$b"
   check "PostgreSQL holds each unit once, with the verdicts SQLite has" bash -c "
 cd / && psql '$url' -At -c \"SELECT serial || ',' || verdict FROM runs ORDER BY serial\" > '$dir/pg.txt' && cd '$dir' &&
 sqlite3 line.sqlite \"SELECT serial || ',' || verdict FROM runs WHERE run_id IN (SELECT min(run_id) FROM runs GROUP BY serial) ORDER BY serial\" > sq.txt &&
-[[ \$(wc -l < pg.txt) -eq 32 ]] && diff pg.txt sq.txt"
+[[ \$(wc -l < pg.txt) -eq $logs ]] && diff pg.txt sq.txt"
   check "a rerun on PostgreSQL skips every unit" "$gyrocal" batch --spec line.json --logs 'logs/unit-*.csv' --db "$url" --quiet
-  check "32 skipped" grep -q "32 skipped as done" last-out.txt
+  check "$logs skipped" grep -q "$logs skipped as done" last-out.txt
   check "the yield page from PostgreSQL" "$gyrocal" batch report --db "$url" --out pg-yield.html
-  check "says the same totals" grep -q "32 units, 32 runs, first-pass yield 78.12 %, 7 failing" last-out.txt
+  check "says the same totals" grep -q "$logs units, $logs runs, first-pass yield $(python3 -c "print(f'{100 * $pass / $logs:.2f}')") %, $fail failing" last-out.txt
 else
   check "a PostgreSQL server of the test's own" false
 fi
 
 # The yield page.
 check "the yield page" "$gyrocal" batch report --db line.sqlite --out yield.html
-check "its totals" grep -q "32 units, 33 runs" last-out.txt
-check "the page: totals, a histogram and a control chart per limit, failing units with reasons" python3 - << 'PY'
-import re
+check "its totals" grep -q "$logs units, $((logs + 1)) runs" last-out.txt
+check "the page: totals, a histogram and a control chart per limit, failing units with reasons" python3 - "$fail" << 'PY'
+import re, sys
+fail = int(sys.argv[1])
 page = open("yield.html").read()
 assert page.count("<svg") == 1 + 2 * 7, page.count("<svg")
 for figure in ("gyro_scale_error_percent", "gyro_bias_dps", "accel_bias_mps2"):
     assert f"{figure}: histogram" in page and f"{figure}: control chart" in page
 failing = page.split('data-table="failing"')[1].split("</table>")[0]
-assert failing.count("<tr>") - 1 == 7 and failing.count("gyro_scale_error_percent 6.") == 6 and "BAD0001" in failing
+assert failing.count("<tr>") - 1 == fail and failing.count("gyro_scale_error_percent 6.") == fail - 1 and "BAD0001" in failing
 assert "default-src 'none'" in page
 PY
 

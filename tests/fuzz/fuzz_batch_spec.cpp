@@ -15,8 +15,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const BatchSpec spec = parse_batch_spec(text, "fuzz-line.json", "/nonexistent", false);
     for (const LimitSpec& l : spec.limits) {
       if (!(l.min <= l.max) || find_figure(l.figure) == nullptr) std::abort();
-      const LimitVerdict v = judge(l, 0.5 * (std::isfinite(l.min) ? l.min : 0) + 0.5 * (std::isfinite(l.max) ? l.max : 0),
-                                   std::nullopt);
+      const LimitVerdict v =
+          judge(l, 0.5 * (std::isfinite(l.min) ? l.min : 0) + 0.5 * (std::isfinite(l.max) ? l.max : 0), std::nullopt);
       if (std::isfinite(l.min) && std::isfinite(l.max) && !v.pass) std::abort();
     }
   });

@@ -6,8 +6,9 @@ get an x scale factor 6 % off, which a 3 % limit must catch.
 
     line_units.py GYROCAL PLAN OUT_DIR N [--first I] [--defect-every K] [--jobs J]
 
-Each unit's log is OUT_DIR/unit-SERIAL.csv (serial U00001 ...); OUT_DIR/truth.csv gives each
-serial's profile values and whether it was made defective.
+Each unit's log is OUT_DIR/unit-SERIAL.csv (serial U00001 ...), kept when it is there already
+(a unit's profile depends on its number alone); OUT_DIR/truth.csv gives each serial's profile
+values and whether it was made defective.
 """
 import concurrent.futures
 import json
@@ -42,21 +43,22 @@ def main():
         if defect:
             g["scale_misalignment"][0][0] = 1.06
         p["name"] = f"line unit {serial}"
+        truth.append((serial, g["scale_misalignment"][0][0], g["scale_misalignment"][1][1],
+                      g["scale_misalignment"][2][2], *g["bias_dps"], int(defect)))
+        if os.path.exists(os.path.join(out, f"unit-{serial}.csv")):
+            continue
         path = os.path.join(out, f"profile-{serial}.json")
         json.dump(p, open(path, "w"))
         jobs.append([gyrocal, "simulate", "--plan", plan, "--device", path, "--seed", str(k),
                      "--out", os.path.join(out, f"unit-{serial}.csv")])
-        truth.append((serial, g["scale_misalignment"][0][0], g["scale_misalignment"][1][1],
-                      g["scale_misalignment"][2][2], *g["bias_dps"], int(defect)))
     with concurrent.futures.ThreadPoolExecutor(opt["--jobs"]) as pool:
         for r in pool.map(lambda c: subprocess.run(c, capture_output=True, text=True), jobs):
             if r.returncode != 0:
                 sys.exit(r.stderr)
     for job in jobs:
         os.remove(job[5])
-    with open(os.path.join(out, "truth.csv"), "a") as f:
-        if os.path.getsize(os.path.join(out, "truth.csv")) == 0:
-            f.write("serial,kxx,kyy,kzz,bx_dps,by_dps,bz_dps,defect\n")
+    with open(os.path.join(out, "truth.csv"), "w") as f:
+        f.write("serial,kxx,kyy,kzz,bx_dps,by_dps,bz_dps,defect\n")
         for t in truth:
             f.write(",".join(str(v) for v in t) + "\n")
 

@@ -51,7 +51,9 @@ struct BatchSummary {
   std::size_t logs = 0, in_shard = 0, skipped = 0, calibrated = 0, passed = 0, failed = 0, already = 0;
   bool stopped = false;  // by a signal, before every unit was done
   int signal = 0;
-  double seconds = 0, unit_seconds = 0;  // wall time; the units' own times summed
+  double seconds = 0, unit_seconds = 0;  // wall time; the units' own times summed, of which:
+  double read_s = 0, fit_s = 0, outputs_s = 0;
+  double write_s = 0;  // the units' folders written and synced, and their runs committed
   std::string station;
 };
 

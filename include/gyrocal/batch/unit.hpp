@@ -52,8 +52,9 @@ struct UnitResult {
   std::vector<LimitVerdict> verdicts;
   std::vector<UnitOutput> outputs;
   std::vector<std::string> warnings;
-  Json model;  // the model's JSON (null when none was fitted)
-  double seconds = 0;  // the unit's calibration time
+  Json model;                                   // the model's JSON (null when none was fitted)
+  double seconds = 0;                           // the unit's calibration time, of which:
+  double read_s = 0, fit_s = 0, outputs_s = 0;  // reading the log (and its digest), the fit and figures, the outputs
 };
 
 // The SHA-256 of a file's bytes and their count; throws Error when it cannot be read.

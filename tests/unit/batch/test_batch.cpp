@@ -1,11 +1,10 @@
 // The production line's parts: the spec reader and its refusals, the verdict and its margins,
 // shards, serial numbers, the SQLite results database (one run per input, the schema checked),
 // and the yield page made from it.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <gtest/gtest.h>
 #include <set>
 #include <string>
 #include <unistd.h>
@@ -74,7 +73,8 @@ TEST(BatchSpec, RefusesWhatItCannotJudge) {
   EXPECT_NE(refusal(replaced(kSpec, "unit-([A-Z0-9]+)", "unit-(")).find("regular expression"), std::string::npos);
   EXPECT_NE(refusal(replaced(kSpec, "\"f64\"", "\"q31\"")).find("lsb_per_dps"), std::string::npos);
   EXPECT_NE(refusal(replaced(kSpec, "batch/1", "batch/2")).find("gyrocal.batch/1"), std::string::npos);
-  const std::string thermal = replaced(replaced(kSpec, "multi-position", "thermal"), "gyro_bias_dps", "gyro_thermal_drift_dps");
+  const std::string thermal =
+      replaced(replaced(kSpec, "multi-position", "thermal"), "gyro_bias_dps", "gyro_thermal_drift_dps");
   EXPECT_NE(refusal(replaced(thermal, "gyro_scale_error_percent", "gyro_residual_rms_dps")).find("px4"),
             std::string::npos);
   // a rate table names its plan, and its noise figures a static part
@@ -104,7 +104,8 @@ TEST(BatchVerdict, MarginsInUnitsAndStandardErrors) {
 TEST(BatchShard, EveryLogInExactlyOneShare) {
   EXPECT_EQ(parse_shard("2/4").index, 1u);
   EXPECT_EQ(parse_shard("2/4").count, 4u);
-  for (const char* bad : {"0/4", "5/4", "1", "a/b", "1/0", "1/4x", "-1/4"}) EXPECT_THROW(parse_shard(bad), Error) << bad;
+  for (const char* bad : {"0/4", "5/4", "1", "a/b", "1/0", "1/4x", "-1/4"})
+    EXPECT_THROW(parse_shard(bad), Error) << bad;
   std::size_t counts[4] = {};
   for (int k = 0; k < 400; ++k) {
     const std::string log = "station/unit-" + std::to_string(k) + ".csv";
@@ -149,7 +150,8 @@ UnitResult fake_unit(const std::string& serial, const std::string& sha, bool pas
 }
 
 TEST(ResultsDb, OneRunPerInputAndTheSchemaChecked) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("gyrocal-db-" + std::to_string(::getpid()));
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("gyrocal-db-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "r.sqlite").string();
   const BatchSpec spec = parse_batch_spec(kSpec, "line.json");
@@ -159,8 +161,12 @@ TEST(ResultsDb, OneRunPerInputAndTheSchemaChecked) {
     db.prepare(spec);  // twice: nothing new
     for (int k = 0; k < 20; ++k) {
       const UnitResult u = fake_unit(fmt_serial(k), "sha" + std::to_string(k), k % 4 != 0, k % 4 ? 1.0 + 0.1 * k : 6.0);
-      RunRecord run{&u, "station", "2026-12-24T10:00:00.000Z",
-                    "2026-12-24T1" + std::to_string(k / 10) + ":00:00.000Z", "", {{"model", "m.json"}}};
+      RunRecord run{&u,
+                    "station",
+                    "2026-12-24T10:00:00.000Z",
+                    "2026-12-24T1" + std::to_string(k / 10) + ":00:00.000Z",
+                    "",
+                    {{"model", "m.json"}}};
       EXPECT_TRUE(db.add_run(spec, run));
       EXPECT_FALSE(db.add_run(spec, run));  // the same input again: nothing added
     }
@@ -169,9 +175,10 @@ TEST(ResultsDb, OneRunPerInputAndTheSchemaChecked) {
     const auto rows = db.sql().query("SELECT count(*), sum(verdict = 'fail') FROM runs");
     EXPECT_EQ(rows[0][0], std::string("20"));
     EXPECT_EQ(rows[0][1], std::string("5"));
-    const auto p = db.sql().query("SELECT value, standard_error, unit FROM parameters p JOIN runs r ON r.run_id = p.run_id "
-                                  "WHERE r.serial = $1",
-                                  {fmt_serial(3)});
+    const auto p = db.sql().query(
+        "SELECT value, standard_error, unit FROM parameters p JOIN runs r ON r.run_id = p.run_id "
+        "WHERE r.serial = $1",
+        {fmt_serial(3)});
     ASSERT_EQ(p.size(), 1u);
     EXPECT_DOUBLE_EQ(std::stod(*p[0][0]), 1.3);
     EXPECT_EQ(p[0][2], std::string("deg/s"));
