@@ -153,10 +153,18 @@ assert db.execute('SELECT count(*), count(DISTINCT input_sha256) FROM runs').fet
 else
   check "GNU parallel (scripts/install-deps installs parallel)" false
 fi
+# the rows of a query on a SQLite file, comma-separated (Python's sqlite3: no sqlite3 program needed)
+cat > rows.py << 'PY'
+import sqlite3, sys
+for row in sqlite3.connect(sys.argv[1]).execute(sys.argv[2]):
+    print(",".join(str(v) for v in row))
+PY
 check "a shard is the same share every time" bash -c "
 '$gyrocal' batch --spec line.json --logs 'logs/unit-*.csv' --db s1.sqlite --shard 2/4 --quiet 2> s1.txt &&
 '$gyrocal' batch --spec line.json --logs 'logs/unit-*.csv' --db s2.sqlite --shard 2/4 --quiet 2> s2.txt &&
-[[ \$(sqlite3 s1.sqlite 'SELECT group_concat(input_sha256) FROM (SELECT input_sha256 FROM runs ORDER BY 1)') == \$(sqlite3 s2.sqlite 'SELECT group_concat(input_sha256) FROM (SELECT input_sha256 FROM runs ORDER BY 1)') ]]"
+python3 rows.py s1.sqlite 'SELECT input_sha256 FROM runs ORDER BY 1' > s1.rows &&
+python3 rows.py s2.sqlite 'SELECT input_sha256 FROM runs ORDER BY 1' > s2.rows &&
+[[ -s s1.rows ]] && [[ \$(wc -l < s1.rows) -lt $logs ]] && cmp s1.rows s2.rows"
 
 # PostgreSQL: a server of the test's own; two stations at once; the same results as SQLite.
 pg=$(mktemp -d /tmp/gyrocal-pg.XXXXXX)
@@ -166,8 +174,8 @@ if url=$("$here/../support/pg_server.sh" start "$pg"); then
 '$gyrocal' batch --spec line.json --logs 'logs/unit-*.csv' --db '$url' --out-dir pg-units --station B --quiet 2> pg-b.txt & b=\$!
 wait \$a && wait \$b"
   check "PostgreSQL holds each unit once, with the verdicts SQLite has" bash -c "
-cd / && psql '$url' -At -c \"SELECT serial || ',' || verdict FROM runs ORDER BY serial\" > '$dir/pg.txt' && cd '$dir' &&
-sqlite3 line.sqlite \"SELECT serial || ',' || verdict FROM runs WHERE run_id IN (SELECT min(run_id) FROM runs GROUP BY serial) ORDER BY serial\" > sq.txt &&
+(cd / && psql '$url' -At -F , -c 'SELECT serial, verdict FROM runs ORDER BY serial') > pg.txt &&
+python3 rows.py line.sqlite 'SELECT serial, verdict FROM runs WHERE run_id IN (SELECT min(run_id) FROM runs GROUP BY serial) ORDER BY serial' > sq.txt &&
 [[ \$(wc -l < pg.txt) -eq $logs ]] && diff pg.txt sq.txt"
   check "a rerun on PostgreSQL skips every unit" "$gyrocal" batch --spec line.json --logs 'logs/unit-*.csv' --db "$url" --quiet
   check "$logs skipped" grep -q "$logs skipped as done" last-out.txt
