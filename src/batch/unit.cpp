@@ -294,17 +294,9 @@ void judge_all(const BatchSpec& spec, const Figures& f, UnitResult& r) {
 }  // namespace
 
 std::pair<std::string, std::size_t> file_digest(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot be read");
-  Sha256 h;
-  std::string buf(std::size_t(1) << 16, '\0');
-  std::size_t bytes = 0;
-  while (in.read(buf.data(), static_cast<std::streamsize>(buf.size())) || in.gcount() > 0) {
-    const auto n = static_cast<std::size_t>(in.gcount());
-    h.update(std::string_view(buf.data(), n));
-    bytes += n;
-  }
-  return {h.hex_digest(), bytes};
+  const std::string sha = file_sha256(path);  // throws when the file cannot be read
+  std::error_code ec;
+  return {sha, static_cast<std::size_t>(std::filesystem::file_size(path, ec))};
 }
 
 LimitVerdict judge(const LimitSpec& limit, double value, std::optional<double> standard_error) {

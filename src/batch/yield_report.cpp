@@ -6,6 +6,7 @@
 #include <ctime>
 #include <fmt/format.h>
 #include <map>
+#include <set>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/report/html.hpp"
@@ -98,16 +99,11 @@ void totals_section(HtmlReport& r,
                         runs.empty() ? "-" : runs.front().finished));
 }
 
-void histogram(HtmlReport& r,
-               const Limit& l,
-               const std::vector<Run>& runs,
-               const std::map<std::string, std::size_t>& newest_run_of) {
+// newest: the index of each unit's newest run.
+void histogram(HtmlReport& r, const Limit& l, const std::set<std::size_t>& newest) {
   std::vector<double> v;
-  std::map<std::size_t, bool> newest;
-  for (const auto& [s, k] : newest_run_of) newest[k] = true;
   for (const Value& x : l.values)
     if (newest.contains(x.run) && std::isfinite(x.value)) v.push_back(x.value);
-  (void)runs;
   if (v.empty()) return;
   double lo = *std::min_element(v.begin(), v.end()), hi = *std::max_element(v.begin(), v.end());
   if (std::isfinite(l.min)) lo = std::min(lo, l.min);
@@ -226,9 +222,11 @@ YieldReport yield_report(SqlConnection& db, const YieldReportOptions& o, const s
   HtmlReport r(fmt::format("gyrocal yield report: line {}", name));
   r.paragraph(every ? "Every spec's runs." : fmt::format("The runs of spec {} (SHA-256 {}).", name, spec));
   totals_section(r, runs, newest, y);
+  std::set<std::size_t> newest_runs;
+  for (const auto& [serial, k] : newest) newest_runs.insert(k);
   for (const Limit& l : limits) {
     r.section("limit-" + l.figure, fmt::format("{} ({})", l.figure, l.unit));
-    histogram(r, l, runs, newest);
+    histogram(r, l, newest_runs);
     control_chart(r, l);
   }
   r.section("failing", "Failing units");
@@ -252,8 +250,6 @@ YieldReport yield_report(SqlConnection& db, const YieldReportOptions& o, const s
   HtmlTable near{
       "Passing units near a limit", {"serial", "figure", "value", "bound", "margin", "margin (sigma)"}, {}, "near"};
   std::map<std::string, bool> near_units;
-  std::map<std::size_t, bool> newest_runs;
-  for (const auto& [s, k] : newest) newest_runs[k] = true;
   for (const Limit& l : limits)
     for (const Value& v : l.values) {
       if (!newest_runs.contains(v.run) || !runs[v.run].pass) continue;
