@@ -6,6 +6,7 @@ option(GYROCAL_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
 option(GYROCAL_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(GYROCAL_BUILD_APPS "Build the gyrocal program" ON)
 option(GYROCAL_SANITIZE "A sanitizer build (set by the asan preset): no package or lint tests" OFF)
+option(GYROCAL_BUILD_PYTHON "Build the Python module (python/; pybind11-dev and python3-dev)" ON)
 option(GYROCAL_FUZZ "Build the libFuzzer targets in tests/fuzz/ (clang with -fsanitize=fuzzer-no-link; the asan preset)" OFF)
 
 if(PROJECT_IS_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -110,6 +111,9 @@ target_link_libraries(gyrocal PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json 
   PRIVATE fmt::fmt $<BUILD_INTERFACE:Boost::headers> $<BUILD_INTERFACE:gyrocal_warnings> sqlite3 bz2 lz4 zstd pq)
 target_include_directories(gyrocal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${GYROCAL_PQ_INCLUDE})
 set_target_properties(gyrocal PROPERTIES EXPORT_NAME gyrocal)
+# Position-independent, so that the Python module (a shared object) links the very library the
+# program links: one compiled copy of every computation, the same bits from both.
+set_target_properties(gyrocal PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # The compensation runtime alone (gyrocal/runtime/runtime.hpp): header-only, the standard library
 # only, for a program that compensates with an exported model and needs none of the library.
 add_library(gyrocal_runtime INTERFACE)
@@ -146,6 +150,11 @@ if(GYROCAL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+# Not in a sanitizer build: the module would need the sanitizer's runtime preloaded into python3.
+if(GYROCAL_BUILD_PYTHON AND NOT GYROCAL_SANITIZE)
+  add_subdirectory(python)
+endif()
+
 if(GYROCAL_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -1,11 +1,11 @@
-# gyrocal: make demo | make test | make bench | make asan | make fuzz
+# gyrocal: make demo | make test | make python | make install | make bench | make asan | make fuzz
 # Each target installs missing Debian packages first (scripts/install-deps), then configures and builds.
 JOBS ?= $(shell nproc)
 BUILD := build/release
 
 FUZZ_SECONDS ?= 60
 
-.PHONY: all deps build demo test bench bench-day asan asan-build fuzz lint clean
+.PHONY: all deps build demo test python install bench bench-day asan asan-build fuzz lint clean
 
 all: build
 
@@ -22,6 +22,19 @@ demo: build
 test: build
 	ctest --preset release -j $(JOBS)
 
+# The Python module alone: build/release/python/gyrocal (PYTHONPATH=build/release/python).
+python: deps
+	@cmake --preset release >/dev/null
+	@cmake --build --preset release -j $(JOBS) --target gyrocal_python
+
+# The program, the library and the Python module under PREFIX (default /usr/local, where Debian's
+# python3 finds the module: /usr/local/lib/python3.X/dist-packages).
+PREFIX ?= /usr/local
+install: build
+	@cmake -S . -B $(BUILD) -DCMAKE_INSTALL_PREFIX=$(PREFIX) >/dev/null
+	@cmake --build $(BUILD) -j $(JOBS)
+	$(if $(filter 0,$(shell id -u)),,sudo) cmake --install $(BUILD)
+
 bench-deps:
 	@scripts/install-deps --bench
 
@@ -32,6 +45,7 @@ bench: bench-deps build
 	bench/compare_allan.sh $(BUILD)
 	bench/compare_multiposition.sh $(BUILD)
 	bench/compare_binary_read.sh $(BUILD)
+	bench/compare_python.sh $(BUILD) $(ALLANTOOLS_DIR)
 
 bench-day: bench-deps build
 	bench/allan_day.sh $(BUILD)

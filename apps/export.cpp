@@ -100,33 +100,12 @@ void add_export(CLI::App& app) {
     }
     const FlightStack stack = format == ExportFormat::px4 ? FlightStack::px4 : FlightStack::ardupilot;
     const ParameterFile p = export_parameters(*model, stack, o, f->device);
-    std::vector<std::string> excess;
-    if (p.dropped_percent > f->max_dropped_percent)
-      excess.push_back(fmt::format("gyro rates off by up to {:.3g} %, more than --max-dropped-percent {:g}",
-                                   p.dropped_percent, f->max_dropped_percent));
-    if (p.accel && p.accel_dropped_percent > f->max_dropped_percent)
-      excess.push_back(fmt::format("accelerometer forces off by up to {:.3g} %, more than --max-dropped-percent {:g}",
-                                   p.accel_dropped_percent, f->max_dropped_percent));
-    if (f->max_dropped_dps > 0 && p.dropped_max_dps > f->max_dropped_dps)
-      excess.push_back(fmt::format("gyro rates off by up to {:.4g} deg/s over {}, more than --max-dropped-dps {:g}",
-                                   p.dropped_max_dps, p.range.source, f->max_dropped_dps));
-    std::string list;
-    for (const std::string& line : p.dropped) list += "\n  " + line;
-    if (!excess.empty() && !f->allow_partial) {
-      std::string why;
-      for (const std::string& e : excess) why += "\n  " + e;
-      throw Error(
-          fmt::format("{} cannot hold:{}\nThat leaves{}\nNothing written. Give --allow-partial to write the "
-                      "parameters anyway.",
-                      f->format, list, why));
-    }
+    const std::string note = check_dropped(p, stack, f->max_dropped_percent, f->max_dropped_dps, f->allow_partial);
     write_text_file(f->out, p.text);
     std::string values;
     for (const StackParameter& q : p.parameters) values += fmt::format(" {} {}", q.name, q.text);
     fmt::print(summary(), "{}: {} parameters:{}\n", f->out, f->format, values);
-    warn(fmt::format("{} cannot hold, and this file leaves out:{}\n  ({})", f->format, list,
-                     excess.empty() ? fmt::format("within --max-dropped-percent {:g}", f->max_dropped_percent)
-                                    : "written anyway: --allow-partial"));
+    warn(note);
   });
 }
 

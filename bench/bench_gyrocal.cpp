@@ -125,6 +125,46 @@ void BM_CompensateBatch(benchmark::State& state) {
 }
 BENCHMARK(BM_CompensateBatch)->Unit(benchmark::kMicrosecond);
 
+// The same batch path on 10 million samples in three columns, as the Python module's
+// Model.compensate is measured against (bench/compare_python.sh): the paper's linear model,
+// standard-normal raw outputs. Arg: 0 the columns (rate_dps_batch), 1 rows (compensate_rows, all
+// cores, the module's path).
+void BM_Compensate10M(benchmark::State& state) {
+  constexpr std::size_t n = 10'000'000;
+  static const std::vector<double> rows = [] {
+    Rng rng(1, Stream::user);
+    std::vector<double> v(3 * n);
+    for (double& x : v) x = rng.normal();
+    return v;
+  }();
+  const RatePlan plan = plan_with_hold(20);
+  const LinearModel model = fit_linear(segment(sample_log(), &plan).table);
+  std::vector<double> out(3 * n);
+  if (state.range(0) == 0) {
+    std::array<std::vector<double>, 3> in, w;
+    for (int i = 0; i < 3; ++i) {
+      in[i].resize(n), w[i].resize(n);
+      for (std::size_t r = 0; r < n; ++r) in[i][r] = rows[3 * r + i];
+    }
+    const double* ip[3] = {in[0].data(), in[1].data(), in[2].data()};
+    double* op[3] = {w[0].data(), w[1].data(), w[2].data()};
+    for (auto _ : state) {
+      model.rate_dps_batch(ip, op, n);
+      benchmark::ClobberMemory();
+    }
+  } else {
+    SampleRows in;
+    in.gyro_dps = rows.data();
+    in.n = n;
+    for (auto _ : state) {
+      compensate_rows(model, in, out.data());
+      benchmark::ClobberMemory();
+    }
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * n));
+}
+BENCHMARK(BM_Compensate10M)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
 // The thermal part in front of a linear model, in memory: its offset at each sample's temperature
 // removed in place (arg 1: through a 90 s lag), then the linear model's batch. Samples per second.
 void BM_CompensateThermal(benchmark::State& state) {

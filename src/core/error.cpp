@@ -8,7 +8,7 @@ void throw_at(const std::string& file, std::size_t line, const std::string& mess
   what.append(file);
   if (line > 0) what.append(":").append(std::to_string(line));
   what.append(": ").append(message);
-  throw Error(what);
+  throw Error(what, file, line);
 }
 
 void throw_usage(const std::string& message) { throw Error(message, ErrorKind::usage); }

@@ -256,6 +256,88 @@ CompensateSummary compensate_file(const Model& model,
   return summary;
 }
 
+namespace {
+
+// Rows [first, last) of in, block by block through compensate_columns, into the rows of out.
+void compensate_row_range(const Model& model,
+                          const SampleRows& in,
+                          std::size_t first,
+                          std::size_t last,
+                          double* rate_dps,
+                          double* accel_out_mps2,
+                          unsigned threads,
+                          ThermalState& thermal) {
+  constexpr std::size_t kBlockRows = 8192;  // the block's columns stay in the core's cache
+  RateLog block;
+  block.source = "<array>";
+  std::vector<const double*> rows{in.gyro_dps};  // the n x 3 inputs, in the block's column order
+  block.names = {"gx", "gy", "gz"};
+  if (in.accel_mps2) {
+    block.names.insert(block.names.end(), {"ax", "ay", "az"});
+    rows.push_back(in.accel_mps2);
+  }
+  if (in.temp_c) block.names.emplace_back("temp");
+  if (in.t_s) block.names.emplace_back("t");
+  block.columns.resize(block.names.size());
+  std::array<std::vector<double>, 3> scratch;
+  std::vector<unsigned> flags;
+  for (std::size_t a = first; a < last; a += kBlockRows) {
+    const std::size_t b = std::min(last, a + kBlockRows), m = b - a;
+    for (auto& c : block.columns) c.resize(m);
+    for (std::size_t k = 0; k < rows.size(); ++k)
+      for (std::size_t r = 0; r < m; ++r)
+        for (std::size_t i = 0; i < 3; ++i) block.columns[3 * k + i][r] = rows[k][3 * (a + r) + i];
+    std::size_t c = 3 * rows.size();
+    if (in.temp_c) std::copy(in.temp_c + a, in.temp_c + b, block.columns[c++].begin());
+    if (in.t_s) std::copy(in.t_s + a, in.t_s + b, block.columns[c].begin());
+    block.line_marks = {{0, a + 1}};
+    compensate_columns(model, block, scratch, flags, threads, thermal);
+    for (std::size_t r = 0; r < m; ++r)
+      for (std::size_t i = 0; i < 3; ++i) rate_dps[3 * (a + r) + i] = block.columns[i][r];
+    if (accel_out_mps2 && in.accel_mps2)
+      for (std::size_t r = 0; r < m; ++r)
+        for (std::size_t i = 0; i < 3; ++i) accel_out_mps2[3 * (a + r) + i] = block.columns[3 + i][r];
+  }
+}
+
+}  // namespace
+
+CompensateSummary compensate_rows(
+    const Model& model, const SampleRows& in, double* rate_dps, double* accel_out_mps2, unsigned threads) {
+  CompensateSummary summary;
+  summary.rows = in.n;
+  const ThermalCorrection* c = model.thermal_correction();
+  if (c && !in.temp_c)
+    throw Error("the model has a thermal part, which needs the gyro's temperature: give temp (deg C, one a sample)");
+  if (c && c->lag_s > 0 && !in.t_s)
+    throw Error(fmt::format(
+        "the model's thermal part follows the temperature through a lag of {:g} s, which needs the samples' times: "
+        "give t (s, one a sample)",
+        c->lag_s));
+  if (const AccelCorrection* a = model.accel_correction(); a && a->has_g_sensitivity && !in.accel_mps2)
+    throw Error("the model removes the gyro's g-sensitivity, which needs the accelerometer: give accel (m/s^2, n x 3)");
+  if (in.n == 0) return summary;
+  if (c) {
+    // the lag carries its state from sample to sample: one pass in order
+    ThermalState thermal;
+    compensate_row_range(model, in, 0, in.n, rate_dps, accel_out_mps2, threads, thermal);
+    if (std::string w = thermal.clamp_warning(*c, "<array>"); !w.empty()) summary.warnings.push_back(std::move(w));
+    return summary;
+  }
+  // Only the gyro part: the model's own row path, which compensate_columns' batch path equals bit
+  // for bit; else the rows through compensate_columns itself.
+  const AccelCorrection* a = model.accel_correction();
+  const bool gyro_only = !model.reports_blind() && (!a || (!a->has_g_sensitivity && !in.accel_mps2));
+  const std::size_t parts = std::min<std::size_t>(thread_count(threads), (in.n + 8191) / 8192);
+  parallel_for(parts, threads, [&](std::size_t p) {
+    const auto [first, last] = chunk_bounds(in.n, parts, p);
+    if (gyro_only) return model.rate_dps_rows(in.gyro_dps + 3 * first, rate_dps + 3 * first, last - first, 1);
+    ThermalState unused;
+    compensate_row_range(model, in, first, last, rate_dps, accel_out_mps2, 1, unused);
+  });
+  return summary;
+}
+
 RateLog compensate_log(const Model& model, const RateLog& log) {
   RateLog out = log;
   std::array<std::vector<double>, 3> scratch;

@@ -217,4 +217,31 @@ ParameterFile export_parameters(const Model& whole,
   return f;
 }
 
+std::string check_dropped(
+    const ParameterFile& p, FlightStack stack, double max_dropped_percent, double max_dropped_dps, bool allow_partial) {
+  const std::string format = to_string(stack);
+  std::vector<std::string> excess;
+  if (p.dropped_percent > max_dropped_percent)
+    excess.push_back(fmt::format("gyro rates off by up to {:.3g} %, more than --max-dropped-percent {:g}",
+                                 p.dropped_percent, max_dropped_percent));
+  if (p.accel && p.accel_dropped_percent > max_dropped_percent)
+    excess.push_back(fmt::format("accelerometer forces off by up to {:.3g} %, more than --max-dropped-percent {:g}",
+                                 p.accel_dropped_percent, max_dropped_percent));
+  if (max_dropped_dps > 0 && p.dropped_max_dps > max_dropped_dps)
+    excess.push_back(fmt::format("gyro rates off by up to {:.4g} deg/s over {}, more than --max-dropped-dps {:g}",
+                                 p.dropped_max_dps, p.range.source, max_dropped_dps));
+  std::string list;
+  for (const std::string& line : p.dropped) list += "\n  " + line;
+  if (!excess.empty() && !allow_partial) {
+    std::string why;
+    for (const std::string& e : excess) why += "\n  " + e;
+    throw Error(fmt::format(
+        "{} cannot hold:{}\nThat leaves{}\nNothing written. Give --allow-partial to write the parameters anyway.",
+        format, list, why));
+  }
+  return fmt::format("{} cannot hold, and this file leaves out:{}\n  ({})", format, list,
+                     excess.empty() ? fmt::format("within --max-dropped-percent {:g}", max_dropped_percent)
+                                    : "written anyway: --allow-partial");
+}
+
 }  // namespace gyrocal

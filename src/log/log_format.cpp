@@ -59,7 +59,7 @@ void notify(const LogReadOptions& options, const std::string& message) {
 }
 
 void throw_at_offset(const std::string& path, std::uint64_t offset, const std::string& message) {
-  throw Error(fmt::format("{}: byte offset {}: {}", path, offset, message));
+  throw Error(fmt::format("{}: byte offset {}: {}", path, offset, message), path, 0);
 }
 
 std::unique_ptr<ImuStream> open_imu_stream(const std::string& path, LogFormat format, const LogReadOptions& options) {

@@ -8,6 +8,20 @@
 #include "gyrocal/core/json.hpp"
 #include "gyrocal/core/lsq.hpp"
 
+// out may not alias in (Model::rate_dps_batch, rate_dps_rows): the loop after this vectorizes (not
+// under AddressSanitizer, whose checks of every access keep clang from it).
+#if defined(__clang__)
+#if !__has_feature(address_sanitizer)
+#define GYROCAL_NO_ALIAS_LOOP _Pragma("clang loop vectorize(assume_safety)")
+#else
+#define GYROCAL_NO_ALIAS_LOOP
+#endif
+#elif defined(__GNUC__)
+#define GYROCAL_NO_ALIAS_LOOP _Pragma("GCC ivdep")
+#else
+#define GYROCAL_NO_ALIAS_LOOP
+#endif
+
 namespace gyrocal {
 
 LinearModel::LinearModel(const Eigen::Vector3d& bias_dps, const Eigen::Matrix3d& K) : bias_dps_(bias_dps), K_(K) {
@@ -47,15 +61,7 @@ void LinearModel::rate_dps_batch(const double* const in[3], double* const out[3]
   double* const wx = out[0];
   double* const wy = out[1];
   double* const wz = out[2];
-  // out may not alias in (Model::rate_dps_batch): the loop vectorizes (not under AddressSanitizer,
-  // whose checks of every access keep clang from it)
-#if defined(__clang__)
-#if !__has_feature(address_sanitizer)
-#pragma clang loop vectorize(assume_safety)
-#endif
-#elif defined(__GNUC__)
-#pragma GCC ivdep
-#endif
+  GYROCAL_NO_ALIAS_LOOP
   for (std::size_t r = 0; r < n; ++r) {
     const double raw[3] = {x[r], y[r], z[r]};
     double w[3];
@@ -64,6 +70,12 @@ void LinearModel::rate_dps_batch(const double* const in[3], double* const out[3]
     wy[r] = w[1];
     wz[r] = w[2];
   }
+}
+
+void LinearModel::rate_dps_rows(const double* in, double* out, std::size_t n, unsigned) const {
+  // the kernel reads and writes one row of three: the same function, and bits, as rate_dps_batch
+  GYROCAL_NO_ALIAS_LOOP
+  for (std::size_t r = 0; r < n; ++r) runtime::f64::linear(&kernel_, in + 3 * r, out + 3 * r);
 }
 
 Json LinearModel::to_json() const {

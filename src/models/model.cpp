@@ -2,8 +2,10 @@
 
 #include <Eigen/LU>
 #include <Eigen/SVD>
+#include <array>
 #include <cmath>
 #include <fmt/format.h>
+#include <vector>
 
 #include "gyrocal/core/error.hpp"
 #include "gyrocal/core/json.hpp"
@@ -24,6 +26,24 @@ void Model::rate_dps_batch(const double* const in[3], double* const out[3], std:
     out[0][r] = w[0];
     out[1][r] = w[1];
     out[2][r] = w[2];
+  }
+}
+
+void Model::rate_dps_rows(const double* in, double* out, std::size_t n, unsigned threads) const {
+  constexpr std::size_t kBlock = 2048;  // six columns of it stay in a core's cache
+  std::array<std::vector<double>, 3> a, w;
+  for (int i = 0; i < 3; ++i) a[i].resize(std::min(n, kBlock)), w[i].resize(std::min(n, kBlock));
+  const double* ip[3] = {a[0].data(), a[1].data(), a[2].data()};
+  double* op[3] = {w[0].data(), w[1].data(), w[2].data()};
+  for (std::size_t first = 0; first < n; first += kBlock) {
+    const std::size_t m = std::min(kBlock, n - first);
+    const double* row = in + 3 * first;
+    for (std::size_t r = 0; r < m; ++r)
+      for (std::size_t i = 0; i < 3; ++i) a[i][r] = row[3 * r + i];
+    rate_dps_batch(ip, op, m, threads);
+    double* o = out + 3 * first;
+    for (std::size_t r = 0; r < m; ++r)
+      for (std::size_t i = 0; i < 3; ++i) o[3 * r + i] = w[i][r];
   }
 }
 

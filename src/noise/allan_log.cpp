@@ -81,6 +81,55 @@ struct Stretches {
 
 }  // namespace
 
+AllanColumn allan_column(const std::vector<const PhaseSeries*>& stretches,
+                         const std::string& name,
+                         bool accelerometer,
+                         const AllanLogOptions& o,
+                         const std::string& source,
+                         bool with_terms) {
+  std::size_t samples = 0, longest_n = 0;
+  for (const PhaseSeries* p : stretches) samples += p->samples(), longest_n = std::max(longest_n, p->samples());
+  if (longest_n < kMinAllanSamples)
+    throw_at(source, 0,
+             fmt::format("{} samples: an Allan deviation needs {} or more in an unbroken stretch (5 octaves of tau; "
+                         "an hour or more shows the bias instability and the random walk)",
+                         longest_n, kMinAllanSamples));
+  const std::vector<std::size_t> clusters = allan_clusters(longest_n, o.taus);
+  AllanColumn c;
+  c.name = name;
+  c.accelerometer = accelerometer;
+  c.rate_hz = 1.0 / stretches.front()->tau0_s();
+  c.samples = samples;
+  c.adev = allan_deviation(stretches, clusters, o.allan);
+  for (const AllanPoint& p : c.adev)
+    if (!std::isfinite(p.dev) || !std::isfinite(p.dev_high))
+      throw_at(source, 0,
+               fmt::format("column '{}': the Allan deviation overflows at tau {:g} s: the values are too large "
+                           "for a sensor's output",
+                           name, p.tau_s));
+  if (o.extra) {
+    AllanOptions extra = o.allan;
+    extra.kind = *o.extra;
+    c.extra = allan_deviation(stretches, clusters, extra);
+    c.extra_kind = extra.kind;
+  }
+  if (with_terms) c.terms = allan_column_terms(stretches, c, o);
+  return c;
+}
+
+NoiseTerms allan_column_terms(const std::vector<const PhaseSeries*>& stretches,
+                              const AllanColumn& column,
+                              const AllanLogOptions& o) {
+  std::size_t longest_n = 0;
+  for (const PhaseSeries* p : stretches) longest_n = std::max(longest_n, p->samples());
+  // The noise terms from one grid whatever --taus asks for (10 taus per decade): the same terms
+  // for octave, decade or all, and a fit of a few dozen points however dense the displayed curve.
+  const std::vector<std::size_t> term_clusters = allan_clusters(longest_n, "10");
+  std::vector<std::size_t> clusters;
+  for (const AllanPoint& p : column.adev) clusters.push_back(p.m);
+  return noise_terms(clusters == term_clusters ? column.adev : allan_deviation(stretches, term_clusters, o.allan));
+}
+
 AllanLog allan_of_log(const std::string& path, const AllanLogOptions& o) {
   o.validate();
   LogReader reader(path, o.read);
@@ -154,9 +203,6 @@ AllanLog allan_of_log(const std::string& path, const AllanLogOptions& o) {
   out.gaps = o.gaps;
   out.longest_stretch_samples = longest_n;
   const std::vector<std::size_t> clusters = allan_clusters(longest_n, o.taus);
-  // The noise terms from one grid whatever --taus asks for (10 taus per decade): the same terms
-  // for octave, decade or all, and a fit of a few dozen points however dense the displayed curve.
-  const std::vector<std::size_t> term_clusters = allan_clusters(longest_n, "10");
   out.taus = clusters.size();
   double terms = 0;
   for (std::size_t m : clusters)
@@ -171,25 +217,7 @@ AllanLog allan_of_log(const std::string& path, const AllanLogOptions& o) {
   for (std::size_t i = 0; i < names.size(); ++i) {
     std::vector<const PhaseSeries*> series;
     for (std::size_t k : kept) series.push_back(&st.of[i][k]);
-    AllanColumn c;
-    c.name = names[i];
-    c.accelerometer = names[i][0] == 'a';
-    c.rate_hz = 1.0 / st.dt;
-    c.samples = out.rows;
-    c.adev = allan_deviation(series, clusters, o.allan);
-    for (const AllanPoint& p : c.adev)
-      if (!std::isfinite(p.dev) || !std::isfinite(p.dev_high))
-        throw_at(path, 0,
-                 fmt::format("column '{}': the Allan deviation overflows at tau {:g} s: the values are too large "
-                             "for a sensor's output",
-                             names[i], p.tau_s));
-    if (o.extra) {
-      AllanOptions extra = o.allan;
-      extra.kind = *o.extra;
-      c.extra = allan_deviation(series, clusters, extra);
-      c.extra_kind = extra.kind;
-    }
-    c.terms = noise_terms(clusters == term_clusters ? c.adev : allan_deviation(series, term_clusters, o.allan));
+    AllanColumn c = allan_column(series, names[i], names[i][0] == 'a', o, path);
     out.columns.push_back(std::move(c));
     for (PhaseSeries& p : st.of[i]) p = PhaseSeries(st.dt);  // its memory is no longer needed
     if (o.compute_progress) o.compute_progress(static_cast<double>(i + 1) / static_cast<double>(names.size()));

@@ -39,4 +39,25 @@ CompensateSummary compensate_file(const Model& model,
 // In memory: a copy of log with gx, gy, gz compensated.
 RateLog compensate_log(const Model& model, const RateLog& log);
 
+// Samples in memory with one row per sample, as C arrays and numpy's (n, 3) arrays hold them:
+// gyro_dps[3 r + i] is axis i of sample r. accel_mps2 (n x 3) is needed by a model that removes the
+// gyro's g-sensitivity, temp_c (n) by a thermal model, t_s (n) by a thermal part with a lag; each may
+// be null otherwise. An error names the row as "<array>:ROW" with rows counted from 1.
+struct SampleRows {
+  const double* gyro_dps = nullptr;
+  const double* accel_mps2 = nullptr;
+  const double* temp_c = nullptr;
+  const double* t_s = nullptr;
+  std::size_t n = 0;
+};
+
+// Compensates rows as compensate_file does each block of a log, by the same code, so that the rates
+// are the same bits: rate_dps (n x 3, may not alias the input) gets the compensated rates, and
+// accel_out_mps2 (n x 3, or null) the calibrated specific force of a model with an accelerometer
+// part. threads: the cores used (0: all); the result does not depend on it (a thermal model's lag
+// runs through the samples in order, on one core). The summary's warnings are a thermal model's
+// samples outside its range.
+CompensateSummary compensate_rows(
+    const Model& model, const SampleRows& in, double* rate_dps, double* accel_out_mps2 = nullptr, unsigned threads = 0);
+
 }  // namespace gyrocal

@@ -197,4 +197,11 @@ ParameterFile export_parameters(const Model& model,
                                 const ExportOptions& options,
                                 const std::string& device);
 
+// export's check of what the stack cannot hold: the gyro's (and the accelerometer's) dropped part
+// against max_dropped_percent of the rate, and the gyro's largest rate error against
+// max_dropped_dps (0: not checked). Throws Error naming each excess and "Nothing written" unless
+// allow_partial; returns the warning a user is given whenever the stack drops anything.
+std::string check_dropped(
+    const ParameterFile& p, FlightStack stack, double max_dropped_percent, double max_dropped_dps, bool allow_partial);
+
 }  // namespace gyrocal

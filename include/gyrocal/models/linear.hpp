@@ -37,6 +37,7 @@ class LinearModel final : public Model {
   }
   using Model::rate_dps_batch;
   void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n, unsigned threads) const override;
+  void rate_dps_rows(const double* in, double* out, std::size_t n, unsigned threads) const override;
   std::size_t parameter_count() const override {
     return 12 + (accel_ ? 12 : 0) + (accel_ && accel_->has_g_sensitivity ? 9 : 0);
   }

@@ -45,6 +45,11 @@ class Model {
   void rate_dps_batch(const double* const in[3], double* const out[3], std::size_t n) const {
     rate_dps_batch(in, out, n, 0);
   }
+  // The same for n samples in rows, as C arrays and numpy's (n, 3) arrays hold them (in[3 r + i]:
+  // axis i of sample r); out may not alias in. The same bits as rate_dps_batch: by default it goes
+  // through rate_dps_batch a block of rows at a time; a model whose kernel reads a row as it lies
+  // (linear) overrides it.
+  virtual void rate_dps_rows(const double* in, double* out, std::size_t n, unsigned threads) const;
   virtual std::size_t parameter_count() const = 0;
   // Models that know where the gyro does not sense say so: reports_blind() is true, and
   // blind_axes(raw) has bit i set when axis i's rate was reported as 0 because its output lies in

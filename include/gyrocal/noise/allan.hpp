@@ -204,6 +204,23 @@ struct AllanLog {
 // Throws a data Error when the longest unbroken stretch has fewer than kMinAllanSamples samples.
 AllanLog allan_of_log(const std::string& path, const AllanLogOptions& options = {});
 
+// One column's curves and terms from the unbroken stretches of its phase (all of one tau0), as
+// allan_of_log computes every column: the curve at options.taus for the longest stretch's samples,
+// the extra kind when asked, the noise terms from 10 taus per decade whatever options.taus is.
+// options.read, rate_hz, gaps and the callbacks are not used. source names the data in errors:
+// fewer than kMinAllanSamples samples in the longest stretch, a deviation that overflows.
+// Without with_terms the column's terms are left empty, for allan_column_terms to fill later.
+AllanColumn allan_column(const std::vector<const PhaseSeries*>& stretches,
+                         const std::string& name,
+                         bool accelerometer,
+                         const AllanLogOptions& options,
+                         const std::string& source,
+                         bool with_terms = true);
+// The noise terms of a column allan_column made from the same stretches and options.
+NoiseTerms allan_column_terms(const std::vector<const PhaseSeries*>& stretches,
+                              const AllanColumn& column,
+                              const AllanLogOptions& options);
+
 // {"gx": {"unit", "rate_hz", "samples", "tau_s", "adev", "adev_low", "adev_high", "edf",
 // "noise_alpha", terms with units in their keys, "notes"}, ...}
 Json allan_to_json(const std::vector<AllanColumn>& columns);
