@@ -7,6 +7,7 @@
 #include "gyrocal/core/number_text.hpp"
 #include "gyrocal/deploy/compensate.hpp"
 #include "gyrocal/models/linear.hpp"
+#include "gyrocal/models/model.hpp"
 #include "gyrocal/models/nn.hpp"
 
 #include "support/helpers.hpp"
@@ -158,6 +159,61 @@ TEST(Compensate, TheOutputIsNeverTheInput) {
   test::expect_error([&] { compensate_file(fit_linear(f.means), in, in); },
                      {"is the input", "inputs are never overwritten"}, ErrorKind::usage);
   EXPECT_EQ(read_text_file(in), before);
+}
+
+// The rows of n x 3 arrays (the Python module's path) give compensate_log's bits, on any number of
+// threads: the linear model's own row path, the block path of the others, and the general path of a
+// model with an accelerometer part given the accelerometer.
+TEST(CompensateRows, TheSameBitsAsCompensateLog) {
+  const Fixture f;
+  const RateLog& log = f.log;
+  const std::size_t n = log.rows();
+  std::vector<double> rows(3 * n), accel(3 * n);
+  for (std::size_t r = 0; r < n; ++r)
+    for (int i = 0; i < 3; ++i) {
+      rows[3 * r + static_cast<std::size_t>(i)] = log.raw_dps(i)[r];
+      accel[3 * r + static_cast<std::size_t>(i)] = (i == 2 ? 9.8 : 0.1) + 1e-3 * static_cast<double>(r % 7);
+    }
+  LinearModel hand = fit_linear(f.means);
+  Eigen::Matrix3d Ka = Eigen::Matrix3d::Identity() * 1.01;
+  Ka(0, 1) = 0.004;
+  hand.set_accel(Eigen::Vector3d(0.05, -0.02, 0.1), Ka);
+  hand.set_g_sensitivity(Eigen::Matrix3d::Identity() * 0.002);
+  const std::unique_ptr<Model> poly = find_model_type("poly").fit({f.means, nullptr, {}}, Json::object());
+  const LinearModel linear = fit_linear(f.means);
+  const std::vector<const Model*> models = {&linear, poly.get(), &hand};
+  for (const Model* model : models) {
+    RateLog with = log;
+    const bool has_accel = model->accel_correction() != nullptr;
+    if (has_accel)
+      for (int i = 0; i < 3; ++i) {
+        std::vector<double> a(n);
+        for (std::size_t r = 0; r < n; ++r) a[r] = accel[3 * r + static_cast<std::size_t>(i)];
+        with.add_column(std::string("a") + "xyz"[i], a);
+      }
+    const RateLog want = compensate_log(*model, with);
+    for (unsigned threads : {1u, 0u}) {
+      SampleRows in;
+      in.gyro_dps = rows.data();
+      in.accel_mps2 = has_accel ? accel.data() : nullptr;
+      in.n = n;
+      std::vector<double> got(3 * n), force(3 * n);
+      compensate_rows(*model, in, got.data(), force.data(), threads);
+      for (std::size_t r = 0; r < n; ++r)
+        for (int i = 0; i < 3; ++i) {
+          ASSERT_EQ(got[3 * r + static_cast<std::size_t>(i)], want.raw_dps(i)[r]) << model->type() << " row " << r;
+          if (has_accel) {
+            ASSERT_EQ(force[3 * r + static_cast<std::size_t>(i)], want.column(std::string("a") + "xyz"[i])[r]);
+          }
+        }
+    }
+  }
+  // What a model needs and the rows lack is refused before anything is written.
+  SampleRows bare;
+  bare.gyro_dps = rows.data();
+  bare.n = n;
+  std::vector<double> out(3 * n);
+  test::expect_error([&] { compensate_rows(hand, bare, out.data()); }, {"g-sensitivity", "accel"});
 }
 
 }  // namespace
