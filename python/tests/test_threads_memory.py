@@ -1,6 +1,8 @@
 """The GIL released while gyrocal computes, and arrays used in place: proven by interleaving and by
 the memory numpy allocates (tracemalloc traces numpy's buffers)."""
+import sys
 import threading
+import time
 import tracemalloc
 
 import numpy as np
@@ -50,7 +52,10 @@ def test_c_contiguous_float64_is_not_copied(rate_table):
 
 
 def test_the_gil_is_released_while_compensating(rate_table):
-    """While a thread is inside compensate, Python code runs on the main thread."""
+    """While a thread is inside compensate, Python code runs on the main thread.
+
+    The switch interval is made so long that no thread gives the GIL up on a timer: the main
+    thread can count only while the other is inside a call that released it."""
     m = model(rate_table)
     raw = np.random.default_rng(2).standard_normal((6_000_000, 3))
     counter = [0]
@@ -65,14 +70,20 @@ def test_the_gil_is_released_while_compensating(rate_table):
         seen["during"] = counter[0] - before
         done.set()
 
-    t = threading.Thread(target=work)
-    t.start()
-    inside.wait()
-    while not done.is_set():
-        counter[0] += 1
-    t.join()
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1000.0)
+    try:
+        t = threading.Thread(target=work)
+        t.start()
+        inside.wait()
+        while not done.is_set():
+            counter[0] += 1
+            time.sleep(0)  # gives the GIL to the other thread when it wants it back
+        t.join()
+    finally:
+        sys.setswitchinterval(interval)
     # With the GIL held the main thread could not count at all while compensate ran.
-    assert seen["during"] > 1000, seen
+    assert seen["during"] > 100, seen
 
 
 def test_two_threads_compensate_at_once(rate_table):
