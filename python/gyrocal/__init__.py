@@ -16,6 +16,7 @@ from ._gyrocal import (  # noqa: F401
     allan_log,
     fit,
     fit_procedure,
+    fit_thermal,
     read_log,
     read_means,
     segment,
@@ -24,5 +25,5 @@ from ._gyrocal import (  # noqa: F401
 
 __all__ = [
     "Allan", "Error", "Log", "Means", "Model", "ProcedureFit", "allan", "allan_log", "fit",
-    "fit_procedure", "read_log", "read_means", "segment", "simulate",
+    "fit_procedure", "fit_thermal", "read_log", "read_means", "segment", "simulate",
 ]

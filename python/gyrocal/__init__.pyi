@@ -144,6 +144,16 @@ class Model:
 
 def fit(means: Union[Means, str], model: str = "linear", log: Optional[Log] = None, **settings: Any) -> Model: ...
 
+def fit_thermal(
+    log: Union[Log, str],  # a static thermal session with temp (deg C)
+    degree: Union[int, str] = 3,  # 0 to 6, or "auto"
+    hysteresis: str = "auto",  # auto, lag, off
+    bin_c: float = 1.0,
+    min_span_c: float = 10.0,
+    weights: str = "temperature",  # or "time"
+    base: Optional[Model] = None,
+) -> Model: ...
+
 class ProcedureFit:
     model: Model
     standard_errors: dict[str, Any]  # bias_dps, K, accel_bias_mps2, accel_K: 1 sigma

@@ -12,6 +12,7 @@
 #include "gyrocal/models/handheld.hpp"
 #include "gyrocal/models/linear.hpp"
 #include "gyrocal/models/thermal.hpp"
+#include "gyrocal/models/thermal_fit.hpp"
 #include "gyrocal/plan/plan.hpp"
 #include "gyrocal/plan/procedure.hpp"
 #include "gyrocal/report/tables.hpp"
@@ -165,6 +166,46 @@ PyProcedureFit fit_procedure_py(const std::shared_ptr<PyLog>& log,
   return out;
 }
 
+std::shared_ptr<PyModel> fit_thermal_py(const py::object& log,
+                                        const py::object& degree,
+                                        const std::string& hysteresis,
+                                        double bin_c,
+                                        double min_span_c,
+                                        const std::string& weights,
+                                        const std::optional<std::shared_ptr<PyModel>>& base) {
+  ThermalFitOptions o;
+  o.bin_c = bin_c, o.min_span_c = min_span_c;
+  o.hysteresis = parse_hysteresis(hysteresis);
+  if (weights != "temperature" && weights != "time")
+    throw Error("weights: expected temperature or time, not '" + weights + "'", ErrorKind::usage);
+  o.equal_temperature_weights = weights == "temperature";
+  if (py::isinstance<py::str>(degree)) {
+    if (degree.cast<std::string>() != "auto") throw Error("degree: expected 0 to 6 or 'auto'", ErrorKind::usage);
+    o.degree = -1;
+  } else {
+    o.degree = degree.cast<int>();
+  }
+  o.validate();
+  std::unique_ptr<Model> b;
+  if (base) {
+    if ((*base)->model->thermal_correction())
+      throw Error("base: the model has a thermal part already; give the model without it", ErrorKind::usage);
+    b = model_from_json((*base)->model->to_json(), "base");
+  }
+  ThermalFit fit;
+  std::vector<std::string> warnings;
+  {
+    const bool path = py::isinstance<py::str>(log);
+    const std::string file = path ? log.cast<std::string>() : std::string();
+    const std::shared_ptr<PyLog> held = path ? nullptr : log.cast<std::shared_ptr<PyLog>>();
+    py::gil_scoped_release free;
+    const ThermalSeries series = path ? read_thermal_series(file, {}) : thermal_series(*held->log);
+    fit = fit_thermal(series, o, std::move(b));
+  }
+  warn_all(fit.report.warnings);
+  return wrap(std::move(fit.model));
+}
+
 std::shared_ptr<PyModel> load_py(const std::string& path) {
   // parsed from the very bytes that are hashed, as export does
   const std::string text = read_text_file(path);
@@ -303,6 +344,15 @@ void bind_models(py::module_& m) {
         return "<gyrocal.Model " + p.model->type() + ", " + std::to_string(p.model->parameter_count()) + " parameters>";
       });
   bind_export(model);
+  m.def("fit_thermal", &fit_thermal_py, py::arg("log"), py::arg("degree") = 3, py::arg("hysteresis") = "auto",
+        py::arg("bin_c") = 1.0, py::arg("min_span_c") = 10.0, py::arg("weights") = "temperature",
+        py::arg("base") = py::none(),
+        "The bias against temperature from a static thermal session (a Log with temp, deg C, or a file's\n"
+        "path, read in blocks), as gyrocal fit --thermal: a thermal model, which compensate then needs\n"
+        "temp= (and t= when it keeps a lag) for. degree: 0 to 6, or 'auto' (by held-out error);\n"
+        "hysteresis: auto, lag or off (the temperature's lag behind the sensor); bin_c: the width of the\n"
+        "temperature bins, each counted once (weights='time': every second counts once); base: a Model\n"
+        "whose bias, taken at one temperature, the thermal curve replaces.");
   m.def("fit", &fit_py, py::arg("means"), py::arg("model") = "linear", py::arg("log") = py::none(),
         "Fits a model to plateau means (a Means, or a means file's path), as gyrocal fit --model.\n\n"
         "model: linear, linear-asym, poly, table or nn. The keyword arguments are the model's settings as\n"

@@ -153,6 +153,25 @@ def test_compensate_a_thermal_model_with_temperature(thermal, work):
     assert e.value.file == "<array>" and e.value.line == 8
 
 
+def test_fit_thermal_gives_the_programs_model(thermal, rate_table, work):
+    prog = read_json(thermal / "thermal.json")
+    m = gyrocal.fit_thermal(str(thermal / "cycle.csv"), hysteresis="lag")
+    assert m.to_dict() == prog and m.thermal
+    in_memory = gyrocal.fit_thermal(gyrocal.read_log(str(thermal / "cycle.csv")), hysteresis="lag")
+    assert in_memory.to_dict()["thermal"] == prog["thermal"]
+    run("fit", "--thermal", "--log", thermal / "cycle.csv", "--degree", "auto", "--hysteresis", "off", "--base",
+        rate_table / "linear.json", "--out", work / "tb.json")
+    tb = gyrocal.fit_thermal(str(thermal / "cycle.csv"), degree="auto", hysteresis="off",
+                             base=gyrocal.Model.load(str(rate_table / "linear.json")))
+    assert tb.to_dict() == read_json(work / "tb.json")
+    with pytest.raises(gyrocal.Error, match="temp"):
+        gyrocal.fit_thermal(str(REAL / "static_test_100s.csv"))
+    with pytest.raises(gyrocal.Error, match="thermal part already"):
+        gyrocal.fit_thermal(str(thermal / "cycle.csv"), base=m)
+    with pytest.raises(gyrocal.Error, match="degree"):
+        gyrocal.fit_thermal(str(thermal / "cycle.csv"), degree="high")
+
+
 def test_compensate_refuses_wrong_shapes(rate_table):
     m = gyrocal.Model.load(str(rate_table / "linear.json"))
     raw = np.zeros((10, 3))
