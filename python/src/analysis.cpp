@@ -67,6 +67,15 @@ AllanOptions allan_options(const std::string& kind, double confidence, unsigned 
   return o;
 }
 
+// What allan and allan_log share: the curve's taus and kind, the intervals' confidence, the cores.
+AllanLogOptions log_options(const py::object& taus, const std::string& kind, double confidence, unsigned threads) {
+  AllanLogOptions o;
+  o.taus = py::str(taus);
+  o.allan = allan_options("overlapping", confidence, threads);
+  if (kind != "overlapping") o.extra = allan_options(kind, confidence, threads).kind;
+  return o;
+}
+
 std::shared_ptr<PyAllan> allan_py(const Doubles& x,
                                   double rate_hz,
                                   const py::object& taus,
@@ -77,10 +86,7 @@ std::shared_ptr<PyAllan> allan_py(const Doubles& x,
   if (x.ndim() != 1) throw Error("x: expected a one-dimensional array of rate samples");
   if (!(rate_hz > 0) || !std::isfinite(rate_hz))
     throw Error("rate_hz: the sample rate must be > 0 Hz", ErrorKind::usage);
-  AllanLogOptions o;
-  o.taus = py::str(taus);
-  o.allan = allan_options("overlapping", confidence, threads);
-  if (kind != "overlapping") o.extra = allan_options(kind, confidence, threads).kind;
+  AllanLogOptions o = log_options(taus, kind, confidence, threads);
   o.validate();
   auto out = std::make_shared<PyAllan>();
   {
@@ -103,10 +109,7 @@ std::map<std::string, std::shared_ptr<PyAllan>> allan_log_py(const std::string& 
                                                              double rate_hz,
                                                              const std::string& gaps,
                                                              unsigned threads) {
-  AllanLogOptions o;
-  o.taus = py::str(taus);
-  o.allan = allan_options("overlapping", confidence, threads);
-  if (kind != "overlapping") o.extra = allan_options(kind, confidence, threads).kind;
+  AllanLogOptions o = log_options(taus, kind, confidence, threads);
   o.rate_hz = rate_hz;
   o.gaps = kAllanGaps.parse(gaps);
   o.validate();

@@ -29,7 +29,6 @@ using Doubles = py::array_t<double, py::array::c_style | py::array::forcecast>;
 struct PyLog {
   std::shared_ptr<RateLog> log = std::make_shared<RateLog>();
   std::string format = "memory";  // log_format_name(), or "memory" for a log built from arrays
-  std::string topic;              // a binary log's stream, empty for CSV
   std::vector<std::string> notices;
 };
 

@@ -19,6 +19,9 @@ py::array column_view(const py::object& self, const std::string& name) {
                              self);
 }
 
+constexpr const char* kGyro[3] = {"gx", "gy", "gz"};
+constexpr const char* kAccel[3] = {"ax", "ay", "az"};
+
 // Three columns side by side, one row per sample: a new array.
 py::array_t<double> rows_of(const RateLog& log, const char* const names[3]) {
   const std::size_t n = log.rows();
@@ -90,10 +93,7 @@ std::shared_ptr<PyLog> read_log_py(const std::string& path,
   {
     py::gil_scoped_release free;
     o.validate();
-    const LogFormat format = detect_log_format(path);
-    out->format = log_format_name(format);
-    if (format != LogFormat::csv) out->topic = LogReader(path, o).topic();
-    out->notices.clear();  // the stream's choice is said once, by the reading below
+    out->format = log_format_name(detect_log_format(path));
     *out->log = read_log(path, o);
   }
   return out;
@@ -119,7 +119,7 @@ void bind_log(py::module_& m) {
           "The file's format as gyrocal names it (CSV, PX4 ULog, ArduPilot DataFlash, ROS 1 bag, rosbag2 "
           "sqlite3, MCAP, rosbag2 folder), or memory for a Log built from arrays")
       .def_property_readonly(
-          "topic", [](const PyLog& l) { return l.topic; },
+          "topic", [](const PyLog& l) { return l.log->topic; },
           "A binary log's stream read (ULog topic, DataFlash message, bag topic); '' for CSV")
       .def_property_readonly(
           "names", [](const PyLog& l) { return l.log->names; }, "The column names, in file order")
@@ -140,18 +140,9 @@ void bind_log(py::module_& m) {
           },
           py::arg("name"))
       .def(
-          "gyro",
-          [](const PyLog& l) {
-            static const char* const names[3] = {"gx", "gy", "gz"};
-            return rows_of(*l.log, names);
-          },
-          "gx, gy, gz as a new (n, 3) array, deg/s")
+          "gyro", [](const PyLog& l) { return rows_of(*l.log, kGyro); }, "gx, gy, gz as a new (n, 3) array, deg/s")
       .def(
-          "accel",
-          [](const PyLog& l) {
-            static const char* const names[3] = {"ax", "ay", "az"};
-            return rows_of(*l.log, names);
-          },
+          "accel", [](const PyLog& l) { return rows_of(*l.log, kAccel); },
           "ax, ay, az as a new (n, 3) array, m/s^2 (gyrocal.Error when the log has none)")
       .def(
           "save",

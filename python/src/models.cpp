@@ -259,7 +259,6 @@ py::array_t<double> compensate_py(const PyModel& m,
 std::shared_ptr<PyLog> compensate_log_py(const PyModel& m, const PyLog& log) {
   auto out = std::make_shared<PyLog>();
   out->format = log.format;
-  out->topic = log.topic;
   {
     py::gil_scoped_release free;
     *out->log = compensate_log(*m.model, *log.log);

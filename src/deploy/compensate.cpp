@@ -258,6 +258,10 @@ CompensateSummary compensate_file(const Model& model,
 
 namespace {
 
+// The rows of compensate_rows' blocks: their columns stay in a core's cache. A part of the rows per
+// thread has at least one block.
+constexpr std::size_t kBlockRows = 8192;
+
 // Rows [first, last) of in, block by block through compensate_columns, into the rows of out.
 void compensate_row_range(const Model& model,
                           const SampleRows& in,
@@ -267,7 +271,6 @@ void compensate_row_range(const Model& model,
                           double* accel_out_mps2,
                           unsigned threads,
                           ThermalState& thermal) {
-  constexpr std::size_t kBlockRows = 8192;  // the block's columns stay in the core's cache
   RateLog block;
   block.source = "<array>";
   std::vector<const double*> rows{in.gyro_dps};  // the n x 3 inputs, in the block's column order
@@ -328,7 +331,7 @@ CompensateSummary compensate_rows(
   // for bit; else the rows through compensate_columns itself.
   const AccelCorrection* a = model.accel_correction();
   const bool gyro_only = !model.reports_blind() && (!a || (!a->has_g_sensitivity && !in.accel_mps2));
-  const std::size_t parts = std::min<std::size_t>(thread_count(threads), (in.n + 8191) / 8192);
+  const std::size_t parts = std::min<std::size_t>(thread_count(threads), (in.n + kBlockRows - 1) / kBlockRows);
   parallel_for(parts, threads, [&](std::size_t p) {
     const auto [first, last] = chunk_bounds(in.n, parts, p);
     if (gyro_only) return model.rate_dps_rows(in.gyro_dps + 3 * first, rate_dps + 3 * first, last - first, 1);

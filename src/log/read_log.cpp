@@ -118,6 +118,7 @@ RateLog read_binary_log(const std::string& path, LogFormat format, const LogRead
   const std::unique_ptr<ImuStream> stream = open_imu_stream(path, format, options);
   RateLog log;
   log.source = path;
+  log.topic = stream->topic();
   log.names = stream->names();
   log.columns.assign(log.names.size(), {});
   auto progress = [&] {

@@ -35,6 +35,7 @@ namespace gyrocal {
 
 struct RateLog {
   std::string source;                        // file name, for messages
+  std::string topic;                         // a binary log's stream read (read_log); empty for CSV
   std::vector<std::string> names;            // in file order
   std::vector<std::vector<double>> columns;  // one per name, all the same length
 
