@@ -2,6 +2,7 @@
 #include "gyrocal/acquire/iio.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -104,7 +105,12 @@ IioLayout read_iio_layout(const std::string& sysfs_dir, bool enable) {
     c.axis = w.axis;
     c.name = fmt::format("in_{}", w.name);
     const fs::path index = scan / fmt::format("in_{}_index", w.name), type = scan / fmt::format("in_{}_type", w.name);
-    c.index = static_cast<unsigned>(number_attribute(index, -1));
+    // The kernel numbers a buffer's channels 0, 1, ...: an index that is none cannot place one.
+    const double at = number_attribute(index, -1);
+    if (!(at >= 0 && at < 4096 && at == std::floor(at)))
+      throw Error(fmt::format("{}: '{}' is not a channel index (0 to 4095)", printable(index.string()),
+                              printable(attribute(index))));
+    c.index = static_cast<unsigned>(at);
     parse_type(attribute(type), type, c);
     if (w.kind == IioChannel::Kind::timestamp) {
       c.scale = 1e-9;  // ns

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <fmt/format.h>
 
@@ -279,7 +280,12 @@ LineKind LineParser::counts_line(std::string_view line, char separator, bool tag
     if (last_t_us_ >= 0 && t_us + 2147483648.0 < last_t_us_) t_wraps_us_ += 4294967296.0;  // 32-bit micros()
     last_t_us_ = t_us;
     out.t_s = (t_us + t_wraps_us_) * 1e-6;
-    out.seq = static_cast<std::int64_t>(number(t[1], ok));
+    // A sequence number is a counter, read exactly: a negative one or one past 64 bits is none,
+    // and the line is corrupt.
+    std::string_view digits = t[1];
+    if (!digits.empty() && digits.front() == '+') digits.remove_prefix(1);
+    const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), out.seq);
+    if (ec != std::errc() || end != digits.data() + digits.size() || out.seq < 0) return LineKind::corrupt;
     at = 2;
   }
   need_counts_scales(format_);

@@ -249,7 +249,7 @@ struct Loop {
       return;
     }
     if (s.seq >= 0) {
-      if (last_seq >= 0 && s.seq > last_seq + 1) sum.dropped += static_cast<std::size_t>(s.seq - last_seq - 1);
+      if (last_seq >= 0 && s.seq - last_seq > 1) sum.dropped += static_cast<std::size_t>(s.seq - last_seq - 1);
       if (last_seq >= 0 && s.seq <= last_seq) ++sum.restarts;
       last_seq = s.seq;
     }

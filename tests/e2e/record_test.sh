@@ -107,6 +107,18 @@ mkfifo sf.fifo
 check "record a FIFO of SparkFun lines" "$gyrocal" record --port sf.fifo --out sf.csv --rate-hz 50
 check_csv "SparkFun's units" sf.csv "len(rows) == 50 and rows[0]['gx'] == 1.5 and abs(rows[0]['ay'] + 0.5 * 9.80665) < 1e-12 and rows[0]['temp'] == 25.75 and rows[-1]['t'] == 49 / 50"
 
+# Sequence numbers at the top of 64 bits, a restart to 0, one lost, and lines whose number is no
+# counter (negative, past 64 bits): corrupt, not a sample or a drop count.
+mkfifo seq.fifo
+( printf '# gyrocal-stream/1 lsb_per_dps=131 lsb_per_g=16384\n'
+  printf '%s\n' 0,9223372036854775806,0,0,0,0,0,16384,0 1000,9223372036854775807,0,0,0,0,0,16384,0 \
+    2000,0,0,0,0,0,0,16384,0 3000,1,0,0,0,0,0,16384,0 4000,-3,0,0,0,0,0,16384,0 \
+    5000,9223372036854775808,0,0,0,0,0,16384,0 6000,3,0,0,0,0,0,16384,0 ) > seq.fifo &
+check "record sequence numbers at the top of 64 bits" "$gyrocal" record --port seq.fifo --out seq.csv
+check "one dropped, one restart" grep -q "1 dropped (by sequence number), 1 restarts" last-out.txt
+check "the two numbers that are no counter are corrupt lines" grep -q ", 2 corrupt lines" last-out.txt
+check_csv "five samples" seq.csv "len(rows) == 5"
+
 # A full disk (a file-size limit of 8 KiB): what fitted is kept, the run fails and says so.
 start_device stream.txt 0.0002
 expect_fail "a full disk fails the run" 1 "what was received before is kept" bash -c "ulimit -f 16; exec \"$gyrocal\" record --port \"$port\" --out full.csv"

@@ -1,7 +1,7 @@
 // The serial line formats (acquire/lines.hpp): any bytes, cut into lines as record cuts them, in
 // every format and told apart automatically, with and without the counts' scales. Every line is
 // a sample, a header, a banner or corrupt, or the parser refuses with an Error; a sample's numbers
-// are finite (a temperature may be absent, NaN).
+// are finite (a temperature may be absent, NaN) and its sequence number is a counter or -1.
 #include <cmath>
 #include <cstdlib>
 #include <string_view>
@@ -37,6 +37,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
             for (int i = 0; i < 3; ++i)
               if (!std::isfinite(s.gyro_dps[i]) || !std::isfinite(s.accel_mps2[i])) std::abort();
             if (std::isinf(s.temp_c)) std::abort();
+            if (s.seq < -1) std::abort();
           }
           from = nl + 1;
         }

@@ -80,6 +80,8 @@ printf 'Fs: 100\nGetting raw data...\n-1638,0,16384,131,-262,13\n1,2,3\n' > "$se
 printf 'MPU6050 Found!\nAccelX:0.10,AccelY:-0.20,AccelZ:9.81, GyroX:0.01,GyroY:-0.02,GyroZ:0.00, Temp:24.5\n' > "$seeds/fuzz_serial_lines/adafruit.txt"
 printf 'Scaled. Acc (mg) [  00012.50,  -00500.00,  01000.00 ], Gyr (DPS) [  00001.50,  -00002.00,  00000.25 ], Tmp (C) [  00025.75 ]\n' > "$seeds/fuzz_serial_lines/sparkfun.txt"
 printf 't,gx,gy,gz,temp\n0.01,1.5,-2,0.25,30.5\n0.02,1.5\n' > "$seeds/fuzz_serial_lines/csv.txt"
+# sequence numbers that are no counter: far past 64 bits, just past, negative
+printf '# gyrocal-stream/1 lsb_per_dps=131 lsb_per_g=16384\n1,90070000000000000000000000000000000000000000,0,0,0,0,0,0,0\n2,9223372036854775808,0,0,0,0,0,0,0\n4,9223372036854775807,0,0,0,0,0,0,0\n5,0,0,0,0,0,0,0,0\n3,-2,1,1,1,1,1,1,1\n' > "$seeds/fuzz_serial_lines/seq.txt"
 # a Ferraris session at 10 Hz and a short multi-position one at 20 Hz as the sketch's stream
 for session in ferraris short; do
   python3 "$src/tests/support/stream_lines.py" "$tmp/$session.csv" > "$tmp/$session.lines"

@@ -73,6 +73,22 @@ TEST(Lines, GyrocalStreamHeaderScalesTheCountsAndItsClockUnwraps) {
   test::expect_error([] { parse_one("# gyrocal-stream/2 lsb_per_dps=131"); }, {"version '2'", "version 1"});
 }
 
+TEST(Lines, ASequenceNumberThatIsNoCounterMakesTheLineCorrupt) {
+  LineParser p{LineOptions{}};
+  const Fed f = feed(p, {"# gyrocal-stream/1 lsb_per_dps=131 lsb_per_g=16384",
+                         "1000,9223372036854775807,0,0,0,0,0,0,0",  // 2^63 - 1: still a counter
+                         "2000,9223372036854775808,0,0,0,0,0,0,0",  // past 64 bits
+                         "3000,90070000000000000000000000000000000000000000,0,0,0,0,0,0,0", "4000,-3,0,0,0,0,0,0,0",
+                         "5000,+12,0,0,0,0,0,0,0"});
+  ASSERT_EQ(f.samples.size(), 2u);
+  EXPECT_EQ(f.samples[0].seq, 9223372036854775807);
+  EXPECT_EQ(f.samples[1].seq, 12);
+  EXPECT_EQ(f.kinds[2], LineKind::corrupt);
+  EXPECT_EQ(f.kinds[3], LineKind::corrupt);
+  EXPECT_EQ(f.kinds[4], LineKind::corrupt);
+  EXPECT_EQ(p.corrupt_lines(), 3u);
+}
+
 TEST(Lines, I2cdevlibAndTomisuarezAreCountsInTheirOrder) {
   LineParser i2c{counts()};
   const Fed a = feed(i2c, {"Initializing I2C devices...", "Testing device connections...",
@@ -229,6 +245,13 @@ TEST(Iio, TheKernelsScanLayoutAndTypesAreRead) {
   put("scan_elements/in_temp_type", "le:u33/32>>0");
   test::expect_error([&] { read_iio_layout(dir.string(), false); }, {"in_temp_type", "not an IIO scan type"});
   put("scan_elements/in_temp_type", "le:u32/32>>0");
+  // An index that places no channel (absent, negative, a fraction, past any device's count).
+  for (const char* index : {"", "-1", "2.5", "1e20"}) {
+    put("scan_elements/in_temp_index", index);
+    test::expect_error([&] { read_iio_layout(dir.string(), false); }, {"in_temp_index", "not a channel index"});
+  }
+  put("scan_elements/in_temp_index", "3");
+  EXPECT_EQ(read_iio_layout(dir.string(), false).channels.size(), 5u);
   put("scan_elements/in_anglvel_y_en", "0");
   test::expect_error([&] { read_iio_layout(dir.string(), false); }, {"2 of the gyro channels"});
 }
