@@ -147,6 +147,7 @@ std::shared_ptr<PyLog> simulate_py(const py::object& plan,
   }
   const Json doc = py::isinstance<py::str>(plan) ? read_json_file(plan.cast<std::string>()) : from_python(plan, "plan");
   const std::string source = py::isinstance<py::str>(plan) ? plan.cast<std::string>() : "plan";
+  if (py::isinstance<py::str>(plan)) add_input(out->inputs, source);
   if (is_procedure(doc)) {
     const Procedure proc = with_json_errors(source, [&] { return procedure_from_json(doc, source); });
     HandheldOptions o;

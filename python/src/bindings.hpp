@@ -25,17 +25,26 @@ namespace py = pybind11;
 // is one already, else one converted copy.
 using Doubles = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
+// The files an object was made from, as absolute paths: its save() refuses to write over any of
+// them, as the program refuses an output that is one of its inputs (check_outputs).
+using Inputs = std::vector<std::string>;
+void add_input(Inputs& inputs, const std::string& path);
+void add_inputs(Inputs& inputs, const Inputs& more);
+void refuse_inputs(const Inputs& inputs, const std::string& out);
+
 // A log and what read_log said of it.
 struct PyLog {
   std::shared_ptr<RateLog> log = std::make_shared<RateLog>();
   std::string format = "memory";  // log_format_name(), or "memory" for a log built from arrays
   std::vector<std::string> notices;
+  Inputs inputs;
 };
 
 // A model, and the file it was read from (export states its name and SHA-256, as the program does).
 struct PyModel {
   std::shared_ptr<const Model> model;
   std::string name, sha256;
+  Inputs inputs;
 };
 
 // Plateau means and what the segmentation said.
@@ -43,6 +52,7 @@ struct PyMeans {
   PlateauTable table;
   std::vector<std::string> warnings;
   std::string method;
+  Inputs inputs;
 };
 
 // JSON across the boundary, by Python's json module on the library's own text: doubles keep their

@@ -96,6 +96,7 @@ std::shared_ptr<PyLog> read_log_py(const std::string& path,
     out->format = log_format_name(detect_log_format(path));
     *out->log = read_log(path, o);
   }
+  add_input(out->inputs, path);
   return out;
 }
 
@@ -147,12 +148,13 @@ void bind_log(py::module_& m) {
       .def(
           "save",
           [](const PyLog& l, const std::string& path, const std::string& comment) {
+            refuse_inputs(l.inputs, path);
             py::gil_scoped_release free;
             write_log(path, *l.log, comment);
           },
           py::arg("path"), py::arg("comment") = "",
           "Writes the log as gyrocal's CSV (every number in its shortest exact form; nothing at path until "
-          "it is whole)")
+          "it is whole). gyrocal.Error when path is a file the log was made from.")
       .def("__repr__", [](const PyLog& l) {
         std::string names;
         for (const std::string& n : l.log->names) names += (names.empty() ? "" : ",") + n;

@@ -74,16 +74,19 @@ std::shared_ptr<PyMeans> segment_py(const py::object& log,
   std::optional<RatePlan> p;
   if (!plan.is_none()) p = plan_of(plan);
   SegmentResult r;
+  auto out = std::make_shared<PyMeans>();
+  if (py::isinstance<py::str>(plan)) add_input(out->inputs, plan.cast<std::string>());
   if (py::isinstance<py::str>(log)) {
     const std::string path = log.cast<std::string>();
+    add_input(out->inputs, path);
     py::gil_scoped_release free;
     r = segment_file(path, {}, p ? &*p : nullptr, o);
   } else {
     const std::shared_ptr<PyLog> l = log.cast<std::shared_ptr<PyLog>>();
+    add_inputs(out->inputs, l->inputs);
     py::gil_scoped_release free;
     r = segment(*l->log, p ? &*p : nullptr, o);
   }
-  auto out = std::make_shared<PyMeans>();
   out->table = std::move(r.table);
   out->warnings = std::move(r.warnings);
   out->method = to_string(r.method);
@@ -91,9 +94,10 @@ std::shared_ptr<PyMeans> segment_py(const py::object& log,
   return out;
 }
 
-std::shared_ptr<PyModel> wrap(std::unique_ptr<Model> model) {
+std::shared_ptr<PyModel> wrap(std::unique_ptr<Model> model, Inputs inputs = {}) {
   auto out = std::make_shared<PyModel>();
   out->model = std::move(model);
+  out->inputs = std::move(inputs);
   return out;
 }
 
@@ -102,14 +106,20 @@ std::shared_ptr<PyModel> fit_py(const py::object& means,
                                 const py::object& log,
                                 const py::kwargs& settings) {
   FitData data;
-  if (py::isinstance<py::str>(means))
+  Inputs inputs;
+  if (py::isinstance<py::str>(means)) {
     data.means = read_means(means.cast<std::string>());
-  else
-    data.means = means.cast<std::shared_ptr<PyMeans>>()->table;
+    add_input(inputs, means.cast<std::string>());
+  } else {
+    const std::shared_ptr<PyMeans> m = means.cast<std::shared_ptr<PyMeans>>();
+    data.means = m->table;
+    add_inputs(inputs, m->inputs);
+  }
   std::shared_ptr<PyLog> held;
   if (!log.is_none()) {
     held = log.cast<std::shared_ptr<PyLog>>();
     data.log = held->log.get();
+    add_inputs(inputs, held->inputs);
   }
   const ModelType& type = find_model_type(model);
   const Json s = from_python(settings, "settings");
@@ -119,7 +129,7 @@ std::shared_ptr<PyModel> fit_py(const py::object& means,
     fitted = type.fit(data, s);
   }
   warn_all(plausibility_warnings(*fitted, data.means));
-  return wrap(std::move(fitted));
+  return wrap(std::move(fitted), std::move(inputs));
 }
 
 // The result of a hand-held calibration: the model and what the program prints of the session.
@@ -152,7 +162,7 @@ PyProcedureFit fit_procedure_py(const std::shared_ptr<PyLog>& log,
     out.static_intervals = fit.detection.intervals.size();
     out.motions_used = fit.motions_used;
     out.gyro_direction_rms_deg = fit.gyro_direction_rms_deg;
-    out.model = wrap(std::make_unique<LinearModel>(std::move(fit.model)));
+    out.model = wrap(std::make_unique<LinearModel>(std::move(fit.model)), log->inputs);
   }
   // the fit's 1-sigma standard errors, named as the parameters they belong to (K_sd: K's)
   const Json fit = out.model->model->to_json().at("fit");
@@ -194,22 +204,27 @@ std::shared_ptr<PyModel> fit_thermal_py(const py::object& log,
   }
   ThermalFit fit;
   std::vector<std::string> warnings;
+  Inputs inputs;
+  if (base) add_inputs(inputs, (*base)->inputs);
   {
     const bool path = py::isinstance<py::str>(log);
     const std::string file = path ? log.cast<std::string>() : std::string();
     const std::shared_ptr<PyLog> held = path ? nullptr : log.cast<std::shared_ptr<PyLog>>();
+    if (path) add_input(inputs, file);
+    if (held) add_inputs(inputs, held->inputs);
     py::gil_scoped_release free;
     const ThermalSeries series = path ? read_thermal_series(file, {}) : thermal_series(*held->log);
     fit = fit_thermal(series, o, std::move(b));
   }
   warn_all(fit.report.warnings);
-  return wrap(std::move(fit.model));
+  return wrap(std::move(fit.model), std::move(inputs));
 }
 
 std::shared_ptr<PyModel> load_py(const std::string& path) {
   // parsed from the very bytes that are hashed, as export does
   const std::string text = read_text_file(path);
   auto out = wrap(model_from_json(parse_json(text, path), path));
+  add_input(out->inputs, path);
   out->name = std::filesystem::path(path).filename().string();
   out->sha256 = sha256_hex(text);
   return out;
@@ -259,6 +274,8 @@ py::array_t<double> compensate_py(const PyModel& m,
 std::shared_ptr<PyLog> compensate_log_py(const PyModel& m, const PyLog& log) {
   auto out = std::make_shared<PyLog>();
   out->format = log.format;
+  out->inputs = log.inputs;
+  add_inputs(out->inputs, m.inputs);
   {
     py::gil_scoped_release free;
     *out->log = compensate_log(*m.model, *log.log);
@@ -293,8 +310,14 @@ void bind_models(py::module_& m) {
           "method", [](const PyMeans& p) { return p.method; }, "How the plateaus were found")
       .def("__len__", [](const PyMeans& p) { return p.table.rows.size(); })
       .def(
-          "save", [](const PyMeans& p, const std::string& path) { write_means(path, p.table); }, py::arg("path"),
-          "Writes the means file (CSV), as gyrocal segment does")
+          "save",
+          [](const PyMeans& p, const std::string& path) {
+            refuse_inputs(p.inputs, path);
+            write_means(path, p.table);
+          },
+          py::arg("path"),
+          "Writes the means file (CSV), as gyrocal segment does (gyrocal.Error when path is a file the means "
+          "were made from)")
       .def("__repr__", [](const PyMeans& p) {
         return "<gyrocal.Means " + p.table.label() + ": " + std::to_string(p.table.rows.size()) + " plateaus>";
       });
@@ -304,6 +327,7 @@ void bind_models(py::module_& m) {
         auto out = std::make_shared<PyMeans>();
         out->table = read_means(path);
         out->method = "file";
+        add_input(out->inputs, path);
         return out;
       },
       py::arg("path"), "Reads a means file (CSV) written by gyrocal segment");
@@ -321,8 +345,14 @@ void bind_models(py::module_& m) {
           "from_dict", [](const py::dict& d) { return wrap(model_from_json(from_python(d, "model"), "model")); },
           py::arg("doc"), "A model from its JSON document as a dict (Model.to_dict's form)")
       .def(
-          "save", [](const PyModel& p, const std::string& path) { save_model(path, *p.model); }, py::arg("path"),
-          "Writes the model file (JSON; nothing at path until it is whole)")
+          "save",
+          [](const PyModel& p, const std::string& path) {
+            refuse_inputs(p.inputs, path);
+            save_model(path, *p.model);
+          },
+          py::arg("path"),
+          "Writes the model file (JSON; nothing at path until it is whole). gyrocal.Error when path is a "
+          "file the model was made from (loaded from, or fitted on).")
       .def(
           "to_dict", [](const PyModel& p) { return to_python(p.model->to_json()); },
           "The model file's JSON as a dict: parameters, standard errors, fit statistics")

@@ -4,6 +4,7 @@
 #include <regex>
 
 #include "gyrocal/core/error.hpp"
+#include "gyrocal/core/files.hpp"
 #include "gyrocal/core/version.hpp"
 
 #include "bindings.hpp"
@@ -37,6 +38,14 @@ void require_length(const Doubles& a, py::ssize_t n, const std::string& name) {
     throw Error(name + ": expected " + std::to_string(n) + " values, one a sample, not an array of shape " +
                 shape_text(a));
 }
+
+void add_input(Inputs& inputs, const std::string& path) {
+  if (!path.empty()) inputs.push_back(std::filesystem::absolute(path).string());
+}
+
+void add_inputs(Inputs& inputs, const Inputs& more) { inputs.insert(inputs.end(), more.begin(), more.end()); }
+
+void refuse_inputs(const Inputs& inputs, const std::string& out) { check_outputs(inputs, {out}); }
 
 void warn_all(const std::vector<std::string>& messages) {
   for (const std::string& w : messages) PyErr_WarnEx(PyExc_UserWarning, w.c_str(), 1);
